@@ -1,0 +1,89 @@
+# hullcast: the one build. See README.md.
+BUILD    ?= build
+CC       ?= cc
+CXX      ?= c++
+OPT      ?= -O2
+SAN      ?=
+CFLAGS   += -std=gnu11 $(OPT) -g -Wall -Wextra -Werror -ffp-contract=off -fno-strict-aliasing -MMD -MP $(SAN)
+CXXFLAGS += -std=c++17 $(OPT) -g -Wall -Wextra -Werror -MMD -MP -I/usr/include/opencv4 $(SAN)
+# The OpenCV subset has no opencv4.pc: name the libraries.
+OPENCV_LIBS = -lopencv_video -lopencv_videoio -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
+LDLIBS   += $(OPENCV_LIBS) -lembree3 -lzstd -lzmq -lOpenCL -lm -lpthread -lstdc++
+LDFLAGS  += $(SAN)
+
+LIB_C    := $(filter-out src/node/% src/fuse/%,$(wildcard src/*/*.c))
+LIB_CXX  := $(wildcard src/shim/*.cpp)
+KERNELS  := kernels/common.h $(sort $(wildcard kernels/*.cl))
+GEN_C    := $(BUILD)/gen/kernels.c
+LIB_OBJ  := $(LIB_C:%.c=$(BUILD)/obj/%.o) $(LIB_CXX:%.cpp=$(BUILD)/obj/%.o) $(BUILD)/obj/gen/kernels.o
+LIB      := $(BUILD)/libhullcast.a
+
+TOOLS    := $(patsubst tools/%.c,$(BUILD)/bin/hullcast-%,$(wildcard tools/*.c))
+TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
+BINS     := $(TOOLS)
+
+.PHONY: all deps test check-asan bench eval format lint clean tests
+all: $(BINS) $(TESTS)
+
+deps:
+	@scripts/deps.sh
+
+$(GEN_C): $(KERNELS) scripts/embed_kernels.sh
+	@mkdir -p $(dir $@)
+	scripts/embed_kernels.sh $@ $(KERNELS)
+
+$(BUILD)/obj/gen/kernels.o: $(GEN_C)
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/obj/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(CFLAGS) -c $< -o $@
+
+$(BUILD)/obj/%.o: %.cpp
+	@mkdir -p $(dir $@)
+	$(CXX) $(CXXFLAGS) -c $< -o $@
+
+$(LIB): $(LIB_OBJ)
+	@rm -f $@
+	ar rcs $@ $^
+
+$(BUILD)/bin/hullcast-%: $(BUILD)/obj/tools/%.o $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $< $(LIB) $(LDLIBS) -o $@
+
+$(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $< $(LIB) $(LDLIBS) -lcmocka -o $@
+
+tests: $(TESTS)
+
+# Every cmocka test, on PoCL's CPU device unless HC_CL_PLATFORM/DEVICE say otherwise.
+test: deps
+	@$(MAKE) --no-print-directory all
+	@scripts/run_tests.sh $(BUILD)/tests
+
+# Sanitizer build of the tests (ASan + UBSan). LeakSanitizer reports leaks
+# inside libpocl/LLVM, so OpenCL tests run with detect_leaks=0 (DESIGN.md).
+check-asan:
+	@$(MAKE) --no-print-directory BUILD=build-asan OPT=-O1 \
+	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" tests
+	@SANITIZE=1 scripts/run_tests.sh build-asan/tests
+
+bench: all
+	$(BUILD)/bin/hullcast-bench seg $(if $(DATA),--data $(DATA))
+
+eval: all
+	scripts/eval_real.sh $(if $(DATA),$(DATA),../shared/data)
+
+format:
+	clang-format -i $(wildcard src/*/*.c src/*/*.h tools/*.c tests/*.c tests/*.h)
+
+lint:
+	cppcheck --quiet --error-exitcode=1 --enable=warning,performance,portability \
+	  --inline-suppr --suppress=missingIncludeSystem -I src $(LIB_C) $(wildcard tools/*.c)
+
+clean:
+	rm -rf build build-asan
+
+-include $(shell find $(BUILD) build-asan -name '*.d' 2>/dev/null)

@@ -1,0 +1,54 @@
+/* Background subtraction in the spherical colour representation; see
+ * src/seg/bgsub.c for the C reference of the same formula. */
+#include "common.h"
+
+#define BGSUB_BINS 1024
+
+/* Spherical difference of 8 pixels: sin(angle) + wb * brightness term. */
+inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb) {
+  float8 ff = f.r * f.r + f.g * f.g + f.b * f.b;
+  float8 pp = b.r * b.r + b.g * b.g + b.b * b.b;
+  float8 dot = f.r * b.r + f.g * b.g + f.b * b.b;
+  float8 prod = ff * pp;
+  float8 s2 = select((float8)(0.0f), 1.0f - (dot * dot) / prod, prod > 0.0f);
+  float8 sin_a = sqrt(fmax(s2, 0.0f));
+  float8 nf = sqrt(ff), nb = sqrt(pp);
+  return sin_a + wb * (fabs(nf - nb) / (nb + 16.0f));
+}
+
+/* Binned differences into `bins` (ushort per pixel) and their histogram,
+ * accumulated per work-group in local memory, then merged. */
+__kernel void bgsub_diff_hist(__global const uchar *frame,
+                              __global const uchar *plate,
+                              __global ushort *bins, __global uint *hist,
+                              int width, int height, int pitch, float wb) {
+  __local uint lh[BGSUB_BINS];
+  int lid = get_local_id(1) * get_local_size(0) + get_local_id(0);
+  int lsz = get_local_size(0) * get_local_size(1);
+  for (int i = lid; i < BGSUB_BINS; i += lsz)
+    lh[i] = 0;
+  barrier(CLK_LOCAL_MEM_FENCE);
+  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
+  if (x0 < pitch && y < height) {
+    size_t px = (size_t)y * pitch + x0;
+    float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb);
+    int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
+    vstore8(convert_ushort8(bin), 0, bins + px);
+    int n = min(HC_PPW, width - x0);
+    int b[8];
+    vstore8(bin, 0, b);
+    for (int i = 0; i < n; i++)
+      atomic_inc(&lh[b[i]]);
+  }
+  barrier(CLK_LOCAL_MEM_FENCE);
+  for (int i = lid; i < BGSUB_BINS; i += lsz)
+    if (lh[i])
+      atomic_add(&hist[i], lh[i]);
+}
+
+__kernel void bgsub_threshold(__global const ushort *bins,
+                              __global uchar *label, int pitch, int tb) {
+  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
+  short8 fg = convert_short8(vload8(0, bins + px)) > (short8)(tb);
+  vstore8(as_uchar8(convert_char8(fg)), 0, label + px);
+}

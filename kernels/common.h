@@ -1,0 +1,38 @@
+/* Shared helpers for all kernel families. Every kernel works on planes whose
+ * rows are `pitch` pixels long (a multiple of 8) and lets one work-item own
+ * 8 consecutive pixels of a row: global id 0 is x / 8, global id 1 is y.
+ * PoCL's CPU device vectorises float8 maths well and one-pixel work-items
+ * badly (DESIGN.md). */
+#pragma OPENCL FP_CONTRACT OFF
+
+#define HC_PPW 8
+
+typedef struct {
+  float8 r, g, b;
+} hc_rgb8;
+
+/* Eight RGBA pixels starting at pixel index px, split into channels. */
+inline hc_rgb8 hc_load_rgb8(__global const uchar *rgba, size_t px) {
+  uchar16 lo = vload16(0, rgba + px * 4);
+  uchar16 hi = vload16(0, rgba + px * 4 + 16);
+  hc_rgb8 c;
+  c.r = convert_float8((uchar8)(lo.s048c, hi.s048c));
+  c.g = convert_float8((uchar8)(lo.s159d, hi.s159d));
+  c.b = convert_float8((uchar8)(lo.s26ae, hi.s26ae));
+  return c;
+}
+
+/* One RGBA pixel at (x, y), coordinates clamped to the image. */
+inline float3 hc_load_rgb1(__global const uchar *rgba, int x, int y, int pitch,
+                           int width, int height) {
+  x = clamp(x, 0, width - 1);
+  y = clamp(y, 0, height - 1);
+  uchar4 p = vload4(0, rgba + ((size_t)y * pitch + x) * 4);
+  return convert_float3(p.xyz);
+}
+
+/* Lane mask of the 8 pixels at x0.. that lie inside the image (-1 = inside). */
+inline int8 hc_lanes_inside(int x0, int width) {
+  int8 x = (int8)(x0) + (int8)(0, 1, 2, 3, 4, 5, 6, 7);
+  return x < (int8)(width);
+}

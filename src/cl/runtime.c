@@ -1,0 +1,349 @@
+#define _GNU_SOURCE
+#include "runtime.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+
+#include "../core/log.h"
+#include "../core/timing.h"
+
+/* Generated from kernels/ at build time (scripts/embed_kernels.sh). */
+extern const char hc_kernel_source[];
+
+#define MAX_KERNELS 96
+#define MAX_STAGES 48
+
+struct hc_cl {
+  cl_platform_id platform;
+  cl_device_id device;
+  cl_context context;
+  cl_command_queue queue;
+  cl_program program;
+  int profile;
+  char describe[256];
+  struct {
+    char name[64];
+    cl_kernel kernel;
+  } kernels[MAX_KERNELS];
+  int nkernels;
+  hc_cl_stage_time times[MAX_STAGES];
+  int ntimes;
+  size_t allocated;
+};
+
+const char *hc_cl_error_name(cl_int err) {
+  switch (err) {
+  case CL_SUCCESS: return "CL_SUCCESS";
+  case CL_DEVICE_NOT_FOUND: return "CL_DEVICE_NOT_FOUND";
+  case CL_OUT_OF_RESOURCES: return "CL_OUT_OF_RESOURCES";
+  case CL_OUT_OF_HOST_MEMORY: return "CL_OUT_OF_HOST_MEMORY";
+  case CL_MEM_OBJECT_ALLOCATION_FAILURE: return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
+  case CL_BUILD_PROGRAM_FAILURE: return "CL_BUILD_PROGRAM_FAILURE";
+  case CL_INVALID_VALUE: return "CL_INVALID_VALUE";
+  case CL_INVALID_KERNEL_NAME: return "CL_INVALID_KERNEL_NAME";
+  case CL_INVALID_ARG_INDEX: return "CL_INVALID_ARG_INDEX";
+  case CL_INVALID_ARG_SIZE: return "CL_INVALID_ARG_SIZE";
+  case CL_INVALID_ARG_VALUE: return "CL_INVALID_ARG_VALUE";
+  case CL_INVALID_KERNEL_ARGS: return "CL_INVALID_KERNEL_ARGS";
+  case CL_INVALID_WORK_GROUP_SIZE: return "CL_INVALID_WORK_GROUP_SIZE";
+  case CL_INVALID_GLOBAL_WORK_SIZE: return "CL_INVALID_GLOBAL_WORK_SIZE";
+  case CL_INVALID_BUFFER_SIZE: return "CL_INVALID_BUFFER_SIZE";
+  case CL_INVALID_MEM_OBJECT: return "CL_INVALID_MEM_OBJECT";
+  case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
+  default: return "CL error";
+  }
+}
+
+hc_status hc_cl_check(cl_int err, const char *what) {
+  if (err == CL_SUCCESS)
+    return HC_OK;
+  return hc_fail(HC_E_CL, "%s: %s (%d)", what, hc_cl_error_name(err), err);
+}
+
+/* Matches an index ("1") or a case-insensitive name substring. */
+static int selector_matches(const char *sel, int index, const char *name) {
+  char *end;
+  long v = strtol(sel, &end, 10);
+  if (*sel && *end == '\0')
+    return v == index;
+  return strcasestr(name, sel) != NULL;
+}
+
+static hc_status pick_platform(hc_cl *cl, const char *sel) {
+  cl_platform_id ids[16];
+  cl_uint n = 0;
+  cl_int err = clGetPlatformIDs(16, ids, &n);
+  if (err != CL_SUCCESS || n == 0)
+    return hc_fail(HC_E_NODEV,
+                   "no OpenCL platform found (is pocl-opencl-icd installed? "
+                   "run `make deps`; tools take --cpu-fallback to use the C "
+                   "reference path)");
+  int fallback = -1;
+  for (cl_uint i = 0; i < n; i++) {
+    char name[128] = "";
+    clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof name, name, NULL);
+    if (sel ? selector_matches(sel, (int)i, name)
+            : strcasestr(name, "Portable Computing Language") != NULL) {
+      cl->platform = ids[i];
+      return HC_OK;
+    }
+    if (fallback < 0)
+      fallback = (int)i;
+  }
+  if (sel)
+    return hc_fail(HC_E_NODEV, "no OpenCL platform matches '%s'", sel);
+  cl->platform = ids[fallback];
+  return HC_OK;
+}
+
+static hc_status pick_device(hc_cl *cl, const char *sel) {
+  cl_device_id ids[16];
+  cl_uint n = 0;
+  cl_int err = clGetDeviceIDs(cl->platform, CL_DEVICE_TYPE_ALL, 16, ids, &n);
+  if (err != CL_SUCCESS || n == 0)
+    return hc_fail(HC_E_NODEV, "OpenCL platform has no devices");
+  for (cl_uint i = 0; i < n; i++) {
+    char name[128] = "";
+    cl_device_type type = 0;
+    clGetDeviceInfo(ids[i], CL_DEVICE_NAME, sizeof name, name, NULL);
+    clGetDeviceInfo(ids[i], CL_DEVICE_TYPE, sizeof type, &type, NULL);
+    int ok = !sel;
+    if (sel && strcasecmp(sel, "cpu") == 0)
+      ok = (type & CL_DEVICE_TYPE_CPU) != 0;
+    else if (sel && strcasecmp(sel, "gpu") == 0)
+      ok = (type & CL_DEVICE_TYPE_GPU) != 0;
+    else if (sel)
+      ok = selector_matches(sel, (int)i, name);
+    if (ok) {
+      cl->device = ids[i];
+      return HC_OK;
+    }
+  }
+  return hc_fail(HC_E_NODEV, "no OpenCL device matches '%s'", sel);
+}
+
+static hc_status build_program(hc_cl *cl) {
+  cl_int err;
+  const char *src = hc_kernel_source;
+  cl->program = clCreateProgramWithSource(cl->context, 1, &src, NULL, &err);
+  HC_TRY(hc_cl_check(err, "clCreateProgramWithSource"));
+  uint64_t t0 = hc_now_ns();
+  /* No fast-math: the C references are the oracle, and masks must match. */
+  err = clBuildProgram(cl->program, 1, &cl->device, "-cl-std=CL1.2", NULL,
+                       NULL);
+  if (err != CL_SUCCESS) {
+    size_t len = 0;
+    clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0,
+                          NULL, &len);
+    char *log = malloc(len + 1);
+    if (log) {
+      clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, len,
+                            log, NULL);
+      log[len] = '\0';
+    }
+    hc_status s = hc_fail(HC_E_BUILD, "kernel build failed (%s):\n%s",
+                          hc_cl_error_name(err), log ? log : "(no log)");
+    free(log);
+    return s;
+  }
+  hc_debug("kernels built in %.1f ms", (double)(hc_now_ns() - t0) / 1e6);
+  return HC_OK;
+}
+
+hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
+  *out = NULL;
+  hc_cl *cl = calloc(1, sizeof *cl);
+  if (!cl)
+    return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
+  const char *psel = opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
+  const char *dsel = opt && opt->device ? opt->device : getenv("HC_CL_DEVICE");
+  cl->profile = opt ? opt->profile : 0;
+  hc_status s = pick_platform(cl, psel);
+  if (s == HC_OK)
+    s = pick_device(cl, dsel);
+  cl_int err = CL_SUCCESS;
+  if (s == HC_OK) {
+    cl->context = clCreateContext(NULL, 1, &cl->device, NULL, NULL, &err);
+    s = hc_cl_check(err, "clCreateContext");
+  }
+  if (s == HC_OK) {
+    cl_command_queue_properties props =
+        cl->profile ? CL_QUEUE_PROFILING_ENABLE : 0;
+    cl->queue = clCreateCommandQueue(cl->context, cl->device, props, &err);
+    s = hc_cl_check(err, "clCreateCommandQueue");
+  }
+  if (s == HC_OK)
+    s = build_program(cl);
+  if (s != HC_OK) {
+    hc_cl_release(cl);
+    return s;
+  }
+  char pname[100] = "", dname[100] = "";
+  clGetPlatformInfo(cl->platform, CL_PLATFORM_NAME, sizeof pname, pname, NULL);
+  clGetDeviceInfo(cl->device, CL_DEVICE_NAME, sizeof dname, dname, NULL);
+  snprintf(cl->describe, sizeof cl->describe, "%s / %s", pname, dname);
+  *out = cl;
+  return HC_OK;
+}
+
+void hc_cl_release(hc_cl *cl) {
+  if (!cl)
+    return;
+  for (int i = 0; i < cl->nkernels; i++)
+    clReleaseKernel(cl->kernels[i].kernel);
+  if (cl->program)
+    clReleaseProgram(cl->program);
+  if (cl->queue)
+    clReleaseCommandQueue(cl->queue);
+  if (cl->context)
+    clReleaseContext(cl->context);
+  free(cl);
+}
+
+cl_context hc_cl_context(const hc_cl *cl) { return cl->context; }
+cl_command_queue hc_cl_queue(const hc_cl *cl) { return cl->queue; }
+cl_device_id hc_cl_device(const hc_cl *cl) { return cl->device; }
+const char *hc_cl_describe(const hc_cl *cl) { return cl->describe; }
+
+cl_kernel hc_cl_kernel(hc_cl *cl, const char *name) {
+  for (int i = 0; i < cl->nkernels; i++)
+    if (strcmp(cl->kernels[i].name, name) == 0)
+      return cl->kernels[i].kernel;
+  if (cl->nkernels == MAX_KERNELS || strlen(name) >= 64) {
+    hc_fail(HC_E_CL, "kernel table full or name too long: %s", name);
+    return NULL;
+  }
+  cl_int err;
+  cl_kernel k = clCreateKernel(cl->program, name, &err);
+  if (err != CL_SUCCESS) {
+    hc_fail(HC_E_CL, "no kernel '%s': %s", name, hc_cl_error_name(err));
+    return NULL;
+  }
+  snprintf(cl->kernels[cl->nkernels].name, 64, "%s", name);
+  cl->kernels[cl->nkernels++].kernel = k;
+  return k;
+}
+
+hc_status hc_cl_args(cl_kernel k, ...) {
+  va_list ap;
+  va_start(ap, k);
+  cl_uint index = 0;
+  hc_status s = HC_OK;
+  for (;;) {
+    size_t size = va_arg(ap, size_t);
+    if (size == 0)
+      break;
+    const void *value = va_arg(ap, const void *);
+    cl_int err = clSetKernelArg(k, index, size, value);
+    if (err != CL_SUCCESS) {
+      s = hc_fail(HC_E_CL, "clSetKernelArg %u: %s", index,
+                  hc_cl_error_name(err));
+      break;
+    }
+    index++;
+  }
+  va_end(ap);
+  return s;
+}
+
+static void add_time(hc_cl *cl, const char *stage, double ms) {
+  for (int i = 0; i < cl->ntimes; i++)
+    if (strcmp(cl->times[i].stage, stage) == 0) {
+      cl->times[i].ms += ms;
+      cl->times[i].calls++;
+      return;
+    }
+  if (cl->ntimes < MAX_STAGES)
+    cl->times[cl->ntimes++] = (hc_cl_stage_time){stage, ms, 1};
+}
+
+static hc_status run(hc_cl *cl, cl_kernel k, const size_t *global,
+                     const size_t *local, const char *stage) {
+  if (!k)
+    return HC_E_CL; /* hc_cl_kernel already recorded why */
+  cl_event ev = NULL;
+  cl_int err = clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global, local, 0,
+                                      NULL, cl->profile ? &ev : NULL);
+  HC_TRY(hc_cl_check(err, stage));
+  if (ev) {
+    cl_ulong t0 = 0, t1 = 0;
+    clWaitForEvents(1, &ev);
+    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0,
+                            NULL);
+    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, NULL);
+    clReleaseEvent(ev);
+    add_time(cl, stage, (double)(t1 - t0) / 1e6);
+  }
+  return HC_OK;
+}
+
+hc_status hc_cl_run2d(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
+                      const char *stage) {
+  size_t global[2] = {gx ? gx : 1, gy ? gy : 1};
+  return run(cl, k, global, NULL, stage);
+}
+
+hc_status hc_cl_run2d_local(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
+                            size_t lx, size_t ly, const char *stage) {
+  size_t local[2] = {lx, ly};
+  size_t global[2] = {hc_cl_round_up(gx ? gx : 1, lx),
+                      hc_cl_round_up(gy ? gy : 1, ly)};
+  return run(cl, k, global, local, stage);
+}
+
+hc_status hc_cl_buffer(hc_cl *cl, size_t bytes, cl_mem *out) {
+  cl_int err;
+  *out = clCreateBuffer(cl->context, CL_MEM_READ_WRITE, bytes ? bytes : 1,
+                        NULL, &err);
+  if (err != CL_SUCCESS) {
+    *out = NULL;
+    return hc_fail(HC_E_CL, "cannot allocate %zu device bytes: %s", bytes,
+                   hc_cl_error_name(err));
+  }
+  cl->allocated += bytes;
+  return HC_OK;
+}
+
+void hc_cl_buffer_release(hc_cl *cl, cl_mem *buf, size_t bytes) {
+  if (*buf) {
+    clReleaseMemObject(*buf);
+    cl->allocated -= bytes;
+  }
+  *buf = NULL;
+}
+
+size_t hc_cl_bytes_allocated(const hc_cl *cl) { return cl->allocated; }
+
+hc_status hc_cl_write(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
+                      const void *src) {
+  return hc_cl_check(clEnqueueWriteBuffer(cl->queue, buf, CL_TRUE, offset,
+                                          bytes, src, 0, NULL, NULL),
+                     "clEnqueueWriteBuffer");
+}
+
+hc_status hc_cl_read(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
+                     void *dst) {
+  return hc_cl_check(clEnqueueReadBuffer(cl->queue, buf, CL_TRUE, offset,
+                                         bytes, dst, 0, NULL, NULL),
+                     "clEnqueueReadBuffer");
+}
+
+hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes) {
+  return hc_cl_check(clEnqueueFillBuffer(cl->queue, buf, &value, 1, 0, bytes,
+                                         0, NULL, NULL),
+                     "clEnqueueFillBuffer");
+}
+
+hc_status hc_cl_finish(hc_cl *cl) {
+  return hc_cl_check(clFinish(cl->queue), "clFinish");
+}
+
+int hc_cl_profile(const hc_cl *cl, const hc_cl_stage_time **times) {
+  *times = cl->times;
+  return cl->ntimes;
+}
+
+void hc_cl_profile_reset(hc_cl *cl) { cl->ntimes = 0; }

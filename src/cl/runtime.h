@@ -1,0 +1,83 @@
+/* OpenCL runtime: device choice, one program built from kernels/ at start-up,
+ * kernels by name, buffers, and per-stage profiling. */
+#ifndef HC_CL_RUNTIME_H
+#define HC_CL_RUNTIME_H
+
+#define CL_TARGET_OPENCL_VERSION 120
+#include <CL/cl.h>
+#include <stddef.h>
+
+#include "../core/status.h"
+
+/* Pixels per work-item along a row; device planes pad rows to a multiple. */
+#define HC_CL_PPW 8
+
+typedef struct hc_cl hc_cl;
+
+typedef struct hc_cl_options {
+  /* Platform: index ("0") or a case-insensitive substring of its name.
+   * NULL: $HC_CL_PLATFORM, else the first PoCL platform, else the first. */
+  const char *platform;
+  /* Device: index within the platform, or a name substring, or "cpu"/"gpu".
+   * NULL: $HC_CL_DEVICE, else the platform's first device. */
+  const char *device;
+  int profile; /* record per-stage kernel times (serialises the queue) */
+} hc_cl_options;
+
+/* Picks the device and builds every kernel family; on a build failure the
+ * build log is in hc_last_error(). HC_E_NODEV when no platform/device. */
+hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt);
+void hc_cl_release(hc_cl *cl);
+
+cl_context hc_cl_context(const hc_cl *cl);
+cl_command_queue hc_cl_queue(const hc_cl *cl);
+cl_device_id hc_cl_device(const hc_cl *cl);
+/* "platform / device" for logs. */
+const char *hc_cl_describe(const hc_cl *cl);
+
+/* Kernel by function name, created once and cached. NULL if absent. */
+cl_kernel hc_cl_kernel(hc_cl *cl, const char *name);
+
+/* Sets kernel arguments: pairs of (size_t size, const void *value), ended by
+ * a size of 0. Example: hc_cl_args(k, sizeof(cl_mem), &buf, sizeof(int), &w, 0) */
+hc_status hc_cl_args(cl_kernel k, ...);
+
+/* Enqueues a 2D range (global sizes are rounded up by the caller) and, when
+ * profiling, adds its device time to `stage`. */
+hc_status hc_cl_run2d(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
+                      const char *stage);
+/* The same with an explicit work-group size (for kernels that use local
+ * memory); global sizes are rounded up to multiples of it, so kernels must
+ * guard against ids past their image. */
+hc_status hc_cl_run2d_local(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
+                            size_t lx, size_t ly, const char *stage);
+
+hc_status hc_cl_buffer(hc_cl *cl, size_t bytes, cl_mem *out);
+hc_status hc_cl_write(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
+                      const void *src);
+hc_status hc_cl_read(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
+                     void *dst);
+hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes);
+hc_status hc_cl_finish(hc_cl *cl);
+/* Wraps an OpenCL error code with context into an hc_status. */
+hc_status hc_cl_check(cl_int err, const char *what);
+const char *hc_cl_error_name(cl_int err);
+
+/* Profiling: accumulated device time per stage name. */
+typedef struct hc_cl_stage_time {
+  const char *stage;
+  double ms;
+  int calls;
+} hc_cl_stage_time;
+int hc_cl_profile(const hc_cl *cl, const hc_cl_stage_time **times);
+void hc_cl_profile_reset(hc_cl *cl);
+
+/* Bytes of device memory allocated through hc_cl_buffer and still live. */
+size_t hc_cl_bytes_allocated(const hc_cl *cl);
+void hc_cl_buffer_release(hc_cl *cl, cl_mem *buf, size_t bytes);
+
+static inline size_t hc_cl_round_up(size_t v, size_t m) {
+  return (v + m - 1) / m * m;
+}
+
+#endif

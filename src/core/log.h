@@ -1,0 +1,19 @@
+/* Levelled logging to stderr. */
+#ifndef HC_LOG_H
+#define HC_LOG_H
+
+typedef enum { HC_LOG_ERROR, HC_LOG_WARN, HC_LOG_INFO, HC_LOG_DEBUG } hc_log_level;
+
+void hc_log_set_level(hc_log_level level);
+hc_log_level hc_log_get_level(void);
+/* Parses "error|warn|info|debug"; returns -1 on an unknown name. */
+int hc_log_parse_level(const char *name);
+void hc_log(hc_log_level level, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+#define hc_error(...) hc_log(HC_LOG_ERROR, __VA_ARGS__)
+#define hc_warn(...) hc_log(HC_LOG_WARN, __VA_ARGS__)
+#define hc_info(...) hc_log(HC_LOG_INFO, __VA_ARGS__)
+#define hc_debug(...) hc_log(HC_LOG_DEBUG, __VA_ARGS__)
+
+#endif

@@ -1,0 +1,38 @@
+/* Status codes with messages: library code returns these, never exits. */
+#ifndef HC_STATUS_H
+#define HC_STATUS_H
+
+typedef enum hc_status {
+  HC_OK = 0,
+  HC_E_INVAL,       /* bad argument or absurd parameter */
+  HC_E_NOMEM,       /* allocation failed */
+  HC_E_IO,          /* file could not be read or written */
+  HC_E_FORMAT,      /* unknown or corrupt format */
+  HC_E_SIZE,        /* image sizes do not match */
+  HC_E_NODEV,       /* no OpenCL platform or device */
+  HC_E_CL,          /* OpenCL call failed */
+  HC_E_BUILD,       /* OpenCL program build failed */
+  HC_E_UNSUPPORTED, /* valid request this build cannot do */
+  HC_E_EMPTY,       /* nothing to work on (no frames, empty directory) */
+  HC_STATUS_COUNT
+} hc_status;
+
+/* Short fixed name of a code ("invalid argument"). */
+const char *hc_status_name(hc_status s);
+
+/* Per-thread detail message of the last failure. */
+const char *hc_last_error(void);
+
+/* Record a detail message and return the code, so that callers write
+ * `return hc_fail(HC_E_IO, "cannot read %s", path);` */
+hc_status hc_fail(hc_status s, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+
+#define HC_TRY(expr)                                                           \
+  do {                                                                         \
+    hc_status hc_try_s_ = (expr);                                              \
+    if (hc_try_s_ != HC_OK)                                                    \
+      return hc_try_s_;                                                        \
+  } while (0)
+
+#endif

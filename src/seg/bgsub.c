@@ -1,0 +1,108 @@
+#include "bgsub.h"
+
+#include <math.h>
+
+float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb) {
+  float fr = f[0], fg = f[1], fb = f[2], br = b[0], bg = b[1], bb = b[2];
+  float ff = fr * fr + fg * fg + fb * fb;
+  float pp = br * br + bg * bg + bb * bb;
+  float dot = fr * br + fg * bg + fb * bb;
+  float prod = ff * pp;
+  /* sin^2 of the angle = 1 - cos^2; black pixels have no direction. */
+  float s2 = prod > 0.0f ? 1.0f - (dot * dot) / prod : 0.0f;
+  float sin_a = sqrtf(fmaxf(s2, 0.0f));
+  float nf = sqrtf(ff), nb = sqrtf(pp);
+  return sin_a + wb * (fabsf(nf - nb) / (nb + 16.0f));
+}
+
+int hc_bgsub_bin(float d) {
+  int bin = (int)(d * HC_BGSUB_BIN_SCALE);
+  return bin < 0 ? 0 : (bin >= HC_BGSUB_BINS ? HC_BGSUB_BINS - 1 : bin);
+}
+
+int hc_bgsub_threshold_bin(const uint32_t hist[HC_BGSUB_BINS],
+                           const hc_bgsub_params *p) {
+  uint64_t cum[HC_BGSUB_BINS], n = 0;
+  for (int i = 0; i < HC_BGSUB_BINS; i++)
+    cum[i] = (n += hist[i]);
+  uint64_t half = (n + 1) / 2;
+  int m = 0;
+  while (m < HC_BGSUB_BINS - 1 && cum[m] < half)
+    m++;
+  /* MAD: smallest delta with half of the pixels within m +- delta. */
+  int mad = 0;
+  for (; mad < HC_BGSUB_BINS; mad++) {
+    int hi = m + mad < HC_BGSUB_BINS ? m + mad : HC_BGSUB_BINS - 1;
+    uint64_t below = m - mad - 1 >= 0 ? cum[m - mad - 1] : 0;
+    if (cum[hi] - below >= half)
+      break;
+  }
+  float t = (float)m + p->k * 1.4826f * (float)mad;
+  float floor_t = p->min_threshold * HC_BGSUB_BIN_SCALE;
+  return (int)floorf(t > floor_t ? t : floor_t);
+}
+
+hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
+                       float *threshold) {
+  uint32_t hist[HC_BGSUB_BINS] = {0};
+  /* Written for clarity: the difference is computed twice, once for the
+   * histogram and once for the decision. */
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
+                              hc_image_px(&p->plate, x, y),
+                              prm->brightness_weight);
+      hist[hc_bgsub_bin(d)]++;
+    }
+  int tb = hc_bgsub_threshold_bin(hist, prm);
+  for (int y = 0; y < p->height; y++) {
+    uint8_t *out = hc_image_row(&p->label, y);
+    for (int x = 0; x < p->width; x++) {
+      float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
+                              hc_image_px(&p->plate, x, y),
+                              prm->brightness_weight);
+      out[x] = hc_bgsub_bin(d) > tb ? HC_FG : HC_BG;
+    }
+  }
+  if (threshold)
+    *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;
+  return HC_OK;
+}
+
+hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
+                      float *threshold) {
+  hc_cl *cl = p->cl;
+  cl_kernel kd = hc_cl_kernel(cl, "bgsub_diff_hist");
+  cl_kernel kt = hc_cl_kernel(cl, "bgsub_threshold");
+  if (!kd || !kt)
+    return HC_E_CL;
+  uint32_t hist[HC_BGSUB_BINS];
+  HC_TRY(hc_cl_fill(cl, p->aux_d, 0, sizeof hist));
+  float wb = prm->brightness_weight;
+  HC_TRY(hc_cl_args(kd, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
+                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
+                    &p->aux_d, sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(float), &wb, (size_t)0));
+  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
+  HC_TRY(hc_cl_run2d_local(cl, kd, gx, gy, 8, 8, "bgsub"));
+  HC_TRY(hc_cl_read(cl, p->aux_d, 0, sizeof hist, hist));
+  int tb = hc_bgsub_threshold_bin(hist, prm);
+  HC_TRY(hc_cl_args(kt, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
+                    &p->label_d, sizeof(int), &p->pitch, sizeof(int), &tb,
+                    (size_t)0));
+  HC_TRY(hc_cl_run2d(cl, kt, gx, gy, "bgsub"));
+  if (threshold)
+    *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;
+  return HC_OK;
+}
+
+static int bgsub_enabled(const hc_seg_config *c) { return c->bgsub.enabled; }
+static hc_status bgsub_process(hc_planes *p, const hc_seg_config *c) {
+  return hc_bgsub_ref(p, &c->bgsub, NULL);
+}
+static hc_status bgsub_process_cl(hc_planes *p, const hc_seg_config *c) {
+  return hc_bgsub_cl(p, &c->bgsub, NULL);
+}
+
+const hc_stage hc_stage_bgsub = {"bgsub", bgsub_enabled, bgsub_process,
+                                 bgsub_process_cl};

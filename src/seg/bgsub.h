@@ -1,0 +1,32 @@
+/* Background subtraction in the spherical colour representation (studio
+ * paper, section 2.2): per pixel the difference between frame F and plate B
+ * is the sine of the angle between the colour vectors (from a dot product,
+ * no trigonometry) plus a brightness term; foreground pixels are the
+ * outliers of that distribution, background being the majority. */
+#ifndef HC_SEG_BGSUB_H
+#define HC_SEG_BGSUB_H
+
+#include <stdint.h>
+
+#include "stage.h"
+
+#define HC_BGSUB_BINS 1024
+#define HC_BGSUB_BIN_SCALE 512.0f /* bin = floor(d * 512), d in [0, 2) */
+
+/* Difference of one pixel (0..255 channels). */
+float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight);
+int hc_bgsub_bin(float d);
+/* Robust rule: median m and MAD of the binned differences; foreground is
+ * bin > floor(max(m + k * 1.4826 * MAD, min_threshold * 512)). Returns that
+ * floor (the last background bin). */
+int hc_bgsub_threshold_bin(const uint32_t hist[HC_BGSUB_BINS],
+                           const hc_bgsub_params *p);
+
+/* Both write the label plane (255 foreground, 0 background) and, when
+ * threshold is not NULL, the threshold used (in units of d). */
+hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm, float *threshold);
+hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm, float *threshold);
+
+extern const hc_stage hc_stage_bgsub;
+
+#endif

@@ -1,0 +1,61 @@
+#include "config.h"
+
+void hc_seg_config_defaults(hc_seg_config *cfg) {
+  *cfg = (hc_seg_config){
+      .bgsub = {.enabled = 1, .brightness_weight = 0.5f, .k = 4.0f,
+                .min_threshold = 0.06f},
+      .green = {.mode = HC_GREEN_AGF, .tau1 = 20, .tau2 = 20, .alpha1 = 1.1f,
+                .alpha2 = 1.1f, .t = 0.25f},
+      .ground = {.enabled = 1, .seed_x = -1, .seed_y = -1, .step_hue = 6,
+                 .step_sat = 0.06f, .step_val = 10, .seed_hue = 30,
+                 .seed_sat = 0.35f, .seed_val = 110, .sat_for_hue = 0.12f},
+      .shadow = {.model = HC_SHADOW_RGB, .inside_ground = 1, .dark = 25,
+                 .tau_C = 0.08f, .ratio_lo = 0.25f, .beta1 = 0.3f,
+                 .beta2 = 0.95f, .tau_S = 0.15f, .tau_H = 20,
+                 .tau_cand = 0.9f, .tau_c1c2c3 = 0.06f, .tau_r = 0.03f,
+                 .tau_b = 0.03f},
+      .morph = {.enabled = 1, .open_radius = 1, .close_radius = 1,
+                .hole_area = 400, .min_area = 200, .keep_largest = 0},
+      .cleanplate = {.key_ratio = 1.12f, .key_min_g = 30, .grow = 4},
+      .shadow_label = 0,
+  };
+}
+
+#define CHECK(cond, ...)                                                       \
+  do {                                                                         \
+    if (!(cond))                                                               \
+      return hc_fail(HC_E_INVAL, __VA_ARGS__);                                 \
+  } while (0)
+
+hc_status hc_seg_config_validate(const hc_seg_config *c) {
+  CHECK(c->bgsub.brightness_weight >= 0 && c->bgsub.brightness_weight <= 10,
+        "bgsub brightness weight %g outside 0..10", c->bgsub.brightness_weight);
+  CHECK(c->bgsub.k > 0 && c->bgsub.k <= 100, "bgsub k %g outside (0, 100]",
+        c->bgsub.k);
+  CHECK(c->bgsub.min_threshold >= 0 && c->bgsub.min_threshold < 2,
+        "bgsub min threshold %g outside [0, 2)", c->bgsub.min_threshold);
+  CHECK(c->green.alpha1 > 0 && c->green.alpha2 > 0,
+        "agf alpha must be positive");
+  CHECK(c->green.t > 0 && c->green.t < 4, "agf tolerance t %g outside (0, 4)",
+        c->green.t);
+  CHECK(c->green.tau1 >= -255 && c->green.tau1 <= 255 &&
+            c->green.tau2 >= -255 && c->green.tau2 <= 255,
+        "bgf thresholds outside -255..255");
+  CHECK(c->shadow.dark >= 0 && c->shadow.dark <= 255,
+        "shadow dark threshold %g outside 0..255", c->shadow.dark);
+  CHECK(c->shadow.beta1 >= 0 && c->shadow.beta1 <= c->shadow.beta2 &&
+            c->shadow.beta2 <= 1.5f,
+        "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
+  CHECK(c->shadow.tau_C > 0 && c->shadow.tau_C < 1, "shadow tau_C outside (0,1)");
+  CHECK(c->morph.open_radius >= 0 && c->morph.open_radius <= 15 &&
+            c->morph.close_radius >= 0 && c->morph.close_radius <= 15,
+        "morphology radius outside 0..15");
+  CHECK(c->morph.hole_area >= 0 && c->morph.min_area >= 0 &&
+            c->morph.keep_largest >= 0,
+        "morphology areas must be >= 0");
+  CHECK(c->cleanplate.key_ratio >= 1 && c->cleanplate.key_ratio < 4,
+        "clean-plate key ratio %g outside [1, 4)", c->cleanplate.key_ratio);
+  CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= 64,
+        "clean-plate grow outside 0..64");
+  return HC_OK;
+}

@@ -1,0 +1,160 @@
+#include "planes.h"
+
+#include <string.h>
+
+static size_t plane_bytes(const hc_planes *p, int bpp) {
+  return hc_planes_bytes(p, bpp);
+}
+
+hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
+  memset(p, 0, sizeof *p);
+  p->width = width;
+  p->height = height;
+  p->pitch = (int)hc_cl_round_up((size_t)(width > 0 ? width : 1), HC_CL_PPW);
+  p->cl = cl;
+  hc_status s = hc_image_new(&p->frame, width, height, 4);
+  if (s == HC_OK)
+    s = hc_image_new(&p->plate, width, height, 4);
+  if (s == HC_OK)
+    s = hc_image_new(&p->label, width, height, 1);
+  if (s == HC_OK)
+    s = hc_image_new(&p->ground, width, height, 1);
+  if (s == HC_OK && cl) {
+    p->scratch_bytes = plane_bytes(p, 8);
+    s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->frame_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->label_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->ground_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
+    /* Padding must hold defined values: zero everything once. */
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->frame_d, 0, plane_bytes(p, 4));
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->plate_d, 0, plane_bytes(p, 4));
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->ground_d, 0, plane_bytes(p, 1));
+  }
+  if (s != HC_OK)
+    hc_planes_release(p);
+  return s;
+}
+
+void hc_planes_release(hc_planes *p) {
+  hc_image_release(&p->frame);
+  hc_image_release(&p->plate);
+  hc_image_release(&p->label);
+  hc_image_release(&p->ground);
+  if (p->cl) {
+    hc_cl_buffer_release(p->cl, &p->frame_d, plane_bytes(p, 4));
+    hc_cl_buffer_release(p->cl, &p->plate_d, plane_bytes(p, 4));
+    hc_cl_buffer_release(p->cl, &p->label_d, plane_bytes(p, 1));
+    hc_cl_buffer_release(p->cl, &p->ground_d, plane_bytes(p, 1));
+    hc_cl_buffer_release(p->cl, &p->scratch_d, p->scratch_bytes);
+    hc_cl_buffer_release(p->cl, &p->aux_d, HC_PLANES_AUX_BYTES);
+  }
+  memset(p, 0, sizeof *p);
+}
+
+/* Host image -> device plane through a rectangular write (row padding). */
+static hc_status upload(hc_planes *p, cl_mem dst, const hc_image *im) {
+  size_t bpp = (size_t)im->channels;
+  size_t origin[3] = {0, 0, 0};
+  size_t region[3] = {(size_t)im->width * bpp, (size_t)im->height, 1};
+  cl_int err = clEnqueueWriteBufferRect(
+      hc_cl_queue(p->cl), dst, CL_FALSE, origin, origin, region,
+      (size_t)p->pitch * bpp, 0, im->stride, 0, im->data, 0, NULL, NULL);
+  return hc_cl_check(err, "upload plane");
+}
+
+static hc_status download(hc_planes *p, cl_mem src, hc_image *im) {
+  size_t bpp = (size_t)im->channels;
+  size_t origin[3] = {0, 0, 0};
+  size_t region[3] = {(size_t)im->width * bpp, (size_t)im->height, 1};
+  cl_int err = clEnqueueReadBufferRect(
+      hc_cl_queue(p->cl), src, CL_TRUE, origin, origin, region,
+      (size_t)p->pitch * bpp, 0, im->stride, 0, im->data, 0, NULL, NULL);
+  return hc_cl_check(err, "download plane");
+}
+
+static hc_status check_shape(const hc_planes *p, const hc_image *img,
+                             const char *what) {
+  if (img->width != p->width || img->height != p->height)
+    return hc_fail(HC_E_SIZE, "%s is %dx%d, pipeline is %dx%d", what,
+                   img->width, img->height, p->width, p->height);
+  return HC_OK;
+}
+
+/* RGB or RGBA into an RGBA host plane. */
+static hc_status to_rgba(hc_image *dst, const hc_image *src) {
+  if (src->channels != 3 && src->channels != 4)
+    return hc_fail(HC_E_FORMAT, "colour image expected, got %d channel(s)",
+                   src->channels);
+  for (int y = 0; y < src->height; y++) {
+    const uint8_t *s = hc_image_row(src, y);
+    uint8_t *d = hc_image_row(dst, y);
+    for (int x = 0; x < src->width; x++, s += src->channels, d += 4) {
+      d[0] = s[0];
+      d[1] = s[1];
+      d[2] = s[2];
+      d[3] = 255;
+    }
+  }
+  return HC_OK;
+}
+
+static hc_status set_colour(hc_planes *p, hc_image *host, cl_mem dev,
+                            const hc_image *img, const char *what) {
+  HC_TRY(check_shape(p, img, what));
+  HC_TRY(to_rgba(host, img));
+  return p->cl ? upload(p, dev, host) : HC_OK;
+}
+
+hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img) {
+  return set_colour(p, &p->frame, p->frame_d, img, "frame");
+}
+
+hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
+  return set_colour(p, &p->plate, p->plate_d, img, "plate");
+}
+
+static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
+                          const hc_image *mask, const char *what) {
+  HC_TRY(check_shape(p, mask, what));
+  if (mask->channels != 1)
+    return hc_fail(HC_E_FORMAT, "%s must have 1 channel", what);
+  for (int y = 0; y < mask->height; y++)
+    memcpy(hc_image_row(host, y), hc_image_row(mask, y), (size_t)mask->width);
+  return p->cl ? upload(p, dev, host) : HC_OK;
+}
+
+hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
+  return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
+}
+
+hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask) {
+  return set_mask(p, &p->label, p->label_d, mask, "label mask");
+}
+
+hc_status hc_planes_fetch_label(hc_planes *p) {
+  return p->cl ? download(p, p->label_d, &p->label) : HC_OK;
+}
+
+hc_status hc_planes_fetch_ground(hc_planes *p) {
+  return p->cl ? download(p, p->ground_d, &p->ground) : HC_OK;
+}
+
+hc_status hc_planes_fetch_plate(hc_planes *p) {
+  return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
+}
+
+hc_status hc_planes_push_label(hc_planes *p) {
+  return p->cl ? upload(p, p->label_d, &p->label) : HC_OK;
+}

@@ -1,0 +1,51 @@
+/* The images a segmentation pipeline works on, on the host (reference path)
+ * or on the device (OpenCL path). Device planes pad rows to `pitch` pixels,
+ * a multiple of HC_CL_PPW, so every work-item owns HC_CL_PPW whole pixels;
+ * kernels must never read padding as image content (clamp x to width - 1). */
+#ifndef HC_SEG_PLANES_H
+#define HC_SEG_PLANES_H
+
+#include "../cl/runtime.h"
+#include "../core/image.h"
+
+typedef struct hc_planes {
+  int width, height;
+  int pitch;  /* device row length in pixels */
+  hc_cl *cl;  /* NULL: host planes only */
+  /* Host planes, used by the reference path. frame/plate are RGBA. */
+  hc_image frame, plate;
+  hc_image label;  /* 0 background, 50 shadow, 255 foreground */
+  hc_image ground; /* 255 ground region, 0 elsewhere */
+  /* Device planes (cl != NULL): same meaning, pitch-padded. */
+  cl_mem frame_d, plate_d, label_d, ground_d;
+  cl_mem scratch_d; /* 8 bytes per padded pixel, free for any stage */
+  size_t scratch_bytes;
+  cl_mem aux_d; /* HC_PLANES_AUX_BYTES for small results (histograms) */
+} hc_planes;
+
+#define HC_PLANES_AUX_BYTES 65536
+
+/* Allocates host planes, and device planes too when cl is given. */
+hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height);
+void hc_planes_release(hc_planes *p);
+
+/* Copies an RGB or RGBA image into the frame / plate plane(s); sizes must
+ * match. Host planes are filled always, device planes when present. */
+hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img);
+hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
+hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);
+hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask);
+
+/* Device -> host copies of the 1-channel planes. */
+hc_status hc_planes_fetch_label(hc_planes *p);
+hc_status hc_planes_fetch_ground(hc_planes *p);
+hc_status hc_planes_fetch_plate(hc_planes *p);
+/* Host -> device copies, for mixing CPU-only stages into a device pipeline. */
+hc_status hc_planes_push_label(hc_planes *p);
+
+/* Device bytes of one padded plane with `bpp` bytes per pixel. */
+static inline size_t hc_planes_bytes(const hc_planes *p, int bpp) {
+  return (size_t)p->pitch * (size_t)p->height * (size_t)bpp;
+}
+
+#endif

@@ -1,0 +1,189 @@
+// The OpenCV shim: everything hullcast needs from OpenCV, behind a C API.
+#include "opencv_shim.h"
+
+#include <cstring>
+#include <new>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/background_segm.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace {
+
+hc_status from_mat(const cv::Mat &m, hc_image *out, int channels) {
+  cv::Mat conv;
+  int src_ch = m.channels();
+  if (channels == 1)
+    conv = src_ch == 1 ? m : (cv::cvtColor(m, conv, src_ch == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY), conv);
+  else if (channels == 3)
+    cv::cvtColor(m, conv, src_ch == 1 ? cv::COLOR_GRAY2RGB : (src_ch == 4 ? cv::COLOR_BGRA2RGB : cv::COLOR_BGR2RGB));
+  else
+    cv::cvtColor(m, conv, src_ch == 1 ? cv::COLOR_GRAY2RGBA : (src_ch == 4 ? cv::COLOR_BGRA2RGBA : cv::COLOR_BGR2RGBA));
+  hc_status s = hc_image_new(out, conv.cols, conv.rows, channels);
+  if (s != HC_OK)
+    return s;
+  for (int y = 0; y < conv.rows; y++)
+    std::memcpy(hc_image_row(out, y), conv.ptr(y), (size_t)conv.cols * channels);
+  return HC_OK;
+}
+
+cv::Mat to_mat_bgr(const hc_image *im) {
+  cv::Mat view(im->height, im->width, CV_8UC(im->channels), im->data, im->stride);
+  cv::Mat out;
+  if (im->channels == 1)
+    out = view.clone();
+  else
+    cv::cvtColor(view, out, im->channels == 4 ? cv::COLOR_RGBA2BGR : cv::COLOR_RGB2BGR);
+  return out;
+}
+
+bool ends_with(const std::string &s, const char *suf) {
+  size_t n = std::strlen(suf);
+  if (s.size() < n)
+    return false;
+  for (size_t i = 0; i < n; i++)
+    if (std::tolower((unsigned char)s[s.size() - n + i]) != suf[i])
+      return false;
+  return true;
+}
+
+} // namespace
+
+extern "C" hc_status hc_imread(const char *path, hc_image *out, int channels) {
+  std::memset(out, 0, sizeof *out);
+  if (channels != 1 && channels != 3 && channels != 4)
+    return hc_fail(HC_E_INVAL, "%s: bad channel request %d", path, channels);
+  try {
+    cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
+    if (m.empty()) {
+      FILE *f = std::fopen(path, "rb");
+      if (!f)
+        return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
+      std::fclose(f);
+      return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
+    }
+    if (m.depth() != CV_8U) {
+      cv::Mat m8;
+      m.convertTo(m8, CV_8U, m.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
+      m = m8;
+    }
+    return from_mat(m, out, channels);
+  } catch (const std::exception &e) {
+    return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
+  }
+}
+
+extern "C" hc_status hc_imwrite(const char *path, const hc_image *im) {
+  try {
+    std::vector<int> params;
+    std::string p(path);
+    if (ends_with(p, ".jpg") || ends_with(p, ".jpeg"))
+      params = {cv::IMWRITE_JPEG_QUALITY, 90};
+    else if (!ends_with(p, ".png") && !ends_with(p, ".bmp") && !ends_with(p, ".ppm") && !ends_with(p, ".pgm"))
+      return hc_fail(HC_E_FORMAT, "%s: unknown image extension (use .png or .jpg)", path);
+    if (!cv::imwrite(p, to_mat_bgr(im), params))
+      return hc_fail(HC_E_IO, "%s: cannot write", path);
+    return HC_OK;
+  } catch (const std::exception &e) {
+    return hc_fail(HC_E_IO, "%s: %s", path, e.what());
+  }
+}
+
+extern "C" hc_status hc_imencode(const char *ext, const hc_image *im, int quality,
+                                 unsigned char **buf, size_t *len) {
+  try {
+    std::vector<uchar> out;
+    std::vector<int> params;
+    if (std::strcmp(ext, ".jpg") == 0)
+      params = {cv::IMWRITE_JPEG_QUALITY, quality};
+    if (!cv::imencode(ext, to_mat_bgr(im), out, params))
+      return hc_fail(HC_E_FORMAT, "cannot encode %s", ext);
+    *buf = static_cast<unsigned char *>(std::malloc(out.size() ? out.size() : 1));
+    if (!*buf)
+      return hc_fail(HC_E_NOMEM, "encode buffer");
+    std::memcpy(*buf, out.data(), out.size());
+    *len = out.size();
+    return HC_OK;
+  } catch (const std::exception &e) {
+    return hc_fail(HC_E_FORMAT, "encode %s: %s", ext, e.what());
+  }
+}
+
+extern "C" hc_status hc_resize(const hc_image *src, hc_image *dst, int width, int height) {
+  HC_TRY(hc_image_new(dst, width, height, src->channels));
+  cv::Mat s(src->height, src->width, CV_8UC(src->channels), src->data, src->stride);
+  cv::Mat d(height, width, CV_8UC(src->channels), dst->data, dst->stride);
+  cv::resize(s, d, d.size(), 0, 0, src->channels == 1 ? cv::INTER_NEAREST : cv::INTER_LINEAR);
+  return HC_OK;
+}
+
+extern "C" int hc_is_video_path(const char *path) {
+  std::string p(path);
+  for (const char *e : {".mp4", ".avi", ".mkv", ".mov", ".webm", ".m4v"})
+    if (ends_with(p, e))
+      return 1;
+  return 0;
+}
+
+struct hc_video {
+  cv::VideoCapture cap;
+  std::string path;
+};
+
+extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
+  *out = nullptr;
+  hc_video *v = new (std::nothrow) hc_video;
+  if (!v)
+    return hc_fail(HC_E_NOMEM, "video");
+  v->path = path;
+  if (!v->cap.open(path)) {
+    delete v;
+    return hc_fail(HC_E_FORMAT, "%s: cannot open as video", path);
+  }
+  *out = v;
+  return HC_OK;
+}
+
+extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
+  cv::Mat m;
+  *eof = 0;
+  std::memset(out, 0, sizeof *out);
+  if (!v->cap.read(m) || m.empty()) {
+    *eof = 1;
+    return HC_OK;
+  }
+  return from_mat(m, out, 4);
+}
+
+extern "C" void hc_video_close(hc_video *v) { delete v; }
+
+struct hc_mog2 {
+  cv::Ptr<cv::BackgroundSubtractorMOG2> sub;
+  cv::Mat bgr;
+};
+
+extern "C" hc_status hc_mog2_new(hc_mog2 **out, int history, double var_threshold,
+                                 int detect_shadows) {
+  hc_mog2 *m = new (std::nothrow) hc_mog2;
+  if (!m)
+    return hc_fail(HC_E_NOMEM, "mog2");
+  m->sub = cv::createBackgroundSubtractorMOG2(history, var_threshold, detect_shadows != 0);
+  *out = m;
+  return HC_OK;
+}
+
+extern "C" hc_status hc_mog2_apply(hc_mog2 *m, const hc_image *rgba, hc_image *mask) {
+  cv::Mat view(rgba->height, rgba->width, CV_8UC4, rgba->data, rgba->stride);
+  cv::cvtColor(view, m->bgr, cv::COLOR_RGBA2BGR);
+  cv::Mat dst(mask->height, mask->width, CV_8UC1, mask->data, mask->stride);
+  m->sub->apply(m->bgr, dst);
+  return HC_OK;
+}
+
+extern "C" void hc_mog2_release(hc_mog2 *m) { delete m; }
+
+extern "C" void hc_cv_set_threads(int n) { cv::setNumThreads(n); }

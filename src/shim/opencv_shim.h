@@ -1,0 +1,45 @@
+/* C interface to the small OpenCV shim (image and video I/O, the MOG2 peer
+ * used by benchmarks). Colour images come back as RGBA, masks as 1 channel. */
+#ifndef HC_SHIM_OPENCV_H
+#define HC_SHIM_OPENCV_H
+
+#include "../core/image.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
+hc_status hc_imread(const char *path, hc_image *out, int channels);
+/* Format from the extension: .png, .jpg/.jpeg (quality 90), .bmp, .ppm. */
+hc_status hc_imwrite(const char *path, const hc_image *im);
+/* JPEG/PNG encode into a malloc'd buffer (for colour packets). */
+hc_status hc_imencode(const char *ext, const hc_image *im, int quality,
+                      unsigned char **buf, size_t *len);
+/* Bilinear resize of an RGB/RGBA image (or nearest for masks). */
+hc_status hc_resize(const hc_image *src, hc_image *dst, int width, int height);
+
+/* True for names that look like video files (.mp4 .avi .mkv .mov .webm). */
+int hc_is_video_path(const char *path);
+
+typedef struct hc_video hc_video;
+hc_status hc_video_open(hc_video **out, const char *path);
+/* Next frame as RGBA into *out (allocated by the call); *eof set at end. */
+hc_status hc_video_read(hc_video *v, hc_image *out, int *eof);
+void hc_video_close(hc_video *v);
+
+/* OpenCV's MOG2 background subtractor, the peer a user would pick. */
+typedef struct hc_mog2 hc_mog2;
+hc_status hc_mog2_new(hc_mog2 **out, int history, double var_threshold,
+                      int detect_shadows);
+/* Applies to an RGBA frame; writes 0/127/255 into a 1-channel mask. */
+hc_status hc_mog2_apply(hc_mog2 *m, const hc_image *rgba, hc_image *mask);
+void hc_mog2_release(hc_mog2 *m);
+/* Number of threads OpenCV uses (for fair benchmark comparisons). */
+void hc_cv_set_threads(int n);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,141 @@
+/* Spherical background subtraction: hand-worked differences and thresholds,
+ * and the OpenCL path against the C reference. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "../src/seg/bgsub.h"
+
+static const hc_bgsub_params defaults = {1, 0.5f, 4.0f, 0.06f};
+
+static void test_diff_by_hand(void **state) {
+  (void)state;
+  const uint8_t f[3] = {200, 50, 50}, b[3] = {100, 150, 100};
+  /* cos^2 = 32500^2 / (45000 * 42500) = 0.552288; sin = 0.669113;
+   * |F| = 212.132, |B| = 206.155: 0.5 * 5.977 / 222.155 = 0.013452. */
+  assert_float_equal(hc_bgsub_diff(f, b, 0.5f), 0.682565f, 1e-4f);
+  /* Same direction, half the length: no angle, brightness term only:
+   * 0.5 * 103.078 / 222.155 = 0.231996. */
+  const uint8_t half[3] = {50, 75, 50};
+  assert_float_equal(hc_bgsub_diff(half, b, 0.5f), 0.231996f, 1e-4f);
+  /* Identical pixels and black pixels differ by nothing. */
+  assert_float_equal(hc_bgsub_diff(b, b, 0.5f), 0.0f, 1e-6f);
+  const uint8_t black[3] = {0, 0, 0};
+  assert_float_equal(hc_bgsub_diff(black, black, 0.5f), 0.0f, 1e-6f);
+}
+
+static void test_threshold_by_hand(void **state) {
+  (void)state;
+  uint32_t h[HC_BGSUB_BINS];
+  hc_bgsub_params p = {1, 0.5f, 4.0f, 0.0f};
+  memset(h, 0, sizeof h);
+  h[10] = 40;
+  h[12] = 40;
+  h[30] = 20;
+  /* median bin 12; half of 100 lies within 12 +- 2: MAD 2;
+   * 12 + 4 * 1.4826 * 2 = 23.86 -> last background bin 23. */
+  assert_int_equal(hc_bgsub_threshold_bin(h, &p), 23);
+  /* A floor of 0.1 (bin 51.2) wins over a tiny spread. */
+  p.min_threshold = 0.1f;
+  assert_int_equal(hc_bgsub_threshold_bin(h, &p), 51);
+}
+
+/* Plate and frame of 37x23 (rows not a multiple of 8) with noise; a
+ * rectangle of another colour must come out exactly, on both paths. */
+static void run_rect_case(hc_cl *cl) {
+  uint32_t seed = 12345;
+  int w = 37, h = 23;
+  hc_image plate, frame;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 100, 150, 100, 3, &seed);
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  tu_rect(&frame, 9, 5, 30, 17, 200, 50, 50);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+  float thr = 0;
+  if (cl) {
+    assert_int_equal(hc_bgsub_cl(&p, &defaults, &thr), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+  } else {
+    assert_int_equal(hc_bgsub_ref(&p, &defaults, &thr), HC_OK);
+  }
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int inside = x >= 9 && x < 30 && y >= 5 && y < 17;
+      assert_int_equal(*hc_image_px(&p.label, x, y), inside ? HC_FG : HC_BG);
+    }
+  /* Noise of +-3 keeps the background well below the 0.06 floor. */
+  assert_float_equal(thr, 31.0f / 512.0f, 1e-6f);
+  hc_planes_release(&p);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+static void test_rect_ref(void **state) {
+  (void)state;
+  run_rect_case(NULL);
+}
+
+static void test_rect_cl(void **state) {
+  (void)state;
+  run_rect_case(tu_cl());
+}
+
+/* Random blobs on a noisy textured plate: both paths agree pixel for pixel
+ * on PoCL (same IEEE float operations in the same order). */
+static void test_cl_matches_ref(void **state) {
+  (void)state;
+  uint32_t seed = 777;
+  int w = 203, h = 97;
+  hc_image plate, frame;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      uint8_t *q = hc_image_px(&plate, x, y);
+      q[0] = tu_clamp8(40 + x / 3 + tu_randi(&seed, -6, 6));
+      q[1] = tu_clamp8(120 + y + tu_randi(&seed, -6, 6));
+      q[2] = tu_clamp8(60 + tu_randi(&seed, -6, 6));
+      q[3] = 255;
+    }
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  for (int i = 0; i < 12; i++) {
+    int x0 = tu_randi(&seed, 0, w - 20), y0 = tu_randi(&seed, 0, h - 20);
+    tu_rect(&frame, x0, y0, x0 + tu_randi(&seed, 3, 19),
+            y0 + tu_randi(&seed, 3, 19), tu_randi(&seed, 0, 255),
+            tu_randi(&seed, 0, 255), tu_randi(&seed, 0, 255));
+  }
+  hc_planes pr, pc;
+  assert_int_equal(hc_planes_new(&pr, NULL, w, h), HC_OK);
+  assert_int_equal(hc_planes_new(&pc, tu_cl(), w, h), HC_OK);
+  hc_planes *both[2] = {&pr, &pc};
+  for (int i = 0; i < 2; i++) {
+    assert_int_equal(hc_planes_set_plate(both[i], &plate), HC_OK);
+    assert_int_equal(hc_planes_set_frame(both[i], &frame), HC_OK);
+  }
+  hc_bgsub_params prm = {1, 0.5f, 4.0f, 0.0f}; /* threshold from the data */
+  float tr = 0, tc = 0;
+  assert_int_equal(hc_bgsub_ref(&pr, &prm, &tr), HC_OK);
+  assert_int_equal(hc_bgsub_cl(&pc, &prm, &tc), HC_OK);
+  assert_int_equal(hc_planes_fetch_label(&pc), HC_OK);
+  assert_float_equal(tr, tc, 1e-6f);
+  assert_int_equal(tu_mask_diff(&pr.label, &pc.label), 0);
+  assert_true(tu_count(&pr.label, HC_FG) > 500); /* the blobs are found */
+  hc_planes_release(&pr);
+  hc_planes_release(&pc);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_diff_by_hand),
+      cmocka_unit_test(test_threshold_by_hand),
+      cmocka_unit_test(test_rect_ref),
+      cmocka_unit_test(test_rect_cl),
+      cmocka_unit_test(test_cl_matches_ref),
+  };
+  return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
+}

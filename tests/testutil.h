@@ -1,0 +1,101 @@
+/* Shared helpers for the cmocka tests: a seeded generator, generated images,
+ * an OpenCL runtime on the default (PoCL CPU) device, mask comparison. */
+#ifndef HC_TESTUTIL_H
+#define HC_TESTUTIL_H
+
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <setjmp.h>
+#include <cmocka.h>
+
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "../src/cl/runtime.h"
+#include "../src/core/image.h"
+
+/* xorshift32: fixed seeds give the same images on every machine. */
+static inline uint32_t tu_rand(uint32_t *s) {
+  uint32_t x = *s;
+  x ^= x << 13;
+  x ^= x >> 17;
+  x ^= x << 5;
+  return *s = x;
+}
+/* Uniform in [lo, hi]. */
+static inline int tu_randi(uint32_t *s, int lo, int hi) {
+  return lo + (int)(tu_rand(s) % (uint32_t)(hi - lo + 1));
+}
+
+static inline uint8_t tu_clamp8(int v) {
+  return (uint8_t)(v < 0 ? 0 : (v > 255 ? 255 : v));
+}
+
+/* Fills an RGBA/RGB image with colour c plus uniform noise of +-noise. */
+static inline void tu_fill(hc_image *im, int r, int g, int b, int noise,
+                           uint32_t *seed) {
+  for (int y = 0; y < im->height; y++)
+    for (int x = 0; x < im->width; x++) {
+      uint8_t *p = hc_image_px(im, x, y);
+      int n = noise;
+      p[0] = tu_clamp8(r + (n ? tu_randi(seed, -n, n) : 0));
+      p[1] = tu_clamp8(g + (n ? tu_randi(seed, -n, n) : 0));
+      p[2] = tu_clamp8(b + (n ? tu_randi(seed, -n, n) : 0));
+      if (im->channels == 4)
+        p[3] = 255;
+    }
+}
+
+/* Paints a filled axis-aligned rectangle [x0,x1) x [y0,y1). */
+static inline void tu_rect(hc_image *im, int x0, int y0, int x1, int y1,
+                           int r, int g, int b) {
+  for (int y = y0; y < y1; y++)
+    for (int x = x0; x < x1; x++) {
+      uint8_t *p = hc_image_px(im, x, y);
+      p[0] = (uint8_t)r;
+      if (im->channels >= 3) {
+        p[1] = (uint8_t)g;
+        p[2] = (uint8_t)b;
+      }
+    }
+}
+
+/* Number of pixels where two 1-channel images differ. */
+static inline long tu_mask_diff(const hc_image *a, const hc_image *b) {
+  long n = 0;
+  for (int y = 0; y < a->height; y++)
+    for (int x = 0; x < a->width; x++)
+      n += *hc_image_px(a, x, y) != *hc_image_px(b, x, y);
+  return n;
+}
+
+/* Number of pixels of a mask equal to v. */
+static inline long tu_count(const hc_image *m, uint8_t v) {
+  long n = 0;
+  for (int y = 0; y < m->height; y++)
+    for (int x = 0; x < m->width; x++)
+      n += *hc_image_px(m, x, y) == v;
+  return n;
+}
+
+/* One OpenCL runtime per test program (building kernels is the slow part). */
+static hc_cl *tu_cl_shared;
+static inline hc_cl *tu_cl(void) {
+  if (!tu_cl_shared) {
+    hc_status s = hc_cl_new(&tu_cl_shared, NULL);
+    if (s != HC_OK) {
+      fprintf(stderr, "OpenCL unavailable: %s\n", hc_last_error());
+      fail_msg("no OpenCL device: %s", hc_last_error());
+    }
+  }
+  return tu_cl_shared;
+}
+static inline int tu_cl_teardown(void **state) {
+  (void)state;
+  hc_cl_release(tu_cl_shared);
+  tu_cl_shared = NULL;
+  return 0;
+}
+
+#endif
