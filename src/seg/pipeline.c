@@ -1,0 +1,229 @@
+#include "pipeline.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "../core/log.h"
+#include "../core/timing.h"
+#include "cleanplate.h"
+#include "green.h"
+#include "ground.h"
+#include "morph.h"
+#include "shadow.h"
+
+/* The one list: the studio stages in order. */
+static const hc_stage *const studio_stages[] = {
+    &hc_stage_bgsub, &hc_stage_green,      &hc_stage_shadow,
+    &hc_stage_morph, &hc_stage_components,
+};
+#define NSTAGES ((int)(sizeof studio_stages / sizeof studio_stages[0]))
+
+struct hc_pipeline {
+  hc_seg_config cfg;
+  hc_planes planes;
+  int use_cl;
+  int has_plate;
+  int profile;
+  int debug;
+  hc_image after_bgsub; /* debug: the label after background subtraction */
+  hc_stage_time times[NSTAGES + 2];
+};
+
+int hc_pipeline_stages(const hc_stage *const **stages) {
+  *stages = studio_stages;
+  return NSTAGES;
+}
+
+hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
+                          const hc_seg_config *cfg) {
+  *out = NULL;
+  HC_TRY(hc_seg_config_validate(cfg));
+  hc_pipeline *pl = calloc(1, sizeof *pl);
+  if (!pl)
+    return hc_fail(HC_E_NOMEM, "cannot allocate pipeline");
+  pl->cfg = *cfg;
+  hc_status s = hc_planes_new(&pl->planes, cl, width, height);
+  if (s != HC_OK) {
+    free(pl);
+    return s;
+  }
+  pl->use_cl = cl != NULL;
+  for (int i = 0; i < NSTAGES; i++)
+    pl->times[i].stage = studio_stages[i]->name;
+  pl->times[NSTAGES].stage = "upload";
+  pl->times[NSTAGES + 1].stage = "download";
+  *out = pl;
+  return HC_OK;
+}
+
+void hc_pipeline_release(hc_pipeline *pl) {
+  if (!pl)
+    return;
+  hc_planes_release(&pl->planes);
+  hc_image_release(&pl->after_bgsub);
+  free(pl);
+}
+
+hc_planes *hc_pipeline_planes(hc_pipeline *pl) { return &pl->planes; }
+int hc_pipeline_uses_cl(const hc_pipeline *pl) { return pl->use_cl; }
+void hc_pipeline_set_profile(hc_pipeline *pl, int on) { pl->profile = on; }
+
+int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times) {
+  *times = pl->times;
+  return NSTAGES + 2;
+}
+
+static hc_status copy_mask(hc_image *dst, const hc_image *src) {
+  if (!dst->data)
+    HC_TRY(hc_image_new(dst, src->width, src->height, 1));
+  for (int y = 0; y < src->height; y++)
+    memcpy(hc_image_row(dst, y), hc_image_row(src, y), (size_t)src->width);
+  return HC_OK;
+}
+
+void hc_pipeline_set_debug(hc_pipeline *pl, int on) { pl->debug = on; }
+
+const hc_image *hc_pipeline_after_bgsub(const hc_pipeline *pl) {
+  return pl->after_bgsub.data ? &pl->after_bgsub : NULL;
+}
+
+/* darktable's rule: an OpenCL failure falls back to the C path, for good. */
+static void fall_back(hc_pipeline *pl, const char *what) {
+  hc_warn("OpenCL %s failed (%s); continuing on the C reference path", what,
+          hc_last_error());
+  pl->use_cl = 0;
+}
+
+/* Ground region from the current plate, on the device when possible; the
+ * host copy is kept too so that a fallback can go on without it. */
+static hc_status compute_ground(hc_pipeline *pl) {
+  hc_planes *p = &pl->planes;
+  if (!pl->cfg.ground.enabled) {
+    memset(p->ground.data, 255, p->ground.stride * (size_t)p->height);
+    return p->cl ? hc_planes_set_ground(p, &p->ground) : HC_OK;
+  }
+  if (pl->use_cl) {
+    hc_status s = hc_ground_cl(p, &pl->cfg.ground);
+    if (s == HC_OK)
+      s = hc_planes_fetch_ground(p);
+    if (s == HC_OK || s == HC_E_INVAL)
+      return s;
+    fall_back(pl, "ground region");
+  }
+  return hc_ground_ref(p, &pl->cfg.ground);
+}
+
+hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
+  HC_TRY(hc_planes_set_plate(&pl->planes, plate));
+  HC_TRY(compute_ground(pl));
+  pl->has_plate = 1;
+  return HC_OK;
+}
+
+hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
+  hc_planes *p = &pl->planes;
+  HC_TRY(hc_planes_set_frame(p, frame));
+  hc_status s = HC_E_CL;
+  if (pl->use_cl) {
+    s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
+    if (s == HC_OK)
+      s = hc_planes_fetch_plate(p);
+    if (s == HC_E_EMPTY)
+      return s;
+    if (s != HC_OK)
+      fall_back(pl, "clean plate");
+  }
+  if (s != HC_OK) {
+    HC_TRY(hc_cleanplate_ref(p, &pl->cfg.cleanplate));
+    if (p->cl)
+      HC_TRY(hc_planes_set_plate(p, &p->plate));
+  }
+  HC_TRY(compute_ground(pl));
+  pl->has_plate = 1;
+  return HC_OK;
+}
+
+static void add_time(hc_pipeline *pl, int slot, uint64_t t0) {
+  if (!pl->profile)
+    return;
+  if (pl->use_cl)
+    hc_cl_finish(pl->planes.cl);
+  pl->times[slot].ms += (double)(hc_now_ns() - t0) / 1e6;
+  pl->times[slot].calls++;
+}
+
+/* Runs every enabled stage; the label lives on the device while device
+ * stages run and moves to the host for CPU-only ones. */
+static hc_status run_stages(hc_pipeline *pl) {
+  hc_planes *p = &pl->planes;
+  /* Without bgsub the label starts as a full host mask (see run). */
+  int on_host = !pl->use_cl || !pl->cfg.bgsub.enabled;
+  for (int i = 0; i < NSTAGES; i++) {
+    const hc_stage *st = studio_stages[i];
+    if (!st->enabled(&pl->cfg))
+      continue;
+    uint64_t t0 = hc_now_ns();
+    if (pl->use_cl && st->process_cl) {
+      if (on_host)
+        HC_TRY(hc_planes_push_label(p));
+      on_host = 0;
+      HC_TRY(st->process_cl(p, &pl->cfg));
+    } else {
+      if (!on_host)
+        HC_TRY(hc_planes_fetch_label(p));
+      on_host = 1;
+      HC_TRY(st->process(p, &pl->cfg));
+    }
+    add_time(pl, i, t0);
+    if (pl->debug && st == &hc_stage_bgsub) {
+      if (!on_host)
+        HC_TRY(hc_planes_fetch_label(p));
+      HC_TRY(copy_mask(&pl->after_bgsub, &p->label));
+    }
+  }
+  if (!on_host) {
+    uint64_t t0 = hc_now_ns();
+    HC_TRY(hc_planes_fetch_label(p));
+    add_time(pl, NSTAGES + 1, t0);
+  }
+  return HC_OK;
+}
+
+hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
+                          hc_image *mask) {
+  hc_planes *p = &pl->planes;
+  if (!pl->has_plate)
+    return hc_fail(HC_E_INVAL, "no plate set before the first frame");
+  if (mask->width != p->width || mask->height != p->height ||
+      mask->channels != 1)
+    return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel",
+                   p->width, p->height);
+  uint64_t t0 = hc_now_ns();
+  HC_TRY(hc_planes_set_frame(p, frame));
+  add_time(pl, NSTAGES, t0);
+  if (!pl->cfg.bgsub.enabled) /* stages below refine a full mask */
+    memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
+  hc_status s = run_stages(pl);
+  if (s != HC_OK && s != HC_E_INVAL && pl->use_cl) {
+    fall_back(pl, "stage");
+    if (!pl->cfg.bgsub.enabled)
+      memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
+    s = run_stages(pl);
+  }
+  if (s != HC_OK)
+    return s;
+  for (int y = 0; y < p->height; y++) {
+    const uint8_t *src = hc_image_row(&p->label, y);
+    uint8_t *dst = hc_image_row(mask, y);
+    for (int x = 0; x < p->width; x++)
+      dst[x] = src[x] == HC_SHADOW && !pl->cfg.shadow_label ? HC_BG : src[x];
+  }
+  return HC_OK;
+}
+
+hc_status hc_pipeline_fetch_debug(hc_pipeline *pl) {
+  if (!pl->use_cl)
+    return HC_OK;
+  HC_TRY(hc_planes_fetch_ground(&pl->planes));
+  return hc_planes_fetch_plate(&pl->planes);
+}

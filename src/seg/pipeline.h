@@ -1,0 +1,55 @@
+/* The studio segmentation pipeline: a list of stages over the planes.
+ * With an OpenCL runtime the planes live on the device and only the final
+ * mask comes back (CPU-only stages fetch the label first); without one, or
+ * after an OpenCL failure, the C references run instead. */
+#ifndef HC_SEG_PIPELINE_H
+#define HC_SEG_PIPELINE_H
+
+#include "config.h"
+#include "planes.h"
+#include "stage.h"
+
+typedef struct hc_pipeline hc_pipeline;
+
+/* cl may be NULL (reference path). The config is copied and validated. */
+hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
+                          const hc_seg_config *cfg);
+void hc_pipeline_release(hc_pipeline *pl);
+
+/* Sets the empty-studio plate and computes the ground region (once). */
+hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate);
+/* Builds the plate from a frame (estimated clean plate), then as above. */
+hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame);
+
+/* Segments one RGB/RGBA frame into mask (1 channel, allocated by the caller
+ * at the pipeline's size): 255 foreground, 0 background, and 50 for removed
+ * shadow when cfg.shadow_label is set. */
+hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
+                          hc_image *mask);
+
+/* The planes of the last frame (ground region, plate) for overlays. Host
+ * planes are current after hc_pipeline_fetch_debug(). */
+hc_planes *hc_pipeline_planes(hc_pipeline *pl);
+hc_status hc_pipeline_fetch_debug(hc_pipeline *pl);
+
+/* Debug capture (costs a download per frame): keeps the label as it was
+ * after background subtraction, for overlays of what later stages removed. */
+void hc_pipeline_set_debug(hc_pipeline *pl, int on);
+const hc_image *hc_pipeline_after_bgsub(const hc_pipeline *pl);
+
+/* 1 while the OpenCL path is in use; 0 on the reference path. */
+int hc_pipeline_uses_cl(const hc_pipeline *pl);
+
+/* Wall time per stage (ms, summed over frames) when profiling is on. */
+typedef struct hc_stage_time {
+  const char *stage;
+  double ms;
+  int calls;
+} hc_stage_time;
+void hc_pipeline_set_profile(hc_pipeline *pl, int on);
+int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times);
+
+/* The per-frame stages in order (for --help and tests). */
+int hc_pipeline_stages(const hc_stage *const **stages);
+
+#endif

@@ -1,0 +1,61 @@
+#include "plate.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
+  if (n <= 0)
+    return hc_fail(HC_E_EMPTY, "no frames for a median plate");
+  for (int i = 1; i < n; i++)
+    if (frames[i].width != frames[0].width ||
+        frames[i].height != frames[0].height)
+      return hc_fail(HC_E_SIZE, "plate frame %d is %dx%d, frame 0 is %dx%d", i,
+                     frames[i].width, frames[i].height, frames[0].width,
+                     frames[0].height);
+  HC_TRY(hc_image_new(out, frames[0].width, frames[0].height, 4));
+  /* Counting histogram per value: n is small, values are bytes. */
+  uint16_t hist[256];
+  int want = (n - 1) / 2; /* 0-based rank of the lower median */
+  for (int y = 0; y < out->height; y++)
+    for (int x = 0; x < out->width; x++) {
+      uint8_t *o = hc_image_px(out, x, y);
+      for (int c = 0; c < 3; c++) {
+        memset(hist, 0, sizeof hist);
+        for (int i = 0; i < n; i++)
+          hist[hc_image_px(&frames[i], x, y)[c]]++;
+        int v = 0, seen = hist[0];
+        while (seen <= want)
+          seen += hist[++v];
+        o[c] = (uint8_t)v;
+      }
+      o[3] = 255;
+    }
+  return HC_OK;
+}
+
+hc_status hc_overlay(const hc_image *frame, const hc_image *label,
+                     const hc_image *ground, const hc_image *after_bgsub,
+                     hc_image *out) {
+  if (frame->width != label->width || frame->height != label->height)
+    return hc_fail(HC_E_SIZE, "overlay: frame and mask sizes differ");
+  HC_TRY(hc_image_new(out, frame->width, frame->height, 3));
+  for (int y = 0; y < frame->height; y++)
+    for (int x = 0; x < frame->width; x++) {
+      const uint8_t *f = hc_image_px(frame, x, y);
+      uint8_t *o = hc_image_px(out, x, y);
+      uint8_t l = *hc_image_px(label, x, y);
+      uint8_t g = (uint8_t)((f[0] + 2 * f[1] + f[2]) / 8); /* dim grey */
+      uint8_t rgb[3] = {g, g, g};
+      if (ground && *hc_image_px(ground, x, y))
+        rgb[0] = (uint8_t)(g + 96);
+      if (after_bgsub && *hc_image_px(after_bgsub, x, y) == HC_FG &&
+          l == HC_BG)
+        rgb[0] = 0, rgb[1] = 200, rgb[2] = 0;
+      if (l == HC_SHADOW)
+        rgb[0] = rgb[1] = rgb[2] = 150;
+      if (l == HC_FG)
+        rgb[0] = 30, rgb[1] = 60, rgb[2] = 230;
+      memcpy(o, rgb, 3);
+    }
+  return HC_OK;
+}

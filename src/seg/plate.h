@@ -1,0 +1,19 @@
+/* Plates built from frames, and the overlay images of the paper's figures. */
+#ifndef HC_SEG_PLATE_H
+#define HC_SEG_PLATE_H
+
+#include "../core/image.h"
+
+/* Per-pixel, per-channel median of n same-sized colour frames (RGB or
+ * RGBA) into out (RGBA). For even n the lower median. */
+hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
+
+/* Overlay coloured like the studio paper's figures: foreground blue, shadow
+ * grey, ground region red, pixels removed by the green filter green, over a
+ * darkened grey copy of the frame. Any of ground / after_bgsub may be NULL.
+ * out is allocated RGB. */
+hc_status hc_overlay(const hc_image *frame, const hc_image *label,
+                     const hc_image *ground, const hc_image *after_bgsub,
+                     hc_image *out);
+
+#endif

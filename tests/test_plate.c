@@ -1,0 +1,74 @@
+/* Median plates and overlays, by hand. */
+#include "testutil.h"
+
+#include "../src/seg/plate.h"
+
+static void test_median_by_hand(void **state) {
+  (void)state;
+  hc_image f[4];
+  const int vals[4][3] = {{10, 0, 255}, {200, 50, 0}, {30, 50, 7}, {31, 9, 7}};
+  for (int i = 0; i < 4; i++) {
+    assert_int_equal(hc_image_new(&f[i], 3, 2, 3), HC_OK);
+    uint32_t seed = 1;
+    tu_fill(&f[i], vals[i][0], vals[i][1], vals[i][2], 0, &seed);
+  }
+  hc_image out;
+  /* Three frames: R {10,200,30} -> 30; G {0,50,50} -> 50; B {255,0,7} -> 7. */
+  assert_int_equal(hc_plate_median(f, 3, &out), HC_OK);
+  const uint8_t *p = hc_image_px(&out, 2, 1);
+  assert_int_equal(p[0], 30);
+  assert_int_equal(p[1], 50);
+  assert_int_equal(p[2], 7);
+  assert_int_equal(p[3], 255);
+  hc_image_release(&out);
+  /* Four frames, lower median: R {10,30,31,200} -> 30; G {0,9,50,50} -> 9. */
+  assert_int_equal(hc_plate_median(f, 4, &out), HC_OK);
+  assert_int_equal(hc_image_px(&out, 0, 0)[0], 30);
+  assert_int_equal(hc_image_px(&out, 0, 0)[1], 9);
+  hc_image_release(&out);
+  for (int i = 0; i < 4; i++)
+    hc_image_release(&f[i]);
+}
+
+static void test_median_rejects(void **state) {
+  (void)state;
+  hc_image f[2] = {0}, out;
+  assert_int_equal(hc_plate_median(f, 0, &out), HC_E_EMPTY);
+  assert_int_equal(hc_image_new(&f[0], 4, 4, 3), HC_OK);
+  assert_int_equal(hc_image_new(&f[1], 5, 4, 3), HC_OK);
+  assert_int_equal(hc_plate_median(f, 2, &out), HC_E_SIZE);
+  hc_image_release(&f[0]);
+  hc_image_release(&f[1]);
+}
+
+static void test_overlay_colours(void **state) {
+  (void)state;
+  hc_image frame, label, ground, out;
+  assert_int_equal(hc_image_new(&frame, 4, 1, 4), HC_OK);
+  assert_int_equal(hc_image_new(&label, 4, 1, 1), HC_OK);
+  assert_int_equal(hc_image_new(&ground, 4, 1, 1), HC_OK);
+  uint8_t *l = hc_image_row(&label, 0);
+  l[0] = HC_FG;
+  l[1] = HC_SHADOW;
+  l[2] = HC_BG;
+  l[3] = HC_BG;
+  hc_image_row(&ground, 0)[2] = 255;
+  assert_int_equal(hc_overlay(&frame, &label, &ground, NULL, &out), HC_OK);
+  assert_int_equal(hc_image_px(&out, 0, 0)[2], 230); /* blue foreground */
+  assert_int_equal(hc_image_px(&out, 1, 0)[0], 150); /* grey shadow */
+  assert_int_equal(hc_image_px(&out, 2, 0)[0], 96);  /* red ground on black */
+  assert_int_equal(hc_image_px(&out, 3, 0)[0], 0);   /* plain background */
+  hc_image_release(&out);
+  hc_image_release(&frame);
+  hc_image_release(&label);
+  hc_image_release(&ground);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_median_by_hand),
+      cmocka_unit_test(test_median_rejects),
+      cmocka_unit_test(test_overlay_colours),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,242 @@
+/* hullcast-bench: speed of hullcast against the peer a user would pick, in
+ * the same run. `seg`: the studio pipeline per 1080p frame against OpenCV's
+ * MOG2, with the memory floor. Wiring only; timings are printed, never
+ * asserted. */
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "../src/core/log.h"
+#include "../src/core/timing.h"
+#include "../src/seg/pipeline.h"
+#include "../src/seg/plate.h"
+#include "../src/shim/opencv_shim.h"
+
+typedef struct {
+  const char *data;
+  int frames, width, height, threads;
+} bench_args;
+
+/* Copy bandwidth (bytes read + written per second) over a 64 MiB buffer. */
+static double copy_bandwidth(void) {
+  size_t n = 64u << 20;
+  char *a = malloc(n), *b = malloc(n);
+  if (!a || !b) {
+    free(a);
+    free(b);
+    return 0;
+  }
+  memset(a, 1, n);
+  memset(b, 2, n);
+  double best = 0;
+  for (int i = 0; i < 5; i++) {
+    uint64_t t0 = hc_now_ns();
+    memcpy(b, a, n);
+    double s = (double)(hc_now_ns() - t0) / 1e9;
+    double bw = 2.0 * (double)n / s;
+    best = bw > best ? bw : best;
+    a[i] = b[n - 1 - i]; /* keep the copies observable */
+  }
+  free(a);
+  free(b);
+  return best;
+}
+
+/* Real highway frames upscaled when the data is there, else a generated
+ * studio-like take (seeded) so the benchmark always runs. */
+static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
+  char path[4096];
+  int n = 0;
+  hc_image src[30];
+  int nsrc = 0;
+  for (int i = 1; i <= 30; i++) {
+    snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data, i);
+    struct stat st;
+    if (stat(path, &st) != 0 || hc_imread(path, &src[nsrc], 4) != HC_OK)
+      break;
+    nsrc++;
+  }
+  if (nsrc == 30) {
+    hc_image med;
+    if (hc_plate_median(src, nsrc, &med) == HC_OK) {
+      hc_resize(&med, plate, a->width, a->height);
+      hc_image_release(&med);
+    }
+    for (int i = 0; i < a->frames; i++) {
+      hc_image f;
+      snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
+               470 + i);
+      if (hc_imread(path, &f, 4) != HC_OK)
+        break;
+      hc_resize(&f, &frames[n++], a->width, a->height);
+      hc_image_release(&f);
+    }
+    fprintf(stderr, "bench: %d cdnet-highway frames upscaled to %dx%d\n", n,
+            a->width, a->height);
+  }
+  for (int i = 0; i < nsrc; i++)
+    hc_image_release(&src[i]);
+  if (n > 0)
+    return n;
+  /* Generated: green room, a moving dark block, fixed seed. */
+  uint32_t seed = 42;
+  hc_image_new(plate, a->width, a->height, 4);
+  for (int y = 0; y < a->height; y++)
+    for (int x = 0; x < a->width; x++) {
+      uint8_t *p = hc_image_px(plate, x, y);
+      seed ^= seed << 13, seed ^= seed >> 17, seed ^= seed << 5;
+      p[0] = (uint8_t)(40 + (seed & 7));
+      p[1] = (uint8_t)(150 + y * 40 / a->height + ((seed >> 3) & 7));
+      p[2] = (uint8_t)(50 + ((seed >> 6) & 7));
+      p[3] = 255;
+    }
+  for (int i = 0; i < a->frames; i++) {
+    hc_image_copy(&frames[i], plate);
+    int x0 = a->width / 4 + i * 8, y0 = a->height / 5;
+    for (int y = y0; y < y0 + a->height / 2; y++)
+      for (int x = x0; x < x0 + a->width / 6; x++) {
+        uint8_t *p = hc_image_px(&frames[i], x, y);
+        p[0] = 120, p[1] = 60, p[2] = 70;
+      }
+  }
+  fprintf(stderr, "bench: no data under %s; %d generated %dx%d frames\n",
+          a->data, a->frames, a->width, a->height);
+  return a->frames;
+}
+
+static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
+                            hc_image *mask) {
+  hc_pipeline_run(pl, &frames[0], mask); /* warm-up */
+  uint64_t t0 = hc_now_ns();
+  for (int i = 0; i < n; i++)
+    if (hc_pipeline_run(pl, &frames[i], mask) != HC_OK)
+      fprintf(stderr, "bench: frame %d: %s\n", i, hc_last_error());
+  return (double)(hc_now_ns() - t0) / 1e6 / n;
+}
+
+static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
+  hc_mog2 *m;
+  if (hc_mog2_new(&m, 500, 16, 1) != HC_OK)
+    return 0;
+  for (int i = 0; i < n && i < 5; i++)
+    hc_mog2_apply(m, &frames[i], mask); /* let it learn a little first */
+  uint64_t t0 = hc_now_ns();
+  for (int i = 0; i < n; i++)
+    hc_mog2_apply(m, &frames[i], mask);
+  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  hc_mog2_release(m);
+  return ms;
+}
+
+static void print_stage_times(hc_pipeline *pl) {
+  const hc_stage_time *t;
+  int n = hc_pipeline_times(pl, &t);
+  printf("  per stage (ms/frame, profiled run):");
+  for (int i = 0; i < n; i++)
+    if (t[i].calls)
+      printf(" %s %.2f", t[i].stage, t[i].ms / t[i].calls);
+  printf("\n");
+}
+
+static int bench_seg(const bench_args *a) {
+  hc_image *frames = calloc((size_t)a->frames, sizeof *frames), plate = {0};
+  int n = frames ? load_frames(a, frames, &plate) : 0;
+  if (n <= 0 || !plate.data) {
+    fprintf(stderr, "bench: no frames\n");
+    return 1;
+  }
+  hc_cv_set_threads(a->threads);
+  hc_cl *cl = NULL;
+  if (hc_cl_new(&cl, NULL) != HC_OK) {
+    fprintf(stderr, "bench: OpenCL: %s\n", hc_last_error());
+    return 1;
+  }
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
+  hc_pipeline *pl;
+  hc_image mask;
+  hc_image_new(&mask, a->width, a->height, 1);
+  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) != HC_OK ||
+      hc_pipeline_set_plate(pl, &plate) != HC_OK) {
+    fprintf(stderr, "bench: pipeline: %s\n", hc_last_error());
+    return 1;
+  }
+  double ms_cl = time_pipeline(pl, frames, n, &mask);
+  size_t dev_bytes = hc_cl_bytes_allocated(cl);
+  hc_pipeline_set_profile(pl, 1);
+  time_pipeline(pl, frames, n < 10 ? n : 10, &mask);
+  double ms_mog2 = time_mog2(frames, n, &mask);
+  double bw = copy_bandwidth();
+  /* The least any such pipeline moves: read frame and plate (RGBA), write
+   * the mask: 9 bytes per pixel. */
+  double floor_bytes = 9.0 * a->width * a->height;
+  double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
+  size_t host_bytes = (size_t)a->width * a->height * (4 + 4 + 1 + 1);
+  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, n,
+         hc_cl_describe(cl));
+  printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",
+         ms_cl, 1e3 / ms_cl);
+  printf("  OpenCV MOG2 (%d threads, shadows on): %8.2f ms/frame  %6.1f fps\n",
+         a->threads, ms_mog2, 1e3 / ms_mog2);
+  printf("  throughput ratio hullcast / MOG2:      %8.2fx\n", ms_mog2 / ms_cl);
+  printf("  memory floor: %.1f MB/frame at %.1f GB/s copy bandwidth = %.2f ms;"
+         " hullcast is %.1fx the floor\n",
+         floor_bytes / 1e6, bw / 1e9, floor_ms, ms_cl / floor_ms);
+  printf("  pipeline buffers: device %.1f MB + host planes %.1f MB = %.1f MB;"
+         " peak RSS %.1f MB\n",
+         dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
+         hc_peak_rss_bytes() / 1e6);
+  print_stage_times(pl);
+  hc_pipeline_release(pl);
+  hc_cl_release(cl);
+  for (int i = 0; i < n; i++)
+    hc_image_release(&frames[i]);
+  free(frames);
+  hc_image_release(&plate);
+  hc_image_release(&mask);
+  return 0;
+}
+
+static void usage(FILE *to) {
+  fprintf(to, "usage: hullcast-bench seg [--data DIR] [--frames N] [--size WxH] "
+              "[--threads T]\n"
+              "  seg   studio pipeline per frame vs OpenCV MOG2 (default 1920x1080,\n"
+              "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
+}
+
+int main(int argc, char **argv) {
+  bench_args a = {"../shared/data", 40, 1920, 1080, 2};
+  static const struct option opts[] = {{"data", 1, 0, 'd'}, {"frames", 1, 0, 'n'},
+                                       {"size", 1, 0, 's'}, {"threads", 1, 0, 't'},
+                                       {"help", 0, 0, 'h'}, {0, 0, 0, 0}};
+  int c;
+  while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+    if (c == 'd')
+      a.data = optarg;
+    else if (c == 'n')
+      a.frames = atoi(optarg);
+    else if (c == 's' && sscanf(optarg, "%dx%d", &a.width, &a.height) != 2)
+      c = '?';
+    else if (c == 't')
+      a.threads = atoi(optarg);
+    else if (c == 'h') {
+      usage(stdout);
+      return 0;
+    }
+    if (c == '?') {
+      usage(stderr);
+      return 2;
+    }
+  }
+  if (a.frames < 1 || a.frames > 1000 || a.width < 16 || a.height < 16 ||
+      a.width > 8192 || a.height > 8192) {
+    fprintf(stderr, "hullcast-bench: frames 1..1000, size 16..8192\n");
+    return 2;
+  }
+  if (optind < argc && strcmp(argv[optind], "seg") == 0)
+    return bench_seg(&a);
+  usage(stderr);
+  return 2;
+}

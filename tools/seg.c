@@ -1,0 +1,457 @@
+/* hullcast-seg: segments image sequences or videos offline with the studio
+ * pipeline. Option parsing and wiring only; the algorithms are in src/seg. */
+#include <errno.h>
+#include <getopt.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "../src/capture/frames.h"
+#include "../src/core/log.h"
+#include "../src/core/timing.h"
+#include "../src/seg/pipeline.h"
+#include "../src/seg/plate.h"
+#include "../src/shim/opencv_shim.h"
+
+/* Numeric stage parameters: one row each, so --help lists every default. */
+typedef struct {
+  const char *name;
+  size_t offset; /* into hc_seg_config */
+  int is_int;
+  const char *help;
+} num_opt;
+
+#define F(n, field, h) {n, offsetof(hc_seg_config, field), 0, h}
+#define I(n, field, h) {n, offsetof(hc_seg_config, field), 1, h}
+static const num_opt num_opts[] = {
+    F("bg-weight", bgsub.brightness_weight, "bgsub brightness-term weight"),
+    F("bg-k", bgsub.k, "bgsub outlier rule: median + k * 1.4826 * MAD"),
+    F("bg-min", bgsub.min_threshold, "bgsub floor on the threshold"),
+    F("tau1", green.tau1, "BGF eq. 1: G - R > tau1"),
+    F("tau2", green.tau2, "BGF eq. 1: G - B > tau2"),
+    F("alpha1", green.alpha1, "AGF eq. 3 bound on G/R"),
+    F("alpha2", green.alpha2, "AGF eq. 3 bound on G/B"),
+    F("agf-t", green.t, "AGF eq. 4 tolerance t"),
+    I("seed-x", ground.seed_x, "ground seed x (-1: bottom-centre)"),
+    I("seed-y", ground.seed_y, "ground seed y (-1: bottom-centre)"),
+    F("ground-step-hue", ground.step_hue, "ground growing: hue step (deg)"),
+    F("ground-step-sat", ground.step_sat, "ground growing: saturation step"),
+    F("ground-step-val", ground.step_val, "ground growing: value step"),
+    F("ground-seed-hue", ground.seed_hue, "ground: hue distance to seed"),
+    F("ground-seed-sat", ground.seed_sat, "ground: saturation distance"),
+    F("ground-seed-val", ground.seed_val, "ground: value distance"),
+    F("sat-for-hue", ground.sat_for_hue, "ground: min saturation for hue"),
+    F("shadow-dark", shadow.dark, "pixels darker than this are never shadow"),
+    F("tau-C", shadow.tau_C, "rgb eq. 7 threshold"),
+    F("ratio-lo", shadow.ratio_lo, "lowest shadow factor c^k"),
+    F("beta1", shadow.beta1, "hsv eq. 8 lower V ratio"),
+    F("beta2", shadow.beta2, "hsv eq. 8 upper V ratio"),
+    F("tau-S", shadow.tau_S, "hsv eq. 8 saturation threshold"),
+    F("tau-H", shadow.tau_H, "hsv eq. 8 hue threshold (deg)"),
+    F("tau-cand", shadow.tau_cand, "eq. 9 candidate bound"),
+    F("tau-c1c2c3", shadow.tau_c1c2c3, "eq. 10 threshold (rad)"),
+    F("tau-r", shadow.tau_r, "nrgb eq. 11 threshold on r"),
+    F("tau-b", shadow.tau_b, "nrgb eq. 11 threshold on b"),
+    I("open", morph.open_radius, "opening radius (0: off)"),
+    I("close", morph.close_radius, "closing radius (0: off)"),
+    I("hole-area", morph.hole_area, "fill holes smaller than this"),
+    I("min-area", morph.min_area, "remove blobs smaller than this"),
+    I("keep-largest", morph.keep_largest, "keep N largest blobs (0: all)"),
+    F("key-ratio", cleanplate.key_ratio, "clean plate: G > ratio*max(R,B)"),
+    F("key-min-g", cleanplate.key_min_g, "clean plate: minimum G of screen"),
+    I("key-grow", cleanplate.grow, "clean plate: grow actor area by px"),
+};
+#define NNUM ((int)(sizeof num_opts / sizeof num_opts[0]))
+
+enum {
+  O_PROFILE = 256, O_PLATE, O_PLATE_FRAMES, O_ESTIMATE, O_GREEN, O_SHADOW,
+  O_SHADOW_LABEL, O_OVERLAY, O_JSON, O_OUT, O_DEVICE, O_PLATFORM, O_CPU,
+  O_CPU_FALLBACK, O_TIMES, O_QUIET, O_NO_BGSUB, O_NO_GROUND, O_NO_MORPH,
+  O_SHADOW_ANYWHERE, O_HELP, O_NUM
+};
+
+typedef struct {
+  const char *plate, *overlay, *out, *device, *platform;
+  int plate_frames, estimate, json, cpu, cpu_fallback, times, quiet;
+  hc_seg_config cfg;
+} seg_args;
+
+static void usage(FILE *to) {
+  hc_seg_config d;
+  hc_seg_config_defaults(&d);
+  fprintf(to,
+          "usage: hullcast-seg [--profile studio] (--plate FILE | "
+          "--plate-from-frames N | --estimate-plate)\n"
+          "         [--green agf|bgf|none] [--shadow rgb|hsv|c1c2c3|nrgb|none]\n"
+          "         [--shadow-label] [--overlay DIR] [--json] --out DIR INPUT...\n\n"
+          "INPUT: image files, directories of images, or video files.\n"
+          "Writes one 8-bit PNG mask per frame (input base name): 0 background,\n"
+          "255 foreground, 50 removed shadow with --shadow-label.\n\n"
+          "  --plate FILE            empty-studio plate image\n"
+          "  --plate-from-frames N   plate = per-pixel median of the first N inputs\n"
+          "  --estimate-plate        estimate a clean plate from each frame (green screen)\n"
+          "  --green MODE            green filter (default agf)\n"
+          "  --shadow MODEL          shadow model (default rgb)\n"
+          "  --no-bgsub --no-ground --no-morph   switch stages off\n"
+          "  --shadow-anywhere       look for shadow outside the ground region too\n"
+          "  --overlay DIR           write figure-style overlays (fg blue, shadow grey,\n"
+          "                          ground red, removed green in green)\n"
+          "  --json                  per-frame and summary lines as JSON on stdout\n"
+          "  --platform P --device D OpenCL choice (index or name; env HC_CL_PLATFORM,\n"
+          "                          HC_CL_DEVICE); default: PoCL's CPU device\n"
+          "  --cpu                   run the C reference path, no OpenCL\n"
+          "  --cpu-fallback          use the C reference path if no OpenCL device exists\n"
+          "  --times                 per-stage times at the end\n"
+          "  --quiet                 no progress on stderr\n\nStage parameters:\n");
+  for (int i = 0; i < NNUM; i++) {
+    const char *base = (const char *)&d + num_opts[i].offset;
+    if (num_opts[i].is_int)
+      fprintf(to, "  --%-18s %-40s (default %d)\n", num_opts[i].name,
+              num_opts[i].help, *(const int *)(const void *)base);
+    else
+      fprintf(to, "  --%-18s %-40s (default %g)\n", num_opts[i].name,
+              num_opts[i].help, (double)*(const float *)(const void *)base);
+  }
+}
+
+static int parse_num(const char *s, int is_int, void *dst) {
+  char *end;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (errno || end == s || *end)
+    return -1;
+  if (is_int)
+    *(int *)dst = (int)v;
+  else
+    *(float *)dst = (float)v;
+  return 0;
+}
+
+static int parse_mode(const char *s, const char *const *names, int n) {
+  for (int i = 0; i < n; i++)
+    if (strcmp(s, names[i]) == 0)
+      return i;
+  return -1;
+}
+
+static int bad(const char *fmt, const char *what) {
+  fprintf(stderr, "hullcast-seg: ");
+  fprintf(stderr, fmt, what);
+  fprintf(stderr, " (see --help)\n");
+  return 2;
+}
+
+static int parse_flag(seg_args *a, int c, const char *arg) {
+  static const char *const green[] = {"none", "bgf", "agf"};
+  static const char *const shadow[] = {"none", "rgb", "hsv", "c1c2c3", "nrgb"};
+  switch (c) {
+  case O_PROFILE:
+    if (strcmp(arg, "studio") != 0)
+      return bad("profile '%s' is not available yet (only 'studio')", arg);
+    return 0;
+  case O_PLATE: a->plate = arg; return 0;
+  case O_PLATE_FRAMES:
+    a->plate_frames = atoi(arg);
+    return a->plate_frames > 0 ? 0 : bad("--plate-from-frames needs N > 0, got '%s'", arg);
+  case O_ESTIMATE: a->estimate = 1; return 0;
+  case O_GREEN: {
+    int m = parse_mode(arg, green, 3);
+    if (m < 0)
+      return bad("unknown green mode '%s' (agf, bgf, none)", arg);
+    a->cfg.green.mode = (hc_green_mode)m;
+    return 0;
+  }
+  case O_SHADOW: {
+    int m = parse_mode(arg, shadow, 5);
+    if (m < 0)
+      return bad("unknown shadow model '%s' (rgb, hsv, c1c2c3, nrgb, none)", arg);
+    a->cfg.shadow.model = (hc_shadow_model)m;
+    return 0;
+  }
+  case O_SHADOW_LABEL: a->cfg.shadow_label = 1; return 0;
+  case O_OVERLAY: a->overlay = arg; return 0;
+  case O_JSON: a->json = 1; return 0;
+  case O_OUT: a->out = arg; return 0;
+  case O_DEVICE: a->device = arg; return 0;
+  case O_PLATFORM: a->platform = arg; return 0;
+  case O_CPU: a->cpu = 1; return 0;
+  case O_CPU_FALLBACK: a->cpu_fallback = 1; return 0;
+  case O_TIMES: a->times = 1; return 0;
+  case O_QUIET: a->quiet = 1; return 0;
+  case O_NO_BGSUB: a->cfg.bgsub.enabled = 0; return 0;
+  case O_NO_GROUND: a->cfg.ground.enabled = 0; return 0;
+  case O_NO_MORPH: a->cfg.morph.enabled = 0; return 0;
+  case O_SHADOW_ANYWHERE: a->cfg.shadow.inside_ground = 0; return 0;
+  default: break;
+  }
+  if (c >= O_NUM && c < O_NUM + NNUM) {
+    const num_opt *o = &num_opts[c - O_NUM];
+    if (parse_num(arg, o->is_int, (char *)&a->cfg + o->offset) != 0)
+      return bad("bad number '%s'", arg);
+    return 0;
+  }
+  return bad("%s", "unknown option");
+}
+
+static int parse_args(int argc, char **argv, seg_args *a) {
+  static const struct option fixed[] = {
+      {"profile", 1, 0, O_PROFILE}, {"plate", 1, 0, O_PLATE},
+      {"plate-from-frames", 1, 0, O_PLATE_FRAMES},
+      {"estimate-plate", 0, 0, O_ESTIMATE}, {"green", 1, 0, O_GREEN},
+      {"shadow", 1, 0, O_SHADOW}, {"shadow-label", 0, 0, O_SHADOW_LABEL},
+      {"overlay", 1, 0, O_OVERLAY}, {"json", 0, 0, O_JSON},
+      {"out", 1, 0, O_OUT}, {"device", 1, 0, O_DEVICE},
+      {"platform", 1, 0, O_PLATFORM}, {"cpu", 0, 0, O_CPU},
+      {"cpu-fallback", 0, 0, O_CPU_FALLBACK}, {"times", 0, 0, O_TIMES},
+      {"quiet", 0, 0, O_QUIET}, {"no-bgsub", 0, 0, O_NO_BGSUB},
+      {"no-ground", 0, 0, O_NO_GROUND}, {"no-morph", 0, 0, O_NO_MORPH},
+      {"shadow-anywhere", 0, 0, O_SHADOW_ANYWHERE}, {"help", 0, 0, O_HELP},
+  };
+  enum { NFIXED = sizeof fixed / sizeof fixed[0] };
+  struct option longopts[NFIXED + NNUM + 1];
+  memcpy(longopts, fixed, sizeof fixed);
+  for (int i = 0; i < NNUM; i++)
+    longopts[NFIXED + i] = (struct option){num_opts[i].name, 1, 0, O_NUM + i};
+  longopts[NFIXED + NNUM] = (struct option){0, 0, 0, 0};
+  int c;
+  while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
+    if (c == 'h' || c == O_HELP) {
+      usage(stdout);
+      exit(0);
+    }
+    if (c == '?')
+      return 2;
+    int rc = parse_flag(a, c == 'o' ? O_OUT : c, optarg);
+    if (rc)
+      return rc;
+  }
+  int plates = (a->plate != NULL) + (a->plate_frames > 0) + a->estimate;
+  if (plates != 1)
+    return bad("%s", "give exactly one of --plate, --plate-from-frames, --estimate-plate");
+  if (!a->out)
+    return bad("%s", "--out DIR is required");
+  if (optind >= argc)
+    return bad("%s", "no INPUT given");
+  return 0;
+}
+
+static int make_dir(const char *dir) {
+  char tmp[4096];
+  snprintf(tmp, sizeof tmp, "%s", dir);
+  for (char *p = tmp + 1; *p; p++)
+    if (*p == '/') {
+      *p = '\0';
+      mkdir(tmp, 0777);
+      *p = '/';
+    }
+  if (mkdir(tmp, 0777) != 0 && errno != EEXIST) {
+    fprintf(stderr, "hullcast-seg: cannot create %s: %s\n", dir,
+            strerror(errno));
+    return -1;
+  }
+  return 0;
+}
+
+static int die(const char *what) {
+  fprintf(stderr, "hullcast-seg: error: %s%s%s\n", what, *what ? ": " : "",
+          hc_last_error());
+  return 1;
+}
+
+/* Median plate of the first n frames of the inputs. */
+static hc_status median_plate(char **inputs, int ninputs, int n,
+                              hc_image *plate) {
+  hc_frames *fr;
+  HC_TRY(hc_frames_open(&fr, inputs, ninputs));
+  hc_image *imgs = calloc((size_t)n, sizeof *imgs);
+  int got = 0, done = 0;
+  hc_status s = imgs ? HC_OK : hc_fail(HC_E_NOMEM, "plate frames");
+  char name[1024];
+  while (s == HC_OK && got < n) {
+    s = hc_frames_next(fr, &imgs[got], name, sizeof name, &done);
+    if (s != HC_OK || done)
+      break;
+    got++;
+  }
+  if (s == HC_OK && got < n)
+    hc_warn("only %d frames for --plate-from-frames %d", got, n);
+  if (s == HC_OK)
+    s = hc_plate_median(imgs, got, plate);
+  for (int i = 0; i < got; i++)
+    hc_image_release(&imgs[i]);
+  free(imgs);
+  hc_frames_close(fr);
+  return s;
+}
+
+typedef struct {
+  seg_args *a;
+  hc_cl *cl;
+  hc_pipeline *pl;
+  hc_image plate;
+  long ok, failed;
+  double ms_total;
+} seg_run;
+
+static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
+  if (r->pl)
+    return HC_OK;
+  HC_TRY(hc_pipeline_new(&r->pl, r->cl, frame->width, frame->height,
+                         &r->a->cfg));
+  hc_pipeline_set_profile(r->pl, r->a->times);
+  hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
+  if (r->plate.data)
+    HC_TRY(hc_pipeline_set_plate(r->pl, &r->plate));
+  return HC_OK;
+}
+
+static hc_status write_outputs(seg_run *r, const char *name,
+                               const hc_image *frame, const hc_image *mask) {
+  char path[4096];
+  snprintf(path, sizeof path, "%s/%s.png", r->a->out, name);
+  HC_TRY(hc_imwrite(path, mask));
+  if (!r->a->overlay)
+    return HC_OK;
+  HC_TRY(hc_pipeline_fetch_debug(r->pl));
+  hc_planes *p = hc_pipeline_planes(r->pl);
+  hc_image ov;
+  HC_TRY(hc_overlay(frame, mask, r->a->cfg.ground.enabled ? &p->ground : NULL,
+                    hc_pipeline_after_bgsub(r->pl), &ov));
+  snprintf(path, sizeof path, "%s/%s.png", r->a->overlay, name);
+  hc_status s = hc_imwrite(path, &ov);
+  hc_image_release(&ov);
+  return s;
+}
+
+static hc_status segment_one(seg_run *r, const char *name,
+                             const hc_image *frame) {
+  HC_TRY(ensure_pipeline(r, frame));
+  uint64_t t0 = hc_now_ns();
+  if (r->a->estimate)
+    HC_TRY(hc_pipeline_estimate_plate(r->pl, frame));
+  hc_image mask;
+  HC_TRY(hc_image_new(&mask, frame->width, frame->height, 1));
+  hc_status s = hc_pipeline_run(r->pl, frame, &mask);
+  double ms = (double)(hc_now_ns() - t0) / 1e6;
+  if (s == HC_OK)
+    s = write_outputs(r, name, frame, &mask);
+  if (s == HC_OK && r->a->json) {
+    long fg = 0, sh = 0;
+    for (int y = 0; y < mask.height; y++)
+      for (int x = 0; x < mask.width; x++) {
+        uint8_t v = *hc_image_px(&mask, x, y);
+        fg += v == HC_FG;
+        sh += v == HC_SHADOW;
+      }
+    printf("{\"frame\":\"%s\",\"foreground\":%ld,\"shadow\":%ld,\"ms\":%.3f}\n",
+           name, fg, sh, ms);
+  }
+  hc_image_release(&mask);
+  r->ms_total += ms;
+  return s;
+}
+
+static void progress(const seg_run *r, long i, int total, const char *name) {
+  if (r->a->quiet)
+    return;
+  static uint64_t last;
+  uint64_t now = hc_now_ns();
+  if (now - last < 500000000ull && i != total)
+    return;
+  last = now;
+  if (total > 0)
+    fprintf(stderr, "hullcast-seg: %ld/%d %s\n", i, total, name);
+  else
+    fprintf(stderr, "hullcast-seg: %ld frames, at %s\n", i, name);
+}
+
+static void print_times(const seg_run *r) {
+  const hc_stage_time *t;
+  int n = hc_pipeline_times(r->pl, &t);
+  fprintf(stderr, "stage times (ms per frame, wall, %s):\n",
+          hc_pipeline_uses_cl(r->pl) ? "OpenCL" : "C reference");
+  for (int i = 0; i < n; i++)
+    if (t[i].calls)
+      fprintf(stderr, "  %-12s %8.3f\n", t[i].stage, t[i].ms / t[i].calls);
+}
+
+static int run_all(seg_run *r, char **inputs, int ninputs) {
+  hc_frames *fr;
+  if (hc_frames_open(&fr, inputs, ninputs) != HC_OK)
+    return die("");
+  int total = hc_frames_count(fr);
+  char name[1024];
+  hc_image frame;
+  long i = 0;
+  for (int done = 0;;) {
+    hc_status s = hc_frames_next(fr, &frame, name, sizeof name, &done);
+    if (s == HC_OK && done)
+      break;
+    i++;
+    if (s == HC_OK)
+      s = segment_one(r, name, &frame);
+    hc_image_release(&frame);
+    if (s == HC_OK)
+      r->ok++;
+    else {
+      r->failed++;
+      fprintf(stderr, "hullcast-seg: error: %s: %s (frame skipped)\n",
+              hc_frames_current(fr), hc_last_error());
+      if (s == HC_E_NOMEM || s == HC_E_BUILD)
+        break;
+    }
+    progress(r, i, total, name);
+  }
+  hc_frames_close(fr);
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  seg_run r = {0};
+  seg_args a = {0};
+  hc_seg_config_defaults(&a.cfg);
+  r.a = &a;
+  int rc = parse_args(argc, argv, &a);
+  if (rc)
+    return rc;
+  if (hc_seg_config_validate(&a.cfg) != HC_OK)
+    return die("bad parameter");
+  if (make_dir(a.out) || (a.overlay && make_dir(a.overlay)))
+    return 1;
+  char **inputs = argv + optind;
+  int ninputs = argc - optind;
+  if (!a.cpu) {
+    hc_cl_options o = {a.platform, a.device, 0};
+    hc_status s = hc_cl_new(&r.cl, &o);
+    if (s == HC_E_NODEV && a.cpu_fallback)
+      hc_warn("%s; using the C reference path", hc_last_error());
+    else if (s != HC_OK)
+      return die("OpenCL");
+  }
+  if (a.plate && hc_imread(a.plate, &r.plate, 4) != HC_OK)
+    rc = die("plate");
+  if (!rc && a.plate_frames &&
+      median_plate(inputs, ninputs, a.plate_frames, &r.plate) != HC_OK)
+    rc = die("plate from frames");
+  if (!rc)
+    rc = run_all(&r, inputs, ninputs);
+  if (!rc && r.pl && a.times)
+    print_times(&r);
+  long n = r.ok + r.failed;
+  if (!rc && !a.quiet)
+    fprintf(stderr, "hullcast-seg: %ld frames written, %ld failed, %.2f ms/frame (%s)\n",
+            r.ok, r.failed, n ? r.ms_total / (double)(r.ok ? r.ok : 1) : 0.0,
+            r.cl && r.pl && hc_pipeline_uses_cl(r.pl) ? hc_cl_describe(r.cl) : "C reference");
+  if (!rc && a.json)
+    printf("{\"summary\":{\"frames\":%ld,\"failed\":%ld,\"ms_per_frame\":%.3f}}\n",
+           r.ok, r.failed, r.ok ? r.ms_total / (double)r.ok : 0.0);
+  hc_pipeline_release(r.pl);
+  hc_image_release(&r.plate);
+  hc_cl_release(r.cl);
+  if (rc)
+    return rc;
+  return r.failed ? 1 : (r.ok ? 0 : 1);
+}
