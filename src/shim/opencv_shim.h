@@ -3,11 +3,11 @@
 #ifndef HC_SHIM_OPENCV_H
 #define HC_SHIM_OPENCV_H
 
-#include "../core/image.h"
-
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+#include "../core/image.h"
 
 /* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
 hc_status hc_imread(const char *path, hc_image *out, int channels);

@@ -1,0 +1,208 @@
+#include "green.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Float -> half -> float, round to nearest even, as vstore_half_rte does.
+ * Normal halves keep 11 significant bits: round away the low 13 mantissa
+ * bits of the float (a carry into the exponent is the right result).
+ * Subnormal halves are multiples of 2^-24. */
+float hc_green_half_round(float x) {
+  if (!isfinite(x))
+    return x;
+  float a = fabsf(x);
+  if (a >= 65520.0f) /* half of the way from 65504 (max half) to 2^16 */
+    return copysignf(INFINITY, x);
+  if (a < 0x1p-14f)
+    return copysignf(nearbyintf(a * 0x1p24f) * 0x1p-24f, x);
+  uint32_t u;
+  memcpy(&u, &a, sizeof u);
+  u += 0x0FFFu + ((u >> 13) & 1u);
+  u &= ~0x1FFFu;
+  memcpy(&a, &u, sizeof a);
+  return copysignf(a, x);
+}
+
+/* Eq. 2 with +1 on both sides (green.h). A quotient a/b of integers in
+ * 1..256 is never a midpoint between two halves and never closer to one
+ * than 1/(b * 4096) >= 2^-20 (relative), far more than the 2.5 ulp
+ * (2^-21.7) OpenCL allows a division to be off: every device rounds it to
+ * the half of the exact quotient. */
+float hc_green_factor(uint8_t g, uint8_t c) {
+  return hc_green_half_round(((float)g + 1.0f) / ((float)c + 1.0f));
+}
+
+int hc_green_bgf_pixel(const uint8_t *f, float tau1, float tau2) {
+  float r = f[0], g = f[1], b = f[2];
+  return g - r > tau1 && g - b > tau2; /* eq. 1 */
+}
+
+int hc_green_agf_factor(float phi_f, float phi_b, float alpha, float t) {
+  /* Eq. 4 times phi_f (> 0): no division, the same on the device. */
+  float lo = (1.0f - t * phi_b) * phi_f;
+  float hi = (1.0f + t * phi_b) * phi_f;
+  return phi_b > alpha && phi_f > alpha && lo < phi_b && phi_b < hi;
+}
+
+/* Same bounds as hc_seg_config_validate; negated tests also catch NaN. */
+hc_status hc_green_check(const hc_green_params *g) {
+  if (g->mode != HC_GREEN_NONE && g->mode != HC_GREEN_BGF &&
+      g->mode != HC_GREEN_AGF)
+    return hc_fail(HC_E_INVAL, "green mode %d unknown", (int)g->mode);
+  if (g->mode == HC_GREEN_BGF &&
+      !(g->tau1 >= -255 && g->tau1 <= 255 && g->tau2 >= -255 && g->tau2 <= 255))
+    return hc_fail(HC_E_INVAL, "bgf thresholds %g, %g outside -255..255",
+                   g->tau1, g->tau2);
+  if (g->mode == HC_GREEN_AGF && !(g->alpha1 > 0 && g->alpha2 > 0 &&
+                                   isfinite(g->alpha1) && isfinite(g->alpha2)))
+    return hc_fail(HC_E_INVAL, "agf alpha %g, %g must be positive", g->alpha1,
+                   g->alpha2);
+  if (g->mode == HC_GREEN_AGF && !(g->t > 0 && g->t < 4))
+    return hc_fail(HC_E_INVAL, "agf tolerance t %g outside (0, 4)", g->t);
+  return HC_OK;
+}
+
+static void bgf_ref(hc_planes *p, const hc_green_params *g) {
+  for (int y = 0; y < p->height; y++) {
+    uint8_t *lab = hc_image_row(&p->label, y);
+    for (int x = 0; x < p->width; x++)
+      if (lab[x] == HC_FG &&
+          hc_green_bgf_pixel(hc_image_px(&p->frame, x, y), g->tau1, g->tau2))
+        lab[x] = HC_BG;
+  }
+}
+
+/* Factor planes, each w*h: phi1 and phi2 of the frame, then of the plate
+ * (the device keeps the same four, as halves, in scratch). */
+static void agf_factors(const hc_planes *p, float *fac) {
+  size_t n = (size_t)p->width * (size_t)p->height;
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      const uint8_t *f = hc_image_px(&p->frame, x, y);
+      const uint8_t *b = hc_image_px(&p->plate, x, y);
+      size_t i = (size_t)y * (size_t)p->width + (size_t)x;
+      fac[i] = hc_green_factor(f[1], f[0]);
+      fac[n + i] = hc_green_factor(f[1], f[2]);
+      fac[2 * n + i] = hc_green_factor(b[1], b[0]);
+      fac[3 * n + i] = hc_green_factor(b[1], b[2]);
+    }
+}
+
+static int clampi(int v, int hi) { return v < 0 ? 0 : (v > hi ? hi : v); }
+
+/* 5x5 mean with replicated border: each column summed top to bottom, the
+ * five column sums added left to right, times 0.04f; the kernel adds in
+ * this order (it shares the column sums of 8 neighbouring pixels). For a
+ * uniform window the sum 25v is exact and 25v * 0.04f rounds back to v:
+ * 0.04f is 1/25 within 2.3e-8 relative, less than half an ulp. */
+static float agf_mean5(const float *pl, int w, int h, int x, int y) {
+  float s = 0.0f;
+  for (int dx = -2; dx <= 2; dx++) {
+    const float *col = pl + clampi(x + dx, w - 1);
+    float cs = 0.0f;
+    for (int dy = -2; dy <= 2; dy++)
+      cs += col[(size_t)clampi(y + dy, h - 1) * (size_t)w];
+    s += cs;
+  }
+  return s * 0.04f;
+}
+
+static hc_status agf_ref(hc_planes *p, const hc_green_params *g) {
+  int w = p->width, h = p->height;
+  size_t n = (size_t)w * (size_t)h;
+  float *fac = malloc(4 * n * sizeof *fac);
+  if (!fac)
+    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
+  agf_factors(p, fac);
+  for (int y = 0; y < h; y++) {
+    uint8_t *lab = hc_image_row(&p->label, y);
+    for (int x = 0; x < w; x++) {
+      if (lab[x] != HC_FG)
+        continue;
+      float f1 = agf_mean5(fac, w, h, x, y);
+      float f2 = agf_mean5(fac + n, w, h, x, y);
+      float b1 = agf_mean5(fac + 2 * n, w, h, x, y);
+      float b2 = agf_mean5(fac + 3 * n, w, h, x, y);
+      if (hc_green_agf_factor(f1, b1, g->alpha1, g->t) &&
+          hc_green_agf_factor(f2, b2, g->alpha2, g->t))
+        lab[x] = HC_BG; /* eqs. 3-4 hold for i = 1 and 2 */
+    }
+  }
+  free(fac);
+  return HC_OK;
+}
+
+hc_status hc_green_ref(hc_planes *p, const hc_green_params *g) {
+  HC_TRY(hc_green_check(g));
+  if (g->mode == HC_GREEN_BGF)
+    bgf_ref(p, g);
+  else if (g->mode == HC_GREEN_AGF)
+    return agf_ref(p, g);
+  return HC_OK;
+}
+
+static cl_kernel green_kernel(hc_planes *p, const char *name) {
+  cl_kernel k = hc_cl_kernel(p->cl, name);
+  if (!k)
+    hc_fail(HC_E_CL, "kernel %s missing from the program", name);
+  return k;
+}
+
+static hc_status bgf_cl(hc_planes *p, const hc_green_params *g) {
+  cl_kernel k = green_kernel(p, "green_bgf");
+  if (!k)
+    return HC_E_CL;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->label_d,
+                    sizeof(int), &p->width, sizeof(int), &p->pitch,
+                    sizeof(float), &g->tau1, sizeof(float), &g->tau2,
+                    (size_t)0));
+  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+                     "green");
+}
+
+/* Two passes: per-pixel factors into scratch (four half planes, 8 bytes
+ * per padded pixel), then 5x5 means and eqs. 3-4 for 8 pixels each. */
+static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
+  cl_kernel kf = green_kernel(p, "green_factors");
+  cl_kernel ka = green_kernel(p, "green_agf");
+  if (!kf || !ka)
+    return HC_E_CL;
+  if (p->scratch_bytes < hc_planes_bytes(p, 8))
+    return hc_fail(HC_E_INVAL, "green needs 8 scratch bytes per pixel");
+  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
+  HC_TRY(hc_cl_args(kf, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
+                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
+                    &p->pitch, sizeof(int), &p->height, (size_t)0));
+  HC_TRY(hc_cl_run2d(p->cl, kf, gx, gy, "green"));
+  HC_TRY(hc_cl_args(ka, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
+                    &p->label_d, sizeof(int), &p->width, sizeof(int),
+                    &p->height, sizeof(int), &p->pitch, sizeof(float),
+                    &g->alpha1, sizeof(float), &g->alpha2, sizeof(float), &g->t,
+                    (size_t)0));
+  return hc_cl_run2d(p->cl, ka, gx, gy, "green");
+}
+
+hc_status hc_green_cl(hc_planes *p, const hc_green_params *g) {
+  HC_TRY(hc_green_check(g));
+  if (!p->cl)
+    return hc_fail(HC_E_INVAL, "green: planes have no OpenCL device");
+  if (g->mode == HC_GREEN_BGF)
+    return bgf_cl(p, g);
+  if (g->mode == HC_GREEN_AGF)
+    return agf_cl(p, g);
+  return HC_OK;
+}
+
+static int green_enabled(const hc_seg_config *c) {
+  return c->green.mode != HC_GREEN_NONE;
+}
+static hc_status green_process(hc_planes *p, const hc_seg_config *c) {
+  return hc_green_ref(p, &c->green);
+}
+static hc_status green_process_cl(hc_planes *p, const hc_seg_config *c) {
+  return hc_green_cl(p, &c->green);
+}
+
+const hc_stage hc_stage_green = {"green", green_enabled, green_process,
+                                 green_process_cl};
