@@ -131,9 +131,15 @@ static hc_status build_program(hc_cl *cl) {
   cl->program = clCreateProgramWithSource(cl->context, 1, &src, NULL, &err);
   HC_TRY(hc_cl_check(err, "clCreateProgramWithSource"));
   uint64_t t0 = hc_now_ns();
-  /* No fast-math: the C references are the oracle, and masks must match. */
-  err = clBuildProgram(cl->program, 1, &cl->device, "-cl-std=CL1.2", NULL,
-                       NULL);
+  /* No fast-math: the C references are the oracle, and masks must match;
+   * ask for IEEE division and sqrt where the device can do them (GPUs
+   * otherwise allow 2.5 ulp, which moves pixels across thresholds). */
+  cl_device_fp_config fp = 0;
+  clGetDeviceInfo(cl->device, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, NULL);
+  const char *opts = (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT)
+                         ? "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt"
+                         : "-cl-std=CL1.2";
+  err = clBuildProgram(cl->program, 1, &cl->device, opts, NULL, NULL);
   if (err != CL_SUCCESS) {
     size_t len = 0;
     clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0,

@@ -1,0 +1,388 @@
+#include "shadow.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define SH_PI_4 0.78539816339744830962f
+#define SH_PI_2 1.57079632679489661923f
+
+/* ---- per-pixel quantities (kernels/shadow.cl computes the same) ---- */
+
+float hc_shadow_factor(float f, float b) { return (f + 1.0f) / (b + 1.0f); }
+
+float hc_shadow_half(float v) {
+  uint32_t u;
+  memcpy(&u, &v, sizeof u);
+  uint32_t a = u & 0x7fffffffu;
+  if (a >= 0x7f800000u) /* inf, nan */
+    return v;
+  if (a >= 0x477ff000u) /* 65520 and up round past 65504 to inf */
+    return copysignf(INFINITY, v);
+  if (a < 0x38800000u) { /* half subnormal: a multiple of 2^-24 */
+    /* Scaling by a power of two is exact; rintf rounds ties to even in
+     * the default rounding mode. */
+    return rintf(v * 16777216.0f) / 16777216.0f;
+  }
+  /* Normal half: keep 10 of 23 mantissa bits, nearest, ties to even. */
+  a += 0xfffu + ((a >> 13) & 1u);
+  u = (u & 0x80000000u) | (a & ~0x1fffu);
+  memcpy(&v, &u, sizeof v);
+  return v;
+}
+
+/* Cephes atanf on [0, 1]: above tan(pi/8) reduce by atan(t) = pi/4 +
+ * atan((t - 1) / (t + 1)); then an odd polynomial, error ~1e-7. */
+static float atan01(float t) {
+  float x = t, y0 = 0.0f;
+  if (t > 0.41421356f) {
+    x = (t - 1.0f) / (t + 1.0f);
+    y0 = SH_PI_4;
+  }
+  float z = x * x;
+  float p =
+      (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) *
+           z -
+       3.33329491539e-1f) *
+          z * x +
+      x;
+  return y0 + p;
+}
+
+float hc_shadow_atan_ratio(float n, float d) {
+  /* Channels are whole numbers, so max(., 1) only changes a 0/0. */
+  float lo = fminf(n, d), hi = fmaxf(fmaxf(n, d), 1.0f);
+  float a = atan01(lo / hi);
+  return n > d ? SH_PI_2 - a : a; /* atan(n/d) = pi/2 - atan(d/n) */
+}
+
+void hc_shadow_hsv(const uint8_t *px, float hsv[3]) {
+  float r = px[0], g = px[1], b = px[2];
+  float mx = fmaxf(r, fmaxf(g, b)), mn = fminf(r, fminf(g, b)), d = mx - mn;
+  float h = 0.0f;
+  if (d > 0.0f) {
+    if (mx == r)
+      h = 60.0f * (g - b) / d;
+    else if (mx == g)
+      h = 60.0f * (b - r) / d + 120.0f;
+    else
+      h = 60.0f * (r - g) / d + 240.0f;
+    if (h < 0.0f)
+      h += 360.0f;
+  }
+  hsv[0] = h;
+  hsv[1] = mx > 0.0f ? d / mx : 0.0f;
+  hsv[2] = mx;
+}
+
+float hc_shadow_hue_diff(float h1, float h2) {
+  float d = fabsf(h1 - h2);
+  return d > 180.0f ? 360.0f - d : d;
+}
+
+void hc_shadow_c1c2c3(const uint8_t *px, float c[3]) {
+  float r = px[0], g = px[1], b = px[2];
+  c[0] = hc_shadow_atan_ratio(r, fmaxf(g, b));
+  c[1] = hc_shadow_atan_ratio(g, fmaxf(r, b));
+  c[2] = hc_shadow_atan_ratio(b, fmaxf(r, g));
+}
+
+void hc_shadow_nrgb(const uint8_t *px, float *r, float *b) {
+  /* Black has no chromaticity; max(sum, 1) gives it (0, 0), which never
+   * decides anything: eq. 9 rejects a black plate, `dark` a black frame. */
+  float n = fmaxf((float)px[0] + (float)px[1] + (float)px[2], 1.0f);
+  *r = (float)px[0] / n;
+  *b = (float)px[2] / n;
+}
+
+/* ---- colour tests ---- */
+
+int hc_shadow_candidate(const uint8_t *f, const uint8_t *b,
+                        const hc_shadow_params *s) {
+  for (int k = 0; k < 3; k++) {
+    float c = hc_shadow_factor(f[k], b[k]);
+    if (!(c >= s->ratio_lo && c < s->tau_cand))
+      return 0;
+  }
+  return 1;
+}
+
+int hc_shadow_hsv_fits(const uint8_t *f, const uint8_t *b,
+                       const hc_shadow_params *s) {
+  float hf[3], hb[3];
+  hc_shadow_hsv(f, hf);
+  hc_shadow_hsv(b, hb);
+  /* Eq. 8; beta1 is this model's lower bound on the darkening. */
+  float ratio = hc_shadow_factor(hf[2], hb[2]);
+  int v_ok = ratio >= s->beta1 && ratio <= s->beta2;
+  int s_ok = hf[1] - hb[1] <= s->tau_S;
+  int h_ok = hf[1] < HC_SHADOW_SAT_FOR_HUE || hb[1] < HC_SHADOW_SAT_FOR_HUE ||
+             hc_shadow_hue_diff(hf[0], hb[0]) <= s->tau_H;
+  return v_ok && s_ok && h_ok;
+}
+
+int hc_shadow_nrgb_fits(const uint8_t *f, const uint8_t *b,
+                        const hc_shadow_params *s) {
+  float rf, bf, rb, bb;
+  hc_shadow_nrgb(f, &rf, &bf);
+  hc_shadow_nrgb(b, &rb, &bb);
+  return hc_shadow_candidate(f, b, s) && fabsf(rf - rb) < s->tau_r &&
+         fabsf(bf - bb) < s->tau_b; /* eqs. 9, 11 */
+}
+
+/* Eq. 7 on the 5x5 mean factors m, which must also say "darker, not
+ * absurdly dark": ratio_lo <= m^k < 1 (c in [0, 1], section 4). */
+static int rgb_fits(const float m[3], const hc_shadow_params *s) {
+  for (int k = 0; k < 3; k++)
+    if (!(m[k] >= s->ratio_lo && m[k] < 1.0f))
+      return 0;
+  return fabsf(m[0] - m[1]) < s->tau_C && fabsf(m[0] - m[2]) < s->tau_C &&
+         fabsf(m[1] - m[2]) < s->tau_C;
+}
+
+/* Eq. 10 on the 5x5 mean differences m; eq. 9 on the pixel itself. */
+static int c1c2c3_fits(const float m[3], const uint8_t *f, const uint8_t *b,
+                       const hc_shadow_params *s) {
+  return hc_shadow_candidate(f, b, s) && m[0] < s->tau_c1c2c3 &&
+         m[1] < s->tau_c1c2c3 && m[2] < s->tau_c1c2c3;
+}
+
+/* ---- parameters and eligibility ---- */
+
+#define SH_CHECK(cond, ...)                                                    \
+  do {                                                                         \
+    if (!(cond))                                                               \
+      return hc_fail(HC_E_INVAL, __VA_ARGS__);                                 \
+  } while (0)
+
+static hc_status validate_candidates(const hc_shadow_params *s) {
+  SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
+           "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
+  SH_CHECK(s->tau_cand > s->ratio_lo && s->tau_cand <= 1,
+           "shadow tau_cand %g outside (ratio_lo, 1]", s->tau_cand);
+  return HC_OK;
+}
+
+hc_status hc_shadow_validate(const hc_shadow_params *s) {
+  SH_CHECK(s, "shadow: no parameters");
+  int m = (int)s->model;
+  SH_CHECK(m >= HC_SHADOW_NONE && m <= HC_SHADOW_NRGB,
+           "shadow model %d unknown", m);
+  if (m == HC_SHADOW_NONE)
+    return HC_OK;
+  SH_CHECK(s->dark >= 0 && s->dark <= 255, "shadow dark %g outside 0..255",
+           s->dark);
+  if (m == HC_SHADOW_RGB) {
+    SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
+             "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
+    SH_CHECK(s->tau_C > 0 && s->tau_C < 1, "shadow tau_C %g outside (0, 1)",
+             s->tau_C);
+  } else if (m == HC_SHADOW_HSV) {
+    SH_CHECK(s->beta1 >= 0 && s->beta1 <= s->beta2 && s->beta2 <= 1.5f,
+             "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
+    SH_CHECK(s->tau_S >= -1 && s->tau_S <= 1, "shadow tau_S %g outside -1..1",
+             s->tau_S);
+    SH_CHECK(s->tau_H >= 0 && s->tau_H <= 180,
+             "shadow tau_H %g outside 0..180 degrees", s->tau_H);
+  } else {
+    HC_TRY(validate_candidates(s));
+    if (m == HC_SHADOW_C1C2C3)
+      SH_CHECK(s->tau_c1c2c3 > 0 && s->tau_c1c2c3 <= SH_PI_2,
+               "shadow tau_c1c2c3 %g outside (0, pi/2]", s->tau_c1c2c3);
+    else
+      SH_CHECK(s->tau_r > 0 && s->tau_r <= 1 && s->tau_b > 0 && s->tau_b <= 1,
+               "shadow tau_r/tau_b outside (0, 1]");
+  }
+  return HC_OK;
+}
+
+static hc_status check_args(const hc_planes *p, const hc_shadow_params *s) {
+  SH_CHECK(p, "shadow: no planes");
+  HC_TRY(hc_shadow_validate(s));
+  SH_CHECK(p->width > 0 && p->height > 0 && p->label.data && p->ground.data &&
+               p->frame.data && p->plate.data,
+           "shadow: empty planes");
+  return HC_OK;
+}
+
+/* Foreground, in the ground region (unless disabled), not too dark. */
+static int eligible(const hc_planes *p, const hc_shadow_params *s, int x,
+                    int y) {
+  if (*hc_image_px(&p->label, x, y) != HC_FG)
+    return 0;
+  if (s->inside_ground && *hc_image_px(&p->ground, x, y) != 255)
+    return 0;
+  const uint8_t *f = hc_image_px(&p->frame, x, y);
+  return fmaxf(f[0], fmaxf(f[1], f[2])) >= s->dark;
+}
+
+/* ---- C reference ---- */
+
+static hc_status ref_per_pixel(hc_planes *p, const hc_shadow_params *s) {
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      if (!eligible(p, s, x, y))
+        continue;
+      const uint8_t *f = hc_image_px(&p->frame, x, y);
+      const uint8_t *b = hc_image_px(&p->plate, x, y);
+      int fits = s->model == HC_SHADOW_HSV ? hc_shadow_hsv_fits(f, b, s)
+                                           : hc_shadow_nrgb_fits(f, b, s);
+      if (fits)
+        *hc_image_px(&p->label, x, y) = HC_SHADOW;
+    }
+  return HC_OK;
+}
+
+/* The three windowed quantities of every pixel, rounded to half as the
+ * device stores them: rgb factors (eq. 6) or c1c2c3 differences (eq. 10). */
+static void window_inputs(const hc_planes *p, hc_shadow_model model,
+                          float *q[3]) {
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      const uint8_t *f = hc_image_px(&p->frame, x, y);
+      const uint8_t *b = hc_image_px(&p->plate, x, y);
+      size_t i = (size_t)y * (size_t)p->width + (size_t)x;
+      float v[3], cf[3], cb[3];
+      if (model == HC_SHADOW_RGB) {
+        for (int k = 0; k < 3; k++)
+          v[k] = hc_shadow_factor(f[k], b[k]);
+      } else {
+        hc_shadow_c1c2c3(f, cf);
+        hc_shadow_c1c2c3(b, cb);
+        for (int k = 0; k < 3; k++)
+          v[k] = fabsf(cf[k] - cb[k]);
+      }
+      for (int k = 0; k < 3; k++)
+        q[k][i] = hc_shadow_half(v[k]);
+    }
+}
+
+static int clampi(int v, int lo, int hi) {
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* 5x5 mean, replicated border; rows summed left to right, then rows top
+ * to bottom, the order the kernel uses. */
+static float window_mean(const float *q, int w, int h, int x, int y) {
+  float sum = 0.0f;
+  for (int dy = -2; dy <= 2; dy++) {
+    const float *row = q + (size_t)clampi(y + dy, 0, h - 1) * (size_t)w;
+    float r = row[clampi(x - 2, 0, w - 1)];
+    for (int dx = -1; dx <= 2; dx++)
+      r += row[clampi(x + dx, 0, w - 1)];
+    sum += r;
+  }
+  return sum / 25.0f;
+}
+
+static hc_status ref_windowed(hc_planes *p, const hc_shadow_params *s) {
+  size_t n = (size_t)p->width * (size_t)p->height;
+  float *buf = malloc(3 * n * sizeof *buf);
+  if (!buf)
+    return hc_fail(HC_E_NOMEM, "shadow: %zu window values", 3 * n);
+  float *q[3] = {buf, buf + n, buf + 2 * n};
+  window_inputs(p, s->model, q);
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      if (!eligible(p, s, x, y))
+        continue;
+      float m[3];
+      for (int k = 0; k < 3; k++)
+        m[k] = window_mean(q[k], p->width, p->height, x, y);
+      int fits = s->model == HC_SHADOW_RGB
+                     ? rgb_fits(m, s)
+                     : c1c2c3_fits(m, hc_image_px(&p->frame, x, y),
+                                   hc_image_px(&p->plate, x, y), s);
+      if (fits)
+        *hc_image_px(&p->label, x, y) = HC_SHADOW;
+    }
+  free(buf);
+  return HC_OK;
+}
+
+hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
+  HC_TRY(check_args(p, s));
+  switch (s->model) {
+  case HC_SHADOW_HSV:
+  case HC_SHADOW_NRGB:
+    return ref_per_pixel(p, s);
+  case HC_SHADOW_RGB:
+  case HC_SHADOW_C1C2C3:
+    return ref_windowed(p, s);
+  default:
+    return HC_OK; /* HC_SHADOW_NONE */
+  }
+}
+
+/* ---- OpenCL path ---- */
+
+/* Per-pixel pass: three half planes of window inputs into scratch. */
+static hc_status cl_prepass(hc_planes *p, const char *name) {
+  cl_kernel k = hc_cl_kernel(p->cl, name);
+  if (!k)
+    return HC_E_CL;
+  int plane = p->pitch * p->height;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+                    sizeof(cl_mem), &p->scratch_d, sizeof(int), &p->pitch,
+                    sizeof(int), &plane, (size_t)0));
+  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+                     "shadow");
+}
+
+/* Decision pass; every decision kernel takes the same arguments, the
+ * model's thresholds packed into t. */
+static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
+                           const char *name, const cl_float8 *t) {
+  cl_kernel k = hc_cl_kernel(p->cl, name);
+  if (!k)
+    return HC_E_CL;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+                    sizeof(cl_mem), &p->label_d, sizeof(cl_mem), &p->ground_d,
+                    sizeof(cl_mem), &p->scratch_d, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(int), &s->inside_ground, sizeof(float), &s->dark,
+                    sizeof(cl_float8), t, (size_t)0));
+  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+                     "shadow");
+}
+
+hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
+  HC_TRY(check_args(p, s));
+  SH_CHECK(p->cl, "shadow: OpenCL path without device planes");
+  SH_CHECK(p->scratch_bytes >= hc_planes_bytes(p, 6),
+           "shadow: scratch holds %zu bytes, needs %zu", p->scratch_bytes,
+           hc_planes_bytes(p, 6));
+  cl_float8 t = {{0}};
+  switch (s->model) {
+  case HC_SHADOW_RGB:
+    t = (cl_float8){{s->ratio_lo, s->tau_C}};
+    HC_TRY(cl_prepass(p, "shadow_rgb_factors"));
+    return cl_decide(p, s, "shadow_rgb_decide", &t);
+  case HC_SHADOW_HSV:
+    t = (cl_float8){
+        {s->beta1, s->beta2, s->tau_S, s->tau_H, HC_SHADOW_SAT_FOR_HUE}};
+    return cl_decide(p, s, "shadow_hsv_decide", &t);
+  case HC_SHADOW_C1C2C3:
+    t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_c1c2c3}};
+    HC_TRY(cl_prepass(p, "shadow_c123_diffs"));
+    return cl_decide(p, s, "shadow_c123_decide", &t);
+  case HC_SHADOW_NRGB:
+    t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_r, s->tau_b}};
+    return cl_decide(p, s, "shadow_nrgb_decide", &t);
+  default:
+    return HC_OK; /* HC_SHADOW_NONE */
+  }
+}
+
+static int shadow_enabled(const hc_seg_config *c) {
+  return c->shadow.model != HC_SHADOW_NONE;
+}
+static hc_status shadow_process(hc_planes *p, const hc_seg_config *c) {
+  return hc_shadow_ref(p, &c->shadow);
+}
+static hc_status shadow_process_cl(hc_planes *p, const hc_seg_config *c) {
+  return hc_shadow_cl(p, &c->shadow);
+}
+
+const hc_stage hc_stage_shadow = {"shadow", shadow_enabled, shadow_process,
+                                  shadow_process_cl};

@@ -1,0 +1,621 @@
+/* Cast-shadow removal: hand-worked quantities and decisions for every model,
+ * the dark / ground / label restrictions, and the OpenCL path against the C
+ * reference on generated scenes. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "../src/seg/shadow.h"
+
+static const hc_shadow_model models[4] = {HC_SHADOW_RGB, HC_SHADOW_HSV,
+                                          HC_SHADOW_C1C2C3, HC_SHADOW_NRGB};
+
+static hc_shadow_params params_for(hc_shadow_model m) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.shadow.model = m;
+  return cfg.shadow;
+}
+
+/* Plate, frame (RGBA), label and ground (1 channel) of one test case. */
+typedef struct scene {
+  hc_image plate, frame, label, ground;
+} scene;
+
+static void scene_new(scene *s, int w, int h) {
+  assert_int_equal(hc_image_new(&s->plate, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&s->frame, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&s->label, w, h, 1), HC_OK);
+  assert_int_equal(hc_image_new(&s->ground, w, h, 1), HC_OK);
+  memset(s->label.data, HC_FG, s->label.stride * (size_t)h);
+  memset(s->ground.data, 255, s->ground.stride * (size_t)h);
+}
+
+static void scene_free(scene *s) {
+  hc_image_release(&s->plate);
+  hc_image_release(&s->frame);
+  hc_image_release(&s->label);
+  hc_image_release(&s->ground);
+}
+
+/* Uniform plate colour b and frame colour f over the whole scene. */
+static void scene_uniform(scene *s, const int b[3], const int f[3]) {
+  tu_fill(&s->plate, b[0], b[1], b[2], 0, NULL);
+  tu_fill(&s->frame, f[0], f[1], f[2], 0, NULL);
+}
+
+/* Runs the stage on the reference path (cl NULL) or the OpenCL path and
+ * leaves the resulting label plane in out. */
+static void run_path(hc_cl *cl, const scene *sc, const hc_shadow_params *prm,
+                     hc_image *out) {
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, cl, sc->plate.width, sc->plate.height),
+                   HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &sc->plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &sc->frame), HC_OK);
+  assert_int_equal(hc_planes_set_label(&p, &sc->label), HC_OK);
+  assert_int_equal(hc_planes_set_ground(&p, &sc->ground), HC_OK);
+  if (cl) {
+    assert_int_equal(hc_shadow_cl(&p, prm), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+  } else {
+    assert_int_equal(hc_shadow_ref(&p, prm), HC_OK);
+  }
+  assert_int_equal(hc_image_copy(out, &p.label), HC_OK);
+  hc_planes_release(&p);
+}
+
+/* Both paths; every pixel must come out as expect. */
+static void expect_uniform(const scene *sc, const hc_shadow_params *prm,
+                           uint8_t expect) {
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int i = 0; i < 2; i++) {
+    hc_image out;
+    run_path(paths[i], sc, prm, &out);
+    long n = (long)out.width * out.height;
+    if (tu_count(&out, expect) != n)
+      fail_msg("model %d, %s path: %ld of %ld pixels are %d", (int)prm->model,
+               i ? "cl" : "ref", tu_count(&out, expect), n, expect);
+    hc_image_release(&out);
+  }
+}
+
+/* The hand-worked colours: plate (120, 160, 110) and the frame at half of it
+ * (60, 80, 55); a colour change (80, 60, 55); a brighter frame at 1.5 times
+ * the plate (180, 240, 165). */
+static const int plate_c[3] = {120, 160, 110};
+static const int shade_c[3] = {60, 80, 55};
+static const int change_c[3] = {80, 60, 55};
+static const int bright_c[3] = {180, 240, 165};
+
+static void expect_case(hc_shadow_model m, const int f[3], uint8_t expect) {
+  scene sc;
+  scene_new(&sc, 11, 7);
+  scene_uniform(&sc, plate_c, f);
+  hc_shadow_params prm = params_for(m);
+  expect_uniform(&sc, &prm, expect);
+  scene_free(&sc);
+}
+
+static void test_quantities_by_hand(void **state) {
+  (void)state;
+  /* Eq. 6 guarded: (60 + 1) / (120 + 1) = 0.504132; black plate: 11. */
+  assert_float_equal(hc_shadow_factor(60, 120), 0.504132f, 1e-6f);
+  assert_float_equal(hc_shadow_factor(10, 0), 11.0f, 1e-6f);
+  /* atan(0.75) = 0.643501, atan(4/3) = 0.927295, atan(0.6875) = 0.602287;
+   * atan(x / 0) = pi/2; atan(0 / 0) taken as 0. */
+  assert_float_equal(hc_shadow_atan_ratio(120, 160), 0.643501f, 1e-6f);
+  assert_float_equal(hc_shadow_atan_ratio(160, 120), 0.927295f, 1e-6f);
+  assert_float_equal(hc_shadow_atan_ratio(110, 160), 0.602287f, 1e-6f);
+  assert_float_equal(hc_shadow_atan_ratio(1, 0), 1.570796f, 1e-6f);
+  assert_float_equal(hc_shadow_atan_ratio(0, 0), 0.0f, 0.0f);
+  assert_float_equal(hc_shadow_atan_ratio(7, 7), 0.785398f, 1e-6f);
+  /* HSV of the plate: V 160, S 50/160 = 0.3125, H = 60 * (110-120)/50 + 120
+   * = 108 degrees; the half-bright frame has the same H and S. */
+  const uint8_t pl[3] = {120, 160, 110}, sh[3] = {60, 80, 55};
+  float h[3];
+  hc_shadow_hsv(pl, h);
+  assert_float_equal(h[0], 108.0f, 1e-4f);
+  assert_float_equal(h[1], 0.3125f, 1e-6f);
+  assert_float_equal(h[2], 160.0f, 0.0f);
+  hc_shadow_hsv(sh, h);
+  assert_float_equal(h[0], 108.0f, 1e-4f);
+  assert_float_equal(h[1], 0.3125f, 1e-6f);
+  /* Red side: (80, 60, 55): H = 60 * 5 / 25 = 12; (80, 55, 60): -12 + 360;
+   * blue max (10, 20, 40): 60 * (10 - 20) / 30 + 240 = 220; grey: 0, 0. */
+  const uint8_t r1[3] = {80, 60, 55}, r2[3] = {80, 55, 60},
+                bl[3] = {10, 20, 40}, gr[3] = {90, 90, 90}, k[3] = {0, 0, 0};
+  hc_shadow_hsv(r1, h);
+  assert_float_equal(h[0], 12.0f, 1e-4f);
+  hc_shadow_hsv(r2, h);
+  assert_float_equal(h[0], 348.0f, 1e-4f);
+  hc_shadow_hsv(bl, h);
+  assert_float_equal(h[0], 220.0f, 1e-4f);
+  hc_shadow_hsv(gr, h);
+  assert_float_equal(h[0], 0.0f, 0.0f);
+  assert_float_equal(h[1], 0.0f, 0.0f);
+  hc_shadow_hsv(k, h);
+  assert_float_equal(h[1], 0.0f, 0.0f);
+  /* Circular hue distance: 350 vs 10 is 20 degrees, 108 vs 12 is 96. */
+  assert_float_equal(hc_shadow_hue_diff(350, 10), 20.0f, 1e-4f);
+  assert_float_equal(hc_shadow_hue_diff(108, 12), 96.0f, 1e-4f);
+  /* c1c2c3 of the plate: the three atans above. */
+  float c[3];
+  hc_shadow_c1c2c3(pl, c);
+  assert_float_equal(c[0], 0.643501f, 1e-6f);
+  assert_float_equal(c[1], 0.927295f, 1e-6f);
+  assert_float_equal(c[2], 0.602287f, 1e-6f);
+  /* Normalised: 120 / 390 = 0.307692, 110 / 390 = 0.282051; black: 0. */
+  float nr, nb;
+  hc_shadow_nrgb(pl, &nr, &nb);
+  assert_float_equal(nr, 0.307692f, 1e-6f);
+  assert_float_equal(nb, 0.282051f, 1e-6f);
+  hc_shadow_nrgb(k, &nr, &nb);
+  assert_float_equal(nr + nb, 0.0f, 0.0f);
+}
+
+static void test_half_by_hand(void **state) {
+  (void)state;
+  /* In [0.5, 1) halves are 2^-11 = 0.00048828 apart: 0.504132 lies 0.000226
+   * above 0.50390625 (8 steps) and 0.000262 below the next: 0.50390625. */
+  assert_float_equal(hc_shadow_half(0.504132f), 0.50390625f, 0.0f);
+  /* 1/3 -> 0x3555 = 1365 / 4096 = 0.333251953125. */
+  assert_float_equal(hc_shadow_half(1.0f / 3.0f), 0.333251953125f, 0.0f);
+  /* Ties to even: 1 + 2^-11 lies halfway between 1 and 1 + 2^-10 -> 1;
+   * 1 + 3 * 2^-11 between 1 + 2^-10 and 1 + 2^-9 -> 1 + 2^-9. */
+  assert_float_equal(hc_shadow_half(1.00048828125f), 1.0f, 0.0f);
+  assert_float_equal(hc_shadow_half(1.00146484375f), 1.001953125f, 0.0f);
+  /* Largest half 65504; 65520 is the tie with 65536 (odd vs even): inf. */
+  assert_float_equal(hc_shadow_half(65519.0f), 65504.0f, 0.0f);
+  assert_true(isinf(hc_shadow_half(65520.0f)));
+  /* Subnormal halves are multiples of 2^-24: 2^-25 ties to 0, 3 * 2^-25 to
+   * 2^-23; the sign is kept. */
+  assert_float_equal(hc_shadow_half(ldexpf(1, -25)), 0.0f, 0.0f);
+  assert_float_equal(hc_shadow_half(ldexpf(3, -25)), ldexpf(1, -23), 0.0f);
+  assert_float_equal(hc_shadow_half(-0.504132f), -0.50390625f, 0.0f);
+}
+
+/* Every model calls the half-bright frame a shadow:
+ * rgb: factors 61/121 = 0.5041, 81/161 = 0.5031, 56/111 = 0.5045 (5x5 means
+ *   of a uniform image are the same), pairwise differences <= 0.0014 < 0.08,
+ *   all in [0.25, 1);
+ * hsv: V ratio 81/161 = 0.503 in [0.3, 0.95], S rise 0 <= 0.15, H 108 = 108;
+ * c1c2c3: eq. 9 factors as for rgb, all in [0.25, 0.9); the ratios R/G etc.
+ *   are those of the plate, differences 0 < 0.06;
+ * nrgb: eq. 9 as above; r = 60/195 = 120/390, b = 55/195 = 110/390: 0. */
+static void test_half_bright_is_shadow(void **state) {
+  (void)state;
+  for (int i = 0; i < 4; i++)
+    expect_case(models[i], shade_c, HC_SHADOW);
+}
+
+/* The colour change (80, 60, 55) is foreground in every model:
+ * rgb: factors 81/121 = 0.669, 61/161 = 0.379: |c^R - c^G| = 0.29 > 0.08;
+ * hsv: H 12 against 108: 96 > 20 degrees;
+ * c1c2c3: eq. 9 passes (0.669, 0.379, 0.505), but c1 = atan(80/60) = 0.9273
+ *   against atan(120/160) = 0.6435: 0.284 > 0.06;
+ * nrgb: eq. 9 passes, r = 80/195 = 0.410 against 0.308: 0.103 > 0.03. */
+static void test_colour_change_is_not(void **state) {
+  (void)state;
+  for (int i = 0; i < 4; i++)
+    expect_case(models[i], change_c, HC_FG);
+}
+
+/* A frame brighter than the plate is never shadow:
+ * rgb: factors 181/121 = 1.496, 241/161 = 1.497, 166/111 = 1.495: equal,
+ *   but not < 1; hsv: V ratio 241/161 = 1.497 > 0.95;
+ * c1c2c3, nrgb: eq. 9 fails, c^k >= 0.9 (chromaticity alone would pass). */
+static void test_brighter_is_not(void **state) {
+  (void)state;
+  for (int i = 0; i < 4; i++)
+    expect_case(models[i], bright_c, HC_FG);
+}
+
+/* HSV specifics. Hue is skipped when a saturation is below 0.1: plate grey
+ * (100, 100, 100) with S 0, frame (50, 45, 45) (H 0, S 0.1; V ratio 51/101
+ * = 0.505, S rise 0.1 <= 0.15): shadow. Saturation rise: plate (100, 90, 90)
+ * (S 0.1), frame (50, 30, 30) (S 0.4, same hue 0): 0.3 > 0.15: not. */
+static void test_hsv_rules(void **state) {
+  (void)state;
+  hc_shadow_params prm = params_for(HC_SHADOW_HSV);
+  const uint8_t grey[3] = {100, 100, 100}, f1[3] = {50, 45, 45};
+  const uint8_t b2[3] = {100, 90, 90}, f2[3] = {50, 30, 30};
+  assert_true(hc_shadow_hsv_fits(f1, grey, &prm));
+  assert_false(hc_shadow_hsv_fits(f2, b2, &prm));
+  /* Hue across 0: plate (100, 60, 70) H = 60 * -10/40 + 360 = 345, frame
+   * (50, 35, 30) H = 60 * 5/20 = 15: 30 degrees apart > 20: not. With
+   * tau_H = 35: V ratio 51/101, S 0.4 vs 0.4: shadow. */
+  const uint8_t b3[3] = {100, 60, 70}, f3[3] = {50, 35, 30};
+  assert_false(hc_shadow_hsv_fits(f3, b3, &prm));
+  prm.tau_H = 35;
+  assert_true(hc_shadow_hsv_fits(f3, b3, &prm));
+}
+
+/* The 5x5 window with its replicated border, on rgb: a single colour-change
+ * pixel (80, 60, 55) in the half-bright shadow. Half-rounded factors: shadow
+ * (0.50390625, 0.50292969, 0.50439453), odd pixel (0.66943, 0.37891, 0.50439).
+ * Inside (5, 3): 24 shadow + 1 odd: R (12.09375 + 0.66943) / 25 = 0.51053,
+ *   G (12.07031 + 0.37891) / 25 = 0.49797: differences <= 0.0126: shadow.
+ * Corner (0, 0): the clamped window holds the odd pixel 3 x 3 = 9 times:
+ *   R (8.0625 + 6.0249) / 25 = 0.56350, G (8.04688 + 3.41016) / 25 = 0.45828:
+ *   |R - G| = 0.105 > 0.08: stays foreground.
+ * Per-pixel nrgb rejects both (r 0.410 vs 0.308). c1c2c3: the odd pixel
+ * passes eq. 9 (0.669, 0.379, 0.505) and has differences (0.2838, 0.2838, 0)
+ * (c3: 55/80 = 110/160), the shadow pixels 0: mean 0.2838 / 25 = 0.011 <
+ * 0.06 inside (shadow), 9 * 0.2838 / 25 = 0.102 > 0.06 at the corner. */
+static void test_window_by_hand(void **state) {
+  (void)state;
+  scene sc;
+  scene_new(&sc, 11, 7);
+  scene_uniform(&sc, plate_c, shade_c);
+  tu_rect(&sc.frame, 5, 3, 6, 4, change_c[0], change_c[1], change_c[2]);
+  tu_rect(&sc.frame, 0, 0, 1, 1, change_c[0], change_c[1], change_c[2]);
+  const struct {
+    hc_shadow_model m;
+    uint8_t mid, corner;
+  } want[3] = {{HC_SHADOW_RGB, HC_SHADOW, HC_FG},
+               {HC_SHADOW_NRGB, HC_FG, HC_FG},
+               {HC_SHADOW_C1C2C3, HC_SHADOW, HC_FG}};
+  for (int i = 0; i < 3; i++) {
+    hc_shadow_params prm = params_for(want[i].m);
+    hc_cl *paths[2] = {NULL, tu_cl()};
+    for (int j = 0; j < 2; j++) {
+      hc_image out;
+      run_path(paths[j], &sc, &prm, &out);
+      assert_int_equal(*hc_image_px(&out, 5, 3), want[i].mid);
+      assert_int_equal(*hc_image_px(&out, 0, 0), want[i].corner);
+      assert_int_equal(*hc_image_px(&out, 10, 6), HC_SHADOW);
+      hc_image_release(&out);
+    }
+  }
+  scene_free(&sc);
+}
+
+/* The right border of a 17-pixel row (pitch 24): the last column x = 16
+ * has the colour change, the rest is the half-bright shadow; every row is
+ * the same, so the 5x5 means are the means over 5 columns. rgb factors
+ * (half): shadow (0.50391, 0.50293, 0.50439), odd (0.66943, 0.37891,
+ * 0.50439). The window of x = 15 is columns 13, 14, 15, 16, 16 (clamped,
+ * never the padding at 17): R (3 * 0.50391 + 2 * 0.66943) / 5 = 0.57012,
+ * G (3 * 0.50293 + 2 * 0.37891) / 5 = 0.45332: 0.117 > 0.08, foreground.
+ * x = 14 (columns 12..16, one odd): R 0.53701, G 0.47813, B 0.50439:
+ * differences 0.059, 0.033, 0.026 < 0.08: shadow. x = 16 (three odd): R
+ * 0.60322, G 0.42852: foreground. */
+static void test_right_border_by_hand(void **state) {
+  (void)state;
+  scene sc;
+  scene_new(&sc, 17, 5);
+  scene_uniform(&sc, plate_c, shade_c);
+  tu_rect(&sc.frame, 16, 0, 17, 5, change_c[0], change_c[1], change_c[2]);
+  hc_shadow_params prm = params_for(HC_SHADOW_RGB);
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int j = 0; j < 2; j++) {
+    hc_image out;
+    run_path(paths[j], &sc, &prm, &out);
+    for (int y = 0; y < 5; y++)
+      for (int x = 0; x < 17; x++)
+        assert_int_equal(*hc_image_px(&out, x, y), x < 15 ? HC_SHADOW : HC_FG);
+    hc_image_release(&out);
+  }
+  scene_free(&sc);
+}
+
+/* Too dark: plate (48, 40, 32), frame (24, 20, 16) would be a shadow in
+ * every model (factors 25/49, 21/41, 17/33 = 0.510, 0.512, 0.515; H 30 and
+ * S 1/3 on both; same chromaticity), but max 24 < dark 25. At (25, 20, 15)
+ * on (50, 40, 30), max 25 >= 25: shadow (factors 0.510, 0.512, 0.516; H 30,
+ * S 0.4 on both; same ratios). With dark = 0 the first one is shadow too. */
+static void test_dark_excluded(void **state) {
+  (void)state;
+  const int b1[3] = {48, 40, 32}, f1[3] = {24, 20, 16};
+  const int b2[3] = {50, 40, 30}, f2[3] = {25, 20, 15};
+  scene sc;
+  scene_new(&sc, 9, 5);
+  for (int i = 0; i < 4; i++) {
+    hc_shadow_params prm = params_for(models[i]);
+    scene_uniform(&sc, b1, f1);
+    expect_uniform(&sc, &prm, HC_FG);
+    prm.dark = 0;
+    expect_uniform(&sc, &prm, HC_SHADOW);
+    prm.dark = 25;
+    scene_uniform(&sc, b2, f2);
+    expect_uniform(&sc, &prm, HC_SHADOW);
+  }
+  scene_free(&sc);
+}
+
+/* Ground rows y >= 3 (and one hole at (4, 5)): only there shadow is
+ * removed, unless inside_ground is 0. */
+static void test_ground_region(void **state) {
+  (void)state;
+  scene sc;
+  scene_new(&sc, 13, 7);
+  scene_uniform(&sc, plate_c, shade_c);
+  memset(sc.ground.data, 0, sc.ground.stride * 3);
+  *hc_image_px(&sc.ground, 4, 5) = 0;
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int i = 0; i < 4; i++)
+    for (int j = 0; j < 2; j++) {
+      hc_shadow_params prm = params_for(models[i]);
+      hc_image out;
+      run_path(paths[j], &sc, &prm, &out);
+      for (int y = 0; y < 7; y++)
+        for (int x = 0; x < 13; x++) {
+          int ground = *hc_image_px(&sc.ground, x, y) == 255;
+          assert_int_equal(*hc_image_px(&out, x, y),
+                           ground ? HC_SHADOW : HC_FG);
+        }
+      hc_image_release(&out);
+      prm.inside_ground = 0;
+      run_path(paths[j], &sc, &prm, &out);
+      assert_int_equal(tu_count(&out, HC_SHADOW), 13 * 7);
+      hc_image_release(&out);
+    }
+  scene_free(&sc);
+}
+
+/* Background (0) and already-shadow (50) pixels are never touched, even
+ * with a perfect shadow colour; HC_SHADOW_NONE touches nothing at all. */
+static void test_only_foreground_changes(void **state) {
+  (void)state;
+  scene sc;
+  scene_new(&sc, 17, 5);
+  scene_uniform(&sc, plate_c, shade_c);
+  const uint8_t codes[3] = {HC_BG, HC_SHADOW, HC_FG};
+  for (int y = 0; y < 5; y++)
+    for (int x = 0; x < 17; x++)
+      *hc_image_px(&sc.label, x, y) = codes[(x + y) % 3];
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int i = 0; i < 5; i++)
+    for (int j = 0; j < 2; j++) {
+      hc_shadow_params prm = params_for(i < 4 ? models[i] : HC_SHADOW_NONE);
+      hc_image out;
+      run_path(paths[j], &sc, &prm, &out);
+      for (int y = 0; y < 5; y++)
+        for (int x = 0; x < 17; x++) {
+          uint8_t in = *hc_image_px(&sc.label, x, y);
+          uint8_t want = in == HC_FG && i < 4 ? HC_SHADOW : in;
+          assert_int_equal(*hc_image_px(&out, x, y), want);
+        }
+      hc_image_release(&out);
+    }
+  scene_free(&sc);
+}
+
+/* A studio-like scene: textured plate, shadows of random depth with noise,
+ * colour blobs, brighter and very dark patches; labels mostly foreground
+ * with background and shadow codes mixed in; ground the lower two thirds
+ * with holes. */
+static void scene_random(scene *sc, int w, int h, uint32_t seed) {
+  scene_new(sc, w, h);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      uint8_t *q = hc_image_px(&sc->plate, x, y);
+      q[0] = tu_clamp8(30 + (x * 5) % 90 + tu_randi(&seed, -5, 5));
+      q[1] = tu_clamp8(90 + y * 2 + tu_randi(&seed, -5, 5));
+      q[2] = tu_clamp8(40 + (x + y) % 60 + tu_randi(&seed, -5, 5));
+      q[3] = 255;
+      int r = tu_randi(&seed, 0, 9);
+      *hc_image_px(&sc->label, x, y) =
+          r < 7 ? HC_FG : (r < 9 ? HC_BG : HC_SHADOW);
+      *hc_image_px(&sc->ground, x, y) =
+          y >= h / 3 && tu_randi(&seed, 0, 19) ? 255 : 0;
+    }
+  hc_image_release(&sc->frame);
+  assert_int_equal(hc_image_copy(&sc->frame, &sc->plate), HC_OK);
+  int blobs = 4 + w * h / 100;
+  for (int i = 0; i < blobs; i++) {
+    int x0 = tu_randi(&seed, 0, w - 1), y0 = tu_randi(&seed, 0, h - 1);
+    int x1 = x0 + tu_randi(&seed, 1, 24), y1 = y0 + tu_randi(&seed, 1, 16);
+    int kind = tu_randi(&seed, 0, 9);
+    int scale = kind < 6 ? tu_randi(&seed, 20, 95) : (kind < 8 ? 130 : 8);
+    int col[3] = {tu_randi(&seed, 0, 255), tu_randi(&seed, 0, 255),
+                  tu_randi(&seed, 0, 255)};
+    for (int y = y0; y < y1 && y < h; y++)
+      for (int x = x0; x < x1 && x < w; x++) {
+        uint8_t *f = hc_image_px(&sc->frame, x, y);
+        const uint8_t *b = hc_image_px(&sc->plate, x, y);
+        for (int k = 0; k < 3; k++)
+          f[k] = kind == 9
+                     ? (uint8_t)col[k]
+                     : tu_clamp8(b[k] * scale / 100 + tu_randi(&seed, -3, 3));
+      }
+  }
+}
+
+/* Both paths agree pixel for pixel: the kernels repeat the reference's
+ * float operations in its order (no contraction, own atan, the same half
+ * rounding), so no tolerance is needed on PoCL. Odd sizes, a 1x1 image,
+ * a width that is a multiple of 8, widths below the 12-pixel fast path and
+ * widths of 8k + 1 and 8k + 2, where the last windows must clamp before
+ * the padding. */
+static void test_cl_matches_ref(void **state) {
+  (void)state;
+  const int sizes[9][2] = {{37, 23}, {1, 1},   {5, 3}, {16, 9},  {11, 40},
+                           {17, 13}, {42, 19}, {9, 7}, {203, 97}};
+  long shadows[4] = {0}, kept[4] = {0};
+  for (int s = 0; s < 9; s++) {
+    scene sc;
+    scene_random(&sc, sizes[s][0], sizes[s][1], 1234u + 77u * (uint32_t)s);
+    for (int i = 0; i < 8; i++) {
+      hc_shadow_params prm = params_for(models[i % 4]);
+      prm.inside_ground = i < 4;
+      hc_image r, c;
+      run_path(NULL, &sc, &prm, &r);
+      run_path(tu_cl(), &sc, &prm, &c);
+      long d = tu_mask_diff(&r, &c);
+      if (d)
+        fail_msg("%dx%d model %d inside_ground %d: %ld pixels differ",
+                 sizes[s][0], sizes[s][1], (int)prm.model, prm.inside_ground,
+                 d);
+      shadows[i % 4] +=
+          tu_count(&r, HC_SHADOW) - tu_count(&sc.label, HC_SHADOW);
+      kept[i % 4] += tu_count(&r, HC_FG);
+      hc_image_release(&r);
+      hc_image_release(&c);
+    }
+    scene_free(&sc);
+  }
+  /* Not vacuous: for every model many pixels change and many stay. */
+  for (int i = 0; i < 4; i++) {
+    assert_true(shadows[i] > 3000);
+    assert_true(kept[i] > 3000);
+  }
+}
+
+static float half_to_float(uint16_t h) {
+  int e = (h >> 10) & 31, m = h & 1023;
+  float v = e == 31 ? INFINITY
+                    : (e ? ldexpf((float)(1024 + m), e - 25) : ldexpf(m, -24));
+  return h & 0x8000 ? -v : v;
+}
+
+/* The device's window inputs (three half planes in scratch, shadow.h) equal
+ * the reference's bit for bit: vstore_half_rte rounds as hc_shadow_half,
+ * and the own atan gives the same c1c2c3 on both sides. A mask comparison
+ * alone would only notice a difference near a threshold. */
+static void test_device_window_inputs(void **state) {
+  (void)state;
+  scene sc;
+  scene_random(&sc, 42, 19, 99u);
+  for (int i = 0; i < 2; i++) {
+    hc_shadow_params prm = params_for(i ? HC_SHADOW_C1C2C3 : HC_SHADOW_RGB);
+    hc_planes p;
+    assert_int_equal(hc_planes_new(&p, tu_cl(), 42, 19), HC_OK);
+    assert_int_equal(hc_planes_set_plate(&p, &sc.plate), HC_OK);
+    assert_int_equal(hc_planes_set_frame(&p, &sc.frame), HC_OK);
+    assert_int_equal(hc_planes_set_label(&p, &sc.label), HC_OK);
+    assert_int_equal(hc_planes_set_ground(&p, &sc.ground), HC_OK);
+    assert_int_equal(hc_shadow_cl(&p, &prm), HC_OK);
+    size_t plane = (size_t)p.pitch * 19;
+    uint16_t *q = malloc(3 * plane * sizeof *q);
+    assert_non_null(q);
+    assert_int_equal(hc_cl_read(p.cl, p.scratch_d, 0, 3 * plane * 2, q), HC_OK);
+    long bad = 0;
+    for (int y = 0; y < 19; y++)
+      for (int x = 0; x < 42; x++) {
+        const uint8_t *f = hc_image_px(&sc.frame, x, y);
+        const uint8_t *b = hc_image_px(&sc.plate, x, y);
+        float cf[3], cb[3];
+        hc_shadow_c1c2c3(f, cf);
+        hc_shadow_c1c2c3(b, cb);
+        for (int k = 0; k < 3; k++) {
+          float want = hc_shadow_half(i ? fabsf(cf[k] - cb[k])
+                                        : hc_shadow_factor(f[k], b[k]));
+          float got = half_to_float(q[k * plane + (size_t)y * p.pitch + x]);
+          bad += memcmp(&want, &got, sizeof got) != 0;
+        }
+      }
+    assert_int_equal(bad, 0);
+    free(q);
+    hc_planes_release(&p);
+  }
+  scene_free(&sc);
+}
+
+static void test_bad_params(void **state) {
+  (void)state;
+  for (int i = 0; i < 4; i++) {
+    hc_shadow_params ok = params_for(models[i]);
+    assert_int_equal(hc_shadow_validate(&ok), HC_OK);
+  }
+  assert_int_equal(hc_shadow_validate(NULL), HC_E_INVAL);
+  hc_shadow_params b = params_for(HC_SHADOW_RGB);
+  b.model = (hc_shadow_model)7;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b.model = (hc_shadow_model)-1;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_RGB);
+  b.tau_C = 0;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_RGB);
+  b.dark = NAN;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b.dark = 300;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_RGB);
+  b.ratio_lo = 1;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.beta1 = 0.96f; /* above beta2 */
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.tau_H = 200;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_C1C2C3);
+  b.tau_c1c2c3 = 0;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_C1C2C3);
+  b.tau_cand = 0.2f; /* below ratio_lo: no candidate could exist */
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_NRGB);
+  b.tau_b = -0.1f;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  /* Rejected parameters leave the labels alone; the OpenCL path needs
+   * device planes; no planes at all is an error, not a crash. */
+  scene sc;
+  scene_new(&sc, 9, 4);
+  scene_uniform(&sc, plate_c, shade_c);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, NULL, 9, 4), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &sc.plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &sc.frame), HC_OK);
+  assert_int_equal(hc_planes_set_label(&p, &sc.label), HC_OK);
+  assert_int_equal(hc_planes_set_ground(&p, &sc.ground), HC_OK);
+  assert_int_equal(hc_shadow_ref(&p, &b), HC_E_INVAL);
+  assert_int_equal(tu_count(&p.label, HC_FG), 9 * 4);
+  hc_shadow_params good = params_for(HC_SHADOW_RGB);
+  assert_int_equal(hc_shadow_cl(&p, &good), HC_E_INVAL);
+  assert_int_equal(hc_shadow_ref(NULL, &good), HC_E_INVAL);
+  assert_int_equal(hc_shadow_ref(&p, NULL), HC_E_INVAL);
+  hc_planes_release(&p);
+  scene_free(&sc);
+}
+
+/* The stage is on for every model but none and runs the reference. */
+static void test_stage(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  assert_string_equal(hc_stage_shadow.name, "shadow");
+  assert_true(hc_stage_shadow.enabled(&cfg));
+  assert_non_null(hc_stage_shadow.process_cl);
+  cfg.shadow.model = HC_SHADOW_NONE;
+  assert_false(hc_stage_shadow.enabled(&cfg));
+  cfg.shadow.model = HC_SHADOW_NRGB;
+  scene sc;
+  scene_new(&sc, 6, 6);
+  scene_uniform(&sc, plate_c, shade_c);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, NULL, 6, 6), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &sc.plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &sc.frame), HC_OK);
+  assert_int_equal(hc_planes_set_label(&p, &sc.label), HC_OK);
+  assert_int_equal(hc_planes_set_ground(&p, &sc.ground), HC_OK);
+  assert_int_equal(hc_stage_shadow.process(&p, &cfg), HC_OK);
+  assert_int_equal(tu_count(&p.label, HC_SHADOW), 36);
+  hc_planes_release(&p);
+  scene_free(&sc);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_quantities_by_hand),
+      cmocka_unit_test(test_half_by_hand),
+      cmocka_unit_test(test_half_bright_is_shadow),
+      cmocka_unit_test(test_colour_change_is_not),
+      cmocka_unit_test(test_brighter_is_not),
+      cmocka_unit_test(test_hsv_rules),
+      cmocka_unit_test(test_window_by_hand),
+      cmocka_unit_test(test_right_border_by_hand),
+      cmocka_unit_test(test_dark_excluded),
+      cmocka_unit_test(test_ground_region),
+      cmocka_unit_test(test_only_foreground_changes),
+      cmocka_unit_test(test_cl_matches_ref),
+      cmocka_unit_test(test_device_window_inputs),
+      cmocka_unit_test(test_bad_params),
+      cmocka_unit_test(test_stage),
+  };
+  return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
+}
