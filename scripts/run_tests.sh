@@ -9,7 +9,7 @@ for t in "$dir"/test_*; do
   n=$((n + 1))
   name=$(basename "$t")
   opts="detect_leaks=1"
-  if grep -q "hc_cl_new\|hc_pipeline_new" "tests/$name.c" 2>/dev/null; then
+  if grep -q "hc_cl_new\|hc_pipeline_new\|tu_cl()" "tests/$name.c" 2>/dev/null; then
     opts="detect_leaks=0"
   fi
   if [ -n "$SANITIZE" ]; then

@@ -48,6 +48,9 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
 }
 
 void hc_planes_release(hc_planes *p) {
+  /* Uploads are asynchronous: the host planes must outlive them. */
+  if (p->cl)
+    hc_cl_finish(p->cl);
   hc_image_release(&p->frame);
   hc_image_release(&p->plate);
   hc_image_release(&p->label);

@@ -1,0 +1,350 @@
+#include "morph.h"
+
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* ---- morphology ------------------------------------------------------- */
+
+/* Opening = erosion then dilation; closing = dilation then erosion. */
+typedef struct {
+  int radius, dilate;
+} morph_op;
+
+static int morph_ops(const hc_morph_params *m, morph_op ops[4]) {
+  int n = 0;
+  if (m->open_radius > 0) {
+    ops[n++] = (morph_op){m->open_radius, 0};
+    ops[n++] = (morph_op){m->open_radius, 1};
+  }
+  if (m->close_radius > 0) {
+    ops[n++] = (morph_op){m->close_radius, 1};
+    ops[n++] = (morph_op){m->close_radius, 0};
+  }
+  return n;
+}
+
+static hc_status check_morph(const hc_planes *p, const hc_morph_params *m) {
+  if (m->open_radius < 0 || m->open_radius > HC_MORPH_MAX_RADIUS ||
+      m->close_radius < 0 || m->close_radius > HC_MORPH_MAX_RADIUS)
+    return hc_fail(HC_E_INVAL, "morphology radii %d / %d outside 0..%d",
+                   m->open_radius, m->close_radius, HC_MORPH_MAX_RADIUS);
+  if (p->width <= 0 || p->height <= 0)
+    return hc_fail(HC_E_INVAL, "morphology on an empty %dx%d image", p->width,
+                   p->height);
+  return HC_OK;
+}
+
+/* Min (erosion) or max (dilation) over 2r + 1 pixels along x or y of a
+ * 0/255 plane; outside the image is background (0). A square is the
+ * product of two segments, so two such passes are exactly the square. */
+static void pass_ref(const uint8_t *src, uint8_t *dst, int w, int h, int r,
+                     int along_y, int dilate) {
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      uint8_t acc = dilate ? 0 : 255;
+      for (int k = -r; k <= r; k++) {
+        int xx = along_y ? x : x + k, yy = along_y ? y + k : y;
+        int in = xx >= 0 && xx < w && yy >= 0 && yy < h;
+        uint8_t v = in ? src[(size_t)yy * w + xx] : 0;
+        acc = dilate ? (v > acc ? v : acc) : (v < acc ? v : acc);
+      }
+      dst[(size_t)y * w + x] = acc;
+    }
+}
+
+hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m) {
+  HC_TRY(check_morph(p, m));
+  morph_op ops[4];
+  int nops = morph_ops(m, ops), w = p->width, h = p->height;
+  if (nops == 0)
+    return HC_OK;
+  size_t n = (size_t)w * (size_t)h;
+  uint8_t *a = malloc(2 * n);
+  if (!a)
+    return hc_fail(HC_E_NOMEM, "morphology planes for %dx%d", w, h);
+  uint8_t *b = a + n;
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++)
+      a[(size_t)y * w + x] = *hc_image_px(&p->label, x, y) == HC_FG ? 255 : 0;
+  for (int i = 0; i < nops; i++) {
+    pass_ref(a, b, w, h, ops[i].radius, 0, ops[i].dilate);
+    pass_ref(b, a, w, h, ops[i].radius, 1, ops[i].dilate);
+  }
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      uint8_t *l = hc_image_px(&p->label, x, y);
+      *l = a[(size_t)y * w + x] ? HC_FG : (*l == HC_SHADOW ? HC_SHADOW : HC_BG);
+    }
+  free(a);
+  return HC_OK;
+}
+
+/* Each operation is a horizontal pass (label or T1 -> T0) and a vertical
+ * pass (T0 -> T1, or into the label for the last one); T0 and T1 are the
+ * first two byte planes of scratch. Offset -1 stands for the label. */
+hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
+  HC_TRY(check_morph(p, m));
+  morph_op ops[4];
+  int nops = morph_ops(m, ops);
+  hc_cl *cl = p->cl;
+  cl_kernel kh = hc_cl_kernel(cl, "morph_h");
+  cl_kernel kv = hc_cl_kernel(cl, "morph_v");
+  if (!kh || !kv)
+    return HC_E_CL;
+  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
+  int t0 = 0, t1 = (int)hc_planes_bytes(p, 1), lab = -1;
+  for (int i = 0; i < nops; i++) {
+    int hsrc = i == 0 ? lab : t1, vdst = i == nops - 1 ? lab : t1;
+    HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
+                      &p->scratch_d, sizeof(int), &hsrc, sizeof(int), &t0,
+                      sizeof(int), &p->width, sizeof(int), &p->pitch,
+                      sizeof(int), &ops[i].radius, sizeof(int), &ops[i].dilate,
+                      (size_t)0));
+    HC_TRY(hc_cl_run2d(cl, kh, gx, gy, "morph"));
+    HC_TRY(hc_cl_args(kv, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
+                      &p->scratch_d, sizeof(int), &t0, sizeof(int), &vdst,
+                      sizeof(int), &p->width, sizeof(int), &p->height,
+                      sizeof(int), &p->pitch, sizeof(int), &ops[i].radius,
+                      sizeof(int), &ops[i].dilate, (size_t)0));
+    HC_TRY(hc_cl_run2d(cl, kv, gx, gy, "morph"));
+  }
+  return HC_OK;
+}
+
+/* ---- connected components --------------------------------------------- */
+
+/* Maximal horizontal runs [x0, x1) of one class in row y. */
+typedef struct {
+  int y, x0, x1;
+} comp_run;
+
+typedef struct {
+  comp_run *run;
+  int *parent; /* union-find over runs; a root is its component's first run */
+  int *area;   /* per root: pixels */
+  uint8_t *border, *mark; /* per root: touches the border; to be painted */
+  int n, cap;
+  int *row_start; /* height + 1 entries */
+} comp_set;
+
+static void comp_free(comp_set *s) {
+  free(s->run);
+  free(s->parent);
+  free(s->area);
+  free(s->border);
+  free(s->mark);
+  free(s->row_start);
+  memset(s, 0, sizeof *s);
+}
+
+static int comp_push(comp_set *s, int y, int x0, int x1) {
+  if (s->n == s->cap) {
+    int cap = s->cap ? 2 * s->cap : 1024;
+    comp_run *r = realloc(s->run, (size_t)cap * sizeof *r);
+    if (!r)
+      return 0;
+    s->run = r;
+    s->cap = cap;
+  }
+  s->run[s->n++] = (comp_run){y, x0, x1};
+  return 1;
+}
+
+/* Nonzero when some byte of v is zero (exact: borrows start only at a zero
+ * byte, the lowest of which is always reported). */
+static int has_zero_byte(uint64_t v) {
+  return ((v - 0x0101010101010101ull) & ~v & 0x8080808080808080ull) != 0;
+}
+
+/* First x' >= x with (row[x'] == 255) == fg, or w; skips 8 bytes at a time
+ * (masks are mostly long runs). */
+static int scan_to(const uint8_t *row, int x, int w, int fg) {
+  for (; x + 8 <= w; x += 8) {
+    uint64_t v;
+    memcpy(&v, row + x, sizeof v);
+    if (fg ? has_zero_byte(~v) : v != ~0ull)
+      break;
+  }
+  while (x < w && (row[x] == HC_FG) != fg)
+    x++;
+  return x;
+}
+
+/* Runs of the pixels whose (label == 255) equals fg. */
+static hc_status comp_runs(const hc_image *lab, int fg, comp_set *s) {
+  int w = lab->width, h = lab->height;
+  for (int y = 0; y < h; y++) {
+    const uint8_t *row = hc_image_row(lab, y);
+    s->row_start[y] = s->n;
+    for (int x = scan_to(row, 0, w, fg); x < w;) {
+      int x1 = scan_to(row, x, w, !fg);
+      if (!comp_push(s, y, x, x1))
+        return hc_fail(HC_E_NOMEM, "component runs of a %dx%d mask", w, h);
+      x = scan_to(row, x1, w, fg);
+    }
+  }
+  s->row_start[h] = s->n;
+  return HC_OK;
+}
+
+static int comp_find(int *parent, int i) {
+  while (parent[i] != i) {
+    parent[i] = parent[parent[i]];
+    i = parent[i];
+  }
+  return i;
+}
+
+static void comp_union(int *parent, int a, int b) {
+  a = comp_find(parent, a);
+  b = comp_find(parent, b);
+  if (a < b)
+    parent[b] = a;
+  else if (b < a)
+    parent[a] = b;
+}
+
+/* Joins runs of consecutive rows that touch: overlapping columns for
+ * 4-connectivity, or overlapping after widening by one for 8. Runs of a row
+ * are disjoint and sorted, so one merge-like walk per row pair suffices. */
+static void comp_link(comp_set *s, int h, int eight) {
+  for (int i = 0; i < s->n; i++)
+    s->parent[i] = i;
+  for (int y = 1; y < h; y++) {
+    int i = s->row_start[y - 1], ie = s->row_start[y];
+    int j = s->row_start[y], je = s->row_start[y + 1];
+    while (i < ie && j < je) {
+      const comp_run *a = &s->run[i], *b = &s->run[j];
+      if (a->x0 < b->x1 + eight && b->x0 < a->x1 + eight)
+        comp_union(s->parent, i, j);
+      if (a->x1 < b->x1)
+        i++;
+      else
+        j++;
+    }
+  }
+}
+
+/* Labels one class and sums area and border contact per root. */
+static hc_status comp_label(const hc_image *lab, int fg, int eight,
+                            comp_set *s) {
+  int w = lab->width, h = lab->height;
+  s->n = 0;
+  HC_TRY(comp_runs(lab, fg, s));
+  size_t n = (size_t)(s->n ? s->n : 1);
+  free(s->parent);
+  free(s->area);
+  free(s->border);
+  free(s->mark);
+  s->parent = malloc(n * sizeof *s->parent);
+  s->area = calloc(n, sizeof *s->area);
+  s->border = calloc(n, 1);
+  s->mark = calloc(n, 1);
+  if (!s->parent || !s->area || !s->border || !s->mark)
+    return hc_fail(HC_E_NOMEM, "component tables of a %dx%d mask", w, h);
+  comp_link(s, h, eight);
+  for (int i = 0; i < s->n; i++) {
+    const comp_run *r = &s->run[i];
+    int root = comp_find(s->parent, i);
+    s->area[root] += r->x1 - r->x0;
+    s->border[root] |= r->y == 0 || r->y == h - 1 || r->x0 == 0 || r->x1 == w;
+  }
+  return HC_OK;
+}
+
+/* Writes v over every run whose root is marked. */
+static void comp_paint(hc_image *lab, comp_set *s, uint8_t v) {
+  for (int i = 0; i < s->n; i++)
+    if (s->mark[comp_find(s->parent, i)]) {
+      const comp_run *r = &s->run[i];
+      memset(hc_image_row(lab, r->y) + r->x0, v, (size_t)(r->x1 - r->x0));
+    }
+}
+
+static hc_status remove_small(hc_image *lab, comp_set *s, int min_area) {
+  HC_TRY(comp_label(lab, 1, 1, s));
+  for (int i = 0; i < s->n; i++)
+    s->mark[i] = s->parent[i] == i && s->area[i] < min_area;
+  comp_paint(lab, s, HC_BG);
+  return HC_OK;
+}
+
+static hc_status fill_holes(hc_image *lab, comp_set *s, int hole_area) {
+  HC_TRY(comp_label(lab, 0, 0, s));
+  for (int i = 0; i < s->n; i++)
+    s->mark[i] = s->parent[i] == i && !s->border[i] && s->area[i] < hole_area;
+  comp_paint(lab, s, HC_FG);
+  return HC_OK;
+}
+
+typedef struct {
+  int area, root;
+} comp_size;
+
+/* Larger area first, then earlier in raster order (smaller root). */
+static int by_area(const void *a, const void *b) {
+  const comp_size *x = a, *y = b;
+  if (x->area != y->area)
+    return x->area > y->area ? -1 : 1;
+  return (x->root > y->root) - (x->root < y->root);
+}
+
+static hc_status keep_largest(hc_image *lab, comp_set *s, int keep) {
+  HC_TRY(comp_label(lab, 1, 1, s));
+  int nroots = 0;
+  comp_size *roots = malloc((size_t)(s->n ? s->n : 1) * sizeof *roots);
+  if (!roots)
+    return hc_fail(HC_E_NOMEM, "component list of %d runs", s->n);
+  for (int i = 0; i < s->n; i++)
+    if (s->parent[i] == i) {
+      roots[nroots++] = (comp_size){s->area[i], i};
+      s->mark[i] = 1;
+    }
+  qsort(roots, (size_t)nroots, sizeof *roots, by_area);
+  for (int k = 0; k < nroots && k < keep; k++)
+    s->mark[roots[k].root] = 0;
+  free(roots);
+  comp_paint(lab, s, HC_BG);
+  return HC_OK;
+}
+
+hc_status hc_components_ref(hc_planes *p, const hc_morph_params *m) {
+  if (m->min_area < 0 || m->hole_area < 0 || m->keep_largest < 0)
+    return hc_fail(HC_E_INVAL, "component areas %d / %d / %d must be >= 0",
+                   m->min_area, m->hole_area, m->keep_largest);
+  if (p->width <= 0 || p->height <= 0)
+    return hc_fail(HC_E_INVAL, "components of an empty %dx%d image", p->width,
+                   p->height);
+  comp_set s = {0};
+  s.row_start = malloc(((size_t)p->height + 1) * sizeof *s.row_start);
+  hc_status st =
+      s.row_start ? HC_OK : hc_fail(HC_E_NOMEM, "component row table");
+  /* An area test "< 1" never holds: those steps are no-ops. */
+  if (st == HC_OK && m->min_area > 1)
+    st = remove_small(&p->label, &s, m->min_area);
+  if (st == HC_OK && m->hole_area > 1)
+    st = fill_holes(&p->label, &s, m->hole_area);
+  if (st == HC_OK && m->keep_largest > 0)
+    st = keep_largest(&p->label, &s, m->keep_largest);
+  comp_free(&s);
+  return st;
+}
+
+/* ---- stages ----------------------------------------------------------- */
+
+static int morph_enabled(const hc_seg_config *c) { return c->morph.enabled; }
+static hc_status morph_process(hc_planes *p, const hc_seg_config *c) {
+  return hc_morph_ref(p, &c->morph);
+}
+static hc_status morph_process_cl(hc_planes *p, const hc_seg_config *c) {
+  return hc_morph_cl(p, &c->morph);
+}
+static hc_status components_process(hc_planes *p, const hc_seg_config *c) {
+  return hc_components_ref(p, &c->morph);
+}
+
+const hc_stage hc_stage_morph = {"morph", morph_enabled, morph_process,
+                                 morph_process_cl};
+const hc_stage hc_stage_components = {"components", morph_enabled,
+                                      components_process, NULL};
