@@ -5,6 +5,7 @@
 
 #include "../core/log.h"
 #include "../core/timing.h"
+#include "bgsub.h"
 #include "cleanplate.h"
 #include "green.h"
 #include "ground.h"
@@ -38,6 +39,9 @@ hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
                           const hc_seg_config *cfg) {
   *out = NULL;
   HC_TRY(hc_seg_config_validate(cfg));
+  HC_TRY(hc_green_check(&cfg->green));
+  HC_TRY(hc_shadow_validate(&cfg->shadow));
+  HC_TRY(hc_cleanplate_check(&cfg->cleanplate));
   hc_pipeline *pl = calloc(1, sizeof *pl);
   if (!pl)
     return hc_fail(HC_E_NOMEM, "cannot allocate pipeline");
@@ -128,7 +132,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
     s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
     if (s == HC_OK)
       s = hc_planes_fetch_plate(p);
-    if (s == HC_E_EMPTY)
+    if (s == HC_E_EMPTY || s == HC_E_INVAL)
       return s;
     if (s != HC_OK)
       fall_back(pl, "clean plate");
