@@ -1,0 +1,169 @@
+/* The studio pipeline end to end on a generated studio frame: hand-known
+ * masks, and the OpenCL and C reference paths giving the same output. */
+#include "testutil.h"
+
+#include "../src/seg/pipeline.h"
+
+enum { W = 121, H = 91 };
+/* Actor [50,70) x [20,70); cast shadow [76,101) x [60,72) on the floor. */
+static int in_actor(int x, int y) { return x >= 50 && x < 70 && y >= 20 && y < 70; }
+static int in_shadow(int x, int y) { return x >= 76 && x < 101 && y >= 60 && y < 72; }
+
+static void make_scene(hc_image *plate, hc_image *frame) {
+  uint32_t seed = 2024;
+  assert_int_equal(hc_image_new(plate, W, H, 4), HC_OK);
+  tu_fill(plate, 55, 150, 65, 3, &seed);
+  assert_int_equal(hc_image_copy(frame, plate), HC_OK);
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      uint8_t *p = hc_image_px(frame, x, y);
+      if (in_actor(x, y))
+        p[0] = 200, p[1] = 60, p[2] = 60;
+      else if (in_shadow(x, y)) /* same chromaticity, half the light */
+        p[0] = p[0] / 2, p[1] = p[1] / 2, p[2] = p[2] / 2;
+    }
+}
+
+static void run(hc_cl *cl, const hc_seg_config *cfg, hc_image *mask) {
+  hc_image plate, frame;
+  make_scene(&plate, &frame);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, cl, W, H, cfg), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_image_new(mask, W, H, 1), HC_OK);
+  assert_int_equal(hc_pipeline_run(pl, &frame, mask), HC_OK);
+  assert_int_equal(hc_pipeline_uses_cl(pl), cl != NULL);
+  hc_pipeline_release(pl);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+/* Expected codes: actor 255, shadow `shadow_code`, the rest 0. */
+static void expect_scene(const hc_image *m, int shadow_code) {
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      int want = in_actor(x, y) ? HC_FG : (in_shadow(x, y) ? shadow_code : HC_BG);
+      if (*hc_image_px(m, x, y) != want)
+        fail_msg("pixel (%d,%d) is %d, want %d", x, y, *hc_image_px(m, x, y), want);
+    }
+}
+
+/* Defaults (AGF + rgb shadows): the half-lit floor is still green, so AGF
+ * already removes it (the paper's section 5.1 observation); only the actor
+ * remains. AGF's 5x5 means reach 2 px across the actor's outline and the
+ * paper notes both green filters "remove some border pixels", so the check
+ * skips a 2-px band around the outline (at the corners the green majority
+ * of the window wins). */
+static void test_defaults_give_actor(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_image m;
+  run(tu_cl(), &cfg, &m);
+  long band_fg = 0;
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      int inner = x >= 52 && x < 68 && y >= 22 && y < 68;
+      int outer = x >= 48 && x < 72 && y >= 18 && y < 72;
+      uint8_t v = *hc_image_px(&m, x, y);
+      if (inner)
+        assert_int_equal(v, HC_FG);
+      else if (!outer)
+        assert_int_equal(v, HC_BG);
+      else if (!in_actor(x, y))
+        assert_int_equal(v, HC_BG); /* AGF only removes */
+      else
+        band_fg += v == HC_FG;
+    }
+  /* The actor's outer 2-px ring has 20 * 50 - 16 * 46 = 264 pixels; at
+   * most the four 4x4 corner patches (64) may go. */
+  assert_true(band_fg >= 264 - 64);
+  hc_image_release(&m);
+}
+
+/* Without green filtering the shadow model must find the cast shadow. */
+static void test_shadow_models_label_shadow(void **state) {
+  (void)state;
+  const hc_shadow_model models[] = {HC_SHADOW_RGB, HC_SHADOW_HSV,
+                                    HC_SHADOW_C1C2C3, HC_SHADOW_NRGB};
+  for (int i = 0; i < 4; i++) {
+    hc_seg_config cfg;
+    hc_seg_config_defaults(&cfg);
+    cfg.green.mode = HC_GREEN_NONE;
+    cfg.shadow.model = models[i];
+    cfg.shadow.beta2 = 0.6f; /* hsv: V ratio of the shadow is 0.5 */
+    cfg.shadow_label = 1;
+    hc_image m;
+    run(tu_cl(), &cfg, &m);
+    expect_scene(&m, HC_SHADOW);
+    hc_image_release(&m);
+  }
+}
+
+/* Without a shadow model the shadow stays foreground; without the label
+ * option removed shadow is written as background. */
+static void test_shadow_off_and_label_off(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.green.mode = HC_GREEN_NONE;
+  cfg.shadow.model = HC_SHADOW_NONE;
+  hc_image m;
+  run(tu_cl(), &cfg, &m);
+  expect_scene(&m, HC_FG);
+  hc_image_release(&m);
+  cfg.shadow.model = HC_SHADOW_RGB;
+  run(tu_cl(), &cfg, &m);
+  expect_scene(&m, HC_BG);
+  hc_image_release(&m);
+}
+
+/* darktable/OpenCV practice: every configuration, both paths, same mask. */
+static void test_cl_matches_ref(void **state) {
+  (void)state;
+  for (int g = 0; g < 3; g++)
+    for (int s = 0; s < 5; s++) {
+      hc_seg_config cfg;
+      hc_seg_config_defaults(&cfg);
+      cfg.green.mode = (hc_green_mode)g;
+      cfg.shadow.model = (hc_shadow_model)s;
+      cfg.shadow_label = 1;
+      hc_image a, b;
+      run(NULL, &cfg, &a);
+      run(tu_cl(), &cfg, &b);
+      assert_int_equal(tu_mask_diff(&a, &b), 0);
+      hc_image_release(&a);
+      hc_image_release(&b);
+    }
+}
+
+static void test_rejects_bad_input(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_pipeline *pl;
+  cfg.green.t = -1;
+  assert_int_equal(hc_pipeline_new(&pl, NULL, W, H, &cfg), HC_E_INVAL);
+  hc_seg_config_defaults(&cfg);
+  assert_int_equal(hc_pipeline_new(&pl, NULL, W, H, &cfg), HC_OK);
+  hc_image frame, mask;
+  assert_int_equal(hc_image_new(&frame, W + 1, H, 4), HC_OK);
+  assert_int_equal(hc_image_new(&mask, W, H, 1), HC_OK);
+  /* No plate yet, then a frame of the wrong size. */
+  assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_E_INVAL);
+  assert_int_equal(hc_pipeline_set_plate(pl, &frame), HC_E_SIZE);
+  hc_image_release(&frame);
+  hc_image_release(&mask);
+  hc_pipeline_release(pl);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_defaults_give_actor),
+      cmocka_unit_test(test_shadow_models_label_shadow),
+      cmocka_unit_test(test_shadow_off_and_label_off),
+      cmocka_unit_test(test_cl_matches_ref),
+      cmocka_unit_test(test_rejects_bad_input),
+  };
+  return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
+}
