@@ -34,7 +34,8 @@ __kernel void bgsub_diff_hist(__global const uchar *frame,
     float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb);
     int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
     vstore8(convert_ushort8(bin), 0, bins + px);
-    int n = min(HC_PPW, width - x0);
+    /* Statistics from every 4th row (HC_BGSUB_HIST_ROW_STEP). */
+    int n = y % 4 == 0 ? min(HC_PPW, width - x0) : 0;
     int b[8];
     vstore8(bin, 0, b);
     for (int i = 0; i < n; i++)

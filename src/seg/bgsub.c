@@ -47,7 +47,7 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   uint32_t hist[HC_BGSUB_BINS] = {0};
   /* Written for clarity: the difference is computed twice, once for the
    * histogram and once for the decision. */
-  for (int y = 0; y < p->height; y++)
+  for (int y = 0; y < p->height; y += HC_BGSUB_HIST_ROW_STEP)
     for (int x = 0; x < p->width; x++) {
       float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
                               hc_image_px(&p->plate, x, y),

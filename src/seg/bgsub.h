@@ -12,6 +12,9 @@
 
 #define HC_BGSUB_BINS 1024
 #define HC_BGSUB_BIN_SCALE 512.0f /* bin = floor(d * 512), d in [0, 2) */
+/* The robust statistics use every 4th row (y % 4 == 0): a 1080p frame still
+ * gives 518k samples, and the histogram pass costs a quarter. */
+#define HC_BGSUB_HIST_ROW_STEP 4
 
 /* Difference of one pixel (0..255 channels). */
 float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight);
