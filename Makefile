@@ -22,7 +22,7 @@ TOOLS    := $(patsubst tools/%.c,$(BUILD)/bin/hullcast-%,$(wildcard tools/*.c))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 BINS     := $(TOOLS)
 
-.PHONY: all deps test check-asan bench eval format lint clean tests
+.PHONY: all deps test check-asan bench eval format lint clean tests fuzz
 all: $(BINS) $(TESTS)
 
 deps:
@@ -75,6 +75,15 @@ bench: all
 
 eval: all
 	scripts/eval_real.sh $(if $(DATA),$(DATA),../shared/data)
+
+# libFuzzer target for the packet parser and silhouette decoder (clang).
+FUZZ_SECONDS ?= 180
+fuzz:
+	@mkdir -p build-fuzz/corpus
+	clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+	  -std=gnu11 -Wall -Wextra -Werror tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
+	  src/codec/silhouette.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
+	build-fuzz/fuzz_packet -max_total_time=$(FUZZ_SECONDS) -max_len=4096 build-fuzz/corpus
 
 format:
 	clang-format -i $(wildcard src/*/*.c src/*/*.h tools/*.c tests/*.c tests/*.h)
