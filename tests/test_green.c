@@ -14,24 +14,24 @@ static const hc_green_params bgf = {HC_GREEN_BGF, 20, 20, 1.1f, 1.1f, 0.25f};
 static void test_half_round_by_hand(void **state) {
   (void)state;
   /* 1/3 lies in [1/4, 1/2), half step 2^-12: 1365.33 steps -> 1365. */
-  assert_true(hc_green_half_round(1.0f / 3.0f) == 1365.0f / 4096.0f);
-  assert_true(hc_green_half_round(-1.0f / 3.0f) == -1365.0f / 4096.0f);
+  assert_true(hc_half_round(1.0f / 3.0f) == 1365.0f / 4096.0f);
+  assert_true(hc_half_round(-1.0f / 3.0f) == -1365.0f / 4096.0f);
   /* Ties to even: 1 + 2^-11 lies halfway between 1 (even) and 1 + 2^-10;
    * 1 + 3 * 2^-11 halfway between 1 + 2^-10 (odd) and 1 + 2^-9. */
-  assert_true(hc_green_half_round(1.0f + 0x1p-11f) == 1.0f);
-  assert_true(hc_green_half_round(1.0f + 3 * 0x1p-11f) == 1.0f + 0x1p-9f);
+  assert_true(hc_half_round(1.0f + 0x1p-11f) == 1.0f);
+  assert_true(hc_half_round(1.0f + 3 * 0x1p-11f) == 1.0f + 0x1p-9f);
   /* Largest half 65504; 65520 is halfway to 2^16 and goes to infinity. */
-  assert_true(hc_green_half_round(65519.0f) == 65504.0f);
-  assert_true(isinf(hc_green_half_round(65520.0f)));
+  assert_true(hc_half_round(65519.0f) == 65504.0f);
+  assert_true(isinf(hc_half_round(65520.0f)));
   /* Subnormals are multiples of 2^-24: 0.5 and 1.5 steps tie to 0 and 2. */
-  assert_true(hc_green_half_round(0x1p-25f) == 0.0f);
-  assert_true(hc_green_half_round(3 * 0x1p-25f) == 0x1p-23f);
-  assert_true(isnan(hc_green_half_round(NAN)));
+  assert_true(hc_half_round(0x1p-25f) == 0.0f);
+  assert_true(hc_half_round(3 * 0x1p-25f) == 0x1p-23f);
+  assert_true(isnan(hc_half_round(NAN)));
 }
 
 #ifdef __FLT16_MAX__
 static int same_half(float x) {
-  float want = (float)(_Float16)x, got = hc_green_half_round(x);
+  float want = (float)(_Float16)x, got = hc_half_round(x);
   return (isnan(want) && isnan(got)) || want == got;
 }
 
@@ -75,13 +75,13 @@ static void test_factor_robust_to_division(void **state) {
   (void)state;
   for (int a = 1; a <= 256; a++)
     for (int b = 1; b <= 256; b++) {
-      float q = (float)a / (float)b, want = hc_green_half_round(q);
+      float q = (float)a / (float)b, want = hc_half_round(q);
       float lo = q, hi = q;
       for (int k = 0; k < 3; k++) {
         lo = nextafterf(lo, 0.0f);
         hi = nextafterf(hi, 1e9f);
-        assert_true(hc_green_half_round(lo) == want);
-        assert_true(hc_green_half_round(hi) == want);
+        assert_true(hc_half_round(lo) == want);
+        assert_true(hc_half_round(hi) == want);
       }
     }
 }

@@ -159,21 +159,21 @@ static void test_half_by_hand(void **state) {
   (void)state;
   /* In [0.5, 1) halves are 2^-11 = 0.00048828 apart: 0.504132 lies 0.000226
    * above 0.50390625 (8 steps) and 0.000262 below the next: 0.50390625. */
-  assert_float_equal(hc_shadow_half(0.504132f), 0.50390625f, 0.0f);
+  assert_float_equal(hc_half_round(0.504132f), 0.50390625f, 0.0f);
   /* 1/3 -> 0x3555 = 1365 / 4096 = 0.333251953125. */
-  assert_float_equal(hc_shadow_half(1.0f / 3.0f), 0.333251953125f, 0.0f);
+  assert_float_equal(hc_half_round(1.0f / 3.0f), 0.333251953125f, 0.0f);
   /* Ties to even: 1 + 2^-11 lies halfway between 1 and 1 + 2^-10 -> 1;
    * 1 + 3 * 2^-11 between 1 + 2^-10 and 1 + 2^-9 -> 1 + 2^-9. */
-  assert_float_equal(hc_shadow_half(1.00048828125f), 1.0f, 0.0f);
-  assert_float_equal(hc_shadow_half(1.00146484375f), 1.001953125f, 0.0f);
+  assert_float_equal(hc_half_round(1.00048828125f), 1.0f, 0.0f);
+  assert_float_equal(hc_half_round(1.00146484375f), 1.001953125f, 0.0f);
   /* Largest half 65504; 65520 is the tie with 65536 (odd vs even): inf. */
-  assert_float_equal(hc_shadow_half(65519.0f), 65504.0f, 0.0f);
-  assert_true(isinf(hc_shadow_half(65520.0f)));
+  assert_float_equal(hc_half_round(65519.0f), 65504.0f, 0.0f);
+  assert_true(isinf(hc_half_round(65520.0f)));
   /* Subnormal halves are multiples of 2^-24: 2^-25 ties to 0, 3 * 2^-25 to
    * 2^-23; the sign is kept. */
-  assert_float_equal(hc_shadow_half(ldexpf(1, -25)), 0.0f, 0.0f);
-  assert_float_equal(hc_shadow_half(ldexpf(3, -25)), ldexpf(1, -23), 0.0f);
-  assert_float_equal(hc_shadow_half(-0.504132f), -0.50390625f, 0.0f);
+  assert_float_equal(hc_half_round(ldexpf(1, -25)), 0.0f, 0.0f);
+  assert_float_equal(hc_half_round(ldexpf(3, -25)), ldexpf(1, -23), 0.0f);
+  assert_float_equal(hc_half_round(-0.504132f), -0.50390625f, 0.0f);
 }
 
 /* Every model calls the half-bright frame a shadow:
@@ -472,7 +472,7 @@ static float half_to_float(uint16_t h) {
 }
 
 /* The device's window inputs (three half planes in scratch, shadow.h) equal
- * the reference's bit for bit: vstore_half_rte rounds as hc_shadow_half,
+ * the reference's bit for bit: vstore_half_rte rounds as hc_half_round,
  * and the own atan gives the same c1c2c3 on both sides. A mask comparison
  * alone would only notice a difference near a threshold. */
 static void test_device_window_inputs(void **state) {
@@ -501,7 +501,7 @@ static void test_device_window_inputs(void **state) {
         hc_shadow_c1c2c3(f, cf);
         hc_shadow_c1c2c3(b, cb);
         for (int k = 0; k < 3; k++) {
-          float want = hc_shadow_half(i ? fabsf(cf[k] - cb[k])
+          float want = hc_half_round(i ? fabsf(cf[k] - cb[k])
                                         : hc_shadow_factor(f[k], b[k]));
           float got = half_to_float(q[k * plane + (size_t)y * p.pitch + x]);
           bad += memcmp(&want, &got, sizeof got) != 0;

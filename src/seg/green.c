@@ -4,33 +4,13 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Float -> half -> float, round to nearest even, as vstore_half_rte does.
- * Normal halves keep 11 significant bits: round away the low 13 mantissa
- * bits of the float (a carry into the exponent is the right result).
- * Subnormal halves are multiples of 2^-24. */
-float hc_green_half_round(float x) {
-  if (!isfinite(x))
-    return x;
-  float a = fabsf(x);
-  if (a >= 65520.0f) /* half of the way from 65504 (max half) to 2^16 */
-    return copysignf(INFINITY, x);
-  if (a < 0x1p-14f)
-    return copysignf(nearbyintf(a * 0x1p24f) * 0x1p-24f, x);
-  uint32_t u;
-  memcpy(&u, &a, sizeof u);
-  u += 0x0FFFu + ((u >> 13) & 1u);
-  u &= ~0x1FFFu;
-  memcpy(&a, &u, sizeof a);
-  return copysignf(a, x);
-}
-
 /* Eq. 2 with +1 on both sides (green.h). A quotient a/b of integers in
  * 1..256 is never a midpoint between two halves and never closer to one
  * than 1/(b * 4096) >= 2^-20 (relative), far more than the 2.5 ulp
  * (2^-21.7) OpenCL allows a division to be off: every device rounds it to
  * the half of the exact quotient. */
 float hc_green_factor(uint8_t g, uint8_t c) {
-  return hc_green_half_round(((float)g + 1.0f) / ((float)c + 1.0f));
+  return hc_half_round(((float)g + 1.0f) / ((float)c + 1.0f));
 }
 
 int hc_green_bgf_pixel(const uint8_t *f, float tau1, float tau2) {

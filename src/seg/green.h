@@ -23,11 +23,9 @@
 
 #include <stdint.h>
 
+#include "../core/half.h"
 #include "stage.h"
 
-/* x rounded to the nearest half-precision value (ties to even), returned
- * as float: what vstore_half_rte then vload_half give on the device. */
-float hc_green_half_round(float x);
 
 /* Green factor (g+1)/(c+1) of one pixel (eq. 2), half-rounded. */
 float hc_green_factor(uint8_t g, uint8_t c);

@@ -11,26 +11,6 @@
 
 float hc_shadow_factor(float f, float b) { return (f + 1.0f) / (b + 1.0f); }
 
-float hc_shadow_half(float v) {
-  uint32_t u;
-  memcpy(&u, &v, sizeof u);
-  uint32_t a = u & 0x7fffffffu;
-  if (a >= 0x7f800000u) /* inf, nan */
-    return v;
-  if (a >= 0x477ff000u) /* 65520 and up round past 65504 to inf */
-    return copysignf(INFINITY, v);
-  if (a < 0x38800000u) { /* half subnormal: a multiple of 2^-24 */
-    /* Scaling by a power of two is exact; rintf rounds ties to even in
-     * the default rounding mode. */
-    return rintf(v * 16777216.0f) / 16777216.0f;
-  }
-  /* Normal half: keep 10 of 23 mantissa bits, nearest, ties to even. */
-  a += 0xfffu + ((a >> 13) & 1u);
-  u = (u & 0x80000000u) | (a & ~0x1fffu);
-  memcpy(&v, &u, sizeof v);
-  return v;
-}
-
 /* Cephes atanf on [0, 1]: above tan(pi/8) reduce by atan(t) = pi/4 +
  * atan((t - 1) / (t + 1)); then an odd polynomial, error ~1e-7. */
 static float atan01(float t) {
@@ -253,7 +233,7 @@ static void window_inputs(const hc_planes *p, hc_shadow_model model,
           v[k] = fabsf(cf[k] - cb[k]);
       }
       for (int k = 0; k < 3; k++)
-        q[k][i] = hc_shadow_half(v[k]);
+        q[k][i] = hc_half_round(v[k]);
     }
 }
 

@@ -13,6 +13,7 @@
 
 #include <stdint.h>
 
+#include "../core/half.h"
 #include "stage.h"
 
 /* Below this saturation (either image) hue is noise: eq. 8 skips the hue
@@ -25,9 +26,6 @@
  * is below 1 % for channels above 100. */
 float hc_shadow_factor(float f, float b);
 
-/* v rounded to the nearest half-precision value, ties to even (what
- * vstore_half_rte does), returned as float. */
-float hc_shadow_half(float v);
 
 /* atan(n / d) for n, d >= 0 whole channel values, in [0, pi/2], by one
  * fixed polynomial (Cephes atanf) so that host and device agree to the bit;
