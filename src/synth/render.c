@@ -1,0 +1,1032 @@
+#include "render.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "noise.h"
+
+#define EPS 1e-3f /* shadow-ray origin offset from a surface, metres */
+#define MAX_OCC (HC_MAX_PEOPLE + HC_MAX_STATIC)
+#define FAR 1e30f
+
+/* A run of 16 pixels of one row: the cone of its rays and the ball around
+ * its shadow-ray origins, for tests that skip whole runs. */
+typedef struct chunk_info {
+  float axis[3], cos_a, sin_a; /* ray cone */
+  float c[3], rad;             /* shadow-ray origins; rad < 0: all sky */
+} chunk_info;
+
+struct hc_renderer {
+  hc_rt *rt;
+  hc_world w;
+  hc_view v;
+  int threads, width, height;
+  size_t n;
+  float org[3];
+  float *dir, *bgt, *nrm, *alb, *base, *vig;
+  uint8_t *surf;
+  hc_rt_scene stat;
+  hc_aabb sbox[HC_MAX_STATIC];
+  hc_lighting base_light;
+  float disk[HC_SHADOW_SAMPLES][2];
+  uint8_t lut[4096];
+  float gauss[4096];
+  float *dn, *sig;   /* counts and noise spread of the cached colour */
+  hc_sensor dn_for;  /* the sensor they were computed for */
+  chunk_info *chunk; /* per 16-pixel run of a row */
+  atomic_int failed;
+};
+
+/* ---- threads ---------------------------------------------------------- */
+
+typedef struct rows_ctx {
+  void (*fn)(void *, int);
+  void *ctx;
+  int n;
+  atomic_int next;
+} rows_ctx;
+
+static void *rows_worker(void *arg) {
+  rows_ctx *c = arg;
+  for (int y; (y = atomic_fetch_add(&c->next, 1)) < c->n;)
+    c->fn(c->ctx, y);
+  return NULL;
+}
+
+hc_status hc_parallel_rows(int threads, int n, void (*fn)(void *, int),
+                           void *ctx) {
+  rows_ctx c = {fn, ctx, n, 0};
+  pthread_t th[63];
+  int extra = threads < 1 ? 0 : (threads > 64 ? 63 : threads - 1), started = 0;
+  for (; started < extra; started++)
+    if (pthread_create(&th[started], NULL, rows_worker, &c) != 0)
+      break; /* fewer threads still finish the rows */
+  rows_worker(&c);
+  for (int i = 0; i < started; i++)
+    pthread_join(th[i], NULL);
+  return HC_OK;
+}
+
+/* ---- occluder sets: which shadow rays can possibly be blocked --------- */
+
+/* Boxes that may block light, with, per light, a conservative rectangle on
+ * the plane z = EPS (where floor shadow rays start) outside which no ray
+ * from the floor towards any point of that light meets the box. */
+typedef struct occ_set {
+  int nb;
+  hc_aabb box[MAX_OCC];
+  float rect[HC_MAX_LIGHTS][MAX_OCC][4];
+  uint8_t has_rect[HC_MAX_LIGHTS][MAX_OCC];
+} occ_set;
+
+typedef struct light_aux {
+  float e1[3], e2[3], tanr; /* sun: basis of the cone's cross-section */
+} light_aux;
+
+static void light_aux_init(const hc_lighting *lt, light_aux *aux) {
+  for (int l = 0; l < lt->n; l++) {
+    const float *s = lt->l[l].pos;
+    float e1[3] = {s[1], -s[0], 0}; /* s x z */
+    float len = sqrtf(e1[0] * e1[0] + e1[1] * e1[1]);
+    if (len < 1e-6f) {
+      e1[0] = 1;
+      e1[1] = 0;
+      len = 1;
+    }
+    for (int i = 0; i < 3; i++)
+      aux[l].e1[i] = e1[i] / len;
+    const float *a = aux[l].e1;
+    aux[l].e2[0] = s[1] * a[2] - s[2] * a[1];
+    aux[l].e2[1] = s[2] * a[0] - s[0] * a[2];
+    aux[l].e2[2] = s[0] * a[1] - s[1] * a[0];
+    aux[l].tanr = tanf(lt->l[l].radius);
+  }
+}
+
+/* Projects box corner x (z >= EPS) from light point c, or along sun
+ * direction c, onto the plane z = EPS and grows rect r. */
+static void rect_add(float r[4], const float x[3], const float c[3], int dir) {
+  float p[2];
+  if (dir) {
+    float k = (x[2] - EPS) / c[2];
+    p[0] = x[0] - k * c[0];
+    p[1] = x[1] - k * c[1];
+  } else {
+    float k = (c[2] - EPS) / (c[2] - x[2]);
+    p[0] = c[0] + k * (x[0] - c[0]);
+    p[1] = c[1] + k * (x[1] - c[1]);
+  }
+  r[0] = fminf(r[0], p[0]);
+  r[1] = fminf(r[1], p[1]);
+  r[2] = fmaxf(r[2], p[0]);
+  r[3] = fmaxf(r[3], p[1]);
+}
+
+/* The shadow of a box from a disk light (or a sun cone) on a plane is the
+ * union over light points; the projection is affine in the disk point (a
+ * central projection for sun directions), so projecting the corners from
+ * the 4 corners of the disk's bounding square (the cone's bounding
+ * pyramid) bounds it. */
+static int occ_rect(const hc_light *L, const light_aux *a, const hc_aabb *b,
+                    float r[4]) {
+  float lo2 = fmaxf(b->lo[2], EPS);
+  if (b->hi[2] <= EPS) {
+    r[0] = r[1] = INFINITY; /* nothing above the plane: empty rectangle */
+    r[2] = r[3] = -INFINITY;
+    return 1;
+  }
+  float c[4][3];
+  for (int k = 0; k < 4; k++) {
+    float u = (k & 1) ? 1.0f : -1.0f, v = (k & 2) ? 1.0f : -1.0f;
+    for (int i = 0; i < 3; i++)
+      c[k][i] = L->directional
+                    ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
+                    : L->pos[i] + (i == 0 ? u : (i == 1 ? v : 0)) * L->radius;
+    if (L->directional ? !(c[k][2] > 1e-4f) : !(c[k][2] > b->hi[2] + 1e-4f))
+      return 0; /* light not above the box: use the segment test */
+  }
+  r[0] = r[1] = INFINITY;
+  r[2] = r[3] = -INFINITY;
+  for (int q = 0; q < 8; q++) {
+    float x[3] = {(q & 1) ? b->hi[0] : b->lo[0], (q & 2) ? b->hi[1] : b->lo[1],
+                  (q & 4) ? b->hi[2] : lo2};
+    for (int k = 0; k < 4; k++)
+      rect_add(r, x, c[k], L->directional);
+  }
+  float m = 1e-4f + 1e-6f * (fabsf(r[0]) + fabsf(r[1]) + fabsf(r[2]) +
+                             fabsf(r[3]));
+  r[0] -= m;
+  r[1] -= m;
+  r[2] += m;
+  r[3] += m;
+  return 1;
+}
+
+static void occ_finish(occ_set *o, const hc_lighting *lt, const light_aux *a) {
+  for (int l = 0; l < lt->n; l++)
+    for (int b = 0; b < o->nb; b++)
+      o->has_rect[l][b] =
+          (uint8_t)occ_rect(&lt->l[l], &a[l], &o->box[b], o->rect[l][b]);
+}
+
+static void occ_add_prims(occ_set *o, const hc_prim *p, int n) {
+  hc_aabb own[HC_MAX_PEOPLE];
+  int used[HC_MAX_PEOPLE] = {0};
+  for (int i = 0; i < n; i++) {
+    int k = p[i].owner >= 0 ? p[i].owner % HC_MAX_PEOPLE : 0;
+    float lo[3], hi[3];
+    hc_prim_bounds(&p[i], lo, hi);
+    if (!used[k])
+      hc_aabb_empty(&own[k]);
+    used[k] = 1;
+    hc_aabb_grow(&own[k], lo, hi);
+  }
+  for (int k = 0; k < HC_MAX_PEOPLE; k++)
+    if (used[k] && o->nb < MAX_OCC)
+      o->box[o->nb++] = own[k];
+}
+
+/* Any point of the light seen from o can be hidden by box b? Segment test
+ * against the box grown by the largest deviation of a sample ray from the
+ * centre ray: the disk radius, or distance x tan(cone radius). */
+static int seg_blockable(const hc_light *L, const light_aux *a, const float o[3],
+                         const hc_aabb *b) {
+  hc_aabb g = *b;
+  float d[3], tmax;
+  if (L->directional) {
+    float c2 = 0, h2 = 0;
+    for (int i = 0; i < 3; i++) {
+      float c = 0.5f * (b->lo[i] + b->hi[i]) - o[i], h = b->hi[i] - b->lo[i];
+      c2 += c * c;
+      h2 += h * h;
+    }
+    tmax = sqrtf(c2) + 0.5f * sqrtf(h2);
+    float e = tmax * a->tanr * 1.01f + 1e-4f;
+    for (int i = 0; i < 3; i++) {
+      g.lo[i] -= e;
+      g.hi[i] += e;
+      d[i] = L->pos[i];
+    }
+    tmax += 2 * e;
+  } else {
+    for (int i = 0; i < 3; i++) {
+      g.lo[i] -= L->radius + 1e-4f;
+      g.hi[i] += L->radius + 1e-4f;
+      d[i] = L->pos[i] - o[i];
+    }
+    tmax = 1;
+  }
+  return hc_aabb_hit(&g, o, d, 0, tmax);
+}
+
+static int occ_candidate(const occ_set *o, int l, const hc_light *L,
+                         const light_aux *a, const float org[3], int floor) {
+  for (int b = 0; b < o->nb; b++) {
+    if (floor && o->has_rect[l][b]) {
+      const float *r = o->rect[l][b];
+      if (org[0] >= r[0] && org[0] <= r[2] && org[1] >= r[1] && org[1] <= r[3])
+        return 1;
+    } else if (seg_blockable(L, a, org, &o->box[b])) {
+      return 1;
+    }
+  }
+  return 0;
+}
+
+/* ---- shading ---------------------------------------------------------- */
+
+/* 16 points in the unit disk: a 4x4 stratified grid, concentric map. */
+static void disk_pattern(float p[HC_SHADOW_SAMPLES][2]) {
+  for (int k = 0; k < HC_SHADOW_SAMPLES; k++) {
+    float a = ((float)(k % 4) + 0.5f) / 2.0f - 1.0f;
+    float b = ((float)(k / 4) + 0.5f) / 2.0f - 1.0f, r, phi;
+    if (fabsf(a) > fabsf(b)) {
+      r = a;
+      phi = (float)M_PI / 4 * (b / a);
+    } else {
+      r = b;
+      phi = (float)M_PI / 2 - (float)M_PI / 4 * (a / b);
+    }
+    p[k][0] = r * cosf(phi);
+    p[k][1] = r * sinf(phi);
+  }
+}
+
+/* Fraction of the light's 16 samples visible from o, traced with one
+ * rtcOccluded16 packet; the pattern turns by a per-pixel angle. */
+static float soft_vis(const hc_renderer *r, const hc_light *L,
+                      const light_aux *a, const float o[3],
+                      const hc_rt_scene *sc, uint64_t ph) {
+  _Alignas(64) struct RTCRay16 ray;
+  _Alignas(64) int valid[16];
+  float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
+  for (int k = 0; k < HC_SHADOW_SAMPLES; k++) {
+    float u = ca * r->disk[k][0] - sa * r->disk[k][1];
+    float v = sa * r->disk[k][0] + ca * r->disk[k][1], d[3];
+    for (int i = 0; i < 3; i++)
+      d[i] = L->directional
+                 ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
+                 : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : 0)) -
+                       o[i];
+    ray.org_x[k] = o[0];
+    ray.org_y[k] = o[1];
+    ray.org_z[k] = o[2];
+    ray.dir_x[k] = d[0];
+    ray.dir_y[k] = d[1];
+    ray.dir_z[k] = d[2];
+    ray.tnear[k] = 0;
+    ray.tfar[k] = L->directional ? INFINITY : 1.0f - 1e-4f;
+    ray.time[k] = 0;
+    ray.mask[k] = 0xffffffffu;
+    ray.id[k] = (unsigned)k;
+    ray.flags[k] = 0;
+    valid[k] = -1;
+  }
+  hc_rt_occluded16(sc, valid, &ray);
+  int seen = 0;
+  for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
+    seen += ray.tfar[k] >= 0;
+  return (float)seen / HC_SHADOW_SAMPLES;
+}
+
+/* Irradiance from light L at p with normal n (without visibility). */
+static void light_irr(const hc_light *L, const float p[3], const float n[3],
+                      float out[3]) {
+  float k;
+  if (L->directional) {
+    k = fmaxf(0, n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
+  } else {
+    float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
+    float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
+    float cr = fmaxf(0, (n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
+    float ce = fmaxf(0, w[2] / d); /* the lamp faces down */
+    k = cr * ce / d2;
+  }
+  for (int i = 0; i < 3; i++)
+    out[i] = L->rgb[i] * k;
+}
+
+typedef struct shade_ctx {
+  const hc_lighting *lt;
+  const light_aux *aux;
+  const occ_set *occ;
+  const hc_rt_scene *sc;
+} shade_ctx;
+
+static void surface_point(const hc_renderer *r, size_t i, float p[3],
+                          float o[3]) {
+  const float *d = r->dir + 3 * i, *n = r->nrm + 3 * i;
+  for (int k = 0; k < 3; k++)
+    p[k] = r->org[k] + r->bgt[i] * d[k];
+  int floor = r->surf[i] == HC_SURF_FLOOR;
+  for (int k = 0; k < 3; k++) /* floor rays start exactly at z = EPS */
+    o[k] = floor ? (k == 2 ? EPS : p[k]) : p[k] + EPS * n[k];
+}
+
+static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
+                     float out[3]) {
+  float p[3], o[3], irr[3];
+  const float *n = r->nrm + 3 * i;
+  surface_point(r, i, p, o);
+  float amb = 0.75f + 0.25f * n[2];
+  for (int k = 0; k < 3; k++)
+    irr[k] = c->lt->ambient[k] * amb;
+  uint64_t ph = hc_mix64(0x5bd1e995u ^ (uint64_t)i);
+  for (int l = 0; l < c->lt->n; l++) {
+    const hc_light *L = &c->lt->l[l];
+    float e[3], vis = 1;
+    light_irr(L, p, n, e);
+    if (e[0] + e[1] + e[2] <= 0)
+      continue;
+    if (occ_candidate(c->occ, l, L, &c->aux[l], o, r->surf[i] == HC_SURF_FLOOR))
+      vis = soft_vis(r, L, &c->aux[l], o, c->sc, ph + (uint64_t)l);
+    for (int k = 0; k < 3; k++)
+      irr[k] += vis * e[k];
+  }
+  for (int k = 0; k < 3; k++)
+    out[k] = r->alb[3 * i + k] * irr[k];
+}
+
+/* An actor point: hard self-shadows (one ray per light), the floor's
+ * bounce light on lower sides, and the environment's spill reflected at
+ * grazing angles (green edges in the studio). */
+static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
+                        const hc_prim *pr, const float p[3], const float n[3],
+                        const float d[3], float out[3]) {
+  float irr[3], o[3], up = n[2];
+  for (int k = 0; k < 3; k++) {
+    irr[k] = lt->ambient[k] * (0.75f + 0.25f * up) +
+             lt->bounce[k] * fmaxf(0, -up);
+    o[k] = p[k] + EPS * n[k];
+  }
+  for (int l = 0; l < lt->n; l++) {
+    const hc_light *L = &lt->l[l];
+    float e[3], w[3];
+    light_irr(L, p, n, e);
+    if (e[0] + e[1] + e[2] <= 0)
+      continue;
+    for (int k = 0; k < 3; k++)
+      w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
+    if (hc_rt_occluded1(sc, o, w, 0, L->directional ? INFINITY : 1 - 1e-4f))
+      continue;
+    for (int k = 0; k < 3; k++)
+      irr[k] += e[k];
+  }
+  float dn = fabsf(n[0] * d[0] + n[1] * d[1] + n[2] * d[2]);
+  float g = 1 - dn, rim = 0.5f * g * g * g;
+  for (int k = 0; k < 3; k++)
+    out[k] = pr->rgb[k] * irr[k] + lt->spill[k] * rim;
+}
+
+/* ---- sensor ----------------------------------------------------------- */
+
+static void make_lut(uint8_t lut[4096]) {
+  for (int q = 0; q < 4096; q++) /* display gamma 1/2.2 */
+    lut[q] = (uint8_t)lrintf(255.0f * powf((float)q / 4095.0f, 1 / 2.2f));
+}
+
+/* Standard normal quantiles at (i + 0.5) / 4096 by bisection on erf: one
+ * 64-bit hash then gives three 12-bit indices, three normal deviates. */
+static void make_gauss(float g[4096]) {
+  for (int i = 0; i < 4096; i++) {
+    double p = (i + 0.5) / 4096, lo = -8, hi = 8;
+    for (int it = 0; it < 60; it++) {
+      double m = 0.5 * (lo + hi);
+      if (0.5 * (1 + erf(m / sqrt(2))) < p)
+        lo = m;
+      else
+        hi = m;
+    }
+    g[i] = (float)(0.5 * (lo + hi));
+  }
+}
+
+/* Linear value (after vignetting) -> 12-bit count, and the spread of shot
+ * plus read noise at that count (0.5 DN per DN of shot noise variance,
+ * 2.5 DN read noise). */
+static float sensor_dn(const hc_sensor *s, float v) {
+  return v * s->exposure * 4095.0f;
+}
+static float sensor_sigma(const hc_sensor *s, float dn) {
+  return s->noise * sqrtf(0.5f * fmaxf(dn, 0) + 6.25f);
+}
+
+static void sensor_out(const hc_renderer *r, const float dn[3],
+                       const float sig[3], uint64_t h, uint8_t *px) {
+  for (int k = 0; k < 3; k++) {
+    float v = dn[k] + sig[k] * r->gauss[(h >> (12 * k)) & 4095];
+    int q = (int)(v + 0.5f);
+    q = q < 0 ? 0 : (q > 4095 ? 4095 : q);
+    px[k] = r->lut[q];
+  }
+}
+
+static uint64_t pixel_hash(uint64_t key, size_t i) {
+  return hc_mix64(key + (uint64_t)i * 0x9e3779b97f4a7c15ULL);
+}
+
+static void sensor_px(const hc_renderer *r, const hc_sensor *s, size_t i,
+                      const float c[3], uint64_t key, uint8_t *px) {
+  float dn[3], sig[3], g = r->vig[i];
+  for (int k = 0; k < 3; k++) {
+    dn[k] = sensor_dn(s, c[k] * g);
+    sig[k] = sensor_sigma(s, dn[k]);
+  }
+  sensor_out(r, dn, sig, pixel_hash(key, i), px);
+}
+
+/* ---- per-camera cache ------------------------------------------------- */
+
+typedef struct cache_job {
+  hc_renderer *r;
+  shade_ctx sc;
+} cache_job;
+
+static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
+                     float *vig) {
+  double dd[3];
+  *vig = 1;
+  if (r->v.model == HC_CAM_EQUIRECT) {
+    hc_equirect_ray(&r->v.eq, x + 0.5, y + 0.5, dd);
+  } else {
+    if (hc_pinhole_unproject(&r->v.pin, x, y, dd) != HC_OK)
+      return 0;
+    const double *f = r->v.pin.R + 6; /* optical axis */
+    double c = dd[0] * f[0] + dd[1] * f[1] + dd[2] * f[2];
+    *vig = (float)(1 - r->v.vignetting * (1 - c * c * c * c));
+  }
+  for (int k = 0; k < 3; k++)
+    d[k] = (float)dd[k];
+  return 1;
+}
+
+static chunk_info *chunk_at(const hc_renderer *r, int y, int x0) {
+  return &r->chunk[(size_t)y * (size_t)((r->width + 15) / 16) + x0 / 16];
+}
+
+/* Cone around the run's rays; ball around its shadow-ray origins. */
+static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
+  chunk_info *ch = chunk_at(r, y, x0);
+  size_t i0 = (size_t)y * r->width + x0;
+  float a[3] = {0, 0, 0}, c[3] = {0, 0, 0}, len = 0, cmin = 1, rad = 0;
+  int nb = 0;
+  for (int k = 0; k < nl; k++) {
+    float p[3], o[3];
+    for (int q = 0; q < 3; q++)
+      a[q] += r->dir[3 * (i0 + k) + q];
+    if (r->surf[i0 + k] == HC_SURF_SKY)
+      continue;
+    surface_point(r, i0 + k, p, o);
+    for (int q = 0; q < 3; q++)
+      c[q] += o[q];
+    nb++;
+  }
+  for (int q = 0; q < 3; q++)
+    len += a[q] * a[q];
+  len = sqrtf(len);
+  for (int q = 0; q < 3; q++) {
+    ch->axis[q] = a[q] / len;
+    ch->c[q] = nb ? c[q] / (float)nb : 0;
+  }
+  for (int k = 0; k < nl; k++) {
+    const float *d = r->dir + 3 * (i0 + k);
+    cmin = fminf(cmin, d[0] * ch->axis[0] + d[1] * ch->axis[1] +
+                           d[2] * ch->axis[2]);
+    if (r->surf[i0 + k] == HC_SURF_SKY)
+      continue;
+    float p[3], o[3], e = 0;
+    surface_point(r, i0 + k, p, o);
+    for (int q = 0; q < 3; q++)
+      e += (o[q] - ch->c[q]) * (o[q] - ch->c[q]);
+    rad = fmaxf(rad, sqrtf(e));
+  }
+  cmin = fminf(1, cmin) * (1 - 1e-5f) - 1e-6f; /* rounding margin */
+  ch->cos_a = cmin;
+  ch->sin_a = sqrtf(fmaxf(0, 1 - cmin * cmin));
+  ch->rad = nb ? rad * 1.0001f + 1e-5f : -1;
+}
+
+static void cache_row(void *arg, int y) {
+  cache_job *j = arg;
+  hc_renderer *r = j->r;
+  for (int x0 = 0; x0 < r->width; x0 += 16) {
+    _Alignas(64) struct RTCRayHit16 rh;
+    _Alignas(64) int valid[16] = {0};
+    int nl = r->width - x0 < 16 ? r->width - x0 : 16;
+    for (int k = 0; k < nl; k++) {
+      size_t i = (size_t)y * r->width + x0 + k;
+      float *d = r->dir + 3 * i;
+      hc_bg_hit h;
+      if (!pixel_ray(r, x0 + k, y, d, &r->vig[i]))
+        atomic_store(&r->failed, 1);
+      memset(&h, 0, sizeof h);
+      if (!r->w.hit(r->w.ctx, r->org, d, &h)) {
+        h.t = INFINITY;
+        h.surf = HC_SURF_SKY;
+      }
+      r->bgt[i] = h.t;
+      r->surf[i] = (uint8_t)h.surf;
+      memcpy(r->nrm + 3 * i, h.n, sizeof h.n);
+      memcpy(r->alb + 3 * i, h.albedo, sizeof h.albedo);
+      hc_ray16_set(&rh, k, r->org, d, 0, isinf(h.t) ? FAR : h.t);
+      valid[k] = -1;
+    }
+    hc_rt_intersect16(&r->stat, valid, &rh, 1); /* static solids in front */
+    for (int k = 0; k < nl; k++) {
+      size_t i = (size_t)y * r->width + x0 + k;
+      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+        continue;
+      const hc_prim *p = &r->w.statics[rh.hit.primID[k]];
+      float n[3] = {rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]};
+      r->bgt[i] = rh.ray.tfar[k];
+      r->surf[i] = HC_SURF_OBJECT;
+      memcpy(r->nrm + 3 * i, n, sizeof n);
+      memcpy(r->alb + 3 * i, p->rgb, sizeof p->rgb);
+    }
+    chunk_setup(r, y, x0, nl);
+    if (!r->base)
+      continue;
+    for (int k = 0; k < nl; k++) {
+      size_t i = (size_t)y * r->width + x0 + k;
+      if (r->surf[i] != HC_SURF_SKY)
+        bg_shade(r, &j->sc, i, r->base + 3 * i);
+    }
+  }
+}
+
+void hc_renderer_free(hc_renderer *r) {
+  if (!r)
+    return;
+  hc_rt_scene_release(&r->stat);
+  free(r->dir);
+  free(r->bgt);
+  free(r->nrm);
+  free(r->alb);
+  free(r->base);
+  free(r->vig);
+  free(r->surf);
+  free(r->dn);
+  free(r->sig);
+  free(r->chunk);
+  free(r);
+}
+
+static hc_status check_lighting(const hc_lighting *l) {
+  if (l->n < 0 || l->n > HC_MAX_LIGHTS)
+    return hc_fail(HC_E_INVAL, "render: %d lights (0..%d)", l->n,
+                   HC_MAX_LIGHTS);
+  return HC_OK;
+}
+
+static hc_status alloc_cache(hc_renderer *r, int with_base) {
+  size_t n = r->n;
+  r->dir = malloc(n * 3 * sizeof(float));
+  r->nrm = malloc(n * 3 * sizeof(float));
+  r->alb = malloc(n * 3 * sizeof(float));
+  r->bgt = malloc(n * sizeof(float));
+  r->vig = malloc(n * sizeof(float));
+  r->surf = malloc(n);
+  r->base = with_base ? calloc(n * 3, sizeof(float)) : NULL;
+  r->dn = with_base ? malloc(n * 3 * sizeof(float)) : NULL;
+  r->sig = with_base ? malloc(n * 3 * sizeof(float)) : NULL;
+  r->chunk = malloc((size_t)r->height * (size_t)((r->width + 15) / 16) *
+                    sizeof *r->chunk);
+  if (!r->dir || !r->nrm || !r->alb || !r->bgt || !r->vig || !r->surf ||
+      !r->chunk || (with_base && (!r->base || !r->dn || !r->sig)))
+    return hc_fail(HC_E_NOMEM, "render: no memory for a %dx%d camera cache",
+                   r->width, r->height);
+  return HC_OK;
+}
+
+static hc_status view_setup(hc_renderer *r, const hc_view *v) {
+  double c[3];
+  if (v->model == HC_CAM_EQUIRECT) {
+    r->width = v->eq.width;
+    r->height = v->eq.height;
+    hc_pose_center(v->eq.R, v->eq.t, c);
+  } else {
+    r->width = v->pin.width;
+    r->height = v->pin.height;
+    hc_pose_center(v->pin.R, v->pin.t, c);
+  }
+  if (r->width < 1 || r->height < 1 || r->width > HC_IMAGE_MAX_SIDE ||
+      r->height > HC_IMAGE_MAX_SIDE)
+    return hc_fail(HC_E_INVAL, "render: image size %dx%d out of range",
+                   r->width, r->height);
+  for (int k = 0; k < 3; k++)
+    r->org[k] = (float)c[k];
+  r->n = (size_t)r->width * (size_t)r->height;
+  return HC_OK;
+}
+
+hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
+                          const hc_view *v, const hc_lighting *light,
+                          int threads) {
+  *out = NULL;
+  if (!w->hit || w->nstatic < 0 || w->nstatic > HC_MAX_STATIC)
+    return hc_fail(HC_E_INVAL, "render: bad world (%d static solids)",
+                   w->nstatic);
+  HC_TRY(check_lighting(light));
+  hc_renderer *r = calloc(1, sizeof *r);
+  if (!r)
+    return hc_fail(HC_E_NOMEM, "render: no memory");
+  r->rt = rt;
+  r->w = *w;
+  r->v = *v;
+  r->threads = threads < 1 ? 1 : threads;
+  r->base_light = *light;
+  disk_pattern(r->disk);
+  make_lut(r->lut);
+  make_gauss(r->gauss);
+  hc_status s = view_setup(r, v);
+  if (s == HC_OK)
+    s = alloc_cache(r, w->static_light);
+  if (s == HC_OK)
+    s = hc_rt_scene_build(rt, &r->stat, w->statics, w->nstatic);
+  if (s != HC_OK) {
+    hc_renderer_free(r);
+    return s;
+  }
+  light_aux aux[HC_MAX_LIGHTS];
+  occ_set occ = {0};
+  light_aux_init(light, aux);
+  for (int i = 0; i < w->nstatic; i++) {
+    hc_prim_bounds(&w->statics[i], r->sbox[i].lo, r->sbox[i].hi);
+    occ.box[occ.nb++] = r->sbox[i];
+  }
+  occ_finish(&occ, light, aux);
+  cache_job j = {r, {light, aux, &occ, &r->stat}};
+  hc_parallel_rows(r->threads, r->height, cache_row, &j);
+  if (atomic_load(&r->failed)) {
+    hc_renderer_free(r);
+    return hc_fail(HC_E_INVAL,
+                   "render: the lens distortion cannot be inverted over the "
+                   "whole image (use smaller coefficients)");
+  }
+  *out = r;
+  return HC_OK;
+}
+
+/* ---- frames ----------------------------------------------------------- */
+
+typedef struct frame_job {
+  hc_renderer *r;
+  const hc_frame *f;
+  const hc_sensor *sen;
+  uint64_t key;
+  int ns;       /* traced scenes: samples, plus the instant when separate */
+  int gt_scene; /* index of the scene that gives the labels */
+  hc_rt_scene dyn[HC_MAX_BLUR + 1], all[HC_MAX_BLUR];
+  hc_prim *all_prims[HC_MAX_BLUR];
+  occ_set occ_dyn[HC_MAX_BLUR + 1], occ_all[HC_MAX_BLUR];
+  light_aux aux[HC_MAX_LIGHTS];
+  hc_aabb reach; /* every moving solid at every sample */
+  hc_image *rgb, *gt;
+} frame_job;
+
+typedef struct lane_hit {
+  int prim; /* -1: background */
+  float t, n[3];
+} lane_hit;
+
+static void trace_primary(const frame_job *j, int sc, size_t i0, int nl,
+                          const int cand[16], lane_hit hit[16]) {
+  const hc_renderer *r = j->r;
+  _Alignas(64) struct RTCRayHit16 rh;
+  _Alignas(64) int valid[16] = {0};
+  for (int k = 0; k < nl; k++) {
+    hit[k].prim = -1;
+    if (!cand[k])
+      continue;
+    float tb = r->bgt[i0 + k];
+    hc_ray16_set(&rh, k, r->org, r->dir + 3 * (i0 + k), 0,
+                 isinf(tb) ? FAR : tb);
+    valid[k] = -1;
+  }
+  hc_rt_intersect16(&j->dyn[sc], valid, &rh, 1);
+  for (int k = 0; k < nl; k++) {
+    if (!cand[k] || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+      continue;
+    hit[k].prim = (int)rh.hit.primID[k];
+    hit[k].t = rh.ray.tfar[k];
+    hit[k].n[0] = rh.hit.Ng_x[k];
+    hit[k].n[1] = rh.hit.Ng_y[k];
+    hit[k].n[2] = rh.hit.Ng_z[k];
+  }
+}
+
+/* Background colour under sample s: the cached colour unless a moving
+ * solid may shadow the point (or the lighting changes every frame). */
+static void bg_colour(const frame_job *j, int s, size_t i, float out[3]) {
+  const hc_renderer *r = j->r;
+  const hc_lighting *lt = &j->f->light;
+  if (r->surf[i] == HC_SURF_SKY) {
+    out[0] = out[1] = out[2] = 0;
+    if (r->w.sky)
+      r->w.sky(r->w.ctx, lt, r->dir + 3 * i, out);
+    return;
+  }
+  if (r->base) {
+    float p[3], o[3];
+    int floor = r->surf[i] == HC_SURF_FLOOR, cand = 0;
+    surface_point(r, i, p, o);
+    for (int l = 0; l < lt->n && !cand; l++)
+      cand = occ_candidate(&j->occ_dyn[s], l, &lt->l[l], &j->aux[l], o, floor);
+    if (!cand) {
+      memcpy(out, r->base + 3 * i, 3 * sizeof(float));
+      return;
+    }
+  }
+  shade_ctx c = {lt, j->aux, &j->occ_all[s], &j->all[s]};
+  bg_shade(r, &c, i, out);
+}
+
+/* Label of a background pixel: the ray to a light's centre is blocked by
+ * an actor at the frame's instant. */
+static int bg_label(const frame_job *j, size_t i) {
+  const hc_renderer *r = j->r;
+  const hc_lighting *lt = &j->f->light;
+  if (r->surf[i] == HC_SURF_SKY)
+    return HC_BG;
+  float p[3], o[3], w[3];
+  int floor = r->surf[i] == HC_SURF_FLOOR;
+  surface_point(r, i, p, o);
+  for (int l = 0; l < lt->n; l++) {
+    const hc_light *L = &lt->l[l];
+    if (!occ_candidate(&j->occ_dyn[j->gt_scene], l, L, &j->aux[l], o, floor))
+      continue;
+    for (int k = 0; k < 3; k++)
+      w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
+    if (hc_rt_occluded1(&j->dyn[j->gt_scene], o, w, 0,
+                        L->directional ? INFINITY : 1 - 1e-4f))
+      return HC_SHADOW;
+  }
+  return HC_BG;
+}
+
+/* Can any ray of the run reach box b? Cone against the box's sphere. */
+static int chunk_sees(const chunk_info *ch, const float org[3],
+                      const hc_aabb *b) {
+  float w[3], d2 = 0, r2 = 0;
+  for (int q = 0; q < 3; q++) {
+    w[q] = 0.5f * (b->lo[q] + b->hi[q]) - org[q];
+    float h = 0.5f * (b->hi[q] - b->lo[q]);
+    d2 += w[q] * w[q];
+    r2 += h * h;
+  }
+  if (d2 <= r2 || ch->cos_a <= 0)
+    return 1;
+  float dist = sqrtf(d2), sb = sqrtf(r2) / dist, cb = sqrtf(1 - sb * sb);
+  float cphi = (w[0] * ch->axis[0] + w[1] * ch->axis[1] + w[2] * ch->axis[2]) /
+               dist;
+  return cphi >= ch->cos_a * cb - ch->sin_a * sb - 1e-5f;
+}
+
+/* Can a shadow ray from any origin of the run towards any point of light
+ * L meet box b? Every such ray stays within max(rad, disk radius) of the
+ * centre segment from the ball's centre (rad + distance x tan(cone) for
+ * the sun), so one segment test against the grown box decides. */
+static int chunk_blockable(const chunk_info *ch, const hc_light *L,
+                           const light_aux *a, const hc_aabb *b) {
+  if (ch->rad < 0)
+    return 0;
+  hc_aabb g = *b;
+  float d[3], tmax = 1, e;
+  if (L->directional) {
+    float c2 = 0, h2 = 0;
+    for (int q = 0; q < 3; q++) {
+      float c = 0.5f * (b->lo[q] + b->hi[q]) - ch->c[q], h = b->hi[q] - b->lo[q];
+      c2 += c * c;
+      h2 += h * h;
+      d[q] = L->pos[q];
+    }
+    float smax = ch->rad + sqrtf(c2) + 0.5f * sqrtf(h2);
+    e = ch->rad + smax * a->tanr * 1.01f + 1e-4f;
+    tmax = smax + 2 * e;
+  } else {
+    e = fmaxf(ch->rad, L->radius) + 1e-4f;
+    for (int q = 0; q < 3; q++)
+      d[q] = L->pos[q] - ch->c[q];
+  }
+  for (int q = 0; q < 3; q++) {
+    g.lo[q] -= e;
+    g.hi[q] += e;
+  }
+  return hc_aabb_hit(&g, ch->c, d, 0, tmax);
+}
+
+static int chunk_shadowed(const chunk_info *ch, const occ_set *o,
+                          const hc_lighting *lt, const light_aux *a) {
+  for (int l = 0; l < lt->n; l++)
+    for (int b = 0; b < o->nb; b++)
+      if (chunk_blockable(ch, &lt->l[l], &a[l], &o->box[b]))
+        return 1;
+  return 0;
+}
+
+/* Primary rays of one run: which may reach a moving solid, then the
+ * packets. Returns 0 when none can. */
+static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
+                       int nl, lane_hit hit[][16]) {
+  const hc_renderer *r = j->r;
+  int cand[16] = {0}, any = 0, near = 0;
+  for (int sc = 0; sc < j->ns && !near; sc++)
+    for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
+      near = chunk_sees(ch, r->org, &j->occ_dyn[sc].box[b]);
+  for (int k = 0; k < nl && near; k++) {
+    cand[k] = hc_aabb_hit(&j->reach, r->org, r->dir + 3 * (i0 + k), 0,
+                          r->bgt[i0 + k]);
+    any |= cand[k];
+  }
+  for (int sc = 0; sc < j->ns; sc++) {
+    if (any)
+      trace_primary(j, sc, i0, nl, cand, hit[sc]);
+    else
+      for (int k = 0; k < nl; k++)
+        hit[sc][k].prim = -1;
+  }
+  return any;
+}
+
+static void lane_colour(const frame_job *j, const lane_hit hit[][16], int k,
+                        size_t i, float acc[3]) {
+  const hc_renderer *r = j->r;
+  const float *d = r->dir + 3 * i;
+  const int S = j->f->nsamples;
+  float c[3];
+  acc[0] = acc[1] = acc[2] = 0;
+  for (int s = 0; s < S; s++) {
+    const lane_hit *h = &hit[s][k];
+    if (h->prim < 0) {
+      bg_colour(j, s, i, c);
+    } else {
+      float p[3] = {r->org[0] + h->t * d[0], r->org[1] + h->t * d[1],
+                    r->org[2] + h->t * d[2]};
+      actor_shade(&j->f->light, &j->all[s], &j->f->prims[s][h->prim], p, h->n,
+                  d, c);
+    }
+    for (int q = 0; q < 3; q++)
+      acc[q] += c[q];
+  }
+  for (int q = 0; q < 3; q++)
+    acc[q] /= (float)S;
+}
+
+static void frame_row(void *arg, int y) {
+  frame_job *j = arg;
+  const hc_renderer *r = j->r;
+  const int S = j->f->nsamples;
+  const hc_lighting *lt = &j->f->light;
+  for (int x0 = 0; x0 < r->width; x0 += 16) {
+    int nl = r->width - x0 < 16 ? r->width - x0 : 16, shade = !r->base;
+    size_t i0 = (size_t)y * r->width + x0;
+    const chunk_info *ch = chunk_at(r, y, x0);
+    lane_hit hit[HC_MAX_BLUR + 1][16];
+    int any = run_primary(j, ch, i0, nl, hit);
+    for (int s = 0; s < S && !shade; s++)
+      shade = chunk_shadowed(ch, &j->occ_dyn[s], lt, j->aux);
+    int label = j->gt && chunk_shadowed(ch, &j->occ_dyn[j->gt_scene], lt,
+                                        j->aux);
+    for (int k = 0; k < nl; k++) {
+      size_t i = i0 + (size_t)k;
+      int bg = 1;
+      for (int s = 0; s < S && any; s++)
+        bg &= hit[s][k].prim < 0;
+      uint8_t *px = hc_image_px(j->rgb, x0 + k, y);
+      if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
+        /* untouched by the actors: the cached colour's counts */
+        sensor_out(r, r->dn + 3 * i, r->sig + 3 * i, pixel_hash(j->key, i), px);
+      } else {
+        float acc[3];
+        lane_colour(j, hit, k, i, acc);
+        sensor_px(r, j->sen, i, acc, j->key, px);
+      }
+      if (j->gt)
+        *hc_image_px(j->gt, x0 + k, y) =
+            (uint8_t)(hit[j->gt_scene][k].prim >= 0
+                          ? HC_FG
+                          : (label ? bg_label(j, i) : HC_BG));
+    }
+  }
+}
+
+/* Counts and noise spread of the cached colour, for this sensor. */
+typedef struct dn_job {
+  hc_renderer *r;
+  const hc_sensor *s;
+} dn_job;
+
+static void dn_row(void *arg, int y) {
+  dn_job *j = arg;
+  hc_renderer *r = j->r;
+  for (size_t i = (size_t)y * r->width; i < (size_t)(y + 1) * r->width; i++)
+    for (int k = 0; k < 3; k++) {
+      float dn = sensor_dn(j->s, r->base[3 * i + k] * r->vig[i]);
+      r->dn[3 * i + k] = dn;
+      r->sig[3 * i + k] = sensor_sigma(j->s, dn);
+    }
+}
+
+static void ensure_dn(hc_renderer *r, const hc_sensor *s) {
+  if (!r->base || (r->dn_for.exposure == s->exposure &&
+                   r->dn_for.noise == s->noise && r->dn_for.exposure > 0))
+    return;
+  dn_job j = {r, s};
+  hc_parallel_rows(r->threads, r->height, dn_row, &j);
+  r->dn_for = *s;
+}
+
+static void job_release(frame_job *j) {
+  for (int s = 0; s < j->ns; s++)
+    hc_rt_scene_release(&j->dyn[s]);
+  for (int s = 0; s < HC_MAX_BLUR; s++) {
+    if (j->all_prims[s])
+      hc_rt_scene_release(&j->all[s]);
+    free(j->all_prims[s]);
+  }
+}
+
+/* Scenes and occluder sets of one sample: the moving solids alone (labels,
+ * quick tests) and with the static ones (shadows for shading). */
+static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
+  const hc_renderer *r = j->r;
+  int n = j->f->nprims;
+  HC_TRY(hc_rt_scene_build(r->rt, &j->dyn[s], p, n));
+  occ_add_prims(&j->occ_dyn[s], p, n);
+  occ_finish(&j->occ_dyn[s], &j->f->light, j->aux);
+  for (int b = 0; b < j->occ_dyn[s].nb; b++)
+    hc_aabb_grow(&j->reach, j->occ_dyn[s].box[b].lo, j->occ_dyn[s].box[b].hi);
+  if (s >= j->f->nsamples)
+    return HC_OK;
+  occ_set *a = &j->occ_all[s];
+  *a = j->occ_dyn[s];
+  for (int i = 0; i < r->w.nstatic && a->nb < MAX_OCC; i++)
+    a->box[a->nb++] = r->sbox[i];
+  occ_finish(a, &j->f->light, j->aux);
+  if (r->w.nstatic == 0) {
+    j->all[s] = j->dyn[s];
+    return HC_OK;
+  }
+  j->all_prims[s] = malloc((size_t)(n + r->w.nstatic) * sizeof(hc_prim));
+  if (!j->all_prims[s])
+    return hc_fail(HC_E_NOMEM, "render: no memory for a scene");
+  if (n > 0)
+    memcpy(j->all_prims[s], p, (size_t)n * sizeof(hc_prim));
+  memcpy(j->all_prims[s] + n, r->w.statics,
+         (size_t)r->w.nstatic * sizeof(hc_prim));
+  return hc_rt_scene_build(r->rt, &j->all[s], j->all_prims[s],
+                           n + r->w.nstatic);
+}
+
+static hc_status check_frame(const hc_frame *f) {
+  if (f->nsamples < 1 || f->nsamples > HC_MAX_BLUR)
+    return hc_fail(HC_E_INVAL, "render: %d motion samples (1..%d)",
+                   f->nsamples, HC_MAX_BLUR);
+  if (f->nprims < 0)
+    return hc_fail(HC_E_INVAL, "render: negative primitive count");
+  for (int s = 0; s < f->nsamples && f->nprims > 0; s++)
+    if (!f->prims[s])
+      return hc_fail(HC_E_INVAL, "render: motion sample %d has no solids", s);
+  return check_lighting(&f->light);
+}
+
+hc_status hc_render(hc_renderer *r, const hc_frame *f, const hc_sensor *sen,
+                    uint64_t key, hc_image *rgb, hc_image *gt) {
+  HC_TRY(check_frame(f));
+  frame_job *j = calloc(1, sizeof *j);
+  if (!j)
+    return hc_fail(HC_E_NOMEM, "render: no memory");
+  j->r = r;
+  j->f = f;
+  j->sen = sen;
+  j->key = hc_mix64(key);
+  j->rgb = rgb;
+  j->gt = gt;
+  light_aux_init(&f->light, j->aux);
+  hc_aabb_empty(&j->reach);
+  int sep = f->nprims > 0 && f->gt && (f->nsamples > 1 || f->gt != f->prims[0]);
+  j->ns = f->nsamples + sep;
+  j->gt_scene = sep ? f->nsamples : 0;
+  hc_status s = HC_OK;
+  for (int k = 0; k < j->ns && s == HC_OK; k++)
+    s = job_sample(j, k, k < f->nsamples ? f->prims[k] : f->gt);
+  if (s == HC_OK)
+    s = hc_image_new(rgb, r->width, r->height, 3);
+  if (s == HC_OK && gt)
+    s = hc_image_new(gt, r->width, r->height, 1);
+  if (s == HC_OK) {
+    ensure_dn(r, sen);
+    hc_parallel_rows(r->threads, r->height, frame_row, j);
+  }
+  job_release(j);
+  free(j);
+  if (s != HC_OK) {
+    hc_image_release(rgb);
+    if (gt)
+      hc_image_release(gt);
+  }
+  return s;
+}

@@ -1,0 +1,266 @@
+/* The studio take: a green box room (walls and floor of cloth with folds),
+ * lamps casting soft shadows, a ring of pinhole cameras at two heights
+ * looking at the centre, one articulated actor. */
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "noise.h"
+#include "take.h"
+#include "truth.h"
+
+static const float screen_green[3] = {0.05f, 0.40f, 0.08f}; /* linear */
+
+/* Hanging cloth: vertical folds, stronger towards the top. Returns the
+ * height field's slope along the wall and an albedo factor. */
+static void wall_cloth(const hc_room *rm, int w, float u, float v,
+                       float *slope, float *shade) {
+  const float *ph = rm->phase[w];
+  float k1 = 6.2831853f / 0.9f, k2 = 6.2831853f / 0.37f;
+  float amp = 0.35f + 0.65f * (v / rm->hz);
+  float n = hc_fbm2(rm->key + (uint64_t)w, u * 1.5f, v * 0.3f, 3);
+  float h = 0.6f * sinf(k1 * u + ph[0]) + 0.3f * sinf(k2 * u + ph[1]);
+  float dh = 0.6f * k1 * cosf(k1 * u + ph[0]) + 0.3f * k2 * cosf(k2 * u + ph[1]);
+  *slope = 0.025f * amp * (dh * (0.7f + 0.3f * n));
+  *shade = 1 + 0.05f * amp * h +
+           0.07f * hc_fbm2(rm->key + 17 + (uint64_t)w, u * 0.6f, v * 0.6f, 2);
+}
+
+static void floor_cloth(const hc_room *rm, float x, float y, float n[3],
+                        float *shade) {
+  uint64_t k = rm->key + 31;
+  float e = 0.02f, f0 = hc_fbm2(k, x * 2.0f, y * 2.0f, 2);
+  float fx = hc_fbm2(k, (x + e) * 2.0f, y * 2.0f, 2);
+  float fy = hc_fbm2(k, x * 2.0f, (y + e) * 2.0f, 2);
+  float s = 0.004f / e; /* shallow wrinkles */
+  n[0] = -(fx - f0) * s;
+  n[1] = -(fy - f0) * s;
+  n[2] = 1;
+  float len = sqrtf(n[0] * n[0] + n[1] * n[1] + 1);
+  for (int i = 0; i < 3; i++)
+    n[i] /= len;
+  *shade = 1 + 0.06f * hc_fbm2(k + 5, x * 0.7f, y * 0.7f, 2) + 0.03f * f0;
+}
+
+/* Exit point of a ray leaving the room from inside. */
+static int room_hit(const void *ctx, const float o[3], const float d[3],
+                    hc_bg_hit *h) {
+  const hc_room *rm = ctx;
+  const float lo[3] = {-rm->hx, -rm->hy, 0}, hi[3] = {rm->hx, rm->hy, rm->hz};
+  float best = INFINITY;
+  int axis = -1;
+  for (int a = 0; a < 3; a++) {
+    float t = d[a] > 0 ? (hi[a] - o[a]) / d[a]
+                       : (d[a] < 0 ? (lo[a] - o[a]) / d[a] : INFINITY);
+    if (t < best) {
+      best = t;
+      axis = a;
+    }
+  }
+  if (axis < 0 || !(best > 0))
+    return 0;
+  float p[3] = {o[0] + best * d[0], o[1] + best * d[1], o[2] + best * d[2]};
+  float shade = 1;
+  memset(h->n, 0, sizeof h->n);
+  h->t = best;
+  if (axis == 2 && d[2] < 0) {
+    h->surf = HC_SURF_FLOOR;
+    floor_cloth(rm, p[0], p[1], h->n, &shade);
+  } else if (axis == 2) {
+    h->surf = HC_SURF_CEILING; /* dark lighting grid */
+    h->n[2] = -1;
+    for (int i = 0; i < 3; i++)
+      h->albedo[i] = 0.03f;
+    return 1;
+  } else {
+    int w = axis * 2 + (d[axis] > 0);
+    float u = axis == 0 ? p[1] : p[0], slope;
+    wall_cloth(rm, w, u, p[2], &slope, &shade);
+    float sign = d[axis] > 0 ? -1.0f : 1.0f; /* inward normal */
+    h->surf = HC_SURF_WALL;
+    h->n[axis] = sign;
+    h->n[1 - axis] = -slope; /* tilt along the wall (u axis) */
+    float len = sqrtf(1 + slope * slope);
+    h->n[axis] /= len;
+    h->n[1 - axis] /= len;
+  }
+  for (int i = 0; i < 3; i++)
+    h->albedo[i] = screen_green[i] * shade;
+  return 1;
+}
+
+static hc_status studio_cameras(hc_take *t) {
+  const hc_synth_opts *o = &t->o;
+  t->ncam = o->cameras;
+  t->views = calloc((size_t)t->ncam, sizeof *t->views);
+  if (!t->views)
+    return hc_fail(HC_E_NOMEM, "studio: no memory for cameras");
+  double fy = 0.5 * o->height / tan(0.5 * o->fov * M_PI / 180);
+  for (int c = 0; c < t->ncam; c++) {
+    hc_view *v = &t->views[c];
+    hc_pinhole *p = &v->pin;
+    double az = 2 * M_PI * c / t->ncam + 0.3, r = 3.4;
+    double h = t->ncam == 1 ? 1.6 : (c % 2 ? 2.3 : 1.0); /* two heights */
+    double eye[3] = {r * cos(az), r * sin(az), h}, at[3] = {0, 0, 0.9};
+    double up[3] = {0, 0, 1};
+    v->model = HC_CAM_PINHOLE;
+    v->vignetting = (float)o->vignetting;
+    p->width = o->width;
+    p->height = o->height;
+    p->fx = p->fy = fy;
+    p->cx = 0.5 * (o->width - 1);
+    p->cy = 0.5 * (o->height - 1);
+    p->k1 = o->dist[0];
+    p->k2 = o->dist[1];
+    p->p1 = o->dist[2];
+    p->p2 = o->dist[3];
+    HC_TRY(hc_pose_look_at(p->R, p->t, eye, at, up));
+  }
+  return HC_OK;
+}
+
+static void studio_lights(hc_take *t) {
+  hc_lighting *L = &t->plate_light;
+  memset(L, 0, sizeof *L);
+  L->n = t->o.lights;
+  for (int l = 0; l < L->n; l++) {
+    double az = 2 * M_PI * l / L->n + 0.4;
+    hc_light *q = &L->l[l];
+    q->pos[0] = (float)(1.8 * cos(az));
+    q->pos[1] = (float)(1.8 * sin(az));
+    q->pos[2] = 3.1f;
+    q->radius = 0.15f;
+    float i = 1.5f / 0.0585f / (float)L->n; /* ~1.5 on the floor in total */
+    q->rgb[0] = i;
+    q->rgb[1] = 0.97f * i;
+    q->rgb[2] = 0.92f * i;
+  }
+  for (int k = 0; k < 3; k++) {
+    L->ambient[k] = 0.25f;
+    L->spill[k] = screen_green[k] * 1.6f; /* the lit screen, reflected */
+    L->bounce[k] = screen_green[k] * 0.9f;
+  }
+}
+
+static void studio_frames(hc_take *t) {
+  const hc_synth_opts *o = &t->o;
+  for (int f = 0; f < t->nframes; f++) {
+    t->light[f] = t->plate_light;
+    for (int s = 0; s <= t->nsamples; s++) {
+      double dt = s < t->nsamples
+                      ? ((s + 0.5) / t->nsamples - 0.5) * o->shutter / o->fps
+                      : 0;
+      hc_figure_pose ps;
+      hc_figure_studio_pose(o->motion, f / o->fps + dt, 1.75f, &ps);
+      hc_figure_build(&ps, o->outfit, 0,
+                      t->prims + ((size_t)f * (t->nsamples + 1) + s) *
+                                     t->nprims);
+    }
+  }
+}
+
+hc_status hc_studio_setup(hc_take *t) {
+  hc_rng rng;
+  hc_rng_init(&rng, t->o.seed, 1);
+  t->room.hx = t->room.hy = 4.2f;
+  t->room.hz = 3.5f;
+  t->room.key = hc_hash2(t->o.seed, 2);
+  for (int w = 0; w < 6; w++)
+    for (int k = 0; k < 4; k++)
+      t->room.phase[w][k] = hc_rng_uniform(&rng, 0, 6.2831853f);
+  HC_TRY(studio_cameras(t));
+  studio_lights(t);
+  t->npeople = 1;
+  t->nprims = HC_PART_COUNT;
+  t->nstatic = 0;
+  t->world = (hc_world){room_hit, NULL, &t->room, t->statics, 0, 1};
+  t->sensor.exposure = 0.8f;
+  t->sensor.noise = (float)t->o.noise;
+  HC_TRY(hc_take_alloc_frames(t));
+  studio_frames(t);
+  return HC_OK;
+}
+
+static const char *const part_names[HC_PART_COUNT] = {
+    "pelvis",    "torso",     "neck",      "head",       "upper_arm_l",
+    "lower_arm_l", "hand_l",  "upper_arm_r", "lower_arm_r", "hand_r",
+    "upper_leg_l", "lower_leg_l", "foot_l", "upper_leg_r", "lower_leg_r",
+    "foot_r"};
+
+static void json_vec(FILE *f, const float *v) {
+  fprintf(f, "[%.6f, %.6f, %.6f]", v[0], v[1], v[2]);
+}
+
+static void json_solid(FILE *f, const hc_prim *p) {
+  fprintf(f, "    {\"part\": \"%s\", \"type\": ", part_names[p->part]);
+  if (p->type == HC_PRIM_CAPSULE) {
+    fprintf(f, "\"capsule\", \"a\": ");
+    json_vec(f, p->a);
+    fprintf(f, ", \"b\": ");
+    json_vec(f, p->b);
+    fprintf(f, ", \"radius\": %.6f}", p->r);
+    return;
+  }
+  fprintf(f, "\"%s\", \"centre\": ",
+          p->type == HC_PRIM_ELLIPSOID ? "ellipsoid" : "box");
+  json_vec(f, p->a);
+  fprintf(f, ", \"axes\": [");
+  for (int i = 0; i < 3; i++) {
+    json_vec(f, p->ax[i]);
+    fprintf(f, i < 2 ? ", " : "], \"radii\": ");
+  }
+  json_vec(f, p->half);
+  fprintf(f, "}");
+}
+
+static hc_status studio_json(const hc_take *t, int fr, const char *path) {
+  FILE *f = fopen(path, "w");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  const hc_prim *p = hc_take_prims(t, fr);
+  const hc_lighting *L = &t->light[fr];
+  hc_aabb b;
+  hc_aabb_of_prims(&b, p, t->nprims);
+  fprintf(f, "{\n  \"take\": \"studio\", \"frame\": %d, \"time\": %.6f,\n", fr,
+          fr / t->o.fps);
+  fprintf(f, "  \"outfit\": \"%s\", \"motion\": \"%s\",\n",
+          hc_outfit_name(t->o.outfit), hc_motion_name(t->o.motion));
+  fprintf(f, "  \"room\": [%.3f, %.3f, %.3f],\n  \"lights\": [", t->room.hx,
+          t->room.hy, t->room.hz);
+  for (int l = 0; l < L->n; l++) {
+    fprintf(f, "%s{\"centre\": ", l ? ", " : "");
+    json_vec(f, L->l[l].pos);
+    fprintf(f, ", \"radius\": %.3f}", L->l[l].radius);
+  }
+  fprintf(f, "],\n  \"actor_min\": ");
+  json_vec(f, b.lo);
+  fprintf(f, ", \"actor_max\": ");
+  json_vec(f, b.hi);
+  fprintf(f, ",\n  \"solids\": [\n");
+  for (int i = 0; i < t->nprims; i++) {
+    json_solid(f, &p[i]);
+    fprintf(f, i + 1 < t->nprims ? ",\n" : "\n");
+  }
+  fprintf(f, "  ]\n}\n");
+  int bad = ferror(f);
+  if (fclose(f) != 0 || bad)
+    return hc_fail(HC_E_IO, "%s: write failed", path);
+  return HC_OK;
+}
+
+hc_status hc_studio_truth(const hc_take *t, int f, const char *dir) {
+  char path[4200];
+  const hc_prim *p = hc_take_prims(t, f);
+  snprintf(path, sizeof path, "%s/%06d.json", dir, f);
+  HC_TRY(studio_json(t, f, path));
+  snprintf(path, sizeof path, "%s/%06d.ply", dir, f);
+  HC_TRY(hc_mesh_write_ply(path, p, t->nprims, 24));
+  hc_occ g;
+  HC_TRY(hc_occ_build(&g, p, t->nprims, t->o.voxel));
+  snprintf(path, sizeof path, "%s/%06d.occ", dir, f);
+  hc_status s = hc_occ_write(&g, path);
+  hc_occ_release(&g);
+  return s;
+}

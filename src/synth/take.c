@@ -1,0 +1,181 @@
+#include "take.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "../geom/rig.h"
+#include "../shim/opencv_shim.h"
+#include "noise.h"
+
+hc_status hc_take_alloc_frames(hc_take *t) {
+  t->nframes = t->o.frames;
+  t->nsamples = t->o.blur;
+  size_t n = (size_t)t->nframes * (size_t)(t->nsamples + 1) * (size_t)t->nprims;
+  t->prims = calloc(n ? n : 1, sizeof *t->prims);
+  t->light = calloc((size_t)t->nframes, sizeof *t->light);
+  t->sun_scale = calloc((size_t)t->nframes, sizeof *t->sun_scale);
+  if (!t->prims || !t->light || !t->sun_scale)
+    return hc_fail(HC_E_NOMEM, "take: no memory for %d frames", t->nframes);
+  return HC_OK;
+}
+
+void hc_take_free(hc_take *t) {
+  if (!t)
+    return;
+  hc_renderer_free(t->cur);
+  free(t->views);
+  free(t->prims);
+  free(t->light);
+  free(t->sun_scale);
+  hc_rt_release(&t->rt);
+  free(t);
+}
+
+hc_status hc_take_new(hc_take **out, const hc_synth_opts *o) {
+  *out = NULL;
+  if (o->frames < 1 || o->cameras < 1 || o->width < 1 || o->height < 1 ||
+      o->blur < 1 || o->blur > HC_MAX_BLUR || o->threads < 1)
+    return hc_fail(HC_E_INVAL,
+                   "take: need frames, cameras, size, blur and threads >= 1");
+  hc_take *t = calloc(1, sizeof *t);
+  if (!t)
+    return hc_fail(HC_E_NOMEM, "take: no memory");
+  t->o = *o;
+  t->cur_cam = -1;
+  hc_status s = hc_rt_init(&t->rt);
+  if (s == HC_OK)
+    s = o->take == HC_TAKE_STUDIO ? hc_studio_setup(t) : hc_outdoor_setup(t);
+  if (s != HC_OK) {
+    hc_take_free(t);
+    return s;
+  }
+  *out = t;
+  return HC_OK;
+}
+
+const hc_prim *hc_take_prims(const hc_take *t, int f) {
+  return t->prims + ((size_t)f * (t->nsamples + 1) + t->nsamples) * t->nprims;
+}
+
+void hc_take_frame(const hc_take *t, int f, hc_frame *fr) {
+  memset(fr, 0, sizeof *fr);
+  fr->nsamples = t->nsamples;
+  if (f < 0) { /* the empty plate */
+    fr->nsamples = 1;
+    fr->light = t->plate_light;
+    return;
+  }
+  fr->nprims = t->nprims;
+  for (int s = 0; s < t->nsamples; s++)
+    fr->prims[s] = t->prims + ((size_t)f * (t->nsamples + 1) + s) * t->nprims;
+  fr->gt = hc_take_prims(t, f);
+  if (t->nsamples == 1)
+    fr->prims[0] = fr->gt; /* no blur: the frame is its instant */
+  fr->light = t->light[f];
+}
+
+hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
+                         hc_image *gt) {
+  if (cam < 0 || cam >= t->ncam || f < -1 || f >= t->nframes)
+    return hc_fail(HC_E_INVAL, "take: no camera %d / frame %d", cam, f);
+  if (t->cur_cam != cam) {
+    hc_renderer_free(t->cur);
+    t->cur = NULL;
+    t->cur_cam = -1;
+    HC_TRY(hc_renderer_new(&t->cur, &t->rt, &t->world, &t->views[cam],
+                           &t->plate_light, t->o.threads));
+    t->cur_cam = cam;
+  }
+  hc_frame fr;
+  hc_take_frame(t, f, &fr);
+  uint64_t key = hc_hash2(hc_hash2(t->o.seed, 1000 + (uint64_t)cam),
+                          (uint64_t)(f + 1));
+  return hc_render(t->cur, &fr, &t->sensor, key, rgb, f < 0 ? NULL : gt);
+}
+
+/* mkdir -p for the output tree. */
+static hc_status make_dirs(const char *path) {
+  char buf[4096];
+  size_t n = strlen(path);
+  if (n == 0 || n >= sizeof buf)
+    return hc_fail(HC_E_INVAL, "output path too long or empty");
+  memcpy(buf, path, n + 1);
+  for (size_t i = 1; i <= n; i++) {
+    if (buf[i] != '/' && buf[i] != 0)
+      continue;
+    char c = buf[i];
+    buf[i] = 0;
+    struct stat st;
+    if (mkdir(buf, 0777) != 0 && errno != EEXIST)
+      return hc_fail(HC_E_IO, "%s: cannot create: %s", buf, strerror(errno));
+    if (stat(buf, &st) != 0 || !S_ISDIR(st.st_mode))
+      return hc_fail(HC_E_IO, "%s: not a directory", buf);
+    buf[i] = c;
+  }
+  return HC_OK;
+}
+
+static hc_status write_rig(const hc_take *t) {
+  char path[4200];
+  hc_rig_camera *rc = calloc((size_t)t->ncam, sizeof *rc);
+  if (!rc)
+    return hc_fail(HC_E_NOMEM, "rig: no memory");
+  for (int c = 0; c < t->ncam; c++) {
+    if (t->views[c].model == HC_CAM_PINHOLE)
+      hc_rig_from_pinhole(&rc[c], c, &t->views[c].pin);
+    else
+      hc_rig_from_equirect(&rc[c], c, &t->views[c].eq);
+  }
+  snprintf(path, sizeof path, "%s/rig.yml", t->o.out);
+  hc_status s = hc_rig_write(path, rc, t->ncam);
+  free(rc);
+  return s;
+}
+
+static hc_status write_camera(hc_take *t, int c, hc_progress_fn progress,
+                              void *ctx, int *done, int total) {
+  char path[4200], note[64];
+  snprintf(path, sizeof path, "%s/cam%02d", t->o.out, c);
+  HC_TRY(make_dirs(path));
+  for (int f = -1; f < t->nframes; f++) {
+    hc_image rgb, gt;
+    HC_TRY(hc_take_render(t, c, f, &rgb, &gt));
+    hc_status s = HC_OK;
+    if (!t->o.render_only) {
+      if (f < 0)
+        snprintf(path, sizeof path, "%s/cam%02d/plate.png", t->o.out, c);
+      else
+        snprintf(path, sizeof path, "%s/cam%02d/%06d.png", t->o.out, c, f);
+      s = hc_imwrite(path, &rgb);
+      if (s == HC_OK && f >= 0) {
+        snprintf(path, sizeof path, "%s/cam%02d/gt%06d.png", t->o.out, c, f);
+        s = hc_imwrite(path, &gt);
+      }
+    }
+    hc_image_release(&rgb);
+    if (f >= 0)
+      hc_image_release(&gt);
+    HC_TRY(s);
+    snprintf(note, sizeof note, "cam%02d %s", c, f < 0 ? "plate" : "frame");
+    if (progress)
+      progress(ctx, ++*done, total, note);
+  }
+  return HC_OK;
+}
+
+hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s/truth", t->o.out);
+  HC_TRY(make_dirs(path));
+  HC_TRY(write_rig(t));
+  for (int f = 0; f < t->nframes; f++)
+    HC_TRY(t->o.take == HC_TAKE_STUDIO ? hc_studio_truth(t, f, path)
+                                       : hc_outdoor_truth(t, f, path));
+  int done = 0, total = t->ncam * (t->nframes + 1);
+  for (int c = 0; c < t->ncam; c++)
+    HC_TRY(write_camera(t, c, progress, ctx, &done, total));
+  return HC_OK;
+}

@@ -1,0 +1,45 @@
+/* Ground truth of the actor's volume: an occupancy grid and a mesh.
+ *
+ * Occupancy file (.occ): an ASCII header of three lines, then the voxels.
+ *   HCOCC 1
+ *   <nx> <ny> <nz>
+ *   <ox> <oy> <oz> <voxel>
+ *   nx*ny*nz bytes, x fastest, then y, then z: 1 inside, 0 outside.
+ * Voxel (i, j, k) is the cube [o + (i, j, k) v, o + (i+1, j+1, k+1) v] in
+ * world metres (z up); it is inside when its centre lies in a solid. The
+ * header ends at the third newline; the bytes follow directly.
+ *
+ * Mesh (.ply): binary little-endian PLY, float x y z vertices, triangle
+ * faces (uchar count, int indices), the solids tessellated one by one
+ * (closed, overlapping where the body parts overlap), vertices on the true
+ * surfaces; at 24 segments the flat facets lie within 0.9 % of a radius
+ * inside the exact solids. */
+#ifndef HC_SYNTH_TRUTH_H
+#define HC_SYNTH_TRUTH_H
+
+#include <stdint.h>
+
+#include "../core/status.h"
+#include "prim.h"
+
+typedef struct hc_occ {
+  int nx, ny, nz;
+  double origin[3], voxel;
+  uint8_t *v;
+} hc_occ;
+
+/* Grid over the solids' bounds (plus one voxel each side), its origin on
+ * a multiple of voxel. */
+hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel);
+hc_status hc_occ_write(const hc_occ *g, const char *path);
+/* Reads and checks a file written by hc_occ_write. */
+hc_status hc_occ_read(hc_occ *g, const char *path);
+void hc_occ_release(hc_occ *g);
+/* Occupancy at a world point (0 outside the grid). */
+int hc_occ_at_point(const hc_occ *g, const double x[3]);
+
+/* Binary PLY of the tessellated solids (segments around, >= 6). */
+hc_status hc_mesh_write_ply(const char *path, const hc_prim *p, int n,
+                            int segments);
+
+#endif

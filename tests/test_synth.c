@@ -1,0 +1,764 @@
+/* Synthetic takes: primitives by hand, the ground truth against
+ * independent recomputation (occupancy projection, shadow rays), sudden
+ * illumination change, determinism, the option parser. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "../src/core/timing.h"
+#include "../src/shim/opencv_shim.h"
+#include "../src/synth/take.h"
+#include "../src/synth/truth.h"
+
+static void near_at(double a, double b, double eps, int line) {
+  if (!(fabs(a - b) <= eps))
+    fail_msg("line %d: %.17g != %.17g (tolerance %g)", line, a, b, eps);
+}
+#define assert_near(a, b, eps) near_at((a), (b), (eps), __LINE__)
+
+static const float I3[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+
+static void test_prims_by_hand(void **state) {
+  (void)state;
+  hc_prim c, e, b;
+  float a0[3] = {0, 0, 0}, a1[3] = {0, 0, 1}, t, n[3];
+  hc_prim_capsule(&c, a0, a1, 0.5f);
+  /* Side: from (2, 0, .5) along -x the surface x = .5 is 1.5 away. */
+  float o1[3] = {2, 0, 0.5f}, d1[3] = {-1, 0, 0};
+  assert_true(hc_prim_intersect(&c, o1, d1, 0, 100, &t, n));
+  assert_near(t, 1.5, 1e-6);
+  assert_near(n[0], 1, 1e-6);
+  /* Top cap: from (0, 0, 3) down, the cap's top is z = 1.5. */
+  float o2[3] = {0, 0, 3}, d2[3] = {0, 0, -2};
+  assert_true(hc_prim_intersect(&c, o2, d2, 0, 100, &t, n));
+  assert_near(t, 0.75, 1e-6); /* d has length 2 */
+  assert_near(n[2], 1, 1e-6);
+  assert_false(hc_prim_intersect(&c, o2, d2, 0, 0.7f, &t, n)); /* tmax */
+  float c0[3] = {0, 0, 0}, rad[3] = {1, 2, 3};
+  hc_prim_ellipsoid(&e, c0, I3, rad);
+  float o3[3] = {0, 5, 0}, d3[3] = {0, -1, 0};
+  assert_true(hc_prim_intersect(&e, o3, d3, 0, 100, &t, n));
+  assert_near(t, 3, 1e-6);
+  assert_near(n[1], 1, 1e-6);
+  /* Box turned 45 degrees about z: its edge lies at x = sqrt(2). */
+  float s = sqrtf(0.5f), ax[3][3] = {{s, s, 0}, {-s, s, 0}, {0, 0, 1}};
+  float h[3] = {1, 1, 1}, o4[3] = {5, 0, 0}, d4[3] = {-1, 0, 0};
+  hc_prim_box(&b, c0, ax, h);
+  assert_true(hc_prim_intersect(&b, o4, d4, 0, 100, &t, n));
+  assert_near(t, 5 - sqrt(2), 1e-5);
+  double in[3] = {0.9, 0, 2.9}, out[3] = {0.9, 0, 3.1};
+  assert_true(hc_prim_inside(&e, in) == 0); /* .81 + 2.9^2/9 > 1 */
+  double in2[3] = {0.5, 1, 1.5};           /* .25 + .25 + .25 */
+  assert_true(hc_prim_inside(&e, in2));
+  assert_false(hc_prim_inside(&c, out));
+  double in3[3] = {0.4, 0, 1.2};
+  assert_true(hc_prim_inside(&c, in3));
+  float lo[3], hi[3];
+  hc_prim_bounds(&b, lo, hi);
+  assert_near(hi[0], sqrt(2), 1e-6);
+  assert_near(hi[2], 1, 1e-6);
+}
+
+/* Standing figure: 1.75 m head top, feet 2 mm above the floor. */
+static void test_figure(void **state) {
+  (void)state;
+  hc_figure_pose ps = {{1, 2, 0}, 0.3f, 1.75f, 0, 0, 0};
+  hc_prim p[HC_PART_COUNT];
+  hc_figure_build(&ps, HC_OUTFIT_DEFAULT, 0, p);
+  hc_aabb b;
+  hc_aabb_of_prims(&b, p, HC_PART_COUNT);
+  assert_near(b.lo[2], 0.002, 1e-6);
+  assert_near(b.hi[2], 1.75, 0.003);
+  assert_true(fabs(0.5 * (b.lo[0] + b.hi[0]) - 1) < 0.15);
+  assert_int_equal(hc_outfit_parse("greenish"), HC_OUTFIT_GREENISH);
+  assert_int_equal(hc_motion_parse("arms"), HC_MOTION_ARMS);
+  assert_int_equal(hc_outfit_parse("plaid"), -1);
+}
+
+/* About 4/3 pi 0.1^3 / 0.01^3 = 4189 voxels; the file reads back. */
+static void test_occupancy(void **state) {
+  (void)state;
+  hc_prim e;
+  float c[3] = {0.003f, -0.2f, 1.0f}, r[3] = {0.1f, 0.1f, 0.1f};
+  hc_prim_ellipsoid(&e, c, I3, r);
+  hc_occ g, h;
+  assert_int_equal(hc_occ_build(&g, &e, 1, 0.01), HC_OK);
+  long n = 0;
+  for (size_t i = 0; i < (size_t)g.nx * g.ny * g.nz; i++)
+    n += g.v[i];
+  assert_true(labs(n - 4189) < 120);
+  double at[3] = {0.003, -0.2, 1.0}, off[3] = {0.2, -0.2, 1.0};
+  assert_int_equal(hc_occ_at_point(&g, at), 1);
+  assert_int_equal(hc_occ_at_point(&g, off), 0);
+  char dir[] = "/tmp/hc_occ_XXXXXX", path[64];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/a.occ", dir);
+  assert_int_equal(hc_occ_write(&g, path), HC_OK);
+  assert_int_equal(hc_occ_read(&h, path), HC_OK);
+  assert_int_equal(h.nx, g.nx);
+  assert_int_equal(h.nz, g.nz);
+  assert_near(h.origin[2], g.origin[2], 0);
+  assert_memory_equal(h.v, g.v, (size_t)g.nx * g.ny * g.nz);
+  hc_occ_release(&h);
+  FILE *f = fopen(path, "wb");
+  fputs("HCOCC 2\n1 1 1\n0 0 0 1\n", f);
+  fclose(f);
+  assert_int_equal(hc_occ_read(&h, path), HC_E_FORMAT);
+  unlink(path);
+  rmdir(dir);
+  hc_occ_release(&g);
+}
+
+/* ---- independent ray casting, double precision ------------------------ */
+
+static double dot3(const double a[3], const double b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+
+/* Entry root of a t^2 + 2 b t + c = 0 if > tmin, or INFINITY (all rays
+ * here start outside the solids). */
+static double first_root(double a, double b, double c, double tmin) {
+  double h = b * b - a * c;
+  if (h < 0 || a == 0)
+    return INFINITY;
+  double t0 = (-b - sqrt(h)) / a;
+  return t0 > tmin ? t0 : INFINITY;
+}
+
+static double sphere_t(const double o[3], const double d[3], const float c[3],
+                       double r, double tmin) {
+  double oc[3] = {o[0] - c[0], o[1] - c[1], o[2] - c[2]};
+  return first_root(dot3(d, d), dot3(oc, d), dot3(oc, oc) - r * r, tmin);
+}
+
+/* Capsule in its own frame: axis w (unit), the cylinder x^2 + y^2 = r^2
+ * for 0 <= z <= L, plus two spheres. */
+static double capsule_t(const hc_prim *p, const double o[3], const double d[3],
+                        double tmin) {
+  double w[3] = {p->b[0] - p->a[0], p->b[1] - p->a[1], p->b[2] - p->a[2]};
+  double L = sqrt(dot3(w, w)), best = INFINITY;
+  if (L > 0) {
+    for (int k = 0; k < 3; k++)
+      w[k] /= L;
+    double oa[3] = {o[0] - p->a[0], o[1] - p->a[1], o[2] - p->a[2]};
+    double oz = dot3(oa, w), dz = dot3(d, w), op[3], dp[3];
+    for (int k = 0; k < 3; k++) { /* parts perpendicular to the axis */
+      op[k] = oa[k] - oz * w[k];
+      dp[k] = d[k] - dz * w[k];
+    }
+    double t = first_root(dot3(dp, dp), dot3(op, dp),
+                          dot3(op, op) - (double)p->r * p->r, tmin);
+    double z = oz + t * dz;
+    if (isfinite(t) && z >= 0 && z <= L)
+      best = t;
+  }
+  best = fmin(best, sphere_t(o, d, p->a, p->r, tmin));
+  return fmin(best, sphere_t(o, d, p->b, p->r, tmin));
+}
+
+static double frame_t(const hc_prim *p, const double o[3], const double d[3],
+                      double tmin) {
+  double lo[3], ld[3];
+  for (int i = 0; i < 3; i++) {
+    lo[i] = 0;
+    ld[i] = 0;
+    for (int k = 0; k < 3; k++) {
+      lo[i] += p->ax[i][k] * (o[k] - p->a[k]);
+      ld[i] += p->ax[i][k] * d[k];
+    }
+  }
+  if (p->type == HC_PRIM_ELLIPSOID) {
+    for (int i = 0; i < 3; i++) {
+      lo[i] /= p->half[i];
+      ld[i] /= p->half[i];
+    }
+    return first_root(dot3(ld, ld), dot3(lo, ld), dot3(lo, lo) - 1, tmin);
+  }
+  double tn = -INFINITY, tf = INFINITY;
+  for (int i = 0; i < 3; i++) {
+    double a = (-p->half[i] - lo[i]) / ld[i], b = (p->half[i] - lo[i]) / ld[i];
+    tn = fmax(tn, fmin(a, b));
+    tf = fmin(tf, fmax(a, b));
+  }
+  return tn <= tf && tn > tmin ? tn : INFINITY;
+}
+
+static double solid_t(const hc_prim *p, const double o[3], const double d[3],
+                      double tmin) {
+  return p->type == HC_PRIM_CAPSULE ? capsule_t(p, o, d, tmin)
+                                    : frame_t(p, o, d, tmin);
+}
+
+static double nearest_t(const hc_prim *p, int n, const double o[3],
+                        const double d[3], double tmin) {
+  double best = INFINITY;
+  for (int i = 0; i < n; i++)
+    best = fmin(best, solid_t(&p[i], o, d, tmin));
+  return best;
+}
+
+/* The room's exit distance / the ground plane and static solids. */
+static double background_t(const hc_take *t, const double o[3],
+                           const double d[3]) {
+  if (t->o.take == HC_TAKE_OUTDOOR) {
+    double g = d[2] < 0 ? -o[2] / d[2] : INFINITY;
+    g = g < t->ground.range ? g : INFINITY;
+    return fmin(g, nearest_t(t->statics, t->nstatic, o, d, 0));
+  }
+  double hi[3] = {t->room.hx, t->room.hy, t->room.hz};
+  double lo[3] = {-t->room.hx, -t->room.hy, 0}, best = INFINITY;
+  for (int a = 0; a < 3; a++)
+    if (d[a] != 0)
+      best = fmin(best, ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) / d[a]);
+  return best;
+}
+
+static void view_ray(const hc_view *v, int x, int y, double C[3],
+                     double d[3]) {
+  if (v->model == HC_CAM_EQUIRECT) {
+    hc_pose_center(v->eq.R, v->eq.t, C);
+    hc_equirect_ray(&v->eq, x + 0.5, y + 0.5, d);
+  } else {
+    hc_pose_center(v->pin.R, v->pin.t, C);
+    assert_int_equal(hc_pinhole_unproject(&v->pin, x, y, d), HC_OK);
+  }
+}
+
+/* The expected label of one pixel, from first principles. */
+static int expected_label(const hc_take *t, int f, const double C[3],
+                          const double d[3]) {
+  const hc_prim *p = hc_take_prims(t, f);
+  double ta = nearest_t(p, t->nprims, C, d, 0), tb = background_t(t, C, d);
+  if (ta < tb)
+    return HC_FG;
+  if (!isfinite(tb))
+    return HC_BG;
+  double P[3] = {C[0] + tb * d[0], C[1] + tb * d[1], C[2] + tb * d[2]};
+  const hc_lighting *L = &t->light[f];
+  for (int l = 0; l < L->n; l++) {
+    const hc_light *q = &L->l[l];
+    double w[3];
+    for (int k = 0; k < 3; k++)
+      w[k] = q->directional ? q->pos[k] : q->pos[k] - P[k];
+    double s = nearest_t(p, t->nprims, P, w, 1e-9);
+    if (q->directional ? isfinite(s) : s < 1)
+      return HC_SHADOW;
+  }
+  return HC_BG;
+}
+
+/* 1 when the 3x3 neighbourhood of (x, y) is not all one label: a pixel
+ * whose footprint straddles an edge may go either way. */
+static int on_edge(const hc_image *m, int x, int y, int fg_only) {
+  int c = *hc_image_px(m, x, y);
+  for (int dy = -1; dy <= 1; dy++)
+    for (int dx = -1; dx <= 1; dx++) {
+      int v = *hc_image_px_clamped(m, x + dx, y + dy);
+      if (fg_only ? (v == HC_FG) != (c == HC_FG) : v != c)
+        return 1;
+    }
+  return 0;
+}
+
+static void small_opts(hc_synth_opts *o, int take, int w, int h, int cams,
+                       int frames) {
+  char *argv[] = {"synth", take == HC_TAKE_STUDIO ? "studio" : "outdoor",
+                  "--out", "/tmp/unused"};
+  int help;
+  assert_int_equal(hc_synth_parse(4, argv, o, &help), HC_OK);
+  o->width = w;
+  o->height = h;
+  o->cameras = cams;
+  o->frames = frames;
+  o->cloud_start = frames / 3;
+  o->cloud_end = frames / 3 + 1;
+}
+
+/* Every label against the independent recomputation: differences only on
+ * label edges (float rendering vs double here, shadow rays that start
+ * 1 mm off the surface), and few of those. */
+static void check_labels(hc_take *t) {
+  long bad = 0, edge = 0, total = 0;
+  for (int c = 0; c < t->ncam; c++)
+    for (int f = 0; f < t->nframes; f++) {
+      hc_image rgb, gt;
+      assert_int_equal(hc_take_render(t, c, f, &rgb, &gt), HC_OK);
+      for (int y = 0; y < gt.height; y++)
+        for (int x = 0; x < gt.width; x++) {
+          double C[3], d[3];
+          view_ray(&t->views[c], x, y, C, d);
+          int want = expected_label(t, f, C, d), got = *hc_image_px(&gt, x, y);
+          int e = on_edge(&gt, x, y, 0);
+          edge += e;
+          total += got != HC_BG;
+          if (want != got) {
+            bad++;
+            if (!e)
+              fail_msg("cam %d frame %d (%d, %d): label %d, expected %d", c,
+                       f, x, y, got, want);
+          }
+        }
+      hc_image_release(&rgb);
+      hc_image_release(&gt);
+    }
+  print_message("labels: %ld differ, all on %ld edge pixels (%ld labelled)\n",
+                bad, edge, total);
+  assert_true(total > 0);
+  assert_true(bad * 50 <= edge);
+}
+
+static void test_studio_labels(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 160, 120, 4, 3);
+  o.dist[0] = -0.15; /* with lens distortion */
+  o.dist[1] = 0.03;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  check_labels(t);
+  hc_take_free(t);
+}
+
+static void test_outdoor_labels(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_OUTDOOR, 320, 160, 2, 3);
+  o.people = 3;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  check_labels(t);
+  hc_take_free(t);
+}
+
+/* Does the ray cross an occupied voxel? Steps of a quarter voxel through
+ * the grid's box. */
+static int occ_ray(const hc_occ *g, const double C[3], const double d[3]) {
+  double t0 = 0, t1 = INFINITY;
+  int dim[3] = {g->nx, g->ny, g->nz};
+  for (int a = 0; a < 3; a++) {
+    double lo = g->origin[a], hi = lo + dim[a] * g->voxel;
+    double u = (lo - C[a]) / d[a], v = (hi - C[a]) / d[a];
+    t0 = fmax(t0, fmin(u, v));
+    t1 = fmin(t1, fmax(u, v));
+  }
+  for (double t = t0; t <= t1; t += 0.25 * g->voxel) {
+    double X[3] = {C[0] + t * d[0], C[1] + t * d[1], C[2] + t * d[2]};
+    if (hc_occ_at_point(g, X))
+      return 1;
+  }
+  return 0;
+}
+
+/* The actor's pixels are the projection of the occupancy grid, up to the
+ * pixels on the silhouette's edge. */
+static void test_mask_is_occupancy_projection(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 160, 120, 4, 3);
+  o.motion = HC_MOTION_ARMS;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  long bad = 0, fg = 0, edge = 0;
+  for (int f = 0; f < t->nframes; f++) {
+    hc_occ g;
+    assert_int_equal(hc_occ_build(&g, hc_take_prims(t, f), t->nprims, 0.01),
+                     HC_OK);
+    for (int c = 0; c < t->ncam; c++) {
+      hc_image rgb, gt;
+      assert_int_equal(hc_take_render(t, c, f, &rgb, &gt), HC_OK);
+      for (int y = 0; y < gt.height; y++)
+        for (int x = 0; x < gt.width; x++) {
+          double C[3], d[3];
+          view_ray(&t->views[c], x, y, C, d);
+          int m = *hc_image_px(&gt, x, y) == HC_FG;
+          fg += m;
+          edge += on_edge(&gt, x, y, 1);
+          if (m != occ_ray(&g, C, d)) {
+            bad++;
+            if (!on_edge(&gt, x, y, 1))
+              fail_msg("cam %d frame %d (%d, %d): mask %d, occupancy %d", c,
+                       f, x, y, m, !m);
+          }
+        }
+      hc_image_release(&rgb);
+      hc_image_release(&gt);
+    }
+    hc_occ_release(&g);
+  }
+  /* 1 cm voxels against pixels of 2-3 cm: flips only along the edge. */
+  print_message("occupancy: %ld of %ld actor pixels differ, on %ld edge "
+                "pixels\n", bad, fg, edge);
+  assert_true(fg > 1000);
+  assert_true(bad * 4 < edge);
+  hc_take_free(t);
+}
+
+static void render_one(const hc_synth_opts *o, int cam, int f, hc_image *rgb,
+                       hc_image *gt) {
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, o), HC_OK);
+  assert_int_equal(hc_take_render(t, cam, f, rgb, gt), HC_OK);
+  hc_take_free(t);
+}
+
+static int same_image(const hc_image *a, const hc_image *b) {
+  return hc_image_same_shape(a, b) &&
+         memcmp(a->data, b->data, a->stride * (size_t)a->height) == 0;
+}
+
+/* Same seed: same bytes, whatever the thread count; another seed: other
+ * noise and cloth. */
+static void test_same_seed_same_bytes(void **state) {
+  (void)state;
+  for (int take = 0; take < 2; take++) {
+    hc_synth_opts o;
+    small_opts(&o, take, 96, 64, 3, 3);
+    o.blur = 2;
+    hc_image a, ag, b, bg, c, cg;
+    o.threads = 1;
+    render_one(&o, 2, 1, &a, &ag);
+    o.threads = 3;
+    render_one(&o, 2, 1, &b, &bg);
+    o.seed = 2;
+    render_one(&o, 2, 1, &c, &cg);
+    assert_true(same_image(&a, &b));
+    assert_true(same_image(&ag, &bg));
+    assert_false(same_image(&a, &c));
+    hc_image *all[6] = {&a, &ag, &b, &bg, &c, &cg};
+    for (int i = 0; i < 6; i++)
+      hc_image_release(all[i]);
+  }
+}
+
+static int files_equal(const char *p, const char *q) {
+  FILE *f = fopen(p, "rb"), *g = fopen(q, "rb");
+  int same = f && g;
+  while (same) {
+    int x = fgetc(f), y = fgetc(g);
+    same = x == y;
+    if (x == EOF)
+      break;
+  }
+  if (f)
+    fclose(f);
+  if (g)
+    fclose(g);
+  return same;
+}
+
+static void write_take(int take, const char *dir) {
+  char out[64] = {0};
+  snprintf(out, sizeof out, "%s", dir);
+  char *argv[] = {"synth", take ? "outdoor" : "studio", "--out", out,
+                  "--size", "80x40", "--cameras", "2", "--frames", "2",
+                  "--seed", "7", "--quiet"};
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(hc_synth_parse(13, argv, &o, &help), HC_OK);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  assert_int_equal(hc_take_write(t, NULL, NULL), HC_OK);
+  hc_take_free(t);
+}
+
+static void remove_take(const char *dir, char names[][48], int n) {
+  char p[200];
+  for (int i = 0; i < n; i++) {
+    snprintf(p, sizeof p, "%.64s/%.47s", dir, names[i]);
+    unlink(p);
+  }
+  const char *sub[] = {"cam00", "cam01", "truth"};
+  for (int i = 0; i < 3; i++) {
+    snprintf(p, sizeof p, "%s/%s", dir, sub[i]);
+    rmdir(p);
+  }
+}
+
+/* Two writes of a take give the same files, in the documented layout; the
+ * occupancy grid and the masks read back. */
+static void test_written_takes_identical(void **state) {
+  (void)state;
+  for (int take = 0; take < 2; take++) {
+    char a[] = "/tmp/hc_synth_a_XXXXXX", b[] = "/tmp/hc_synth_b_XXXXXX";
+    assert_non_null(mkdtemp(a));
+    assert_non_null(mkdtemp(b));
+    write_take(take, a);
+    write_take(take, b);
+    char names[32][48];
+    int n = 0;
+    snprintf(names[n++], 48, "rig.yml");
+    for (int c = 0; c < 2; c++) {
+      snprintf(names[n++], 48, "cam%02d/plate.png", c);
+      for (int f = 0; f < 2; f++) {
+        snprintf(names[n++], 48, "cam%02d/%06d.png", c, f);
+        snprintf(names[n++], 48, "cam%02d/gt%06d.png", c, f);
+      }
+    }
+    for (int f = 0; f < 2; f++) {
+      snprintf(names[n++], 48, "truth/%06d.json", f);
+      if (take == 0) {
+        snprintf(names[n++], 48, "truth/%06d.ply", f);
+        snprintf(names[n++], 48, "truth/%06d.occ", f);
+      }
+    }
+    for (int i = 0; i < n; i++) {
+      char p[200], q[200];
+      snprintf(p, sizeof p, "%s/%.47s", a, names[i]);
+      snprintf(q, sizeof q, "%s/%.47s", b, names[i]);
+      if (!files_equal(p, q))
+        fail_msg("%s differs or is missing", names[i]);
+    }
+    char p[200];
+    hc_image m;
+    snprintf(p, sizeof p, "%s/cam01/gt000001.png", a);
+    assert_int_equal(hc_imread(p, &m, 1), HC_OK);
+    assert_int_equal(m.width, 80);
+    for (int y = 0; y < m.height; y++)
+      for (int x = 0; x < m.width; x++) {
+        int v = *hc_image_px(&m, x, y);
+        assert_true(v == HC_BG || v == HC_SHADOW || v == HC_FG);
+      }
+    hc_image_release(&m);
+    if (take == 0) {
+      hc_occ g;
+      snprintf(p, sizeof p, "%s/truth/000001.occ", a);
+      assert_int_equal(hc_occ_read(&g, p), HC_OK);
+      assert_near(g.voxel, 0.01, 1e-12);
+      hc_occ_release(&g);
+    }
+    remove_take(a, names, n);
+    remove_take(b, names, n);
+    assert_int_equal(rmdir(a), 0);
+    assert_int_equal(rmdir(b), 0);
+  }
+}
+
+/* Noise-free: the frame equals the plate except near the actor and its
+ * (soft) shadow; with noise: zero-mean, a few levels of spread. */
+static void test_plate_and_noise(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 160, 120, 2, 2);
+  o.noise = 0;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  hc_image plate, rgb, gt, noisy, unused;
+  assert_int_equal(hc_take_render(t, 1, -1, &plate, NULL), HC_OK);
+  assert_int_equal(hc_take_render(t, 1, 1, &rgb, &gt), HC_OK);
+  long differ = 0, far = 0;
+  for (int y = 0; y < 120; y++)
+    for (int x = 0; x < 160; x++) {
+      if (!memcmp(hc_image_px(&plate, x, y), hc_image_px(&rgb, x, y), 3))
+        continue;
+      differ++;
+      int near = 0; /* penumbrae reach ~0.19 m (8 px) past the labels */
+      for (int dy = -12; dy <= 12 && !near; dy++)
+        for (int dx = -12; dx <= 12 && !near; dx++)
+          near = *hc_image_px_clamped(&gt, x + dx, y + dy) != HC_BG;
+      far += !near;
+    }
+  assert_true(differ > 100);
+  assert_int_equal(far, 0);
+  t->sensor.noise = 1;
+  assert_int_equal(hc_take_render(t, 1, -1, &noisy, NULL), HC_OK);
+  double s = 0, s2 = 0, n = 0;
+  for (int y = 0; y < 120; y++)
+    for (int x = 0; x < 160; x++)
+      for (int k = 1; k < 2; k++) { /* green: never clipped */
+        double d = (double)hc_image_px(&noisy, x, y)[k] -
+                   hc_image_px(&plate, x, y)[k];
+        s += d;
+        s2 += d * d;
+        n++;
+      }
+  double mean = s / n, sd = sqrt(s2 / n - mean * mean);
+  print_message("sensor noise on green: mean %.3f, sd %.3f levels\n", mean, sd);
+  assert_true(fabs(mean) < 0.3);
+  assert_true(sd > 0.5 && sd < 4);
+  (void)unused;
+  hc_image *all[4] = {&plate, &rgb, &gt, &noisy};
+  for (int i = 0; i < 4; i++)
+    hc_image_release(all[i]);
+  hc_take_free(t);
+}
+
+/* Mean colour of the rows below the horizon (the lit ground). */
+static void mean_rgb(const hc_image *m, double out[3]) {
+  out[0] = out[1] = out[2] = 0;
+  for (int y = m->height / 2; y < m->height; y++)
+    for (int x = 0; x < m->width; x++)
+      for (int k = 0; k < 3; k++)
+        out[k] += hc_image_px(m, x, y)[k];
+  for (int k = 0; k < 3; k++)
+    out[k] /= (double)m->width * (m->height - m->height / 2);
+}
+
+/* Frame 1 lies under the cloud: the ground is darker and its light bluer
+ * (the warm direct sun is gone) than in frames 0 and 2;
+ * the sun drifts by a small angle from frame to frame. */
+static void test_outdoor_cloud(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_OUTDOOR, 256, 128, 1, 3);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  double m[3][3];
+  for (int f = 0; f < 3; f++) {
+    hc_image rgb, gt;
+    assert_int_equal(hc_take_render(t, 0, f, &rgb, &gt), HC_OK);
+    mean_rgb(&rgb, m[f]);
+    hc_image_release(&rgb);
+    hc_image_release(&gt);
+  }
+  double y0 = m[0][0] + m[0][1] + m[0][2], y1 = m[1][0] + m[1][1] + m[1][2];
+  print_message("outdoor mean: clear %.1f, cloud %.1f\n", y0 / 3, y1 / 3);
+  assert_true(y1 < 0.85 * y0);
+  assert_true(m[1][2] / m[1][0] > 1.05 * m[0][2] / m[0][0]);
+  assert_true(m[2][0] + m[2][1] + m[2][2] > 1.1 * y1); /* the cloud passed */
+  const float *s0 = t->light[0].l[0].pos, *s1 = t->light[1].l[0].pos;
+  double c = s0[0] * s1[0] + s0[1] * s1[1] + s0[2] * s1[2];
+  assert_true(c < 1 && c > cos(0.1 * M_PI / 180));
+  assert_true(t->light[1].l[0].rgb[0] < 0.3 * t->light[0].l[0].rgb[0]);
+  hc_take_free(t);
+}
+
+/* Motion blur changes the image but not the labels (the frame's instant). */
+static void test_motion_blur(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 160, 120, 2, 2);
+  o.noise = 0;
+  hc_image a, ag, b, bg;
+  render_one(&o, 0, 1, &a, &ag);
+  o.blur = 4;
+  o.shutter = 1;
+  render_one(&o, 0, 1, &b, &bg);
+  assert_true(same_image(&ag, &bg));
+  assert_false(same_image(&a, &b));
+  hc_image *all[4] = {&a, &ag, &b, &bg};
+  for (int i = 0; i < 4; i++)
+    hc_image_release(all[i]);
+}
+
+static hc_status parse(const char *line, hc_synth_opts *o, int *help) {
+  static char buf[512];
+  char *argv[32];
+  int argc = 0;
+  snprintf(buf, sizeof buf, "synth %s", line);
+  for (char *p = strtok(buf, " "); p && argc < 32; p = strtok(NULL, " "))
+    argv[argc++] = p;
+  return hc_synth_parse(argc, argv, o, help);
+}
+
+static void expect_error(const char *line, const char *words) {
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_E_INVAL);
+  if (!strstr(hc_last_error(), words))
+    fail_msg("'%s': message '%s' lacks '%s'", line, hc_last_error(), words);
+}
+
+static void test_options(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse("studio --out d", &o, &help), HC_OK);
+  assert_int_equal(o.cameras, 13);
+  assert_int_equal(o.width, 1280);
+  assert_int_equal(o.frames, 10);
+  assert_int_equal(o.cloud_start, 3);
+  assert_int_equal(parse("outdoor --out=d --frames=6 --size 640x320 "
+                         "--cloud 2,4 --people 3 --seed 99",
+                         &o, &help),
+                   HC_OK);
+  assert_int_equal(o.take, HC_TAKE_OUTDOOR);
+  assert_int_equal(o.cameras, 1);
+  assert_int_equal(o.height, 320);
+  assert_int_equal(o.cloud_end, 4);
+  assert_int_equal((int)o.seed, 99);
+  assert_int_equal(parse("studio --distortion -0.2,0.05 --outfit dark "
+                         "--motion arms --blur 3 --out d",
+                         &o, &help),
+                   HC_OK);
+  assert_near(o.dist[1], 0.05, 0);
+  assert_int_equal(o.outfit, HC_OUTFIT_DARK);
+  assert_int_equal(parse("studio --help", &o, &help), HC_OK);
+  assert_int_equal(help, 1);
+  assert_non_null(strstr(hc_synth_usage(), "--cameras"));
+  expect_error("studio --cameras 0 --out d", "--cameras");
+  expect_error("studio --size -160x120 --out d", "--size");
+  expect_error("studio --size 160x0 --out d", "--size");
+  expect_error("studio --size 160 --out d", "WxH");
+  expect_error("forest --out d", "unknown take 'forest'");
+  expect_error("", "missing take");
+  expect_error("studio", "--out");
+  expect_error("studio --out d --frames", "needs a value");
+  expect_error("studio --out d --frames 2x", "--frames");
+  expect_error("studio --out d --colour red", "unknown option '--colour'");
+  expect_error("studio --out d --outfit plaid", "plaid");
+  expect_error("studio --out d --distortion 0.1,0.2,0.3", "--distortion");
+  expect_error("studio --out d --lights 9", "--lights");
+  expect_error("outdoor --out d --people 0", "--people");
+  expect_error("studio --out d --seed -3", "--seed");
+}
+
+/* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
+static void test_small_take_speed(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_speed_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  for (int take = 0; take < 2; take++) {
+    hc_synth_opts o;
+    small_opts(&o, take, 160, 120, 4, 3);
+    o.out = dir;
+    o.render_only = 1;
+    uint64_t t0 = hc_now_ns();
+    hc_take *t;
+    assert_int_equal(hc_take_new(&t, &o), HC_OK);
+    assert_int_equal(hc_take_write(t, NULL, NULL), HC_OK);
+    hc_take_free(t);
+    double s = (double)(hc_now_ns() - t0) * 1e-9;
+    print_message("%s 160x120 x 4 cameras x 3 frames: %.3f s\n",
+                  take ? "outdoor" : "studio", s);
+    assert_true(s < 20); /* generous for sanitizer builds */
+  }
+  char p[128];
+  const char *rm[] = {"rig.yml", "truth/000000.json", "truth/000001.json",
+                      "truth/000002.json", "truth/000000.ply",
+                      "truth/000001.ply", "truth/000002.ply",
+                      "truth/000000.occ", "truth/000001.occ",
+                      "truth/000002.occ"};
+  for (int i = 0; i < 10; i++) {
+    snprintf(p, sizeof p, "%s/%s", dir, rm[i]);
+    unlink(p);
+  }
+  for (int c = 0; c < 4; c++) {
+    snprintf(p, sizeof p, "%s/cam%02d", dir, c);
+    rmdir(p);
+  }
+  snprintf(p, sizeof p, "%s/truth", dir);
+  rmdir(p);
+  assert_int_equal(rmdir(dir), 0);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_prims_by_hand),
+      cmocka_unit_test(test_figure),
+      cmocka_unit_test(test_occupancy),
+      cmocka_unit_test(test_studio_labels),
+      cmocka_unit_test(test_outdoor_labels),
+      cmocka_unit_test(test_mask_is_occupancy_projection),
+      cmocka_unit_test(test_same_seed_same_bytes),
+      cmocka_unit_test(test_written_takes_identical),
+      cmocka_unit_test(test_plate_and_noise),
+      cmocka_unit_test(test_outdoor_cloud),
+      cmocka_unit_test(test_motion_blur),
+      cmocka_unit_test(test_options),
+      cmocka_unit_test(test_small_take_speed),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,43 @@
+/* hullcast-synth: renders studio and outdoor takes with exact ground
+ * truth. Option parsing and wiring only; see src/synth/. */
+#include <stdio.h>
+
+#include "../src/core/timing.h"
+#include "../src/synth/take.h"
+
+static void progress(void *ctx, int done, int total, const char *note) {
+  const hc_synth_opts *o = ctx;
+  if (!o->quiet)
+    fprintf(stderr, "\rhullcast-synth: %d/%d images (%s)%s", done, total, note,
+            done == total ? "\n" : "");
+}
+
+int main(int argc, char **argv) {
+  hc_synth_opts o;
+  int help = 0;
+  if (hc_synth_parse(argc, argv, &o, &help) != HC_OK) {
+    fprintf(stderr, "hullcast-synth: error: %s\n", hc_last_error());
+    return 2;
+  }
+  if (help) {
+    fputs(hc_synth_usage(), stdout);
+    return 0;
+  }
+  uint64_t t0 = hc_now_ns();
+  hc_take *t;
+  hc_status s = hc_take_new(&t, &o);
+  if (s == HC_OK) {
+    s = hc_take_write(t, progress, &o);
+    hc_take_free(t);
+  }
+  if (s != HC_OK) {
+    fprintf(stderr, "\nhullcast-synth: error: %s: %s\n", hc_status_name(s),
+            hc_last_error());
+    return 1;
+  }
+  double sec = (double)(hc_now_ns() - t0) * 1e-9;
+  if (!o.quiet)
+    fprintf(stderr, "hullcast-synth: %d cameras x %d frames in %.2f s "
+            "(%.2f frames/s)\n", o.cameras, o.frames, sec, o.frames / sec);
+  return 0;
+}
