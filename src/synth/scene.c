@@ -47,6 +47,9 @@ static void intersect_cb(const struct RTCIntersectFunctionNArguments *args) {
   const hc_prim *p = (const hc_prim *)args->geometryUserPtr + args->primID;
   unsigned N = args->N;
   float *ray = (float *)args->rayhit, *hit = ray + 12 * N;
+  /* Embree's RTCRayHitN is an SoA block of 32-bit lanes; the id fields
+   * (primID, geomID, instID) are unsigned lanes of the same block. */
+  // cppcheck-suppress invalidPointerCast
   unsigned *hitu = (unsigned *)hit;
   for (unsigned i = 0; i < N; i++) {
     if (!args->valid[i])
