@@ -5,10 +5,10 @@ CXX      ?= c++
 OPT      ?= -O2
 SAN      ?=
 CFLAGS   += -std=gnu11 $(OPT) -g -Wall -Wextra -Werror -ffp-contract=off -fno-strict-aliasing -MMD -MP $(SAN)
-CXXFLAGS += -std=c++17 $(OPT) -g -Wall -Wextra -Werror -MMD -MP -I/usr/include/opencv4 $(SAN)
+CXXFLAGS += -std=c++17 $(OPT) -g -Wall -Wextra -Werror -MMD -MP -I/usr/include/opencv4 -I/usr/include/libcamera $(SAN)
 # The OpenCV subset has no opencv4.pc: name the libraries.
 OPENCV_LIBS = -lopencv_video -lopencv_videoio -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
-LDLIBS   += $(OPENCV_LIBS) -lembree3 -lzstd -lzmq -lOpenCL -lm -lpthread -lstdc++
+LDLIBS   += $(OPENCV_LIBS) -lembree3 -lzstd -lzmq -lgpiod -lv4l2 -lcamera -lcamera-base -lOpenCL -lm -lpthread -lstdc++
 LDFLAGS  += $(SAN)
 
 LIB_C    := $(filter-out src/node/% src/fuse/%,$(wildcard src/*/*.c))
@@ -20,7 +20,9 @@ LIB      := $(BUILD)/libhullcast.a
 
 TOOLS    := $(patsubst tools/%.c,$(BUILD)/bin/hullcast-%,$(wildcard tools/*.c))
 TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
-BINS     := $(TOOLS)
+# Daemons: every .c under src/node and src/fuse is one binary's own code.
+DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wildcard src/fuse/*.c),$(BUILD)/bin/hullcast-fuse)
+BINS     := $(TOOLS) $(DAEMONS)
 
 .PHONY: all deps test check-asan bench eval format lint clean tests fuzz
 all: $(BINS) $(TESTS)
@@ -51,6 +53,14 @@ $(LIB): $(LIB_OBJ)
 $(BUILD)/bin/hullcast-%: $(BUILD)/obj/tools/%.o $(LIB)
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $< $(LIB) $(LDLIBS) -o $@
+
+$(BUILD)/bin/hullcast-node: $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard src/node/*.c)) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $(filter %.o,$^) $(LIB) $(LDLIBS) -o $@
+
+$(BUILD)/bin/hullcast-fuse: $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard src/fuse/*.c)) $(LIB)
+	@mkdir -p $(dir $@)
+	$(CC) $(LDFLAGS) $(filter %.o,$^) $(LIB) $(LDLIBS) -o $@
 
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIB)
 	@mkdir -p $(dir $@)
