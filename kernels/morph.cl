@@ -1,6 +1,6 @@
 /* Binary opening and closing of the foreground (label == 255) as separable
  * min/max passes on 0/255 planes; see src/seg/morph.h for the border rule
- * (outside the image is background) and src/seg/morph.c for the reference. */
+ * (outside the image is ignored) and src/seg/morph.c for the reference. */
 #include "common.h"
 
 #define MORPH_FG 255
@@ -12,18 +12,20 @@ inline uchar8 morph_inside8(int x0, int width) {
 }
 
 /* Erosion is computed as a dilation of the complement: values are XORed
- * with inv (0 to dilate, 255 to erode), outside pixels being inv, and the
- * maximum is XORed back. */
+ * with inv (0 to dilate, 255 to erode) and the maximum is XORed back.
+ * Outside pixels are 0 after the XOR, the neutral element of max, so they
+ * are ignored. */
 inline uchar8 morph_block8(__global const uchar *src, int bx, int width,
                            int pitch, int binarise, uchar inv) {
   if (bx < 0 || bx >= pitch)
-    return (uchar8)(inv);
+    return (uchar8)(0);
   uchar8 v = vload8(0, src + bx);
   if (binarise) /* the label: 255 is foreground, anything else is not */
     v = as_uchar8(v == (uchar8)(MORPH_FG));
+  v ^= (uchar8)(inv);
   if (bx + HC_PPW > width) /* padding lanes are outside */
     v &= morph_inside8(bx, width);
-  return v ^ (uchar8)(inv);
+  return v;
 }
 
 #define MORPH_IOTA ((uchar8)(0, 1, 2, 3, 4, 5, 6, 7))
@@ -76,7 +78,7 @@ __kernel void morph_h(__global const uchar *label, __global uchar *s,
 
 /* Vertical min or max over y - r .. y + r of scratch plane src_off, as a
  * maximum of XORed values like morph_h; rows outside the image are
- * background. dst_off < 0 writes the label: 255 where foreground, else 50
+ * ignored. dst_off < 0 writes the label: 255 where foreground, else 50
  * where it was 50, else 0. */
 __kernel void morph_v(__global uchar *label, __global uchar *s, int src_off,
                       int dst_off, int width, int height, int pitch, int r,
@@ -86,8 +88,6 @@ __kernel void morph_v(__global uchar *label, __global uchar *s, int src_off,
   uchar8 inv = (uchar8)(dilate ? 0 : MORPH_FG), acc = (uchar8)(0);
   for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++)
     acc = max(acc, vload8(0, src + (size_t)yy * pitch) ^ inv);
-  if (y - r < 0 || y + r >= height)
-    acc = max(acc, inv); /* the window reaches outside */
   acc = (acc ^ inv) & morph_inside8(x0, width);
   size_t px = (size_t)y * pitch + x0;
   if (dst_off >= 0) {

@@ -178,9 +178,24 @@ static void test_border_rule(void **state) {
       ".........",
   };
   /* clang-format on */
+  /* Outside is ignored: a full frame survives opening and closing, and a
+   * silhouette cut by the border keeps its border pixels. */
   morph_case(full, full, 7, 1, 0);
-  morph_case(full, ring, 7, 0, 1);
-  morph_case(full, ring, 7, 1, 1);
+  morph_case(full, full, 7, 0, 1);
+  morph_case(full, full, 7, 1, 1);
+  /* A one-pixel gap between a silhouette and the border is closed like any
+   * other gap: the dilation fills the ring, and the erosion, seeing no
+   * background outside, keeps it. */
+  morph_case(ring, full, 7, 0, 1);
+  /* Opening the ring's block keeps it (its 3x3 squares fit inside). */
+  morph_case(ring, ring, 7, 1, 0);
+  static const char *const edge[] = {
+      "###......", "###......", "###......", "###......",
+      "###......", ".........", ".........",
+  };
+  /* A 3-wide bar on the left edge survives an opening of radius 1 (its
+   * 3x3 squares fit, cut at the border) and a closing of radius 1. */
+  morph_case(edge, edge, 7, 1, 1);
 }
 
 /* Both radii 0: the label is left exactly as it was. */

@@ -36,7 +36,7 @@ static hc_status check_morph(const hc_planes *p, const hc_morph_params *m) {
 }
 
 /* Min (erosion) or max (dilation) over 2r + 1 pixels along x or y of a
- * 0/255 plane; outside the image is background (0). A square is the
+ * 0/255 plane; pixels outside the image are ignored. A square is the
  * product of two segments, so two such passes are exactly the square. */
 static void pass_ref(const uint8_t *src, uint8_t *dst, int w, int h, int r,
                      int along_y, int dilate) {
@@ -45,8 +45,9 @@ static void pass_ref(const uint8_t *src, uint8_t *dst, int w, int h, int r,
       uint8_t acc = dilate ? 0 : 255;
       for (int k = -r; k <= r; k++) {
         int xx = along_y ? x : x + k, yy = along_y ? y + k : y;
-        int in = xx >= 0 && xx < w && yy >= 0 && yy < h;
-        uint8_t v = in ? src[(size_t)yy * w + xx] : 0;
+        if (xx < 0 || xx >= w || yy < 0 || yy >= h)
+          continue;
+        uint8_t v = src[(size_t)yy * w + xx];
         acc = dilate ? (v > acc ? v : acc) : (v < acc ? v : acc);
       }
       dst[(size_t)y * w + x] = acc;

@@ -5,9 +5,10 @@
  * Morphology: binary opening, then closing, of the foreground set
  * (label == 255) with (2r + 1) x (2r + 1) squares, r = open_radius and
  * close_radius (0 skips that operation). Border rule: pixels outside the
- * image count as background for erosion and dilation alike, so erosion
- * clears foreground within r pixels of the border, and the closing does
- * too (it ends with an erosion). Afterwards label = 255 where the result is
+ * image are ignored (the window is cut at the border), so neither opening
+ * nor closing shrinks or grows a silhouette where it meets the image edge:
+ * a silhouette cut by the border stays cut there, which the visual hull's
+ * border policy relies on. Afterwards label = 255 where the result is
  * foreground, else 50 where it was 50, else 0. Both radii 0: label
  * unchanged. Radii 0..15.
  *
