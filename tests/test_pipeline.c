@@ -137,6 +137,37 @@ static void test_cl_matches_ref(void **state) {
     }
 }
 
+/* The debug capture marks what the green filter removed: in the default
+ * run that is the half-lit floor (bgsub finds it, AGF calls it green) and
+ * at most the actor's corner patches; nothing else. */
+static void test_green_removed_capture(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_image plate, frame, mask;
+  make_scene(&plate, &frame);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+  hc_pipeline_set_debug(pl, 1);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_image_new(&mask, W, H, 1), HC_OK);
+  assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_OK);
+  const hc_image *gr = hc_pipeline_green_removed(pl);
+  assert_non_null(gr);
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      uint8_t v = *hc_image_px(gr, x, y);
+      if (in_shadow(x, y))
+        assert_int_equal(v, 255);
+      else if (!in_actor(x, y))
+        assert_int_equal(v, 0);
+    }
+  hc_pipeline_release(pl);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&mask);
+}
+
 static void test_rejects_bad_input(void **state) {
   (void)state;
   hc_seg_config cfg;
@@ -163,6 +194,7 @@ int main(void) {
       cmocka_unit_test(test_shadow_models_label_shadow),
       cmocka_unit_test(test_shadow_off_and_label_off),
       cmocka_unit_test(test_cl_matches_ref),
+      cmocka_unit_test(test_green_removed_capture),
       cmocka_unit_test(test_rejects_bad_input),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);

@@ -319,7 +319,7 @@ static hc_status write_outputs(seg_run *r, const char *name,
   hc_planes *p = hc_pipeline_planes(r->pl);
   hc_image ov;
   HC_TRY(hc_overlay(frame, mask, r->a->cfg.ground.enabled ? &p->ground : NULL,
-                    hc_pipeline_after_bgsub(r->pl), &ov));
+                    hc_pipeline_green_removed(r->pl), &ov));
   snprintf(path, sizeof path, "%s/%s.png", r->a->overlay, name);
   hc_status s = hc_imwrite(path, &ov);
   hc_image_release(&ov);

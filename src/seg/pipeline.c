@@ -26,7 +26,7 @@ struct hc_pipeline {
   int has_plate;
   int profile;
   int debug;
-  hc_image after_bgsub; /* debug: the label after background subtraction */
+  hc_image green_removed; /* debug: 255 where the green filter removed */
   hc_stage_time times[NSTAGES + 2];
 };
 
@@ -64,7 +64,7 @@ void hc_pipeline_release(hc_pipeline *pl) {
   if (!pl)
     return;
   hc_planes_release(&pl->planes);
-  hc_image_release(&pl->after_bgsub);
+  hc_image_release(&pl->green_removed);
   free(pl);
 }
 
@@ -77,18 +77,25 @@ int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times) {
   return NSTAGES + 2;
 }
 
-static hc_status copy_mask(hc_image *dst, const hc_image *src) {
+/* Debug capture around the green stage: before it, remember the label in
+ * green_removed; after it, keep 255 only where a foreground pixel went. */
+static hc_status capture_green(hc_image *dst, const hc_image *label,
+                               int after) {
   if (!dst->data)
-    HC_TRY(hc_image_new(dst, src->width, src->height, 1));
-  for (int y = 0; y < src->height; y++)
-    memcpy(hc_image_row(dst, y), hc_image_row(src, y), (size_t)src->width);
+    HC_TRY(hc_image_new(dst, label->width, label->height, 1));
+  for (int y = 0; y < label->height; y++) {
+    const uint8_t *l = hc_image_row(label, y);
+    uint8_t *d = hc_image_row(dst, y);
+    for (int x = 0; x < label->width; x++)
+      d[x] = after ? (d[x] == HC_FG && l[x] != HC_FG ? 255 : 0) : l[x];
+  }
   return HC_OK;
 }
 
 void hc_pipeline_set_debug(hc_pipeline *pl, int on) { pl->debug = on; }
 
-const hc_image *hc_pipeline_after_bgsub(const hc_pipeline *pl) {
-  return pl->after_bgsub.data ? &pl->after_bgsub : NULL;
+const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl) {
+  return pl->debug && pl->green_removed.data ? &pl->green_removed : NULL;
 }
 
 /* darktable's rule: an OpenCL failure falls back to the C path, for good. */
@@ -166,6 +173,12 @@ static hc_status run_stages(hc_pipeline *pl) {
     const hc_stage *st = studio_stages[i];
     if (!st->enabled(&pl->cfg))
       continue;
+    int watch = pl->debug && st == &hc_stage_green;
+    if (watch) {
+      if (!on_host)
+        HC_TRY(hc_planes_fetch_label(p));
+      HC_TRY(capture_green(&pl->green_removed, &p->label, 0));
+    }
     uint64_t t0 = hc_now_ns();
     if (pl->use_cl && st->process_cl) {
       if (on_host)
@@ -179,10 +192,10 @@ static hc_status run_stages(hc_pipeline *pl) {
       HC_TRY(st->process(p, &pl->cfg));
     }
     add_time(pl, i, t0);
-    if (pl->debug && st == &hc_stage_bgsub) {
+    if (watch) {
       if (!on_host)
         HC_TRY(hc_planes_fetch_label(p));
-      HC_TRY(copy_mask(&pl->after_bgsub, &p->label));
+      HC_TRY(capture_green(&pl->green_removed, &p->label, 1));
     }
   }
   if (!on_host) {

@@ -32,10 +32,11 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
 hc_planes *hc_pipeline_planes(hc_pipeline *pl);
 hc_status hc_pipeline_fetch_debug(hc_pipeline *pl);
 
-/* Debug capture (costs a download per frame): keeps the label as it was
- * after background subtraction, for overlays of what later stages removed. */
+/* Debug capture (costs two downloads per frame): a mask of the pixels the
+ * green filter removed from the foreground, for overlays. NULL when off or
+ * when the green filter did not run. */
 void hc_pipeline_set_debug(hc_pipeline *pl, int on);
-const hc_image *hc_pipeline_after_bgsub(const hc_pipeline *pl);
+const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl);
 
 /* 1 while the OpenCL path is in use; 0 on the reference path. */
 int hc_pipeline_uses_cl(const hc_pipeline *pl);

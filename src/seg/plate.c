@@ -34,7 +34,7 @@ hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
 }
 
 hc_status hc_overlay(const hc_image *frame, const hc_image *label,
-                     const hc_image *ground, const hc_image *after_bgsub,
+                     const hc_image *ground, const hc_image *green_removed,
                      hc_image *out) {
   if (frame->width != label->width || frame->height != label->height)
     return hc_fail(HC_E_SIZE, "overlay: frame and mask sizes differ");
@@ -48,8 +48,7 @@ hc_status hc_overlay(const hc_image *frame, const hc_image *label,
       uint8_t rgb[3] = {g, g, g};
       if (ground && *hc_image_px(ground, x, y))
         rgb[0] = (uint8_t)(g + 96);
-      if (after_bgsub && *hc_image_px(after_bgsub, x, y) == HC_FG &&
-          l == HC_BG)
+      if (green_removed && *hc_image_px(green_removed, x, y) && l == HC_BG)
         rgb[0] = 0, rgb[1] = 200, rgb[2] = 0;
       if (l == HC_SHADOW)
         rgb[0] = rgb[1] = rgb[2] = 150;

@@ -10,10 +10,10 @@ hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
 
 /* Overlay coloured like the studio paper's figures: foreground blue, shadow
  * grey, ground region red, pixels removed by the green filter green, over a
- * darkened grey copy of the frame. Any of ground / after_bgsub may be NULL.
+ * darkened grey copy of the frame. Any of ground / green_removed may be NULL.
  * out is allocated RGB. */
 hc_status hc_overlay(const hc_image *frame, const hc_image *label,
-                     const hc_image *ground, const hc_image *after_bgsub,
+                     const hc_image *ground, const hc_image *green_removed,
                      hc_image *out);
 
 #endif
