@@ -47,9 +47,13 @@ __kernel void bgsub_diff_hist(__global const uchar *frame,
       atomic_add(&hist[i], lh[i]);
 }
 
+/* Foreground: above the frame's robust threshold and above the pixel's own
+ * spread learned with the plate. */
 __kernel void bgsub_threshold(__global const ushort *bins,
+                              __global const uchar *spread,
                               __global uchar *label, int pitch, int tb) {
   size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  short8 fg = convert_short8(vload8(0, bins + px)) > (short8)(tb);
+  short8 bin = convert_short8(vload8(0, bins + px));
+  short8 fg = bin > (short8)(tb) & bin > convert_short8(vload8(0, spread + px));
   vstore8(as_uchar8(convert_char8(fg)), 0, label + px);
 }

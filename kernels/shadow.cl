@@ -136,8 +136,8 @@ __kernel void shadow_c123_diffs(__global const uchar *frame,
       __global const half *q, int width, int height, int pitch,                \
       int inside_ground, float dark, float8 t
 
-/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, 1).
- * t = (ratio_lo, tau_C). */
+/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi).
+ * t = (ratio_lo, tau_C, ratio_hi). */
 __kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0, plane = (size_t)pitch * height;
@@ -149,9 +149,9 @@ __kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS) {
   float8 mr = shadow_mean8(q, x0, y, width, height, pitch);
   float8 mg = shadow_mean8(q + plane, x0, y, width, height, pitch);
   float8 mb = shadow_mean8(q + 2 * plane, x0, y, width, height, pitch);
-  float lo = t.s0, tau = t.s1;
-  ok &= (mr >= lo) & (mr < 1.0f) & (mg >= lo) & (mg < 1.0f) & (mb >= lo) &
-        (mb < 1.0f);
+  float lo = t.s0, tau = t.s1, hi = t.s2;
+  ok &= (mr >= lo) & (mr < hi) & (mg >= lo) & (mg < hi) & (mb >= lo) &
+        (mb < hi);
   ok &= (fabs(mr - mg) < tau) & (fabs(mr - mb) < tau) & (fabs(mg - mb) < tau);
   shadow_store8(label, px, lab, ok);
 }

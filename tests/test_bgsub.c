@@ -74,6 +74,49 @@ static void run_rect_case(hc_cl *cl) {
   hc_image_release(&frame);
 }
 
+/* A per-pixel spread above the rectangle's bin (0.682565 -> 349; 255 is the
+ * most a spread can say, so use a weaker rectangle: half the plate's
+ * brightness, d = 0.231996 -> bin 118) hides it where set: spread 200 on
+ * x < 20, 100 elsewhere (below 118, so the rest stays foreground). */
+static void run_spread_case(hc_cl *cl) {
+  uint32_t seed = 99;
+  int w = 37, h = 23;
+  hc_image plate, frame, spread;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 100, 150, 100, 0, &seed);
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  tu_rect(&frame, 9, 5, 30, 17, 50, 75, 50);
+  assert_int_equal(hc_image_new(&spread, w, h, 1), HC_OK);
+  tu_rect(&spread, 0, 0, w, h, 100, 0, 0);
+  tu_rect(&spread, 0, 0, 20, h, 200, 0, 0);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+  assert_int_equal(hc_planes_set_spread(&p, &spread), HC_OK);
+  if (cl) {
+    assert_int_equal(hc_bgsub_cl(&p, &defaults, NULL), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+  } else {
+    assert_int_equal(hc_bgsub_ref(&p, &defaults, NULL), HC_OK);
+  }
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int fg = x >= 20 && x < 30 && y >= 5 && y < 17;
+      assert_int_equal(*hc_image_px(&p.label, x, y), fg ? HC_FG : HC_BG);
+    }
+  hc_planes_release(&p);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&spread);
+}
+
+static void test_spread(void **state) {
+  (void)state;
+  run_spread_case(NULL);
+  run_spread_case(tu_cl());
+}
+
 static void test_rect_ref(void **state) {
   (void)state;
   run_rect_case(NULL);
@@ -133,6 +176,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_diff_by_hand),
       cmocka_unit_test(test_threshold_by_hand),
+      cmocka_unit_test(test_spread),
       cmocka_unit_test(test_rect_ref),
       cmocka_unit_test(test_rect_cl),
       cmocka_unit_test(test_cl_matches_ref),

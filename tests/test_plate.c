@@ -41,6 +41,39 @@ static void test_median_rejects(void **state) {
   hc_image_release(&f[1]);
 }
 
+/* Spread by hand: plate (100,150,100); pixel (0,0) sees the plate three
+ * times and (200,50,50) once: bins {0,0,0,349} (d = 0.682565), the lower
+ * 75th percentile of 4 is rank 2 -> 0. Pixel (1,0) sees the plate once and
+ * half of it three times: d = 0.231996 -> bin 118; bins {0,118,118,118} ->
+ * 118; k = 2 -> 236. k = 3 saturates at 255. */
+static void test_spread_by_hand(void **state) {
+  (void)state;
+  hc_image plate, f[4], out;
+  uint32_t seed = 1;
+  assert_int_equal(hc_image_new(&plate, 2, 1, 4), HC_OK);
+  tu_fill(&plate, 100, 150, 100, 0, &seed);
+  for (int i = 0; i < 4; i++) {
+    assert_int_equal(hc_image_copy(&f[i], &plate), HC_OK);
+    if (i == 3)
+      tu_rect(&f[i], 0, 0, 1, 1, 200, 50, 50);
+    if (i >= 1)
+      tu_rect(&f[i], 1, 0, 2, 1, 50, 75, 50);
+  }
+  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, 2.0f, &out), HC_OK);
+  assert_int_equal(*hc_image_px(&out, 0, 0), 0);
+  assert_int_equal(*hc_image_px(&out, 1, 0), 236);
+  hc_image_release(&out);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, 3.0f, &out), HC_OK);
+  assert_int_equal(*hc_image_px(&out, 1, 0), 255);
+  hc_image_release(&out);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, -1.0f, &out),
+                   HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 0, &plate, 0.5f, 2.0f, &out), HC_E_INVAL);
+  for (int i = 0; i < 4; i++)
+    hc_image_release(&f[i]);
+  hc_image_release(&plate);
+}
+
 static void test_overlay_colours(void **state) {
   (void)state;
   hc_image frame, label, ground, out;
@@ -68,6 +101,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_median_by_hand),
       cmocka_unit_test(test_median_rejects),
+      cmocka_unit_test(test_spread_by_hand),
       cmocka_unit_test(test_overlay_colours),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

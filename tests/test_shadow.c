@@ -98,6 +98,24 @@ static void expect_case(hc_shadow_model m, const int f[3], uint8_t expect) {
   scene_free(&sc);
 }
 
+/* rgb's upper bound on the mean factors: the half-lit frame has factors
+ * 61/121, 81/161, 56/111 = 0.504, 0.503, 0.505: a shadow below ratio_hi 0.6,
+ * kept as foreground below 0.5. */
+static void test_rgb_ratio_hi(void **state) {
+  (void)state;
+  scene sc;
+  scene_new(&sc, 11, 7);
+  scene_uniform(&sc, plate_c, shade_c);
+  hc_shadow_params prm = params_for(HC_SHADOW_RGB);
+  prm.ratio_hi = 0.6f;
+  expect_uniform(&sc, &prm, HC_SHADOW);
+  prm.ratio_hi = 0.5f;
+  expect_uniform(&sc, &prm, HC_FG);
+  prm.ratio_hi = prm.ratio_lo; /* empty range */
+  assert_int_equal(hc_shadow_validate(&prm), HC_E_INVAL);
+  scene_free(&sc);
+}
+
 static void test_quantities_by_hand(void **state) {
   (void)state;
   /* Eq. 6 guarded: (60 + 1) / (120 + 1) = 0.504132; black plate: 11. */
@@ -441,6 +459,8 @@ static void test_cl_matches_ref(void **state) {
     for (int i = 0; i < 8; i++) {
       hc_shadow_params prm = params_for(models[i % 4]);
       prm.inside_ground = i < 4;
+      if (i == 4) /* rgb everywhere, with an upper bound on the factors */
+        prm.ratio_hi = 0.8f;
       hc_image r, c;
       run_path(NULL, &sc, &prm, &r);
       run_path(tu_cl(), &sc, &prm, &c);
@@ -602,6 +622,7 @@ static void test_stage(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_quantities_by_hand),
+      cmocka_unit_test(test_rgb_ratio_hi),
       cmocka_unit_test(test_half_by_hand),
       cmocka_unit_test(test_half_bright_is_shadow),
       cmocka_unit_test(test_colour_change_is_not),

@@ -47,6 +47,7 @@ static const num_opt num_opts[] = {
     F("shadow-dark", shadow.dark, "pixels darker than this are never shadow"),
     F("tau-C", shadow.tau_C, "rgb eq. 7 threshold"),
     F("ratio-lo", shadow.ratio_lo, "lowest shadow factor c^k"),
+    F("ratio-hi", shadow.ratio_hi, "rgb: mean c^k must stay below this"),
     F("beta1", shadow.beta1, "hsv eq. 8 lower V ratio"),
     F("beta2", shadow.beta2, "hsv eq. 8 upper V ratio"),
     F("tau-S", shadow.tau_S, "hsv eq. 8 saturation threshold"),
@@ -70,12 +71,13 @@ enum {
   O_PROFILE = 256, O_PLATE, O_PLATE_FRAMES, O_ESTIMATE, O_GREEN, O_SHADOW,
   O_SHADOW_LABEL, O_OVERLAY, O_JSON, O_OUT, O_DEVICE, O_PLATFORM, O_CPU,
   O_CPU_FALLBACK, O_TIMES, O_QUIET, O_NO_BGSUB, O_NO_GROUND, O_NO_MORPH,
-  O_SHADOW_ANYWHERE, O_HELP, O_NUM
+  O_SHADOW_ANYWHERE, O_SPREAD, O_HELP, O_NUM
 };
 
 typedef struct {
   const char *plate, *overlay, *out, *device, *platform;
   int plate_frames, estimate, json, cpu, cpu_fallback, times, quiet;
+  float spread_k;
   hc_seg_config cfg;
 } seg_args;
 
@@ -92,6 +94,9 @@ static void usage(FILE *to) {
           "255 foreground, 50 removed shadow with --shadow-label.\n\n"
           "  --plate FILE            empty-studio plate image\n"
           "  --plate-from-frames N   plate = per-pixel median of the first N inputs\n"
+          "  --spread-k K            with --plate-from-frames: each pixel must also differ\n"
+          "                          by K x its own 75th-percentile difference over those\n"
+          "                          frames (moving leaves, water); 0 off (default 2)\n"
           "  --estimate-plate        estimate a clean plate from each frame (green screen)\n"
           "  --green MODE            green filter (default agf)\n"
           "  --shadow MODEL          shadow model (default rgb)\n"
@@ -185,6 +190,10 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
   case O_NO_GROUND: a->cfg.ground.enabled = 0; return 0;
   case O_NO_MORPH: a->cfg.morph.enabled = 0; return 0;
   case O_SHADOW_ANYWHERE: a->cfg.shadow.inside_ground = 0; return 0;
+  case O_SPREAD:
+    if (parse_num(arg, 0, &a->spread_k) != 0 || !(a->spread_k >= 0 && a->spread_k <= 64))
+      return bad("--spread-k needs a number in 0..64, got '%s'", arg);
+    return 0;
   default: break;
   }
   if (c >= O_NUM && c < O_NUM + NNUM) {
@@ -208,7 +217,8 @@ static int parse_args(int argc, char **argv, seg_args *a) {
       {"cpu-fallback", 0, 0, O_CPU_FALLBACK}, {"times", 0, 0, O_TIMES},
       {"quiet", 0, 0, O_QUIET}, {"no-bgsub", 0, 0, O_NO_BGSUB},
       {"no-ground", 0, 0, O_NO_GROUND}, {"no-morph", 0, 0, O_NO_MORPH},
-      {"shadow-anywhere", 0, 0, O_SHADOW_ANYWHERE}, {"help", 0, 0, O_HELP},
+      {"shadow-anywhere", 0, 0, O_SHADOW_ANYWHERE}, {"spread-k", 1, 0, O_SPREAD},
+      {"help", 0, 0, O_HELP},
   };
   enum { NFIXED = sizeof fixed / sizeof fixed[0] };
   struct option longopts[NFIXED + NNUM + 1];
@@ -263,7 +273,8 @@ static int die(const char *what) {
 
 /* Median plate of the first n frames of the inputs. */
 static hc_status median_plate(char **inputs, int ninputs, int n,
-                              hc_image *plate) {
+                              const seg_args *a, hc_image *plate,
+                              hc_image *spread) {
   hc_frames *fr;
   HC_TRY(hc_frames_open(&fr, inputs, ninputs));
   hc_image *imgs = calloc((size_t)n, sizeof *imgs);
@@ -280,6 +291,9 @@ static hc_status median_plate(char **inputs, int ninputs, int n,
     hc_warn("only %d frames for --plate-from-frames %d", got, n);
   if (s == HC_OK)
     s = hc_plate_median(imgs, got, plate);
+  if (s == HC_OK && a->spread_k > 0)
+    s = hc_plate_spread(imgs, got, plate, a->cfg.bgsub.brightness_weight,
+                        a->spread_k, spread);
   for (int i = 0; i < got; i++)
     hc_image_release(&imgs[i]);
   free(imgs);
@@ -291,7 +305,7 @@ typedef struct {
   seg_args *a;
   hc_cl *cl;
   hc_pipeline *pl;
-  hc_image plate;
+  hc_image plate, spread;
   long ok, failed;
   double ms_total;
 } seg_run;
@@ -305,6 +319,8 @@ static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
   hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
   if (r->plate.data)
     HC_TRY(hc_pipeline_set_plate(r->pl, &r->plate));
+  if (r->spread.data)
+    HC_TRY(hc_pipeline_set_spread(r->pl, &r->spread));
   return HC_OK;
 }
 
@@ -412,6 +428,7 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
 int main(int argc, char **argv) {
   seg_run r = {0};
   seg_args a = {0};
+  a.spread_k = 2.0f;
   hc_seg_config_defaults(&a.cfg);
   r.a = &a;
   int rc = parse_args(argc, argv, &a);
@@ -434,7 +451,8 @@ int main(int argc, char **argv) {
   if (a.plate && hc_imread(a.plate, &r.plate, 4) != HC_OK)
     rc = die("plate");
   if (!rc && a.plate_frames &&
-      median_plate(inputs, ninputs, a.plate_frames, &r.plate) != HC_OK)
+      median_plate(inputs, ninputs, a.plate_frames, &a, &r.plate,
+                   &r.spread) != HC_OK)
     rc = die("plate from frames");
   if (!rc)
     rc = run_all(&r, inputs, ninputs);
@@ -450,6 +468,7 @@ int main(int argc, char **argv) {
            r.ok, r.failed, r.ok ? r.ms_total / (double)r.ok : 0.0);
   hc_pipeline_release(r.pl);
   hc_image_release(&r.plate);
+  hc_image_release(&r.spread);
   hc_cl_release(r.cl);
   if (rc)
     return rc;

@@ -61,7 +61,9 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
       float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
                               hc_image_px(&p->plate, x, y),
                               prm->brightness_weight);
-      out[x] = hc_bgsub_bin(d) > tb ? HC_FG : HC_BG;
+      int bin = hc_bgsub_bin(d);
+      int local = *hc_image_px(&p->spread, x, y); /* per-pixel floor */
+      out[x] = bin > tb && bin > local ? HC_FG : HC_BG;
     }
   }
   if (threshold)
@@ -88,7 +90,7 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
   HC_TRY(hc_cl_read(cl, p->aux_d, 0, sizeof hist, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   HC_TRY(hc_cl_args(kt, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->label_d, sizeof(int), &p->pitch, sizeof(int), &tb,
+                    &p->spread_d, sizeof(cl_mem), &p->label_d, sizeof(int), &p->pitch, sizeof(int), &tb,
                     (size_t)0));
   HC_TRY(hc_cl_run2d(cl, kt, gx, gy, "bgsub"));
   if (threshold)

@@ -10,7 +10,7 @@ void hc_seg_config_defaults(hc_seg_config *cfg) {
                  .step_sat = 0.06f, .step_val = 10, .seed_hue = 30,
                  .seed_sat = 0.35f, .seed_val = 110, .sat_for_hue = 0.12f},
       .shadow = {.model = HC_SHADOW_RGB, .inside_ground = 1, .dark = 25,
-                 .tau_C = 0.08f, .ratio_lo = 0.25f, .beta1 = 0.3f,
+                 .tau_C = 0.08f, .ratio_lo = 0.25f, .ratio_hi = 1.0f, .beta1 = 0.3f,
                  .beta2 = 0.95f, .tau_S = 0.15f, .tau_H = 20,
                  .tau_cand = 0.9f, .tau_c1c2c3 = 0.06f, .tau_r = 0.03f,
                  .tau_b = 0.03f},

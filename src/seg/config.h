@@ -57,7 +57,8 @@ typedef struct hc_shadow_params {
   int inside_ground;     /* 1: only inside the ground region */
   float dark;            /* 25 */
   float tau_C;           /* eq. 7, 0.08 */
-  float ratio_lo;        /* all models: shadow factor c^k lower bound, 0.25 */
+  float ratio_lo;        /* rgb, eq. 9: shadow factor c^k lower bound, 0.25 */
+  float ratio_hi;        /* rgb: upper bound of the mean c^k, 1 (paper) */
   float beta1, beta2;    /* eq. 8 V ratio bounds, 0.3, 0.95 */
   float tau_S;           /* eq. 8 saturation rise, 0.15 */
   float tau_H;           /* eq. 8 hue difference (degrees), 20 */

@@ -131,6 +131,14 @@ hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
   return HC_OK;
 }
 
+hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
+  hc_planes *p = &pl->planes;
+  if (spread)
+    return hc_planes_set_spread(p, spread);
+  memset(p->spread.data, 0, p->spread.stride * (size_t)p->height);
+  return hc_planes_set_spread(p, &p->spread);
+}
+
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   hc_planes *p = &pl->planes;
   HC_TRY(hc_planes_set_frame(p, frame));

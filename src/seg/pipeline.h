@@ -18,6 +18,9 @@ void hc_pipeline_release(hc_pipeline *pl);
 
 /* Sets the empty-studio plate and computes the ground region (once). */
 hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate);
+/* Per-pixel bgsub spread learned with the plate (hc_plate_spread); NULL
+ * clears it. */
+hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread);
 /* Builds the plate from a frame (estimated clean plate), then as above. */
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame);
 

@@ -19,6 +19,8 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
     s = hc_image_new(&p->label, width, height, 1);
   if (s == HC_OK)
     s = hc_image_new(&p->ground, width, height, 1);
+  if (s == HC_OK)
+    s = hc_image_new(&p->spread, width, height, 1);
   if (s == HC_OK && cl) {
     p->scratch_bytes = plane_bytes(p, 8);
     s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->frame_d);
@@ -28,6 +30,8 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
       s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->label_d);
     if (s == HC_OK)
       s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->ground_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->spread_d);
     if (s == HC_OK)
       s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
     if (s == HC_OK)
@@ -41,6 +45,8 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
       s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
     if (s == HC_OK)
       s = hc_cl_fill(cl, p->ground_d, 0, plane_bytes(p, 1));
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->spread_d, 0, plane_bytes(p, 1));
   }
   if (s != HC_OK)
     hc_planes_release(p);
@@ -55,11 +61,13 @@ void hc_planes_release(hc_planes *p) {
   hc_image_release(&p->plate);
   hc_image_release(&p->label);
   hc_image_release(&p->ground);
+  hc_image_release(&p->spread);
   if (p->cl) {
     hc_cl_buffer_release(p->cl, &p->frame_d, plane_bytes(p, 4));
     hc_cl_buffer_release(p->cl, &p->plate_d, plane_bytes(p, 4));
     hc_cl_buffer_release(p->cl, &p->label_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->ground_d, plane_bytes(p, 1));
+    hc_cl_buffer_release(p->cl, &p->spread_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->scratch_d, p->scratch_bytes);
     hc_cl_buffer_release(p->cl, &p->aux_d, HC_PLANES_AUX_BYTES);
   }
@@ -140,6 +148,10 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
 
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
   return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
+}
+
+hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread) {
+  return set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
 }
 
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask) {

@@ -16,8 +16,11 @@ typedef struct hc_planes {
   hc_image frame, plate;
   hc_image label;  /* 0 background, 50 shadow, 255 foreground */
   hc_image ground; /* 255 ground region, 0 elsewhere */
+  /* Per-pixel bgsub threshold in difference bins learned with the plate
+   * (0: none), for backgrounds that move (leaves, water). */
+  hc_image spread;
   /* Device planes (cl != NULL): same meaning, pitch-padded. */
-  cl_mem frame_d, plate_d, label_d, ground_d;
+  cl_mem frame_d, plate_d, label_d, ground_d, spread_d;
   cl_mem scratch_d; /* 8 bytes per padded pixel, free for any stage */
   size_t scratch_bytes;
   cl_mem aux_d; /* HC_PLANES_AUX_BYTES for small results (histograms) */
@@ -35,6 +38,7 @@ hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask);
+hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread);
 
 /* Device -> host copies of the 1-channel planes. */
 hc_status hc_planes_fetch_label(hc_planes *p);

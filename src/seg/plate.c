@@ -1,7 +1,10 @@
 #include "plate.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "bgsub.h"
 
 hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
   if (n <= 0)
@@ -30,6 +33,62 @@ hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
       }
       o[3] = 255;
     }
+  return HC_OK;
+}
+
+/* The rank-th smallest of v[0..n) (Hoare's quickselect; v is reordered). */
+static uint16_t select_rank(uint16_t *v, int n, int rank) {
+  int lo = 0, hi = n - 1;
+  while (lo < hi) {
+    uint16_t pivot = v[(lo + hi) / 2];
+    int i = lo, j = hi;
+    while (i <= j) {
+      while (v[i] < pivot)
+        i++;
+      while (v[j] > pivot)
+        j--;
+      if (i <= j) {
+        uint16_t t = v[i];
+        v[i++] = v[j];
+        v[j--] = t;
+      }
+    }
+    if (rank <= j)
+      hi = j;
+    else if (rank >= i)
+      lo = i;
+    else
+      break;
+  }
+  return v[rank];
+}
+
+hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
+                          float brightness_weight, float k, hc_image *out) {
+  if (n <= 0 || n > 4096)
+    return hc_fail(HC_E_INVAL, "spread needs 1..4096 frames, got %d", n);
+  if (!(k >= 0 && k <= 64))
+    return hc_fail(HC_E_INVAL, "spread factor %g outside 0..64", (double)k);
+  for (int i = 0; i < n; i++)
+    if (frames[i].width != plate->width || frames[i].height != plate->height)
+      return hc_fail(HC_E_SIZE, "spread frame %d is %dx%d, plate is %dx%d", i,
+                     frames[i].width, frames[i].height, plate->width,
+                     plate->height);
+  HC_TRY(hc_image_new(out, plate->width, plate->height, 1));
+  uint16_t *bins = malloc((size_t)n * sizeof *bins);
+  if (!bins)
+    return hc_fail(HC_E_NOMEM, "spread");
+  int rank = 3 * (n - 1) / 4; /* lower 75th percentile */
+  for (int y = 0; y < plate->height; y++)
+    for (int x = 0; x < plate->width; x++) {
+      const uint8_t *b = hc_image_px(plate, x, y);
+      for (int i = 0; i < n; i++)
+        bins[i] = (uint16_t)hc_bgsub_bin(
+            hc_bgsub_diff(hc_image_px(&frames[i], x, y), b, brightness_weight));
+      float v = floorf(k * (float)select_rank(bins, n, rank));
+      *hc_image_px(out, x, y) = (uint8_t)(v > 255.0f ? 255.0f : v);
+    }
+  free(bins);
   return HC_OK;
 }
 

@@ -8,6 +8,15 @@
  * RGBA) into out (RGBA). For even n the lower median. */
 hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
 
+/* Per-pixel spread of the background around a plate, from the frames it
+ * was learned from: spread = min(255, floor(k * q)) where q is the lower
+ * 75th percentile of the pixel's binned spherical differences (bgsub.h)
+ * to the plate over the n frames. A foreground object crossing a pixel in
+ * fewer than a quarter of the frames does not raise it; leaves that move
+ * all the time do. k = 0 gives an all-zero plane. out is allocated. */
+hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
+                          float brightness_weight, float k, hc_image *out);
+
 /* Overlay coloured like the studio paper's figures: foreground blue, shadow
  * grey, ground region red, pixels removed by the green filter green, over a
  * darkened grey copy of the frame. Any of ground / green_removed may be NULL.

@@ -111,10 +111,12 @@ int hc_shadow_nrgb_fits(const uint8_t *f, const uint8_t *b,
 }
 
 /* Eq. 7 on the 5x5 mean factors m, which must also say "darker, not
- * absurdly dark": ratio_lo <= m^k < 1 (c in [0, 1], section 4). */
+ * absurdly dark": ratio_lo <= m^k < ratio_hi (c in [0, 1], section 4;
+ * ratio_hi 1 is the paper's rule, lower keeps grey objects that are only a
+ * little darker than the ground, such as cars on a road). */
 static int rgb_fits(const float m[3], const hc_shadow_params *s) {
   for (int k = 0; k < 3; k++)
-    if (!(m[k] >= s->ratio_lo && m[k] < 1.0f))
+    if (!(m[k] >= s->ratio_lo && m[k] < s->ratio_hi))
       return 0;
   return fabsf(m[0] - m[1]) < s->tau_C && fabsf(m[0] - m[2]) < s->tau_C &&
          fabsf(m[1] - m[2]) < s->tau_C;
@@ -155,6 +157,8 @@ hc_status hc_shadow_validate(const hc_shadow_params *s) {
   if (m == HC_SHADOW_RGB) {
     SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
              "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
+    SH_CHECK(s->ratio_hi > s->ratio_lo && s->ratio_hi <= 1,
+             "shadow ratio_hi %g outside (ratio_lo, 1]", s->ratio_hi);
     SH_CHECK(s->tau_C > 0 && s->tau_C < 1, "shadow tau_C %g outside (0, 1)",
              s->tau_C);
   } else if (m == HC_SHADOW_HSV) {
@@ -335,7 +339,7 @@ hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
   cl_float8 t = {{0}};
   switch (s->model) {
   case HC_SHADOW_RGB:
-    t = (cl_float8){{s->ratio_lo, s->tau_C}};
+    t = (cl_float8){{s->ratio_lo, s->tau_C, s->ratio_hi}};
     HC_TRY(cl_prepass(p, "shadow_rgb_factors"));
     return cl_decide(p, s, "shadow_rgb_decide", &t);
   case HC_SHADOW_HSV:
