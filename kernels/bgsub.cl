@@ -16,28 +16,34 @@ inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb) {
   return sin_a + wb * (fabs(nf - nb) / (nb + 16.0f));
 }
 
-/* Binned differences into `bins` (ushort per pixel) and their histogram,
- * accumulated per work-group in local memory, then merged. */
-__kernel void bgsub_diff_hist(__global const uchar *frame,
-                              __global const uchar *plate,
-                              __global ushort *bins, __global uint *hist,
-                              int width, int height, int pitch, float wb) {
+/* Binned differences of 8 pixels into `bins` (ushort per pixel). */
+__kernel void bgsub_diff(__global const uchar *frame,
+                         __global const uchar *plate, __global ushort *bins,
+                         int pitch, float wb) {
+  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
+  float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb);
+  int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
+  vstore8(convert_ushort8(bin), 0, bins + px);
+}
+
+/* Histogram of the bins of every 4th row (HC_BGSUB_HIST_ROW_STEP): a few
+ * work-groups stride over all sampled 8-pixel blocks and count in local
+ * memory, then merge, so that zeroing and merging 1024 bins happens only
+ * once per group, not once per 512 pixels. */
+__kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
+                         int width, int height, int pitch) {
   __local uint lh[BGSUB_BINS];
-  int lid = get_local_id(1) * get_local_size(0) + get_local_id(0);
-  int lsz = get_local_size(0) * get_local_size(1);
+  int lid = get_local_id(0), lsz = get_local_size(0);
   for (int i = lid; i < BGSUB_BINS; i += lsz)
     lh[i] = 0;
   barrier(CLK_LOCAL_MEM_FENCE);
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  if (x0 < pitch && y < height) {
-    size_t px = (size_t)y * pitch + x0;
-    float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb);
-    int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
-    vstore8(convert_ushort8(bin), 0, bins + px);
-    /* Statistics from every 4th row (HC_BGSUB_HIST_ROW_STEP). */
-    int n = y % 4 == 0 ? min(HC_PPW, width - x0) : 0;
-    int b[8];
-    vstore8(bin, 0, b);
+  int blocks = pitch / HC_PPW, rows = (height + 3) / 4;
+  int total = blocks * rows, step = get_global_size(0);
+  for (int v = get_global_id(0); v < total; v += step) {
+    int y = v / blocks * 4, x0 = v % blocks * HC_PPW;
+    ushort b[8];
+    vstore8(vload8(0, bins + (size_t)y * pitch + x0), 0, b);
+    int n = min(HC_PPW, width - x0);
     for (int i = 0; i < n; i++)
       atomic_inc(&lh[b[i]]);
   }

@@ -74,19 +74,24 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
 hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
                       float *threshold) {
   hc_cl *cl = p->cl;
-  cl_kernel kd = hc_cl_kernel(cl, "bgsub_diff_hist");
+  cl_kernel kd = hc_cl_kernel(cl, "bgsub_diff");
+  cl_kernel kh = hc_cl_kernel(cl, "bgsub_hist");
   cl_kernel kt = hc_cl_kernel(cl, "bgsub_threshold");
-  if (!kd || !kt)
+  if (!kd || !kh || !kt)
     return HC_E_CL;
   uint32_t hist[HC_BGSUB_BINS];
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, sizeof hist));
   float wb = prm->brightness_weight;
   HC_TRY(hc_cl_args(kd, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
-                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->aux_d, sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, sizeof(float), &wb, (size_t)0));
+                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
+                    &p->pitch, sizeof(float), &wb, (size_t)0));
   size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
-  HC_TRY(hc_cl_run2d_local(cl, kd, gx, gy, 8, 8, "bgsub"));
+  HC_TRY(hc_cl_run2d(cl, kd, gx, gy, "bgsub"));
+  HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
+                    &p->aux_d, sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, (size_t)0));
+  /* 16 groups of 64: enough for 2-16 compute units, few merges. */
+  HC_TRY(hc_cl_run2d_local(cl, kh, 16 * 64, 1, 64, 1, "bgsub"));
   HC_TRY(hc_cl_read(cl, p->aux_d, 0, sizeof hist, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   HC_TRY(hc_cl_args(kt, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),

@@ -141,7 +141,8 @@ hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
 
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   hc_planes *p = &pl->planes;
-  HC_TRY(hc_planes_set_frame(p, frame));
+  HC_TRY(pl->use_cl ? hc_planes_upload_frame(p, frame)
+                    : hc_planes_set_frame_host(p, frame));
   hc_status s = HC_E_CL;
   if (pl->use_cl) {
     s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
@@ -153,6 +154,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
       fall_back(pl, "clean plate");
   }
   if (s != HC_OK) {
+    HC_TRY(hc_planes_set_frame_host(p, frame));
     HC_TRY(hc_cleanplate_ref(p, &pl->cfg.cleanplate));
     if (p->cl)
       HC_TRY(hc_planes_set_plate(p, &p->plate));
@@ -224,13 +226,15 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
     return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel",
                    p->width, p->height);
   uint64_t t0 = hc_now_ns();
-  HC_TRY(hc_planes_set_frame(p, frame));
+  HC_TRY(pl->use_cl ? hc_planes_upload_frame(p, frame)
+                    : hc_planes_set_frame_host(p, frame));
   add_time(pl, NSTAGES, t0);
   if (!pl->cfg.bgsub.enabled) /* stages below refine a full mask */
     memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
   hc_status s = run_stages(pl);
   if (s != HC_OK && s != HC_E_INVAL && pl->use_cl) {
     fall_back(pl, "stage");
+    HC_TRY(hc_planes_set_frame_host(p, frame));
     if (!pl->cfg.bgsub.enabled)
       memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
     s = run_stages(pl);

@@ -132,6 +132,19 @@ hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img) {
   return set_colour(p, &p->frame, p->frame_d, img, "frame");
 }
 
+hc_status hc_planes_upload_frame(hc_planes *p, const hc_image *img) {
+  if (!p->cl || img->channels != 4)
+    return hc_planes_set_frame(p, img);
+  HC_TRY(check_shape(p, img, "frame"));
+  HC_TRY(upload(p, p->frame_d, img));
+  return hc_cl_finish(p->cl); /* the caller may free img on return */
+}
+
+hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
+  HC_TRY(check_shape(p, img, "frame"));
+  return to_rgba(&p->frame, img);
+}
+
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
   return set_colour(p, &p->plate, p->plate_d, img, "plate");
 }

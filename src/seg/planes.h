@@ -36,6 +36,12 @@ void hc_planes_release(hc_planes *p);
  * match. Host planes are filled always, device planes when present. */
 hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
+/* The per-frame fast path: an RGBA frame goes straight from the caller's
+ * image to the device, leaving the host frame plane stale (one 8 MB copy
+ * less per 1080p frame); other input falls back to hc_planes_set_frame. */
+hc_status hc_planes_upload_frame(hc_planes *p, const hc_image *img);
+/* The host frame plane only, for a fallback to the C path. */
+hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread);
