@@ -24,7 +24,7 @@ TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wildcard src/fuse/*.c),$(BUILD)/bin/hullcast-fuse)
 BINS     := $(TOOLS) $(DAEMONS)
 
-.PHONY: all deps test check-asan bench eval format lint clean tests fuzz
+.PHONY: all deps test check-asan bench eval format lint clean tests fuzz install
 all: $(BINS) $(TESTS)
 
 deps:
@@ -62,9 +62,14 @@ $(BUILD)/bin/hullcast-fuse: $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard src/fuse/
 	@mkdir -p $(dir $@)
 	$(CC) $(LDFLAGS) $(filter %.o,$^) $(LIB) $(LDLIBS) -o $@
 
+# Hardware tests replace the library calls with fakes by link-time wrapping.
+WRAP_test_v4l2 = -Wl,--wrap=v4l2_open,--wrap=v4l2_ioctl,--wrap=v4l2_mmap,--wrap=v4l2_munmap,--wrap=v4l2_close,--wrap=poll
+WRAP_test_trigger_gpiod = -Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,--wrap=gpiod_line_request_output,--wrap=gpiod_line_set_value,--wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,--wrap=gpiod_line_release,--wrap=clock_nanosleep
+WRAP_test_libcamera = -Wl,--wrap=hc_lc_open,--wrap=hc_lc_start,--wrap=hc_lc_requeue,--wrap=hc_lc_close
+
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $< $(LIB) $(LDLIBS) -lcmocka -o $@
+	$(CC) $(LDFLAGS) $(WRAP_$*) $< $(LIB) $(LDLIBS) -lcmocka -o $@
 
 tests: $(TESTS)
 
@@ -94,6 +99,10 @@ fuzz:
 	  -std=gnu11 -Wall -Wextra -Werror tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
 	  src/codec/silhouette.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
 	build-fuzz/fuzz_packet -max_total_time=$(FUZZ_SECONDS) -max_len=4096 build-fuzz/corpus
+
+# Binaries, systemd units and example configs; DESTDIR and PREFIX as usual.
+install: all
+	DESTDIR="$(DESTDIR)" PREFIX="$(or $(PREFIX),/usr/local)" scripts/install.sh $(BUILD)
 
 format:
 	clang-format -i $(wildcard src/*/*.c src/*/*.h tools/*.c tests/*.c tests/*.h)
