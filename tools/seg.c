@@ -313,7 +313,9 @@ typedef struct {
 static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
   if (r->pl)
     return HC_OK;
-  HC_TRY(hc_pipeline_new(&r->pl, r->cl, frame->width, frame->height,
+  /* A given plate fixes the size; frames that differ fail one by one. */
+  const hc_image *size = r->plate.data ? &r->plate : frame;
+  HC_TRY(hc_pipeline_new(&r->pl, r->cl, size->width, size->height,
                          &r->a->cfg));
   hc_pipeline_set_profile(r->pl, r->a->times);
   hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
@@ -345,6 +347,11 @@ static hc_status write_outputs(seg_run *r, const char *name,
 static hc_status segment_one(seg_run *r, const char *name,
                              const hc_image *frame) {
   HC_TRY(ensure_pipeline(r, frame));
+  const hc_planes *pp = hc_pipeline_planes(r->pl);
+  if (frame->width != pp->width || frame->height != pp->height)
+    return hc_fail(HC_E_SIZE, "frame is %dx%d, the %s is %dx%d", frame->width,
+                   frame->height, r->plate.data ? "plate" : "first frame",
+                   pp->width, pp->height);
   uint64_t t0 = hc_now_ns();
   if (r->a->estimate)
     HC_TRY(hc_pipeline_estimate_plate(r->pl, frame));
