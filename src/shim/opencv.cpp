@@ -187,3 +187,166 @@ extern "C" hc_status hc_mog2_apply(hc_mog2 *m, const hc_image *rgba, hc_image *m
 extern "C" void hc_mog2_release(hc_mog2 *m) { delete m; }
 
 extern "C" void hc_cv_set_threads(int n) { cv::setNumThreads(n); }
+
+/* ---- rig FileStorage (hull) ---- */
+namespace {
+
+struct rig_error {
+  std::string msg;
+};
+
+/* A matrix field of a camera node, exactly rows x cols. */
+void rig_mat(const cv::FileNode &cam, int id, const char *name, int rows, int cols, double *out) {
+  cv::FileNode f = cam[name];
+  if (f.empty())
+    throw rig_error{"camera " + std::to_string(id) + ": field '" + name + "' missing"};
+  cv::Mat m;
+  try {
+    f >> m;
+  } catch (const cv::Exception &) {
+    m.release();
+  }
+  if (m.empty() || m.rows * m.cols != rows * cols || (m.rows != rows && m.cols != rows))
+    throw rig_error{"camera " + std::to_string(id) + ": field '" + name + "' must be a " +
+                    std::to_string(rows) + "x" + std::to_string(cols) + " matrix"};
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  d = d.reshape(1, 1);
+  for (int i = 0; i < rows * cols; i++)
+    out[i] = d.at<double>(0, i);
+}
+
+int rig_int(const cv::FileNode &cam, int id, const char *name) {
+  cv::FileNode f = cam[name];
+  if (f.empty() || !f.isInt())
+    throw rig_error{"camera " + std::to_string(id) + ": integer field '" + name + "' missing"};
+  return (int)f;
+}
+
+void rig_camera(const cv::FileNode &cam, int index, hc_rig_camera *rc) {
+  std::memset(rc, 0, sizeof *rc);
+  cv::FileNode idn = cam["id"];
+  if (idn.empty() || !idn.isInt())
+    throw rig_error{"camera #" + std::to_string(index) + ": integer field 'id' missing"};
+  rc->id = (int)idn;
+  cv::FileNode mn = cam["model"];
+  std::string model = mn.isString() ? (std::string)mn : std::string();
+  if (model == "pinhole")
+    rc->model = HC_CAM_PINHOLE;
+  else if (model == "equirectangular")
+    rc->model = HC_CAM_EQUIRECT;
+  else
+    throw rig_error{"camera " + std::to_string(rc->id) + ": field 'model' " +
+                    (model.empty() ? std::string("missing") : "'" + model + "' unknown") +
+                    " (pinhole or equirectangular)"};
+  rc->width = rig_int(cam, rc->id, "image_width");
+  rc->height = rig_int(cam, rc->id, "image_height");
+  rig_mat(cam, rc->id, "K", 3, 3, rc->K);
+  rig_mat(cam, rc->id, "distortion", 1, 5, rc->dist);
+  rig_mat(cam, rc->id, "R", 3, 3, rc->R);
+  rig_mat(cam, rc->id, "t", 3, 1, rc->t);
+  if (rc->model == HC_CAM_EQUIRECT) {
+    cv::FileNode h = cam["height"];
+    if (h.empty() || !h.isReal())
+      throw rig_error{"camera " + std::to_string(rc->id) + ": field 'height' missing"};
+    rc->height_m = (double)h;
+  }
+}
+
+} // namespace
+
+extern "C" hc_status hc_rig_read_raw(const char *path, hc_rig_camera **cams, int *n) {
+  *cams = nullptr;
+  *n = 0;
+  FILE *probe = std::fopen(path, "rb");
+  if (!probe)
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
+  std::fclose(probe);
+  hc_rig_camera *out = nullptr;
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ);
+    if (!fs.isOpened())
+      return hc_fail(HC_E_FORMAT, "%s: not an OpenCV FileStorage file", path);
+    cv::FileNode seq = fs["cameras"];
+    if (seq.empty() || !seq.isSeq() || seq.size() == 0)
+      return hc_fail(HC_E_FORMAT, "%s: field 'cameras' missing or empty", path);
+    int count = (int)seq.size();
+    out = static_cast<hc_rig_camera *>(std::calloc((size_t)count, sizeof *out));
+    if (!out)
+      return hc_fail(HC_E_NOMEM, "%s: %d cameras", path, count);
+    for (int i = 0; i < count; i++)
+      rig_camera(seq[i], i, &out[i]);
+    cv::FileNode cc = fs["camera_count"];
+    if (!cc.empty() && (!cc.isInt() || (int)cc != count))
+      throw rig_error{"field 'camera_count' disagrees with the " + std::to_string(count) +
+                      " cameras listed"};
+    *cams = out;
+    *n = count;
+    return HC_OK;
+  } catch (const rig_error &e) {
+    std::free(out);
+    return hc_fail(HC_E_FORMAT, "%s: %s", path, e.msg.c_str());
+  } catch (const std::exception &e) {
+    std::free(out);
+    return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
+  }
+}
+
+extern "C" hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
+                                      char **paths, double **mats) {
+  *n = 0;
+  *paths = nullptr;
+  *mats = nullptr;
+  FILE *probe = std::fopen(path, "rb");
+  if (!probe)
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
+  std::fclose(probe);
+  try {
+    cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_JSON);
+    if (!fs.isOpened())
+      return hc_fail(HC_E_FORMAT, "%s: not a JSON file", path);
+    cv::FileNode a = fs["camera_angle_x"];
+    if (a.empty() || !a.isReal())
+      return hc_fail(HC_E_FORMAT, "%s: field 'camera_angle_x' missing", path);
+    *angle_x = (double)a;
+    cv::FileNode fr = fs["frames"];
+    if (fr.empty() || !fr.isSeq() || fr.size() == 0)
+      return hc_fail(HC_E_FORMAT, "%s: field 'frames' missing or empty", path);
+    int count = (int)fr.size();
+    char *p = static_cast<char *>(std::calloc((size_t)count, 256));
+    double *m = static_cast<double *>(std::calloc((size_t)count * 16, sizeof(double)));
+    if (!p || !m) {
+      std::free(p);
+      std::free(m);
+      return hc_fail(HC_E_NOMEM, "%s: %d frames", path, count);
+    }
+    for (int i = 0; i < count; i++) {
+      cv::FileNode f = fr[i];
+      cv::FileNode fp = f["file_path"], tm = f["transform_matrix"];
+      bool ok = fp.isString() && tm.isSeq() && tm.size() == 4;
+      for (int r = 0; ok && r < 4; r++) {
+        cv::FileNode row = tm[r];
+        ok = row.isSeq() && row.size() == 4;
+        for (int c = 0; ok && c < 4; c++) {
+          ok = row[c].isReal() || row[c].isInt();
+          if (ok)
+            m[16 * i + 4 * r + c] = (double)row[c];
+        }
+      }
+      if (!ok) {
+        std::free(p);
+        std::free(m);
+        return hc_fail(HC_E_FORMAT, "%s: frame %d: 'file_path' or 4x4 'transform_matrix' missing",
+                       path, i);
+      }
+      std::string s = (std::string)fp;
+      std::snprintf(p + 256 * i, 256, "%s", s.c_str());
+    }
+    *n = count;
+    *paths = p;
+    *mats = m;
+    return HC_OK;
+  } catch (const std::exception &e) {
+    return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
+  }
+}

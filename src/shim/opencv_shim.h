@@ -38,6 +38,21 @@ void hc_mog2_release(hc_mog2 *m);
 /* Number of threads OpenCV uses (for fair benchmark comparisons). */
 void hc_cv_set_threads(int n);
 
+
+/* ---- rig FileStorage (hull) ---- */
+#include "../geom/rig.h"
+/* Reads the rig YAML written by hc_rig_write (src/geom/rig.h) with
+ * cv::FileStorage into a malloc'd array (*cams, *n; free() it). Unknown
+ * models, missing fields and matrices of the wrong shape fail with
+ * HC_E_FORMAT naming the file, the camera id and the field. Geometry (K,
+ * R) is checked by hc_rig_load (src/geom/rig_read.h). */
+hc_status hc_rig_read_raw(const char *path, hc_rig_camera **cams, int *n);
+/* One JSON/YAML file's "camera_angle_x" and per frame "file_path" and
+ * 4x4 "transform_matrix" (NeRF transforms_*.json): *paths is n strings of
+ * 256 bytes, *mats n x 16 doubles, both malloc'd. */
+hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
+                           char **paths, double **mats);
+
 #ifdef __cplusplus
 }
 #endif

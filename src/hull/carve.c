@@ -1,0 +1,87 @@
+#include "carve.h"
+
+#include <pthread.h>
+#include <string.h>
+
+typedef struct {
+  const hc_view *views;
+  int n, part, parts;
+  const hc_hull_grid *g;
+  hc_grid_builder b;
+  hc_status s;
+} carve_job;
+
+static int node_kept(const carve_job *j, const double X[3], int *last) {
+  /* Start with the camera that carved the previous node: neighbours are
+   * usually carved by the same one. */
+  if (!hc_view_vote(&j->views[*last], X))
+    return 0;
+  for (int c = 0; c < j->n; c++)
+    if (c != *last && !hc_view_vote(&j->views[c], X)) {
+      *last = c;
+      return 0;
+    }
+  return 1;
+}
+
+static void *carve_part(void *arg) {
+  carve_job *j = arg;
+  const hc_hull_grid *g = j->g;
+  int nu = g->n[g->u], nw = g->n[g->w], nk = g->n[g->axis], last = 0;
+  for (int iw = 1 + j->part; iw < nw - 1; iw += j->parts)
+    for (int iu = 1; iu < nu - 1; iu++) {
+      int c = iw * nu + iu, run = -1;
+      for (int k = 1; k < nk - 1 && j->s == HC_OK; k++) {
+        double X[3];
+        hc_grid_node(g, iu, iw, k, X);
+        int in = node_kept(j, X, &last);
+        if (in && run < 0)
+          run = k;
+        if (!in && run >= 0) {
+          j->s = hc_grid_builder_add(&j->b, c, run - 0.5f, k - 0.5f);
+          run = -1;
+        }
+      }
+      if (run >= 0 && j->s == HC_OK)
+        j->s = hc_grid_builder_add(&j->b, c, run - 0.5f, nk - 1.5f);
+    }
+  return NULL;
+}
+
+hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g,
+                   int threads) {
+  if (n < 1)
+    return hc_fail(HC_E_INVAL, "carving: no cameras");
+  if (threads < 1 || threads > 64)
+    threads = 1;
+  carve_job jobs[64];
+  pthread_t tid[64];
+  int started[64] = {0};
+  for (int t = 0; t < threads; t++) {
+    memset(&jobs[t], 0, sizeof jobs[t]);
+    jobs[t] = (carve_job){.views = views, .n = n, .part = t, .parts = threads,
+                          .g = g};
+    if (t > 0)
+      started[t] = pthread_create(&tid[t], NULL, carve_part, &jobs[t]) == 0;
+  }
+  carve_part(&jobs[0]);
+  for (int t = 1; t < threads; t++) {
+    if (started[t])
+      pthread_join(tid[t], NULL);
+    else
+      carve_part(&jobs[t]);
+  }
+  hc_grid_builder b[64];
+  hc_status s = HC_OK;
+  for (int t = 0; t < threads; t++) {
+    if (jobs[t].s != HC_OK)
+      s = jobs[t].s;
+    b[t] = jobs[t].b;
+  }
+  if (s != HC_OK) {
+    for (int t = 0; t < threads; t++)
+      hc_grid_builder_free(&b[t]);
+    return s;
+  }
+  return hc_grid_finish(g, b, threads);
+}

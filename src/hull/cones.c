@@ -1,0 +1,343 @@
+#include "cones.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const int dir_x[4] = {1, 0, -1, 0}, dir_y[4] = {0, 1, 0, -1};
+
+void hc_loops_release(hc_loops *l) {
+  free(l->pts);
+  free(l->loop_end);
+  memset(l, 0, sizeof *l);
+}
+
+static hc_status loops_point(hc_loops *l, double x, double y) {
+  if (l->npts == l->cap_pts) {
+    int cap = l->cap_pts ? 2 * l->cap_pts : 4096;
+    double *p = realloc(l->pts, (size_t)cap * 2 * sizeof *p);
+    if (!p)
+      return hc_fail(HC_E_NOMEM, "silhouette loops");
+    l->pts = p;
+    l->cap_pts = cap;
+  }
+  l->pts[2 * l->npts] = x;
+  l->pts[2 * l->npts + 1] = y;
+  l->npts++;
+  return HC_OK;
+}
+
+static hc_status loops_close(hc_loops *l) {
+  if (l->nloops == l->cap_loops) {
+    int cap = l->cap_loops ? 2 * l->cap_loops : 64;
+    int *p = realloc(l->loop_end, (size_t)cap * sizeof *p);
+    if (!p)
+      return hc_fail(HC_E_NOMEM, "silhouette loops");
+    l->loop_end = p;
+    l->cap_loops = cap;
+  }
+  l->loop_end[l->nloops++] = l->npts;
+  return HC_OK;
+}
+
+/* Carved (background) pixels of the mask as 1 in a copy padded by one
+ * kept pixel on every side: the border needs no special case. */
+static uint8_t *carved_padded(const hc_image *m, int W, int H) {
+  uint8_t *b = calloc((size_t)W * H + 16, 1);
+  if (!b)
+    return NULL;
+  for (int y = 0; y < m->height; y++) {
+    const uint8_t *r = hc_image_row(m, y);
+    uint8_t *o = b + (size_t)(y + 1) * W + 1;
+    for (int x = 0; x < m->width; x++)
+      o[x] = r[x] != HC_FG;
+  }
+  return b;
+}
+
+static uint64_t load8(const uint8_t *p) {
+  uint64_t v;
+  memcpy(&v, p, 8);
+  return v;
+}
+
+/* Outgoing crack edges per corner (bit d: direction d), carved pixel on
+ * the left of each: corner (X, Y) is the top-left of padded pixel (X, Y). */
+static void emit_edges(const uint8_t *b, int W, int H, uint8_t *out,
+                       int *starts, int *nstarts) {
+  int n = 0;
+  for (int y = 1; y < H - 1; y++) {
+    const uint8_t *r = b + (size_t)y * W, *up = r - W, *dn = r + W;
+    for (int x0 = 0; x0 < W; x0 += 8) {
+      if (x0 + 9 < W && x0 > 0) {
+        uint64_t c = load8(r + x0);
+        if (c == load8(up + x0) && c == load8(dn + x0) &&
+            c == load8(r + x0 - 1) && c == load8(r + x0 + 1))
+          continue;
+      }
+      for (int x = x0 < 1 ? 1 : x0; x < x0 + 8 && x < W - 1; x++) {
+        if (!r[x])
+          continue;
+        size_t c00 = (size_t)y * (W + 1) + x, c10 = c00 + 1,
+               c01 = c00 + W + 1, c11 = c01 + 1;
+        int any = 0;
+        if (!up[x])
+          out[c00] |= 1, any = 1; /* top: (x,y) -> (x+1,y), right */
+        if (!r[x + 1])
+          out[c10] |= 2, any = 1; /* right side, down */
+        if (!dn[x])
+          out[c11] |= 4, any = 1; /* bottom, left */
+        if (!r[x - 1])
+          out[c01] |= 8, any = 1; /* left side, up */
+        if (any)
+          starts[n++] = (int)c00;
+      }
+    }
+  }
+  *nstarts = n;
+}
+
+/* Walks one closed loop from corner c; a point at every turn and every 16
+ * pixels of a straight run (distortion bends long runs). */
+static hc_status walk(hc_loops *l, uint8_t *out, int W1, int c) {
+  int d = -1, run = 0;
+  for (;;) {
+    uint8_t o = out[c];
+    if (!o)
+      break;
+    int nd = -1;
+    if (d < 0)
+      nd = __builtin_ctz(o);
+    else /* at a saddle prefer turning right, then straight, then left */
+      for (int k = 1; k >= -1 && nd < 0; k--)
+        if (o >> ((d + k + 4) & 3) & 1)
+          nd = (d + k + 4) & 3;
+    if (nd < 0)
+      nd = __builtin_ctz(o);
+    out[c] = (uint8_t)(o & ~(1u << nd));
+    if (nd != d || run >= 16) {
+      int X = c % W1, Y = c / W1; /* padded corner -> pixel coordinates */
+      HC_TRY(loops_point(l, X - 1.5, Y - 1.5));
+      run = 0;
+    }
+    run++;
+    d = nd;
+    c += dir_x[d] + dir_y[d] * W1;
+  }
+  return loops_close(l);
+}
+
+hc_status hc_trace_loops(const hc_image *mask, hc_loops *l) {
+  memset(l, 0, sizeof *l);
+  int W = mask->width + 2, H = mask->height + 2;
+  uint8_t *b = carved_padded(mask, W, H);
+  uint8_t *out = calloc((size_t)(W + 1) * (H + 1), 1);
+  int *starts = malloc((size_t)W * H * sizeof *starts);
+  hc_status s = HC_OK;
+  if (!b || !out || !starts)
+    s = hc_fail(HC_E_NOMEM, "silhouette tracing %dx%d", W, H);
+  int ns = 0;
+  if (s == HC_OK)
+    emit_edges(b, W, H, out, starts, &ns);
+  for (int i = 0; s == HC_OK && i < ns; i++) {
+    int c = starts[i];
+    while (s == HC_OK && out[c]) {
+      int before = l->npts;
+      s = walk(l, out, W + 1, c);
+      if (s == HC_OK && l->npts - before < 2) /* degenerate: drop */
+        l->npts = before, l->nloops--;
+    }
+  }
+  free(b);
+  free(out);
+  free(starts);
+  if (s != HC_OK)
+    hc_loops_release(l);
+  return s;
+}
+
+double hc_loops_area(const hc_loops *l) {
+  double a = 0;
+  for (int i = 0, p0 = 0; i < l->nloops; p0 = l->loop_end[i++])
+    for (int p = p0; p < l->loop_end[i]; p++) {
+      int q = p + 1 < l->loop_end[i] ? p + 1 : p0;
+      a += l->pts[2 * p] * l->pts[2 * q + 1] - l->pts[2 * q] * l->pts[2 * p + 1];
+    }
+  return a / 2; /* positive: carved on the left in the y-down frame */
+}
+
+/* Douglas-Peucker on the open chain p[i0..i1] (2 doubles per point):
+ * marks kept points. */
+static void dp_chain(const double *p, int i0, int i1, double tol2,
+                     uint8_t *keep, int *stack) {
+  int top = 0;
+  stack[top++] = i0;
+  stack[top++] = i1;
+  while (top) {
+    int b = stack[--top], a = stack[--top];
+    double ax = p[2 * a], ay = p[2 * a + 1];
+    double dx = p[2 * b] - ax, dy = p[2 * b + 1] - ay, L2 = dx * dx + dy * dy;
+    double worst = -1;
+    int wi = -1;
+    for (int i = a + 1; i < b; i++) {
+      double ex = p[2 * i] - ax, ey = p[2 * i + 1] - ay, d2;
+      if (L2 > 0) {
+        double cr = ex * dy - ey * dx;
+        d2 = cr * cr / L2;
+      } else
+        d2 = ex * ex + ey * ey;
+      if (d2 > worst)
+        worst = d2, wi = i;
+    }
+    if (wi >= 0 && worst > tol2) {
+      keep[wi] = 1;
+      stack[top++] = a;
+      stack[top++] = wi;
+      stack[top++] = wi;
+      stack[top++] = b;
+    }
+  }
+}
+
+void hc_cone_release(hc_cone *c) {
+  free(c->vtx);
+  free(c->idx);
+  free(c->normal);
+  memset(c, 0, sizeof *c);
+}
+
+/* Far distance: the largest z_cam of the box corners, with margin. */
+static double far_depth(const hc_view *v, const double lo[3],
+                        const double hi[3]) {
+  double zmax = -INFINITY;
+  for (int i = 0; i < 8; i++) {
+    double X[3] = {i & 1 ? hi[0] : lo[0], i & 2 ? hi[1] : lo[1],
+                   i & 4 ? hi[2] : lo[2]};
+    double Xc[3];
+    hc_pose_to_cam(v->R, v->t, X, Xc);
+    zmax = fmax(zmax, Xc[2]);
+  }
+  return zmax * 1.05;
+}
+
+typedef struct {
+  double *xy; /* undistorted normalised points of one loop */
+  uint8_t *keep;
+  int *stack;
+} loop_work;
+
+/* Triangles of one simplified loop (points xy[0..n), kept ones marked). */
+static void loop_triangles(hc_cone *c, const hc_view *v, const double *xy,
+                           const uint8_t *keep, int n, double zfar) {
+  int first = c->nvtx, prev = -1;
+  for (int i = 0; i < n; i++) {
+    if (!keep[i])
+      continue;
+    double dc[3] = {xy[2 * i] * zfar, xy[2 * i + 1] * zfar, zfar}, X[3];
+    hc_pose_to_world(v->R, v->t, dc, X);
+    float *o = c->vtx + 3 * (size_t)c->nvtx;
+    o[0] = (float)X[0], o[1] = (float)X[1], o[2] = (float)X[2];
+    int cur = c->nvtx++;
+    (void)prev;
+    prev = cur;
+  }
+  int m = c->nvtx - first;
+  if (m < 3) {
+    c->nvtx = first;
+    return;
+  }
+  for (int j = 0; j < m; j++) {
+    int a = first + j, b = first + (j + 1) % m;
+    unsigned *t = c->idx + 3 * (size_t)c->ntri;
+    t[0] = 0, t[1] = (unsigned)a, t[2] = (unsigned)b;
+    /* Normal in the camera frame from the two rays; its sign from the
+     * loop's direction: carved on the left, rot90(q - p) = (-dy, dx). */
+    double pa[3], pb[3], C[3] = {0, 0, 0};
+    double Xa[3] = {c->vtx[3 * a], c->vtx[3 * a + 1], c->vtx[3 * a + 2]};
+    double Xb[3] = {c->vtx[3 * b], c->vtx[3 * b + 1], c->vtx[3 * b + 2]};
+    hc_pose_to_cam(v->R, v->t, Xa, pa);
+    hc_pose_to_cam(v->R, v->t, Xb, pb);
+    (void)C;
+    double n[3] = {pa[1] * pb[2] - pa[2] * pb[1], pa[2] * pb[0] - pa[0] * pb[2],
+                   pa[0] * pb[1] - pa[1] * pb[0]};
+    double side = -n[0] * (pb[1] - pa[1]) + n[1] * (pb[0] - pa[0]);
+    if (side < 0)
+      n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
+    double nw[3];
+    for (int k = 0; k < 3; k++) /* rotate only: R^T n */
+      nw[k] = v->R[k] * n[0] + v->R[3 + k] * n[1] + v->R[6 + k] * n[2];
+    float *no = c->normal + 3 * (size_t)c->ntri;
+    no[0] = (float)nw[0], no[1] = (float)nw[1], no[2] = (float)nw[2];
+    c->ntri++;
+  }
+}
+
+static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
+                            double tol_px, double zfar) {
+  c->vtx = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->vtx);
+  c->idx = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->idx);
+  c->normal = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->normal);
+  loop_work w = {malloc(((size_t)l->npts + 1) * 2 * sizeof(double)),
+                 malloc((size_t)l->npts + 1),
+                 malloc(((size_t)l->npts + 1) * 4 * sizeof(int))};
+  hc_status s = HC_OK;
+  if (!c->vtx || !c->idx || !c->normal || !w.xy || !w.keep || !w.stack)
+    s = hc_fail(HC_E_NOMEM, "camera %d: cone of %d points", v->id, l->npts);
+  if (s == HC_OK) {
+    for (int k = 0; k < 3; k++)
+      c->vtx[k] = (float)v->C[k];
+    c->nvtx = 1;
+  }
+  double f = fmin(v->K[0], v->K[4]), tol = tol_px / f;
+  for (int i = 0, p0 = 0; s == HC_OK && i < l->nloops; p0 = l->loop_end[i++]) {
+    int n = l->loop_end[i] - p0;
+    if (n < 3)
+      continue;
+    for (int p = 0; s == HC_OK && p < n; p++)
+      s = hc_view_undistort(v, l->pts[2 * (p0 + p)], l->pts[2 * (p0 + p) + 1],
+                            &w.xy[2 * p], &w.xy[2 * p + 1]);
+    if (s != HC_OK)
+      break;
+    /* Closed loop: split at point 0 and the point farthest from it. */
+    int far = 0;
+    double best = -1;
+    for (int p = 1; p < n; p++) {
+      double dx = w.xy[2 * p] - w.xy[0], dy = w.xy[2 * p + 1] - w.xy[1];
+      if (dx * dx + dy * dy > best)
+        best = dx * dx + dy * dy, far = p;
+    }
+    memset(w.keep, 0, (size_t)n);
+    w.keep[0] = w.keep[far] = 1;
+    memcpy(&w.xy[2 * n], &w.xy[0], 2 * sizeof(double)); /* wrap point */
+    dp_chain(w.xy, 0, far, tol * tol, w.keep, w.stack);
+    dp_chain(w.xy, far, n, tol * tol, w.keep, w.stack);
+    loop_triangles(c, v, w.xy, w.keep, n, zfar);
+  }
+  free(w.xy);
+  free(w.keep);
+  free(w.stack);
+  return s;
+}
+
+hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
+                        const double hi[3], double tol_px) {
+  memset(c, 0, sizeof *c);
+  if (!(tol_px > 0 && tol_px < 1))
+    return hc_fail(HC_E_INVAL, "cone tolerance %g px: need (0, 1)", tol_px);
+  if (!v->mask)
+    return HC_OK; /* no silhouette: the camera carves nothing */
+  double zfar = far_depth(v, lo, hi);
+  if (!(zfar > 0))
+    return HC_OK; /* the box is behind the camera: no vote anywhere */
+  c->sees = 1;
+  hc_loops l;
+  HC_TRY(hc_trace_loops(v->mask, &l));
+  c->loops = l.nloops;
+  c->raw_points = l.npts;
+  hc_status s = cone_loops(c, v, &l, tol_px, zfar);
+  hc_loops_release(&l);
+  if (s != HC_OK)
+    hc_cone_release(c);
+  return s;
+}

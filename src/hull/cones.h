@@ -1,0 +1,48 @@
+/* Silhouette cones: the boundary of what a camera carves, as a closed
+ * lateral surface of triangles from the camera centre.
+ *
+ * What a camera carves (view.h): background pixels inside its image. The
+ * boundary of that region is traced on the pixel grid (cracks between
+ * pixels, image border included: outside the image counts as kept), as
+ * closed loops - outer boundaries and holes alike, each directed with the
+ * carved side on its left in OpenCV's y-down frame. The loops are
+ * undistorted and simplified (Douglas-Peucker) within tol_px pixels, and
+ * every loop edge becomes one triangle (centre, far end of its two rays),
+ * far enough to pass the box. A silhouette touching the border, an empty
+ * silhouette (the loop is the image border: the camera carves its whole
+ * view) and a full frame (no loop: it carves nothing) need no special
+ * case. Each triangle keeps its normal towards the carved side, so a ray
+ * crossing it knows whether it enters or leaves the camera's cone. */
+#ifndef HC_HULL_CONES_H
+#define HC_HULL_CONES_H
+
+#include "view.h"
+
+typedef struct hc_cone {
+  float *vtx;       /* 3 per vertex; vertex 0 is the camera centre */
+  unsigned *idx;    /* 3 per triangle */
+  float *normal;    /* 3 per triangle, world, towards the carved side */
+  int nvtx, ntri;
+  int loops, raw_points; /* before simplification */
+  int sees;         /* 0: the box lies behind the camera (no triangles) */
+} hc_cone;
+
+/* Builds camera v's cone over the box lo..hi (world). */
+hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
+                        const double hi[3], double tol_px);
+void hc_cone_release(hc_cone *c);
+
+/* Traced loops in pixel coordinates (corner points, pixel centres at
+ * integers), before undistortion: pts holds 2 per point, loop_end[i] is
+ * one past loop i's last point. For tests. */
+typedef struct hc_loops {
+  double *pts;
+  int *loop_end;
+  int npts, nloops, cap_pts, cap_loops;
+} hc_loops;
+hc_status hc_trace_loops(const hc_image *mask, hc_loops *out);
+void hc_loops_release(hc_loops *l);
+/* Signed area of the carved region enclosed by the loops (pixels). */
+double hc_loops_area(const hc_loops *l);
+
+#endif

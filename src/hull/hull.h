@@ -1,0 +1,53 @@
+/* The visual hull with Embree: silhouette cones (cones.h) as one Embree
+ * geometry per camera, a regular grid of parallel rays (rtcIntersect16,
+ * coherent) through the box, an intersection filter that records every
+ * hit with its camera and sense (entering or leaving that camera's cone,
+ * from the face normal), then per ray: sort, each camera's state, and the
+ * intervals where every camera keeps the point: exact hull intervals on
+ * the grid of grid.h. Hits a ray takes on an edge shared by two triangles
+ * come twice with the same sense; the state is set, not toggled, so they
+ * count once. A camera without hits on a ray is constant along it: its
+ * vote at the ray's start decides (view.h policy). */
+#ifndef HC_HULL_HULL_H
+#define HC_HULL_HULL_H
+
+#include "cones.h"
+#include "grid.h"
+#include "view.h"
+
+typedef struct hc_hull_opts {
+  int cells;       /* cells on the longest side (when voxel <= 0) */
+  double voxel;    /* voxel edge, world units; > 0 wins over cells */
+  int have_box;    /* box given; else hc_hull_common_view */
+  double lo[3], hi[3];
+  double tol_px;   /* simplification tolerance, pixels (default 0.5) */
+  int threads;     /* ray casting threads (default 2) */
+} hc_hull_opts;
+
+void hc_hull_opts_default(hc_hull_opts *o);
+
+typedef struct hc_hull_stats {
+  double box_ms, cones_ms, build_ms, cast_ms;
+  long rays, hits, intervals;
+  int triangles, cameras;
+} hc_hull_stats;
+
+typedef struct hc_hull hc_hull; /* the Embree device, reused per frame */
+hc_status hc_hull_new(hc_hull **h);
+void hc_hull_free(hc_hull *h);
+
+/* Box of the cameras' common view of their silhouettes: the intersection
+ * of the frusta through each silhouette's bounding rectangle (plus 1 px),
+ * found exactly as a convex polytope (vertex enumeration). HC_E_EMPTY when
+ * some silhouette is empty or the frusta do not meet; HC_E_INVAL when the
+ * region is unbounded (fewer than two cameras in general position). */
+hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
+                              double hi[3]);
+
+/* The hull of n cameras into g (set up here; hc_grid_release it). An
+ * empty common view gives an empty grid, not an error. */
+hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
+                          const hc_hull_opts *o, hc_hull_grid *g,
+                          hc_hull_stats *st);
+
+#endif

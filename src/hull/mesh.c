@@ -1,0 +1,154 @@
+#include "mesh.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int grow(void **p, int *cap, int need, size_t elem) {
+  if (need <= *cap)
+    return 1;
+  int c = *cap ? *cap : 1024;
+  while (c < need) {
+    if (c > (1 << 29))
+      return 0;
+    c *= 2;
+  }
+  void *q = realloc(*p, (size_t)c * elem);
+  if (!q)
+    return 0;
+  *p = q;
+  *cap = c;
+  return 1;
+}
+
+hc_status hc_mesh_add_vertex(hc_mesh *m, double x, double y, double z,
+                             int *index) {
+  if (!grow((void **)&m->v, &m->cap_v, m->nv + 1, 3 * sizeof(float)))
+    return hc_fail(HC_E_NOMEM, "mesh: %d vertices", m->nv + 1);
+  float *p = m->v + 3 * (size_t)m->nv;
+  p[0] = (float)x;
+  p[1] = (float)y;
+  p[2] = (float)z;
+  *index = m->nv++;
+  return HC_OK;
+}
+
+hc_status hc_mesh_add_face(hc_mesh *m, int a, int b, int c) {
+  if (!grow((void **)&m->f, &m->cap_f, m->nf + 1, 3 * sizeof(int)))
+    return hc_fail(HC_E_NOMEM, "mesh: %d triangles", m->nf + 1);
+  int *p = m->f + 3 * (size_t)m->nf++;
+  p[0] = a;
+  p[1] = b;
+  p[2] = c;
+  return HC_OK;
+}
+
+void hc_mesh_release(hc_mesh *m) {
+  free(m->v);
+  free(m->f);
+  free(m->rgb);
+  memset(m, 0, sizeof *m);
+}
+
+static hc_status close_file(FILE *f, const char *path) {
+  int bad = ferror(f);
+  if (fclose(f) != 0 || bad)
+    return hc_fail(HC_E_IO, "%s: write failed", path);
+  return HC_OK;
+}
+
+hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
+  FILE *f = fopen(path, "wb");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  fprintf(f, "ply\nformat binary_little_endian 1.0\ncomment hullcast\n");
+  fprintf(f, "element vertex %d\nproperty float x\nproperty float y\n"
+             "property float z\n",
+          m->nv);
+  if (m->rgb)
+    fprintf(f, "property uchar red\nproperty uchar green\n"
+               "property uchar blue\n");
+  fprintf(f, "element face %d\nproperty list uchar int vertex_indices\n"
+             "end_header\n",
+          m->nf);
+  /* x86 and ARM hosts are little-endian: the arrays go out as they are. */
+  for (int i = 0; i < m->nv; i++) {
+    fwrite(m->v + 3 * (size_t)i, sizeof(float), 3, f);
+    if (m->rgb)
+      fwrite(m->rgb + 3 * (size_t)i, 1, 3, f);
+  }
+  for (int i = 0; i < m->nf; i++) {
+    unsigned char three = 3;
+    fwrite(&three, 1, 1, f);
+    fwrite(m->f + 3 * (size_t)i, sizeof(int), 3, f);
+  }
+  return close_file(f, path);
+}
+
+hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path) {
+  FILE *f = fopen(path, "w");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  fprintf(f, "# hullcast\n");
+  for (int i = 0; i < m->nv; i++) {
+    const float *p = m->v + 3 * (size_t)i;
+    if (m->rgb) {
+      const uint8_t *c = m->rgb + 3 * (size_t)i;
+      fprintf(f, "v %.9g %.9g %.9g %.4f %.4f %.4f\n", p[0], p[1], p[2],
+              c[0] / 255.0, c[1] / 255.0, c[2] / 255.0);
+    } else
+      fprintf(f, "v %.9g %.9g %.9g\n", p[0], p[1], p[2]);
+  }
+  for (int i = 0; i < m->nf; i++) {
+    const int *t = m->f + 3 * (size_t)i;
+    fprintf(f, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
+  }
+  return close_file(f, path);
+}
+
+double hc_mesh_volume(const hc_mesh *m) {
+  double vol = 0;
+  for (int i = 0; i < m->nf; i++) {
+    const float *a = m->v + 3 * (size_t)m->f[3 * i];
+    const float *b = m->v + 3 * (size_t)m->f[3 * i + 1];
+    const float *c = m->v + 3 * (size_t)m->f[3 * i + 2];
+    vol += (double)a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) -
+           (double)a[1] * ((double)b[0] * c[2] - (double)b[2] * c[0]) +
+           (double)a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0]);
+  }
+  return vol / 6;
+}
+
+static int cmp_u64(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Directed edges as (from << 32 | to), sorted: each must appear once and
+ * its reverse once. */
+long hc_mesh_check_closed(const hc_mesh *m) {
+  size_t ne = 3 * (size_t)m->nf;
+  uint64_t *e = malloc((ne ? ne : 1) * sizeof *e);
+  if (!e)
+    return -1;
+  for (int i = 0; i < m->nf; i++)
+    for (int k = 0; k < 3; k++) {
+      uint32_t a = (uint32_t)m->f[3 * i + k];
+      uint32_t b = (uint32_t)m->f[3 * i + (k + 1) % 3];
+      e[3 * (size_t)i + k] = (uint64_t)a << 32 | b;
+    }
+  qsort(e, ne, sizeof *e, cmp_u64);
+  long bad = 0;
+  for (size_t i = 0; i < ne; i++) {
+    if (i + 1 < ne && e[i + 1] == e[i]) {
+      bad++; /* the same directed edge twice: orientation flips */
+      continue;
+    }
+    uint64_t rev = (e[i] << 32) | (e[i] >> 32);
+    if (!bsearch(&rev, e, ne, sizeof *e, cmp_u64))
+      bad++; /* no partner: a hole */
+  }
+  free(e);
+  return bad;
+}

@@ -1,0 +1,96 @@
+#include "view.h"
+
+#include <math.h>
+#include <string.h>
+
+hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
+                           const hc_image *mask) {
+  memset(v, 0, sizeof *v);
+  if (rc->model != HC_CAM_PINHOLE)
+    return hc_fail(HC_E_UNSUPPORTED,
+                   "camera %d: the hull needs pinhole cameras", rc->id);
+  if (mask && (mask->channels != 1 || mask->width != rc->width ||
+               mask->height != rc->height))
+    return hc_fail(HC_E_SIZE, "camera %d: mask %dx%dx%d, rig says %dx%d",
+                   rc->id, mask->width, mask->height, mask->channels,
+                   rc->width, rc->height);
+  v->id = rc->id;
+  v->width = rc->width;
+  v->height = rc->height;
+  memcpy(v->K, rc->K, sizeof v->K);
+  memcpy(v->dist, rc->dist, sizeof v->dist);
+  memcpy(v->R, rc->R, sizeof v->R);
+  memcpy(v->t, rc->t, sizeof v->t);
+  hc_pose_center(v->R, v->t, v->C);
+  v->mask = mask;
+  return HC_OK;
+}
+
+static void distort(const double *k, double x, double y, double *xd,
+                    double *yd) {
+  double r2 = x * x + y * y;
+  double rad = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  *xd = x * rad + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x);
+  *yd = y * rad + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y;
+}
+
+void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
+                      double *pv) {
+  double xd, yd;
+  distort(v->dist, x, y, &xd, &yd);
+  *u = v->K[0] * xd + v->K[1] * yd + v->K[2];
+  *pv = v->K[4] * yd + v->K[5];
+}
+
+int hc_view_project(const hc_view *v, const double X[3], double *u,
+                    double *pv) {
+  double Xc[3];
+  hc_pose_to_cam(v->R, v->t, X, Xc);
+  if (!(Xc[2] > 0))
+    return 0;
+  hc_view_to_pixel(v, Xc[0] / Xc[2], Xc[1] / Xc[2], u, pv);
+  return 1;
+}
+
+hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
+                            double *y) {
+  double yd = (pv - v->K[5]) / v->K[4];
+  double xd = (u - v->K[2] - v->K[1] * yd) / v->K[0];
+  const double *k = v->dist;
+  double ux = xd, uy = yd;
+  for (int it = 0; it < 30; it++) {
+    double fx, fy;
+    distort(k, ux, uy, &fx, &fy);
+    fx -= xd;
+    fy -= yd;
+    if (fabs(fx) + fabs(fy) < 1e-13 * (1 + fabs(xd) + fabs(yd))) {
+      *x = ux;
+      *y = uy;
+      return HC_OK;
+    }
+    double r2 = ux * ux + uy * uy;
+    double rad = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+    double g = 2 * (k[0] + r2 * (2 * k[1] + 3 * r2 * k[4]));
+    double a = rad + g * ux * ux + 2 * k[2] * uy + 6 * k[3] * ux;
+    double b = g * ux * uy + 2 * k[2] * ux + 2 * k[3] * uy;
+    double d = rad + g * uy * uy + 6 * k[2] * uy + 2 * k[3] * ux;
+    double det = a * d - b * b;
+    if (!(det > 1e-9))
+      break;
+    ux -= (d * fx - b * fy) / det;
+    uy -= (a * fy - b * fx) / det;
+  }
+  return hc_fail(HC_E_INVAL, "camera %d: distortion cannot be inverted at "
+                             "pixel (%g, %g)",
+                 v->id, u, pv);
+}
+
+int hc_view_vote(const hc_view *v, const double X[3]) {
+  double u, pv;
+  if (!v->mask || !hc_view_project(v, X, &u, &pv))
+    return 1;
+  double fu = floor(u + 0.5), fv = floor(pv + 0.5);
+  if (!(fu >= 0 && fu < v->width && fv >= 0 && fv < v->height))
+    return 1; /* outside the image: no vote */
+  return *hc_image_px(v->mask, (int)fu, (int)fv) == HC_FG;
+}
