@@ -87,6 +87,7 @@ check-asan:
 
 bench: all
 	$(BUILD)/bin/hullcast-bench seg $(if $(DATA),--data $(DATA))
+	$(BUILD)/bin/hullcast-bench hull $(if $(DATA),--data $(DATA))
 
 eval: all
 	scripts/eval_real.sh $(if $(DATA),$(DATA),../shared/data)

@@ -33,6 +33,8 @@ static void test_tsinghua(void **state) {
   assert_int_equal(n, 2);
   assert_int_equal(c[1].id, 7);
   assert_true(c[0].K[1] == -0.5 && c[0].K[4] == 901 && c[0].dist[1] == 0.1);
+  /* Principal point 512, 384 with centres at i + 0.5 -> 511.5, 383.5. */
+  assert_true(c[0].K[2] == 511.5 && c[0].K[5] == 383.5);
   assert_true(c[1].R[2] == 1 && c[1].R[6] == -1 && c[1].t[0] == -2 &&
               c[1].t[2] == 3);
   hc_calib_set_size(HC_CALIB_TSINGHUA, &c[1], 1024, 768);

@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 
 #include "../src/core/log.h"
+#include "../src/hull/bench.h"
 #include "../src/core/timing.h"
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
@@ -201,8 +202,10 @@ static int bench_seg(const bench_args *a) {
 }
 
 static void usage(FILE *to) {
-  fprintf(to, "usage: hullcast-bench seg [--data DIR] [--frames N] [--size WxH] "
+  fprintf(to, "usage: hullcast-bench seg|hull [--data DIR] [--frames N] [--size WxH] "
               "[--threads T]\n"
+              "  hull  Embree hull vs voxel carving, 20 cameras of DIR/tsinghua-lkB,\n"
+              "        grids 128/256/384, masks to mesh\n"
               "  seg   studio pipeline per frame vs OpenCV MOG2 (default 1920x1080,\n"
               "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
 }
@@ -238,6 +241,8 @@ int main(int argc, char **argv) {
   }
   if (optind < argc && strcmp(argv[optind], "seg") == 0)
     return bench_seg(&a);
+  if (optind < argc && strcmp(argv[optind], "hull") == 0)
+    return hc_bench_hull(a.data, stdout) != 0;
   usage(stderr);
   return 2;
 }

@@ -125,6 +125,12 @@ static hc_status read_tsinghua(const char *path, const char *text,
       t[r] = b[12 + 4 * r + 3];
     }
     set_cam(&(*cams)[i], (int)b[0], b + 1, R, t);
+    /* The file's pixel centres sit at i + 0.5 (origin at the corner), ours
+     * at i (OpenCV): measured on lkB, shifting the principal point by
+     * -0.5 px raises the worst view's hull IoU from 0.967 to 0.973, and
+     * -0.3 or -0.7 both do worse. */
+    (*cams)[i].K[2] -= 0.5;
+    (*cams)[i].K[5] -= 0.5;
     (*cams)[i].dist[0] = b[10];
     (*cams)[i].dist[1] = b[11];
   }

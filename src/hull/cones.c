@@ -5,6 +5,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* Depth slabs per cone plane (see loop_triangles). */
+#ifndef HC_CONE_SLABS
+#define HC_CONE_SLABS 4
+#endif
+
 static const int dir_x[4] = {1, 0, -1, 0}, dir_y[4] = {0, 1, 0, -1};
 
 void hc_loops_release(hc_loops *l) {
@@ -207,18 +212,21 @@ void hc_cone_release(hc_cone *c) {
   memset(c, 0, sizeof *c);
 }
 
-/* Far distance: the largest z_cam of the box corners, with margin. */
-static double far_depth(const hc_view *v, const double lo[3],
-                        const double hi[3]) {
-  double zmax = -INFINITY;
+/* Depth range of the box in the camera: the smallest and largest z_cam of
+ * its corners, with margin. */
+static void depth_range(const hc_view *v, const double lo[3],
+                        const double hi[3], double *zn, double *zf) {
+  double zmin = INFINITY, zmax = -INFINITY;
   for (int i = 0; i < 8; i++) {
     double X[3] = {i & 1 ? hi[0] : lo[0], i & 2 ? hi[1] : lo[1],
                    i & 4 ? hi[2] : lo[2]};
     double Xc[3];
     hc_pose_to_cam(v->R, v->t, X, Xc);
+    zmin = fmin(zmin, Xc[2]);
     zmax = fmax(zmax, Xc[2]);
   }
-  return zmax * 1.05;
+  *zf = zmax * 1.05;
+  *zn = zmin * 0.95;
 }
 
 typedef struct {
@@ -227,57 +235,83 @@ typedef struct {
   int *stack;
 } loop_work;
 
-/* Triangles of one simplified loop (points xy[0..n), kept ones marked). */
-static void loop_triangles(hc_cone *c, const hc_view *v, const double *xy,
-                           const uint8_t *keep, int n, double zfar) {
-  int first = c->nvtx, prev = -1;
+/* Normal (world) of the cone plane through the camera rays pa, pb (camera
+ * frame), signed towards the carved side: carved on the left of the loop,
+ * rot90(q - p) = (-dy, dx). */
+static void edge_normal(const hc_view *v, const double pa[2],
+                        const double pb[2], float out[3]) {
+  double n[3] = {pa[1] - pb[1], pb[0] - pa[0],
+                 pa[0] * pb[1] - pa[1] * pb[0]}; /* (pa,1) x (pb,1) */
+  double side = -n[0] * (pb[1] - pa[1]) + n[1] * (pb[0] - pa[0]);
+  double sg = side < 0 ? -1 : 1;
+  for (int k = 0; k < 3; k++) /* rotate only: R^T n */
+    out[k] = (float)(sg * (v->R[k] * n[0] + v->R[3 + k] * n[1] +
+                           v->R[6 + k] * n[2]));
+}
+
+/* Vertex of ray (x, y) at depth z (camera frame) into c. */
+static void ray_vertex(hc_cone *c, const hc_view *v, double x, double y,
+                       double z) {
+  double dc[3] = {x * z, y * z, z}, X[3];
+  hc_pose_to_world(v->R, v->t, dc, X);
+  float *o = c->vtx + 3 * (size_t)c->nvtx++;
+  o[0] = (float)X[0], o[1] = (float)X[1], o[2] = (float)X[2];
+}
+
+/* Triangles of one simplified loop (points xy[0..n), kept ones marked).
+ * With the box in front (zn > 0) each loop edge's plane is clipped to the
+ * box's depth range and cut into `seg` slabs of two triangles: short,
+ * compact triangles give Embree a tight BVH, where one long sliver from
+ * the centre to the far plane overlaps every ray's path. Otherwise a fan
+ * from the centre (vertex 0). */
+static void loop_triangles(hc_cone *c, const hc_view *v, const loop_work *w,
+                           int n, double zn, double zf, int seg) {
+  const double *xy = w->xy;
+  const uint8_t *keep = w->keep;
+  int first = c->nvtx, d1 = zn > 0 ? seg + 1 : 1;
   for (int i = 0; i < n; i++) {
     if (!keep[i])
       continue;
-    double dc[3] = {xy[2 * i] * zfar, xy[2 * i + 1] * zfar, zfar}, X[3];
-    hc_pose_to_world(v->R, v->t, dc, X);
-    float *o = c->vtx + 3 * (size_t)c->nvtx;
-    o[0] = (float)X[0], o[1] = (float)X[1], o[2] = (float)X[2];
-    int cur = c->nvtx++;
-    (void)prev;
-    prev = cur;
+    for (int d = 0; d < d1; d++)
+      ray_vertex(c, v, xy[2 * i], xy[2 * i + 1],
+                 d1 > 1 ? zn + (zf - zn) * d / seg : zf);
   }
-  int m = c->nvtx - first;
+  int m = (c->nvtx - first) / d1;
   if (m < 3) {
     c->nvtx = first;
     return;
   }
+  int ki = 0, *kept = w->stack; /* free again after simplification */
+  for (int i = 0; i < n; i++)
+    if (keep[i])
+      kept[ki++] = i;
   for (int j = 0; j < m; j++) {
-    int a = first + j, b = first + (j + 1) % m;
-    unsigned *t = c->idx + 3 * (size_t)c->ntri;
-    t[0] = 0, t[1] = (unsigned)a, t[2] = (unsigned)b;
-    /* Normal in the camera frame from the two rays; its sign from the
-     * loop's direction: carved on the left, rot90(q - p) = (-dy, dx). */
-    double pa[3], pb[3], C[3] = {0, 0, 0};
-    double Xa[3] = {c->vtx[3 * a], c->vtx[3 * a + 1], c->vtx[3 * a + 2]};
-    double Xb[3] = {c->vtx[3 * b], c->vtx[3 * b + 1], c->vtx[3 * b + 2]};
-    hc_pose_to_cam(v->R, v->t, Xa, pa);
-    hc_pose_to_cam(v->R, v->t, Xb, pb);
-    (void)C;
-    double n[3] = {pa[1] * pb[2] - pa[2] * pb[1], pa[2] * pb[0] - pa[0] * pb[2],
-                   pa[0] * pb[1] - pa[1] * pb[0]};
-    double side = -n[0] * (pb[1] - pa[1]) + n[1] * (pb[0] - pa[0]);
-    if (side < 0)
-      n[0] = -n[0], n[1] = -n[1], n[2] = -n[2];
-    double nw[3];
-    for (int k = 0; k < 3; k++) /* rotate only: R^T n */
-      nw[k] = v->R[k] * n[0] + v->R[3 + k] * n[1] + v->R[6 + k] * n[2];
-    float *no = c->normal + 3 * (size_t)c->ntri;
-    no[0] = (float)nw[0], no[1] = (float)nw[1], no[2] = (float)nw[2];
-    c->ntri++;
+    int jb = (j + 1) % m;
+    float nw[3];
+    edge_normal(v, &xy[2 * kept[j]], &xy[2 * kept[jb]], nw);
+    unsigned a = (unsigned)(first + j * d1), b = (unsigned)(first + jb * d1);
+    int ntri = d1 > 1 ? 2 * seg : 1;
+    for (int t = 0; t < ntri; t++) {
+      unsigned *o = c->idx + 3 * (size_t)(c->ntri + t);
+      unsigned d = (unsigned)(t / 2);
+      if (d1 == 1)
+        o[0] = 0, o[1] = a, o[2] = b;
+      else if (t % 2 == 0)
+        o[0] = a + d, o[1] = a + d + 1, o[2] = b + d + 1;
+      else
+        o[0] = a + d, o[1] = b + d + 1, o[2] = b + d;
+      memcpy(c->normal + 3 * (size_t)(c->ntri + t), nw, sizeof nw);
+    }
+    c->ntri += ntri;
   }
 }
 
 static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
-                            double tol_px, double zfar) {
-  c->vtx = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->vtx);
-  c->idx = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->idx);
-  c->normal = malloc(((size_t)l->npts + 1) * 3 * sizeof *c->normal);
+                            double tol_px, double zn, double zf, int seg) {
+  size_t np = (size_t)l->npts + 1;
+  c->vtx = malloc((np * (size_t)(seg + 1) + 1) * 3 * sizeof *c->vtx);
+  c->idx = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->idx);
+  c->normal = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->normal);
   loop_work w = {malloc(((size_t)l->npts + 1) * 2 * sizeof(double)),
                  malloc((size_t)l->npts + 1),
                  malloc(((size_t)l->npts + 1) * 4 * sizeof(int))};
@@ -312,7 +346,7 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
     memcpy(&w.xy[2 * n], &w.xy[0], 2 * sizeof(double)); /* wrap point */
     dp_chain(w.xy, 0, far, tol * tol, w.keep, w.stack);
     dp_chain(w.xy, far, n, tol * tol, w.keep, w.stack);
-    loop_triangles(c, v, w.xy, w.keep, n, zfar);
+    loop_triangles(c, v, &w, n, zn, zf, seg);
   }
   free(w.xy);
   free(w.keep);
@@ -327,15 +361,16 @@ hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
     return hc_fail(HC_E_INVAL, "cone tolerance %g px: need (0, 1)", tol_px);
   if (!v->mask)
     return HC_OK; /* no silhouette: the camera carves nothing */
-  double zfar = far_depth(v, lo, hi);
-  if (!(zfar > 0))
+  double zn, zf;
+  depth_range(v, lo, hi, &zn, &zf);
+  if (!(zf > 0))
     return HC_OK; /* the box is behind the camera: no vote anywhere */
   c->sees = 1;
   hc_loops l;
   HC_TRY(hc_trace_loops(v->mask, &l));
   c->loops = l.nloops;
   c->raw_points = l.npts;
-  hc_status s = cone_loops(c, v, &l, tol_px, zfar);
+  hc_status s = cone_loops(c, v, &l, tol_px, zn, zf, HC_CONE_SLABS);
   hc_loops_release(&l);
   if (s != HC_OK)
     hc_cone_release(c);

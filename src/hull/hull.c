@@ -3,6 +3,7 @@
 #include <embree3/rtcore.h>
 #include <math.h>
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,8 +19,16 @@ void hc_hull_opts_default(hc_hull_opts *o) {
   o->threads = 2;
 }
 
+/* The box cache (hull.h): the pixel rectangles it was derived from. */
+typedef struct {
+  int valid, n, *rect; /* 4 per camera: x0 x1 y0 y1 */
+  int *ids;
+  double lo[3], hi[3];
+} box_cache;
+
 struct hc_hull {
   RTCDevice dev;
+  box_cache box;
 };
 
 hc_status hc_hull_new(hc_hull **h) {
@@ -39,6 +48,8 @@ void hc_hull_free(hc_hull *h) {
   if (!h)
     return;
   rtcReleaseDevice(h->dev);
+  free(h->box.rect);
+  free(h->box.ids);
   free(h);
 }
 
@@ -50,23 +61,32 @@ typedef struct {
   double a[3], b; /* a . X + b >= 0 */
 } half_space;
 
-/* Bounding rectangle of the foreground in undistorted normalised
- * coordinates, from points along the pixel rectangle grown by 1 px. */
-static hc_status silhouette_rect(const hc_view *v, double r[4]) {
-  int x0 = v->width, x1 = -1, y0 = v->height, y1 = -1;
+/* Pixel rectangle x0 x1 y0 y1 of the foreground (255); 0 when empty.
+ * memchr finds each row's first foreground pixel at memory speed. */
+static int pixel_rect(const hc_view *v, int px[4]) {
+  px[0] = v->width, px[1] = -1, px[2] = v->height, px[3] = -1;
   for (int y = 0; y < v->height; y++) {
     const uint8_t *row = hc_image_row(v->mask, y);
-    for (int x = 0; x < v->width; x++)
-      if (row[x] == HC_FG) {
-        x0 = x < x0 ? x : x0;
-        x1 = x > x1 ? x : x1;
-        y0 = y < y0 ? y : y0;
-        y1 = y > y1 ? y : y1;
-      }
+    const uint8_t *f = memchr(row, HC_FG, (size_t)v->width);
+    if (!f)
+      continue;
+    int x0 = (int)(f - row), x1 = v->width - 1;
+    while (row[x1] != HC_FG)
+      x1--;
+    px[0] = x0 < px[0] ? x0 : px[0];
+    px[1] = x1 > px[1] ? x1 : px[1];
+    px[2] = y < px[2] ? y : px[2];
+    px[3] = y;
   }
-  if (x1 < 0)
-    return hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v->id);
-  double u0 = x0 - 1.5, u1 = x1 + 1.5, w0 = y0 - 1.5, w1 = y1 + 1.5;
+  return px[1] >= 0;
+}
+
+/* Pixel rectangle grown by 1 px -> bounding rectangle in undistorted
+ * normalised coordinates, from points along its sides. */
+static hc_status silhouette_rect(const hc_view *v, const int px[4],
+                                 double r[4]) {
+  double u0 = px[0] - 1.5, u1 = px[1] + 1.5, w0 = px[2] - 1.5,
+         w1 = px[3] + 1.5;
   r[0] = r[2] = INFINITY;
   r[1] = r[3] = -INFINITY;
   for (int i = 0; i <= 64; i++) {
@@ -132,8 +152,29 @@ static int feasible(const half_space *h, int n, const double X[3],
   return 1;
 }
 
+static hc_status common_view_rects(const hc_view *v, int n, const int *px,
+                                   double lo[3], double hi[3]);
+
 hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
                               double hi[3]) {
+  if (n < 1 || n > HULL_MAX_CAMS)
+    return hc_fail(HC_E_INVAL, "common view: %d cameras", n);
+  int *px = calloc((size_t)n * 4, sizeof *px);
+  if (!px)
+    return hc_fail(HC_E_NOMEM, "common view");
+  hc_status s = HC_OK;
+  for (int c = 0; c < n && s == HC_OK; c++)
+    if (v[c].mask && !pixel_rect(&v[c], &px[4 * c]))
+      s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
+  if (s == HC_OK)
+    s = common_view_rects(v, n, px, lo, hi);
+  free(px);
+  return s;
+}
+
+/* The common view from each camera's pixel rectangle (px, 4 per camera). */
+static hc_status common_view_rects(const hc_view *v, int n, const int *px,
+                                   double lo[3], double hi[3]) {
   if (n < 1 || n > HULL_MAX_CAMS)
     return hc_fail(HC_E_INVAL, "common view: %d cameras", n);
   int np = 0;
@@ -145,7 +186,7 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
     if (!v[c].mask)
       continue;
     double r[4] = {0, 0, 0, 0};
-    hc_status s = silhouette_rect(&v[c], r);
+    hc_status s = silhouette_rect(&v[c], &px[4 * c], r);
     if (s != HC_OK) {
       free(h);
       return s;
@@ -184,6 +225,55 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
       return hc_fail(HC_E_INVAL, "the cameras' common view is unbounded: "
                                  "give a bounding box");
   return HC_OK;
+}
+
+/* The box for this frame (hull.h: the box cache). */
+static hc_status frame_box(hc_hull *h, const hc_view *v, int n, int fresh,
+                           double lo[3], double hi[3]) {
+  box_cache *b = &h->box;
+  if (b->n != n) {
+    free(b->rect);
+    free(b->ids);
+    b->rect = calloc((size_t)n * 4, sizeof *b->rect);
+    b->ids = calloc((size_t)n, sizeof *b->ids);
+    b->valid = 0;
+    b->n = b->rect && b->ids ? n : 0;
+    if (!b->n)
+      return hc_fail(HC_E_NOMEM, "hull: box cache");
+  }
+  int px[4 * 64], *p = n <= 64 ? px : malloc((size_t)n * 4 * sizeof *p);
+  if (!p)
+    return hc_fail(HC_E_NOMEM, "hull: box");
+  int inside = b->valid && !fresh;
+  hc_status s = HC_OK;
+  for (int c = 0; c < n && s == HC_OK; c++) {
+    int *r = &p[4 * c], *q = &b->rect[4 * c];
+    if (!v[c].mask) {
+      r[0] = r[2] = 0, r[1] = r[3] = -1;
+      inside &= q[1] < 0 && b->ids[c] == v[c].id;
+    } else if (!pixel_rect(&v[c], r))
+      s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
+    else
+      inside &= b->ids[c] == v[c].id && r[0] >= q[0] && r[1] <= q[1] &&
+                r[2] >= q[2] && r[3] <= q[3];
+  }
+  if (s == HC_OK && !inside) {
+    b->valid = 0;
+    s = common_view_rects(v, n, p, b->lo, b->hi);
+    if (s == HC_OK) {
+      memcpy(b->rect, p, (size_t)n * 4 * sizeof *p);
+      for (int c = 0; c < n; c++)
+        b->ids[c] = v[c].id;
+      b->valid = 1;
+    }
+  }
+  if (s == HC_OK) {
+    memcpy(lo, b->lo, 3 * sizeof *lo);
+    memcpy(hi, b->hi, 3 * sizeof *hi);
+  }
+  if (p != px)
+    free(p);
+  return s;
 }
 
 /* ---- ray casting ---- */
@@ -449,6 +539,50 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
   return s;
 }
 
+typedef struct {
+  const hc_view *v;
+  const double *lo, *hi;
+  double tol;
+  hc_cone *cones;
+  int n, part, parts;
+  hc_status s;
+  char msg[256]; /* messages are thread-local: carried back */
+} cone_job;
+
+static void *cone_part(void *arg) {
+  cone_job *j = arg;
+  for (int c = j->part; c < j->n && j->s == HC_OK; c += j->parts)
+    j->s = hc_cone_build(&j->cones[c], &j->v[c], j->lo, j->hi, j->tol);
+  if (j->s != HC_OK)
+    snprintf(j->msg, sizeof j->msg, "%s", hc_last_error());
+  return NULL;
+}
+
+/* Cameras' cones are independent: threads take every parts-th camera. */
+static hc_status build_cones(const hc_view *v, int n, const double lo[3],
+                             const double hi[3], double tol, int threads,
+                             hc_cone *cones) {
+  cone_job jobs[HULL_MAX_THREADS];
+  pthread_t tid[HULL_MAX_THREADS];
+  int started[HULL_MAX_THREADS] = {0};
+  for (int t = 0; t < threads; t++) {
+    jobs[t] = (cone_job){v, lo, hi, tol, cones, n, t, threads, HC_OK, ""};
+    if (t > 0)
+      started[t] = pthread_create(&tid[t], NULL, cone_part, &jobs[t]) == 0;
+  }
+  cone_part(&jobs[0]);
+  hc_status s = jobs[0].s;
+  for (int t = 1; t < threads; t++) {
+    if (started[t])
+      pthread_join(tid[t], NULL);
+    else
+      cone_part(&jobs[t]);
+    if (s == HC_OK && jobs[t].s != HC_OK)
+      s = hc_fail(jobs[t].s, "%s", jobs[t].msg);
+  }
+  return s;
+}
+
 hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
                           const hc_hull_opts *o, hc_hull_grid *g,
                           hc_hull_stats *st) {
@@ -464,7 +598,7 @@ hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
     memcpy(lo, o->lo, sizeof lo);
     memcpy(hi, o->hi, sizeof hi);
   } else {
-    hc_status s = hc_hull_common_view(v, n, lo, hi);
+    hc_status s = frame_box(h, v, n, o->box_each_frame, lo, hi);
     if (s == HC_E_EMPTY) { /* nothing to see: an empty grid */
       double z[3] = {0, 0, 0};
       return hc_grid_setup(g, z, z, 2, 1);
@@ -483,9 +617,8 @@ hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
     glo[d] = g->origin[d];
     ghi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
   }
-  hc_status s = HC_OK;
-  for (int c = 0; c < n && s == HC_OK; c++) {
-    s = hc_cone_build(&cones[c], &v[c], glo, ghi, o->tol_px);
+  hc_status s = build_cones(v, n, glo, ghi, o->tol_px, threads, cones);
+  for (int c = 0; c < n; c++) {
     st->triangles += cones[c].ntri;
     st->cameras += v[c].mask != NULL;
   }

@@ -22,6 +22,7 @@ typedef struct hc_hull_opts {
   double lo[3], hi[3];
   double tol_px;   /* simplification tolerance, pixels (default 0.5) */
   int threads;     /* ray casting threads (default 2) */
+  int box_each_frame; /* derive the box from every frame (hull.h) */
 } hc_hull_opts;
 
 void hc_hull_opts_default(hc_hull_opts *o);
@@ -45,7 +46,15 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
                               double hi[3]);
 
 /* The hull of n cameras into g (set up here; hc_grid_release it). An
- * empty common view gives an empty grid, not an error. */
+ * empty common view gives an empty grid, not an error.
+ *
+ * Box cache: without a given box, h keeps the common view and the
+ * silhouette rectangles it came from, and reuses it while every camera's
+ * silhouette stays inside its rectangle: the hull then lies inside the
+ * cached box, so the result is only coarser (voxels of the old box), never
+ * cut. Finding a new box (vertex enumeration over 4 planes per camera)
+ * costs more than casting at grid 128. o->box_each_frame derives it from
+ * every frame. */
 hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
                           const hc_hull_opts *o, hc_hull_grid *g,
                           hc_hull_stats *st);

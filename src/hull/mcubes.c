@@ -252,6 +252,29 @@ static hc_status cell(mc_state *st, int iu, int iw, int k, const int *cols) {
   return HC_OK;
 }
 
+/* Where the four columns agree at node k and none changes before node
+ * k1 + 1, the cells k .. k1 - 1 are all inside or all outside: returns
+ * the first cell that may be mixed (k when they disagree). Most of a
+ * column's cells lie deep inside or outside. */
+static int uniform_until(mc_state *st, const int *cols, int k) {
+  const hc_hull_grid *g = st->g;
+  int state = -1, next = INT32_MAX;
+  for (int q = 0; q < 4; q++) {
+    int in = col_inside(g, cols[q], k, &st->cur[q]), cur = st->cur[q], ch;
+    if (state >= 0 && in != state)
+      return k;
+    state = in;
+    if (cur >= g->col[cols[q] + 1])
+      ch = INT32_MAX; /* no interval left: outside to the end */
+    else if (in)
+      ch = (int)floor(g->end[2 * cur + 1]) + 1; /* first node outside */
+    else
+      ch = (int)ceil(g->end[2 * cur]); /* first node inside */
+    next = ch < next ? ch : next;
+  }
+  return next - 1 > k ? next - 1 : k;
+}
+
 static hc_status cell_column(mc_state *st, int iu, int iw) {
   const hc_hull_grid *g = st->g;
   int nu = g->n[g->u], cols[4], k0 = INT32_MAX, k1 = -1;
@@ -265,8 +288,12 @@ static hc_status cell_column(mc_state *st, int iu, int iw) {
     k0 = s < k0 ? s : k0;
     k1 = e > k1 ? e : k1;
   }
-  for (int k = k0 < 0 ? 0 : k0; k <= k1 && k + 1 < g->n[g->axis]; k++)
+  for (int k = k0 < 0 ? 0 : k0; k <= k1 && k + 1 < g->n[g->axis]; k++) {
+    k = uniform_until(st, cols, k);
+    if (k > k1 || k + 1 >= g->n[g->axis])
+      break;
     HC_TRY(cell(st, iu, iw, k, cols));
+  }
   return HC_OK;
 }
 
