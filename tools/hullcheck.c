@@ -137,7 +137,7 @@ int main(int argc, char **argv) {
   int rc = !im || !v;
   for (int i = 0; !rc && i < n; i++) {
     char path[4096];
-    if (hc_pattern_format(path, sizeof path, masks, cams[i].id) != HC_OK ||
+    if (hc_pattern_format(masks, cams[i].id, path, sizeof path) != HC_OK ||
         hc_imread(path, &im[i], 1) != HC_OK ||
         hc_view_from_rig(&v[i], &cams[i], &im[i]) != HC_OK)
       rc = fail("masks");

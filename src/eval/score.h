@@ -24,6 +24,7 @@
 #include <stdint.h>
 
 #include "../core/image.h"
+#include "../core/pattern.h"
 
 /* Ground-truth codes that CDnet scoring ignores. */
 enum { HC_GT_OUTSIDE_ROI = 85, HC_GT_UNKNOWN = 170 };
@@ -77,16 +78,7 @@ void hc_summary_init(hc_summary *s);
 void hc_summary_add(hc_summary *s, const hc_score *c);
 void hc_summary_finish(hc_summary *s);
 
-/* File-name patterns: printf-style with exactly one %d conversion (flags
- * from "-+ 0", width and precision up to 2 digits each; "%%" is a literal
- * percent sign), e.g. "in%06d.png". */
-hc_status hc_pattern_check(const char *pattern);
-/* Expands a checked pattern for frame n; HC_E_INVAL if it does not fit. */
-hc_status hc_pattern_format(const char *pattern, int n, char *buf, size_t size);
-/* True when name is exactly the expansion of pattern for some n (stored). */
-int hc_pattern_match(const char *pattern, const char *name, int *n);
-
-#define HC_EVAL_PATTERN_MAX 256
+#define HC_EVAL_PATTERN_MAX HC_PATTERN_MAX
 /* Splits "PRED_PATTERN:GT_PATTERN" (exactly one ':') and checks both. */
 hc_status hc_map_parse(const char *arg, char pred[HC_EVAL_PATTERN_MAX],
                        char gt[HC_EVAL_PATTERN_MAX]);

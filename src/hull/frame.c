@@ -10,41 +10,6 @@
 
 static double ms_since(uint64_t t0) { return (double)(hc_now_ns() - t0) / 1e6; }
 
-hc_status hc_pattern_format(char *out, size_t cap, const char *pattern,
-                            int value) {
-  size_t o = 0;
-  int convs = 0;
-  for (const char *p = pattern; *p; p++) {
-    char buf[64];
-    const char *piece = buf;
-    size_t len = 1;
-    if (*p == '%' && p[1] == '%') {
-      buf[0] = '%';
-      p++;
-    } else if (*p == '%') {
-      const char *q = p + 1;
-      int zero = *q == '0', width = 0;
-      while (*q >= '0' && *q <= '9')
-        width = width * 10 + (*q++ - '0');
-      if (*q != 'd' || width > 32 || ++convs > 1)
-        return hc_fail(HC_E_INVAL, "pattern '%s': needs exactly one %%d",
-                       pattern);
-      len = (size_t)snprintf(buf, sizeof buf, zero ? "%0*d" : "%*d", width,
-                             value);
-      p = q;
-    } else
-      buf[0] = *p;
-    if (o + len + 1 > cap)
-      return hc_fail(HC_E_INVAL, "pattern '%s': path too long", pattern);
-    memcpy(out + o, piece, len);
-    o += len;
-  }
-  if (convs != 1)
-    return hc_fail(HC_E_INVAL, "pattern '%s': needs exactly one %%d", pattern);
-  out[o] = 0;
-  return HC_OK;
-}
-
 void hc_frame_result_release(hc_frame_result *r) {
   hc_mesh_release(&r->mesh);
   memset(r, 0, sizeof *r);

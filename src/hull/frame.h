@@ -4,6 +4,7 @@
 #define HC_HULL_FRAME_H
 
 #include "../core/image.h"
+#include "../core/pattern.h"
 #include "../geom/rig.h"
 #include "hull.h"
 #include "mesh.h"
@@ -23,9 +24,5 @@ hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
                         hc_hull_core core, hc_frame_result *r);
 void hc_frame_result_release(hc_frame_result *r);
 
-/* Expands a printf-style pattern with one integer conversion (%d, %03d,
- * %%-escapes allowed) without handing user text to printf. */
-hc_status hc_pattern_format(char *out, size_t cap, const char *pattern,
-                            int value);
 
 #endif

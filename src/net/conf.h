@@ -1,0 +1,19 @@
+/* Config files of the daemons: `key = value` lines with the names of the
+ * long options (a flag is `key` alone, or `key = yes|no|true|false|1|0`),
+ * `#` comments and blank lines ignored. */
+#ifndef HC_NET_CONF_H
+#define HC_NET_CONF_H
+
+#include "../core/status.h"
+
+/* Called per setting; value is NULL for a bare key. A non-HC_OK result
+ * stops the read (the message is prefixed with FILE:LINE). */
+typedef hc_status (*hc_conf_setting)(void *user, const char *key,
+                                     const char *value);
+
+hc_status hc_conf_read(const char *path, hc_conf_setting cb, void *user);
+
+/* For flag values: 1 (yes/true/on/1/NULL), 0 (no/false/off/0), -1 else. */
+int hc_conf_bool(const char *value);
+
+#endif

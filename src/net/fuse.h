@@ -1,0 +1,30 @@
+/* hullcast-fuse's receiving side: PULL socket (or a recorded take),
+ * validation and counters (rx.h), the frame synchroniser, --dump-masks,
+ * --record, and the report at the end. Reconstruction plugs in through
+ * the hand-off hook. */
+#ifndef HC_NET_FUSE_H
+#define HC_NET_FUSE_H
+
+#include <signal.h>
+
+#include "sync.h"
+
+typedef struct hc_fuse_config {
+  const char *bind;          /* tcp://HOST:PORT (live) */
+  const char *replay;        /* take file instead of the socket */
+  int as_fast_as_possible;   /* replay without the recorded pacing */
+  int cameras, min_cameras;  /* min 0: all cameras */
+  double sync_timeout_ms;    /* 0: 1.5 estimated frame periods */
+  const char *dump_masks;    /* DIR/cam%02d/%06llu.png (sequence) */
+  const char *record;        /* append valid packets to this take */
+  const char *report;        /* JSON report file ("-": stdout) */
+  const char *server_keys;   /* CURVE: host key pair file */
+  const char *allowed_keys;  /* CURVE: allowed node public keys */
+  double duration_s;         /* live: stop after this long; 0: until signal */
+  hc_sync_handoff handoff;   /* reconstruction hook (may be NULL) */
+  void *handoff_user;
+} hc_fuse_config;
+
+hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop);
+
+#endif

@@ -1,0 +1,284 @@
+/* hc_node_run: the capture -> segment -> encode -> send loop. */
+#define _GNU_SOURCE
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "../capture/source.h"
+#include "../capture/trigger.h"
+#include "../cl/runtime.h"
+#include "../codec/packet.h"
+#include "../codec/silhouette.h"
+#include "../core/log.h"
+#include "../core/timing.h"
+#include "../seg/pipeline.h"
+#include "../seg/plate.h"
+#include "../shim/opencv_shim.h"
+#include "node.h"
+#include "transport.h"
+
+typedef struct {
+  const hc_node_config *c;
+  hc_source *src;
+  hc_trigger *trig;
+  hc_sender *tx;
+  hc_cl *cl;
+  hc_pipeline *pl;
+  hc_sil_coder *coder;
+  hc_image frame, mask, plate;
+  uint8_t *buf;
+  size_t cap;
+  long frames, jpegs;
+  uint64_t last_seq, t_start, t_status;
+  double seg_ms, enc_ms, bytes;
+} node;
+
+static int is_replay(const char *spec) {
+  return !strncmp(spec, "files:", 6) || !strncmp(spec, "video:", 6) ||
+         !strncmp(spec, "synth:", 6);
+}
+
+/* A paced replay ticks on the clock trigger, so the source must not pace
+ * again; with the counter trigger the source paces. */
+static hc_status open_capture(node *n) {
+  const hc_node_config *c = n->c;
+  char spec[64];
+  const char *trig = c->trigger;
+  if (!trig) {
+    if (c->fps > 0 && is_replay(c->source))
+      snprintf(spec, sizeof spec, "clock:%.6g", c->fps);
+    else
+      snprintf(spec, sizeof spec, "counter");
+    trig = spec;
+  }
+  hc_source_options so = {c->camera, 0, c->loop, 0, 0, c->passthrough};
+  if (!strcmp(trig, "counter"))
+    so.fps = c->fps;
+  HC_TRY(hc_source_open(&n->src, c->source, &so));
+  HC_TRY(hc_trigger_open(&n->trig, trig));
+  hc_info("camera %d: source %s, trigger %s", c->camera, c->source, trig);
+  return HC_OK;
+}
+
+static hc_status median_plate(node *n) {
+  int k = n->c->plate_frames, got = 0;
+  hc_image *imgs = calloc((size_t)k, sizeof *imgs);
+  if (!imgs)
+    return hc_fail(HC_E_NOMEM, "plate frames");
+  hc_status s = HC_OK;
+  for (int eof = 0; s == HC_OK && got < k;) {
+    uint64_t ts;
+    s = hc_source_next(n->src, &imgs[got], &ts, &eof);
+    if (s != HC_OK || eof)
+      break;
+    got++;
+  }
+  if (s == HC_OK && got < k)
+    hc_warn("only %d frames for --plate-frames %d", got, k);
+  if (s == HC_OK)
+    s = got ? hc_plate_median(imgs, got, &n->plate)
+            : hc_fail(HC_E_EMPTY, "no frames for the plate");
+  for (int i = 0; i < k; i++)
+    hc_image_release(&imgs[i]);
+  free(imgs);
+  return s;
+}
+
+static hc_status setup_segmentation(node *n) {
+  const hc_node_config *c = n->c;
+  if (c->passthrough)
+    return HC_OK;
+  int have = 0;
+  if (c->plate)
+    HC_TRY(hc_imread(c->plate, &n->plate, 4));
+  else if (c->plate_frames)
+    HC_TRY(median_plate(n));
+  else
+    HC_TRY(hc_source_plate(n->src, &n->plate, &have));
+  if (!n->plate.data)
+    return hc_fail(HC_E_INVAL, "no plate: give --plate FILE or "
+                               "--plate-frames K (synth: takes have one)");
+  if (!c->cpu) {
+    hc_cl_options o = {c->platform, c->device, 0};
+    hc_status s = hc_cl_new(&n->cl, &o);
+    if (s == HC_E_NODEV)
+      hc_warn("%s; using the C reference path", hc_last_error());
+    else if (s != HC_OK)
+      return s;
+  }
+  return HC_OK;
+}
+
+static hc_status ensure_buffers(node *n) {
+  const hc_image *f = &n->frame;
+  if (n->mask.data && n->mask.width == f->width && n->mask.height == f->height)
+    return HC_OK;
+  if (n->pl)
+    return hc_fail(HC_E_SIZE, "frame size changed to %dx%d", f->width,
+                   f->height);
+  hc_image_release(&n->mask);
+  HC_TRY(hc_image_new(&n->mask, f->width, f->height, 1));
+  n->cap = hc_silhouette_bound(f->width, f->height, HC_SIL_SHADOW);
+  if (!n->cap)
+    return hc_fail(HC_E_SIZE, "frame %dx%d out of range", f->width,
+                   f->height);
+  free(n->buf);
+  if (!(n->buf = malloc(n->cap)))
+    return hc_fail(HC_E_NOMEM, "encode buffer");
+  if (n->c->passthrough)
+    return HC_OK;
+  HC_TRY(hc_pipeline_new(&n->pl, n->cl, f->width, f->height, &n->c->seg));
+  hc_pipeline_set_profile(n->pl, 1);
+  return hc_pipeline_set_plate(n->pl, &n->plate);
+}
+
+static hc_status send_packet(node *n, hc_msg_type type, uint64_t seq,
+                             uint64_t ts, int w, int h, const void *payload,
+                             size_t len) {
+  hc_packet_header hd;
+  uint8_t hb[HC_PACKET_HEADER_SIZE];
+  hc_packet_header_init(&hd, type, (uint16_t)n->c->camera, seq, ts,
+                        (uint32_t)w, (uint32_t)h);
+  HC_TRY(hc_packet_encode(&hd, payload, len, hb, NULL));
+  return hc_sender_push(n->tx, hb, sizeof hb, payload, len);
+}
+
+static int has_shadow(const hc_image *m) {
+  for (int y = 0; y < m->height; y++)
+    if (memchr(hc_image_row(m, y), HC_SHADOW, (size_t)m->width))
+      return 1;
+  return 0;
+}
+
+static hc_status silhouette(node *n, uint64_t seq, uint64_t ts) {
+  uint64_t t0 = hc_now_ns();
+  const hc_image *m = n->c->passthrough ? &n->frame : &n->mask;
+  if (!n->c->passthrough)
+    HC_TRY(hc_pipeline_run(n->pl, &n->frame, &n->mask));
+  uint64_t t1 = hc_now_ns();
+  int shadow = n->c->passthrough ? has_shadow(m) : n->c->seg.shadow_label;
+  size_t len;
+  HC_TRY(hc_silhouette_encode(n->coder, m,
+                              shadow ? HC_SIL_SHADOW : HC_SIL_BINARY, n->buf,
+                              n->cap, &len));
+  n->seg_ms += (double)(t1 - t0) / 1e6;
+  n->enc_ms += (double)(hc_now_ns() - t1) / 1e6;
+  n->bytes += (double)len;
+  return send_packet(n, shadow ? HC_MSG_SILHOUETTE_SHADOW : HC_MSG_SILHOUETTE,
+                     seq, ts, m->width, m->height, n->buf, len);
+}
+
+static hc_status colour(node *n, uint64_t seq, uint64_t ts) {
+  unsigned char *jpg = NULL;
+  size_t len = 0;
+  HC_TRY(hc_imencode(".jpg", &n->frame, n->c->jpeg_quality, &jpg, &len));
+  hc_status s = send_packet(n, HC_MSG_JPEG, seq, ts, n->frame.width,
+                            n->frame.height, jpg, len);
+  free(jpg);
+  n->jpegs += s == HC_OK;
+  return s;
+}
+
+static hc_status status(node *n, uint64_t now) {
+  hc_sender_stats st;
+  hc_sender_get_stats(n->tx, &st);
+  double secs = (double)(now - n->t_start) / 1e9, f = (double)n->frames;
+  char text[1024];
+  int len = snprintf(
+      text, sizeof text,
+      "camera=%d seq=%llu frames=%ld fps=%.2f sent=%llu dropped=%llu "
+      "queue=%d seg_ms=%.3f encode_ms=%.3f bytes=%.0f jpeg=%ld",
+      n->c->camera, (unsigned long long)n->last_seq, n->frames,
+      secs > 0 ? f / secs : 0.0, (unsigned long long)st.sent,
+      (unsigned long long)st.dropped, st.depth, f ? n->seg_ms / f : 0.0,
+      f ? n->enc_ms / f : 0.0, f ? n->bytes / f : 0.0, n->jpegs);
+  const hc_stage_time *t;
+  int ns = n->pl ? hc_pipeline_times(n->pl, &t) : 0;
+  for (int i = 0; i < ns && len < (int)sizeof text - 64; i++)
+    if (t[i].calls)
+      len += snprintf(text + len, sizeof text - (size_t)len, " stage.%s=%.3f",
+                      t[i].stage, t[i].ms / t[i].calls);
+  if (st.dropped)
+    hc_warn("camera %d: %llu messages dropped (host away or slow)",
+            n->c->camera, (unsigned long long)st.dropped);
+  n->t_status = now;
+  return send_packet(n, HC_MSG_STATUS, n->last_seq, (uint64_t)time(NULL) *
+                     1000000000ull, 0, 0, text, (size_t)len);
+}
+
+static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
+  uint64_t seq, ts;
+  int timed_out = 0;
+  *eof = 0;
+  HC_TRY(hc_trigger_wait(n->trig, 200, &seq, &ts, &timed_out));
+  if (timed_out || *stop)
+    return hc_sender_pump(n->tx, 0);
+  uint64_t sts;
+  HC_TRY(hc_source_next(n->src, &n->frame, &sts, eof));
+  if (*eof)
+    return HC_OK;
+  HC_TRY(ensure_buffers(n));
+  n->last_seq = seq;
+  HC_TRY(silhouette(n, seq, ts));
+  if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
+    HC_TRY(colour(n, seq, ts));
+  n->frames++;
+  uint64_t now = hc_now_ns();
+  if (now - n->t_status >= (uint64_t)n->c->status_ms * 1000000ull)
+    HC_TRY(status(n, now));
+  return HC_OK;
+}
+
+static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
+  n->t_start = n->t_status = hc_now_ns();
+  while (!*stop && !*eof &&
+         (!n->c->max_frames || n->frames < n->c->max_frames)) {
+    hc_status s = one_frame(n, stop, eof);
+    if (s == HC_E_NOMEM || s == HC_E_IO || s == HC_E_CL || s == HC_E_NODEV)
+      return s;
+    if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
+      hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
+  }
+  return status(n, hc_now_ns());
+}
+
+static void teardown(node *n) {
+  hc_pipeline_release(n->pl);
+  hc_cl_release(n->cl);
+  hc_sil_coder_free(n->coder);
+  hc_sender_free(n->tx);
+  hc_trigger_close(n->trig);
+  hc_source_close(n->src);
+  hc_image_release(&n->frame);
+  hc_image_release(&n->mask);
+  hc_image_release(&n->plate);
+  free(n->buf);
+}
+
+hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
+                      hc_node_result *res) {
+  memset(res, 0, sizeof *res);
+  HC_TRY(hc_node_check(c));
+  node n = {.c = c};
+  hc_sender_options so = {c->connect, c->queue, c->sndhwm, 0, 0, 0,
+                          c->server_key, c->client_keys};
+  hc_status s = open_capture(&n);
+  if (s == HC_OK)
+    s = hc_sender_new(&n.tx, &so);
+  if (s == HC_OK)
+    s = hc_sil_coder_new(&n.coder, 0);
+  if (s == HC_OK)
+    s = setup_segmentation(&n);
+  if (s == HC_OK)
+    s = loop(&n, stop, &res->eof);
+  if (n.tx) {
+    int left = hc_sender_drain(n.tx, *stop ? 200 : c->drain_ms);
+    hc_sender_stats st;
+    hc_sender_get_stats(n.tx, &st);
+    res->sent = st.sent;
+    res->dropped = st.dropped + (unsigned long long)left;
+  }
+  res->frames = n.frames;
+  teardown(&n);
+  return s;
+}

@@ -1,0 +1,269 @@
+#include "rx.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#include "../codec/silhouette.h"
+#include "../core/log.h"
+
+#define DEFAULT_MAX_PIXELS (4096L * 4096L)
+
+struct hc_rx {
+  hc_rx_options opt;
+  hc_sync *sync;
+  hc_sil_coder *coder;
+  hc_rx_camera *cams;
+  uint64_t unattributed[HC_RX_REJ_COUNT];
+  hc_rx_colour colour;
+  void *colour_user;
+};
+
+static const char *const extra_names[] = {
+    "not header + payload", "camera not below --cameras",
+    "size differs from the camera's first", "size above the bound"};
+
+const char *hc_rx_reject_name(int reason) {
+  if (reason >= 0 && reason < HC_REJ_COUNT)
+    return hc_codec_reject_name((hc_codec_reject)reason);
+  if (reason >= HC_REJ_COUNT && reason < HC_RX_REJ_COUNT)
+    return extra_names[reason - HC_REJ_COUNT];
+  return "unknown reason";
+}
+
+hc_status hc_rx_new(hc_rx **out, const hc_rx_options *opt,
+                    hc_sync_handoff handoff, void *user) {
+  *out = NULL;
+  if (opt->max_pixels < 0)
+    return hc_fail(HC_E_INVAL, "negative size bound");
+  hc_rx *rx = calloc(1, sizeof *rx);
+  if (!rx)
+    return hc_fail(HC_E_NOMEM, "receiver");
+  rx->opt = *opt;
+  if (!rx->opt.max_pixels)
+    rx->opt.max_pixels = DEFAULT_MAX_PIXELS;
+  hc_status s = hc_sync_new(&rx->sync, &opt->sync, handoff, user);
+  if (s == HC_OK)
+    s = hc_sil_coder_new(&rx->coder, 0);
+  if (s == HC_OK) {
+    rx->cams = calloc((size_t)opt->sync.ncameras, sizeof *rx->cams);
+    if (!rx->cams)
+      s = hc_fail(HC_E_NOMEM, "receiver");
+  }
+  if (s != HC_OK) {
+    hc_rx_free(rx);
+    return s;
+  }
+  *out = rx;
+  return HC_OK;
+}
+
+void hc_rx_free(hc_rx *rx) {
+  if (!rx)
+    return;
+  hc_sync_free(rx->sync);
+  hc_sil_coder_free(rx->coder);
+  free(rx->cams);
+  free(rx);
+}
+
+void hc_rx_set_colour_hook(hc_rx *rx, hc_rx_colour cb, void *user) {
+  rx->colour = cb;
+  rx->colour_user = user;
+}
+
+/* A rejected header's camera field is trusted only once the header CRC
+ * passed (the parser checks it before the later fields). */
+static hc_rx_camera *blame(hc_rx *rx, const hc_message *m,
+                           hc_codec_reject why) {
+  if (why <= HC_REJ_HEADER_CRC || why == HC_REJ_CAMERA)
+    return NULL;
+  const uint8_t *h = m->data[0];
+  unsigned cam = (unsigned)h[8] | (unsigned)h[9] << 8;
+  return cam < (unsigned)rx->opt.sync.ncameras ? &rx->cams[cam] : NULL;
+}
+
+static void reject(hc_rx *rx, hc_rx_camera *c, int reason) {
+  if (c)
+    c->rejected[reason]++;
+  else
+    rx->unattributed[reason]++;
+  hc_debug("packet rejected: %s%s%s", hc_rx_reject_name(reason),
+           reason < HC_REJ_COUNT ? ": " : "",
+           reason < HC_REJ_COUNT ? hc_last_error() : "");
+}
+
+static void parse_status(hc_rx_camera *c, const char *text, size_t len) {
+  hc_rx_node_status *n = &c->node;
+  if (len >= sizeof n->text)
+    len = sizeof n->text - 1;
+  memcpy(n->text, text, len);
+  n->text[len] = '\0';
+  for (char *p = n->text; *p; p++)
+    if (*p == '"' || *p == '\\' || (unsigned char)*p < 32)
+      *p = ' '; /* the text goes into the JSON report verbatim */
+  n->have = 1;
+  const char *f;
+  if ((f = strstr(n->text, "fps=")))
+    n->fps = strtod(f + 4, NULL);
+  if ((f = strstr(n->text, "sent=")))
+    n->sent = strtoull(f + 5, NULL, 10);
+  if ((f = strstr(n->text, "dropped=")))
+    n->dropped = strtoull(f + 8, NULL, 10);
+  if ((f = strstr(n->text, "queue=")))
+    n->queue = atoi(f + 6);
+  if ((f = strstr(n->text, "seq=")))
+    n->seq = strtoull(f + 4, NULL, 10);
+}
+
+static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
+                       const void *payload, uint64_t now) {
+  c->silhouettes++;
+  if ((long)h->width * (long)h->height > rx->opt.max_pixels)
+    return reject(rx, c, HC_RX_REJ_TOO_LARGE);
+  if (c->width && ((int)h->width != c->width || (int)h->height != c->height))
+    return reject(rx, c, HC_RX_REJ_SIZE);
+  if (hc_sync_classify(rx->sync, h->camera, h->sequence) != HC_SYNC_ACCEPT) {
+    hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
+    return; /* counted late / duplicate / stale there, not decoded */
+  }
+  hc_image *img = hc_sync_scratch(rx->sync, h->camera);
+  if (img->data && (img->width != (int)h->width ||
+                    img->height != (int)h->height))
+    hc_image_release(img);
+  hc_codec_reject why = HC_REJ_NONE;
+  if (hc_silhouette_decode_packet(rx->coder, h, payload, img, &why) != HC_OK)
+    return reject(rx, c, why ? (int)why : HC_REJ_ZSTD);
+  c->width = (int)h->width;
+  c->height = (int)h->height;
+  hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
+}
+
+void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns,
+                  int *valid) {
+  if (valid)
+    *valid = 0;
+  hc_rx_poll(rx, now_ns);
+  if (m->parts != 2)
+    return reject(rx, NULL, HC_RX_REJ_PARTS);
+  hc_packet_header h;
+  hc_codec_reject why = HC_REJ_NONE;
+  if (hc_packet_parse(m->data[0], m->len[0], m->data[1], m->len[1], &h,
+                      &why) != HC_OK) {
+    hc_rx_camera *c = blame(rx, m, why);
+    if (c)
+      c->packets++;
+    return reject(rx, c, why);
+  }
+  if (h.camera >= rx->opt.sync.ncameras)
+    return reject(rx, NULL, HC_RX_REJ_CAMERA);
+  if (valid)
+    *valid = 1;
+  hc_rx_camera *c = &rx->cams[h.camera];
+  c->packets++;
+  switch (h.type) {
+  case HC_MSG_SILHOUETTE:
+  case HC_MSG_SILHOUETTE_SHADOW:
+    return silhouette(rx, c, &h, m->data[1], now_ns);
+  case HC_MSG_JPEG:
+    c->jpeg++;
+    if (rx->colour)
+      rx->colour(rx->colour_user, &h, m->data[1]);
+    return;
+  case HC_MSG_STATUS:
+    c->status++;
+    return parse_status(c, m->data[1], m->len[1]);
+  default:
+    return; /* the parser accepts no other type */
+  }
+}
+
+void hc_rx_poll(hc_rx *rx, uint64_t now_ns) { hc_sync_poll(rx->sync, now_ns); }
+void hc_rx_finish(hc_rx *rx, uint64_t now_ns) {
+  hc_sync_flush(rx->sync, now_ns);
+}
+hc_sync *hc_rx_sync(hc_rx *rx) { return rx->sync; }
+
+const hc_rx_camera *hc_rx_camera_stats(const hc_rx *rx, int camera) {
+  return camera >= 0 && camera < rx->opt.sync.ncameras ? &rx->cams[camera]
+                                                        : NULL;
+}
+const uint64_t *hc_rx_unattributed(const hc_rx *rx) { return rx->unattributed; }
+
+/* {"reason": n, ...} of the non-zero counters, and their total. */
+static uint64_t reasons_json(FILE *to, const uint64_t *n) {
+  uint64_t total = 0;
+  int first = 1;
+  fputc('{', to);
+  for (int r = 1; r < HC_RX_REJ_COUNT; r++)
+    if (n[r]) {
+      fprintf(to, "%s\"%s\": %llu", first ? "" : ", ", hc_rx_reject_name(r),
+              (unsigned long long)n[r]);
+      first = 0;
+      total += n[r];
+    }
+  fputc('}', to);
+  return total;
+}
+
+static void camera_json(const hc_rx *rx, FILE *to, int i) {
+  const hc_rx_camera *c = &rx->cams[i];
+  const hc_sync_camera_stats *s = hc_sync_camera(rx->sync, i);
+  uint64_t rej = 0;
+  for (int r = 0; r < HC_RX_REJ_COUNT; r++)
+    rej += c->rejected[r];
+  fprintf(to,
+          "    {\"camera\": %d, \"packets\": %llu, \"received\": %llu, "
+          "\"accepted\": %llu, \"late\": %llu, \"duplicate\": %llu, "
+          "\"stale\": %llu, \"dropped\": %llu, \"missing\": %llu, "
+          "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d,\n"
+          "     \"rejected\": %llu, \"rejected_by_reason\": ",
+          i, (unsigned long long)c->packets,
+          (unsigned long long)c->silhouettes, (unsigned long long)s->accepted,
+          (unsigned long long)s->late, (unsigned long long)s->duplicate,
+          (unsigned long long)s->stale, (unsigned long long)s->dropped,
+          (unsigned long long)s->missing, (unsigned long long)c->jpeg,
+          (unsigned long long)c->status, c->width, c->height,
+          (unsigned long long)rej);
+  reasons_json(to, c->rejected);
+  const hc_rx_node_status *n = &c->node;
+  fprintf(to,
+          ",\n     \"node\": {\"reported\": %d, \"fps\": %.2f, \"sent\": %llu, "
+          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": \"%s\"}}",
+          n->have, n->fps, (unsigned long long)n->sent,
+          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq,
+          n->text);
+}
+
+void hc_rx_report_json(const hc_rx *rx, FILE *to, uint64_t curve_refused) {
+  hc_sync_stats st;
+  hc_sync_get_stats(rx->sync, &st);
+  uint64_t dropped = 0;
+  for (int r = 0; r < HC_SYNC_DROP_COUNT; r++)
+    dropped += st.dropped[r];
+  fprintf(to,
+          "{\n  \"cameras\": %d, \"min_cameras\": %d, \"timeout_ms\": %.3f, "
+          "\"period_ms\": %.3f,\n  \"frames\": {\"seen\": %llu, \"complete\": "
+          "%llu, \"partial\": %llu, \"dropped\": %llu, \"pending\": %d, "
+          "\"dropped_by_reason\": {",
+          rx->opt.sync.ncameras, rx->opt.sync.min_cameras,
+          (double)hc_sync_timeout_ns(rx->sync) / 1e6, st.period_ms,
+          (unsigned long long)st.frames_seen, (unsigned long long)st.complete,
+          (unsigned long long)st.partial, (unsigned long long)dropped,
+          hc_sync_pending(rx->sync));
+  for (int r = 0; r < HC_SYNC_DROP_COUNT; r++)
+    fprintf(to, "%s\"%s\": %llu", r ? ", " : "", hc_sync_drop_name(r),
+            (unsigned long long)st.dropped[r]);
+  fprintf(to,
+          "}},\n  \"packets\": {\"late\": %llu, \"duplicate\": %llu, "
+          "\"stale\": %llu, \"curve_refused\": %llu, "
+          "\"rejected_unattributed\": ",
+          (unsigned long long)st.late, (unsigned long long)st.duplicate,
+          (unsigned long long)st.stale, (unsigned long long)curve_refused);
+  reasons_json(to, rx->unattributed);
+  fprintf(to, "},\n  \"per_camera\": [\n");
+  for (int i = 0; i < rx->opt.sync.ncameras; i++) {
+    camera_json(rx, to, i);
+    fprintf(to, i + 1 < rx->opt.sync.ncameras ? ",\n" : "\n");
+  }
+  fprintf(to, "  ]\n}\n");
+}

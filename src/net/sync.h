@@ -1,0 +1,111 @@
+/* The frame synchroniser of the fusion host (DESIGN.md "Frame
+ * synchronisation"): groups silhouettes by frame sequence, waits up to a
+ * timeout for every camera, then hands the frame to reconstruction when at
+ * least min_cameras arrived (partial when some are missing) or drops it
+ * with its reason. Pure: no sockets, no clock; the caller passes the time,
+ * so a recorded take replayed with its recorded times gives the same
+ * decisions as the live run.
+ *
+ * Every frame sequence that opens a pending frame is decided exactly once:
+ * frames_seen == complete + partial + sum(dropped[reason]). A packet for a
+ * decided frame is late; a second packet of a camera for a pending frame is
+ * a duplicate; a packet older than the history window is stale. None of
+ * these three opens or changes a frame. */
+#ifndef HC_NET_SYNC_H
+#define HC_NET_SYNC_H
+
+#include <stdint.h>
+#include <stdio.h>
+
+#include "../core/image.h"
+
+/* Decided sequences are remembered in a window of this many sequences. */
+#define HC_SYNC_HISTORY 65536u
+
+typedef enum hc_sync_drop {
+  HC_SYNC_DROP_TOO_FEW,    /* timeout with fewer than min_cameras */
+  HC_SYNC_DROP_OVERFLOW,   /* pending table full, fewer than min_cameras */
+  HC_SYNC_DROP_SUPERSEDED, /* history window moved past it */
+  HC_SYNC_DROP_SHUTDOWN,   /* flushed at the end with too few cameras */
+  HC_SYNC_DROP_COUNT
+} hc_sync_drop;
+
+const char *hc_sync_drop_name(hc_sync_drop r);
+
+/* Verdict on one camera's packet for one sequence. */
+typedef enum hc_sync_verdict {
+  HC_SYNC_ACCEPT,    /* stored in its frame */
+  HC_SYNC_LATE,      /* frame already handed off or dropped */
+  HC_SYNC_DUPLICATE, /* this camera already delivered this frame */
+  HC_SYNC_STALE,     /* older than the history window */
+} hc_sync_verdict;
+
+/* One frame handed to reconstruction. masks[c], ts_ns[c] are valid where
+ * have[c]; the images stay owned by the synchroniser (valid during the
+ * call only). */
+typedef struct hc_sync_frame {
+  uint64_t seq;
+  int ncameras, present;
+  int complete;              /* present == ncameras */
+  const uint8_t *have;       /* [ncameras] */
+  const hc_image *masks;     /* [ncameras] */
+  const uint64_t *ts_ns;     /* capture timestamps from the packets */
+  const uint64_t *arrive_ns; /* arrival times (caller's clock) */
+  uint64_t decided_ns;       /* caller's time of the hand-off */
+} hc_sync_frame;
+
+/* The reconstruction hook. */
+typedef void (*hc_sync_handoff)(void *user, const hc_sync_frame *f);
+
+typedef struct hc_sync_config {
+  int ncameras;       /* 1 .. HC_PACKET_MAX_CAMERAS */
+  int min_cameras;    /* 1 .. ncameras */
+  uint64_t timeout_ns; /* 0: 1.5 estimated frame periods (50 ms until known) */
+  int max_pending;    /* frames waiting at once; 0: 64 */
+} hc_sync_config;
+
+typedef struct hc_sync_stats {
+  uint64_t frames_seen, complete, partial;
+  uint64_t dropped[HC_SYNC_DROP_COUNT];
+  uint64_t late, duplicate, stale; /* packets */
+  double period_ms;                /* estimated frame period (0: none yet) */
+} hc_sync_stats;
+
+/* Per camera: packets accepted, late/duplicate/stale packets, packets lost
+ * with a dropped frame, and handed-off frames this camera was missing in. */
+typedef struct hc_sync_camera_stats {
+  uint64_t accepted, late, duplicate, stale, dropped, missing;
+} hc_sync_camera_stats;
+
+typedef struct hc_sync hc_sync;
+
+hc_status hc_sync_new(hc_sync **out, const hc_sync_config *cfg,
+                      hc_sync_handoff cb, void *user);
+void hc_sync_free(hc_sync *s);
+
+/* What hc_sync_commit would answer now, so that callers skip decoding a
+ * late or duplicate packet. */
+hc_sync_verdict hc_sync_classify(const hc_sync *s, int camera, uint64_t seq);
+
+/* The image the caller decodes camera's next silhouette into (empty or of
+ * the size decoded last time); hc_sync_commit takes it over. */
+hc_image *hc_sync_scratch(hc_sync *s, int camera);
+
+/* Files camera's silhouette (in its scratch image) under seq. Hands the
+ * frame off at once when it is complete. Counts the verdict. */
+hc_sync_verdict hc_sync_commit(hc_sync *s, int camera, uint64_t seq,
+                               uint64_t ts_ns, uint64_t now_ns);
+
+/* Decides the frames whose deadline passed. */
+void hc_sync_poll(hc_sync *s, uint64_t now_ns);
+/* Time of the next deadline (UINT64_MAX when nothing is pending). */
+uint64_t hc_sync_next_deadline(const hc_sync *s);
+/* Decides every pending frame now (end of a replay, shutdown). */
+void hc_sync_flush(hc_sync *s, uint64_t now_ns);
+
+int hc_sync_pending(const hc_sync *s);
+uint64_t hc_sync_timeout_ns(const hc_sync *s);
+void hc_sync_get_stats(const hc_sync *s, hc_sync_stats *out);
+const hc_sync_camera_stats *hc_sync_camera(const hc_sync *s, int camera);
+
+#endif

@@ -1,0 +1,331 @@
+#define _GNU_SOURCE
+#include "take.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "../codec/crc32c.h"
+
+#define FILE_HDR 16
+#define REC_HDR 24
+#define IDX_ENTRY 24
+#define VERSION 1u
+static const uint8_t data_magic[8] = {'H', 'C', 'T', 'A', 'K', 'E', 0, 1};
+static const uint8_t idx_magic[8] = {'H', 'C', 'T', 'I', 'D', 'X', 0, 1};
+#define REC_MAGIC 0x43524348u /* "HCRC" little-endian */
+
+typedef struct {
+  uint64_t off, recv_ns;
+  uint32_t len;
+} entry;
+
+struct hc_take {
+  int fd, ifd;
+  hc_take_mode mode;
+  entry *e;
+  uint64_t n, cap, end; /* end: offset after the last record */
+  uint8_t *buf;
+  size_t buf_cap;
+  char path[4096];
+};
+
+static void put32(uint8_t *p, uint32_t v) {
+  for (int i = 0; i < 4; i++)
+    p[i] = (uint8_t)(v >> (8 * i));
+}
+static void put64(uint8_t *p, uint64_t v) {
+  for (int i = 0; i < 8; i++)
+    p[i] = (uint8_t)(v >> (8 * i));
+}
+static uint32_t get32(const uint8_t *p) {
+  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
+         (uint32_t)p[3] << 24;
+}
+static uint64_t get64(const uint8_t *p) {
+  return (uint64_t)get32(p) | (uint64_t)get32(p + 4) << 32;
+}
+
+static hc_status write_all(int fd, const void *buf, size_t len, off_t off,
+                           const char *what) {
+  const uint8_t *p = buf;
+  while (len) {
+    ssize_t w = pwrite(fd, p, len, off);
+    if (w < 0 && errno == EINTR)
+      continue;
+    if (w <= 0)
+      return hc_fail(HC_E_IO, "%s: write failed: %s", what, strerror(errno));
+    p += w;
+    len -= (size_t)w;
+    off += w;
+  }
+  return HC_OK;
+}
+
+/* 1: all len bytes read; 0: end of file first; -1: error. */
+static int read_all(int fd, void *buf, size_t len, off_t off) {
+  uint8_t *p = buf;
+  while (len) {
+    ssize_t r = pread(fd, p, len, off);
+    if (r < 0 && errno == EINTR)
+      continue;
+    if (r < 0)
+      return -1;
+    if (r == 0)
+      return 0;
+    p += r;
+    len -= (size_t)r;
+    off += r;
+  }
+  return 1;
+}
+
+static hc_status grow_buf(hc_take *t, size_t need) {
+  if (need <= t->buf_cap)
+    return HC_OK;
+  uint8_t *b = realloc(t->buf, need);
+  if (!b)
+    return hc_fail(HC_E_NOMEM, "take buffer");
+  t->buf = b;
+  t->buf_cap = need;
+  return HC_OK;
+}
+
+static hc_status push(hc_take *t, uint64_t off, uint64_t recv_ns,
+                      uint32_t len) {
+  if (t->n == t->cap) {
+    uint64_t cap = t->cap ? t->cap * 2 : 1024;
+    entry *e = realloc(t->e, cap * sizeof *e);
+    if (!e)
+      return hc_fail(HC_E_NOMEM, "take index");
+    t->e = e;
+    t->cap = cap;
+  }
+  t->e[t->n++] = (entry){off, recv_ns, len};
+  t->end = off + len;
+  return HC_OK;
+}
+
+/* Reads and checks the record at off; 1 when whole and intact. */
+static int check_record(hc_take *t, uint64_t off, uint64_t size,
+                        uint64_t *recv_ns, uint32_t *len) {
+  uint8_t h[REC_HDR];
+  if (off + REC_HDR > size || read_all(t->fd, h, REC_HDR, (off_t)off) != 1)
+    return 0;
+  uint32_t hl = get32(h + 4), pl = get32(h + 8);
+  if (get32(h) != REC_MAGIC || hl > HC_TAKE_MAX_HEADER ||
+      pl > HC_TAKE_MAX_PAYLOAD)
+    return 0;
+  uint64_t total = REC_HDR + (uint64_t)hl + pl;
+  if (off + total > size || grow_buf(t, hl + pl + 1) != HC_OK ||
+      read_all(t->fd, t->buf, hl + pl, (off_t)(off + REC_HDR)) != 1)
+    return 0;
+  uint32_t crc = hc_crc32c(hc_crc32c(0, h, 20), t->buf, hl + pl);
+  if (crc != get32(h + 20))
+    return 0;
+  *recv_ns = get64(h + 12);
+  *len = (uint32_t)total;
+  return 1;
+}
+
+/* Accepts index entries while they pass their CRC and chain contiguously
+ * through the data file; returns how many failed (the rest of the file). */
+static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
+  struct stat st;
+  if (fstat(t->ifd, &st) != 0)
+    return hc_fail(HC_E_IO, "%s.idx: %s", t->path, strerror(errno));
+  uint8_t h[FILE_HDR];
+  if (st.st_size < FILE_HDR || read_all(t->ifd, h, FILE_HDR, 0) != 1 ||
+      memcmp(h, idx_magic, 8) != 0) {
+    info->index_bad = st.st_size > FILE_HDR ? 1 : 0;
+    return HC_OK;
+  }
+  uint64_t count = ((uint64_t)st.st_size - FILE_HDR) / IDX_ENTRY;
+  uint64_t expect = FILE_HDR;
+  for (uint64_t i = 0; i < count; i++) {
+    uint8_t b[IDX_ENTRY];
+    if (read_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY)) != 1)
+      return hc_fail(HC_E_IO, "%s.idx: read failed", t->path);
+    uint64_t off = get64(b), len = get32(b + 16);
+    if (hc_crc32c(0, b, 20) != get32(b + 20) || off != expect ||
+        len < REC_HDR || off + len > size) {
+      info->index_bad = count - i;
+      break;
+    }
+    HC_TRY(push(t, off, get64(b + 8), (uint32_t)len));
+    expect = off + len;
+  }
+  /* The last indexed record may be the one a crash tore. */
+  uint64_t r;
+  uint32_t l;
+  if (t->n && !check_record(t, t->e[t->n - 1].off, size, &r, &l)) {
+    t->n--;
+    info->index_bad++;
+  }
+  t->end = t->n ? t->e[t->n - 1].off + t->e[t->n - 1].len : FILE_HDR;
+  return HC_OK;
+}
+
+static hc_status write_entry(hc_take *t, uint64_t i) {
+  uint8_t b[IDX_ENTRY];
+  put64(b, t->e[i].off);
+  put64(b + 8, t->e[i].recv_ns);
+  put32(b + 16, t->e[i].len);
+  put32(b + 20, hc_crc32c(0, b, 20));
+  return write_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY),
+                   "take index");
+}
+
+/* Append mode: both files end exactly at the last good record. */
+static hc_status repair(hc_take *t, uint64_t first_new) {
+  uint8_t h[FILE_HDR] = {0};
+  memcpy(h, idx_magic, 8);
+  put32(h + 8, VERSION);
+  HC_TRY(write_all(t->ifd, h, FILE_HDR, 0, "take index"));
+  for (uint64_t i = first_new; i < t->n; i++)
+    HC_TRY(write_entry(t, i));
+  if (ftruncate(t->fd, (off_t)t->end) != 0 ||
+      ftruncate(t->ifd, (off_t)(FILE_HDR + t->n * IDX_ENTRY)) != 0)
+    return hc_fail(HC_E_IO, "%s: cannot cut the torn tail: %s", t->path,
+                   strerror(errno));
+  return hc_take_sync(t);
+}
+
+static hc_status init_data(hc_take *t, uint64_t *size) {
+  uint8_t h[FILE_HDR] = {0};
+  if (*size == 0 && t->mode == HC_TAKE_APPEND) {
+    memcpy(h, data_magic, 8);
+    put32(h + 8, VERSION);
+    HC_TRY(write_all(t->fd, h, FILE_HDR, 0, "take file"));
+    *size = FILE_HDR;
+    return HC_OK;
+  }
+  if (*size < FILE_HDR || read_all(t->fd, h, FILE_HDR, 0) != 1 ||
+      memcmp(h, data_magic, 8) != 0)
+    return hc_fail(HC_E_FORMAT, "%s: not a hullcast take file", t->path);
+  if (get32(h + 8) != VERSION)
+    return hc_fail(HC_E_FORMAT, "%s: take version %u, expected %u", t->path,
+                   get32(h + 8), VERSION);
+  return HC_OK;
+}
+
+static hc_status recover(hc_take *t, hc_take_info *info) {
+  struct stat st;
+  if (fstat(t->fd, &st) != 0)
+    return hc_fail(HC_E_IO, "%s: %s", t->path, strerror(errno));
+  uint64_t size = (uint64_t)st.st_size;
+  HC_TRY(init_data(t, &size));
+  t->end = FILE_HDR;
+  if (t->ifd >= 0)
+    HC_TRY(load_index(t, size, info));
+  uint64_t indexed = t->n, r;
+  uint32_t l;
+  while (check_record(t, t->end, size, &r, &l))
+    HC_TRY(push(t, t->end, r, l));
+  info->reindexed = t->n - indexed;
+  info->cut_bytes = size - t->end;
+  info->records = t->n;
+  if (t->mode == HC_TAKE_APPEND)
+    return repair(t, indexed);
+  return HC_OK;
+}
+
+hc_status hc_take_open(hc_take **out, const char *path, hc_take_mode mode,
+                       hc_take_info *info) {
+  *out = NULL;
+  hc_take_info dummy = {0};
+  info = info ? info : &dummy;
+  memset(info, 0, sizeof *info);
+  hc_take *t = calloc(1, sizeof *t);
+  if (!t)
+    return hc_fail(HC_E_NOMEM, "take");
+  t->mode = mode;
+  snprintf(t->path, sizeof t->path, "%s", path);
+  char ipath[4200];
+  snprintf(ipath, sizeof ipath, "%s.idx", path);
+  int fl = mode == HC_TAKE_APPEND ? O_RDWR | O_CREAT : O_RDONLY;
+  t->fd = open(path, fl | O_CLOEXEC, 0644);
+  t->ifd = open(ipath, fl | O_CLOEXEC, 0644);
+  hc_status s = HC_OK;
+  if (t->fd < 0 || (t->ifd < 0 && mode == HC_TAKE_APPEND))
+    s = hc_fail(HC_E_IO, "%s: %s", t->fd < 0 ? path : ipath, strerror(errno));
+  if (s == HC_OK)
+    s = recover(t, info);
+  if (s != HC_OK) {
+    hc_take_close(t);
+    return s;
+  }
+  *out = t;
+  return HC_OK;
+}
+
+void hc_take_close(hc_take *t) {
+  if (!t)
+    return;
+  if (t->fd >= 0)
+    close(t->fd);
+  if (t->ifd >= 0)
+    close(t->ifd);
+  free(t->e);
+  free(t->buf);
+  free(t);
+}
+
+hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
+                         size_t hdr_len, const void *payload,
+                         size_t payload_len) {
+  if (t->mode != HC_TAKE_APPEND)
+    return hc_fail(HC_E_INVAL, "%s: opened for reading", t->path);
+  if (hdr_len > HC_TAKE_MAX_HEADER || payload_len > HC_TAKE_MAX_PAYLOAD)
+    return hc_fail(HC_E_SIZE, "take record of %zu + %zu bytes too large",
+                   hdr_len, payload_len);
+  size_t total = REC_HDR + hdr_len + payload_len;
+  HC_TRY(grow_buf(t, total));
+  uint8_t *b = t->buf;
+  put32(b, REC_MAGIC);
+  put32(b + 4, (uint32_t)hdr_len);
+  put32(b + 8, (uint32_t)payload_len);
+  put64(b + 12, recv_ns);
+  if (hdr_len)
+    memcpy(b + REC_HDR, hdr, hdr_len);
+  if (payload_len)
+    memcpy(b + REC_HDR + hdr_len, payload, payload_len);
+  put32(b + 20, hc_crc32c(hc_crc32c(0, b, 20), b + REC_HDR,
+                          hdr_len + payload_len));
+  uint64_t off = t->end;
+  HC_TRY(write_all(t->fd, b, total, (off_t)off, "take file"));
+  HC_TRY(push(t, off, recv_ns, (uint32_t)total));
+  return write_entry(t, t->n - 1);
+}
+
+hc_status hc_take_sync(hc_take *t) {
+  if (fdatasync(t->fd) != 0 || fdatasync(t->ifd) != 0)
+    return hc_fail(HC_E_IO, "%s: sync failed: %s", t->path, strerror(errno));
+  return HC_OK;
+}
+
+uint64_t hc_take_count(const hc_take *t) { return t->n; }
+
+hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec) {
+  if (i >= t->n)
+    return hc_fail(HC_E_INVAL, "take record %llu of %llu",
+                   (unsigned long long)i, (unsigned long long)t->n);
+  uint64_t r;
+  uint32_t l;
+  if (!check_record(t, t->e[i].off, t->end, &r, &l))
+    return hc_fail(HC_E_FORMAT, "%s: record %llu damaged", t->path,
+                   (unsigned long long)i);
+  uint8_t h[REC_HDR];
+  if (read_all(t->fd, h, REC_HDR, (off_t)t->e[i].off) != 1)
+    return hc_fail(HC_E_IO, "%s: read failed", t->path);
+  rec->recv_ns = r;
+  rec->hdr_len = get32(h + 4);
+  rec->payload_len = get32(h + 8);
+  rec->hdr = t->buf;
+  rec->payload = t->buf + rec->hdr_len;
+  return HC_OK;
+}

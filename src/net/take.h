@@ -1,0 +1,66 @@
+/* Take files: every valid packet as the host received it, appended with its
+ * arrival time, for `hullcast-fuse --record` and `--replay`.
+ *
+ * FILE holds a 16-byte file header ("HCTAKE" 0 1, u32 version, u32 0) and
+ * then records, each self-checking (all little-endian):
+ *   0 u32 "HCRC"  4 u32 header length  8 u32 payload length
+ *  12 u64 arrival time (ns, CLOCK_REALTIME)
+ *  20 u32 CRC-32C of bytes 0..19, the header frame and the payload frame
+ *  24 header frame, payload frame
+ * FILE.idx holds a 16-byte header ("HCTIDX" 0 1, ...) and one 24-byte entry
+ * per record: u64 offset, u64 arrival time, u32 record length, u32 CRC-32C
+ * of the entry's first 20 bytes. Records are written before their entry,
+ * with write(2) and no user-space buffer, so a crash loses at most the
+ * record being written.
+ *
+ * Opening checks the index (entry CRCs, contiguous offsets inside the data,
+ * the last indexed record's CRC), then scans records past the last good
+ * entry: complete ones are indexed again, the first torn or damaged one
+ * and everything after it is the torn tail, cut (in append mode) from both
+ * files. */
+#ifndef HC_NET_TAKE_H
+#define HC_NET_TAKE_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "../core/status.h"
+
+#define HC_TAKE_MAX_HEADER 4096u
+#define HC_TAKE_MAX_PAYLOAD (64u << 20)
+
+typedef struct hc_take hc_take;
+
+typedef enum { HC_TAKE_READ, HC_TAKE_APPEND } hc_take_mode;
+
+/* What opening found and repaired. */
+typedef struct hc_take_info {
+  uint64_t records;       /* usable records */
+  uint64_t index_bad;     /* index entries that failed their checks */
+  uint64_t reindexed;     /* records found past the good index entries */
+  uint64_t cut_bytes;     /* torn tail of the data file (cut in append mode) */
+} hc_take_info;
+
+typedef struct hc_take_record {
+  uint64_t recv_ns;
+  const uint8_t *hdr, *payload; /* valid until the next read */
+  size_t hdr_len, payload_len;
+} hc_take_record;
+
+/* Append mode creates FILE (and FILE.idx) when missing. */
+hc_status hc_take_open(hc_take **out, const char *path, hc_take_mode mode,
+                       hc_take_info *info);
+void hc_take_close(hc_take *t);
+
+hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
+                         size_t hdr_len, const void *payload,
+                         size_t payload_len);
+/* Flushes both files to the disk (power-loss safety; a crash of the
+ * process needs no flush). */
+hc_status hc_take_sync(hc_take *t);
+
+uint64_t hc_take_count(const hc_take *t);
+/* Record i (0 .. count - 1), its CRC checked again. */
+hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec);
+
+#endif

@@ -1,0 +1,475 @@
+#define _GNU_SOURCE
+#include "transport.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <pthread.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+#include <zmq.h>
+
+/* ---- context ---------------------------------------------------------- */
+
+static void *zctx;
+static pthread_mutex_t zctx_lock = PTHREAD_MUTEX_INITIALIZER;
+
+void *hc_zmq_context(void) {
+  pthread_mutex_lock(&zctx_lock);
+  if (!zctx)
+    zctx = zmq_ctx_new();
+  void *c = zctx;
+  pthread_mutex_unlock(&zctx_lock);
+  return c;
+}
+
+void hc_zmq_shutdown(void) {
+  pthread_mutex_lock(&zctx_lock);
+  if (zctx)
+    zmq_ctx_term(zctx);
+  zctx = NULL;
+  pthread_mutex_unlock(&zctx_lock);
+}
+
+static hc_status zfail(const char *what) {
+  return hc_fail(HC_E_IO, "%s: %s", what, zmq_strerror(zmq_errno()));
+}
+
+static hc_status setopt_int(void *sock, int opt, int v, const char *what) {
+  return zmq_setsockopt(sock, opt, &v, sizeof v) == 0 ? HC_OK : zfail(what);
+}
+
+/* ---- key files -------------------------------------------------------- */
+
+static int is_z85(const char *s, size_t n) {
+  static const char alpha[] = "0123456789abcdefghijklmnopqrstuvwxyzABCDEFGHIJ"
+                              "KLMNOPQRSTUVWXYZ.-:+=^!/*?&<>()[]{}@%$#";
+  for (size_t i = 0; i < n; i++)
+    if (!s[i] || !strchr(alpha, s[i]))
+      return 0;
+  return 1;
+}
+
+/* Parses "name = KEY" (spaces optional); 1 when the line names `name`. */
+static int key_line(const char *line, const char *name, char *out) {
+  while (*line == ' ' || *line == '\t')
+    line++;
+  size_t n = strlen(name);
+  if (strncmp(line, name, n) != 0)
+    return 0;
+  line += n;
+  while (*line == ' ' || *line == '\t' || *line == '=')
+    line++;
+  if (!is_z85(line, HC_Z85_KEY_LEN) || is_z85(line + HC_Z85_KEY_LEN, 1))
+    return -1;
+  memcpy(out, line, HC_Z85_KEY_LEN);
+  out[HC_Z85_KEY_LEN] = '\0';
+  return 1;
+}
+
+hc_status hc_curve_read_keys(const char *path, char *public_key,
+                             char *secret_key) {
+  FILE *f = fopen(path, "r");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
+  int have_pub = 0, have_sec = 0, bad = 0;
+  char line[512], tmp[HC_Z85_KEY_LEN + 1] = {0};
+  while (fgets(line, sizeof line, f)) {
+    int p = key_line(line, "public", public_key ? public_key : tmp);
+    int s = key_line(line, "secret", secret_key ? secret_key : tmp);
+    bad |= p < 0 || s < 0;
+    have_pub |= p > 0;
+    have_sec |= s > 0;
+  }
+  fclose(f);
+  if (bad)
+    return hc_fail(HC_E_FORMAT, "%s: a key is not 40 Z85 characters", path);
+  if ((public_key && !have_pub) || (secret_key && !have_sec))
+    return hc_fail(HC_E_FORMAT, "%s: no '%s = KEY' line", path,
+                   public_key && !have_pub ? "public" : "secret");
+  return HC_OK;
+}
+
+hc_status hc_curve_write_keypair(const char *path, char *public_key) {
+  char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
+  if (zmq_curve_keypair(pub, sec) != 0)
+    return zfail("CURVE key pair (libzmq without CURVE?)");
+  int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  if (fd < 0)
+    return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
+  char text[160];
+  int n = snprintf(text, sizeof text, "public = %s\nsecret = %s\n", pub, sec);
+  ssize_t w = write(fd, text, (size_t)n);
+  close(fd);
+  if (w != n)
+    return hc_fail(HC_E_IO, "%s: write failed", path);
+  if (public_key)
+    memcpy(public_key, pub, sizeof pub);
+  return HC_OK;
+}
+
+/* ---- sender ----------------------------------------------------------- */
+
+typedef struct {
+  uint8_t *buf;
+  size_t cap, hdr_len, payload_len;
+} slot;
+
+struct hc_sender {
+  void *sock;
+  slot *q;
+  int cap, head, depth;
+  hc_sender_stats st;
+};
+
+static hc_status sender_curve(void *sock, const hc_sender_options *o) {
+  char server[HC_Z85_KEY_LEN + 1], pub[HC_Z85_KEY_LEN + 1],
+      sec[HC_Z85_KEY_LEN + 1];
+  if (!o->client_keys)
+    return hc_fail(HC_E_INVAL, "CURVE needs this node's key pair file too");
+  HC_TRY(hc_curve_read_keys(o->server_key, server, NULL));
+  HC_TRY(hc_curve_read_keys(o->client_keys, pub, sec));
+  if (zmq_setsockopt(sock, ZMQ_CURVE_SERVERKEY, server, HC_Z85_KEY_LEN) ||
+      zmq_setsockopt(sock, ZMQ_CURVE_PUBLICKEY, pub, HC_Z85_KEY_LEN) ||
+      zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN))
+    return zfail("CURVE keys");
+  return HC_OK;
+}
+
+static hc_status sender_socket(hc_sender *s, const hc_sender_options *o) {
+  s->sock = zmq_socket(hc_zmq_context(), ZMQ_PUSH);
+  if (!s->sock)
+    return zfail("PUSH socket");
+  HC_TRY(setopt_int(s->sock, ZMQ_SNDHWM, o->sndhwm ? o->sndhwm : 4, "SNDHWM"));
+  HC_TRY(setopt_int(s->sock, ZMQ_IMMEDIATE, o->immediate >= 0, "IMMEDIATE"));
+  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL,
+                    o->reconnect_ms ? o->reconnect_ms : 100, "RECONNECT_IVL"));
+  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL_MAX,
+                    o->reconnect_max_ms ? o->reconnect_max_ms : 2000,
+                    "RECONNECT_IVL_MAX"));
+  HC_TRY(setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
+  if (o->server_key)
+    HC_TRY(sender_curve(s->sock, o));
+  if (zmq_connect(s->sock, o->endpoint) != 0)
+    return hc_fail(HC_E_INVAL, "connect %s: %s", o->endpoint,
+                   zmq_strerror(zmq_errno()));
+  return HC_OK;
+}
+
+hc_status hc_sender_new(hc_sender **out, const hc_sender_options *opt) {
+  *out = NULL;
+  if (!opt->endpoint)
+    return hc_fail(HC_E_INVAL, "sender: no endpoint");
+  if (opt->queue < 0 || opt->queue > 100000 || opt->sndhwm < 0)
+    return hc_fail(HC_E_INVAL, "sender: queue length %d out of 0..100000",
+                   opt->queue);
+  hc_sender *s = calloc(1, sizeof *s);
+  if (!s)
+    return hc_fail(HC_E_NOMEM, "sender");
+  s->cap = opt->queue ? opt->queue : 8;
+  s->q = calloc((size_t)s->cap, sizeof *s->q);
+  hc_status st = s->q ? sender_socket(s, opt) : hc_fail(HC_E_NOMEM, "queue");
+  if (st != HC_OK) {
+    hc_sender_free(s);
+    return st;
+  }
+  s->st.capacity = s->cap;
+  *out = s;
+  return HC_OK;
+}
+
+void hc_sender_free(hc_sender *s) {
+  if (!s)
+    return;
+  if (s->sock)
+    zmq_close(s->sock);
+  for (int i = 0; s->q && i < s->cap; i++)
+    free(s->q[i].buf);
+  free(s->q);
+  free(s);
+}
+
+/* Tries to hand the oldest queued message to ZeroMQ; 1 when taken. */
+static int send_one(hc_sender *s) {
+  slot *m = &s->q[s->head];
+  if (zmq_send(s->sock, m->buf, m->hdr_len, ZMQ_DONTWAIT | ZMQ_SNDMORE) < 0)
+    return 0;
+  /* Multi-part messages are atomic: once the first frame is taken, the
+   * rest is. */
+  zmq_send(s->sock, m->buf + m->hdr_len, m->payload_len, ZMQ_DONTWAIT);
+  s->head = (s->head + 1) % s->cap;
+  s->depth--;
+  s->st.sent++;
+  return 1;
+}
+
+hc_status hc_sender_push(hc_sender *s, const void *hdr, size_t hdr_len,
+                         const void *payload, size_t payload_len) {
+  if (s->depth == s->cap) { /* full: the oldest goes */
+    s->head = (s->head + 1) % s->cap;
+    s->depth--;
+    s->st.dropped++;
+  }
+  slot *m = &s->q[(s->head + s->depth) % s->cap];
+  size_t need = hdr_len + payload_len;
+  if (need > m->cap) {
+    uint8_t *b = realloc(m->buf, need);
+    if (!b)
+      return hc_fail(HC_E_NOMEM, "send queue");
+    m->buf = b;
+    m->cap = need;
+  }
+  memcpy(m->buf, hdr, hdr_len);
+  if (payload_len)
+    memcpy(m->buf + hdr_len, payload, payload_len);
+  m->hdr_len = hdr_len;
+  m->payload_len = payload_len;
+  s->depth++;
+  s->st.queued++;
+  return hc_sender_pump(s, 0);
+}
+
+hc_status hc_sender_pump(hc_sender *s, int timeout_ms) {
+  while (s->depth && send_one(s))
+    ;
+  if (!s->depth || timeout_ms <= 0)
+    return HC_OK;
+  zmq_pollitem_t it = {s->sock, 0, ZMQ_POLLOUT, 0};
+  if (zmq_poll(&it, 1, timeout_ms) < 0 && zmq_errno() != EINTR)
+    return zfail("poll");
+  while (s->depth && send_one(s))
+    ;
+  return HC_OK;
+}
+
+int hc_sender_drain(hc_sender *s, int timeout_ms) {
+  struct timespec t0, t;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  for (;;) {
+    hc_sender_pump(s, 10);
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    long ms = (t.tv_sec - t0.tv_sec) * 1000 + (t.tv_nsec - t0.tv_nsec) / 1000000;
+    if (!s->depth || ms >= timeout_ms)
+      break;
+  }
+  setopt_int(s->sock, ZMQ_LINGER, timeout_ms, "LINGER");
+  return s->depth;
+}
+
+void hc_sender_get_stats(const hc_sender *s, hc_sender_stats *out) {
+  *out = s->st;
+  out->depth = s->depth;
+}
+
+/* ---- receiver and ZAP ------------------------------------------------- */
+
+struct hc_receiver {
+  void *sock, *zap;
+  pthread_t zap_thread;
+  int zap_running;
+  volatile int stop;
+  uint8_t (*allowed)[32];
+  int nallowed;
+  uint64_t refused;
+  pthread_mutex_t lock;
+  zmq_msg_t parts[3];
+  char endpoint[256];
+};
+
+static hc_status load_allowed(hc_receiver *r, const char *path) {
+  FILE *f = fopen(path, "r");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
+  char line[512];
+  hc_status s = HC_OK;
+  while (s == HC_OK && fgets(line, sizeof line, f)) {
+    char *p = line + strspn(line, " \t");
+    if (*p == '#' || *p == '\n' || !*p)
+      continue;
+    if (!is_z85(p, HC_Z85_KEY_LEN) || is_z85(p + HC_Z85_KEY_LEN, 1)) {
+      s = hc_fail(HC_E_FORMAT, "%s: '%.60s' is not a Z85 public key", path, p);
+      break;
+    }
+    void *n = realloc(r->allowed, (size_t)(r->nallowed + 1) * 32);
+    if (!n) {
+      s = hc_fail(HC_E_NOMEM, "allowed keys");
+      break;
+    }
+    r->allowed = n;
+    p[HC_Z85_KEY_LEN] = '\0';
+    zmq_z85_decode(r->allowed[r->nallowed++], p);
+  }
+  fclose(f);
+  return s;
+}
+
+static int zap_known(hc_receiver *r, const zmq_msg_t *key) {
+  if (zmq_msg_size((zmq_msg_t *)key) != 32)
+    return 0;
+  for (int i = 0; i < r->nallowed; i++)
+    if (!memcmp(r->allowed[i], zmq_msg_data((zmq_msg_t *)key), 32))
+      return 1;
+  return 0;
+}
+
+/* One ZAP request (RFC 27): version, request id, domain, address,
+ * identity, mechanism, credentials; reply 200 for known keys, 400 else. */
+static void zap_answer(hc_receiver *r) {
+  zmq_msg_t f[7];
+  int n = 0, more = 1;
+  while (more) {
+    zmq_msg_t m;
+    zmq_msg_init(&m);
+    if (zmq_msg_recv(&m, r->zap, 0) < 0) {
+      zmq_msg_close(&m);
+      break;
+    }
+    more = zmq_msg_more(&m);
+    if (n < 7)
+      f[n++] = m;
+    else
+      zmq_msg_close(&m);
+  }
+  int ok = n == 7 && zap_known(r, &f[6]);
+  if (!ok) {
+    pthread_mutex_lock(&r->lock);
+    r->refused++;
+    pthread_mutex_unlock(&r->lock);
+  }
+  const char *code = ok ? "200" : "400";
+  zmq_send(r->zap, "1.0", 3, ZMQ_SNDMORE);
+  zmq_send(r->zap, n > 1 ? zmq_msg_data(&f[1]) : "", n > 1 ? zmq_msg_size(&f[1]) : 0,
+           ZMQ_SNDMORE);
+  zmq_send(r->zap, code, 3, ZMQ_SNDMORE);
+  zmq_send(r->zap, ok ? "OK" : "unknown key", ok ? 2 : 11, ZMQ_SNDMORE);
+  zmq_send(r->zap, "", 0, ZMQ_SNDMORE);
+  zmq_send(r->zap, "", 0, 0);
+  for (int i = 0; i < n; i++)
+    zmq_msg_close(&f[i]);
+}
+
+static void *zap_main(void *arg) {
+  hc_receiver *r = arg;
+  while (!r->stop) {
+    zmq_pollitem_t it = {r->zap, 0, ZMQ_POLLIN, 0};
+    if (zmq_poll(&it, 1, 100) > 0)
+      zap_answer(r);
+  }
+  return NULL;
+}
+
+static hc_status receiver_curve(hc_receiver *r, const hc_receiver_options *o) {
+  char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
+  if (!o->allowed_keys)
+    return hc_fail(HC_E_INVAL, "CURVE needs the file of allowed node keys");
+  HC_TRY(hc_curve_read_keys(o->server_keys, pub, sec));
+  HC_TRY(load_allowed(r, o->allowed_keys));
+  /* One ZAP handler per context: the endpoint name is fixed by RFC 27. */
+  r->zap = zmq_socket(hc_zmq_context(), ZMQ_REP);
+  if (!r->zap || zmq_bind(r->zap, "inproc://zeromq.zap.01") != 0)
+    return zfail("ZAP handler");
+  if (pthread_create(&r->zap_thread, NULL, zap_main, r) != 0)
+    return hc_fail(HC_E_NOMEM, "ZAP thread");
+  r->zap_running = 1;
+  int one = 1;
+  if (zmq_setsockopt(r->sock, ZMQ_CURVE_SERVER, &one, sizeof one) ||
+      zmq_setsockopt(r->sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN) ||
+      zmq_setsockopt(r->sock, ZMQ_ZAP_DOMAIN, "hullcast", 8))
+    return zfail("CURVE server");
+  return HC_OK;
+}
+
+static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
+  r->sock = zmq_socket(hc_zmq_context(), ZMQ_PULL);
+  if (!r->sock)
+    return zfail("PULL socket");
+  HC_TRY(setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000,
+                    "RCVHWM"));
+  HC_TRY(setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
+  if (o->server_keys)
+    HC_TRY(receiver_curve(r, o));
+  if (zmq_bind(r->sock, o->endpoint) != 0)
+    return hc_fail(HC_E_IO, "bind %s: %s", o->endpoint,
+                   zmq_strerror(zmq_errno()));
+  size_t len = sizeof r->endpoint;
+  zmq_getsockopt(r->sock, ZMQ_LAST_ENDPOINT, r->endpoint, &len);
+  return HC_OK;
+}
+
+hc_status hc_receiver_new(hc_receiver **out, const hc_receiver_options *opt) {
+  *out = NULL;
+  if (!opt->endpoint)
+    return hc_fail(HC_E_INVAL, "receiver: no endpoint");
+  hc_receiver *r = calloc(1, sizeof *r);
+  if (!r)
+    return hc_fail(HC_E_NOMEM, "receiver");
+  pthread_mutex_init(&r->lock, NULL);
+  for (int i = 0; i < 3; i++)
+    zmq_msg_init(&r->parts[i]);
+  hc_status s = receiver_socket(r, opt);
+  if (s != HC_OK) {
+    hc_receiver_free(r);
+    return s;
+  }
+  *out = r;
+  return HC_OK;
+}
+
+void hc_receiver_free(hc_receiver *r) {
+  if (!r)
+    return;
+  if (r->sock)
+    zmq_close(r->sock);
+  r->stop = 1;
+  if (r->zap_running)
+    pthread_join(r->zap_thread, NULL);
+  if (r->zap)
+    zmq_close(r->zap);
+  for (int i = 0; i < 3; i++)
+    zmq_msg_close(&r->parts[i]);
+  pthread_mutex_destroy(&r->lock);
+  free(r->allowed);
+  free(r);
+}
+
+const char *hc_receiver_endpoint(const hc_receiver *r) { return r->endpoint; }
+
+hc_status hc_receiver_recv(hc_receiver *r, int timeout_ms, hc_message *m,
+                           int *got) {
+  *got = 0;
+  zmq_pollitem_t it = {r->sock, 0, ZMQ_POLLIN, 0};
+  int n = zmq_poll(&it, 1, timeout_ms);
+  if (n < 0 && zmq_errno() != EINTR)
+    return zfail("poll");
+  if (n <= 0)
+    return HC_OK;
+  memset(m, 0, sizeof *m);
+  for (int more = 1; more;) {
+    zmq_msg_t tmp;
+    zmq_msg_init(&tmp);
+    zmq_msg_t *dst = m->parts < 3 ? &r->parts[m->parts] : &tmp;
+    if (zmq_msg_recv(dst, r->sock, 0) < 0) {
+      zmq_msg_close(&tmp);
+      if (zmq_errno() == EINTR && m->parts == 0)
+        return HC_OK;
+      return zfail("receive");
+    }
+    more = zmq_msg_more(dst);
+    if (m->parts < 3) {
+      m->data[m->parts] = zmq_msg_data(dst);
+      m->len[m->parts] = zmq_msg_size(dst);
+    }
+    zmq_msg_close(&tmp); /* frames past the third are only counted */
+    m->parts++;
+  }
+  *got = 1;
+  return HC_OK;
+}
+
+uint64_t hc_receiver_refused(const hc_receiver *r) {
+  pthread_mutex_lock((pthread_mutex_t *)&r->lock);
+  uint64_t n = r->refused;
+  pthread_mutex_unlock((pthread_mutex_t *)&r->lock);
+  return n;
+}

@@ -1,0 +1,348 @@
+/* End to end with real processes on 127.0.0.1: hullcast-fuse and three
+ * hullcast-node processes replaying generated masks (--passthrough).
+ * Binaries come from $HC_BIN_DIR (default build/bin); the tests skip with
+ * a message when they are missing. Every child is killed at the end, also
+ * when a check fails, and every wait has a timeout. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <signal.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../src/net/transport.h"
+#include "../src/shim/opencv_shim.h"
+
+#define NCAM 3
+#define NFRAMES 20
+
+static char bin[1024], dir[] = "/tmp/hc_e2e_XXXXXX";
+static pid_t kids[16];
+static int nkids;
+
+static void kill_all(void) {
+  for (int i = 0; i < nkids; i++)
+    if (kids[i] > 0) {
+      kill(kids[i], SIGKILL);
+      waitpid(kids[i], NULL, 0);
+      kids[i] = 0;
+    }
+  nkids = 0;
+}
+
+static pid_t spawn(char *const argv[]) {
+  pid_t p = fork();
+  if (p == 0) {
+    execv(argv[0], argv);
+    _exit(127);
+  }
+  assert_true(p > 0);
+  kids[nkids++] = p;
+  return p;
+}
+
+/* Exit status of p within timeout_ms, or -1 (then it is killed). */
+static int wait_exit(pid_t p, int timeout_ms) {
+  for (int t = 0; t < timeout_ms; t += 10) {
+    int st;
+    if (waitpid(p, &st, WNOHANG) == p) {
+      for (int i = 0; i < nkids; i++)
+        if (kids[i] == p)
+          kids[i] = 0;
+      return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    }
+    usleep(10000);
+  }
+  return -1;
+}
+
+static void sleep_ms(int ms) { usleep((useconds_t)ms * 1000); }
+
+/* A free port below the ephemeral range (nodes that keep reconnecting to
+ * an ephemeral port can connect to themselves and take it). */
+static int free_port(void) {
+  for (int k = 0; k < 50; k++) {
+    int port = 20000 + (int)((unsigned)getpid() * 13u + (unsigned)k * 211u) % 12000;
+    char ep[64];
+    snprintf(ep, sizeof ep, "tcp://127.0.0.1:%d", port);
+    hc_receiver *r;
+    hc_receiver_options o = {ep, 0, NULL, NULL};
+    if (hc_receiver_new(&r, &o) == HC_OK) {
+      hc_receiver_free(r);
+      return port;
+    }
+  }
+  fail_msg("no free port");
+  return -1;
+}
+
+/* Camera c's frames: a bar at x = 4 + 3c + f % 10 (distinct per camera). */
+static void write_masks(void) {
+  char p[512];
+  for (int c = 0; c < NCAM; c++) {
+    snprintf(p, sizeof p, "%s/in%d", dir, c);
+    mkdir(p, 0777);
+    for (int f = 0; f < NFRAMES; f++) {
+      hc_image m;
+      assert_int_equal(hc_image_new(&m, 37, 23, 1), HC_OK);
+      memset(m.data, 0, m.stride * 23);
+      int x = 4 + 3 * c + f % 10;
+      tu_rect(&m, x, 3, x + 4, 20, 255, 0, 0);
+      snprintf(p, sizeof p, "%s/in%d/%06d.png", dir, c, f);
+      assert_int_equal(hc_imwrite(p, &m), HC_OK);
+      hc_image_release(&m);
+    }
+  }
+}
+
+static int setup(void **state) {
+  (void)state;
+  const char *b = getenv("HC_BIN_DIR");
+  snprintf(bin, sizeof bin, "%s", b && *b ? b : "build/bin");
+  if (!mkdtemp(dir))
+    return -1;
+  write_masks();
+  return 0;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  kill_all();
+  char cmd[600];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  if (system(cmd) != 0)
+    fprintf(stderr, "could not remove %s\n", dir);
+  /* No hc_zmq_shutdown(): after a failed check a socket may still be
+   * open and zmq_ctx_term would wait for it forever. */
+  return 0;
+}
+
+static int have_binaries(void) {
+  char a[1100], b[1100];
+  snprintf(a, sizeof a, "%s/hullcast-node", bin);
+  snprintf(b, sizeof b, "%s/hullcast-fuse", bin);
+  if (access(a, X_OK) == 0 && access(b, X_OK) == 0)
+    return 1;
+  fprintf(stderr, "SKIP: %s/hullcast-node or hullcast-fuse missing "
+                  "(set HC_BIN_DIR to the build's bin directory)\n", bin);
+  return 0;
+}
+
+typedef struct {
+  char exe[1100], cam[8], src[600], ep[64];
+  char *argv[24];
+} node_cmd;
+
+static pid_t start_node(node_cmd *n, int cam, int port, int loop) {
+  snprintf(n->exe, sizeof n->exe, "%s/hullcast-node", bin);
+  snprintf(n->cam, sizeof n->cam, "%d", cam);
+  snprintf(n->src, sizeof n->src, "files:%s/in%d", dir, cam);
+  snprintf(n->ep, sizeof n->ep, "tcp://127.0.0.1:%d", port);
+  int k = 0;
+  char **a = n->argv;
+  a[k++] = n->exe;
+  a[k++] = "--camera", a[k++] = n->cam, a[k++] = "--source", a[k++] = n->src;
+  a[k++] = "--connect", a[k++] = n->ep, a[k++] = "--passthrough";
+  a[k++] = "--fps", a[k++] = "20", a[k++] = "--log-level", a[k++] = "warn";
+  a[k++] = "--queue", a[k++] = "64";
+  if (loop)
+    a[k++] = "--loop";
+  else
+    a[k++] = "--trigger", a[k++] = "counter";
+  a[k] = NULL;
+  return spawn(n->argv);
+}
+
+typedef struct {
+  char exe[1100], ep[64], report[600], dump[600], record[600];
+  char *argv[24];
+} fuse_cmd;
+
+static pid_t start_fuse(fuse_cmd *f, int port, const char *tag, int min,
+                        const char *timeout_ms) {
+  snprintf(f->exe, sizeof f->exe, "%s/hullcast-fuse", bin);
+  snprintf(f->ep, sizeof f->ep, "tcp://127.0.0.1:%d", port);
+  snprintf(f->report, sizeof f->report, "%s/%s.json", dir, tag);
+  snprintf(f->dump, sizeof f->dump, "%s/%s-masks", dir, tag);
+  snprintf(f->record, sizeof f->record, "%s/%s.take", dir, tag);
+  int k = 0;
+  char **a = f->argv;
+  static char mins[8];
+  snprintf(mins, sizeof mins, "%d", min);
+  a[k++] = f->exe, a[k++] = "--bind", a[k++] = f->ep;
+  a[k++] = "--cameras", a[k++] = "3", a[k++] = "--min-cameras", a[k++] = mins;
+  a[k++] = "--sync-timeout", a[k++] = (char *)timeout_ms;
+  a[k++] = "--report", a[k++] = f->report, a[k++] = "--dump-masks";
+  a[k++] = f->dump, a[k++] = "--record", a[k++] = f->record;
+  a[k++] = "--log-level", a[k++] = "warn";
+  a[k] = NULL;
+  return spawn(f->argv);
+}
+
+static char *slurp(const char *path) {
+  FILE *f = fopen(path, "r");
+  assert_non_null(f);
+  static char buf[65536];
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return strdup(buf);
+}
+
+/* The number after "key": in text (from `from` on). */
+static long long num(const char *text, const char *key) {
+  char k[128];
+  snprintf(k, sizeof k, "\"%s\": ", key);
+  const char *p = strstr(text, k);
+  assert_non_null(p);
+  return atoll(p + strlen(k));
+}
+static const char *cam_entry(const char *text, int c) {
+  char k[64];
+  snprintf(k, sizeof k, "{\"camera\": %d,", c);
+  const char *p = strstr(text, k);
+  assert_non_null(p);
+  return p;
+}
+
+static void check_sums(const char *r) {
+  long long seen = num(r, "seen"), done = num(r, "complete") +
+      num(r, "partial") + num(r, "dropped") + num(r, "pending");
+  assert_int_equal(seen, done);
+}
+
+/* 3 nodes x 20 frames (counter trigger, 20 fps): all 20 frames complete,
+ * each camera received 20; the dumped mask equals the input; the take
+ * replayed as fast as possible gives the same counts. */
+static void test_every_frame(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  int port = free_port();
+  fuse_cmd f;
+  pid_t fp = start_fuse(&f, port, "all", 3, "400");
+  sleep_ms(200);
+  node_cmd n[NCAM];
+  pid_t np[NCAM];
+  for (int c = 0; c < NCAM; c++)
+    np[c] = start_node(&n[c], c, port, 0);
+  for (int c = 0; c < NCAM; c++)
+    assert_int_equal(wait_exit(np[c], 10000), 0);
+  sleep_ms(600);
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 0);
+  char *r = slurp(f.report);
+  assert_int_equal(num(r, "seen"), NFRAMES);
+  assert_int_equal(num(r, "complete"), NFRAMES);
+  check_sums(r);
+  for (int c = 0; c < NCAM; c++) {
+    const char *e = cam_entry(r, c);
+    assert_int_equal(num(e, "received"), NFRAMES);
+    assert_int_equal(num(e, "accepted"), NFRAMES);
+    assert_int_equal(num(e, "rejected"), 0);
+    assert_int_equal(num(e, "late"), 0);
+  }
+  char a[800], b[800];
+  snprintf(a, sizeof a, "%s/cam01/000007.png", f.dump);
+  snprintf(b, sizeof b, "%s/in1/000007.png", dir);
+  hc_image ma, mb;
+  assert_int_equal(hc_imread(a, &ma, 1), HC_OK);
+  assert_int_equal(hc_imread(b, &mb, 1), HC_OK);
+  assert_int_equal(tu_mask_diff(&ma, &mb), 0);
+  hc_image_release(&ma);
+  hc_image_release(&mb);
+  /* Replay of the recorded take. */
+  char rep[700];
+  snprintf(rep, sizeof rep, "%s/replay.json", dir);
+  char *argv[] = {f.exe, "--replay", f.record, "--as-fast-as-possible",
+                  "--cameras", "3", "--sync-timeout", "400", "--report", rep,
+                  "--log-level", "warn", NULL};
+  assert_int_equal(wait_exit(spawn(argv), 10000), 0);
+  char *r2 = slurp(rep);
+  assert_int_equal(num(r2, "seen"), NFRAMES);
+  assert_int_equal(num(r2, "complete"), NFRAMES);
+  assert_int_equal(num(cam_entry(r2, 2), "received"), NFRAMES);
+  free(r);
+  free(r2);
+}
+
+static uint64_t clock_seq_now(void) { /* clock:20 numbering */
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return ((uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec) /
+         50000000ull;
+}
+
+/* Any dumped mask of camera c with a sequence above seq? */
+static int dumped_after(const char *dump, int c, uint64_t seq) {
+  char p[800];
+  for (uint64_t s = seq + 1; s < seq + 40; s++) {
+    snprintf(p, sizeof p, "%s/cam%02d/%06llu.png", dump, c,
+             (unsigned long long)s);
+    if (access(p, F_OK) == 0)
+      return 1;
+  }
+  return 0;
+}
+
+/* Looping nodes on the clock trigger. Killing node 2 makes the host
+ * reconstruct with cameras 0 and 1 (partial frames, camera 2 missing);
+ * restarting it lets it rejoin; a restarted host gets all three nodes
+ * back without anything done to them. */
+static void test_kill_restart(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  int port = free_port();
+  fuse_cmd f, g;
+  pid_t fp = start_fuse(&f, port, "live", 2, "200");
+  node_cmd n[NCAM], n2;
+  pid_t np[NCAM];
+  for (int c = 0; c < NCAM; c++)
+    np[c] = start_node(&n[c], c, port, 1);
+  sleep_ms(1200);
+  kill(np[2], SIGKILL);
+  assert_true(wait_exit(np[2], 2000) >= 0);
+  sleep_ms(1200);
+  np[2] = start_node(&n2, 2, port, 1);
+  sleep_ms(800);
+  uint64_t rejoin = clock_seq_now();
+  sleep_ms(800);
+  assert_true(dumped_after(f.dump, 2, rejoin));
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 0);
+  char *r = slurp(f.report);
+  check_sums(r);
+  long long miss2 = num(cam_entry(r, 2), "missing");
+  long long miss0 = num(cam_entry(r, 0), "missing");
+  assert_true(num(r, "partial") >= 15); /* about 24 frames without it */
+  assert_true(miss2 >= 15 && miss2 > miss0 + 10);
+  assert_true(num(r, "complete") >= 30);
+  /* The host restarts; the nodes reconnect on their own. */
+  fp = start_fuse(&g, port, "again", 2, "200");
+  sleep_ms(1500);
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 0);
+  char *r2 = slurp(g.report);
+  check_sums(r2);
+  assert_true(num(r2, "complete") >= 10);
+  for (int c = 0; c < NCAM; c++)
+    assert_true(num(cam_entry(r2, c), "accepted") >= 10);
+  for (int c = 0; c < NCAM; c++) {
+    kill(np[c], SIGTERM);
+    assert_int_equal(wait_exit(np[c], 5000), 0);
+  }
+  free(r);
+  free(r2);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_every_frame),
+      cmocka_unit_test(test_kill_restart),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}

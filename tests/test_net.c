@@ -1,0 +1,420 @@
+/* Transport and receiving path: PUSH/PULL over inproc and tcp 127.0.0.1,
+ * the sender's drop-oldest queue, bad messages counted by reason, CURVE
+ * refusing an unknown node, node status messages, the JSON report. */
+#include "testutil.h"
+
+#include <string.h>
+#include <unistd.h>
+
+#include "../src/codec/silhouette.h"
+#include "../src/net/rx.h"
+#include "../src/net/transport.h"
+
+typedef struct {
+  uint8_t h[HC_PACKET_HEADER_SIZE];
+  uint8_t p[4096];
+  size_t len;
+} pkt;
+
+/* A w x h mask with a foreground rectangle whose left edge is at x0. */
+static void make_sil(pkt *k, int cam, uint64_t seq, int w, int h, int x0) {
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
+  memset(m.data, 0, m.stride * (size_t)h);
+  tu_rect(&m, x0, 2, x0 + 5, h - 2, 255, 0, 0);
+  assert_int_equal(hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, k->p,
+                                        sizeof k->p, &k->len),
+                   HC_OK);
+  hc_packet_header hd;
+  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, (uint16_t)cam, seq,
+                        1000 + seq, (uint32_t)w, (uint32_t)h);
+  assert_int_equal(hc_packet_encode(&hd, k->p, k->len, k->h, NULL), HC_OK);
+  hc_image_release(&m);
+}
+
+typedef struct {
+  int frames, complete;
+  uint64_t last_seq;
+  int x0[4]; /* first foreground column per camera of the last frame */
+} sink;
+
+static void on_frame(void *user, const hc_sync_frame *f) {
+  sink *s = user;
+  s->frames++;
+  s->complete += f->complete;
+  s->last_seq = f->seq;
+  for (int c = 0; c < f->ncameras && c < 4; c++) {
+    s->x0[c] = -1;
+    if (!f->have[c])
+      continue;
+    const uint8_t *row = hc_image_row(&f->masks[c], 3);
+    for (int x = 0; x < f->masks[c].width; x++)
+      if (row[x] == 255) {
+        s->x0[c] = x;
+        break;
+      }
+  }
+}
+
+static hc_rx *make_rx(int ncams, sink *s) {
+  hc_rx_options o = {{ncams, ncams, 100000000ull, 0}, 0};
+  hc_rx *rx;
+  assert_int_equal(hc_rx_new(&rx, &o, on_frame, s), HC_OK);
+  return rx;
+}
+
+static int recv_into(hc_receiver *r, hc_rx *rx, int timeout_ms) {
+  hc_message m;
+  int got;
+  assert_int_equal(hc_receiver_recv(r, timeout_ms, &m, &got), HC_OK);
+  if (got)
+    hc_rx_handle(rx, &m, 0, NULL);
+  return got;
+}
+
+/* Two cameras over inproc, 5 frames: every frame complete, each camera's
+ * mask decoded with its own rectangle (x0 = 3 for camera 0, 9 for 1). */
+static void test_send_receive(void **state) {
+  (void)state;
+  hc_receiver_options ro = {"inproc://test-net-1", 0, NULL, NULL};
+  hc_receiver *r;
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_sender_options so = {.endpoint = "inproc://test-net-1"};
+  hc_sender *tx[2];
+  for (int c = 0; c < 2; c++)
+    assert_int_equal(hc_sender_new(&tx[c], &so), HC_OK);
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  for (int f = 0; f < 5; f++)
+    for (int c = 0; c < 2; c++) {
+      pkt k;
+      make_sil(&k, c, (uint64_t)f, 37, 23, 3 + 6 * c);
+      assert_int_equal(hc_sender_push(tx[c], k.h, sizeof k.h, k.p, k.len),
+                       HC_OK);
+      assert_int_equal(hc_sender_drain(tx[c], 1000), 0);
+    }
+  for (int i = 0; i < 10; i++)
+    assert_true(recv_into(r, rx, 1000));
+  assert_int_equal(s.frames, 5);
+  assert_int_equal(s.complete, 5);
+  assert_int_equal(s.x0[0], 3);
+  assert_int_equal(s.x0[1], 9);
+  assert_int_equal(hc_rx_camera_stats(rx, 1)->silhouettes, 5);
+  assert_int_equal(hc_rx_camera_stats(rx, 1)->width, 37);
+  hc_sender_stats st;
+  hc_sender_get_stats(tx[0], &st);
+  assert_int_equal(st.sent, 5);
+  assert_int_equal(st.dropped, 0);
+  for (int c = 0; c < 2; c++)
+    hc_sender_free(tx[c]);
+  hc_receiver_free(r);
+  hc_rx_free(rx);
+}
+
+/* Nobody listens: with a queue of 8, 20 pushes drop the 12 oldest; when a
+ * receiver binds, exactly sequences 12..19 arrive, in order. */
+static void test_drop_oldest(void **state) {
+  (void)state;
+  /* A free port below the ephemeral range: a sender that keeps
+   * reconnecting to an ephemeral port can connect to itself and take it. */
+  char ep[256];
+  hc_receiver_options ro = {ep, 0, NULL, NULL};
+  hc_receiver *r = NULL;
+  for (int k = 0; k < 50 && !r; k++) {
+    snprintf(ep, sizeof ep, "tcp://127.0.0.1:%d",
+             20000 + (int)((unsigned)getpid() * 7u + (unsigned)k * 131u) % 12000);
+    if (hc_receiver_new(&r, &ro) != HC_OK)
+      r = NULL;
+  }
+  assert_non_null(r);
+  hc_receiver_free(r); /* the port is now free and nobody listens */
+  hc_sender_options so = {.endpoint = ep, .queue = 8};
+  hc_sender *tx;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_OK);
+  for (int i = 0; i < 20; i++) {
+    pkt k;
+    make_sil(&k, 0, (uint64_t)i, 16, 8, 1);
+    assert_int_equal(hc_sender_push(tx, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  }
+  hc_sender_stats st;
+  hc_sender_get_stats(tx, &st);
+  assert_int_equal(st.queued, 20);
+  assert_int_equal(st.dropped, 12);
+  assert_int_equal(st.depth, 8);
+  assert_int_equal(st.sent, 0);
+  /* zmq_close releases the port in ZeroMQ's I/O thread: retry a while. */
+  hc_status bs = HC_E_IO;
+  for (int k = 0; k < 100 && bs != HC_OK; k++)
+    if ((bs = hc_receiver_new(&r, &ro)) != HC_OK)
+      usleep(20000);
+  assert_int_equal(bs, HC_OK);
+  assert_int_equal(hc_sender_drain(tx, 3000), 0);
+  for (int i = 12; i < 20; i++) {
+    hc_message m;
+    int got;
+    assert_int_equal(hc_receiver_recv(r, 2000, &m, &got), HC_OK);
+    assert_true(got);
+    hc_packet_header h;
+    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
+                                     m.len[1], &h, NULL),
+                     HC_OK);
+    assert_int_equal(h.sequence, i);
+  }
+  hc_sender_free(tx);
+  hc_receiver_free(r);
+}
+
+static void feed(hc_rx *rx, int parts, const void *a, size_t la,
+                 const void *b, size_t lb) {
+  hc_message m = {parts, {a, b, b}, {la, lb, lb}};
+  int valid = 7;
+  hc_rx_handle(rx, &m, 0, &valid);
+  assert_true(valid == 0 || valid == 1);
+}
+
+/* One bad message of each kind, by hand: each lands in its own reason,
+ * attributed to camera 0 once its header passed the header CRC. */
+static void test_bad_messages(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  pkt k;
+  make_sil(&k, 0, 1, 16, 8, 1);
+  feed(rx, 1, k.h, sizeof k.h, NULL, 0);          /* one frame */
+  feed(rx, 3, k.h, sizeof k.h, k.p, k.len);       /* three frames */
+  feed(rx, 2, k.h, 40, k.p, k.len);               /* short header */
+  uint8_t bad[HC_PACKET_HEADER_SIZE];
+  memcpy(bad, k.h, sizeof bad);
+  bad[0] ^= 1;
+  feed(rx, 2, bad, sizeof bad, k.p, k.len);       /* magic */
+  memcpy(bad, k.h, sizeof bad);
+  bad[20] ^= 1;
+  feed(rx, 2, bad, sizeof bad, k.p, k.len);       /* sequence: header CRC */
+  uint8_t p2[4096];
+  memcpy(p2, k.p, k.len);
+  p2[0] ^= 0xff;
+  feed(rx, 2, k.h, sizeof k.h, p2, k.len);        /* payload CRC */
+  pkt o;
+  make_sil(&o, 1, 1, 16, 8, 1);
+  hc_packet_header hd;
+  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, 5, 1, 0, 16, 8);
+  uint8_t h5[HC_PACKET_HEADER_SIZE];
+  assert_int_equal(hc_packet_encode(&hd, o.p, o.len, h5, NULL), HC_OK);
+  feed(rx, 2, h5, sizeof h5, o.p, o.len);         /* camera 5 of 2 */
+  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, 0, 2, 0, 16, 8);
+  uint8_t junk[32];
+  memset(junk, 0x5a, sizeof junk);
+  assert_int_equal(hc_packet_encode(&hd, junk, sizeof junk, h5, NULL), HC_OK);
+  feed(rx, 2, h5, sizeof h5, junk, sizeof junk);  /* CRC fine, not zstd */
+  feed(rx, 2, k.h, sizeof k.h, k.p, k.len);       /* good, 16x8 */
+  pkt big;
+  make_sil(&big, 0, 3, 32, 8, 1);
+  feed(rx, 2, big.h, sizeof big.h, big.p, big.len); /* size changed */
+  const uint64_t *u = hc_rx_unattributed(rx);
+  const hc_rx_camera *c0 = hc_rx_camera_stats(rx, 0);
+  assert_int_equal(u[HC_RX_REJ_PARTS], 2);
+  assert_int_equal(u[HC_REJ_HEADER_SIZE], 1);
+  assert_int_equal(u[HC_REJ_MAGIC], 1);
+  assert_int_equal(u[HC_REJ_HEADER_CRC], 1);
+  assert_int_equal(u[HC_RX_REJ_CAMERA], 1);
+  assert_int_equal(c0->rejected[HC_REJ_PAYLOAD_CRC], 1);
+  assert_int_equal(c0->rejected[HC_REJ_ZSTD], 1);
+  assert_int_equal(c0->rejected[HC_RX_REJ_SIZE], 1);
+  assert_int_equal(c0->silhouettes, 3); /* junk, good, 32x8 */
+  assert_int_equal(hc_sync_camera(hc_rx_sync(rx), 0)->accepted, 1);
+  hc_rx_free(rx);
+}
+
+/* 2000 random messages (random lengths and bytes, and valid packets with
+ * one random byte flipped): nothing crashes, every one is counted once. */
+static void test_random_garbage(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(3, &s);
+  uint32_t seed = 99;
+  uint8_t a[128], b[512];
+  int valid_count = 0;
+  for (int i = 0; i < 2000; i++) {
+    size_t la, lb;
+    if (i % 2) {
+      pkt k;
+      make_sil(&k, i % 3, (uint64_t)i, 16, 8, 1 + i % 7);
+      memcpy(a, k.h, sizeof k.h);
+      memcpy(b, k.p, k.len);
+      la = sizeof k.h;
+      lb = k.len;
+      size_t at = (size_t)tu_randi(&seed, 0, (int)(la + lb) - 1);
+      (at < la ? a : b)[at < la ? at : at - la] ^=
+          (uint8_t)(1u << tu_randi(&seed, 0, 7));
+    } else {
+      la = (size_t)tu_randi(&seed, 0, 128);
+      lb = (size_t)tu_randi(&seed, 0, 512);
+      for (size_t j = 0; j < la; j++)
+        a[j] = (uint8_t)tu_rand(&seed);
+      for (size_t j = 0; j < lb; j++)
+        b[j] = (uint8_t)tu_rand(&seed);
+    }
+    hc_message m = {2, {a, b, NULL}, {la, lb, 0}};
+    int valid;
+    hc_rx_handle(rx, &m, (uint64_t)i * 1000000ull, &valid);
+    valid_count += valid;
+  }
+  uint64_t rejected = 0;
+  for (int r = 0; r < HC_RX_REJ_COUNT; r++) {
+    rejected += hc_rx_unattributed(rx)[r];
+    for (int c = 0; c < 3; c++)
+      rejected += hc_rx_camera_stats(rx, c)->rejected[r];
+  }
+  assert_int_equal(valid_count, 0); /* one flipped bit never passes */
+  assert_int_equal(rejected, 2000);
+  hc_rx_free(rx);
+}
+
+static void write_text(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+/* CURVE: the host allows node A's key only. A's message arrives; B (an
+ * unknown key pair) is refused by the ZAP handler and nothing arrives. */
+static void test_curve(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_curve_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char host[300], a[300], b[300], allowed[300], pa[41], pb[41], ph[41];
+  snprintf(host, sizeof host, "%s/host.key", dir);
+  snprintf(a, sizeof a, "%s/a.key", dir);
+  snprintf(b, sizeof b, "%s/b.key", dir);
+  snprintf(allowed, sizeof allowed, "%s/allowed", dir);
+  assert_int_equal(hc_curve_write_keypair(host, ph), HC_OK);
+  assert_int_equal(hc_curve_write_keypair(a, pa), HC_OK);
+  assert_int_equal(hc_curve_write_keypair(b, pb), HC_OK);
+  char text[200];
+  snprintf(text, sizeof text, "# nodes\n%s\n", pa);
+  write_text(allowed, text);
+  char check[41];
+  assert_int_equal(hc_curve_read_keys(a, check, NULL), HC_OK);
+  assert_string_equal(check, pa);
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, host, allowed};
+  hc_receiver *r;
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_sender_options sa = {.endpoint = hc_receiver_endpoint(r),
+                          .server_key = host, .client_keys = a};
+  hc_sender_options sb = sa;
+  sb.client_keys = b;
+  hc_sender *ta, *tb;
+  assert_int_equal(hc_sender_new(&ta, &sa), HC_OK);
+  assert_int_equal(hc_sender_new(&tb, &sb), HC_OK);
+  pkt k;
+  make_sil(&k, 1, 7, 16, 8, 1);
+  assert_int_equal(hc_sender_push(tb, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  make_sil(&k, 0, 7, 16, 8, 1);
+  assert_int_equal(hc_sender_push(ta, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  assert_int_equal(hc_sender_drain(ta, 2000), 0);
+  hc_sender_drain(tb, 500);
+  hc_message m;
+  int got, n = 0;
+  hc_packet_header h;
+  for (;;) {
+    assert_int_equal(hc_receiver_recv(r, 700, &m, &got), HC_OK);
+    if (!got)
+      break;
+    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
+                                     m.len[1], &h, NULL), HC_OK);
+    assert_int_equal(h.camera, 0);
+    n++;
+  }
+  assert_int_equal(n, 1);
+  assert_true(hc_receiver_refused(r) >= 1);
+  hc_sender_stats st;
+  hc_sender_get_stats(tb, &st);
+  assert_int_equal(st.sent, 0);
+  hc_sender_free(ta);
+  hc_sender_free(tb);
+  hc_receiver_free(r);
+  /* Bad key files are refused with a message. */
+  write_text(b, "public = tooshort\n");
+  assert_int_equal(hc_curve_read_keys(b, check, NULL), HC_E_FORMAT);
+  assert_int_equal(hc_curve_read_keys(allowed, NULL, check), HC_E_FORMAT);
+  unlink(host), unlink(a), unlink(b), unlink(allowed), rmdir(dir);
+}
+
+/* A status message fills the node fields; the report names the counts. */
+static void test_status_and_report(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  const char *text = "camera=1 seq=42 frames=43 fps=24.50 sent=40 dropped=3 "
+                     "queue=2 seg_ms=1.000";
+  hc_packet_header hd;
+  uint8_t h[HC_PACKET_HEADER_SIZE];
+  hc_packet_header_init(&hd, HC_MSG_STATUS, 1, 42, 0, 0, 0);
+  assert_int_equal(hc_packet_encode(&hd, text, strlen(text), h, NULL), HC_OK);
+  feed(rx, 2, h, sizeof h, text, strlen(text));
+  const hc_rx_camera *c = hc_rx_camera_stats(rx, 1);
+  assert_int_equal(c->status, 1);
+  assert_true(c->node.have);
+  assert_true(c->node.fps > 24.49 && c->node.fps < 24.51);
+  assert_int_equal(c->node.dropped, 3);
+  assert_int_equal(c->node.queue, 2);
+  assert_int_equal(c->node.seq, 42);
+  pkt k;
+  make_sil(&k, 0, 5, 16, 8, 1);
+  feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+  hc_rx_finish(rx, 1000000000ull); /* 1 of 2, min 2: dropped */
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  hc_rx_report_json(rx, f, 0);
+  fclose(f);
+  assert_non_null(strstr(buf, "\"seen\": 1, \"complete\": 0, \"partial\": 0, "
+                              "\"dropped\": 1"));
+  assert_non_null(strstr(buf, "\"too few cameras at shutdown\": 1"));
+  assert_non_null(strstr(buf, "\"fps\": 24.50"));
+  free(buf);
+  hc_rx_free(rx);
+}
+
+static void test_bad_options(void **state) {
+  (void)state;
+  hc_sender *tx;
+  hc_sender_options so = {.endpoint = "nonsense://x"};
+  assert_int_equal(hc_sender_new(&tx, &so), HC_E_INVAL);
+  so.endpoint = NULL;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_E_INVAL);
+  so.endpoint = "tcp://127.0.0.1:1";
+  so.queue = -1;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_E_INVAL);
+  so.queue = 0;
+  so.server_key = "/nonexistent/key";
+  so.client_keys = "/nonexistent/key";
+  assert_int_equal(hc_sender_new(&tx, &so), HC_E_IO);
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://256.1.1.1:5", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_E_IO);
+  hc_rx *rx;
+  hc_rx_options o = {{2, 3, 0, 0}, 0};
+  assert_int_equal(hc_rx_new(&rx, &o, NULL, NULL), HC_E_INVAL);
+}
+
+static int teardown(void **state) {
+  (void)state;
+  /* No hc_zmq_shutdown(): after a failed check a socket may still be
+   * open and zmq_ctx_term would wait for it forever. */
+  return 0;
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_send_receive),
+      cmocka_unit_test(test_drop_oldest),
+      cmocka_unit_test(test_bad_messages),
+      cmocka_unit_test(test_random_garbage),
+      cmocka_unit_test(test_curve),
+      cmocka_unit_test(test_status_and_report),
+      cmocka_unit_test(test_bad_options),
+  };
+  return cmocka_run_group_tests(tests, NULL, teardown);
+}
