@@ -12,66 +12,15 @@
 #include "../src/capture/frames.h"
 #include "../src/core/log.h"
 #include "../src/core/timing.h"
+#include "../src/seg/options.h"
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
 
-/* Numeric stage parameters: one row each, so --help lists every default. */
-typedef struct {
-  const char *name;
-  size_t offset; /* into hc_seg_config */
-  int is_int;
-  const char *help;
-} num_opt;
-
-#define F(n, field, h) {n, offsetof(hc_seg_config, field), 0, h}
-#define I(n, field, h) {n, offsetof(hc_seg_config, field), 1, h}
-static const num_opt num_opts[] = {
-    F("bg-weight", bgsub.brightness_weight, "bgsub brightness-term weight"),
-    F("bg-k", bgsub.k, "bgsub outlier rule: median + k * 1.4826 * MAD"),
-    F("bg-min", bgsub.min_threshold, "bgsub floor on the threshold"),
-    F("tau1", green.tau1, "BGF eq. 1: G - R > tau1"),
-    F("tau2", green.tau2, "BGF eq. 1: G - B > tau2"),
-    F("alpha1", green.alpha1, "AGF eq. 3 bound on G/R"),
-    F("alpha2", green.alpha2, "AGF eq. 3 bound on G/B"),
-    F("agf-t", green.t, "AGF eq. 4 tolerance t"),
-    I("seed-x", ground.seed_x, "ground seed x (-1: bottom-centre)"),
-    I("seed-y", ground.seed_y, "ground seed y (-1: bottom-centre)"),
-    F("ground-step-hue", ground.step_hue, "ground growing: hue step (deg)"),
-    F("ground-step-sat", ground.step_sat, "ground growing: saturation step"),
-    F("ground-step-val", ground.step_val, "ground growing: value step"),
-    F("ground-seed-hue", ground.seed_hue, "ground: hue distance to seed"),
-    F("ground-seed-sat", ground.seed_sat, "ground: saturation distance"),
-    F("ground-seed-val", ground.seed_val, "ground: value distance"),
-    F("sat-for-hue", ground.sat_for_hue, "ground: min saturation for hue"),
-    F("shadow-dark", shadow.dark, "pixels darker than this are never shadow"),
-    F("tau-C", shadow.tau_C, "rgb eq. 7 threshold"),
-    F("ratio-lo", shadow.ratio_lo, "lowest shadow factor c^k"),
-    F("ratio-hi", shadow.ratio_hi, "rgb: mean c^k must stay below this"),
-    F("beta1", shadow.beta1, "hsv eq. 8 lower V ratio"),
-    F("beta2", shadow.beta2, "hsv eq. 8 upper V ratio"),
-    F("tau-S", shadow.tau_S, "hsv eq. 8 saturation threshold"),
-    F("tau-H", shadow.tau_H, "hsv eq. 8 hue threshold (deg)"),
-    F("tau-cand", shadow.tau_cand, "eq. 9 candidate bound"),
-    F("tau-c1c2c3", shadow.tau_c1c2c3, "eq. 10 threshold (rad)"),
-    F("tau-r", shadow.tau_r, "nrgb eq. 11 threshold on r"),
-    F("tau-b", shadow.tau_b, "nrgb eq. 11 threshold on b"),
-    I("open", morph.open_radius, "opening radius (0: off)"),
-    I("close", morph.close_radius, "closing radius (0: off)"),
-    I("hole-area", morph.hole_area, "fill holes smaller than this"),
-    I("min-area", morph.min_area, "remove blobs smaller than this"),
-    I("keep-largest", morph.keep_largest, "keep N largest blobs (0: all)"),
-    F("key-ratio", cleanplate.key_ratio, "clean plate: G > ratio*max(R,B)"),
-    F("key-min-g", cleanplate.key_min_g, "clean plate: minimum G of screen"),
-    I("key-grow", cleanplate.grow, "clean plate: grow actor area by px"),
-};
-#define NNUM ((int)(sizeof num_opts / sizeof num_opts[0]))
-
 enum {
-  O_PROFILE = 256, O_PLATE, O_PLATE_FRAMES, O_ESTIMATE, O_GREEN, O_SHADOW,
-  O_SHADOW_LABEL, O_OVERLAY, O_JSON, O_OUT, O_DEVICE, O_PLATFORM, O_CPU,
-  O_CPU_FALLBACK, O_TIMES, O_QUIET, O_NO_BGSUB, O_NO_GROUND, O_NO_MORPH,
-  O_SHADOW_ANYWHERE, O_SPREAD, O_HELP, O_NUM
+  O_PROFILE = 256, O_PLATE, O_PLATE_FRAMES, O_ESTIMATE, O_OVERLAY, O_JSON,
+  O_OUT, O_DEVICE, O_PLATFORM, O_CPU, O_CPU_FALLBACK, O_TIMES, O_QUIET,
+  O_SPREAD, O_HELP, O_SEG /* + index into the shared segmentation table */
 };
 
 typedef struct {
@@ -82,8 +31,6 @@ typedef struct {
 } seg_args;
 
 static void usage(FILE *to) {
-  hc_seg_config d;
-  hc_seg_config_defaults(&d);
   fprintf(to,
           "usage: hullcast-seg [--profile studio] (--plate FILE | "
           "--plate-from-frames N | --estimate-plate)\n"
@@ -98,48 +45,16 @@ static void usage(FILE *to) {
           "                          by K x its own 75th-percentile difference over those\n"
           "                          frames (moving leaves, water); 0 off (default 2)\n"
           "  --estimate-plate        estimate a clean plate from each frame (green screen)\n"
-          "  --green MODE            green filter (default agf)\n"
-          "  --shadow MODEL          shadow model (default rgb)\n"
-          "  --no-bgsub --no-ground --no-morph   switch stages off\n"
-          "  --shadow-anywhere       look for shadow outside the ground region too\n"
           "  --overlay DIR           write figure-style overlays (fg blue, shadow grey,\n"
-          "                          ground red, removed green in green)\n"
+          "                          ground red, removed by the green filter green)\n"
           "  --json                  per-frame and summary lines as JSON on stdout\n"
           "  --platform P --device D OpenCL choice (index or name; env HC_CL_PLATFORM,\n"
           "                          HC_CL_DEVICE); default: PoCL's CPU device\n"
           "  --cpu                   run the C reference path, no OpenCL\n"
           "  --cpu-fallback          use the C reference path if no OpenCL device exists\n"
           "  --times                 per-stage times at the end\n"
-          "  --quiet                 no progress on stderr\n\nStage parameters:\n");
-  for (int i = 0; i < NNUM; i++) {
-    const char *base = (const char *)&d + num_opts[i].offset;
-    if (num_opts[i].is_int)
-      fprintf(to, "  --%-18s %-40s (default %d)\n", num_opts[i].name,
-              num_opts[i].help, *(const int *)(const void *)base);
-    else
-      fprintf(to, "  --%-18s %-40s (default %g)\n", num_opts[i].name,
-              num_opts[i].help, (double)*(const float *)(const void *)base);
-  }
-}
-
-static int parse_num(const char *s, int is_int, void *dst) {
-  char *end;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (errno || end == s || *end)
-    return -1;
-  if (is_int)
-    *(int *)dst = (int)v;
-  else
-    *(float *)dst = (float)v;
-  return 0;
-}
-
-static int parse_mode(const char *s, const char *const *names, int n) {
-  for (int i = 0; i < n; i++)
-    if (strcmp(s, names[i]) == 0)
-      return i;
-  return -1;
+          "  --quiet                 no progress on stderr\n\nSegmentation:\n");
+  hc_seg_options_usage(to);
 }
 
 static int bad(const char *fmt, const char *what) {
@@ -150,8 +65,6 @@ static int bad(const char *fmt, const char *what) {
 }
 
 static int parse_flag(seg_args *a, int c, const char *arg) {
-  static const char *const green[] = {"none", "bgf", "agf"};
-  static const char *const shadow[] = {"none", "rgb", "hsv", "c1c2c3", "nrgb"};
   switch (c) {
   case O_PROFILE:
     if (strcmp(arg, "studio") != 0)
@@ -162,21 +75,6 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
     a->plate_frames = atoi(arg);
     return a->plate_frames > 0 ? 0 : bad("--plate-from-frames needs N > 0, got '%s'", arg);
   case O_ESTIMATE: a->estimate = 1; return 0;
-  case O_GREEN: {
-    int m = parse_mode(arg, green, 3);
-    if (m < 0)
-      return bad("unknown green mode '%s' (agf, bgf, none)", arg);
-    a->cfg.green.mode = (hc_green_mode)m;
-    return 0;
-  }
-  case O_SHADOW: {
-    int m = parse_mode(arg, shadow, 5);
-    if (m < 0)
-      return bad("unknown shadow model '%s' (rgb, hsv, c1c2c3, nrgb, none)", arg);
-    a->cfg.shadow.model = (hc_shadow_model)m;
-    return 0;
-  }
-  case O_SHADOW_LABEL: a->cfg.shadow_label = 1; return 0;
   case O_OVERLAY: a->overlay = arg; return 0;
   case O_JSON: a->json = 1; return 0;
   case O_OUT: a->out = arg; return 0;
@@ -186,20 +84,19 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
   case O_CPU_FALLBACK: a->cpu_fallback = 1; return 0;
   case O_TIMES: a->times = 1; return 0;
   case O_QUIET: a->quiet = 1; return 0;
-  case O_NO_BGSUB: a->cfg.bgsub.enabled = 0; return 0;
-  case O_NO_GROUND: a->cfg.ground.enabled = 0; return 0;
-  case O_NO_MORPH: a->cfg.morph.enabled = 0; return 0;
-  case O_SHADOW_ANYWHERE: a->cfg.shadow.inside_ground = 0; return 0;
   case O_SPREAD:
-    if (parse_num(arg, 0, &a->spread_k) != 0 || !(a->spread_k >= 0 && a->spread_k <= 64))
+  {
+    char *end;
+    a->spread_k = strtof(arg, &end);
+    if (end == arg || *end || !(a->spread_k >= 0 && a->spread_k <= 64))
       return bad("--spread-k needs a number in 0..64, got '%s'", arg);
     return 0;
+  }
   default: break;
   }
-  if (c >= O_NUM && c < O_NUM + NNUM) {
-    const num_opt *o = &num_opts[c - O_NUM];
-    if (parse_num(arg, o->is_int, (char *)&a->cfg + o->offset) != 0)
-      return bad("bad number '%s'", arg);
+  if (c >= O_SEG) {
+    if (hc_seg_option_apply(&a->cfg, c - O_SEG, arg) != HC_OK)
+      return bad("%s", hc_last_error());
     return 0;
   }
   return bad("%s", "unknown option");
@@ -209,23 +106,24 @@ static int parse_args(int argc, char **argv, seg_args *a) {
   static const struct option fixed[] = {
       {"profile", 1, 0, O_PROFILE}, {"plate", 1, 0, O_PLATE},
       {"plate-from-frames", 1, 0, O_PLATE_FRAMES},
-      {"estimate-plate", 0, 0, O_ESTIMATE}, {"green", 1, 0, O_GREEN},
-      {"shadow", 1, 0, O_SHADOW}, {"shadow-label", 0, 0, O_SHADOW_LABEL},
+      {"estimate-plate", 0, 0, O_ESTIMATE},
       {"overlay", 1, 0, O_OVERLAY}, {"json", 0, 0, O_JSON},
       {"out", 1, 0, O_OUT}, {"device", 1, 0, O_DEVICE},
       {"platform", 1, 0, O_PLATFORM}, {"cpu", 0, 0, O_CPU},
       {"cpu-fallback", 0, 0, O_CPU_FALLBACK}, {"times", 0, 0, O_TIMES},
-      {"quiet", 0, 0, O_QUIET}, {"no-bgsub", 0, 0, O_NO_BGSUB},
-      {"no-ground", 0, 0, O_NO_GROUND}, {"no-morph", 0, 0, O_NO_MORPH},
-      {"shadow-anywhere", 0, 0, O_SHADOW_ANYWHERE}, {"spread-k", 1, 0, O_SPREAD},
+      {"quiet", 0, 0, O_QUIET}, {"spread-k", 1, 0, O_SPREAD},
       {"help", 0, 0, O_HELP},
   };
   enum { NFIXED = sizeof fixed / sizeof fixed[0] };
-  struct option longopts[NFIXED + NNUM + 1];
+  const hc_seg_option *t;
+  int nseg = hc_seg_options(&t);
+  struct option longopts[NFIXED + 64 + 1];
+  if (nseg > 64)
+    return bad("%s", "segmentation option table too large");
   memcpy(longopts, fixed, sizeof fixed);
-  for (int i = 0; i < NNUM; i++)
-    longopts[NFIXED + i] = (struct option){num_opts[i].name, 1, 0, O_NUM + i};
-  longopts[NFIXED + NNUM] = (struct option){0, 0, 0, 0};
+  for (int i = 0; i < nseg; i++)
+    longopts[NFIXED + i] = (struct option){t[i].name, t[i].has_arg, 0, O_SEG + i};
+  longopts[NFIXED + nseg] = (struct option){0, 0, 0, 0};
   int c;
   while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
     if (c == 'h' || c == O_HELP) {

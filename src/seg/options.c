@@ -46,6 +46,7 @@ static const row rows[] = {
     F("shadow-dark", shadow.dark, "pixels darker than this are never shadow"),
     F("tau-C", shadow.tau_C, "rgb eq. 7 threshold"),
     F("ratio-lo", shadow.ratio_lo, "lowest shadow factor c^k"),
+    F("ratio-hi", shadow.ratio_hi, "rgb: mean c^k must stay below this"),
     F("beta1", shadow.beta1, "hsv eq. 8 lower V ratio"),
     F("beta2", shadow.beta2, "hsv eq. 8 upper V ratio"),
     F("tau-S", shadow.tau_S, "hsv eq. 8 saturation threshold"),
