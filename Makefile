@@ -24,7 +24,7 @@ TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wildcard src/fuse/*.c),$(BUILD)/bin/hullcast-fuse)
 BINS     := $(TOOLS) $(DAEMONS)
 
-.PHONY: all deps test check-asan bench eval format lint clean tests fuzz install
+.PHONY: all deps test check-asan bench eval format lint clean tests fuzz install demo
 all: $(BINS) $(TESTS)
 
 deps:
@@ -84,6 +84,12 @@ check-asan:
 	@$(MAKE) --no-print-directory BUILD=build-asan OPT=-O1 \
 	  SAN="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined" tests
 	@SANITIZE=1 scripts/run_tests.sh build-asan/tests
+
+# The README's first command: a synthetic studio take through nodes and the
+# fusion host on loopback (scripts/demo.sh says what it measures).
+demo: deps
+	@$(MAKE) --no-print-directory all
+	@BIN=$(BUILD)/bin OUT=$(BUILD)/demo scripts/demo.sh
 
 bench: all
 	$(BUILD)/bin/hullcast-bench seg $(if $(DATA),--data $(DATA))

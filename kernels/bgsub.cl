@@ -5,7 +5,7 @@
 #define BGSUB_BINS 1024
 
 /* Spherical difference of 8 pixels: sin(angle) + wb * brightness term. */
-inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb) {
+inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
   float8 ff = f.r * f.r + f.g * f.g + f.b * f.b;
   float8 pp = b.r * b.r + b.g * b.g + b.b * b.b;
   float8 dot = f.r * b.r + f.g * b.g + f.b * b.b;
@@ -13,15 +13,17 @@ inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb) {
   float8 s2 = select((float8)(0.0f), 1.0f - (dot * dot) / prod, prod > 0.0f);
   float8 sin_a = sqrt(fmax(s2, 0.0f));
   float8 nf = sqrt(ff), nb = sqrt(pp);
-  return sin_a + wb * (fabs(nf - nb) / (nb + 16.0f));
+  float8 m = fmin(nf, nb);
+  float8 conf = dw > 0.0f ? m / (m + dw) : (float8)(1.0f);
+  return sin_a * conf + wb * (fabs(nf - nb) / (nb + 16.0f));
 }
 
 /* Binned differences of 8 pixels into `bins` (ushort per pixel). */
 __kernel void bgsub_diff(__global const uchar *frame,
                          __global const uchar *plate, __global ushort *bins,
-                         int pitch, float wb) {
+                         int pitch, float wb, float dw) {
   size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb);
+  float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw);
   int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
   vstore8(convert_ushort8(bin), 0, bins + px);
 }

@@ -7,28 +7,36 @@
 
 #include "../src/seg/bgsub.h"
 
-static const hc_bgsub_params defaults = {1, 0.5f, 4.0f, 0.06f};
+static const hc_bgsub_params defaults = {1, 0.5f, 4.0f, 0.06f, 40.0f};
 
 static void test_diff_by_hand(void **state) {
   (void)state;
   const uint8_t f[3] = {200, 50, 50}, b[3] = {100, 150, 100};
   /* cos^2 = 32500^2 / (45000 * 42500) = 0.552288; sin = 0.669113;
    * |F| = 212.132, |B| = 206.155: 0.5 * 5.977 / 222.155 = 0.013452. */
-  assert_float_equal(hc_bgsub_diff(f, b, 0.5f), 0.682565f, 1e-4f);
+  assert_float_equal(hc_bgsub_diff(f, b, 0.5f, 0.0f), 0.682565f, 1e-4f);
+  /* Dark weight 40: the angle counts 206.155 / 246.155 = 0.837501:
+   * 0.669113 * 0.837501 + 0.013452 = 0.573835. */
+  assert_float_equal(hc_bgsub_diff(f, b, 0.5f, 40.0f), 0.573835f, 1e-4f);
+  /* Near-black noise: (3,1,2) against (1,3,2) is 73.4 degrees apart
+   * (cos = 10/14 = 0.714286, sin = 0.699854), but m = 3.742 makes it count
+   * 3.742 / 43.742 = 0.085540: 0.059865 (no brightness change). */
+  const uint8_t n1[3] = {3, 1, 2}, n2[3] = {1, 3, 2};
+  assert_float_equal(hc_bgsub_diff(n1, n2, 0.5f, 40.0f), 0.059865f, 1e-4f);
   /* Same direction, half the length: no angle, brightness term only:
    * 0.5 * 103.078 / 222.155 = 0.231996. */
   const uint8_t half[3] = {50, 75, 50};
-  assert_float_equal(hc_bgsub_diff(half, b, 0.5f), 0.231996f, 1e-4f);
+  assert_float_equal(hc_bgsub_diff(half, b, 0.5f, 40.0f), 0.231996f, 1e-4f);
   /* Identical pixels and black pixels differ by nothing. */
-  assert_float_equal(hc_bgsub_diff(b, b, 0.5f), 0.0f, 1e-6f);
+  assert_float_equal(hc_bgsub_diff(b, b, 0.5f, 40.0f), 0.0f, 1e-6f);
   const uint8_t black[3] = {0, 0, 0};
-  assert_float_equal(hc_bgsub_diff(black, black, 0.5f), 0.0f, 1e-6f);
+  assert_float_equal(hc_bgsub_diff(black, black, 0.5f, 40.0f), 0.0f, 1e-6f);
 }
 
 static void test_threshold_by_hand(void **state) {
   (void)state;
   uint32_t h[HC_BGSUB_BINS];
-  hc_bgsub_params p = {1, 0.5f, 4.0f, 0.0f};
+  hc_bgsub_params p = {1, 0.5f, 4.0f, 0.0f, 40.0f};
   memset(h, 0, sizeof h);
   h[10] = 40;
   h[12] = 40;
@@ -158,7 +166,7 @@ static void test_cl_matches_ref(void **state) {
     assert_int_equal(hc_planes_set_plate(both[i], &plate), HC_OK);
     assert_int_equal(hc_planes_set_frame(both[i], &frame), HC_OK);
   }
-  hc_bgsub_params prm = {1, 0.5f, 4.0f, 0.0f}; /* threshold from the data */
+  hc_bgsub_params prm = {1, 0.5f, 4.0f, 0.0f, 40.0f}; /* threshold from the data */
   float tr = 0, tc = 0;
   assert_int_equal(hc_bgsub_ref(&pr, &prm, &tr), HC_OK);
   assert_int_equal(hc_bgsub_cl(&pc, &prm, &tc), HC_OK);

@@ -50,6 +50,7 @@ static void test_spread_by_hand(void **state) {
   (void)state;
   hc_image plate, f[4], out;
   uint32_t seed = 1;
+  const hc_bgsub_params bg = {1, 0.5f, 4.0f, 0.06f, 0.0f}; /* pure angle */
   assert_int_equal(hc_image_new(&plate, 2, 1, 4), HC_OK);
   tu_fill(&plate, 100, 150, 100, 0, &seed);
   for (int i = 0; i < 4; i++) {
@@ -59,16 +60,16 @@ static void test_spread_by_hand(void **state) {
     if (i >= 1)
       tu_rect(&f[i], 1, 0, 2, 1, 50, 75, 50);
   }
-  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, 2.0f, &out), HC_OK);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, &out), HC_OK);
   assert_int_equal(*hc_image_px(&out, 0, 0), 0);
   assert_int_equal(*hc_image_px(&out, 1, 0), 236);
   hc_image_release(&out);
-  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, 3.0f, &out), HC_OK);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 3.0f, &out), HC_OK);
   assert_int_equal(*hc_image_px(&out, 1, 0), 255);
   hc_image_release(&out);
-  assert_int_equal(hc_plate_spread(f, 4, &plate, 0.5f, -1.0f, &out),
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, -1.0f, &out),
                    HC_E_INVAL);
-  assert_int_equal(hc_plate_spread(f, 0, &plate, 0.5f, 2.0f, &out), HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 0, &plate, &bg, 2.0f, &out), HC_E_INVAL);
   for (int i = 0; i < 4; i++)
     hc_image_release(&f[i]);
   hc_image_release(&plate);

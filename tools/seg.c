@@ -190,8 +190,7 @@ static hc_status median_plate(char **inputs, int ninputs, int n,
   if (s == HC_OK)
     s = hc_plate_median(imgs, got, plate);
   if (s == HC_OK && a->spread_k > 0)
-    s = hc_plate_spread(imgs, got, plate, a->cfg.bgsub.brightness_weight,
-                        a->spread_k, spread);
+    s = hc_plate_spread(imgs, got, plate, &a->cfg.bgsub, a->spread_k, spread);
   for (int i = 0; i < got; i++)
     hc_image_release(&imgs[i]);
   free(imgs);

@@ -2,7 +2,8 @@
 
 #include <math.h>
 
-float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb) {
+float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb,
+                    float dark_weight) {
   float fr = f[0], fg = f[1], fb = f[2], br = b[0], bg = b[1], bb = b[2];
   float ff = fr * fr + fg * fg + fb * fb;
   float pp = br * br + bg * bg + bb * bb;
@@ -12,7 +13,11 @@ float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb) {
   float s2 = prod > 0.0f ? 1.0f - (dot * dot) / prod : 0.0f;
   float sin_a = sqrtf(fmaxf(s2, 0.0f));
   float nf = sqrtf(ff), nb = sqrtf(pp);
-  return sin_a + wb * (fabsf(nf - nb) / (nb + 16.0f));
+  /* Sensor noise turns the direction of near-black colours at random: the
+   * angle counts in proportion m / (m + dark_weight), m the darker norm. */
+  float m = fminf(nf, nb);
+  float conf = dark_weight > 0.0f ? m / (m + dark_weight) : 1.0f;
+  return sin_a * conf + wb * (fabsf(nf - nb) / (nb + 16.0f));
 }
 
 int hc_bgsub_bin(float d) {
@@ -51,7 +56,7 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
     for (int x = 0; x < p->width; x++) {
       float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
                               hc_image_px(&p->plate, x, y),
-                              prm->brightness_weight);
+                              prm->brightness_weight, prm->dark_weight);
       hist[hc_bgsub_bin(d)]++;
     }
   int tb = hc_bgsub_threshold_bin(hist, prm);
@@ -60,7 +65,7 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
     for (int x = 0; x < p->width; x++) {
       float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
                               hc_image_px(&p->plate, x, y),
-                              prm->brightness_weight);
+                              prm->brightness_weight, prm->dark_weight);
       int bin = hc_bgsub_bin(d);
       int local = *hc_image_px(&p->spread, x, y); /* per-pixel floor */
       out[x] = bin > tb && bin > local ? HC_FG : HC_BG;
@@ -81,10 +86,11 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
     return HC_E_CL;
   uint32_t hist[HC_BGSUB_BINS];
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, sizeof hist));
-  float wb = prm->brightness_weight;
+  float wb = prm->brightness_weight, dw = prm->dark_weight;
   HC_TRY(hc_cl_args(kd, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
                     &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
-                    &p->pitch, sizeof(float), &wb, (size_t)0));
+                    &p->pitch, sizeof(float), &wb, sizeof(float), &dw,
+                    (size_t)0));
   size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
   HC_TRY(hc_cl_run2d(cl, kd, gx, gy, "bgsub"));
   HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),

@@ -20,7 +20,8 @@
 #define HC_BGSUB_HIST_ROW_STEP 4
 
 /* Difference of one pixel (0..255 channels). */
-float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight);
+float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight,
+                    float dark_weight);
 int hc_bgsub_bin(float d);
 /* Robust rule: median m and MAD of the binned differences; foreground is
  * bin > floor(max(m + k * 1.4826 * MAD, min_threshold * 512)). Returns that

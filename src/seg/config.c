@@ -3,7 +3,7 @@
 void hc_seg_config_defaults(hc_seg_config *cfg) {
   *cfg = (hc_seg_config){
       .bgsub = {.enabled = 1, .brightness_weight = 0.5f, .k = 4.0f,
-                .min_threshold = 0.06f},
+                .min_threshold = 0.06f, .dark_weight = 40.0f},
       .green = {.mode = HC_GREEN_AGF, .tau1 = 20, .tau2 = 20, .alpha1 = 1.1f,
                 .alpha2 = 1.1f, .t = 0.25f},
       .ground = {.enabled = 1, .seed_x = -1, .seed_y = -1, .step_hue = 6,
@@ -32,6 +32,8 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
         "bgsub brightness weight %g outside 0..10", c->bgsub.brightness_weight);
   CHECK(c->bgsub.k > 0 && c->bgsub.k <= 100, "bgsub k %g outside (0, 100]",
         c->bgsub.k);
+  CHECK(c->bgsub.dark_weight >= 0 && c->bgsub.dark_weight <= 1000,
+        "bgsub dark weight %g outside 0..1000", c->bgsub.dark_weight);
   CHECK(c->bgsub.min_threshold >= 0 && c->bgsub.min_threshold < 2,
         "bgsub min threshold %g outside [0, 2)", c->bgsub.min_threshold);
   CHECK(c->green.alpha1 > 0 && c->green.alpha2 > 0,

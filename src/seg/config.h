@@ -4,7 +4,9 @@
 #define HC_SEG_CONFIG_H
 
 /* Background subtraction in the spherical colour representation.
- * d = sin(angle(F, B)) + w_b * | |F| - |B| | / (|B| + 16) per pixel; the
+ * d = sin(angle(F, B)) * m / (m + dark_weight) + w_b * | |F| - |B| | /
+ * (|B| + 16) per pixel, m = min(|F|, |B|) (dark colours have no reliable
+ * direction); the
  * threshold is median(d) + k * 1.4826 * MAD(d) from a histogram, never
  * below min_threshold. */
 typedef struct hc_bgsub_params {
@@ -12,6 +14,7 @@ typedef struct hc_bgsub_params {
   float brightness_weight; /* w_b, 0.5 */
   float k;                 /* MAD multiplier, 4 */
   float min_threshold;     /* floor on the threshold, 0.06 */
+  float dark_weight;       /* angle counts m / (m + this), m = darker norm; 40 */
 } hc_bgsub_params;
 
 typedef enum { HC_GREEN_NONE, HC_GREEN_BGF, HC_GREEN_AGF } hc_green_mode;

@@ -29,6 +29,7 @@ static const row rows[] = {
     F("bg-weight", bgsub.brightness_weight, "bgsub brightness-term weight"),
     F("bg-k", bgsub.k, "bgsub outlier rule: median + k * 1.4826 * MAD"),
     F("bg-min", bgsub.min_threshold, "bgsub floor on the threshold"),
+    F("bg-dark", bgsub.dark_weight, "bgsub: angle weight m/(m+this); 0 off"),
     F("tau1", green.tau1, "BGF eq. 1: G - R > tau1"),
     F("tau2", green.tau2, "BGF eq. 1: G - B > tau2"),
     F("alpha1", green.alpha1, "AGF eq. 3 bound on G/R"),

@@ -64,7 +64,7 @@ static uint16_t select_rank(uint16_t *v, int n, int rank) {
 }
 
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
-                          float brightness_weight, float k, hc_image *out) {
+                          const hc_bgsub_params *bg, float k, hc_image *out) {
   if (n <= 0 || n > 4096)
     return hc_fail(HC_E_INVAL, "spread needs 1..4096 frames, got %d", n);
   if (!(k >= 0 && k <= 64))
@@ -84,7 +84,8 @@ hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
       const uint8_t *b = hc_image_px(plate, x, y);
       for (int i = 0; i < n; i++)
         bins[i] = (uint16_t)hc_bgsub_bin(
-            hc_bgsub_diff(hc_image_px(&frames[i], x, y), b, brightness_weight));
+            hc_bgsub_diff(hc_image_px(&frames[i], x, y), b,
+                          bg->brightness_weight, bg->dark_weight));
       float v = floorf(k * (float)select_rank(bins, n, rank));
       *hc_image_px(out, x, y) = (uint8_t)(v > 255.0f ? 255.0f : v);
     }

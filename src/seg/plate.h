@@ -14,8 +14,9 @@ hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
  * to the plate over the n frames. A foreground object crossing a pixel in
  * fewer than a quarter of the frames does not raise it; leaves that move
  * all the time do. k = 0 gives an all-zero plane. out is allocated. */
+#include "config.h"
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
-                          float brightness_weight, float k, hc_image *out);
+                          const hc_bgsub_params *bg, float k, hc_image *out);
 
 /* Overlay coloured like the studio paper's figures: foreground blue, shadow
  * grey, ground region red, pixels removed by the green filter green, over a

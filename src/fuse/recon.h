@@ -1,0 +1,36 @@
+/* Network-mode reconstruction: the synchroniser's per-frame hand-off runs
+ * the visual hull on the cameras that arrived and writes one mesh per
+ * frame plus a JSON line (cameras, times, triangles, latency). */
+#ifndef HC_FUSE_RECON_H
+#define HC_FUSE_RECON_H
+
+#include <stdio.h>
+
+#include "../geom/rig.h"
+#include "../hull/frame.h"
+#include "../net/sync.h"
+
+typedef struct hc_fuse_recon {
+  hc_rig_camera *cams;
+  int ncams;
+  hc_hull *hull;
+  hc_hull_opts opts;
+  hc_hull_core core;
+  const char *out;
+  int obj;
+  FILE *log;       /* JSON lines, one per frame */
+  hc_image *masks; /* [ncams], borrowed per call */
+  long written, failed;
+  double latency_ms_sum, total_ms_sum;
+} hc_fuse_recon;
+
+/* Loads the rig and checks that every packet camera id 0..ncameras-1 has
+ * a rig camera. out: directory for frame_%06llu.ply (created). */
+hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
+                             const char *out, const hc_hull_opts *o,
+                             hc_hull_core core, int obj);
+void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f);
+/* Summary line to stderr and recon.json in the output directory. */
+void hc_fuse_recon_close(hc_fuse_recon *r);
+
+#endif
