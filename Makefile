@@ -94,6 +94,8 @@ demo: deps
 bench: all
 	$(BUILD)/bin/hullcast-bench seg $(if $(DATA),--data $(DATA))
 	$(BUILD)/bin/hullcast-bench hull $(if $(DATA),--data $(DATA))
+	$(BUILD)/bin/hullcast-bench codec $(if $(DATA),--data $(DATA))
+	$(BUILD)/bin/hullcast-bench transport
 
 eval: all
 	scripts/eval_real.sh $(if $(DATA),$(DATA),../shared/data)

@@ -9,7 +9,10 @@
 #include <sys/stat.h>
 
 #include "../src/core/log.h"
+#include "../src/codec/silhouette.h"
 #include "../src/hull/bench.h"
+#include "../src/net/bench.h"
+#include <zstd.h>
 #include "../src/core/timing.h"
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
@@ -18,6 +21,7 @@
 typedef struct {
   const char *data;
   int frames, width, height, threads;
+  int nodes, fps, seconds; /* transport */
 } bench_args;
 
 /* Copy bandwidth (bytes read + written per second) over a 64 MiB buffer. */
@@ -201,9 +205,79 @@ static int bench_seg(const bench_args *a) {
   return 0;
 }
 
+/* zstd-3 of the mask packed to bits: the plain peer a coder must beat. */
+static size_t packed_bits_zstd(const hc_image *m, void *buf, size_t cap) {
+  size_t n = ((size_t)m->width * m->height + 7) / 8, k = 0;
+  uint8_t *bits = calloc(n, 1);
+  if (!bits)
+    return 0;
+  for (int y = 0; y < m->height; y++)
+    for (int x = 0; x < m->width; x++, k++)
+      if (*hc_image_px(m, x, y) == HC_FG)
+        bits[k / 8] |= (uint8_t)(1u << (k % 8));
+  size_t z = ZSTD_compress(buf, cap, bits, n, 3);
+  free(bits);
+  return ZSTD_isError(z) ? 0 : z;
+}
+
+/* Bytes per silhouette on the 20 real lkB masks: ours, PNG, packed bits. */
+static int bench_codec(const bench_args *a) {
+  hc_sil_coder *coder;
+  if (hc_sil_coder_new(&coder, HC_SIL_DEFAULT_LEVEL) != HC_OK)
+    return 1;
+  double ours = 0, png = 0, bits = 0, enc_ms = 0, dec_ms = 0;
+  int n = 0;
+  for (int k = 0; k < 20; k++) {
+    char path[4096];
+    snprintf(path, sizeof path, "%s/tsinghua-lkB/lkB_segmented/lkB_000%d_segmented.png",
+             a->data, k);
+    hc_image m, back = {0};
+    if (hc_imread(path, &m, 1) != HC_OK)
+      continue;
+    size_t cap = hc_silhouette_bound(m.width, m.height, HC_SIL_BINARY), len = 0;
+    unsigned char *buf = malloc(cap), *pbuf = NULL;
+    size_t plen = 0;
+    uint64_t t0 = hc_now_ns();
+    hc_status s = hc_silhouette_encode(coder, &m, HC_SIL_BINARY, buf, cap, &len);
+    uint64_t t1 = hc_now_ns();
+    hc_codec_reject why;
+    if (s == HC_OK)
+      s = hc_silhouette_decode(coder, buf, len, m.width, m.height, HC_SIL_BINARY,
+                               &back, &why);
+    uint64_t t2 = hc_now_ns();
+    if (s == HC_OK && hc_imencode(".png", &m, 0, &pbuf, &plen) == HC_OK) {
+      ours += (double)len;
+      png += (double)plen;
+      bits += (double)packed_bits_zstd(&m, buf, cap);
+      enc_ms += (double)(t1 - t0) / 1e6;
+      dec_ms += (double)(t2 - t1) / 1e6;
+      n++;
+    }
+    free(pbuf);
+    free(buf);
+    hc_image_release(&m);
+    hc_image_release(&back);
+  }
+  hc_sil_coder_free(coder);
+  if (!n) {
+    fprintf(stderr, "bench: no masks under %s/tsinghua-lkB\n", a->data);
+    return 1;
+  }
+  printf("codec: %d tsinghua-lkB masks 1024x768, mean bytes per silhouette\n", n);
+  printf("  hullcast row coder + zstd-3: %7.0f B  (encode %.3f ms, decode %.3f ms)\n",
+         ours / n, enc_ms / n, dec_ms / n);
+  printf("  zstd-3 on packed bits:       %7.0f B  (%.2fx ours)\n", bits / n, bits / ours);
+  printf("  PNG (OpenCV):                %7.0f B  (%.2fx ours)\n", png / n, png / ours);
+  return 0;
+}
+
 static void usage(FILE *to) {
-  fprintf(to, "usage: hullcast-bench seg|hull [--data DIR] [--frames N] [--size WxH] "
-              "[--threads T]\n"
+  fprintf(to, "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames N]\n"
+              "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
+              "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
+              "             zstd on packed bits, encode/decode time\n"
+              "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 x 30):\n"
+              "             send-to-hand-off latency p50/p99, frames lost, RSS slope\n"
               "  hull  Embree hull vs voxel carving, 20 cameras of DIR/tsinghua-lkB,\n"
               "        grids 128/256/384, masks to mesh\n"
               "  seg   studio pipeline per frame vs OpenCV MOG2 (default 1920x1080,\n"
@@ -211,9 +285,11 @@ static void usage(FILE *to) {
 }
 
 int main(int argc, char **argv) {
-  bench_args a = {"../shared/data", 40, 1920, 1080, 2};
+  bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
   static const struct option opts[] = {{"data", 1, 0, 'd'}, {"frames", 1, 0, 'n'},
                                        {"size", 1, 0, 's'}, {"threads", 1, 0, 't'},
+                                       {"nodes", 1, 0, 'N'}, {"fps", 1, 0, 'F'},
+                                       {"seconds", 1, 0, 'S'},
                                        {"help", 0, 0, 'h'}, {0, 0, 0, 0}};
   int c;
   while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
@@ -225,6 +301,12 @@ int main(int argc, char **argv) {
       c = '?';
     else if (c == 't')
       a.threads = atoi(optarg);
+    else if (c == 'N')
+      a.nodes = atoi(optarg);
+    else if (c == 'F')
+      a.fps = atoi(optarg);
+    else if (c == 'S')
+      a.seconds = atoi(optarg);
     else if (c == 'h') {
       usage(stdout);
       return 0;
@@ -235,14 +317,20 @@ int main(int argc, char **argv) {
     }
   }
   if (a.frames < 1 || a.frames > 1000 || a.width < 16 || a.height < 16 ||
-      a.width > 8192 || a.height > 8192) {
-    fprintf(stderr, "hullcast-bench: frames 1..1000, size 16..8192\n");
+      a.width > 8192 || a.height > 8192 || a.nodes < 1 || a.nodes > 256 ||
+      a.fps < 1 || a.fps > 1000 || a.seconds < 1 || a.seconds > 3600) {
+    fprintf(stderr, "hullcast-bench: frames 1..1000, size 16..8192, nodes "
+                    "1..256, fps 1..1000, seconds 1..3600\n");
     return 2;
   }
   if (optind < argc && strcmp(argv[optind], "seg") == 0)
     return bench_seg(&a);
   if (optind < argc && strcmp(argv[optind], "hull") == 0)
     return hc_bench_hull(a.data, stdout) != 0;
+  if (optind < argc && strcmp(argv[optind], "codec") == 0)
+    return bench_codec(&a);
+  if (optind < argc && strcmp(argv[optind], "transport") == 0)
+    return hc_bench_transport(a.nodes, a.fps, a.seconds, stdout) != 0;
   usage(stderr);
   return 2;
 }
