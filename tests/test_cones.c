@@ -2,6 +2,7 @@
  * carved area worked out by hand, and the cone's triangles. */
 #include "testutil.h"
 
+#include <math.h>
 #include <string.h>
 
 #include "../src/hull/cones.h"
@@ -143,10 +144,65 @@ static void test_sees_nothing(void **state) {
   hc_image_release(&m);
 }
 
+/* hc_cone_keeps (the cone's own cross-section) against the pixel vote.
+ * A pixel-aligned rectangle with a hole: the simplified outline is the
+ * crack boundary itself (corners only), so both agree at every point off
+ * the cracks. A disc: the outline is simplified within 0.5 px of the
+ * cracks, and a point's pixel centre is within 0.71 px of it, so they
+ * agree at every point more than 1.21 px from the disc's staircase edge
+ * (tested: farther than 1.3 px from the circle of radius 12). */
+static void test_keeps(void **state) {
+  (void)state;
+  hc_image m;
+  mask_rect(&m, 60, 40, 20, 39, 10, 29);
+  *hc_image_px(&m, 30, 20) = HC_BG; /* a 1-pixel hole */
+  hc_view v;
+  view_of(&v, &m);
+  double lo[3] = {-1, -1, 4}, hi[3] = {1, 1, 6};
+  hc_cone c;
+  assert_int_equal(hc_cone_build(&c, &v, lo, hi, 0.5), HC_OK);
+  /* three 4-corner loops: the image border (the carved background), the
+   * rectangle (kept) and the hole (carved) */
+  assert_int_equal(c.nseg, 12);
+  uint32_t seed = 7;
+  for (int i = 0; i < 20000; i++) {
+    double u = tu_randi(&seed, -2000, 61999) / 1000.0 + 1e-4;
+    double pv = tu_randi(&seed, -2000, 41999) / 1000.0 + 1e-4;
+    double z = 4 + tu_randi(&seed, 0, 2000) / 1000.0;
+    double X[3] = {(u - v.K[2]) / 100 * z, (pv - v.K[5]) / 100 * z, z};
+    assert_int_equal(hc_cone_keeps(&c, &v, X), hc_view_vote(&v, X));
+  }
+  /* Behind the camera: no vote. */
+  double B[3] = {0, 0, -5};
+  assert_int_equal(hc_cone_keeps(&c, &v, B), 1);
+  hc_cone_release(&c);
+  hc_image_release(&m);
+  assert_int_equal(hc_image_new(&m, 61, 41, 1), HC_OK);
+  for (int y = 0; y < 41; y++)
+    for (int x = 0; x < 61; x++)
+      *hc_image_px(&m, x, y) =
+          hypot(x - 30, y - 20) < 12 ? HC_FG : HC_BG;
+  view_of(&v, &m);
+  assert_int_equal(hc_cone_build(&c, &v, lo, hi, 0.5), HC_OK);
+  long tested = 0;
+  for (int i = 0; i < 20000; i++) {
+    double u = tu_randi(&seed, 0, 60000) / 1000.0;
+    double pv = tu_randi(&seed, 0, 40000) / 1000.0;
+    if (fabs(hypot(u - 30, pv - 20) - 12) < 1.3)
+      continue;
+    double X[3] = {(u - v.K[2]) / 100 * 5, (pv - v.K[5]) / 100 * 5, 5};
+    assert_int_equal(hc_cone_keeps(&c, &v, X), hc_view_vote(&v, X));
+    tested++;
+  }
+  assert_true(tested > 15000);
+  hc_cone_release(&c);
+  hc_image_release(&m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_empty_silhouette), cmocka_unit_test(test_full_frame),
       cmocka_unit_test(test_touching_border), cmocka_unit_test(test_holes),
-      cmocka_unit_test(test_sees_nothing)};
+      cmocka_unit_test(test_sees_nothing), cmocka_unit_test(test_keeps)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

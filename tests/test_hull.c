@@ -1,11 +1,21 @@
 /* The Embree hull against analytic shapes and against voxel carving, on
- * generated cameras and masks. */
+ * generated cameras and masks, and against a synthetic studio take's
+ * ground-truth occupancy. */
 #include "testutil.h"
 
 #include <math.h>
 #include <string.h>
 
+/* The synth renderer has its own camera type named hc_view (a rendering
+ * view); this file needs both, so the synth one is renamed here. Only the
+ * type name changes: functions keep their names and layouts. */
+#define hc_view hc_synth_view
+#include "../src/synth/take.h"
+#include "../src/synth/truth.h"
+#undef hc_view
+
 #include "../src/hull/carve.h"
+#include "../src/hull/frame.h"
 #include "../src/hull/hull.h"
 #include "../src/hull/mcubes.h"
 
@@ -204,6 +214,190 @@ static void test_cone_cases(void **state) {
   hc_image_release(&m);
 }
 
+
+static int cmp_edge(const void *a, const void *b) {
+  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
+  return x < y ? -1 : x > y;
+}
+
+/* Independent of hc_mesh_check_closed: undirected edges (low, high index)
+ * tagged with their direction, sorted. Watertight and consistently
+ * oriented: every edge occurs exactly twice, once each way. Returns the
+ * number of edges; *bad counts those that break the rule. */
+static long edge_check(const hc_mesh *m, long *bad) {
+  size_t ne = 3 * (size_t)m->nf;
+  uint64_t *e = malloc(ne * sizeof *e);
+  assert_non_null(e);
+  for (int i = 0; i < m->nf; i++)
+    for (int k = 0; k < 3; k++) {
+      uint64_t a = (uint64_t)m->f[3 * i + k];
+      uint64_t b = (uint64_t)m->f[3 * i + (k + 1) % 3];
+      e[3 * (size_t)i + k] = (a < b ? a << 32 | b : b << 32 | a) << 1 | (a > b);
+    }
+  qsort(e, ne, sizeof *e, cmp_edge);
+  long edges = 0;
+  *bad = 0;
+  for (size_t i = 0; i < ne;) {
+    size_t j = i;
+    while (j < ne && e[j] >> 1 == e[i] >> 1)
+      j++;
+    /* two uses: (edge << 1 | 0) then (edge << 1 | 1) after sorting */
+    if (j - i != 2 || (e[i] & 1) != 0 || (e[i + 1] & 1) != 1)
+      (*bad)++;
+    edges++;
+    i = j;
+  }
+  free(e);
+  return edges;
+}
+
+/* The sphere hull's mesh is a closed, consistently oriented surface of
+ * one piece without handles: every edge shared by exactly two triangles
+ * with opposite orientations, the signed volume positive, and the Euler
+ * characteristic V - E + F = 2 (genus 0), at several resolutions. (The
+ * genus caught columns dropped whole when a camera without hits on a ray
+ * was decided by the pixel lookup instead of its cone: hc_cone_keeps.) */
+static void test_sphere_watertight(void **state) {
+  (void)state;
+  sphere_masks(0.8, 0);
+  hc_hull *h;
+  assert_int_equal(hc_hull_new(&h), HC_OK);
+  int cells[4] = {16, 24, 57, 96};
+  for (int i = 0; i < 4; i++) {
+    hc_hull_opts o;
+    hc_hull_opts_default(&o);
+    o.cells = cells[i];
+    hc_hull_grid g;
+    hc_hull_stats st;
+    assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &g, &st), HC_OK);
+    hc_mesh m = {0};
+    assert_int_equal(hc_mcubes(&g, &m), HC_OK);
+    long bad, edges = edge_check(&m, &bad);
+    assert_true(m.nf > 100);
+    assert_int_equal(bad, 0);
+    assert_int_equal(2 * edges, 3L * m.nf); /* closed: E = 3F / 2 */
+    assert_int_equal(m.nv - edges + m.nf, 2);
+    assert_true(hc_mesh_volume(&m) > 0);
+    for (int k = 0; k < m.nf; k++) /* no degenerate index triples */
+      assert_true(m.f[3 * k] != m.f[3 * k + 1] &&
+                  m.f[3 * k + 1] != m.f[3 * k + 2] &&
+                  m.f[3 * k] != m.f[3 * k + 2]);
+    hc_mesh_release(&m);
+    hc_grid_release(&g);
+  }
+  hc_hull_free(h);
+}
+
+/* A small studio take from the synth library, in memory: 8 cameras
+ * (ring of 3.4 m, alternately 1.0 and 2.3 m high), 320x180, one frame,
+ * no noise. The hull of its ground-truth masks (255 = actor) against the
+ * actor's ground-truth occupancy (1 cm voxels, inside when the centre is
+ * in a solid). */
+static void take_views(hc_take *t, hc_rig_camera *rc, hc_image *gt) {
+  for (int c = 0; c < t->ncam; c++) {
+    hc_image rgb;
+    assert_int_equal(hc_take_render(t, c, 0, &rgb, &gt[c]), HC_OK);
+    hc_image_release(&rgb);
+    assert_int_equal(t->views[c].model, HC_CAM_PINHOLE);
+    hc_rig_from_pinhole(&rc[c], c, &t->views[c].pin);
+  }
+}
+
+/* Distance in voxels from GT voxel (i, j, k) to the nearest empty one,
+ * searched up to r (r + 1 when none is that close). */
+static int occ_depth(const hc_occ *g, int i, int j, int k, int r) {
+  int best = r + 1;
+  for (int dz = -r; dz <= r; dz++)
+    for (int dy = -r; dy <= r; dy++)
+      for (int dx = -r; dx <= r; dx++) {
+        int x = i + dx, y = j + dy, z = k + dz;
+        int in = x >= 0 && y >= 0 && z >= 0 && x < g->nx && y < g->ny &&
+                 z < g->nz && g->v[((size_t)z * g->ny + y) * g->nx + x];
+        int d = (int)ceil(sqrt(dx * dx + dy * dy + dz * dz));
+        if (!in && d < best)
+          best = d;
+      }
+  return best;
+}
+
+static void test_synth_take(void **state) {
+  (void)state;
+  char *argv[] = {"synth", "studio", "--out", "/tmp/unused"};
+  hc_synth_opts so;
+  int help;
+  assert_int_equal(hc_synth_parse(4, argv, &so, &help), HC_OK);
+  so.width = 320, so.height = 180, so.cameras = 8, so.frames = 1;
+  so.noise = 0, so.lights = 1, so.quiet = 1;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &so), HC_OK);
+  hc_rig_camera rc[8];
+  hc_image gt[8];
+  take_views(t, rc, gt);
+  hc_occ occ;
+  assert_int_equal(hc_occ_build(&occ, hc_take_prims(t, 0), t->nprims, 0.01),
+                   HC_OK);
+  /* The hull at 1 cm: its columns lie within 0.71 cm of any point. */
+  hc_hull *h;
+  assert_int_equal(hc_hull_new(&h), HC_OK);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.voxel = 0.01;
+  hc_hull_grid g;
+  hc_hull_stats st;
+  hc_view v[8];
+  for (int c = 0; c < 8; c++)
+    assert_int_equal(hc_view_from_rig(&v[c], &rc[c], &gt[c]), HC_OK);
+  assert_int_equal(hc_hull_compute(h, v, 8, &o, &g, &st), HC_OK);
+  /* Containment: the visual hull holds the actor, up to how far the
+   * discrete silhouettes cut into it. A mask pixel is the actor when the
+   * ray through its centre hits it, so the silhouette may miss up to half
+   * a pixel of the actor's outline; the cones are simplified within 0.5
+   * px; together one pixel, 1.7 cm at 3.4 m and 2.2 cm at the far side
+   * (4.3 m, f = 193 px). The nearest column adds up to 0.71 cm. So every
+   * GT voxel the hull misses lies within 3 cm (3 voxels) of the actor's
+   * surface, and only where an outline passes: less than half of the two
+   * outer layers (where the 1-2 voxel cut can reach), and under 10 % of
+   * the volume. Measured: 5.5 % of the voxels, 13 % of the two outer
+   * layers, none deeper than 2 voxels. */
+  long gt_in = 0, missed = 0, deep = 0, outer = 0;
+  for (int k = 0; k < occ.nz; k++)
+    for (int j = 0; j < occ.ny; j++)
+      for (int i = 0; i < occ.nx; i++) {
+        if (!occ.v[((size_t)k * occ.ny + j) * occ.nx + i])
+          continue;
+        double X[3] = {occ.origin[0] + (i + 0.5) * occ.voxel,
+                       occ.origin[1] + (j + 0.5) * occ.voxel,
+                       occ.origin[2] + (k + 0.5) * occ.voxel};
+        gt_in++;
+        int depth = occ_depth(&occ, i, j, k, 3);
+        outer += depth <= 2;
+        if (!hc_grid_inside_point(&g, X)) {
+          missed++;
+          deep += depth > 3;
+        }
+      }
+  /* Extra volume: 8 views of a human carve less than the body: every
+   * limb's cross-section becomes a polygon around it (about 6 % more for
+   * a round limb seen from 4 directions), and regions that no view
+   * separates (between the legs and arms, under the chin) stay: bounded
+   * by 1.5x here (measured 1.12x). */
+  long hull_in = hc_grid_count(&g);
+  print_message("take: GT %ld voxels, hull %ld (%.3fx), missed %ld (%.2f %%)"
+                "\n", gt_in, hull_in, (double)hull_in / gt_in, missed,
+                100.0 * missed / gt_in);
+  assert_true(gt_in > 20000); /* a 1.75 m actor at 1 cm */
+  assert_int_equal(deep, 0);
+  assert_true(2 * missed < outer);
+  assert_true(missed * 10 < gt_in);
+  assert_true(hull_in > gt_in && 2 * hull_in < 3 * gt_in);
+  hc_grid_release(&g);
+  hc_hull_free(h);
+  hc_occ_release(&occ);
+  for (int c = 0; c < 8; c++)
+    hc_image_release(&gt[c]);
+  hc_take_free(t);
+}
+
 static void test_bad_parameters(void **state) {
   (void)state;
   hc_hull_grid g;
@@ -224,6 +418,8 @@ static void test_bad_parameters(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_sphere),
+      cmocka_unit_test(test_sphere_watertight),
+      cmocka_unit_test(test_synth_take),
       cmocka_unit_test(test_against_carving_with_holes),
       cmocka_unit_test(test_cone_cases),
       cmocka_unit_test(test_bad_parameters)};

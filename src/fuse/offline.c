@@ -2,27 +2,68 @@
 
 #include <errno.h>
 #include <getopt.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 
 #include "../geom/rig_read.h"
+#include "../core/timing.h"
+#include "../hull/colour.h"
 #include "../hull/frame.h"
+#include "../hull/preview.h"
 #include "../shim/opencv_shim.h"
 
 typedef struct {
-  const char *rig, *masks, *out;
+  const char *rig, *masks, *out, *colour, *preview;
   int obj;
   hc_hull_core core;
   hc_hull_opts o;
+  int preview_cam, have_preview_cam; /* rig camera id */
+  int have_orbit;
+  double orbit; /* degrees */
+  int pw, ph;                        /* preview size; 0: default */
 } offline_args;
+
+typedef struct {
+  double colour_load_ms, colour_ms, preview_ms;
+  hc_colour_stats colour;
+} extras;
 
 static int usage(FILE *f, int rc) {
   fprintf(f, "usage: hullcast-fuse --rig RIG.yml --masks 'DIR/name_%%d.png' "
              "--out DIR [--grid N | --voxel SIZE] [--bbox x0,y0,z0,x1,y1,z1] "
-             "[--obj] [--carve] [--threads T] [--tol PX]\n");
+             "[--obj] [--carve] [--threads T] [--tol PX] [--colour 'DIR/img_%%d.png'] "
+             "[--preview FILE.png [--preview-camera ID | --preview-orbit DEG] "
+             "[--preview-size WxH]]\n");
   return rc;
+}
+
+static int parse_bbox(offline_args *a, const char *arg) {
+  double *b[6] = {&a->o.lo[0], &a->o.lo[1], &a->o.lo[2],
+                  &a->o.hi[0], &a->o.hi[1], &a->o.hi[2]};
+  const char *p = arg;
+  for (int i = 0; i < 6; i++) {
+    char *e;
+    *b[i] = strtod(p, &e);
+    if (e == p || (i < 5 && *e != ',') || (i == 5 && *e))
+      return fprintf(stderr, "hullcast-fuse: error: --bbox needs six "
+                             "comma-separated numbers\n"), 2;
+    p = e + (i < 5);
+  }
+  a->o.have_box = 1;
+  return 0;
+}
+
+static int parse_size(offline_args *a, const char *arg) {
+  char *e;
+  long w = strtol(arg, &e, 10), h = *e == 'x' ? strtol(e + 1, &e, 10) : 0;
+  if (*e || w < 1 || h < 1 || w > HC_IMAGE_MAX_SIDE || h > HC_IMAGE_MAX_SIDE)
+    return fprintf(stderr, "hullcast-fuse: error: --preview-size WxH, "
+                           "1..%d\n", HC_IMAGE_MAX_SIDE), 2;
+  a->pw = (int)w, a->ph = (int)h;
+  return 0;
 }
 
 static int parse(offline_args *a, int argc, char **argv) {
@@ -30,8 +71,12 @@ static int parse(offline_args *a, int argc, char **argv) {
       {"rig", 1, 0, 'r'},   {"masks", 1, 0, 'm'},  {"out", 1, 0, 'o'},
       {"grid", 1, 0, 'g'},  {"voxel", 1, 0, 'v'},  {"bbox", 1, 0, 'b'},
       {"obj", 0, 0, 'j'},   {"carve", 0, 0, 'c'},  {"threads", 1, 0, 't'},
-      {"tol", 1, 0, 'T'},   {"help", 0, 0, 'h'},   {0, 0, 0, 0}};
+      {"tol", 1, 0, 'T'},   {"help", 0, 0, 'h'},   {"colour", 1, 0, 'C'},
+      {"preview", 1, 0, 'p'}, {"preview-camera", 1, 0, 'P'},
+      {"preview-orbit", 1, 0, 'O'}, {"preview-size", 1, 0, 'S'},
+      {0, 0, 0, 0}};
   memset(a, 0, sizeof *a);
+
   hc_hull_opts_default(&a->o);
   optind = 1;
   int c;
@@ -47,21 +92,24 @@ static int parse(offline_args *a, int argc, char **argv) {
     case 'v': a->o.voxel = strtod(optarg, &end); break;
     case 't': a->o.threads = (int)strtol(optarg, &end, 10); break;
     case 'T': a->o.tol_px = strtod(optarg, &end); break;
-    case 'b': {
-      double *b[6] = {&a->o.lo[0], &a->o.lo[1], &a->o.lo[2],
-                      &a->o.hi[0], &a->o.hi[1], &a->o.hi[2]};
-      end = optarg;
-      for (int i = 0; i < 6; i++) {
-        char *e;
-        *b[i] = strtod(end, &e);
-        if (e == end || (i < 5 && *e != ','))
-          return fprintf(stderr, "hullcast-fuse: error: --bbox needs six "
-                                 "comma-separated numbers\n"), 2;
-        end = e + (i < 5);
-      }
-      a->o.have_box = 1;
+    case 'C': a->colour = optarg; break;
+    case 'p': a->preview = optarg; break;
+    case 'P':
+      a->preview_cam = (int)strtol(optarg, &end, 10);
+      a->have_preview_cam = 1;
       break;
-    }
+    case 'O':
+      a->orbit = strtod(optarg, &end);
+      a->have_orbit = 1;
+      break;
+    case 'b':
+      if (parse_bbox(a, optarg))
+        return 2;
+      break;
+    case 'S':
+      if (parse_size(a, optarg))
+        return 2;
+      break;
     case 'h': return usage(stdout, 0) ? 1 : -1;
     default: return usage(stderr, 2);
     }
@@ -69,12 +117,20 @@ static int parse(offline_args *a, int argc, char **argv) {
       return fprintf(stderr, "hullcast-fuse: error: bad number '%s'\n",
                      optarg), 2;
   }
+  if (a->have_orbit && !isfinite(a->orbit))
+    return fprintf(stderr, "hullcast-fuse: error: bad --preview-orbit\n"), 2;
   if (!a->rig || !a->masks || !a->out || optind != argc)
     return usage(stderr, 2);
   if (a->o.voxel < 0 || (a->o.voxel == 0 && (a->o.cells < 2 || a->o.cells > 4096)) ||
       a->o.threads < 1 || a->o.threads > 16)
     return fprintf(stderr, "hullcast-fuse: error: --grid 2..4096, --voxel > "
                            "0, --threads 1..16\n"), 2;
+  if (a->have_preview_cam && a->have_orbit)
+    return fprintf(stderr, "hullcast-fuse: error: --preview-camera or "
+                           "--preview-orbit, not both\n"), 2;
+  if (!a->preview && (a->have_preview_cam || a->have_orbit || a->pw))
+    return fprintf(stderr, "hullcast-fuse: error: --preview-* options need "
+                           "--preview FILE.png\n"), 2;
   return 0;
 }
 
@@ -93,7 +149,61 @@ static hc_status load_masks(const offline_args *a, const hc_rig_camera *cams,
   return HC_OK;
 }
 
-static int write_outputs(const offline_args *a, const hc_frame_result *r) {
+/* --colour: each rig camera's colour image (the pattern takes its id). */
+static hc_status colour_mesh(const offline_args *a, const hc_rig_camera *cams,
+                             int n, hc_mesh *m, extras *x) {
+  uint64_t t0 = hc_now_ns();
+  hc_view *v = calloc((size_t)n, sizeof *v);
+  hc_image *img = calloc((size_t)n, sizeof *img);
+  hc_status s = v && img ? HC_OK : hc_fail(HC_E_NOMEM, "colour images");
+  for (int i = 0; i < n && s == HC_OK; i++) {
+    char path[4096];
+    s = hc_pattern_format(a->colour, cams[i].id, path, sizeof path);
+    if (s == HC_OK)
+      s = hc_imread(path, &img[i], 3);
+    if (s == HC_OK)
+      s = hc_view_from_rig(&v[i], &cams[i], NULL);
+  }
+  x->colour_load_ms = (double)(hc_now_ns() - t0) / 1e6;
+  t0 = hc_now_ns();
+  if (s == HC_OK)
+    s = hc_mesh_colour(m, v, img, n, a->o.threads, &x->colour);
+  for (int i = 0; img && i < n; i++)
+    hc_image_release(&img[i]);
+  free(img);
+  free(v);
+  x->colour_ms = (double)(hc_now_ns() - t0) / 1e6;
+  return s;
+}
+
+/* --preview: a rig camera (the first, or --preview-camera ID) at its own
+ * size, or an orbit view (800x600), unless --preview-size says. */
+static hc_status preview_mesh(const offline_args *a, const hc_rig_camera *cams,
+                              int n, const hc_mesh *m, extras *x) {
+  uint64_t t0 = hc_now_ns();
+  hc_preview_view pv;
+  if (a->have_orbit)
+    HC_TRY(hc_preview_orbit_rig(&pv, m, cams, n, a->orbit, a->pw ? a->pw : 800,
+                                a->ph ? a->ph : 600));
+  else {
+    int k = 0;
+    while (a->have_preview_cam && k < n && cams[k].id != a->preview_cam)
+      k++;
+    if (k == n)
+      return hc_fail(HC_E_INVAL, "--preview-camera %d: no such camera in "
+                                 "the rig", a->preview_cam);
+    HC_TRY(hc_preview_from_rig(&pv, &cams[k], a->pw, a->ph));
+  }
+  hc_image im;
+  HC_TRY(hc_mesh_preview(m, &pv, &im));
+  hc_status s = hc_imwrite(a->preview, &im);
+  hc_image_release(&im);
+  x->preview_ms = (double)(hc_now_ns() - t0) / 1e6;
+  return s;
+}
+
+static int write_outputs(const offline_args *a, const hc_frame_result *r,
+                         const extras *x) {
   char path[4096];
   if (mkdir(a->out, 0777) != 0 && errno != EEXIST) {
     fprintf(stderr, "hullcast-fuse: error: %s: %s\n", a->out, strerror(errno));
@@ -109,10 +219,18 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r) {
          "\"cones_ms\":%.3f,\"build_ms\":%.3f,\"cast_ms\":%.3f,"
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
          "\"cone_triangles\":%d,\"vertices\":%d,\"triangles\":%d,"
-         "\"mesh\":\"%s\"}\n",
+         "\"mesh\":\"%s\"",
          r->cameras, a->core == HC_CORE_CARVE ? "carve" : "embree", s->box_ms,
          s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms, r->total_ms,
          s->rays, s->hits, s->triangles, r->mesh.nv, r->mesh.nf, path);
+  if (a->colour)
+    printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
+           "\"unseen\":%d,\"colour_rays\":%ld",
+           x->colour_load_ms, x->colour_ms, x->colour.coloured, x->colour.unseen, x->colour.rays);
+  if (a->preview)
+    printf(",\"preview_ms\":%.3f,\"preview\":\"%s\"", x->preview_ms,
+           a->preview);
+  printf("}\n");
   fflush(stdout);
   return 0;
 }
@@ -129,6 +247,7 @@ int hc_fuse_offline_main(int argc, char **argv) {
   hc_image *masks = calloc((size_t)n, sizeof *masks);
   hc_hull *h = NULL;
   hc_frame_result r = {0};
+  extras x = {0};
   if (!masks)
     rc = fail("memory");
   else if (load_masks(&a, cams, n, masks) != HC_OK)
@@ -137,8 +256,12 @@ int hc_fuse_offline_main(int argc, char **argv) {
     rc = fail("Embree");
   else if (hc_hull_frame(h, cams, masks, n, &a.o, a.core, &r) != HC_OK)
     rc = fail("hull");
+  else if (a.colour && colour_mesh(&a, cams, n, &r.mesh, &x) != HC_OK)
+    rc = fail("colour");
+  else if (a.preview && preview_mesh(&a, cams, n, &r.mesh, &x) != HC_OK)
+    rc = fail("preview");
   else
-    rc = write_outputs(&a, &r);
+    rc = write_outputs(&a, &r, &x);
   hc_frame_result_release(&r);
   hc_hull_free(h);
   for (int i = 0; masks && i < n; i++)

@@ -209,7 +209,72 @@ void hc_cone_release(hc_cone *c) {
   free(c->vtx);
   free(c->idx);
   free(c->normal);
+  free(c->seg);
+  free(c->band_start);
+  free(c->band_seg);
   memset(c, 0, sizeof *c);
+}
+
+/* Buckets the 2D edges by the horizontal bands their y range meets (about
+ * one band per 4 edges, at most 4096): a point test reads one band. */
+static hc_status build_bands(hc_cone *c) {
+  if (c->nseg == 0)
+    return HC_OK;
+  double y0 = INFINITY, y1 = -INFINITY;
+  for (int i = 0; i < c->nseg; i++) {
+    const double *e = c->seg + 4 * (size_t)i;
+    y0 = fmin(y0, fmin(e[1], e[3]));
+    y1 = fmax(y1, fmax(e[1], e[3]));
+  }
+  int nb = c->nseg / 4 + 1;
+  nb = nb > 4096 ? 4096 : nb;
+  c->nband = nb, c->band_y0 = y0;
+  c->band_h = (y1 - y0) / nb > 0 ? (y1 - y0) / nb : 1;
+  c->band_start = calloc((size_t)nb + 2, sizeof *c->band_start);
+  if (!c->band_start)
+    return hc_fail(HC_E_NOMEM, "cone bands");
+  for (int pass = 0; pass < 2; pass++) { /* count, then fill */
+    for (int i = 0; i < c->nseg; i++) {
+      const double *e = c->seg + 4 * (size_t)i;
+      int b0 = (int)((fmin(e[1], e[3]) - y0) / c->band_h);
+      int b1 = (int)((fmax(e[1], e[3]) - y0) / c->band_h);
+      for (int b = b0; b <= (b1 < nb ? b1 : nb - 1); b++)
+        if (pass == 0)
+          c->band_start[b + 2]++;
+        else
+          c->band_seg[c->band_start[b + 1]++] = i;
+    }
+    if (pass == 0) {
+      for (int b = 0; b < nb; b++)
+        c->band_start[b + 2] += c->band_start[b + 1];
+      c->band_seg = malloc(((size_t)c->band_start[nb + 1] + 1) *
+                           sizeof *c->band_seg);
+      if (!c->band_seg)
+        return hc_fail(HC_E_NOMEM, "cone bands");
+    }
+  }
+  return HC_OK;
+}
+
+int hc_cone_keeps(const hc_cone *c, const hc_view *v, const double X[3]) {
+  if (!c->sees || c->nseg == 0)
+    return 1;
+  double Xc[3];
+  hc_pose_to_cam(v->R, v->t, X, Xc);
+  if (!(Xc[2] > 0))
+    return 1; /* not in front: no vote */
+  double x = Xc[0] / Xc[2], y = Xc[1] / Xc[2];
+  int b = (int)floor((y - c->band_y0) / c->band_h);
+  if (b < 0 || b >= c->nband)
+    return 1;
+  int odd = 0; /* crossings of the half-line to +x, even-odd rule */
+  for (int k = c->band_start[b]; k < c->band_start[b + 1]; k++) {
+    const double *e = c->seg + 4 * (size_t)c->band_seg[k];
+    if ((e[1] > y) != (e[3] > y) &&
+        e[0] + (y - e[1]) / (e[3] - e[1]) * (e[2] - e[0]) > x)
+      odd ^= 1;
+  }
+  return !odd;
 }
 
 /* Depth range of the box in the camera: the smallest and largest z_cam of
@@ -288,6 +353,9 @@ static void loop_triangles(hc_cone *c, const hc_view *v, const loop_work *w,
   for (int j = 0; j < m; j++) {
     int jb = (j + 1) % m;
     float nw[3];
+    double *e = c->seg + 4 * (size_t)c->nseg++;
+    memcpy(e, &xy[2 * kept[j]], 2 * sizeof *e);
+    memcpy(e + 2, &xy[2 * kept[jb]], 2 * sizeof *e);
     edge_normal(v, &xy[2 * kept[j]], &xy[2 * kept[jb]], nw);
     unsigned a = (unsigned)(first + j * d1), b = (unsigned)(first + jb * d1);
     int ntri = d1 > 1 ? 2 * seg : 1;
@@ -312,11 +380,13 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
   c->vtx = malloc((np * (size_t)(seg + 1) + 1) * 3 * sizeof *c->vtx);
   c->idx = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->idx);
   c->normal = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->normal);
+  c->seg = malloc(np * 4 * sizeof *c->seg);
   loop_work w = {malloc(((size_t)l->npts + 1) * 2 * sizeof(double)),
                  malloc((size_t)l->npts + 1),
                  malloc(((size_t)l->npts + 1) * 4 * sizeof(int))};
   hc_status s = HC_OK;
-  if (!c->vtx || !c->idx || !c->normal || !w.xy || !w.keep || !w.stack)
+  if (!c->vtx || !c->idx || !c->normal || !c->seg || !w.xy || !w.keep ||
+      !w.stack)
     s = hc_fail(HC_E_NOMEM, "camera %d: cone of %d points", v->id, l->npts);
   if (s == HC_OK) {
     for (int k = 0; k < 3; k++)
@@ -348,6 +418,8 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
     dp_chain(w.xy, far, n, tol * tol, w.keep, w.stack);
     loop_triangles(c, v, &w, n, zn, zf, seg);
   }
+  if (s == HC_OK)
+    s = build_bands(c);
   free(w.xy);
   free(w.keep);
   free(w.stack);

@@ -25,12 +25,26 @@ typedef struct hc_cone {
   int nvtx, ntri;
   int loops, raw_points; /* before simplification */
   int sees;         /* 0: the box lies behind the camera (no triangles) */
+  /* The simplified loops as 2D edges in undistorted normalised
+   * coordinates (the cone's cross-section at depth 1), bucketed into
+   * horizontal bands, for hc_cone_keeps. */
+  double *seg;      /* 4 per edge: x0 y0 x1 y1 */
+  int nseg, nband;
+  double band_y0, band_h;
+  int *band_start;  /* nband + 1 offsets into band_seg */
+  int *band_seg;
 } hc_cone;
 
 /* Builds camera v's cone over the box lo..hi (world). */
 hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
                         const double hi[3], double tol_px);
 void hc_cone_release(hc_cone *c);
+/* 1: camera v keeps world point X by the cone's own geometry (inside no
+ * carved loop of the simplified cross-section, or not in front), 0: it
+ * carves it. Agrees with the cone's triangles where the pixel lookup of
+ * hc_view_vote may not (within tol_px of the silhouette's outline): the
+ * state of a camera whose cone a ray never crosses. */
+int hc_cone_keeps(const hc_cone *c, const hc_view *v, const double X[3]);
 
 /* Traced loops in pixel coordinates (corner points, pixel centres at
  * integers), before undistortion: pts holds 2 per point, loop_end[i] is

@@ -385,8 +385,7 @@ static void ray_intervals(cast_job *j, int col, const double org[3],
       state[l->h[i].cam] = (signed char)!l->h[i].enter;
   for (int c = 0; c < n; c++) {
     if (state[c] < 0)
-      state[c] = (signed char)(j->cones[c].ntri == 0 ||
-                               hc_view_vote(&j->v[c], org));
+      state[c] = (signed char)hc_cone_keeps(&j->cones[c], &j->v[c], org);
     out += !state[c];
   }
   double open = out == 0 ? 0 : -1;

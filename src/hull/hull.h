@@ -6,8 +6,11 @@
  * intervals where every camera keeps the point: exact hull intervals on
  * the grid of grid.h. Hits a ray takes on an edge shared by two triangles
  * come twice with the same sense; the state is set, not toggled, so they
- * count once. A camera without hits on a ray is constant along it: its
- * vote at the ray's start decides (view.h policy). */
+ * count once. A camera without hits on a ray is constant along it: the
+ * cone's own cross-section at the ray's start decides (hc_cone_keeps, the
+ * view.h policy on the simplified outline; the pixel lookup of
+ * hc_view_vote can disagree within tol_px of the outline and would drop
+ * or add whole columns). */
 #ifndef HC_HULL_HULL_H
 #define HC_HULL_HULL_H
 
