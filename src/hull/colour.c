@@ -1,4 +1,5 @@
 #include "colour.h"
+#include "mesh_embree.h"
 
 #include <embree3/rtcore.h>
 #include <math.h>
@@ -152,30 +153,6 @@ static hc_status check_inputs(const hc_mesh *m, const hc_view *v,
   return HC_OK;
 }
 
-static hc_status mesh_scene(RTCDevice dev, const hc_mesh *m, RTCScene *out) {
-  RTCScene scene = rtcNewScene(dev);
-  RTCGeometry geo = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  float *vb = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0,
-                                      RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                      (size_t)m->nv);
-  unsigned *ib = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0,
-                                         RTC_FORMAT_UINT3,
-                                         3 * sizeof(unsigned), (size_t)m->nf);
-  if (!vb || !ib) {
-    rtcReleaseGeometry(geo);
-    rtcReleaseScene(scene);
-    return hc_fail(HC_E_NOMEM, "Embree buffers for %d triangles", m->nf);
-  }
-  memcpy(vb, m->v, (size_t)m->nv * 3 * sizeof(float));
-  memcpy(ib, m->f, (size_t)m->nf * 3 * sizeof(unsigned));
-  rtcCommitGeometry(geo);
-  rtcAttachGeometry(scene, geo);
-  rtcReleaseGeometry(geo);
-  rtcCommitScene(scene);
-  *out = scene;
-  return HC_OK;
-}
-
 static void run_jobs(colour_job *jobs, int threads) {
   pthread_t tid[COLOUR_MAX_THREADS];
   int started[COLOUR_MAX_THREADS] = {0};
@@ -215,7 +192,7 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
     return hc_fail(HC_E_UNSUPPORTED, "Embree: cannot create a device");
   }
   RTCScene scene = NULL;
-  hc_status s = mesh_scene(dev, m, &scene);
+  hc_status s = hc_mesh_scene(dev, m, &scene);
   if (s == HC_OK) {
     colour_job jobs[COLOUR_MAX_THREADS];
     for (int t = 0; t < threads; t++)

@@ -1,4 +1,5 @@
 #include "preview.h"
+#include "mesh_embree.h"
 
 #include <embree3/rtcore.h>
 #include <math.h>
@@ -250,33 +251,6 @@ static hc_status face_normals(const hc_mesh *m, float **out) {
   return HC_OK;
 }
 
-/* The mesh as one Embree triangle geometry (buffers padded by Embree). */
-static hc_status mesh_scene(RTCDevice dev, const hc_mesh *m, RTCScene *out) {
-  RTCScene scene = rtcNewScene(dev);
-  if (m->nf > 0) {
-    RTCGeometry geo = rtcNewGeometry(dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-    float *vb = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0,
-                                        RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                        (size_t)m->nv);
-    unsigned *ib = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0,
-                                           RTC_FORMAT_UINT3,
-                                           3 * sizeof(unsigned), (size_t)m->nf);
-    if (!vb || !ib) {
-      rtcReleaseGeometry(geo);
-      rtcReleaseScene(scene);
-      return hc_fail(HC_E_NOMEM, "Embree buffers for %d triangles", m->nf);
-    }
-    memcpy(vb, m->v, (size_t)m->nv * 3 * sizeof(float));
-    memcpy(ib, m->f, (size_t)m->nf * 3 * sizeof(unsigned));
-    rtcCommitGeometry(geo);
-    rtcAttachGeometry(scene, geo);
-    rtcReleaseGeometry(geo);
-  }
-  rtcCommitScene(scene);
-  *out = scene;
-  return HC_OK;
-}
-
 static hc_status check_view(const hc_preview_view *pv) {
   HC_TRY(check_size(pv->width, pv->height));
   if (!(fabs(pv->K[0]) > 0 && fabs(pv->K[4]) > 0))
@@ -300,7 +274,7 @@ hc_status hc_mesh_preview(const hc_mesh *m, const hc_preview_view *pv,
     return hc_fail(HC_E_UNSUPPORTED, "Embree: cannot create a device");
   }
   RTCScene scene = NULL;
-  hc_status s = mesh_scene(dev, m, &scene);
+  hc_status s = hc_mesh_scene(dev, m, &scene);
   if (s == HC_OK) {
     s = hc_image_new(out, pv->width, pv->height, 3);
     if (s == HC_OK) {
