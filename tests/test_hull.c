@@ -1,4 +1,4 @@
-/* The Embree hull against analytic shapes and against voxel carving, on
+/* Both ray cores (image-space and Embree) against analytic shapes and against voxel carving, on
  * generated cameras and masks, and against a synthetic studio take's
  * ground-truth occupancy. */
 #include "testutil.h"
@@ -68,6 +68,11 @@ static void sphere_masks(double r, int hole) {
   }
 }
 
+/* The ray core under test: each hull test runs once per core (prestate). */
+static hc_hull_core core_of(void **state) {
+  return *state ? *(const hc_hull_core *)*state : HC_CORE_IMAGE;
+}
+
 static int setup(void **state) {
   (void)state;
   make_cameras();
@@ -81,13 +86,13 @@ static int teardown(void **state) {
 }
 
 static void test_sphere(void **state) {
-  (void)state;
   double r = 0.8;
   sphere_masks(r, 0);
   hc_hull *h;
   assert_int_equal(hc_hull_new(&h), HC_OK);
   hc_hull_opts o;
   hc_hull_opts_default(&o);
+  o.core = core_of(state);
   o.cells = 64;
   hc_hull_grid g;
   hc_hull_stats st;
@@ -123,16 +128,16 @@ static void test_sphere(void **state) {
   hc_hull_free(h);
 }
 
-/* Embree hull and carving at the same nodes: they may differ only next
+/* Ray cores and carving at the same nodes: they may differ only next
  * to the surface (the cones are simplified within 0.5 px, carving rounds
  * to pixel centres): below 2 % of the inside nodes. */
 static void test_against_carving_with_holes(void **state) {
-  (void)state;
   sphere_masks(0.9, 1);
   hc_hull *h;
   assert_int_equal(hc_hull_new(&h), HC_OK);
   hc_hull_opts o;
   hc_hull_opts_default(&o);
+  o.core = core_of(state);
   o.cells = 48;
   hc_hull_grid g, k;
   hc_hull_stats st;
@@ -258,7 +263,6 @@ static long edge_check(const hc_mesh *m, long *bad) {
  * genus caught columns dropped whole when a camera without hits on a ray
  * was decided by the pixel lookup instead of its cone: hc_cone_keeps.) */
 static void test_sphere_watertight(void **state) {
-  (void)state;
   sphere_masks(0.8, 0);
   hc_hull *h;
   assert_int_equal(hc_hull_new(&h), HC_OK);
@@ -266,6 +270,7 @@ static void test_sphere_watertight(void **state) {
   for (int i = 0; i < 4; i++) {
     hc_hull_opts o;
     hc_hull_opts_default(&o);
+    o.core = core_of(state);
     o.cells = cells[i];
     hc_hull_grid g;
     hc_hull_stats st;
@@ -321,7 +326,6 @@ static int occ_depth(const hc_occ *g, int i, int j, int k, int r) {
 }
 
 static void test_synth_take(void **state) {
-  (void)state;
   char *argv[] = {"synth", "studio", "--out", "/tmp/unused"};
   hc_synth_opts so;
   int help;
@@ -341,6 +345,7 @@ static void test_synth_take(void **state) {
   assert_int_equal(hc_hull_new(&h), HC_OK);
   hc_hull_opts o;
   hc_hull_opts_default(&o);
+  o.core = core_of(state);
   o.voxel = 0.01;
   hc_hull_grid g;
   hc_hull_stats st;
@@ -398,6 +403,101 @@ static void test_synth_take(void **state) {
   hc_take_free(t);
 }
 
+/* The image core and the Embree core cast the same simplified cones: the
+ * same intervals on every column, the ends equal within Embree's float
+ * precision (hit distances of a few metres in float: ~1e-6 m, 1e-4 node
+ * units at grid 48; allowed 1e-3). */
+static void test_image_matches_embree(void **state) {
+  (void)state;
+  sphere_masks(0.9, 1);
+  hc_hull *h;
+  assert_int_equal(hc_hull_new(&h), HC_OK);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 48;
+  hc_hull_grid a, b;
+  hc_hull_stats st;
+  o.core = HC_CORE_IMAGE;
+  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &a, &st), HC_OK);
+  o.core = HC_CORE_EMBREE;
+  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &b, &st), HC_OK);
+  assert_int_equal(a.ncols, b.ncols);
+  long differ = 0;
+  for (int c = 0; c < a.ncols; c++) {
+    int n = a.col[c + 1] - a.col[c];
+    if (n != b.col[c + 1] - b.col[c]) {
+      differ++;
+      continue;
+    }
+    for (int i = 0; i < 2 * n; i++)
+      differ += fabs(a.end[2 * a.col[c] + i] - b.end[2 * b.col[c] + i]) > 1e-3;
+  }
+  assert_true(a.col[a.ncols] > 500);
+  assert_int_equal(differ, 0);
+  hc_grid_release(&a);
+  hc_grid_release(&b);
+  hc_hull_free(h);
+}
+
+/* One camera at the origin looking along +z, the rays' own axis (its
+ * centre lies inside the grid's column rectangle: every angle around it
+ * holds columns), 101x101, f = 100, principal point 50: the foreground
+ * square of pixels 40..60 has its outline at x, y = +-10.5 px =
+ * +-0.105 normalised, the image border at +-50.5 px = +-0.505. Box
+ * x, y in [-1, 1], z in [1, 5] at voxel 0.25: 11 x 11 x 19 nodes,
+ * origin (-1.25, -1.25, 0.75), rays along z (the longest side), node k at
+ * z = 0.75 + 0.25 k.
+ * - Column (0.5, 0): x = 0.5 / z. Outside the image (kept) for
+ *   z < 0.5 / 0.505 = 0.990 (k < 0.960: no node), carved up to
+ *   z = 0.5 / 0.105 = 4.7619 (k = 16.0476), kept inside the square up to
+ *   the end: one interval [16.0476, 17.5] (the last node is padding).
+ * - Column (0.5, 0.5): the same, y = x.
+ * - Column (-0.75, 0.25): in the image from z = 0.75 / 0.505 = 1.4851
+ *   (k = 2.9406), in the square only beyond z = 7.14: one interval
+ *   [0.5, 2.9406]. */
+static void test_axis_camera(void **state) {
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, 101, 101, 1), HC_OK);
+  for (int y = 0; y < 101; y++)
+    for (int x = 0; x < 101; x++)
+      *hc_image_px(&m, x, y) =
+          x >= 40 && x <= 60 && y >= 40 && y <= 60 ? HC_FG : HC_BG;
+  hc_view v;
+  memset(&v, 0, sizeof v);
+  v.width = v.height = 101;
+  double K[9] = {100, 0, 50, 0, 100, 50, 0, 0, 1};
+  memcpy(v.K, K, sizeof K);
+  v.R[0] = v.R[4] = v.R[8] = 1;
+  v.mask = &m;
+  hc_hull *h;
+  assert_int_equal(hc_hull_new(&h), HC_OK);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.core = core_of(state);
+  o.have_box = 1, o.voxel = 0.25;
+  double lo[3] = {-1, -1, 1}, hi[3] = {1, 1, 5};
+  memcpy(o.lo, lo, sizeof lo);
+  memcpy(o.hi, hi, sizeof hi);
+  hc_hull_grid g;
+  hc_hull_stats st;
+  assert_int_equal(hc_hull_compute(h, &v, 1, &o, &g, &st), HC_OK);
+  assert_int_equal(g.axis, 2);
+  assert_int_equal(g.n[0], 11);
+  assert_int_equal(g.n[2], 19);
+  static const int iu[3] = {7, 7, 2}, iw[3] = {5, 7, 6};
+  static const double s[3] = {16.0476, 16.0476, 0.5},
+                      e[3] = {17.5, 17.5, 2.9406};
+  for (int i = 0; i < 3; i++) {
+    int c = iw[i] * g.n[g.u] + iu[i]; /* u = x, w = y for axis z */
+    assert_int_equal(g.col[c + 1] - g.col[c], 1);
+    assert_true(fabs(g.end[2 * g.col[c]] - s[i]) < 1e-3);
+    assert_true(fabs(g.end[2 * g.col[c] + 1] - e[i]) < 1e-3);
+  }
+  hc_grid_release(&g);
+  hc_hull_free(h);
+  hc_image_release(&m);
+}
+
 static void test_bad_parameters(void **state) {
   (void)state;
   hc_hull_grid g;
@@ -416,11 +516,19 @@ static void test_bad_parameters(void **state) {
 }
 
 int main(void) {
+  static hc_hull_core image = HC_CORE_IMAGE, embree = HC_CORE_EMBREE;
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_sphere),
-      cmocka_unit_test(test_sphere_watertight),
-      cmocka_unit_test(test_synth_take),
-      cmocka_unit_test(test_against_carving_with_holes),
+      cmocka_unit_test_prestate(test_sphere, &image),
+      cmocka_unit_test_prestate(test_sphere, &embree),
+      cmocka_unit_test_prestate(test_sphere_watertight, &image),
+      cmocka_unit_test_prestate(test_sphere_watertight, &embree),
+      cmocka_unit_test_prestate(test_synth_take, &image),
+      cmocka_unit_test_prestate(test_synth_take, &embree),
+      cmocka_unit_test_prestate(test_against_carving_with_holes, &image),
+      cmocka_unit_test_prestate(test_against_carving_with_holes, &embree),
+      cmocka_unit_test_prestate(test_axis_camera, &image),
+      cmocka_unit_test_prestate(test_axis_camera, &embree),
+      cmocka_unit_test(test_image_matches_embree),
       cmocka_unit_test(test_cone_cases),
       cmocka_unit_test(test_bad_parameters)};
   return cmocka_run_group_tests(tests, setup, teardown);

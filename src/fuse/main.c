@@ -171,8 +171,9 @@ int main(int argc, char **argv) {
     return rc;
   hc_fuse_recon recon = {0};
   if (ra.rig) {
+    if (ra.carve)
+      ra.hull.core = HC_CORE_CARVE;
     if (hc_fuse_recon_open(&recon, ra.rig, c.cameras, ra.out, &ra.hull,
-                           ra.carve ? HC_CORE_CARVE : HC_CORE_EMBREE,
                            ra.obj) != HC_OK) {
       fprintf(stderr, "hullcast-fuse: error: %s\n", hc_last_error());
       return 1;

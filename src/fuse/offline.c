@@ -18,7 +18,6 @@
 typedef struct {
   const char *rig, *masks, *out, *colour, *preview;
   int obj;
-  hc_hull_core core;
   hc_hull_opts o;
   int preview_cam, have_preview_cam; /* rig camera id */
   int have_orbit;
@@ -74,6 +73,7 @@ static int parse(offline_args *a, int argc, char **argv) {
       {"tol", 1, 0, 'T'},   {"help", 0, 0, 'h'},   {"colour", 1, 0, 'C'},
       {"preview", 1, 0, 'p'}, {"preview-camera", 1, 0, 'P'},
       {"preview-orbit", 1, 0, 'O'}, {"preview-size", 1, 0, 'S'},
+      {"core", 1, 0, 'K'},
       {0, 0, 0, 0}};
   memset(a, 0, sizeof *a);
 
@@ -87,7 +87,18 @@ static int parse(offline_args *a, int argc, char **argv) {
     case 'm': a->masks = optarg; break;
     case 'o': a->out = optarg; break;
     case 'j': a->obj = 1; break;
-    case 'c': a->core = HC_CORE_CARVE; break;
+    case 'c': a->o.core = HC_CORE_CARVE; break;
+    case 'K':
+      if (!strcmp(optarg, "image"))
+        a->o.core = HC_CORE_IMAGE;
+      else if (!strcmp(optarg, "embree"))
+        a->o.core = HC_CORE_EMBREE;
+      else if (!strcmp(optarg, "carve"))
+        a->o.core = HC_CORE_CARVE;
+      else
+        return fprintf(stderr, "hullcast-fuse: error: --core image|embree|"
+                               "carve, got '%s'\n", optarg), 2;
+      break;
     case 'g': a->o.cells = (int)strtol(optarg, &end, 10); break;
     case 'v': a->o.voxel = strtod(optarg, &end); break;
     case 't': a->o.threads = (int)strtol(optarg, &end, 10); break;
@@ -220,7 +231,9 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
          "\"cone_triangles\":%d,\"vertices\":%d,\"triangles\":%d,"
          "\"mesh\":\"%s\"",
-         r->cameras, a->core == HC_CORE_CARVE ? "carve" : "embree", s->box_ms,
+         r->cameras, a->o.core == HC_CORE_CARVE   ? "carve"
+         : a->o.core == HC_CORE_EMBREE ? "embree"
+                                       : "image", s->box_ms,
          s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms, r->total_ms,
          s->rays, s->hits, s->triangles, r->mesh.nv, r->mesh.nf, path);
   if (a->colour)
@@ -254,7 +267,7 @@ int hc_fuse_offline_main(int argc, char **argv) {
     rc = fail("masks");
   else if (hc_hull_new(&h) != HC_OK)
     rc = fail("Embree");
-  else if (hc_hull_frame(h, cams, masks, n, &a.o, a.core, &r) != HC_OK)
+  else if (hc_hull_frame(h, cams, masks, n, &a.o, &r) != HC_OK)
     rc = fail("hull");
   else if (a.colour && colour_mesh(&a, cams, n, &r.mesh, &x) != HC_OK)
     rc = fail("colour");

@@ -24,8 +24,7 @@ static int rig_index(const hc_fuse_recon *r, int id) {
 }
 
 hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
-                             const char *out, const hc_hull_opts *o,
-                             hc_hull_core core, int obj) {
+                             const char *out, const hc_hull_opts *o, int obj) {
   memset(r, 0, sizeof *r);
   HC_TRY(hc_rig_load(rig, &r->cams, &r->ncams));
   for (int c = 0; c < ncameras; c++)
@@ -46,7 +45,6 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
     return s;
   }
   r->opts = *o;
-  r->core = core;
   r->out = out;
   r->obj = obj;
   r->log = stdout;
@@ -81,7 +79,7 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   }
   hc_frame_result res;
   hc_status s = hc_hull_frame(r->hull, r->cams, r->masks, r->ncams, &r->opts,
-                              r->core, &res);
+                              &res);
   char path[4096];
   if (s == HC_OK) {
     snprintf(path, sizeof path, "%s/frame_%06llu.%s", r->out,

@@ -15,7 +15,6 @@ typedef struct hc_fuse_recon {
   int ncams;
   hc_hull *hull;
   hc_hull_opts opts;
-  hc_hull_core core;
   const char *out;
   int obj;
   FILE *log;       /* JSON lines, one per frame */
@@ -26,9 +25,9 @@ typedef struct hc_fuse_recon {
 
 /* Loads the rig and checks that every packet camera id 0..ncameras-1 has
  * a rig camera. out: directory for frame_%06llu.ply (created). */
+/* o->core picks the hull core (image by default). */
 hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
-                             const char *out, const hc_hull_opts *o,
-                             hc_hull_core core, int obj);
+                             const char *out, const hc_hull_opts *o, int obj);
 void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f);
 /* Summary line to stderr and recon.json in the output directory. */
 void hc_fuse_recon_close(hc_fuse_recon *r);

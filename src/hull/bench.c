@@ -42,10 +42,11 @@ static hc_status run_core(hc_hull *h, const hc_rig_camera *cams,
   hc_hull_opts o;
   hc_hull_opts_default(&o);
   o.cells = cells;
+  o.core = core;
   memset(sum, 0, sizeof *sum);
   for (int f = 0; f <= frames; f++) {
     hc_frame_result r;
-    HC_TRY(hc_hull_frame(h, cams, masks, n, &o, core, &r));
+    HC_TRY(hc_hull_frame(h, cams, masks, n, &o, &r));
     if (f > 0) {
       sum->box += r.stats.box_ms;
       sum->cones += r.stats.cones_ms;
@@ -60,14 +61,16 @@ static hc_status run_core(hc_hull *h, const hc_rig_camera *cams,
   return HC_OK;
 }
 
-static void row(FILE *out, int cells, const bench_sum *e, const bench_sum *c) {
+static void row(FILE *out, int cells, const char *core, const bench_sum *e,
+                const bench_sum *c) {
   double k = 1.0 / e->frames, kc = 1.0 / c->frames;
   fprintf(out,
-          "| %d | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | %.1f | "
-          "%.1fx | %d |\n",
-          cells, 1000 / (e->total * k), e->total * k, (e->box + e->cones) * k,
-          e->cast * k, e->mesh * k, c->total * kc, 1000 / (c->total * kc),
-          c->mesh * kc, c->total * kc / (e->total * k), e->triangles);
+          "| %d | %s | %.1f | %.1f | %.1f | %.1f | %.1f | %.1f | %.2f | "
+          "%.1f | %.1fx | %d |\n",
+          cells, core, 1000 / (e->total * k), e->total * k,
+          (e->box + e->cones) * k, e->cast * k, e->mesh * k, c->total * kc,
+          1000 / (c->total * kc), c->mesh * kc, c->total * kc / (e->total * k),
+          e->triangles);
   fflush(out);
 }
 
@@ -82,17 +85,21 @@ int hc_bench_hull(const char *data_dir, FILE *out) {
     s = hc_hull_new(&h);
   if (s == HC_OK)
     fprintf(out, "hull: tsinghua-lkB, %d cameras %dx%d\n\n"
-                 "| grid | fps | ms | box+cones | cast | mesh | carve ms | "
-                 "carve fps | carve mesh | speed-up | triangles |\n"
-                 "|---|---|---|---|---|---|---|---|---|---|---|\n",
+                 "| grid | core | fps | ms | box+cones | cast | mesh | "
+                 "carve ms | carve fps | carve mesh | speed-up | triangles |\n"
+                 "|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             n, BENCH_W, BENCH_H);
   for (int g = 0; g < 3 && s == HC_OK; g++) {
-    bench_sum e, c;
-    s = run_core(h, cams, masks, n, grids[g], HC_CORE_EMBREE, 20, &e);
+    bench_sum im, e, c;
+    s = run_core(h, cams, masks, n, grids[g], HC_CORE_IMAGE, 20, &im);
+    if (s == HC_OK)
+      s = run_core(h, cams, masks, n, grids[g], HC_CORE_EMBREE, 10, &e);
     if (s == HC_OK)
       s = run_core(h, cams, masks, n, grids[g], HC_CORE_CARVE, 2, &c);
     if (s == HC_OK)
-      row(out, grids[g], &e, &c);
+      row(out, grids[g], "image", &im, &c);
+    if (s == HC_OK)
+      row(out, grids[g], "embree", &e, &c);
   }
   hc_hull_free(h);
   for (int i = 0; masks && i < n; i++)

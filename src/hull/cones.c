@@ -46,6 +46,12 @@ static hc_status loops_close(hc_loops *l) {
   return HC_OK;
 }
 
+static uint64_t load8(const uint8_t *p) {
+  uint64_t v;
+  memcpy(&v, p, 8);
+  return v;
+}
+
 /* Carved (background) pixels of the mask as 1 in a copy padded by one
  * kept pixel on every side: the border needs no special case. */
 static uint8_t *carved_padded(const hc_image *m, int W, int H) {
@@ -55,16 +61,16 @@ static uint8_t *carved_padded(const hc_image *m, int W, int H) {
   for (int y = 0; y < m->height; y++) {
     const uint8_t *r = hc_image_row(m, y);
     uint8_t *o = b + (size_t)(y + 1) * W + 1;
-    for (int x = 0; x < m->width; x++)
+    int x = 0;
+    for (; x + 8 <= m->width; x += 8) { /* 8 at once: byte != 255 -> 1 */
+      uint64_t t = ~load8(r + x), lo7 = 0x7f7f7f7f7f7f7f7full;
+      t = (((t & lo7) + lo7) | t) >> 7 & 0x0101010101010101ull;
+      memcpy(o + x, &t, 8);
+    }
+    for (; x < m->width; x++)
       o[x] = r[x] != HC_FG;
   }
   return b;
-}
-
-static uint64_t load8(const uint8_t *p) {
-  uint64_t v;
-  memcpy(&v, p, 8);
-  return v;
 }
 
 /* Outgoing crack edges per corner (bit d: direction d), carved pixel on

@@ -45,7 +45,7 @@ static hc_status carve_frame(const hc_view *v, int n, const hc_hull_opts *o,
 
 hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
                         const hc_image *masks, int n, const hc_hull_opts *o,
-                        hc_hull_core core, hc_frame_result *r) {
+                        hc_frame_result *r) {
   memset(r, 0, sizeof *r);
   uint64_t t0 = hc_now_ns();
   hc_view *v = calloc((size_t)(n > 0 ? n : 1), sizeof *v);
@@ -64,8 +64,8 @@ hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
     s = hc_fail(HC_E_EMPTY, "no camera delivered a mask");
   hc_hull_grid g = {0};
   if (s == HC_OK)
-    s = core == HC_CORE_CARVE ? carve_frame(v, used, o, &g, &r->stats)
-                              : hc_hull_compute(h, v, used, o, &g, &r->stats);
+    s = o->core == HC_CORE_CARVE ? carve_frame(v, used, o, &g, &r->stats)
+                                 : hc_hull_compute(h, v, used, o, &g, &r->stats);
   uint64_t t1 = hc_now_ns();
   if (s == HC_OK)
     s = hc_mcubes(&g, &r->mesh);

@@ -9,8 +9,6 @@
 #include "hull.h"
 #include "mesh.h"
 
-typedef enum { HC_CORE_EMBREE, HC_CORE_CARVE } hc_hull_core;
-
 typedef struct hc_frame_result {
   hc_mesh mesh;
   hc_hull_stats stats;
@@ -21,7 +19,7 @@ typedef struct hc_frame_result {
 /* masks[i] belongs to cams[i] (NULL: that camera did not deliver). */
 hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
                         const hc_image *masks, int n, const hc_hull_opts *o,
-                        hc_hull_core core, hc_frame_result *r);
+                        hc_frame_result *r);
 void hc_frame_result_release(hc_frame_result *r);
 
 

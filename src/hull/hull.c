@@ -1,3 +1,4 @@
+#define _GNU_SOURCE /* memrchr */
 #include "hull.h"
 
 #include <embree3/rtcore.h>
@@ -8,6 +9,7 @@
 #include <string.h>
 
 #include "../core/timing.h"
+#include "image.h"
 
 #define HULL_MAX_CAMS 1024
 #define HULL_MAX_THREADS 16
@@ -17,6 +19,7 @@ void hc_hull_opts_default(hc_hull_opts *o) {
   o->cells = 128;
   o->tol_px = 0.5;
   o->threads = 2;
+  o->core = HC_CORE_IMAGE;
 }
 
 /* The box cache (hull.h): the pixel rectangles it was derived from. */
@@ -62,7 +65,8 @@ typedef struct {
 } half_space;
 
 /* Pixel rectangle x0 x1 y0 y1 of the foreground (255); 0 when empty.
- * memchr finds each row's first foreground pixel at memory speed. */
+ * memchr / memrchr find each row's first and last foreground pixel at
+ * memory speed. */
 static int pixel_rect(const hc_view *v, int px[4]) {
   px[0] = v->width, px[1] = -1, px[2] = v->height, px[3] = -1;
   for (int y = 0; y < v->height; y++) {
@@ -70,9 +74,8 @@ static int pixel_rect(const hc_view *v, int px[4]) {
     const uint8_t *f = memchr(row, HC_FG, (size_t)v->width);
     if (!f)
       continue;
-    int x0 = (int)(f - row), x1 = v->width - 1;
-    while (row[x1] != HC_FG)
-      x1--;
+    const uint8_t *l = memrchr(row, HC_FG, (size_t)v->width);
+    int x0 = (int)(f - row), x1 = (int)(l - row);
     px[0] = x0 < px[0] ? x0 : px[0];
     px[1] = x1 > px[1] ? x1 : px[1];
     px[2] = y < px[2] ? y : px[2];
@@ -622,8 +625,13 @@ hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
     st->cameras += v[c].mask != NULL;
   }
   st->cones_ms = ms_since(t0);
-  if (s == HC_OK)
+  uint64_t t1 = hc_now_ns();
+  if (s == HC_OK && o->core == HC_CORE_IMAGE)
+    s = hc_image_cast(v, cones, n, threads, g, st);
+  else if (s == HC_OK)
     s = cast_all(h, v, cones, n, threads, g, st);
+  if (o->core == HC_CORE_IMAGE)
+    st->cast_ms = ms_since(t1);
   for (int c = 0; c < n; c++)
     hc_cone_release(&cones[c]);
   free(cones);
