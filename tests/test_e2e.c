@@ -1,5 +1,6 @@
 /* End to end with real processes on 127.0.0.1: hullcast-fuse and three
- * hullcast-node processes replaying generated masks (--passthrough).
+ * hullcast-node processes replaying generated masks (--passthrough); colour
+ * frames on request over the control channel, hullcast-fuse --config.
  * Binaries come from $HC_BIN_DIR (default build/bin); the tests skip with
  * a message when they are missing. Every child is killed at the end, also
  * when a check fails, and every wait has a timeout. */
@@ -13,6 +14,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "../src/codec/packet.h"
+#include "../src/net/take.h"
 #include "../src/net/transport.h"
 #include "../src/shim/opencv_shim.h"
 
@@ -63,9 +66,11 @@ static void sleep_ms(int ms) { usleep((useconds_t)ms * 1000); }
 
 /* A free port below the ephemeral range (nodes that keep reconnecting to
  * an ephemeral port can connect to themselves and take it). */
-static int free_port(void) {
+static int free_port_but(int taken) {
   for (int k = 0; k < 50; k++) {
     int port = 20000 + (int)((unsigned)getpid() * 13u + (unsigned)k * 211u) % 12000;
+    if (port == taken)
+      continue;
     char ep[64];
     snprintf(ep, sizeof ep, "tcp://127.0.0.1:%d", port);
     hc_receiver *r;
@@ -78,6 +83,7 @@ static int free_port(void) {
   fail_msg("no free port");
   return -1;
 }
+static int free_port(void) { return free_port_but(-1); }
 
 /* Camera c's frames: a bar at x = 4 + 3c + f % 10 (distinct per camera). */
 static void write_masks(void) {
@@ -133,10 +139,13 @@ static int have_binaries(void) {
 
 typedef struct {
   char exe[1100], cam[8], src[600], ep[64];
-  char *argv[24];
+  char *argv[32];
+  pid_t pid;
 } node_cmd;
 
-static pid_t start_node(node_cmd *n, int cam, int port, int loop) {
+/* extra: more arguments (NULL-terminated, kept by the caller), or NULL. */
+static pid_t start_node_args(node_cmd *n, int cam, int port, int loop,
+                             char *const *extra) {
   snprintf(n->exe, sizeof n->exe, "%s/hullcast-node", bin);
   snprintf(n->cam, sizeof n->cam, "%d", cam);
   snprintf(n->src, sizeof n->src, "files:%s/in%d", dir, cam);
@@ -152,8 +161,14 @@ static pid_t start_node(node_cmd *n, int cam, int port, int loop) {
     a[k++] = "--loop";
   else
     a[k++] = "--trigger", a[k++] = "counter";
+  for (int i = 0; extra && extra[i] && k < 31; i++)
+    a[k++] = extra[i];
   a[k] = NULL;
-  return spawn(n->argv);
+  return n->pid = spawn(n->argv);
+}
+
+static pid_t start_node(node_cmd *n, int cam, int port, int loop) {
+  return start_node_args(n, cam, port, loop, NULL);
 }
 
 typedef struct {
@@ -269,6 +284,97 @@ static void test_every_frame(void **state) {
   free(r2);
 }
 
+static void write_file(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+}
+
+/* Camera and sequence of every JPEG packet in a take: jpeg[c][seq] = count. */
+static int take_jpegs(const char *path, int jpeg[NCAM][NFRAMES]) {
+  hc_take *t;
+  hc_take_info info;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  int total = 0;
+  for (uint64_t i = 0; i < hc_take_count(t); i++) {
+    hc_take_record r;
+    hc_packet_header h;
+    assert_int_equal(hc_take_read(t, i, &r), HC_OK);
+    assert_int_equal(hc_packet_parse(r.hdr, r.hdr_len, r.payload,
+                                     r.payload_len, &h, NULL), HC_OK);
+    if (h.type != HC_MSG_JPEG)
+      continue;
+    assert_true(h.camera < NCAM && h.sequence < NFRAMES);
+    assert_int_equal(h.width, 37);
+    assert_int_equal(h.height, 23);
+    jpeg[h.camera][h.sequence]++;
+    total++;
+  }
+  hc_take_close(t);
+  return total;
+}
+
+/* Colour frames on request, host settings from --config: the file sets
+ * the endpoints, --control and --request-jpeg-every 5 and a report path
+ * that the command line overrides. 20 frames from 3 nodes with --jpeg
+ * request: the 5th, 10th, 15th and 20th handed-off frames are sequences
+ * 4, 9, 14, 19 (the counter trigger counts from 0), so the take holds
+ * exactly 4 JPEG packets per camera, 12 in all, with those sequences; the
+ * last request arrives after the replay ended, while the node lingers. */
+static void test_jpeg_request(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  int port = free_port(), cport = free_port_but(port);
+  char conf[700], text[2600], wrong[700], cep[64];
+  snprintf(conf, sizeof conf, "%s/fuse.conf", dir);
+  snprintf(wrong, sizeof wrong, "%s/wrong.json", dir);
+  snprintf(cep, sizeof cep, "tcp://127.0.0.1:%d", cport);
+  snprintf(text, sizeof text,
+           "# hullcast-fuse test settings\n"
+           "bind = tcp://127.0.0.1:%d\ncameras = 3\nsync-timeout = 400\n"
+           "control = %s   # the nodes' --control\n"
+           "request-jpeg-every = 5\nrecord = %s/req.take\n"
+           "dump-masks = %s/req-masks\nreport = %s\nlog-level = warn\n",
+           port, cep, dir, dir, wrong);
+  write_file(conf, text);
+  char exe[1100], report[700], take[700];
+  snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
+  snprintf(report, sizeof report, "%s/req.json", dir);
+  snprintf(take, sizeof take, "%s/req.take", dir);
+  char *fargv[] = {exe, "--config", conf, "--report", report, NULL};
+  pid_t fp = spawn(fargv);
+  sleep_ms(200);
+  node_cmd n[NCAM];
+  pid_t np[NCAM];
+  for (int c = 0; c < NCAM; c++) {
+    start_node_args(&n[c], c, port, 0, (char *[]){"--jpeg", "request",
+                    "--control", cep, "--drain-ms", "800", NULL});
+    np[c] = n[c].pid;
+  }
+  for (int c = 0; c < NCAM; c++)
+    assert_int_equal(wait_exit(np[c], 10000), 0);
+  sleep_ms(300);
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 0);
+  assert_int_equal(access(wrong, F_OK), -1); /* the command line won */
+  char *r = slurp(report);
+  assert_int_equal(num(r, "complete"), NFRAMES);
+  assert_int_equal(num(r, "jpeg_requests"), 4);
+  int jpeg[NCAM][NFRAMES] = {{0}};
+  assert_int_equal(take_jpegs(take, jpeg), 12);
+  for (int c = 0; c < NCAM; c++) {
+    const char *e = cam_entry(r, c);
+    assert_int_equal(num(e, "jpeg"), 4);
+    assert_int_equal(num(e, "received"), NFRAMES);
+    assert_non_null(strstr(e, "requests=4 control_bad=0"));
+    for (int q = 0; q < NFRAMES; q++)
+      assert_int_equal(jpeg[c][q], q % 5 == 4);
+  }
+  free(r);
+}
+
 static uint64_t clock_seq_now(void) { /* clock:20 numbering */
   struct timespec ts;
   clock_gettime(CLOCK_REALTIME, &ts);
@@ -343,6 +449,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_frame),
       cmocka_unit_test(test_kill_restart),
+      cmocka_unit_test(test_jpeg_request),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

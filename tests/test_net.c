@@ -1,12 +1,18 @@
 /* Transport and receiving path: PUSH/PULL over inproc and tcp 127.0.0.1,
  * the sender's drop-oldest queue, bad messages counted by reason, CURVE
- * refusing an unknown node, node status messages, the JSON report. */
+ * refusing an unknown node (also with several CURVE sockets in one
+ * process), node status messages, the JSON report, the control channel
+ * (message codec, bad messages counted, publisher to subscriber). */
 #include "testutil.h"
 
 #include <string.h>
 #include <unistd.h>
 
+#include <zmq.h>
+
+#include "../src/codec/crc32c.h"
 #include "../src/codec/silhouette.h"
+#include "../src/net/control.h"
 #include "../src/net/rx.h"
 #include "../src/net/transport.h"
 
@@ -341,6 +347,42 @@ static void test_curve(void **state) {
   unlink(host), unlink(a), unlink(b), unlink(allowed), rmdir(dir);
 }
 
+/* Z85 has '=' and '#' among its characters: a key may start with either.
+ * "public = =K..." is the key "=K..." (one '=' separates), and in a file
+ * of allowed keys a 40-character Z85 line starting with '#' is a key, a
+ * shorter one a comment. */
+static void test_key_files(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_keys_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char path[300], allowed[300], pub[41], sec[41], text[300];
+  snprintf(path, sizeof path, "%s/k", dir);
+  snprintf(allowed, sizeof allowed, "%s/allowed", dir);
+  const char *kp = "=bcdefghij0123456789ABCDEFGHIJ.-:+=^!/*?";
+  const char *ks = "#bcdefghij0123456789ABCDEFGHIJ<>()[]{}@%";
+  assert_int_equal(strlen(kp), 40);
+  assert_int_equal(strlen(ks), 40);
+  snprintf(text, sizeof text, "public = %s\nsecret=%s\n", kp, ks);
+  write_text(path, text);
+  assert_int_equal(hc_curve_read_keys(path, pub, sec), HC_OK);
+  assert_string_equal(pub, kp);
+  assert_string_equal(sec, ks);
+  /* The host key pair file is only parsed here: the receiver needs a
+   * real pair, so write one and allow the '#' key plus a comment. */
+  char host[300];
+  snprintf(host, sizeof host, "%s/host", dir);
+  assert_int_equal(hc_curve_write_keypair(host, pub), HC_OK);
+  snprintf(text, sizeof text, "# allowed nodes\n%s\n  %s  \n", ks, kp);
+  write_text(allowed, text);
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, host, allowed};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_receiver_free(r);
+  write_text(allowed, "#short comment\nnot a key\n");
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_E_FORMAT);
+  unlink(path), unlink(host), unlink(allowed), rmdir(dir);
+}
+
 /* A status message fills the node fields; the report names the counts. */
 static void test_status_and_report(void **state) {
   (void)state;
@@ -367,7 +409,7 @@ static void test_status_and_report(void **state) {
   char *buf = NULL;
   size_t len = 0;
   FILE *f = open_memstream(&buf, &len);
-  hc_rx_report_json(rx, f, 0);
+  hc_rx_report_json(rx, f, NULL);
   fclose(f);
   assert_non_null(strstr(buf, "\"seen\": 1, \"complete\": 0, \"partial\": 0, "
                               "\"dropped\": 1"));
@@ -375,6 +417,275 @@ static void test_status_and_report(void **state) {
   assert_non_null(strstr(buf, "\"fps\": 24.50"));
   free(buf);
   hc_rx_free(rx);
+}
+
+/* ---- control channel --------------------------------------------------- */
+
+static void fix_crc(uint8_t *b) {
+  uint32_t c = hc_crc32c(0, b, 24);
+  for (int i = 0; i < 4; i++)
+    b[24 + i] = (uint8_t)(c >> (8 * i));
+}
+
+static hc_control_reject decode_why(const uint8_t *b, size_t len) {
+  hc_control_msg m;
+  hc_control_reject why = HC_CTL_REJ_NONE;
+  hc_status st = hc_control_decode(b, len, &m, &why);
+  assert_int_equal(st == HC_OK, why == HC_CTL_REJ_NONE);
+  return why;
+}
+
+/* The layout by hand: camera 3, request 7, sequence 0x0102030405060708
+ * gives "HCCT", 01 00, 01, 00, 03 00, 00 00, 07 00 00 00, 08 07 .. 01 and
+ * the CRC-32C of those 24 bytes. Then each field damaged in turn (the CRC
+ * made right again where a later check is meant) is refused with its own
+ * reason, and the encoder refuses what a node would. */
+static void test_control_codec(void **state) {
+  (void)state;
+  hc_control_msg m = {HC_CTL_JPEG, 3, 7, 0x0102030405060708ull}, d;
+  uint8_t b[HC_CONTROL_SIZE], x[HC_CONTROL_SIZE + 1];
+  assert_int_equal(hc_control_encode(&m, b), HC_OK);
+  static const uint8_t want[24] = {'H', 'C', 'C', 'T', 1, 0, 1, 0, 3, 0, 0, 0,
+                                   7,   0,   0,   0,   8, 7, 6, 5, 4, 3, 2, 1};
+  assert_memory_equal(b, want, 24);
+  uint32_t crc = hc_crc32c(0, want, 24);
+  assert_int_equal(b[24] | b[25] << 8 | b[26] << 16 | (uint32_t)b[27] << 24,
+                   crc);
+  assert_int_equal(hc_control_decode(b, sizeof b, &d, NULL), HC_OK);
+  assert_int_equal(d.type, HC_CTL_JPEG);
+  assert_int_equal(d.camera, 3);
+  assert_int_equal(d.id, 7);
+  assert_true(d.sequence == 0x0102030405060708ull);
+  m.camera = HC_CONTROL_ALL_CAMERAS;
+  assert_int_equal(hc_control_encode(&m, b), HC_OK);
+  assert_int_equal(hc_control_decode(b, sizeof b, &d, NULL), HC_OK);
+  assert_int_equal(d.camera, HC_CONTROL_ALL_CAMERAS);
+  /* Sizes. */
+  memcpy(x, b, sizeof b);
+  x[HC_CONTROL_SIZE] = 0;
+  assert_int_equal(decode_why(x, sizeof x), HC_CTL_REJ_SIZE);
+  assert_int_equal(decode_why(b, sizeof b - 1), HC_CTL_REJ_SIZE);
+  assert_int_equal(decode_why(b, 0), HC_CTL_REJ_SIZE);
+  /* Fields: offset, new byte, CRC fixed, expected reason. */
+  static const struct {
+    int off, val, fix;
+    hc_control_reject why;
+  } cases[] = {
+      {0, 'X', 1, HC_CTL_REJ_MAGIC},    {4, 2, 1, HC_CTL_REJ_VERSION},
+      {5, 1, 1, HC_CTL_REJ_VERSION},    {16, 0x09, 0, HC_CTL_REJ_CRC},
+      {25, 0x00, 0, HC_CTL_REJ_CRC},    {6, 0, 1, HC_CTL_REJ_TYPE},
+      {6, 2, 1, HC_CTL_REJ_TYPE},       {7, 1, 1, HC_CTL_REJ_RESERVED},
+      {10, 1, 1, HC_CTL_REJ_RESERVED},  {11, 0x80, 1, HC_CTL_REJ_RESERVED},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    memcpy(x, b, sizeof b);
+    x[cases[i].off] = (uint8_t)cases[i].val;
+    if (x[cases[i].off] == b[cases[i].off])
+      x[cases[i].off] ^= 0xFF; /* the value must change */
+    if (cases[i].fix)
+      fix_crc(x);
+    assert_int_equal(decode_why(x, HC_CONTROL_SIZE), cases[i].why);
+  }
+  /* Camera 256 (00 01) and 0xFFFE are out of range; 255 is the last. */
+  memcpy(x, b, sizeof b);
+  x[8] = 0, x[9] = 1, fix_crc(x);
+  assert_int_equal(decode_why(x, HC_CONTROL_SIZE), HC_CTL_REJ_CAMERA);
+  x[8] = 0xFE, x[9] = 0xFF, fix_crc(x);
+  assert_int_equal(decode_why(x, HC_CONTROL_SIZE), HC_CTL_REJ_CAMERA);
+  x[8] = 0xFF, x[9] = 0, fix_crc(x);
+  assert_int_equal(decode_why(x, HC_CONTROL_SIZE), HC_CTL_REJ_NONE);
+  /* The encoder refuses the same. */
+  hc_control_msg bad = {HC_CTL_JPEG, 256, 1, 0};
+  assert_int_equal(hc_control_encode(&bad, b), HC_E_FORMAT);
+  bad.camera = 1, bad.type = 9;
+  assert_int_equal(hc_control_encode(&bad, b), HC_E_FORMAT);
+  assert_string_equal(hc_control_reject_name(HC_CTL_REJ_CRC), "CRC mismatch");
+}
+
+/* Receives until a message with request id `id` arrives (or 2 s pass). */
+static int sub_until(hc_control_sub *sub, uint32_t id, hc_control_msg *out) {
+  for (int k = 0; k < 200; k++) {
+    hc_control_msg m;
+    hc_control_reject why;
+    int got;
+    assert_int_equal(hc_control_sub_recv(sub, 10, &m, &got, &why), HC_OK);
+    if (got && m.id == id) {
+      *out = m;
+      return 1;
+    }
+  }
+  return 0;
+}
+
+/* A raw PUB socket sends garbage to a node's subscriber: a short frame, a
+ * two-frame message, a damaged CRC. Each is counted under its reason and
+ * none is delivered; the valid messages around them are. A PUB socket
+ * drops messages until the subscription arrives, so the test sends a
+ * valid message until one is seen first. */
+static void test_control_bad_messages(void **state) {
+  (void)state;
+  void *pub = zmq_socket(hc_zmq_context(), ZMQ_PUB);
+  assert_non_null(pub);
+  assert_int_equal(zmq_bind(pub, "tcp://127.0.0.1:0"), 0);
+  char ep[256];
+  size_t len = sizeof ep;
+  zmq_getsockopt(pub, ZMQ_LAST_ENDPOINT, ep, &len);
+  hc_control_sub *sub;
+  hc_control_sub_options so = {ep, NULL, NULL};
+  assert_int_equal(hc_control_sub_new(&sub, &so), HC_OK);
+  hc_control_msg m = {HC_CTL_JPEG, 2, 1, 40}, got;
+  uint8_t b[HC_CONTROL_SIZE];
+  assert_int_equal(hc_control_encode(&m, b), HC_OK);
+  int joined = 0;
+  for (int k = 0; k < 100 && !joined; k++) {
+    zmq_send(pub, b, sizeof b, 0);
+    joined = sub_until(sub, 1, &got) || joined;
+  }
+  assert_true(joined);
+  uint64_t accepted = hc_control_sub_accepted(sub);
+  zmq_send(pub, "HCCT", 4, 0);
+  zmq_send(pub, b, sizeof b, ZMQ_SNDMORE);
+  zmq_send(pub, b, sizeof b, 0);
+  uint8_t x[HC_CONTROL_SIZE];
+  memcpy(x, b, sizeof b);
+  x[20] ^= 1; /* sequence bit: only the CRC notices */
+  zmq_send(pub, x, sizeof x, 0);
+  m.id = 2, m.sequence = 41;
+  assert_int_equal(hc_control_encode(&m, b), HC_OK);
+  zmq_send(pub, b, sizeof b, 0);
+  assert_true(sub_until(sub, 2, &got));
+  assert_true(got.sequence == 41);
+  assert_int_equal(hc_control_sub_accepted(sub), accepted + 1);
+  assert_int_equal(hc_control_sub_refused(sub, HC_CTL_REJ_SIZE), 1);
+  assert_int_equal(hc_control_sub_refused(sub, HC_CTL_REJ_PARTS), 1);
+  assert_int_equal(hc_control_sub_refused(sub, HC_CTL_REJ_CRC), 1);
+  assert_int_equal(hc_control_sub_refused_total(sub), 3);
+  hc_control_sub_free(sub);
+  zmq_close(pub);
+  /* Bad arguments. */
+  hc_control_pub *p;
+  hc_control_pub_options po = {NULL, NULL, NULL};
+  assert_int_equal(hc_control_pub_new(&p, &po), HC_E_INVAL);
+  po.endpoint = "tcp://256.1.1.1:5";
+  assert_int_equal(hc_control_pub_new(&p, &po), HC_E_IO);
+  so.endpoint = "nonsense://x";
+  assert_int_equal(hc_control_sub_new(&sub, &so), HC_E_INVAL);
+}
+
+/* Receives on r until nothing comes for 300 ms; counts per camera. */
+static int drain_rx(hc_receiver *r, int *per_cam) {
+  int n = 0;
+  for (;;) {
+    hc_message m;
+    int got;
+    hc_packet_header h;
+    assert_int_equal(hc_receiver_recv(r, 300, &m, &got), HC_OK);
+    if (!got)
+      return n;
+    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
+                                     m.len[1], &h, NULL), HC_OK);
+    per_cam[h.camera]++;
+    n++;
+  }
+}
+
+static hc_control_sub *curve_sub(const char *ep, const char *host,
+                                 const char *keys) {
+  hc_control_sub *s;
+  hc_control_sub_options o = {ep, host, keys};
+  assert_int_equal(hc_control_sub_new(&s, &o), HC_OK);
+  return s;
+}
+
+/* Three CURVE server sockets in one process: two receivers with different
+ * allowed keys and the control publisher. Node A is allowed on receiver 1
+ * and the publisher, node B on receiver 2 only. Each receiver gets its own
+ * node's packet and refuses the other's; A's subscriber gets the colour
+ * request, B's is refused by the publisher. Each socket counts its own
+ * refusals (1 each; B's subscriber may retry, so >= 1 there). */
+static void test_curve_several(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_curve2_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char host[300], a[300], b[300], al1[300], al2[300], pa[41], pb[41],
+      ph[41], text[100];
+  snprintf(host, sizeof host, "%s/host.key", dir);
+  snprintf(a, sizeof a, "%s/a.key", dir);
+  snprintf(b, sizeof b, "%s/b.key", dir);
+  snprintf(al1, sizeof al1, "%s/allowed1", dir);
+  snprintf(al2, sizeof al2, "%s/allowed2", dir);
+  assert_int_equal(hc_curve_write_keypair(host, ph), HC_OK);
+  assert_int_equal(hc_curve_write_keypair(a, pa), HC_OK);
+  assert_int_equal(hc_curve_write_keypair(b, pb), HC_OK);
+  snprintf(text, sizeof text, "%s\n", pa);
+  write_text(al1, text);
+  snprintf(text, sizeof text, "%s\n", pb);
+  write_text(al2, text);
+  hc_receiver *r1, *r2;
+  hc_receiver_options o1 = {"tcp://127.0.0.1:0", 0, host, al1}, o2 = o1;
+  o2.allowed_keys = al2;
+  assert_int_equal(hc_receiver_new(&r1, &o1), HC_OK);
+  assert_int_equal(hc_receiver_new(&r2, &o2), HC_OK);
+  hc_control_pub *pub;
+  hc_control_pub_options po = {"tcp://127.0.0.1:0", host, al1};
+  assert_int_equal(hc_control_pub_new(&pub, &po), HC_OK);
+  /* Node A (camera 0) and B (camera 1) send to both receivers. */
+  hc_sender *tx[4];
+  const char *eps[2] = {hc_receiver_endpoint(r1), hc_receiver_endpoint(r2)};
+  pkt k;
+  for (int i = 0; i < 4; i++) {
+    hc_sender_options so = {.endpoint = eps[i / 2], .server_key = host,
+                            .client_keys = i % 2 ? b : a};
+    assert_int_equal(hc_sender_new(&tx[i], &so), HC_OK);
+    make_sil(&k, i % 2, 3, 16, 8, 1);
+    assert_int_equal(hc_sender_push(tx[i], k.h, sizeof k.h, k.p, k.len), HC_OK);
+  }
+  for (int i = 0; i < 4; i++)
+    hc_sender_drain(tx[i], i == 0 || i == 3 ? 2000 : 300); /* allowed */
+  int c1[2] = {0}, c2[2] = {0};
+  assert_int_equal(drain_rx(r1, c1), 1);
+  assert_int_equal(drain_rx(r2, c2), 1);
+  assert_int_equal(c1[0], 1); /* A on receiver 1 */
+  assert_int_equal(c2[1], 1); /* B on receiver 2 */
+  assert_true(hc_receiver_refused(r1) >= 1 && hc_receiver_refused(r2) >= 1);
+  /* Control: A subscribes and gets the request; B is refused. */
+  hc_control_sub *sa = curve_sub(hc_control_pub_endpoint(pub), host, a);
+  hc_control_sub *sb = curve_sub(hc_control_pub_endpoint(pub), host, b);
+  hc_control_msg m;
+  int seen = 0;
+  for (int t = 0; t < 100 && !seen; t++) {
+    assert_int_equal(hc_control_request_jpeg(pub, -1, 77), HC_OK);
+    seen = sub_until(sa, (uint32_t)(t + 1), &m);
+  }
+  assert_true(seen);
+  assert_int_equal(m.camera, HC_CONTROL_ALL_CAMERAS);
+  assert_true(m.sequence == 77);
+  hc_control_reject why;
+  int got;
+  assert_int_equal(hc_control_sub_recv(sb, 200, &m, &got, &why), HC_OK);
+  assert_int_equal(got, 0);
+  assert_int_equal(hc_control_sub_accepted(sb), 0);
+  assert_true(hc_control_pub_refused(pub) >= 1);
+  assert_int_equal(hc_control_request_jpeg(pub, 256, 1), HC_E_INVAL);
+  assert_int_equal(hc_control_request_jpeg(pub, -2, 1), HC_E_INVAL);
+  hc_control_sub_free(sa);
+  hc_control_sub_free(sb);
+  hc_control_pub_free(pub);
+  for (int i = 0; i < 4; i++)
+    hc_sender_free(tx[i]);
+  hc_receiver_free(r1);
+  /* The handler lives on for the receiver that is left. */
+  hc_sender *t2;
+  hc_sender_options so = {.endpoint = eps[1], .server_key = host,
+                          .client_keys = b};
+  assert_int_equal(hc_sender_new(&t2, &so), HC_OK);
+  make_sil(&k, 1, 4, 16, 8, 1);
+  assert_int_equal(hc_sender_push(t2, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  assert_int_equal(hc_sender_drain(t2, 2000), 0);
+  assert_int_equal(drain_rx(r2, c2), 1);
+  hc_sender_free(t2);
+  hc_receiver_free(r2);
+  unlink(host), unlink(a), unlink(b), unlink(al1), unlink(al2), rmdir(dir);
 }
 
 static void test_bad_options(void **state) {
@@ -413,8 +724,12 @@ int main(void) {
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_random_garbage),
       cmocka_unit_test(test_curve),
+      cmocka_unit_test(test_key_files),
       cmocka_unit_test(test_status_and_report),
       cmocka_unit_test(test_bad_options),
+      cmocka_unit_test(test_control_codec),
+      cmocka_unit_test(test_control_bad_messages),
+      cmocka_unit_test(test_curve_several),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }

@@ -17,8 +17,9 @@ typedef struct {
   const hc_fuse_config *c;
   hc_rx *rx;
   hc_take *take;
-  unsigned long long dump_errors, record_errors;
+  unsigned long long dump_errors, record_errors, control_errors;
   uint64_t refused; /* CURVE handshakes refused */
+  uint64_t handed_off, jpeg_requests;
 } fuse;
 
 static uint64_t real_ns(void) {
@@ -41,8 +42,21 @@ static void dump(fuse *f, const hc_sync_frame *fr) {
   }
 }
 
+/* --request-jpeg-every N: the colour frames of every Nth handed-off frame,
+ * from every camera (for texturing that frame's hull). */
+static void request_colour(fuse *f, const hc_sync_frame *fr) {
+  int n = f->c->request_jpeg_every;
+  if (!n || !f->c->control || ++f->handed_off % (uint64_t)n)
+    return;
+  if (hc_control_request_jpeg(f->c->control, -1, fr->seq) == HC_OK)
+    f->jpeg_requests++;
+  else if (!f->control_errors++)
+    hc_error("--control: %s", hc_last_error());
+}
+
 static void handoff(void *user, const hc_sync_frame *fr) {
   fuse *f = user;
+  request_colour(f, fr);
   if (f->c->dump_masks)
     dump(f, fr);
   if (f->c->handoff)
@@ -148,7 +162,12 @@ static hc_status write_report(fuse *f) {
   FILE *to = strcmp(f->c->report, "-") ? fopen(f->c->report, "w") : stdout;
   if (!to)
     return hc_fail(HC_E_IO, "%s: %s", f->c->report, strerror(errno));
-  hc_rx_report_json(f->rx, to, f->refused);
+  hc_rx_report_extra x = {f->refused, f->jpeg_requests,
+                          f->c->control ? hc_control_pub_sent(f->c->control)
+                                        : 0,
+                          f->c->control ? hc_control_pub_refused(f->c->control)
+                                        : 0};
+  hc_rx_report_json(f->rx, to, &x);
   if (to != stdout && fclose(to) != 0)
     return hc_fail(HC_E_IO, "%s: write failed", f->c->report);
   return HC_OK;
@@ -190,6 +209,9 @@ hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop) {
   if (c->sync_timeout_ms < 0 || c->sync_timeout_ms > 60000)
     return hc_fail(HC_E_INVAL, "--sync-timeout %g out of 0..60000 ms",
                    c->sync_timeout_ms);
+  if (c->request_jpeg_every < 0 || (c->request_jpeg_every && !c->control))
+    return hc_fail(HC_E_INVAL, "--request-jpeg-every N needs N >= 1 and "
+                               "--control tcp://HOST:PORT");
   if (c->record && c->replay && !strcmp(c->record, c->replay))
     return hc_fail(HC_E_INVAL, "--record and --replay name the same file");
   fuse f = {.c = c};

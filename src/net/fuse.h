@@ -7,6 +7,7 @@
 
 #include <signal.h>
 
+#include "control.h"
 #include "sync.h"
 
 typedef struct hc_fuse_config {
@@ -23,6 +24,13 @@ typedef struct hc_fuse_config {
   double duration_s;         /* live: stop after this long; 0: until signal */
   hc_sync_handoff handoff;   /* reconstruction hook (may be NULL) */
   void *handoff_user;
+  /* Control channel to the nodes (opened by the caller with
+   * hc_control_pub_new, so that the reconstruction can ask for colour
+   * frames itself with hc_control_request_jpeg); may be NULL. */
+  hc_control_pub *control;
+  /* Ask every camera for the colour frame of the Nth, 2Nth, ... handed-off
+   * frame (needs control; 0: never). */
+  int request_jpeg_every;
 } hc_fuse_config;
 
 hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop);

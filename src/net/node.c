@@ -23,6 +23,7 @@ void hc_node_config_defaults(hc_node_config *c) {
   memset(c, 0, sizeof *c);
   c->camera = -1;
   c->jpeg_quality = 85;
+  c->jpeg_history = 8;
   c->status_ms = 1000;
   c->queue = 8;
   c->drain_ms = 2000;
@@ -46,6 +47,7 @@ static const node_opt opts[] = {
     O("plate", T_STR, plate),           O("plate-frames", T_INT, plate_frames),
     O("passthrough", T_FLAG, passthrough),
     O("jpeg", T_SPECIAL, jpeg_every),   O("jpeg-quality", T_INT, jpeg_quality),
+    O("jpeg-history", T_INT, jpeg_history), O("control", T_STR, control),
     O("status-ms", T_INT, status_ms),   O("queue", T_INT, queue),
     O("sndhwm", T_INT, sndhwm),         O("drain-ms", T_INT, drain_ms),
     O("max-frames", T_LONG, max_frames),
@@ -99,12 +101,17 @@ static hc_status special(hc_node_config *c, const char *name, const char *v) {
     hc_log_set_level((hc_log_level)l);
     return HC_OK;
   }
-  /* --jpeg every|N|off */
+  /* --jpeg every|N|request|off */
+  c->jpeg_request = !strcmp(v, "request");
+  if (c->jpeg_request) {
+    c->jpeg_every = 0;
+    return HC_OK;
+  }
   char *end;
   long n = !strcmp(v, "every") ? 1 : !strcmp(v, "off") ? 0 : strtol(v, &end, 10);
   if (strcmp(v, "every") && strcmp(v, "off") && (end == v || *end || n < 1 ||
                                                   n > 1000000))
-    return hc_fail(HC_E_INVAL, "--jpeg every|N|off, got '%s'", v);
+    return hc_fail(HC_E_INVAL, "--jpeg every|N|request|off, got '%s'", v);
   c->jpeg_every = (int)n;
   return HC_OK;
 }
@@ -195,6 +202,13 @@ hc_status hc_node_check(const hc_node_config *c) {
       c->sndhwm < 0 || c->drain_ms < 0 || c->max_frames < 0)
     return hc_fail(HC_E_INVAL, "--status-ms >= 10, --queue 1..100000, "
                                "--sndhwm, --drain-ms, --max-frames >= 0");
+  if (c->jpeg_history < 1 || c->jpeg_history > HC_NODE_MAX_HISTORY)
+    return hc_fail(HC_E_INVAL, "--jpeg-history %d out of 1..%d",
+                   c->jpeg_history, HC_NODE_MAX_HISTORY);
+  if (c->jpeg_request != !!c->control)
+    return hc_fail(HC_E_INVAL, "--jpeg request and --control tcp://HOST:PORT "
+                               "go together (colour frames on request come "
+                               "through the control channel)");
   if (!!c->server_key != !!c->client_keys)
     return hc_fail(HC_E_INVAL,
                    "CURVE needs both --curve-server-key and --curve-keys");
@@ -206,7 +220,8 @@ void hc_node_usage(FILE *to) {
           "usage: hullcast-node --camera N --source SRC --connect tcp://HOST:PORT\n"
           "         [--config FILE] [--fps F] [--loop] [--trigger T]\n"
           "         [--plate FILE | --plate-frames K] [--profile studio|outdoor]\n"
-          "         [--passthrough] [--jpeg every|N|off] [segmentation options]\n\n"
+          "         [--passthrough] [--jpeg every|N|request|off]\n"
+          "         [--control tcp://HOST:PORT] [segmentation options]\n\n"
           "SRC: v4l2:/dev/videoX | libcamera:ID | files:DIR | video:FILE | synth:DIR\n"
           "  --config FILE          key = value lines, the long option names;\n"
           "                         the command line overrides it\n"
@@ -217,8 +232,12 @@ void hc_node_usage(FILE *to) {
           "  --plate FILE           empty-studio plate (synth: takes have their own)\n"
           "  --plate-frames K       plate = median of the first K frames\n"
           "  --passthrough          inputs are masks: send them unsegmented\n"
-          "  --jpeg every|N|off     colour JPEG packets (default off)\n"
+          "  --jpeg every|N|request|off  colour JPEG packets (default off);\n"
+          "                         request: when the host asks (needs --control)\n"
           "  --jpeg-quality Q       85\n"
+          "  --jpeg-history K       frames kept to answer requests (8)\n"
+          "  --control tcp://HOST:PORT  the host's control channel (hullcast-fuse\n"
+          "                         --control); CURVE keys as for --connect\n"
           "  --status-ms MS         status message period (1000)\n"
           "  --queue N              send queue in messages, oldest dropped (8)\n"
           "  --sndhwm N             ZeroMQ high-water mark (4)\n"

@@ -5,9 +5,17 @@
  *
  * Status messages (HC_MSG_STATUS, text) are space-separated key=value:
  *   camera seq frames fps sent dropped queue seg_ms encode_ms bytes
- *   jpeg and one stage.NAME=ms per segmentation stage. */
+ *   jpeg requests control_bad and one stage.NAME=ms per segmentation stage.
+ *
+ * Colour frames: --jpeg every|N sends a JPEG packet of every (Nth) frame;
+ * --jpeg request sends one only when the host asks on the control channel
+ * (control.h): the node keeps its last --jpeg-history frames, so a request
+ * that arrives after its frame (the host asks when it hands a frame off)
+ * is answered with that frame. */
 #ifndef HC_NET_NODE_H
 #define HC_NET_NODE_H
+
+#define HC_NODE_MAX_HISTORY 64
 
 #include <signal.h>
 #include <stdio.h>
@@ -24,6 +32,9 @@ typedef struct hc_node_config {
   int plate_frames;              /* or the median of the first K frames */
   int passthrough;               /* frames are masks: send them as they are */
   int jpeg_every;                /* colour JPEG every Nth frame; 0: off */
+  int jpeg_request;              /* colour JPEG when the host asks */
+  int jpeg_history;              /* frames kept for requests; 8 */
+  const char *control;           /* host's control PUB endpoint */
   int jpeg_quality;              /* 85 */
   int status_ms;                 /* status message period; 1000 */
   int queue, sndhwm;             /* send queue (frames), ZeroMQ HWM */
@@ -55,6 +66,9 @@ void hc_node_usage(FILE *to);
 typedef struct hc_node_result {
   long frames;                   /* frames captured and sent to the queue */
   unsigned long long sent, dropped;
+  long jpegs;                    /* colour packets sent */
+  unsigned long long requests;   /* valid colour requests for this camera */
+  unsigned long long control_bad; /* control messages refused */
   int eof;                       /* the replay ended */
 } hc_node_result;
 

@@ -14,8 +14,11 @@
 #include "../seg/pipeline.h"
 #include "../seg/plate.h"
 #include "../shim/opencv_shim.h"
+#include "control.h"
 #include "node.h"
 #include "transport.h"
+
+#define MAX_PENDING 64 /* colour requests not answered yet */
 
 typedef struct {
   const hc_node_config *c;
@@ -25,11 +28,21 @@ typedef struct {
   hc_cl *cl;
   hc_pipeline *pl;
   hc_sil_coder *coder;
-  hc_image frame, mask, plate;
+  hc_control_sub *ctl;
+  /* The last `nhist` frames (one unless --jpeg request): the source fills
+   * slot `cur` in place, so keeping frames costs no copy. */
+  hc_image hist[HC_NODE_MAX_HISTORY], *frame;
+  uint64_t hist_seq[HC_NODE_MAX_HISTORY], hist_ts[HC_NODE_MAX_HISTORY];
+  int hist_ok[HC_NODE_MAX_HISTORY], hist_sent[HC_NODE_MAX_HISTORY];
+  int nhist, cur;
+  uint64_t pending[MAX_PENDING]; /* requested sequences, oldest first */
+  int npending;
+  unsigned long long requests, requests_dropped;
+  hc_image mask, plate;
   uint8_t *buf;
   size_t cap;
   long frames, jpegs;
-  uint64_t last_seq, t_start, t_status;
+  uint64_t last_seq, t_start, t_status, t_end; /* t_end: capture ended */
   double seg_ms, enc_ms, bytes;
 } node;
 
@@ -110,7 +123,7 @@ static hc_status setup_segmentation(node *n) {
 }
 
 static hc_status ensure_buffers(node *n) {
-  const hc_image *f = &n->frame;
+  const hc_image *f = n->frame;
   if (n->mask.data && n->mask.width == f->width && n->mask.height == f->height)
     return HC_OK;
   if (n->pl)
@@ -152,9 +165,9 @@ static int has_shadow(const hc_image *m) {
 
 static hc_status silhouette(node *n, uint64_t seq, uint64_t ts) {
   uint64_t t0 = hc_now_ns();
-  const hc_image *m = n->c->passthrough ? &n->frame : &n->mask;
+  const hc_image *m = n->c->passthrough ? n->frame : &n->mask;
   if (!n->c->passthrough)
-    HC_TRY(hc_pipeline_run(n->pl, &n->frame, &n->mask));
+    HC_TRY(hc_pipeline_run(n->pl, n->frame, &n->mask));
   uint64_t t1 = hc_now_ns();
   int shadow = n->c->passthrough ? has_shadow(m) : n->c->seg.shadow_label;
   size_t len;
@@ -168,30 +181,117 @@ static hc_status silhouette(node *n, uint64_t seq, uint64_t ts) {
                      seq, ts, m->width, m->height, n->buf, len);
 }
 
-static hc_status colour(node *n, uint64_t seq, uint64_t ts) {
+static hc_status colour(node *n, const hc_image *img, uint64_t seq,
+                        uint64_t ts) {
   unsigned char *jpg = NULL;
   size_t len = 0;
-  HC_TRY(hc_imencode(".jpg", &n->frame, n->c->jpeg_quality, &jpg, &len));
-  hc_status s = send_packet(n, HC_MSG_JPEG, seq, ts, n->frame.width,
-                            n->frame.height, jpg, len);
+  HC_TRY(hc_imencode(".jpg", img, n->c->jpeg_quality, &jpg, &len));
+  hc_status s = send_packet(n, HC_MSG_JPEG, seq, ts, img->width, img->height,
+                            jpg, len);
   free(jpg);
   n->jpegs += s == HC_OK;
   return s;
 }
 
+/* ---- colour frames on request (control.h) ----------------------------- */
+
+/* The kept frame answering a request for seq: the oldest with a sequence
+ * >= seq ("that frame or the next one"); -1 when none is captured yet. */
+static int answer_slot(const node *n, uint64_t seq) {
+  int best = -1;
+  for (int i = 0; i < n->nhist; i++)
+    if (n->hist_ok[i] && n->hist_seq[i] >= seq &&
+        (best < 0 || n->hist_seq[i] < n->hist_seq[best]))
+      best = i;
+  return best;
+}
+
+/* Sends what the pending requests ask for that is captured; a frame that
+ * answers several requests goes once. */
+static hc_status serve(node *n) {
+  int keep = 0;
+  hc_status s = HC_OK;
+  for (int i = 0; i < n->npending; i++) {
+    int k = answer_slot(n, n->pending[i]);
+    if (k < 0) {
+      n->pending[keep++] = n->pending[i];
+      continue;
+    }
+    if (!n->hist_sent[k] && s == HC_OK) {
+      s = colour(n, &n->hist[k], n->hist_seq[k], n->hist_ts[k]);
+      n->hist_sent[k] = 1;
+    }
+  }
+  n->npending = keep;
+  return s;
+}
+
+static void add_request(node *n, uint64_t seq) {
+  for (int i = 0; i < n->npending; i++)
+    if (n->pending[i] == seq)
+      return;
+  if (n->npending == MAX_PENDING) { /* full: the oldest request goes */
+    memmove(n->pending, n->pending + 1, (MAX_PENDING - 1) * sizeof(uint64_t));
+    n->npending--;
+    n->requests_dropped++;
+  }
+  n->pending[n->npending++] = seq;
+}
+
+/* Takes every control message waiting (up to timeout_ms for the first);
+ * refused ones are counted by the subscriber and change nothing. */
+static hc_status read_control(node *n, int timeout_ms) {
+  if (!n->ctl)
+    return HC_OK;
+  for (;;) {
+    hc_control_msg m;
+    hc_control_reject why;
+    int got;
+    HC_TRY(hc_control_sub_recv(n->ctl, timeout_ms, &m, &got, &why));
+    timeout_ms = 0;
+    if (!got && why == HC_CTL_REJ_NONE)
+      break; /* nothing more waiting */
+    if (!got) {
+      hc_debug("camera %d: control message refused: %s", n->c->camera,
+               hc_control_reject_name(why));
+      continue;
+    }
+    if (m.camera != HC_CONTROL_ALL_CAMERAS && m.camera != n->c->camera)
+      continue;
+    n->requests++;
+    add_request(n, m.sequence);
+  }
+  return serve(n);
+}
+
+/* At the end of a replay (or --max-frames) the host asks for the last
+ * frames after they were captured: keep answering from the history for
+ * drain_ms. */
+static hc_status linger(node *n, volatile sig_atomic_t *stop) {
+  uint64_t end = hc_now_ns() + (uint64_t)n->c->drain_ms * 1000000ull;
+  while (n->ctl && !*stop && hc_now_ns() < end) {
+    HC_TRY(read_control(n, 20));
+    HC_TRY(hc_sender_pump(n->tx, 0));
+  }
+  return HC_OK;
+}
+
 static hc_status status(node *n, uint64_t now) {
   hc_sender_stats st;
   hc_sender_get_stats(n->tx, &st);
-  double secs = (double)(now - n->t_start) / 1e9, f = (double)n->frames;
+  uint64_t upto = n->t_end ? n->t_end : now; /* not the lingering */
+  double secs = (double)(upto - n->t_start) / 1e9, f = (double)n->frames;
   char text[1024];
   int len = snprintf(
       text, sizeof text,
       "camera=%d seq=%llu frames=%ld fps=%.2f sent=%llu dropped=%llu "
-      "queue=%d seg_ms=%.3f encode_ms=%.3f bytes=%.0f jpeg=%ld",
+      "queue=%d seg_ms=%.3f encode_ms=%.3f bytes=%.0f jpeg=%ld "
+      "requests=%llu control_bad=%llu",
       n->c->camera, (unsigned long long)n->last_seq, n->frames,
       secs > 0 ? f / secs : 0.0, (unsigned long long)st.sent,
       (unsigned long long)st.dropped, st.depth, f ? n->seg_ms / f : 0.0,
-      f ? n->enc_ms / f : 0.0, f ? n->bytes / f : 0.0, n->jpegs);
+      f ? n->enc_ms / f : 0.0, f ? n->bytes / f : 0.0, n->jpegs, n->requests,
+      n->ctl ? (unsigned long long)hc_control_sub_refused_total(n->ctl) : 0);
   const hc_stage_time *t;
   int ns = n->pl ? hc_pipeline_times(n->pl, &t) : 0;
   for (int i = 0; i < ns && len < (int)sizeof text - 64; i++)
@@ -210,18 +310,28 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
   uint64_t seq, ts;
   int timed_out = 0;
   *eof = 0;
+  HC_TRY(read_control(n, 0));
   HC_TRY(hc_trigger_wait(n->trig, 200, &seq, &ts, &timed_out));
   if (timed_out || *stop)
     return hc_sender_pump(n->tx, 0);
   uint64_t sts;
-  HC_TRY(hc_source_next(n->src, &n->frame, &sts, eof));
+  /* The oldest kept frame's slot takes the new one. */
+  n->cur = (n->cur + 1) % n->nhist;
+  n->frame = &n->hist[n->cur];
+  n->hist_ok[n->cur] = n->hist_sent[n->cur] = 0;
+  HC_TRY(hc_source_next(n->src, n->frame, &sts, eof));
   if (*eof)
     return HC_OK;
   HC_TRY(ensure_buffers(n));
   n->last_seq = seq;
   HC_TRY(silhouette(n, seq, ts));
+  n->hist_seq[n->cur] = seq;
+  n->hist_ts[n->cur] = ts;
+  n->hist_ok[n->cur] = 1;
   if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
-    HC_TRY(colour(n, seq, ts));
+    HC_TRY(colour(n, n->frame, seq, ts));
+  if (n->ctl)
+    HC_TRY(serve(n));
   n->frames++;
   uint64_t now = hc_now_ns();
   if (now - n->t_status >= (uint64_t)n->c->status_ms * 1000000ull)
@@ -239,6 +349,9 @@ static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
     if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
       hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
   }
+  n->t_end = hc_now_ns();
+  if (!*stop) /* end of a replay or --max-frames */
+    HC_TRY(linger(n, stop));
   return status(n, hc_now_ns());
 }
 
@@ -247,9 +360,11 @@ static void teardown(node *n) {
   hc_cl_release(n->cl);
   hc_sil_coder_free(n->coder);
   hc_sender_free(n->tx);
+  hc_control_sub_free(n->ctl);
   hc_trigger_close(n->trig);
   hc_source_close(n->src);
-  hc_image_release(&n->frame);
+  for (int i = 0; i < n->nhist; i++)
+    hc_image_release(&n->hist[i]);
   hc_image_release(&n->mask);
   hc_image_release(&n->plate);
   free(n->buf);
@@ -259,26 +374,39 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
                       hc_node_result *res) {
   memset(res, 0, sizeof *res);
   HC_TRY(hc_node_check(c));
-  node n = {.c = c};
+  node *n = calloc(1, sizeof *n);
+  if (!n)
+    return hc_fail(HC_E_NOMEM, "node");
+  n->c = c;
+  n->nhist = c->jpeg_request ? c->jpeg_history : 1;
+  n->cur = n->nhist - 1;
+  n->frame = &n->hist[0];
   hc_sender_options so = {c->connect, c->queue, c->sndhwm, 0, 0, 0,
                           c->server_key, c->client_keys};
-  hc_status s = open_capture(&n);
+  hc_control_sub_options co = {c->control, c->server_key, c->client_keys};
+  hc_status s = open_capture(n);
+  if (s == HC_OK && c->control) /* before the data: requests reach it */
+    s = hc_control_sub_new(&n->ctl, &co);
   if (s == HC_OK)
-    s = hc_sender_new(&n.tx, &so);
+    s = hc_sender_new(&n->tx, &so);
   if (s == HC_OK)
-    s = hc_sil_coder_new(&n.coder, 0);
+    s = hc_sil_coder_new(&n->coder, 0);
   if (s == HC_OK)
-    s = setup_segmentation(&n);
+    s = setup_segmentation(n);
   if (s == HC_OK)
-    s = loop(&n, stop, &res->eof);
-  if (n.tx) {
-    int left = hc_sender_drain(n.tx, *stop ? 200 : c->drain_ms);
+    s = loop(n, stop, &res->eof);
+  if (n->tx) {
+    int left = hc_sender_drain(n->tx, *stop ? 200 : c->drain_ms);
     hc_sender_stats st;
-    hc_sender_get_stats(n.tx, &st);
+    hc_sender_get_stats(n->tx, &st);
     res->sent = st.sent;
     res->dropped = st.dropped + (unsigned long long)left;
   }
-  res->frames = n.frames;
-  teardown(&n);
+  res->frames = n->frames;
+  res->jpegs = n->jpegs;
+  res->requests = n->requests;
+  res->control_bad = n->ctl ? hc_control_sub_refused_total(n->ctl) : 0;
+  teardown(n);
+  free(n);
   return s;
 }

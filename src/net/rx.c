@@ -234,7 +234,10 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           n->text);
 }
 
-void hc_rx_report_json(const hc_rx *rx, FILE *to, uint64_t curve_refused) {
+void hc_rx_report_json(const hc_rx *rx, FILE *to,
+                       const hc_rx_report_extra *extra) {
+  hc_rx_report_extra none = {0, 0, 0, 0};
+  const hc_rx_report_extra *x = extra ? extra : &none;
   hc_sync_stats st;
   hc_sync_get_stats(rx->sync, &st);
   uint64_t dropped = 0;
@@ -258,9 +261,14 @@ void hc_rx_report_json(const hc_rx *rx, FILE *to, uint64_t curve_refused) {
           "\"stale\": %llu, \"curve_refused\": %llu, "
           "\"rejected_unattributed\": ",
           (unsigned long long)st.late, (unsigned long long)st.duplicate,
-          (unsigned long long)st.stale, (unsigned long long)curve_refused);
+          (unsigned long long)st.stale, (unsigned long long)x->curve_refused);
   reasons_json(to, rx->unattributed);
-  fprintf(to, "},\n  \"per_camera\": [\n");
+  fprintf(to,
+          "},\n  \"control\": {\"jpeg_requests\": %llu, \"sent\": %llu, "
+          "\"curve_refused\": %llu},\n  \"per_camera\": [\n",
+          (unsigned long long)x->jpeg_requests,
+          (unsigned long long)x->control_sent,
+          (unsigned long long)x->control_refused);
   for (int i = 0; i < rx->opt.sync.ncameras; i++) {
     camera_json(rx, to, i);
     fprintf(to, i + 1 < rx->opt.sync.ncameras ? ",\n" : "\n");

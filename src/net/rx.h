@@ -74,9 +74,18 @@ const hc_rx_camera *hc_rx_camera_stats(const hc_rx *rx, int camera);
 /* Rejections whose camera is unknown (bad header, camera out of range). */
 const uint64_t *hc_rx_unattributed(const hc_rx *rx);
 
+/* What the report adds from outside the receiving path. */
+typedef struct hc_rx_report_extra {
+  uint64_t curve_refused;  /* CURVE handshakes refused on the data socket */
+  uint64_t jpeg_requests;  /* colour requests the host made */
+  uint64_t control_sent;   /* control messages published */
+  uint64_t control_refused; /* CURVE handshakes refused on the control socket */
+} hc_rx_report_extra;
+
 /* The report (frames seen, complete, partial, dropped by reason; per camera
- * received, rejected by reason, late, ...) as JSON. extra_refused: CURVE
- * handshakes refused by the transport. */
-void hc_rx_report_json(const hc_rx *rx, FILE *to, uint64_t curve_refused);
+ * received, rejected by reason, late, ...; control channel) as JSON. extra
+ * may be NULL (all zero). */
+void hc_rx_report_json(const hc_rx *rx, FILE *to,
+                       const hc_rx_report_extra *extra);
 
 #endif

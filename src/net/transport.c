@@ -59,8 +59,11 @@ static int key_line(const char *line, const char *name, char *out) {
   if (strncmp(line, name, n) != 0)
     return 0;
   line += n;
-  while (*line == ' ' || *line == '\t' || *line == '=')
-    line++;
+  line += strspn(line, " \t");
+  if (*line++ != '=')
+    return 0; /* "publicity = ..." names another setting */
+  /* One '=' only: a key may begin with '=' (it is a Z85 character). */
+  line += strspn(line, " \t");
   if (!is_z85(line, HC_Z85_KEY_LEN) || is_z85(line + HC_Z85_KEY_LEN, 1))
     return -1;
   memcpy(out, line, HC_Z85_KEY_LEN);
@@ -123,13 +126,14 @@ struct hc_sender {
   hc_sender_stats st;
 };
 
-static hc_status sender_curve(void *sock, const hc_sender_options *o) {
+hc_status hc_curve_client(void *sock, const char *server_key,
+                          const char *client_keys) {
   char server[HC_Z85_KEY_LEN + 1], pub[HC_Z85_KEY_LEN + 1],
       sec[HC_Z85_KEY_LEN + 1];
-  if (!o->client_keys)
+  if (!client_keys)
     return hc_fail(HC_E_INVAL, "CURVE needs this node's key pair file too");
-  HC_TRY(hc_curve_read_keys(o->server_key, server, NULL));
-  HC_TRY(hc_curve_read_keys(o->client_keys, pub, sec));
+  HC_TRY(hc_curve_read_keys(server_key, server, NULL));
+  HC_TRY(hc_curve_read_keys(client_keys, pub, sec));
   if (zmq_setsockopt(sock, ZMQ_CURVE_SERVERKEY, server, HC_Z85_KEY_LEN) ||
       zmq_setsockopt(sock, ZMQ_CURVE_PUBLICKEY, pub, HC_Z85_KEY_LEN) ||
       zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN))
@@ -150,7 +154,7 @@ static hc_status sender_socket(hc_sender *s, const hc_sender_options *o) {
                     "RECONNECT_IVL_MAX"));
   HC_TRY(setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_key)
-    HC_TRY(sender_curve(s->sock, o));
+    HC_TRY(hc_curve_client(s->sock, o->server_key, o->client_keys));
   if (zmq_connect(s->sock, o->endpoint) != 0)
     return hc_fail(HC_E_INVAL, "connect %s: %s", o->endpoint,
                    zmq_strerror(zmq_errno()));
@@ -262,22 +266,33 @@ void hc_sender_get_stats(const hc_sender *s, hc_sender_stats *out) {
   out->depth = s->depth;
 }
 
-/* ---- receiver and ZAP ------------------------------------------------- */
+/* ---- ZAP (RFC 27) ----------------------------------------------------- */
 
-struct hc_receiver {
-  void *sock, *zap;
-  pthread_t zap_thread;
-  int zap_running;
-  volatile int stop;
+/* libzmq asks every CURVE handshake of a context at the one fixed endpoint
+ * inproc://zeromq.zap.01, so a process has one handler. Each CURVE server
+ * socket gets its own ZAP domain (a unique name) with its own allowed keys
+ * and refusal count; the shared handler answers by domain, so any number
+ * of receivers and control publishers can use CURVE in one process. */
+struct hc_zap_domain {
+  char name[32];
   uint8_t (*allowed)[32];
   int nallowed;
   uint64_t refused;
-  pthread_mutex_t lock;
-  zmq_msg_t parts[3];
-  char endpoint[256];
+  hc_zap_domain *next;
 };
 
-static hc_status load_allowed(hc_receiver *r, const char *path) {
+static struct {
+  pthread_mutex_t life; /* users, sock, thread: start and stop */
+  pthread_mutex_t lock; /* list, refusal counts: taken by the handler */
+  int users;
+  unsigned next_id;
+  void *sock;
+  pthread_t thread;
+  volatile int stop;
+  hc_zap_domain *list;
+} zap = {.life = PTHREAD_MUTEX_INITIALIZER, .lock = PTHREAD_MUTEX_INITIALIZER};
+
+static hc_status load_allowed(hc_zap_domain *d, const char *path) {
   FILE *f = fopen(path, "r");
   if (!f)
     return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
@@ -285,43 +300,63 @@ static hc_status load_allowed(hc_receiver *r, const char *path) {
   hc_status s = HC_OK;
   while (s == HC_OK && fgets(line, sizeof line, f)) {
     char *p = line + strspn(line, " \t");
-    if (*p == '#' || *p == '\n' || !*p)
+    /* '#' is a Z85 character: a line is a key when it is one, else a
+     * comment when it starts with '#'. */
+    int key = is_z85(p, HC_Z85_KEY_LEN) &&
+              !p[HC_Z85_KEY_LEN + strspn(p + HC_Z85_KEY_LEN, " \t\r\n")];
+    if (!key && (*p == '#' || *p == '\n' || *p == '\r' || !*p))
       continue;
-    if (!is_z85(p, HC_Z85_KEY_LEN) || is_z85(p + HC_Z85_KEY_LEN, 1)) {
+    if (!key) {
       s = hc_fail(HC_E_FORMAT, "%s: '%.60s' is not a Z85 public key", path, p);
       break;
     }
-    void *n = realloc(r->allowed, (size_t)(r->nallowed + 1) * 32);
+    void *n = realloc(d->allowed, (size_t)(d->nallowed + 1) * 32);
     if (!n) {
       s = hc_fail(HC_E_NOMEM, "allowed keys");
       break;
     }
-    r->allowed = n;
+    d->allowed = n;
     p[HC_Z85_KEY_LEN] = '\0';
-    zmq_z85_decode(r->allowed[r->nallowed++], p);
+    zmq_z85_decode(d->allowed[d->nallowed++], p);
   }
   fclose(f);
   return s;
 }
 
-static int zap_known(hc_receiver *r, const zmq_msg_t *key) {
-  if (zmq_msg_size((zmq_msg_t *)key) != 32)
+static int zap_known(const hc_zap_domain *d, zmq_msg_t *key) {
+  if (zmq_msg_size(key) != 32)
     return 0;
-  for (int i = 0; i < r->nallowed; i++)
-    if (!memcmp(r->allowed[i], zmq_msg_data((zmq_msg_t *)key), 32))
+  for (int i = 0; i < d->nallowed; i++)
+    if (!memcmp(d->allowed[i], zmq_msg_data(key), 32))
       return 1;
   return 0;
 }
 
-/* One ZAP request (RFC 27): version, request id, domain, address,
- * identity, mechanism, credentials; reply 200 for known keys, 400 else. */
-static void zap_answer(hc_receiver *r) {
+/* Under zap.lock: 1 when the request's domain allows the key; a refusal
+ * is counted on its domain. */
+static int zap_decide(zmq_msg_t *f, int n) {
+  if (n != 7)
+    return 0;
+  hc_zap_domain *d = zap.list;
+  size_t len = zmq_msg_size(&f[2]);
+  while (d && (strlen(d->name) != len ||
+               memcmp(d->name, zmq_msg_data(&f[2]), len)))
+    d = d->next;
+  int ok = d && zap_known(d, &f[6]);
+  if (d && !ok)
+    d->refused++;
+  return ok;
+}
+
+/* One ZAP request: version, request id, domain, address, identity,
+ * mechanism, credentials; reply 200 for known keys, 400 else. */
+static void zap_answer(void *sock) {
   zmq_msg_t f[7];
   int n = 0, more = 1;
   while (more) {
     zmq_msg_t m;
     zmq_msg_init(&m);
-    if (zmq_msg_recv(&m, r->zap, 0) < 0) {
+    if (zmq_msg_recv(&m, sock, 0) < 0) {
       zmq_msg_close(&m);
       break;
     }
@@ -331,54 +366,132 @@ static void zap_answer(hc_receiver *r) {
     else
       zmq_msg_close(&m);
   }
-  int ok = n == 7 && zap_known(r, &f[6]);
-  if (!ok) {
-    pthread_mutex_lock(&r->lock);
-    r->refused++;
-    pthread_mutex_unlock(&r->lock);
-  }
-  const char *code = ok ? "200" : "400";
-  zmq_send(r->zap, "1.0", 3, ZMQ_SNDMORE);
-  zmq_send(r->zap, n > 1 ? zmq_msg_data(&f[1]) : "", n > 1 ? zmq_msg_size(&f[1]) : 0,
+  pthread_mutex_lock(&zap.lock);
+  int ok = zap_decide(f, n);
+  pthread_mutex_unlock(&zap.lock);
+  zmq_send(sock, "1.0", 3, ZMQ_SNDMORE);
+  zmq_send(sock, n > 1 ? zmq_msg_data(&f[1]) : "", n > 1 ? zmq_msg_size(&f[1]) : 0,
            ZMQ_SNDMORE);
-  zmq_send(r->zap, code, 3, ZMQ_SNDMORE);
-  zmq_send(r->zap, ok ? "OK" : "unknown key", ok ? 2 : 11, ZMQ_SNDMORE);
-  zmq_send(r->zap, "", 0, ZMQ_SNDMORE);
-  zmq_send(r->zap, "", 0, 0);
+  zmq_send(sock, ok ? "200" : "400", 3, ZMQ_SNDMORE);
+  zmq_send(sock, ok ? "OK" : "unknown key", ok ? 2 : 11, ZMQ_SNDMORE);
+  zmq_send(sock, "", 0, ZMQ_SNDMORE);
+  zmq_send(sock, "", 0, 0);
   for (int i = 0; i < n; i++)
     zmq_msg_close(&f[i]);
 }
 
 static void *zap_main(void *arg) {
-  hc_receiver *r = arg;
-  while (!r->stop) {
-    zmq_pollitem_t it = {r->zap, 0, ZMQ_POLLIN, 0};
+  void *sock = arg;
+  while (!zap.stop) {
+    zmq_pollitem_t it = {sock, 0, ZMQ_POLLIN, 0};
     if (zmq_poll(&it, 1, 100) > 0)
-      zap_answer(r);
+      zap_answer(sock);
   }
   return NULL;
 }
 
-static hc_status receiver_curve(hc_receiver *r, const hc_receiver_options *o) {
-  char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
-  if (!o->allowed_keys)
-    return hc_fail(HC_E_INVAL, "CURVE needs the file of allowed node keys");
-  HC_TRY(hc_curve_read_keys(o->server_keys, pub, sec));
-  HC_TRY(load_allowed(r, o->allowed_keys));
-  /* One ZAP handler per context: the endpoint name is fixed by RFC 27. */
-  r->zap = zmq_socket(hc_zmq_context(), ZMQ_REP);
-  if (!r->zap || zmq_bind(r->zap, "inproc://zeromq.zap.01") != 0)
-    return zfail("ZAP handler");
-  if (pthread_create(&r->zap_thread, NULL, zap_main, r) != 0)
+/* Under zap.life: the first user starts the handler. */
+static hc_status zap_start(void) {
+  zap.sock = zmq_socket(hc_zmq_context(), ZMQ_REP);
+  if (!zap.sock || zmq_bind(zap.sock, "inproc://zeromq.zap.01") != 0) {
+    hc_status s = zfail("ZAP handler");
+    if (zap.sock)
+      zmq_close(zap.sock);
+    zap.sock = NULL;
+    return s;
+  }
+  zap.stop = 0;
+  if (pthread_create(&zap.thread, NULL, zap_main, zap.sock) != 0) {
+    zmq_close(zap.sock);
+    zap.sock = NULL;
     return hc_fail(HC_E_NOMEM, "ZAP thread");
-  r->zap_running = 1;
-  int one = 1;
-  if (zmq_setsockopt(r->sock, ZMQ_CURVE_SERVER, &one, sizeof one) ||
-      zmq_setsockopt(r->sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN) ||
-      zmq_setsockopt(r->sock, ZMQ_ZAP_DOMAIN, "hullcast", 8))
-    return zfail("CURVE server");
+  }
   return HC_OK;
 }
+
+static hc_status zap_register(hc_zap_domain *d) {
+  pthread_mutex_lock(&zap.life);
+  hc_status s = zap.users ? HC_OK : zap_start();
+  if (s == HC_OK) {
+    zap.users++;
+    pthread_mutex_lock(&zap.lock);
+    snprintf(d->name, sizeof d->name, "hullcast.%u", ++zap.next_id);
+    d->next = zap.list;
+    zap.list = d;
+    pthread_mutex_unlock(&zap.lock);
+  }
+  pthread_mutex_unlock(&zap.life);
+  return s;
+}
+
+void hc_zap_domain_free(hc_zap_domain *d) {
+  if (!d)
+    return;
+  if (d->name[0]) {
+    pthread_mutex_lock(&zap.life);
+    pthread_mutex_lock(&zap.lock);
+    for (hc_zap_domain **p = &zap.list; *p; p = &(*p)->next)
+      if (*p == d) {
+        *p = d->next;
+        break;
+      }
+    pthread_mutex_unlock(&zap.lock);
+    if (--zap.users == 0) { /* the handler takes zap.lock, never life */
+      zap.stop = 1;
+      pthread_join(zap.thread, NULL);
+      zmq_close(zap.sock);
+      zap.sock = NULL;
+    }
+    pthread_mutex_unlock(&zap.life);
+  }
+  free(d->allowed);
+  free(d);
+}
+
+uint64_t hc_zap_domain_refused(const hc_zap_domain *d) {
+  pthread_mutex_lock(&zap.lock);
+  uint64_t n = d->refused;
+  pthread_mutex_unlock(&zap.lock);
+  return n;
+}
+
+const char *hc_zap_domain_name(const hc_zap_domain *d) { return d->name; }
+
+hc_status hc_curve_server(void *sock, const char *server_keys,
+                          const char *allowed_keys, hc_zap_domain **out) {
+  *out = NULL;
+  char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
+  if (!allowed_keys)
+    return hc_fail(HC_E_INVAL, "CURVE needs the file of allowed node keys");
+  HC_TRY(hc_curve_read_keys(server_keys, pub, sec));
+  hc_zap_domain *d = calloc(1, sizeof *d);
+  if (!d)
+    return hc_fail(HC_E_NOMEM, "ZAP domain");
+  hc_status s = load_allowed(d, allowed_keys);
+  if (s == HC_OK)
+    s = zap_register(d);
+  int one = 1;
+  if (s == HC_OK &&
+      (zmq_setsockopt(sock, ZMQ_CURVE_SERVER, &one, sizeof one) ||
+       zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN) ||
+       zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, d->name, strlen(d->name))))
+    s = zfail("CURVE server");
+  if (s != HC_OK) {
+    hc_zap_domain_free(d);
+    return s;
+  }
+  *out = d;
+  return HC_OK;
+}
+
+/* ---- receiver --------------------------------------------------------- */
+
+struct hc_receiver {
+  void *sock;
+  hc_zap_domain *zap;
+  zmq_msg_t parts[3];
+  char endpoint[256];
+};
 
 static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
   r->sock = zmq_socket(hc_zmq_context(), ZMQ_PULL);
@@ -388,7 +501,7 @@ static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
                     "RCVHWM"));
   HC_TRY(setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_keys)
-    HC_TRY(receiver_curve(r, o));
+    HC_TRY(hc_curve_server(r->sock, o->server_keys, o->allowed_keys, &r->zap));
   if (zmq_bind(r->sock, o->endpoint) != 0)
     return hc_fail(HC_E_IO, "bind %s: %s", o->endpoint,
                    zmq_strerror(zmq_errno()));
@@ -404,7 +517,6 @@ hc_status hc_receiver_new(hc_receiver **out, const hc_receiver_options *opt) {
   hc_receiver *r = calloc(1, sizeof *r);
   if (!r)
     return hc_fail(HC_E_NOMEM, "receiver");
-  pthread_mutex_init(&r->lock, NULL);
   for (int i = 0; i < 3; i++)
     zmq_msg_init(&r->parts[i]);
   hc_status s = receiver_socket(r, opt);
@@ -421,15 +533,9 @@ void hc_receiver_free(hc_receiver *r) {
     return;
   if (r->sock)
     zmq_close(r->sock);
-  r->stop = 1;
-  if (r->zap_running)
-    pthread_join(r->zap_thread, NULL);
-  if (r->zap)
-    zmq_close(r->zap);
+  hc_zap_domain_free(r->zap);
   for (int i = 0; i < 3; i++)
     zmq_msg_close(&r->parts[i]);
-  pthread_mutex_destroy(&r->lock);
-  free(r->allowed);
   free(r);
 }
 
@@ -468,8 +574,5 @@ hc_status hc_receiver_recv(hc_receiver *r, int timeout_ms, hc_message *m,
 }
 
 uint64_t hc_receiver_refused(const hc_receiver *r) {
-  pthread_mutex_lock((pthread_mutex_t *)&r->lock);
-  uint64_t n = r->refused;
-  pthread_mutex_unlock((pthread_mutex_t *)&r->lock);
-  return n;
+  return r->zap ? hc_zap_domain_refused(r->zap) : 0;
 }

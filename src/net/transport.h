@@ -11,7 +11,9 @@
  * characters each, as zmq_curve_keypair writes them). The host takes its
  * secret key and a file of allowed client public keys (one Z85 key per
  * line, # comments); a ZAP handler refuses every other client, so only
- * known nodes can send. */
+ * known nodes can send. Every CURVE server socket (receivers, the control
+ * publisher) has its own ZAP domain and allowed keys, so several can live
+ * in one process. */
 #ifndef HC_NET_TRANSPORT_H
 #define HC_NET_TRANSPORT_H
 
@@ -34,6 +36,23 @@ hc_status hc_curve_read_keys(const char *path, char *public_key,
                              char *secret_key);
 /* Writes a new key pair (file mode 0600). */
 hc_status hc_curve_write_keypair(const char *path, char *public_key);
+
+/* CURVE on a socket before it connects: client (server_key: the host's
+ * public key file; client_keys: this side's key pair file). */
+hc_status hc_curve_client(void *sock, const char *server_key,
+                          const char *client_keys);
+/* CURVE server on a socket before it binds: server_keys is the key pair
+ * file, allowed_keys the file of client public keys. *out is the socket's
+ * ZAP domain (its allowed keys and refusal count); free it after closing
+ * the socket. */
+typedef struct hc_zap_domain hc_zap_domain;
+hc_status hc_curve_server(void *sock, const char *server_keys,
+                          const char *allowed_keys, hc_zap_domain **out);
+/* Handshakes refused in this domain (unknown keys). */
+uint64_t hc_zap_domain_refused(const hc_zap_domain *d);
+/* The unique domain name the socket's handshakes are checked under. */
+const char *hc_zap_domain_name(const hc_zap_domain *d);
+void hc_zap_domain_free(hc_zap_domain *d);
 
 typedef struct hc_sender_options {
   const char *endpoint;     /* tcp://HOST:PORT (or inproc:// in tests) */

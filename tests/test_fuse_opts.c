@@ -1,0 +1,167 @@
+/* hullcast-fuse settings: the firmware example config parses through the
+ * option setter, the command line (applied after the file) wins, unknown
+ * keys and bad values are errors naming the file and line, and bad
+ * combinations are refused. */
+#include "testutil.h"
+
+#include <string.h>
+#include <unistd.h>
+
+#include "../src/net/fuse_opts.h"
+
+static char dir[] = "/tmp/hc_fuseopts_XXXXXX";
+
+static const char *write_conf(const char *name, const char *text) {
+  static char path[300];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs(text, f);
+  fclose(f);
+  return path;
+}
+
+/* firmware/fuse.conf.example (run from the repository root, as make test
+ * does): bind 0.0.0.0:5555, 13 cameras, at least 11, record and report
+ * under /var/lib/hullcast; the commented settings stay unset. */
+static void test_example_parses(void **state) {
+  (void)state;
+  hc_fuse_options o;
+  hc_fuse_options_defaults(&o);
+  assert_int_equal(hc_fuse_read_config(&o, "firmware/fuse.conf.example"),
+                   HC_OK);
+  assert_string_equal(o.fuse.bind, "tcp://0.0.0.0:5555");
+  assert_int_equal(o.fuse.cameras, 13);
+  assert_int_equal(o.fuse.min_cameras, 11);
+  assert_string_equal(o.fuse.record, "/var/lib/hullcast/take.hct");
+  assert_string_equal(o.fuse.report, "/var/lib/hullcast/report.json");
+  assert_null(o.fuse.dump_masks);
+  assert_null(o.fuse.server_keys);
+  assert_true(o.fuse.sync_timeout_ms == 0);
+  assert_int_equal(hc_fuse_options_check(&o), HC_OK);
+  /* The command line comes after the file and overrides it. */
+  assert_int_equal(hc_fuse_option(&o, "cameras", "12"), HC_OK);
+  assert_int_equal(hc_fuse_option(&o, "report", "/tmp/r.json"), HC_OK);
+  assert_int_equal(o.fuse.cameras, 12);
+  assert_string_equal(o.fuse.report, "/tmp/r.json");
+  hc_fuse_options_release(&o);
+}
+
+/* Every kind of setting from a file: numbers, strings, flags bare and as
+ * yes/no, comments after values. */
+static void test_values(void **state) {
+  (void)state;
+  hc_fuse_options o;
+  hc_fuse_options_defaults(&o);
+  const char *p = write_conf("all.conf",
+                             "bind = tcp://127.0.0.1:7000  # data\n"
+                             "cameras = 4\nmin-cameras=3\nsync-timeout = 12.5\n"
+                             "control = tcp://127.0.0.1:7001\n"
+                             "request-jpeg-every = 10\n"
+                             "as-fast-as-possible\nobj = yes\ncarve = no\n"
+                             "grid = 64\nbbox = -1,-1,0,1,1,2\n\n");
+  assert_int_equal(hc_fuse_read_config(&o, p), HC_OK);
+  assert_int_equal(o.fuse.cameras, 4);
+  assert_int_equal(o.fuse.min_cameras, 3);
+  assert_true(o.fuse.sync_timeout_ms == 12.5);
+  assert_string_equal(o.fuse.bind, "tcp://127.0.0.1:7000");
+  assert_string_equal(o.control, "tcp://127.0.0.1:7001");
+  assert_int_equal(o.fuse.request_jpeg_every, 10);
+  assert_int_equal(o.fuse.as_fast_as_possible, 1);
+  assert_int_equal(o.obj, 1);
+  assert_int_equal(o.carve, 0);
+  assert_int_equal(o.hull.cells, 64);
+  assert_true(o.hull.have_box && o.hull.lo[0] == -1 && o.hull.hi[2] == 2);
+  assert_int_equal(hc_fuse_options_check(&o), HC_OK);
+  hc_fuse_options_release(&o);
+}
+
+/* Errors name FILE:LINE and the key or value. */
+static void test_errors(void **state) {
+  (void)state;
+  static const struct {
+    const char *text, *msg;
+    hc_status st;
+  } cases[] = {
+      {"cameras = 3\n# fine\nbogus = 1\n", ":3: unknown option 'bogus'",
+       HC_E_UNSUPPORTED},
+      {"cameras = three\n", ":1: --cameras: 'three'", HC_E_INVAL},
+      {"cameras = 257\n", ":1: --cameras", HC_E_INVAL},
+      {"cameras = 2.5\n", "not an integer", HC_E_INVAL},
+      {"\nbind\n", ":2: --bind needs a value", HC_E_INVAL},
+      {"obj = maybe\n", ":1: --obj: 'maybe'", HC_E_INVAL},
+      {"= 5\n", ":1: setting without a name", HC_E_FORMAT},
+      {"config = other.conf\n", "unknown option 'config'", HC_E_UNSUPPORTED},
+      {"masks = a/%d.png\n", "unknown option 'masks'", HC_E_UNSUPPORTED},
+      {"log-level = loud\n", "unknown level 'loud'", HC_E_INVAL},
+      {"bbox = 1,0,0,0,1,1\n", "--bbox", HC_E_INVAL},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    hc_fuse_options o;
+    hc_fuse_options_defaults(&o);
+    const char *p = write_conf("bad.conf", cases[i].text);
+    assert_int_equal(hc_fuse_read_config(&o, p), cases[i].st);
+    assert_non_null(strstr(hc_last_error(), "bad.conf"));
+    if (!strstr(hc_last_error(), cases[i].msg))
+      fail_msg("case %zu: '%s' lacks '%s'", i, hc_last_error(), cases[i].msg);
+    hc_fuse_options_release(&o);
+  }
+  hc_fuse_options o;
+  hc_fuse_options_defaults(&o);
+  assert_int_equal(hc_fuse_read_config(&o, "/nonexistent/fuse.conf"),
+                   HC_E_IO);
+  assert_int_equal(hc_fuse_option_has_arg("bind"), 1);
+  assert_int_equal(hc_fuse_option_has_arg("obj"), 0);
+  assert_int_equal(hc_fuse_option_has_arg("nope"), -1);
+}
+
+/* Combinations refused after the file and the command line. */
+static void test_check(void **state) {
+  (void)state;
+  static const char *const bad[] = {
+      "bind = tcp://x:1\n",                                  /* no cameras */
+      "bind = tcp://x:1\ncameras = 2\nmin-cameras = 3\n",
+      "cameras = 2\n",                                       /* no endpoint */
+      "cameras = 2\nbind = tcp://x:1\nreplay = t.take\n",
+      "cameras = 2\nbind = tcp://x:1\nrequest-jpeg-every = 3\n",
+      "cameras = 2\nreplay = t.take\ncontrol = tcp://x:2\n",
+      "cameras = 2\nbind = tcp://x:1\nrig = r.yml\n",
+      "cameras = 2\nbind = tcp://x:1\ncurve-keys = k\n",
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    hc_fuse_options o;
+    hc_fuse_options_defaults(&o);
+    assert_int_equal(hc_fuse_read_config(&o, write_conf("c.conf", bad[i])),
+                     HC_OK);
+    if (hc_fuse_options_check(&o) != HC_E_INVAL)
+      fail_msg("case %zu accepted", i);
+    hc_fuse_options_release(&o);
+  }
+}
+
+static int setup(void **state) {
+  (void)state;
+  return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  const char *names[] = {"all.conf", "bad.conf", "c.conf"};
+  char p[300];
+  for (int i = 0; i < 3; i++) {
+    snprintf(p, sizeof p, "%s/%s", dir, names[i]);
+    unlink(p);
+  }
+  rmdir(dir);
+  return 0;
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_example_parses),
+      cmocka_unit_test(test_values),
+      cmocka_unit_test(test_errors),
+      cmocka_unit_test(test_check),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
