@@ -10,6 +10,7 @@
 
 #include "../src/core/timing.h"
 #include "../src/shim/opencv_shim.h"
+#include "../src/synth/floorgrid.h"
 #include "../src/synth/take.h"
 #include "../src/synth/truth.h"
 
@@ -705,6 +706,123 @@ static void test_options(void **state) {
   expect_error("studio --out d --seed -3", "--seed");
 }
 
+/* Floor grid by hand: a vertical capsule (axis z 0.5..1.0, r 0.1) under a
+ * disk light at (0, 0, 3), radius 0.15. */
+static void test_floor_grid_by_hand(void **state) {
+  (void)state;
+  hc_prim c;
+  float a[3] = {0, 0, 0.5f}, b[3] = {0, 0, 1.0f};
+  hc_prim_capsule(&c, a, b, 0.1f);
+  hc_beam_light L = {0, {0, 0, 3}, 0.15};
+  hc_floor_grid g = {0};
+  uint64_t who;
+  assert_int_equal(hc_floor_grid_build(&g, &L, &c, 1, 1e-3), HC_OK);
+  assert_true(g.nx > 0);
+  /* Under the axis every ray to the disk is within 0.15 / 3 = 0.05 of the
+   * axis at z = 1 (and less below): inside r = 0.1, all blocked. */
+  assert_int_equal(hc_floor_grid_class(&g, 0, 0, &who), HC_VIS_BLOCKED);
+  /* From (2, 0) the centre ray is at x = 2 (1 - 0.5 / 3) = 1.67 at the
+   * capsule's bottom: far beyond r + 0.15 / 2. */
+  assert_int_equal(hc_floor_grid_class(&g, 2, 0, &who), HC_VIS_CLEAR);
+  /* From (0.15, 0) the centre ray meets z = 1 at x = 0.15 (1 - 1 / 3) =
+   * 0.1: it grazes the top; rays towards one side of the disk pass
+   * inside, towards the other outside. */
+  assert_int_equal(hc_floor_grid_class(&g, 0.15f, 0, &who), HC_VIS_MIXED);
+  assert_int_equal(who, 1);
+  /* a light below the top of a solid: no grid */
+  hc_beam_light low = {0, {0, 0, 1.05}, 0.15};
+  assert_int_equal(hc_floor_grid_build(&g, &low, &c, 1, 1e-3), HC_OK);
+  assert_int_equal(g.nx, 0);
+  assert_int_equal(hc_floor_grid_class(&g, 0, 0, &who), -1);
+  hc_floor_grid_free(&g);
+}
+
+/* Any ray from (x, y, z0) towards light point q (disk) or direction q
+ * (sun) hits one of the solids? Bits of the solids hit in *hit. */
+static void light_ray(const hc_prim *p, int n, const hc_beam_light *L,
+                      const float o[3], const float q[3], uint64_t *hit) {
+  float d[3], t, nn[3];
+  for (int i = 0; i < 3; i++)
+    d[i] = L->directional ? q[i] : q[i] - o[i];
+  *hit = 0;
+  for (int i = 0; i < n; i++)
+    if (hc_prim_intersect(&p[i], o, d, 0,
+                          L->directional ? INFINITY : 1 - 1e-4f, &t, nn))
+      *hit |= 1ull << i;
+}
+
+/* The grid's promises against rays cast here: CLEAR points see every
+ * light point, BLOCKED ones none, and in MIXED ones only the solids named
+ * in who block anything. The actor in several poses plus a tilted
+ * ellipsoid, disk lights and a low sun. */
+static void check_grid(const hc_prim *p, int n, const hc_beam_light *L,
+                       int count[3]) {
+  hc_floor_grid g = {0};
+  assert_int_equal(hc_floor_grid_build(&g, L, p, n, 1e-3), HC_OK);
+  assert_true(g.nx > 0);
+  hc_rng rng;
+  hc_rng_init(&rng, 77, (uint64_t)n);
+  float e1[3] = {1, 0, 0}, e2[3] = {0, 1, 0};
+  if (L->directional) { /* a basis across the sun's direction */
+    float c[3] = {(float)L->c[0], (float)L->c[1], (float)L->c[2]};
+    float h = sqrtf(c[0] * c[0] + c[1] * c[1]);
+    e1[0] = -c[1] / h;
+    e1[1] = c[0] / h;
+    e2[0] = c[1] * e1[2] - c[2] * e1[1];
+    e2[1] = c[2] * e1[0] - c[0] * e1[2];
+    e2[2] = c[0] * e1[1] - c[1] * e1[0];
+  }
+  for (int it = 0; it < 3000; it++) {
+    float o[3] = {(float)g.x0 + hc_rng_uniform(&rng, 0, 1) * g.nx * (float)g.cs,
+                  (float)g.y0 + hc_rng_uniform(&rng, 0, 1) * g.ny * (float)g.cs,
+                  1e-3f};
+    uint64_t who, hit;
+    int cls = hc_floor_grid_class(&g, o[0], o[1], &who);
+    count[cls]++;
+    for (int k = 0; k < 24; k++) {
+      /* uniform in the disk (k = 0: the centre, the label's ray) */
+      float rr = k ? sqrtf(hc_rng_uniform(&rng, 0, 1)) : 0;
+      float ph = hc_rng_uniform(&rng, 0, 6.2831853f), q[3];
+      float u = rr * cosf(ph) * (float)L->k, v = rr * sinf(ph) * (float)L->k;
+      for (int i = 0; i < 3; i++)
+        q[i] = (float)L->c[i] + u * e1[i] + v * e2[i];
+      light_ray(p, n, L, o, q, &hit);
+      if (cls == HC_VIS_CLEAR)
+        assert_true(hit == 0);
+      else if (cls == HC_VIS_BLOCKED)
+        assert_true(hit != 0);
+      else
+        assert_true((hit & ~who) == 0);
+    }
+  }
+  hc_floor_grid_free(&g);
+}
+
+static void test_floor_grid_rays(void **state) {
+  (void)state;
+  hc_prim p[HC_PART_COUNT + 1];
+  int count[3] = {0, 0, 0};
+  for (int pose = 0; pose < 3; pose++) {
+    hc_figure_pose ps = {{0.3f * pose, -0.2f, 0}, 0.7f * pose, 1.75f,
+                         1.1f * pose, 1, 0.6f * pose};
+    hc_figure_build(&ps, HC_OUTFIT_DEFAULT, 0, p);
+    float s = sqrtf(0.5f), ax[3][3] = {{s, 0, s}, {0, 1, 0}, {-s, 0, s}};
+    float c[3] = {-0.8f, 0.5f, 0.6f}, rad[3] = {0.3f, 0.1f, 0.15f};
+    hc_prim_ellipsoid(&p[HC_PART_COUNT], c, ax, rad);
+    hc_beam_light disk = {0, {1.8 * cos(0.4 + pose), 1.8 * sin(0.4 + pose), 3.1},
+                          0.15};
+    check_grid(p, HC_PART_COUNT + 1, &disk, count);
+    double el = 0.35 + 0.3 * pose, az = 1.0 + pose; /* 20 to 54 degrees */
+    hc_beam_light sun = {1, {cos(el) * cos(az), cos(el) * sin(az), sin(el)},
+                         tan(0.01)};
+    check_grid(p, HC_PART_COUNT + 1, &sun, count);
+  }
+  print_message("floor grid: %d clear, %d mixed, %d blocked points\n",
+                count[0], count[1], count[2]);
+  assert_true(count[HC_VIS_CLEAR] > 0 && count[HC_VIS_MIXED] > 0 &&
+              count[HC_VIS_BLOCKED] > 0);
+}
+
 /* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
 static void test_small_take_speed(void **state) {
   (void)state;
@@ -748,6 +866,8 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
       cmocka_unit_test(test_figure),
+      cmocka_unit_test(test_floor_grid_by_hand),
+      cmocka_unit_test(test_floor_grid_rays),
       cmocka_unit_test(test_occupancy),
       cmocka_unit_test(test_studio_labels),
       cmocka_unit_test(test_outdoor_labels),

@@ -6,6 +6,8 @@
 
 #include <stdint.h>
 
+#include "../core/status.h"
+
 /* splitmix64's finaliser: a strong 64-bit mix. */
 static inline uint64_t hc_mix64(uint64_t z) {
   z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
@@ -43,5 +45,27 @@ static inline float hc_rng_uniform(hc_rng *r, float lo, float hi) {
 float hc_value_noise2(uint64_t key, float x, float y);
 /* Sum of octaves (gain 1/2, lacunarity 2), normalised to about [-1, 1]. */
 float hc_fbm2(uint64_t key, float x, float y, int octaves);
+
+/* The lattice values of one octave over a rectangle of cells, computed
+ * once: textures of a fixed extent (the studio's cloth) then cost a table
+ * read instead of two hashes per lattice point, with the same values. */
+#define HC_NOISE_TAB_OCTAVES 4
+typedef struct hc_lattice {
+  int64_t i0, j0;
+  int ni, nj;
+  float *v;
+} hc_lattice;
+typedef struct hc_noise_tab {
+  uint64_t key;
+  int octaves;
+  hc_lattice oct[HC_NOISE_TAB_OCTAVES];
+} hc_noise_tab;
+/* Tables for hc_fbm2(key, x, y, octaves) over [x0, x1] x [y0, y1];
+ * points outside fall back to hashing. */
+hc_status hc_noise_tab_init(hc_noise_tab *t, uint64_t key, int octaves,
+                            float x0, float y0, float x1, float y1);
+void hc_noise_tab_free(hc_noise_tab *t);
+/* Equals hc_fbm2(t->key, x, y, t->octaves) bit for bit. */
+float hc_fbm2_tab(const hc_noise_tab *t, float x, float y);
 
 #endif

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "floorgrid.h"
 #include "noise.h"
 
 #define EPS 1e-3f /* shadow-ray origin offset from a surface, metres */
@@ -17,6 +18,7 @@
 typedef struct chunk_info {
   float axis[3], cos_a, sin_a; /* ray cone */
   float c[3], rad;             /* shadow-ray origins; rad < 0: all sky */
+  int floor;                   /* every pixel of the run sees the floor */
 } chunk_info;
 
 struct hc_renderer {
@@ -32,12 +34,15 @@ struct hc_renderer {
   hc_aabb sbox[HC_MAX_STATIC];
   hc_lighting base_light;
   float disk[HC_SHADOW_SAMPLES][2];
+  double disk_r; /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
   float gauss[4096];
   float *dn, *sig;   /* counts and noise spread of the cached colour */
   hc_sensor dn_for;  /* the sensor they were computed for */
   chunk_info *chunk; /* per 16-pixel run of a row */
   atomic_int failed;
+  /* per traced scene and light, rebuilt every frame (buffers reused) */
+  hc_floor_grid grid[HC_MAX_BLUR + 1][HC_MAX_LIGHTS];
 };
 
 /* ---- threads ---------------------------------------------------------- */
@@ -255,22 +260,44 @@ static void disk_pattern(float p[HC_SHADOW_SAMPLES][2]) {
   }
 }
 
+/* Direction of sample k of light L seen from o; the pattern turns by
+ * (ca, sa), a per-pixel angle. */
+static void sample_dir(const hc_renderer *r, const hc_light *L,
+                       const light_aux *a, const float o[3], int k, float ca,
+                       float sa, float d[3]) {
+  float u = ca * r->disk[k][0] - sa * r->disk[k][1];
+  float v = sa * r->disk[k][0] + ca * r->disk[k][1];
+  for (int i = 0; i < 3; i++)
+    d[i] = L->directional
+               ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
+               : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : 0)) - o[i];
+}
+
 /* Fraction of the light's 16 samples visible from o, traced with one
- * rtcOccluded16 packet; the pattern turns by a per-pixel angle. */
+ * rtcOccluded16 packet against scene sc, or, when sc is NULL, tested
+ * directly against the solids prims[b] for the bits b of who (the only
+ * ones that can block any sample: floorgrid.h); the same analytic tests
+ * Embree's callbacks run, without the traversal. */
 static float soft_vis(const hc_renderer *r, const hc_light *L,
                       const light_aux *a, const float o[3],
-                      const hc_rt_scene *sc, uint64_t ph) {
+                      const hc_rt_scene *sc, const hc_prim *prims,
+                      uint64_t who, uint64_t ph) {
   _Alignas(64) struct RTCRay16 ray;
   _Alignas(64) int valid[16];
   float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
+  float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
+  int seen = 0;
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++) {
-    float u = ca * r->disk[k][0] - sa * r->disk[k][1];
-    float v = sa * r->disk[k][0] + ca * r->disk[k][1], d[3];
-    for (int i = 0; i < 3; i++)
-      d[i] = L->directional
-                 ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
-                 : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : 0)) -
-                       o[i];
+    float d[3], t, n[3];
+    sample_dir(r, L, a, o, k, ca, sa, d);
+    if (!sc) {
+      int hit = 0;
+      for (uint64_t m = who; m && !hit; m &= m - 1)
+        hit = hc_prim_intersect(&prims[__builtin_ctzll(m)], o, d, 0, tfar, &t,
+                                n);
+      seen += !hit;
+      continue;
+    }
     ray.org_x[k] = o[0];
     ray.org_y[k] = o[1];
     ray.org_z[k] = o[2];
@@ -278,15 +305,16 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
     ray.dir_y[k] = d[1];
     ray.dir_z[k] = d[2];
     ray.tnear[k] = 0;
-    ray.tfar[k] = L->directional ? INFINITY : 1.0f - 1e-4f;
+    ray.tfar[k] = tfar;
     ray.time[k] = 0;
     ray.mask[k] = 0xffffffffu;
     ray.id[k] = (unsigned)k;
     ray.flags[k] = 0;
     valid[k] = -1;
   }
+  if (!sc)
+    return (float)seen / HC_SHADOW_SAMPLES;
   hc_rt_occluded16(sc, valid, &ray);
-  int seen = 0;
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
     seen += ray.tfar[k] >= 0;
   return (float)seen / HC_SHADOW_SAMPLES;
@@ -316,6 +344,15 @@ typedef struct shade_ctx {
   const hc_rt_scene *sc;
 } shade_ctx;
 
+/* What the moving solids do to each light at one point (floorgrid.h):
+ * cls, and for MIXED with direct[l] the solids prims[b], b in who[l],
+ * that alone can block a sample ray. */
+typedef struct vis_hint {
+  int cls[HC_MAX_LIGHTS], direct[HC_MAX_LIGHTS];
+  uint64_t who[HC_MAX_LIGHTS];
+  const hc_prim *prims;
+} vis_hint;
+
 static void surface_point(const hc_renderer *r, size_t i, float p[3],
                           float o[3]) {
   const float *d = r->dir + 3 * i, *n = r->nrm + 3 * i;
@@ -326,8 +363,10 @@ static void surface_point(const hc_renderer *r, size_t i, float p[3],
     o[k] = floor ? (k == 2 ? EPS : p[k]) : p[k] + EPS * n[k];
 }
 
+/* h: what the moving solids do (then c->occ holds the static solids
+ * only), or NULL: c->occ decides which points trace rays. */
 static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
-                     float out[3]) {
+                     const vis_hint *h, float out[3]) {
   float p[3], o[3], irr[3];
   const float *n = r->nrm + 3 * i;
   surface_point(r, i, p, o);
@@ -341,8 +380,15 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
     light_irr(L, p, n, e);
     if (e[0] + e[1] + e[2] <= 0)
       continue;
-    if (occ_candidate(c->occ, l, L, &c->aux[l], o, r->surf[i] == HC_SURF_FLOOR))
-      vis = soft_vis(r, L, &c->aux[l], o, c->sc, ph + (uint64_t)l);
+    int floor = r->surf[i] == HC_SURF_FLOOR, cls = h ? h->cls[l] : 0;
+    int stat = occ_candidate(c->occ, l, L, &c->aux[l], o, floor);
+    if (cls == HC_VIS_BLOCKED)
+      vis = 0;
+    else if (cls == HC_VIS_MIXED && h->direct[l] && !stat)
+      vis = soft_vis(r, L, &c->aux[l], o, NULL, h->prims, h->who[l],
+                     ph + (uint64_t)l);
+    else if (cls == HC_VIS_MIXED || stat)
+      vis = soft_vis(r, L, &c->aux[l], o, c->sc, NULL, 0, ph + (uint64_t)l);
     for (int k = 0; k < 3; k++)
       irr[k] += vis * e[k];
   }
@@ -507,6 +553,9 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   ch->cos_a = cmin;
   ch->sin_a = sqrtf(fmaxf(0, 1 - cmin * cmin));
   ch->rad = nb ? rad * 1.0001f + 1e-5f : -1;
+  ch->floor = 1;
+  for (int k = 0; k < nl; k++)
+    ch->floor &= r->surf[i0 + k] == HC_SURF_FLOOR;
 }
 
 static void cache_row(void *arg, int y) {
@@ -552,7 +601,7 @@ static void cache_row(void *arg, int y) {
     for (int k = 0; k < nl; k++) {
       size_t i = (size_t)y * r->width + x0 + k;
       if (r->surf[i] != HC_SURF_SKY)
-        bg_shade(r, &j->sc, i, r->base + 3 * i);
+        bg_shade(r, &j->sc, i, NULL, r->base + 3 * i);
     }
   }
 }
@@ -571,6 +620,9 @@ void hc_renderer_free(hc_renderer *r) {
   free(r->dn);
   free(r->sig);
   free(r->chunk);
+  for (int s = 0; s <= HC_MAX_BLUR; s++)
+    for (int l = 0; l < HC_MAX_LIGHTS; l++)
+      hc_floor_grid_free(&r->grid[s][l]);
   free(r);
 }
 
@@ -639,6 +691,8 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   r->threads = threads < 1 ? 1 : threads;
   r->base_light = *light;
   disk_pattern(r->disk);
+  for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
+    r->disk_r = fmax(r->disk_r, hypot(r->disk[k][0], r->disk[k][1]));
   make_lut(r->lut);
   make_gauss(r->gauss);
   hc_status s = view_setup(r, v);
@@ -681,7 +735,8 @@ typedef struct frame_job {
   int gt_scene; /* index of the scene that gives the labels */
   hc_rt_scene dyn[HC_MAX_BLUR + 1], all[HC_MAX_BLUR];
   hc_prim *all_prims[HC_MAX_BLUR];
-  occ_set occ_dyn[HC_MAX_BLUR + 1], occ_all[HC_MAX_BLUR];
+  occ_set occ_dyn[HC_MAX_BLUR + 1];
+  occ_set occ_stat; /* the static solids alone, under this frame's light */
   light_aux aux[HC_MAX_LIGHTS];
   hc_aabb reach; /* every moving solid at every sample */
   hc_image *rgb, *gt;
@@ -718,9 +773,32 @@ static void trace_primary(const frame_job *j, int sc, size_t i0, int nl,
   }
 }
 
+/* The moving solids of traced scene s. */
+static const hc_prim *scene_prims(const frame_job *j, int s) {
+  return s < j->f->nsamples ? j->f->prims[s] : j->f->gt;
+}
+
+/* What the moving solids of scene s do to light l at shadow-ray origin o:
+ * the floor grid's class where there is one, else the box tests. */
+static int dyn_class(const frame_job *j, int s, int l, const float o[3],
+                     int floor, uint64_t *who) {
+  *who = 0;
+  if (floor) {
+    int c = hc_floor_grid_class(&j->r->grid[s][l], o[0], o[1], who);
+    if (c >= 0)
+      return c;
+  }
+  const hc_light *L = &j->f->light.l[l];
+  return occ_candidate(&j->occ_dyn[s], l, L, &j->aux[l], o, floor)
+             ? HC_VIS_MIXED
+             : HC_VIS_CLEAR;
+}
+
 /* Background colour under sample s: the cached colour unless a moving
  * solid may shadow the point (or the lighting changes every frame). */
-static void bg_colour(const frame_job *j, int s, size_t i, float out[3]) {
+/* Sample s's hint goes to *keep when not NULL (the labels reuse it). */
+static void bg_colour(const frame_job *j, int s, size_t i, float out[3],
+                      vis_hint *keep) {
   const hc_renderer *r = j->r;
   const hc_lighting *lt = &j->f->light;
   if (r->surf[i] == HC_SURF_SKY) {
@@ -729,24 +807,28 @@ static void bg_colour(const frame_job *j, int s, size_t i, float out[3]) {
       r->w.sky(r->w.ctx, lt, r->dir + 3 * i, out);
     return;
   }
-  if (r->base) {
-    float p[3], o[3];
-    int floor = r->surf[i] == HC_SURF_FLOOR, cand = 0;
-    surface_point(r, i, p, o);
-    for (int l = 0; l < lt->n && !cand; l++)
-      cand = occ_candidate(&j->occ_dyn[s], l, &lt->l[l], &j->aux[l], o, floor);
-    if (!cand) {
-      memcpy(out, r->base + 3 * i, 3 * sizeof(float));
-      return;
-    }
+  float p[3], o[3];
+  int floor = r->surf[i] == HC_SURF_FLOOR, any = 0;
+  vis_hint tmp, *h = keep ? keep : &tmp;
+  h->prims = scene_prims(j, s);
+  surface_point(r, i, p, o);
+  for (int l = 0; l < lt->n; l++) {
+    h->cls[l] = dyn_class(j, s, l, o, floor, &h->who[l]);
+    h->direct[l] = floor && j->r->grid[s][l].nx > 0;
+    any |= h->cls[l] != HC_VIS_CLEAR;
   }
-  shade_ctx c = {lt, j->aux, &j->occ_all[s], &j->all[s]};
-  bg_shade(r, &c, i, out);
+  if (r->base && !any) {
+    memcpy(out, r->base + 3 * i, 3 * sizeof(float));
+    return;
+  }
+  shade_ctx c = {lt, j->aux, &j->occ_stat, &j->all[s]};
+  bg_shade(r, &c, i, h, out);
 }
 
 /* Label of a background pixel: the ray to a light's centre is blocked by
- * an actor at the frame's instant. */
-static int bg_label(const frame_job *j, size_t i) {
+ * an actor at the frame's instant. h: the classes for the label's scene
+ * when already known. */
+static int bg_label(const frame_job *j, size_t i, const vis_hint *h) {
   const hc_renderer *r = j->r;
   const hc_lighting *lt = &j->f->light;
   if (r->surf[i] == HC_SURF_SKY)
@@ -756,13 +838,24 @@ static int bg_label(const frame_job *j, size_t i) {
   surface_point(r, i, p, o);
   for (int l = 0; l < lt->n; l++) {
     const hc_light *L = &lt->l[l];
-    if (!occ_candidate(&j->occ_dyn[j->gt_scene], l, L, &j->aux[l], o, floor))
+    uint64_t who = h ? h->who[l] : 0;
+    int c = h ? h->cls[l] : dyn_class(j, j->gt_scene, l, o, floor, &who);
+    if (c == HC_VIS_BLOCKED)
+      return HC_SHADOW; /* the centre ray is one of the beam's */
+    if (c == HC_VIS_CLEAR)
       continue;
+    float tfar = L->directional ? INFINITY : 1 - 1e-4f, t, n[3];
     for (int k = 0; k < 3; k++)
       w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
-    if (hc_rt_occluded1(&j->dyn[j->gt_scene], o, w, 0,
-                        L->directional ? INFINITY : 1 - 1e-4f))
+    if (floor && j->r->grid[j->gt_scene][l].nx > 0) {
+      /* only the solids in who can block it: test them directly */
+      for (; who; who &= who - 1)
+        if (hc_prim_intersect(&scene_prims(j, j->gt_scene)[__builtin_ctzll(who)],
+                              o, w, 0, tfar, &t, n))
+          return HC_SHADOW;
+    } else if (hc_rt_occluded1(&j->dyn[j->gt_scene], o, w, 0, tfar)) {
       return HC_SHADOW;
+    }
   }
   return HC_BG;
 }
@@ -818,8 +911,29 @@ static int chunk_blockable(const chunk_info *ch, const hc_light *L,
   return hc_aabb_hit(&g, ch->c, d, 0, tmax);
 }
 
-static int chunk_shadowed(const chunk_info *ch, const occ_set *o,
-                          const hc_lighting *lt, const light_aux *a) {
+/* A run on the floor: every origin lies in the ball's square, so the
+ * grids' cells there decide (1: some light may be shadowed). -1 when a
+ * light has no grid. */
+static int chunk_grid(const chunk_info *ch, const hc_floor_grid *g, int n) {
+  if (!ch->floor)
+    return -1;
+  for (int l = 0; l < n; l++) {
+    if (g[l].nx <= 0)
+      return -1;
+    if (!hc_floor_grid_clear(&g[l], ch->c[0] - ch->rad, ch->c[1] - ch->rad,
+                             ch->c[0] + ch->rad, ch->c[1] + ch->rad))
+      return 1;
+  }
+  return 0;
+}
+
+static int chunk_shadowed(const frame_job *j, const chunk_info *ch, int s) {
+  const occ_set *o = &j->occ_dyn[s];
+  const hc_lighting *lt = &j->f->light;
+  const light_aux *a = j->aux;
+  int g = chunk_grid(ch, j->r->grid[s], lt->n);
+  if (g >= 0)
+    return g;
   for (int l = 0; l < lt->n; l++)
     for (int b = 0; b < o->nb; b++)
       if (chunk_blockable(ch, &lt->l[l], &a[l], &o->box[b]))
@@ -852,7 +966,7 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
 }
 
 static void lane_colour(const frame_job *j, const lane_hit hit[][16], int k,
-                        size_t i, float acc[3]) {
+                        size_t i, float acc[3], vis_hint *h0, int *have) {
   const hc_renderer *r = j->r;
   const float *d = r->dir + 3 * i;
   const int S = j->f->nsamples;
@@ -861,7 +975,8 @@ static void lane_colour(const frame_job *j, const lane_hit hit[][16], int k,
   for (int s = 0; s < S; s++) {
     const lane_hit *h = &hit[s][k];
     if (h->prim < 0) {
-      bg_colour(j, s, i, c);
+      bg_colour(j, s, i, c, s == 0 ? h0 : NULL);
+      *have |= s == 0;
     } else {
       float p[3] = {r->org[0] + h->t * d[0], r->org[1] + h->t * d[1],
                     r->org[2] + h->t * d[2]};
@@ -879,7 +994,6 @@ static void frame_row(void *arg, int y) {
   frame_job *j = arg;
   const hc_renderer *r = j->r;
   const int S = j->f->nsamples;
-  const hc_lighting *lt = &j->f->light;
   for (int x0 = 0; x0 < r->width; x0 += 16) {
     int nl = r->width - x0 < 16 ? r->width - x0 : 16, shade = !r->base;
     size_t i0 = (size_t)y * r->width + x0;
@@ -887,12 +1001,12 @@ static void frame_row(void *arg, int y) {
     lane_hit hit[HC_MAX_BLUR + 1][16];
     int any = run_primary(j, ch, i0, nl, hit);
     for (int s = 0; s < S && !shade; s++)
-      shade = chunk_shadowed(ch, &j->occ_dyn[s], lt, j->aux);
-    int label = j->gt && chunk_shadowed(ch, &j->occ_dyn[j->gt_scene], lt,
-                                        j->aux);
+      shade = chunk_shadowed(j, ch, s);
+    int label = j->gt && chunk_shadowed(j, ch, j->gt_scene);
     for (int k = 0; k < nl; k++) {
       size_t i = i0 + (size_t)k;
-      int bg = 1;
+      int bg = 1, have = 0;
+      vis_hint h0;
       for (int s = 0; s < S && any; s++)
         bg &= hit[s][k].prim < 0;
       uint8_t *px = hc_image_px(j->rgb, x0 + k, y);
@@ -901,14 +1015,17 @@ static void frame_row(void *arg, int y) {
         sensor_out(r, r->dn + 3 * i, r->sig + 3 * i, pixel_hash(j->key, i), px);
       } else {
         float acc[3];
-        lane_colour(j, hit, k, i, acc);
+        lane_colour(j, hit, k, i, acc, &h0, &have);
         sensor_px(r, j->sen, i, acc, j->key, px);
       }
       if (j->gt)
         *hc_image_px(j->gt, x0 + k, y) =
             (uint8_t)(hit[j->gt_scene][k].prim >= 0
                           ? HC_FG
-                          : (label ? bg_label(j, i) : HC_BG));
+                          : (label ? bg_label(j, i, have && j->gt_scene == 0
+                                                         ? &h0
+                                                         : NULL)
+                                   : HC_BG));
     }
   }
 }
@@ -955,17 +1072,22 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
   const hc_renderer *r = j->r;
   int n = j->f->nprims;
   HC_TRY(hc_rt_scene_build(r->rt, &j->dyn[s], p, n));
+  for (int l = 0; l < j->f->light.n; l++) {
+    const hc_light *L = &j->f->light.l[l];
+    /* only the sample rays matter: they stay within disk_r of the centre
+     * (the per-pixel turn keeps the radius) */
+    double k = r->disk_r * (L->directional ? j->aux[l].tanr : L->radius);
+    hc_beam_light b = {L->directional,
+                       {L->pos[0], L->pos[1], L->pos[2]},
+                       k * 1.001 + 1e-9};
+    HC_TRY(hc_floor_grid_build(&j->r->grid[s][l], &b, p, n, EPS));
+  }
   occ_add_prims(&j->occ_dyn[s], p, n);
   occ_finish(&j->occ_dyn[s], &j->f->light, j->aux);
   for (int b = 0; b < j->occ_dyn[s].nb; b++)
     hc_aabb_grow(&j->reach, j->occ_dyn[s].box[b].lo, j->occ_dyn[s].box[b].hi);
   if (s >= j->f->nsamples)
     return HC_OK;
-  occ_set *a = &j->occ_all[s];
-  *a = j->occ_dyn[s];
-  for (int i = 0; i < r->w.nstatic && a->nb < MAX_OCC; i++)
-    a->box[a->nb++] = r->sbox[i];
-  occ_finish(a, &j->f->light, j->aux);
   if (r->w.nstatic == 0) {
     j->all[s] = j->dyn[s];
     return HC_OK;
@@ -1006,6 +1128,9 @@ hc_status hc_render(hc_renderer *r, const hc_frame *f, const hc_sensor *sen,
   j->rgb = rgb;
   j->gt = gt;
   light_aux_init(&f->light, j->aux);
+  for (int i = 0; i < r->w.nstatic; i++)
+    j->occ_stat.box[j->occ_stat.nb++] = r->sbox[i];
+  occ_finish(&j->occ_stat, &f->light, j->aux);
   hc_aabb_empty(&j->reach);
   int sep = f->nprims > 0 && f->gt && (f->nsamples > 1 || f->gt != f->prims[0]);
   j->ns = f->nsamples + sep;

@@ -4,6 +4,9 @@
  * then per frame only what the moving actors touch is traced again with
  * Embree: primary rays that can reach an actor's box (16-wide packets)
  * and shadow rays of surface points whose path to a light can cross one.
+ * Floor points first ask a per-frame grid (floorgrid.h) that proves most
+ * of them fully lit or fully shadowed for every sample ray, so only the
+ * penumbra traces its 16 rays.
  * Rows are split over threads; every random number comes from a hash of
  * (seed, camera, frame, pixel), so the bytes never depend on the thread
  * count or schedule.

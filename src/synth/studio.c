@@ -20,20 +20,20 @@ static void wall_cloth(const hc_room *rm, int w, float u, float v,
   const float *ph = rm->phase[w];
   float k1 = 6.2831853f / 0.9f, k2 = 6.2831853f / 0.37f;
   float amp = 0.35f + 0.65f * (v / rm->hz);
-  float n = hc_fbm2(rm->key + (uint64_t)w, u * 1.5f, v * 0.3f, 3);
+  float n = hc_fbm2_tab(&rm->wall_n[w], u * 1.5f, v * 0.3f);
   float h = 0.6f * sinf(k1 * u + ph[0]) + 0.3f * sinf(k2 * u + ph[1]);
   float dh = 0.6f * k1 * cosf(k1 * u + ph[0]) + 0.3f * k2 * cosf(k2 * u + ph[1]);
   *slope = 0.025f * amp * (dh * (0.7f + 0.3f * n));
   *shade = 1 + 0.05f * amp * h +
-           0.07f * hc_fbm2(rm->key + 17 + (uint64_t)w, u * 0.6f, v * 0.6f, 2);
+           0.07f * hc_fbm2_tab(&rm->wall_s[w], u * 0.6f, v * 0.6f);
 }
 
 static void floor_cloth(const hc_room *rm, float x, float y, float n[3],
                         float *shade) {
-  uint64_t k = rm->key + 31;
-  float e = 0.02f, f0 = hc_fbm2(k, x * 2.0f, y * 2.0f, 2);
-  float fx = hc_fbm2(k, (x + e) * 2.0f, y * 2.0f, 2);
-  float fy = hc_fbm2(k, x * 2.0f, (y + e) * 2.0f, 2);
+  const hc_noise_tab *k = &rm->floor_h;
+  float e = 0.02f, f0 = hc_fbm2_tab(k, x * 2.0f, y * 2.0f);
+  float fx = hc_fbm2_tab(k, (x + e) * 2.0f, y * 2.0f);
+  float fy = hc_fbm2_tab(k, x * 2.0f, (y + e) * 2.0f);
   float s = 0.004f / e; /* shallow wrinkles */
   n[0] = -(fx - f0) * s;
   n[1] = -(fy - f0) * s;
@@ -41,7 +41,8 @@ static void floor_cloth(const hc_room *rm, float x, float y, float n[3],
   float len = sqrtf(n[0] * n[0] + n[1] * n[1] + 1);
   for (int i = 0; i < 3; i++)
     n[i] /= len;
-  *shade = 1 + 0.06f * hc_fbm2(k + 5, x * 0.7f, y * 0.7f, 2) + 0.03f * f0;
+  *shade = 1 + 0.06f * hc_fbm2_tab(&rm->floor_s, x * 0.7f, y * 0.7f) +
+           0.03f * f0;
 }
 
 /* Exit point of a ray leaving the room from inside. */
@@ -89,6 +90,23 @@ static int room_hit(const void *ctx, const float o[3], const float d[3],
   for (int i = 0; i < 3; i++)
     h->albedo[i] = screen_green[i] * shade;
   return 1;
+}
+
+/* Lattice tables over the cloth's extent (keys and scales of floor_cloth
+ * and wall_cloth). */
+static hc_status room_tables(hc_room *rm) {
+  uint64_t k = rm->key + 31;
+  float h = fmaxf(rm->hx, rm->hy) + 0.1f;
+  HC_TRY(hc_noise_tab_init(&rm->floor_h, k, 2, -2 * h, -2 * h, 2 * h, 2 * h));
+  HC_TRY(hc_noise_tab_init(&rm->floor_s, k + 5, 2, -0.7f * h, -0.7f * h,
+                           0.7f * h, 0.7f * h));
+  for (int w = 0; w < 4; w++) {
+    HC_TRY(hc_noise_tab_init(&rm->wall_n[w], rm->key + (uint64_t)w, 3,
+                             -1.5f * h, -0.1f, 1.5f * h, 0.3f * rm->hz + 0.1f));
+    HC_TRY(hc_noise_tab_init(&rm->wall_s[w], rm->key + 17 + (uint64_t)w, 2,
+                             -0.6f * h, -0.1f, 0.6f * h, 0.6f * rm->hz + 0.1f));
+  }
+  return HC_OK;
 }
 
 static hc_status studio_cameras(hc_take *t) {
@@ -170,6 +188,7 @@ hc_status hc_studio_setup(hc_take *t) {
   for (int w = 0; w < 6; w++)
     for (int k = 0; k < 4; k++)
       t->room.phase[w][k] = hc_rng_uniform(&rng, 0, 6.2831853f);
+  HC_TRY(room_tables(&t->room));
   HC_TRY(studio_cameras(t));
   studio_lights(t);
   t->npeople = 1;

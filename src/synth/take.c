@@ -1,6 +1,7 @@
 #include "take.h"
 
 #include <errno.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -26,6 +27,12 @@ void hc_take_free(hc_take *t) {
   if (!t)
     return;
   hc_renderer_free(t->cur);
+  hc_noise_tab_free(&t->room.floor_h);
+  hc_noise_tab_free(&t->room.floor_s);
+  for (int w = 0; w < 4; w++) {
+    hc_noise_tab_free(&t->room.wall_n[w]);
+    hc_noise_tab_free(&t->room.wall_s[w]);
+  }
   free(t->views);
   free(t->prims);
   free(t->light);
@@ -135,30 +142,135 @@ static hc_status write_rig(const hc_take *t) {
   return s;
 }
 
-static hc_status write_camera(hc_take *t, int c, hc_progress_fn progress,
-                              void *ctx, int *done, int total) {
+/* ---- PNG writer: encodes while the next image renders ---------------- */
+
+#define PNG_QUEUE 3 /* images waiting; each holds one frame and its mask */
+
+typedef struct png_job {
+  char path[2][4200];
+  hc_image im[2];
+  int n;
+} png_job;
+
+typedef struct png_writer {
+  pthread_t th;
+  pthread_mutex_t mu;
+  pthread_cond_t cv;
+  png_job q[PNG_QUEUE];
+  int head, count, done, threaded;
+  hc_status err;
+  char msg[1024]; /* the writer thread's error message */
+} png_writer;
+
+/* Writes and releases j's images (skipping the writes after an error);
+ * the caller holds w->mu only around the error fields. */
+static void png_run(png_writer *w, png_job *j, int failed) {
+  hc_status e = HC_OK;
+  char msg[1024] = "";
+  for (int k = 0; k < j->n; k++) {
+    if (!failed && e == HC_OK && hc_imwrite(j->path[k], &j->im[k]) != HC_OK) {
+      e = HC_E_IO;
+      snprintf(msg, sizeof msg, "%s", hc_last_error());
+    }
+    hc_image_release(&j->im[k]);
+  }
+  if (w->threaded)
+    pthread_mutex_lock(&w->mu);
+  if (e != HC_OK && w->err == HC_OK) {
+    w->err = e;
+    memcpy(w->msg, msg, sizeof msg);
+  }
+  if (w->threaded)
+    pthread_mutex_unlock(&w->mu);
+}
+
+static void *png_main(void *arg) {
+  png_writer *w = arg;
+  pthread_mutex_lock(&w->mu);
+  for (;;) {
+    while (w->count == 0 && !w->done)
+      pthread_cond_wait(&w->cv, &w->mu);
+    if (w->count == 0)
+      break;
+    png_job *j = &w->q[w->head];
+    int failed = w->err != HC_OK;
+    pthread_mutex_unlock(&w->mu);
+    png_run(w, j, failed);
+    pthread_mutex_lock(&w->mu);
+    w->head = (w->head + 1) % PNG_QUEUE;
+    w->count--;
+    pthread_cond_broadcast(&w->cv);
+  }
+  pthread_mutex_unlock(&w->mu);
+  return NULL;
+}
+
+static void png_start(png_writer *w) {
+  memset(w, 0, sizeof *w);
+  pthread_mutex_init(&w->mu, NULL);
+  pthread_cond_init(&w->cv, NULL);
+  w->threaded = pthread_create(&w->th, NULL, png_main, w) == 0;
+}
+
+/* Queues j (its images now belong to the writer); waits while full. */
+static hc_status png_push(png_writer *w, const png_job *j) {
+  if (!w->threaded) {
+    png_job c = *j;
+    png_run(w, &c, w->err != HC_OK);
+  } else {
+    pthread_mutex_lock(&w->mu);
+    while (w->count == PNG_QUEUE)
+      pthread_cond_wait(&w->cv, &w->mu);
+    w->q[(w->head + w->count) % PNG_QUEUE] = *j;
+    w->count++;
+    pthread_cond_broadcast(&w->cv);
+    pthread_mutex_unlock(&w->mu);
+  }
+  pthread_mutex_lock(&w->mu);
+  hc_status e = w->err;
+  pthread_mutex_unlock(&w->mu);
+  return e == HC_OK ? HC_OK : hc_fail(e, "%s", w->msg);
+}
+
+/* Waits for the queue; returns the writer's first error (message in
+ * w->msg, not raised). */
+static hc_status png_finish(png_writer *w) {
+  if (w->threaded) {
+    pthread_mutex_lock(&w->mu);
+    w->done = 1;
+    pthread_cond_broadcast(&w->cv);
+    pthread_mutex_unlock(&w->mu);
+    pthread_join(w->th, NULL);
+  }
+  pthread_mutex_destroy(&w->mu);
+  pthread_cond_destroy(&w->cv);
+  return w->err;
+}
+
+static hc_status write_camera(hc_take *t, int c, png_writer *pw,
+                              hc_progress_fn progress, void *ctx, int *done,
+                              int total) {
   char path[4200], note[64];
   snprintf(path, sizeof path, "%s/cam%02d", t->o.out, c);
   HC_TRY(make_dirs(path));
   for (int f = -1; f < t->nframes; f++) {
-    hc_image rgb, gt;
-    HC_TRY(hc_take_render(t, c, f, &rgb, &gt));
-    hc_status s = HC_OK;
-    if (!t->o.render_only) {
-      if (f < 0)
-        snprintf(path, sizeof path, "%s/cam%02d/plate.png", t->o.out, c);
-      else
-        snprintf(path, sizeof path, "%s/cam%02d/%06d.png", t->o.out, c, f);
-      s = hc_imwrite(path, &rgb);
-      if (s == HC_OK && f >= 0) {
-        snprintf(path, sizeof path, "%s/cam%02d/gt%06d.png", t->o.out, c, f);
-        s = hc_imwrite(path, &gt);
-      }
+    png_job j;
+    memset(&j, 0, sizeof j);
+    HC_TRY(hc_take_render(t, c, f, &j.im[0], &j.im[1]));
+    j.n = f < 0 ? 1 : 2;
+    if (f < 0)
+      snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/plate.png", t->o.out, c);
+    else
+      snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/%06d.png", t->o.out, c,
+               f);
+    snprintf(j.path[1], sizeof j.path[1], "%s/cam%02d/gt%06d.png", t->o.out, c,
+             f);
+    if (t->o.render_only) {
+      for (int k = 0; k < j.n; k++)
+        hc_image_release(&j.im[k]);
+    } else {
+      HC_TRY(png_push(pw, &j));
     }
-    hc_image_release(&rgb);
-    if (f >= 0)
-      hc_image_release(&gt);
-    HC_TRY(s);
     snprintf(note, sizeof note, "cam%02d %s", c, f < 0 ? "plate" : "frame");
     if (progress)
       progress(ctx, ++*done, total, note);
@@ -175,7 +287,13 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
     HC_TRY(t->o.take == HC_TAKE_STUDIO ? hc_studio_truth(t, f, path)
                                        : hc_outdoor_truth(t, f, path));
   int done = 0, total = t->ncam * (t->nframes + 1);
-  for (int c = 0; c < t->ncam; c++)
-    HC_TRY(write_camera(t, c, progress, ctx, &done, total));
-  return HC_OK;
+  png_writer pw;
+  png_start(&pw);
+  hc_status s = HC_OK;
+  for (int c = 0; c < t->ncam && s == HC_OK; c++)
+    s = write_camera(t, c, &pw, progress, ctx, &done, total);
+  hc_status w = png_finish(&pw); /* everything queued is written */
+  if (s != HC_OK)
+    return s;
+  return w == HC_OK ? HC_OK : hc_fail(w, "%s", pw.msg);
 }

@@ -15,6 +15,7 @@
 
 #include "../core/image.h"
 #include "figure.h"
+#include "noise.h"
 #include "options.h"
 #include "render.h"
 
@@ -23,6 +24,8 @@ typedef struct hc_room {
   float hx, hy, hz;
   uint64_t key; /* cloth texture seed */
   float phase[6][4];
+  /* lattice tables of the cloth's noise (same values, fewer hashes) */
+  hc_noise_tab floor_h, floor_s, wall_n[4], wall_s[4];
 } hc_room;
 
 /* Outdoor ground plane z = 0, visible up to `range` metres. */
