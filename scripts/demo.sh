@@ -37,6 +37,7 @@ echo "demo: fusion host on tcp://127.0.0.1:$PORT, $CAMS nodes replaying at $FPS 
   --min-cameras $((CAMS > 2 ? CAMS - 2 : 1)) --sync-timeout "$SYNC_MS" \
   --rig "$OUT/take/rig.yml" \
   --out "$OUT/mesh" --grid "$GRID" --dump-masks "$OUT/masks" \
+  --preview "$OUT/preview.png" \
   --report "$OUT/report.json" >"$OUT/frames.jsonl" 2>"$OUT/fuse.log" &
 fuse=$!
 sleep 0.5
@@ -102,6 +103,7 @@ cat <<SUMMARY
 
 demo: done
   meshes         $OUT/mesh/frame_NNNNNN.ply ($meshes written; per-frame log $OUT/frames.jsonl)
+  preview        $OUT/preview.png (the last frame's mesh)
   frames         $seen seen: $complete complete, $partial partial, $dropped dropped (reasons in $OUT/report.json)
   silhouettes    $bytes bytes mean per mask ($SIZE)
   latency        $latency ms mean from capture to mesh on disk (hull $hull_ms ms)

@@ -79,6 +79,7 @@ static int run(hc_fuse_options *o) {
     if (hc_fuse_recon_open(&recon, o->rig, c->cameras, o->out, &o->hull,
                            o->obj) != HC_OK)
       return fail("", 1);
+    recon.preview = o->preview;
     c->handoff = hc_fuse_recon_handoff;
     c->handoff_user = &recon;
   }

@@ -9,6 +9,8 @@
 
 #include "../core/log.h"
 #include "../geom/rig_read.h"
+#include "../hull/preview.h"
+#include "../shim/opencv_shim.h"
 
 static uint64_t realtime_ns(void) {
   struct timespec ts;
@@ -90,6 +92,7 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   /* Capture (newest camera) to mesh on disk, both on CLOCK_REALTIME. */
   double latency_ms = (double)(int64_t)(realtime_ns() - newest) / 1e6;
   if (s == HC_OK) {
+    snprintf(r->last, sizeof r->last, "%s", path);
     r->written++;
     r->latency_ms_sum += latency_ms;
     r->total_ms_sum += res.total_ms;
@@ -102,7 +105,31 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   hc_frame_result_release(&res);
 }
 
+/* The last mesh from an orbit view at 30 degrees, as a person wants to see
+ * it after a take; PLY only (OBJ meshes are not read back). */
+static void write_preview(const hc_fuse_recon *r) {
+  hc_mesh m = {0};
+  hc_preview_view pv;
+  hc_image img = {0};
+  hc_status s = r->obj ? hc_fail(HC_E_UNSUPPORTED, "--preview needs PLY output")
+                       : hc_mesh_load_ply(&m, r->last);
+  if (s == HC_OK)
+    s = hc_preview_orbit_rig(&pv, &m, r->cams, r->ncams, 30.0, 640, 480);
+  if (s == HC_OK)
+    s = hc_mesh_preview(&m, &pv, &img);
+  if (s == HC_OK)
+    s = hc_imwrite(r->preview, &img);
+  if (s == HC_OK)
+    hc_info("preview of %s in %s", r->last, r->preview);
+  else
+    hc_error("--preview %s: %s", r->preview, hc_last_error());
+  hc_image_release(&img);
+  hc_mesh_release(&m);
+}
+
 void hc_fuse_recon_close(hc_fuse_recon *r) {
+  if (r->preview && r->written)
+    write_preview(r);
   if (r->out && (r->written || r->failed)) {
     double n = r->written ? (double)r->written : 1.0;
     hc_info("%ld meshes written to %s, %ld reconstructions failed; mean "

@@ -19,6 +19,8 @@ typedef struct hc_fuse_recon {
   int obj;
   FILE *log;       /* JSON lines, one per frame */
   hc_image *masks; /* [ncams], borrowed per call */
+  const char *preview; /* render the last mesh here at close (or NULL) */
+  char last[4096];     /* path of the last mesh written */
   long written, failed;
   double latency_ms_sum, total_ms_sum;
 } hc_fuse_recon;

@@ -10,7 +10,7 @@
 typedef enum {
   F_BIND, F_CAMERAS, F_MIN, F_TIMEOUT, F_DUMP, F_RECORD, F_REPLAY, F_FAST,
   F_REPORT, F_DURATION, F_KEYS, F_ALLOWED, F_LOG, F_CONTROL, F_REQ_JPEG,
-  F_RIG, F_OUT, F_GRID, F_VOXEL, F_BBOX, F_OBJ, F_CARVE, F_COUNT
+  F_RIG, F_OUT, F_GRID, F_VOXEL, F_BBOX, F_OBJ, F_CARVE, F_PREVIEW, F_COUNT
 } opt_id;
 
 static const struct {
@@ -28,7 +28,7 @@ static const struct {
     [F_RIG] = {"rig", 1},            [F_OUT] = {"out", 1},
     [F_GRID] = {"grid", 1},          [F_VOXEL] = {"voxel", 1},
     [F_BBOX] = {"bbox", 1},          [F_OBJ] = {"obj", 0},
-    [F_CARVE] = {"carve", 0},
+    [F_CARVE] = {"carve", 0},        [F_PREVIEW] = {"preview", 1},
 };
 
 void hc_fuse_options_defaults(hc_fuse_options *o) {
@@ -133,6 +133,7 @@ static hc_status set_value(hc_fuse_options *o, int id, const char *v) {
   case F_GRID: return integer(n, v, 8, 2048, &o->hull.cells);
   case F_VOXEL: return number(n, v, 1e-9, 1e9, &o->hull.voxel);
   case F_BBOX: return bbox(v, &o->hull);
+  case F_PREVIEW: o->preview = v; return HC_OK;
   default: return hc_fail(HC_E_INVAL, "--%s takes no value", n);
   }
 }
@@ -188,6 +189,8 @@ hc_status hc_fuse_options_check(const hc_fuse_options *o) {
     return hc_fail(HC_E_INVAL, "give --bind ENDPOINT or --replay FILE");
   if (!o->rig != !o->out)
     return hc_fail(HC_E_INVAL, "--rig and --out go together");
+  if (o->preview && !o->rig)
+    return hc_fail(HC_E_INVAL, "--preview needs --rig and --out");
   if (c->request_jpeg_every && !o->control)
     return hc_fail(HC_E_INVAL, "--request-jpeg-every needs --control");
   if (o->control && c->replay)
@@ -210,7 +213,8 @@ void hc_fuse_usage(FILE *to) {
           "  with --rig R.yml --out DIR (network or replay): a visual hull per\n"
           "  handed-off frame, DIR/frame_%%06d.ply and a JSON line per frame;\n"
           "  --grid N (cells on the longest side, default 128) | --voxel SIZE,\n"
-          "  --bbox x0,y0,z0,x1,y1,z1, --obj, --carve (voxel carving instead)\n\n"
+          "  --bbox x0,y0,z0,x1,y1,z1, --obj, --carve (voxel carving instead),\n"
+          "  --preview FILE.png (the last mesh, rendered from an orbit view)\n\n"
           "  --config FILE          key = value lines, the long option names;\n"
           "                         the command line overrides it\n"
           "  --min-cameras M        hand off frames with at least M cameras (default N)\n"
