@@ -1,6 +1,7 @@
 /* Marching cubes on hand-made interval grids: one node, two nodes, a
- * slab (counts, closed and consistently oriented, volume by hand), and
- * the generated case table (every case closed). */
+ * slab (counts, closed and consistently oriented, volume by hand), the
+ * generated case table (every case closed), and slabs on several threads
+ * (the single-threaded mesh, vertex for vertex). */
 #include "testutil.h"
 
 #include <math.h>
@@ -154,10 +155,62 @@ static void test_random_closed(void **state) {
   }
 }
 
+/* A random grid of columns with gaps (every kind of cell), odd sizes. */
+static void random_grid(hc_hull_grid *g, unsigned *seed, const double *hi) {
+  double lo[3] = {0, 0, 0};
+  assert_int_equal(hc_grid_setup(g, lo, hi, 13, 0), HC_OK);
+  hc_grid_builder b = {0};
+  int nk = g->n[g->axis];
+  for (int iw = 1; iw + 1 < g->n[g->w]; iw++)
+    for (int iu = 1; iu + 1 < g->n[g->u]; iu++)
+      for (float k = 0.5f; k < nk - 3;) {
+        float s = k + (float)tu_randi(seed, 0, 40) / 10.0f + 0.05f;
+        float e = s + (float)tu_randi(seed, 0, 40) / 10.0f + 0.1f;
+        if (e > nk - 1.5f)
+          break;
+        assert_int_equal(hc_grid_builder_add(&b, iw * g->n[g->u] + iu, s, e),
+                         HC_OK);
+        k = e + 0.3f;
+      }
+  assert_int_equal(hc_grid_finish(g, &b, 1), HC_OK);
+}
+
+/* Slabs share their boundary rows' vertices: any thread count gives the
+ * single-threaded mesh exactly (same vertex order, same triangles), also
+ * appended to a mesh that already holds something, and with more threads
+ * than cell rows (a 2-row grid). */
+static void test_threads_identical(void **state) {
+  (void)state;
+  unsigned seed = 99;
+  static const double his[3][3] = {{13, 7, 5}, {13, 11, 9}, {13, 2, 1}};
+  for (int trial = 0; trial < 9; trial++) {
+    hc_hull_grid g;
+    random_grid(&g, &seed, his[trial % 3]);
+    hc_mesh ref = {0};
+    assert_int_equal(hc_mcubes(&g, &ref), HC_OK);
+    assert_int_equal(hc_mesh_check_closed(&ref), 0);
+    for (int t = 2; t <= 5; t++) {
+      hc_mesh m = {0};
+      int first;
+      assert_int_equal(hc_mesh_add_vertex(&m, 0, 0, 0, &first), HC_OK);
+      assert_int_equal(hc_mcubes_threads(&g, t, &m), HC_OK);
+      assert_int_equal(m.nv, ref.nv + 1);
+      assert_int_equal(m.nf, ref.nf);
+      assert_memory_equal(m.v + 3, ref.v, 3 * sizeof(float) * (size_t)ref.nv);
+      for (int i = 0; i < 3 * ref.nf; i++)
+        assert_int_equal(m.f[i], ref.f[i] + 1); /* after the first vertex */
+      hc_mesh_release(&m);
+    }
+    hc_mesh_release(&ref);
+    hc_grid_release(&g);
+  }
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_single_node), cmocka_unit_test(test_two_nodes),
       cmocka_unit_test(test_slab_plane), cmocka_unit_test(test_case_table),
-      cmocka_unit_test(test_random_closed)};
+      cmocka_unit_test(test_random_closed),
+      cmocka_unit_test(test_threads_identical)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -68,7 +68,7 @@ hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
                                  : hc_hull_compute(h, v, used, o, &g, &r->stats);
   uint64_t t1 = hc_now_ns();
   if (s == HC_OK)
-    s = hc_mcubes(&g, &r->mesh);
+    s = hc_mcubes_threads(&g, o->threads, &r->mesh);
   r->mesh_ms = ms_since(t1);
   hc_grid_release(&g);
   free(v);

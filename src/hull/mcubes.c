@@ -126,59 +126,29 @@ int hc_mc_case(int mask, int tri[12][3]) {
   return n;
 }
 
-/* Open-addressing map from a cross-ray edge key to its vertex. */
+/* Cross-ray edge vertices by direct address (the grid is regular): an
+ * edge along u or w is (column, node k); one slot per (column of the
+ * edge's row, k), tagged with its row + 1 so a row's array is reused two
+ * rows later without clearing. Edges along u at row r serve cell rows
+ * r - 1 and r (two arrays, by parity); edges along w only cell row r. */
 typedef struct {
-  uint64_t *key;
-  int *val;
-  size_t cap, n;
-} edge_map;
+  int tag, vid;
+} mc_slot;
 
-static int map_grow(edge_map *m) {
-  size_t cap = m->cap ? 2 * m->cap : 1 << 14;
-  uint64_t *k = calloc(cap, sizeof *k);
-  int *v = malloc(cap * sizeof *v);
-  if (!k || !v) {
-    free(k);
-    free(v);
-    return 0;
-  }
-  for (size_t i = 0; i < m->cap; i++)
-    if (m->key[i]) {
-      size_t h = (m->key[i] * 0x9E3779B97F4A7C15ull) >> 20 & (cap - 1);
-      while (k[h])
-        h = (h + 1) & (cap - 1);
-      k[h] = m->key[i];
-      v[h] = m->val[i];
-    }
-  free(m->key);
-  free(m->val);
-  m->key = k;
-  m->val = v;
-  m->cap = cap;
-  return 1;
-}
-
-/* Slot of key (found or empty), growing first when half full. */
-static int *map_slot(edge_map *m, uint64_t key, int *fresh) {
-  if (2 * (m->n + 1) > m->cap && !map_grow(m))
-    return NULL;
-  size_t h = (key * 0x9E3779B97F4A7C15ull) >> 20 & (m->cap - 1);
-  while (m->key[h] && m->key[h] != key)
-    h = (h + 1) & (m->cap - 1);
-  *fresh = !m->key[h];
-  if (*fresh) {
-    m->key[h] = key;
-    m->n++;
-  }
-  return &m->val[h];
-}
-
+/* One slab of cell rows iw0 .. iw1 - 1, meshed on its own thread. */
 typedef struct {
   const hc_hull_grid *g;
   hc_mesh *m;
-  int *end_vid; /* vertex of each interval end, -1 before use */
-  edge_map map;
-  int cur[4];   /* per corner column: first interval with e >= k */
+  int *end_vid;     /* vertex of each interval end, -1 before use */
+  mc_slot *urow[2]; /* edges along u, row parity */
+  mc_slot *wrow;    /* edges along w of the current row */
+  int na;           /* nodes along the axis */
+  int iw0, iw1;
+  int cur[4];       /* per corner column: first interval with e >= k */
+  /* Vertices on row iw0 (shared with the slab below): local id, then
+   * 2 * slot (edge along u) or 2 * interval end + 1. */
+  int *shared, nshared, cap_shared;
+  hc_status s;
 } mc_state;
 
 static int col_inside(const hc_hull_grid *g, int c, int k, int *cur) {
@@ -187,40 +157,52 @@ static int col_inside(const hc_hull_grid *g, int c, int k, int *cur) {
   return *cur < g->col[c + 1] && g->end[2 * *cur] <= k;
 }
 
+static hc_status note_shared(mc_state *st, int vid, int code) {
+  if (st->nshared + 2 > st->cap_shared) {
+    int cap = st->cap_shared ? 2 * st->cap_shared : 1024;
+    int *p = realloc(st->shared, (size_t)cap * sizeof *p);
+    if (!p)
+      return hc_fail(HC_E_NOMEM, "marching cubes: shared vertices");
+    st->shared = p;
+    st->cap_shared = cap;
+  }
+  st->shared[st->nshared++] = vid;
+  st->shared[st->nshared++] = code;
+  return HC_OK;
+}
+
 /* Vertex of the crossing on edge e of cell (iu, iw, k). */
 static hc_status edge_vertex(mc_state *st, int iu, int iw, int k, int e,
-                             const int *cols, const int *in, int *vid) {
+                             const int *in, int *vid) {
   const hc_hull_grid *g = st->g;
-  int a = hc_mc_edge[e][0], b = hc_mc_edge[e][1];
+  int a = hc_mc_edge[e][0];
+  int du = a & 1, dw = a >> 1 & 1, dk = a >> 2 & 1;
   double X[3];
   if (e >= 8) { /* along the ray: the exact interval end */
-    int c = cols[a & 3], cur = st->cur[a & 3];
+    int cur = st->cur[a & 3];
     int idx = in[a] ? 2 * cur + 1 : 2 * cur;
     if (st->end_vid[idx] < 0) {
-      hc_grid_node(g, iu + (a & 1), iw + (a >> 1 & 1), g->end[idx], X);
+      hc_grid_node(g, iu + du, iw + dw, g->end[idx], X);
       HC_TRY(hc_mesh_add_vertex(st->m, X[0], X[1], X[2], &st->end_vid[idx]));
+      if (st->iw0 > 0 && iw + dw == st->iw0)
+        HC_TRY(note_shared(st, st->end_vid[idx], 2 * idx + 1));
     }
-    (void)c;
     *vid = st->end_vid[idx];
     return HC_OK;
   }
-  int du = a & 1, dw = a >> 1 & 1, dk = a >> 2 & 1;
-  int c = (iw + dw) * g->n[g->u] + iu + du;
-  uint64_t key = (((uint64_t)c * (uint64_t)g->n[g->axis] + (uint64_t)(k + dk))
-                  << 1 | (uint64_t)(e >= 4)) + 1;
-  int fresh;
-  int *slot = map_slot(&st->map, key, &fresh);
-  if (!slot)
-    return hc_fail(HC_E_NOMEM, "marching cubes: edge map");
-  if (fresh) {
+  int row = iw + dw, slot = (iu + du) * st->na + k + dk;
+  mc_slot *p = e < 4 ? &st->urow[row & 1][slot] : &st->wrow[slot];
+  if (p->tag != row + 1) {
     double fu = e < 4 ? 0.5 : 0, fw = e < 4 ? 0 : 0.5;
     X[g->u] = g->origin[g->u] + (iu + du + fu) * g->voxel;
     X[g->w] = g->origin[g->w] + (iw + dw + fw) * g->voxel;
     X[g->axis] = g->origin[g->axis] + (k + dk) * g->voxel;
-    HC_TRY(hc_mesh_add_vertex(st->m, X[0], X[1], X[2], slot));
+    HC_TRY(hc_mesh_add_vertex(st->m, X[0], X[1], X[2], &p->vid));
+    p->tag = row + 1;
+    if (e < 4 && st->iw0 > 0 && row == st->iw0)
+      HC_TRY(note_shared(st, p->vid, 2 * slot));
   }
-  (void)b;
-  *vid = *slot;
+  *vid = p->vid;
   return HC_OK;
 }
 
@@ -244,7 +226,7 @@ static hc_status cell(mc_state *st, int iu, int iw, int k, const int *cols) {
     for (int j = 0; j < 3; j++) {
       int e = mc_tri[mask][t][j];
       if (vid[e] < 0)
-        HC_TRY(edge_vertex(st, iu, iw, k, e, cols, in, &vid[e]));
+        HC_TRY(edge_vertex(st, iu, iw, k, e, in, &vid[e]));
       v3[j] = vid[e];
     }
     HC_TRY(hc_mesh_add_face(st->m, v3[0], v3[1], v3[2]));
@@ -297,20 +279,182 @@ static hc_status cell_column(mc_state *st, int iu, int iw) {
   return HC_OK;
 }
 
-hc_status hc_mcubes(const hc_hull_grid *g, hc_mesh *m) {
-  pthread_once(&mc_once, build_table);
-  mc_state st = {.g = g, .m = m};
-  int nends = 2 * g->col[g->ncols];
-  st.end_vid = malloc((size_t)(nends ? nends : 1) * sizeof *st.end_vid);
-  if (!st.end_vid)
-    return hc_fail(HC_E_NOMEM, "marching cubes: %d interval ends", nends);
-  memset(st.end_vid, 0xff, (size_t)(nends ? nends : 1) * sizeof *st.end_vid);
+static void *slab_run(void *arg) {
+  mc_state *st = arg;
+  const hc_hull_grid *g = st->g;
+  for (int iw = st->iw0; st->s == HC_OK && iw < st->iw1; iw++)
+    for (int iu = 0; st->s == HC_OK && iu + 1 < g->n[g->u]; iu++)
+      st->s = cell_column(st, iu, iw);
+  return NULL;
+}
+
+static hc_status slab_init(mc_state *st, const hc_hull_grid *g, hc_mesh *m,
+                           int iw0, int iw1) {
+  size_t nends = 2 * (size_t)g->col[g->ncols] + 1;
+  size_t nslot = (size_t)g->n[g->u] * (size_t)g->n[g->axis];
+  *st = (mc_state){.g = g, .m = m, .na = g->n[g->axis], .iw0 = iw0,
+                   .iw1 = iw1};
+  st->end_vid = malloc(nends * sizeof *st->end_vid);
+  /* calloc: tag 0 is no row; untouched pages are never faulted in */
+  st->urow[0] = calloc(nslot, sizeof(mc_slot));
+  st->urow[1] = calloc(nslot, sizeof(mc_slot));
+  st->wrow = calloc(nslot, sizeof(mc_slot));
+  if (!st->end_vid || !st->urow[0] || !st->urow[1] || !st->wrow)
+    return hc_fail(HC_E_NOMEM, "marching cubes: %zu edge slots", nslot);
+  memset(st->end_vid, 0xff, nends * sizeof *st->end_vid);
+  return HC_OK;
+}
+
+static void slab_free(mc_state *st) {
+  free(st->end_vid);
+  free(st->urow[0]);
+  free(st->urow[1]);
+  free(st->wrow);
+  free(st->shared);
+  if (st->iw0 > 0)
+    hc_mesh_release(st->m);
+}
+
+/* Inside length of column c (node units). */
+static double col_length(const hc_hull_grid *g, int c) {
+  double l = 0;
+  for (int i = g->col[c]; i < g->col[c + 1]; i++)
+    l += g->end[2 * i + 1] - g->end[2 * i];
+  return l;
+}
+
+/* Work of cell row iw, roughly its mixed cells: the caps (interval ends)
+ * and the side walls, where a column's inside length differs from its
+ * neighbours' (along u and to the next row). */
+static double row_work(const hc_hull_grid *g, int iw, double *len) {
+  int nu = g->n[g->u];
+  double w = 2.0 * (g->col[(iw + 1) * nu] - g->col[iw * nu]);
+  for (int iu = 0; iu < nu; iu++) {
+    double next = col_length(g, (iw + 1) * nu + iu);
+    w += fabs(next - len[iu]);
+    if (iu > 0)
+      w += fabs(len[iu] - len[iu - 1]);
+    len[iu] = next; /* row iw + 1, for the next call */
+  }
+  return w;
+}
+
+/* Split cell rows into slabs of about equal work; returns the number of
+ * slabs (fewer when rows are few). */
+static hc_status split_rows(const hc_hull_grid *g, int threads, int *iw0,
+                            int *t) {
+  int nu = g->n[g->u], rows = g->n[g->w] - 1;
+  *t = 1;
+  iw0[0] = 0;
+  iw0[1] = rows > 0 ? rows : 0;
+  if (threads < 2 || rows < 2)
+    return HC_OK;
+  double *work = malloc((size_t)rows * sizeof *work);
+  double *len = malloc((size_t)nu * sizeof *len), total = 0, acc = 0;
+  if (!work || !len) {
+    free(work);
+    free(len);
+    return hc_fail(HC_E_NOMEM, "marching cubes: %d rows", rows);
+  }
+  for (int iu = 0; iu < nu; iu++)
+    len[iu] = col_length(g, iu);
+  for (int iw = 0; iw < rows; iw++)
+    total += work[iw] = row_work(g, iw, len);
+  for (int iw = 0; iw + 1 < rows && *t < threads; iw++) {
+    acc += work[iw];
+    if (acc * threads >= total * *t)
+      iw0[(*t)++] = iw + 1;
+  }
+  iw0[*t] = rows;
+  free(work);
+  free(len);
+  return HC_OK;
+}
+
+/* Final id of a shared vertex of slab s from slab s - 1 (-1: not there). */
+static int shared_id(const mc_state *prev, const int *prev_map, int code) {
+  int vid = -1;
+  if (code & 1)
+    vid = prev->end_vid[code >> 1];
+  else {
+    const mc_slot *p = &prev->urow[prev->iw1 & 1][code >> 1];
+    vid = p->tag == prev->iw1 + 1 ? p->vid : -1;
+  }
+  return vid < 0 || !prev_map ? vid : prev_map[vid];
+}
+
+/* Appends slab s to m: shared vertices take slab s - 1's ids, the others
+ * follow in the slab's own order, which is the order one thread would
+ * have made them in; map gets the slab's final ids. */
+static hc_status merge_slab(hc_mesh *m, const mc_state *st,
+                            const mc_state *prev, const int *prev_map,
+                            int *map) {
+  const hc_mesh *ms = st->m;
+  for (int i = 0; i < ms->nv; i++)
+    map[i] = -1;
+  for (int i = 0; i < st->nshared; i += 2)
+    map[st->shared[i]] = shared_id(prev, prev_map, st->shared[i + 1]);
+  for (int i = 0; i < ms->nv; i++)
+    if (map[i] < 0) {
+      const float *p = ms->v + 3 * (size_t)i;
+      HC_TRY(hc_mesh_add_vertex(m, p[0], p[1], p[2], &map[i]));
+    }
+  for (int i = 0; i < ms->nf; i++) {
+    const int *f = ms->f + 3 * (size_t)i;
+    HC_TRY(hc_mesh_add_face(m, map[f[0]], map[f[1]], map[f[2]]));
+  }
+  return HC_OK;
+}
+
+#define MC_MAX_THREADS 16
+
+static hc_status merge_all(hc_mesh *m, mc_state *st, int t) {
+  int *map[MC_MAX_THREADS] = {0};
   hc_status s = HC_OK;
-  for (int iw = 0; s == HC_OK && iw + 1 < g->n[g->w]; iw++)
-    for (int iu = 0; s == HC_OK && iu + 1 < g->n[g->u]; iu++)
-      s = cell_column(&st, iu, iw);
-  free(st.end_vid);
-  free(st.map.key);
-  free(st.map.val);
+  for (int i = 1; i < t && s == HC_OK; i++) {
+    map[i] = malloc((size_t)(st[i].m->nv ? st[i].m->nv : 1) * sizeof(int));
+    s = map[i] ? merge_slab(m, &st[i], &st[i - 1], map[i - 1], map[i])
+               : hc_fail(HC_E_NOMEM, "marching cubes: vertex map");
+  }
+  for (int i = 1; i < t; i++)
+    free(map[i]);
   return s;
+}
+
+hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
+  pthread_once(&mc_once, build_table);
+  int iw0[MC_MAX_THREADS + 1];
+  threads = threads < 1 ? 1 : threads > MC_MAX_THREADS ? MC_MAX_THREADS : threads;
+  int t = 1;
+  HC_TRY(split_rows(g, threads, iw0, &t));
+  mc_state st[MC_MAX_THREADS];
+  hc_mesh part[MC_MAX_THREADS];
+  memset(part, 0, sizeof part);
+  pthread_t tid[MC_MAX_THREADS];
+  int started[MC_MAX_THREADS] = {0}, ready = 0;
+  hc_status s = HC_OK;
+  for (; ready < t && s == HC_OK; ready++)
+    s = slab_init(&st[ready], g, ready ? &part[ready] : m, iw0[ready],
+                  iw0[ready + 1]);
+  for (int i = 1; i < t && s == HC_OK; i++)
+    started[i] = pthread_create(&tid[i], NULL, slab_run, &st[i]) == 0;
+  if (s == HC_OK)
+    slab_run(&st[0]);
+  for (int i = 1; i < t && s == HC_OK; i++)
+    if (!started[i])
+      slab_run(&st[i]); /* no thread: run it here */
+  for (int i = 1; i < t; i++)
+    if (started[i])
+      pthread_join(tid[i], NULL);
+  for (int i = 0; i < ready && s == HC_OK; i++)
+    s = st[i].s;
+  if (s == HC_OK)
+    s = merge_all(m, st, t);
+  for (int i = 0; i < ready; i++)
+    slab_free(&st[i]);
+  return s;
+}
+
+hc_status hc_mcubes(const hc_hull_grid *g, hc_mesh *m) {
+  return hc_mcubes_threads(g, 1, m);
 }

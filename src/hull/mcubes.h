@@ -14,6 +14,12 @@
 
 /* Appends the surface of g to m (world coordinates). */
 hc_status hc_mcubes(const hc_hull_grid *g, hc_mesh *m);
+/* The same on `threads` threads: slabs of cell rows (along w) with about
+ * equal numbers of intervals, each with its own vertices; the vertices on
+ * a slab's first row are taken from the slab below and the others
+ * numbered in scan order, so the mesh is the single-threaded one, vertex
+ * for vertex and triangle for triangle. */
+hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m);
 
 /* Triangles of case `mask` (bit c = corner c inside; corner bits: 1 = +u,
  * 2 = +w, 4 = +axis) as edge indices; returns the count. Edge e joins
