@@ -63,6 +63,53 @@ static void test_prims_by_hand(void **state) {
   assert_near(hi[2], 1, 1e-6);
 }
 
+/* Shadow rays ask hc_prim_occludes: by hand (the cases above), then the
+ * same answer as hc_prim_intersect on random rays through random solids
+ * (rays from inside and past tmax included). */
+static void test_prim_occludes(void **state) {
+  (void)state;
+  hc_prim c, e, b;
+  float a0[3] = {0, 0, 0}, a1[3] = {0, 0, 1}, c0[3] = {0, 0, 0};
+  float rad[3] = {1, 2, 3}, h[3] = {1, 1, 1}, t, n[3];
+  hc_prim_capsule(&c, a0, a1, 0.5f);
+  hc_prim_ellipsoid(&e, c0, I3, rad);
+  hc_prim_box(&b, c0, I3, h);
+  float o2[3] = {0, 0, 3}, d2[3] = {0, 0, -2};
+  assert_true(hc_prim_occludes(&c, o2, d2, 0, 100));
+  assert_false(hc_prim_occludes(&c, o2, d2, 0, 0.7f)); /* cap at t 0.75 */
+  float o3[3] = {0, 5, 0}, d3[3] = {0, 1, 0};          /* away from it */
+  assert_false(hc_prim_occludes(&e, o3, d3, 0, 100));
+  float o4[3] = {0, 0, 0}, d4[3] = {1, 0, 0}; /* from inside: no entry */
+  assert_false(hc_prim_occludes(&b, o4, d4, 0, 100));
+  hc_rng g;
+  hc_rng_init(&g, 7, 1);
+  int hits = 0;
+  for (int i = 0; i < 20000; i++) {
+    hc_prim p;
+    float u[3], v[3], o[3], d[3];
+    for (int k = 0; k < 3; k++) {
+      u[k] = hc_rng_uniform(&g, -1, 1);
+      v[k] = hc_rng_uniform(&g, -1, 1);
+      o[k] = hc_rng_uniform(&g, -3, 3);
+    }
+    for (int k = 0; k < 3; k++) /* roughly at the solid: about half hit */
+      d[k] = u[k] + hc_rng_uniform(&g, -1, 1) - o[k];
+    float r3[3] = {0.2f + fabsf(v[0]), 0.2f + fabsf(v[1]), 0.2f + fabsf(v[2])};
+    if (i % 3 == 0)
+      hc_prim_capsule(&p, u, v, 0.1f + 0.5f * fabsf(u[0]));
+    else if (i % 3 == 1)
+      hc_prim_ellipsoid(&p, u, I3, r3);
+    else
+      hc_prim_box(&p, u, I3, r3);
+    float tmax = hc_rng_uniform(&g, 0.2f, 1.5f);
+    int want = hc_prim_intersect(&p, o, d, 0, tmax, &t, n);
+    assert_int_equal(hc_prim_occludes(&p, o, d, 0, tmax), want);
+    hits += want;
+  }
+  print_message("occludes: %d of 20000 random rays blocked\n", hits);
+  assert_true(hits > 2000 && hits < 18000); /* both answers exercised */
+}
+
 /* Standing figure: 1.75 m head top, feet 2 mm above the floor. */
 static void test_figure(void **state) {
   (void)state;
@@ -865,6 +912,7 @@ static void test_small_take_speed(void **state) {
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
+      cmocka_unit_test(test_prim_occludes),
       cmocka_unit_test(test_figure),
       cmocka_unit_test(test_floor_grid_by_hand),
       cmocka_unit_test(test_floor_grid_rays),

@@ -24,8 +24,21 @@ static float value_noise(const hc_lattice *t, uint64_t key, float x,
   float u = x - fx, v = y - fy;
   u = u * u * (3 - 2 * u); /* smoothstep: C1 between cells */
   v = v * v * (3 - 2 * v);
-  float a = lattice_at(t, key, i, j), b = lattice_at(t, key, i + 1, j);
-  float c = lattice_at(t, key, i, j + 1), d = lattice_at(t, key, i + 1, j + 1);
+  float a, b, c, d;
+  int64_t di = t ? i - t->i0 : -1, dj = t ? j - t->j0 : -1;
+  if (di >= 0 && dj >= 0 && di + 1 < t->ni && dj + 1 < t->nj) {
+    /* the whole cell is in the table: one bounds test, four reads */
+    const float *q = t->v + (size_t)dj * (size_t)t->ni + (size_t)di;
+    a = q[0];
+    b = q[1];
+    c = q[t->ni];
+    d = q[t->ni + 1];
+  } else {
+    a = lattice_at(t, key, i, j);
+    b = lattice_at(t, key, i + 1, j);
+    c = lattice_at(t, key, i, j + 1);
+    d = lattice_at(t, key, i + 1, j + 1);
+  }
   return (a + (b - a) * u) + ((c + (d - c) * u) - (a + (b - a) * u)) * v;
 }
 

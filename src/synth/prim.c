@@ -70,6 +70,9 @@ static int capsule_hit(const hc_prim *p, const float o[3], const float d[3],
   best = tb < best ? tb : best;
   if (!(best > tmin && best < tmax))
     return 0;
+  *t = best;
+  if (!n)
+    return 1; /* occlusion only */
   float x[3] = {o[0] + best * d[0], o[1] + best * d[1], o[2] + best * d[2]};
   float xa[3] = {x[0] - p->a[0], x[1] - p->a[1], x[2] - p->a[2]};
   float s = baba > 0 ? dot3f(xa, ba) / baba : 0;
@@ -82,7 +85,6 @@ static int capsule_hit(const hc_prim *p, const float o[3], const float d[3],
   len = sqrtf(len);
   for (int i = 0; i < 3; i++)
     n[i] = len > 0 ? n[i] / len : (i == 2);
-  *t = best;
   return 1;
 }
 
@@ -119,11 +121,13 @@ static int ellipsoid_hit(const hc_prim *p, const float o[3], const float d[3],
   float te = (-b - sqrtf(h)) / a;
   if (!(te > tmin && te < tmax))
     return 0;
+  *t = te;
+  if (!n)
+    return 1;
   float ln[3];
   for (int i = 0; i < 3; i++) /* gradient of sum (x_i / r_i)^2 */
     ln[i] = (lo[i] + te * ld[i]) / p->half[i];
   local_normal(p, ln, n);
-  *t = te;
   return 1;
 }
 
@@ -147,10 +151,12 @@ static int box_hit(const hc_prim *p, const float o[3], const float d[3],
   }
   if (!(tn <= tf && tn > tmin && tn < tmax))
     return 0;
+  *t = tn;
+  if (!n)
+    return 1;
   float ln[3] = {0, 0, 0};
   ln[axis] = ld[axis] > 0 ? -1.0f : 1.0f;
   local_normal(p, ln, n);
-  *t = tn;
   return 1;
 }
 
@@ -163,6 +169,19 @@ int hc_prim_intersect(const hc_prim *p, const float o[3], const float d[3],
     return ellipsoid_hit(p, o, d, tmin, tmax, t, n);
   default:
     return box_hit(p, o, d, tmin, tmax, t, n);
+  }
+}
+
+int hc_prim_occludes(const hc_prim *p, const float o[3], const float d[3],
+                     float tmin, float tmax) {
+  float t;
+  switch (p->type) { /* n NULL: the same tests, without the normal */
+  case HC_PRIM_CAPSULE:
+    return capsule_hit(p, o, d, tmin, tmax, &t, NULL);
+  case HC_PRIM_ELLIPSOID:
+    return ellipsoid_hit(p, o, d, tmin, tmax, &t, NULL);
+  default:
+    return box_hit(p, o, d, tmin, tmax, &t, NULL);
   }
 }
 

@@ -33,6 +33,9 @@ void hc_prim_box(hc_prim *p, const float c[3], const float ax[3][3],
  * every ray the renderer casts starts outside all solids). */
 int hc_prim_intersect(const hc_prim *p, const float o[3], const float d[3],
                       float tmin, float tmax, float *t, float n[3]);
+/* hc_prim_intersect's answer alone (shadow rays): no normal computed. */
+int hc_prim_occludes(const hc_prim *p, const float o[3], const float d[3],
+                     float tmin, float tmax);
 /* 1 when x lies inside or on the solid (double precision). */
 int hc_prim_inside(const hc_prim *p, const double x[3]);
 /* Axis-aligned bounds. */

@@ -36,7 +36,6 @@ struct hc_renderer {
   float disk[HC_SHADOW_SAMPLES][2];
   double disk_r; /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
-  float gauss[4096];
   float *dn, *sig;   /* counts and noise spread of the cached colour */
   hc_sensor dn_for;  /* the sensor they were computed for */
   chunk_info *chunk; /* per 16-pixel run of a row */
@@ -273,28 +272,31 @@ static void sample_dir(const hc_renderer *r, const hc_light *L,
                : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : 0)) - o[i];
 }
 
-/* Fraction of the light's 16 samples visible from o, traced with one
- * rtcOccluded16 packet against scene sc, or, when sc is NULL, tested
- * directly against the solids prims[b] for the bits b of who (the only
- * ones that can block any sample: floorgrid.h); the same analytic tests
- * Embree's callbacks run, without the traversal. */
-static float soft_vis(const hc_renderer *r, const hc_light *L,
-                      const light_aux *a, const float o[3],
-                      const hc_rt_scene *sc, const hc_prim *prims,
-                      uint64_t who, uint64_t ph) {
+/* Samples k in [k0, k1) of the adaptive order (below) that see light L
+ * from o: one rtcOccluded16 packet against scene sc, or, when sc is
+ * NULL, direct tests against the solids prims[b] for the bits b of who
+ * (the only ones that can block any sample: floorgrid.h); the same
+ * analytic tests Embree's callbacks run, without the traversal. */
+static int vis_count(const hc_renderer *r, const hc_light *L,
+                     const light_aux *a, const float o[3],
+                     const hc_rt_scene *sc, const hc_prim *prims,
+                     uint64_t who, float ca, float sa, int k0, int k1) {
+  /* the first 4 are a stratified rook pattern of the 4x4 grid (one per
+   * row, column and quadrant), then the other 12 */
+  static const int order[HC_SHADOW_SAMPLES] = {4, 13, 2, 11, 0, 1, 3, 5,
+                                               6, 7, 8, 9, 10, 12, 14, 15};
   _Alignas(64) struct RTCRay16 ray;
-  _Alignas(64) int valid[16];
-  float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
+  _Alignas(64) int valid[16] = {0};
   float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
   int seen = 0;
-  for (int k = 0; k < HC_SHADOW_SAMPLES; k++) {
-    float d[3], t, n[3];
+  for (int q = k0; q < k1; q++) {
+    float d[3];
+    int k = order[q];
     sample_dir(r, L, a, o, k, ca, sa, d);
     if (!sc) {
       int hit = 0;
       for (uint64_t m = who; m && !hit; m &= m - 1)
-        hit = hc_prim_intersect(&prims[__builtin_ctzll(m)], o, d, 0, tfar, &t,
-                                n);
+        hit = hc_prim_occludes(&prims[__builtin_ctzll(m)], o, d, 0, tfar);
       seen += !hit;
       continue;
     }
@@ -313,24 +315,45 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
     valid[k] = -1;
   }
   if (!sc)
-    return (float)seen / HC_SHADOW_SAMPLES;
+    return seen;
   hc_rt_occluded16(sc, valid, &ray);
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
-    seen += ray.tfar[k] >= 0;
+    seen += valid[k] && ray.tfar[k] >= 0;
+  return seen;
+}
+
+/* Fraction of the light's 16 samples visible from o, adaptively: 4
+ * stratified samples first; when they agree (all lit or all blocked) the
+ * point is taken as fully lit or dark, else the other 12 are traced too.
+ * A penumbra narrower than the rook pattern's spacing can be missed; the
+ * labels never use these rays (bg_label casts the centre ray). */
+static float soft_vis(const hc_renderer *r, const hc_light *L,
+                      const light_aux *a, const float o[3],
+                      const hc_rt_scene *sc, const hc_prim *prims,
+                      uint64_t who, uint64_t ph) {
+  float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
+  int seen = vis_count(r, L, a, o, sc, prims, who, ca, sa, 0, 4);
+  if (seen == 0 || seen == 4)
+    return (float)seen / 4;
+  seen += vis_count(r, L, a, o, sc, prims, who, ca, sa, 4, HC_SHADOW_SAMPLES);
   return (float)seen / HC_SHADOW_SAMPLES;
 }
+
+/* fmaxf(0, x) inline (fmaxf is a library call here): the same value for
+ * every x, NaN included, up to the sign of a zero. */
+static inline float pos0(float x) { return x > 0 ? x : 0; }
 
 /* Irradiance from light L at p with normal n (without visibility). */
 static void light_irr(const hc_light *L, const float p[3], const float n[3],
                       float out[3]) {
   float k;
   if (L->directional) {
-    k = fmaxf(0, n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
+    k = pos0(n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
   } else {
     float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
     float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
-    float cr = fmaxf(0, (n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
-    float ce = fmaxf(0, w[2] / d); /* the lamp faces down */
+    float cr = pos0((n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
+    float ce = pos0(w[2] / d); /* the lamp faces down */
     k = cr * ce / d2;
   }
   for (int i = 0; i < 3; i++)
@@ -434,22 +457,6 @@ static void make_lut(uint8_t lut[4096]) {
     lut[q] = (uint8_t)lrintf(255.0f * powf((float)q / 4095.0f, 1 / 2.2f));
 }
 
-/* Standard normal quantiles at (i + 0.5) / 4096 by bisection on erf: one
- * 64-bit hash then gives three 12-bit indices, three normal deviates. */
-static void make_gauss(float g[4096]) {
-  for (int i = 0; i < 4096; i++) {
-    double p = (i + 0.5) / 4096, lo = -8, hi = 8;
-    for (int it = 0; it < 60; it++) {
-      double m = 0.5 * (lo + hi);
-      if (0.5 * (1 + erf(m / sqrt(2))) < p)
-        lo = m;
-      else
-        hi = m;
-    }
-    g[i] = (float)(0.5 * (lo + hi));
-  }
-}
-
 /* Linear value (after vignetting) -> 12-bit count, and the spread of shot
  * plus read noise at that count (0.5 DN per DN of shot noise variance,
  * 2.5 DN read noise). */
@@ -460,28 +467,68 @@ static float sensor_sigma(const hc_sensor *s, float dn) {
   return s->noise * sqrtf(0.5f * fmaxf(dn, 0) + 6.25f);
 }
 
-static void sensor_out(const hc_renderer *r, const float dn[3],
-                       const float sig[3], uint64_t h, uint8_t *px) {
-  for (int k = 0; k < 3; k++) {
-    float v = dn[k] + sig[k] * r->gauss[(h >> (12 * k)) & 4095];
-    int q = (int)(v + 0.5f);
-    q = q < 0 ? 0 : (q > 4095 ? 4095 : q);
-    px[k] = r->lut[q];
-  }
+/* Sensor noise is drawn per value (pixel i, channel c: counter 3 i + c)
+ * from a 32-bit counter-based hash that vectorises (lowbias32, with the
+ * frame's key between the counter's spread and the mix); a deviate is
+ * the Irwin-Hall sum of its four bytes scaled to unit variance
+ * (sd sqrt(4 (256^2 - 1) / 12) = 147.80), bounded at +-3.45: harmless
+ * for sensor noise. */
+static inline uint32_t noise_hash(uint32_t key, uint32_t n) {
+  uint32_t x = (n * 0x9e3779b9u) ^ key;
+  x ^= x >> 16;
+  x *= 0x7feb352du;
+  x ^= x >> 15;
+  x *= 0x846ca68bu;
+  return x ^ (x >> 16);
 }
 
-static uint64_t pixel_hash(uint64_t key, size_t i) {
-  return hc_mix64(key + (uint64_t)i * 0x9e3779b97f4a7c15ULL);
+/* Count (before the display LUT) of one value: noisy, rounded, clamped.
+ * Clamping before truncation gives the same counts as rounding first. */
+static inline int sensor_count(float dn, float sig, uint32_t key,
+                               uint32_t n) {
+  uint32_t h = noise_hash(key, n);
+  int b = (int)((h & 255u) + ((h >> 8) & 255u) + ((h >> 16) & 255u) +
+                (h >> 24));
+  float v = dn + sig * ((float)(b - 510) * (1.0f / 147.80054f)) + 0.5f;
+  v = v > 0.0f ? v : 0.0f;
+  v = v < 4095.0f ? v : 4095.0f;
+  return (int)v;
+}
+
+static void sensor_out(const hc_renderer *r, const float dn[3],
+                       const float sig[3], uint32_t key, size_t i,
+                       uint8_t *px) {
+  for (int k = 0; k < 3; k++)
+    px[k] = r->lut[sensor_count(dn[k], sig[k], key,
+                                (uint32_t)(3 * i + (size_t)k))];
+}
+
+/* A full run of 16 pixels from cached counts (dn, sig: 48 values from
+ * pixel i): a fixed trip count the compiler vectorises; the same values
+ * as sensor_out pixel by pixel. */
+static void sensor_run16(const hc_renderer *r, const float *dn,
+                         const float *sig, uint32_t key, size_t i,
+                         uint8_t *px) {
+  int q[48];
+  uint32_t n0 = (uint32_t)(3 * i);
+  for (int k = 0; k < 48; k++)
+    q[k] = sensor_count(dn[k], sig[k], key, n0 + (uint32_t)k);
+  for (int k = 0; k < 48; k++)
+    px[k] = r->lut[q[k]];
+}
+
+static uint32_t noise_key32(uint64_t key) {
+  return (uint32_t)(key ^ (key >> 32));
 }
 
 static void sensor_px(const hc_renderer *r, const hc_sensor *s, size_t i,
-                      const float c[3], uint64_t key, uint8_t *px) {
+                      const float c[3], uint32_t key, uint8_t *px) {
   float dn[3], sig[3], g = r->vig[i];
   for (int k = 0; k < 3; k++) {
     dn[k] = sensor_dn(s, c[k] * g);
     sig[k] = sensor_sigma(s, dn[k]);
   }
-  sensor_out(r, dn, sig, pixel_hash(key, i), px);
+  sensor_out(r, dn, sig, key, i, px);
 }
 
 /* ---- per-camera cache ------------------------------------------------- */
@@ -583,8 +630,9 @@ static void cache_row(void *arg, int y) {
       hc_ray16_set(&rh, k, r->org, d, 0, isinf(h.t) ? FAR : h.t);
       valid[k] = -1;
     }
-    hc_rt_intersect16(&r->stat, valid, &rh, 1); /* static solids in front */
-    for (int k = 0; k < nl; k++) {
+    if (r->w.nstatic > 0) /* static solids in front */
+      hc_rt_intersect16(&r->stat, valid, &rh, 1);
+    for (int k = 0; k < nl && r->w.nstatic > 0; k++) {
       size_t i = (size_t)y * r->width + x0 + k;
       if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
         continue;
@@ -694,7 +742,6 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
     r->disk_r = fmax(r->disk_r, hypot(r->disk[k][0], r->disk[k][1]));
   make_lut(r->lut);
-  make_gauss(r->gauss);
   hc_status s = view_setup(r, v);
   if (s == HC_OK)
     s = alloc_cache(r, w->static_light);
@@ -730,7 +777,7 @@ typedef struct frame_job {
   hc_renderer *r;
   const hc_frame *f;
   const hc_sensor *sen;
-  uint64_t key;
+  uint32_t key;
   int ns;       /* traced scenes: samples, plus the instant when separate */
   int gt_scene; /* index of the scene that gives the labels */
   hc_rt_scene dyn[HC_MAX_BLUR + 1], all[HC_MAX_BLUR];
@@ -844,14 +891,14 @@ static int bg_label(const frame_job *j, size_t i, const vis_hint *h) {
       return HC_SHADOW; /* the centre ray is one of the beam's */
     if (c == HC_VIS_CLEAR)
       continue;
-    float tfar = L->directional ? INFINITY : 1 - 1e-4f, t, n[3];
+    float tfar = L->directional ? INFINITY : 1 - 1e-4f;
     for (int k = 0; k < 3; k++)
       w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
     if (floor && j->r->grid[j->gt_scene][l].nx > 0) {
       /* only the solids in who can block it: test them directly */
       for (; who; who &= who - 1)
-        if (hc_prim_intersect(&scene_prims(j, j->gt_scene)[__builtin_ctzll(who)],
-                              o, w, 0, tfar, &t, n))
+        if (hc_prim_occludes(&scene_prims(j, j->gt_scene)[__builtin_ctzll(who)],
+                             o, w, 0, tfar))
           return HC_SHADOW;
     } else if (hc_rt_occluded1(&j->dyn[j->gt_scene], o, w, 0, tfar)) {
       return HC_SHADOW;
@@ -1003,6 +1050,12 @@ static void frame_row(void *arg, int y) {
     for (int s = 0; s < S && !shade; s++)
       shade = chunk_shadowed(j, ch, s);
     int label = j->gt && chunk_shadowed(j, ch, j->gt_scene);
+    int quick = !any && !shade && nl == 16;
+    for (int k = 0; k < nl && quick; k++)
+      quick = r->surf[i0 + (size_t)k] != HC_SURF_SKY;
+    if (quick) /* the whole run untouched: its counts, 16 at a time */
+      sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, j->key, i0,
+                   hc_image_px(j->rgb, x0, y));
     for (int k = 0; k < nl; k++) {
       size_t i = i0 + (size_t)k;
       int bg = 1, have = 0;
@@ -1010,9 +1063,11 @@ static void frame_row(void *arg, int y) {
       for (int s = 0; s < S && any; s++)
         bg &= hit[s][k].prim < 0;
       uint8_t *px = hc_image_px(j->rgb, x0 + k, y);
-      if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
+      if (quick) {
+        /* written above */
+      } else if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
         /* untouched by the actors: the cached colour's counts */
-        sensor_out(r, r->dn + 3 * i, r->sig + 3 * i, pixel_hash(j->key, i), px);
+        sensor_out(r, r->dn + 3 * i, r->sig + 3 * i, j->key, i, px);
       } else {
         float acc[3];
         lane_colour(j, hit, k, i, acc, &h0, &have);
@@ -1124,7 +1179,7 @@ hc_status hc_render(hc_renderer *r, const hc_frame *f, const hc_sensor *sen,
   j->r = r;
   j->f = f;
   j->sen = sen;
-  j->key = hc_mix64(key);
+  j->key = noise_key32(hc_mix64(key));
   j->rgb = rgb;
   j->gt = gt;
   light_aux_init(&f->light, j->aux);

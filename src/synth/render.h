@@ -6,7 +6,8 @@
  * and shadow rays of surface points whose path to a light can cross one.
  * Floor points first ask a per-frame grid (floorgrid.h) that proves most
  * of them fully lit or fully shadowed for every sample ray, so only the
- * penumbra traces its 16 rays.
+ * penumbra traces rays: 4 stratified ones, and the other 12 of the 16
+ * only where those 4 disagree.
  * Rows are split over threads; every random number comes from a hash of
  * (seed, camera, frame, pixel), so the bytes never depend on the thread
  * count or schedule.
@@ -31,7 +32,7 @@
 #define HC_MAX_BLUR 8
 #define HC_MAX_PEOPLE 4
 #define HC_MAX_STATIC 16
-#define HC_SHADOW_SAMPLES 16 /* one packet of soft-shadow rays per light */
+#define HC_SHADOW_SAMPLES 16 /* soft-shadow rays per light (4 first) */
 
 /* A light. Area lights are horizontal disks facing down (studio lamps);
  * a directional light is the sun, a cone of angular radius `radius`. */

@@ -73,11 +73,11 @@ static void occluded_cb(const struct RTCOccludedFunctionNArguments *args) {
   unsigned N = args->N;
   float *ray = (float *)args->ray;
   for (unsigned i = 0; i < N; i++) {
-    float o[3], d[3], t, n[3];
+    float o[3], d[3];
     if (!args->valid[i])
       continue;
     ray_lane(ray, N, i, o, d);
-    if (hc_prim_intersect(p, o, d, ray[3 * N + i], ray[8 * N + i], &t, n))
+    if (hc_prim_occludes(p, o, d, ray[3 * N + i], ray[8 * N + i]))
       ray[8 * N + i] = -INFINITY;
   }
 }
