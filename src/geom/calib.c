@@ -34,6 +34,8 @@ static hc_status slurp(const char *path, char **out) {
       }
       b = q;
     }
+    /* b is not NULL inside the loop (cppcheck cannot see the break). */
+    // cppcheck-suppress nullPointerArithmeticRedundantCheck
     size_t r = fread(b + n, 1, 4096, f);
     n += r;
     if (r < 4096)

@@ -54,7 +54,7 @@ hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g,
     return hc_fail(HC_E_INVAL, "carving: no cameras");
   if (threads < 1 || threads > 64)
     threads = 1;
-  carve_job jobs[64];
+  carve_job jobs[64] = {0};
   pthread_t tid[64];
   int started[64] = {0};
   for (int t = 0; t < threads; t++) {

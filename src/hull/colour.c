@@ -194,7 +194,7 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
   RTCScene scene = NULL;
   hc_status s = hc_mesh_scene(dev, m, &scene);
   if (s == HC_OK) {
-    colour_job jobs[COLOUR_MAX_THREADS];
+    colour_job jobs[COLOUR_MAX_THREADS] = {0};
     for (int t = 0; t < threads; t++)
       jobs[t] = (colour_job){m, v, images, n, t, threads, vn, scene,
                              (float)(0.01 * edge), {0, 0, 0}};

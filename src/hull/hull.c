@@ -502,7 +502,7 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
   rtcCommitScene(scene);
   st->build_ms = ms_since(t0);
   t0 = hc_now_ns();
-  cast_job jobs[HULL_MAX_THREADS];
+  cast_job jobs[HULL_MAX_THREADS] = {0};
   pthread_t tid[HULL_MAX_THREADS];
   int started[HULL_MAX_THREADS] = {0};
   for (int t = 0; t < threads && s == HC_OK; t++) {
@@ -564,7 +564,7 @@ static void *cone_part(void *arg) {
 static hc_status build_cones(const hc_view *v, int n, const double lo[3],
                              const double hi[3], double tol, int threads,
                              hc_cone *cones) {
-  cone_job jobs[HULL_MAX_THREADS];
+  cone_job jobs[HULL_MAX_THREADS] = {0};
   pthread_t tid[HULL_MAX_THREADS];
   int started[HULL_MAX_THREADS] = {0};
   for (int t = 0; t < threads; t++) {

@@ -329,7 +329,7 @@ static void *im_part(void *arg) {
 
 static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
                         int threads, hc_hull_grid *g, hc_hull_stats *st) {
-  im_job jobs[IM_MAX_THREADS];
+  im_job jobs[IM_MAX_THREADS] = {0};
   pthread_t tid[IM_MAX_THREADS];
   int started[IM_MAX_THREADS] = {0};
   hc_status s = HC_OK;

@@ -94,7 +94,7 @@ static void build_table(void) {
     for (int e0 = 0; e0 < 12; e0++) {
       if (next[e0] < 0 || used[e0])
         continue;
-      int loop[12], rot[12], n = 0;
+      int loop[12], rot[12] = {0}, n = 0;
       for (int e = e0; !used[e]; e = next[e]) {
         used[e] = 1;
         loop[n++] = e;
@@ -427,7 +427,7 @@ hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
   threads = threads < 1 ? 1 : threads > MC_MAX_THREADS ? MC_MAX_THREADS : threads;
   int t = 1;
   HC_TRY(split_rows(g, threads, iw0, &t));
-  mc_state st[MC_MAX_THREADS];
+  mc_state st[MC_MAX_THREADS] = {0};
   hc_mesh part[MC_MAX_THREADS];
   memset(part, 0, sizeof part);
   pthread_t tid[MC_MAX_THREADS];

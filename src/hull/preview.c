@@ -278,7 +278,7 @@ hc_status hc_mesh_preview(const hc_mesh *m, const hc_preview_view *pv,
   if (s == HC_OK) {
     s = hc_image_new(out, pv->width, pv->height, 3);
     if (s == HC_OK) {
-      render_job jobs[PREVIEW_THREADS];
+      render_job jobs[PREVIEW_THREADS] = {0};
       pthread_t tid;
       for (int t = 0; t < PREVIEW_THREADS; t++)
         jobs[t] = (render_job){m, pv, scene, fn, out, t};

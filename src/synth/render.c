@@ -856,7 +856,7 @@ static void bg_colour(const frame_job *j, int s, size_t i, float out[3],
   }
   float p[3], o[3];
   int floor = r->surf[i] == HC_SURF_FLOOR, any = 0;
-  vis_hint tmp, *h = keep ? keep : &tmp;
+  vis_hint tmp = {0}, *h = keep ? keep : &tmp;
   h->prims = scene_prims(j, s);
   surface_point(r, i, p, o);
   for (int l = 0; l < lt->n; l++) {
