@@ -26,7 +26,7 @@
  * the reference (carve.h; hc_hull_frame only). The image core is the
  * default: hullcast-bench hull, tsinghua-lkB, 20 cameras, 2 threads, both
  * in one run on a quiet 2-core machine: grid 128 66-75 fps (Embree 20),
- * 256 34-40 fps (Embree 9-11; cast 13 ms against 84-94 ms; 7-10x
+ * 256 32-40 fps (Embree 9-11; cast 13 ms against 84-94 ms; 7-10x
  * carving), 384 21-25 fps (Embree 5.5). Same accuracy at 256 (mean view
  * IoU 0.9793, min 0.9729, all vertices within 2 px). */
 typedef enum { HC_CORE_EMBREE, HC_CORE_CARVE, HC_CORE_IMAGE } hc_hull_core;
