@@ -6,13 +6,8 @@
 #include <math.h>
 #include <string.h>
 
-/* The synth renderer has its own camera type named hc_view (a rendering
- * view); this file needs both, so the synth one is renamed here. Only the
- * type name changes: functions keep their names and layouts. */
-#define hc_view hc_synth_view
 #include "../src/synth/take.h"
 #include "../src/synth/truth.h"
-#undef hc_view
 
 #include "../src/hull/carve.h"
 #include "../src/hull/frame.h"

@@ -264,7 +264,7 @@ static double background_t(const hc_take *t, const double o[3],
   return best;
 }
 
-static void view_ray(const hc_view *v, int x, int y, double C[3],
+static void view_ray(const hc_synth_view *v, int x, int y, double C[3],
                      double d[3]) {
   if (v->model == HC_CAM_EQUIRECT) {
     hc_pose_center(v->eq.R, v->eq.t, C);

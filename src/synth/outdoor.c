@@ -91,7 +91,7 @@ static void place_statics(hc_take *t, hc_rng *rng) {
 
 static void outdoor_cameras(hc_take *t) {
   for (int c = 0; c < t->ncam; c++) {
-    hc_view *v = &t->views[c];
+    hc_synth_view *v = &t->views[c];
     hc_equirect *e = &v->eq;
     v->model = HC_CAM_EQUIRECT;
     e->width = t->o.width;

@@ -24,7 +24,7 @@ typedef struct chunk_info {
 struct hc_renderer {
   hc_rt *rt;
   hc_world w;
-  hc_view v;
+  hc_synth_view v;
   int threads, width, height;
   size_t n;
   float org[3];
@@ -701,7 +701,7 @@ static hc_status alloc_cache(hc_renderer *r, int with_base) {
   return HC_OK;
 }
 
-static hc_status view_setup(hc_renderer *r, const hc_view *v) {
+static hc_status view_setup(hc_renderer *r, const hc_synth_view *v) {
   double c[3];
   if (v->model == HC_CAM_EQUIRECT) {
     r->width = v->eq.width;
@@ -723,7 +723,7 @@ static hc_status view_setup(hc_renderer *r, const hc_view *v) {
 }
 
 hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
-                          const hc_view *v, const hc_lighting *light,
+                          const hc_synth_view *v, const hc_lighting *light,
                           int threads) {
   *out = NULL;
   if (!w->hit || w->nstatic < 0 || w->nstatic > HC_MAX_STATIC)

@@ -75,12 +75,12 @@ typedef struct hc_world {
   int static_light; /* lighting identical in every frame: cache it */
 } hc_world;
 
-typedef struct hc_view {
+typedef struct hc_synth_view {
   hc_cam_model model;
   hc_pinhole pin;  /* model == HC_CAM_PINHOLE */
   hc_equirect eq;  /* model == HC_CAM_EQUIRECT */
   float vignetting; /* 0..1: weight of the cos^4 fall-off (pinhole) */
-} hc_view;
+} hc_synth_view;
 
 typedef struct hc_sensor {
   float exposure; /* linear radiance 1/exposure reaches full scale */
@@ -101,7 +101,7 @@ typedef struct hc_renderer hc_renderer;
 /* Builds the camera's cache; `light` is the lighting of the static cache
  * (used when w->static_light). threads >= 1. */
 hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
-                          const hc_view *v, const hc_lighting *light,
+                          const hc_synth_view *v, const hc_lighting *light,
                           int threads);
 void hc_renderer_free(hc_renderer *r);
 

@@ -117,7 +117,7 @@ static hc_status studio_cameras(hc_take *t) {
     return hc_fail(HC_E_NOMEM, "studio: no memory for cameras");
   double fy = 0.5 * o->height / tan(0.5 * o->fov * M_PI / 180);
   for (int c = 0; c < t->ncam; c++) {
-    hc_view *v = &t->views[c];
+    hc_synth_view *v = &t->views[c];
     hc_pinhole *p = &v->pin;
     double az = 2 * M_PI * c / t->ncam + 0.3, r = 3.4;
     double h = t->ncam == 1 ? 1.6 : (c % 2 ? 2.3 : 1.0); /* two heights */

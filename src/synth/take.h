@@ -38,7 +38,7 @@ typedef struct hc_take {
   hc_synth_opts o;
   hc_rt rt;
   int ncam;
-  hc_view *views;
+  hc_synth_view *views;
   hc_world world;
   hc_room room;
   hc_ground ground;
