@@ -52,8 +52,8 @@ static void fz_message(const uint8_t *hdr, const uint8_t *pay, size_t len) {
   hc_codec_reject why = HC_REJ_COUNT;
   hc_status s = hc_packet_parse(hdr, HC_PACKET_HEADER_SIZE, pay, len, &h, &why);
   fz_check_reject(s, why);
-  if (s != HC_OK || (h.type != HC_MSG_SILHOUETTE &&
-                     h.type != HC_MSG_SILHOUETTE_SHADOW))
+  if (s != HC_OK ||
+      (h.type != HC_MSG_SILHOUETTE && h.type != HC_MSG_SILHOUETTE_SHADOW))
     return;
   fz_check(h.width >= 1 && h.height >= 1, "parse let a silhouette of no size");
   if ((uint64_t)h.width * h.height > FZ_MAX_PIXELS)

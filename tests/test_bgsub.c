@@ -166,7 +166,8 @@ static void test_cl_matches_ref(void **state) {
     assert_int_equal(hc_planes_set_plate(both[i], &plate), HC_OK);
     assert_int_equal(hc_planes_set_frame(both[i], &frame), HC_OK);
   }
-  hc_bgsub_params prm = {1, 0.5f, 4.0f, 0.0f, 40.0f}; /* threshold from the data */
+  hc_bgsub_params prm = {1, 0.5f, 4.0f, 0.0f,
+                         40.0f}; /* threshold from the data */
   float tr = 0, tc = 0;
   assert_int_equal(hc_bgsub_ref(&pr, &prm, &tr), HC_OK);
   assert_int_equal(hc_bgsub_cl(&pc, &prm, &tc), HC_OK);

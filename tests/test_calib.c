@@ -52,9 +52,9 @@ static void test_tsinghua(void **state) {
 
 static void test_middlebury(void **state) {
   (void)state;
-  const char *p = write_file("m_par.txt",
-                             "1\nimg0001.png 3310.4 0 316.73 0 3325.5 200.55 0 0 1 "
-                             "1 0 0 0 1 0 0 0 1 -0.01 -0.03 0.67\n");
+  const char *p = write_file(
+      "m_par.txt", "1\nimg0001.png 3310.4 0 316.73 0 3325.5 200.55 0 0 1 "
+                   "1 0 0 0 1 0 0 0 1 -0.01 -0.03 0.67\n");
   hc_rig_camera *c;
   char *names;
   int n;
@@ -74,10 +74,10 @@ static void test_nerf(void **state) {
   (void)state;
   /* Camera at (0, -4, 0) looking at the origin along +y, OpenGL axes:
    * x right, y up (= world z), z backwards (= world -y). */
-  const char *p = write_file("transforms.json",
-                             "{\"camera_angle_x\": 1.5707963267948966, \"frames\": "
-                             "[{\"file_path\": \"./r_0\", \"transform_matrix\": "
-                             "[[1,0,0,0],[0,0,-1,-4],[0,1,0,0],[0,0,0,1]]}]}");
+  const char *p = write_file(
+      "transforms.json", "{\"camera_angle_x\": 1.5707963267948966, \"frames\": "
+                         "[{\"file_path\": \"./r_0\", \"transform_matrix\": "
+                         "[[1,0,0,0],[0,0,-1,-4],[0,1,0,0],[0,0,0,1]]}]}");
   hc_rig_camera *c;
   char *names;
   int n;
@@ -139,8 +139,13 @@ static void test_pmatrix(void **state) {
  * field. */
 static void test_rig_read(void **state) {
   (void)state;
-  hc_pinhole p = {.width = 64, .height = 48, .fx = 50, .fy = 51, .cx = 32,
-                  .cy = 24, .k1 = 0.01};
+  hc_pinhole p = {.width = 64,
+                  .height = 48,
+                  .fx = 50,
+                  .fy = 51,
+                  .cx = 32,
+                  .cy = 24,
+                  .k1 = 0.01};
   double eye[3] = {2, 0, 1}, at[3] = {0, 0, 1}, up[3] = {0, 0, 1};
   assert_int_equal(hc_pose_look_at(p.R, p.t, eye, at, up), HC_OK);
   hc_rig_camera w[2];
@@ -189,9 +194,10 @@ static int setup(void **state) {
 }
 static int teardown(void **state) {
   (void)state;
-  const char *names[] = {"CalibParams.txt", "bad.txt", "bad2.txt", "m_par.txt",
-                         "m_bad.txt", "transforms.json", "t_bad.json", "P.txt",
-                         "P_bad.txt", "P_sing.txt", "rig.yml", "m.yml", "f.yml"};
+  const char *names[] = {
+      "CalibParams.txt", "bad.txt",    "bad2.txt", "m_par.txt", "m_bad.txt",
+      "transforms.json", "t_bad.json", "P.txt",    "P_bad.txt", "P_sing.txt",
+      "rig.yml",         "m.yml",      "f.yml"};
   for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
     snprintf(path, sizeof path, "%s/%s", dir, names[i]);
     unlink(path);

@@ -30,8 +30,8 @@ static void loops_of(const hc_image *m, int *nloops, double *area) {
 static void view_of(hc_view *v, const hc_image *m) {
   memset(v, 0, sizeof *v);
   v->width = m->width, v->height = m->height;
-  double K[9] = {100, 0, (m->width - 1) / 2.0, 0, 100, (m->height - 1) / 2.0,
-                 0, 0, 1},
+  double K[9] = {100, 0, (m->width - 1) / 2.0, 0, 100, (m->height - 1) / 2.0, 0,
+                 0,   1},
          R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
   memcpy(v->K, K, sizeof K);
   memcpy(v->R, R, sizeof R);
@@ -180,8 +180,7 @@ static void test_keeps(void **state) {
   assert_int_equal(hc_image_new(&m, 61, 41, 1), HC_OK);
   for (int y = 0; y < 41; y++)
     for (int x = 0; x < 61; x++)
-      *hc_image_px(&m, x, y) =
-          hypot(x - 30, y - 20) < 12 ? HC_FG : HC_BG;
+      *hc_image_px(&m, x, y) = hypot(x - 30, y - 20) < 12 ? HC_FG : HC_BG;
   view_of(&v, &m);
   assert_int_equal(hc_cone_build(&c, &v, lo, hi, 0.5), HC_OK);
   long tested = 0;
@@ -200,9 +199,11 @@ static void test_keeps(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_empty_silhouette), cmocka_unit_test(test_full_frame),
-      cmocka_unit_test(test_touching_border), cmocka_unit_test(test_holes),
-      cmocka_unit_test(test_sees_nothing), cmocka_unit_test(test_keeps)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_empty_silhouette),
+                                     cmocka_unit_test(test_full_frame),
+                                     cmocka_unit_test(test_touching_border),
+                                     cmocka_unit_test(test_holes),
+                                     cmocka_unit_test(test_sees_nothing),
+                                     cmocka_unit_test(test_keeps)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -68,7 +68,8 @@ static void sleep_ms(int ms) { usleep((useconds_t)ms * 1000); }
  * an ephemeral port can connect to themselves and take it). */
 static int free_port_but(int taken) {
   for (int k = 0; k < 50; k++) {
-    int port = 20000 + (int)((unsigned)getpid() * 13u + (unsigned)k * 211u) % 12000;
+    int port =
+        20000 + (int)((unsigned)getpid() * 13u + (unsigned)k * 211u) % 12000;
     if (port == taken)
       continue;
     char ep[64];
@@ -132,8 +133,10 @@ static int have_binaries(void) {
   snprintf(b, sizeof b, "%s/hullcast-fuse", bin);
   if (access(a, X_OK) == 0 && access(b, X_OK) == 0)
     return 1;
-  fprintf(stderr, "SKIP: %s/hullcast-node or hullcast-fuse missing "
-                  "(set HC_BIN_DIR to the build's bin directory)\n", bin);
+  fprintf(stderr,
+          "SKIP: %s/hullcast-node or hullcast-fuse missing "
+          "(set HC_BIN_DIR to the build's bin directory)\n",
+          bin);
   return 0;
 }
 
@@ -225,7 +228,8 @@ static const char *cam_entry(const char *text, int c) {
 
 static void check_sums(const char *r) {
   long long seen = num(r, "seen"), done = num(r, "complete") +
-      num(r, "partial") + num(r, "dropped") + num(r, "pending");
+                                          num(r, "partial") +
+                                          num(r, "dropped") + num(r, "pending");
   assert_int_equal(seen, done);
 }
 
@@ -272,9 +276,11 @@ static void test_every_frame(void **state) {
   /* Replay of the recorded take. */
   char rep[700];
   snprintf(rep, sizeof rep, "%s/replay.json", dir);
-  char *argv[] = {f.exe, "--replay", f.record, "--as-fast-as-possible",
-                  "--cameras", "3", "--sync-timeout", "400", "--report", rep,
-                  "--log-level", "warn", NULL};
+  char *argv[] = {
+      f.exe,       "--replay", f.record,         "--as-fast-as-possible",
+      "--cameras", "3",        "--sync-timeout", "400",
+      "--report",  rep,        "--log-level",    "warn",
+      NULL};
   assert_int_equal(wait_exit(spawn(argv), 10000), 0);
   char *r2 = slurp(rep);
   assert_int_equal(num(r2, "seen"), NFRAMES);
@@ -301,8 +307,9 @@ static int take_jpegs(const char *path, int jpeg[NCAM][NFRAMES]) {
     hc_take_record r;
     hc_packet_header h;
     assert_int_equal(hc_take_read(t, i, &r), HC_OK);
-    assert_int_equal(hc_packet_parse(r.hdr, r.hdr_len, r.payload,
-                                     r.payload_len, &h, NULL), HC_OK);
+    assert_int_equal(
+        hc_packet_parse(r.hdr, r.hdr_len, r.payload, r.payload_len, &h, NULL),
+        HC_OK);
     if (h.type != HC_MSG_JPEG)
       continue;
     assert_true(h.camera < NCAM && h.sequence < NFRAMES);
@@ -349,8 +356,9 @@ static void test_jpeg_request(void **state) {
   node_cmd n[NCAM];
   pid_t np[NCAM];
   for (int c = 0; c < NCAM; c++) {
-    start_node_args(&n[c], c, port, 0, (char *[]){"--jpeg", "request",
-                    "--control", cep, "--drain-ms", "800", NULL});
+    start_node_args(&n[c], c, port, 0,
+                    (char *[]){"--jpeg", "request", "--control", cep,
+                               "--drain-ms", "800", NULL});
     np[c] = n[c].pid;
   }
   for (int c = 0; c < NCAM; c++)

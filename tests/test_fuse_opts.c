@@ -53,8 +53,8 @@ static void test_values(void **state) {
   (void)state;
   hc_fuse_options o;
   hc_fuse_options_defaults(&o);
-  const char *p = write_conf("all.conf",
-                             "bind = tcp://127.0.0.1:7000  # data\n"
+  const char *p =
+      write_conf("all.conf", "bind = tcp://127.0.0.1:7000  # data\n"
                              "cameras = 4\nmin-cameras=3\nsync-timeout = 12.5\n"
                              "control = tcp://127.0.0.1:7001\n"
                              "request-jpeg-every = 10\n"
@@ -108,8 +108,7 @@ static void test_errors(void **state) {
   }
   hc_fuse_options o;
   hc_fuse_options_defaults(&o);
-  assert_int_equal(hc_fuse_read_config(&o, "/nonexistent/fuse.conf"),
-                   HC_E_IO);
+  assert_int_equal(hc_fuse_read_config(&o, "/nonexistent/fuse.conf"), HC_E_IO);
   assert_int_equal(hc_fuse_option_has_arg("bind"), 1);
   assert_int_equal(hc_fuse_option_has_arg("obj"), 0);
   assert_int_equal(hc_fuse_option_has_arg("nope"), -1);
@@ -119,9 +118,9 @@ static void test_errors(void **state) {
 static void test_check(void **state) {
   (void)state;
   static const char *const bad[] = {
-      "bind = tcp://x:1\n",                                  /* no cameras */
+      "bind = tcp://x:1\n", /* no cameras */
       "bind = tcp://x:1\ncameras = 2\nmin-cameras = 3\n",
-      "cameras = 2\n",                                       /* no endpoint */
+      "cameras = 2\n", /* no endpoint */
       "cameras = 2\nbind = tcp://x:1\nreplay = t.take\n",
       "cameras = 2\nbind = tcp://x:1\nrequest-jpeg-every = 3\n",
       "cameras = 2\nreplay = t.take\ncontrol = tcp://x:2\n",

@@ -1,6 +1,6 @@
-/* Both ray cores (image-space and Embree) against analytic shapes and against voxel carving, on
- * generated cameras and masks, and against a synthetic studio take's
- * ground-truth occupancy. */
+/* Both ray cores (image-space and Embree) against analytic shapes and against
+ * voxel carving, on generated cameras and masks, and against a synthetic studio
+ * take's ground-truth occupancy. */
 #include "testutil.h"
 
 #include <math.h>
@@ -26,8 +26,12 @@ static void make_cameras(void) {
     double a = 2 * M_PI * c / 6 + (c >= 6 ? 0.5 : 0);
     double eye[3] = {4 * cos(a), 4 * sin(a), c >= 6 ? 2.0 : -1.0};
     double at[3] = {0, 0, 0}, up[3] = {0, 0, 1};
-    hc_pinhole p = {.width = 160, .height = 120, .fx = 200, .fy = 200,
-                    .cx = 79.5, .cy = 59.5};
+    hc_pinhole p = {.width = 160,
+                    .height = 120,
+                    .fx = 200,
+                    .fy = 200,
+                    .cx = 79.5,
+                    .cy = 59.5};
     assert_int_equal(hc_pose_look_at(p.R, p.t, eye, at, up), HC_OK);
     hc_rig_from_pinhole(&rig[c], c, &p);
   }
@@ -45,8 +49,12 @@ static void sphere_masks(double r, int hole) {
     for (int y = 0; y < 120; y++)
       for (int x = 0; x < 160; x++) {
         double d[3], h[9];
-        hc_pinhole p = {.width = 160, .height = 120, .fx = 200, .fy = 200,
-                        .cx = 79.5, .cy = 59.5};
+        hc_pinhole p = {.width = 160,
+                        .height = 120,
+                        .fx = 200,
+                        .fy = 200,
+                        .cx = 79.5,
+                        .cy = 59.5};
         memcpy(p.R, rig[c].R, sizeof p.R);
         memcpy(p.t, rig[c].t, sizeof p.t);
         assert_int_equal(hc_pinhole_unproject(&p, x, y, d), HC_OK);
@@ -95,7 +103,8 @@ static void test_sphere(void **state) {
   /* Common view: the silhouettes' frusta hold the sphere: the box covers
    * [-r, r]^3 and is not much larger (12 views). */
   for (int d = 0; d < 3; d++) {
-    double lo = g.origin[d] + g.voxel, hi = g.origin[d] + (g.n[d] - 2) * g.voxel;
+    double lo = g.origin[d] + g.voxel,
+           hi = g.origin[d] + (g.n[d] - 2) * g.voxel;
     assert_true(lo <= -r && hi >= r && lo > -1.6 * r && hi < 1.6 * r);
   }
   /* Central ray (through the node nearest the axis): the hull interval
@@ -213,7 +222,6 @@ static void test_cone_cases(void **state) {
   hc_image_release(&big);
   hc_image_release(&m);
 }
-
 
 static int cmp_edge(const void *a, const void *b) {
   uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
@@ -383,7 +391,8 @@ static void test_synth_take(void **state) {
    * by 1.5x here (measured 1.12x). */
   long hull_in = hc_grid_count(&g);
   print_message("take: GT %ld voxels, hull %ld (%.3fx), missed %ld (%.2f %%)"
-                "\n", gt_in, hull_in, (double)hull_in / gt_in, missed,
+                "\n",
+                gt_in, hull_in, (double)hull_in / gt_in, missed,
                 100.0 * missed / gt_in);
   assert_true(gt_in > 20000); /* a 1.75 m actor at 1 cm */
   assert_int_equal(deep, 0);

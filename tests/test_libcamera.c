@@ -58,10 +58,13 @@ hc_status __wrap_hc_lc_open(hc_lc **out, const char *id,
   return HC_OK;
 }
 
-static void deliver(uint64_t cookie, int status, size_t bytes,
-                    uint64_t ts_ns) {
-  hc_lc_frame f = {.cookie = cookie, .data = F.mem[cookie], .bytes = bytes,
-                   .ts_ns = ts_ns, .sequence = 0, .status = status};
+static void deliver(uint64_t cookie, int status, size_t bytes, uint64_t ts_ns) {
+  hc_lc_frame f = {.cookie = cookie,
+                   .data = F.mem[cookie],
+                   .bytes = bytes,
+                   .ts_ns = ts_ns,
+                   .sequence = 0,
+                   .status = status};
   F.fn(F.ctx, &f);
 }
 
@@ -174,8 +177,8 @@ static void test_layouts_by_hand(void **state) {
   const struct {
     hc_lc_layout l;
     size_t bpp;
-  } cases[] = {{HC_LC_BGR24, 3}, {HC_LC_RGB24, 3}, {HC_LC_BGRX32, 4},
-               {HC_LC_RGBX32, 4}};
+  } cases[] = {
+      {HC_LC_BGR24, 3}, {HC_LC_RGB24, 3}, {HC_LC_BGRX32, 4}, {HC_LC_RGBX32, 4}};
   for (int k = 0; k < 4; k++) {
     fake_reset(2, 1, 2 * cases[k].bpp, cases[k].l);
     const uint8_t px[8] = {10, 20, 30, 99, 40, 50, 60, 99};
@@ -359,11 +362,11 @@ static void test_open_errors(void **state) {
 
   /* What the shim configured must be readable; the camera is closed. */
   const hc_lc_info bad[] = {
-      {5, 3, 14, HC_LC_BGR24, NBUF, "x"},      /* stride below 5 * 3 */
-      {0, 3, 15, HC_LC_BGR24, NBUF, "x"},      /* no width */
-      {5, 3, 20, (hc_lc_layout)9, NBUF, "x"},  /* unknown layout */
-      {5, 3, 20, HC_LC_RGBX32, 0, "x"},        /* no requests */
-      {5, 3, 20, HC_LC_RGBX32, 17, "x"},       /* more than the queue */
+      {5, 3, 14, HC_LC_BGR24, NBUF, "x"},     /* stride below 5 * 3 */
+      {0, 3, 15, HC_LC_BGR24, NBUF, "x"},     /* no width */
+      {5, 3, 20, (hc_lc_layout)9, NBUF, "x"}, /* unknown layout */
+      {5, 3, 20, HC_LC_RGBX32, 0, "x"},       /* no requests */
+      {5, 3, 20, HC_LC_RGBX32, 17, "x"},      /* more than the queue */
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     fake_reset(5, 3, 15, HC_LC_BGR24);

@@ -76,8 +76,7 @@ static void test_slab_plane(void **state) {
   hc_grid_builder b = {0};
   for (int iw = 1; iw <= 3; iw++)
     for (int iu = 1; iu <= 3; iu++)
-      assert_int_equal(hc_grid_builder_add(&b, iw * 5 + iu, 0.5f, 2.3f),
-                       HC_OK);
+      assert_int_equal(hc_grid_builder_add(&b, iw * 5 + iu, 0.5f, 2.3f), HC_OK);
   assert_int_equal(hc_grid_finish(&g, &b, 1), HC_OK);
   hc_mesh m = {0};
   assert_int_equal(hc_mcubes(&g, &m), HC_OK);
@@ -207,10 +206,11 @@ static void test_threads_identical(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_single_node), cmocka_unit_test(test_two_nodes),
-      cmocka_unit_test(test_slab_plane), cmocka_unit_test(test_case_table),
-      cmocka_unit_test(test_random_closed),
-      cmocka_unit_test(test_threads_identical)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_single_node),
+                                     cmocka_unit_test(test_two_nodes),
+                                     cmocka_unit_test(test_slab_plane),
+                                     cmocka_unit_test(test_case_table),
+                                     cmocka_unit_test(test_random_closed),
+                                     cmocka_unit_test(test_threads_identical)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

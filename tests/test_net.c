@@ -28,12 +28,12 @@ static void make_sil(pkt *k, int cam, uint64_t seq, int w, int h, int x0) {
   assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
   memset(m.data, 0, m.stride * (size_t)h);
   tu_rect(&m, x0, 2, x0 + 5, h - 2, 255, 0, 0);
-  assert_int_equal(hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, k->p,
-                                        sizeof k->p, &k->len),
-                   HC_OK);
+  assert_int_equal(
+      hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, k->p, sizeof k->p, &k->len),
+      HC_OK);
   hc_packet_header hd;
-  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, (uint16_t)cam, seq,
-                        1000 + seq, (uint32_t)w, (uint32_t)h);
+  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, (uint16_t)cam, seq, 1000 + seq,
+                        (uint32_t)w, (uint32_t)h);
   assert_int_equal(hc_packet_encode(&hd, k->p, k->len, k->h, NULL), HC_OK);
   hc_image_release(&m);
 }
@@ -128,7 +128,8 @@ static void test_drop_oldest(void **state) {
   hc_receiver *r = NULL;
   for (int k = 0; k < 50 && !r; k++) {
     snprintf(ep, sizeof ep, "tcp://127.0.0.1:%d",
-             20000 + (int)((unsigned)getpid() * 7u + (unsigned)k * 131u) % 12000);
+             20000 +
+                 (int)((unsigned)getpid() * 7u + (unsigned)k * 131u) % 12000);
     if (hc_receiver_new(&r, &ro) != HC_OK)
       r = NULL;
   }
@@ -161,17 +162,17 @@ static void test_drop_oldest(void **state) {
     assert_int_equal(hc_receiver_recv(r, 2000, &m, &got), HC_OK);
     assert_true(got);
     hc_packet_header h;
-    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
-                                     m.len[1], &h, NULL),
-                     HC_OK);
+    assert_int_equal(
+        hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h, NULL),
+        HC_OK);
     assert_int_equal(h.sequence, i);
   }
   hc_sender_free(tx);
   hc_receiver_free(r);
 }
 
-static void feed(hc_rx *rx, int parts, const void *a, size_t la,
-                 const void *b, size_t lb) {
+static void feed(hc_rx *rx, int parts, const void *a, size_t la, const void *b,
+                 size_t lb) {
   hc_message m = {parts, {a, b, b}, {la, lb, lb}};
   int valid = 7;
   hc_rx_handle(rx, &m, 0, &valid);
@@ -186,33 +187,33 @@ static void test_bad_messages(void **state) {
   hc_rx *rx = make_rx(2, &s);
   pkt k;
   make_sil(&k, 0, 1, 16, 8, 1);
-  feed(rx, 1, k.h, sizeof k.h, NULL, 0);          /* one frame */
-  feed(rx, 3, k.h, sizeof k.h, k.p, k.len);       /* three frames */
-  feed(rx, 2, k.h, 40, k.p, k.len);               /* short header */
+  feed(rx, 1, k.h, sizeof k.h, NULL, 0);    /* one frame */
+  feed(rx, 3, k.h, sizeof k.h, k.p, k.len); /* three frames */
+  feed(rx, 2, k.h, 40, k.p, k.len);         /* short header */
   uint8_t bad[HC_PACKET_HEADER_SIZE];
   memcpy(bad, k.h, sizeof bad);
   bad[0] ^= 1;
-  feed(rx, 2, bad, sizeof bad, k.p, k.len);       /* magic */
+  feed(rx, 2, bad, sizeof bad, k.p, k.len); /* magic */
   memcpy(bad, k.h, sizeof bad);
   bad[20] ^= 1;
-  feed(rx, 2, bad, sizeof bad, k.p, k.len);       /* sequence: header CRC */
+  feed(rx, 2, bad, sizeof bad, k.p, k.len); /* sequence: header CRC */
   uint8_t p2[4096];
   memcpy(p2, k.p, k.len);
   p2[0] ^= 0xff;
-  feed(rx, 2, k.h, sizeof k.h, p2, k.len);        /* payload CRC */
+  feed(rx, 2, k.h, sizeof k.h, p2, k.len); /* payload CRC */
   pkt o;
   make_sil(&o, 1, 1, 16, 8, 1);
   hc_packet_header hd;
   hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, 5, 1, 0, 16, 8);
   uint8_t h5[HC_PACKET_HEADER_SIZE];
   assert_int_equal(hc_packet_encode(&hd, o.p, o.len, h5, NULL), HC_OK);
-  feed(rx, 2, h5, sizeof h5, o.p, o.len);         /* camera 5 of 2 */
+  feed(rx, 2, h5, sizeof h5, o.p, o.len); /* camera 5 of 2 */
   hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, 0, 2, 0, 16, 8);
   uint8_t junk[32];
   memset(junk, 0x5a, sizeof junk);
   assert_int_equal(hc_packet_encode(&hd, junk, sizeof junk, h5, NULL), HC_OK);
-  feed(rx, 2, h5, sizeof h5, junk, sizeof junk);  /* CRC fine, not zstd */
-  feed(rx, 2, k.h, sizeof k.h, k.p, k.len);       /* good, 16x8 */
+  feed(rx, 2, h5, sizeof h5, junk, sizeof junk); /* CRC fine, not zstd */
+  feed(rx, 2, k.h, sizeof k.h, k.p, k.len);      /* good, 16x8 */
   pkt big;
   make_sil(&big, 0, 3, 32, 8, 1);
   feed(rx, 2, big.h, sizeof big.h, big.p, big.len); /* size changed */
@@ -307,7 +308,8 @@ static void test_curve(void **state) {
   hc_receiver *r;
   assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   hc_sender_options sa = {.endpoint = hc_receiver_endpoint(r),
-                          .server_key = host, .client_keys = a};
+                          .server_key = host,
+                          .client_keys = a};
   hc_sender_options sb = sa;
   sb.client_keys = b;
   hc_sender *ta, *tb;
@@ -327,8 +329,9 @@ static void test_curve(void **state) {
     assert_int_equal(hc_receiver_recv(r, 700, &m, &got), HC_OK);
     if (!got)
       break;
-    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
-                                     m.len[1], &h, NULL), HC_OK);
+    assert_int_equal(
+        hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h, NULL),
+        HC_OK);
     assert_int_equal(h.camera, 0);
     n++;
   }
@@ -471,11 +474,11 @@ static void test_control_codec(void **state) {
     int off, val, fix;
     hc_control_reject why;
   } cases[] = {
-      {0, 'X', 1, HC_CTL_REJ_MAGIC},    {4, 2, 1, HC_CTL_REJ_VERSION},
-      {5, 1, 1, HC_CTL_REJ_VERSION},    {16, 0x09, 0, HC_CTL_REJ_CRC},
-      {25, 0x00, 0, HC_CTL_REJ_CRC},    {6, 0, 1, HC_CTL_REJ_TYPE},
-      {6, 2, 1, HC_CTL_REJ_TYPE},       {7, 1, 1, HC_CTL_REJ_RESERVED},
-      {10, 1, 1, HC_CTL_REJ_RESERVED},  {11, 0x80, 1, HC_CTL_REJ_RESERVED},
+      {0, 'X', 1, HC_CTL_REJ_MAGIC},   {4, 2, 1, HC_CTL_REJ_VERSION},
+      {5, 1, 1, HC_CTL_REJ_VERSION},   {16, 0x09, 0, HC_CTL_REJ_CRC},
+      {25, 0x00, 0, HC_CTL_REJ_CRC},   {6, 0, 1, HC_CTL_REJ_TYPE},
+      {6, 2, 1, HC_CTL_REJ_TYPE},      {7, 1, 1, HC_CTL_REJ_RESERVED},
+      {10, 1, 1, HC_CTL_REJ_RESERVED}, {11, 0x80, 1, HC_CTL_REJ_RESERVED},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     memcpy(x, b, sizeof b);
@@ -582,8 +585,9 @@ static int drain_rx(hc_receiver *r, int *per_cam) {
     assert_int_equal(hc_receiver_recv(r, 300, &m, &got), HC_OK);
     if (!got)
       return n;
-    assert_int_equal(hc_packet_parse(m.data[0], m.len[0], m.data[1],
-                                     m.len[1], &h, NULL), HC_OK);
+    assert_int_equal(
+        hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h, NULL),
+        HC_OK);
     per_cam[h.camera]++;
     n++;
   }
@@ -607,8 +611,8 @@ static void test_curve_several(void **state) {
   (void)state;
   char dir[] = "/tmp/hc_curve2_XXXXXX";
   assert_non_null(mkdtemp(dir));
-  char host[300], a[300], b[300], al1[300], al2[300], pa[41], pb[41],
-      ph[41], text[100];
+  char host[300], a[300], b[300], al1[300], al2[300], pa[41], pb[41], ph[41],
+      text[100];
   snprintf(host, sizeof host, "%s/host.key", dir);
   snprintf(a, sizeof a, "%s/a.key", dir);
   snprintf(b, sizeof b, "%s/b.key", dir);
@@ -634,7 +638,8 @@ static void test_curve_several(void **state) {
   const char *eps[2] = {hc_receiver_endpoint(r1), hc_receiver_endpoint(r2)};
   pkt k;
   for (int i = 0; i < 4; i++) {
-    hc_sender_options so = {.endpoint = eps[i / 2], .server_key = host,
+    hc_sender_options so = {.endpoint = eps[i / 2],
+                            .server_key = host,
                             .client_keys = i % 2 ? b : a};
     assert_int_equal(hc_sender_new(&tx[i], &so), HC_OK);
     make_sil(&k, i % 2, 3, 16, 8, 1);
@@ -676,8 +681,8 @@ static void test_curve_several(void **state) {
   hc_receiver_free(r1);
   /* The handler lives on for the receiver that is left. */
   hc_sender *t2;
-  hc_sender_options so = {.endpoint = eps[1], .server_key = host,
-                          .client_keys = b};
+  hc_sender_options so = {
+      .endpoint = eps[1], .server_key = host, .client_keys = b};
   assert_int_equal(hc_sender_new(&t2, &so), HC_OK);
   make_sil(&k, 1, 4, 16, 8, 1);
   assert_int_equal(hc_sender_push(t2, k.h, sizeof k.h, k.p, k.len), HC_OK);

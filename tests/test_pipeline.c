@@ -6,8 +6,12 @@
 
 enum { W = 121, H = 91 };
 /* Actor [50,70) x [20,70); cast shadow [76,101) x [60,72) on the floor. */
-static int in_actor(int x, int y) { return x >= 50 && x < 70 && y >= 20 && y < 70; }
-static int in_shadow(int x, int y) { return x >= 76 && x < 101 && y >= 60 && y < 72; }
+static int in_actor(int x, int y) {
+  return x >= 50 && x < 70 && y >= 20 && y < 70;
+}
+static int in_shadow(int x, int y) {
+  return x >= 76 && x < 101 && y >= 60 && y < 72;
+}
 
 static void make_scene(hc_image *plate, hc_image *frame) {
   uint32_t seed = 2024;
@@ -42,9 +46,11 @@ static void run(hc_cl *cl, const hc_seg_config *cfg, hc_image *mask) {
 static void expect_scene(const hc_image *m, int shadow_code) {
   for (int y = 0; y < H; y++)
     for (int x = 0; x < W; x++) {
-      int want = in_actor(x, y) ? HC_FG : (in_shadow(x, y) ? shadow_code : HC_BG);
+      int want =
+          in_actor(x, y) ? HC_FG : (in_shadow(x, y) ? shadow_code : HC_BG);
       if (*hc_image_px(m, x, y) != want)
-        fail_msg("pixel (%d,%d) is %d, want %d", x, y, *hc_image_px(m, x, y), want);
+        fail_msg("pixel (%d,%d) is %d, want %d", x, y, *hc_image_px(m, x, y),
+                 want);
     }
 }
 

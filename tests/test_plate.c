@@ -67,8 +67,7 @@ static void test_spread_by_hand(void **state) {
   assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 3.0f, &out), HC_OK);
   assert_int_equal(*hc_image_px(&out, 1, 0), 255);
   hc_image_release(&out);
-  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, -1.0f, &out),
-                   HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, -1.0f, &out), HC_E_INVAL);
   assert_int_equal(hc_plate_spread(f, 0, &plate, &bg, 2.0f, &out), HC_E_INVAL);
   for (int i = 0; i < 4; i++)
     hc_image_release(&f[i]);

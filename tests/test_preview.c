@@ -51,8 +51,12 @@ static void make_cube(hc_mesh *m, const double c[3], double h, int s) {
 
 static void look_at_camera(hc_rig_camera *rc, int id, const double eye[3],
                            const double up[3], int w, int h, double f) {
-  hc_pinhole p = {.width = w, .height = h, .fx = f, .fy = f,
-                  .cx = (w - 1) / 2.0, .cy = (h - 1) / 2.0};
+  hc_pinhole p = {.width = w,
+                  .height = h,
+                  .fx = f,
+                  .fy = f,
+                  .cx = (w - 1) / 2.0,
+                  .cy = (h - 1) / 2.0};
   double at[3] = {0, 0, 0};
   assert_int_equal(hc_pose_look_at(p.R, p.t, eye, at, up), HC_OK);
   hc_rig_from_pinhole(rc, id, &p);
@@ -74,8 +78,9 @@ static void test_cube_mesh(void **state) {
 /* Convex hull (monotone chain, counter-clockwise in (u, v)) of n points. */
 static int convex_hull(double (*p)[2], int n, double (*h)[2]) {
   for (int i = 1; i < n; i++) /* sort by u, then v */
-    for (int j = i; j > 0 && (p[j][0] < p[j - 1][0] ||
-                              (p[j][0] == p[j - 1][0] && p[j][1] < p[j - 1][1]));
+    for (int j = i;
+         j > 0 && (p[j][0] < p[j - 1][0] ||
+                   (p[j][0] == p[j - 1][0] && p[j][1] < p[j - 1][1]));
          j--) {
       double t0 = p[j][0], t1 = p[j][1];
       p[j][0] = p[j - 1][0], p[j][1] = p[j - 1][1];
@@ -132,8 +137,8 @@ static void test_preview_coverage(void **state) {
   assert_int_equal(hc_mesh_preview(&m, &pv, &im), HC_OK);
   assert_int_equal(im.width, 161);
   assert_int_equal(im.channels, 3);
-  hc_pinhole p = {.width = 161, .height = 121, .fx = 150, .fy = 150,
-                  .cx = 80, .cy = 60};
+  hc_pinhole p = {
+      .width = 161, .height = 121, .fx = 150, .fy = 150, .cx = 80, .cy = 60};
   memcpy(p.R, rc.R, sizeof p.R);
   memcpy(p.t, rc.t, sizeof p.t);
   double pts[8][2], hull[16][2];
@@ -320,8 +325,8 @@ static void test_colour(void **state) {
   buf[len] = 0;
   float x, y, z, r, g, b;
   /* first vertex: a corner of the first cube (-x face): grey 128/255 */
-  assert_int_equal(sscanf(strchr(buf, '\n') + 1, "v %f %f %f %f %f %f", &x,
-                          &y, &z, &r, &g, &b),
+  assert_int_equal(sscanf(strchr(buf, '\n') + 1, "v %f %f %f %f %f %f", &x, &y,
+                          &z, &r, &g, &b),
                    6);
   assert_true(fabs(r - 128 / 255.0) < 1e-3);
   unlink(ply);

@@ -522,7 +522,7 @@ static void test_device_window_inputs(void **state) {
         hc_shadow_c1c2c3(b, cb);
         for (int k = 0; k < 3; k++) {
           float want = hc_half_round(i ? fabsf(cf[k] - cb[k])
-                                        : hc_shadow_factor(f[k], b[k]));
+                                       : hc_shadow_factor(f[k], b[k]));
           float got = half_to_float(q[k * plane + (size_t)y * p.pitch + x]);
           bad += memcmp(&want, &got, sizeof got) != 0;
         }

@@ -31,8 +31,7 @@ static void on_frame(void *user, const hc_sync_frame *f) {
   }
 }
 
-static hc_sync *make(int n, int min, uint64_t timeout_ms, int pending,
-                     rec *r) {
+static hc_sync *make(int n, int min, uint64_t timeout_ms, int pending, rec *r) {
   hc_sync_config cfg = {n, min, timeout_ms * MS, pending};
   hc_sync *s;
   assert_int_equal(hc_sync_new(&s, &cfg, on_frame, r), HC_OK);
@@ -55,8 +54,8 @@ static void check_sum(hc_sync *s) {
   uint64_t d = 0;
   for (int i = 0; i < HC_SYNC_DROP_COUNT; i++)
     d += st.dropped[i];
-  assert_int_equal(st.frames_seen, st.complete + st.partial + d +
-                                       (uint64_t)hc_sync_pending(s));
+  assert_int_equal(st.frames_seen,
+                   st.complete + st.partial + d + (uint64_t)hc_sync_pending(s));
 }
 
 /* 3 cameras at 0, 10, 20 ms: handed off at the third, complete, each
@@ -234,7 +233,10 @@ static void test_window(void **state) {
 static void test_random_counts(void **state) {
   (void)state;
   enum { NC = 4, NF = 300, MAXP = NF * NC * 2 };
-  static struct { uint64_t t, seq; int cam; } ev[MAXP];
+  static struct {
+    uint64_t t, seq;
+    int cam;
+  } ev[MAXP];
   int n = 0;
   uint32_t seed = 12345;
   for (int f = 0; f < NF; f++)

@@ -52,7 +52,7 @@ static void test_prims_by_hand(void **state) {
   assert_near(t, 5 - sqrt(2), 1e-5);
   double in[3] = {0.9, 0, 2.9}, out[3] = {0.9, 0, 3.1};
   assert_true(hc_prim_inside(&e, in) == 0); /* .81 + 2.9^2/9 > 1 */
-  double in2[3] = {0.5, 1, 1.5};           /* .25 + .25 + .25 */
+  double in2[3] = {0.5, 1, 1.5};            /* .25 + .25 + .25 */
   assert_true(hc_prim_inside(&e, in2));
   assert_false(hc_prim_inside(&c, out));
   double in3[3] = {0.4, 0, 1.2};
@@ -345,8 +345,8 @@ static void check_labels(hc_take *t) {
           if (want != got) {
             bad++;
             if (!e)
-              fail_msg("cam %d frame %d (%d, %d): label %d, expected %d", c,
-                       f, x, y, got, want);
+              fail_msg("cam %d frame %d (%d, %d): label %d, expected %d", c, f,
+                       x, y, got, want);
           }
         }
       hc_image_release(&rgb);
@@ -427,8 +427,8 @@ static void test_mask_is_occupancy_projection(void **state) {
           if (m != occ_ray(&g, C, d)) {
             bad++;
             if (!on_edge(&gt, x, y, 1))
-              fail_msg("cam %d frame %d (%d, %d): mask %d, occupancy %d", c,
-                       f, x, y, m, !m);
+              fail_msg("cam %d frame %d (%d, %d): mask %d, occupancy %d", c, f,
+                       x, y, m, !m);
           }
         }
       hc_image_release(&rgb);
@@ -438,7 +438,8 @@ static void test_mask_is_occupancy_projection(void **state) {
   }
   /* 1 cm voxels against pixels of 2-3 cm: flips only along the edge. */
   print_message("occupancy: %ld of %ld actor pixels differ, on %ld edge "
-                "pixels\n", bad, fg, edge);
+                "pixels\n",
+                bad, fg, edge);
   assert_true(fg > 1000);
   assert_true(bad * 4 < edge);
   hc_take_free(t);
@@ -500,9 +501,13 @@ static int files_equal(const char *p, const char *q) {
 static void write_take(int take, const char *dir) {
   char out[64] = {0};
   snprintf(out, sizeof out, "%s", dir);
-  char *argv[] = {"synth", take ? "outdoor" : "studio", "--out", out,
-                  "--size", "80x40", "--cameras", "2", "--frames", "2",
-                  "--seed", "7", "--quiet"};
+  char *argv[] = {"synth",     take ? "outdoor" : "studio",
+                  "--out",     out,
+                  "--size",    "80x40",
+                  "--cameras", "2",
+                  "--frames",  "2",
+                  "--seed",    "7",
+                  "--quiet"};
   hc_synth_opts o;
   int help;
   assert_int_equal(hc_synth_parse(13, argv, &o, &help), HC_OK);
@@ -616,8 +621,8 @@ static void test_plate_and_noise(void **state) {
   for (int y = 0; y < 120; y++)
     for (int x = 0; x < 160; x++)
       for (int k = 1; k < 2; k++) { /* green: never clipped */
-        double d = (double)hc_image_px(&noisy, x, y)[k] -
-                   hc_image_px(&plate, x, y)[k];
+        double d =
+            (double)hc_image_px(&noisy, x, y)[k] - hc_image_px(&plate, x, y)[k];
         s += d;
         s2 += d * d;
         n++;
@@ -793,8 +798,8 @@ static void light_ray(const hc_prim *p, int n, const hc_beam_light *L,
     d[i] = L->directional ? q[i] : q[i] - o[i];
   *hit = 0;
   for (int i = 0; i < n; i++)
-    if (hc_prim_intersect(&p[i], o, d, 0,
-                          L->directional ? INFINITY : 1 - 1e-4f, &t, nn))
+    if (hc_prim_intersect(&p[i], o, d, 0, L->directional ? INFINITY : 1 - 1e-4f,
+                          &t, nn))
       *hit |= 1ull << i;
 }
 
@@ -850,22 +855,26 @@ static void test_floor_grid_rays(void **state) {
   hc_prim p[HC_PART_COUNT + 1];
   int count[3] = {0, 0, 0};
   for (int pose = 0; pose < 3; pose++) {
-    hc_figure_pose ps = {{0.3f * pose, -0.2f, 0}, 0.7f * pose, 1.75f,
-                         1.1f * pose, 1, 0.6f * pose};
+    hc_figure_pose ps = {{0.3f * pose, -0.2f, 0},
+                         0.7f * pose,
+                         1.75f,
+                         1.1f * pose,
+                         1,
+                         0.6f * pose};
     hc_figure_build(&ps, HC_OUTFIT_DEFAULT, 0, p);
     float s = sqrtf(0.5f), ax[3][3] = {{s, 0, s}, {0, 1, 0}, {-s, 0, s}};
     float c[3] = {-0.8f, 0.5f, 0.6f}, rad[3] = {0.3f, 0.1f, 0.15f};
     hc_prim_ellipsoid(&p[HC_PART_COUNT], c, ax, rad);
-    hc_beam_light disk = {0, {1.8 * cos(0.4 + pose), 1.8 * sin(0.4 + pose), 3.1},
-                          0.15};
+    hc_beam_light disk = {
+        0, {1.8 * cos(0.4 + pose), 1.8 * sin(0.4 + pose), 3.1}, 0.15};
     check_grid(p, HC_PART_COUNT + 1, &disk, count);
     double el = 0.35 + 0.3 * pose, az = 1.0 + pose; /* 20 to 54 degrees */
-    hc_beam_light sun = {1, {cos(el) * cos(az), cos(el) * sin(az), sin(el)},
-                         tan(0.01)};
+    hc_beam_light sun = {
+        1, {cos(el) * cos(az), cos(el) * sin(az), sin(el)}, tan(0.01)};
     check_grid(p, HC_PART_COUNT + 1, &sun, count);
   }
-  print_message("floor grid: %d clear, %d mixed, %d blocked points\n",
-                count[0], count[1], count[2]);
+  print_message("floor grid: %d clear, %d mixed, %d blocked points\n", count[0],
+                count[1], count[2]);
   assert_true(count[HC_VIS_CLEAR] > 0 && count[HC_VIS_MIXED] > 0 &&
               count[HC_VIS_BLOCKED] > 0);
 }
@@ -891,11 +900,11 @@ static void test_small_take_speed(void **state) {
     assert_true(s < 20); /* generous for sanitizer builds */
   }
   char p[128];
-  const char *rm[] = {"rig.yml", "truth/000000.json", "truth/000001.json",
-                      "truth/000002.json", "truth/000000.ply",
-                      "truth/000001.ply", "truth/000002.ply",
-                      "truth/000000.occ", "truth/000001.occ",
-                      "truth/000002.occ"};
+  const char *rm[] = {"rig.yml",           "truth/000000.json",
+                      "truth/000001.json", "truth/000002.json",
+                      "truth/000000.ply",  "truth/000001.ply",
+                      "truth/000002.ply",  "truth/000000.occ",
+                      "truth/000001.occ",  "truth/000002.occ"};
   for (int i = 0; i < 10; i++) {
     snprintf(p, sizeof p, "%s/%s", dir, rm[i]);
     unlink(p);

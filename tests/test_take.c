@@ -41,9 +41,9 @@ static void write_n(int from, int to) {
     uint8_t h[48], p[64];
     memset(h, i, sizeof h);
     memset(p, 255 - i, sizeof p);
-    assert_int_equal(hc_take_append(t, 1000u + (unsigned)i, h, 48, p,
-                                    10u + (unsigned)i),
-                     HC_OK);
+    assert_int_equal(
+        hc_take_append(t, 1000u + (unsigned)i, h, 48, p, 10u + (unsigned)i),
+        HC_OK);
   }
   hc_take_close(t);
 }

@@ -325,10 +325,10 @@ static void test_retries_and_errors(void **state) {
 static void test_lost_edges(void **state) {
   (void)state;
   uint64_t t = hc_clock_ns(CLOCK_MONOTONIC) - 5000 * MS;
-  const uint64_t steps[] = {0,  10, 10, 10, 10, 10, 10, 10,   10, 10,
-                            30, 10, 31, 10, 2000, 10};
-  const uint64_t want[] = {0,  1,  2,  3,  4,  5,  6,  7,
-                           8,  9,  12, 13, 16, 17, 18, 19};
+  const uint64_t steps[] = {0,  10, 10, 10, 10, 10, 10,   10,
+                            10, 10, 30, 10, 31, 10, 2000, 10};
+  const uint64_t want[] = {0, 1, 2,  3,  4,  5,  6,  7,
+                           8, 9, 12, 13, 16, 17, 18, 19};
   for (int k = 0; k < 16; k++) {
     t += steps[k] * MS + (k == 12 ? 400000u : 0u);
     add_event(EV_EDGE, t);
@@ -339,8 +339,8 @@ static void test_lost_edges(void **state) {
     int to;
     assert_int_equal(hc_trigger_wait(tr, 1000, &seq, &ts, &to), HC_OK);
     if (seq != want[k])
-      fail_msg("edge %d: sequence %llu, want %llu", k,
-               (unsigned long long)seq, (unsigned long long)want[k]);
+      fail_msg("edge %d: sequence %llu, want %llu", k, (unsigned long long)seq,
+               (unsigned long long)want[k]);
   }
   close_and_check(tr);
 }
@@ -364,9 +364,8 @@ static void test_pulse_deadlines(void **state) {
 
 static void test_pulse_check(void **state) {
   (void)state;
-  const hc_pulse_config bad[] = {{0, 0.5, 0},     {-1, 0.5, 0},
-                                 {20000, 0.5, 0}, {30, 0, 0},
-                                 {30, 1, 0},      {10000, 0.05, 0}};
+  const hc_pulse_config bad[] = {{0, 0.5, 0}, {-1, 0.5, 0}, {20000, 0.5, 0},
+                                 {30, 0, 0},  {30, 1, 0},   {10000, 0.05, 0}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
     assert_int_equal(hc_pulse_check(&bad[i]), HC_E_INVAL);
   const hc_pulse_config ok = {30, 0.5, 0};

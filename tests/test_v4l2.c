@@ -29,8 +29,16 @@
 
 /* Scripted events, one per poll or dequeue; an empty script means "a good
  * frame is ready". */
-enum { EV_FRAME = 1, EV_TIMEOUT, EV_POLL_EINTR, EV_POLLERR, EV_DQ_EAGAIN,
-       EV_DQ_EIO, EV_ERRFLAG, EV_SHORT };
+enum {
+  EV_FRAME = 1,
+  EV_TIMEOUT,
+  EV_POLL_EINTR,
+  EV_POLLERR,
+  EV_DQ_EAGAIN,
+  EV_DQ_EIO,
+  EV_ERRFLAG,
+  EV_SHORT
+};
 
 static struct fake {
   int open_errno, querycap_errno, sfmt_errno;
@@ -62,9 +70,12 @@ static struct fake {
 static uint32_t fake_row(uint32_t fourcc, uint32_t w) {
   switch (fourcc) {
   case V4L2_PIX_FMT_RGB24:
-  case V4L2_PIX_FMT_BGR24: return w * 3;
-  case V4L2_PIX_FMT_YUYV: return (w + 1) / 2 * 4;
-  default: return 0; /* compressed */
+  case V4L2_PIX_FMT_BGR24:
+    return w * 3;
+  case V4L2_PIX_FMT_YUYV:
+    return (w + 1) / 2 * 4;
+  default:
+    return 0; /* compressed */
   }
 }
 
@@ -291,22 +302,34 @@ int __wrap_v4l2_ioctl(int fd, unsigned long req, ...) {
   va_end(ap);
   assert_int_equal(fd, FAKE_FD);
   switch (req) {
-  case VIDIOC_QUERYCAP: return fake_querycap(arg);
-  case VIDIOC_ENUM_FMT: return fake_enum_fmt(arg);
-  case VIDIOC_G_FMT: return fake_g_fmt(arg);
-  case VIDIOC_S_FMT: return fake_s_fmt(arg);
+  case VIDIOC_QUERYCAP:
+    return fake_querycap(arg);
+  case VIDIOC_ENUM_FMT:
+    return fake_enum_fmt(arg);
+  case VIDIOC_G_FMT:
+    return fake_g_fmt(arg);
+  case VIDIOC_S_FMT:
+    return fake_s_fmt(arg);
   case VIDIOC_G_PARM:
-  case VIDIOC_S_PARM: return fake_parm(req, arg);
-  case VIDIOC_REQBUFS: return fake_reqbufs(arg);
-  case VIDIOC_QUERYBUF: return fake_querybuf(arg);
-  case VIDIOC_QBUF: return fake_qbuf(arg);
-  case VIDIOC_DQBUF: return fake_dqbuf(arg);
-  case VIDIOC_STREAMON: F.streaming = 1; return 0;
+  case VIDIOC_S_PARM:
+    return fake_parm(req, arg);
+  case VIDIOC_REQBUFS:
+    return fake_reqbufs(arg);
+  case VIDIOC_QUERYBUF:
+    return fake_querybuf(arg);
+  case VIDIOC_QBUF:
+    return fake_qbuf(arg);
+  case VIDIOC_DQBUF:
+    return fake_dqbuf(arg);
+  case VIDIOC_STREAMON:
+    F.streaming = 1;
+    return 0;
   case VIDIOC_STREAMOFF:
     F.streaming = 0;
     F.streamoff_calls++;
     return 0;
-  default: return fake_fail(ENOTTY);
+  default:
+    return fake_fail(ENOTTY);
   }
 }
 
@@ -343,8 +366,8 @@ static hc_status open_st(void) {
 static void assert_px(const hc_image *im, int x, int y, int r, int g, int b) {
   const uint8_t *p = hc_image_px(im, x, y);
   if (p[0] != r || p[1] != g || p[2] != b || p[3] != 255)
-    fail_msg("pixel (%d,%d) = %d %d %d %d, want %d %d %d 255", x, y, p[0],
-             p[1], p[2], p[3], r, g, b);
+    fail_msg("pixel (%d,%d) = %d %d %d %d, want %d %d %d 255", x, y, p[0], p[1],
+             p[2], p[3], r, g, b);
 }
 
 static void assert_closed(void) {
@@ -378,7 +401,7 @@ static int setup(void **state) {
  *    65522 -> 255; B = 38442 - 38184 + 128 = 386 -> 1. */
 static void test_yuyv_only_hand_values(void **state) {
   (void)state;
-  static const uint8_t row[16] = {16, 128, 235, 128, 81, 90, 81, 240,
+  static const uint8_t row[16] = {16,  128, 235, 128, 81,  90, 81,  240,
                                   100, 150, 100, 110, 145, 54, 145, 34};
   uint8_t frame[2 * 20];
   F.pad = 4; /* rows 20 bytes apart */
@@ -493,15 +516,28 @@ static void test_negotiation_preference(void **state) {
   (void)state;
   const nego_case cases[] = {
       {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_BGR24,
-        V4L2_PIX_FMT_RGB24}, {0}, 4, 0, V4L2_PIX_FMT_RGB24},
-      {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_BGR24}, {0}, 3, 0,
+        V4L2_PIX_FMT_RGB24},
+       {0},
+       4,
+       0,
+       V4L2_PIX_FMT_RGB24},
+      {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_BGR24},
+       {0},
+       3,
+       0,
        V4L2_PIX_FMT_BGR24},
       {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_YUYV}, {0}, 2, 0, V4L2_PIX_FMT_YUYV},
       /* libv4l2's emulated RGB loses to native YUYV (one pass here). */
       {{V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_RGB24, V4L2_PIX_FMT_BGR24},
-       {0, EMU, EMU}, 3, 1, V4L2_PIX_FMT_YUYV},
+       {0, EMU, EMU},
+       3,
+       1,
+       V4L2_PIX_FMT_YUYV},
       /* MJPEG camera: libv4l2's RGB24 is taken. */
-      {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_RGB24}, {0, EMU}, 2, 1,
+      {{V4L2_PIX_FMT_MJPEG, V4L2_PIX_FMT_RGB24},
+       {0, EMU},
+       2,
+       1,
        V4L2_PIX_FMT_RGB24},
       /* MJPEG only, listed without emulation but converted: RGB24. */
       {{V4L2_PIX_FMT_MJPEG}, {0}, 1, 1, V4L2_PIX_FMT_RGB24},

@@ -48,8 +48,8 @@ static inline void tu_fill(hc_image *im, int r, int g, int b, int noise,
 }
 
 /* Paints a filled axis-aligned rectangle [x0,x1) x [y0,y1). */
-static inline void tu_rect(hc_image *im, int x0, int y0, int x1, int y1,
-                           int r, int g, int b) {
+static inline void tu_rect(hc_image *im, int x0, int y0, int x1, int y1, int r,
+                           int g, int b) {
   for (int y = y0; y < y1; y++)
     for (int x = x0; x < x1; x++) {
       uint8_t *p = hc_image_px(im, x, y);

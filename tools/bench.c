@@ -57,7 +57,8 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
   hc_image src[30];
   int nsrc = 0;
   for (int i = 1; i <= 30; i++) {
-    snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data, i);
+    snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
+             i);
     struct stat st;
     if (stat(path, &st) != 0 || hc_imread(path, &src[nsrc], 4) != HC_OK)
       break;
@@ -159,7 +160,8 @@ static int bench_seg(const bench_args *a) {
     return 1;
   }
   hc_seg_config cfg;
-  hc_seg_config_defaults(&cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
+  hc_seg_config_defaults(
+      &cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
   hc_pipeline *pl;
   hc_image mask;
   hc_image_new(&mask, a->width, a->height, 1);
@@ -229,8 +231,9 @@ static int bench_codec(const bench_args *a) {
   int n = 0;
   for (int k = 0; k < 20; k++) {
     char path[4096];
-    snprintf(path, sizeof path, "%s/tsinghua-lkB/lkB_segmented/lkB_000%d_segmented.png",
-             a->data, k);
+    snprintf(path, sizeof path,
+             "%s/tsinghua-lkB/lkB_segmented/lkB_000%d_segmented.png", a->data,
+             k);
     hc_image m, back = {0};
     if (hc_imread(path, &m, 1) != HC_OK)
       continue;
@@ -238,12 +241,13 @@ static int bench_codec(const bench_args *a) {
     unsigned char *buf = malloc(cap), *pbuf = NULL;
     size_t plen = 0;
     uint64_t t0 = hc_now_ns();
-    hc_status s = hc_silhouette_encode(coder, &m, HC_SIL_BINARY, buf, cap, &len);
+    hc_status s =
+        hc_silhouette_encode(coder, &m, HC_SIL_BINARY, buf, cap, &len);
     uint64_t t1 = hc_now_ns();
     hc_codec_reject why;
     if (s == HC_OK)
-      s = hc_silhouette_decode(coder, buf, len, m.width, m.height, HC_SIL_BINARY,
-                               &back, &why);
+      s = hc_silhouette_decode(coder, buf, len, m.width, m.height,
+                               HC_SIL_BINARY, &back, &why);
     uint64_t t2 = hc_now_ns();
     if (s == HC_OK && hc_imencode(".png", &m, 0, &pbuf, &plen) == HC_OK) {
       ours += (double)len;
@@ -263,34 +267,41 @@ static int bench_codec(const bench_args *a) {
     fprintf(stderr, "bench: no masks under %s/tsinghua-lkB\n", a->data);
     return 1;
   }
-  printf("codec: %d tsinghua-lkB masks 1024x768, mean bytes per silhouette\n", n);
-  printf("  hullcast row coder + zstd-3: %7.0f B  (encode %.3f ms, decode %.3f ms)\n",
+  printf("codec: %d tsinghua-lkB masks 1024x768, mean bytes per silhouette\n",
+         n);
+  printf("  hullcast row coder + zstd-3: %7.0f B  (encode %.3f ms, decode %.3f "
+         "ms)\n",
          ours / n, enc_ms / n, dec_ms / n);
-  printf("  zstd-3 on packed bits:       %7.0f B  (%.2fx ours)\n", bits / n, bits / ours);
-  printf("  PNG (OpenCV):                %7.0f B  (%.2fx ours)\n", png / n, png / ours);
+  printf("  zstd-3 on packed bits:       %7.0f B  (%.2fx ours)\n", bits / n,
+         bits / ours);
+  printf("  PNG (OpenCV):                %7.0f B  (%.2fx ours)\n", png / n,
+         png / ours);
   return 0;
 }
 
 static void usage(FILE *to) {
-  fprintf(to, "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames N]\n"
-              "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
-              "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
-              "             zstd on packed bits, encode/decode time\n"
-              "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 x 30):\n"
-              "             send-to-hand-off latency p50/p99, frames lost, RSS slope\n"
-              "  hull  Embree hull vs voxel carving, 20 cameras of DIR/tsinghua-lkB,\n"
-              "        grids 128/256/384, masks to mesh\n"
-              "  seg   studio pipeline per frame vs OpenCV MOG2 (default 1920x1080,\n"
-              "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
+  fprintf(
+      to,
+      "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames "
+      "N]\n"
+      "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
+      "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
+      "             zstd on packed bits, encode/decode time\n"
+      "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 "
+      "x 30):\n"
+      "             send-to-hand-off latency p50/p99, frames lost, RSS slope\n"
+      "  hull  Embree hull vs voxel carving, 20 cameras of DIR/tsinghua-lkB,\n"
+      "        grids 128/256/384, masks to mesh\n"
+      "  seg   studio pipeline per frame vs OpenCV MOG2 (default 1920x1080,\n"
+      "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
 }
 
 int main(int argc, char **argv) {
   bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
-  static const struct option opts[] = {{"data", 1, 0, 'd'}, {"frames", 1, 0, 'n'},
-                                       {"size", 1, 0, 's'}, {"threads", 1, 0, 't'},
-                                       {"nodes", 1, 0, 'N'}, {"fps", 1, 0, 'F'},
-                                       {"seconds", 1, 0, 'S'},
-                                       {"help", 0, 0, 'h'}, {0, 0, 0, 0}};
+  static const struct option opts[] = {
+      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'}, {"size", 1, 0, 's'},
+      {"threads", 1, 0, 't'}, {"nodes", 1, 0, 'N'},  {"fps", 1, 0, 'F'},
+      {"seconds", 1, 0, 'S'}, {"help", 0, 0, 'h'},   {0, 0, 0, 0}};
   int c;
   while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
     if (c == 'd')

@@ -21,8 +21,7 @@ static int fail(const char *what) {
 }
 
 /* Size of the named image, or of the first image found in dir. */
-static hc_status image_size(const char *dir, const char *name, int *w,
-                            int *h) {
+static hc_status image_size(const char *dir, const char *name, int *w, int *h) {
   char path[4096];
   if (name && *name) {
     snprintf(path, sizeof path, "%s/%s", dir, name);

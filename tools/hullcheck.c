@@ -19,8 +19,7 @@
 #include "../src/synth/truth.h"
 
 static int fail(const char *what) {
-  fprintf(stderr, "hullcast-hullcheck: error: %s: %s\n", what,
-          hc_last_error());
+  fprintf(stderr, "hullcast-hullcheck: error: %s: %s\n", what, hc_last_error());
   return 1;
 }
 
@@ -107,19 +106,28 @@ int main(int argc, char **argv) {
   double radius = 2;
   int json = 0, cells = 128, carve = 0, c;
   static const struct option opts[] = {
-      {"rig", 1, 0, 'r'},  {"masks", 1, 0, 'm'}, {"mesh", 1, 0, 'e'},
+      {"rig", 1, 0, 'r'},  {"masks", 1, 0, 'm'},  {"mesh", 1, 0, 'e'},
       {"occ", 1, 0, 'o'},  {"radius", 1, 0, 'R'}, {"json", 0, 0, 'j'},
-      {"grid", 1, 0, 'g'}, {"carve", 0, 0, 'c'}, {0, 0, 0, 0}};
+      {"grid", 1, 0, 'g'}, {"carve", 0, 0, 'c'},  {0, 0, 0, 0}};
   while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-    if (c == 'r') rig = optarg;
-    else if (c == 'm') masks = optarg;
-    else if (c == 'e') mesh = optarg;
-    else if (c == 'o') occ = optarg;
-    else if (c == 'R') radius = atof(optarg);
-    else if (c == 'j') json = 1;
-    else if (c == 'g') cells = atoi(optarg);
-    else if (c == 'c') carve = 1;
-    else return 2;
+    if (c == 'r')
+      rig = optarg;
+    else if (c == 'm')
+      masks = optarg;
+    else if (c == 'e')
+      mesh = optarg;
+    else if (c == 'o')
+      occ = optarg;
+    else if (c == 'R')
+      radius = atof(optarg);
+    else if (c == 'j')
+      json = 1;
+    else if (c == 'g')
+      cells = atoi(optarg);
+    else if (c == 'c')
+      carve = 1;
+    else
+      return 2;
   }
   if (!rig || !masks || (!mesh == !occ) || radius < 0 || cells < 2 ||
       cells > 4096) {

@@ -18,9 +18,22 @@
 #include "../src/shim/opencv_shim.h"
 
 enum {
-  O_PROFILE = 256, O_PLATE, O_PLATE_FRAMES, O_ESTIMATE, O_OVERLAY, O_JSON,
-  O_OUT, O_DEVICE, O_PLATFORM, O_CPU, O_CPU_FALLBACK, O_TIMES, O_QUIET,
-  O_SPREAD, O_HELP, O_SEG /* + index into the shared segmentation table */
+  O_PROFILE = 256,
+  O_PLATE,
+  O_PLATE_FRAMES,
+  O_ESTIMATE,
+  O_OVERLAY,
+  O_JSON,
+  O_OUT,
+  O_DEVICE,
+  O_PLATFORM,
+  O_CPU,
+  O_CPU_FALLBACK,
+  O_TIMES,
+  O_QUIET,
+  O_SPREAD,
+  O_HELP,
+  O_SEG /* + index into the shared segmentation table */
 };
 
 typedef struct {
@@ -31,29 +44,41 @@ typedef struct {
 } seg_args;
 
 static void usage(FILE *to) {
-  fprintf(to,
-          "usage: hullcast-seg [--profile studio] (--plate FILE | "
-          "--plate-from-frames N | --estimate-plate)\n"
-          "         [--green agf|bgf|none] [--shadow rgb|hsv|c1c2c3|nrgb|none]\n"
-          "         [--shadow-label] [--overlay DIR] [--json] --out DIR INPUT...\n\n"
-          "INPUT: image files, directories of images, or video files.\n"
-          "Writes one 8-bit PNG mask per frame (input base name): 0 background,\n"
-          "255 foreground, 50 removed shadow with --shadow-label.\n\n"
-          "  --plate FILE            empty-studio plate image\n"
-          "  --plate-from-frames N   plate = per-pixel median of the first N inputs\n"
-          "  --spread-k K            with --plate-from-frames: each pixel must also differ\n"
-          "                          by K x its own 75th-percentile difference over those\n"
-          "                          frames (moving leaves, water); 0 off (default 2)\n"
-          "  --estimate-plate        estimate a clean plate from each frame (green screen)\n"
-          "  --overlay DIR           write figure-style overlays (fg blue, shadow grey,\n"
-          "                          ground red, removed by the green filter green)\n"
-          "  --json                  per-frame and summary lines as JSON on stdout\n"
-          "  --platform P --device D OpenCL choice (index or name; env HC_CL_PLATFORM,\n"
-          "                          HC_CL_DEVICE); default: PoCL's CPU device\n"
-          "  --cpu                   run the C reference path, no OpenCL\n"
-          "  --cpu-fallback          use the C reference path if no OpenCL device exists\n"
-          "  --times                 per-stage times at the end\n"
-          "  --quiet                 no progress on stderr\n\nSegmentation:\n");
+  fprintf(
+      to,
+      "usage: hullcast-seg [--profile studio] (--plate FILE | "
+      "--plate-from-frames N | --estimate-plate)\n"
+      "         [--green agf|bgf|none] [--shadow rgb|hsv|c1c2c3|nrgb|none]\n"
+      "         [--shadow-label] [--overlay DIR] [--json] --out DIR "
+      "INPUT...\n\n"
+      "INPUT: image files, directories of images, or video files.\n"
+      "Writes one 8-bit PNG mask per frame (input base name): 0 background,\n"
+      "255 foreground, 50 removed shadow with --shadow-label.\n\n"
+      "  --plate FILE            empty-studio plate image\n"
+      "  --plate-from-frames N   plate = per-pixel median of the first N "
+      "inputs\n"
+      "  --spread-k K            with --plate-from-frames: each pixel must "
+      "also differ\n"
+      "                          by K x its own 75th-percentile difference "
+      "over those\n"
+      "                          frames (moving leaves, water); 0 off (default "
+      "2)\n"
+      "  --estimate-plate        estimate a clean plate from each frame (green "
+      "screen)\n"
+      "  --overlay DIR           write figure-style overlays (fg blue, shadow "
+      "grey,\n"
+      "                          ground red, removed by the green filter "
+      "green)\n"
+      "  --json                  per-frame and summary lines as JSON on "
+      "stdout\n"
+      "  --platform P --device D OpenCL choice (index or name; env "
+      "HC_CL_PLATFORM,\n"
+      "                          HC_CL_DEVICE); default: PoCL's CPU device\n"
+      "  --cpu                   run the C reference path, no OpenCL\n"
+      "  --cpu-fallback          use the C reference path if no OpenCL device "
+      "exists\n"
+      "  --times                 per-stage times at the end\n"
+      "  --quiet                 no progress on stderr\n\nSegmentation:\n");
   hc_seg_options_usage(to);
 }
 
@@ -70,29 +95,53 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
     if (strcmp(arg, "studio") != 0)
       return bad("profile '%s' is not available yet (only 'studio')", arg);
     return 0;
-  case O_PLATE: a->plate = arg; return 0;
+  case O_PLATE:
+    a->plate = arg;
+    return 0;
   case O_PLATE_FRAMES:
     a->plate_frames = atoi(arg);
-    return a->plate_frames > 0 ? 0 : bad("--plate-from-frames needs N > 0, got '%s'", arg);
-  case O_ESTIMATE: a->estimate = 1; return 0;
-  case O_OVERLAY: a->overlay = arg; return 0;
-  case O_JSON: a->json = 1; return 0;
-  case O_OUT: a->out = arg; return 0;
-  case O_DEVICE: a->device = arg; return 0;
-  case O_PLATFORM: a->platform = arg; return 0;
-  case O_CPU: a->cpu = 1; return 0;
-  case O_CPU_FALLBACK: a->cpu_fallback = 1; return 0;
-  case O_TIMES: a->times = 1; return 0;
-  case O_QUIET: a->quiet = 1; return 0;
-  case O_SPREAD:
-  {
+    return a->plate_frames > 0
+               ? 0
+               : bad("--plate-from-frames needs N > 0, got '%s'", arg);
+  case O_ESTIMATE:
+    a->estimate = 1;
+    return 0;
+  case O_OVERLAY:
+    a->overlay = arg;
+    return 0;
+  case O_JSON:
+    a->json = 1;
+    return 0;
+  case O_OUT:
+    a->out = arg;
+    return 0;
+  case O_DEVICE:
+    a->device = arg;
+    return 0;
+  case O_PLATFORM:
+    a->platform = arg;
+    return 0;
+  case O_CPU:
+    a->cpu = 1;
+    return 0;
+  case O_CPU_FALLBACK:
+    a->cpu_fallback = 1;
+    return 0;
+  case O_TIMES:
+    a->times = 1;
+    return 0;
+  case O_QUIET:
+    a->quiet = 1;
+    return 0;
+  case O_SPREAD: {
     char *end;
     a->spread_k = strtof(arg, &end);
     if (end == arg || *end || !(a->spread_k >= 0 && a->spread_k <= 64))
       return bad("--spread-k needs a number in 0..64, got '%s'", arg);
     return 0;
   }
-  default: break;
+  default:
+    break;
   }
   if (c >= O_SEG) {
     if (hc_seg_option_apply(&a->cfg, c - O_SEG, arg) != HC_OK)
@@ -104,14 +153,20 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
 
 static int parse_args(int argc, char **argv, seg_args *a) {
   static const struct option fixed[] = {
-      {"profile", 1, 0, O_PROFILE}, {"plate", 1, 0, O_PLATE},
+      {"profile", 1, 0, O_PROFILE},
+      {"plate", 1, 0, O_PLATE},
       {"plate-from-frames", 1, 0, O_PLATE_FRAMES},
       {"estimate-plate", 0, 0, O_ESTIMATE},
-      {"overlay", 1, 0, O_OVERLAY}, {"json", 0, 0, O_JSON},
-      {"out", 1, 0, O_OUT}, {"device", 1, 0, O_DEVICE},
-      {"platform", 1, 0, O_PLATFORM}, {"cpu", 0, 0, O_CPU},
-      {"cpu-fallback", 0, 0, O_CPU_FALLBACK}, {"times", 0, 0, O_TIMES},
-      {"quiet", 0, 0, O_QUIET}, {"spread-k", 1, 0, O_SPREAD},
+      {"overlay", 1, 0, O_OVERLAY},
+      {"json", 0, 0, O_JSON},
+      {"out", 1, 0, O_OUT},
+      {"device", 1, 0, O_DEVICE},
+      {"platform", 1, 0, O_PLATFORM},
+      {"cpu", 0, 0, O_CPU},
+      {"cpu-fallback", 0, 0, O_CPU_FALLBACK},
+      {"times", 0, 0, O_TIMES},
+      {"quiet", 0, 0, O_QUIET},
+      {"spread-k", 1, 0, O_SPREAD},
       {"help", 0, 0, O_HELP},
   };
   enum { NFIXED = sizeof fixed / sizeof fixed[0] };
@@ -122,7 +177,8 @@ static int parse_args(int argc, char **argv, seg_args *a) {
     return bad("%s", "segmentation option table too large");
   memcpy(longopts, fixed, sizeof fixed);
   for (int i = 0; i < nseg; i++)
-    longopts[NFIXED + i] = (struct option){t[i].name, t[i].has_arg, 0, O_SEG + i};
+    longopts[NFIXED + i] =
+        (struct option){t[i].name, t[i].has_arg, 0, O_SEG + i};
   longopts[NFIXED + nseg] = (struct option){0, 0, 0, 0};
   int c;
   while ((c = getopt_long(argc, argv, "ho:", longopts, NULL)) != -1) {
@@ -138,7 +194,9 @@ static int parse_args(int argc, char **argv, seg_args *a) {
   }
   int plates = (a->plate != NULL) + (a->plate_frames > 0) + a->estimate;
   if (plates != 1)
-    return bad("%s", "give exactly one of --plate, --plate-from-frames, --estimate-plate");
+    return bad(
+        "%s",
+        "give exactly one of --plate, --plate-from-frames, --estimate-plate");
   if (!a->out)
     return bad("%s", "--out DIR is required");
   if (optind >= argc)
@@ -212,8 +270,7 @@ static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
     return HC_OK;
   /* A given plate fixes the size; frames that differ fail one by one. */
   const hc_image *size = r->plate.data ? &r->plate : frame;
-  HC_TRY(hc_pipeline_new(&r->pl, r->cl, size->width, size->height,
-                         &r->a->cfg));
+  HC_TRY(hc_pipeline_new(&r->pl, r->cl, size->width, size->height, &r->a->cfg));
   hc_pipeline_set_profile(r->pl, r->a->times);
   hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
   if (r->plate.data)
@@ -355,8 +412,8 @@ int main(int argc, char **argv) {
   if (a.plate && hc_imread(a.plate, &r.plate, 4) != HC_OK)
     rc = die("plate");
   if (!rc && a.plate_frames &&
-      median_plate(inputs, ninputs, a.plate_frames, &a, &r.plate,
-                   &r.spread) != HC_OK)
+      median_plate(inputs, ninputs, a.plate_frames, &a, &r.plate, &r.spread) !=
+          HC_OK)
     rc = die("plate from frames");
   if (!rc)
     rc = run_all(&r, inputs, ninputs);
@@ -364,12 +421,16 @@ int main(int argc, char **argv) {
     print_times(&r);
   long n = r.ok + r.failed;
   if (!rc && !a.quiet)
-    fprintf(stderr, "hullcast-seg: %ld frames written, %ld failed, %.2f ms/frame (%s)\n",
-            r.ok, r.failed, n ? r.ms_total / (double)(r.ok ? r.ok : 1) : 0.0,
-            r.cl && r.pl && hc_pipeline_uses_cl(r.pl) ? hc_cl_describe(r.cl) : "C reference");
+    fprintf(
+        stderr,
+        "hullcast-seg: %ld frames written, %ld failed, %.2f ms/frame (%s)\n",
+        r.ok, r.failed, n ? r.ms_total / (double)(r.ok ? r.ok : 1) : 0.0,
+        r.cl && r.pl && hc_pipeline_uses_cl(r.pl) ? hc_cl_describe(r.cl)
+                                                  : "C reference");
   if (!rc && a.json)
-    printf("{\"summary\":{\"frames\":%ld,\"failed\":%ld,\"ms_per_frame\":%.3f}}\n",
-           r.ok, r.failed, r.ok ? r.ms_total / (double)r.ok : 0.0);
+    printf(
+        "{\"summary\":{\"frames\":%ld,\"failed\":%ld,\"ms_per_frame\":%.3f}}\n",
+        r.ok, r.failed, r.ok ? r.ms_total / (double)r.ok : 0.0);
   hc_pipeline_release(r.pl);
   hc_image_release(&r.plate);
   hc_image_release(&r.spread);

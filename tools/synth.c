@@ -37,7 +37,9 @@ int main(int argc, char **argv) {
   }
   double sec = (double)(hc_now_ns() - t0) * 1e-9;
   if (!o.quiet)
-    fprintf(stderr, "hullcast-synth: %d cameras x %d frames in %.2f s "
-            "(%.2f frames/s)\n", o.cameras, o.frames, sec, o.frames / sec);
+    fprintf(stderr,
+            "hullcast-synth: %d cameras x %d frames in %.2f s "
+            "(%.2f frames/s)\n",
+            o.cameras, o.frames, sec, o.frames / sec);
   return 0;
 }

@@ -21,16 +21,16 @@ static void on_signal(int sig) {
 }
 
 static void usage(FILE *f) {
-  fprintf(f,
-          "usage: hullcast-trigger --chip CHIP --line N [--rate HZ] "
-          "[--duty D] [--count N] [--log LEVEL]\n"
-          "  --chip CHIP   gpio chip: name, path, label or number (gpiochip0)\n"
-          "  --line N      line offset on the chip (e.g. 17)\n"
-          "  --rate HZ     pulses per second (default 30)\n"
-          "  --duty D      high fraction of a period, 0..1 (default 0.5)\n"
-          "  --count N     pulses to send, 0: until SIGINT/SIGTERM (default 0)\n"
-          "  --log LEVEL   error|warn|info|debug (default info)\n"
-          "Start the nodes first: they number frames from the first edge.\n");
+  fprintf(
+      f, "usage: hullcast-trigger --chip CHIP --line N [--rate HZ] "
+         "[--duty D] [--count N] [--log LEVEL]\n"
+         "  --chip CHIP   gpio chip: name, path, label or number (gpiochip0)\n"
+         "  --line N      line offset on the chip (e.g. 17)\n"
+         "  --rate HZ     pulses per second (default 30)\n"
+         "  --duty D      high fraction of a period, 0..1 (default 0.5)\n"
+         "  --count N     pulses to send, 0: until SIGINT/SIGTERM (default 0)\n"
+         "  --log LEVEL   error|warn|info|debug (default info)\n"
+         "Start the nodes first: they number frames from the first edge.\n");
 }
 
 static int parse_num(const char *name, const char *s, double *v) {
@@ -52,10 +52,10 @@ typedef struct {
 /* 0: run, 1: exit 0 (help), 2: usage error. */
 static int parse_args(int argc, char **argv, trig_args *a) {
   static const struct option longs[] = {
-      {"chip", required_argument, 0, 'c'}, {"line", required_argument, 0, 'l'},
-      {"rate", required_argument, 0, 'r'}, {"duty", required_argument, 0, 'd'},
+      {"chip", required_argument, 0, 'c'},  {"line", required_argument, 0, 'l'},
+      {"rate", required_argument, 0, 'r'},  {"duty", required_argument, 0, 'd'},
       {"count", required_argument, 0, 'n'}, {"log", required_argument, 0, 'L'},
-      {"help", no_argument, 0, 'h'},       {0, 0, 0, 0}};
+      {"help", no_argument, 0, 'h'},        {0, 0, 0, 0}};
   double count = 0;
   a->line = -1;
   a->cfg.rate_hz = 30;
@@ -63,11 +63,21 @@ static int parse_args(int argc, char **argv, trig_args *a) {
   for (int c; (c = getopt_long(argc, argv, "h", longs, NULL)) != -1;) {
     int ok = 1;
     switch (c) {
-    case 'c': a->chip = optarg; break;
-    case 'l': ok = parse_num("line", optarg, &a->line); break;
-    case 'r': ok = parse_num("rate", optarg, &a->cfg.rate_hz); break;
-    case 'd': ok = parse_num("duty", optarg, &a->cfg.duty); break;
-    case 'n': ok = parse_num("count", optarg, &count); break;
+    case 'c':
+      a->chip = optarg;
+      break;
+    case 'l':
+      ok = parse_num("line", optarg, &a->line);
+      break;
+    case 'r':
+      ok = parse_num("rate", optarg, &a->cfg.rate_hz);
+      break;
+    case 'd':
+      ok = parse_num("duty", optarg, &a->cfg.duty);
+      break;
+    case 'n':
+      ok = parse_num("count", optarg, &count);
+      break;
     case 'L': {
       int lv = hc_log_parse_level(optarg);
       if (lv < 0)
@@ -76,8 +86,11 @@ static int parse_args(int argc, char **argv, trig_args *a) {
         hc_log_set_level((hc_log_level)lv);
       break;
     }
-    case 'h': usage(stdout); return 1;
-    default: ok = 0;
+    case 'h':
+      usage(stdout);
+      return 1;
+    default:
+      ok = 0;
     }
     if (!ok)
       return 2;
@@ -86,7 +99,7 @@ static int parse_args(int argc, char **argv, trig_args *a) {
       a->line != floor(a->line) || !(count >= 0 && count <= 1e15) ||
       count != floor(count)) {
     fprintf(stderr, "hullcast-trigger: need --chip and a --line number; "
-            "--count is a whole number\n");
+                    "--count is a whole number\n");
     return 2;
   }
   a->cfg.count = (uint64_t)count;

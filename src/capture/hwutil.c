@@ -2,10 +2,11 @@
 
 #include <time.h>
 
-static const char *const pix_names[HC_PIX_COUNT] = {
-    [HC_PIX_RGB24] = "RGB24", [HC_PIX_BGR24] = "BGR24",
-    [HC_PIX_RGBX32] = "RGBX32", [HC_PIX_BGRX32] = "BGRX32",
-    [HC_PIX_YUYV] = "YUYV"};
+static const char *const pix_names[HC_PIX_COUNT] = {[HC_PIX_RGB24] = "RGB24",
+                                                    [HC_PIX_BGR24] = "BGR24",
+                                                    [HC_PIX_RGBX32] = "RGBX32",
+                                                    [HC_PIX_BGRX32] = "BGRX32",
+                                                    [HC_PIX_YUYV] = "YUYV"};
 
 const char *hc_pix_name(hc_pixlayout l) {
   return (unsigned)l < HC_PIX_COUNT ? pix_names[l] : "unknown";
@@ -99,11 +100,21 @@ hc_status hc_pix_to_rgba(hc_pixlayout l, const uint8_t *src, size_t stride,
     const uint8_t *s = src + (size_t)y * stride;
     uint8_t *d = hc_image_row(dst, y);
     switch (l) {
-    case HC_PIX_RGB24: row_rgb(s, d, w, 3, 0, 2); break;
-    case HC_PIX_BGR24: row_rgb(s, d, w, 3, 2, 0); break;
-    case HC_PIX_RGBX32: row_rgb(s, d, w, 4, 0, 2); break;
-    case HC_PIX_BGRX32: row_rgb(s, d, w, 4, 2, 0); break;
-    default: row_yuyv(s, d, w); break;
+    case HC_PIX_RGB24:
+      row_rgb(s, d, w, 3, 0, 2);
+      break;
+    case HC_PIX_BGR24:
+      row_rgb(s, d, w, 3, 2, 0);
+      break;
+    case HC_PIX_RGBX32:
+      row_rgb(s, d, w, 4, 0, 2);
+      break;
+    case HC_PIX_BGRX32:
+      row_rgb(s, d, w, 4, 2, 0);
+      break;
+    default:
+      row_yuyv(s, d, w);
+      break;
     }
   }
   return HC_OK;

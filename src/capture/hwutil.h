@@ -25,8 +25,7 @@ const char *hc_pix_name(hc_pixlayout l);
 size_t hc_pix_row_bytes(hc_pixlayout l, int width);
 
 /* Bytes a frame needs: every row but the last at `stride`, then one row. */
-size_t hc_pix_frame_bytes(hc_pixlayout l, int width, int height,
-                          size_t stride);
+size_t hc_pix_frame_bytes(hc_pixlayout l, int width, int height, size_t stride);
 
 /* Makes *img a width x height image of `channels`, reusing its buffer when
  * it already has that shape. */

@@ -102,8 +102,8 @@ static hc_status lc_convert(lc_src *c, const hc_lc_frame *f, hc_image *img,
   HC_TRY(hc_image_ensure(img, c->info.width, c->info.height, 4));
   HC_TRY(hc_pix_to_rgba(c->layout, f->data, c->info.stride, f->bytes, img));
   /* Sensor stamps are CLOCK_MONOTONIC; without one, the arrival time. */
-  *ts_ns = f->ts_ns ? hc_mono_to_realtime_ns(f->ts_ns)
-                    : hc_clock_ns(CLOCK_REALTIME);
+  *ts_ns =
+      f->ts_ns ? hc_mono_to_realtime_ns(f->ts_ns) : hc_clock_ns(CLOCK_REALTIME);
   return HC_OK;
 }
 
@@ -118,8 +118,10 @@ static hc_status lc_next(hc_source *s, hc_image *img, uint64_t *ts_ns,
   for (;;) {
     hc_lc_frame f;
     if (!lc_queue_pop(&c->q, &deadline, &f))
-      return hc_fail(HC_E_IO, "libcamera:%s: no frame within %d ms (camera "
-                     "stalled or trigger stopped)", c->id, ms);
+      return hc_fail(HC_E_IO,
+                     "libcamera:%s: no frame within %d ms (camera "
+                     "stalled or trigger stopped)",
+                     c->id, ms);
     if (f.status != HC_LC_FRAME_OK || !f.data || f.bytes < need) {
       /* Failed, cancelled or short frame: back to the camera, wait on. */
       c->bad_frames++;
@@ -141,8 +143,8 @@ static void lc_free(lc_src *c) {
   hc_lc_close(c->cam); /* no callback runs after this */
   if (c->q_ready) {
     if (c->q.overflow)
-      hc_warn("libcamera:%s: %llu completions beyond the request count",
-              c->id, (unsigned long long)c->q.overflow);
+      hc_warn("libcamera:%s: %llu completions beyond the request count", c->id,
+              (unsigned long long)c->q.overflow);
     lc_queue_destroy(&c->q);
   }
   free(c);
@@ -164,13 +166,21 @@ static const hc_source_ops lc_ops = {
 
 static hc_status lc_layout(const lc_src *c, hc_pixlayout *l) {
   switch (c->info.layout) {
-  case HC_LC_BGR24: *l = HC_PIX_BGR24; break;
-  case HC_LC_RGB24: *l = HC_PIX_RGB24; break;
-  case HC_LC_BGRX32: *l = HC_PIX_BGRX32; break;
-  case HC_LC_RGBX32: *l = HC_PIX_RGBX32; break;
+  case HC_LC_BGR24:
+    *l = HC_PIX_BGR24;
+    break;
+  case HC_LC_RGB24:
+    *l = HC_PIX_RGB24;
+    break;
+  case HC_LC_BGRX32:
+    *l = HC_PIX_BGRX32;
+    break;
+  case HC_LC_RGBX32:
+    *l = HC_PIX_RGBX32;
+    break;
   default:
-    return hc_fail(HC_E_FORMAT, "libcamera:%s: unknown pixel layout %d",
-                   c->id, (int)c->info.layout);
+    return hc_fail(HC_E_FORMAT, "libcamera:%s: unknown pixel layout %d", c->id,
+                   (int)c->info.layout);
   }
   return HC_OK;
 }
@@ -204,11 +214,13 @@ static hc_status lc_setup(lc_src *c, const hc_source_options *opt) {
 hc_status hc_source_open_libcamera(hc_source **out, const char *id,
                                    const hc_source_options *opt) {
   *out = NULL;
-  if (!id || !id[0] || strlen(id) >= sizeof ((lc_src *)0)->id)
+  if (!id || !id[0] || strlen(id) >= sizeof((lc_src *)0)->id)
     return hc_fail(HC_E_INVAL, "libcamera: bad camera id");
   if (!opt || opt->masks)
-    return hc_fail(HC_E_INVAL, "libcamera:%s: a camera gives colour frames "
-                   "(--passthrough needs a replay source)", id);
+    return hc_fail(HC_E_INVAL,
+                   "libcamera:%s: a camera gives colour frames "
+                   "(--passthrough needs a replay source)",
+                   id);
   if (opt->width < 0 || opt->height < 0 || opt->width > HC_IMAGE_MAX_SIDE ||
       opt->height > HC_IMAGE_MAX_SIDE)
     return hc_fail(HC_E_INVAL, "libcamera:%s: bad size %dx%d", id, opt->width,
@@ -227,9 +239,9 @@ hc_status hc_source_open_libcamera(hc_source **out, const char *id,
     free(s);
     return st;
   }
-  hc_info("libcamera:%s (%s): %dx%d %s, %d requests", c->id,
-          c->info.camera_id, c->info.width, c->info.height,
-          hc_pix_name(c->layout), c->info.buffers);
+  hc_info("libcamera:%s (%s): %dx%d %s, %d requests", c->id, c->info.camera_id,
+          c->info.width, c->info.height, hc_pix_name(c->layout),
+          c->info.buffers);
   s->ops = &lc_ops;
   s->impl = c;
   snprintf(s->spec, sizeof s->spec, "libcamera:%s", id);

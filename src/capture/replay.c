@@ -53,8 +53,8 @@ static void pace(replay *r) {
 /* Mask replays: the first channel of the frame read as RGBA (a grey PNG
  * reads back with R = G = B = its value). */
 static hc_status to_mask(const hc_image *rgba, hc_image *img) {
-  if (!img->data || img->width != rgba->width ||
-      img->height != rgba->height || img->channels != 1) {
+  if (!img->data || img->width != rgba->width || img->height != rgba->height ||
+      img->channels != 1) {
     hc_image_release(img);
     HC_TRY(hc_image_new(img, rgba->width, rgba->height, 1));
   }
@@ -163,8 +163,8 @@ static hc_status replay_setup(replay *r, const char *kind, const char *arg) {
   else if (!strcmp(kind, "files") || !strcmp(kind, "video")) {
     if (stat(arg, &st) != 0)
       return hc_fail(HC_E_IO, "%s: no such file or directory", arg);
-    if (!strcmp(kind, "video") && (S_ISDIR(st.st_mode) ||
-                                   !hc_is_video_path(arg)))
+    if (!strcmp(kind, "video") &&
+        (S_ISDIR(st.st_mode) || !hc_is_video_path(arg)))
       return hc_fail(HC_E_FORMAT, "video:%s is not a video file", arg);
     HC_TRY(add_path(r, arg));
   } else

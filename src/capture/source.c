@@ -28,8 +28,8 @@ hc_status hc_source_open(hc_source **out, const char *spec,
     kind[n] = '\0';
     s = hc_source_open_replay(out, kind, arg, opt);
   } else
-    return hc_fail(HC_E_INVAL, "source '%s': unknown kind '%.*s'", spec,
-                   (int)n, spec);
+    return hc_fail(HC_E_INVAL, "source '%s': unknown kind '%.*s'", spec, (int)n,
+                   spec);
   if (s == HC_OK && *out)
     snprintf((*out)->spec, sizeof((*out)->spec), "%s", spec);
   return s;

@@ -44,7 +44,8 @@ static hc_status clock_wait(hc_trigger *t, int timeout_ms, uint64_t *seq,
   uint64_t due = k * c->period_ns;
   *timed_out = 0;
   if (timeout_ms >= 0 && due - now > (uint64_t)timeout_ms * 1000000ull) {
-    struct timespec d = {timeout_ms / 1000, (long)(timeout_ms % 1000) * 1000000L};
+    struct timespec d = {timeout_ms / 1000,
+                         (long)(timeout_ms % 1000) * 1000000L};
     nanosleep(&d, NULL);
     *timed_out = 1;
     return HC_OK;
@@ -86,14 +87,18 @@ static hc_status open_soft(hc_trigger **out, uint64_t period_ns) {
   return HC_OK;
 }
 
-hc_status hc_trigger_open_counter(hc_trigger **out) { return open_soft(out, 0); }
+hc_status hc_trigger_open_counter(hc_trigger **out) {
+  return open_soft(out, 0);
+}
 
 static hc_status open_clock(hc_trigger **out, const char *fps_text) {
   char *end;
   double fps = strtod(fps_text, &end);
   if (end == fps_text || *end || !(fps > 0.01 && fps <= 10000))
-    return hc_fail(HC_E_INVAL, "trigger clock:FPS needs 0.01 < FPS <= 10000, "
-                               "got '%s'", fps_text);
+    return hc_fail(HC_E_INVAL,
+                   "trigger clock:FPS needs 0.01 < FPS <= 10000, "
+                   "got '%s'",
+                   fps_text);
   return open_soft(out, (uint64_t)(1e9 / fps + 0.5));
 }
 

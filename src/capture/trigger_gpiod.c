@@ -97,9 +97,8 @@ static struct timespec gpiod_span(uint64_t ns) {
 /* Waits for one event; 0: timed out, 1: ready. Signals restart the wait
  * with the time that is left. */
 static hc_status gpiod_wait_event(gpiod_trig *g, int timeout_ms, int *ready) {
-  uint64_t deadline =
-      hc_clock_ns(CLOCK_MONOTONIC) + (uint64_t)(timeout_ms > 0 ? timeout_ms : 0) *
-                                         1000000u;
+  uint64_t deadline = hc_clock_ns(CLOCK_MONOTONIC) +
+                      (uint64_t)(timeout_ms > 0 ? timeout_ms : 0) * 1000000u;
   for (;;) {
     struct timespec left, *tp = NULL;
     if (timeout_ms >= 0) {
@@ -181,10 +180,10 @@ static hc_status gpiod_trig_setup(gpiod_trig *g, const char *chip,
     return hc_fail(HC_E_INVAL, "gpio chip %s has no line %u (%u lines)", chip,
                    line, gpiod_chip_num_lines(g->chip));
   if (gpiod_line_request_rising_edge_events(g->line, GPIOD_CONSUMER) < 0) {
-    hc_status st = hc_fail(HC_E_IO, "%s: cannot request edge events: %s%s",
-                           g->name, strerror(errno),
-                           errno == EBUSY ? " (line used by another program)"
-                                          : "");
+    hc_status st =
+        hc_fail(HC_E_IO, "%s: cannot request edge events: %s%s", g->name,
+                strerror(errno),
+                errno == EBUSY ? " (line used by another program)" : "");
     g->line = NULL; /* not requested: nothing to release */
     return st;
   }

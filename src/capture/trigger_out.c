@@ -27,9 +27,10 @@ hc_status hc_pulse_check(const hc_pulse_config *c) {
     return hc_fail(HC_E_INVAL, "duty %g outside (0, 1)", c->duty);
   double period = 1e9 / c->rate_hz;
   if (c->duty * period < PULSE_MIN_NS || (1 - c->duty) * period < PULSE_MIN_NS)
-    return hc_fail(HC_E_INVAL, "pulses of %.1f us high / %.1f us low are too "
-                   "short to time", c->duty * period * 1e-3,
-                   (1 - c->duty) * period * 1e-3);
+    return hc_fail(HC_E_INVAL,
+                   "pulses of %.1f us high / %.1f us low are too "
+                   "short to time",
+                   c->duty * period * 1e-3, (1 - c->duty) * period * 1e-3);
   return HC_OK;
 }
 

@@ -9,9 +9,9 @@
 #include "../core/status.h"
 
 typedef struct hc_pulse_config {
-  double rate_hz;  /* pulses per second */
-  double duty;     /* high fraction of each period, (0, 1) */
-  uint64_t count;  /* pulses to send; 0: until stopped */
+  double rate_hz; /* pulses per second */
+  double duty;    /* high fraction of each period, (0, 1) */
+  uint64_t count; /* pulses to send; 0: until stopped */
 } hc_pulse_config;
 
 /* Rejects rates outside (0, 10 kHz], duties outside (0, 1) and pulses

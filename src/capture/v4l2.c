@@ -136,10 +136,17 @@ static hc_status v4l2_choose_format(v4l2_src *v, uint32_t *want) {
 
 static int v4l2_layout(uint32_t fourcc, hc_pixlayout *l) {
   switch (fourcc) {
-  case V4L2_PIX_FMT_RGB24: *l = HC_PIX_RGB24; return 1;
-  case V4L2_PIX_FMT_BGR24: *l = HC_PIX_BGR24; return 1;
-  case V4L2_PIX_FMT_YUYV: *l = HC_PIX_YUYV; return 1;
-  default: return 0;
+  case V4L2_PIX_FMT_RGB24:
+    *l = HC_PIX_RGB24;
+    return 1;
+  case V4L2_PIX_FMT_BGR24:
+    *l = HC_PIX_BGR24;
+    return 1;
+  case V4L2_PIX_FMT_YUYV:
+    *l = HC_PIX_YUYV;
+    return 1;
+  default:
+    return 0;
   }
 }
 
@@ -158,16 +165,16 @@ static hc_status v4l2_accept_format(v4l2_src *v, const struct v4l2_format *f,
                    v->dev, asked, got);
   if (p->width == 0 || p->height == 0 || p->width > HC_IMAGE_MAX_SIDE ||
       p->height > HC_IMAGE_MAX_SIDE)
-    return hc_fail(HC_E_FORMAT, "%s: driver gave an absurd size %ux%u",
-                   v->dev, p->width, p->height);
+    return hc_fail(HC_E_FORMAT, "%s: driver gave an absurd size %ux%u", v->dev,
+                   p->width, p->height);
   v->fourcc = p->pixelformat;
   v->width = (int)p->width;
   v->height = (int)p->height;
   size_t row = hc_pix_row_bytes(v->layout, v->width);
   v->stride = p->bytesperline ? p->bytesperline : row;
   if (v->stride < row)
-    return hc_fail(HC_E_FORMAT, "%s: %s rows of %zu bytes for width %d",
-                   v->dev, got, v->stride, v->width);
+    return hc_fail(HC_E_FORMAT, "%s: %s rows of %zu bytes for width %d", v->dev,
+                   got, v->stride, v->width);
   v->min_bytes = hc_pix_frame_bytes(v->layout, v->width, v->height, v->stride);
   return HC_OK;
 }
@@ -313,8 +320,10 @@ static hc_status v4l2_wait(v4l2_src *v, uint64_t deadline) {
     if (pfd.revents & POLLIN)
       return HC_OK;
   }
-  return hc_fail(HC_E_IO, "%s: no frame within %d ms (camera stalled or "
-                 "trigger stopped)", v->dev, hc_capture_frame_timeout_ms());
+  return hc_fail(HC_E_IO,
+                 "%s: no frame within %d ms (camera stalled or "
+                 "trigger stopped)",
+                 v->dev, hc_capture_frame_timeout_ms());
 }
 
 static uint64_t v4l2_timestamp(const struct v4l2_buffer *b) {
@@ -399,11 +408,13 @@ static hc_status v4l2_setup(v4l2_src *v, const hc_source_options *opt) {
 hc_status hc_source_open_v4l2(hc_source **out, const char *device,
                               const hc_source_options *opt) {
   *out = NULL;
-  if (!device || !device[0] || strlen(device) >= sizeof ((v4l2_src *)0)->dev)
+  if (!device || !device[0] || strlen(device) >= sizeof((v4l2_src *)0)->dev)
     return hc_fail(HC_E_INVAL, "v4l2: bad device path");
   if (!opt || opt->masks)
-    return hc_fail(HC_E_INVAL, "%s: a camera gives colour frames "
-                   "(--passthrough needs a replay source)", device);
+    return hc_fail(HC_E_INVAL,
+                   "%s: a camera gives colour frames "
+                   "(--passthrough needs a replay source)",
+                   device);
   if (opt->width < 0 || opt->height < 0 || opt->width > HC_IMAGE_MAX_SIDE ||
       opt->height > HC_IMAGE_MAX_SIDE)
     return hc_fail(HC_E_INVAL, "%s: bad size %dx%d", device, opt->width,

@@ -36,24 +36,42 @@ struct hc_cl {
 
 const char *hc_cl_error_name(cl_int err) {
   switch (err) {
-  case CL_SUCCESS: return "CL_SUCCESS";
-  case CL_DEVICE_NOT_FOUND: return "CL_DEVICE_NOT_FOUND";
-  case CL_OUT_OF_RESOURCES: return "CL_OUT_OF_RESOURCES";
-  case CL_OUT_OF_HOST_MEMORY: return "CL_OUT_OF_HOST_MEMORY";
-  case CL_MEM_OBJECT_ALLOCATION_FAILURE: return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
-  case CL_BUILD_PROGRAM_FAILURE: return "CL_BUILD_PROGRAM_FAILURE";
-  case CL_INVALID_VALUE: return "CL_INVALID_VALUE";
-  case CL_INVALID_KERNEL_NAME: return "CL_INVALID_KERNEL_NAME";
-  case CL_INVALID_ARG_INDEX: return "CL_INVALID_ARG_INDEX";
-  case CL_INVALID_ARG_SIZE: return "CL_INVALID_ARG_SIZE";
-  case CL_INVALID_ARG_VALUE: return "CL_INVALID_ARG_VALUE";
-  case CL_INVALID_KERNEL_ARGS: return "CL_INVALID_KERNEL_ARGS";
-  case CL_INVALID_WORK_GROUP_SIZE: return "CL_INVALID_WORK_GROUP_SIZE";
-  case CL_INVALID_GLOBAL_WORK_SIZE: return "CL_INVALID_GLOBAL_WORK_SIZE";
-  case CL_INVALID_BUFFER_SIZE: return "CL_INVALID_BUFFER_SIZE";
-  case CL_INVALID_MEM_OBJECT: return "CL_INVALID_MEM_OBJECT";
-  case -1001: return "CL_PLATFORM_NOT_FOUND_KHR";
-  default: return "CL error";
+  case CL_SUCCESS:
+    return "CL_SUCCESS";
+  case CL_DEVICE_NOT_FOUND:
+    return "CL_DEVICE_NOT_FOUND";
+  case CL_OUT_OF_RESOURCES:
+    return "CL_OUT_OF_RESOURCES";
+  case CL_OUT_OF_HOST_MEMORY:
+    return "CL_OUT_OF_HOST_MEMORY";
+  case CL_MEM_OBJECT_ALLOCATION_FAILURE:
+    return "CL_MEM_OBJECT_ALLOCATION_FAILURE";
+  case CL_BUILD_PROGRAM_FAILURE:
+    return "CL_BUILD_PROGRAM_FAILURE";
+  case CL_INVALID_VALUE:
+    return "CL_INVALID_VALUE";
+  case CL_INVALID_KERNEL_NAME:
+    return "CL_INVALID_KERNEL_NAME";
+  case CL_INVALID_ARG_INDEX:
+    return "CL_INVALID_ARG_INDEX";
+  case CL_INVALID_ARG_SIZE:
+    return "CL_INVALID_ARG_SIZE";
+  case CL_INVALID_ARG_VALUE:
+    return "CL_INVALID_ARG_VALUE";
+  case CL_INVALID_KERNEL_ARGS:
+    return "CL_INVALID_KERNEL_ARGS";
+  case CL_INVALID_WORK_GROUP_SIZE:
+    return "CL_INVALID_WORK_GROUP_SIZE";
+  case CL_INVALID_GLOBAL_WORK_SIZE:
+    return "CL_INVALID_GLOBAL_WORK_SIZE";
+  case CL_INVALID_BUFFER_SIZE:
+    return "CL_INVALID_BUFFER_SIZE";
+  case CL_INVALID_MEM_OBJECT:
+    return "CL_INVALID_MEM_OBJECT";
+  case -1001:
+    return "CL_PLATFORM_NOT_FOUND_KHR";
+  default:
+    return "CL error";
   }
 }
 
@@ -136,9 +154,10 @@ static hc_status build_program(hc_cl *cl) {
    * otherwise allow 2.5 ulp, which moves pixels across thresholds). */
   cl_device_fp_config fp = 0;
   clGetDeviceInfo(cl->device, CL_DEVICE_SINGLE_FP_CONFIG, sizeof fp, &fp, NULL);
-  const char *opts = (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT)
-                         ? "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt"
-                         : "-cl-std=CL1.2";
+  const char *opts =
+      (fp & CL_FP_CORRECTLY_ROUNDED_DIVIDE_SQRT)
+          ? "-cl-std=CL1.2 -cl-fp32-correctly-rounded-divide-sqrt"
+          : "-cl-std=CL1.2";
   err = clBuildProgram(cl->program, 1, &cl->device, opts, NULL, NULL);
   if (err != CL_SUCCESS) {
     size_t len = 0;
@@ -164,7 +183,8 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
   hc_cl *cl = calloc(1, sizeof *cl);
   if (!cl)
     return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
-  const char *psel = opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
+  const char *psel =
+      opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
   const char *dsel = opt && opt->device ? opt->device : getenv("HC_CL_DEVICE");
   cl->profile = opt ? opt->profile : 0;
   hc_status s = pick_platform(cl, psel);
@@ -302,8 +322,8 @@ hc_status hc_cl_run2d_local(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
 
 hc_status hc_cl_buffer(hc_cl *cl, size_t bytes, cl_mem *out) {
   cl_int err;
-  *out = clCreateBuffer(cl->context, CL_MEM_READ_WRITE, bytes ? bytes : 1,
-                        NULL, &err);
+  *out = clCreateBuffer(cl->context, CL_MEM_READ_WRITE, bytes ? bytes : 1, NULL,
+                        &err);
   if (err != CL_SUCCESS) {
     *out = NULL;
     return hc_fail(HC_E_CL, "cannot allocate %zu device bytes: %s", bytes,
@@ -332,15 +352,15 @@ hc_status hc_cl_write(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
 
 hc_status hc_cl_read(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
                      void *dst) {
-  return hc_cl_check(clEnqueueReadBuffer(cl->queue, buf, CL_TRUE, offset,
-                                         bytes, dst, 0, NULL, NULL),
+  return hc_cl_check(clEnqueueReadBuffer(cl->queue, buf, CL_TRUE, offset, bytes,
+                                         dst, 0, NULL, NULL),
                      "clEnqueueReadBuffer");
 }
 
 hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes) {
-  return hc_cl_check(clEnqueueFillBuffer(cl->queue, buf, &value, 1, 0, bytes,
-                                         0, NULL, NULL),
-                     "clEnqueueFillBuffer");
+  return hc_cl_check(
+      clEnqueueFillBuffer(cl->queue, buf, &value, 1, 0, bytes, 0, NULL, NULL),
+      "clEnqueueFillBuffer");
 }
 
 hc_status hc_cl_finish(hc_cl *cl) {

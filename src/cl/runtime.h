@@ -39,7 +39,8 @@ const char *hc_cl_describe(const hc_cl *cl);
 cl_kernel hc_cl_kernel(hc_cl *cl, const char *name);
 
 /* Sets kernel arguments: pairs of (size_t size, const void *value), ended by
- * a size of 0. Example: hc_cl_args(k, sizeof(cl_mem), &buf, sizeof(int), &w, 0) */
+ * a size of 0. Example: hc_cl_args(k, sizeof(cl_mem), &buf, sizeof(int), &w, 0)
+ */
 hc_status hc_cl_args(cl_kernel k, ...);
 
 /* Enqueues a 2D range (global sizes are rounded up by the caller) and, when

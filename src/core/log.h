@@ -2,7 +2,12 @@
 #ifndef HC_LOG_H
 #define HC_LOG_H
 
-typedef enum { HC_LOG_ERROR, HC_LOG_WARN, HC_LOG_INFO, HC_LOG_DEBUG } hc_log_level;
+typedef enum {
+  HC_LOG_ERROR,
+  HC_LOG_WARN,
+  HC_LOG_INFO,
+  HC_LOG_DEBUG
+} hc_log_level;
 
 void hc_log_set_level(hc_log_level level);
 hc_log_level hc_log_get_level(void);

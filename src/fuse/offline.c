@@ -22,7 +22,7 @@ typedef struct {
   int preview_cam, have_preview_cam; /* rig camera id */
   int have_orbit;
   double orbit; /* degrees */
-  int pw, ph;                        /* preview size; 0: default */
+  int pw, ph;   /* preview size; 0: default */
 } offline_args;
 
 typedef struct {
@@ -31,11 +31,13 @@ typedef struct {
 } extras;
 
 static int usage(FILE *f, int rc) {
-  fprintf(f, "usage: hullcast-fuse --rig RIG.yml --masks 'DIR/name_%%d.png' "
-             "--out DIR [--grid N | --voxel SIZE] [--bbox x0,y0,z0,x1,y1,z1] "
-             "[--obj] [--carve] [--threads T] [--tol PX] [--colour 'DIR/img_%%d.png'] "
-             "[--preview FILE.png [--preview-camera ID | --preview-orbit DEG] "
-             "[--preview-size WxH]]\n");
+  fprintf(
+      f,
+      "usage: hullcast-fuse --rig RIG.yml --masks 'DIR/name_%%d.png' "
+      "--out DIR [--grid N | --voxel SIZE] [--bbox x0,y0,z0,x1,y1,z1] "
+      "[--obj] [--carve] [--threads T] [--tol PX] [--colour 'DIR/img_%%d.png'] "
+      "[--preview FILE.png [--preview-camera ID | --preview-orbit DEG] "
+      "[--preview-size WxH]]\n");
   return rc;
 }
 
@@ -48,7 +50,8 @@ static int parse_bbox(offline_args *a, const char *arg) {
     *b[i] = strtod(p, &e);
     if (e == p || (i < 5 && *e != ',') || (i == 5 && *e))
       return fprintf(stderr, "hullcast-fuse: error: --bbox needs six "
-                             "comma-separated numbers\n"), 2;
+                             "comma-separated numbers\n"),
+             2;
     p = e + (i < 5);
   }
   a->o.have_box = 1;
@@ -59,22 +62,26 @@ static int parse_size(offline_args *a, const char *arg) {
   char *e;
   long w = strtol(arg, &e, 10), h = *e == 'x' ? strtol(e + 1, &e, 10) : 0;
   if (*e || w < 1 || h < 1 || w > HC_IMAGE_MAX_SIDE || h > HC_IMAGE_MAX_SIDE)
-    return fprintf(stderr, "hullcast-fuse: error: --preview-size WxH, "
-                           "1..%d\n", HC_IMAGE_MAX_SIDE), 2;
+    return fprintf(stderr,
+                   "hullcast-fuse: error: --preview-size WxH, "
+                   "1..%d\n",
+                   HC_IMAGE_MAX_SIDE),
+           2;
   a->pw = (int)w, a->ph = (int)h;
   return 0;
 }
 
 static int parse(offline_args *a, int argc, char **argv) {
   static const struct option opts[] = {
-      {"rig", 1, 0, 'r'},   {"masks", 1, 0, 'm'},  {"out", 1, 0, 'o'},
-      {"grid", 1, 0, 'g'},  {"voxel", 1, 0, 'v'},  {"bbox", 1, 0, 'b'},
-      {"obj", 0, 0, 'j'},   {"carve", 0, 0, 'c'},  {"threads", 1, 0, 't'},
-      {"tol", 1, 0, 'T'},   {"help", 0, 0, 'h'},   {"colour", 1, 0, 'C'},
-      {"preview", 1, 0, 'p'}, {"preview-camera", 1, 0, 'P'},
+      {"rig", 1, 0, 'r'},           {"masks", 1, 0, 'm'},
+      {"out", 1, 0, 'o'},           {"grid", 1, 0, 'g'},
+      {"voxel", 1, 0, 'v'},         {"bbox", 1, 0, 'b'},
+      {"obj", 0, 0, 'j'},           {"carve", 0, 0, 'c'},
+      {"threads", 1, 0, 't'},       {"tol", 1, 0, 'T'},
+      {"help", 0, 0, 'h'},          {"colour", 1, 0, 'C'},
+      {"preview", 1, 0, 'p'},       {"preview-camera", 1, 0, 'P'},
       {"preview-orbit", 1, 0, 'O'}, {"preview-size", 1, 0, 'S'},
-      {"core", 1, 0, 'K'},
-      {0, 0, 0, 0}};
+      {"core", 1, 0, 'K'},          {0, 0, 0, 0}};
   memset(a, 0, sizeof *a);
 
   hc_hull_opts_default(&a->o);
@@ -83,11 +90,21 @@ static int parse(offline_args *a, int argc, char **argv) {
   while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
     char *end = NULL;
     switch (c) {
-    case 'r': a->rig = optarg; break;
-    case 'm': a->masks = optarg; break;
-    case 'o': a->out = optarg; break;
-    case 'j': a->obj = 1; break;
-    case 'c': a->o.core = HC_CORE_CARVE; break;
+    case 'r':
+      a->rig = optarg;
+      break;
+    case 'm':
+      a->masks = optarg;
+      break;
+    case 'o':
+      a->out = optarg;
+      break;
+    case 'j':
+      a->obj = 1;
+      break;
+    case 'c':
+      a->o.core = HC_CORE_CARVE;
+      break;
     case 'K':
       if (!strcmp(optarg, "image"))
         a->o.core = HC_CORE_IMAGE;
@@ -96,15 +113,30 @@ static int parse(offline_args *a, int argc, char **argv) {
       else if (!strcmp(optarg, "carve"))
         a->o.core = HC_CORE_CARVE;
       else
-        return fprintf(stderr, "hullcast-fuse: error: --core image|embree|"
-                               "carve, got '%s'\n", optarg), 2;
+        return fprintf(stderr,
+                       "hullcast-fuse: error: --core image|embree|"
+                       "carve, got '%s'\n",
+                       optarg),
+               2;
       break;
-    case 'g': a->o.cells = (int)strtol(optarg, &end, 10); break;
-    case 'v': a->o.voxel = strtod(optarg, &end); break;
-    case 't': a->o.threads = (int)strtol(optarg, &end, 10); break;
-    case 'T': a->o.tol_px = strtod(optarg, &end); break;
-    case 'C': a->colour = optarg; break;
-    case 'p': a->preview = optarg; break;
+    case 'g':
+      a->o.cells = (int)strtol(optarg, &end, 10);
+      break;
+    case 'v':
+      a->o.voxel = strtod(optarg, &end);
+      break;
+    case 't':
+      a->o.threads = (int)strtol(optarg, &end, 10);
+      break;
+    case 'T':
+      a->o.tol_px = strtod(optarg, &end);
+      break;
+    case 'C':
+      a->colour = optarg;
+      break;
+    case 'p':
+      a->preview = optarg;
+      break;
     case 'P':
       a->preview_cam = (int)strtol(optarg, &end, 10);
       a->have_preview_cam = 1;
@@ -121,27 +153,33 @@ static int parse(offline_args *a, int argc, char **argv) {
       if (parse_size(a, optarg))
         return 2;
       break;
-    case 'h': return usage(stdout, 0) ? 1 : -1;
-    default: return usage(stderr, 2);
+    case 'h':
+      return usage(stdout, 0) ? 1 : -1;
+    default:
+      return usage(stderr, 2);
     }
     if (end && *end)
-      return fprintf(stderr, "hullcast-fuse: error: bad number '%s'\n",
-                     optarg), 2;
+      return fprintf(stderr, "hullcast-fuse: error: bad number '%s'\n", optarg),
+             2;
   }
   if (a->have_orbit && !isfinite(a->orbit))
     return fprintf(stderr, "hullcast-fuse: error: bad --preview-orbit\n"), 2;
   if (!a->rig || !a->masks || !a->out || optind != argc)
     return usage(stderr, 2);
-  if (a->o.voxel < 0 || (a->o.voxel == 0 && (a->o.cells < 2 || a->o.cells > 4096)) ||
+  if (a->o.voxel < 0 ||
+      (a->o.voxel == 0 && (a->o.cells < 2 || a->o.cells > 4096)) ||
       a->o.threads < 1 || a->o.threads > 16)
     return fprintf(stderr, "hullcast-fuse: error: --grid 2..4096, --voxel > "
-                           "0, --threads 1..16\n"), 2;
+                           "0, --threads 1..16\n"),
+           2;
   if (a->have_preview_cam && a->have_orbit)
     return fprintf(stderr, "hullcast-fuse: error: --preview-camera or "
-                           "--preview-orbit, not both\n"), 2;
+                           "--preview-orbit, not both\n"),
+           2;
   if (!a->preview && (a->have_preview_cam || a->have_orbit || a->pw))
     return fprintf(stderr, "hullcast-fuse: error: --preview-* options need "
-                           "--preview FILE.png\n"), 2;
+                           "--preview FILE.png\n"),
+           2;
   return 0;
 }
 
@@ -201,8 +239,10 @@ static hc_status preview_mesh(const offline_args *a, const hc_rig_camera *cams,
     while (a->have_preview_cam && k < n && cams[k].id != a->preview_cam)
       k++;
     if (k == n)
-      return hc_fail(HC_E_INVAL, "--preview-camera %d: no such camera in "
-                                 "the rig", a->preview_cam);
+      return hc_fail(HC_E_INVAL,
+                     "--preview-camera %d: no such camera in "
+                     "the rig",
+                     a->preview_cam);
     HC_TRY(hc_preview_from_rig(&pv, &cams[k], a->pw, a->ph));
   }
   hc_image im;
@@ -231,15 +271,18 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
          "\"cone_triangles\":%d,\"vertices\":%d,\"triangles\":%d,"
          "\"mesh\":\"%s\"",
-         r->cameras, a->o.core == HC_CORE_CARVE   ? "carve"
+         r->cameras,
+         a->o.core == HC_CORE_CARVE    ? "carve"
          : a->o.core == HC_CORE_EMBREE ? "embree"
-                                       : "image", s->box_ms,
-         s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms, r->total_ms,
-         s->rays, s->hits, s->triangles, r->mesh.nv, r->mesh.nf, path);
+                                       : "image",
+         s->box_ms, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms,
+         r->total_ms, s->rays, s->hits, s->triangles, r->mesh.nv, r->mesh.nf,
+         path);
   if (a->colour)
     printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
            "\"unseen\":%d,\"colour_rays\":%ld",
-           x->colour_load_ms, x->colour_ms, x->colour.coloured, x->colour.unseen, x->colour.rays);
+           x->colour_load_ms, x->colour_ms, x->colour.coloured,
+           x->colour.unseen, x->colour.rays);
   if (a->preview)
     printf(",\"preview_ms\":%.3f,\"preview\":\"%s\"", x->preview_ms,
            a->preview);

@@ -32,16 +32,16 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
   for (int c = 0; c < ncameras; c++)
     if (rig_index(r, c) < 0) {
       hc_fuse_recon_close(r);
-      return hc_fail(HC_E_INVAL, "%s: no camera with id %d (--cameras %d)",
-                     rig, c, ncameras);
+      return hc_fail(HC_E_INVAL, "%s: no camera with id %d (--cameras %d)", rig,
+                     c, ncameras);
     }
   if (mkdir(out, 0777) != 0 && errno != EEXIST) {
     hc_fuse_recon_close(r);
     return hc_fail(HC_E_IO, "%s: cannot create: %s", out, strerror(errno));
   }
   r->masks = calloc((size_t)r->ncams, sizeof *r->masks);
-  hc_status s = r->masks ? hc_hull_new(&r->hull)
-                         : hc_fail(HC_E_NOMEM, "recon masks");
+  hc_status s =
+      r->masks ? hc_hull_new(&r->hull) : hc_fail(HC_E_NOMEM, "recon masks");
   if (s != HC_OK) {
     hc_fuse_recon_close(r);
     return s;
@@ -63,8 +63,8 @@ static void log_frame(hc_fuse_recon *r, const hc_sync_frame *f,
           "\"latency_ms\":%.2f}\n",
           (unsigned long long)f->seq, res->cameras,
           f->complete ? "true" : "false", st->box_ms, st->cones_ms,
-          st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms,
-          res->mesh.nf, latency_ms);
+          st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms, res->mesh.nf,
+          latency_ms);
   fflush(r->log);
 }
 
@@ -80,8 +80,8 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
     newest = f->ts_ns[c] > newest ? f->ts_ns[c] : newest;
   }
   hc_frame_result res;
-  hc_status s = hc_hull_frame(r->hull, r->cams, r->masks, r->ncams, &r->opts,
-                              &res);
+  hc_status s =
+      hc_hull_frame(r->hull, r->cams, r->masks, r->ncams, &r->opts, &res);
   char path[4096];
   if (s == HC_OK) {
     snprintf(path, sizeof path, "%s/frame_%06llu.%s", r->out,

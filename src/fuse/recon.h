@@ -17,8 +17,8 @@ typedef struct hc_fuse_recon {
   hc_hull_opts opts;
   const char *out;
   int obj;
-  FILE *log;       /* JSON lines, one per frame */
-  hc_image *masks; /* [ncams], borrowed per call */
+  FILE *log;           /* JSON lines, one per frame */
+  hc_image *masks;     /* [ncams], borrowed per call */
   const char *preview; /* render the last mesh here at close (or NULL) */
   char last[4096];     /* path of the last mesh written */
   long written, failed;

@@ -105,8 +105,9 @@ static hc_status read_tsinghua(const char *path, const char *text,
   numbers a = {0};
   hc_status s = all_numbers(path, text, &a);
   if (s == HC_OK && (a.n == 0 || a.n % 24 != 0))
-    s = hc_fail(HC_E_FORMAT, "%s: %d numbers; each camera needs 24 (index, "
-                             "K 3x3, k1 k2, [R|t] 3x4)",
+    s = hc_fail(HC_E_FORMAT,
+                "%s: %d numbers; each camera needs 24 (index, "
+                "K 3x3, k1 k2, [R|t] 3x4)",
                 path, a.n);
   int count = s == HC_OK ? a.n / 24 : 0;
   *cams = s == HC_OK ? calloc((size_t)count, sizeof **cams) : NULL;
@@ -115,8 +116,9 @@ static hc_status read_tsinghua(const char *path, const char *text,
   for (int i = 0; s == HC_OK && i < count; i++) {
     const double *b = a.v + 24 * i;
     if (b[0] != floor(b[0]) || b[0] < 0 || b[0] > 1e6) {
-      s = hc_fail(HC_E_FORMAT, "%s: camera #%d: index %g is not a camera "
-                               "number",
+      s = hc_fail(HC_E_FORMAT,
+                  "%s: camera #%d: index %g is not a camera "
+                  "number",
                   path, i, b[0]);
       break;
     }
@@ -297,8 +299,7 @@ static hc_status read_pmatrix(const char *path, const char *text,
   numbers a = {0};
   hc_status s = all_numbers(path, text, &a);
   if (s == HC_OK && (a.n == 0 || a.n % 12 != 0))
-    s = hc_fail(HC_E_FORMAT, "%s: %d numbers; each matrix needs 12", path,
-                a.n);
+    s = hc_fail(HC_E_FORMAT, "%s: %d numbers; each matrix needs 12", path, a.n);
   int count = s == HC_OK ? a.n / 12 : 0;
   *cams = s == HC_OK ? calloc((size_t)count, sizeof **cams) : NULL;
   if (s == HC_OK && !*cams)

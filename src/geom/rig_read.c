@@ -18,12 +18,15 @@ static hc_status check_K(const hc_rig_camera *c) {
   if (!all_finite(K, 9))
     return hc_fail(HC_E_FORMAT, "camera %d: field 'K' not finite", c->id);
   if (K[3] != 0 || K[6] != 0 || K[7] != 0 || K[8] != 1)
-    return hc_fail(HC_E_FORMAT, "camera %d: field 'K' last row must be 0 0 1 "
-                                "and K[1][0] = 0", c->id);
+    return hc_fail(HC_E_FORMAT,
+                   "camera %d: field 'K' last row must be 0 0 1 "
+                   "and K[1][0] = 0",
+                   c->id);
   /* det K = fx fy for an upper-triangular K: singular when either is ~0. */
   if (!(K[0] > 1e-9) || !(K[4] > 1e-9))
-    return hc_fail(HC_E_FORMAT, "camera %d: field 'K' singular or with "
-                                "non-positive focal length (fx %g, fy %g)",
+    return hc_fail(HC_E_FORMAT,
+                   "camera %d: field 'K' singular or with "
+                   "non-positive focal length (fx %g, fy %g)",
                    c->id, K[0], K[4]);
   return HC_OK;
 }
@@ -43,16 +46,18 @@ static hc_status check_R(const hc_rig_camera *c) {
                R[1] * (R[3] * R[8] - R[5] * R[6]) +
                R[2] * (R[3] * R[7] - R[4] * R[6]);
   if (worst > 1e-4 || !(det > 0))
-    return hc_fail(HC_E_FORMAT, "camera %d: field 'R' not a rotation "
-                                "(|R R^T - I| = %.3g, det %.6g)",
+    return hc_fail(HC_E_FORMAT,
+                   "camera %d: field 'R' not a rotation "
+                   "(|R R^T - I| = %.3g, det %.6g)",
                    c->id, worst, det);
   return HC_OK;
 }
 
 hc_status hc_rig_validate(const hc_rig_camera *c) {
   if (c->width < 1 || c->height < 1 || c->width > 65536 || c->height > 65536)
-    return hc_fail(HC_E_FORMAT, "camera %d: field 'image_width'/'image_height' "
-                                "out of range (%dx%d)",
+    return hc_fail(HC_E_FORMAT,
+                   "camera %d: field 'image_width'/'image_height' "
+                   "out of range (%dx%d)",
                    c->id, c->width, c->height);
   if (c->model != HC_CAM_PINHOLE && c->model != HC_CAM_EQUIRECT)
     return hc_fail(HC_E_FORMAT, "camera %d: field 'model' unknown", c->id);

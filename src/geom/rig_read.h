@@ -8,7 +8,8 @@
 
 /* Checks one camera: positive image size, K finite with K[2][*] = (0,0,1)
  * and non-singular (fx, fy well above zero), R orthonormal with det +1
- * (to 1e-4: data sets print R to 6 decimals), t finite. HC_E_FORMAT names the camera id and the field. */
+ * (to 1e-4: data sets print R to 6 decimals), t finite. HC_E_FORMAT names the
+ * camera id and the field. */
 hc_status hc_rig_validate(const hc_rig_camera *c);
 /* Reads path and validates every camera; duplicate ids are rejected.
  * *cams is malloc'd (free() it). */

@@ -28,8 +28,7 @@ static void fill_tri(hc_image *im, const double *a, const double *b,
     }
 }
 
-hc_status hc_accuracy_raster(const hc_mesh *m, const hc_view *v,
-                             hc_image *im) {
+hc_status hc_accuracy_raster(const hc_mesh *m, const hc_view *v, hc_image *im) {
   HC_TRY(hc_image_new(im, v->width, v->height, 1));
   for (int y = 0; y < im->height; y++)
     memset(hc_image_row(im, y), 0, (size_t)im->width);

@@ -20,6 +20,5 @@ typedef struct hc_view_accuracy {
 hc_status hc_accuracy_views(const hc_mesh *m, const hc_view *v, int n,
                             double radius, hc_view_accuracy *out);
 /* Renders the mesh's silhouette in view v into im (1 channel, 255 on). */
-hc_status hc_accuracy_raster(const hc_mesh *m, const hc_view *v,
-                             hc_image *im);
+hc_status hc_accuracy_raster(const hc_mesh *m, const hc_view *v, hc_image *im);
 #endif

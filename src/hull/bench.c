@@ -84,10 +84,11 @@ int hc_bench_hull(const char *data_dir, FILE *out) {
   if (s == HC_OK)
     s = hc_hull_new(&h);
   if (s == HC_OK)
-    fprintf(out, "hull: tsinghua-lkB, %d cameras %dx%d\n\n"
-                 "| grid | core | fps | ms | box+cones | cast | mesh | "
-                 "carve ms | carve fps | carve mesh | speed-up | triangles |\n"
-                 "|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+    fprintf(out,
+            "hull: tsinghua-lkB, %d cameras %dx%d\n\n"
+            "| grid | core | fps | ms | box+cones | cast | mesh | "
+            "carve ms | carve fps | carve mesh | speed-up | triangles |\n"
+            "|---|---|---|---|---|---|---|---|---|---|---|---|\n",
             n, BENCH_W, BENCH_H);
   for (int g = 0; g < 3 && s == HC_OK; g++) {
     bench_sum im, e, c;

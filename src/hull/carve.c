@@ -48,8 +48,7 @@ static void *carve_part(void *arg) {
   return NULL;
 }
 
-hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g,
-                   int threads) {
+hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g, int threads) {
   if (n < 1)
     return hc_fail(HC_E_INVAL, "carving: no cameras");
   if (threads < 1 || threads > 64)
@@ -59,8 +58,8 @@ hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g,
   int started[64] = {0};
   for (int t = 0; t < threads; t++) {
     memset(&jobs[t], 0, sizeof jobs[t]);
-    jobs[t] = (carve_job){.views = views, .n = n, .part = t, .parts = threads,
-                          .g = g};
+    jobs[t] = (carve_job){
+        .views = views, .n = n, .part = t, .parts = threads, .g = g};
     if (t > 0)
       started[t] = pthread_create(&tid[t], NULL, carve_part, &jobs[t]) == 0;
   }

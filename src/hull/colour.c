@@ -17,7 +17,7 @@ typedef struct {
   int n, part, parts;
   const float *vn; /* unit vertex normals */
   RTCScene scene;
-  float tnear;     /* skips the vertex's own triangles (t = 0) */
+  float tnear; /* skips the vertex's own triangles (t = 0) */
   hc_colour_stats st;
 } colour_job;
 
@@ -77,10 +77,15 @@ static void sample(const hc_image *im, double u, double v, uint8_t rgb[3]) {
 static int visible(colour_job *j, const float X[3], const double C[3]) {
   double d[3] = {C[0] - X[0], C[1] - X[1], C[2] - X[2]};
   double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-  struct RTCRay r = {.org_x = X[0], .org_y = X[1], .org_z = X[2],
-                     .tnear = j->tnear, .dir_x = (float)(d[0] / len),
-                     .dir_y = (float)(d[1] / len), .dir_z = (float)(d[2] / len),
-                     .tfar = (float)len, .mask = 0xffffffffu};
+  struct RTCRay r = {.org_x = X[0],
+                     .org_y = X[1],
+                     .org_z = X[2],
+                     .tnear = j->tnear,
+                     .dir_x = (float)(d[0] / len),
+                     .dir_y = (float)(d[1] / len),
+                     .dir_z = (float)(d[2] / len),
+                     .tfar = (float)len,
+                     .mask = 0xffffffffu};
   struct RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   rtcOccluded1(j->scene, &ctx, &r);
@@ -97,9 +102,9 @@ static int best_camera(colour_job *j, int i, double *u, double *pv) {
     const double *C = j->v[c].C;
     double d[3] = {C[0] - Xd[0], C[1] - Xd[1], C[2] - Xd[2]};
     double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    dots[c] = j->img[c].data && l > 0 ? (n[0] * d[0] + n[1] * d[1] +
-                                         n[2] * d[2]) / l
-                                      : 0;
+    dots[c] = j->img[c].data && l > 0
+                  ? (n[0] * d[0] + n[1] * d[1] + n[2] * d[2]) / l
+                  : 0;
   }
   for (;;) { /* most head-on first, until one sees the vertex */
     int best = -1;
@@ -110,9 +115,8 @@ static int best_camera(colour_job *j, int i, double *u, double *pv) {
       return -1;
     dots[best] = 0;
     const hc_view *v = &j->v[best];
-    if (hc_view_project(v, Xd, u, pv) && *u >= -0.5 &&
-        *u < v->width - 0.5 && *pv >= -0.5 && *pv < v->height - 0.5 &&
-        visible(j, X, v->C))
+    if (hc_view_project(v, Xd, u, pv) && *u >= -0.5 && *u < v->width - 0.5 &&
+        *pv >= -0.5 && *pv < v->height - 0.5 && visible(j, X, v->C))
       return best;
   }
 }
@@ -142,14 +146,15 @@ static hc_status check_inputs(const hc_mesh *m, const hc_view *v,
   for (int c = 0; c < n; c++)
     if (img[c].data && (img[c].width != v[c].width ||
                         img[c].height != v[c].height || img[c].channels < 3))
-      return hc_fail(HC_E_SIZE, "camera %d: colour image %dx%dx%d, rig says "
-                                "%dx%d (RGB)",
+      return hc_fail(HC_E_SIZE,
+                     "camera %d: colour image %dx%dx%d, rig says "
+                     "%dx%d (RGB)",
                      v[c].id, img[c].width, img[c].height, img[c].channels,
                      v[c].width, v[c].height);
   for (int i = 0; i < 3 * m->nf; i++)
     if (m->f[i] < 0 || m->f[i] >= m->nv)
-      return hc_fail(HC_E_INVAL, "colour: triangle %d: vertex %d of %d",
-                     i / 3, m->f[i], m->nv);
+      return hc_fail(HC_E_INVAL, "colour: triangle %d: vertex %d of %d", i / 3,
+                     m->f[i], m->nv);
   return HC_OK;
 }
 
@@ -171,9 +176,9 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
                          int n, int threads, hc_colour_stats *st) {
   memset(st, 0, sizeof *st);
   HC_TRY(check_inputs(m, v, images, n));
-  threads = threads < 1 ? 1 : (threads > COLOUR_MAX_THREADS
-                                   ? COLOUR_MAX_THREADS
-                                   : threads);
+  threads = threads < 1
+                ? 1
+                : (threads > COLOUR_MAX_THREADS ? COLOUR_MAX_THREADS : threads);
   uint8_t *rgb = realloc(m->rgb, 3 * (m->nv > 0 ? (size_t)m->nv : 1));
   if (!rgb)
     return hc_fail(HC_E_NOMEM, "colour: %d vertices", m->nv);
@@ -196,8 +201,9 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
   if (s == HC_OK) {
     colour_job jobs[COLOUR_MAX_THREADS] = {0};
     for (int t = 0; t < threads; t++)
-      jobs[t] = (colour_job){m, v, images, n, t, threads, vn, scene,
-                             (float)(0.01 * edge), {0, 0, 0}};
+      jobs[t] = (colour_job){
+          m,        v, images, n, t, threads, vn, scene, (float)(0.01 * edge),
+          {0, 0, 0}};
     run_jobs(jobs, threads);
     for (int t = 0; t < threads; t++) {
       st->coloured += jobs[t].st.coloured;

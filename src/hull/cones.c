@@ -90,8 +90,8 @@ static void emit_edges(const uint8_t *b, int W, int H, uint8_t *out,
       for (int x = x0 < 1 ? 1 : x0; x < x0 + 8 && x < W - 1; x++) {
         if (!r[x])
           continue;
-        size_t c00 = (size_t)y * (W + 1) + x, c10 = c00 + 1,
-               c01 = c00 + W + 1, c11 = c01 + 1;
+        size_t c00 = (size_t)y * (W + 1) + x, c10 = c00 + 1, c01 = c00 + W + 1,
+               c11 = c01 + 1;
         int any = 0;
         if (!up[x])
           out[c00] |= 1, any = 1; /* top: (x,y) -> (x+1,y), right */
@@ -173,7 +173,8 @@ double hc_loops_area(const hc_loops *l) {
   for (int i = 0, p0 = 0; i < l->nloops; p0 = l->loop_end[i++])
     for (int p = p0; p < l->loop_end[i]; p++) {
       int q = p + 1 < l->loop_end[i] ? p + 1 : p0;
-      a += l->pts[2 * p] * l->pts[2 * q + 1] - l->pts[2 * q] * l->pts[2 * p + 1];
+      a +=
+          l->pts[2 * p] * l->pts[2 * q + 1] - l->pts[2 * q] * l->pts[2 * p + 1];
     }
   return a / 2; /* positive: carved on the left in the y-down frame */
 }
@@ -253,8 +254,8 @@ static hc_status build_bands(hc_cone *c) {
     if (pass == 0) {
       for (int b = 0; b < nb; b++)
         c->band_start[b + 2] += c->band_start[b + 1];
-      c->band_seg = malloc(((size_t)c->band_start[nb + 1] + 1) *
-                           sizeof *c->band_seg);
+      c->band_seg =
+          malloc(((size_t)c->band_start[nb + 1] + 1) * sizeof *c->band_seg);
       if (!c->band_seg)
         return hc_fail(HC_E_NOMEM, "cone bands");
     }

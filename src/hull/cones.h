@@ -19,19 +19,19 @@
 #include "view.h"
 
 typedef struct hc_cone {
-  float *vtx;       /* 3 per vertex; vertex 0 is the camera centre */
-  unsigned *idx;    /* 3 per triangle */
-  float *normal;    /* 3 per triangle, world, towards the carved side */
+  float *vtx;    /* 3 per vertex; vertex 0 is the camera centre */
+  unsigned *idx; /* 3 per triangle */
+  float *normal; /* 3 per triangle, world, towards the carved side */
   int nvtx, ntri;
   int loops, raw_points; /* before simplification */
-  int sees;         /* 0: the box lies behind the camera (no triangles) */
+  int sees;              /* 0: the box lies behind the camera (no triangles) */
   /* The simplified loops as 2D edges in undistorted normalised
    * coordinates (the cone's cross-section at depth 1), bucketed into
    * horizontal bands, for hc_cone_keeps. */
-  double *seg;      /* 4 per edge: x0 y0 x1 y1 */
+  double *seg; /* 4 per edge: x0 y0 x1 y1 */
   int nseg, nband;
   double band_y0, band_h;
-  int *band_start;  /* nband + 1 offsets into band_seg */
+  int *band_start; /* nband + 1 offsets into band_seg */
   int *band_seg;
 } hc_cone;
 

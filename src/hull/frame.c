@@ -64,8 +64,9 @@ hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
     s = hc_fail(HC_E_EMPTY, "no camera delivered a mask");
   hc_hull_grid g = {0};
   if (s == HC_OK)
-    s = o->core == HC_CORE_CARVE ? carve_frame(v, used, o, &g, &r->stats)
-                                 : hc_hull_compute(h, v, used, o, &g, &r->stats);
+    s = o->core == HC_CORE_CARVE
+            ? carve_frame(v, used, o, &g, &r->stats)
+            : hc_hull_compute(h, v, used, o, &g, &r->stats);
   uint64_t t1 = hc_now_ns();
   if (s == HC_OK)
     s = hc_mcubes_threads(&g, o->threads, &r->mesh);

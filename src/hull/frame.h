@@ -22,5 +22,4 @@ hc_status hc_hull_frame(hc_hull *h, const hc_rig_camera *cams,
                         hc_frame_result *r);
 void hc_frame_result_release(hc_frame_result *r);
 
-
 #endif

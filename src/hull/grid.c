@@ -4,8 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3],
-                        const double hi[3], int cells, double voxel) {
+hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3], const double hi[3],
+                        int cells, double voxel) {
   memset(g, 0, sizeof *g);
   double ext[3], longest = 0;
   for (int d = 0; d < 3; d++) {
@@ -21,8 +21,7 @@ hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3],
     voxel = longest / cells;
   }
   if (!(voxel > 0) || !isfinite(voxel))
-    return hc_fail(HC_E_INVAL, "voxel %g for a box of side %g", voxel,
-                   longest);
+    return hc_fail(HC_E_INVAL, "voxel %g for a box of side %g", voxel, longest);
   double total = 1;
   int best = 0;
   for (int d = 0; d < 3; d++) {

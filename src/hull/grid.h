@@ -24,12 +24,11 @@ typedef struct hc_hull_grid {
 /* Grid over the box lo..hi: voxel > 0 sets the edge, else cells = the
  * number of cells on the longest side. Rays run along the axis with the
  * most nodes (fewest rays). No intervals yet. */
-hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3],
-                        const double hi[3], int cells, double voxel);
+hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3], const double hi[3],
+                        int cells, double voxel);
 void hc_grid_release(hc_hull_grid *g);
 /* World position of node (iu, iw) of the column plane and k on the axis. */
-void hc_grid_node(const hc_hull_grid *g, int iu, int iw, double k,
-                  double X[3]);
+void hc_grid_node(const hc_hull_grid *g, int iu, int iw, double k, double X[3]);
 /* Node occupancy (0 outside the grid). */
 int hc_grid_inside(const hc_hull_grid *g, int iu, int iw, int k);
 /* Occupancy at a world point: nearest column, exact along the axis. */

@@ -88,13 +88,12 @@ static int pixel_rect(const hc_view *v, int px[4]) {
  * normalised coordinates, from points along its sides. */
 static hc_status silhouette_rect(const hc_view *v, const int px[4],
                                  double r[4]) {
-  double u0 = px[0] - 1.5, u1 = px[1] + 1.5, w0 = px[2] - 1.5,
-         w1 = px[3] + 1.5;
+  double u0 = px[0] - 1.5, u1 = px[1] + 1.5, w0 = px[2] - 1.5, w1 = px[3] + 1.5;
   r[0] = r[2] = INFINITY;
   r[1] = r[3] = -INFINITY;
   for (int i = 0; i <= 64; i++) {
-    double f = i / 64.0, pu[4] = {u0 + f * (u1 - u0), u0 + f * (u1 - u0), u0,
-                                  u1},
+    double f = i / 64.0,
+           pu[4] = {u0 + f * (u1 - u0), u0 + f * (u1 - u0), u0, u1},
            pw[4] = {w0, w1, w0 + f * (w1 - w0), w0 + f * (w1 - w0)};
     for (int k = 0; k < 4; k++) {
       double x, y;
@@ -107,8 +106,7 @@ static hc_status silhouette_rect(const hc_view *v, const int px[4],
 }
 
 /* x_cam - c z_cam >= 0 (sign s) as a half-space in world coordinates. */
-static half_space frustum_plane(const hc_view *v, int row, double c,
-                                double s) {
+static half_space frustum_plane(const hc_view *v, int row, double c, double s) {
   half_space h;
   for (int k = 0; k < 3; k++)
     h.a[k] = s * (v->R[3 * row + k] - c * v->R[6 + k]);
@@ -116,8 +114,8 @@ static half_space frustum_plane(const hc_view *v, int row, double c,
   return h;
 }
 
-static int solve3(const half_space *p, const half_space *q,
-                  const half_space *r, double X[3]) {
+static int solve3(const half_space *p, const half_space *q, const half_space *r,
+                  double X[3]) {
   const double *a = p->a, *b = q->a, *c = r->a;
   double det = a[0] * (b[1] * c[2] - b[2] * c[1]) -
                a[1] * (b[0] * c[2] - b[2] * c[0]) +
@@ -313,7 +311,8 @@ static void all_hits(const struct RTCFilterFunctionNArguments *a) {
     /* RTCRayN / RTCHitN are SoA blocks of 32-bit lanes: tfar at 8N, id at
      * 10N of the ray; primID at 5N, geomID at 6N of the hit. */
     // cppcheck-suppress invalidPointerCast
-    const unsigned *ru = (const unsigned *)a->ray, *hu = (const unsigned *)a->hit;
+    const unsigned *ru = (const unsigned *)a->ray,
+                   *hu = (const unsigned *)a->hit;
     const float *rf = (const float *)a->ray;
     unsigned N = a->N, lane = ru[10 * N + i];
     unsigned geom = hu[6 * N + i], prim = hu[5 * N + i];
@@ -329,8 +328,7 @@ static void all_hits(const struct RTCFilterFunctionNArguments *a) {
       l->cap = cap;
     }
     float nz = cc->cones[geom].normal[3 * (size_t)prim + cc->axis];
-    l->h[l->n++] = (hit_rec){rf[8 * N + i], (short)geom,
-                             (signed char)(nz < 0)};
+    l->h[l->n++] = (hit_rec){rf[8 * N + i], (short)geom, (signed char)(nz < 0)};
   }
 }
 
@@ -470,12 +468,12 @@ static void *cast_part(void *arg) {
 static hc_status attach_cone(hc_hull *h, RTCScene scene, const hc_cone *c,
                              unsigned id) {
   RTCGeometry geo = rtcNewGeometry(h->dev, RTC_GEOMETRY_TYPE_TRIANGLE);
-  float *vb = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0,
-                                      RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                      (size_t)c->nvtx);
-  unsigned *ib = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0,
-                                         RTC_FORMAT_UINT3,
-                                         3 * sizeof(unsigned), (size_t)c->ntri);
+  float *vb =
+      rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                              3 * sizeof(float), (size_t)c->nvtx);
+  unsigned *ib =
+      rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), (size_t)c->ntri);
   if (!vb || !ib) {
     rtcReleaseGeometry(geo);
     return hc_fail(HC_E_NOMEM, "Embree buffers for %d triangles", c->ntri);

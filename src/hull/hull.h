@@ -32,12 +32,12 @@
 typedef enum { HC_CORE_EMBREE, HC_CORE_CARVE, HC_CORE_IMAGE } hc_hull_core;
 
 typedef struct hc_hull_opts {
-  int cells;       /* cells on the longest side (when voxel <= 0) */
-  double voxel;    /* voxel edge, world units; > 0 wins over cells */
-  int have_box;    /* box given; else hc_hull_common_view */
+  int cells;    /* cells on the longest side (when voxel <= 0) */
+  double voxel; /* voxel edge, world units; > 0 wins over cells */
+  int have_box; /* box given; else hc_hull_common_view */
   double lo[3], hi[3];
-  double tol_px;   /* simplification tolerance, pixels (default 0.5) */
-  int threads;     /* ray casting threads (default 2) */
+  double tol_px;      /* simplification tolerance, pixels (default 0.5) */
+  int threads;        /* ray casting threads (default 2) */
   int box_each_frame; /* derive the box from every frame (hull.h) */
   hc_hull_core core;  /* HC_CORE_IMAGE (default), HC_CORE_EMBREE, or
                          HC_CORE_CARVE (hc_hull_frame only) */

@@ -14,11 +14,11 @@ typedef struct {
 } im_edge;
 
 typedef struct {
-  double cu, cw, ca;   /* camera centre */
-  double ru, rw;       /* reference direction for the angles (unit) */
-  double lo, scale;    /* bin = (angle - lo) * scale */
+  double cu, cw, ca;    /* camera centre */
+  double ru, rw;        /* reference direction for the angles (unit) */
+  double lo, scale;     /* bin = (angle - lo) * scale */
   int nbin, outward_up; /* outward_up: the image's infinity lies at t > 0 */
-  int *start;          /* nbin + 1 offsets into e */
+  int *start;           /* nbin + 1 offsets into e */
   im_edge *e;
 } im_cam;
 
@@ -62,8 +62,8 @@ static void im_range(im_cam *c, const hc_hull_grid *g) {
   c->ru = du / L, c->rw = dw / L;
   c->lo = INFINITY, hi = -INFINITY;
   for (int k = 0; k < 4; k++) {
-    double a = im_angle(c, (k & 1 ? u1 : u0) - c->cu,
-                        (k & 2 ? w1 : w0) - c->cw);
+    double a =
+        im_angle(c, (k & 1 ? u1 : u0) - c->cu, (k & 2 ? w1 : w0) - c->cw);
     c->lo = fmin(c->lo, a), hi = fmax(hi, a);
   }
   c->scale = c->nbin / fmax(hi - c->lo, 1e-12);
@@ -101,8 +101,7 @@ static void im_place(im_cam *c, const im_edge *e, int fill, int *cnt) {
     int b0 = 0, b1 = c->nbin - 1;
     if (k > 0) {
       b0 = (int)fmax(floor((r[2 * i] - c->lo) * c->scale) - 1, 0);
-      b1 = (int)fmin(floor((r[2 * i + 1] - c->lo) * c->scale) + 1,
-                     c->nbin - 1);
+      b1 = (int)fmin(floor((r[2 * i + 1] - c->lo) * c->scale) + 1, c->nbin - 1);
     }
     for (int b = b0; b <= b1; b++) {
       if (fill)
@@ -204,7 +203,8 @@ static int im_cross(const im_cam *c, const hc_hull_grid *g, double ou,
      * side of the axis when p.q > 0; then X = C + (q.q / p.q) p: one
      * division for both (the (ca - cb) factors cancel). */
     double d = ca - cb;
-    double den = ca * (e->bu * qu + e->bw * qw) - cb * (e->au * qu + e->aw * qw);
+    double den =
+        ca * (e->bu * qu + e->bw * qw) - cb * (e->au * qu + e->aw * qw);
     if (!(den * d > 0))
       continue; /* the wedge meets the plane on the far side of the axis */
     k[m++] = (c0 + q2 * (ca * e->ba - cb * e->aa) / den) * iv;
@@ -320,8 +320,8 @@ static void *im_part(void *arg) {
       const double *iv = j->run + 2 * (L->off + i);
       double s = fmax(iv[0], 0.5), e = fmin(iv[1], top);
       if (ceil(s) <= floor(e)) /* else no node inside: invisible here */
-        j->s = hc_grid_builder_add(&j->b, L->iw * g->n[g->u] + L->iu,
-                                   (float)s, (float)e);
+        j->s = hc_grid_builder_add(&j->b, L->iw * g->n[g->u] + L->iu, (float)s,
+                                   (float)e);
     }
   }
   return NULL;
@@ -368,8 +368,8 @@ static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
 
 hc_status hc_image_cast(const hc_view *v, const hc_cone *cones, int n,
                         int threads, hc_hull_grid *g, hc_hull_stats *st) {
-  threads = threads < 1 ? 1 : (threads > IM_MAX_THREADS ? IM_MAX_THREADS
-                                                         : threads);
+  threads =
+      threads < 1 ? 1 : (threads > IM_MAX_THREADS ? IM_MAX_THREADS : threads);
   im_cam *cams = calloc((size_t)(n > 0 ? n : 1), sizeof *cams);
   if (!cams)
     return hc_fail(HC_E_NOMEM, "image core: %d cameras", n);

@@ -7,9 +7,8 @@
 #include <string.h>
 
 /* Edges as corner pairs: 0-3 along u, 4-7 along w, 8-11 along the axis. */
-const int hc_mc_edge[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7},
-                               {0, 2}, {1, 3}, {4, 6}, {5, 7},
-                               {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+const int hc_mc_edge[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                               {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
 
 static signed char mc_tri[256][12][3];
 static unsigned char mc_ntri[256];
@@ -61,8 +60,10 @@ static void case_links(int mask, int next[12]) {
 
 /* Do edges a and b lie on a common cube face? */
 static int same_face(int a, int b) {
-  int ca = hc_mc_edge[a][0] & hc_mc_edge[a][1], cb = hc_mc_edge[b][0] & hc_mc_edge[b][1];
-  int oa = hc_mc_edge[a][0] | hc_mc_edge[a][1], ob = hc_mc_edge[b][0] | hc_mc_edge[b][1];
+  int ca = hc_mc_edge[a][0] & hc_mc_edge[a][1],
+      cb = hc_mc_edge[b][0] & hc_mc_edge[b][1];
+  int oa = hc_mc_edge[a][0] | hc_mc_edge[a][1],
+      ob = hc_mc_edge[b][0] | hc_mc_edge[b][1];
   for (int f = 0; f < 3; f++) /* both on the side s of axis f */
     for (int sd = 0; sd < 2; sd++) {
       int in_a = sd ? (ca >> f & 1) : !(oa >> f & 1);
@@ -144,7 +145,7 @@ typedef struct {
   mc_slot *wrow;    /* edges along w of the current row */
   int na;           /* nodes along the axis */
   int iw0, iw1;
-  int cur[4];       /* per corner column: first interval with e >= k */
+  int cur[4]; /* per corner column: first interval with e >= k */
   /* Vertices on row iw0 (shared with the slab below): local id, then
    * 2 * slot (edge along u) or 2 * interval end + 1. */
   int *shared, nshared, cap_shared;
@@ -292,8 +293,7 @@ static hc_status slab_init(mc_state *st, const hc_hull_grid *g, hc_mesh *m,
                            int iw0, int iw1) {
   size_t nends = 2 * (size_t)g->col[g->ncols] + 1;
   size_t nslot = (size_t)g->n[g->u] * (size_t)g->n[g->axis];
-  *st = (mc_state){.g = g, .m = m, .na = g->n[g->axis], .iw0 = iw0,
-                   .iw1 = iw1};
+  *st = (mc_state){.g = g, .m = m, .na = g->n[g->axis], .iw0 = iw0, .iw1 = iw1};
   st->end_vid = malloc(nends * sizeof *st->end_vid);
   /* calloc: tag 0 is no row; untouched pages are never faulted in */
   st->urow[0] = calloc(nslot, sizeof(mc_slot));
@@ -424,7 +424,9 @@ static hc_status merge_all(hc_mesh *m, mc_state *st, int t) {
 hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
   pthread_once(&mc_once, build_table);
   int iw0[MC_MAX_THREADS + 1];
-  threads = threads < 1 ? 1 : threads > MC_MAX_THREADS ? MC_MAX_THREADS : threads;
+  threads = threads < 1                ? 1
+            : threads > MC_MAX_THREADS ? MC_MAX_THREADS
+                                       : threads;
   int t = 1;
   HC_TRY(split_rows(g, threads, iw0, &t));
   mc_state st[MC_MAX_THREADS] = {0};

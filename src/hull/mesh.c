@@ -63,14 +63,16 @@ hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
   fprintf(f, "ply\nformat binary_little_endian 1.0\ncomment hullcast\n");
-  fprintf(f, "element vertex %d\nproperty float x\nproperty float y\n"
-             "property float z\n",
+  fprintf(f,
+          "element vertex %d\nproperty float x\nproperty float y\n"
+          "property float z\n",
           m->nv);
   if (m->rgb)
     fprintf(f, "property uchar red\nproperty uchar green\n"
                "property uchar blue\n");
-  fprintf(f, "element face %d\nproperty list uchar int vertex_indices\n"
-             "end_header\n",
+  fprintf(f,
+          "element face %d\nproperty list uchar int vertex_indices\n"
+          "end_header\n",
           m->nf);
   /* x86 and ARM hosts are little-endian: the arrays go out as they are. */
   for (int i = 0; i < m->nv; i++) {

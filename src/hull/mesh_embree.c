@@ -10,9 +10,9 @@ hc_status hc_mesh_scene(RTCDevice dev, const hc_mesh *m, RTCScene *out) {
     float *vb = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_VERTEX, 0,
                                         RTC_FORMAT_FLOAT3, 3 * sizeof(float),
                                         (size_t)m->nv);
-    unsigned *ib = rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0,
-                                           RTC_FORMAT_UINT3,
-                                           3 * sizeof(unsigned), (size_t)m->nf);
+    unsigned *ib =
+        rtcSetNewGeometryBuffer(geo, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                3 * sizeof(unsigned), (size_t)m->nf);
     if (!vb || !ib) {
       rtcReleaseGeometry(geo);
       rtcReleaseScene(scene);

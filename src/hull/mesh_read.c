@@ -37,8 +37,9 @@ static hc_status read_header(FILE *f, const char *path, ply_head *h) {
     if (!strncmp(line, "end_header", 10)) {
       if (!binary || h->xyz_off[0] < 0 || h->xyz_off[1] < 0 ||
           h->xyz_off[2] < 0)
-        return hc_fail(HC_E_FORMAT, "%s: need binary_little_endian PLY with "
-                                    "float x y z",
+        return hc_fail(HC_E_FORMAT,
+                       "%s: need binary_little_endian PLY with "
+                       "float x y z",
                        path);
       return HC_OK;
     }

@@ -55,9 +55,8 @@ hc_status hc_preview_from_rig(hc_preview_view *pv, const hc_rig_camera *rc,
 
 /* Centre and radius of the mesh's bounding box (unit sphere when empty). */
 static void mesh_sphere(const hc_mesh *m, double c[3], double *r) {
-  double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY,
-                                                          -INFINITY,
-                                                          -INFINITY};
+  double lo[3] = {INFINITY, INFINITY, INFINITY},
+         hi[3] = {-INFINITY, -INFINITY, -INFINITY};
   for (int i = 0; i < m->nv; i++)
     for (int k = 0; k < 3; k++) {
       lo[k] = fmin(lo[k], m->v[3 * (size_t)i + k]);
@@ -133,8 +132,8 @@ hc_status hc_preview_orbit_rig(hc_preview_view *pv, const hc_mesh *m,
     for (int k = 0; k < 3; k++)
       front[k] = C[k] - c[k];
   }
-  return hc_preview_orbit(pv, m, up, n >= 1 ? front : NULL, azimuth_deg, 20,
-                          w, h);
+  return hc_preview_orbit(pv, m, up, n >= 1 ? front : NULL, azimuth_deg, 20, w,
+                          h);
 }
 
 /* ---- rendering ---- */
@@ -181,7 +180,8 @@ static void shade(const render_job *j, const struct RTCRayHit16 *rh, int i,
   }
 }
 
-static void render_tile(const render_job *j, int x0, int y0, const double C[3]) {
+static void render_tile(const render_job *j, int x0, int y0,
+                        const double C[3]) {
   const hc_preview_view *pv = j->pv;
   _Alignas(64) struct RTCRayHit16 rh;
   _Alignas(64) int valid[16];
@@ -264,8 +264,8 @@ hc_status hc_mesh_preview(const hc_mesh *m, const hc_preview_view *pv,
   HC_TRY(check_view(pv));
   for (int i = 0; i < 3 * m->nf; i++)
     if (m->f[i] < 0 || m->f[i] >= m->nv)
-      return hc_fail(HC_E_INVAL, "preview: triangle %d: vertex %d of %d",
-                     i / 3, m->f[i], m->nv);
+      return hc_fail(HC_E_INVAL, "preview: triangle %d: vertex %d of %d", i / 3,
+                     m->f[i], m->nv);
   float *fn = NULL;
   HC_TRY(face_normals(m, &fn));
   RTCDevice dev = rtcNewDevice("threads=2");

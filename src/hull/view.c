@@ -12,8 +12,8 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
   if (mask && (mask->channels != 1 || mask->width != rc->width ||
                mask->height != rc->height))
     return hc_fail(HC_E_SIZE, "camera %d: mask %dx%dx%d, rig says %dx%d",
-                   rc->id, mask->width, mask->height, mask->channels,
-                   rc->width, rc->height);
+                   rc->id, mask->width, mask->height, mask->channels, rc->width,
+                   rc->height);
   v->id = rc->id;
   v->width = rc->width;
   v->height = rc->height;
@@ -80,8 +80,9 @@ hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
     ux -= (d * fx - b * fy) / det;
     uy -= (a * fy - b * fx) / det;
   }
-  return hc_fail(HC_E_INVAL, "camera %d: distortion cannot be inverted at "
-                             "pixel (%g, %g)",
+  return hc_fail(HC_E_INVAL,
+                 "camera %d: distortion cannot be inverted at "
+                 "pixel (%g, %g)",
                  v->id, u, pv);
 }
 

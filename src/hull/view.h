@@ -28,8 +28,7 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
 void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
                       double *pv);
 /* World point -> pixel; 0 when the point is not in front (z_cam <= 0). */
-int hc_view_project(const hc_view *v, const double X[3], double *u,
-                    double *pv);
+int hc_view_project(const hc_view *v, const double X[3], double *u, double *pv);
 /* Pixel -> normalised undistorted coordinates (Newton on the distortion;
  * HC_E_INVAL where it folds over). */
 hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,

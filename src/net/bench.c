@@ -59,9 +59,9 @@ static int make_masks(bench *b) {
             dx * dx + dy * dy <= 1 ? 255 : 0;
       }
     b->payload[k] = malloc(cap);
-    if (!b->payload[k] || hc_silhouette_encode(NULL, &m, HC_SIL_BINARY,
-                                               b->payload[k], cap,
-                                               &b->len[k]) != HC_OK)
+    if (!b->payload[k] ||
+        hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, b->payload[k], cap,
+                             &b->len[k]) != HC_OK)
       return -1;
   }
   hc_image_release(&m);
@@ -85,8 +85,8 @@ static void *node_main(void *arg) {
     int i = (int)(k % NMASKS);
     hc_packet_header h;
     uint8_t hb[HC_PACKET_HEADER_SIZE];
-    hc_packet_header_init(&h, HC_MSG_SILHOUETTE, (uint16_t)a->cam,
-                          (uint64_t)k, real_ns(), W, H);
+    hc_packet_header_init(&h, HC_MSG_SILHOUETTE, (uint16_t)a->cam, (uint64_t)k,
+                          real_ns(), W, H);
     if (hc_packet_encode(&h, b->payload[i], b->len[i], hb, NULL) == HC_OK)
       hc_sender_push(tx, hb, sizeof hb, b->payload[i], b->len[i]);
   }
@@ -183,17 +183,21 @@ static void report(bench *b, hc_rx *rx, const double *ts, const double *rs,
           "transport: %d nodes x %d fps x %d s on 127.0.0.1, %dx%d masks "
           "(%.0f B mean payload)\n",
           b->nodes, b->fps, b->seconds, W, H, mean);
-  fprintf(out, "  latency send -> hand-off: p50 %.2f ms, p99 %.2f ms (%zu "
-               "samples)\n", p50, p99, b->nlat);
-  fprintf(out, "  frames: %ld sent per node, %llu complete, %llu partial, "
-               "%llu late packets; lost %ld; sender drops %llu\n",
+  fprintf(out,
+          "  latency send -> hand-off: p50 %.2f ms, p99 %.2f ms (%zu "
+          "samples)\n",
+          p50, p99, b->nlat);
+  fprintf(out,
+          "  frames: %ld sent per node, %llu complete, %llu partial, "
+          "%llu late packets; lost %ld; sender drops %llu\n",
           b->ticks, (unsigned long long)st.complete,
           (unsigned long long)st.partial, (unsigned long long)st.late, lost,
           b->sender_drops);
-  fprintf(out, "  RSS (whole process, senders included): %.0f KiB at start "
-               "of sampling, %.0f KiB at end, slope %.1f KiB/min over %d "
-               "samples\n", nrs ? rs[0] : 0.0, nrs ? rs[nrs - 1] : 0.0,
-          slope(ts, rs, nrs), nrs);
+  fprintf(out,
+          "  RSS (whole process, senders included): %.0f KiB at start "
+          "of sampling, %.0f KiB at end, slope %.1f KiB/min over %d "
+          "samples\n",
+          nrs ? rs[0] : 0.0, nrs ? rs[nrs - 1] : 0.0, slope(ts, rs, nrs), nrs);
 }
 
 static int run(bench *b, FILE *out) {

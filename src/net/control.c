@@ -13,12 +13,13 @@
 /* ---- codec ------------------------------------------------------------ */
 
 static const char *const reject_names[HC_CTL_REJ_COUNT] = {
-    "none",           "not one frame",   "wrong size",
-    "bad magic",      "other version",   "CRC mismatch",
-    "unknown type",   "reserved bits set", "camera out of range"};
+    "none",         "not one frame",     "wrong size",
+    "bad magic",    "other version",     "CRC mismatch",
+    "unknown type", "reserved bits set", "camera out of range"};
 
 const char *hc_control_reject_name(hc_control_reject r) {
-  return (int)r >= 0 && r < HC_CTL_REJ_COUNT ? reject_names[r] : "unknown reason";
+  return (int)r >= 0 && r < HC_CTL_REJ_COUNT ? reject_names[r]
+                                             : "unknown reason";
 }
 
 static void put16(uint8_t *p, uint16_t v) {
@@ -33,9 +34,7 @@ static void put64(uint8_t *p, uint64_t v) {
   put32(p, (uint32_t)v);
   put32(p + 4, (uint32_t)(v >> 32));
 }
-static uint16_t get16(const uint8_t *p) {
-  return (uint16_t)(p[0] | p[1] << 8);
-}
+static uint16_t get16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
 static uint32_t get32(const uint8_t *p) {
   return get16(p) | (uint32_t)get16(p + 2) << 16;
 }
@@ -46,8 +45,7 @@ static uint64_t get64(const uint8_t *p) {
 static hc_status reject(hc_control_reject *why, hc_control_reject r) {
   if (why)
     *why = r;
-  return hc_fail(HC_E_FORMAT, "control message: %s",
-                 hc_control_reject_name(r));
+  return hc_fail(HC_E_FORMAT, "control message: %s", hc_control_reject_name(r));
 }
 
 static int camera_ok(unsigned camera) {
@@ -115,7 +113,8 @@ struct hc_control_pub {
   char endpoint[256];
 };
 
-static hc_status pub_socket(hc_control_pub *p, const hc_control_pub_options *o) {
+static hc_status pub_socket(hc_control_pub *p,
+                            const hc_control_pub_options *o) {
   p->sock = zmq_socket(hc_zmq_context(), ZMQ_PUB);
   if (!p->sock)
     return zfail("PUB socket");
@@ -163,8 +162,7 @@ const char *hc_control_pub_endpoint(const hc_control_pub *p) {
   return p->endpoint;
 }
 
-hc_status hc_control_request_jpeg(hc_control_pub *p, int camera,
-                                  uint64_t seq) {
+hc_status hc_control_request_jpeg(hc_control_pub *p, int camera, uint64_t seq) {
   if (camera < -1 || camera >= HC_PACKET_MAX_CAMERAS)
     return hc_fail(HC_E_INVAL, "control: camera %d out of -1..%d", camera,
                    HC_PACKET_MAX_CAMERAS - 1);
@@ -193,7 +191,8 @@ struct hc_control_sub {
   uint64_t refused[HC_CTL_REJ_COUNT];
 };
 
-static hc_status sub_socket(hc_control_sub *s, const hc_control_sub_options *o) {
+static hc_status sub_socket(hc_control_sub *s,
+                            const hc_control_sub_options *o) {
   s->sock = zmq_socket(hc_zmq_context(), ZMQ_SUB);
   if (!s->sock)
     return zfail("SUB socket");

@@ -35,8 +35,8 @@ typedef enum hc_control_type {
 } hc_control_type;
 
 typedef struct hc_control_msg {
-  uint8_t type;     /* hc_control_type */
-  uint16_t camera;  /* 0 .. HC_PACKET_MAX_CAMERAS - 1 or ALL_CAMERAS */
+  uint8_t type;    /* hc_control_type */
+  uint16_t camera; /* 0 .. HC_PACKET_MAX_CAMERAS - 1 or ALL_CAMERAS */
   uint32_t id;
   uint64_t sequence;
 } hc_control_msg;
@@ -81,8 +81,7 @@ const char *hc_control_pub_endpoint(const hc_control_pub *p);
 /* Asks camera (-1: every camera) for the colour frame of sequence seq or
  * the next one. Never waits: a node that is not connected misses it. The
  * library call the reconstruction uses to get texture frames. */
-hc_status hc_control_request_jpeg(hc_control_pub *p, int camera,
-                                  uint64_t seq);
+hc_status hc_control_request_jpeg(hc_control_pub *p, int camera, uint64_t seq);
 /* Messages published; CURVE handshakes refused. */
 uint64_t hc_control_pub_sent(const hc_control_pub *p);
 uint64_t hc_control_pub_refused(const hc_control_pub *p);

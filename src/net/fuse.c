@@ -84,7 +84,8 @@ static hc_status live(fuse *f, volatile sig_atomic_t *stop) {
   hc_info("listening on %s for %d cameras", hc_receiver_endpoint(r),
           f->c->cameras);
   uint64_t t0 = real_ns(), end = f->c->duration_s > 0
-      ? t0 + (uint64_t)(f->c->duration_s * 1e9) : UINT64_MAX;
+                                     ? t0 + (uint64_t)(f->c->duration_s * 1e9)
+                                     : UINT64_MAX;
   hc_status s = HC_OK;
   uint64_t now = t0;
   while (!*stop && s == HC_OK && now < end) {
@@ -133,8 +134,9 @@ static hc_status replay(fuse *f, volatile sig_atomic_t *stop) {
             (unsigned long long)info.cut_bytes);
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
-  uint64_t clock_ns = (uint64_t)ts.tv_sec * 1000000000ull +
-                      (uint64_t)ts.tv_nsec, prev = 0, last = 0;
+  uint64_t clock_ns =
+               (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec,
+           prev = 0, last = 0;
   hc_status s = HC_OK;
   for (uint64_t i = 0; i < hc_take_count(t) && !*stop && s == HC_OK; i++) {
     hc_take_record rec;
@@ -143,8 +145,8 @@ static hc_status replay(fuse *f, volatile sig_atomic_t *stop) {
       break;
     if (!f->c->as_fast_as_possible)
       pace(&clock_ns, &prev, rec.recv_ns);
-    hc_message m = {2, {rec.hdr, rec.payload, NULL},
-                    {rec.hdr_len, rec.payload_len, 0}};
+    hc_message m = {
+        2, {rec.hdr, rec.payload, NULL}, {rec.hdr_len, rec.payload_len, 0}};
     /* The recorded arrival times drive the synchroniser, so the replay
      * decides every frame as the live run did, at any speed. */
     hc_rx_handle(f->rx, &m, rec.recv_ns, NULL);
@@ -162,11 +164,10 @@ static hc_status write_report(fuse *f) {
   FILE *to = strcmp(f->c->report, "-") ? fopen(f->c->report, "w") : stdout;
   if (!to)
     return hc_fail(HC_E_IO, "%s: %s", f->c->report, strerror(errno));
-  hc_rx_report_extra x = {f->refused, f->jpeg_requests,
-                          f->c->control ? hc_control_pub_sent(f->c->control)
-                                        : 0,
-                          f->c->control ? hc_control_pub_refused(f->c->control)
-                                        : 0};
+  hc_rx_report_extra x = {
+      f->refused, f->jpeg_requests,
+      f->c->control ? hc_control_pub_sent(f->c->control) : 0,
+      f->c->control ? hc_control_pub_refused(f->c->control) : 0};
   hc_rx_report_json(f->rx, to, &x);
   if (to != stdout && fclose(to) != 0)
     return hc_fail(HC_E_IO, "%s: write failed", f->c->report);
@@ -187,8 +188,7 @@ static void summary(const fuse *f) {
 }
 
 static hc_status open_outputs(fuse *f) {
-  if (f->c->dump_masks && mkdir(f->c->dump_masks, 0777) != 0 &&
-      errno != EEXIST)
+  if (f->c->dump_masks && mkdir(f->c->dump_masks, 0777) != 0 && errno != EEXIST)
     return hc_fail(HC_E_IO, "%s: %s", f->c->dump_masks, strerror(errno));
   if (!f->c->record)
     return HC_OK;
@@ -216,7 +216,8 @@ hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop) {
     return hc_fail(HC_E_INVAL, "--record and --replay name the same file");
   fuse f = {.c = c};
   hc_rx_options ro = {{c->cameras, c->min_cameras ? c->min_cameras : c->cameras,
-                       (uint64_t)(c->sync_timeout_ms * 1e6), 0}, 0};
+                       (uint64_t)(c->sync_timeout_ms * 1e6), 0},
+                      0};
   HC_TRY(hc_rx_new(&f.rx, &ro, handoff, &f));
   hc_status s = open_outputs(&f);
   if (s == HC_OK)

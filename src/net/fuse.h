@@ -11,18 +11,18 @@
 #include "sync.h"
 
 typedef struct hc_fuse_config {
-  const char *bind;          /* tcp://HOST:PORT (live) */
-  const char *replay;        /* take file instead of the socket */
-  int as_fast_as_possible;   /* replay without the recorded pacing */
-  int cameras, min_cameras;  /* min 0: all cameras */
-  double sync_timeout_ms;    /* 0: 1.5 estimated frame periods */
-  const char *dump_masks;    /* DIR/cam%02d/%06llu.png (sequence) */
-  const char *record;        /* append valid packets to this take */
-  const char *report;        /* JSON report file ("-": stdout) */
-  const char *server_keys;   /* CURVE: host key pair file */
-  const char *allowed_keys;  /* CURVE: allowed node public keys */
-  double duration_s;         /* live: stop after this long; 0: until signal */
-  hc_sync_handoff handoff;   /* reconstruction hook (may be NULL) */
+  const char *bind;         /* tcp://HOST:PORT (live) */
+  const char *replay;       /* take file instead of the socket */
+  int as_fast_as_possible;  /* replay without the recorded pacing */
+  int cameras, min_cameras; /* min 0: all cameras */
+  double sync_timeout_ms;   /* 0: 1.5 estimated frame periods */
+  const char *dump_masks;   /* DIR/cam%02d/%06llu.png (sequence) */
+  const char *record;       /* append valid packets to this take */
+  const char *report;       /* JSON report file ("-": stdout) */
+  const char *server_keys;  /* CURVE: host key pair file */
+  const char *allowed_keys; /* CURVE: allowed node public keys */
+  double duration_s;        /* live: stop after this long; 0: until signal */
+  hc_sync_handoff handoff;  /* reconstruction hook (may be NULL) */
   void *handoff_user;
   /* Control channel to the nodes (opened by the caller with
    * hc_control_pub_new, so that the reconstruction can ask for colour

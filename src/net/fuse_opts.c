@@ -8,27 +8,59 @@
 #include "conf.h"
 
 typedef enum {
-  F_BIND, F_CAMERAS, F_MIN, F_TIMEOUT, F_DUMP, F_RECORD, F_REPLAY, F_FAST,
-  F_REPORT, F_DURATION, F_KEYS, F_ALLOWED, F_LOG, F_CONTROL, F_REQ_JPEG,
-  F_RIG, F_OUT, F_GRID, F_VOXEL, F_BBOX, F_OBJ, F_CARVE, F_PREVIEW, F_COUNT
+  F_BIND,
+  F_CAMERAS,
+  F_MIN,
+  F_TIMEOUT,
+  F_DUMP,
+  F_RECORD,
+  F_REPLAY,
+  F_FAST,
+  F_REPORT,
+  F_DURATION,
+  F_KEYS,
+  F_ALLOWED,
+  F_LOG,
+  F_CONTROL,
+  F_REQ_JPEG,
+  F_RIG,
+  F_OUT,
+  F_GRID,
+  F_VOXEL,
+  F_BBOX,
+  F_OBJ,
+  F_CARVE,
+  F_PREVIEW,
+  F_COUNT
 } opt_id;
 
 static const struct {
   const char *name;
   int has_arg;
 } opts[F_COUNT] = {
-    [F_BIND] = {"bind", 1},          [F_CAMERAS] = {"cameras", 1},
-    [F_MIN] = {"min-cameras", 1},    [F_TIMEOUT] = {"sync-timeout", 1},
-    [F_DUMP] = {"dump-masks", 1},    [F_RECORD] = {"record", 1},
-    [F_REPLAY] = {"replay", 1},      [F_FAST] = {"as-fast-as-possible", 0},
-    [F_REPORT] = {"report", 1},      [F_DURATION] = {"duration", 1},
-    [F_KEYS] = {"curve-keys", 1},    [F_ALLOWED] = {"curve-allowed", 1},
-    [F_LOG] = {"log-level", 1},      [F_CONTROL] = {"control", 1},
+    [F_BIND] = {"bind", 1},
+    [F_CAMERAS] = {"cameras", 1},
+    [F_MIN] = {"min-cameras", 1},
+    [F_TIMEOUT] = {"sync-timeout", 1},
+    [F_DUMP] = {"dump-masks", 1},
+    [F_RECORD] = {"record", 1},
+    [F_REPLAY] = {"replay", 1},
+    [F_FAST] = {"as-fast-as-possible", 0},
+    [F_REPORT] = {"report", 1},
+    [F_DURATION] = {"duration", 1},
+    [F_KEYS] = {"curve-keys", 1},
+    [F_ALLOWED] = {"curve-allowed", 1},
+    [F_LOG] = {"log-level", 1},
+    [F_CONTROL] = {"control", 1},
     [F_REQ_JPEG] = {"request-jpeg-every", 1},
-    [F_RIG] = {"rig", 1},            [F_OUT] = {"out", 1},
-    [F_GRID] = {"grid", 1},          [F_VOXEL] = {"voxel", 1},
-    [F_BBOX] = {"bbox", 1},          [F_OBJ] = {"obj", 0},
-    [F_CARVE] = {"carve", 0},        [F_PREVIEW] = {"preview", 1},
+    [F_RIG] = {"rig", 1},
+    [F_OUT] = {"out", 1},
+    [F_GRID] = {"grid", 1},
+    [F_VOXEL] = {"voxel", 1},
+    [F_BBOX] = {"bbox", 1},
+    [F_OBJ] = {"obj", 0},
+    [F_CARVE] = {"carve", 0},
+    [F_PREVIEW] = {"preview", 1},
 };
 
 void hc_fuse_options_defaults(hc_fuse_options *o) {
@@ -69,14 +101,14 @@ static hc_status number(const char *name, const char *s, double lo, double hi,
   char *end;
   double v = strtod(s, &end);
   if (end == s || *end || !(v >= lo && v <= hi))
-    return hc_fail(HC_E_INVAL, "--%s: '%s' is not a number in %g..%g", name,
-                   s, lo, hi);
+    return hc_fail(HC_E_INVAL, "--%s: '%s' is not a number in %g..%g", name, s,
+                   lo, hi);
   *out = v;
   return HC_OK;
 }
 
-static hc_status integer(const char *name, const char *s, double lo,
-                         double hi, int *out) {
+static hc_status integer(const char *name, const char *s, double lo, double hi,
+                         int *out) {
   double v;
   HC_TRY(number(name, s, lo, hi, &v));
   if (v != (double)(int)v)
@@ -88,8 +120,8 @@ static hc_status integer(const char *name, const char *s, double lo,
 static hc_status bbox(const char *s, hc_hull_opts *o) {
   double b[6];
   char tail;
-  if (sscanf(s, "%lf,%lf,%lf,%lf,%lf,%lf%c", &b[0], &b[1], &b[2], &b[3],
-             &b[4], &b[5], &tail) != 6)
+  if (sscanf(s, "%lf,%lf,%lf,%lf,%lf,%lf%c", &b[0], &b[1], &b[2], &b[3], &b[4],
+             &b[5], &tail) != 6)
     return hc_fail(HC_E_INVAL, "--bbox x0,y0,z0,x1,y1,z1, got '%s'", s);
   for (int i = 0; i < 3; i++) {
     if (!(b[i] < b[i + 3]))
@@ -114,27 +146,59 @@ static hc_status set_value(hc_fuse_options *o, int id, const char *v) {
   hc_fuse_config *c = &o->fuse;
   const char *n = opts[id].name;
   switch ((opt_id)id) {
-  case F_BIND: c->bind = v; return HC_OK;
-  case F_CAMERAS: return integer(n, v, 1, 256, &c->cameras);
-  case F_MIN: return integer(n, v, 1, 256, &c->min_cameras);
-  case F_TIMEOUT: return number(n, v, 0.001, 60000, &c->sync_timeout_ms);
-  case F_DUMP: c->dump_masks = v; return HC_OK;
-  case F_RECORD: c->record = v; return HC_OK;
-  case F_REPLAY: c->replay = v; return HC_OK;
-  case F_REPORT: c->report = v; return HC_OK;
-  case F_DURATION: return number(n, v, 0.001, 1e7, &c->duration_s);
-  case F_KEYS: c->server_keys = v; return HC_OK;
-  case F_ALLOWED: c->allowed_keys = v; return HC_OK;
-  case F_LOG: return log_level(v);
-  case F_CONTROL: o->control = v; return HC_OK;
-  case F_REQ_JPEG: return integer(n, v, 1, 1000000, &c->request_jpeg_every);
-  case F_RIG: o->rig = v; return HC_OK;
-  case F_OUT: o->out = v; return HC_OK;
-  case F_GRID: return integer(n, v, 8, 2048, &o->hull.cells);
-  case F_VOXEL: return number(n, v, 1e-9, 1e9, &o->hull.voxel);
-  case F_BBOX: return bbox(v, &o->hull);
-  case F_PREVIEW: o->preview = v; return HC_OK;
-  default: return hc_fail(HC_E_INVAL, "--%s takes no value", n);
+  case F_BIND:
+    c->bind = v;
+    return HC_OK;
+  case F_CAMERAS:
+    return integer(n, v, 1, 256, &c->cameras);
+  case F_MIN:
+    return integer(n, v, 1, 256, &c->min_cameras);
+  case F_TIMEOUT:
+    return number(n, v, 0.001, 60000, &c->sync_timeout_ms);
+  case F_DUMP:
+    c->dump_masks = v;
+    return HC_OK;
+  case F_RECORD:
+    c->record = v;
+    return HC_OK;
+  case F_REPLAY:
+    c->replay = v;
+    return HC_OK;
+  case F_REPORT:
+    c->report = v;
+    return HC_OK;
+  case F_DURATION:
+    return number(n, v, 0.001, 1e7, &c->duration_s);
+  case F_KEYS:
+    c->server_keys = v;
+    return HC_OK;
+  case F_ALLOWED:
+    c->allowed_keys = v;
+    return HC_OK;
+  case F_LOG:
+    return log_level(v);
+  case F_CONTROL:
+    o->control = v;
+    return HC_OK;
+  case F_REQ_JPEG:
+    return integer(n, v, 1, 1000000, &c->request_jpeg_every);
+  case F_RIG:
+    o->rig = v;
+    return HC_OK;
+  case F_OUT:
+    o->out = v;
+    return HC_OK;
+  case F_GRID:
+    return integer(n, v, 8, 2048, &o->hull.cells);
+  case F_VOXEL:
+    return number(n, v, 1e-9, 1e9, &o->hull.voxel);
+  case F_BBOX:
+    return bbox(v, &o->hull);
+  case F_PREVIEW:
+    o->preview = v;
+    return HC_OK;
+  default:
+    return hc_fail(HC_E_INVAL, "--%s takes no value", n);
   }
 }
 
@@ -203,35 +267,41 @@ hc_status hc_fuse_options_check(const hc_fuse_options *o) {
 }
 
 void hc_fuse_usage(FILE *to) {
-  fprintf(to,
-          "usage: hullcast-fuse --bind tcp://HOST:PORT --cameras N [--min-cameras M]\n"
-          "         [--sync-timeout MS] [--dump-masks DIR] [--record FILE]\n"
-          "         [--report FILE.json] [--curve-keys F --curve-allowed F]\n"
-          "         [--control tcp://HOST:PORT [--request-jpeg-every N]]\n"
-          "       hullcast-fuse --replay FILE [--as-fast-as-possible] --cameras N ...\n"
-          "       hullcast-fuse --rig R --masks PATTERN --out DIR   (offline hull)\n"
-          "  with --rig R.yml --out DIR (network or replay): a visual hull per\n"
-          "  handed-off frame, DIR/frame_%%06d.ply and a JSON line per frame;\n"
-          "  --grid N (cells on the longest side, default 128) | --voxel SIZE,\n"
-          "  --bbox x0,y0,z0,x1,y1,z1, --obj, --carve (voxel carving instead),\n"
-          "  --preview FILE.png (the last mesh, rendered from an orbit view)\n\n"
-          "  --config FILE          key = value lines, the long option names;\n"
-          "                         the command line overrides it\n"
-          "  --min-cameras M        hand off frames with at least M cameras (default N)\n"
-          "  --sync-timeout MS      wait per frame (default 1.5 estimated periods)\n"
-          "  --dump-masks DIR       DIR/camCC/SEQUENCE.png per handed-off frame\n"
-          "  --record FILE          append every valid packet to a take file\n"
-          "  --replay FILE          feed a take back (recorded pace)\n"
-          "  --as-fast-as-possible  replay without pacing\n"
-          "  --report FILE.json     counts at the end ('-': stdout)\n"
-          "  --duration S           stop after S seconds\n"
-          "  --curve-keys F         CURVE: this host's key pair file\n"
-          "  --curve-allowed F      CURVE: allowed node public keys, one a line\n"
-          "  --control tcp://HOST:PORT  control channel to the nodes (PUB; nodes\n"
-          "                         run with --jpeg request --control ...)\n"
-          "  --request-jpeg-every N ask every camera for the colour frame of the\n"
-          "                         Nth, 2Nth, ... handed-off frame\n"
-          "  --log-level L          error | warn | info | debug\n"
-          "On SIGINT/SIGTERM and at the end of a replay the report is written\n"
-          "and the exit status is 0.\n");
+  fprintf(
+      to,
+      "usage: hullcast-fuse --bind tcp://HOST:PORT --cameras N [--min-cameras "
+      "M]\n"
+      "         [--sync-timeout MS] [--dump-masks DIR] [--record FILE]\n"
+      "         [--report FILE.json] [--curve-keys F --curve-allowed F]\n"
+      "         [--control tcp://HOST:PORT [--request-jpeg-every N]]\n"
+      "       hullcast-fuse --replay FILE [--as-fast-as-possible] --cameras N "
+      "...\n"
+      "       hullcast-fuse --rig R --masks PATTERN --out DIR   (offline "
+      "hull)\n"
+      "  with --rig R.yml --out DIR (network or replay): a visual hull per\n"
+      "  handed-off frame, DIR/frame_%%06d.ply and a JSON line per frame;\n"
+      "  --grid N (cells on the longest side, default 128) | --voxel SIZE,\n"
+      "  --bbox x0,y0,z0,x1,y1,z1, --obj, --carve (voxel carving instead),\n"
+      "  --preview FILE.png (the last mesh, rendered from an orbit view)\n\n"
+      "  --config FILE          key = value lines, the long option names;\n"
+      "                         the command line overrides it\n"
+      "  --min-cameras M        hand off frames with at least M cameras "
+      "(default N)\n"
+      "  --sync-timeout MS      wait per frame (default 1.5 estimated "
+      "periods)\n"
+      "  --dump-masks DIR       DIR/camCC/SEQUENCE.png per handed-off frame\n"
+      "  --record FILE          append every valid packet to a take file\n"
+      "  --replay FILE          feed a take back (recorded pace)\n"
+      "  --as-fast-as-possible  replay without pacing\n"
+      "  --report FILE.json     counts at the end ('-': stdout)\n"
+      "  --duration S           stop after S seconds\n"
+      "  --curve-keys F         CURVE: this host's key pair file\n"
+      "  --curve-allowed F      CURVE: allowed node public keys, one a line\n"
+      "  --control tcp://HOST:PORT  control channel to the nodes (PUB; nodes\n"
+      "                         run with --jpeg request --control ...)\n"
+      "  --request-jpeg-every N ask every camera for the colour frame of the\n"
+      "                         Nth, 2Nth, ... handed-off frame\n"
+      "  --log-level L          error | warn | info | debug\n"
+      "On SIGINT/SIGTERM and at the end of a replay the report is written\n"
+      "and the exit status is 0.\n");
 }

@@ -15,9 +15,9 @@ typedef struct hc_fuse_options {
   const char *control;   /* --control: PUB endpoint for the nodes */
   const char *rig, *out; /* --rig --out: a hull per handed-off frame */
   int obj, carve;
-  const char *preview;   /* --preview FILE.png: the last mesh, rendered */
+  const char *preview; /* --preview FILE.png: the last mesh, rendered */
   hc_hull_opts hull;
-  char **owned;          /* strings read from config files */
+  char **owned; /* strings read from config files */
   int nowned;
 } hc_fuse_options;
 

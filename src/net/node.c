@@ -39,22 +39,34 @@ typedef struct {
   size_t off;
 } node_opt;
 
-#define O(n, t, f) {n, t, offsetof(hc_node_config, f)}
+#define O(n, t, f)                                                             \
+  { n, t, offsetof(hc_node_config, f) }
 static const node_opt opts[] = {
-    O("camera", T_INT, camera),         O("source", T_STR, source),
-    O("connect", T_STR, connect),       O("trigger", T_STR, trigger),
-    O("fps", T_DOUBLE, fps),            O("loop", T_FLAG, loop),
-    O("plate", T_STR, plate),           O("plate-frames", T_INT, plate_frames),
+    O("camera", T_INT, camera),
+    O("source", T_STR, source),
+    O("connect", T_STR, connect),
+    O("trigger", T_STR, trigger),
+    O("fps", T_DOUBLE, fps),
+    O("loop", T_FLAG, loop),
+    O("plate", T_STR, plate),
+    O("plate-frames", T_INT, plate_frames),
     O("passthrough", T_FLAG, passthrough),
-    O("jpeg", T_SPECIAL, jpeg_every),   O("jpeg-quality", T_INT, jpeg_quality),
-    O("jpeg-history", T_INT, jpeg_history), O("control", T_STR, control),
-    O("status-ms", T_INT, status_ms),   O("queue", T_INT, queue),
-    O("sndhwm", T_INT, sndhwm),         O("drain-ms", T_INT, drain_ms),
+    O("jpeg", T_SPECIAL, jpeg_every),
+    O("jpeg-quality", T_INT, jpeg_quality),
+    O("jpeg-history", T_INT, jpeg_history),
+    O("control", T_STR, control),
+    O("status-ms", T_INT, status_ms),
+    O("queue", T_INT, queue),
+    O("sndhwm", T_INT, sndhwm),
+    O("drain-ms", T_INT, drain_ms),
     O("max-frames", T_LONG, max_frames),
     O("curve-server-key", T_STR, server_key),
-    O("curve-keys", T_STR, client_keys), O("platform", T_STR, platform),
-    O("device", T_STR, device),         O("cpu", T_FLAG, cpu),
-    {"profile", T_SPECIAL, 0},          {"log-level", T_SPECIAL, 0},
+    O("curve-keys", T_STR, client_keys),
+    O("platform", T_STR, platform),
+    O("device", T_STR, device),
+    O("cpu", T_FLAG, cpu),
+    {"profile", T_SPECIAL, 0},
+    {"log-level", T_SPECIAL, 0},
 };
 #define NOPTS ((int)(sizeof opts / sizeof opts[0]))
 
@@ -108,9 +120,11 @@ static hc_status special(hc_node_config *c, const char *name, const char *v) {
     return HC_OK;
   }
   char *end;
-  long n = !strcmp(v, "every") ? 1 : !strcmp(v, "off") ? 0 : strtol(v, &end, 10);
-  if (strcmp(v, "every") && strcmp(v, "off") && (end == v || *end || n < 1 ||
-                                                  n > 1000000))
+  long n = !strcmp(v, "every") ? 1
+           : !strcmp(v, "off") ? 0
+                               : strtol(v, &end, 10);
+  if (strcmp(v, "every") && strcmp(v, "off") &&
+      (end == v || *end || n < 1 || n > 1000000))
     return hc_fail(HC_E_INVAL, "--jpeg every|N|request|off, got '%s'", v);
   c->jpeg_every = (int)n;
   return HC_OK;
@@ -198,8 +212,8 @@ hc_status hc_node_check(const hc_node_config *c) {
   if (c->jpeg_quality < 1 || c->jpeg_quality > 100)
     return hc_fail(HC_E_INVAL, "--jpeg-quality %d out of 1..100",
                    c->jpeg_quality);
-  if (c->status_ms < 10 || c->queue < 1 || c->queue > 100000 ||
-      c->sndhwm < 0 || c->drain_ms < 0 || c->max_frames < 0)
+  if (c->status_ms < 10 || c->queue < 1 || c->queue > 100000 || c->sndhwm < 0 ||
+      c->drain_ms < 0 || c->max_frames < 0)
     return hc_fail(HC_E_INVAL, "--status-ms >= 10, --queue 1..100000, "
                                "--sndhwm, --drain-ms, --max-frames >= 0");
   if (c->jpeg_history < 1 || c->jpeg_history > HC_NODE_MAX_HISTORY)
@@ -216,38 +230,43 @@ hc_status hc_node_check(const hc_node_config *c) {
 }
 
 void hc_node_usage(FILE *to) {
-  fprintf(to,
-          "usage: hullcast-node --camera N --source SRC --connect tcp://HOST:PORT\n"
-          "         [--config FILE] [--fps F] [--loop] [--trigger T]\n"
-          "         [--plate FILE | --plate-frames K] [--profile studio|outdoor]\n"
-          "         [--passthrough] [--jpeg every|N|request|off]\n"
-          "         [--control tcp://HOST:PORT] [segmentation options]\n\n"
-          "SRC: v4l2:/dev/videoX | libcamera:ID | files:DIR | video:FILE | synth:DIR\n"
-          "  --config FILE          key = value lines, the long option names;\n"
-          "                         the command line overrides it\n"
-          "  --fps F                replay pacing (0: as fast as possible)\n"
-          "  --loop                 replay: start again at the end\n"
-          "  --trigger T            counter | clock:FPS | gpiod:CHIP:LINE (default:\n"
-          "                         clock:F for replays with --fps F, else counter)\n"
-          "  --plate FILE           empty-studio plate (synth: takes have their own)\n"
-          "  --plate-frames K       plate = median of the first K frames\n"
-          "  --passthrough          inputs are masks: send them unsegmented\n"
-          "  --jpeg every|N|request|off  colour JPEG packets (default off);\n"
-          "                         request: when the host asks (needs --control)\n"
-          "  --jpeg-quality Q       85\n"
-          "  --jpeg-history K       frames kept to answer requests (8)\n"
-          "  --control tcp://HOST:PORT  the host's control channel (hullcast-fuse\n"
-          "                         --control); CURVE keys as for --connect\n"
-          "  --status-ms MS         status message period (1000)\n"
-          "  --queue N              send queue in messages, oldest dropped (8)\n"
-          "  --sndhwm N             ZeroMQ high-water mark (4)\n"
-          "  --drain-ms MS          at the end, time to flush the queue (2000)\n"
-          "  --max-frames N         stop after N frames\n"
-          "  --curve-server-key F --curve-keys F   CURVE: host public key file,\n"
-          "                         this node's key pair file\n"
-          "  --gen-key FILE         write a new CURVE key pair and exit\n"
-          "  --platform P --device D --cpu   OpenCL choice / C reference path\n"
-          "  --log-level L          error | warn | info | debug\n\n"
-          "Segmentation options:\n");
+  fprintf(
+      to,
+      "usage: hullcast-node --camera N --source SRC --connect tcp://HOST:PORT\n"
+      "         [--config FILE] [--fps F] [--loop] [--trigger T]\n"
+      "         [--plate FILE | --plate-frames K] [--profile studio|outdoor]\n"
+      "         [--passthrough] [--jpeg every|N|request|off]\n"
+      "         [--control tcp://HOST:PORT] [segmentation options]\n\n"
+      "SRC: v4l2:/dev/videoX | libcamera:ID | files:DIR | video:FILE | "
+      "synth:DIR\n"
+      "  --config FILE          key = value lines, the long option names;\n"
+      "                         the command line overrides it\n"
+      "  --fps F                replay pacing (0: as fast as possible)\n"
+      "  --loop                 replay: start again at the end\n"
+      "  --trigger T            counter | clock:FPS | gpiod:CHIP:LINE "
+      "(default:\n"
+      "                         clock:F for replays with --fps F, else "
+      "counter)\n"
+      "  --plate FILE           empty-studio plate (synth: takes have their "
+      "own)\n"
+      "  --plate-frames K       plate = median of the first K frames\n"
+      "  --passthrough          inputs are masks: send them unsegmented\n"
+      "  --jpeg every|N|request|off  colour JPEG packets (default off);\n"
+      "                         request: when the host asks (needs --control)\n"
+      "  --jpeg-quality Q       85\n"
+      "  --jpeg-history K       frames kept to answer requests (8)\n"
+      "  --control tcp://HOST:PORT  the host's control channel (hullcast-fuse\n"
+      "                         --control); CURVE keys as for --connect\n"
+      "  --status-ms MS         status message period (1000)\n"
+      "  --queue N              send queue in messages, oldest dropped (8)\n"
+      "  --sndhwm N             ZeroMQ high-water mark (4)\n"
+      "  --drain-ms MS          at the end, time to flush the queue (2000)\n"
+      "  --max-frames N         stop after N frames\n"
+      "  --curve-server-key F --curve-keys F   CURVE: host public key file,\n"
+      "                         this node's key pair file\n"
+      "  --gen-key FILE         write a new CURVE key pair and exit\n"
+      "  --platform P --device D --cpu   OpenCL choice / C reference path\n"
+      "  --log-level L          error | warn | info | debug\n\n"
+      "Segmentation options:\n");
   hc_seg_options_usage(to);
 }

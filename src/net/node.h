@@ -23,25 +23,25 @@
 #include "../seg/config.h"
 
 typedef struct hc_node_config {
-  int camera;                    /* required, 0 .. 255 */
-  const char *source, *connect;  /* required */
-  const char *trigger;           /* NULL: clock:FPS for paced replays, else counter */
-  double fps;                    /* replay pacing; 0: as fast as possible */
-  int loop;                      /* replay: start again at the end */
-  const char *plate;             /* plate image */
-  int plate_frames;              /* or the median of the first K frames */
-  int passthrough;               /* frames are masks: send them as they are */
-  int jpeg_every;                /* colour JPEG every Nth frame; 0: off */
-  int jpeg_request;              /* colour JPEG when the host asks */
-  int jpeg_history;              /* frames kept for requests; 8 */
-  const char *control;           /* host's control PUB endpoint */
-  int jpeg_quality;              /* 85 */
-  int status_ms;                 /* status message period; 1000 */
-  int queue, sndhwm;             /* send queue (frames), ZeroMQ HWM */
-  int drain_ms;                  /* at the end: time to flush the queue */
-  long max_frames;               /* stop after this many frames; 0: all */
-  const char *server_key;        /* CURVE: host public key file */
-  const char *client_keys;       /* CURVE: this node's key pair file */
+  int camera;                   /* required, 0 .. 255 */
+  const char *source, *connect; /* required */
+  const char *trigger;     /* NULL: clock:FPS for paced replays, else counter */
+  double fps;              /* replay pacing; 0: as fast as possible */
+  int loop;                /* replay: start again at the end */
+  const char *plate;       /* plate image */
+  int plate_frames;        /* or the median of the first K frames */
+  int passthrough;         /* frames are masks: send them as they are */
+  int jpeg_every;          /* colour JPEG every Nth frame; 0: off */
+  int jpeg_request;        /* colour JPEG when the host asks */
+  int jpeg_history;        /* frames kept for requests; 8 */
+  const char *control;     /* host's control PUB endpoint */
+  int jpeg_quality;        /* 85 */
+  int status_ms;           /* status message period; 1000 */
+  int queue, sndhwm;       /* send queue (frames), ZeroMQ HWM */
+  int drain_ms;            /* at the end: time to flush the queue */
+  long max_frames;         /* stop after this many frames; 0: all */
+  const char *server_key;  /* CURVE: host public key file */
+  const char *client_keys; /* CURVE: this node's key pair file */
   const char *platform, *device; /* OpenCL choice */
   int cpu;                       /* C reference path */
   hc_seg_config seg;
@@ -64,12 +64,12 @@ hc_status hc_node_check(const hc_node_config *c);
 void hc_node_usage(FILE *to);
 
 typedef struct hc_node_result {
-  long frames;                   /* frames captured and sent to the queue */
+  long frames; /* frames captured and sent to the queue */
   unsigned long long sent, dropped;
-  long jpegs;                    /* colour packets sent */
-  unsigned long long requests;   /* valid colour requests for this camera */
+  long jpegs;                     /* colour packets sent */
+  unsigned long long requests;    /* valid colour requests for this camera */
   unsigned long long control_bad; /* control messages refused */
-  int eof;                       /* the replay ended */
+  int eof;                        /* the replay ended */
 } hc_node_result;
 
 /* Runs until *stop, the end of a replay or max_frames. */

@@ -133,8 +133,7 @@ static hc_status ensure_buffers(node *n) {
   HC_TRY(hc_image_new(&n->mask, f->width, f->height, 1));
   n->cap = hc_silhouette_bound(f->width, f->height, HC_SIL_SHADOW);
   if (!n->cap)
-    return hc_fail(HC_E_SIZE, "frame %dx%d out of range", f->width,
-                   f->height);
+    return hc_fail(HC_E_SIZE, "frame %dx%d out of range", f->width, f->height);
   free(n->buf);
   if (!(n->buf = malloc(n->cap)))
     return hc_fail(HC_E_NOMEM, "encode buffer");
@@ -150,8 +149,8 @@ static hc_status send_packet(node *n, hc_msg_type type, uint64_t seq,
                              size_t len) {
   hc_packet_header hd;
   uint8_t hb[HC_PACKET_HEADER_SIZE];
-  hc_packet_header_init(&hd, type, (uint16_t)n->c->camera, seq, ts,
-                        (uint32_t)w, (uint32_t)h);
+  hc_packet_header_init(&hd, type, (uint16_t)n->c->camera, seq, ts, (uint32_t)w,
+                        (uint32_t)h);
   HC_TRY(hc_packet_encode(&hd, payload, len, hb, NULL));
   return hc_sender_push(n->tx, hb, sizeof hb, payload, len);
 }
@@ -186,8 +185,8 @@ static hc_status colour(node *n, const hc_image *img, uint64_t seq,
   unsigned char *jpg = NULL;
   size_t len = 0;
   HC_TRY(hc_imencode(".jpg", img, n->c->jpeg_quality, &jpg, &len));
-  hc_status s = send_packet(n, HC_MSG_JPEG, seq, ts, img->width, img->height,
-                            jpg, len);
+  hc_status s =
+      send_packet(n, HC_MSG_JPEG, seq, ts, img->width, img->height, jpg, len);
   free(jpg);
   n->jpegs += s == HC_OK;
   return s;
@@ -302,8 +301,9 @@ static hc_status status(node *n, uint64_t now) {
     hc_warn("camera %d: %llu messages dropped (host away or slow)",
             n->c->camera, (unsigned long long)st.dropped);
   n->t_status = now;
-  return send_packet(n, HC_MSG_STATUS, n->last_seq, (uint64_t)time(NULL) *
-                     1000000000ull, 0, 0, text, (size_t)len);
+  return send_packet(n, HC_MSG_STATUS, n->last_seq,
+                     (uint64_t)time(NULL) * 1000000000ull, 0, 0, text,
+                     (size_t)len);
 }
 
 static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
@@ -381,8 +381,8 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   n->nhist = c->jpeg_request ? c->jpeg_history : 1;
   n->cur = n->nhist - 1;
   n->frame = &n->hist[0];
-  hc_sender_options so = {c->connect, c->queue, c->sndhwm, 0, 0, 0,
-                          c->server_key, c->client_keys};
+  hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
+                          0,          0,        c->server_key, c->client_keys};
   hc_control_sub_options co = {c->control, c->server_key, c->client_keys};
   hc_status s = open_capture(n);
   if (s == HC_OK && c->control) /* before the data: requests reach it */

@@ -127,8 +127,8 @@ static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
     return; /* counted late / duplicate / stale there, not decoded */
   }
   hc_image *img = hc_sync_scratch(rx->sync, h->camera);
-  if (img->data && (img->width != (int)h->width ||
-                    img->height != (int)h->height))
+  if (img->data &&
+      (img->width != (int)h->width || img->height != (int)h->height))
     hc_image_release(img);
   hc_codec_reject why = HC_REJ_NONE;
   if (hc_silhouette_decode_packet(rx->coder, h, payload, img, &why) != HC_OK)
@@ -138,8 +138,7 @@ static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
   hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
 }
 
-void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns,
-                  int *valid) {
+void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid) {
   if (valid)
     *valid = 0;
   hc_rx_poll(rx, now_ns);
@@ -147,8 +146,8 @@ void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns,
     return reject(rx, NULL, HC_RX_REJ_PARTS);
   hc_packet_header h;
   hc_codec_reject why = HC_REJ_NONE;
-  if (hc_packet_parse(m->data[0], m->len[0], m->data[1], m->len[1], &h,
-                      &why) != HC_OK) {
+  if (hc_packet_parse(m->data[0], m->len[0], m->data[1], m->len[1], &h, &why) !=
+      HC_OK) {
     hc_rx_camera *c = blame(rx, m, why);
     if (c)
       c->packets++;
@@ -185,7 +184,7 @@ hc_sync *hc_rx_sync(hc_rx *rx) { return rx->sync; }
 
 const hc_rx_camera *hc_rx_camera_stats(const hc_rx *rx, int camera) {
   return camera >= 0 && camera < rx->opt.sync.ncameras ? &rx->cams[camera]
-                                                        : NULL;
+                                                       : NULL;
 }
 const uint64_t *hc_rx_unattributed(const hc_rx *rx) { return rx->unattributed; }
 
@@ -217,13 +216,12 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           "\"stale\": %llu, \"dropped\": %llu, \"missing\": %llu, "
           "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d,\n"
           "     \"rejected\": %llu, \"rejected_by_reason\": ",
-          i, (unsigned long long)c->packets,
-          (unsigned long long)c->silhouettes, (unsigned long long)s->accepted,
-          (unsigned long long)s->late, (unsigned long long)s->duplicate,
-          (unsigned long long)s->stale, (unsigned long long)s->dropped,
-          (unsigned long long)s->missing, (unsigned long long)c->jpeg,
-          (unsigned long long)c->status, c->width, c->height,
-          (unsigned long long)rej);
+          i, (unsigned long long)c->packets, (unsigned long long)c->silhouettes,
+          (unsigned long long)s->accepted, (unsigned long long)s->late,
+          (unsigned long long)s->duplicate, (unsigned long long)s->stale,
+          (unsigned long long)s->dropped, (unsigned long long)s->missing,
+          (unsigned long long)c->jpeg, (unsigned long long)c->status, c->width,
+          c->height, (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
   fprintf(to,

@@ -18,7 +18,7 @@
 /* Rejections beyond the codec's: indices HC_REJ_COUNT + i. */
 enum {
   HC_RX_REJ_PARTS = HC_REJ_COUNT, /* message is not header + payload */
-  HC_RX_REJ_CAMERA,    /* camera id not below --cameras */
+  HC_RX_REJ_CAMERA,               /* camera id not below --cameras */
   HC_RX_REJ_SIZE,      /* silhouette size differs from the camera's first */
   HC_RX_REJ_TOO_LARGE, /* silhouette above the size bound */
   HC_RX_REJ_COUNT
@@ -48,7 +48,7 @@ typedef struct hc_rx_camera {
   uint64_t silhouettes; /* valid silhouette packets */
   uint64_t jpeg, status;
   uint64_t rejected[HC_RX_REJ_COUNT];
-  int width, height;    /* from the first valid silhouette; 0 before */
+  int width, height; /* from the first valid silhouette; 0 before */
   hc_rx_node_status node;
 } hc_rx_camera;
 
@@ -62,8 +62,7 @@ void hc_rx_set_colour_hook(hc_rx *rx, hc_rx_colour cb, void *user);
 /* Handles one message received at now_ns. *valid (may be NULL) is set when
  * it passed hc_packet_parse, i.e. when it belongs in a take file. Never
  * fails on bad input: bad messages are counted. */
-void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns,
-                  int *valid);
+void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid);
 /* Decides frames whose sync deadline passed. */
 void hc_rx_poll(hc_rx *rx, uint64_t now_ns);
 /* Decides every pending frame (end of a replay, shutdown). */
@@ -76,9 +75,9 @@ const uint64_t *hc_rx_unattributed(const hc_rx *rx);
 
 /* What the report adds from outside the receiving path. */
 typedef struct hc_rx_report_extra {
-  uint64_t curve_refused;  /* CURVE handshakes refused on the data socket */
-  uint64_t jpeg_requests;  /* colour requests the host made */
-  uint64_t control_sent;   /* control messages published */
+  uint64_t curve_refused;   /* CURVE handshakes refused on the data socket */
+  uint64_t jpeg_requests;   /* colour requests the host made */
+  uint64_t control_sent;    /* control messages published */
   uint64_t control_refused; /* CURVE handshakes refused on the control socket */
 } hc_rx_report_extra;
 

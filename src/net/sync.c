@@ -128,7 +128,7 @@ static void bit_put(hc_sync *s, uint64_t seq, int v) {
   if (v)
     s->decided[i >> 3] |= (uint8_t)(1u << (i & 7));
   else
-    s->decided[i >> 3] &= (uint8_t)~(1u << (i & 7));
+    s->decided[i >> 3] &= (uint8_t) ~(1u << (i & 7));
 }
 
 static pending *find(const hc_sync *s, uint64_t seq) {
@@ -164,8 +164,9 @@ static void decide(hc_sync *s, pending *p, uint64_t now, hc_sync_drop why) {
       s->cams[c].dropped += p->have[c];
     return;
   }
-  hc_sync_frame f = {p->seq, n, p->present, p->present == n, p->have,
-                     p->masks, p->ts, p->arrive, now};
+  hc_sync_frame f = {p->seq,          n,         p->present,
+                     p->present == n, p->have,   p->masks,
+                     p->ts,           p->arrive, now};
   if (f.complete)
     s->st.complete++;
   else
@@ -214,12 +215,11 @@ uint64_t hc_sync_timeout_ns(const hc_sync *s) {
 static void estimate_period(hc_sync *s, uint64_t seq, uint64_t now) {
   if (s->have_open && seq <= s->max_open_seq)
     return;
-  if (s->have_open && now > s->last_open_ns &&
-      seq - s->max_open_seq <= 1000) {
-    double dt = (double)(now - s->last_open_ns) /
-                (double)(seq - s->max_open_seq);
-    s->period_ns = s->period_ns > 0 ? s->period_ns + (dt - s->period_ns) / 8
-                                    : dt;
+  if (s->have_open && now > s->last_open_ns && seq - s->max_open_seq <= 1000) {
+    double dt =
+        (double)(now - s->last_open_ns) / (double)(seq - s->max_open_seq);
+    s->period_ns =
+        s->period_ns > 0 ? s->period_ns + (dt - s->period_ns) / 8 : dt;
   }
   s->have_open = 1;
   s->max_open_seq = seq;

@@ -58,10 +58,10 @@ typedef struct hc_sync_frame {
 typedef void (*hc_sync_handoff)(void *user, const hc_sync_frame *f);
 
 typedef struct hc_sync_config {
-  int ncameras;       /* 1 .. HC_PACKET_MAX_CAMERAS */
-  int min_cameras;    /* 1 .. ncameras */
+  int ncameras;        /* 1 .. HC_PACKET_MAX_CAMERAS */
+  int min_cameras;     /* 1 .. ncameras */
   uint64_t timeout_ns; /* 0: 1.5 estimated frame periods (50 ms until known) */
-  int max_pending;    /* frames waiting at once; 0: 64 */
+  int max_pending;     /* frames waiting at once; 0: 64 */
 } hc_sync_config;
 
 typedef struct hc_sync_stats {

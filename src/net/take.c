@@ -294,8 +294,8 @@ hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
     memcpy(b + REC_HDR, hdr, hdr_len);
   if (payload_len)
     memcpy(b + REC_HDR + hdr_len, payload, payload_len);
-  put32(b + 20, hc_crc32c(hc_crc32c(0, b, 20), b + REC_HDR,
-                          hdr_len + payload_len));
+  put32(b + 20,
+        hc_crc32c(hc_crc32c(0, b, 20), b + REC_HDR, hdr_len + payload_len));
   uint64_t off = t->end;
   HC_TRY(write_all(t->fd, b, total, (off_t)off, "take file"));
   HC_TRY(push(t, off, recv_ns, (uint32_t)total));

@@ -35,10 +35,10 @@ typedef enum { HC_TAKE_READ, HC_TAKE_APPEND } hc_take_mode;
 
 /* What opening found and repaired. */
 typedef struct hc_take_info {
-  uint64_t records;       /* usable records */
-  uint64_t index_bad;     /* index entries that failed their checks */
-  uint64_t reindexed;     /* records found past the good index entries */
-  uint64_t cut_bytes;     /* torn tail of the data file (cut in append mode) */
+  uint64_t records;   /* usable records */
+  uint64_t index_bad; /* index entries that failed their checks */
+  uint64_t reindexed; /* records found past the good index entries */
+  uint64_t cut_bytes; /* torn tail of the data file (cut in append mode) */
 } hc_take_info;
 
 typedef struct hc_take_record {

@@ -253,7 +253,8 @@ int hc_sender_drain(hc_sender *s, int timeout_ms) {
   for (;;) {
     hc_sender_pump(s, 10);
     clock_gettime(CLOCK_MONOTONIC, &t);
-    long ms = (t.tv_sec - t0.tv_sec) * 1000 + (t.tv_nsec - t0.tv_nsec) / 1000000;
+    long ms =
+        (t.tv_sec - t0.tv_sec) * 1000 + (t.tv_nsec - t0.tv_nsec) / 1000000;
     if (!s->depth || ms >= timeout_ms)
       break;
   }
@@ -339,8 +340,8 @@ static int zap_decide(zmq_msg_t *f, int n) {
     return 0;
   hc_zap_domain *d = zap.list;
   size_t len = zmq_msg_size(&f[2]);
-  while (d && (strlen(d->name) != len ||
-               memcmp(d->name, zmq_msg_data(&f[2]), len)))
+  while (d &&
+         (strlen(d->name) != len || memcmp(d->name, zmq_msg_data(&f[2]), len)))
     d = d->next;
   int ok = d && zap_known(d, &f[6]);
   if (d && !ok)
@@ -370,8 +371,8 @@ static void zap_answer(void *sock) {
   int ok = zap_decide(f, n);
   pthread_mutex_unlock(&zap.lock);
   zmq_send(sock, "1.0", 3, ZMQ_SNDMORE);
-  zmq_send(sock, n > 1 ? zmq_msg_data(&f[1]) : "", n > 1 ? zmq_msg_size(&f[1]) : 0,
-           ZMQ_SNDMORE);
+  zmq_send(sock, n > 1 ? zmq_msg_data(&f[1]) : "",
+           n > 1 ? zmq_msg_size(&f[1]) : 0, ZMQ_SNDMORE);
   zmq_send(sock, ok ? "200" : "400", 3, ZMQ_SNDMORE);
   zmq_send(sock, ok ? "OK" : "unknown key", ok ? 2 : 11, ZMQ_SNDMORE);
   zmq_send(sock, "", 0, ZMQ_SNDMORE);
@@ -497,8 +498,8 @@ static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
   r->sock = zmq_socket(hc_zmq_context(), ZMQ_PULL);
   if (!r->sock)
     return zfail("PULL socket");
-  HC_TRY(setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000,
-                    "RCVHWM"));
+  HC_TRY(
+      setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000, "RCVHWM"));
   HC_TRY(setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_keys)
     HC_TRY(hc_curve_server(r->sock, o->server_keys, o->allowed_keys, &r->zap));

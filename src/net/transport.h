@@ -55,14 +55,14 @@ const char *hc_zap_domain_name(const hc_zap_domain *d);
 void hc_zap_domain_free(hc_zap_domain *d);
 
 typedef struct hc_sender_options {
-  const char *endpoint;     /* tcp://HOST:PORT (or inproc:// in tests) */
-  int queue;                /* frames held while the host is away; 0: 8 */
-  int sndhwm;               /* ZeroMQ's own queue (messages); 0: 4 */
-  int immediate;            /* -1: off; 0 (default) or 1: on */
-  int reconnect_ms;         /* 0: 100 */
-  int reconnect_max_ms;     /* 0: 2000 */
-  const char *server_key;   /* host's public key file: enables CURVE */
-  const char *client_keys;  /* this node's key pair file (with CURVE) */
+  const char *endpoint;    /* tcp://HOST:PORT (or inproc:// in tests) */
+  int queue;               /* frames held while the host is away; 0: 8 */
+  int sndhwm;              /* ZeroMQ's own queue (messages); 0: 4 */
+  int immediate;           /* -1: off; 0 (default) or 1: on */
+  int reconnect_ms;        /* 0: 100 */
+  int reconnect_max_ms;    /* 0: 2000 */
+  const char *server_key;  /* host's public key file: enables CURVE */
+  const char *client_keys; /* this node's key pair file (with CURVE) */
 } hc_sender_options;
 
 typedef struct hc_sender_stats {
@@ -88,10 +88,10 @@ int hc_sender_drain(hc_sender *s, int timeout_ms);
 void hc_sender_get_stats(const hc_sender *s, hc_sender_stats *out);
 
 typedef struct hc_receiver_options {
-  const char *endpoint;      /* tcp://HOST:PORT to bind; port 0 or * picks */
-  int rcvhwm;                /* 0: 10000 messages */
-  const char *server_keys;   /* host key pair file: enables CURVE */
-  const char *allowed_keys;  /* client public keys (required with CURVE) */
+  const char *endpoint;     /* tcp://HOST:PORT to bind; port 0 or * picks */
+  int rcvhwm;               /* 0: 10000 messages */
+  const char *server_keys;  /* host key pair file: enables CURVE */
+  const char *allowed_keys; /* client public keys (required with CURVE) */
 } hc_receiver_options;
 
 typedef struct hc_receiver hc_receiver;

@@ -106,7 +106,9 @@ int main(int argc, char **argv) {
           "colour frames, %llu colour requests, %llu bad control messages%s",
           c.camera, r.frames, r.sent, r.dropped, r.jpegs, r.requests,
           r.control_bad,
-          stop_flag ? " (stopped by signal)" : r.eof ? " (end of replay)" : "");
+          stop_flag ? " (stopped by signal)"
+          : r.eof   ? " (end of replay)"
+                    : "");
   hc_zmq_shutdown();
   return s == HC_OK ? 0 : fail("");
 }

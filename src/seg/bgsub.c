@@ -101,8 +101,8 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
   HC_TRY(hc_cl_read(cl, p->aux_d, 0, sizeof hist, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   HC_TRY(hc_cl_args(kt, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->spread_d, sizeof(cl_mem), &p->label_d, sizeof(int), &p->pitch, sizeof(int), &tb,
-                    (size_t)0));
+                    &p->spread_d, sizeof(cl_mem), &p->label_d, sizeof(int),
+                    &p->pitch, sizeof(int), &tb, (size_t)0));
   HC_TRY(hc_cl_run2d(cl, kt, gx, gy, "bgsub"));
   if (threshold)
     *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;

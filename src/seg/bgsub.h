@@ -31,8 +31,10 @@ int hc_bgsub_threshold_bin(const uint32_t hist[HC_BGSUB_BINS],
 
 /* Both write the label plane (255 foreground, 0 background) and, when
  * threshold is not NULL, the threshold used (in units of d). */
-hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm, float *threshold);
-hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm, float *threshold);
+hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
+                       float *threshold);
+hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
+                      float *threshold);
 
 extern const hc_stage hc_stage_bgsub;
 

@@ -14,7 +14,7 @@ typedef struct hc_bgsub_params {
   float brightness_weight; /* w_b, 0.5 */
   float k;                 /* MAD multiplier, 4 */
   float min_threshold;     /* floor on the threshold, 0.06 */
-  float dark_weight;       /* angle counts m / (m + this), m = darker norm; 40 */
+  float dark_weight; /* angle counts m / (m + this), m = darker norm; 40 */
 } hc_bgsub_params;
 
 typedef enum { HC_GREEN_NONE, HC_GREEN_BGF, HC_GREEN_AGF } hc_green_mode;
@@ -33,15 +33,15 @@ typedef struct hc_green_params {
  * (step tolerances) and to the seed's 5x5 mean colour (seed tolerances). Hue
  * counts only where both saturations exceed sat_for_hue. */
 typedef struct hc_ground_params {
-  int enabled;          /* 1 */
-  int seed_x, seed_y;   /* -1: bottom-centre (x = w/2, y = h - 1 - h/20) */
-  float step_hue;       /* degrees, 6 */
-  float step_sat;       /* 0..1, 0.06 */
-  float step_val;       /* 0..255, 10 */
-  float seed_hue;       /* degrees, 30 */
-  float seed_sat;       /* 0..1, 0.35 */
-  float seed_val;       /* 0..255, 110 */
-  float sat_for_hue;    /* 0.12 */
+  int enabled;        /* 1 */
+  int seed_x, seed_y; /* -1: bottom-centre (x = w/2, y = h - 1 - h/20) */
+  float step_hue;     /* degrees, 6 */
+  float step_sat;     /* 0..1, 0.06 */
+  float step_val;     /* 0..255, 10 */
+  float seed_hue;     /* degrees, 30 */
+  float seed_sat;     /* 0..1, 0.35 */
+  float seed_val;     /* 0..255, 110 */
+  float sat_for_hue;  /* 0.12 */
 } hc_ground_params;
 
 typedef enum {

@@ -26,7 +26,6 @@
 #include "../core/half.h"
 #include "stage.h"
 
-
 /* Green factor (g+1)/(c+1) of one pixel (eq. 2), half-rounded. */
 float hc_green_factor(uint8_t g, uint8_t c);
 

@@ -13,13 +13,19 @@ typedef struct {
   size_t offset; /* into hc_seg_config */
 } row;
 
-#define F(n, f, h) {{n, 1, h}, K_FLOAT, offsetof(hc_seg_config, f)}
-#define I(n, f, h) {{n, 1, h}, K_INT, offsetof(hc_seg_config, f)}
-#define S0(n, f, h) {{n, 0, h}, K_SET0, offsetof(hc_seg_config, f)}
-#define S1(n, f, h) {{n, 0, h}, K_SET1, offsetof(hc_seg_config, f)}
+#define F(n, f, h)                                                             \
+  { {n, 1, h}, K_FLOAT, offsetof(hc_seg_config, f) }
+#define I(n, f, h)                                                             \
+  { {n, 1, h}, K_INT, offsetof(hc_seg_config, f) }
+#define S0(n, f, h)                                                            \
+  { {n, 0, h}, K_SET0, offsetof(hc_seg_config, f) }
+#define S1(n, f, h)                                                            \
+  { {n, 0, h}, K_SET1, offsetof(hc_seg_config, f) }
 static const row rows[] = {
     {{"green", 1, "green filter: agf, bgf or none"}, K_GREEN, 0},
-    {{"shadow", 1, "shadow model: rgb, hsv, c1c2c3, nrgb or none"}, K_SHADOW, 0},
+    {{"shadow", 1, "shadow model: rgb, hsv, c1c2c3, nrgb or none"},
+     K_SHADOW,
+     0},
     S1("shadow-label", shadow_label, "keep removed shadow as 50 in the mask"),
     S0("no-bgsub", bgsub.enabled, "switch background subtraction off"),
     S0("no-ground", ground.enabled, "switch the ground region off"),

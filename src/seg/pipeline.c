@@ -223,8 +223,8 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
     return hc_fail(HC_E_INVAL, "no plate set before the first frame");
   if (mask->width != p->width || mask->height != p->height ||
       mask->channels != 1)
-    return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel",
-                   p->width, p->height);
+    return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel", p->width,
+                   p->height);
   uint64_t t0 = hc_now_ns();
   HC_TRY(pl->use_cl ? hc_planes_upload_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));

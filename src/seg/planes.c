@@ -98,8 +98,8 @@ static hc_status download(hc_planes *p, cl_mem src, hc_image *im) {
 static hc_status check_shape(const hc_planes *p, const hc_image *img,
                              const char *what) {
   if (img->width != p->width || img->height != p->height)
-    return hc_fail(HC_E_SIZE, "%s is %dx%d, the plate and pipeline are %dx%d", what,
-                   img->width, img->height, p->width, p->height);
+    return hc_fail(HC_E_SIZE, "%s is %dx%d, the plate and pipeline are %dx%d",
+                   what, img->width, img->height, p->width, p->height);
   return HC_OK;
 }
 

@@ -10,8 +10,8 @@
 
 typedef struct hc_planes {
   int width, height;
-  int pitch;  /* device row length in pixels */
-  hc_cl *cl;  /* NULL: host planes only */
+  int pitch; /* device row length in pixels */
+  hc_cl *cl; /* NULL: host planes only */
   /* Host planes, used by the reference path. frame/plate are RGBA. */
   hc_image frame, plate;
   hc_image label;  /* 0 background, 50 shadow, 255 foreground */

@@ -26,7 +26,6 @@
  * is below 1 % for channels above 100. */
 float hc_shadow_factor(float f, float b);
 
-
 /* atan(n / d) for n, d >= 0 whole channel values, in [0, pi/2], by one
  * fixed polynomial (Cephes atanf) so that host and device agree to the bit;
  * d = 0 gives pi/2 (0 when n = 0 too). */

@@ -38,7 +38,6 @@ void hc_mog2_release(hc_mog2 *m);
 /* Number of threads OpenCV uses (for fair benchmark comparisons). */
 void hc_cv_set_threads(int n);
 
-
 /* ---- rig FileStorage (hull) ---- */
 #include "../geom/rig.h"
 /* Reads the rig YAML written by hc_rig_write (src/geom/rig.h) with

@@ -3,19 +3,27 @@
 #include <math.h>
 #include <string.h>
 
-static const char *const outfit_names[HC_OUTFIT_COUNT] = {
-    "default", "dark", "greenish", "bright"};
+static const char *const outfit_names[HC_OUTFIT_COUNT] = {"default", "dark",
+                                                          "greenish", "bright"};
 static const char *const motion_names[HC_MOTION_COUNT] = {"walk", "arms"};
 
 /* Linear albedos: skin, shirt, trousers, shoes. */
 static const float outfit_rgb[HC_OUTFIT_COUNT][4][3] = {
-    {{0.55f, 0.36f, 0.26f}, {0.50f, 0.07f, 0.06f}, {0.06f, 0.09f, 0.28f},
+    {{0.55f, 0.36f, 0.26f},
+     {0.50f, 0.07f, 0.06f},
+     {0.06f, 0.09f, 0.28f},
      {0.04f, 0.035f, 0.03f}},
-    {{0.45f, 0.29f, 0.20f}, {0.025f, 0.025f, 0.03f}, {0.02f, 0.02f, 0.025f},
+    {{0.45f, 0.29f, 0.20f},
+     {0.025f, 0.025f, 0.03f},
+     {0.02f, 0.02f, 0.025f},
      {0.015f, 0.015f, 0.015f}},
-    {{0.55f, 0.36f, 0.26f}, {0.14f, 0.34f, 0.12f}, {0.18f, 0.18f, 0.19f},
+    {{0.55f, 0.36f, 0.26f},
+     {0.14f, 0.34f, 0.12f},
+     {0.18f, 0.18f, 0.19f},
      {0.05f, 0.04f, 0.03f}},
-    {{0.60f, 0.42f, 0.31f}, {0.80f, 0.80f, 0.78f}, {0.55f, 0.45f, 0.30f},
+    {{0.60f, 0.42f, 0.31f},
+     {0.80f, 0.80f, 0.78f},
+     {0.55f, 0.45f, 0.30f},
      {0.30f, 0.20f, 0.12f}},
 };
 
@@ -99,7 +107,7 @@ static void build_arm(const body *b, const hc_figure_pose *ps, float side,
 static void build_leg(const body *b, const hc_figure_pose *ps, float side,
                       hc_prim *p) {
   float ph = ps->walk_phase + (side > 0 ? (float)M_PI : 0);
-  float th = ps->walk * 0.42f * sinf(ph);               /* hip flexion */
+  float th = ps->walk * 0.42f * sinf(ph);                     /* hip flexion */
   float kn = ps->walk * (0.10f + 0.50f * fmaxf(0, cosf(ph))); /* swing knee */
   float v[3], hip[3], knee[3], ank[3], a[3], e[3];
   body_pt(b, side * 0.09f, 0, 0.90f, hip);

@@ -28,10 +28,10 @@ typedef enum {
 } hc_part;
 
 typedef enum {
-  HC_OUTFIT_DEFAULT, /* red shirt, blue trousers */
-  HC_OUTFIT_DARK,    /* near-black: weak contrast to shadows */
+  HC_OUTFIT_DEFAULT,  /* red shirt, blue trousers */
+  HC_OUTFIT_DARK,     /* near-black: weak contrast to shadows */
   HC_OUTFIT_GREENISH, /* greenish shirt: near the screen's hue */
-  HC_OUTFIT_BRIGHT,  /* white shirt, beige trousers: shows the spill */
+  HC_OUTFIT_BRIGHT,   /* white shirt, beige trousers: shows the spill */
   HC_OUTFIT_COUNT
 } hc_outfit;
 

@@ -4,8 +4,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MARGIN 1e-4   /* metres, far above float rounding in the ray tests */
-#define CELL 0.02     /* cell edge in metres */
+#define MARGIN 1e-4 /* metres, far above float rounding in the ray tests */
+#define CELL 0.02   /* cell edge in metres */
 #define MAX_CELLS (1 << 19)
 
 /* A solid as the beam tests see it: an enclosing capsule (CLEAR test),
@@ -16,7 +16,7 @@ typedef struct hc_pbound {
   int kind;             /* hc_prim_type; boxes never prove BLOCKED */
   double c[3], m[3][3]; /* ellipsoid: centre, rows ax[i] / half[i] */
   double minhalf;
-  double rect[4];       /* conservative footprint on the floor */
+  double rect[4]; /* conservative footprint on the floor */
 } pbound;
 
 static double dot3(const double a[3], const double b[3]) {
@@ -143,8 +143,8 @@ static int beam_class(const pbound *q, const beam *bm) {
   if (!(uz > 0))
     return HC_VIS_MIXED;
   double s0 = fmax(0, (q->zlo - z - bm->hc - MARGIN) / (uz + bm->k));
-  double s1 = uz > bm->k ? (q->zhi - z + bm->hc + MARGIN) / (uz - bm->k)
-                         : bm->smax;
+  double s1 =
+      uz > bm->k ? (q->zhi - z + bm->hc + MARGIN) / (uz - bm->k) : bm->smax;
   s1 = fmin(s1, bm->smax);
   if (s0 > s1)
     return HC_VIS_CLEAR; /* the beam passes below or above the solid */
@@ -187,8 +187,9 @@ static int light_corners(const hc_beam_light *L, double zhi, double c[4][3]) {
   for (int k = 0; k < 4; k++) {
     double u = (k & 1) ? 1 : -1, v = (k & 2) ? 1 : -1;
     for (int i = 0; i < 3; i++)
-      c[k][i] = L->directional ? L->c[i] + L->k * (u * e1[i] + v * e2[i])
-                               : L->c[i] + (i == 0 ? u : (i == 1 ? v : 0)) * L->k;
+      c[k][i] = L->directional
+                    ? L->c[i] + L->k * (u * e1[i] + v * e2[i])
+                    : L->c[i] + (i == 0 ? u : (i == 1 ? v : 0)) * L->k;
     if (L->directional ? !(c[k][2] > 1e-4) : !(c[k][2] > zhi + 1e-3))
       return 0;
   }
@@ -207,9 +208,11 @@ static void footprint(pbound *q, const hc_prim *p, const double c[4][3],
   r[2] = r[3] = -INFINITY;
   for (int n = 0; n < 8; n++) {
     double x[3] = {(n & 1) ? hi[0] : lo[0], (n & 2) ? hi[1] : lo[1],
-                   (n & 4) ? hi[2] : lo[2]}, f[2];
+                   (n & 4) ? hi[2] : lo[2]},
+           f[2];
     for (int k = 0; k < 4; k++) {
-      double m = dir ? (x[2] - z0) / c[k][2] : (c[k][2] - z0) / (c[k][2] - x[2]);
+      double m =
+          dir ? (x[2] - z0) / c[k][2] : (c[k][2] - z0) / (c[k][2] - x[2]);
       for (int i = 0; i < 2; i++) {
         f[i] = dir ? x[i] - m * c[k][i] : c[k][i] + m * (x[i] - c[k][i]);
         r[i] = fmin(r[i], f[i]);
@@ -217,7 +220,8 @@ static void footprint(pbound *q, const hc_prim *p, const double c[4][3],
       }
     }
   }
-  double m = MARGIN + 1e-9 * (fabs(r[0]) + fabs(r[1]) + fabs(r[2]) + fabs(r[3]));
+  double m =
+      MARGIN + 1e-9 * (fabs(r[0]) + fabs(r[1]) + fabs(r[2]) + fabs(r[3]));
   r[0] -= m;
   r[1] -= m;
   r[2] += m;
@@ -227,7 +231,8 @@ static void footprint(pbound *q, const hc_prim *p, const double c[4][3],
 static hc_status grid_alloc(hc_floor_grid *g, const double u[4]) {
   g->cs = CELL;
   for (;;) {
-    double nx = ceil((u[2] - u[0]) / g->cs) + 2, ny = ceil((u[3] - u[1]) / g->cs) + 2;
+    double nx = ceil((u[2] - u[0]) / g->cs) + 2,
+           ny = ceil((u[3] - u[1]) / g->cs) + 2;
     if (nx * ny <= MAX_CELLS) {
       g->nx = (int)nx;
       g->ny = (int)ny;
@@ -264,8 +269,12 @@ static void beam_at(beam *bm, const hc_beam_light *L, double x, double y) {
 
 static void grid_mark(hc_floor_grid *g, const hc_beam_light *L, int id,
                       const pbound *q, double z0) {
-  beam bm = {{0, 0, z0}, {0, 0, 0}, g->cs * 0.7072 + 1e-6, L->k,
-             L->directional ? 1e9 : 1, L->directional ? 1e9 : 1 - 1e-3};
+  beam bm = {{0, 0, z0},
+             {0, 0, 0},
+             g->cs * 0.7072 + 1e-6,
+             L->k,
+             L->directional ? 1e9 : 1,
+             L->directional ? 1e9 : 1 - 1e-3};
   int i0 = (int)fmax(0, floor((q->rect[0] - g->x0) * g->inv));
   int j0 = (int)fmax(0, floor((q->rect[1] - g->y0) * g->inv));
   int i1 = (int)fmin(g->nx - 1, floor((q->rect[2] - g->x0) * g->inv));
@@ -332,8 +341,12 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
   if (v != HC_VIS_MIXED)
     return v;
   const hc_beam_light *L = &g->light;
-  beam bm = {{0, 0, g->z0}, {0, 0, 0}, 1e-9, L->k,
-             L->directional ? 1e9 : 1, L->directional ? 1e9 : 1 - 1e-3};
+  beam bm = {{0, 0, g->z0},
+             {0, 0, 0},
+             1e-9,
+             L->k,
+             L->directional ? 1e9 : 1,
+             L->directional ? 1e9 : 1 - 1e-3};
   beam_at(&bm, L, x, y);
   v = HC_VIS_CLEAR;
   for (uint64_t m = g->who[c]; m; m &= m - 1) {
@@ -347,8 +360,8 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
   return v;
 }
 
-int hc_floor_grid_clear(const hc_floor_grid *g, double x0, double y0,
-                        double x1, double y1) {
+int hc_floor_grid_clear(const hc_floor_grid *g, double x0, double y0, double x1,
+                        double y1) {
   /* the same cell formula as a point lookup, so the range holds every
    * point of the box */
   double i0 = floor((x0 - g->x0) * g->inv), i1 = floor((x1 - g->x0) * g->inv);

@@ -63,7 +63,7 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
                         uint64_t *who);
 /* 1 when every cell meeting the box [x0, x1] x [y0, y1] is CLEAR (g must
  * have a grid). */
-int hc_floor_grid_clear(const hc_floor_grid *g, double x0, double y0,
-                        double x1, double y1);
+int hc_floor_grid_clear(const hc_floor_grid *g, double x0, double y0, double x1,
+                        double y1);
 
 #endif

@@ -17,8 +17,7 @@ static float lattice_at(const hc_lattice *t, uint64_t key, int64_t i,
   return lattice(key, i, j);
 }
 
-static float value_noise(const hc_lattice *t, uint64_t key, float x,
-                         float y) {
+static float value_noise(const hc_lattice *t, uint64_t key, float x, float y) {
   float fx = floorf(x), fy = floorf(y);
   int64_t i = (int64_t)fx, j = (int64_t)fy;
   float u = x - fx, v = y - fy;

@@ -15,7 +15,8 @@ static inline uint64_t hc_mix64(uint64_t z) {
   return z ^ (z >> 31);
 }
 static inline uint64_t hc_hash2(uint64_t a, uint64_t b) {
-  return hc_mix64(a * 0x9e3779b97f4a7c15ULL + hc_mix64(b + 0x632be59bd9b4e019ULL));
+  return hc_mix64(a * 0x9e3779b97f4a7c15ULL +
+                  hc_mix64(b + 0x632be59bd9b4e019ULL));
 }
 /* Uniform in [0, 1) from 24 bits of a hash. */
 static inline float hc_unit(uint64_t h) {

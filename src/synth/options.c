@@ -69,8 +69,8 @@ static hc_status parse_int(const char *opt, const char *v, long lo, long hi,
   errno = 0;
   long x = strtol(v, &end, 10);
   if (errno || end == v || *end || x < lo || x > hi)
-    return hc_fail(HC_E_INVAL, "%s: '%s' is not an integer in %ld..%ld", opt,
-                   v, lo, hi);
+    return hc_fail(HC_E_INVAL, "%s: '%s' is not an integer in %ld..%ld", opt, v,
+                   lo, hi);
   *out = (int)x;
   return HC_OK;
 }
@@ -81,8 +81,8 @@ static hc_status parse_real(const char *opt, const char *v, double lo,
   errno = 0;
   double x = strtod(v, &end);
   if (errno || end == v || *end || !(x >= lo && x <= hi))
-    return hc_fail(HC_E_INVAL, "%s: '%s' is not a number in %g..%g", opt, v,
-                   lo, hi);
+    return hc_fail(HC_E_INVAL, "%s: '%s' is not a number in %g..%g", opt, v, lo,
+                   hi);
   *out = x;
   return HC_OK;
 }
@@ -267,8 +267,8 @@ hc_status hc_synth_parse(int argc, char **argv, hc_synth_opts *out, int *help) {
     if (is_flag(k, &o))
       continue;
     if (eq) {
-      size_t n = (size_t)(eq - k) < sizeof key - 1 ? (size_t)(eq - k)
-                                                   : sizeof key - 1;
+      size_t n =
+          (size_t)(eq - k) < sizeof key - 1 ? (size_t)(eq - k) : sizeof key - 1;
       memcpy(key, k, n);
       key[n] = 0;
       k = key;

@@ -9,30 +9,30 @@
 typedef enum { HC_TAKE_STUDIO, HC_TAKE_OUTDOOR } hc_take_kind;
 
 typedef struct hc_synth_opts {
-  int take;           /* hc_take_kind */
-  int frames;         /* 10 */
-  int cameras;        /* studio 13, outdoor 1 */
-  int width, height;  /* studio 1280x720, outdoor 2048x1024 */
-  uint64_t seed;      /* 1 */
-  const char *out;    /* output directory (required) */
-  int threads;        /* 2 */
-  double fps;         /* 25: frame interval of the animation */
-  int blur;           /* motion-blur samples, 1 = off */
-  double shutter;     /* exposure as a fraction of the interval, 0.5 */
-  double noise;       /* sensor-noise multiplier, 1; 0 = none */
-  int quiet;          /* no progress lines */
-  int render_only;    /* render but write only rig and truth (benchmark) */
+  int take;          /* hc_take_kind */
+  int frames;        /* 10 */
+  int cameras;       /* studio 13, outdoor 1 */
+  int width, height; /* studio 1280x720, outdoor 2048x1024 */
+  uint64_t seed;     /* 1 */
+  const char *out;   /* output directory (required) */
+  int threads;       /* 2 */
+  double fps;        /* 25: frame interval of the animation */
+  int blur;          /* motion-blur samples, 1 = off */
+  double shutter;    /* exposure as a fraction of the interval, 0.5 */
+  double noise;      /* sensor-noise multiplier, 1; 0 = none */
+  int quiet;         /* no progress lines */
+  int render_only;   /* render but write only rig and truth (benchmark) */
   /* studio */
-  double dist[4];     /* k1 k2 p1 p2, 0 */
-  double fov;         /* vertical field of view, degrees, 50 */
-  double vignetting;  /* 0.35 */
-  int lights;         /* 2 */
-  int outfit;         /* hc_outfit */
-  int motion;         /* hc_motion */
-  double voxel;       /* occupancy voxel edge, metres, 0.01 */
+  double dist[4];    /* k1 k2 p1 p2, 0 */
+  double fov;        /* vertical field of view, degrees, 50 */
+  double vignetting; /* 0.35 */
+  int lights;        /* 2 */
+  int outfit;        /* hc_outfit */
+  int motion;        /* hc_motion */
+  double voxel;      /* occupancy voxel edge, metres, 0.01 */
   /* outdoor */
-  int people;         /* 2 */
-  double cam_height;  /* 1.6 */
+  int people;                 /* 2 */
+  double cam_height;          /* 1.6 */
   int cloud_start, cloud_end; /* frames [start, end) under the cloud;
                                  default frames/3 .. 2 frames/3; -1 none */
 } hc_synth_opts;

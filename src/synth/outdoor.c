@@ -79,8 +79,8 @@ static void place_statics(hc_take *t, hc_rng *rng) {
       float a[3] = {c[0], c[1], 0.06f}, b[3] = {c[0], c[1], 3.2f};
       hc_prim_capsule(p, a, b, 0.06f);
     } else {
-      float ax[3][3] = {{cosf(yaw), sinf(yaw), 0}, {-sinf(yaw), cosf(yaw), 0},
-                        {0, 0, 1}};
+      float ax[3][3] = {
+          {cosf(yaw), sinf(yaw), 0}, {-sinf(yaw), cosf(yaw), 0}, {0, 0, 1}};
       hc_prim_box(p, c, ax, size[k]);
     }
     memcpy(p->rgb, rgb[k], sizeof p->rgb);
@@ -115,12 +115,11 @@ static void people_frames(hc_take *t, const walker *w) {
   double T = t->nframes / t->o.fps;
   for (int f = 0; f < t->nframes; f++)
     for (int s = 0; s <= t->nsamples; s++) {
-      double dt = s < t->nsamples
-                      ? ((s + 0.5) / t->nsamples - 0.5) * t->o.shutter / t->o.fps
-                      : 0;
+      double dt = s < t->nsamples ? ((s + 0.5) / t->nsamples - 0.5) *
+                                        t->o.shutter / t->o.fps
+                                  : 0;
       double tt = f / t->o.fps + dt - T / 2;
-      hc_prim *p =
-          t->prims + ((size_t)f * (t->nsamples + 1) + s) * t->nprims;
+      hc_prim *p = t->prims + ((size_t)f * (t->nsamples + 1) + s) * t->nprims;
       for (int i = 0; i < t->npeople; i++) {
         hc_figure_pose ps = {{0}, 0, 0, 0, 0, 0};
         double x = w[i].xmid + w[i].dir * w[i].speed * tt;
@@ -159,8 +158,10 @@ static void sun_frames(hc_take *t, hc_rng *rng) {
     t->sun_scale[f] = cloud ? 0.25f * s : s;
     for (int i = 0; i < 3; i++) {
       sun->rgb[i] = t->sun_scale[f] * (cloud ? cool[i] : warm[i]);
-      L->ambient[i] = cloud ? 0.33f + 0.04f * i : 0.30f + 0.06f * i + 0.03f * (i == 2);
-      L->sky[0][i] = cloud ? 0.30f + 0.03f * i : 0.18f + 0.14f * i + 0.12f * (i == 2);
+      L->ambient[i] =
+          cloud ? 0.33f + 0.04f * i : 0.30f + 0.06f * i + 0.03f * (i == 2);
+      L->sky[0][i] =
+          cloud ? 0.30f + 0.03f * i : 0.18f + 0.14f * i + 0.12f * (i == 2);
       L->sky[1][i] = cloud ? 0.36f + 0.025f * i : 0.60f + 0.08f * i;
       L->spill[i] = 0.3f * L->sky[1][i];
       L->bounce[i] = 0.07f * (sun->rgb[i] * sun->pos[2] + L->ambient[i]);
@@ -250,9 +251,10 @@ static void json_person(FILE *f, const hc_take *t, int i, const hc_prim *p,
     const hc_equirect *e = &t->views[c].eq;
     double C[3];
     hc_pose_center(e->R, e->t, C);
-    fprintf(f, "%s\n       {\"camera\": %d, \"ground_distance\": %.6f, "
-            "\"foot_px\": ", c ? "," : "", c,
-            hypot(q.foot[0] - C[0], q.foot[1] - C[1]));
+    fprintf(f,
+            "%s\n       {\"camera\": %d, \"ground_distance\": %.6f, "
+            "\"foot_px\": ",
+            c ? "," : "", c, hypot(q.foot[0] - C[0], q.foot[1] - C[1]));
     json_pixel(f, e, q.foot);
     fprintf(f, ", \"head_px\": ");
     json_pixel(f, e, q.head);
@@ -271,9 +273,10 @@ hc_status hc_outdoor_truth(const hc_take *t, int fr, const char *dir) {
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
   const hc_light *sun = &t->light[fr].l[0];
   int cloud = fr >= t->o.cloud_start && fr < t->o.cloud_end;
-  fprintf(f, "{\n  \"take\": \"outdoor\", \"frame\": %d, \"time\": %.6f,\n",
-          fr, fr / t->o.fps);
-  fprintf(f, "  \"sun\": {\"direction\": [%.6f, %.6f, %.6f], "
+  fprintf(f, "{\n  \"take\": \"outdoor\", \"frame\": %d, \"time\": %.6f,\n", fr,
+          fr / t->o.fps);
+  fprintf(f,
+          "  \"sun\": {\"direction\": [%.6f, %.6f, %.6f], "
           "\"elevation_deg\": %.4f, \"azimuth_deg\": %.4f,\n"
           "          \"irradiance\": [%.4f, %.4f, %.4f], \"cloud\": %s},\n",
           sun->pos[0], sun->pos[1], sun->pos[2], asin(sun->pos[2]) / DEG,

@@ -65,7 +65,8 @@ static int capsule_hit(const hc_prim *p, const float o[3], const float d[3],
         best = tc;
     }
   }
-  float ta = sphere_entry(o, d, p->a, p->r), tb = sphere_entry(o, d, p->b, p->r);
+  float ta = sphere_entry(o, d, p->a, p->r),
+        tb = sphere_entry(o, d, p->b, p->r);
   best = ta < best ? ta : best;
   best = tb < best ? tb : best;
   if (!(best > tmin && best < tmax))
@@ -218,9 +219,9 @@ void hc_prim_bounds(const hc_prim *p, float lo[3], float hi[3]) {
     }
     float e = 0; /* ellipsoid: sqrt(sum (ax_ij r_i)^2); box: sum |ax_ij| h_i */
     for (int i = 0; i < 3; i++)
-      e += p->type == HC_PRIM_BOX ? fabsf(p->ax[i][j]) * p->half[i]
-                                  : p->ax[i][j] * p->ax[i][j] * p->half[i] *
-                                        p->half[i];
+      e += p->type == HC_PRIM_BOX
+               ? fabsf(p->ax[i][j]) * p->half[i]
+               : p->ax[i][j] * p->ax[i][j] * p->half[i] * p->half[i];
     e = p->type == HC_PRIM_BOX ? e : sqrtf(e);
     lo[j] = p->a[j] - e;
     hi[j] = p->a[j] + e;

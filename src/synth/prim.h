@@ -8,15 +8,15 @@
 typedef enum { HC_PRIM_CAPSULE, HC_PRIM_ELLIPSOID, HC_PRIM_BOX } hc_prim_type;
 
 typedef struct hc_prim {
-  int type;        /* hc_prim_type */
-  float a[3];      /* capsule: first end; ellipsoid/box: centre */
-  float b[3];      /* capsule: second end */
-  float r;         /* capsule radius */
-  float ax[3][3];  /* ellipsoid/box: orthonormal local axes (rows) */
-  float half[3];   /* ellipsoid radii / box half sizes along ax[i] */
-  float rgb[3];    /* linear albedo */
-  int owner;       /* person index >= 0 (moving actor), -1 static object */
-  int part;        /* body part (hc_part) or object number */
+  int type;       /* hc_prim_type */
+  float a[3];     /* capsule: first end; ellipsoid/box: centre */
+  float b[3];     /* capsule: second end */
+  float r;        /* capsule radius */
+  float ax[3][3]; /* ellipsoid/box: orthonormal local axes (rows) */
+  float half[3];  /* ellipsoid radii / box half sizes along ax[i] */
+  float rgb[3];   /* linear albedo */
+  int owner;      /* person index >= 0 (moving actor), -1 static object */
+  int part;       /* body part (hc_part) or object number */
 } hc_prim;
 
 /* Capsule from a to b, radius r. */

@@ -160,8 +160,8 @@ static int occ_rect(const hc_light *L, const light_aux *a, const hc_aabb *b,
     for (int k = 0; k < 4; k++)
       rect_add(r, x, c[k], L->directional);
   }
-  float m = 1e-4f + 1e-6f * (fabsf(r[0]) + fabsf(r[1]) + fabsf(r[2]) +
-                             fabsf(r[3]));
+  float m =
+      1e-4f + 1e-6f * (fabsf(r[0]) + fabsf(r[1]) + fabsf(r[2]) + fabsf(r[3]));
   r[0] -= m;
   r[1] -= m;
   r[2] += m;
@@ -196,8 +196,8 @@ static void occ_add_prims(occ_set *o, const hc_prim *p, int n) {
 /* Any point of the light seen from o can be hidden by box b? Segment test
  * against the box grown by the largest deviation of a sample ray from the
  * centre ray: the disk radius, or distance x tan(cone radius). */
-static int seg_blockable(const hc_light *L, const light_aux *a, const float o[3],
-                         const hc_aabb *b) {
+static int seg_blockable(const hc_light *L, const light_aux *a,
+                         const float o[3], const hc_aabb *b) {
   hc_aabb g = *b;
   float d[3], tmax;
   if (L->directional) {
@@ -279,12 +279,12 @@ static void sample_dir(const hc_renderer *r, const hc_light *L,
  * analytic tests Embree's callbacks run, without the traversal. */
 static int vis_count(const hc_renderer *r, const hc_light *L,
                      const light_aux *a, const float o[3],
-                     const hc_rt_scene *sc, const hc_prim *prims,
-                     uint64_t who, float ca, float sa, int k0, int k1) {
+                     const hc_rt_scene *sc, const hc_prim *prims, uint64_t who,
+                     float ca, float sa, int k0, int k1) {
   /* the first 4 are a stratified rook pattern of the 4x4 grid (one per
    * row, column and quadrant), then the other 12 */
-  static const int order[HC_SHADOW_SAMPLES] = {4, 13, 2, 11, 0, 1, 3, 5,
-                                               6, 7, 8, 9, 10, 12, 14, 15};
+  static const int order[HC_SHADOW_SAMPLES] = {4, 13, 2, 11, 0,  1,  3,  5,
+                                               6, 7,  8, 9,  10, 12, 14, 15};
   _Alignas(64) struct RTCRay16 ray;
   _Alignas(64) int valid[16] = {0};
   float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
@@ -329,8 +329,8 @@ static int vis_count(const hc_renderer *r, const hc_light *L,
  * labels never use these rays (bg_label casts the centre ray). */
 static float soft_vis(const hc_renderer *r, const hc_light *L,
                       const light_aux *a, const float o[3],
-                      const hc_rt_scene *sc, const hc_prim *prims,
-                      uint64_t who, uint64_t ph) {
+                      const hc_rt_scene *sc, const hc_prim *prims, uint64_t who,
+                      uint64_t ph) {
   float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
   int seen = vis_count(r, L, a, o, sc, prims, who, ca, sa, 0, 4);
   if (seen == 0 || seen == 4)
@@ -427,8 +427,8 @@ static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
                         const float d[3], float out[3]) {
   float irr[3], o[3], up = n[2];
   for (int k = 0; k < 3; k++) {
-    irr[k] = lt->ambient[k] * (0.75f + 0.25f * up) +
-             lt->bounce[k] * fmaxf(0, -up);
+    irr[k] =
+        lt->ambient[k] * (0.75f + 0.25f * up) + lt->bounce[k] * fmaxf(0, -up);
     o[k] = p[k] + EPS * n[k];
   }
   for (int l = 0; l < lt->n; l++) {
@@ -484,11 +484,10 @@ static inline uint32_t noise_hash(uint32_t key, uint32_t n) {
 
 /* Count (before the display LUT) of one value: noisy, rounded, clamped.
  * Clamping before truncation gives the same counts as rounding first. */
-static inline int sensor_count(float dn, float sig, uint32_t key,
-                               uint32_t n) {
+static inline int sensor_count(float dn, float sig, uint32_t key, uint32_t n) {
   uint32_t h = noise_hash(key, n);
-  int b = (int)((h & 255u) + ((h >> 8) & 255u) + ((h >> 16) & 255u) +
-                (h >> 24));
+  int b =
+      (int)((h & 255u) + ((h >> 8) & 255u) + ((h >> 16) & 255u) + (h >> 24));
   float v = dn + sig * ((float)(b - 510) * (1.0f / 147.80054f)) + 0.5f;
   v = v > 0.0f ? v : 0.0f;
   v = v < 4095.0f ? v : 4095.0f;
@@ -499,8 +498,8 @@ static void sensor_out(const hc_renderer *r, const float dn[3],
                        const float sig[3], uint32_t key, size_t i,
                        uint8_t *px) {
   for (int k = 0; k < 3; k++)
-    px[k] = r->lut[sensor_count(dn[k], sig[k], key,
-                                (uint32_t)(3 * i + (size_t)k))];
+    px[k] =
+        r->lut[sensor_count(dn[k], sig[k], key, (uint32_t)(3 * i + (size_t)k))];
 }
 
 /* A full run of 16 pixels from cached counts (dn, sig: 48 values from
@@ -586,8 +585,8 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   }
   for (int k = 0; k < nl; k++) {
     const float *d = r->dir + 3 * (i0 + k);
-    cmin = fminf(cmin, d[0] * ch->axis[0] + d[1] * ch->axis[1] +
-                           d[2] * ch->axis[2]);
+    cmin = fminf(cmin,
+                 d[0] * ch->axis[0] + d[1] * ch->axis[1] + d[2] * ch->axis[2]);
     if (r->surf[i0 + k] == HC_SURF_SKY)
       continue;
     float p[3], o[3], e = 0;
@@ -920,8 +919,8 @@ static int chunk_sees(const chunk_info *ch, const float org[3],
   if (d2 <= r2 || ch->cos_a <= 0)
     return 1;
   float dist = sqrtf(d2), sb = sqrtf(r2) / dist, cb = sqrtf(1 - sb * sb);
-  float cphi = (w[0] * ch->axis[0] + w[1] * ch->axis[1] + w[2] * ch->axis[2]) /
-               dist;
+  float cphi =
+      (w[0] * ch->axis[0] + w[1] * ch->axis[1] + w[2] * ch->axis[2]) / dist;
   return cphi >= ch->cos_a * cb - ch->sin_a * sb - 1e-5f;
 }
 
@@ -938,7 +937,8 @@ static int chunk_blockable(const chunk_info *ch, const hc_light *L,
   if (L->directional) {
     float c2 = 0, h2 = 0;
     for (int q = 0; q < 3; q++) {
-      float c = 0.5f * (b->lo[q] + b->hi[q]) - ch->c[q], h = b->hi[q] - b->lo[q];
+      float c = 0.5f * (b->lo[q] + b->hi[q]) - ch->c[q],
+            h = b->hi[q] - b->lo[q];
       c2 += c * c;
       h2 += h * h;
       d[q] = L->pos[q];
@@ -1077,9 +1077,9 @@ static void frame_row(void *arg, int y) {
         *hc_image_px(j->gt, x0 + k, y) =
             (uint8_t)(hit[j->gt_scene][k].prim >= 0
                           ? HC_FG
-                          : (label ? bg_label(j, i, have && j->gt_scene == 0
-                                                         ? &h0
-                                                         : NULL)
+                          : (label ? bg_label(j, i,
+                                              have && j->gt_scene == 0 ? &h0
+                                                                       : NULL)
                                    : HC_BG));
     }
   }
@@ -1132,9 +1132,8 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
     /* only the sample rays matter: they stay within disk_r of the centre
      * (the per-pixel turn keeps the radius) */
     double k = r->disk_r * (L->directional ? j->aux[l].tanr : L->radius);
-    hc_beam_light b = {L->directional,
-                       {L->pos[0], L->pos[1], L->pos[2]},
-                       k * 1.001 + 1e-9};
+    hc_beam_light b = {
+        L->directional, {L->pos[0], L->pos[1], L->pos[2]}, k * 1.001 + 1e-9};
     HC_TRY(hc_floor_grid_build(&j->r->grid[s][l], &b, p, n, EPS));
   }
   occ_add_prims(&j->occ_dyn[s], p, n);
@@ -1160,8 +1159,8 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
 
 static hc_status check_frame(const hc_frame *f) {
   if (f->nsamples < 1 || f->nsamples > HC_MAX_BLUR)
-    return hc_fail(HC_E_INVAL, "render: %d motion samples (1..%d)",
-                   f->nsamples, HC_MAX_BLUR);
+    return hc_fail(HC_E_INVAL, "render: %d motion samples (1..%d)", f->nsamples,
+                   HC_MAX_BLUR);
   if (f->nprims < 0)
     return hc_fail(HC_E_INVAL, "render: negative primitive count");
   for (int s = 0; s < f->nsamples && f->nprims > 0; s++)

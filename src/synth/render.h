@@ -38,9 +38,9 @@
  * a directional light is the sun, a cone of angular radius `radius`. */
 typedef struct hc_light {
   int directional;
-  float pos[3];  /* disk centre, or unit direction towards the sun */
-  float radius;  /* disk radius in m, or angular radius in radians */
-  float rgb[3];  /* disk: irradiance at 1 m head-on; sun: irradiance */
+  float pos[3]; /* disk centre, or unit direction towards the sun */
+  float radius; /* disk radius in m, or angular radius in radians */
+  float rgb[3]; /* disk: irradiance at 1 m head-on; sun: irradiance */
 } hc_light;
 
 typedef struct hc_lighting {
@@ -52,8 +52,13 @@ typedef struct hc_lighting {
   float sky[2][3];  /* zenith and horizon radiance, for a world's sky */
 } hc_lighting;
 
-enum { HC_SURF_SKY, HC_SURF_FLOOR, HC_SURF_WALL, HC_SURF_CEILING,
-       HC_SURF_OBJECT };
+enum {
+  HC_SURF_SKY,
+  HC_SURF_FLOOR,
+  HC_SURF_WALL,
+  HC_SURF_CEILING,
+  HC_SURF_OBJECT
+};
 
 /* A background hit: distance, shading normal, albedo, surface kind.
  * HC_SURF_FLOOR means the plane z = 0 with geometric normal +z. */
@@ -77,8 +82,8 @@ typedef struct hc_world {
 
 typedef struct hc_synth_view {
   hc_cam_model model;
-  hc_pinhole pin;  /* model == HC_CAM_PINHOLE */
-  hc_equirect eq;  /* model == HC_CAM_EQUIRECT */
+  hc_pinhole pin;   /* model == HC_CAM_PINHOLE */
+  hc_equirect eq;   /* model == HC_CAM_EQUIRECT */
   float vignetting; /* 0..1: weight of the cos^4 fall-off (pinhole) */
 } hc_synth_view;
 

@@ -165,8 +165,8 @@ int hc_rt_occluded1(const hc_rt_scene *s, const float o[3], const float d[3],
     return 0;
   struct RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
-  struct RTCRay r = {o[0], o[1], o[2], tnear, d[0], d[1], d[2], 0,
-                     tfar, 0xffffffffu, 0, 0};
+  struct RTCRay r = {o[0], o[1], o[2], tnear,       d[0], d[1],
+                     d[2], 0,    tfar, 0xffffffffu, 0,    0};
   rtcOccluded1(s->scene, &ctx, &r);
   return r.tfar < 0;
 }

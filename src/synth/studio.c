@@ -15,14 +15,15 @@ static const float screen_green[3] = {0.05f, 0.40f, 0.08f}; /* linear */
 
 /* Hanging cloth: vertical folds, stronger towards the top. Returns the
  * height field's slope along the wall and an albedo factor. */
-static void wall_cloth(const hc_room *rm, int w, float u, float v,
-                       float *slope, float *shade) {
+static void wall_cloth(const hc_room *rm, int w, float u, float v, float *slope,
+                       float *shade) {
   const float *ph = rm->phase[w];
   float k1 = 6.2831853f / 0.9f, k2 = 6.2831853f / 0.37f;
   float amp = 0.35f + 0.65f * (v / rm->hz);
   float n = hc_fbm2_tab(&rm->wall_n[w], u * 1.5f, v * 0.3f);
   float h = 0.6f * sinf(k1 * u + ph[0]) + 0.3f * sinf(k2 * u + ph[1]);
-  float dh = 0.6f * k1 * cosf(k1 * u + ph[0]) + 0.3f * k2 * cosf(k2 * u + ph[1]);
+  float dh =
+      0.6f * k1 * cosf(k1 * u + ph[0]) + 0.3f * k2 * cosf(k2 * u + ph[1]);
   *slope = 0.025f * amp * (dh * (0.7f + 0.3f * n));
   *shade = 1 + 0.05f * amp * h +
            0.07f * hc_fbm2_tab(&rm->wall_s[w], u * 0.6f, v * 0.6f);
@@ -41,8 +42,8 @@ static void floor_cloth(const hc_room *rm, float x, float y, float n[3],
   float len = sqrtf(n[0] * n[0] + n[1] * n[1] + 1);
   for (int i = 0; i < 3; i++)
     n[i] /= len;
-  *shade = 1 + 0.06f * hc_fbm2_tab(&rm->floor_s, x * 0.7f, y * 0.7f) +
-           0.03f * f0;
+  *shade =
+      1 + 0.06f * hc_fbm2_tab(&rm->floor_s, x * 0.7f, y * 0.7f) + 0.03f * f0;
 }
 
 /* Exit point of a ray leaving the room from inside. */
@@ -173,8 +174,8 @@ static void studio_frames(hc_take *t) {
       hc_figure_pose ps;
       hc_figure_studio_pose(o->motion, f / o->fps + dt, 1.75f, &ps);
       hc_figure_build(&ps, o->outfit, 0,
-                      t->prims + ((size_t)f * (t->nsamples + 1) + s) *
-                                     t->nprims);
+                      t->prims +
+                          ((size_t)f * (t->nsamples + 1) + s) * t->nprims);
     }
   }
 }
@@ -203,10 +204,10 @@ hc_status hc_studio_setup(hc_take *t) {
 }
 
 static const char *const part_names[HC_PART_COUNT] = {
-    "pelvis",    "torso",     "neck",      "head",       "upper_arm_l",
-    "lower_arm_l", "hand_l",  "upper_arm_r", "lower_arm_r", "hand_r",
-    "upper_leg_l", "lower_leg_l", "foot_l", "upper_leg_r", "lower_leg_r",
-    "foot_r"};
+    "pelvis",      "torso",       "neck",        "head",
+    "upper_arm_l", "lower_arm_l", "hand_l",      "upper_arm_r",
+    "lower_arm_r", "hand_r",      "upper_leg_l", "lower_leg_l",
+    "foot_l",      "upper_leg_r", "lower_leg_r", "foot_r"};
 
 static void json_vec(FILE *f, const float *v) {
   fprintf(f, "[%.6f, %.6f, %.6f]", v[0], v[1], v[2]);

@@ -98,8 +98,8 @@ hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
   }
   hc_frame fr;
   hc_take_frame(t, f, &fr);
-  uint64_t key = hc_hash2(hc_hash2(t->o.seed, 1000 + (uint64_t)cam),
-                          (uint64_t)(f + 1));
+  uint64_t key =
+      hc_hash2(hc_hash2(t->o.seed, 1000 + (uint64_t)cam), (uint64_t)(f + 1));
   return hc_render(t->cur, &fr, &t->sensor, key, rgb, f < 0 ? NULL : gt);
 }
 
@@ -259,7 +259,8 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
     HC_TRY(hc_take_render(t, c, f, &j.im[0], &j.im[1]));
     j.n = f < 0 ? 1 : 2;
     if (f < 0)
-      snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/plate.png", t->o.out, c);
+      snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/plate.png", t->o.out,
+               c);
     else
       snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/%06d.png", t->o.out, c,
                f);

@@ -49,9 +49,9 @@ typedef struct hc_take {
    * prims + (f * (nsamples + 1) + s) * nprims; s = nsamples is the instant. */
   int nframes, nsamples, nprims;
   hc_prim *prims;
-  hc_lighting *light;     /* per frame */
+  hc_lighting *light; /* per frame */
   hc_lighting plate_light;
-  float *sun_scale;       /* outdoor: sun intensity factor per frame */
+  float *sun_scale; /* outdoor: sun intensity factor per frame */
   hc_sensor sensor;
   /* the camera whose cache is built */
   hc_renderer *cur;

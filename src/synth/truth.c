@@ -21,8 +21,10 @@ hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel) {
   }
   double total = (double)dim[0] * dim[1] * dim[2];
   if (total > OCC_MAX_VOXELS)
-    return hc_fail(HC_E_INVAL, "occupancy: %dx%dx%d voxels is too many "
-                   "(use a larger voxel)", dim[0], dim[1], dim[2]);
+    return hc_fail(HC_E_INVAL,
+                   "occupancy: %dx%dx%d voxels is too many "
+                   "(use a larger voxel)",
+                   dim[0], dim[1], dim[2]);
   g->nx = dim[0];
   g->ny = dim[1];
   g->nz = dim[2];
@@ -263,8 +265,8 @@ hc_status hc_mesh_write_ply(const char *path, const hc_prim *p, int n,
                 p[i].type == HC_PRIM_CAPSULE ? capsule_pt : ellipsoid_pt,
                 (segments / 4) * 2, segments);
   }
-  hc_status s = m.oom ? hc_fail(HC_E_NOMEM, "mesh: no memory")
-                      : ply_write(path, &m);
+  hc_status s =
+      m.oom ? hc_fail(HC_E_NOMEM, "mesh: no memory") : ply_write(path, &m);
   free(m.v);
   free(m.f);
   return s;
