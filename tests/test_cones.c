@@ -118,6 +118,38 @@ static void test_holes(void **state) {
   hc_image_release(&m);
 }
 
+/* Tracing works on the rectangle around the kept pixels; the image
+ * border loop must still run along the image's own sides, with a point
+ * at least every 16 px there. A 300 x 200 image, foreground 10 x 10 at
+ * (150, 100) with a 2 x 2 hole: carved 60000 - 100 + 4, three loops. */
+static void test_small_island(void **state) {
+  (void)state;
+  hc_image m;
+  mask_rect(&m, 300, 200, 150, 159, 100, 109);
+  for (int y = 104; y < 106; y++)
+    for (int x = 154; x < 156; x++)
+      *hc_image_px(&m, x, y) = HC_BG;
+  hc_loops l;
+  assert_int_equal(hc_trace_loops(&m, &l), HC_OK);
+  assert_int_equal(l.nloops, 3);
+  assert_true(fabs(hc_loops_area(&l) - 59904) < 1e-9);
+  int border = 0;
+  for (int i = 0, p0 = 0; i < l.nloops; p0 = l.loop_end[i++])
+    for (int p = p0; p < l.loop_end[i]; p++) {
+      int q = p + 1 < l.loop_end[i] ? p + 1 : p0;
+      double x = l.pts[2 * p], y = l.pts[2 * p + 1];
+      int on = x == -0.5 || x == 299.5 || y == -0.5 || y == 199.5;
+      border += on;
+      if (!on) /* else: on the island, inside 149.5 .. 160.5 */
+        assert_true(x >= 149.5 && x <= 160.5 && y >= 99.5 && y <= 110.5);
+      else
+        assert_true(hypot(l.pts[2 * q] - x, l.pts[2 * q + 1] - y) <= 16);
+    }
+  assert_true(border >= 2 * (300 + 200) / 16); /* the whole perimeter */
+  hc_loops_release(&l);
+  hc_image_release(&m);
+}
+
 static void test_sees_nothing(void **state) {
   (void)state;
   hc_image m;
@@ -204,6 +236,7 @@ int main(void) {
                                      cmocka_unit_test(test_touching_border),
                                      cmocka_unit_test(test_holes),
                                      cmocka_unit_test(test_sees_nothing),
-                                     cmocka_unit_test(test_keeps)};
+                                     cmocka_unit_test(test_keeps),
+                                     cmocka_unit_test(test_small_island)};
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,3 +1,4 @@
+#define _GNU_SOURCE /* memrchr */
 #include "image.h"
 
 #include <stdlib.h>
@@ -41,4 +42,21 @@ hc_status hc_image_copy(hc_image *dst, const hc_image *src) {
   for (int y = 0; y < src->height; y++)
     memcpy(hc_image_row(dst, y), hc_image_row(src, y), row);
   return HC_OK;
+}
+
+int hc_image_value_rect(const hc_image *im, uint8_t value, int r[4]) {
+  r[0] = im->width, r[1] = -1, r[2] = im->height, r[3] = -1;
+  for (int y = 0; y < im->height; y++) {
+    const uint8_t *row = hc_image_row(im, y);
+    const uint8_t *f = memchr(row, value, (size_t)im->width);
+    if (!f)
+      continue;
+    const uint8_t *l = memrchr(row, value, (size_t)im->width);
+    int x0 = (int)(f - row), x1 = (int)(l - row);
+    r[0] = x0 < r[0] ? x0 : r[0];
+    r[1] = x1 > r[1] ? x1 : r[1];
+    r[2] = y < r[2] ? y : r[2];
+    r[3] = y;
+  }
+  return r[1] >= 0;
 }

@@ -26,6 +26,10 @@ void hc_image_release(hc_image *im);
 hc_status hc_image_copy(hc_image *dst, const hc_image *src);
 /* True when both images have the same width, height and channels. */
 int hc_image_same_shape(const hc_image *a, const hc_image *b);
+/* Bounding rectangle r = x0 x1 y0 y1 (inclusive) of the pixels equal to
+ * value in a 1-channel image; 0 when there is none. memchr / memrchr
+ * find each row's first and last at memory speed. */
+int hc_image_value_rect(const hc_image *im, uint8_t value, int r[4]);
 
 static inline uint8_t *hc_image_row(const hc_image *im, int y) {
   return im->data + (size_t)y * im->stride;

@@ -52,22 +52,39 @@ static uint64_t load8(const uint8_t *p) {
   return v;
 }
 
-/* Carved (background) pixels of the mask as 1 in a copy padded by one
- * kept pixel on every side: the border needs no special case. */
-static uint8_t *carved_padded(const hc_image *m, int W, int H) {
+/* The rectangle traced, rc = x0 y0 x1 y1 (inclusive): the kept pixels'
+ * bounding box plus one carved pixel where the image allows. Outside it
+ * everything is carved, so only the image-border loop runs there (see
+ * border_snap). No kept pixel: pixel (0, 0) alone. */
+static void trace_rect(const hc_image *m, int rc[4]) {
+  int r[4];
+  if (!hc_image_value_rect(m, HC_FG, r)) {
+    rc[0] = rc[1] = rc[2] = rc[3] = 0;
+    return;
+  }
+  rc[0] = r[0] > 0 ? r[0] - 1 : 0, rc[1] = r[2] > 0 ? r[2] - 1 : 0;
+  rc[2] = r[1] < m->width - 1 ? r[1] + 1 : r[1];
+  rc[3] = r[3] < m->height - 1 ? r[3] + 1 : r[3];
+}
+
+/* Carved (background) pixels of the rectangle as 1 in a copy padded by
+ * one kept pixel on every side: the border needs no special case. */
+static uint8_t *carved_padded(const hc_image *m, const int rc[4], int W,
+                              int H) {
   uint8_t *b = calloc((size_t)W * H + 16, 1);
   if (!b)
     return NULL;
-  for (int y = 0; y < m->height; y++) {
-    const uint8_t *r = hc_image_row(m, y);
-    uint8_t *o = b + (size_t)(y + 1) * W + 1;
+  int w = rc[2] - rc[0] + 1;
+  for (int y = rc[1]; y <= rc[3]; y++) {
+    const uint8_t *r = hc_image_row(m, y) + rc[0];
+    uint8_t *o = b + (size_t)(y - rc[1] + 1) * W + 1;
     int x = 0;
-    for (; x + 8 <= m->width; x += 8) { /* 8 at once: byte != 255 -> 1 */
+    for (; x + 8 <= w; x += 8) { /* 8 at once: byte != 255 -> 1 */
       uint64_t t = ~load8(r + x), lo7 = 0x7f7f7f7f7f7f7f7full;
       t = (((t & lo7) + lo7) | t) >> 7 & 0x0101010101010101ull;
       memcpy(o + x, &t, 8);
     }
-    for (; x < m->width; x++)
+    for (; x < w; x++)
       o[x] = r[x] != HC_FG;
   }
   return b;
@@ -109,10 +126,55 @@ static void emit_edges(const uint8_t *b, int W, int H, uint8_t *out,
   *nstarts = n;
 }
 
+/* Where the traced rectangle's corners land in the image: side lines
+ * x = lx, rx and y = ty, by, each moved out to the image's own side when
+ * it is not one (border_snap); iw, ih: the image's size. */
+typedef struct {
+  int x0, y0; /* the rectangle's top-left pixel */
+  double lx, rx, ty, by, iw, ih;
+} trace_frame;
+
+/* Pixel corner -> its place on the image: a corner on a side of the
+ * rectangle that is not an image side lies on the image-border loop
+ * (everything beyond is carved), so it moves out to the image side. */
+static void border_snap(const trace_frame *f, double *x, double *y) {
+  if (*x == f->lx && f->x0 > 0)
+    *x = -0.5;
+  else if (*x == f->rx && f->rx < f->iw - 0.5)
+    *x = f->iw - 0.5;
+  if (*y == f->ty && f->y0 > 0)
+    *y = -0.5;
+  else if (*y == f->by && f->by < f->ih - 0.5)
+    *y = f->ih - 0.5;
+}
+
+/* A run along the image border longer than 16 px (one that snapping
+ * stretched) gets a point every 16 px, as the walk gives inside. */
+static hc_status border_fill(hc_loops *l, const trace_frame *f, double px,
+                             double py, double x, double y) {
+  int on_x = px == x && (x == -0.5 || x == f->iw - 0.5);
+  int on_y = py == y && (y == -0.5 || y == f->ih - 0.5);
+  double d = on_x ? y - py : (on_y ? x - px : 0);
+  for (double k = 16; k < fabs(d); k += 16)
+    HC_TRY(loops_point(l, on_x ? x : px + copysign(k, d),
+                       on_x ? py + copysign(k, d) : y));
+  return HC_OK;
+}
+
+static hc_status frame_point(hc_loops *l, const trace_frame *f, int first,
+                             double x, double y) {
+  border_snap(f, &x, &y);
+  if (l->npts > first)
+    HC_TRY(border_fill(l, f, l->pts[2 * l->npts - 2], l->pts[2 * l->npts - 1],
+                       x, y));
+  return loops_point(l, x, y);
+}
+
 /* Walks one closed loop from corner c; a point at every turn and every 16
  * pixels of a straight run (distortion bends long runs). */
-static hc_status walk(hc_loops *l, uint8_t *out, int W1, int c) {
-  int d = -1, run = 0;
+static hc_status walk(hc_loops *l, const trace_frame *f, uint8_t *out, int W1,
+                      int c) {
+  int d = -1, run = 0, first = l->npts;
   for (;;) {
     uint8_t o = out[c];
     if (!o)
@@ -129,20 +191,30 @@ static hc_status walk(hc_loops *l, uint8_t *out, int W1, int c) {
     out[c] = (uint8_t)(o & ~(1u << nd));
     if (nd != d || run >= 16) {
       int X = c % W1, Y = c / W1; /* padded corner -> pixel coordinates */
-      HC_TRY(loops_point(l, X - 1.5, Y - 1.5));
+      HC_TRY(frame_point(l, f, first, X - 1.5 + f->x0, Y - 1.5 + f->y0));
       run = 0;
     }
     run++;
     d = nd;
     c += dir_x[d] + dir_y[d] * W1;
   }
+  if (l->npts > first) /* the closing run, last point to first */
+    HC_TRY(border_fill(l, f, l->pts[2 * l->npts - 2], l->pts[2 * l->npts - 1],
+                       l->pts[2 * first], l->pts[2 * first + 1]));
   return loops_close(l);
 }
 
+/* Traces only the rectangle around the kept pixels (trace_rect): at
+ * 1024x768 a person covers a tenth of the image, and the scans, not the
+ * walks, were the cost. */
 hc_status hc_trace_loops(const hc_image *mask, hc_loops *l) {
   memset(l, 0, sizeof *l);
-  int W = mask->width + 2, H = mask->height + 2;
-  uint8_t *b = carved_padded(mask, W, H);
+  int rc[4];
+  trace_rect(mask, rc);
+  int W = rc[2] - rc[0] + 3, H = rc[3] - rc[1] + 3;
+  trace_frame f = {rc[0],       rc[1],       rc[0] - 0.5, rc[2] + 0.5,
+                   rc[1] - 0.5, rc[3] + 0.5, mask->width, mask->height};
+  uint8_t *b = carved_padded(mask, rc, W, H);
   uint8_t *out = calloc((size_t)(W + 1) * (H + 1), 1);
   int *starts = malloc((size_t)W * H * sizeof *starts);
   hc_status s = HC_OK;
@@ -155,7 +227,7 @@ hc_status hc_trace_loops(const hc_image *mask, hc_loops *l) {
     int c = starts[i];
     while (s == HC_OK && out[c]) {
       int before = l->npts;
-      s = walk(l, out, W + 1, c);
+      s = walk(l, &f, out, W + 1, c);
       if (s == HC_OK && l->npts - before < 2) /* degenerate: drop */
         l->npts = before, l->nloops--;
     }

@@ -64,24 +64,9 @@ typedef struct {
   double a[3], b; /* a . X + b >= 0 */
 } half_space;
 
-/* Pixel rectangle x0 x1 y0 y1 of the foreground (255); 0 when empty.
- * memchr / memrchr find each row's first and last foreground pixel at
- * memory speed. */
+/* Pixel rectangle x0 x1 y0 y1 of the foreground (255); 0 when empty. */
 static int pixel_rect(const hc_view *v, int px[4]) {
-  px[0] = v->width, px[1] = -1, px[2] = v->height, px[3] = -1;
-  for (int y = 0; y < v->height; y++) {
-    const uint8_t *row = hc_image_row(v->mask, y);
-    const uint8_t *f = memchr(row, HC_FG, (size_t)v->width);
-    if (!f)
-      continue;
-    const uint8_t *l = memrchr(row, HC_FG, (size_t)v->width);
-    int x0 = (int)(f - row), x1 = (int)(l - row);
-    px[0] = x0 < px[0] ? x0 : px[0];
-    px[1] = x1 > px[1] ? x1 : px[1];
-    px[2] = y < px[2] ? y : px[2];
-    px[3] = y;
-  }
-  return px[1] >= 0;
+  return hc_image_value_rect(v->mask, HC_FG, px);
 }
 
 /* Pixel rectangle grown by 1 px -> bounding rectangle in undistorted
