@@ -17,6 +17,7 @@
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
+#include "../src/core/heap.h"
 
 typedef struct {
   const char *data;
@@ -297,6 +298,7 @@ static void usage(FILE *to) {
 }
 
 int main(int argc, char **argv) {
+  hc_heap_retain(); /* per-frame buffers keep their pages */
   bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
   static const struct option opts[] = {
       {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'}, {"size", 1, 0, 's'},

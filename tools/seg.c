@@ -16,6 +16,7 @@
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
+#include "../src/core/heap.h"
 
 enum {
   O_PROFILE = 256,
@@ -387,6 +388,7 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
 }
 
 int main(int argc, char **argv) {
+  hc_heap_retain(); /* per-frame buffers keep their pages */
   seg_run r = {0};
   seg_args a = {0};
   a.spread_k = 2.0f;

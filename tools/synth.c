@@ -4,6 +4,7 @@
 
 #include "../src/core/timing.h"
 #include "../src/synth/take.h"
+#include "../src/core/heap.h"
 
 static void progress(void *ctx, int done, int total, const char *note) {
   const hc_synth_opts *o = ctx;
@@ -13,6 +14,7 @@ static void progress(void *ctx, int done, int total, const char *note) {
 }
 
 int main(int argc, char **argv) {
+  hc_heap_retain(); /* per-frame buffers keep their pages */
   hc_synth_opts o;
   int help = 0;
   if (hc_synth_parse(argc, argv, &o, &help) != HC_OK) {

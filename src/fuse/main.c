@@ -14,6 +14,7 @@
 #include "../net/transport.h"
 #include "offline.h"
 #include "recon.h"
+#include "../core/heap.h"
 
 static volatile sig_atomic_t stop_flag;
 static void on_signal(int sig) {
@@ -96,6 +97,7 @@ static int run(hc_fuse_options *o) {
 }
 
 int main(int argc, char **argv) {
+  hc_heap_retain(); /* per-frame buffers keep their pages */
   for (int i = 1; i < argc; i++)
     if (!strcmp(argv[i], "--masks") || !strncmp(argv[i], "--masks=", 8))
       return hc_fuse_offline_main(argc, argv);

@@ -269,15 +269,16 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
   printf("{\"frame\":0,\"cameras\":%d,\"core\":\"%s\",\"box_ms\":%.3f,"
          "\"cones_ms\":%.3f,\"build_ms\":%.3f,\"cast_ms\":%.3f,"
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
-         "\"cone_triangles\":%d,\"vertices\":%d,\"triangles\":%d,"
+         "\"cone_edges\":%d,\"cone_triangles\":%d,\"vertices\":%d,"
+         "\"triangles\":%d,"
          "\"mesh\":\"%s\"",
          r->cameras,
          a->o.core == HC_CORE_CARVE    ? "carve"
          : a->o.core == HC_CORE_EMBREE ? "embree"
                                        : "image",
          s->box_ms, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms,
-         r->total_ms, s->rays, s->hits, s->triangles, r->mesh.nv, r->mesh.nf,
-         path);
+         r->total_ms, s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv,
+         r->mesh.nf, path);
   if (a->colour)
     printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
            "\"unseen\":%d,\"colour_rays\":%ld",

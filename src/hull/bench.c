@@ -92,11 +92,11 @@ int hc_bench_hull(const char *data_dir, FILE *out) {
             n, BENCH_W, BENCH_H);
   for (int g = 0; g < 3 && s == HC_OK; g++) {
     bench_sum im, e, c;
-    s = run_core(h, cams, masks, n, grids[g], HC_CORE_IMAGE, 20, &im);
+    s = run_core(h, cams, masks, n, grids[g], HC_CORE_IMAGE, 40, &im);
     if (s == HC_OK)
       s = run_core(h, cams, masks, n, grids[g], HC_CORE_EMBREE, 10, &e);
     if (s == HC_OK)
-      s = run_core(h, cams, masks, n, grids[g], HC_CORE_CARVE, 2, &c);
+      s = run_core(h, cams, masks, n, grids[g], HC_CORE_CARVE, 4, &c);
     if (s == HC_OK)
       row(out, grids[g], "image", &im, &c);
     if (s == HC_OK)

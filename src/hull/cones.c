@@ -56,9 +56,11 @@ static uint64_t load8(const uint8_t *p) {
  * bounding box plus one carved pixel where the image allows. Outside it
  * everything is carved, so only the image-border loop runs there (see
  * border_snap). No kept pixel: pixel (0, 0) alone. */
-static void trace_rect(const hc_image *m, int rc[4]) {
+static void trace_rect(const hc_image *m, const int *fg, int rc[4]) {
   int r[4];
-  if (!hc_image_value_rect(m, HC_FG, r)) {
+  if (fg)
+    memcpy(r, fg, sizeof r);
+  if (fg ? fg[1] < fg[0] : !hc_image_value_rect(m, HC_FG, r)) {
     rc[0] = rc[1] = rc[2] = rc[3] = 0;
     return;
   }
@@ -208,9 +210,14 @@ static hc_status walk(hc_loops *l, const trace_frame *f, uint8_t *out, int W1,
  * 1024x768 a person covers a tenth of the image, and the scans, not the
  * walks, were the cost. */
 hc_status hc_trace_loops(const hc_image *mask, hc_loops *l) {
+  return hc_trace_loops_in(mask, NULL, l);
+}
+
+hc_status hc_trace_loops_in(const hc_image *mask, const int *rect,
+                            hc_loops *l) {
   memset(l, 0, sizeof *l);
   int rc[4];
-  trace_rect(mask, rc);
+  trace_rect(mask, rect, rc);
   int W = rc[2] - rc[0] + 3, H = rc[3] - rc[1] + 3;
   trace_frame f = {rc[0],       rc[1],       rc[0] - 0.5, rc[2] + 0.5,
                    rc[1] - 0.5, rc[3] + 0.5, mask->width, mask->height};
@@ -356,6 +363,53 @@ int hc_cone_keeps(const hc_cone *c, const hc_view *v, const double X[3]) {
   return !odd;
 }
 
+/* Even-odd test of point p against seg[e0 .. e1) (half-line to +x). */
+static int inside_segs(const hc_cone *c, int e0, int e1, const double p[2]) {
+  int odd = 0;
+  for (int k = e0; k < e1; k++) {
+    const double *e = c->seg + 4 * (size_t)k;
+    if ((e[1] > p[1]) != (e[3] > p[1]) &&
+        e[0] + (p[1] - e[1]) / (e[3] - e[1]) * (e[2] - e[0]) > p[0])
+      odd ^= 1;
+  }
+  return odd;
+}
+
+/* Do segments a-b and e (x0 y0 x1 y1) meet? Touching counts. */
+static int segs_meet(const double a[2], const double b[2], const double *e) {
+  double d1 = (b[0] - a[0]) * (e[1] - a[1]) - (b[1] - a[1]) * (e[0] - a[0]);
+  double d2 = (b[0] - a[0]) * (e[3] - a[1]) - (b[1] - a[1]) * (e[2] - a[0]);
+  double d3 = (e[2] - e[0]) * (a[1] - e[1]) - (e[3] - e[1]) * (a[0] - e[0]);
+  double d4 = (e[2] - e[0]) * (b[1] - e[1]) - (e[3] - e[1]) * (b[0] - e[0]);
+  return d1 * d2 <= 0 && d3 * d4 <= 0;
+}
+
+int hc_cone_box_in_view(const hc_cone *c, const hc_view *v, const double lo[3],
+                        const double hi[3]) {
+  if (!c->sees || c->border1 <= c->border0)
+    return 0;
+  double p[8][2];
+  for (int i = 0; i < 8; i++) {
+    double X[3] = {i & 1 ? hi[0] : lo[0], i & 2 ? hi[1] : lo[1],
+                   i & 4 ? hi[2] : lo[2]},
+           Xc[3];
+    hc_pose_to_cam(v->R, v->t, X, Xc);
+    if (!(Xc[2] > 0))
+      return 0;
+    p[i][0] = Xc[0] / Xc[2], p[i][1] = Xc[1] / Xc[2];
+    if (!inside_segs(c, c->border0, c->border1, p[i]))
+      return 0;
+  }
+  /* The box's outline is among the corner-to-corner segments: none may
+   * meet the border (the undistorted border need not be convex). */
+  for (int i = 0; i < 8; i++)
+    for (int j = i + 1; j < 8; j++)
+      for (int k = c->border0; k < c->border1; k++)
+        if (segs_meet(p[i], p[j], c->seg + 4 * (size_t)k))
+          return 0;
+  return 1;
+}
+
 /* Depth range of the box in the camera: the smallest and largest z_cam of
  * its corners, with margin. */
 static void depth_range(const hc_view *v, const double lo[3],
@@ -411,30 +465,25 @@ static void ray_vertex(hc_cone *c, const hc_view *v, double x, double y,
 static void loop_triangles(hc_cone *c, const hc_view *v, const loop_work *w,
                            int n, double zn, double zf, int seg) {
   const double *xy = w->xy;
-  const uint8_t *keep = w->keep;
-  int first = c->nvtx, d1 = zn > 0 ? seg + 1 : 1;
-  for (int i = 0; i < n; i++) {
-    if (!keep[i])
-      continue;
-    for (int d = 0; d < d1; d++)
-      ray_vertex(c, v, xy[2 * i], xy[2 * i + 1],
-                 d1 > 1 ? zn + (zf - zn) * d / seg : zf);
-  }
-  int m = (c->nvtx - first) / d1;
-  if (m < 3) {
-    c->nvtx = first;
-    return;
-  }
-  int ki = 0, *kept = w->stack; /* free again after simplification */
+  int m = 0, *kept = w->stack; /* free again after simplification */
   for (int i = 0; i < n; i++)
-    if (keep[i])
-      kept[ki++] = i;
+    if (w->keep[i])
+      kept[m++] = i;
+  if (m < 3)
+    return;
+  int first = c->nvtx, d1 = zn > 0 ? seg + 1 : 1;
+  for (int j = 0; seg > 0 && j < m; j++)
+    for (int d = 0; d < d1; d++)
+      ray_vertex(c, v, xy[2 * kept[j]], xy[2 * kept[j] + 1],
+                 d1 > 1 ? zn + (zf - zn) * d / seg : zf);
   for (int j = 0; j < m; j++) {
     int jb = (j + 1) % m;
-    float nw[3];
     double *e = c->seg + 4 * (size_t)c->nseg++;
     memcpy(e, &xy[2 * kept[j]], 2 * sizeof *e);
     memcpy(e + 2, &xy[2 * kept[jb]], 2 * sizeof *e);
+    if (seg == 0)
+      continue; /* the outline only */
+    float nw[3];
     edge_normal(v, &xy[2 * kept[j]], &xy[2 * kept[jb]], nw);
     unsigned a = (unsigned)(first + j * d1), b = (unsigned)(first + jb * d1);
     int ntri = d1 > 1 ? 2 * seg : 1;
@@ -453,21 +502,34 @@ static void loop_triangles(hc_cone *c, const hc_view *v, const loop_work *w,
   }
 }
 
+/* Do all n points (pixel coordinates) lie on the image border? */
+static int on_border(const hc_view *v, const double *p, int n) {
+  double r = v->width - 0.5, b = v->height - 0.5;
+  for (int i = 0; i < n; i++) {
+    double x = p[2 * i], y = p[2 * i + 1];
+    if (x != -0.5 && x != r && y != -0.5 && y != b)
+      return 0;
+  }
+  return 1;
+}
+
 static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
                             double tol_px, double zn, double zf, int seg) {
   size_t np = (size_t)l->npts + 1;
-  c->vtx = malloc((np * (size_t)(seg + 1) + 1) * 3 * sizeof *c->vtx);
-  c->idx = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->idx);
-  c->normal = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->normal);
+  if (seg > 0) {
+    c->vtx = malloc((np * (size_t)(seg + 1) + 1) * 3 * sizeof *c->vtx);
+    c->idx = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->idx);
+    c->normal = malloc(np * 2 * (size_t)seg * 3 * sizeof *c->normal);
+  }
   c->seg = malloc(np * 4 * sizeof *c->seg);
   loop_work w = {malloc(((size_t)l->npts + 1) * 2 * sizeof(double)),
                  malloc((size_t)l->npts + 1),
                  malloc(((size_t)l->npts + 1) * 4 * sizeof(int))};
   hc_status s = HC_OK;
-  if (!c->vtx || !c->idx || !c->normal || !c->seg || !w.xy || !w.keep ||
-      !w.stack)
+  if ((seg > 0 && (!c->vtx || !c->idx || !c->normal)) || !c->seg || !w.xy ||
+      !w.keep || !w.stack)
     s = hc_fail(HC_E_NOMEM, "camera %d: cone of %d points", v->id, l->npts);
-  if (s == HC_OK) {
+  if (s == HC_OK && seg > 0) {
     for (int k = 0; k < 3; k++)
       c->vtx[k] = (float)v->C[k];
     c->nvtx = 1;
@@ -495,9 +557,12 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
     memcpy(&w.xy[2 * n], &w.xy[0], 2 * sizeof(double)); /* wrap point */
     dp_chain(w.xy, 0, far, tol * tol, w.keep, w.stack);
     dp_chain(w.xy, far, n, tol * tol, w.keep, w.stack);
+    int seg0 = c->nseg;
     loop_triangles(c, v, &w, n, zn, zf, seg);
+    if (on_border(v, l->pts + 2 * (size_t)p0, n))
+      c->border0 = seg0, c->border1 = c->nseg;
   }
-  if (s == HC_OK)
+  if (s == HC_OK && seg > 0)
     s = build_bands(c);
   free(w.xy);
   free(w.keep);
@@ -505,8 +570,9 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
   return s;
 }
 
-hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
-                        const double hi[3], double tol_px) {
+hc_status hc_cone_build_from(hc_cone *c, const hc_view *v, const int *rect,
+                             const double lo[3], const double hi[3],
+                             double tol_px, int parts) {
   memset(c, 0, sizeof *c);
   if (!(tol_px > 0 && tol_px < 1))
     return hc_fail(HC_E_INVAL, "cone tolerance %g px: need (0, 1)", tol_px);
@@ -518,12 +584,18 @@ hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
     return HC_OK; /* the box is behind the camera: no vote anywhere */
   c->sees = 1;
   hc_loops l;
-  HC_TRY(hc_trace_loops(v->mask, &l));
+  HC_TRY(hc_trace_loops_in(v->mask, rect, &l));
   c->loops = l.nloops;
   c->raw_points = l.npts;
-  hc_status s = cone_loops(c, v, &l, tol_px, zn, zf, HC_CONE_SLABS);
+  hc_status s = cone_loops(c, v, &l, tol_px, zn, zf,
+                           parts & HC_CONE_TRIANGLES ? HC_CONE_SLABS : 0);
   hc_loops_release(&l);
   if (s != HC_OK)
     hc_cone_release(c);
   return s;
+}
+
+hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
+                        const double hi[3], double tol_px) {
+  return hc_cone_build_from(c, v, NULL, lo, hi, tol_px, HC_CONE_TRIANGLES);
 }

@@ -30,6 +30,9 @@ typedef struct hc_cone {
    * horizontal bands, for hc_cone_keeps. */
   double *seg; /* 4 per edge: x0 y0 x1 y1 */
   int nseg, nband;
+  /* seg[border0 .. border1): the image-border loop when it is a loop of
+   * its own (the silhouette keeps clear of the border); else empty. */
+  int border0, border1;
   double band_y0, band_h;
   int *band_start; /* nband + 1 offsets into band_seg */
   int *band_seg;
@@ -39,12 +42,26 @@ typedef struct hc_cone {
 hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
                         const double hi[3], double tol_px);
 void hc_cone_release(hc_cone *c);
+/* What hc_cone_build_from makes beyond the outline (seg, border0/1),
+ * which is all the image core (image.h) reads. */
+enum { HC_CONE_OUTLINE = 0, HC_CONE_TRIANGLES = 1 /* and the bands */ };
+/* hc_cone_build with the silhouette's rectangle already known (rect: x0
+ * x1 y0 y1 of the foreground as hc_image_value_rect gives, x1 < x0 when
+ * empty; NULL: found here) and only the parts asked for. */
+hc_status hc_cone_build_from(hc_cone *c, const hc_view *v, const int *rect,
+                             const double lo[3], const double hi[3],
+                             double tol_px, int parts);
 /* 1: camera v keeps world point X by the cone's own geometry (inside no
  * carved loop of the simplified cross-section, or not in front), 0: it
  * carves it. Agrees with the cone's triangles where the pixel lookup of
  * hc_view_vote may not (within tol_px of the silhouette's outline): the
  * state of a camera whose cone a ray never crosses. */
 int hc_cone_keeps(const hc_cone *c, const hc_view *v, const double X[3]);
+/* 1 when the whole box lo..hi lies in front of camera v and projects
+ * inside its image-border loop (border0 < border1): then that loop cannot
+ * decide anything inside the box. */
+int hc_cone_box_in_view(const hc_cone *c, const hc_view *v, const double lo[3],
+                        const double hi[3]);
 
 /* Traced loops in pixel coordinates (corner points, pixel centres at
  * integers), before undistortion: pts holds 2 per point, loop_end[i] is
@@ -55,6 +72,9 @@ typedef struct hc_loops {
   int npts, nloops, cap_pts, cap_loops;
 } hc_loops;
 hc_status hc_trace_loops(const hc_image *mask, hc_loops *out);
+/* The same with the foreground rectangle known (as hc_cone_build_from). */
+hc_status hc_trace_loops_in(const hc_image *mask, const int *rect,
+                            hc_loops *out);
 void hc_loops_release(hc_loops *l);
 /* Signed area of the carved region enclosed by the loops (pixels). */
 double hc_loops_area(const hc_loops *l);

@@ -10,6 +10,7 @@
 
 #include "../core/timing.h"
 #include "image.h"
+#include "../core/parallel.h"
 
 #define HULL_MAX_CAMS 1024
 #define HULL_MAX_THREADS 16
@@ -214,8 +215,9 @@ static hc_status common_view_rects(const hc_view *v, int n, const int *px,
 }
 
 /* The box for this frame (hull.h: the box cache). */
-static hc_status frame_box(hc_hull *h, const hc_view *v, int n, int fresh,
-                           double lo[3], double hi[3]) {
+static hc_status frame_box(hc_hull *h, const hc_view *v, int n,
+                           const int *rects, int fresh, double lo[3],
+                           double hi[3]) {
   box_cache *b = &h->box;
   if (b->n != n) {
     free(b->rect);
@@ -227,17 +229,14 @@ static hc_status frame_box(hc_hull *h, const hc_view *v, int n, int fresh,
     if (!b->n)
       return hc_fail(HC_E_NOMEM, "hull: box cache");
   }
-  int px[4 * 64], *p = n <= 64 ? px : malloc((size_t)n * 4 * sizeof *p);
-  if (!p)
-    return hc_fail(HC_E_NOMEM, "hull: box");
+  const int *p = rects;
   int inside = b->valid && !fresh;
   hc_status s = HC_OK;
   for (int c = 0; c < n && s == HC_OK; c++) {
-    int *r = &p[4 * c], *q = &b->rect[4 * c];
-    if (!v[c].mask) {
-      r[0] = r[2] = 0, r[1] = r[3] = -1;
+    const int *r = &p[4 * c], *q = &b->rect[4 * c];
+    if (!v[c].mask)
       inside &= q[1] < 0 && b->ids[c] == v[c].id;
-    } else if (!pixel_rect(&v[c], r))
+    else if (r[1] < r[0])
       s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
     else
       inside &= b->ids[c] == v[c].id && r[0] >= q[0] && r[1] <= q[1] &&
@@ -257,8 +256,6 @@ static hc_status frame_box(hc_hull *h, const hc_view *v, int n, int fresh,
     memcpy(lo, b->lo, 3 * sizeof *lo);
     memcpy(hi, b->hi, 3 * sizeof *hi);
   }
-  if (p != px)
-    free(p);
   return s;
 }
 
@@ -526,10 +523,11 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
 
 typedef struct {
   const hc_view *v;
+  const int *rects;
   const double *lo, *hi;
   double tol;
   hc_cone *cones;
-  int n, part, parts;
+  int n, what, part, parts;
   hc_status s;
   char msg[256]; /* messages are thread-local: carried back */
 } cone_job;
@@ -537,74 +535,74 @@ typedef struct {
 static void *cone_part(void *arg) {
   cone_job *j = arg;
   for (int c = j->part; c < j->n && j->s == HC_OK; c += j->parts)
-    j->s = hc_cone_build(&j->cones[c], &j->v[c], j->lo, j->hi, j->tol);
+    j->s = hc_cone_build_from(&j->cones[c], &j->v[c], &j->rects[4 * c], j->lo,
+                              j->hi, j->tol, j->what);
   if (j->s != HC_OK)
     snprintf(j->msg, sizeof j->msg, "%s", hc_last_error());
   return NULL;
 }
 
 /* Cameras' cones are independent: threads take every parts-th camera. */
-static hc_status build_cones(const hc_view *v, int n, const double lo[3],
-                             const double hi[3], double tol, int threads,
-                             hc_cone *cones) {
-  cone_job jobs[HULL_MAX_THREADS] = {0};
-  pthread_t tid[HULL_MAX_THREADS];
-  int started[HULL_MAX_THREADS] = {0};
-  for (int t = 0; t < threads; t++) {
-    jobs[t] = (cone_job){v, lo, hi, tol, cones, n, t, threads, HC_OK, ""};
-    if (t > 0)
-      started[t] = pthread_create(&tid[t], NULL, cone_part, &jobs[t]) == 0;
-  }
-  cone_part(&jobs[0]);
-  hc_status s = jobs[0].s;
-  for (int t = 1; t < threads; t++) {
-    if (started[t])
-      pthread_join(tid[t], NULL);
-    else
-      cone_part(&jobs[t]);
-    if (s == HC_OK && jobs[t].s != HC_OK)
-      s = hc_fail(jobs[t].s, "%s", jobs[t].msg);
-  }
-  return s;
+static hc_status build_cones(const hc_view *v, const int *rects, int n,
+                             const double lo[3], const double hi[3], double tol,
+                             int what, int threads, hc_cone *cones) {
+  cone_job jobs[HULL_MAX_THREADS];
+  for (int t = 0; t < threads; t++)
+    jobs[t] = (cone_job){v, rects, lo, hi,      tol,   cones,
+                         n, what,  t,  threads, HC_OK, ""};
+  hc_parallel(cone_part, jobs, sizeof *jobs, threads);
+  for (int t = 0; t < threads; t++)
+    if (jobs[t].s != HC_OK)
+      return hc_fail(jobs[t].s, "%s", jobs[t].msg);
+  return HC_OK;
 }
 
-hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
-                          const hc_hull_opts *o, hc_hull_grid *g,
-                          hc_hull_stats *st) {
-  memset(st, 0, sizeof *st);
-  memset(g, 0, sizeof *g);
-  if (n < 1 || n > HULL_MAX_CAMS)
-    return hc_fail(HC_E_INVAL, "hull: %d cameras (1..%d)", n, HULL_MAX_CAMS);
-  int threads = o->threads < 1 ? 1 : o->threads;
-  threads = threads > HULL_MAX_THREADS ? HULL_MAX_THREADS : threads;
-  uint64_t t0 = hc_now_ns();
-  double lo[3], hi[3];
-  if (o->have_box) {
-    memcpy(lo, o->lo, sizeof lo);
-    memcpy(hi, o->hi, sizeof hi);
-  } else {
-    hc_status s = frame_box(h, v, n, o->box_each_frame, lo, hi);
-    if (s == HC_E_EMPTY) { /* nothing to see: an empty grid */
-      double z[3] = {0, 0, 0};
-      return hc_grid_setup(g, z, z, 2, 1);
-    }
-    HC_TRY(s);
+/* Each camera's foreground rectangle, once per frame for the box cache
+ * and the tracing (a scan of the whole mask each). */
+typedef struct {
+  const hc_view *v;
+  int *rects;
+  int n, part, parts;
+} rect_job;
+
+static void *rect_part(void *arg) {
+  rect_job *j = arg;
+  for (int c = j->part; c < j->n; c += j->parts) {
+    int *r = &j->rects[4 * c];
+    if (!j->v[c].mask || !hc_image_value_rect(j->v[c].mask, HC_FG, r))
+      r[0] = r[2] = 0, r[1] = r[3] = -1;
   }
-  HC_TRY(hc_grid_setup(g, lo, hi, o->cells, o->voxel));
-  st->box_ms = ms_since(t0);
-  t0 = hc_now_ns();
+  return NULL;
+}
+
+static void find_rects(const hc_view *v, int n, int threads, int *rects) {
+  rect_job jobs[HULL_MAX_THREADS];
+  for (int t = 0; t < threads; t++)
+    jobs[t] = (rect_job){v, rects, n, t, threads};
+  hc_parallel(rect_part, jobs, sizeof *jobs, threads);
+}
+
+/* Cones over the grid's whole extent (padding included), then the
+ * intervals into g. */
+static hc_status cones_and_cast(hc_hull *h, const hc_view *v, const int *rects,
+                                int n, const hc_hull_opts *o, int threads,
+                                hc_hull_grid *g, hc_hull_stats *st) {
+  uint64_t t0 = hc_now_ns();
   hc_cone *cones = calloc((size_t)n, sizeof *cones);
   if (!cones)
     return hc_fail(HC_E_NOMEM, "hull: cones");
-  /* Cones over the grid's whole extent (padding included). */
   double glo[3], ghi[3];
   for (int d = 0; d < 3; d++) {
     glo[d] = g->origin[d];
     ghi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
   }
-  hc_status s = build_cones(v, n, glo, ghi, o->tol_px, threads, cones);
+  /* The image core reads only the outlines; Embree needs the triangles. */
+  int what = o->core == HC_CORE_IMAGE ? HC_CONE_OUTLINE : HC_CONE_TRIANGLES;
+  hc_status s =
+      build_cones(v, rects, n, glo, ghi, o->tol_px, what, threads, cones);
   for (int c = 0; c < n; c++) {
     st->triangles += cones[c].ntri;
+    st->cone_edges += cones[c].nseg;
     st->cameras += v[c].mask != NULL;
   }
   st->cones_ms = ms_since(t0);
@@ -618,6 +616,41 @@ hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
   for (int c = 0; c < n; c++)
     hc_cone_release(&cones[c]);
   free(cones);
+  return s;
+}
+
+hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
+                          const hc_hull_opts *o, hc_hull_grid *g,
+                          hc_hull_stats *st) {
+  memset(st, 0, sizeof *st);
+  memset(g, 0, sizeof *g);
+  if (n < 1 || n > HULL_MAX_CAMS)
+    return hc_fail(HC_E_INVAL, "hull: %d cameras (1..%d)", n, HULL_MAX_CAMS);
+  int threads = o->threads < 1 ? 1 : o->threads;
+  threads = threads > HULL_MAX_THREADS ? HULL_MAX_THREADS : threads;
+  uint64_t t0 = hc_now_ns();
+  int *rects = malloc((size_t)n * 4 * sizeof *rects);
+  if (!rects)
+    return hc_fail(HC_E_NOMEM, "hull: %d rectangles", n);
+  find_rects(v, n, threads, rects);
+  double lo[3], hi[3];
+  hc_status s = HC_OK;
+  if (o->have_box) {
+    memcpy(lo, o->lo, sizeof lo);
+    memcpy(hi, o->hi, sizeof hi);
+  } else
+    s = frame_box(h, v, n, rects, o->box_each_frame, lo, hi);
+  if (s == HC_E_EMPTY) { /* nothing to see: an empty grid */
+    free(rects);
+    double z[3] = {0, 0, 0};
+    return hc_grid_setup(g, z, z, 2, 1);
+  }
+  if (s == HC_OK)
+    s = hc_grid_setup(g, lo, hi, o->cells, o->voxel);
+  st->box_ms = ms_since(t0);
+  if (s == HC_OK)
+    s = cones_and_cast(h, v, rects, n, o, threads, g, st);
+  free(rects);
   if (s != HC_OK)
     hc_grid_release(g);
   return s;

@@ -48,7 +48,7 @@ void hc_hull_opts_default(hc_hull_opts *o);
 typedef struct hc_hull_stats {
   double box_ms, cones_ms, build_ms, cast_ms;
   long rays, hits, intervals;
-  int triangles, cameras;
+  int triangles, cone_edges, cameras; /* triangles: Embree core only */
 } hc_hull_stats;
 
 typedef struct hc_hull hc_hull; /* the Embree device, reused per frame */

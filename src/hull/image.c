@@ -1,9 +1,11 @@
 #include "image.h"
 
 #include <math.h>
-#include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "../core/parallel.h"
 
 #define IM_MAX_THREADS 16
 
@@ -18,6 +20,8 @@ typedef struct {
   double ru, rw;        /* reference direction for the angles (unit) */
   double lo, scale;     /* bin = (angle - lo) * scale */
   int nbin, outward_up; /* outward_up: the image's infinity lies at t > 0 */
+  int far_carved;       /* 1: the border loop is left out (im_setup) */
+  int maxbin;           /* edges in the fullest bin */
   int *start;           /* nbin + 1 offsets into e */
   im_edge *e;
 } im_cam;
@@ -72,7 +76,8 @@ static void im_range(im_cam *c, const hc_hull_grid *g) {
 /* The wedge's angular span as up to two ranges r[0..2*k) in angle units;
  * returns k (2 when it wraps through the back, -1: every bin). */
 static int im_span(const im_cam *c, const im_edge *e, double r[4]) {
-  double la = hypot(e->au, e->aw), lb = hypot(e->bu, e->bw);
+  double la = sqrt((double)e->au * e->au + (double)e->aw * e->aw);
+  double lb = sqrt((double)e->bu * e->bu + (double)e->bw * e->bw);
   double na = sqrt(la * la + e->aa * e->aa), nb = sqrt(lb * lb + e->ba * e->ba);
   if (la < 1e-9 * na || lb < 1e-9 * nb)
     return -1; /* a ray along the axis: the wedge may span a wide angle */
@@ -112,7 +117,7 @@ static void im_place(im_cam *c, const im_edge *e, int fill, int *cnt) {
 }
 
 static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
-                          const hc_hull_grid *g, int *maxbin) {
+                          const hc_hull_grid *g) {
   memset(c, 0, sizeof *c);
   if (!cone->sees || cone->nseg == 0)
     return HC_OK; /* keeps everything: skipped */
@@ -120,8 +125,18 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
   /* z_cam along +axis: the line leaves the view sideways at t -> -inf
    * (or where z_cam -> 0+) when z grows with t, else at t > 0. */
   c->outward_up = v->R[6 + g->axis] < 0;
-  int ne = cone->nseg;
-  c->nbin = ne * 2 < 16 ? 16 : (ne * 2 > 16384 ? 16384 : ne * 2);
+  /* With the whole box inside the image the border loop decides nothing
+   * there, yet it is two of a ray's five crossings on average (lkB): it
+   * is left out, and the far end of each line (its projection off to
+   * infinity) then counts as carved, not kept. */
+  double glo[3], ghi[3];
+  for (int d = 0; d < 3; d++)
+    glo[d] = g->origin[d], ghi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
+  c->far_carved = hc_cone_box_in_view(cone, v, glo, ghi);
+  int skip0 = c->far_carved ? cone->border0 : 0;
+  int skip1 = c->far_carved ? cone->border1 : 0;
+  int ne = cone->nseg, nu = ne - (skip1 - skip0);
+  c->nbin = nu * 2 < 16 ? 16 : (nu * 2 > 16384 ? 16384 : nu * 2);
   im_range(c, g);
   im_edge *raw = malloc((size_t)ne * sizeof *raw);
   c->start = calloc((size_t)c->nbin + 1, sizeof *c->start);
@@ -137,11 +152,12 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
     im_ray(v, s[2], s[3], b);
     raw[i] = (im_edge){(float)a[g->u], (float)a[g->w], (float)a[g->axis],
                        (float)b[g->u], (float)b[g->w], (float)b[g->axis]};
-    im_place(c, &raw[i], 0, c->start + 1);
+    if (i < skip0 || i >= skip1)
+      im_place(c, &raw[i], 0, c->start + 1);
   }
   for (int b = 0; b < c->nbin; b++) {
     int nb = c->start[b + 1];
-    *maxbin = nb > *maxbin ? nb : *maxbin;
+    c->maxbin = nb > c->maxbin ? nb : c->maxbin;
     c->start[b + 1] += c->start[b];
   }
   c->e = malloc(((size_t)c->start[c->nbin] + 1) * sizeof *c->e);
@@ -151,7 +167,8 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
   }
   memcpy(fill, c->start, (size_t)c->nbin * sizeof *fill);
   for (int i = 0; i < ne; i++)
-    im_place(c, &raw[i], 1, fill);
+    if (i < skip0 || i >= skip1)
+      im_place(c, &raw[i], 1, fill);
   free(raw), free(fill);
   return HC_OK;
 }
@@ -194,20 +211,20 @@ static int im_cross(const im_cam *c, const hc_hull_grid *g, double ou,
   double qu = ou - c->cu, qw = ow - c->cw, q2 = qu * qu + qw * qw;
   int b = im_bin(c, im_angle(c, qu, qw)), m = 0;
   double iv = 1 / g->voxel, c0 = c->ca - g->origin[g->axis];
+  /* Branch-free: whether a wedge meets the ray is a coin toss per edge,
+   * so every edge's crossing is written and counted only when real. */
   for (int i = c->start[b]; i < c->start[b + 1]; i++) {
     const im_edge *e = &c->e[i];
     double ca = qu * e->aw - qw * e->au, cb = qu * e->bw - qw * e->bu;
-    if ((ca > 0) == (cb > 0))
-      continue; /* both rays on one side of the ray's plane (half-open) */
-    /* The meeting point p = (-cb a + ca b) / (ca - cb) lies on the ray's
+    /* The wedge's rays lie on both sides of the ray's plane (half-open);
+     * the meeting point p = (-cb a + ca b) / (ca - cb) lies on the ray's
      * side of the axis when p.q > 0; then X = C + (q.q / p.q) p: one
      * division for both (the (ca - cb) factors cancel). */
-    double d = ca - cb;
     double den =
         ca * (e->bu * qu + e->bw * qw) - cb * (e->au * qu + e->aw * qw);
-    if (!(den * d > 0))
-      continue; /* the wedge meets the plane on the far side of the axis */
-    k[m++] = (c0 + q2 * (ca * e->ba - cb * e->aa) / den) * iv;
+    int hit = ((ca > 0) != (cb > 0)) & (den * (ca - cb) > 0);
+    k[m] = (c0 + q2 * (ca * e->ba - cb * e->aa) / den) * iv;
+    m += hit;
   }
   return m;
 }
@@ -220,7 +237,7 @@ static int im_kept(const im_cam *c, double *k, int m, double T, double *out) {
   im_sort(k, m);
   while (j < m && k[j] <= 0)
     j++;
-  double open = odd ? -1 : 0;
+  double open = odd ^ c->far_carved ? -1 : 0;
   for (; j < m && k[j] < T; j++) {
     if (open >= 0) {
       out[2 * n] = open, out[2 * n + 1] = k[j], n++;
@@ -238,7 +255,9 @@ static int im_meet(const double *a, int na, const double *b, int nb,
                    double *out) {
   int i = 0, j = 0, n = 0;
   while (i < na && j < nb) {
-    double s = fmax(a[2 * i], b[2 * j]), e = fmin(a[2 * i + 1], b[2 * j + 1]);
+    /* ternaries, not fmax/fmin: those are calls here (NaN rules) */
+    double s = a[2 * i] > b[2 * j] ? a[2 * i] : b[2 * j];
+    double e = a[2 * i + 1] < b[2 * j + 1] ? a[2 * i + 1] : b[2 * j + 1];
     if (s < e)
       out[2 * n] = s, out[2 * n + 1] = e, n++;
     if (a[2 * i + 1] < b[2 * j + 1])
@@ -329,9 +348,7 @@ static void *im_part(void *arg) {
 
 static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
                         int threads, hc_hull_grid *g, hc_hull_stats *st) {
-  im_job jobs[IM_MAX_THREADS] = {0};
-  pthread_t tid[IM_MAX_THREADS];
-  int started[IM_MAX_THREADS] = {0};
+  im_job jobs[IM_MAX_THREADS];
   hc_status s = HC_OK;
   for (int t = 0; t < threads; t++) {
     im_job *j = &jobs[t];
@@ -342,16 +359,10 @@ static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
     if (!j->k)
       s = hc_fail(HC_E_NOMEM, "image core: ray lists");
   }
-  for (int t = 1; t < threads && s == HC_OK; t++)
-    started[t] = pthread_create(&tid[t], NULL, im_part, &jobs[t]) == 0;
   if (s == HC_OK)
-    im_part(&jobs[0]);
+    hc_parallel(im_part, jobs, sizeof *jobs, threads);
   hc_grid_builder b[IM_MAX_THREADS];
   for (int t = 0; t < threads; t++) {
-    if (started[t])
-      pthread_join(tid[t], NULL);
-    else if (t > 0 && s == HC_OK)
-      im_part(&jobs[t]);
     if (s == HC_OK && jobs[t].s != HC_OK)
       s = jobs[t].s;
     st->rays += jobs[t].rays;
@@ -366,6 +377,40 @@ static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
   return s;
 }
 
+/* Cameras' bins are independent: threads take every parts-th camera.
+ * Messages are thread-local: a failure's is carried back. */
+typedef struct {
+  im_cam *cams;
+  const hc_view *v;
+  const hc_cone *cones;
+  const hc_hull_grid *g;
+  int n, part, parts;
+  hc_status s;
+  char msg[256];
+} im_setup_job;
+
+static void *im_setup_part(void *arg) {
+  im_setup_job *j = arg;
+  for (int c = j->part; c < j->n && j->s == HC_OK; c += j->parts)
+    j->s = im_setup(&j->cams[c], &j->v[c], &j->cones[c], j->g);
+  if (j->s != HC_OK)
+    snprintf(j->msg, sizeof j->msg, "%s", hc_last_error());
+  return NULL;
+}
+
+static hc_status im_setup_all(im_cam *cams, const hc_view *v,
+                              const hc_cone *cones, int n, int threads,
+                              const hc_hull_grid *g) {
+  im_setup_job jobs[IM_MAX_THREADS];
+  for (int t = 0; t < threads; t++)
+    jobs[t] = (im_setup_job){cams, v, cones, g, n, t, threads, HC_OK, ""};
+  hc_parallel(im_setup_part, jobs, sizeof *jobs, threads);
+  for (int t = 0; t < threads; t++)
+    if (jobs[t].s != HC_OK)
+      return hc_fail(jobs[t].s, "%s", jobs[t].msg);
+  return HC_OK;
+}
+
 hc_status hc_image_cast(const hc_view *v, const hc_cone *cones, int n,
                         int threads, hc_hull_grid *g, hc_hull_stats *st) {
   threads =
@@ -374,9 +419,9 @@ hc_status hc_image_cast(const hc_view *v, const hc_cone *cones, int n,
   if (!cams)
     return hc_fail(HC_E_NOMEM, "image core: %d cameras", n);
   int maxbin = 0;
-  hc_status s = HC_OK;
-  for (int c = 0; c < n && s == HC_OK; c++)
-    s = im_setup(&cams[c], &v[c], &cones[c], g, &maxbin);
+  hc_status s = im_setup_all(cams, v, cones, n, threads, g);
+  for (int c = 0; c < n; c++)
+    maxbin = cams[c].maxbin > maxbin ? cams[c].maxbin : maxbin;
   int *order = malloc((size_t)(n > 0 ? n : 1) * sizeof *order);
   if (!order)
     s = hc_fail(HC_E_NOMEM, "image core: order");

@@ -10,6 +10,7 @@
 #include "../net/node.h"
 #include "../net/transport.h"
 #include "../seg/options.h"
+#include "../core/heap.h"
 
 static volatile sig_atomic_t stop_flag;
 static void on_signal(int sig) {
@@ -80,6 +81,7 @@ static int parse(int argc, char **argv, struct option *o, hc_node_config *c,
 }
 
 int main(int argc, char **argv) {
+  hc_heap_retain(); /* per-frame buffers keep their pages */
   hc_node_config c;
   hc_node_config_defaults(&c);
   struct option *o = long_options();

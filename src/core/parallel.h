@@ -1,0 +1,17 @@
+/* Fork-join over a few worker threads: the one pattern every parallel
+ * stage here uses (per-camera cones, ray casting, carving, meshing). */
+#ifndef HC_CORE_PARALLEL_H
+#define HC_CORE_PARALLEL_H
+
+#include <stddef.h>
+
+#define HC_PARALLEL_MAX 64
+
+/* Runs fn on each of n jobs, job i at (char *)jobs + i * size: job 0 on
+ * the calling thread, the others on threads of their own, and returns
+ * when all are done. A thread that cannot be started runs its job here
+ * afterwards, so the result never depends on threads being available.
+ * n is clamped to 1 .. HC_PARALLEL_MAX. */
+void hc_parallel(void *(*fn)(void *), void *jobs, size_t size, int n);
+
+#endif
