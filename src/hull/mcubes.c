@@ -207,11 +207,14 @@ static hc_status edge_vertex(mc_state *st, int iu, int iw, int k, int e,
   return HC_OK;
 }
 
-static hc_status cell(mc_state *st, int iu, int iw, int k, const int *cols) {
+/* Cell (iu, iw, k); in0: the four columns' states at node k (from
+ * uniform_until), so only node k + 1 is looked up here. */
+static hc_status cell(mc_state *st, int iu, int iw, int k, const int *cols,
+                      const int *in0) {
   const hc_hull_grid *g = st->g;
   int in[8], mask = 0;
   for (int q = 0; q < 4; q++) {
-    in[q] = col_inside(g, cols[q], k, &st->cur[q]);
+    in[q] = in0[q];
     int ahead = st->cur[q]; /* the cursor stays at node k for edge_vertex */
     in[q + 4] = col_inside(g, cols[q], k + 1, &ahead);
   }
@@ -238,24 +241,23 @@ static hc_status cell(mc_state *st, int iu, int iw, int k, const int *cols) {
 /* Where the four columns agree at node k and none changes before node
  * k1 + 1, the cells k .. k1 - 1 are all inside or all outside: returns
  * the first cell that may be mixed (k when they disagree). Most of a
- * column's cells lie deep inside or outside. */
-static int uniform_until(mc_state *st, const int *cols, int k) {
+ * column's cells lie deep inside or outside. in: the states at node k. */
+static int uniform_until(mc_state *st, const int *cols, int k, int *in) {
   const hc_hull_grid *g = st->g;
-  int state = -1, next = INT32_MAX;
+  int next = INT32_MAX, mixed = 0;
   for (int q = 0; q < 4; q++) {
-    int in = col_inside(g, cols[q], k, &st->cur[q]), cur = st->cur[q], ch;
-    if (state >= 0 && in != state)
-      return k;
-    state = in;
+    in[q] = col_inside(g, cols[q], k, &st->cur[q]);
+    int cur = st->cur[q], ch;
+    mixed |= in[q] != in[0];
     if (cur >= g->col[cols[q] + 1])
       ch = INT32_MAX; /* no interval left: outside to the end */
-    else if (in)
+    else if (in[q])
       ch = (int)floor(g->end[2 * cur + 1]) + 1; /* first node outside */
     else
       ch = (int)ceil(g->end[2 * cur]); /* first node inside */
     next = ch < next ? ch : next;
   }
-  return next - 1 > k ? next - 1 : k;
+  return mixed ? k : (next - 1 > k ? next - 1 : k);
 }
 
 static hc_status cell_column(mc_state *st, int iu, int iw) {
@@ -272,10 +274,15 @@ static hc_status cell_column(mc_state *st, int iu, int iw) {
     k1 = e > k1 ? e : k1;
   }
   for (int k = k0 < 0 ? 0 : k0; k <= k1 && k + 1 < g->n[g->axis]; k++) {
-    k = uniform_until(st, cols, k);
-    if (k > k1 || k + 1 >= g->n[g->axis])
-      break;
-    HC_TRY(cell(st, iu, iw, k, cols));
+    int in0[4], k2 = uniform_until(st, cols, k, in0);
+    if (k2 > k) { /* skipped: the states at the new node are still needed */
+      k = k2;
+      if (k > k1 || k + 1 >= g->n[g->axis])
+        break;
+      for (int q = 0; q < 4; q++)
+        in0[q] = col_inside(g, cols[q], k, &st->cur[q]);
+    }
+    HC_TRY(cell(st, iu, iw, k, cols, in0));
   }
   return HC_OK;
 }

@@ -22,25 +22,15 @@ static int grow(void **p, int *cap, int need, size_t elem) {
   return 1;
 }
 
-hc_status hc_mesh_add_vertex(hc_mesh *m, double x, double y, double z,
-                             int *index) {
+hc_status hc_mesh_grow_vertices(hc_mesh *m) {
   if (!grow((void **)&m->v, &m->cap_v, m->nv + 1, 3 * sizeof(float)))
     return hc_fail(HC_E_NOMEM, "mesh: %d vertices", m->nv + 1);
-  float *p = m->v + 3 * (size_t)m->nv;
-  p[0] = (float)x;
-  p[1] = (float)y;
-  p[2] = (float)z;
-  *index = m->nv++;
   return HC_OK;
 }
 
-hc_status hc_mesh_add_face(hc_mesh *m, int a, int b, int c) {
+hc_status hc_mesh_grow_faces(hc_mesh *m) {
   if (!grow((void **)&m->f, &m->cap_f, m->nf + 1, 3 * sizeof(int)))
     return hc_fail(HC_E_NOMEM, "mesh: %d triangles", m->nf + 1);
-  int *p = m->f + 3 * (size_t)m->nf++;
-  p[0] = a;
-  p[1] = b;
-  p[2] = c;
   return HC_OK;
 }
 

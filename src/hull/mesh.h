@@ -3,6 +3,7 @@
 #ifndef HC_HULL_MESH_H
 #define HC_HULL_MESH_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "../core/status.h"
@@ -14,9 +15,29 @@ typedef struct hc_mesh {
   int nv, nf, cap_v, cap_f;
 } hc_mesh;
 
-hc_status hc_mesh_add_vertex(hc_mesh *m, double x, double y, double z,
-                             int *index);
-hc_status hc_mesh_add_face(hc_mesh *m, int a, int b, int c);
+/* Room for one more vertex / triangle (the slow path of the adders). */
+hc_status hc_mesh_grow_vertices(hc_mesh *m);
+hc_status hc_mesh_grow_faces(hc_mesh *m);
+
+/* Inline: marching cubes adds about 150k triangles per frame at grid
+ * 256, and a call per triangle was a tenth of the meshing. */
+static inline hc_status hc_mesh_add_vertex(hc_mesh *m, double x, double y,
+                                           double z, int *index) {
+  if (m->nv >= m->cap_v && hc_mesh_grow_vertices(m) != HC_OK)
+    return HC_E_NOMEM;
+  float *p = m->v + 3 * (size_t)m->nv;
+  p[0] = (float)x, p[1] = (float)y, p[2] = (float)z;
+  *index = m->nv++;
+  return HC_OK;
+}
+
+static inline hc_status hc_mesh_add_face(hc_mesh *m, int a, int b, int c) {
+  if (m->nf >= m->cap_f && hc_mesh_grow_faces(m) != HC_OK)
+    return HC_E_NOMEM;
+  int *p = m->f + 3 * (size_t)m->nf++;
+  p[0] = a, p[1] = b, p[2] = c;
+  return HC_OK;
+}
 void hc_mesh_release(hc_mesh *m);
 
 /* Binary little-endian PLY: float x y z [uchar red green blue], faces as
