@@ -25,10 +25,10 @@
  * simplified cones (test_hull: equal within float precision); carving is
  * the reference (carve.h; hc_hull_frame only). The image core is the
  * default: hullcast-bench hull, tsinghua-lkB, 20 cameras, 2 threads, both
- * in one run on a quiet 2-core machine: grid 128 66-75 fps (Embree 20),
- * 256 32-40 fps (Embree 9-11; cast 13 ms against 84-94 ms; 7-10x
- * carving), 384 21-25 fps (Embree 5.5). Same accuracy at 256 (mean view
- * IoU 0.9793, min 0.9729, all vertices within 2 px). */
+ * in one run on a shared 2-core machine: grid 128 103-114 fps (Embree
+ * 19-21), 256 48-55 fps (Embree 8.4-9.3; cast 10 ms against 97-108 ms;
+ * 11-16x carving), 384 24-28 fps (Embree 5.2-5.7). Same accuracy at 256
+ * (mean view IoU 0.9793, min 0.9729, all vertices within 2 px). */
 typedef enum { HC_CORE_EMBREE, HC_CORE_CARVE, HC_CORE_IMAGE } hc_hull_core;
 
 typedef struct hc_hull_opts {
