@@ -1,7 +1,8 @@
 #include "carve.h"
 
-#include <pthread.h>
 #include <string.h>
+
+#include "../core/parallel.h"
 
 typedef struct {
   const hc_view *views;
@@ -53,23 +54,11 @@ hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g, int threads) {
     return hc_fail(HC_E_INVAL, "carving: no cameras");
   if (threads < 1 || threads > 64)
     threads = 1;
-  carve_job jobs[64] = {0};
-  pthread_t tid[64];
-  int started[64] = {0};
-  for (int t = 0; t < threads; t++) {
-    memset(&jobs[t], 0, sizeof jobs[t]);
+  carve_job jobs[64];
+  for (int t = 0; t < threads; t++)
     jobs[t] = (carve_job){
         .views = views, .n = n, .part = t, .parts = threads, .g = g};
-    if (t > 0)
-      started[t] = pthread_create(&tid[t], NULL, carve_part, &jobs[t]) == 0;
-  }
-  carve_part(&jobs[0]);
-  for (int t = 1; t < threads; t++) {
-    if (started[t])
-      pthread_join(tid[t], NULL);
-    else
-      carve_part(&jobs[t]);
-  }
+  hc_parallel(carve_part, jobs, sizeof *jobs, threads);
   hc_grid_builder b[64];
   hc_status s = HC_OK;
   for (int t = 0; t < threads; t++) {

@@ -1,9 +1,9 @@
 #include "colour.h"
 #include "mesh_embree.h"
+#include "../core/parallel.h"
 
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -159,17 +159,7 @@ static hc_status check_inputs(const hc_mesh *m, const hc_view *v,
 }
 
 static void run_jobs(colour_job *jobs, int threads) {
-  pthread_t tid[COLOUR_MAX_THREADS];
-  int started[COLOUR_MAX_THREADS] = {0};
-  for (int t = 1; t < threads; t++)
-    started[t] = pthread_create(&tid[t], NULL, colour_part, &jobs[t]) == 0;
-  colour_part(&jobs[0]);
-  for (int t = 1; t < threads; t++) {
-    if (started[t])
-      pthread_join(tid[t], NULL);
-    else
-      colour_part(&jobs[t]);
-  }
+  hc_parallel(colour_part, jobs, sizeof *jobs, threads);
 }
 
 hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,

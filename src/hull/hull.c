@@ -3,14 +3,13 @@
 
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/parallel.h"
 #include "../core/timing.h"
 #include "image.h"
-#include "../core/parallel.h"
 
 #define HULL_MAX_CAMS 1024
 #define HULL_MAX_THREADS 16
@@ -483,25 +482,15 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
   st->build_ms = ms_since(t0);
   t0 = hc_now_ns();
   cast_job jobs[HULL_MAX_THREADS] = {0};
-  pthread_t tid[HULL_MAX_THREADS];
-  int started[HULL_MAX_THREADS] = {0};
-  for (int t = 0; t < threads && s == HC_OK; t++) {
+  for (int t = 0; t < threads; t++) {
     memset(&jobs[t], 0, sizeof jobs[t]);
     jobs[t].v = v, jobs[t].cones = cones, jobs[t].n = n;
     jobs[t].part = t, jobs[t].parts = threads, jobs[t].g = g;
     jobs[t].scene = scene;
-    if (t > 0)
-      started[t] = pthread_create(&tid[t], NULL, cast_part, &jobs[t]) == 0;
   }
   hc_grid_builder b[HULL_MAX_THREADS];
   if (s == HC_OK) {
-    cast_part(&jobs[0]);
-    for (int t = 1; t < threads; t++) {
-      if (started[t])
-        pthread_join(tid[t], NULL);
-      else
-        cast_part(&jobs[t]);
-    }
+    hc_parallel(cast_part, jobs, sizeof *jobs, threads);
     for (int t = 0; t < threads; t++) {
       if (jobs[t].s != HC_OK)
         s = jobs[t].s;

@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/parallel.h"
+
 /* Edges as corner pairs: 0-3 along u, 4-7 along w, 8-11 along the axis. */
 const int hc_mc_edge[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
                                {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
@@ -439,22 +441,13 @@ hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
   mc_state st[MC_MAX_THREADS] = {0};
   hc_mesh part[MC_MAX_THREADS];
   memset(part, 0, sizeof part);
-  pthread_t tid[MC_MAX_THREADS];
-  int started[MC_MAX_THREADS] = {0}, ready = 0;
+  int ready = 0;
   hc_status s = HC_OK;
   for (; ready < t && s == HC_OK; ready++)
     s = slab_init(&st[ready], g, ready ? &part[ready] : m, iw0[ready],
                   iw0[ready + 1]);
-  for (int i = 1; i < t && s == HC_OK; i++)
-    started[i] = pthread_create(&tid[i], NULL, slab_run, &st[i]) == 0;
   if (s == HC_OK)
-    slab_run(&st[0]);
-  for (int i = 1; i < t && s == HC_OK; i++)
-    if (!started[i])
-      slab_run(&st[i]); /* no thread: run it here */
-  for (int i = 1; i < t; i++)
-    if (started[i])
-      pthread_join(tid[i], NULL);
+    hc_parallel(slab_run, st, sizeof *st, t);
   for (int i = 0; i < ready && s == HC_OK; i++)
     s = st[i].s;
   if (s == HC_OK)

@@ -1,9 +1,9 @@
 #include "preview.h"
 #include "mesh_embree.h"
+#include "../core/parallel.h"
 
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -279,15 +279,9 @@ hc_status hc_mesh_preview(const hc_mesh *m, const hc_preview_view *pv,
     s = hc_image_new(out, pv->width, pv->height, 3);
     if (s == HC_OK) {
       render_job jobs[PREVIEW_THREADS] = {0};
-      pthread_t tid;
       for (int t = 0; t < PREVIEW_THREADS; t++)
         jobs[t] = (render_job){m, pv, scene, fn, out, t};
-      int started = pthread_create(&tid, NULL, render_part, &jobs[1]) == 0;
-      render_part(&jobs[0]);
-      if (started)
-        pthread_join(tid, NULL);
-      else
-        render_part(&jobs[1]);
+      hc_parallel(render_part, jobs, sizeof *jobs, PREVIEW_THREADS);
     }
     rtcReleaseScene(scene);
   }
