@@ -41,9 +41,11 @@ static void test_count_clamped(void **state) {
   assert_int_equal(j.runs, 2);
 }
 
+/* glibc takes both settings; AddressSanitizer's allocator (check-asan)
+ * and other C libraries have no such knobs and say so. */
 static void test_heap_retain(void **state) {
   (void)state;
-#ifdef __GLIBC__
+#if defined(__GLIBC__) && !defined(__SANITIZE_ADDRESS__)
   assert_int_equal(hc_heap_retain(), 1);
 #else
   assert_int_equal(hc_heap_retain(), 0);
