@@ -407,6 +407,23 @@ static void test_synth_take(void **state) {
   hc_take_free(t);
 }
 
+/* Columns of a and b that differ in count or by more than 1e-3 nodes. */
+static long grids_differ(const hc_hull_grid *a, const hc_hull_grid *b) {
+  assert_int_equal(a->ncols, b->ncols);
+  long differ = 0;
+  for (int c = 0; c < a->ncols; c++) {
+    int n = a->col[c + 1] - a->col[c];
+    if (n != b->col[c + 1] - b->col[c]) {
+      differ++;
+      continue;
+    }
+    for (int i = 0; i < 2 * n; i++)
+      differ +=
+          fabs(a->end[2 * a->col[c] + i] - b->end[2 * b->col[c] + i]) > 1e-3;
+  }
+  return differ;
+}
+
 /* The image core and the Embree core cast the same simplified cones: the
  * same intervals on every column, the ends equal within Embree's float
  * precision (hit distances of a few metres in float: ~1e-6 m, 1e-4 node
@@ -425,19 +442,47 @@ static void test_image_matches_embree(void **state) {
   assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &a, &st), HC_OK);
   o.core = HC_CORE_EMBREE;
   assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &b, &st), HC_OK);
-  assert_int_equal(a.ncols, b.ncols);
-  long differ = 0;
-  for (int c = 0; c < a.ncols; c++) {
-    int n = a.col[c + 1] - a.col[c];
-    if (n != b.col[c + 1] - b.col[c]) {
-      differ++;
-      continue;
-    }
-    for (int i = 0; i < 2 * n; i++)
-      differ += fabs(a.end[2 * a.col[c] + i] - b.end[2 * b.col[c] + i]) > 1e-3;
-  }
   assert_true(a.col[a.ncols] > 500);
-  assert_int_equal(differ, 0);
+  assert_int_equal(grids_differ(&a, &b), 0);
+  hc_grid_release(&a);
+  hc_grid_release(&b);
+  hc_hull_free(h);
+}
+
+/* The image core leaves a camera's image-border loop out where the whole
+ * box lies inside that camera's image (hc_cone_box_in_view) and keeps it
+ * elsewhere. A box of 1.7 x 1.7 x 1.4 m through the sphere (r 0.9): from
+ * 4 m away with f = 200 its nearest corners land about 60 px from the
+ * image centre, against the image's half-height of 60, so some cameras
+ * hold it whole (4 of 12) and some do not (checked below). Both kinds
+ * must give Embree's intervals. */
+static void test_image_border_loop_policy(void **state) {
+  (void)state;
+  sphere_masks(0.9, 1);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 48, o.have_box = 1;
+  double lo[3] = {-0.85, -0.85, -0.7}, hi[3] = {0.85, 0.85, 0.7};
+  memcpy(o.lo, lo, sizeof lo);
+  memcpy(o.hi, hi, sizeof hi);
+  int inside = 0;
+  for (int c = 0; c < NCAM; c++) {
+    hc_cone cone;
+    assert_int_equal(hc_cone_build(&cone, &views[c], lo, hi, 0.5), HC_OK);
+    inside += hc_cone_box_in_view(&cone, &views[c], lo, hi);
+    hc_cone_release(&cone);
+  }
+  assert_true(inside > 0 && inside < NCAM);
+  hc_hull *h;
+  assert_int_equal(hc_hull_new(&h), HC_OK);
+  hc_hull_grid a, b;
+  hc_hull_stats st;
+  o.core = HC_CORE_IMAGE;
+  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &a, &st), HC_OK);
+  o.core = HC_CORE_EMBREE;
+  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &b, &st), HC_OK);
+  assert_true(a.col[a.ncols] > 500);
+  assert_int_equal(grids_differ(&a, &b), 0);
   hc_grid_release(&a);
   hc_grid_release(&b);
   hc_hull_free(h);
@@ -533,6 +578,7 @@ int main(void) {
       cmocka_unit_test_prestate(test_axis_camera, &image),
       cmocka_unit_test_prestate(test_axis_camera, &embree),
       cmocka_unit_test(test_image_matches_embree),
+      cmocka_unit_test(test_image_border_loop_policy),
       cmocka_unit_test(test_cone_cases),
       cmocka_unit_test(test_bad_parameters)};
   return cmocka_run_group_tests(tests, setup, teardown);
