@@ -424,18 +424,10 @@ static long grids_differ(const hc_hull_grid *a, const hc_hull_grid *b) {
   return differ;
 }
 
-/* The image core and the Embree core cast the same simplified cones: the
- * same intervals on every column, the ends equal within Embree's float
- * precision (hit distances of a few metres in float: ~1e-6 m, 1e-4 node
- * units at grid 48; allowed 1e-3). */
-static void test_image_matches_embree(void **state) {
-  (void)state;
-  sphere_masks(0.9, 1);
+/* Both cores on the current views with options o: the same intervals. */
+static void cores_agree(hc_hull_opts o) {
   hc_hull *h;
   assert_int_equal(hc_hull_new(&h), HC_OK);
-  hc_hull_opts o;
-  hc_hull_opts_default(&o);
-  o.cells = 48;
   hc_hull_grid a, b;
   hc_hull_stats st;
   o.core = HC_CORE_IMAGE;
@@ -447,6 +439,19 @@ static void test_image_matches_embree(void **state) {
   hc_grid_release(&a);
   hc_grid_release(&b);
   hc_hull_free(h);
+}
+
+/* The image core and the Embree core cast the same simplified cones: the
+ * same intervals on every column, the ends equal within Embree's float
+ * precision (hit distances of a few metres in float: ~1e-6 m, 1e-4 node
+ * units at grid 48; allowed 1e-3). */
+static void test_image_matches_embree(void **state) {
+  (void)state;
+  sphere_masks(0.9, 1);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 48;
+  cores_agree(o);
 }
 
 /* The image core leaves a camera's image-border loop out where the whole
@@ -473,19 +478,7 @@ static void test_image_border_loop_policy(void **state) {
     hc_cone_release(&cone);
   }
   assert_true(inside > 0 && inside < NCAM);
-  hc_hull *h;
-  assert_int_equal(hc_hull_new(&h), HC_OK);
-  hc_hull_grid a, b;
-  hc_hull_stats st;
-  o.core = HC_CORE_IMAGE;
-  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &a, &st), HC_OK);
-  o.core = HC_CORE_EMBREE;
-  assert_int_equal(hc_hull_compute(h, views, NCAM, &o, &b, &st), HC_OK);
-  assert_true(a.col[a.ncols] > 500);
-  assert_int_equal(grids_differ(&a, &b), 0);
-  hc_grid_release(&a);
-  hc_grid_release(&b);
-  hc_hull_free(h);
+  cores_agree(o);
 }
 
 /* One camera at the origin looking along +z, the rays' own axis (its
