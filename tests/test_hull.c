@@ -19,6 +19,16 @@ static hc_rig_camera rig[NCAM];
 static hc_view views[NCAM];
 static hc_image masks[NCAM];
 
+/* The test cameras' intrinsics: 160x120, f = 200, centred. */
+static hc_pinhole test_pinhole(void) {
+  return (hc_pinhole){.width = 160,
+                      .height = 120,
+                      .fx = 200,
+                      .fy = 200,
+                      .cx = 79.5,
+                      .cy = 59.5};
+}
+
 /* 12 cameras on two rings (radius 4, heights 0 and +-2) looking at the
  * origin, 160x120, f = 200. */
 static void make_cameras(void) {
@@ -26,12 +36,7 @@ static void make_cameras(void) {
     double a = 2 * M_PI * c / 6 + (c >= 6 ? 0.5 : 0);
     double eye[3] = {4 * cos(a), 4 * sin(a), c >= 6 ? 2.0 : -1.0};
     double at[3] = {0, 0, 0}, up[3] = {0, 0, 1};
-    hc_pinhole p = {.width = 160,
-                    .height = 120,
-                    .fx = 200,
-                    .fy = 200,
-                    .cx = 79.5,
-                    .cy = 59.5};
+    hc_pinhole p = test_pinhole();
     assert_int_equal(hc_pose_look_at(p.R, p.t, eye, at, up), HC_OK);
     hc_rig_from_pinhole(&rig[c], c, &p);
   }
@@ -48,17 +53,11 @@ static void sphere_masks(double r, int hole) {
     memcpy(C, views[c].C, sizeof C);
     for (int y = 0; y < 120; y++)
       for (int x = 0; x < 160; x++) {
-        double d[3], h[9];
-        hc_pinhole p = {.width = 160,
-                        .height = 120,
-                        .fx = 200,
-                        .fy = 200,
-                        .cx = 79.5,
-                        .cy = 59.5};
+        double d[3];
+        hc_pinhole p = test_pinhole();
         memcpy(p.R, rig[c].R, sizeof p.R);
         memcpy(p.t, rig[c].t, sizeof p.t);
         assert_int_equal(hc_pinhole_unproject(&p, x, y, d), HC_OK);
-        (void)h;
         /* distance of the ray from the centre */
         double tc = -(C[0] * d[0] + C[1] * d[1] + C[2] * d[2]);
         double q[3] = {C[0] + tc * d[0], C[1] + tc * d[1], C[2] + tc * d[2]};
