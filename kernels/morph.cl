@@ -1,101 +1,172 @@
-/* Binary opening and closing of the foreground (label == 255) as separable
- * min/max passes on 0/255 planes; see src/seg/morph.h for the border rule
- * (outside the image is ignored) and src/seg/morph.c for the reference. */
+/* Binary opening and closing of the foreground (label == 255) on bit-packed
+ * masks; see src/seg/morph.h for the border rule (outside the image is
+ * ignored) and src/seg/morph.c for the C reference.
+ *
+ * A bit plane has rows of `stride` ulong words, a multiple of 4; bit i of
+ * word wx is pixel 64 wx + i. Stored words hold 0 for pixels x >= width.
+ * morph_pack's work-items own one word (64 pixels), the operations' four
+ * (256 pixels, a ulong4: scalar words ran 4x slower on PoCL). */
 #include "common.h"
 
 #define MORPH_FG 255
 #define MORPH_SHADOW 50
+#define MORPH_WBITS 64
+#define MORPH_VW 4 /* words per work-item of an operation */
 
-/* 0xFF in the lanes of x0.. that lie inside the image. */
-inline uchar8 morph_inside8(int x0, int width) {
-  return as_uchar8(convert_char8(hc_lanes_inside(x0, width)));
+#define MORPH_BIT8 ((uchar8)(1, 2, 4, 8, 16, 32, 64, 128))
+#define MORPH_BIT16 ((uchar16)(MORPH_BIT8, MORPH_BIT8))
+
+/* Bits of word wx whose pixels lie inside the image (x < width). */
+inline ulong morph_inside64(int wx, int width) {
+  int n = width - wx * MORPH_WBITS;
+  return n >= MORPH_WBITS ? ~0ul : (n <= 0 ? 0ul : (1ul << n) - 1ul);
 }
 
-/* Erosion is computed as a dilation of the complement: values are XORed
- * with inv (0 to dilate, 255 to erode) and the maximum is XORed back.
- * Outside pixels are 0 after the XOR, the neutral element of max, so they
- * are ignored. */
-inline uchar8 morph_block8(__global const uchar *src, int bx, int width,
-                           int pitch, int binarise, uchar inv) {
-  if (bx < 0 || bx >= pitch)
-    return (uchar8)(0);
-  uchar8 v = vload8(0, src + bx);
-  if (binarise) /* the label: 255 is foreground, anything else is not */
-    v = as_uchar8(v == (uchar8)(MORPH_FG));
-  v ^= (uchar8)(inv);
-  if (bx + HC_PPW > width) /* padding lanes are outside */
-    v &= morph_inside8(bx, width);
-  return v;
+/* The same for words wx0 .. wx0 + 3. */
+inline ulong4 morph_inside4(int wx0, int width) {
+  long4 n = (long4)(width) -
+            ((long4)(wx0) + (long4)(0, 1, 2, 3)) * (long4)(MORPH_WBITS);
+  ulong4 m = ((ulong4)(1) << as_ulong4(clamp(n, 0l, 63l))) - (ulong4)(1);
+  return select(m, (ulong4)(~0ul), n >= (long4)(MORPH_WBITS));
 }
 
-#define MORPH_IOTA ((uchar8)(0, 1, 2, 3, 4, 5, 6, 7))
+/* 8 label bytes to 8 bits, bit i = (v.si == 255); lane weights and an OR
+ * tree, so the result does not depend on the device's byte order. */
+inline uint morph_bits8(uchar8 v) {
+  uchar8 b = as_uchar8(v == (uchar8)(MORPH_FG)) & MORPH_BIT8;
+  uchar4 q = b.lo | b.hi;
+  uchar2 d = q.lo | q.hi;
+  return (uint)(d.x | d.y);
+}
 
-/* Pixels x + kk and x - kk for the 8 lanes, kk = 1..15, from the blocks
- * around the work-item's own by constant shuffles (sh = kk within the
- * block pair). */
-#define MORPH_PAIR(kk, sh, nlo, nhi, plo, phi)                                 \
-  if (r >= (kk))                                                               \
-    acc = max(acc, max(shuffle2(plo, phi, (uchar8)(sh) + MORPH_IOTA),         \
-                       shuffle2(nlo, nhi, (uchar8)(8 - (sh)) + MORPH_IOTA)));
+/* 16 bits to 16 bytes of 0xFF (bit set) or 0. */
+inline uchar16 morph_bytes16(uint bits) {
+  uchar16 b = (uchar16)((uchar8)((uchar)bits), (uchar8)((uchar)(bits >> 8)));
+  return as_uchar16((b & MORPH_BIT16) != (uchar16)(0));
+}
 
-/* Horizontal min (erosion) or max (dilation) over x - r .. x + r, r <= 15,
- * from the blocks of 8 left and right of the work-item's own (two each
- * side when r > 8). src_off < 0 reads the label, else scratch. */
-__kernel void morph_h(__global const uchar *label, __global uchar *s,
-                      int src_off, int dst_off, int width, int pitch, int r,
-                      int dilate) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  size_t row = (size_t)y * pitch;
-  int bin = src_off < 0;
-  __global const uchar *src = (bin ? label : s + src_off) + row;
-  uchar inv = dilate ? 0 : MORPH_FG;
-  uchar8 l1 = morph_block8(src, x0 - HC_PPW, width, pitch, bin, inv);
-  uchar8 c = morph_block8(src, x0, width, pitch, bin, inv);
-  uchar8 r1 = morph_block8(src, x0 + HC_PPW, width, pitch, bin, inv);
-  uchar8 acc = c;
-  MORPH_PAIR(1, 1, l1, c, c, r1)
-  MORPH_PAIR(2, 2, l1, c, c, r1)
-  MORPH_PAIR(3, 3, l1, c, c, r1)
-  MORPH_PAIR(4, 4, l1, c, c, r1)
-  MORPH_PAIR(5, 5, l1, c, c, r1)
-  MORPH_PAIR(6, 6, l1, c, c, r1)
-  MORPH_PAIR(7, 7, l1, c, c, r1)
-  MORPH_PAIR(8, 8, l1, c, c, r1)
-  if (r > HC_PPW) {
-    uchar8 l2 = morph_block8(src, x0 - 2 * HC_PPW, width, pitch, bin, inv);
-    uchar8 r2 = morph_block8(src, x0 + 2 * HC_PPW, width, pitch, bin, inv);
-    MORPH_PAIR(9, 1, l2, l1, r1, r2)
-    MORPH_PAIR(10, 2, l2, l1, r1, r2)
-    MORPH_PAIR(11, 3, l2, l1, r1, r2)
-    MORPH_PAIR(12, 4, l2, l1, r1, r2)
-    MORPH_PAIR(13, 5, l2, l1, r1, r2)
-    MORPH_PAIR(14, 6, l2, l1, r1, r2)
-    MORPH_PAIR(15, 7, l2, l1, r1, r2)
+/* 16 label bytes to 16 bits, bit i = (v.si == 255): each 0x00/0xFF byte
+ * keeps one distinct bit, and the multiplication sums the 8 bytes of a
+ * ulong into its top byte without carries. Needs little-endian lanes. */
+inline ulong morph_bits16(uchar16 v) {
+  ulong2 m = as_ulong2(as_uchar16(v == (uchar16)(MORPH_FG)));
+  m = (m & (ulong2)(0x8040201008040201ul)) * (ulong2)(0x0101010101010101ul);
+  m >>= (ulong2)(56);
+  return m.x | (m.y << 8);
+}
+
+/* Label -> bit plane at word offset dst, one word per work-item (padding
+ * words of the stride too). Padding columns are loaded with their 8-pixel
+ * block but masked off. */
+__kernel void morph_pack(__global const uchar *label, __global ulong *s,
+                         int dst, int width, int pitch, int stride) {
+  int wx = get_global_id(0), y = get_global_id(1), x0 = wx * MORPH_WBITS;
+  __global const uchar *px = label + (size_t)y * pitch + x0;
+  ulong w = 0;
+#ifdef __ENDIAN_LITTLE__
+  if (x0 + MORPH_WBITS <= pitch) /* twice as fast as the OR tree */
+    w = morph_bits16(vload16(0, px)) | morph_bits16(vload16(1, px)) << 16 |
+        morph_bits16(vload16(2, px)) << 32 | morph_bits16(vload16(3, px)) << 48;
+  else
+#endif
+    for (int j = 0; j < MORPH_WBITS / HC_PPW && x0 + j * HC_PPW < pitch; j++)
+      w |= (ulong)morph_bits8(vload8(j, px)) << (j * HC_PPW);
+  s[dst + (size_t)y * stride + wx] = w & morph_inside64(wx, width);
+}
+
+/* One operation at words wx0 .. wx0 + 3 of row y: dilation of the
+ * foreground, or erosion as the dilation of its complement (inv = ~0:
+ * words are XORed with inv before and after). In that domain pixels
+ * outside the image are 0, the neutral element of OR, so they are ignored.
+ * The vertical OR over rows y - r .. y + r is taken for the four words and
+ * their neighbours wx0 - 1 and wx0 + 4, then the horizontal OR over
+ * x - r .. x + r, with the bits shifted in from the neighbouring words
+ * (r < 64). A square is the product of the two segments. */
+inline ulong4 morph_square(__global const ulong *src, int wx0, int y, int width,
+                           int height, int stride, int r, int dilate) {
+  ulong inv = dilate ? 0ul : ~0ul, pl = 0, pn = 0;
+  ulong4 c = (ulong4)(0);
+  int hasl = wx0 > 0, hasn = wx0 + MORPH_VW < stride;
+  for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++) {
+    __global const ulong *row = src + (size_t)yy * stride + wx0;
+    c |= vload4(0, row) ^ (ulong4)(inv);
+    pl |= hasl ? row[-1] ^ inv : 0ul; /* a whole word, inside the image */
+    pn |= hasn ? row[MORPH_VW] ^ inv : 0ul;
   }
-  vstore8((acc ^ (uchar8)(inv)) & morph_inside8(x0, width), 0,
-          s + dst_off + row + x0);
+  ulong4 in = morph_inside4(wx0, width);
+  c &= in;
+  pn &= morph_inside64(wx0 + MORPH_VW, width);
+  ulong4 l = (ulong4)(pl, c.s012), n = (ulong4)(c.s123, pn), acc = c;
+  for (int k = 1; k <= r; k++) {
+    ulong4 kk = (ulong4)(k), rk = (ulong4)(MORPH_WBITS - k);
+    acc |= (c << kk) | (l >> rk) | (c >> kk) | (n << rk);
+  }
+  return (acc ^ (ulong4)(inv)) & in;
 }
 
-/* Vertical min or max over y - r .. y + r of scratch plane src_off, as a
- * maximum of XORed values like morph_h; rows outside the image are
- * ignored. dst_off < 0 writes the label: 255 where foreground, else 50
- * where it was 50, else 0. */
-__kernel void morph_v(__global uchar *label, __global uchar *s, int src_off,
-                      int dst_off, int width, int height, int pitch, int r,
-                      int dilate) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  __global const uchar *src = s + src_off + x0;
-  uchar8 inv = (uchar8)(dilate ? 0 : MORPH_FG), acc = (uchar8)(0);
-  for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++)
-    acc = max(acc, vload8(0, src + (size_t)yy * pitch) ^ inv);
-  acc = (acc ^ inv) & morph_inside8(x0, width);
-  size_t px = (size_t)y * pitch + x0;
-  if (dst_off >= 0) {
-    vstore8(acc, 0, s + dst_off + px);
+/* Bit plane at word offset src -> bit plane at dst. */
+__kernel void morph_op(__global ulong *s, int src, int dst, int width,
+                       int height, int stride, int r, int dilate) {
+  int wx0 = get_global_id(0) * MORPH_VW, y = get_global_id(1);
+  vstore4(morph_square(s + src, wx0, y, width, height, stride, r, dilate), 0,
+          s + dst + (size_t)y * stride + wx0);
+}
+
+/* Writes the 64 pixels of word fg from x0 into a label row: 255 where
+ * foreground, else 50 where it was 50, else 0; padding columns become 0. */
+inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
+                           ulong fg) {
+  ulong in = morph_inside64(x0 / MORPH_WBITS, width);
+  for (int j = 0; j < MORPH_WBITS / 16 && x0 + j * 16 < pitch; j++) {
+    uchar16 v = morph_bytes16((uint)(fg >> (j * 16)));
+    uchar16 m = morph_bytes16((uint)(in >> (j * 16)));
+    __global uchar *px = row + x0 + j * 16;
+    if (x0 + j * 16 + 16 <= pitch) {
+      uchar16 old = vload16(0, px);
+      v |= as_uchar16(old == (uchar16)(MORPH_SHADOW)) & (uchar16)(MORPH_SHADOW);
+      vstore16(v & m, 0, px);
+    } else { /* pitch is a multiple of 8: one half block is left */
+      uchar8 old = vload8(0, px);
+      uchar8 keep = as_uchar8(old == (uchar8)(MORPH_SHADOW));
+      vstore8((v.lo | (keep & (uchar8)(MORPH_SHADOW))) & m.lo, 0, px);
+    }
+  }
+}
+
+/* 16 pixels from bits: 255 where set, else 50 where the label was 50,
+ * else 0; block j of 16 from px, all inside the image. */
+inline void morph_unpack16(__global uchar *px, int j, ulong word, int part) {
+  uchar16 v = morph_bytes16((uint)(word >> (16 * part)));
+  uchar16 old = vload16(j, px);
+  v |= as_uchar16(old == (uchar16)(MORPH_SHADOW)) & (uchar16)(MORPH_SHADOW);
+  vstore16(v, j, px);
+}
+
+/* All 256 pixels inside the image: straight-line code (a loop over the
+ * words ran 25 % slower). */
+inline void morph_unpack256(__global uchar *px, ulong4 fg) {
+  for (int p = 0; p < 4; p++) {
+    morph_unpack16(px, p, fg.s0, p);
+    morph_unpack16(px, 4 + p, fg.s1, p);
+    morph_unpack16(px, 8 + p, fg.s2, p);
+    morph_unpack16(px, 12 + p, fg.s3, p);
+  }
+}
+
+/* The last operation, written into the label instead of a bit plane. */
+__kernel void morph_last(__global uchar *label, __global const ulong *s,
+                         int src, int width, int height, int pitch, int stride,
+                         int r, int dilate) {
+  int wx0 = get_global_id(0) * MORPH_VW, y = get_global_id(1);
+  ulong4 fg = morph_square(s + src, wx0, y, width, height, stride, r, dilate);
+  __global uchar *row = label + (size_t)y * pitch;
+  int x0 = wx0 * MORPH_WBITS;
+  if (x0 + MORPH_VW * MORPH_WBITS <= width) {
+    morph_unpack256(row + x0, fg);
     return;
   }
-  uchar8 old = vload8(0, label + px);
-  uchar8 keep =
-      as_uchar8(old == (uchar8)(MORPH_SHADOW)) & (uchar8)(MORPH_SHADOW);
-  vstore8(acc | (keep & morph_inside8(x0, width)), 0, label + px);
+  morph_unpack64(row, x0, width, pitch, fg.s0);
+  morph_unpack64(row, x0 + MORPH_WBITS, width, pitch, fg.s1);
+  morph_unpack64(row, x0 + 2 * MORPH_WBITS, width, pitch, fg.s2);
+  morph_unpack64(row, x0 + 3 * MORPH_WBITS, width, pitch, fg.s3);
 }

@@ -153,9 +153,8 @@ static void test_gap_closed(void **state) {
   morph_case(in, out, 9, 0, 1);
 }
 
-/* The border rule: outside is background for both operations. Opening a
- * full image erodes it to x 1..7, y 1..5 and dilates that back to the full
- * image; closing dilates (no change) and then erodes the border ring. */
+/* The border rule: pixels outside the image are ignored by both
+ * operations (the window is cut at the border). */
 static void test_border_rule(void **state) {
   (void)state;
   /* clang-format off */
@@ -249,16 +248,13 @@ static void random_label(hc_image *m, uint32_t *seed, int nrect) {
   }
 }
 
-static void compare_morph(int w, int h, int open_r, int close_r,
-                          uint32_t seed) {
-  hc_image m;
-  assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
-  random_label(&m, &seed, w * h / 300 + 2);
+/* Both paths on label m must give the same mask. */
+static void compare_morph_on(const hc_image *m, int open_r, int close_r) {
   hc_planes pr, pc;
-  assert_int_equal(hc_planes_new(&pr, NULL, w, h), HC_OK);
-  assert_int_equal(hc_planes_new(&pc, tu_cl(), w, h), HC_OK);
-  assert_int_equal(hc_planes_set_label(&pr, &m), HC_OK);
-  assert_int_equal(hc_planes_set_label(&pc, &m), HC_OK);
+  assert_int_equal(hc_planes_new(&pr, NULL, m->width, m->height), HC_OK);
+  assert_int_equal(hc_planes_new(&pc, tu_cl(), m->width, m->height), HC_OK);
+  assert_int_equal(hc_planes_set_label(&pr, m), HC_OK);
+  assert_int_equal(hc_planes_set_label(&pc, m), HC_OK);
   hc_morph_params prm = {1, open_r, close_r, 0, 0, 0};
   assert_int_equal(hc_morph_ref(&pr, &prm), HC_OK);
   assert_int_equal(hc_morph_cl(&pc, &prm), HC_OK);
@@ -266,6 +262,31 @@ static void compare_morph(int w, int h, int open_r, int close_r,
   assert_int_equal(tu_mask_diff(&pr.label, &pc.label), 0);
   hc_planes_release(&pr);
   hc_planes_release(&pc);
+}
+
+static void compare_morph(int w, int h, int open_r, int close_r,
+                          uint32_t seed) {
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
+  random_label(&m, &seed, w * h / 300 + 2);
+  compare_morph_on(&m, open_r, close_r);
+  hc_image_release(&m);
+}
+
+/* Slanted foreground stripes 1..16 pixels wide with gaps of 1..16 (both
+ * change from row to row), salted with shadow: edges at every x, so every
+ * word and work-item boundary meets foreground on one side only. */
+static void compare_stripes(int w, int h, int open_r, int close_r) {
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int on = 1 + y % 16, period = on + 1 + (y / 3) % 16;
+      int fg = (x + 5 * y) % period < on;
+      *hc_image_px(&m, x, y) =
+          fg ? HC_FG : ((x * 7 + y) % 5 == 0 ? HC_SHADOW : HC_BG);
+    }
+  compare_morph_on(&m, open_r, close_r);
   hc_image_release(&m);
 }
 
@@ -281,6 +302,142 @@ static void test_morph_cl_matches_ref(void **state) {
   compare_morph(1, 1, 1, 1, 8);
   compare_morph(9, 200, 2, 1, 9);
   compare_morph(200, 3, 1, 2, 10);
+}
+
+/* The OpenCL path works on 64-pixel words: these 70-wide cases put the
+ * action on the boundary between pixel 63 (word 0) and 64 (word 1), next
+ * to the last word's 6 pixels. A 2-pixel gap at x = 63..64 between two
+ * 3-row bars is closed by a radius-1 closing (dilation fills 63 from 62
+ * and 64 from 65; erosion keeps them, their 3x3 windows now all
+ * foreground); the right bar touches the border and keeps its x = 69 (the
+ * outside is ignored). The shadow pixel in the gap becomes 255, the one at
+ * (64, 0) stays 50. Both bars are 3 rows tall, so the opening keeps them. */
+static void test_word_boundary_gap(void **state) {
+  (void)state;
+  /* clang-format off */
+  static const char *const gap2[] = {
+      "................................................................s.....",
+      "......................................................................",
+      "........................................................#######..#####",
+      "........................................................#######s.#####",
+      "........................................................#######..#####",
+      "......................................................................",
+      "......................................................................",
+  };
+  static const char *const gap2_out[] = {
+      "................................................................s.....",
+      "......................................................................",
+      "........................................................##############",
+      "........................................................##############",
+      "........................................................##############",
+      "......................................................................",
+      "......................................................................",
+  };
+  /* A 3-pixel gap (x = 63..65) is not closed: 64 has no foreground
+   * neighbour in its row, so it stays background after the dilation, and
+   * the erosion takes 63 and 65 back. */
+  static const char *const gap3[] = {
+      "......................................................................",
+      "......................................................................",
+      "........................................................#######...####",
+      "........................................................#######...####",
+      "........................................................#######...####",
+      "......................................................................",
+      "......................................................................",
+  };
+  /* clang-format on */
+  morph_case(gap2, gap2_out, 7, 0, 1);
+  morph_case(gap2, gap2_out, 7, 1, 1);
+  morph_case(gap3, gap3, 7, 0, 1);
+  morph_case(gap3, gap3, 7, 1, 1);
+}
+
+/* Opening across the word boundary: the 3x3 block at x = 62..64 erodes to
+ * its centre (63, 3) and dilates back; the 2x2 block at x = 63..64, rows
+ * 6..7, holds no 3x3 window and goes. A closing then dilates the block to
+ * 5x5 and erodes it back (row 0 and x = 60 are background inside the
+ * image, so nothing is left over). */
+static void test_word_boundary_opening(void **state) {
+  (void)state;
+  /* clang-format off */
+  static const char *const blocks[] = {
+      "......................................................................",
+      "......................................................................",
+      "..............................................................###.....",
+      "..............................................................###.....",
+      "..............................................................###.....",
+      "......................................................................",
+      "...............................................................##.....",
+      "...............................................................##.....",
+      "......................................................................",
+  };
+  static const char *const blocks_out[] = {
+      "......................................................................",
+      "......................................................................",
+      "..............................................................###.....",
+      "..............................................................###.....",
+      "..............................................................###.....",
+      "......................................................................",
+      "......................................................................",
+      "......................................................................",
+      "......................................................................",
+  };
+  /* clang-format on */
+  morph_case(blocks, blocks_out, 9, 1, 0);
+  morph_case(blocks, blocks_out, 9, 1, 1);
+}
+
+/* Every window cut at the border holds only foreground in a full image, so
+ * any opening and closing leave it full, however the width splits into
+ * words (1, 64, 65 and 257 pixels: one word, exactly one, one plus one
+ * pixel, four words plus a pixel in a second work-item). An image with no
+ * foreground keeps its shadow pixels and stays without foreground. */
+static void test_full_and_empty(void **state) {
+  (void)state;
+  static const int widths[] = {1, 64, 65, 257};
+  for (int i = 0; i < 4; i++)
+    for (int r = 0; r <= HC_MORPH_MAX_RADIUS; r += 5) {
+      hc_morph_params m = {1, r, HC_MORPH_MAX_RADIUS - r, 0, 0, 0};
+      for (int fill = 0; fill < 2; fill++) {
+        hc_image in;
+        assert_int_equal(hc_image_new(&in, widths[i], 9, 1), HC_OK);
+        for (int y = 0; y < 9; y++)
+          for (int x = 0; x < widths[i]; x++)
+            *hc_image_px(&in, x, y) =
+                fill ? HC_FG : ((x + y) % 3 ? HC_BG : HC_SHADOW);
+        hc_planes p;
+        assert_int_equal(hc_planes_new(&p, tu_cl(), widths[i], 9), HC_OK);
+        assert_int_equal(hc_planes_set_label(&p, &in), HC_OK);
+        assert_int_equal(hc_morph_cl(&p, &m), HC_OK);
+        assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+        assert_int_equal(tu_mask_diff(&p.label, &in), 0);
+        hc_planes_release(&p);
+        hc_image_release(&in);
+      }
+    }
+}
+
+/* Every radius the parameters allow, on widths that are no multiple of 8
+ * or 64, and on sizes around the 64-pixel words and the 256-pixel
+ * work-items of the OpenCL path; random labels and stripes. */
+static void test_morph_cl_all_radii(void **state) {
+  (void)state;
+  for (int r = 0; r <= HC_MORPH_MAX_RADIUS; r++) {
+    compare_morph(130, 41, r, HC_MORPH_MAX_RADIUS - r, 100 + (uint32_t)r);
+    compare_morph(67, 29, r, r, 200 + (uint32_t)r);
+  }
+  static const int sizes[][2] = {{1, 37},  {37, 1},  {63, 20},  {64, 20},
+                                 {65, 20}, {255, 9}, {256, 9},  {257, 9},
+                                 {513, 7}, {1, 2},   {300, 31}, {2, 1}};
+  static const int radii[][2] = {{1, 1}, {15, 15}, {9, 2}, {0, 12}, {14, 0}};
+  for (int i = 0; i < 12; i++)
+    for (int j = 0; j < 5; j++)
+      compare_morph(sizes[i][0], sizes[i][1], radii[j][0], radii[j][1],
+                    (uint32_t)(300 + 5 * i + j));
+  for (int r = 0; r <= HC_MORPH_MAX_RADIUS; r++) {
+    compare_stripes(520, 40, r, HC_MORPH_MAX_RADIUS - r);
+    compare_stripes(253, 37, r, r);
+  }
 }
 
 /* ---- components ------------------------------------------------------- */
@@ -638,6 +795,10 @@ int main(void) {
       cmocka_unit_test(test_radii_zero),
       cmocka_unit_test(test_bad_radius),
       cmocka_unit_test(test_morph_cl_matches_ref),
+      cmocka_unit_test(test_word_boundary_gap),
+      cmocka_unit_test(test_word_boundary_opening),
+      cmocka_unit_test(test_full_and_empty),
+      cmocka_unit_test(test_morph_cl_all_radii),
       cmocka_unit_test(test_hole_area),
       cmocka_unit_test(test_border_and_diagonal_holes),
       cmocka_unit_test(test_small_components),

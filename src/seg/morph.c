@@ -81,35 +81,75 @@ hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m) {
   return HC_OK;
 }
 
-/* Each operation is a horizontal pass (label or T1 -> T0) and a vertical
- * pass (T0 -> T1, or into the label for the last one); T0 and T1 are the
- * first two byte planes of scratch. Offset -1 stands for the label. */
+/* Bit planes for the OpenCL path (layout in kernels/morph.cl): rows of
+ * ceil(width / 64) 64-bit words, padded to a multiple of 4 words, the
+ * operations' vector width; two planes in scratch, for ping-pong. */
+#define MORPH_VW 4
+
+static int morph_stride(const hc_planes *p) {
+  return (p->width + 64 * MORPH_VW - 1) / (64 * MORPH_VW) * MORPH_VW;
+}
+
+/* One operation, vertical and horizontal together, from bit plane src to
+ * bit plane dst (word offsets), or into the label when dst < 0. */
+static hc_status morph_run_op(hc_planes *p, const morph_op *op, int src,
+                              int dst) {
+  hc_cl *cl = p->cl;
+  int stride = morph_stride(p);
+  size_t gx = (size_t)(stride / MORPH_VW), gy = (size_t)p->height;
+  if (dst >= 0) {
+    cl_kernel k = hc_cl_kernel(cl, "morph_op");
+    if (!k)
+      return HC_E_CL;
+    HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->scratch_d, sizeof(int), &src,
+                      sizeof(int), &dst, sizeof(int), &p->width, sizeof(int),
+                      &p->height, sizeof(int), &stride, sizeof(int),
+                      &op->radius, sizeof(int), &op->dilate, (size_t)0));
+    return hc_cl_run2d(cl, k, gx, gy, "morph");
+  }
+  cl_kernel k = hc_cl_kernel(cl, "morph_last");
+  if (!k)
+    return HC_E_CL;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
+                    &p->scratch_d, sizeof(int), &src, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(int), &stride, sizeof(int), &op->radius, sizeof(int),
+                    &op->dilate, (size_t)0));
+  return hc_cl_run2d(cl, k, gx, gy, "morph");
+}
+
+/* The label's foreground into bit plane 0. */
+static hc_status morph_pack(hc_planes *p) {
+  cl_kernel k = hc_cl_kernel(p->cl, "morph_pack");
+  if (!k)
+    return HC_E_CL;
+  int dst = 0, stride = morph_stride(p);
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
+                    &p->scratch_d, sizeof(int), &dst, sizeof(int), &p->width,
+                    sizeof(int), &p->pitch, sizeof(int), &stride, (size_t)0));
+  return hc_cl_run2d(p->cl, k, (size_t)stride, (size_t)p->height, "morph");
+}
+
+/* The horizontal step shifts bits in from the neighbouring words only. */
+_Static_assert(HC_MORPH_MAX_RADIUS < 64, "radius must stay below 64 bits");
+
+/* Packs the label once, runs every operation on bits and unpacks in the
+ * last one: two passes over the byte label instead of eight. */
 hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
   HC_TRY(check_morph(p, m));
   morph_op ops[4];
   int nops = morph_ops(m, ops);
-  hc_cl *cl = p->cl;
-  cl_kernel kh = hc_cl_kernel(cl, "morph_h");
-  cl_kernel kv = hc_cl_kernel(cl, "morph_v");
-  if (!kh || !kv)
-    return HC_E_CL;
-  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
-  int t0 = 0, t1 = (int)hc_planes_bytes(p, 1), lab = -1;
-  for (int i = 0; i < nops; i++) {
-    int hsrc = i == 0 ? lab : t1, vdst = i == nops - 1 ? lab : t1;
-    HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
-                      &p->scratch_d, sizeof(int), &hsrc, sizeof(int), &t0,
-                      sizeof(int), &p->width, sizeof(int), &p->pitch,
-                      sizeof(int), &ops[i].radius, sizeof(int), &ops[i].dilate,
-                      (size_t)0));
-    HC_TRY(hc_cl_run2d(cl, kh, gx, gy, "morph"));
-    HC_TRY(hc_cl_args(kv, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
-                      &p->scratch_d, sizeof(int), &t0, sizeof(int), &vdst,
-                      sizeof(int), &p->width, sizeof(int), &p->height,
-                      sizeof(int), &p->pitch, sizeof(int), &ops[i].radius,
-                      sizeof(int), &ops[i].dilate, (size_t)0));
-    HC_TRY(hc_cl_run2d(cl, kv, gx, gy, "morph"));
-  }
+  if (nops == 0)
+    return HC_OK;
+  size_t pw = (size_t)morph_stride(p) * (size_t)p->height;
+  if (2 * pw * sizeof(cl_ulong) > p->scratch_bytes || pw > INT32_MAX / 2)
+    return hc_fail(HC_E_INVAL, "morphology bit planes for %dx%d exceed scratch",
+                   p->width, p->height);
+  HC_TRY(morph_pack(p));
+  int plane[2] = {0, (int)pw};
+  for (int i = 0; i < nops; i++)
+    HC_TRY(morph_run_op(p, &ops[i], plane[i & 1],
+                        i == nops - 1 ? -1 : plane[(i + 1) & 1]));
   return HC_OK;
 }
 

@@ -26,6 +26,8 @@
 #define HC_MORPH_MAX_RADIUS 15
 
 hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m);
+/* On bit-packed masks: uses 2 x 32 x ceil(width / 256) bytes of scratch
+ * per row (two bit planes). */
 hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m);
 
 /* On the host label p->label. */
