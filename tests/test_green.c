@@ -1,6 +1,7 @@
 /* Green filtering: half rounding, hand-worked pixels for eq. 1 and for
- * eqs. 2-4 on uniform patches, label codes and padding left alone, bad
- * parameters, and the OpenCL path against the C reference. */
+ * eqs. 2-4 on uniform patches and at the image border, label codes and
+ * padding left alone, bad parameters, and the OpenCL path against the C
+ * reference on dense and sparse foreground. */
 #include "testutil.h"
 
 #include <math.h>
@@ -384,6 +385,99 @@ static void test_cl_matches_ref(void **state) {
   }
 }
 
+/* Screen-coloured plate (99, 199, 99): both factors 200/100 = 2, so eq. 4
+ * removes a pixel iff 4/3 < pF < 4 (pF > alpha follows). Frame: grey
+ * (100, 100, 100), factors 101/101 = 1, except lines of green (24, 99, 24),
+ * factors 100/25 = 4 (all exact halves), on the left and right columns
+ * (cols) or the top and bottom rows. With the border replicated, the window
+ * of x = 0 holds columns 0, 0, 0, 1, 2: pF = (3*4 + 2*1)/5 = 2.8, removed;
+ * x = 1: 0, 0, 1, 2, 3: (8 + 3)/5 = 2.2, removed; x = 2: (4 + 4)/5 = 1.6,
+ * removed; x = 3: 1, kept. The same from the far side and for rows. */
+static void run_agf_border(hc_cl *cl, int w, int h, int cols) {
+  hc_image frame, plate, label, out;
+  assert_int_equal(hc_image_new(&frame, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&label, w, h, 1), HC_OK);
+  tu_fill(&plate, 99, 199, 99, 0, NULL);
+  tu_fill(&frame, 100, 100, 100, 0, NULL);
+  if (cols) {
+    tu_rect(&frame, 0, 0, 1, h, 24, 99, 24);
+    tu_rect(&frame, w - 1, 0, w, h, 24, 99, 24);
+  } else {
+    tu_rect(&frame, 0, 0, w, 1, 24, 99, 24);
+    tu_rect(&frame, 0, h - 1, w, h, 24, 99, 24);
+  }
+  memset(label.data, HC_FG, label.stride * (size_t)h);
+  run_green(cl, &frame, &plate, &label, &agf, &out);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int d = cols ? x : y, n = cols ? w : h;
+      int edge = d < 3 || d >= n - 3;
+      assert_int_equal(*hc_image_px(&out, x, y), edge ? HC_BG : HC_FG);
+    }
+  hc_image_release(&out);
+  hc_image_release(&frame);
+  hc_image_release(&plate);
+  hc_image_release(&label);
+}
+
+/* 37x23: the first and last 8-pixel blocks clamp their windows, the ones
+ * between load whole rows; 23 rows end in a part strip of 7. 64x17: the
+ * last block clamps although the width is a multiple of 8. */
+static void test_agf_border(void **state) {
+  (void)state;
+  const int sizes[3][2] = {{37, 23}, {64, 17}, {12, 9}};
+  for (int s = 0; s < 3; s++)
+    for (int cols = 0; cols < 2; cols++) {
+      run_agf_border(NULL, sizes[s][0], sizes[s][1], cols);
+      run_agf_border(tu_cl(), sizes[s][0], sizes[s][1], cols);
+    }
+}
+
+/* Sparse foreground, as after background subtraction: the device works
+ * out factors only for window rows that a foreground pixel needs. */
+static void sparse_labels(hc_image *label, int mode, uint32_t *seed) {
+  for (int y = 0; y < label->height; y++)
+    for (int x = 0; x < label->width; x++) {
+      int fg = mode < 8 ? y % 8 == mode /* one row per 8-row strip */
+                        : tu_randi(seed, 0, 29) == 0; /* scattered pixels */
+      *hc_image_px(label, x, y) = fg ? HC_FG : HC_BG;
+    }
+  if (mode == 8) /* and a few solid blocks, some on the border */
+    for (int i = 0; i < 4; i++) {
+      int x0 = tu_randi(seed, -3, label->width - 2);
+      int y0 = tu_randi(seed, -3, label->height - 2);
+      for (int y = y0 < 0 ? 0 : y0; y < y0 + 6 && y < label->height; y++)
+        for (int x = x0 < 0 ? 0 : x0; x < x0 + 9 && x < label->width; x++)
+          *hc_image_px(label, x, y) = HC_FG;
+    }
+}
+
+static void test_cl_matches_ref_sparse(void **state) {
+  (void)state;
+  const int sizes[4][2] = {{37, 23}, {203, 97}, {64, 17}, {5, 3}};
+  uint32_t seed = 77;
+  for (int s = 0; s < 4; s++) {
+    int w = sizes[s][0], h = sizes[s][1];
+    hc_image frame, plate, label, ref, dev;
+    make_scene(w, h, 99u + (uint32_t)s, &frame, &plate, &label);
+    for (int mode = 0; mode <= 8; mode++) {
+      sparse_labels(&label, mode, &seed);
+      run_green(NULL, &frame, &plate, &label, &agf, &ref);
+      run_green(tu_cl(), &frame, &plate, &label, &agf, &dev);
+      assert_int_equal(tu_mask_diff(&ref, &dev), 0);
+      if (s == 1) /* the scene removes some foreground and keeps some */
+        assert_true(tu_count(&ref, HC_FG) > 0 &&
+                    tu_count(&ref, HC_FG) < tu_count(&label, HC_FG));
+      hc_image_release(&ref);
+      hc_image_release(&dev);
+    }
+    hc_image_release(&frame);
+    hc_image_release(&plate);
+    hc_image_release(&label);
+  }
+}
+
 static void test_bad_params(void **state) {
   (void)state;
   hc_green_params bad[7];
@@ -457,6 +551,8 @@ int main(void) {
       cmocka_unit_test(test_label_codes),
       cmocka_unit_test(test_padding_untouched),
       cmocka_unit_test(test_cl_matches_ref),
+      cmocka_unit_test(test_agf_border),
+      cmocka_unit_test(test_cl_matches_ref_sparse),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

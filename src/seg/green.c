@@ -54,7 +54,7 @@ static void bgf_ref(hc_planes *p, const hc_green_params *g) {
 }
 
 /* Factor planes, each w*h: phi1 and phi2 of the frame, then of the plate
- * (the device keeps the same four, as halves, in scratch). */
+ * (the device works out the same halves per window row, green_agf). */
 static void agf_factors(const hc_planes *p, float *fac) {
   size_t n = (size_t)p->width * (size_t)p->height;
   for (int y = 0; y < p->height; y++)
@@ -141,26 +141,24 @@ static hc_status bgf_cl(hc_planes *p, const hc_green_params *g) {
                      "green");
 }
 
-/* Two passes: per-pixel factors into scratch (four half planes, 8 bytes
- * per padded pixel), then 5x5 means and eqs. 3-4 for 8 pixels each. */
+/* Rows per work-item of green_agf (GREEN_ROWS in the kernel). */
+#define HC_GREEN_ROWS 8
+
+/* One pass: each work-item owns 8 pixels of HC_GREEN_ROWS rows and works
+ * out the factors of its windows from frame and plate where a window holds
+ * a foreground pixel; no factor planes, no scratch. */
 static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
-  cl_kernel kf = green_kernel(p, "green_factors");
-  cl_kernel ka = green_kernel(p, "green_agf");
-  if (!kf || !ka)
+  cl_kernel k = green_kernel(p, "green_agf");
+  if (!k)
     return HC_E_CL;
-  if (p->scratch_bytes < hc_planes_bytes(p, 8))
-    return hc_fail(HC_E_INVAL, "green needs 8 scratch bytes per pixel");
-  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
-  HC_TRY(hc_cl_args(kf, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
-                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
-                    &p->pitch, sizeof(int), &p->height, (size_t)0));
-  HC_TRY(hc_cl_run2d(p->cl, kf, gx, gy, "green"));
-  HC_TRY(hc_cl_args(ka, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->label_d, sizeof(int), &p->width, sizeof(int),
-                    &p->height, sizeof(int), &p->pitch, sizeof(float),
-                    &g->alpha1, sizeof(float), &g->alpha2, sizeof(float), &g->t,
-                    (size_t)0));
-  return hc_cl_run2d(p->cl, ka, gx, gy, "green");
+  size_t gx = (size_t)p->pitch / HC_CL_PPW;
+  size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(float), &g->alpha1, sizeof(float), &g->alpha2,
+                    sizeof(float), &g->t, (size_t)0));
+  return hc_cl_run2d(p->cl, k, gx, gy, "green");
 }
 
 hc_status hc_green_cl(hc_planes *p, const hc_green_params *g) {

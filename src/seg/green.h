@@ -9,9 +9,10 @@
  * Green factors are (G+1)/(R+1) and (G+1)/(B+1), not the paper's G/R and
  * G/B: the +1 keeps them finite on black channels and moves dark pixels
  * towards 1 (not green), where the ratio of two noisy small numbers means
- * nothing. Per-pixel factors are rounded to half precision, on both paths,
- * because the OpenCL path keeps four of them per pixel in the 8-byte
- * scratch plane; the 5x5 means are then summed in float in the same order.
+ * nothing. Per-pixel factors are rounded to half precision on both paths:
+ * OpenCL lets a division be 2.5 ulp off, but every device rounds the
+ * quotient to the same half (green.c), so the masks match the reference on
+ * any device; the 5x5 means are then summed in float in the same order.
  *
  * t: the paper's section 3 gives 0.2-0.3 and section 5.1 prints t = 2.5.
  * With 2.5 and any green plate (phi^B > 1.1) the lower bound of eq. 4 is
