@@ -54,115 +54,195 @@ inline int8 shadow_candidate8(hc_rgb8 f, hc_rgb8 b, float lo, float hi) {
 }
 
 /* Foreground lanes inside the image, in the ground region unless that is
- * switched off, not too dark (max channel of the frame >= dark). */
+ * switched off, not too dark (max channel of the frame >= dark). The frame
+ * is read into *f only for blocks with a candidate lane left; when none is
+ * left, *f is not set and the caller returns at once. */
 inline int8 shadow_eligible8(uchar8 lab, __global const uchar *ground,
-                             hc_rgb8 f, size_t px, int x0, int width,
-                             int inside_ground, float dark) {
+                             __global const uchar *frame, hc_rgb8 *f,
+                             size_t px, int x0, int width, int inside_ground,
+                             float dark) {
   int8 ok = (convert_int8(lab) == SHADOW_FG) & hc_lanes_inside(x0, width);
-  ok &= shadow_max3(f) >= dark;
-  if (inside_ground)
+  if (inside_ground && any(ok))
     ok &= convert_int8(vload8(0, ground + px)) == 255;
-  return ok;
+  if (!any(ok))
+    return ok;
+  *f = hc_load_rgb8(frame, px);
+  return ok & (shadow_max3(*f) >= dark);
 }
 
 inline void shadow_store8(__global uchar *label, size_t px, uchar8 lab,
                           int8 shadow) {
+  if (!any(shadow))
+    return;
   uchar8 out = select(lab, (uchar8)(SHADOW_LABEL), convert_char8(shadow));
   vstore8(out, 0, label + px);
 }
 
-/* Values at x0 - 2 .. x0 + 9 of one half row, x clamped to the image
- * (never into the padding), in lanes 0..11. */
-inline float16 shadow_row12(__global const half *row, int x0, int width) {
-  if (x0 >= 2 && x0 + 9 < width)
-    return (float16)(vload_half8(0, row + x0 - 2), vload_half4(0, row + x0 + 6),
-                     (float4)(0.0f));
-  float v[16];
-  for (int i = 0; i < 12; i++)
-    v[i] = vload_half(clamp(x0 - 2 + i, 0, width - 1), row);
-  for (int i = 12; i < 16; i++)
-    v[i] = 0.0f;
-  return vload16(0, v);
+/* ---- 5x5 window means, on the fly ----
+ * Rows of 12 RGBA pixels stay interleaved as in memory, 4 pixels per
+ * float16: the per-pixel quantities need no deinterleaving, and the 5-sums
+ * along x are sums of vectors shifted by whole pixels. Alpha lanes carry
+ * finite junk that no result uses. */
+
+/* c1 = atan(R / max(G, B)), c2 = atan(G / max(R, B)), c3 = atan(B / max(R,
+ * G)) of 4 interleaved pixels (the reference's hc_shadow_c1c2c3). */
+inline float16 shadow_c123_16(float16 v) {
+  float16 o = fmax(v.s120356479a8bdecf, v.s20136457a89becdf);
+  return (float16)(shadow_atan_ratio8(v.lo, o.lo),
+                   shadow_atan_ratio8(v.hi, o.hi));
 }
 
-/* 5x5 means of 8 pixels: each row summed left to right, rows top to
- * bottom, divided by 25 (the reference's window_mean). */
-inline float8 shadow_mean8(__global const half *q, int x0, int y, int width,
-                           int height, int pitch) {
-  float8 sum = (float8)(0.0f);
-  for (int dy = -2; dy <= 2; dy++) {
-    int yy = clamp(y + dy, 0, height - 1);
-    float16 w = shadow_row12(q + (size_t)yy * pitch, x0, width);
-    sum += w.s01234567 + w.s12345678 + w.s23456789 + w.s3456789a +
-           w.s456789ab;
+/* The window inputs of 4 interleaved pixels, rounded to half as the
+ * reference stores them: rgb factors (eq. 6) or, with c123, the
+ * differences |c_i^F - c_i^B| of eq. 10. */
+inline float16 shadow_input16(float16 f, float16 b, int c123) {
+  float16 q = c123 ? fabs(shadow_c123_16(f) - shadow_c123_16(b))
+                   : (f + 1.0f) / (b + 1.0f);
+  ushort bits[16]; /* half arrays need cl_khr_fp16; half pointers do not */
+  __private half *h = (__private half *)bits;
+  vstore_half16_rte(q, 0, h);
+  return vload_half16(0, h);
+}
+
+/* Pixels x0 - 2 .. x0 + 9 of one RGBA row as floats, 4 pixels per vector,
+ * x clamped to the image (never into the padding). */
+inline void shadow_row12(__global const uchar *rgba, size_t row, int x0,
+                         int width, float16 v[3]) {
+  if (x0 >= 2 && x0 + 9 < width) {
+    __global const uchar *s = rgba + (row + x0 - 2) * 4;
+    for (int i = 0; i < 3; i++)
+      v[i] = convert_float16(vload16(i, s));
+    return;
   }
-  return sum / 25.0f;
+  uchar c[48];
+  for (int i = 0; i < 12; i++)
+    vstore4(vload4(0, rgba + (row + clamp(x0 - 2 + i, 0, width - 1)) * 4), i,
+            c);
+  for (int i = 0; i < 3; i++)
+    v[i] = convert_float16(vload16(i, c));
 }
 
-/* ---- per-pixel passes into scratch: three half planes ---- */
-
-__kernel void shadow_rgb_factors(__global const uchar *frame,
-                                 __global const uchar *plate,
-                                 __global half *q, int pitch, int plane) {
-  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  hc_rgb8 f = hc_load_rgb8(frame, px), b = hc_load_rgb8(plate, px);
-  vstore_half8_rte(shadow_factor8(f.r, b.r), 0, q + px);
-  vstore_half8_rte(shadow_factor8(f.g, b.g), 0, q + plane + px);
-  vstore_half8_rte(shadow_factor8(f.b, b.b), 0, q + 2 * (size_t)plane + px);
+/* For each pixel j of 4 (interleaved), inputs j .. j + 4 of a (pixels
+ * 0..3) and b (4..7) summed left to right, the reference's order. */
+inline float16 shadow_hsum5(float16 a, float16 b) {
+  float16 s1 = (float16)(a.s456789ab, a.scdef, b.s0123);
+  float16 s2 = (float16)(a.s89abcdef, b.s01234567);
+  float16 s3 = (float16)(a.scdef, b.s0123, b.s456789ab);
+  return a + s1 + s2 + s3 + b;
 }
 
-/* |c_i^F - c_i^B| of eq. 10, c1 = atan(R / max(G, B)) and so on. */
-__kernel void shadow_c123_diffs(__global const uchar *frame,
-                                __global const uchar *plate,
-                                __global half *q, int pitch, int plane) {
-  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  hc_rgb8 f = hc_load_rgb8(frame, px), b = hc_load_rgb8(plate, px);
-  float8 d1 = fabs(shadow_atan_ratio8(f.r, fmax(f.g, f.b)) -
-                   shadow_atan_ratio8(b.r, fmax(b.g, b.b)));
-  float8 d2 = fabs(shadow_atan_ratio8(f.g, fmax(f.r, f.b)) -
-                   shadow_atan_ratio8(b.g, fmax(b.r, b.b)));
-  float8 d3 = fabs(shadow_atan_ratio8(f.b, fmax(f.r, f.g)) -
-                   shadow_atan_ratio8(b.b, fmax(b.r, b.g)));
-  vstore_half8_rte(d1, 0, q + px);
-  vstore_half8_rte(d2, 0, q + plane + px);
-  vstore_half8_rte(d3, 0, q + 2 * (size_t)plane + px);
+/* 5x5 means of the window inputs of 8 pixels, computed from frame and
+ * plate (only blocks with an eligible pixel get here): rows summed top to
+ * bottom, divided by 25 (the reference's window_mean). */
+inline hc_rgb8 shadow_means8(__global const uchar *frame,
+                             __global const uchar *plate, int x0, int y,
+                             int width, int height, int pitch, int c123) {
+  float16 s0 = (float16)(0.0f), s1 = (float16)(0.0f);
+  for (int dy = -2; dy <= 2; dy++) {
+    size_t row = (size_t)clamp(y + dy, 0, height - 1) * pitch;
+    float16 f[3], b[3], q[3];
+    shadow_row12(frame, row, x0, width, f);
+    shadow_row12(plate, row, x0, width, b);
+    for (int i = 0; i < 3; i++)
+      q[i] = shadow_input16(f[i], b[i], c123);
+    s0 += shadow_hsum5(q[0], q[1]);
+    s1 += shadow_hsum5(q[1], q[2]);
+  }
+  hc_rgb8 m;
+  m.r = (float8)(s0.s048c, s1.s048c) / 25.0f;
+  m.g = (float8)(s0.s159d, s1.s159d) / 25.0f;
+  m.b = (float8)(s0.s26ae, s1.s26ae) / 25.0f;
+  return m;
 }
 
 /* ---- decision kernels, one signature; t holds the model's thresholds ---- */
 
+/* A work-item owns SHADOW_BLOCKS = 8 blocks of 8 consecutive pixels of a
+ * row, one 64-byte span of the label: so few blocks have an eligible pixel
+ * that skipping the others cheaply is most of the work. The host sizes the
+ * global range by the same number (SH_BLOCKS in src/seg/shadow.c). */
+#define SHADOW_BLOCKS 8
+
 #define SHADOW_DECIDE_ARGS                                                     \
   __global const uchar *frame, __global const uchar *plate,                    \
-      __global uchar *label, __global const uchar *ground,                     \
-      __global const half *q, int width, int height, int pitch,                \
-      int inside_ground, float dark, float8 t
+      __global uchar *label, __global const uchar *ground, int width,          \
+      int height, int pitch, int inside_ground, float dark, float8 t
+
+/* Per byte, the top bit set where the byte may be 255 (zero-byte test on
+ * the complement: exact for "some byte of this ulong", and never misses a
+ * 255 byte; a borrow can flag more bytes above a true one). */
+inline ulong8 shadow_maybe255(ulong8 v) {
+  v = ~v;
+  return (v - 0x0101010101010101UL) & ~v & 0x8080808080808080UL;
+}
+
+/* For each block of the span at px (one ulong of 8 label bytes), nonzero
+ * unless the block surely has no foreground pixel in the ground region
+ * (ground counts only with inside_ground). A span that passes the end of
+ * the row (pitch not a multiple of 64) keeps every block. */
+inline ulong8 shadow_span_candidates(__global const uchar *label,
+                                     __global const uchar *ground, size_t px,
+                                     int xs, int pitch, int inside_ground) {
+  if (xs + SHADOW_BLOCKS * HC_PPW > pitch)
+    return (ulong8)(1);
+  ulong8 m = shadow_maybe255(vload8(0, (__global const ulong *)(label + px)));
+  if (inside_ground && any(m != 0))
+    m &= shadow_maybe255(vload8(0, (__global const ulong *)(ground + px)));
+  return m;
+}
+
+/* The prologue of every block: its 8 pixels, their labels, the eligible
+ * lanes and the frame; blocks without an eligible pixel stop here. */
+#define SHADOW_BLOCK_BEGIN                                                     \
+  size_t px = (size_t)y * pitch + x0;                                          \
+  uchar8 lab = vload8(0, label + px);                                          \
+  hc_rgb8 f;                                                                   \
+  int8 ok = shadow_eligible8(lab, ground, frame, &f, px, x0, width,            \
+                             inside_ground, dark);                             \
+  if (!any(ok))                                                                \
+    return;
+
+/* The kernel of one model: its block function on each candidate block of
+ * the span it owns. */
+#define SHADOW_DECIDE_KERNEL(name, block)                                      \
+  __kernel void name(SHADOW_DECIDE_ARGS) {                                     \
+    int y = get_global_id(1);                                                  \
+    int xs = (int)get_global_id(0) * SHADOW_BLOCKS * HC_PPW;                   \
+    size_t ps = (size_t)y * pitch + xs;                                        \
+    ulong8 m =                                                                 \
+        shadow_span_candidates(label, ground, ps, xs, pitch, inside_ground);   \
+    if (!any(m != 0))                                                          \
+      return;                                                                  \
+    ulong c[SHADOW_BLOCKS];                                                    \
+    vstore8(m, 0, c);                                                          \
+    for (int i = 0; i < SHADOW_BLOCKS; i++) {                                  \
+      int x0 = xs + i * HC_PPW;                                                \
+      if (x0 >= pitch)                                                         \
+        return;                                                                \
+      if (c[i])                                                                \
+        block(frame, plate, label, ground, width, height, pitch,               \
+              inside_ground, dark, t, x0, y);                                  \
+    }                                                                          \
+  }
 
 /* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi).
  * t = (ratio_lo, tau_C, ratio_hi). */
-__kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  size_t px = (size_t)y * pitch + x0, plane = (size_t)pitch * height;
-  uchar8 lab = vload8(0, label + px);
-  int8 ok = shadow_eligible8(lab, ground, hc_load_rgb8(frame, px), px, x0,
-                             width, inside_ground, dark);
-  if (!any(ok))
-    return;
-  float8 mr = shadow_mean8(q, x0, y, width, height, pitch);
-  float8 mg = shadow_mean8(q + plane, x0, y, width, height, pitch);
-  float8 mb = shadow_mean8(q + 2 * plane, x0, y, width, height, pitch);
+inline void shadow_rgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 0);
   float lo = t.s0, tau = t.s1, hi = t.s2;
-  ok &= (mr >= lo) & (mr < hi) & (mg >= lo) & (mg < hi) & (mb >= lo) &
-        (mb < hi);
-  ok &= (fabs(mr - mg) < tau) & (fabs(mr - mb) < tau) & (fabs(mg - mb) < tau);
+  ok &= (m.r >= lo) & (m.r < hi) & (m.g >= lo) & (m.g < hi) & (m.b >= lo) &
+        (m.b < hi);
+  ok &= (fabs(m.r - m.g) < tau) & (fabs(m.r - m.b) < tau) &
+        (fabs(m.g - m.b) < tau);
   shadow_store8(label, px, lab, ok);
 }
+SHADOW_DECIDE_KERNEL(shadow_rgb_decide, shadow_rgb_block)
 
 /* Eq. 8. t = (beta1, beta2, tau_S, tau_H, sat_for_hue). */
-__kernel void shadow_hsv_decide(SHADOW_DECIDE_ARGS) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  size_t px = (size_t)y * pitch + x0;
-  uchar8 lab = vload8(0, label + px);
-  hc_rgb8 f = hc_load_rgb8(frame, px), b = hc_load_rgb8(plate, px);
-  int8 ok = shadow_eligible8(lab, ground, f, px, x0, width, inside_ground, dark);
+inline void shadow_hsv_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  hc_rgb8 b = hc_load_rgb8(plate, px);
   float8 vf = shadow_max3(f), vb = shadow_max3(b);
   float8 df = vf - shadow_min3(f), db = vb - shadow_min3(b);
   float8 sf = select((float8)(0.0f), df / vf, vf > 0.0f);
@@ -174,35 +254,29 @@ __kernel void shadow_hsv_decide(SHADOW_DECIDE_ARGS) {
   ok &= (sf < t.s4) | (sb < t.s4) | (dh <= t.s3);
   shadow_store8(label, px, lab, ok);
 }
+SHADOW_DECIDE_KERNEL(shadow_hsv_decide, shadow_hsv_block)
 
 /* Eq. 10 on 5x5 mean differences, eq. 9 on the pixel itself.
  * t = (ratio_lo, tau_cand, tau_c1c2c3). */
-__kernel void shadow_c123_decide(SHADOW_DECIDE_ARGS) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  size_t px = (size_t)y * pitch + x0, plane = (size_t)pitch * height;
-  uchar8 lab = vload8(0, label + px);
-  hc_rgb8 f = hc_load_rgb8(frame, px), b = hc_load_rgb8(plate, px);
-  int8 ok = shadow_eligible8(lab, ground, f, px, x0, width, inside_ground, dark);
-  ok &= shadow_candidate8(f, b, t.s0, t.s1);
+inline void shadow_c123_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  ok &= shadow_candidate8(f, hc_load_rgb8(plate, px), t.s0, t.s1);
   if (!any(ok))
     return;
-  float8 m1 = shadow_mean8(q, x0, y, width, height, pitch);
-  float8 m2 = shadow_mean8(q + plane, x0, y, width, height, pitch);
-  float8 m3 = shadow_mean8(q + 2 * plane, x0, y, width, height, pitch);
-  ok &= (m1 < t.s2) & (m2 < t.s2) & (m3 < t.s2);
+  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 1);
+  ok &= (m.r < t.s2) & (m.g < t.s2) & (m.b < t.s2);
   shadow_store8(label, px, lab, ok);
 }
+SHADOW_DECIDE_KERNEL(shadow_c123_decide, shadow_c123_block)
 
 /* Eqs. 9 and 11: r = R / (R + G + B), b = B / (R + G + B).
  * t = (ratio_lo, tau_cand, tau_r, tau_b). */
-__kernel void shadow_nrgb_decide(SHADOW_DECIDE_ARGS) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  size_t px = (size_t)y * pitch + x0;
-  uchar8 lab = vload8(0, label + px);
-  hc_rgb8 f = hc_load_rgb8(frame, px), b = hc_load_rgb8(plate, px);
-  int8 ok = shadow_eligible8(lab, ground, f, px, x0, width, inside_ground, dark);
+inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  hc_rgb8 b = hc_load_rgb8(plate, px);
   ok &= shadow_candidate8(f, b, t.s0, t.s1);
   float8 nf = fmax(f.r + f.g + f.b, 1.0f), nb = fmax(b.r + b.g + b.b, 1.0f);
   ok &= (fabs(f.r / nf - b.r / nb) < t.s2) & (fabs(f.b / nf - b.b / nb) < t.s3);
   shadow_store8(label, px, lab, ok);
 }
+SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)

@@ -484,54 +484,152 @@ static void test_cl_matches_ref(void **state) {
   }
 }
 
-static float half_to_float(uint16_t h) {
-  int e = (h >> 10) & 31, m = h & 1023;
-  float v = e == 31 ? INFINITY
-                    : (e ? ldexpf((float)(1024 + m), e - 25) : ldexpf(m, -24));
-  return h & 0x8000 ? -v : v;
+/* The reference's 5x5 mean of channel k at (x, y), recomputed here in its
+ * order (half-rounded inputs, replicated border, rows left to right, then
+ * top to bottom): rgb factors or c1c2c3 differences. */
+static float input_at(const scene *sc, int c123, int x, int y, int k) {
+  const uint8_t *f = hc_image_px(&sc->frame, x, y);
+  const uint8_t *b = hc_image_px(&sc->plate, x, y);
+  float cf[3], cb[3];
+  hc_shadow_c1c2c3(f, cf);
+  hc_shadow_c1c2c3(b, cb);
+  return hc_half_round(c123 ? fabsf(cf[k] - cb[k])
+                            : hc_shadow_factor(f[k], b[k]));
 }
 
-/* The device's window inputs (three half planes in scratch, shadow.h) equal
- * the reference's bit for bit: vstore_half_rte rounds as hc_half_round,
- * and the own atan gives the same c1c2c3 on both sides. A mask comparison
- * alone would only notice a difference near a threshold. */
-static void test_device_window_inputs(void **state) {
+static int clampi(int v, int lo, int hi) {
+  return v < lo ? lo : (v > hi ? hi : v);
+}
+
+static float mean_at(const scene *sc, int c123, int x, int y, int k) {
+  int w = sc->frame.width, h = sc->frame.height;
+  float sum = 0.0f;
+  for (int dy = -2; dy <= 2; dy++) {
+    int yy = clampi(y + dy, 0, h - 1);
+    float r = input_at(sc, c123, clampi(x - 2, 0, w - 1), yy, k);
+    for (int dx = -1; dx <= 2; dx++)
+      r += input_at(sc, c123, clampi(x + dx, 0, w - 1), yy, k);
+    sum += r;
+  }
+  return sum / 25.0f;
+}
+
+/* Runs both paths with prm; pixel (x, y) must come out as want on the
+ * reference, and the whole masks must agree. */
+static void expect_at(const scene *sc, const hc_shadow_params *prm, int x,
+                      int y, uint8_t want) {
+  hc_image r, c;
+  run_path(NULL, sc, prm, &r);
+  run_path(tu_cl(), sc, prm, &c);
+  if (*hc_image_px(&r, x, y) != want || tu_mask_diff(&r, &c))
+    fail_msg("model %d at (%d, %d): ref %d (want %d), %ld pixels differ",
+             (int)prm->model, x, y, *hc_image_px(&r, x, y), want,
+             tu_mask_diff(&r, &c));
+  hc_image_release(&r);
+  hc_image_release(&c);
+}
+
+/* The device computes the 5x5 means on the fly; they equal the reference's
+ * to the bit. A mask alone only notices a difference near a threshold, so
+ * each pixel's own means become the thresholds, exactly and one float
+ * above: rgb with ratio_lo = its smallest mean (shadow; one float above:
+ * not) and ratio_hi = its largest (not; one float above: shadow);
+ * c1c2c3 with tau_c1c2c3 = its largest mean (not; above: shadow). A
+ * one-ulp difference on the device flips that pixel in one of the runs.
+ * The other tests are opened wide (tau_C 0.99, ratio_hi 1; eq. 9 with
+ * [0, 1), which every darker channel passes). 25 x 6 (pitch 32): windows
+ * clamped at x = 0..1, 23..24 and in every row; the block at x = 8 loads
+ * its rows unclamped, those at 0, 16 (short by one pixel) and 24 clamped. */
+static void test_window_means_exact(void **state) {
   (void)state;
   scene sc;
-  scene_random(&sc, 42, 19, 99u);
-  for (int i = 0; i < 2; i++) {
-    hc_shadow_params prm = params_for(i ? HC_SHADOW_C1C2C3 : HC_SHADOW_RGB);
-    hc_planes p;
-    assert_int_equal(hc_planes_new(&p, tu_cl(), 42, 19), HC_OK);
-    assert_int_equal(hc_planes_set_plate(&p, &sc.plate), HC_OK);
-    assert_int_equal(hc_planes_set_frame(&p, &sc.frame), HC_OK);
-    assert_int_equal(hc_planes_set_label(&p, &sc.label), HC_OK);
-    assert_int_equal(hc_planes_set_ground(&p, &sc.ground), HC_OK);
-    assert_int_equal(hc_shadow_cl(&p, &prm), HC_OK);
-    size_t plane = (size_t)p.pitch * 19;
-    uint16_t *q = malloc(3 * plane * sizeof *q);
-    assert_non_null(q);
-    assert_int_equal(hc_cl_read(p.cl, p.scratch_d, 0, 3 * plane * 2, q), HC_OK);
-    long bad = 0;
-    for (int y = 0; y < 19; y++)
-      for (int x = 0; x < 42; x++) {
-        const uint8_t *f = hc_image_px(&sc.frame, x, y);
-        const uint8_t *b = hc_image_px(&sc.plate, x, y);
-        float cf[3], cb[3];
-        hc_shadow_c1c2c3(f, cf);
-        hc_shadow_c1c2c3(b, cb);
-        for (int k = 0; k < 3; k++) {
-          float want = hc_half_round(i ? fabsf(cf[k] - cb[k])
-                                       : hc_shadow_factor(f[k], b[k]));
-          float got = half_to_float(q[k * plane + (size_t)y * p.pitch + x]);
-          bad += memcmp(&want, &got, sizeof got) != 0;
-        }
+  scene_new(&sc, 25, 6);
+  uint32_t seed = 4321u;
+  for (int y = 0; y < 6; y++)
+    for (int x = 0; x < 25; x++) {
+      uint8_t *b = hc_image_px(&sc.plate, x, y),
+              *f = hc_image_px(&sc.frame, x, y);
+      int scale = tu_randi(&seed, 40, 85);
+      for (int k = 0; k < 3; k++) {
+        b[k] = (uint8_t)tu_randi(&seed, 60, 250);
+        f[k] = (uint8_t)(b[k] * scale / 100 + tu_randi(&seed, -8, 8));
       }
-    assert_int_equal(bad, 0);
-    free(q);
-    hc_planes_release(&p);
-  }
+      b[3] = f[3] = 255;
+    }
+  for (int y = 0; y < 6; y++)
+    for (int x = 0; x < 25; x++) {
+      float m[3], c[3];
+      for (int k = 0; k < 3; k++) {
+        m[k] = mean_at(&sc, 0, x, y, k);
+        c[k] = mean_at(&sc, 1, x, y, k);
+      }
+      float lo = fminf(m[0], fminf(m[1], m[2]));
+      float hi = fmaxf(m[0], fmaxf(m[1], m[2]));
+      float cmax = fmaxf(c[0], fmaxf(c[1], c[2]));
+      assert_true(hi < 1.0f && cmax > 0.0f);
+      hc_shadow_params prm = params_for(HC_SHADOW_RGB);
+      prm.tau_C = 0.99f;
+      prm.ratio_hi = 1.0f;
+      prm.ratio_lo = lo;
+      expect_at(&sc, &prm, x, y, HC_SHADOW);
+      prm.ratio_lo = nextafterf(lo, 1.0f);
+      expect_at(&sc, &prm, x, y, HC_FG);
+      prm.ratio_lo = 0.0f;
+      prm.ratio_hi = hi;
+      expect_at(&sc, &prm, x, y, HC_FG);
+      prm.ratio_hi = nextafterf(hi, 1.0f);
+      expect_at(&sc, &prm, x, y, HC_SHADOW);
+      prm = params_for(HC_SHADOW_C1C2C3);
+      prm.ratio_lo = 0.0f;
+      prm.tau_cand = 1.0f;
+      prm.tau_c1c2c3 = cmax;
+      expect_at(&sc, &prm, x, y, HC_FG);
+      prm.tau_c1c2c3 = nextafterf(cmax, 1.0f);
+      expect_at(&sc, &prm, x, y, HC_SHADOW);
+    }
   scene_free(&sc);
+}
+
+/* Label and ground bytes other than the codes (1, 127, 128, 254 next to
+ * 255 in the same 8-pixel block): only a label of exactly 255 in a ground
+ * of exactly 255 is eligible, on both paths. The device skips blocks by a
+ * byte test on 64-pixel spans that may let extra blocks through but must
+ * never drop one. 64 x 5 is one whole span per row; 150 x 11 (pitch 152)
+ * has two whole spans and a short one per row. */
+static void test_odd_label_bytes(void **state) {
+  (void)state;
+  static const uint8_t lab[7] = {0, 1, 50, 127, 128, 254, 255};
+  static const uint8_t gr[5] = {0, 1, 127, 254, 255};
+  const int sizes[2][2] = {{64, 5}, {150, 11}};
+  for (int s = 0; s < 2; s++) {
+    scene sc;
+    scene_new(&sc, sizes[s][0], sizes[s][1]);
+    scene_uniform(&sc, plate_c, shade_c);
+    uint32_t seed = 77u + (uint32_t)s;
+    for (int y = 0; y < sc.label.height; y++)
+      for (int x = 0; x < sc.label.width; x++) {
+        *hc_image_px(&sc.label, x, y) = lab[tu_randi(&seed, 0, 6)];
+        *hc_image_px(&sc.ground, x, y) = gr[tu_randi(&seed, 0, 4)];
+      }
+    for (int i = 0; i < 8; i++) {
+      hc_shadow_params prm = params_for(models[i % 4]);
+      prm.inside_ground = i < 4;
+      hc_image r, c;
+      run_path(NULL, &sc, &prm, &r);
+      run_path(tu_cl(), &sc, &prm, &c);
+      assert_int_equal(tu_mask_diff(&r, &c), 0);
+      long want = 0; /* the half-bright frame: every eligible pixel */
+      for (int y = 0; y < sc.label.height; y++)
+        for (int x = 0; x < sc.label.width; x++)
+          want += *hc_image_px(&sc.label, x, y) == HC_FG &&
+                  (!prm.inside_ground || *hc_image_px(&sc.ground, x, y) == 255);
+      assert_int_equal(tu_count(&c, HC_SHADOW),
+                       want + tu_count(&sc.label, HC_SHADOW));
+      hc_image_release(&r);
+      hc_image_release(&c);
+    }
+    scene_free(&sc);
+  }
 }
 
 static void test_bad_params(void **state) {
@@ -634,7 +732,8 @@ int main(void) {
       cmocka_unit_test(test_ground_region),
       cmocka_unit_test(test_only_foreground_changes),
       cmocka_unit_test(test_cl_matches_ref),
-      cmocka_unit_test(test_device_window_inputs),
+      cmocka_unit_test(test_window_means_exact),
+      cmocka_unit_test(test_odd_label_bytes),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

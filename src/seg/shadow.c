@@ -217,8 +217,9 @@ static hc_status ref_per_pixel(hc_planes *p, const hc_shadow_params *s) {
   return HC_OK;
 }
 
-/* The three windowed quantities of every pixel, rounded to half as the
- * device stores them: rgb factors (eq. 6) or c1c2c3 differences (eq. 10). */
+/* The three windowed quantities of every pixel, rounded to half (the
+ * kernels round each the same way): rgb factors (eq. 6) or c1c2c3
+ * differences (eq. 10). */
 static void window_inputs(const hc_planes *p, hc_shadow_model model,
                           float *q[3]) {
   for (int y = 0; y < p->height; y++)
@@ -300,21 +301,12 @@ hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
 
 /* ---- OpenCL path ---- */
 
-/* Per-pixel pass: three half planes of window inputs into scratch. */
-static hc_status cl_prepass(hc_planes *p, const char *name) {
-  cl_kernel k = hc_cl_kernel(p->cl, name);
-  if (!k)
-    return HC_E_CL;
-  int plane = p->pitch * p->height;
-  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &p->scratch_d, sizeof(int), &p->pitch,
-                    sizeof(int), &plane, (size_t)0));
-  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
-                     "shadow");
-}
+/* Blocks of 8 pixels per work-item: SHADOW_BLOCKS in kernels/shadow.cl. */
+#define SH_BLOCKS 8
 
-/* Decision pass; every decision kernel takes the same arguments, the
- * model's thresholds packed into t. */
+/* The one pass; every decision kernel takes the same arguments, the
+ * model's thresholds packed into t. The windowed models compute their 5x5
+ * window inputs on the fly, only for blocks with an eligible pixel. */
 static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                            const char *name, const cl_float8 *t) {
   cl_kernel k = hc_cl_kernel(p->cl, name);
@@ -322,25 +314,21 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
     return HC_E_CL;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
                     sizeof(cl_mem), &p->label_d, sizeof(cl_mem), &p->ground_d,
-                    sizeof(cl_mem), &p->scratch_d, sizeof(int), &p->width,
-                    sizeof(int), &p->height, sizeof(int), &p->pitch,
-                    sizeof(int), &s->inside_ground, sizeof(float), &s->dark,
-                    sizeof(cl_float8), t, (size_t)0));
-  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
-                     "shadow");
+                    sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
+                    sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
+  size_t blocks = (size_t)p->pitch / HC_CL_PPW;
+  return hc_cl_run2d(p->cl, k, (blocks + SH_BLOCKS - 1) / SH_BLOCKS,
+                     (size_t)p->height, "shadow");
 }
 
 hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
   HC_TRY(check_args(p, s));
   SH_CHECK(p->cl, "shadow: OpenCL path without device planes");
-  SH_CHECK(p->scratch_bytes >= hc_planes_bytes(p, 6),
-           "shadow: scratch holds %zu bytes, needs %zu", p->scratch_bytes,
-           hc_planes_bytes(p, 6));
   cl_float8 t = {{0}};
   switch (s->model) {
   case HC_SHADOW_RGB:
     t = (cl_float8){{s->ratio_lo, s->tau_C, s->ratio_hi}};
-    HC_TRY(cl_prepass(p, "shadow_rgb_factors"));
     return cl_decide(p, s, "shadow_rgb_decide", &t);
   case HC_SHADOW_HSV:
     t = (cl_float8){
@@ -348,7 +336,6 @@ hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
     return cl_decide(p, s, "shadow_hsv_decide", &t);
   case HC_SHADOW_C1C2C3:
     t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_c1c2c3}};
-    HC_TRY(cl_prepass(p, "shadow_c123_diffs"));
     return cl_decide(p, s, "shadow_c123_decide", &t);
   case HC_SHADOW_NRGB:
     t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_r, s->tau_b}};

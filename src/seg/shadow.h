@@ -5,9 +5,9 @@
  *   hsv     eq. 8 per pixel;
  *   c1c2c3  eq. 9 candidates, eq. 10 on 5x5 means of |c_i^F - c_i^B|;
  *   nrgb    eq. 9 candidates, eq. 11 per pixel.
- * Windows use the replicated border. Windowed quantities are stored at half
- * precision (the device keeps them in scratch as halves); the reference
- * rounds them the same way so both paths give the same mask. */
+ * Windows use the replicated border. Windowed quantities are rounded to half
+ * precision before they are averaged, on both paths alike, so both give the
+ * same mask. */
 #ifndef HC_SEG_SHADOW_H
 #define HC_SEG_SHADOW_H
 
@@ -57,9 +57,9 @@ hc_status hc_shadow_validate(const hc_shadow_params *s);
 
 /* Both relabel p->label (255 -> HC_SHADOW) in place; other pixels are left
  * alone. HC_SHADOW_NONE changes nothing. The OpenCL path works on the
- * device planes; for the windowed models it leaves in p->scratch_d three
- * half planes of pitch x height values each (rgb: the factors c^R, c^G,
- * c^B; c1c2c3: |c_i^F - c_i^B|), the inputs of the 5x5 means. */
+ * device planes in one pass and needs no scratch: the windowed models
+ * compute their 5x5 means from frame and plate, only around eligible
+ * pixels. */
 hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s);
 hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s);
 
