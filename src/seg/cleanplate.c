@@ -273,10 +273,10 @@ size_t hc_cleanplate_pyramid_bytes(int width, int height) {
 }
 
 /* Levels go into scratch in order; once one does not fit, it and the
- * coarser ones go into aux. The pyramid needs about 2.7 of scratch's 8
- * bytes per padded pixel; only 1-row frames (37 x 1 and wider), where every
- * level is as wide as half the one before, spill their coarse tail (under
- * 64 KiB up to 16384 x 1) into aux. */
+ * coarser ones go into aux. The pyramid needs about 2.7 of scratch's 4
+ * bytes per padded pixel; 1-row frames, where every level is as wide as
+ * half the one before, fit the scratch floor (HC_PLANES_SCRATCH_MIN) up
+ * to 16384 x 1 and spill their coarse tail into aux beyond. */
 static hc_status place_levels(const hc_planes *p, cp_dlevel *lv, int n) {
   plan_levels(p->width, p->height, p->pitch, lv, n);
   size_t used = 0, aux_used = 0;

@@ -22,7 +22,12 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   if (s == HC_OK)
     s = hc_image_new(&p->spread, width, height, 1);
   if (s == HC_OK && cl) {
-    p->scratch_bytes = plane_bytes(p, 8);
+    /* 4 bytes per pixel: the most any stage needs (bgsub's bins 2, the
+     * clean-plate pyramid 2.7; green and shadow work without, morph needs
+     * bits), with a floor for the pyramids of very thin frames. */
+    p->scratch_bytes = plane_bytes(p, 4);
+    if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
+      p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
     s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->frame_d);
     if (s == HC_OK)
       s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);

@@ -21,12 +21,14 @@ typedef struct hc_planes {
   hc_image spread;
   /* Device planes (cl != NULL): same meaning, pitch-padded. */
   cl_mem frame_d, plate_d, label_d, ground_d, spread_d;
-  cl_mem scratch_d; /* 8 bytes per padded pixel, free for any stage */
+  cl_mem scratch_d; /* 4 bytes per padded pixel (at least
+                     * HC_PLANES_SCRATCH_MIN), free for any stage */
   size_t scratch_bytes;
   cl_mem aux_d; /* HC_PLANES_AUX_BYTES for small results (histograms) */
 } hc_planes;
 
 #define HC_PLANES_AUX_BYTES 65536
+#define HC_PLANES_SCRATCH_MIN (256 * 1024)
 
 /* Allocates host planes, and device planes too when cl is given. */
 hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height);
