@@ -3,6 +3,9 @@
 #include "common.h"
 
 #define BGSUB_BINS 1024
+/* Sub-histograms per group: lane k counts into copy k % BGSUB_SUBS, so
+ * that runs of equal bins do not wait on each other's increments. */
+#define BGSUB_SUBS 4
 
 /* Spherical difference of 8 pixels: sin(angle) + wb * brightness term. */
 inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
@@ -18,50 +21,77 @@ inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
   return sin_a * conf + wb * (fabs(nf - nb) / (nb + 16.0f));
 }
 
-/* Binned differences of 8 pixels into `bins` (ushort per pixel). */
-__kernel void bgsub_diff(__global const uchar *frame,
-                         __global const uchar *plate, __global ushort *bins,
-                         int pitch, float wb, float dw) {
-  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  float8 d = bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw);
-  int8 bin = clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
-  vstore8(convert_ushort8(bin), 0, bins + px);
+/* Bins (hc_bgsub_bin) of the 8 pixels at px. */
+inline int8 bgsub_bins8(__global const uchar *frame,
+                        __global const uchar *plate, size_t px, float wb,
+                        float dw) {
+  float8 d =
+      bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw);
+  return clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
 }
 
-/* Histogram of the bins of every 4th row (HC_BGSUB_HIST_ROW_STEP): a few
- * work-groups stride over all sampled 8-pixel blocks and count in local
- * memory, then merge, so that zeroing and merging 1024 bins happens only
- * once per group, not once per 512 pixels. */
-__kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
-                         int width, int height, int pitch) {
-  __local uint lh[BGSUB_BINS];
-  int lid = get_local_id(0), lsz = get_local_size(0);
-  for (int i = lid; i < BGSUB_BINS; i += lsz)
-    lh[i] = 0;
-  barrier(CLK_LOCAL_MEM_FENCE);
-  int blocks = pitch / HC_PPW, rows = (height + 3) / 4;
-  int total = blocks * rows, step = get_global_size(0);
-  for (int v = get_global_id(0); v < total; v += step) {
-    int y = v / blocks * 4, x0 = v % blocks * HC_PPW;
-    ushort b[8];
-    vstore8(vload8(0, bins + (size_t)y * pitch + x0), 0, b);
-    int n = min(HC_PPW, width - x0);
-    for (int i = 0; i < n; i++)
-      atomic_inc(&lh[b[i]]);
+/* Counts the inside lanes of one 8-pixel block (x0.., image width). */
+inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
+  int b[8];
+  vstore8(bin, 0, b);
+  if (x0 + HC_PPW <= width) {
+    for (int i = 0; i < HC_PPW; i++)
+      lh[(i % BGSUB_SUBS) * BGSUB_BINS + b[i]]++;
+    return;
   }
-  barrier(CLK_LOCAL_MEM_FENCE);
-  for (int i = lid; i < BGSUB_BINS; i += lsz)
-    if (lh[i])
-      atomic_add(&hist[i], lh[i]);
+  for (int i = 0; i < width - x0; i++)
+    lh[(i % BGSUB_SUBS) * BGSUB_BINS + b[i]]++;
 }
 
-/* Foreground: above the frame's robust threshold and above the pixel's own
- * spread learned with the plate. */
-__kernel void bgsub_threshold(__global const ushort *bins,
-                              __global const uchar *spread,
-                              __global uchar *label, int pitch, int tb) {
-  size_t px = (size_t)get_global_id(1) * pitch + get_global_id(0) * HC_PPW;
-  short8 bin = convert_short8(vload8(0, bins + px));
-  short8 fg = bin > (short8)(tb) & bin > convert_short8(vload8(0, spread + px));
-  vstore8(as_uchar8(convert_char8(fg)), 0, label + px);
+/* Histogram pass, only on the rows the statistics use (every 4th,
+ * HC_BGSUB_HIST_ROW_STEP): n groups of one work-item each take every
+ * n-th sampled row, keep the bins of those rows in `bins`
+ * (sampled row i at i * pitch) for bgsub_label, count them in local
+ * memory without atomics and add their nonzero bins to `hist` (zeroed by
+ * the host). */
+__kernel void bgsub_sample(__global const uchar *frame,
+                           __global const uchar *plate, __global ushort *bins,
+                           __global uint *hist, int width, int height,
+                           int pitch, float wb, float dw) {
+  __local uint lh[BGSUB_SUBS * BGSUB_BINS];
+  for (int i = 0; i < BGSUB_SUBS * BGSUB_BINS; i++)
+    lh[i] = 0;
+  int n = get_num_groups(0);
+  for (int i = get_group_id(0); i * 4 < height; i += n) {
+    size_t row = (size_t)i * 4 * pitch;
+    __global ushort *out = bins + (size_t)i * pitch;
+    for (int x0 = 0; x0 < width; x0 += HC_PPW) {
+      int8 bin = bgsub_bins8(frame, plate, row + x0, wb, dw);
+      *(__global ushort8 *)(out + x0) = convert_ushort8(bin);
+      bgsub_count8(lh, bin, x0, width);
+    }
+  }
+  for (int i = 0; i < BGSUB_BINS; i++) {
+    uint c = 0;
+    for (int s = 0; s < BGSUB_SUBS; s++)
+      c += lh[s * BGSUB_BINS + i];
+    if (c)
+      atomic_add(&hist[i], c);
+  }
+}
+
+/* Foreground: above the frame's robust threshold tb and above the pixel's
+ * own spread learned with the plate. Sampled rows take their bins from
+ * bgsub_sample, the others work them out; padding lanes stay 0. */
+__kernel void bgsub_label(__global const uchar *frame,
+                          __global const uchar *plate,
+                          __global const ushort *bins,
+                          __global const uchar *spread, __global uchar *label,
+                          int width, int pitch, int tb, float wb, float dw) {
+  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
+  size_t px = (size_t)y * pitch + x0;
+  int8 bin;
+  if (y % 4 == 0)
+    bin = convert_int8(
+        *(__global const ushort8 *)(bins + (size_t)(y / 4) * pitch + x0));
+  else
+    bin = bgsub_bins8(frame, plate, px, wb, dw);
+  int8 own = convert_int8(*(__global const uchar8 *)(spread + px));
+  int8 fg = bin > (int8)(tb) & bin > own & hc_lanes_inside(x0, width);
+  *(__global uchar8 *)(label + px) = as_uchar8(convert_char8(fg));
 }

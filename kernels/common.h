@@ -11,14 +11,23 @@ typedef struct {
   float8 r, g, b;
 } hc_rgb8;
 
-/* Eight RGBA pixels starting at pixel index px, split into channels. */
+/* Eight RGBA pixels starting at pixel index px, split into channels. On a
+ * little-endian device one load of 8 RGBA words split by shifts and masks:
+ * byte swizzles cost far more on PoCL; the values are the same. */
 inline hc_rgb8 hc_load_rgb8(__global const uchar *rgba, size_t px) {
+  hc_rgb8 c;
+#ifdef __ENDIAN_LITTLE__
+  uint8 v = vload8(0, (__global const uint *)(rgba + px * 4));
+  c.r = convert_float8(v & 0xffu);
+  c.g = convert_float8(v >> 8 & 0xffu);
+  c.b = convert_float8(v >> 16 & 0xffu);
+#else
   uchar16 lo = vload16(0, rgba + px * 4);
   uchar16 hi = vload16(0, rgba + px * 4 + 16);
-  hc_rgb8 c;
   c.r = convert_float8((uchar8)(lo.s048c, hi.s048c));
   c.g = convert_float8((uchar8)(lo.s159d, hi.s159d));
   c.b = convert_float8((uchar8)(lo.s26ae, hi.s26ae));
+#endif
   return c;
 }
 

@@ -85,7 +85,8 @@ static void run_rect_case(hc_cl *cl) {
 /* A per-pixel spread above the rectangle's bin (0.682565 -> 349; 255 is the
  * most a spread can say, so use a weaker rectangle: half the plate's
  * brightness, d = 0.231996 -> bin 118) hides it where set: spread 200 on
- * x < 20, 100 elsewhere (below 118, so the rest stays foreground). */
+ * x < 20, exactly 118 on x >= 25 (a bin must exceed it), 100 elsewhere
+ * (below 118, so x 20..24 stays foreground). */
 static void run_spread_case(hc_cl *cl) {
   uint32_t seed = 99;
   int w = 37, h = 23;
@@ -97,6 +98,7 @@ static void run_spread_case(hc_cl *cl) {
   assert_int_equal(hc_image_new(&spread, w, h, 1), HC_OK);
   tu_rect(&spread, 0, 0, w, h, 100, 0, 0);
   tu_rect(&spread, 0, 0, 20, h, 200, 0, 0);
+  tu_rect(&spread, 25, 0, w, h, 118, 0, 0);
   hc_planes p;
   assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
   assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
@@ -110,7 +112,7 @@ static void run_spread_case(hc_cl *cl) {
   }
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
-      int fg = x >= 20 && x < 30 && y >= 5 && y < 17;
+      int fg = x >= 20 && x < 25 && y >= 5 && y < 17;
       assert_int_equal(*hc_image_px(&p.label, x, y), fg ? HC_FG : HC_BG);
     }
   hc_planes_release(&p);
@@ -181,6 +183,130 @@ static void test_cl_matches_ref(void **state) {
   hc_image_release(&frame);
 }
 
+/* Stale aux and scratch from earlier stages must not leak into the pass. */
+static void dirty_scratch(hc_planes *p) {
+  assert_int_equal(hc_cl_fill(p->cl, p->aux_d, 0xab, HC_PLANES_AUX_BYTES),
+                   HC_OK);
+  assert_int_equal(hc_cl_fill(p->cl, p->scratch_d, 0xcd, p->scratch_bytes),
+                   HC_OK);
+}
+
+/* Only rows 0, 4, 8 of this 21x9 frame feed the statistics. Plate
+ * (100,150,100); on every row x < 14 is (200,50,50), d = 0.573835 (see
+ * test_diff_by_hand) -> bin 293; row 2 also has (0,0,200) at x 15..19:
+ * cos^2 = 20000^2 / (40000 * 42500) = 0.235294, sin = 0.874475, m = 200,
+ * conf = 200 / 240 = 0.833333, brightness 0.5 * 6.155 / 222.155 =
+ * 0.013853: d = 0.742582 -> bin 380. Sampled: 42 pixels in bin 293, 21 in
+ * bin 0; half = 32, so the median is 293 and the MAD 0 (42 >= 32 within
+ * 293 +- 0): threshold bin 293 (min_threshold 0). The red block is the
+ * background of this frame; only the blue patch is foreground. Counting
+ * all rows instead would give median 0 and a red foreground. */
+static void run_sampled_rows_case(hc_cl *cl) {
+  int w = 21, h = 9;
+  hc_image plate, frame;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 100, 150, 100, 0, NULL);
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  tu_rect(&frame, 0, 0, 14, h, 200, 50, 50);
+  tu_rect(&frame, 15, 2, 20, 3, 0, 0, 200);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+  hc_bgsub_params prm = defaults;
+  prm.min_threshold = 0.0f;
+  float thr = 0;
+  if (cl) {
+    dirty_scratch(&p);
+    assert_int_equal(hc_bgsub_cl(&p, &prm, &thr), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+  } else {
+    assert_int_equal(hc_bgsub_ref(&p, &prm, &thr), HC_OK);
+  }
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int fg = y == 2 && x >= 15 && x < 20;
+      assert_int_equal(*hc_image_px(&p.label, x, y), fg ? HC_FG : HC_BG);
+    }
+  assert_float_equal(thr, 294.0f / 512.0f, 1e-6f);
+  hc_planes_release(&p);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+static void test_sampled_rows(void **state) {
+  (void)state;
+  run_sampled_rows_case(NULL);
+  run_sampled_rows_case(tu_cl());
+}
+
+/* Both paths on one generated size: a noisy gradient plate, a frame with
+ * noise of its own and random blobs, a random per-pixel spread on a third
+ * of the pixels; stale scratch. */
+static void run_random_case(int w, int h, uint32_t seed) {
+  hc_image plate, frame, spread;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&spread, w, h, 1), HC_OK);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      uint8_t *q = hc_image_px(&plate, x, y);
+      q[0] = tu_clamp8(30 + x % 200 + tu_randi(&seed, -8, 8));
+      q[1] = tu_clamp8(100 + y % 150 + tu_randi(&seed, -8, 8));
+      q[2] = tu_clamp8(20 + tu_randi(&seed, -8, 8));
+      q[3] = 255;
+      *hc_image_px(&spread, x, y) =
+          (uint8_t)(tu_randi(&seed, 0, 2) ? 0 : tu_randi(&seed, 0, 255));
+    }
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  for (int y = 0; y < h; y++) /* sensor noise of its own */
+    for (int x = 0; x < w; x++)
+      for (int c = 0; c < 3; c++) {
+        uint8_t *q = hc_image_px(&frame, x, y) + c;
+        *q = tu_clamp8(*q + tu_randi(&seed, -4, 4));
+      }
+  for (int i = 0; i < 8; i++) {
+    int x0 = tu_randi(&seed, 0, w - 1), y0 = tu_randi(&seed, 0, h - 1);
+    int x1 = x0 + tu_randi(&seed, 1, 15), y1 = y0 + tu_randi(&seed, 1, 9);
+    tu_rect(&frame, x0, y0, x1 < w ? x1 : w, y1 < h ? y1 : h,
+            tu_randi(&seed, 0, 255), tu_randi(&seed, 0, 255),
+            tu_randi(&seed, 0, 255));
+  }
+  hc_planes pr, pc;
+  assert_int_equal(hc_planes_new(&pr, NULL, w, h), HC_OK);
+  assert_int_equal(hc_planes_new(&pc, tu_cl(), w, h), HC_OK);
+  hc_planes *both[2] = {&pr, &pc};
+  for (int i = 0; i < 2; i++) {
+    assert_int_equal(hc_planes_set_plate(both[i], &plate), HC_OK);
+    assert_int_equal(hc_planes_set_frame(both[i], &frame), HC_OK);
+    assert_int_equal(hc_planes_set_spread(both[i], &spread), HC_OK);
+  }
+  dirty_scratch(&pc);
+  hc_bgsub_params prm = defaults;
+  prm.min_threshold = 0.0f; /* threshold from the data */
+  float tr = -1, tc = -2;
+  assert_int_equal(hc_bgsub_ref(&pr, &prm, &tr), HC_OK);
+  assert_int_equal(hc_bgsub_cl(&pc, &prm, &tc), HC_OK);
+  assert_int_equal(hc_planes_fetch_label(&pc), HC_OK);
+  assert_float_equal(tr, tc, 1e-6f);
+  assert_int_equal(tu_mask_diff(&pr.label, &pc.label), 0);
+  hc_planes_release(&pr);
+  hc_planes_release(&pc);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&spread);
+}
+
+/* Sizes: odd, one row, one 8-pixel block, and more sampled rows (70 rows:
+ * 18) than histogram groups (16), so that groups take several rows. */
+static void test_cl_matches_ref_sizes(void **state) {
+  (void)state;
+  run_random_case(37, 23, 4242);
+  run_random_case(8, 1, 7);
+  run_random_case(1, 5, 8);
+  run_random_case(64, 70, 2024);
+  run_random_case(131, 129, 31337);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_diff_by_hand),
@@ -189,6 +315,8 @@ int main(void) {
       cmocka_unit_test(test_rect_ref),
       cmocka_unit_test(test_rect_cl),
       cmocka_unit_test(test_cl_matches_ref),
+      cmocka_unit_test(test_sampled_rows),
+      cmocka_unit_test(test_cl_matches_ref_sizes),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

@@ -76,34 +76,48 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   return HC_OK;
 }
 
+/* Histogram of the sampled rows (bgsub_sample), which also leaves their
+ * bins in scratch for bgsub_label. */
+static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
+                               uint32_t hist[HC_BGSUB_BINS]) {
+  hc_cl *cl = p->cl;
+  cl_kernel k = hc_cl_kernel(cl, "bgsub_sample");
+  if (!k)
+    return HC_E_CL;
+  float wb = prm->brightness_weight, dw = prm->dark_weight;
+  HC_TRY(hc_cl_fill(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t)));
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+                    sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->aux_d,
+                    sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(float), &wb, sizeof(float),
+                    &dw, (size_t)0));
+  /* Groups of one work-item: each counts in its own local histogram. */
+  HC_TRY(hc_cl_run2d_local(cl, k, HC_BGSUB_GROUPS, 1, 1, 1, "bgsub"));
+  return hc_cl_read(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t), hist);
+}
+
 hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
                       float *threshold) {
   hc_cl *cl = p->cl;
-  cl_kernel kd = hc_cl_kernel(cl, "bgsub_diff");
-  cl_kernel kh = hc_cl_kernel(cl, "bgsub_hist");
-  cl_kernel kt = hc_cl_kernel(cl, "bgsub_threshold");
-  if (!kd || !kh || !kt)
+  cl_kernel k = hc_cl_kernel(cl, "bgsub_label");
+  if (!k)
     return HC_E_CL;
+  size_t rows =
+      (size_t)(p->height + HC_BGSUB_HIST_ROW_STEP - 1) / HC_BGSUB_HIST_ROW_STEP;
+  if (rows * (size_t)p->pitch * sizeof(uint16_t) > p->scratch_bytes)
+    return hc_fail(HC_E_SIZE, "bgsub: scratch too small for %zu bin rows",
+                   rows);
   uint32_t hist[HC_BGSUB_BINS];
-  HC_TRY(hc_cl_fill(cl, p->aux_d, 0, sizeof hist));
-  float wb = prm->brightness_weight, dw = prm->dark_weight;
-  HC_TRY(hc_cl_args(kd, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
-                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
-                    &p->pitch, sizeof(float), &wb, sizeof(float), &dw,
-                    (size_t)0));
-  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
-  HC_TRY(hc_cl_run2d(cl, kd, gx, gy, "bgsub"));
-  HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->aux_d, sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, (size_t)0));
-  /* 16 groups of 64: enough for 2-16 compute units, few merges. */
-  HC_TRY(hc_cl_run2d_local(cl, kh, 16 * 64, 1, 64, 1, "bgsub"));
-  HC_TRY(hc_cl_read(cl, p->aux_d, 0, sizeof hist, hist));
+  HC_TRY(bgsub_cl_hist(p, prm, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
-  HC_TRY(hc_cl_args(kt, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
-                    &p->spread_d, sizeof(cl_mem), &p->label_d, sizeof(int),
-                    &p->pitch, sizeof(int), &tb, (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, kt, gx, gy, "bgsub"));
+  float wb = prm->brightness_weight, dw = prm->dark_weight;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+                    sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->spread_d,
+                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
+                    sizeof(int), &p->pitch, sizeof(int), &tb, sizeof(float),
+                    &wb, sizeof(float), &dw, (size_t)0));
+  HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+                     "bgsub"));
   if (threshold)
     *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;
   return HC_OK;

@@ -18,6 +18,9 @@
 /* The robust statistics use every 4th row (y % 4 == 0): a 1080p frame still
  * gives 518k samples, and the histogram pass costs a quarter. */
 #define HC_BGSUB_HIST_ROW_STEP 4
+/* The OpenCL histogram pass runs this many work-groups of one work-item,
+ * each over every 16th sampled row: enough for 2-16 compute units. */
+#define HC_BGSUB_GROUPS 16
 
 /* Difference of one pixel (0..255 channels). */
 float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight,
