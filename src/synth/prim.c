@@ -2,6 +2,9 @@
 
 #include <math.h>
 #include <string.h>
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
 
 static float dot3f(const float a[3], const float b[3]) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
@@ -184,6 +187,161 @@ int hc_prim_occludes(const hc_prim *p, const float o[3], const float d[3],
   default:
     return box_hit(p, o, d, tmin, tmax, &t, NULL);
   }
+}
+
+void hc_occ_origin_init(hc_occ_origin *q, const hc_prim *p, const float o[3]) {
+  q->p = p; /* sets what p's kind of test reads */
+  for (int i = 0; i < 3; i++) {
+    q->o[i] = o[i];
+    q->oa[i] = o[i] - p->a[i];
+    q->ob[i] = o[i] - p->b[i];
+    q->ba[i] = p->b[i] - p->a[i];
+  }
+  if (p->type == HC_PRIM_CAPSULE) {
+    /* the same expressions as capsule_hit and sphere_entry */
+    q->baba = dot3f(q->ba, q->ba);
+    q->baoa = dot3f(q->ba, q->oa);
+    q->qc = q->baba * dot3f(q->oa, q->oa) - q->baoa * q->baoa -
+            p->r * p->r * q->baba;
+    q->ca = dot3f(q->oa, q->oa) - p->r * p->r;
+    q->cb = dot3f(q->ob, q->ob) - p->r * p->r;
+  } else if (p->type == HC_PRIM_ELLIPSOID) {
+    for (int i = 0; i < 3; i++) { /* to_local's, scaled */
+      q->inv[i] = 1.0f / p->half[i];
+      q->lo[i] = dot3f(p->ax[i], q->oa) * q->inv[i];
+    }
+    q->c = dot3f(q->lo, q->lo) - 1;
+  }
+}
+
+/* sphere_entry with the origin's terms (oc = o - c, cc) given. */
+static float sphere_entry_at(const float oc[3], float cc, const float d[3],
+                             float a) {
+  float b = dot3f(oc, d), h = b * b - a * cc;
+  if (h < 0)
+    return INFINITY;
+  return (-b - sqrtf(h)) / a;
+}
+
+static int capsule_occ(const hc_occ_origin *q, const float d[3], float tmin,
+                       float tmax) {
+  float dd = dot3f(d, d), bard = dot3f(q->ba, d), best = INFINITY;
+  float qa = q->baba * dd - bard * bard;
+  if (qa > 1e-12f * q->baba) {
+    float qb = q->baba * dot3f(q->oa, d) - q->baoa * bard;
+    float h = qb * qb - qa * q->qc;
+    if (h >= 0) {
+      float tc = (-qb - sqrtf(h)) / qa, y = q->baoa + tc * bard;
+      if (y > 0 && y < q->baba)
+        best = tc;
+    }
+  }
+  float ta = sphere_entry_at(q->oa, q->ca, d, dd),
+        tb = sphere_entry_at(q->ob, q->cb, d, dd);
+  best = ta < best ? ta : best;
+  best = tb < best ? tb : best;
+  return best > tmin && best < tmax;
+}
+
+int hc_occ_test(const hc_occ_origin *q, const float d[3], float tmin,
+                float tmax) {
+  const hc_prim *p = q->p;
+  if (p->type == HC_PRIM_CAPSULE)
+    return capsule_occ(q, d, tmin, tmax);
+  if (p->type != HC_PRIM_ELLIPSOID)
+    return hc_prim_occludes(p, q->o, d, tmin, tmax);
+  float ld[3];
+  for (int i = 0; i < 3; i++)
+    ld[i] = dot3f(p->ax[i], d) * q->inv[i];
+  float a = dot3f(ld, ld), b = dot3f(q->lo, ld);
+  float h = b * b - a * q->c;
+  if (h < 0)
+    return 0;
+  float te = (-b - sqrtf(h)) / a;
+  return te > tmin && te < tmax;
+}
+
+/* 4 lanes with GCC's vector extensions: each lane does hc_occ_test's
+ * operations in the same order (IEEE single precision, no contraction),
+ * so the same answers. */
+typedef float v4f __attribute__((vector_size(16)));
+typedef int v4i __attribute__((vector_size(16)));
+
+static v4f sqrt4(v4f x) {
+#ifdef __SSE2__
+  return _mm_sqrt_ps(x);
+#else
+  for (int i = 0; i < 4; i++)
+    x[i] = sqrtf(x[i]);
+  return x;
+#endif
+}
+
+static v4f sel4(v4i m, v4f a, v4f b) { /* m ? a : b, lane by lane */
+  return (v4f)((m & (v4i)a) | (~m & (v4i)b));
+}
+
+static v4f dot4(const float a[3], v4f x, v4f y, v4f z) {
+  return a[0] * x + a[1] * y + a[2] * z;
+}
+
+static v4f sphere_entry4(const float oc[3], float cc, v4f x, v4f y, v4f z,
+                         v4f a) {
+  v4f b = dot4(oc, x, y, z), h = b * b - a * cc;
+  v4f inf = {INFINITY, INFINITY, INFINITY, INFINITY};
+  return sel4(h < 0, inf, (-b - sqrt4(h)) / a);
+}
+
+static v4i capsule_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z, float tmin,
+                        float tmax) {
+  v4f dd = x * x + y * y + z * z, bard = dot4(q->ba, x, y, z);
+  v4f best = {INFINITY, INFINITY, INFINITY, INFINITY};
+  v4f qa = q->baba * dd - bard * bard;
+  v4f qb = q->baba * dot4(q->oa, x, y, z) - q->baoa * bard;
+  v4f h = qb * qb - qa * q->qc;
+  v4f tc = (-qb - sqrt4(h)) / qa, yy = q->baoa + tc * bard;
+  v4i m = (qa > 1e-12f * q->baba) & (h >= 0) & (yy > 0) & (yy < q->baba);
+  best = sel4(m, tc, best);
+  v4f ta = sphere_entry4(q->oa, q->ca, x, y, z, dd),
+      tb = sphere_entry4(q->ob, q->cb, x, y, z, dd);
+  best = sel4(ta < best, ta, best);
+  best = sel4(tb < best, tb, best);
+  return (best > tmin) & (best < tmax);
+}
+
+static v4i ellipsoid_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z,
+                          float tmin, float tmax) {
+  const hc_prim *p = q->p;
+  v4f l0 = dot4(p->ax[0], x, y, z) * q->inv[0];
+  v4f l1 = dot4(p->ax[1], x, y, z) * q->inv[1];
+  v4f l2 = dot4(p->ax[2], x, y, z) * q->inv[2];
+  v4f a = l0 * l0 + l1 * l1 + l2 * l2;
+  v4f b = q->lo[0] * l0 + q->lo[1] * l1 + q->lo[2] * l2;
+  v4f h = b * b - a * q->c;
+  v4f te = (-b - sqrt4(h)) / a;
+  return ~(h < 0) & (te > tmin) & (te < tmax);
+}
+
+int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
+                 float tmax) {
+  v4f x, y, z;
+  memcpy(&x, d[0], sizeof x);
+  memcpy(&y, d[1], sizeof y);
+  memcpy(&z, d[2], sizeof z);
+  v4i m;
+  if (q->p->type == HC_PRIM_CAPSULE) {
+    m = capsule_occ4(q, x, y, z, tmin, tmax);
+  } else if (q->p->type == HC_PRIM_ELLIPSOID) {
+    m = ellipsoid_occ4(q, x, y, z, tmin, tmax);
+  } else {
+    int bits = 0;
+    for (int i = 0; i < 4; i++) {
+      float di[3] = {d[0][i], d[1][i], d[2][i]};
+      bits |= hc_occ_test(q, di, tmin, tmax) << i;
+    }
+    return bits;
+  }
+  return (m[0] & 1) | (m[1] & 2) | (m[2] & 4) | (m[3] & 8);
 }
 
 int hc_prim_inside(const hc_prim *p, const double x[3]) {

@@ -9,6 +9,11 @@
 #include "floorgrid.h"
 #include "noise.h"
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define HC_HAVE_AVX2 1 /* chosen at run time (hc_renderer.avx2) */
+#endif
+
 #define EPS 1e-3f /* shadow-ray origin offset from a surface, metres */
 #define MAX_OCC (HC_MAX_PEOPLE + HC_MAX_STATIC)
 #define FAR 1e30f
@@ -19,6 +24,7 @@ typedef struct chunk_info {
   float axis[3], cos_a, sin_a; /* ray cone */
   float c[3], rad;             /* shadow-ray origins; rad < 0: all sky */
   int floor;                   /* every pixel of the run sees the floor */
+  int sky;                     /* some pixel of the run sees the sky */
 } chunk_info;
 
 struct hc_renderer {
@@ -36,6 +42,11 @@ struct hc_renderer {
   float disk[HC_SHADOW_SAMPLES][2];
   double disk_r; /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
+  int avx2; /* the sensor runs may use AVX2 */
+#ifdef HC_HAVE_AVX2
+  uint32_t lut32[4096]; /* lut widened for AVX2 gathers */
+#endif
+  int nodist;        /* pinhole without lens distortion */
   float *dn, *sig;   /* counts and noise spread of the cached colour */
   hc_sensor dn_for;  /* the sensor they were computed for */
   chunk_info *chunk; /* per 16-pixel run of a row */
@@ -272,34 +283,58 @@ static void sample_dir(const hc_renderer *r, const hc_light *L,
                : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : 0)) - o[i];
 }
 
-/* Samples k in [k0, k1) of the adaptive order (below) that see light L
+/* The solids that alone can block a sample ray (floorgrid.h), with
+ * their terms for one origin. */
+typedef struct occ_list {
+  int n;
+  hc_occ_origin q[64];
+} occ_list;
+
+/* The adaptive order: the first 4 are a stratified rook pattern of the
+ * 4x4 grid (one per row, column and quadrant), then the other 12. */
+static const int sample_order[HC_SHADOW_SAMPLES] = {
+    4, 13, 2, 11, 0, 1, 3, 5, 6, 7, 8, 9, 10, 12, 14, 15};
+
+/* vis_count against the solids of ol alone, 4 samples at a time (k1 - k0
+ * a multiple of 4): a sample is blocked when any solid blocks it. */
+static int vis_direct(const hc_renderer *r, const hc_light *L,
+                      const light_aux *a, const float o[3], const occ_list *ol,
+                      float ca, float sa, int k0, int k1, float tfar) {
+  int seen = 0;
+  for (int q = k0; q < k1; q += 4) {
+    float d[3][4];
+    for (int i = 0; i < 4; i++) {
+      float di[3];
+      sample_dir(r, L, a, o, sample_order[q + i], ca, sa, di);
+      for (int c = 0; c < 3; c++)
+        d[c][i] = di[c];
+    }
+    int hit = 0;
+    for (int b = 0; b < ol->n && hit != 15; b++)
+      hit |= hc_occ_test4(&ol->q[b], d, 0, tfar);
+    seen += 4 - ((hit & 1) + ((hit >> 1) & 1) + ((hit >> 2) & 1) + (hit >> 3));
+  }
+  return seen;
+}
+
+/* Samples k in [k0, k1) of the adaptive order (above) that see light L
  * from o: one rtcOccluded16 packet against scene sc, or, when sc is
- * NULL, direct tests against the solids prims[b] for the bits b of who
- * (the only ones that can block any sample: floorgrid.h); the same
- * analytic tests Embree's callbacks run, without the traversal. */
+ * NULL, direct tests against the solids of ol; the same analytic tests
+ * Embree's callbacks run, without the traversal. */
 static int vis_count(const hc_renderer *r, const hc_light *L,
                      const light_aux *a, const float o[3],
-                     const hc_rt_scene *sc, const hc_prim *prims, uint64_t who,
-                     float ca, float sa, int k0, int k1) {
-  /* the first 4 are a stratified rook pattern of the 4x4 grid (one per
-   * row, column and quadrant), then the other 12 */
-  static const int order[HC_SHADOW_SAMPLES] = {4, 13, 2, 11, 0,  1,  3,  5,
-                                               6, 7,  8, 9,  10, 12, 14, 15};
+                     const hc_rt_scene *sc, const occ_list *ol, float ca,
+                     float sa, int k0, int k1) {
   _Alignas(64) struct RTCRay16 ray;
   _Alignas(64) int valid[16] = {0};
   float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
   int seen = 0;
+  if (!sc)
+    return vis_direct(r, L, a, o, ol, ca, sa, k0, k1, tfar);
   for (int q = k0; q < k1; q++) {
     float d[3];
-    int k = order[q];
+    int k = sample_order[q];
     sample_dir(r, L, a, o, k, ca, sa, d);
-    if (!sc) {
-      int hit = 0;
-      for (uint64_t m = who; m && !hit; m &= m - 1)
-        hit = hc_prim_occludes(&prims[__builtin_ctzll(m)], o, d, 0, tfar);
-      seen += !hit;
-      continue;
-    }
     ray.org_x[k] = o[0];
     ray.org_y[k] = o[1];
     ray.org_z[k] = o[2];
@@ -332,10 +367,14 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
                       const hc_rt_scene *sc, const hc_prim *prims, uint64_t who,
                       uint64_t ph) {
   float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
-  int seen = vis_count(r, L, a, o, sc, prims, who, ca, sa, 0, 4);
+  occ_list ol;
+  ol.n = 0;
+  for (uint64_t m = sc ? 0 : who; m; m &= m - 1)
+    hc_occ_origin_init(&ol.q[ol.n++], &prims[__builtin_ctzll(m)], o);
+  int seen = vis_count(r, L, a, o, sc, &ol, ca, sa, 0, 4);
   if (seen == 0 || seen == 4)
     return (float)seen / 4;
-  seen += vis_count(r, L, a, o, sc, prims, who, ca, sa, 4, HC_SHADOW_SAMPLES);
+  seen += vis_count(r, L, a, o, sc, &ol, ca, sa, 4, HC_SHADOW_SAMPLES);
   return (float)seen / HC_SHADOW_SAMPLES;
 }
 
@@ -396,7 +435,6 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
   float amb = 0.75f + 0.25f * n[2];
   for (int k = 0; k < 3; k++)
     irr[k] = c->lt->ambient[k] * amb;
-  uint64_t ph = hc_mix64(0x5bd1e995u ^ (uint64_t)i);
   for (int l = 0; l < c->lt->n; l++) {
     const hc_light *L = &c->lt->l[l];
     float e[3], vis = 1;
@@ -405,13 +443,16 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
       continue;
     int floor = r->surf[i] == HC_SURF_FLOOR, cls = h ? h->cls[l] : 0;
     int stat = occ_candidate(c->occ, l, L, &c->aux[l], o, floor);
+    /* the pattern's per-pixel turn, hashed only where rays are cast */
+    uint64_t ph = cls == HC_VIS_MIXED || stat
+                      ? hc_mix64(0x5bd1e995u ^ (uint64_t)i) + (uint64_t)l
+                      : 0;
     if (cls == HC_VIS_BLOCKED)
       vis = 0;
     else if (cls == HC_VIS_MIXED && h->direct[l] && !stat)
-      vis = soft_vis(r, L, &c->aux[l], o, NULL, h->prims, h->who[l],
-                     ph + (uint64_t)l);
+      vis = soft_vis(r, L, &c->aux[l], o, NULL, h->prims, h->who[l], ph);
     else if (cls == HC_VIS_MIXED || stat)
-      vis = soft_vis(r, L, &c->aux[l], o, c->sc, NULL, 0, ph + (uint64_t)l);
+      vis = soft_vis(r, L, &c->aux[l], o, c->sc, NULL, 0, ph);
     for (int k = 0; k < 3; k++)
       irr[k] += vis * e[k];
   }
@@ -419,16 +460,30 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
     out[k] = r->alb[3 * i + k] * irr[k];
 }
 
+/* Is the ray o + t w, t in (0, tfar), blocked in scene sc? With who
+ * (not NULL), only the solids sc->prims[b], b in who, can block it: the
+ * analytic tests Embree's callback runs, without the traversal. */
+static int ray_blocked(const hc_rt_scene *sc, const uint64_t *who,
+                       const float o[3], const float w[3], float tfar) {
+  if (!who)
+    return hc_rt_occluded1(sc, o, w, 0, tfar);
+  for (uint64_t m = *who; m; m &= m - 1)
+    if (hc_prim_occludes(&sc->prims[__builtin_ctzll(m)], o, w, 0, tfar))
+      return 1;
+  return 0;
+}
+
 /* An actor point: hard self-shadows (one ray per light), the floor's
  * bounce light on lower sides, and the environment's spill reflected at
- * grazing angles (green edges in the studio). */
+ * grazing angles (green edges in the studio). who: per light, the solids
+ * that can block the point's ray (NULL: ask Embree). */
 static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
-                        const hc_prim *pr, const float p[3], const float n[3],
-                        const float d[3], float out[3]) {
+                        const uint64_t *who, const hc_prim *pr,
+                        const float p[3], const float n[3], const float d[3],
+                        float out[3]) {
   float irr[3], o[3], up = n[2];
   for (int k = 0; k < 3; k++) {
-    irr[k] =
-        lt->ambient[k] * (0.75f + 0.25f * up) + lt->bounce[k] * fmaxf(0, -up);
+    irr[k] = lt->ambient[k] * (0.75f + 0.25f * up) + lt->bounce[k] * pos0(-up);
     o[k] = p[k] + EPS * n[k];
   }
   for (int l = 0; l < lt->n; l++) {
@@ -439,7 +494,8 @@ static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
       continue;
     for (int k = 0; k < 3; k++)
       w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
-    if (hc_rt_occluded1(sc, o, w, 0, L->directional ? INFINITY : 1 - 1e-4f))
+    if (ray_blocked(sc, who ? &who[l] : NULL, o, w,
+                    L->directional ? INFINITY : 1 - 1e-4f))
       continue;
     for (int k = 0; k < 3; k++)
       irr[k] += e[k];
@@ -464,7 +520,7 @@ static float sensor_dn(const hc_sensor *s, float v) {
   return v * s->exposure * 4095.0f;
 }
 static float sensor_sigma(const hc_sensor *s, float dn) {
-  return s->noise * sqrtf(0.5f * fmaxf(dn, 0) + 6.25f);
+  return s->noise * sqrtf(0.5f * pos0(dn) + 6.25f);
 }
 
 /* Sensor noise is drawn per value (pixel i, channel c: counter 3 i + c)
@@ -505,29 +561,65 @@ static void sensor_out(const hc_renderer *r, const float dn[3],
 /* A full run of 16 pixels from cached counts (dn, sig: 48 values from
  * pixel i): a fixed trip count the compiler vectorises; the same values
  * as sensor_out pixel by pixel. */
-static void sensor_run16(const hc_renderer *r, const float *dn,
-                         const float *sig, uint32_t key, size_t i,
-                         uint8_t *px) {
+static void sensor_run16_any(const uint8_t *lut, const float *dn,
+                             const float *sig, uint32_t key, size_t i,
+                             uint8_t *px) {
   int q[48];
   uint32_t n0 = (uint32_t)(3 * i);
   for (int k = 0; k < 48; k++)
     q[k] = sensor_count(dn[k], sig[k], key, n0 + (uint32_t)k);
   for (int k = 0; k < 48; k++)
-    px[k] = r->lut[q[k]];
+    px[k] = lut[q[k]];
+}
+
+#ifdef HC_HAVE_AVX2
+/* The same loop for AVX2 cores: 8 values per step and a native 32-bit
+ * multiply (SSE2 emulates it); no FMA, so the same bytes. */
+__attribute__((target("avx2"))) static void
+sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
+                  uint32_t key, size_t i, uint8_t *px) {
+  _Alignas(32) int q[48];
+  uint32_t n0 = (uint32_t)(3 * i);
+  for (int k = 0; k < 48; k++)
+    q[k] = sensor_count(dn[k], sig[k], key, n0 + (uint32_t)k);
+  /* the display LUT by 8-wide gathers; byte 0 of each word, in order */
+  const __m256i pick = _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1,
+                                        -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1,
+                                        -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m256i join = _mm256_setr_epi32(0, 4, 0, 0, 0, 0, 0, 0);
+  for (int k = 0; k < 48; k += 8) {
+    __m256i v = _mm256_i32gather_epi32(
+        (const int *)lut32, _mm256_load_si256((const void *)(q + k)), 4);
+    v = _mm256_permutevar8x32_epi32(_mm256_shuffle_epi8(v, pick), join);
+    _mm_storel_epi64((void *)(px + k), _mm256_castsi256_si128(v));
+  }
+}
+#endif
+
+static void sensor_run16(const hc_renderer *r, const float *dn,
+                         const float *sig, uint32_t key, size_t i,
+                         uint8_t *px) {
+#ifdef HC_HAVE_AVX2
+  if (r->avx2) {
+    sensor_run16_avx2(r->lut32, dn, sig, key, i, px);
+    return;
+  }
+#endif
+  sensor_run16_any(r->lut, dn, sig, key, i, px);
 }
 
 static uint32_t noise_key32(uint64_t key) {
   return (uint32_t)(key ^ (key >> 32));
 }
 
-static void sensor_px(const hc_renderer *r, const hc_sensor *s, size_t i,
-                      const float c[3], uint32_t key, uint8_t *px) {
-  float dn[3], sig[3], g = r->vig[i];
+/* Counts and noise spread of colour c at pixel i (after vignetting). */
+static void sensor_counts(const hc_renderer *r, const hc_sensor *s, size_t i,
+                          const float c[3], float dn[3], float sig[3]) {
+  float g = r->vig[i];
   for (int k = 0; k < 3; k++) {
     dn[k] = sensor_dn(s, c[k] * g);
     sig[k] = sensor_sigma(s, dn[k]);
   }
-  sensor_out(r, dn, sig, key, i, px);
 }
 
 /* ---- per-camera cache ------------------------------------------------- */
@@ -537,6 +629,17 @@ typedef struct cache_job {
   shade_ctx sc;
 } cache_job;
 
+/* hc_pinhole_unproject without distortion, the same arithmetic: with
+ * every coefficient 0 its Newton iteration returns its start, the
+ * normalised coordinates, at the first step. */
+static void pinhole_ray(const hc_pinhole *c, double u, double v,
+                        double dir[3]) {
+  double dc[3] = {(u - c->cx) / c->fx, (v - c->cy) / c->fy, 1};
+  double n = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]);
+  for (int i = 0; i < 3; i++)
+    dir[i] = (c->R[i] * dc[0] + c->R[3 + i] * dc[1] + c->R[6 + i] * dc[2]) / n;
+}
+
 static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
                      float *vig) {
   double dd[3];
@@ -544,7 +647,9 @@ static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
   if (r->v.model == HC_CAM_EQUIRECT) {
     hc_equirect_ray(&r->v.eq, x + 0.5, y + 0.5, dd);
   } else {
-    if (hc_pinhole_unproject(&r->v.pin, x, y, dd) != HC_OK)
+    if (r->nodist)
+      pinhole_ray(&r->v.pin, x, y, dd);
+    else if (hc_pinhole_unproject(&r->v.pin, x, y, dd) != HC_OK)
       return 0;
     const double *f = r->v.pin.R + 6; /* optical axis */
     double c = dd[0] * f[0] + dd[1] * f[1] + dd[2] * f[2];
@@ -600,8 +705,11 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   ch->sin_a = sqrtf(fmaxf(0, 1 - cmin * cmin));
   ch->rad = nb ? rad * 1.0001f + 1e-5f : -1;
   ch->floor = 1;
-  for (int k = 0; k < nl; k++)
+  ch->sky = 0;
+  for (int k = 0; k < nl; k++) {
     ch->floor &= r->surf[i0 + k] == HC_SURF_FLOOR;
+    ch->sky |= r->surf[i0 + k] == HC_SURF_SKY;
+  }
 }
 
 static void cache_row(void *arg, int y) {
@@ -735,12 +843,19 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   r->rt = rt;
   r->w = *w;
   r->v = *v;
+  r->nodist = v->model == HC_CAM_PINHOLE && v->pin.k1 == 0 && v->pin.k2 == 0 &&
+              v->pin.p1 == 0 && v->pin.p2 == 0;
   r->threads = threads < 1 ? 1 : threads;
   r->base_light = *light;
   disk_pattern(r->disk);
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
     r->disk_r = fmax(r->disk_r, hypot(r->disk[k][0], r->disk[k][1]));
   make_lut(r->lut);
+#ifdef HC_HAVE_AVX2
+  r->avx2 = __builtin_cpu_supports("avx2");
+  for (int q = 0; q < 4096; q++)
+    r->lut32[q] = r->lut[q];
+#endif
   hc_status s = view_setup(r, v);
   if (s == HC_OK)
     s = alloc_cache(r, w->static_light);
@@ -772,6 +887,14 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
 
 /* ---- frames ----------------------------------------------------------- */
 
+/* A moving solid's box as the camera sees it: the direction and distance
+ * of its sphere's centre and the sine and cosine of the sphere's angular
+ * radius, per frame (the runs' tests need only the cone). */
+typedef struct box_view {
+  float w[3], dist, sb, cb;
+  int inside; /* the camera lies in the sphere */
+} box_view;
+
 typedef struct frame_job {
   hc_renderer *r;
   const hc_frame *f;
@@ -783,8 +906,12 @@ typedef struct frame_job {
   hc_prim *all_prims[HC_MAX_BLUR];
   occ_set occ_dyn[HC_MAX_BLUR + 1];
   occ_set occ_stat; /* the static solids alone, under this frame's light */
+  box_view bview[HC_MAX_BLUR + 1][MAX_OCC]; /* occ_dyn's boxes */
   light_aux aux[HC_MAX_LIGHTS];
   hc_aabb reach; /* every moving solid at every sample */
+  /* boxes of all[s]'s solids when they fit a mask (pbox_n[s] > 0) */
+  hc_aabb pbox[HC_MAX_BLUR][64];
+  int pbox_n[HC_MAX_BLUR];
   hc_image *rgb, *gt;
 } frame_job;
 
@@ -906,22 +1033,31 @@ static int bg_label(const frame_job *j, size_t i, const vis_hint *h) {
   return HC_BG;
 }
 
-/* Can any ray of the run reach box b? Cone against the box's sphere. */
-static int chunk_sees(const chunk_info *ch, const float org[3],
-                      const hc_aabb *b) {
-  float w[3], d2 = 0, r2 = 0;
+static void box_view_init(box_view *v, const float org[3], const hc_aabb *b) {
+  float d2 = 0, r2 = 0;
   for (int q = 0; q < 3; q++) {
-    w[q] = 0.5f * (b->lo[q] + b->hi[q]) - org[q];
+    v->w[q] = 0.5f * (b->lo[q] + b->hi[q]) - org[q];
     float h = 0.5f * (b->hi[q] - b->lo[q]);
-    d2 += w[q] * w[q];
+    d2 += v->w[q] * v->w[q];
     r2 += h * h;
   }
-  if (d2 <= r2 || ch->cos_a <= 0)
+  v->inside = d2 <= r2;
+  v->dist = v->sb = v->cb = 0;
+  if (v->inside)
+    return;
+  v->dist = sqrtf(d2);
+  v->sb = sqrtf(r2) / v->dist;
+  v->cb = sqrtf(1 - v->sb * v->sb);
+}
+
+/* Can any ray of the run reach the box? Cone against the box's sphere. */
+static int chunk_sees(const chunk_info *ch, const box_view *v) {
+  if (v->inside || ch->cos_a <= 0)
     return 1;
-  float dist = sqrtf(d2), sb = sqrtf(r2) / dist, cb = sqrtf(1 - sb * sb);
   float cphi =
-      (w[0] * ch->axis[0] + w[1] * ch->axis[1] + w[2] * ch->axis[2]) / dist;
-  return cphi >= ch->cos_a * cb - ch->sin_a * sb - 1e-5f;
+      (v->w[0] * ch->axis[0] + v->w[1] * ch->axis[1] + v->w[2] * ch->axis[2]) /
+      v->dist;
+  return cphi >= ch->cos_a * v->cb - ch->sin_a * v->sb - 1e-5f;
 }
 
 /* Can a shadow ray from any origin of the run towards any point of light
@@ -996,7 +1132,7 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   int cand[16] = {0}, any = 0, near = 0;
   for (int sc = 0; sc < j->ns && !near; sc++)
     for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
-      near = chunk_sees(ch, r->org, &j->occ_dyn[sc].box[b]);
+      near = chunk_sees(ch, &j->bview[sc][b]);
   for (int k = 0; k < nl && near; k++) {
     cand[k] = hc_aabb_hit(&j->reach, r->org, r->dir + 3 * (i0 + k), 0,
                           r->bgt[i0 + k]);
@@ -1012,8 +1148,57 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   return any;
 }
 
-static void lane_colour(const frame_job *j, const lane_hit hit[][16], int k,
-                        size_t i, float acc[3], vis_hint *h0, int *have) {
+/* Per light, the solids of scene s that can block the light ray of an
+ * actor point of the run (bits of all[s]'s solids). Every such ray stays
+ * within rad of the centre ray from c, the centre of the points' ball,
+ * so a segment test against each solid's box grown by rad decides (the
+ * margin is far above float rounding). */
+static void actor_occ(const frame_job *j, const lane_hit *hs, size_t i0, int nl,
+                      int s, uint64_t who[HC_MAX_LIGHTS]) {
+  const hc_renderer *r = j->r;
+  const hc_lighting *lt = &j->f->light;
+  float o[16][3], c[3] = {0, 0, 0}, rad = 0;
+  int n = 0;
+  for (int k = 0; k < nl; k++) {
+    const float *d = r->dir + 3 * (i0 + (size_t)k);
+    if (hs[k].prim < 0)
+      continue;
+    for (int q = 0; q < 3; q++) { /* actor_shade's origin */
+      o[n][q] = r->org[q] + hs[k].t * d[q] + EPS * hs[k].n[q];
+      c[q] += o[n][q];
+    }
+    n++;
+  }
+  for (int q = 0; q < 3 && n; q++)
+    c[q] /= (float)n;
+  for (int k = 0; k < n; k++) {
+    float e2 = 0;
+    for (int q = 0; q < 3; q++)
+      e2 += (o[k][q] - c[q]) * (o[k][q] - c[q]);
+    rad = fmaxf(rad, sqrtf(e2));
+  }
+  float e = rad * 1.0001f + 1e-4f;
+  for (int l = 0; l < lt->n; l++) {
+    const hc_light *L = &lt->l[l];
+    float d[3];
+    who[l] = 0;
+    for (int q = 0; q < 3; q++)
+      d[q] = L->directional ? L->pos[q] : L->pos[q] - c[q];
+    for (int b = 0; b < j->pbox_n[s] && n; b++) {
+      hc_aabb g = j->pbox[s][b];
+      for (int q = 0; q < 3; q++) {
+        g.lo[q] -= e;
+        g.hi[q] += e;
+      }
+      if (hc_aabb_hit(&g, c, d, 0, L->directional ? INFINITY : 1))
+        who[l] |= 1ull << b;
+    }
+  }
+}
+
+static void lane_colour(const frame_job *j, const lane_hit hit[][16],
+                        const uint64_t (*aw)[HC_MAX_LIGHTS], int k, size_t i,
+                        float acc[3], vis_hint *h0, int *have) {
   const hc_renderer *r = j->r;
   const float *d = r->dir + 3 * i;
   const int S = j->f->nsamples;
@@ -1027,14 +1212,67 @@ static void lane_colour(const frame_job *j, const lane_hit hit[][16], int k,
     } else {
       float p[3] = {r->org[0] + h->t * d[0], r->org[1] + h->t * d[1],
                     r->org[2] + h->t * d[2]};
-      actor_shade(&j->f->light, &j->all[s], &j->f->prims[s][h->prim], p, h->n,
-                  d, c);
+      actor_shade(&j->f->light, &j->all[s], j->pbox_n[s] > 0 ? aw[s] : NULL,
+                  &j->f->prims[s][h->prim], p, h->n, d, c);
     }
     for (int q = 0; q < 3; q++)
       acc[q] += c[q];
   }
   for (int q = 0; q < 3; q++)
     acc[q] /= (float)S;
+}
+
+/* Labels of a run no primary ray of which can meet an actor: only the
+ * shadow test is left, and only where a moving solid can shadow it. */
+static void quick_labels(const frame_job *j, size_t i0, uint8_t *g, int label) {
+  if (!label) {
+    memset(g, HC_BG, 16);
+    return;
+  }
+  for (int k = 0; k < 16; k++)
+    g[k] = (uint8_t)bg_label(j, i0 + (size_t)k, NULL);
+}
+
+/* A run some actor may touch, lane by lane: each lane's counts and noise
+ * spread (the cached ones where untouched), its label; then the noise of
+ * a full run 16 pixels at a time, the same values as pixel by pixel. */
+static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
+                      int shade, int label, size_t i0, int nl, int x0, int y) {
+  const hc_renderer *r = j->r;
+  const int S = j->f->nsamples;
+  uint64_t aw[HC_MAX_BLUR][HC_MAX_LIGHTS];
+  float dn[48], sig[48];
+  for (int s = 0; s < S && any; s++)
+    actor_occ(j, hit[s], i0, nl, s, aw[s]);
+  for (int k = 0; k < nl; k++) {
+    size_t i = i0 + (size_t)k;
+    int bg = 1, have = 0;
+    vis_hint h0;
+    for (int s = 0; s < S && any; s++)
+      bg &= hit[s][k].prim < 0;
+    if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
+      /* untouched by the actors: the cached colour's counts */
+      memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
+      memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
+    } else {
+      float acc[3];
+      lane_colour(j, hit, aw, k, i, acc, &h0, &have);
+      sensor_counts(r, j->sen, i, acc, dn + 3 * k, sig + 3 * k);
+    }
+    if (j->gt)
+      *hc_image_px(j->gt, x0 + k, y) =
+          (uint8_t)(hit[j->gt_scene][k].prim >= 0
+                        ? HC_FG
+                        : (label
+                               ? bg_label(j, i,
+                                          have && j->gt_scene == 0 ? &h0 : NULL)
+                               : HC_BG));
+  }
+  uint8_t *px = hc_image_px(j->rgb, x0, y);
+  if (nl == 16)
+    sensor_run16(r, dn, sig, j->key, i0, px);
+  for (int k = 0; k < nl && nl < 16; k++)
+    sensor_out(r, dn + 3 * k, sig + 3 * k, j->key, i0 + (size_t)k, px + 3 * k);
 }
 
 static void frame_row(void *arg, int y) {
@@ -1049,39 +1287,18 @@ static void frame_row(void *arg, int y) {
     int any = run_primary(j, ch, i0, nl, hit);
     for (int s = 0; s < S && !shade; s++)
       shade = chunk_shadowed(j, ch, s);
-    int label = j->gt && chunk_shadowed(j, ch, j->gt_scene);
-    int quick = !any && !shade && nl == 16;
-    for (int k = 0; k < nl && quick; k++)
-      quick = r->surf[i0 + (size_t)k] != HC_SURF_SKY;
-    if (quick) /* the whole run untouched: its counts, 16 at a time */
+    /* one sample that is also the labels' scene: its answer is known */
+    int same = S == 1 && j->gt_scene == 0 && r->base;
+    int label = j->gt && (same ? shade : chunk_shadowed(j, ch, j->gt_scene));
+    int quick = !any && !shade && nl == 16 && !ch->sky;
+    if (quick) { /* the whole run untouched: its counts, 16 at a time */
       sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, j->key, i0,
                    hc_image_px(j->rgb, x0, y));
-    for (int k = 0; k < nl; k++) {
-      size_t i = i0 + (size_t)k;
-      int bg = 1, have = 0;
-      vis_hint h0;
-      for (int s = 0; s < S && any; s++)
-        bg &= hit[s][k].prim < 0;
-      uint8_t *px = hc_image_px(j->rgb, x0 + k, y);
-      if (quick) {
-        /* written above */
-      } else if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
-        /* untouched by the actors: the cached colour's counts */
-        sensor_out(r, r->dn + 3 * i, r->sig + 3 * i, j->key, i, px);
-      } else {
-        float acc[3];
-        lane_colour(j, hit, k, i, acc, &h0, &have);
-        sensor_px(r, j->sen, i, acc, j->key, px);
-      }
       if (j->gt)
-        *hc_image_px(j->gt, x0 + k, y) =
-            (uint8_t)(hit[j->gt_scene][k].prim >= 0
-                          ? HC_FG
-                          : (label ? bg_label(j, i,
-                                              have && j->gt_scene == 0 ? &h0
-                                                                       : NULL)
-                                   : HC_BG));
+        quick_labels(j, i0, hc_image_px(j->gt, x0, y), label);
+      continue;
     }
+    run_lanes(j, hit, any, shade, label, i0, nl, x0, y);
   }
 }
 
@@ -1121,6 +1338,15 @@ static void job_release(frame_job *j) {
   }
 }
 
+/* Boxes of the solids that can shadow sample s's actor points. */
+static hc_status job_boxes(frame_job *j, int s) {
+  const hc_rt_scene *sc = &j->all[s];
+  j->pbox_n[s] = sc->n <= 64 ? sc->n : 0;
+  for (int b = 0; b < j->pbox_n[s]; b++)
+    hc_prim_bounds(&sc->prims[b], j->pbox[s][b].lo, j->pbox[s][b].hi);
+  return HC_OK;
+}
+
 /* Scenes and occluder sets of one sample: the moving solids alone (labels,
  * quick tests) and with the static ones (shadows for shading). */
 static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
@@ -1139,12 +1365,14 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
   occ_add_prims(&j->occ_dyn[s], p, n);
   occ_finish(&j->occ_dyn[s], &j->f->light, j->aux);
   for (int b = 0; b < j->occ_dyn[s].nb; b++)
+    box_view_init(&j->bview[s][b], r->org, &j->occ_dyn[s].box[b]);
+  for (int b = 0; b < j->occ_dyn[s].nb; b++)
     hc_aabb_grow(&j->reach, j->occ_dyn[s].box[b].lo, j->occ_dyn[s].box[b].hi);
   if (s >= j->f->nsamples)
     return HC_OK;
   if (r->w.nstatic == 0) {
     j->all[s] = j->dyn[s];
-    return HC_OK;
+    return job_boxes(j, s);
   }
   j->all_prims[s] = malloc((size_t)(n + r->w.nstatic) * sizeof(hc_prim));
   if (!j->all_prims[s])
@@ -1153,8 +1381,9 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
     memcpy(j->all_prims[s], p, (size_t)n * sizeof(hc_prim));
   memcpy(j->all_prims[s] + n, r->w.statics,
          (size_t)r->w.nstatic * sizeof(hc_prim));
-  return hc_rt_scene_build(r->rt, &j->all[s], j->all_prims[s],
-                           n + r->w.nstatic);
+  HC_TRY(
+      hc_rt_scene_build(r->rt, &j->all[s], j->all_prims[s], n + r->w.nstatic));
+  return job_boxes(j, s);
 }
 
 static hc_status check_frame(const hc_frame *f) {
