@@ -4,6 +4,11 @@
 #include <stdlib.h>
 #include <string.h>
 
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define HC_NOISE_AVX2 1 /* chosen at run time */
+#endif
+
 static float lattice(uint64_t key, int64_t i, int64_t j) {
   uint64_t h = hc_hash2(key, (uint64_t)i * 0x1f1f1f1f1ULL ^ (uint64_t)j);
   return hc_unit(h) * 2.0f - 1.0f;
@@ -65,6 +70,96 @@ float hc_fbm2(uint64_t key, float x, float y, int octaves) {
 
 float hc_fbm2_tab(const hc_noise_tab *t, float x, float y) {
   return fbm(t, t->key, x, y, t->octaves);
+}
+
+#ifdef HC_NOISE_AVX2
+/* value_noise's table path for 8 points: lanes whose cell lies outside
+ * the table are cleared in *ok (the caller redoes them in scalar). */
+__attribute__((target("avx2"))) static __m256
+value_noise8(const hc_lattice *l, __m256 x, __m256 y, __m256 *ok) {
+  __m256 fx = _mm256_floor_ps(x), fy = _mm256_floor_ps(y);
+  __m256 i0 = _mm256_set1_ps((float)l->i0), j0 = _mm256_set1_ps((float)l->j0);
+  __m256 i1 = _mm256_set1_ps((float)(l->i0 + l->ni - 2));
+  __m256 j1 = _mm256_set1_ps((float)(l->j0 + l->nj - 2));
+  /* the scalar test 0 <= i - i0 && i - i0 + 1 < ni, exact in float */
+  __m256 in = _mm256_and_ps(_mm256_cmp_ps(fx, i0, _CMP_GE_OQ),
+                            _mm256_cmp_ps(fx, i1, _CMP_LE_OQ));
+  in = _mm256_and_ps(in, _mm256_cmp_ps(fy, j0, _CMP_GE_OQ));
+  in = _mm256_and_ps(in, _mm256_cmp_ps(fy, j1, _CMP_LE_OQ));
+  *ok = _mm256_and_ps(*ok, in);
+  __m256i di = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fx, i0), in));
+  __m256i dj = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fy, j0), in));
+  __m256i ni = _mm256_set1_epi32(l->ni);
+  __m256i q = _mm256_add_epi32(_mm256_mullo_epi32(dj, ni), di);
+  __m256i one = _mm256_set1_epi32(1), q2 = _mm256_add_epi32(q, ni);
+  __m256 a = _mm256_i32gather_ps(l->v, q, 4);
+  __m256 b = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q, one), 4);
+  __m256 c = _mm256_i32gather_ps(l->v, q2, 4);
+  __m256 d = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q2, one), 4);
+  __m256 two = _mm256_set1_ps(2), three = _mm256_set1_ps(3);
+  __m256 u = _mm256_sub_ps(x, fx), v = _mm256_sub_ps(y, fy);
+  u = _mm256_mul_ps(_mm256_mul_ps(u, u),
+                    _mm256_sub_ps(three, _mm256_mul_ps(two, u)));
+  v = _mm256_mul_ps(_mm256_mul_ps(v, v),
+                    _mm256_sub_ps(three, _mm256_mul_ps(two, v)));
+  __m256 ab = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), u));
+  __m256 cd = _mm256_add_ps(c, _mm256_mul_ps(_mm256_sub_ps(d, c), u));
+  return _mm256_add_ps(ab, _mm256_mul_ps(_mm256_sub_ps(cd, ab), v));
+}
+
+/* fbm over 8 points in fbm's order of operations; returns the lanes that
+ * stayed inside every octave's table. */
+__attribute__((target("avx2"))) static int
+fbm8(const hc_noise_tab *t, const float *px, const float *py, float *out) {
+  __m256 x = _mm256_loadu_ps(px), y = _mm256_loadu_ps(py);
+  __m256 sum = _mm256_setzero_ps(), two = _mm256_set1_ps(2.0f);
+  __m256 ok = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
+  float amp = 1, norm = 0;
+  for (int o = 0; o < t->octaves; o++) {
+    __m256 n = value_noise8(&t->oct[o], x, y, &ok);
+    sum = _mm256_add_ps(sum, _mm256_mul_ps(_mm256_set1_ps(amp), n));
+    norm += amp;
+    amp *= 0.5f;
+    x = _mm256_mul_ps(x, two);
+    y = _mm256_mul_ps(y, two);
+  }
+  _mm256_storeu_ps(out, _mm256_div_ps(sum, _mm256_set1_ps(norm)));
+  return _mm256_movemask_ps(ok);
+}
+
+/* Groups of 8 (the last one padded with its first point); lanes outside
+ * the tables are redone by the scalar path. */
+static void fbm_n_avx2(const hc_noise_tab *t, const float *x, const float *y,
+                       float *out, int n) {
+  for (int k0 = 0; k0 < n; k0 += 8) {
+    int m = n - k0 < 8 ? n - k0 : 8;
+    float bx[8], by[8], bo[8];
+    for (int k = 0; k < 8; k++) {
+      bx[k] = x[k0 + (k < m ? k : 0)];
+      by[k] = y[k0 + (k < m ? k : 0)];
+    }
+    int ok = fbm8(t, bx, by, bo);
+    for (int k = 0; k < m; k++)
+      out[k0 + k] = ok >> k & 1 ? bo[k] : hc_fbm2_tab(t, bx[k], by[k]);
+  }
+}
+#endif
+
+void hc_fbm2_tab_n(const hc_noise_tab *t, const float *x, const float *y,
+                   float *out, int n) {
+#ifdef HC_NOISE_AVX2
+  /* every octave needs a table of at least one cell (the gathers of an
+   * outside lane read cell 0) */
+  int tabs = t->octaves <= HC_NOISE_TAB_OCTAVES;
+  for (int o = 0; o < t->octaves && tabs; o++)
+    tabs = t->oct[o].ni >= 2 && t->oct[o].nj >= 2;
+  if (tabs && __builtin_cpu_supports("avx2")) {
+    fbm_n_avx2(t, x, y, out, n);
+    return;
+  }
+#endif
+  for (int k = 0; k < n; k++)
+    out[k] = hc_fbm2_tab(t, x[k], y[k]);
 }
 
 hc_status hc_noise_tab_init(hc_noise_tab *t, uint64_t key, int octaves,

@@ -68,5 +68,9 @@ hc_status hc_noise_tab_init(hc_noise_tab *t, uint64_t key, int octaves,
 void hc_noise_tab_free(hc_noise_tab *t);
 /* Equals hc_fbm2(t->key, x, y, t->octaves) bit for bit. */
 float hc_fbm2_tab(const hc_noise_tab *t, float x, float y);
+/* out[k] = hc_fbm2_tab(t, x[k], y[k]) bit for bit, k < n: 8 points per
+ * step on AVX2 cores (the same float operations, no FMA). */
+void hc_fbm2_tab_n(const hc_noise_tab *t, const float *x, const float *y,
+                   float *out, int n);
 
 #endif

@@ -191,7 +191,8 @@ hc_status hc_outdoor_setup(hc_take *t) {
     w[i].xmid = hc_rng_uniform(&rng, -2.5f, 2.5f);
     w[i].phase0 = hc_rng_uniform(&rng, 0, 6.2831853f);
   }
-  t->world = (hc_world){ground_hit, sky, &t->ground, t->statics, t->nstatic, 0};
+  t->world =
+      (hc_world){ground_hit, sky, &t->ground, t->statics, t->nstatic, 0, NULL};
   t->sensor.exposure = 0.45f;
   t->sensor.noise = (float)t->o.noise;
   HC_TRY(hc_take_alloc_frames(t));

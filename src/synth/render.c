@@ -718,15 +718,22 @@ static void cache_row(void *arg, int y) {
   for (int x0 = 0; x0 < r->width; x0 += 16) {
     _Alignas(64) struct RTCRayHit16 rh;
     _Alignas(64) int valid[16] = {0};
-    int nl = r->width - x0 < 16 ? r->width - x0 : 16;
-    for (int k = 0; k < nl; k++) {
-      size_t i = (size_t)y * r->width + x0 + k;
-      float *d = r->dir + 3 * i;
-      hc_bg_hit h;
-      if (!pixel_ray(r, x0 + k, y, d, &r->vig[i]))
+    int nl = r->width - x0 < 16 ? r->width - x0 : 16, ok[16];
+    hc_bg_hit hs[16];
+    size_t i0 = (size_t)y * r->width + x0;
+    for (int k = 0; k < nl; k++)
+      if (!pixel_ray(r, x0 + k, y, r->dir + 3 * (i0 + k), &r->vig[i0 + k]))
         atomic_store(&r->failed, 1);
-      memset(&h, 0, sizeof h);
-      if (!r->w.hit(r->w.ctx, r->org, d, &h)) {
+    memset(hs, 0, sizeof hs);
+    if (r->w.hit16) /* the run at once: its textures vectorise */
+      r->w.hit16(r->w.ctx, r->org, r->dir + 3 * i0, nl, hs, ok);
+    for (int k = 0; k < nl && !r->w.hit16; k++)
+      ok[k] = r->w.hit(r->w.ctx, r->org, r->dir + 3 * (i0 + k), &hs[k]);
+    for (int k = 0; k < nl; k++) {
+      size_t i = i0 + k;
+      float *d = r->dir + 3 * i;
+      hc_bg_hit h = hs[k];
+      if (!ok[k]) {
         h.t = INFINITY;
         h.surf = HC_SURF_SKY;
       }
@@ -1353,15 +1360,6 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
   const hc_renderer *r = j->r;
   int n = j->f->nprims;
   HC_TRY(hc_rt_scene_build(r->rt, &j->dyn[s], p, n));
-  for (int l = 0; l < j->f->light.n; l++) {
-    const hc_light *L = &j->f->light.l[l];
-    /* only the sample rays matter: they stay within disk_r of the centre
-     * (the per-pixel turn keeps the radius) */
-    double k = r->disk_r * (L->directional ? j->aux[l].tanr : L->radius);
-    hc_beam_light b = {
-        L->directional, {L->pos[0], L->pos[1], L->pos[2]}, k * 1.001 + 1e-9};
-    HC_TRY(hc_floor_grid_build(&j->r->grid[s][l], &b, p, n, EPS));
-  }
   occ_add_prims(&j->occ_dyn[s], p, n);
   occ_finish(&j->occ_dyn[s], &j->f->light, j->aux);
   for (int b = 0; b < j->occ_dyn[s].nb; b++)
@@ -1384,6 +1382,44 @@ static hc_status job_sample(frame_job *j, int s, const hc_prim *p) {
   HC_TRY(
       hc_rt_scene_build(r->rt, &j->all[s], j->all_prims[s], n + r->w.nstatic));
   return job_boxes(j, s);
+}
+
+/* The floor grid of sample s (solids p) and light l. */
+static hc_status grid_build(frame_job *j, int s, int l, const hc_prim *p) {
+  const hc_light *L = &j->f->light.l[l];
+  /* only the sample rays matter: they stay within disk_r of the centre
+   * (the per-pixel turn keeps the radius) */
+  double k = j->r->disk_r * (L->directional ? j->aux[l].tanr : L->radius);
+  hc_beam_light b = {
+      L->directional, {L->pos[0], L->pos[1], L->pos[2]}, k * 1.001 + 1e-9};
+  return hc_floor_grid_build(&j->r->grid[s][l], &b, p, j->f->nprims, EPS);
+}
+
+typedef struct grid_job {
+  frame_job *j;
+  const hc_prim *p[HC_MAX_BLUR + 1];
+  hc_status st[(HC_MAX_BLUR + 1) * HC_MAX_LIGHTS];
+} grid_job;
+
+static void grid_task(void *arg, int t) {
+  grid_job *g = arg;
+  int nl = g->j->f->light.n;
+  g->st[t] = grid_build(g->j, t / nl, t % nl, g->p[t / nl]);
+}
+
+/* Every sample's and light's grid, spread over the threads (the other
+ * core would wait otherwise). A failed one is built again here, so that
+ * its message is on this thread. */
+static hc_status job_grids(frame_job *j) {
+  grid_job g = {.j = j};
+  int nl = j->f->light.n, n = j->ns * nl;
+  for (int s = 0; s < j->ns; s++)
+    g.p[s] = s < j->f->nsamples ? j->f->prims[s] : j->f->gt;
+  hc_parallel_rows(n > 1 ? j->r->threads : 1, n, grid_task, &g);
+  for (int t = 0; t < n; t++)
+    if (g.st[t] != HC_OK)
+      HC_TRY(grid_build(j, t / nl, t % nl, g.p[t / nl]));
+  return HC_OK;
 }
 
 static hc_status check_frame(const hc_frame *f) {
@@ -1421,6 +1457,8 @@ hc_status hc_render(hc_renderer *r, const hc_frame *f, const hc_sensor *sen,
   hc_status s = HC_OK;
   for (int k = 0; k < j->ns && s == HC_OK; k++)
     s = job_sample(j, k, k < f->nsamples ? f->prims[k] : f->gt);
+  if (s == HC_OK)
+    s = job_grids(j);
   if (s == HC_OK)
     s = hc_image_new(rgb, r->width, r->height, 3);
   if (s == HC_OK && gt)

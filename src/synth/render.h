@@ -78,6 +78,10 @@ typedef struct hc_world {
   const hc_prim *statics;
   int nstatic;
   int static_light; /* lighting identical in every frame: cache it */
+  /* optional: hit for n <= 16 rays from o (directions d + 3 k, hits h[k]
+   * zeroed by the caller, ok[k] hit's return value), the same results */
+  void (*hit16)(const void *ctx, const float o[3], const float *d, int n,
+                hc_bg_hit *h, int *ok);
 } hc_world;
 
 typedef struct hc_synth_view {

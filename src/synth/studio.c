@@ -13,74 +13,113 @@
 
 static const float screen_green[3] = {0.05f, 0.40f, 0.08f}; /* linear */
 
-/* Hanging cloth: vertical folds, stronger towards the top. Returns the
- * height field's slope along the wall and an albedo factor. */
-static void wall_cloth(const hc_room *rm, int w, float u, float v, float *slope,
-                       float *shade) {
+/* The cloth's noise tables by number: 0 floor height, 1 floor shade,
+ * 2 + w and 6 + w wall w's folds and shade. */
+#define CLOTH_TABS 10
+static const hc_noise_tab *cloth_tab(const hc_room *rm, int b) {
+  if (b < 2)
+    return b ? &rm->floor_s : &rm->floor_h;
+  return b < 6 ? &rm->wall_n[b - 2] : &rm->wall_s[b - 6];
+}
+
+/* The noise lookups of the cloth at exit point p of face f (0-3 walls,
+ * 4 floor, 5 ceiling): tables and points; returns how many. */
+static int cloth_lookups(int f, const float p[3], int tab[4], float x[4],
+                         float y[4]) {
+  if (f == 4) {
+    float e = 0.02f; /* floor: height at p and e along x and y, shade */
+    const float px[4] = {p[0] * 2.0f, (p[0] + e) * 2.0f, p[0] * 2.0f,
+                         p[0] * 0.7f};
+    const float py[4] = {p[1] * 2.0f, p[1] * 2.0f, (p[1] + e) * 2.0f,
+                         p[1] * 0.7f};
+    for (int q = 0; q < 4; q++) {
+      tab[q] = q < 3 ? 0 : 1;
+      x[q] = px[q];
+      y[q] = py[q];
+    }
+    return 4;
+  }
+  if (f == 5)
+    return 0;
+  float u = f < 2 ? p[1] : p[0], v = p[2];
+  tab[0] = 2 + f;
+  x[0] = u * 1.5f;
+  y[0] = v * 0.3f;
+  tab[1] = 6 + f;
+  x[1] = u * 0.6f;
+  y[1] = v * 0.6f;
+  return 2;
+}
+
+/* Hanging cloth: vertical folds, stronger towards the top. From the noise
+ * n (folds) and s (shade), the height field's slope along the wall and an
+ * albedo factor. */
+static void wall_cloth(const hc_room *rm, int w, float u, float v, float n,
+                       float s, float *slope, float *shade) {
   const float *ph = rm->phase[w];
   float k1 = 6.2831853f / 0.9f, k2 = 6.2831853f / 0.37f;
   float amp = 0.35f + 0.65f * (v / rm->hz);
-  float n = hc_fbm2_tab(&rm->wall_n[w], u * 1.5f, v * 0.3f);
   float h = 0.6f * sinf(k1 * u + ph[0]) + 0.3f * sinf(k2 * u + ph[1]);
   float dh =
       0.6f * k1 * cosf(k1 * u + ph[0]) + 0.3f * k2 * cosf(k2 * u + ph[1]);
   *slope = 0.025f * amp * (dh * (0.7f + 0.3f * n));
-  *shade = 1 + 0.05f * amp * h +
-           0.07f * hc_fbm2_tab(&rm->wall_s[w], u * 0.6f, v * 0.6f);
+  *shade = 1 + 0.05f * amp * h + 0.07f * s;
 }
 
-static void floor_cloth(const hc_room *rm, float x, float y, float n[3],
-                        float *shade) {
-  const hc_noise_tab *k = &rm->floor_h;
-  float e = 0.02f, f0 = hc_fbm2_tab(k, x * 2.0f, y * 2.0f);
-  float fx = hc_fbm2_tab(k, (x + e) * 2.0f, y * 2.0f);
-  float fy = hc_fbm2_tab(k, x * 2.0f, (y + e) * 2.0f);
-  float s = 0.004f / e; /* shallow wrinkles */
-  n[0] = -(fx - f0) * s;
-  n[1] = -(fy - f0) * s;
+/* Floor cloth from its noise f: heights at p, p + e x, p + e y, shade. */
+static void floor_cloth(const float f[4], float n[3], float *shade) {
+  float e = 0.02f, s = 0.004f / e; /* shallow wrinkles */
+  n[0] = -(f[1] - f[0]) * s;
+  n[1] = -(f[2] - f[0]) * s;
   n[2] = 1;
   float len = sqrtf(n[0] * n[0] + n[1] * n[1] + 1);
   for (int i = 0; i < 3; i++)
     n[i] /= len;
-  *shade =
-      1 + 0.06f * hc_fbm2_tab(&rm->floor_s, x * 0.7f, y * 0.7f) + 0.03f * f0;
+  *shade = 1 + 0.06f * f[3] + 0.03f * f[0];
 }
 
-/* Exit point of a ray leaving the room from inside. */
-static int room_hit(const void *ctx, const float o[3], const float d[3],
-                    hc_bg_hit *h) {
-  const hc_room *rm = ctx;
+/* Where a ray from inside leaves the room: distance, point, face (as in
+ * cloth_lookups); -1: nowhere. */
+static int room_exit(const hc_room *rm, const float o[3], const float d[3],
+                     float *t, float p[3]) {
   const float lo[3] = {-rm->hx, -rm->hy, 0}, hi[3] = {rm->hx, rm->hy, rm->hz};
   float best = INFINITY;
   int axis = -1;
   for (int a = 0; a < 3; a++) {
-    float t = d[a] > 0 ? (hi[a] - o[a]) / d[a]
-                       : (d[a] < 0 ? (lo[a] - o[a]) / d[a] : INFINITY);
-    if (t < best) {
-      best = t;
+    float ta = d[a] > 0 ? (hi[a] - o[a]) / d[a]
+                        : (d[a] < 0 ? (lo[a] - o[a]) / d[a] : INFINITY);
+    if (ta < best) {
+      best = ta;
       axis = a;
     }
   }
   if (axis < 0 || !(best > 0))
-    return 0;
-  float p[3] = {o[0] + best * d[0], o[1] + best * d[1], o[2] + best * d[2]};
+    return -1;
+  for (int k = 0; k < 3; k++)
+    p[k] = o[k] + best * d[k];
+  *t = best;
+  return axis * 2 + (d[axis] > 0);
+}
+
+/* The hit at exit point p of face f, given the cloth's noise there. */
+static void room_shade(const hc_room *rm, int f, const float p[3],
+                       const float nv[4], hc_bg_hit *h) {
   float shade = 1;
   memset(h->n, 0, sizeof h->n);
-  h->t = best;
-  if (axis == 2 && d[2] < 0) {
+  if (f == 4) {
     h->surf = HC_SURF_FLOOR;
-    floor_cloth(rm, p[0], p[1], h->n, &shade);
-  } else if (axis == 2) {
+    floor_cloth(nv, h->n, &shade);
+  } else if (f == 5) {
     h->surf = HC_SURF_CEILING; /* dark lighting grid */
     h->n[2] = -1;
     for (int i = 0; i < 3; i++)
       h->albedo[i] = 0.03f;
-    return 1;
+    return;
   } else {
-    int w = axis * 2 + (d[axis] > 0);
+    int axis = f / 2;
     float u = axis == 0 ? p[1] : p[0], slope;
-    wall_cloth(rm, w, u, p[2], &slope, &shade);
-    float sign = d[axis] > 0 ? -1.0f : 1.0f; /* inward normal */
+    wall_cloth(rm, f, u, p[2], nv[0], nv[1], &slope, &shade);
+    float sign = f & 1 ? -1.0f : 1.0f; /* inward normal */
     h->surf = HC_SURF_WALL;
     h->n[axis] = sign;
     h->n[1 - axis] = -slope; /* tilt along the wall (u axis) */
@@ -90,7 +129,54 @@ static int room_hit(const void *ctx, const float o[3], const float d[3],
   }
   for (int i = 0; i < 3; i++)
     h->albedo[i] = screen_green[i] * shade;
+}
+
+/* Exit point of a ray leaving the room from inside. */
+static int room_hit(const void *ctx, const float o[3], const float d[3],
+                    hc_bg_hit *h) {
+  const hc_room *rm = ctx;
+  float p[3], x[4], y[4], nv[4];
+  int tab[4], f = room_exit(rm, o, d, &h->t, p);
+  if (f < 0)
+    return 0;
+  int nq = cloth_lookups(f, p, tab, x, y);
+  for (int q = 0; q < nq; q++)
+    nv[q] = hc_fbm2_tab(cloth_tab(rm, tab[q]), x[q], y[q]);
+  room_shade(rm, f, p, nv, h);
   return 1;
+}
+
+/* room_hit for n <= 16 rays (directions d + 3 k): the noise lookups are
+ * binned by table and evaluated together, the same values. */
+static void room_hit16(const void *ctx, const float o[3], const float *d, int n,
+                       hc_bg_hit *h, int *ok) {
+  const hc_room *rm = ctx;
+  float p[16][3], nv[16][4], bx[CLOTH_TABS][64], by[CLOTH_TABS][64];
+  float bo[64];
+  int face[16], bn[CLOTH_TABS] = {0}, bdst[CLOTH_TABS][64];
+  for (int k = 0; k < n; k++) {
+    float x[4], y[4];
+    int tab[4];
+    face[k] = room_exit(rm, o, d + 3 * k, &h[k].t, p[k]);
+    ok[k] = face[k] >= 0;
+    int nq = ok[k] ? cloth_lookups(face[k], p[k], tab, x, y) : 0;
+    for (int q = 0; q < nq; q++) {
+      int b = tab[q], m = bn[b]++;
+      bx[b][m] = x[q];
+      by[b][m] = y[q];
+      bdst[b][m] = 4 * k + q;
+    }
+  }
+  for (int b = 0; b < CLOTH_TABS; b++) {
+    if (!bn[b])
+      continue;
+    hc_fbm2_tab_n(cloth_tab(rm, b), bx[b], by[b], bo, bn[b]);
+    for (int m = 0; m < bn[b]; m++)
+      nv[bdst[b][m] / 4][bdst[b][m] % 4] = bo[m];
+  }
+  for (int k = 0; k < n; k++)
+    if (ok[k])
+      room_shade(rm, face[k], p[k], nv[k], &h[k]);
 }
 
 /* Lattice tables over the cloth's extent (keys and scales of floor_cloth
@@ -195,7 +281,7 @@ hc_status hc_studio_setup(hc_take *t) {
   t->npeople = 1;
   t->nprims = HC_PART_COUNT;
   t->nstatic = 0;
-  t->world = (hc_world){room_hit, NULL, &t->room, t->statics, 0, 1};
+  t->world = (hc_world){room_hit, NULL, &t->room, t->statics, 0, 1, room_hit16};
   t->sensor.exposure = 0.8f;
   t->sensor.noise = (float)t->o.noise;
   HC_TRY(hc_take_alloc_frames(t));
