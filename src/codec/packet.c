@@ -7,6 +7,7 @@
 #include "../core/image.h"
 #include "crc32c.h"
 #include "silhouette.h"
+#include "../core/le.h"
 
 #define HC_PACKET_CRC_SPAN 44 /* header bytes covered by the header CRC */
 
@@ -69,28 +70,6 @@ hc_status hc_codec_fail(hc_codec_reject *why, hc_codec_reject r,
                  detail);
 }
 
-/* ---- byte-by-byte little-endian serialisation ------------------------- */
-
-static void put16(uint8_t *p, uint16_t v) {
-  p[0] = (uint8_t)v;
-  p[1] = (uint8_t)(v >> 8);
-}
-static void put32(uint8_t *p, uint32_t v) {
-  put16(p, (uint16_t)v);
-  put16(p + 2, (uint16_t)(v >> 16));
-}
-static void put64(uint8_t *p, uint64_t v) {
-  put32(p, (uint32_t)v);
-  put32(p + 4, (uint32_t)(v >> 32));
-}
-static uint16_t get16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static uint32_t get32(const uint8_t *p) {
-  return (uint32_t)get16(p) | (uint32_t)get16(p + 2) << 16;
-}
-static uint64_t get64(const uint8_t *p) {
-  return (uint64_t)get32(p) | (uint64_t)get32(p + 4) << 32;
-}
-
 void hc_packet_header_init(hc_packet_header *h, hc_msg_type type,
                            uint16_t camera, uint64_t sequence,
                            uint64_t timestamp_ns, uint32_t width,
@@ -110,33 +89,33 @@ void hc_packet_header_init(hc_packet_header *h, hc_msg_type type,
 
 void hc_packet_write(const hc_packet_header *h,
                      uint8_t out[HC_PACKET_HEADER_SIZE]) {
-  put32(out + 0, HC_PACKET_MAGIC);
-  put16(out + 4, h->version);
+  hc_put32(out + 0, HC_PACKET_MAGIC);
+  hc_put16(out + 4, h->version);
   out[6] = h->type;
   out[7] = h->codec;
-  put16(out + 8, h->camera);
-  put16(out + 10, h->flags);
-  put32(out + 12, h->payload_len);
-  put64(out + 16, h->sequence);
-  put64(out + 24, h->timestamp_ns);
-  put32(out + 32, h->width);
-  put32(out + 36, h->height);
-  put32(out + 40, h->payload_crc);
-  put32(out + 44, hc_crc32c(0, out, HC_PACKET_CRC_SPAN));
+  hc_put16(out + 8, h->camera);
+  hc_put16(out + 10, h->flags);
+  hc_put32(out + 12, h->payload_len);
+  hc_put64(out + 16, h->sequence);
+  hc_put64(out + 24, h->timestamp_ns);
+  hc_put32(out + 32, h->width);
+  hc_put32(out + 36, h->height);
+  hc_put32(out + 40, h->payload_crc);
+  hc_put32(out + 44, hc_crc32c(0, out, HC_PACKET_CRC_SPAN));
 }
 
 static void packet_read(const uint8_t *p, hc_packet_header *h) {
-  h->version = get16(p + 4);
+  h->version = hc_get16(p + 4);
   h->type = p[6];
   h->codec = p[7];
-  h->camera = get16(p + 8);
-  h->flags = get16(p + 10);
-  h->payload_len = get32(p + 12);
-  h->sequence = get64(p + 16);
-  h->timestamp_ns = get64(p + 24);
-  h->width = get32(p + 32);
-  h->height = get32(p + 36);
-  h->payload_crc = get32(p + 40);
+  h->camera = hc_get16(p + 8);
+  h->flags = hc_get16(p + 10);
+  h->payload_len = hc_get32(p + 12);
+  h->sequence = hc_get64(p + 16);
+  h->timestamp_ns = hc_get64(p + 24);
+  h->width = hc_get32(p + 32);
+  h->height = hc_get32(p + 36);
+  h->payload_crc = hc_get32(p + 40);
 }
 
 /* ---- field checks ------------------------------------------------------ */
@@ -237,16 +216,16 @@ hc_status hc_packet_parse(const void *hdr, size_t hdr_len, const void *payload,
                          "expected %d",
                          hdr ? hdr_len : 0, HC_PACKET_HEADER_SIZE);
   const uint8_t *p = hdr;
-  uint32_t magic = get32(p);
+  uint32_t magic = hc_get32(p);
   if (magic != HC_PACKET_MAGIC)
     return hc_codec_fail(why, HC_REJ_MAGIC, "magic %08x", magic);
   /* The version is read before the CRC: another version may lay the
    * header out differently, and deserves its own reason. */
-  uint16_t version = get16(p + 4);
+  uint16_t version = hc_get16(p + 4);
   if (version != HC_PACKET_VERSION)
     return hc_codec_fail(why, HC_REJ_VERSION, "version %u, this build reads %d",
                          version, HC_PACKET_VERSION);
-  uint32_t crc = hc_crc32c(0, p, HC_PACKET_CRC_SPAN), want = get32(p + 44);
+  uint32_t crc = hc_crc32c(0, p, HC_PACKET_CRC_SPAN), want = hc_get32(p + 44);
   if (crc != want)
     return hc_codec_fail(why, HC_REJ_HEADER_CRC, "header CRC %08x, stored %08x",
                          crc, want);

@@ -9,6 +9,7 @@
 #include "../codec/crc32c.h"
 #include "../codec/packet.h"
 #include "transport.h"
+#include "../core/le.h"
 
 /* ---- codec ------------------------------------------------------------ */
 
@@ -20,26 +21,6 @@ static const char *const reject_names[HC_CTL_REJ_COUNT] = {
 const char *hc_control_reject_name(hc_control_reject r) {
   return (int)r >= 0 && r < HC_CTL_REJ_COUNT ? reject_names[r]
                                              : "unknown reason";
-}
-
-static void put16(uint8_t *p, uint16_t v) {
-  p[0] = (uint8_t)v;
-  p[1] = (uint8_t)(v >> 8);
-}
-static void put32(uint8_t *p, uint32_t v) {
-  put16(p, (uint16_t)v);
-  put16(p + 2, (uint16_t)(v >> 16));
-}
-static void put64(uint8_t *p, uint64_t v) {
-  put32(p, (uint32_t)v);
-  put32(p + 4, (uint32_t)(v >> 32));
-}
-static uint16_t get16(const uint8_t *p) { return (uint16_t)(p[0] | p[1] << 8); }
-static uint32_t get32(const uint8_t *p) {
-  return get16(p) | (uint32_t)get16(p + 2) << 16;
-}
-static uint64_t get64(const uint8_t *p) {
-  return get32(p) | (uint64_t)get32(p + 4) << 32;
 }
 
 static hc_status reject(hc_control_reject *why, hc_control_reject r) {
@@ -59,13 +40,13 @@ hc_status hc_control_encode(const hc_control_msg *m,
   if (!camera_ok(m->camera))
     return reject(NULL, HC_CTL_REJ_CAMERA);
   memset(out, 0, HC_CONTROL_SIZE);
-  put32(out, HC_CONTROL_MAGIC);
-  put16(out + 4, HC_CONTROL_VERSION);
+  hc_put32(out, HC_CONTROL_MAGIC);
+  hc_put16(out + 4, HC_CONTROL_VERSION);
   out[6] = m->type;
-  put16(out + 8, m->camera);
-  put32(out + 12, m->id);
-  put64(out + 16, m->sequence);
-  put32(out + 24, hc_crc32c(0, out, 24));
+  hc_put16(out + 8, m->camera);
+  hc_put32(out + 12, m->id);
+  hc_put64(out + 16, m->sequence);
+  hc_put32(out + 24, hc_crc32c(0, out, 24));
   return HC_OK;
 }
 
@@ -76,22 +57,22 @@ hc_status hc_control_decode(const void *buf, size_t len, hc_control_msg *m,
     *why = HC_CTL_REJ_NONE;
   if (len != HC_CONTROL_SIZE)
     return reject(why, HC_CTL_REJ_SIZE);
-  if (get32(p) != HC_CONTROL_MAGIC)
+  if (hc_get32(p) != HC_CONTROL_MAGIC)
     return reject(why, HC_CTL_REJ_MAGIC);
-  if (get16(p + 4) != HC_CONTROL_VERSION)
+  if (hc_get16(p + 4) != HC_CONTROL_VERSION)
     return reject(why, HC_CTL_REJ_VERSION);
-  if (get32(p + 24) != hc_crc32c(0, p, 24))
+  if (hc_get32(p + 24) != hc_crc32c(0, p, 24))
     return reject(why, HC_CTL_REJ_CRC);
   if (p[6] != HC_CTL_JPEG)
     return reject(why, HC_CTL_REJ_TYPE);
-  if (p[7] || get16(p + 10))
+  if (p[7] || hc_get16(p + 10))
     return reject(why, HC_CTL_REJ_RESERVED);
-  if (!camera_ok(get16(p + 8)))
+  if (!camera_ok(hc_get16(p + 8)))
     return reject(why, HC_CTL_REJ_CAMERA);
   m->type = p[6];
-  m->camera = get16(p + 8);
-  m->id = get32(p + 12);
-  m->sequence = get64(p + 16);
+  m->camera = hc_get16(p + 8);
+  m->id = hc_get32(p + 12);
+  m->sequence = hc_get64(p + 16);
   return HC_OK;
 }
 

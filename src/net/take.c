@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "../codec/crc32c.h"
+#include "../core/le.h"
 
 #define FILE_HDR 16
 #define REC_HDR 24
@@ -33,22 +34,6 @@ struct hc_take {
   size_t buf_cap;
   char path[4096];
 };
-
-static void put32(uint8_t *p, uint32_t v) {
-  for (int i = 0; i < 4; i++)
-    p[i] = (uint8_t)(v >> (8 * i));
-}
-static void put64(uint8_t *p, uint64_t v) {
-  for (int i = 0; i < 8; i++)
-    p[i] = (uint8_t)(v >> (8 * i));
-}
-static uint32_t get32(const uint8_t *p) {
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
-         (uint32_t)p[3] << 24;
-}
-static uint64_t get64(const uint8_t *p) {
-  return (uint64_t)get32(p) | (uint64_t)get32(p + 4) << 32;
-}
 
 static hc_status write_all(int fd, const void *buf, size_t len, off_t off,
                            const char *what) {
@@ -116,8 +101,8 @@ static int check_record(hc_take *t, uint64_t off, uint64_t size,
   uint8_t h[REC_HDR];
   if (off + REC_HDR > size || read_all(t->fd, h, REC_HDR, (off_t)off) != 1)
     return 0;
-  uint32_t hl = get32(h + 4), pl = get32(h + 8);
-  if (get32(h) != REC_MAGIC || hl > HC_TAKE_MAX_HEADER ||
+  uint32_t hl = hc_get32(h + 4), pl = hc_get32(h + 8);
+  if (hc_get32(h) != REC_MAGIC || hl > HC_TAKE_MAX_HEADER ||
       pl > HC_TAKE_MAX_PAYLOAD)
     return 0;
   uint64_t total = REC_HDR + (uint64_t)hl + pl;
@@ -125,9 +110,9 @@ static int check_record(hc_take *t, uint64_t off, uint64_t size,
       read_all(t->fd, t->buf, hl + pl, (off_t)(off + REC_HDR)) != 1)
     return 0;
   uint32_t crc = hc_crc32c(hc_crc32c(0, h, 20), t->buf, hl + pl);
-  if (crc != get32(h + 20))
+  if (crc != hc_get32(h + 20))
     return 0;
-  *recv_ns = get64(h + 12);
+  *recv_ns = hc_get64(h + 12);
   *len = (uint32_t)total;
   return 1;
 }
@@ -150,13 +135,13 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
     uint8_t b[IDX_ENTRY];
     if (read_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY)) != 1)
       return hc_fail(HC_E_IO, "%s.idx: read failed", t->path);
-    uint64_t off = get64(b), len = get32(b + 16);
-    if (hc_crc32c(0, b, 20) != get32(b + 20) || off != expect ||
+    uint64_t off = hc_get64(b), len = hc_get32(b + 16);
+    if (hc_crc32c(0, b, 20) != hc_get32(b + 20) || off != expect ||
         len < REC_HDR || off + len > size) {
       info->index_bad = count - i;
       break;
     }
-    HC_TRY(push(t, off, get64(b + 8), (uint32_t)len));
+    HC_TRY(push(t, off, hc_get64(b + 8), (uint32_t)len));
     expect = off + len;
   }
   /* The last indexed record may be the one a crash tore. */
@@ -172,10 +157,10 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
 
 static hc_status write_entry(hc_take *t, uint64_t i) {
   uint8_t b[IDX_ENTRY];
-  put64(b, t->e[i].off);
-  put64(b + 8, t->e[i].recv_ns);
-  put32(b + 16, t->e[i].len);
-  put32(b + 20, hc_crc32c(0, b, 20));
+  hc_put64(b, t->e[i].off);
+  hc_put64(b + 8, t->e[i].recv_ns);
+  hc_put32(b + 16, t->e[i].len);
+  hc_put32(b + 20, hc_crc32c(0, b, 20));
   return write_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY),
                    "take index");
 }
@@ -184,7 +169,7 @@ static hc_status write_entry(hc_take *t, uint64_t i) {
 static hc_status repair(hc_take *t, uint64_t first_new) {
   uint8_t h[FILE_HDR] = {0};
   memcpy(h, idx_magic, 8);
-  put32(h + 8, VERSION);
+  hc_put32(h + 8, VERSION);
   HC_TRY(write_all(t->ifd, h, FILE_HDR, 0, "take index"));
   for (uint64_t i = first_new; i < t->n; i++)
     HC_TRY(write_entry(t, i));
@@ -199,7 +184,7 @@ static hc_status init_data(hc_take *t, uint64_t *size) {
   uint8_t h[FILE_HDR] = {0};
   if (*size == 0 && t->mode == HC_TAKE_APPEND) {
     memcpy(h, data_magic, 8);
-    put32(h + 8, VERSION);
+    hc_put32(h + 8, VERSION);
     HC_TRY(write_all(t->fd, h, FILE_HDR, 0, "take file"));
     *size = FILE_HDR;
     return HC_OK;
@@ -207,9 +192,9 @@ static hc_status init_data(hc_take *t, uint64_t *size) {
   if (*size < FILE_HDR || read_all(t->fd, h, FILE_HDR, 0) != 1 ||
       memcmp(h, data_magic, 8) != 0)
     return hc_fail(HC_E_FORMAT, "%s: not a hullcast take file", t->path);
-  if (get32(h + 8) != VERSION)
+  if (hc_get32(h + 8) != VERSION)
     return hc_fail(HC_E_FORMAT, "%s: take version %u, expected %u", t->path,
-                   get32(h + 8), VERSION);
+                   hc_get32(h + 8), VERSION);
   return HC_OK;
 }
 
@@ -286,16 +271,16 @@ hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
   size_t total = REC_HDR + hdr_len + payload_len;
   HC_TRY(grow_buf(t, total));
   uint8_t *b = t->buf;
-  put32(b, REC_MAGIC);
-  put32(b + 4, (uint32_t)hdr_len);
-  put32(b + 8, (uint32_t)payload_len);
-  put64(b + 12, recv_ns);
+  hc_put32(b, REC_MAGIC);
+  hc_put32(b + 4, (uint32_t)hdr_len);
+  hc_put32(b + 8, (uint32_t)payload_len);
+  hc_put64(b + 12, recv_ns);
   if (hdr_len)
     memcpy(b + REC_HDR, hdr, hdr_len);
   if (payload_len)
     memcpy(b + REC_HDR + hdr_len, payload, payload_len);
-  put32(b + 20,
-        hc_crc32c(hc_crc32c(0, b, 20), b + REC_HDR, hdr_len + payload_len));
+  hc_put32(b + 20,
+           hc_crc32c(hc_crc32c(0, b, 20), b + REC_HDR, hdr_len + payload_len));
   uint64_t off = t->end;
   HC_TRY(write_all(t->fd, b, total, (off_t)off, "take file"));
   HC_TRY(push(t, off, recv_ns, (uint32_t)total));
@@ -323,8 +308,8 @@ hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec) {
   if (read_all(t->fd, h, REC_HDR, (off_t)t->e[i].off) != 1)
     return hc_fail(HC_E_IO, "%s: read failed", t->path);
   rec->recv_ns = r;
-  rec->hdr_len = get32(h + 4);
-  rec->payload_len = get32(h + 8);
+  rec->hdr_len = hc_get32(h + 4);
+  rec->payload_len = hc_get32(h + 8);
   rec->hdr = t->buf;
   rec->payload = t->buf + rec->hdr_len;
   return HC_OK;
