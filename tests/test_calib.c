@@ -13,10 +13,7 @@ static char path[512];
 
 static const char *write_file(const char *name, const char *text) {
   snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
+  tu_write_text(path, text);
   return path;
 }
 

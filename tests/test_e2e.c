@@ -290,13 +290,6 @@ static void test_every_frame(void **state) {
   free(r2);
 }
 
-static void write_file(const char *path, const char *text) {
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
-}
-
 /* Camera and sequence of every JPEG packet in a take: jpeg[c][seq] = count. */
 static int take_jpegs(const char *path, int jpeg[NCAM][NFRAMES]) {
   hc_take *t;
@@ -345,7 +338,7 @@ static void test_jpeg_request(void **state) {
            "request-jpeg-every = 5\nrecord = %s/req.take\n"
            "dump-masks = %s/req-masks\nreport = %s\nlog-level = warn\n",
            port, cep, dir, dir, wrong);
-  write_file(conf, text);
+  tu_write_text(conf, text);
   char exe[1100], report[700], take[700];
   snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
   snprintf(report, sizeof report, "%s/req.json", dir);

@@ -14,10 +14,7 @@ static char dir[] = "/tmp/hc_fuseopts_XXXXXX";
 static const char *write_conf(const char *name, const char *text) {
   static char path[300];
   snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
+  tu_write_text(path, text);
   return path;
 }
 

@@ -277,13 +277,6 @@ static void test_random_garbage(void **state) {
   hc_rx_free(rx);
 }
 
-static void write_text(const char *path, const char *text) {
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs(text, f);
-  fclose(f);
-}
-
 /* CURVE: the host allows node A's key only. A's message arrives; B (an
  * unknown key pair) is refused by the ZAP handler and nothing arrives. */
 static void test_curve(void **state) {
@@ -300,7 +293,7 @@ static void test_curve(void **state) {
   assert_int_equal(hc_curve_write_keypair(b, pb), HC_OK);
   char text[200];
   snprintf(text, sizeof text, "# nodes\n%s\n", pa);
-  write_text(allowed, text);
+  tu_write_text(allowed, text);
   char check[41];
   assert_int_equal(hc_curve_read_keys(a, check, NULL), HC_OK);
   assert_string_equal(check, pa);
@@ -344,7 +337,7 @@ static void test_curve(void **state) {
   hc_sender_free(tb);
   hc_receiver_free(r);
   /* Bad key files are refused with a message. */
-  write_text(b, "public = tooshort\n");
+  tu_write_text(b, "public = tooshort\n");
   assert_int_equal(hc_curve_read_keys(b, check, NULL), HC_E_FORMAT);
   assert_int_equal(hc_curve_read_keys(allowed, NULL, check), HC_E_FORMAT);
   unlink(host), unlink(a), unlink(b), unlink(allowed), rmdir(dir);
@@ -366,7 +359,7 @@ static void test_key_files(void **state) {
   assert_int_equal(strlen(kp), 40);
   assert_int_equal(strlen(ks), 40);
   snprintf(text, sizeof text, "public = %s\nsecret=%s\n", kp, ks);
-  write_text(path, text);
+  tu_write_text(path, text);
   assert_int_equal(hc_curve_read_keys(path, pub, sec), HC_OK);
   assert_string_equal(pub, kp);
   assert_string_equal(sec, ks);
@@ -376,12 +369,12 @@ static void test_key_files(void **state) {
   snprintf(host, sizeof host, "%s/host", dir);
   assert_int_equal(hc_curve_write_keypair(host, pub), HC_OK);
   snprintf(text, sizeof text, "# allowed nodes\n%s\n  %s  \n", ks, kp);
-  write_text(allowed, text);
+  tu_write_text(allowed, text);
   hc_receiver *r;
   hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, host, allowed};
   assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   hc_receiver_free(r);
-  write_text(allowed, "#short comment\nnot a key\n");
+  tu_write_text(allowed, "#short comment\nnot a key\n");
   assert_int_equal(hc_receiver_new(&r, &ro), HC_E_FORMAT);
   unlink(path), unlink(host), unlink(allowed), rmdir(dir);
 }
@@ -622,9 +615,9 @@ static void test_curve_several(void **state) {
   assert_int_equal(hc_curve_write_keypair(a, pa), HC_OK);
   assert_int_equal(hc_curve_write_keypair(b, pb), HC_OK);
   snprintf(text, sizeof text, "%s\n", pa);
-  write_text(al1, text);
+  tu_write_text(al1, text);
   snprintf(text, sizeof text, "%s\n", pb);
-  write_text(al2, text);
+  tu_write_text(al2, text);
   hc_receiver *r1, *r2;
   hc_receiver_options o1 = {"tcp://127.0.0.1:0", 0, host, al1}, o2 = o1;
   o2.allowed_keys = al2;

@@ -79,6 +79,15 @@ static inline long tu_count(const hc_image *m, uint8_t v) {
   return n;
 }
 
+/* Writes text to path (a test's temporary file); fails the test if it
+ * cannot. */
+static inline void tu_write_text(const char *path, const char *text) {
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  assert_true(fputs(text, f) >= 0);
+  assert_int_equal(fclose(f), 0);
+}
+
 /* One OpenCL runtime per test program (building kernels is the slow part). */
 static hc_cl *tu_cl_shared;
 static inline hc_cl *tu_cl(void) {
