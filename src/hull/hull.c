@@ -64,11 +64,6 @@ typedef struct {
   double a[3], b; /* a . X + b >= 0 */
 } half_space;
 
-/* Pixel rectangle x0 x1 y0 y1 of the foreground (255); 0 when empty. */
-static int pixel_rect(const hc_view *v, int px[4]) {
-  return hc_image_value_rect(v->mask, HC_FG, px);
-}
-
 /* Pixel rectangle grown by 1 px -> bounding rectangle in undistorted
  * normalised coordinates, from points along its sides. */
 static hc_status silhouette_rect(const hc_view *v, const int px[4],
@@ -150,7 +145,7 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
     return hc_fail(HC_E_NOMEM, "common view");
   hc_status s = HC_OK;
   for (int c = 0; c < n && s == HC_OK; c++)
-    if (v[c].mask && !pixel_rect(&v[c], &px[4 * c]))
+    if (v[c].mask && !hc_image_value_rect(v[c].mask, HC_FG, &px[4 * c]))
       s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
   if (s == HC_OK)
     s = common_view_rects(v, n, px, lo, hi);

@@ -180,7 +180,6 @@ typedef struct {
 
 typedef struct {
   const im_cam *cams;
-  const int *order;
   const hc_hull_grid *g;
   int n, part, parts;
   double *k;            /* crossings and one camera's kept intervals */
@@ -330,8 +329,8 @@ static void *im_part(void *arg) {
   const hc_hull_grid *g = j->g;
   j->s = im_start(j);
   for (int c = 0; c < j->n && j->s == HC_OK && j->nlive > 0; c++)
-    if (j->cams[j->order[c]].e)
-      j->s = im_camera(j, &j->cams[j->order[c]]);
+    if (j->cams[c].e)
+      j->s = im_camera(j, &j->cams[c]);
   double top = g->n[g->axis] - 1.5;
   for (long r = 0; r < j->nlive && j->s == HC_OK; r++) {
     const im_live *L = &j->live[r];
@@ -346,14 +345,14 @@ static void *im_part(void *arg) {
   return NULL;
 }
 
-static hc_status im_run(im_cam *cams, const int *order, int n, int maxbin,
-                        int threads, hc_hull_grid *g, hc_hull_stats *st) {
+static hc_status im_run(im_cam *cams, int n, int maxbin, int threads,
+                        hc_hull_grid *g, hc_hull_stats *st) {
   im_job jobs[IM_MAX_THREADS];
   hc_status s = HC_OK;
   for (int t = 0; t < threads; t++) {
     im_job *j = &jobs[t];
     memset(j, 0, sizeof *j);
-    j->cams = cams, j->order = order, j->g = g, j->n = n;
+    j->cams = cams, j->g = g, j->n = n;
     j->part = t, j->parts = threads;
     j->k = malloc((size_t)(3 * maxbin + 8) * sizeof *j->k);
     if (!j->k)
@@ -422,14 +421,8 @@ hc_status hc_image_cast(const hc_view *v, const hc_cone *cones, int n,
   hc_status s = im_setup_all(cams, v, cones, n, threads, g);
   for (int c = 0; c < n; c++)
     maxbin = cams[c].maxbin > maxbin ? cams[c].maxbin : maxbin;
-  int *order = malloc((size_t)(n > 0 ? n : 1) * sizeof *order);
-  if (!order)
-    s = hc_fail(HC_E_NOMEM, "image core: order");
-  for (int c = 0; s == HC_OK && c < n; c++)
-    order[c] = c;
   if (s == HC_OK)
-    s = im_run(cams, order, n, maxbin, threads, g, st);
-  free(order);
+    s = im_run(cams, n, maxbin, threads, g, st);
   for (int c = 0; c < n; c++)
     free(cams[c].start), free(cams[c].e);
   free(cams);
