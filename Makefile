@@ -8,7 +8,7 @@ CFLAGS   += -std=gnu11 $(OPT) -g -Wall -Wextra -Werror -ffp-contract=off -fno-st
 CXXFLAGS += -std=c++17 $(OPT) -g -Wall -Wextra -Werror -MMD -MP -I/usr/include/opencv4 -I/usr/include/libcamera $(SAN)
 # The OpenCV subset has no opencv4.pc: name the libraries.
 OPENCV_LIBS = -lopencv_video -lopencv_videoio -lopencv_imgcodecs -lopencv_imgproc -lopencv_core
-LDLIBS   += $(OPENCV_LIBS) -lembree3 -lzstd -lzmq -lgpiod -lv4l2 -lcamera -lcamera-base -lOpenCL -lm -lpthread -lstdc++
+LDLIBS   += $(OPENCV_LIBS) -lembree3 -lzstd -ldeflate -lzmq -lgpiod -lv4l2 -lcamera -lcamera-base -lOpenCL -lm -lpthread -lstdc++
 LDFLAGS  += $(SAN)
 
 LIB_C    := $(filter-out src/node/% src/fuse/%,$(wildcard src/*/*.c))

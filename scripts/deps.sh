@@ -6,7 +6,7 @@ PKGS="build-essential pkg-config
 pocl-opencl-icd ocl-icd-opencl-dev opencl-headers clinfo
 libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev
 libopencv-videoio-dev libopencv-video-dev
-libembree-dev libcmocka-dev libzmq3-dev libzstd-dev libgpiod-dev
+libembree-dev libcmocka-dev libzmq3-dev libzstd-dev libdeflate-dev libgpiod-dev
 libcamera-dev libv4l-dev"
 missing=""
 for p in $PKGS; do

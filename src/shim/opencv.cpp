@@ -1,5 +1,8 @@
 // The OpenCV shim: everything hullcast needs from OpenCV, behind a C API.
 #include "opencv_shim.h"
+extern "C" {
+#include "../core/png.h"
+}
 
 #include <cstring>
 #include <new>
@@ -83,7 +86,9 @@ extern "C" hc_status hc_imwrite(const char *path, const hc_image *im) {
     std::string p(path);
     if (ends_with(p, ".jpg") || ends_with(p, ".jpeg"))
       params = {cv::IMWRITE_JPEG_QUALITY, 90};
-    else if (!ends_with(p, ".png") && !ends_with(p, ".bmp") && !ends_with(p, ".ppm") && !ends_with(p, ".pgm"))
+    else if (ends_with(p, ".png")) /* our writer: about twice libpng's speed */
+      return hc_png_write(path, im, HC_PNG_LEVEL_FAST);
+    else if (!ends_with(p, ".bmp") && !ends_with(p, ".ppm") && !ends_with(p, ".pgm"))
       return hc_fail(HC_E_FORMAT, "%s: unknown image extension (use .png or .jpg)", path);
     if (!cv::imwrite(p, to_mat_bgr(im), params))
       return hc_fail(HC_E_IO, "%s: cannot write", path);

@@ -11,7 +11,8 @@ extern "C" {
 
 /* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
 hc_status hc_imread(const char *path, hc_image *out, int channels);
-/* Format from the extension: .png, .jpg/.jpeg (quality 90), .bmp, .ppm. */
+/* Format from the extension: .png (core/png.h, level 1), .jpg/.jpeg
+ * (quality 90), .bmp, .ppm. */
 hc_status hc_imwrite(const char *path, const hc_image *im);
 /* JPEG/PNG encode into a malloc'd buffer (for colour packets). */
 hc_status hc_imencode(const char *ext, const hc_image *im, int quality,

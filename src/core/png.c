@@ -1,0 +1,143 @@
+/* PNG writer (png.h): signature, IHDR, one IDAT, IEND (PNG spec, 2nd ed.,
+ * sections 5 and 11). */
+#include "png.h"
+
+#include <errno.h>
+#include <libdeflate.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static void put_be32(uint8_t *p, uint32_t v) {
+  p[0] = (uint8_t)(v >> 24);
+  p[1] = (uint8_t)(v >> 16);
+  p[2] = (uint8_t)(v >> 8);
+  p[3] = (uint8_t)v;
+}
+
+/* Writes a chunk's length and type at p; the data follows at p + 8 and
+ * the CRC (over type and data) after it. Returns the chunk's size. */
+static size_t close_chunk(uint8_t *p, const char type[4], size_t n) {
+  put_be32(p, (uint32_t)n);
+  memcpy(p + 4, type, 4);
+  put_be32(p + 8 + n, libdeflate_crc32(0, p + 4, n + 4));
+  return n + 12;
+}
+
+/* Row y as the file stores it (1 or 3 channels); RGBA drops alpha. */
+static const uint8_t *raw_row(const hc_image *im, int y, uint8_t *tmp) {
+  const uint8_t *s = hc_image_row(im, y);
+  if (im->channels != 4)
+    return s;
+  for (int x = 0; x < im->width; x++)
+    memcpy(tmp + 3 * x, s + 4 * x, 3);
+  return tmp;
+}
+
+/* The filtered scanlines: filter type 2 (Up) on every row, the byte minus
+ * the byte above (the row above the first is zero). */
+static void filter_rows(const hc_image *im, size_t row, uint8_t *out,
+                        uint8_t *tmp[2]) {
+  const uint8_t *prev = NULL;
+  for (int y = 0; y < im->height; y++) {
+    const uint8_t *cur = raw_row(im, y, tmp[y & 1]);
+    uint8_t *d = out + (size_t)y * (row + 1);
+    d[0] = 2;
+    if (prev)
+      for (size_t i = 0; i < row; i++)
+        d[1 + i] = (uint8_t)(cur[i] - prev[i]);
+    else
+      memcpy(d + 1, cur, row);
+    prev = cur;
+  }
+}
+
+static hc_status check_image(const hc_image *im, int level) {
+  if (!im || !im->data || im->width <= 0 || im->height <= 0)
+    return hc_fail(HC_E_INVAL, "png: empty image");
+  if (im->channels != 1 && im->channels != 3 && im->channels != 4)
+    return hc_fail(HC_E_INVAL, "png: %d channels (want 1, 3 or 4)",
+                   im->channels);
+  if (level < 0 || level > 12)
+    return hc_fail(HC_E_INVAL, "png: compression level %d (want 0-12)", level);
+  return HC_OK;
+}
+
+/* Filters and compresses into the IDAT chunk's data at *buf + off. */
+static hc_status deflate_rows(const hc_image *im, int level, size_t off,
+                              uint8_t **buf, size_t *n) {
+  int ch = im->channels == 1 ? 1 : 3;
+  size_t row = (size_t)im->width * ch, raw = (size_t)im->height * (row + 1);
+  struct libdeflate_compressor *z = libdeflate_alloc_compressor(level);
+  uint8_t *f = malloc(raw), *tmp[2] = {malloc(row), malloc(row)};
+  size_t cap = z ? libdeflate_zlib_compress_bound(z, raw) : 0;
+  *buf = z && f && tmp[0] && tmp[1] ? malloc(off + cap + 24) : NULL;
+  hc_status s = HC_OK;
+  if (!*buf) {
+    s = hc_fail(HC_E_NOMEM, "png: no memory for %dx%d", im->width, im->height);
+  } else {
+    filter_rows(im, row, f, tmp);
+    *n = libdeflate_zlib_compress(z, f, raw, *buf + off, cap);
+    if (*n == 0)
+      s = hc_fail(HC_E_FORMAT, "png: deflate failed");
+  }
+  free(f);
+  free(tmp[0]);
+  free(tmp[1]);
+  if (z)
+    libdeflate_free_compressor(z);
+  return s;
+}
+
+hc_status hc_png_encode(const hc_image *im, int level, uint8_t **buf,
+                        size_t *len) {
+  static const uint8_t sig[8] = {137, 'P', 'N', 'G', '\r', '\n', 26, '\n'};
+  *buf = NULL;
+  *len = 0;
+  HC_TRY(check_image(im, level));
+  size_t n = 0, idat = 8 + 25; /* signature, IHDR chunk */
+  uint8_t *b = NULL;
+  hc_status s = deflate_rows(im, level, idat + 8, &b, &n);
+  if (s != HC_OK) {
+    free(b);
+    return s;
+  }
+  memcpy(b, sig, 8);
+  uint8_t *h = b + 8 + 8;
+  put_be32(h, (uint32_t)im->width);
+  put_be32(h + 4, (uint32_t)im->height);
+  h[8] = 8;                         /* bit depth */
+  h[9] = im->channels == 1 ? 0 : 2; /* grey or RGB */
+  h[10] = h[11] = h[12] = 0; /* deflate, adaptive filters, no interlace */
+  close_chunk(b + 8, "IHDR", 13);
+  size_t end = idat + close_chunk(b + idat, "IDAT", n);
+  *len = end + close_chunk(b + end, "IEND", 0);
+  *buf = b;
+  return HC_OK;
+}
+
+hc_status hc_png_write(const char *path, const hc_image *im, int level) {
+  uint8_t *buf;
+  size_t len;
+  HC_TRY(hc_png_encode(im, level, &buf, &len));
+  FILE *f = fopen(path, "wb");
+  if (!f) {
+    free(buf);
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  }
+  struct stat st;
+  int regular = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
+  size_t w = fwrite(buf, 1, len, f);
+  int err = w != len ? errno : 0;
+  free(buf);
+  if (fclose(f) != 0 && !err)
+    err = errno ? errno : EIO;
+  if (w != len || err) {
+    if (regular) /* a truncated PNG is worse than none */
+      remove(path);
+    return hc_fail(HC_E_IO, "%s: write failed: %s", path,
+                   strerror(err ? err : EIO));
+  }
+  return HC_OK;
+}

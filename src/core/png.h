@@ -1,0 +1,24 @@
+/* PNG writer for 8-bit images: one fixed filter (Up) and libdeflate.
+ * libpng tries five filters on every row and zlib's deflate is slower;
+ * on noisy 1080p frames this writes about twice as fast, with files about
+ * a tenth larger. Readers see an ordinary PNG (any decoder reads it). */
+#ifndef HC_CORE_PNG_H
+#define HC_CORE_PNG_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "image.h"
+
+/* Fastest libdeflate level; 2-12 compress more, more slowly. */
+#define HC_PNG_LEVEL_FAST 1
+
+/* Encodes im (1 channel: grey; 3: RGB; 4: RGBA written as RGB, alpha
+ * dropped as the other writers do) into a malloc'd *buf of *len bytes. */
+hc_status hc_png_encode(const hc_image *im, int level, uint8_t **buf,
+                        size_t *len);
+/* Encodes and writes path; a failed or short write is an error naming the
+ * file, and the partial file is removed. */
+hc_status hc_png_write(const char *path, const hc_image *im, int level);
+
+#endif

@@ -1,0 +1,136 @@
+/* The PNG writer: hand-worked scanlines and chunk CRCs, and round trips
+ * through OpenCV's decoder (an independent reader). */
+#include "testutil.h"
+
+#include <libdeflate.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "../src/core/png.h"
+#include "../src/shim/opencv_shim.h"
+
+static uint32_t be32(const uint8_t *p) {
+  return (uint32_t)p[0] << 24 | (uint32_t)p[1] << 16 | (uint32_t)p[2] << 8 |
+         p[3];
+}
+
+/* CRC-32 bit by bit (polynomial 0xEDB88320), independent of the writer's. */
+static uint32_t crc32_bitwise(const uint8_t *p, size_t n) {
+  uint32_t c = 0xFFFFFFFFu;
+  for (size_t i = 0; i < n; i++) {
+    c ^= p[i];
+    for (int k = 0; k < 8; k++)
+      c = c & 1 ? c >> 1 ^ 0xEDB88320u : c >> 1;
+  }
+  return ~c;
+}
+
+/* Checks the chunk at p (its CRC too) and returns a pointer to its data. */
+static const uint8_t *chunk(const uint8_t *p, const char *type, uint32_t *n) {
+  *n = be32(p);
+  assert_memory_equal(p + 4, type, 4);
+  assert_int_equal(be32(p + 8 + *n), crc32_bitwise(p + 4, *n + 4));
+  return p + 8;
+}
+
+/* A 2x2 grey image [[10, 20], [15, 5]]: Up filter, so the scanlines are
+ * 2 10 20 (row 0 minus a zero row) and 2 5 241 (15-10, 5-20 mod 256). */
+static void test_hand_worked_grey(void **state) {
+  (void)state;
+  hc_image im;
+  assert_int_equal(hc_image_new(&im, 2, 2, 1), HC_OK);
+  uint8_t px[4] = {10, 20, 15, 5};
+  memcpy(hc_image_row(&im, 0), px, 2);
+  memcpy(hc_image_row(&im, 1), px + 2, 2);
+  uint8_t *b;
+  size_t len;
+  assert_int_equal(hc_png_encode(&im, 6, &b, &len), HC_OK);
+  static const uint8_t sig[8] = {137, 80, 78, 71, 13, 10, 26, 10};
+  assert_memory_equal(b, sig, 8);
+  uint32_t n;
+  const uint8_t *h = chunk(b + 8, "IHDR", &n);
+  assert_int_equal(n, 13);
+  assert_int_equal(be32(h), 2);
+  assert_int_equal(be32(h + 4), 2);
+  assert_int_equal(h[8], 8); /* bit depth */
+  assert_int_equal(h[9], 0); /* grey */
+  const uint8_t *d = chunk(b + 33, "IDAT", &n);
+  uint8_t rows[6];
+  size_t got = 0;
+  struct libdeflate_decompressor *z = libdeflate_alloc_decompressor();
+  assert_int_equal(libdeflate_zlib_decompress(z, d, n, rows, 6, &got), 0);
+  libdeflate_free_decompressor(z);
+  static const uint8_t want[6] = {2, 10, 20, 2, 5, 241};
+  assert_int_equal(got, 6);
+  assert_memory_equal(rows, want, 6);
+  chunk(b + 33 + 12 + n, "IEND", &n);
+  assert_int_equal(n, 0);
+  assert_int_equal(len, 33 + 12 + be32(b + 33) + 12);
+  free(b);
+  hc_image_release(&im);
+}
+
+/* Odd sizes, a padded stride and fixed-seed noise over a gradient: every
+ * pixel comes back through OpenCV's reader, alpha dropped for RGBA. */
+static void round_trip(int channels, int level) {
+  hc_image im = {37, 23, channels, 0, NULL};
+  im.stride = (size_t)37 * channels + 5;
+  im.data = calloc(im.stride * 23, 1);
+  uint32_t seed = 7u + (uint32_t)channels;
+  for (int y = 0; y < 23; y++)
+    for (int x = 0; x < 37 * channels; x++)
+      hc_image_row(&im, y)[x] =
+          (uint8_t)(x * 3 + y * 7 + (tu_rand(&seed) & 15));
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_png_%d_%d_%d.png", (int)getpid(),
+           channels, level);
+  assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  assert_int_equal(hc_png_write(path, &im, level), HC_OK);
+  hc_image back;
+  int rch = channels == 1 ? 1 : 3;
+  assert_int_equal(hc_imread(path, &back, rch), HC_OK);
+  assert_int_equal(back.width, 37);
+  assert_int_equal(back.height, 23);
+  for (int y = 0; y < 23; y++)
+    for (int x = 0; x < 37; x++)
+      assert_memory_equal(hc_image_px(&back, x, y), hc_image_px(&im, x, y),
+                          rch);
+  remove(path);
+  hc_image_release(&back);
+  free(im.data);
+}
+
+static void test_round_trip(void **state) {
+  (void)state;
+  for (int c = 1; c <= 4; c++)
+    if (c != 2)
+      for (int level = 0; level <= 12; level += 6)
+        round_trip(c, level == 0 ? HC_PNG_LEVEL_FAST : level);
+}
+
+static void test_bad_arguments(void **state) {
+  (void)state;
+  hc_image im, two = {4, 4, 2, 8, NULL};
+  assert_int_equal(hc_image_new(&im, 4, 4, 1), HC_OK);
+  uint8_t buf[32] = {0};
+  two.data = buf;
+  uint8_t *b;
+  size_t len;
+  assert_int_equal(hc_png_encode(&two, 1, &b, &len), HC_E_INVAL);
+  assert_null(b);
+  assert_int_equal(hc_png_encode(&im, 13, &b, &len), HC_E_INVAL);
+  assert_int_equal(hc_png_encode(&im, -1, &b, &len), HC_E_INVAL);
+  const char *bad = "/nonexistent-dir-hc/x.png";
+  assert_int_equal(hc_png_write(bad, &im, 1), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), bad));
+  hc_image_release(&im);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_hand_worked_grey),
+      cmocka_unit_test(test_round_trip),
+      cmocka_unit_test(test_bad_arguments),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
