@@ -880,6 +880,48 @@ static void test_floor_grid_rays(void **state) {
 }
 
 /* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
+/* The studio room's 16-ray path (exits in lanes, noise grouped by face)
+ * against its scalar reference ray by ray, bit for bit: runs of every
+ * length 1..16, from a camera and from off-centre points, directions
+ * with zero components included (the exit's parallel-axis branch). */
+static void test_room_lanes_match_scalar(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 64, 48, 2, 1);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  const hc_world *w = &t->world;
+  assert_non_null(w->hit16);
+  const float origins[3][3] = {
+      {3.1f, -1.2f, 1.0f}, {0, 0, 1.7f}, {-4.0f, 3.9f, 0.05f}};
+  long rays = 0;
+  uint64_t h = 12345;
+  for (int oi = 0; oi < 3; oi++)
+    for (int n = 1; n <= 16; n++)
+      for (int rep = 0; rep < 40; rep++) {
+        float d[16 * 3];
+        for (int k = 0; k < 3 * n; k++) {
+          h = h * 6364136223846793005ULL + 1442695040888963407ULL;
+          d[k] = (float)((double)(h >> 11) / 9007199254740992.0) * 2 - 1;
+          if ((h >> 7) % 7 == 0)
+            d[k] = 0; /* parallel to a face */
+        }
+        hc_bg_hit v[16], s;
+        int ok[16];
+        memset(v, 0, sizeof v);
+        w->hit16(w->ctx, origins[oi], d, n, v, ok);
+        for (int k = 0; k < n; k++) {
+          memset(&s, 0, sizeof s);
+          int sok = w->hit(w->ctx, origins[oi], d + 3 * k, &s);
+          assert_int_equal(ok[k], sok);
+          assert_memory_equal(&v[k], &s, sizeof s);
+          rays++;
+        }
+      }
+  print_message("%ld rays, 16-ray path identical\n", rays);
+  hc_take_free(t);
+}
+
 static void test_small_take_speed(void **state) {
   (void)state;
   char dir[] = "/tmp/hc_synth_speed_XXXXXX";
@@ -935,6 +977,7 @@ int main(void) {
       cmocka_unit_test(test_outdoor_cloud),
       cmocka_unit_test(test_motion_blur),
       cmocka_unit_test(test_options),
+      cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

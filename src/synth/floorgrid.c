@@ -142,10 +142,14 @@ static int beam_class(const pbound *q, const beam *bm) {
   double uz = bm->u[2], z = bm->pc[2];
   if (!(uz > 0))
     return HC_VIS_MIXED;
-  double s0 = fmax(0, (q->zlo - z - bm->hc - MARGIN) / (uz + bm->k));
+  /* fmax and fmin inline (they are library calls): the numerators end
+   * in a subtraction or addition of MARGIN, never -0, and nothing here is
+   * NaN, so these give the same values */
+  double s0 = (q->zlo - z - bm->hc - MARGIN) / (uz + bm->k);
   double s1 =
       uz > bm->k ? (q->zhi - z + bm->hc + MARGIN) / (uz - bm->k) : bm->smax;
-  s1 = fmin(s1, bm->smax);
+  s0 = s0 > 0 ? s0 : 0;
+  s1 = s1 < bm->smax ? s1 : bm->smax;
   if (s0 > s1)
     return HC_VIS_CLEAR; /* the beam passes below or above the solid */
   double p0[3], p1[3], sg, tg;

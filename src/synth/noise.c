@@ -87,15 +87,32 @@ value_noise8(const hc_lattice *l, __m256 x, __m256 y, __m256 *ok) {
   in = _mm256_and_ps(in, _mm256_cmp_ps(fy, j0, _CMP_GE_OQ));
   in = _mm256_and_ps(in, _mm256_cmp_ps(fy, j1, _CMP_LE_OQ));
   *ok = _mm256_and_ps(*ok, in);
-  __m256i di = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fx, i0), in));
-  __m256i dj = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fy, j0), in));
-  __m256i ni = _mm256_set1_epi32(l->ni);
-  __m256i q = _mm256_add_epi32(_mm256_mullo_epi32(dj, ni), di);
-  __m256i one = _mm256_set1_epi32(1), q2 = _mm256_add_epi32(q, ni);
-  __m256 a = _mm256_i32gather_ps(l->v, q, 4);
-  __m256 b = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q, one), 4);
-  __m256 c = _mm256_i32gather_ps(l->v, q2, 4);
-  __m256 d = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q2, one), 4);
+  __m256 a, b, c, d;
+  /* all 8 points in one cell (neighbouring pixels mostly are): its 4
+   * values once, broadcast, instead of 4 gathers; the same values */
+  __m256 x0 = _mm256_permute_ps(_mm256_permute2f128_ps(fx, fx, 0), 0);
+  __m256 y0 = _mm256_permute_ps(_mm256_permute2f128_ps(fy, fy, 0), 0);
+  __m256 one_cell = _mm256_and_ps(_mm256_cmp_ps(fx, x0, _CMP_EQ_OQ),
+                                  _mm256_cmp_ps(fy, y0, _CMP_EQ_OQ));
+  if (_mm256_movemask_ps(_mm256_and_ps(one_cell, in)) == 0xff) {
+    const float *q =
+        l->v + (size_t)(_mm256_cvtss_f32(fy) - (float)l->j0) * (size_t)l->ni +
+        (size_t)(_mm256_cvtss_f32(fx) - (float)l->i0);
+    a = _mm256_set1_ps(q[0]);
+    b = _mm256_set1_ps(q[1]);
+    c = _mm256_set1_ps(q[l->ni]);
+    d = _mm256_set1_ps(q[l->ni + 1]);
+  } else {
+    __m256i di = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fx, i0), in));
+    __m256i dj = _mm256_cvttps_epi32(_mm256_and_ps(_mm256_sub_ps(fy, j0), in));
+    __m256i ni = _mm256_set1_epi32(l->ni);
+    __m256i q = _mm256_add_epi32(_mm256_mullo_epi32(dj, ni), di);
+    __m256i one = _mm256_set1_epi32(1), q2 = _mm256_add_epi32(q, ni);
+    a = _mm256_i32gather_ps(l->v, q, 4);
+    b = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q, one), 4);
+    c = _mm256_i32gather_ps(l->v, q2, 4);
+    d = _mm256_i32gather_ps(l->v, _mm256_add_epi32(q2, one), 4);
+  }
   __m256 two = _mm256_set1_ps(2), three = _mm256_set1_ps(3);
   __m256 u = _mm256_sub_ps(x, fx), v = _mm256_sub_ps(y, fy);
   u = _mm256_mul_ps(_mm256_mul_ps(u, u),
@@ -131,29 +148,31 @@ fbm8(const hc_noise_tab *t, const float *px, const float *py, float *out) {
  * the tables are redone by the scalar path. */
 static void fbm_n_avx2(const hc_noise_tab *t, const float *x, const float *y,
                        float *out, int n) {
-  for (int k0 = 0; k0 < n; k0 += 8) {
-    int m = n - k0 < 8 ? n - k0 : 8;
-    float bx[8], by[8], bo[8];
-    for (int k = 0; k < 8; k++) {
-      bx[k] = x[k0 + (k < m ? k : 0)];
-      by[k] = y[k0 + (k < m ? k : 0)];
-    }
-    int ok = fbm8(t, bx, by, bo);
-    for (int k = 0; k < m; k++)
-      out[k0 + k] = ok >> k & 1 ? bo[k] : hc_fbm2_tab(t, bx[k], by[k]);
+  int k0 = 0;
+  for (; k0 + 8 <= n; k0 += 8) { /* full groups straight from x, y */
+    int ok = fbm8(t, x + k0, y + k0, out + k0);
+    for (int k = 0; k < 8 && ok != 0xff; k++)
+      if (!(ok >> k & 1))
+        out[k0 + k] = hc_fbm2_tab(t, x[k0 + k], y[k0 + k]);
   }
+  if (k0 == n)
+    return;
+  int m = n - k0;
+  float bx[8], by[8], bo[8];
+  for (int k = 0; k < 8; k++) {
+    bx[k] = x[k0 + (k < m ? k : 0)];
+    by[k] = y[k0 + (k < m ? k : 0)];
+  }
+  int ok = fbm8(t, bx, by, bo);
+  for (int k = 0; k < m; k++)
+    out[k0 + k] = ok >> k & 1 ? bo[k] : hc_fbm2_tab(t, bx[k], by[k]);
 }
 #endif
 
 void hc_fbm2_tab_n(const hc_noise_tab *t, const float *x, const float *y,
                    float *out, int n) {
 #ifdef HC_NOISE_AVX2
-  /* every octave needs a table of at least one cell (the gathers of an
-   * outside lane read cell 0) */
-  int tabs = t->octaves <= HC_NOISE_TAB_OCTAVES;
-  for (int o = 0; o < t->octaves && tabs; o++)
-    tabs = t->oct[o].ni >= 2 && t->oct[o].nj >= 2;
-  if (tabs && __builtin_cpu_supports("avx2")) {
+  if (t->avx2) {
     fbm_n_avx2(t, x, y, out, n);
     return;
   }
@@ -184,6 +203,13 @@ hc_status hc_noise_tab_init(hc_noise_tab *t, uint64_t key, int octaves,
         l->v[(size_t)j * l->ni + i] =
             lattice(key + (uint64_t)o, l->i0 + i, l->j0 + j);
   }
+#ifdef HC_NOISE_AVX2
+  /* every octave needs a table of at least one cell (the gathers of an
+   * outside lane read cell 0) */
+  t->avx2 = octaves <= HC_NOISE_TAB_OCTAVES && __builtin_cpu_supports("avx2");
+  for (int o = 0; o < octaves && t->avx2; o++)
+    t->avx2 = t->oct[o].ni >= 2 && t->oct[o].nj >= 2;
+#endif
   return HC_OK;
 }
 

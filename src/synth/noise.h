@@ -59,6 +59,7 @@ typedef struct hc_lattice {
 typedef struct hc_noise_tab {
   uint64_t key;
   int octaves;
+  int avx2; /* hc_fbm2_tab_n may take its AVX2 path (set by init) */
   hc_lattice oct[HC_NOISE_TAB_OCTAVES];
 } hc_noise_tab;
 /* Tables for hc_fbm2(key, x, y, octaves) over [x0, x1] x [y0, y1];

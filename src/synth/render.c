@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "floorgrid.h"
+#include "lanes.h"
 #include "noise.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -47,6 +48,7 @@ struct hc_renderer {
   uint32_t lut32[4096]; /* lut widened for AVX2 gathers */
 #endif
   int nodist;        /* pinhole without lens distortion */
+  double *colx;      /* nodist: (x - cx) / fx per column, padded to 16 */
   float *dn, *sig;   /* counts and noise spread of the cached colour */
   hc_sensor dn_for;  /* the sensor they were computed for */
   chunk_info *chunk; /* per 16-pixel run of a row */
@@ -460,6 +462,88 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
     out[k] = r->alb[3 * i + k] * irr[k];
 }
 
+/* Lanes of 4 pixels from i0 (lanes past nl repeat pixel i0): surface
+ * point p and normal n as surface_point and bg_shade read them. */
+static void run_points(const hc_renderer *r, size_t i0, int nl, v4f p[3],
+                       v4f n[3]) {
+  v4f d[3], t;
+  if (nl >= 4) {
+    v4_load3(r->dir + 3 * i0, d);
+    v4_load3(r->nrm + 3 * i0, n);
+    memcpy(&t, r->bgt + i0, sizeof t);
+  } else { /* the row's tail, lane by lane */
+    t = (v4f){0, 0, 0, 0};
+    for (int k = 0; k < 4; k++) {
+      size_t i = i0 + (size_t)(k < nl ? k : 0);
+      for (int q = 0; q < 3; q++) {
+        d[q][k] = r->dir[3 * i + q];
+        n[q][k] = r->nrm[3 * i + q];
+      }
+      t[k] = r->bgt[i];
+    }
+  }
+  for (int q = 0; q < 3; q++)
+    p[q] = r->org[q] + t * d[q];
+}
+
+/* light_irr's factor k (irradiance = rgb k) per lane. */
+static void light_k4(const hc_light *L, const v4f p[3], const v4f n[3],
+                     v4f *k) {
+  if (L->directional) {
+    v4f c = n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2];
+    *k = V4_POS0(c);
+    return;
+  }
+  v4f w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
+  v4f d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = d2;
+  v4_sqrtf(&d);
+  v4f cr = (n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d, ce = w[2] / d;
+  cr = V4_POS0(cr);
+  ce = V4_POS0(ce);
+  *k = cr * ce / d2;
+}
+
+/* bg_shade of 4 pixels from i0 where nothing can block a light (the
+ * cache of a world without static solids), as lanes: the same values.
+ * Writes base for the lanes < nl that are not sky. */
+static void shade_run4(hc_renderer *r, const hc_lighting *lt, size_t i0,
+                       int nl) {
+  v4f p[3], n[3], irr[3];
+  run_points(r, i0, nl, p, n);
+  v4f amb = 0.75f + 0.25f * n[2];
+  for (int k = 0; k < 3; k++)
+    irr[k] = lt->ambient[k] * amb;
+  for (int l = 0; l < lt->n; l++) {
+    const hc_light *L = &lt->l[l];
+    v4f kl, e[3];
+    light_k4(L, p, n, &kl);
+    for (int k = 0; k < 3; k++)
+      e[k] = L->rgb[k] * kl;
+    v4i lit = ~(e[0] + e[1] + e[2] <= 0.0f); /* bg_shade's skip */
+    for (int k = 0; k < 3; k++)
+      irr[k] = V4_SEL(lit, irr[k] + 1.0f * e[k], irr[k]);
+  }
+  if (nl >= 4) { /* alb x irr, pixel by pixel; sky keeps its 0 */
+    v4f c[3], a[3];
+    v4_store3((float *)c, irr);
+    memcpy(a, r->alb + 3 * i0, sizeof a);
+    for (int q = 0; q < 3; q++)
+      c[q] = a[q] * c[q];
+    memcpy(r->base + 3 * i0, c, sizeof c);
+    for (int k = 0; k < 4; k++)
+      if (r->surf[i0 + (size_t)k] == HC_SURF_SKY)
+        memset(r->base + 3 * (i0 + (size_t)k), 0, 3 * sizeof(float));
+    return;
+  }
+  for (int k = 0; k < nl; k++) {
+    size_t i = i0 + (size_t)k;
+    if (r->surf[i] == HC_SURF_SKY)
+      continue;
+    for (int q = 0; q < 3; q++)
+      r->base[3 * i + q] = r->alb[3 * i + q] * irr[q][k];
+  }
+}
+
 /* Is the ray o + t w, t in (0, tfar), blocked in scene sc? With who
  * (not NULL), only the solids sc->prims[b], b in who, can block it: the
  * analytic tests Embree's callback runs, without the traversal. */
@@ -660,25 +744,78 @@ static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
   return 1;
 }
 
+/* pinhole_ray for the 16 pixels from column x0 of row y (nodist), 4
+ * lanes at a time, and the vignetting of pixel_ray. */
+static void pinhole_rays16(hc_renderer *r, int y, int x0, int nl) {
+  const hc_pinhole *c = &r->v.pin;
+  const double *R = c->R, *f = c->R + 6, vg = r->v.vignetting;
+  const double dy = ((double)y - c->cy) / c->fy;
+  size_t i0 = (size_t)y * r->width + (size_t)x0;
+  for (int g = 0; g < nl; g += 4) {
+    v4d u, v = {dy, dy, dy, dy}, one = {1, 1, 1, 1}, dd[3];
+    memcpy(&u, r->colx + x0 + g, sizeof u);
+    v4d n = u * u + v * v + one * one;
+    v4_sqrt(&n);
+    for (int q = 0; q < 3; q++)
+      dd[q] = (R[q] * u + R[3 + q] * v + R[6 + q] * one) / n;
+    v4d cs = dd[0] * f[0] + dd[1] * f[1] + dd[2] * f[2];
+    v4d vig = 1 - vg * (1 - cs * cs * cs * cs);
+    v4f df[3], vf = __builtin_convertvector(vig, v4f); /* (float) per lane */
+    for (int q = 0; q < 3; q++)
+      df[q] = __builtin_convertvector(dd[q], v4f);
+    if (nl - g >= 4) {
+      v4_store3(r->dir + 3 * (i0 + (size_t)g), df);
+      memcpy(r->vig + i0 + g, &vf, sizeof vf);
+      continue;
+    }
+    for (int k = 0; k < 4 && g + k < nl; k++) {
+      size_t i = i0 + (size_t)(g + k);
+      for (int q = 0; q < 3; q++)
+        r->dir[3 * i + q] = df[q][k];
+      r->vig[i] = vf[k];
+    }
+  }
+}
+
+static void run_rays(hc_renderer *r, int y, int x0, int nl) {
+  size_t i0 = (size_t)y * r->width + (size_t)x0;
+  if (r->colx) {
+    pinhole_rays16(r, y, x0, nl);
+    return;
+  }
+  for (int k = 0; k < nl; k++)
+    if (!pixel_ray(r, x0 + k, y, r->dir + 3 * (i0 + k), &r->vig[i0 + k]))
+      atomic_store(&r->failed, 1);
+}
+
 static chunk_info *chunk_at(const hc_renderer *r, int y, int x0) {
   return &r->chunk[(size_t)y * (size_t)((r->width + 15) / 16) + x0 / 16];
 }
 
-/* Cone around the run's rays; ball around its shadow-ray origins. */
+/* Cone around the run's rays; ball around its shadow-ray origins. Each
+ * origin is computed once; min and max inline (the NaN-free values here
+ * give what fminf and fmaxf give) and one square root of the largest
+ * squared distance (sqrt is monotonic). */
 static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   chunk_info *ch = chunk_at(r, y, x0);
   size_t i0 = (size_t)y * r->width + x0;
-  float a[3] = {0, 0, 0}, c[3] = {0, 0, 0}, len = 0, cmin = 1, rad = 0;
-  int nb = 0;
+  float a[3] = {0, 0, 0}, c[3] = {0, 0, 0}, len = 0, cmin = 1, e2 = 0;
+  float o[16][3];
+  int nb = 0, bg[16];
   for (int k = 0; k < nl; k++) {
-    float p[3], o[3];
+    const float *d = r->dir + 3 * (i0 + k), *n = r->nrm + 3 * (i0 + k);
+    float t = r->bgt[i0 + k];
     for (int q = 0; q < 3; q++)
-      a[q] += r->dir[3 * (i0 + k) + q];
-    if (r->surf[i0 + k] == HC_SURF_SKY)
+      a[q] += d[q];
+    bg[k] = r->surf[i0 + k] != HC_SURF_SKY;
+    if (!bg[k])
       continue;
-    surface_point(r, i0 + k, p, o);
-    for (int q = 0; q < 3; q++)
-      c[q] += o[q];
+    int floor = r->surf[i0 + k] == HC_SURF_FLOOR;
+    for (int q = 0; q < 3; q++) { /* surface_point, in registers */
+      float pq = r->org[q] + t * d[q];
+      o[k][q] = floor ? (q == 2 ? EPS : pq) : pq + EPS * n[q];
+      c[q] += o[k][q];
+    }
     nb++;
   }
   for (int q = 0; q < 3; q++)
@@ -690,20 +827,19 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   }
   for (int k = 0; k < nl; k++) {
     const float *d = r->dir + 3 * (i0 + k);
-    cmin = fminf(cmin,
-                 d[0] * ch->axis[0] + d[1] * ch->axis[1] + d[2] * ch->axis[2]);
-    if (r->surf[i0 + k] == HC_SURF_SKY)
+    float dot = d[0] * ch->axis[0] + d[1] * ch->axis[1] + d[2] * ch->axis[2];
+    cmin = dot < cmin ? dot : cmin;
+    if (!bg[k])
       continue;
-    float p[3], o[3], e = 0;
-    surface_point(r, i0 + k, p, o);
+    float e = 0;
     for (int q = 0; q < 3; q++)
-      e += (o[q] - ch->c[q]) * (o[q] - ch->c[q]);
-    rad = fmaxf(rad, sqrtf(e));
+      e += (o[k][q] - ch->c[q]) * (o[k][q] - ch->c[q]);
+    e2 = e > e2 ? e : e2;
   }
   cmin = fminf(1, cmin) * (1 - 1e-5f) - 1e-6f; /* rounding margin */
   ch->cos_a = cmin;
   ch->sin_a = sqrtf(fmaxf(0, 1 - cmin * cmin));
-  ch->rad = nb ? rad * 1.0001f + 1e-5f : -1;
+  ch->rad = nb ? sqrtf(e2) * 1.0001f + 1e-5f : -1;
   ch->floor = 1;
   ch->sky = 0;
   for (int k = 0; k < nl; k++) {
@@ -712,18 +848,37 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   }
 }
 
+/* Static solids in front of the run's background hits. */
+static void cache_statics(hc_renderer *r, size_t i0, int nl) {
+  _Alignas(64) struct RTCRayHit16 rh;
+  _Alignas(64) int valid[16] = {0};
+  for (int k = 0; k < nl; k++) {
+    float t = r->bgt[i0 + k];
+    hc_ray16_set(&rh, k, r->org, r->dir + 3 * (i0 + k), 0, isinf(t) ? FAR : t);
+    valid[k] = -1;
+  }
+  hc_rt_intersect16(&r->stat, valid, &rh, 1);
+  for (int k = 0; k < nl; k++) {
+    size_t i = i0 + (size_t)k;
+    if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
+      continue;
+    const hc_prim *p = &r->w.statics[rh.hit.primID[k]];
+    float n[3] = {rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]};
+    r->bgt[i] = rh.ray.tfar[k];
+    r->surf[i] = HC_SURF_OBJECT;
+    memcpy(r->nrm + 3 * i, n, sizeof n);
+    memcpy(r->alb + 3 * i, p->rgb, sizeof p->rgb);
+  }
+}
+
 static void cache_row(void *arg, int y) {
   cache_job *j = arg;
   hc_renderer *r = j->r;
   for (int x0 = 0; x0 < r->width; x0 += 16) {
-    _Alignas(64) struct RTCRayHit16 rh;
-    _Alignas(64) int valid[16] = {0};
     int nl = r->width - x0 < 16 ? r->width - x0 : 16, ok[16];
     hc_bg_hit hs[16];
     size_t i0 = (size_t)y * r->width + x0;
-    for (int k = 0; k < nl; k++)
-      if (!pixel_ray(r, x0 + k, y, r->dir + 3 * (i0 + k), &r->vig[i0 + k]))
-        atomic_store(&r->failed, 1);
+    run_rays(r, y, x0, nl);
     memset(hs, 0, sizeof hs);
     if (r->w.hit16) /* the run at once: its textures vectorise */
       r->w.hit16(r->w.ctx, r->org, r->dir + 3 * i0, nl, hs, ok);
@@ -731,37 +886,24 @@ static void cache_row(void *arg, int y) {
       ok[k] = r->w.hit(r->w.ctx, r->org, r->dir + 3 * (i0 + k), &hs[k]);
     for (int k = 0; k < nl; k++) {
       size_t i = i0 + k;
-      float *d = r->dir + 3 * i;
-      hc_bg_hit h = hs[k];
-      if (!ok[k]) {
-        h.t = INFINITY;
-        h.surf = HC_SURF_SKY;
-      }
-      r->bgt[i] = h.t;
-      r->surf[i] = (uint8_t)h.surf;
-      memcpy(r->nrm + 3 * i, h.n, sizeof h.n);
-      memcpy(r->alb + 3 * i, h.albedo, sizeof h.albedo);
-      hc_ray16_set(&rh, k, r->org, d, 0, isinf(h.t) ? FAR : h.t);
-      valid[k] = -1;
+      const hc_bg_hit *h = &hs[k];
+      r->bgt[i] = ok[k] ? h->t : INFINITY;
+      r->surf[i] = (uint8_t)(ok[k] ? h->surf : HC_SURF_SKY);
+      memcpy(r->nrm + 3 * i, h->n, sizeof h->n);
+      memcpy(r->alb + 3 * i, h->albedo, sizeof h->albedo);
     }
-    if (r->w.nstatic > 0) /* static solids in front */
-      hc_rt_intersect16(&r->stat, valid, &rh, 1);
-    for (int k = 0; k < nl && r->w.nstatic > 0; k++) {
-      size_t i = (size_t)y * r->width + x0 + k;
-      if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID)
-        continue;
-      const hc_prim *p = &r->w.statics[rh.hit.primID[k]];
-      float n[3] = {rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]};
-      r->bgt[i] = rh.ray.tfar[k];
-      r->surf[i] = HC_SURF_OBJECT;
-      memcpy(r->nrm + 3 * i, n, sizeof n);
-      memcpy(r->alb + 3 * i, p->rgb, sizeof p->rgb);
-    }
+    if (r->w.nstatic > 0)
+      cache_statics(r, i0, nl);
     chunk_setup(r, y, x0, nl);
     if (!r->base)
       continue;
+    if (j->sc.occ->nb == 0) { /* nothing casts a shadow: 4 lanes a step */
+      for (int g = 0; g < nl; g += 4)
+        shade_run4(r, j->sc.lt, i0 + (size_t)g, nl - g);
+      continue;
+    }
     for (int k = 0; k < nl; k++) {
-      size_t i = (size_t)y * r->width + x0 + k;
+      size_t i = i0 + (size_t)k;
       if (r->surf[i] != HC_SURF_SKY)
         bg_shade(r, &j->sc, i, NULL, r->base + 3 * i);
     }
@@ -782,6 +924,7 @@ void hc_renderer_free(hc_renderer *r) {
   free(r->dn);
   free(r->sig);
   free(r->chunk);
+  free(r->colx);
   for (int s = 0; s <= HC_MAX_BLUR; s++)
     for (int l = 0; l < HC_MAX_LIGHTS; l++)
       hc_floor_grid_free(&r->grid[s][l]);
@@ -808,8 +951,13 @@ static hc_status alloc_cache(hc_renderer *r, int with_base) {
   r->sig = with_base ? malloc(n * 3 * sizeof(float)) : NULL;
   r->chunk = malloc((size_t)r->height * (size_t)((r->width + 15) / 16) *
                     sizeof *r->chunk);
+  size_t ncol = ((size_t)r->width + 15) / 16 * 16;
+  r->colx = r->nodist ? calloc(ncol, sizeof(double)) : NULL;
+  for (int x = 0; x < r->width && r->colx; x++)
+    r->colx[x] = ((double)x - r->v.pin.cx) / r->v.pin.fx;
   if (!r->dir || !r->nrm || !r->alb || !r->bgt || !r->vig || !r->surf ||
-      !r->chunk || (with_base && (!r->base || !r->dn || !r->sig)))
+      !r->chunk || (with_base && (!r->base || !r->dn || !r->sig)) ||
+      (r->nodist && !r->colx))
     return hc_fail(HC_E_NOMEM, "render: no memory for a %dx%d camera cache",
                    r->width, r->height);
   return HC_OK;
@@ -976,16 +1124,17 @@ static int dyn_class(const frame_job *j, int s, int l, const float o[3],
 
 /* Background colour under sample s: the cached colour unless a moving
  * solid may shadow the point (or the lighting changes every frame). */
-/* Sample s's hint goes to *keep when not NULL (the labels reuse it). */
-static void bg_colour(const frame_job *j, int s, size_t i, float out[3],
-                      vis_hint *keep) {
+/* Sample s's hint goes to *keep when not NULL (the labels reuse it).
+ * Returns 1 when out is the cached colour. */
+static int bg_colour(const frame_job *j, int s, size_t i, float out[3],
+                     vis_hint *keep) {
   const hc_renderer *r = j->r;
   const hc_lighting *lt = &j->f->light;
   if (r->surf[i] == HC_SURF_SKY) {
     out[0] = out[1] = out[2] = 0;
     if (r->w.sky)
       r->w.sky(r->w.ctx, lt, r->dir + 3 * i, out);
-    return;
+    return 0;
   }
   float p[3], o[3];
   int floor = r->surf[i] == HC_SURF_FLOOR, any = 0;
@@ -999,10 +1148,11 @@ static void bg_colour(const frame_job *j, int s, size_t i, float out[3],
   }
   if (r->base && !any) {
     memcpy(out, r->base + 3 * i, 3 * sizeof(float));
-    return;
+    return 1;
   }
   shade_ctx c = {lt, j->aux, &j->occ_stat, &j->all[s]};
   bg_shade(r, &c, i, h, out);
+  return 0;
 }
 
 /* Label of a background pixel: the ray to a light's centre is blocked by
@@ -1131,6 +1281,28 @@ static int chunk_shadowed(const frame_job *j, const chunk_info *ch, int s) {
   return 0;
 }
 
+/* hc_aabb_hit(reach, org, ray, 0, bgt) for the 4 pixels from i0, in
+ * lanes: the same slab tests; an interval once empty stays empty, so
+ * one test at the end answers as the scalar early exit. */
+static void reach_hit4(const frame_job *j, size_t i0, int *cand) {
+  const hc_renderer *r = j->r;
+  v4f d[3], tmin = {0, 0, 0, 0}, tmax;
+  v4_load3(r->dir + 3 * i0, d);
+  memcpy(&tmax, r->bgt + i0, sizeof tmax);
+  for (int i = 0; i < 3; i++) {
+    v4f inv = 1.0f / d[i];
+    float lo = j->reach.lo[i] - r->org[i], hi = j->reach.hi[i] - r->org[i];
+    v4f t0 = lo * inv, t1 = hi * inv;
+    v4i sw = t0 > t1;
+    v4f a = V4_SEL(sw, t1, t0), b = V4_SEL(sw, t0, t1);
+    tmin = V4_SEL(a > tmin, a, tmin);
+    tmax = V4_SEL(b < tmax, b, tmax);
+  }
+  v4i hit = ~(tmin > tmax);
+  for (int k = 0; k < 4; k++)
+    cand[k] = hit[k] != 0;
+}
+
 /* Primary rays of one run: which may reach a moving solid, then the
  * packets. Returns 0 when none can. */
 static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
@@ -1140,11 +1312,14 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   for (int sc = 0; sc < j->ns && !near; sc++)
     for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
       near = chunk_sees(ch, &j->bview[sc][b]);
-  for (int k = 0; k < nl && near; k++) {
+  int k4 = near ? nl / 4 * 4 : 0; /* 4 lanes a step, then the tail */
+  for (int k = 0; k < k4; k += 4)
+    reach_hit4(j, i0 + (size_t)k, cand + k);
+  for (int k = k4; k < nl && near; k++)
     cand[k] = hc_aabb_hit(&j->reach, r->org, r->dir + 3 * (i0 + k), 0,
                           r->bgt[i0 + k]);
+  for (int k = 0; k < nl; k++)
     any |= cand[k];
-  }
   for (int sc = 0; sc < j->ns; sc++) {
     if (any)
       trace_primary(j, sc, i0, nl, cand, hit[sc]);
@@ -1203,30 +1378,35 @@ static void actor_occ(const frame_job *j, const lane_hit *hs, size_t i0, int nl,
   }
 }
 
-static void lane_colour(const frame_job *j, const lane_hit hit[][16],
-                        const uint64_t (*aw)[HC_MAX_LIGHTS], int k, size_t i,
-                        float acc[3], vis_hint *h0, int *have) {
+/* The lane's colour, the average of its samples; returns 1 when it is
+ * the cached colour itself (one sample, cached: 0 + c, / 1 keep c). */
+static int lane_colour(const frame_job *j, const lane_hit hit[][16],
+                       const uint64_t (*aw)[HC_MAX_LIGHTS], int k, size_t i,
+                       float acc[3], vis_hint *h0, int *have) {
   const hc_renderer *r = j->r;
   const float *d = r->dir + 3 * i;
   const int S = j->f->nsamples;
   float c[3];
+  int cached = S == 1;
   acc[0] = acc[1] = acc[2] = 0;
   for (int s = 0; s < S; s++) {
     const lane_hit *h = &hit[s][k];
     if (h->prim < 0) {
-      bg_colour(j, s, i, c, s == 0 ? h0 : NULL);
+      cached &= bg_colour(j, s, i, c, s == 0 ? h0 : NULL);
       *have |= s == 0;
     } else {
       float p[3] = {r->org[0] + h->t * d[0], r->org[1] + h->t * d[1],
                     r->org[2] + h->t * d[2]};
       actor_shade(&j->f->light, &j->all[s], j->pbox_n[s] > 0 ? aw[s] : NULL,
                   &j->f->prims[s][h->prim], p, h->n, d, c);
+      cached = 0;
     }
     for (int q = 0; q < 3; q++)
       acc[q] += c[q];
   }
   for (int q = 0; q < 3; q++)
     acc[q] /= (float)S;
+  return cached;
 }
 
 /* Labels of a run no primary ray of which can meet an actor: only the
@@ -1263,8 +1443,13 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
       memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
     } else {
       float acc[3];
-      lane_colour(j, hit, aw, k, i, acc, &h0, &have);
-      sensor_counts(r, j->sen, i, acc, dn + 3 * k, sig + 3 * k);
+      if (lane_colour(j, hit, aw, k, i, acc, &h0, &have)) {
+        /* the cached colour: its cached counts (the same values) */
+        memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
+        memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
+      } else {
+        sensor_counts(r, j->sen, i, acc, dn + 3 * k, sig + 3 * k);
+      }
     }
     if (j->gt)
       *hc_image_px(j->gt, x0 + k, y) =
@@ -1315,10 +1500,31 @@ typedef struct dn_job {
   const hc_sensor *s;
 } dn_job;
 
+/* sensor_counts of 16 cached pixels from i, 16 values per step. */
+static void dn_run16(hc_renderer *r, const hc_sensor *s, size_t i) {
+  float g[48];
+  for (int k = 0; k < 48; k++)
+    g[k] = r->vig[i + (size_t)(k / 3)];
+  for (int q = 0; q < 48; q += 16) {
+    v16f c, v, dn, sig;
+    memcpy(&c, r->base + 3 * i + (size_t)q, sizeof c);
+    memcpy(&v, g + q, sizeof v);
+    dn = c * v * s->exposure * 4095.0f;
+    sig = 0.5f * V16_POS0(dn) + 6.25f;
+    v16_sqrt(&sig);
+    sig = s->noise * sig;
+    memcpy(r->dn + 3 * i + (size_t)q, &dn, sizeof dn);
+    memcpy(r->sig + 3 * i + (size_t)q, &sig, sizeof sig);
+  }
+}
+
 static void dn_row(void *arg, int y) {
   dn_job *j = arg;
   hc_renderer *r = j->r;
-  for (size_t i = (size_t)y * r->width; i < (size_t)(y + 1) * r->width; i++)
+  size_t i = (size_t)y * r->width, end = i + (size_t)r->width;
+  for (; i + 16 <= end; i += 16)
+    dn_run16(r, j->s, i);
+  for (; i < end; i++)
     for (int k = 0; k < 3; k++) {
       float dn = sensor_dn(j->s, r->base[3 * i + k] * r->vig[i]);
       r->dn[3 * i + k] = dn;

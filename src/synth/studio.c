@@ -7,6 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "lanes.h"
 #include "noise.h"
 #include "take.h"
 #include "truth.h"
@@ -15,7 +16,6 @@ static const float screen_green[3] = {0.05f, 0.40f, 0.08f}; /* linear */
 
 /* The cloth's noise tables by number: 0 floor height, 1 floor shade,
  * 2 + w and 6 + w wall w's folds and shade. */
-#define CLOTH_TABS 10
 static const hc_noise_tab *cloth_tab(const hc_room *rm, int b) {
   if (b < 2)
     return b ? &rm->floor_s : &rm->floor_h;
@@ -146,37 +146,145 @@ static int room_hit(const void *ctx, const float o[3], const float d[3],
   return 1;
 }
 
-/* room_hit for n <= 16 rays (directions d + 3 k): the noise lookups are
- * binned by table and evaluated together, the same values. */
+/* room_exit for the 4 rays d + 3 k, k < n, from o as lanes (lanes past
+ * n repeat ray 0): the same distances, points and faces (all 4 lanes
+ * of t and p written). */
+static void room_exit4(const hc_room *rm, const float o[3], const float *d,
+                       int n, float *t, float (*p)[3], int *face) {
+  const float lo[3] = {-rm->hx, -rm->hy, 0}, hi[3] = {rm->hx, rm->hy, rm->hz};
+  const v4f inf = {INFINITY, INFINITY, INFINITY, INFINITY};
+  v4f dv[3], best = inf, pv[3];
+  v4i axis = {-1, -1, -1, -1}, up = {0, 0, 0, 0};
+  if (n >= 4)
+    v4_load3(d, dv);
+  for (int k = 0; k < 4 && n < 4; k++)
+    for (int a = 0; a < 3; a++)
+      dv[a][k] = d[3 * (k < n ? k : 0) + a];
+  for (int a = 0; a < 3; a++) {
+    v4i pos = dv[a] > 0.0f, neg = dv[a] < 0.0f;
+    float h = hi[a] - o[a], l = lo[a] - o[a];
+    v4f num = V4_SEL(pos, ((v4f){h, h, h, h}), ((v4f){l, l, l, l}));
+    v4f ta = V4_SEL(pos | neg, num / dv[a], inf);
+    v4i m = ta < best; /* the first smallest, as the scalar loop */
+    best = V4_SEL(m, ta, best);
+    axis = (m & a) | (~m & axis);
+  }
+  for (int a = 0; a < 3; a++) {
+    up |= (axis == a) & (dv[a] > 0.0f);
+    pv[a] = o[a] + best * dv[a];
+  }
+  v4i f = (axis * 2 + (up & 1)) | ((axis < 0) | ~(best > 0.0f));
+  memcpy(t, &best, sizeof best);
+  v4_store3(&p[0][0], pv);
+  for (int k = 0; k < n && k < 4; k++)
+    face[k] = f[k] < 0 ? -1 : f[k];
+}
+
+/* floor_cloth and room_shade's floor for 4 points as lanes (noise f[q]
+ * per lane; lanes past n unused): the same normals and albedo. */
+static void floor_shade4(const v4f f[4], int n, hc_bg_hit *h) {
+  float e = 0.02f, s = 0.004f / e;
+  v4f n0 = -(f[1] - f[0]) * s, n1 = -(f[2] - f[0]) * s;
+  v4f len = n0 * n0 + n1 * n1 + 1;
+  v4_sqrtf(&len);
+  n0 /= len;
+  n1 /= len;
+  v4f n2 = 1 / len, shade = 1 + 0.06f * f[3] + 0.03f * f[0];
+  for (int k = 0; k < n && k < 4; k++) {
+    h[k].surf = HC_SURF_FLOOR;
+    h[k].n[0] = n0[k];
+    h[k].n[1] = n1[k];
+    h[k].n[2] = n2[k];
+    for (int i = 0; i < 3; i++)
+      h[k].albedo[i] = screen_green[i] * shade[k];
+  }
+}
+
+/* The floor rays idx[0..m) of a run: their cloth noise together (3
+ * height lookups and a shade lookup each, cloth_lookups' points), then
+ * the shading in lanes. */
+static void room_floor16(const hc_room *rm, const float (*p)[3], const int *idx,
+                         int m, hc_bg_hit *h) {
+  /* initialised for the compiler, which cannot see the loop fill them */
+  float hx[48] = {0}, hy[48] = {0}, hv[48], sx[16] = {0}, sy[16] = {0}, sv[16];
+  for (int j = 0; j < m; j++) {
+    float x[4] = {0}, y[4] = {0};
+    int tab[4];
+    cloth_lookups(4, p[idx[j]], tab, x, y);
+    for (int q = 0; q < 3; q++) {
+      hx[3 * j + q] = x[q];
+      hy[3 * j + q] = y[q];
+    }
+    sx[j] = x[3];
+    sy[j] = y[3];
+  }
+  hc_fbm2_tab_n(&rm->floor_h, hx, hy, hv, 3 * m);
+  hc_fbm2_tab_n(&rm->floor_s, sx, sy, sv, m);
+  for (int j0 = 0; j0 < m; j0 += 4) {
+    v4f f[4];
+    hc_bg_hit out[4];
+    for (int k = 0; k < 4; k++) {
+      int j = j0 + k < m ? j0 + k : j0;
+      for (int q = 0; q < 3; q++)
+        f[q][k] = hv[3 * j + q];
+      f[3][k] = sv[j];
+    }
+    floor_shade4(f, m - j0, out);
+    for (int k = 0; k < 4 && j0 + k < m; k++) {
+      hc_bg_hit *o = &h[idx[j0 + k]];
+      o->surf = out[k].surf;
+      memcpy(o->n, out[k].n, sizeof o->n);
+      memcpy(o->albedo, out[k].albedo, sizeof o->albedo);
+    }
+  }
+}
+
+/* The rays idx[0..m) of a run that leave through wall f: both noise
+ * lookups of each together, then room_shade. */
+static void room_wall16(const hc_room *rm, int f, const float (*p)[3],
+                        const int *idx, int m, hc_bg_hit *h) {
+  float x[2][16] = {{0}}, y[2][16] = {{0}}, v[2][16];
+  for (int j = 0; j < m; j++) {
+    float xq[4] = {0}, yq[4] = {0};
+    int tab[4];
+    cloth_lookups(f, p[idx[j]], tab, xq, yq);
+    for (int q = 0; q < 2; q++) {
+      x[q][j] = xq[q];
+      y[q][j] = yq[q];
+    }
+  }
+  for (int q = 0; q < 2; q++)
+    hc_fbm2_tab_n(cloth_tab(rm, 2 + 4 * q + f), x[q], y[q], v[q], m);
+  for (int j = 0; j < m; j++) {
+    const float nv[4] = {v[0][j], v[1][j], 0, 0};
+    room_shade(rm, f, p[idx[j]], nv, &h[idx[j]]);
+  }
+}
+
+/* room_hit for n <= 16 rays (directions d + 3 k): exits in lanes, the
+ * rays grouped by face so that each face's noise lookups are evaluated
+ * together; the same values. */
 static void room_hit16(const void *ctx, const float o[3], const float *d, int n,
                        hc_bg_hit *h, int *ok) {
   const hc_room *rm = ctx;
-  float p[16][3], nv[16][4], bx[CLOTH_TABS][64], by[CLOTH_TABS][64];
-  float bo[64];
-  int face[16], bn[CLOTH_TABS] = {0}, bdst[CLOTH_TABS][64];
+  float p[16][3], t[16];
+  int face[16], idx[6][16], cnt[6] = {0};
+  for (int k = 0; k < n; k += 4)
+    room_exit4(rm, o, d + 3 * k, n - k, t + k, p + k, face + k);
   for (int k = 0; k < n; k++) {
-    float x[4], y[4];
-    int tab[4];
-    face[k] = room_exit(rm, o, d + 3 * k, &h[k].t, p[k]);
     ok[k] = face[k] >= 0;
-    int nq = ok[k] ? cloth_lookups(face[k], p[k], tab, x, y) : 0;
-    for (int q = 0; q < nq; q++) {
-      int b = tab[q], m = bn[b]++;
-      bx[b][m] = x[q];
-      by[b][m] = y[q];
-      bdst[b][m] = 4 * k + q;
+    if (ok[k]) {
+      h[k].t = t[k];
+      idx[face[k]][cnt[face[k]]++] = k;
     }
   }
-  for (int b = 0; b < CLOTH_TABS; b++) {
-    if (!bn[b])
-      continue;
-    hc_fbm2_tab_n(cloth_tab(rm, b), bx[b], by[b], bo, bn[b]);
-    for (int m = 0; m < bn[b]; m++)
-      nv[bdst[b][m] / 4][bdst[b][m] % 4] = bo[m];
-  }
-  for (int k = 0; k < n; k++)
-    if (ok[k])
-      room_shade(rm, face[k], p[k], nv[k], &h[k]);
+  if (cnt[4])
+    room_floor16(rm, (const float(*)[3])p, idx[4], cnt[4], h);
+  for (int f = 0; f < 4; f++)
+    if (cnt[f])
+      room_wall16(rm, f, (const float(*)[3])p, idx[f], cnt[f], h);
+  for (int j = 0; j < cnt[5]; j++)
+    room_shade(rm, 5, p[idx[5][j]], NULL, &h[idx[5][j]]);
 }
 
 /* Lattice tables over the cloth's extent (keys and scales of floor_cloth
