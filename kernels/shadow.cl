@@ -280,3 +280,55 @@ inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
   shadow_store8(label, px, lab, ok);
 }
 SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)
+
+/* ---- edge band (src/seg/shadow.c, band_line) ----
+ * Each line of the label is walked from the shadow side inwards; d counts
+ * the pixels since the end of the last run of at least `gap` background
+ * pixels, -1 before the first one. A shadow pixel with d < 0 or d > reach
+ * goes back to foreground. One work-item owns its lines, so it relabels in
+ * place. */
+
+/* One step of 8 lanes; returns the lanes to put back to foreground. */
+inline int8 shadow_band_step8(int8 lab, int8 *d, int8 *run, int reach,
+                              int gap) {
+  int8 bg = (lab != SHADOW_LABEL) & (lab != SHADOW_FG);
+  *run = select((int8)(0), *run + 1, bg);
+  *d = select(select((int8)(-1), *d + 1, *d >= 0), (int8)(0), *run >= gap);
+  return (lab == SHADOW_LABEL) & ((*d < 0) | (*d > reach));
+}
+
+/* Sides down (0) and up (1): 8 columns per work-item. */
+__kernel void shadow_band_columns(__global uchar *label, int width, int height,
+                                  int pitch, int reach, int gap, int side) {
+  int x0 = (int)get_global_id(0) * HC_PPW;
+  int8 inside = hc_lanes_inside(x0, width);
+  int8 d = (int8)(-1), run = (int8)(0);
+  for (int i = 0; i < height; i++) {
+    int y = side == 0 ? height - 1 - i : i;
+    size_t px = (size_t)y * pitch + x0;
+    uchar8 lab = vload8(0, label + px);
+    int8 back =
+        shadow_band_step8(convert_int8(lab), &d, &run, reach, gap) & inside;
+    if (any(back))
+      vstore8(select(lab, (uchar8)(SHADOW_FG), convert_char8(back)), 0,
+              label + px);
+  }
+}
+
+/* Sides left (2) and right (3): one row per work-item. */
+__kernel void shadow_band_rows(__global uchar *label, int width, int height,
+                               int pitch, int reach, int gap, int side) {
+  int y = (int)get_global_id(0);
+  if (y >= height)
+    return;
+  __global uchar *row = label + (size_t)y * pitch;
+  int d = -1, run = 0;
+  for (int i = 0; i < width; i++) {
+    int x = side == 3 ? width - 1 - i : i;
+    int lab = row[x];
+    run = lab != SHADOW_LABEL && lab != SHADOW_FG ? run + 1 : 0;
+    d = run >= gap ? 0 : (d >= 0 ? d + 1 : -1);
+    if (lab == SHADOW_LABEL && (d < 0 || d > reach))
+      row[x] = SHADOW_FG;
+  }
+}

@@ -632,6 +632,148 @@ static void test_odd_label_bytes(void **state) {
   }
 }
 
+/* ---- edge band ---- */
+
+/* Pixel (t, u) of a 16x16 scene in line coordinates: t from the shadow
+ * side's border inwards, u across. */
+static uint8_t *band_px(hc_image *im, hc_shadow_side side, int t, int u) {
+  int n = im->width - 1;
+  switch (side) {
+  case HC_SHADOW_SIDE_DOWN:
+    return hc_image_px(im, u, n - t);
+  case HC_SHADOW_SIDE_UP:
+    return hc_image_px(im, u, t);
+  case HC_SHADOW_SIDE_LEFT:
+    return hc_image_px(im, t, u);
+  default:
+    return hc_image_px(im, n - t, u);
+  }
+}
+
+/* Three kinds of line, by u. A (u < 8): 10 road pixels, a 3-pixel band of
+ * shade at t = 10..12 (the cast shadow), car body, a 1-pixel hole at 14,
+ * shade again at 15 (a dark window inside the car). B (u 8..11): the blob
+ * starts at the image border with shade at t = 0..2. C (u >= 12): 5 road
+ * pixels from the border, shade at 5..6, then car body. Shade is half the
+ * plate (nrgb: a shadow); body is brighter (never shadow). */
+static void band_scene(scene *sc, hc_shadow_side side) {
+  scene_new(sc, 16, 16);
+  scene_uniform(sc, plate_c, bright_c);
+  for (int u = 0; u < 16; u++)
+    for (int t = 0; t < 16; t++) {
+      int road, shade;
+      if (u < 8) {
+        road = t < 10 || t == 14;
+        shade = (t >= 10 && t <= 12) || t == 15;
+      } else if (u < 12) {
+        road = 0;
+        shade = t <= 2;
+      } else {
+        road = t < 5;
+        shade = t == 5 || t == 6;
+      }
+      const int *c = road ? plate_c : (shade ? shade_c : bright_c);
+      uint8_t *f = band_px(&sc->frame, side, t, u);
+      for (int k = 0; k < 3; k++)
+        f[k] = (uint8_t)c[k];
+      *band_px(&sc->label, side, t, u) = road ? HC_BG : HC_FG;
+    }
+}
+
+/* Worked out from the layout: d counts from the last road run of at least
+ * gap pixels (1 at the first blob pixel); shade with 1 <= d <= reach is
+ * shadow. A: the band at d = 1..3; the window at d = 6, or d = 1 when the
+ * 1-pixel hole counts as an edge (gap 1). B: no edge before it. C: the
+ * 5-pixel road run is an edge only for gap <= 5, then d = 1, 2. */
+static uint8_t band_expect(int t, int u, int reach, int gap) {
+  if (u < 8) {
+    if (t < 10 || t == 14)
+      return HC_BG;
+    if (t >= 10 && t <= 12)
+      return t - 9 <= reach ? HC_SHADOW : HC_FG;
+    return t == 15 && gap == 1 ? HC_SHADOW : HC_FG;
+  }
+  if (u < 12)
+    return HC_FG;
+  if (t < 5)
+    return HC_BG;
+  return (t == 5 || t == 6) && gap <= 5 && t - 4 <= reach ? HC_SHADOW : HC_FG;
+}
+
+static void test_band_by_hand(void **state) {
+  (void)state;
+  const int cases[4][2] = {{3, 8}, {2, 8}, {3, 1}, {1, 5}}; /* reach, gap */
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int side = 0; side < 4; side++) {
+    scene sc;
+    band_scene(&sc, (hc_shadow_side)side);
+    for (int c = 0; c < 4; c++) {
+      hc_shadow_params prm = params_for(HC_SHADOW_NRGB);
+      prm.reach = cases[c][0];
+      prm.gap = cases[c][1];
+      prm.side = (hc_shadow_side)side;
+      for (int i = 0; i < 2; i++) {
+        hc_image out;
+        run_path(paths[i], &sc, &prm, &out);
+        for (int u = 0; u < 16; u++)
+          for (int t = 0; t < 16; t++) {
+            uint8_t want = band_expect(t, u, prm.reach, prm.gap);
+            uint8_t got = *band_px(&out, prm.side, t, u);
+            if (got != want)
+              fail_msg("side %d reach %d gap %d %s: t %d u %d is %d, not %d",
+                       side, prm.reach, prm.gap, i ? "cl" : "ref", t, u, got,
+                       want);
+          }
+        hc_image_release(&out);
+      }
+    }
+    /* reach 0: the colour model alone, the whole shade is shadow. */
+    hc_shadow_params off = params_for(HC_SHADOW_NRGB);
+    off.side = (hc_shadow_side)side;
+    hc_image out;
+    run_path(NULL, &sc, &off, &out);
+    assert_int_equal(tu_count(&out, HC_SHADOW), 8 * 4 + 4 * 3 + 4 * 2);
+    hc_image_release(&out);
+    scene_free(&sc);
+  }
+}
+
+/* Both paths agree with the band on, for every model and side, on the
+ * random scenes (odd widths and heights, a width of 8k + 1); the band
+ * must turn some shadow back and keep some. */
+static void test_band_cl_matches_ref(void **state) {
+  (void)state;
+  const int sizes[4][2] = {{37, 23}, {1, 1}, {17, 40}, {203, 97}};
+  long reverted = 0, kept = 0;
+  for (int s = 0; s < 4; s++) {
+    scene sc;
+    scene_random(&sc, sizes[s][0], sizes[s][1], 4321u + 31u * (uint32_t)s);
+    for (int i = 0; i < 16; i++) {
+      hc_shadow_params prm = params_for(models[i % 4]);
+      prm.side = (hc_shadow_side)(i / 4);
+      prm.reach = 2 + i % 3;
+      prm.gap = 1 + s % 2;
+      hc_image r, c, none;
+      run_path(NULL, &sc, &prm, &r);
+      run_path(tu_cl(), &sc, &prm, &c);
+      long d = tu_mask_diff(&r, &c);
+      if (d)
+        fail_msg("%dx%d model %d side %d: %ld pixels differ", sizes[s][0],
+                 sizes[s][1], (int)prm.model, (int)prm.side, d);
+      prm.reach = 0;
+      run_path(NULL, &sc, &prm, &none);
+      reverted += tu_count(&none, HC_SHADOW) - tu_count(&r, HC_SHADOW);
+      kept += tu_count(&r, HC_SHADOW);
+      hc_image_release(&r);
+      hc_image_release(&c);
+      hc_image_release(&none);
+    }
+    scene_free(&sc);
+  }
+  assert_true(reverted > 3000);
+  assert_true(kept > 3000);
+}
+
 static void test_bad_params(void **state) {
   (void)state;
   for (int i = 0; i < 4; i++) {
@@ -669,6 +811,17 @@ static void test_bad_params(void **state) {
   assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
   b = params_for(HC_SHADOW_NRGB);
   b.tau_b = -0.1f;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.reach = -1;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b.reach = HC_SHADOW_REACH_MAX + 1;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.gap = 0;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.side = (hc_shadow_side)4;
   assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
   /* Rejected parameters leave the labels alone; the OpenCL path needs
    * device planes; no planes at all is an error, not a crash. */
@@ -734,6 +887,8 @@ int main(void) {
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_window_means_exact),
       cmocka_unit_test(test_odd_label_bytes),
+      cmocka_unit_test(test_band_by_hand),
+      cmocka_unit_test(test_band_cl_matches_ref),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

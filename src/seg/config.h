@@ -52,6 +52,15 @@ typedef enum {
   HC_SHADOW_NRGB    /* eqs. 9 and 11 */
 } hc_shadow_model;
 
+/* The image side on which the objects' cast shadows lie (away from the
+ * sun). */
+typedef enum {
+  HC_SHADOW_SIDE_DOWN,
+  HC_SHADOW_SIDE_UP,
+  HC_SHADOW_SIDE_LEFT,
+  HC_SHADOW_SIDE_RIGHT
+} hc_shadow_side;
+
 /* Cast-shadow removal: foreground pixels inside the ground region whose
  * colour fits the model become HC_SHADOW. Pixels darker than `dark`
  * (max channel of the frame) are never called shadow. */
@@ -68,6 +77,15 @@ typedef struct hc_shadow_params {
   float tau_cand;        /* eq. 9 candidate bound on c^k, 0.9 */
   float tau_c1c2c3;      /* eq. 10 (radians), 0.06 */
   float tau_r, tau_b;    /* eq. 11, 0.03, 0.03 */
+  /* Edge band: a shadow pixel stays shadow only when it lies at most
+   * `reach` pixels (counting itself) from the blob's edge on the shadow
+   * side, the edge being the end of a run of at least `gap` background
+   * pixels (shorter runs are holes in the blob); 0 switches the test off.
+   * Cast shadows are a band along the blob's shadow side; dark car parts
+   * (windows, paint) lie deeper inside the blob. */
+  int reach;           /* 0 (off) */
+  int gap;             /* 8 */
+  hc_shadow_side side; /* down */
 } hc_shadow_params;
 
 /* Morphological clean-up (OpenCL + reference) and component filtering

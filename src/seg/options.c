@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-typedef enum { K_FLOAT, K_INT, K_GREEN, K_SHADOW, K_SET0, K_SET1 } kind;
+typedef enum { K_FLOAT, K_INT, K_GREEN, K_SHADOW, K_SIDE, K_SET0, K_SET1 } kind;
 
 typedef struct {
   hc_seg_option pub;
@@ -62,6 +62,13 @@ static const row rows[] = {
     F("tau-c1c2c3", shadow.tau_c1c2c3, "eq. 10 threshold (rad)"),
     F("tau-r", shadow.tau_r, "nrgb eq. 11 threshold on r"),
     F("tau-b", shadow.tau_b, "nrgb eq. 11 threshold on b"),
+    I("shadow-reach", shadow.reach,
+      "shadow only within N px of the blob edge (0: off)"),
+    I("shadow-gap", shadow.gap,
+      "edge band: background runs this long end a blob"),
+    {{"shadow-side", 1, "shadow side: down (default), up, left, right"},
+     K_SIDE,
+     0},
     I("open", morph.open_radius, "opening radius (0: off)"),
     I("close", morph.close_radius, "closing radius (0: off)"),
     I("hole-area", morph.hole_area, "fill holes smaller than this"),
@@ -116,6 +123,7 @@ static hc_status number(const row *r, const char *s, void *dst) {
 hc_status hc_seg_option_apply(hc_seg_config *cfg, int i, const char *value) {
   static const char *const green[] = {"none", "bgf", "agf"};
   static const char *const shadow[] = {"none", "rgb", "hsv", "c1c2c3", "nrgb"};
+  static const char *const side[] = {"down", "up", "left", "right"};
   if (i < 0 || i >= NROWS)
     return hc_fail(HC_E_INVAL, "not a segmentation option");
   const row *r = &rows[i];
@@ -136,6 +144,12 @@ hc_status hc_seg_option_apply(hc_seg_config *cfg, int i, const char *value) {
                      "unknown shadow model '%s' (rgb, hsv, c1c2c3, nrgb, none)",
                      value);
     cfg->shadow.model = (hc_shadow_model)m;
+    return HC_OK;
+  case K_SIDE:
+    if ((m = mode(value, side, 4)) < 0)
+      return hc_fail(HC_E_INVAL,
+                     "unknown shadow side '%s' (down, up, left, right)", value);
+    cfg->shadow.side = (hc_shadow_side)m;
     return HC_OK;
   case K_SET0:
   case K_SET1:

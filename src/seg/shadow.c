@@ -1,6 +1,7 @@
 #include "shadow.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -152,6 +153,13 @@ hc_status hc_shadow_validate(const hc_shadow_params *s) {
            "shadow model %d unknown", m);
   if (m == HC_SHADOW_NONE)
     return HC_OK;
+  SH_CHECK(s->reach >= 0 && s->reach <= HC_SHADOW_REACH_MAX,
+           "shadow reach %d outside 0..%d", s->reach, HC_SHADOW_REACH_MAX);
+  SH_CHECK(s->gap >= 1 && s->gap <= HC_SHADOW_REACH_MAX,
+           "shadow gap %d outside 1..%d", s->gap, HC_SHADOW_REACH_MAX);
+  SH_CHECK((int)s->side >= HC_SHADOW_SIDE_DOWN &&
+               (int)s->side <= HC_SHADOW_SIDE_RIGHT,
+           "shadow side %d unknown", (int)s->side);
   SH_CHECK(s->dark >= 0 && s->dark <= 255, "shadow dark %g outside 0..255",
            s->dark);
   if (m == HC_SHADOW_RGB) {
@@ -285,8 +293,43 @@ static hc_status ref_windowed(hc_planes *p, const hc_shadow_params *s) {
   return HC_OK;
 }
 
-hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
-  HC_TRY(check_args(p, s));
+/* ---- edge band (both paths run the same scan) ---- */
+
+/* One line of the label, walked from the shadow side inwards: d counts the
+ * pixels since the blob's edge, the end of the last run of at least `gap`
+ * background pixels (shorter runs are holes in the blob and count as
+ * distance); -1 before the first such run, since at the image border the
+ * blob may go on. A shadow pixel farther than reach from the edge goes back
+ * to foreground. */
+static void band_line(uint8_t *first, ptrdiff_t step, int n,
+                      const hc_shadow_params *s) {
+  int d = -1, run = 0;
+  for (int i = 0; i < n; i++) {
+    uint8_t *l = first + step * i;
+    int bg = *l != HC_SHADOW && *l != HC_FG;
+    run = bg ? run + 1 : 0;
+    d = run >= s->gap ? 0 : (d >= 0 ? d + 1 : -1);
+    if (*l == HC_SHADOW && (d < 0 || d > s->reach))
+      *l = HC_FG;
+  }
+}
+
+void hc_shadow_band_ref(hc_image *label, const hc_shadow_params *s) {
+  int w = label->width, h = label->height;
+  ptrdiff_t row = (ptrdiff_t)label->stride;
+  if (s->side == HC_SHADOW_SIDE_DOWN || s->side == HC_SHADOW_SIDE_UP) {
+    int down = s->side == HC_SHADOW_SIDE_DOWN;
+    for (int x = 0; x < w; x++)
+      band_line(hc_image_px(label, x, down ? h - 1 : 0), down ? -row : row, h,
+                s);
+  } else {
+    int right = s->side == HC_SHADOW_SIDE_RIGHT;
+    for (int y = 0; y < h; y++)
+      band_line(hc_image_px(label, right ? w - 1 : 0, y), right ? -1 : 1, w, s);
+  }
+}
+
+static hc_status colour_ref(hc_planes *p, const hc_shadow_params *s) {
   switch (s->model) {
   case HC_SHADOW_HSV:
   case HC_SHADOW_NRGB:
@@ -297,6 +340,14 @@ hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
   default:
     return HC_OK; /* HC_SHADOW_NONE */
   }
+}
+
+hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
+  HC_TRY(check_args(p, s));
+  HC_TRY(colour_ref(p, s));
+  if (s->model != HC_SHADOW_NONE && s->reach > 0)
+    hc_shadow_band_ref(&p->label, s);
+  return HC_OK;
 }
 
 /* ---- OpenCL path ---- */
@@ -322,9 +373,24 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                      (size_t)p->height, "shadow");
 }
 
-hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
-  HC_TRY(check_args(p, s));
-  SH_CHECK(p->cl, "shadow: OpenCL path without device planes");
+/* The edge band: one work-item per 8 columns (down, up) or per row (left,
+ * right) scans its lines alone, so the scan may relabel in place. */
+static hc_status cl_band(hc_planes *p, const hc_shadow_params *s) {
+  int vertical = s->side == HC_SHADOW_SIDE_DOWN || s->side == HC_SHADOW_SIDE_UP;
+  cl_kernel k = hc_cl_kernel(p->cl, vertical ? "shadow_band_columns"
+                                             : "shadow_band_rows");
+  if (!k)
+    return HC_E_CL;
+  int side = (int)s->side;
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(int), &s->reach, sizeof(int), &s->gap, sizeof(int),
+                    &side, (size_t)0));
+  size_t n = vertical ? (size_t)p->pitch / HC_CL_PPW : (size_t)p->height;
+  return hc_cl_run2d(p->cl, k, n, 1, "shadow band");
+}
+
+static hc_status colour_cl(hc_planes *p, const hc_shadow_params *s) {
   cl_float8 t = {{0}};
   switch (s->model) {
   case HC_SHADOW_RGB:
@@ -343,6 +409,15 @@ hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
   default:
     return HC_OK; /* HC_SHADOW_NONE */
   }
+}
+
+hc_status hc_shadow_cl(hc_planes *p, const hc_shadow_params *s) {
+  HC_TRY(check_args(p, s));
+  SH_CHECK(p->cl, "shadow: OpenCL path without device planes");
+  HC_TRY(colour_cl(p, s));
+  if (s->model != HC_SHADOW_NONE && s->reach > 0)
+    HC_TRY(cl_band(p, s));
+  return HC_OK;
 }
 
 static int shadow_enabled(const hc_seg_config *c) {

@@ -5,6 +5,8 @@
  *   hsv     eq. 8 per pixel;
  *   c1c2c3  eq. 9 candidates, eq. 10 on 5x5 means of |c_i^F - c_i^B|;
  *   nrgb    eq. 9 candidates, eq. 11 per pixel.
+ * With reach > 0 an edge band test follows: shadow must lie in a band along
+ * the blob's edge on the side the shadows fall on (hc_shadow_band_ref).
  * Windows use the replicated border. Windowed quantities are rounded to half
  * precision before they are averaged, on both paths alike, so both give the
  * same mask. */
@@ -51,6 +53,17 @@ int hc_shadow_hsv_fits(const uint8_t *f, const uint8_t *b,
                        const hc_shadow_params *s);
 int hc_shadow_nrgb_fits(const uint8_t *f, const uint8_t *b,
                         const hc_shadow_params *s);
+
+/* Largest edge band (hc_shadow_params.reach, .gap) in pixels. */
+#define HC_SHADOW_REACH_MAX 255
+
+/* The edge band test on a label plane (0, 50, 255), in place: walking each
+ * line from the `side` border inwards, a shadow pixel stays shadow only
+ * when it lies at most `reach` pixels (counting itself) past the blob's
+ * edge, the end of the last run of at least `gap` background pixels;
+ * otherwise it becomes foreground again. Shorter background runs are holes
+ * in the blob. The image border is not an edge (the blob may go on). */
+void hc_shadow_band_ref(hc_image *label, const hc_shadow_params *s);
 
 /* Rejects an unknown model or absurd thresholds of the chosen model. */
 hc_status hc_shadow_validate(const hc_shadow_params *s);
