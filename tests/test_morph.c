@@ -643,6 +643,57 @@ static void test_order(void **state) {
   comp_case(in, out, 7, 2, 25, 0);
 }
 
+/* Filling a hole joins what it separated, and keep_largest counts the
+ * joined component: the 7x7 ring (24) with its 1-px wide annulus (16)
+ * is 40 pixels, less than the 6x7 block (42), but the annulus also joins
+ * the inner 3x3 (9), so the filled square has 49 and wins. Two 3x3 blocks
+ * meeting only at a corner are one 8-connected component of 18, more than
+ * the 4x4 (16) on the right. */
+static void test_fill_joins_for_keep(void **state) {
+  (void)state;
+  /* clang-format off */
+  static const char *const ring[] = {
+      "#######..######",
+      "#.....#..######",
+      "#.###.#..######",
+      "#.###.#..######",
+      "#.###.#..######",
+      "#.....#..######",
+      "#######..######",
+      "...............",
+  };
+  static const char *const square[] = {
+      "#######........",
+      "#######........",
+      "#######........",
+      "#######........",
+      "#######........",
+      "#######........",
+      "#######........",
+      "...............",
+  };
+  static const char *const corner[] = {
+      "###.......####.",
+      "###.......####.",
+      "###.......####.",
+      "...###....####.",
+      "...###.........",
+      "...###.........",
+  };
+  static const char *const corner_kept[] = {
+      "###............",
+      "###............",
+      "###............",
+      "...###.........",
+      "...###.........",
+      "...###.........",
+  };
+  /* clang-format on */
+  comp_case(ring, square, 8, 0, 100, 1);
+  comp_case(corner, corner_kept, 6, 0, 0, 1);
+  comp_case(corner, corner_kept, 6, 17, 100, 1); /* 16 < 17 goes anyway */
+}
+
 static void test_comp_bad_params(void **state) {
   (void)state;
   hc_morph_params bad[3] = {
@@ -805,6 +856,7 @@ int main(void) {
       cmocka_unit_test(test_keep_largest),
       cmocka_unit_test(test_shadow_pixels),
       cmocka_unit_test(test_order),
+      cmocka_unit_test(test_fill_joins_for_keep),
       cmocka_unit_test(test_comp_bad_params),
       cmocka_unit_test(test_components_match_oracle),
       cmocka_unit_test(test_components_1080p),

@@ -2,6 +2,9 @@
  * masks, and the OpenCL and C reference paths giving the same output. */
 #include "testutil.h"
 
+#include <stdlib.h>
+#include <string.h>
+
 #include "../src/seg/pipeline.h"
 
 enum { W = 121, H = 91 };
@@ -194,6 +197,92 @@ static void test_rejects_bad_input(void **state) {
   hc_pipeline_release(pl);
 }
 
+/* The frame as the device sees it: a page-aligned RGBA frame with rows of
+ * exactly the device pitch is read in place (host-unified PoCL), one at an
+ * odd address or with padded rows is copied; all three give the actor's
+ * rectangle exactly, as the C path does, and none is written to. */
+enum { VW = 128, VH = 64 };
+static int in_block(int x, int y) {
+  return x >= 40 && x < 72 && y >= 16 && y < 48;
+}
+
+/* The scene's pixels into a frame laid out with `stride` bytes per row at
+ * `offset` bytes into `buf`. */
+static hc_image frame_view(hc_image *buf, size_t stride, size_t offset,
+                           const hc_image *plate) {
+  hc_image f = {VW, VH, 4, stride, buf->data + offset};
+  for (int y = 0; y < VH; y++)
+    for (int x = 0; x < VW; x++) {
+      uint8_t *d = hc_image_row(&f, y) + 4 * (size_t)x;
+      memcpy(d, hc_image_px(plate, x, y), 4);
+      if (in_block(x, y))
+        d[0] = 200, d[1] = 60, d[2] = 60;
+    }
+  return f;
+}
+
+static void expect_block(const hc_image *m) {
+  for (int y = 0; y < VH; y++)
+    for (int x = 0; x < VW; x++)
+      if (*hc_image_px(m, x, y) != (in_block(x, y) ? HC_FG : HC_BG))
+        fail_msg("pixel (%d,%d) is %d", x, y, *hc_image_px(m, x, y));
+}
+
+static void run_view(hc_cl *cl, const hc_image *plate, const hc_image *f) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.green.mode = HC_GREEN_NONE;
+  cfg.shadow.model = HC_SHADOW_NONE;
+  hc_pipeline *pl;
+  hc_image mask;
+  assert_int_equal(hc_pipeline_new(&pl, cl, VW, VH, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pl, plate), HC_OK);
+  assert_int_equal(hc_image_new(&mask, VW, VH, 1), HC_OK);
+  size_t bytes = f->stride * VH;
+  uint8_t *copy = malloc(bytes);
+  assert_non_null(copy);
+  memcpy(copy, f->data, bytes);
+  assert_int_equal(hc_pipeline_run(pl, f, &mask), HC_OK);
+  assert_int_equal(hc_pipeline_uses_cl(pl), cl != NULL);
+  assert_memory_equal(copy, f->data, bytes);
+  expect_block(&mask);
+  free(copy);
+  hc_image_release(&mask);
+  hc_pipeline_release(pl);
+}
+
+static void test_frame_in_place_or_copied(void **state) {
+  (void)state;
+  uint32_t seed = 77;
+  hc_image plate, buf;
+  assert_int_equal(hc_image_new(&plate, VW, VH, 4), HC_OK);
+  tu_fill(&plate, 55, 150, 65, 3, &seed);
+  /* room for the padded layout: rows of VW * 4 + 64 bytes */
+  assert_int_equal(hc_image_new(&buf, VW + 16, VH + 1, 4), HC_OK);
+  size_t tight = (size_t)VW * 4;
+  const size_t stride[3] = {tight, tight, tight + 64}, offset[3] = {0, 4, 0};
+  hc_cl *cl = tu_cl();
+  for (int i = 0; i < 3; i++) {
+    hc_image f = frame_view(&buf, stride[i], offset[i], &plate);
+    /* Which path: only the tight, aligned frame becomes the device plane
+     * (on a host-unified device). */
+    hc_planes p;
+    assert_int_equal(hc_planes_new(&p, cl, VW, VH), HC_OK);
+    assert_int_equal(hc_planes_bind_frame(&p, &f), HC_OK);
+    int in_place = i == 0 && hc_cl_host_unified(cl);
+    assert_int_equal(p.frame_view != NULL, in_place);
+    assert_int_equal(p.frame_d == p.frame_view, in_place);
+    assert_non_null(p.frame_d);
+    assert_int_equal(hc_planes_unbind_frame(&p), HC_OK);
+    assert_null(p.frame_view);
+    hc_planes_release(&p);
+    run_view(cl, &plate, &f);
+    run_view(NULL, &plate, &f);
+  }
+  hc_image_release(&plate);
+  hc_image_release(&buf);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults_give_actor),
@@ -202,6 +291,7 @@ int main(void) {
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_green_removed_capture),
       cmocka_unit_test(test_rejects_bad_input),
+      cmocka_unit_test(test_frame_in_place_or_copied),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

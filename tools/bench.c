@@ -140,11 +140,14 @@ static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
 static void print_stage_times(hc_pipeline *pl) {
   const hc_stage_time *t;
   int n = hc_pipeline_times(pl, &t);
+  double sum = 0;
   printf("  per stage (ms/frame, profiled run):");
   for (int i = 0; i < n; i++)
-    if (t[i].calls)
+    if (t[i].calls) {
       printf(" %s %.2f", t[i].stage, t[i].ms / t[i].calls);
-  printf("\n");
+      sum += t[i].ms / t[i].calls;
+    }
+  printf(" (sum %.2f)\n", sum);
 }
 
 static int bench_seg(const bench_args *a) {
@@ -173,8 +176,10 @@ static int bench_seg(const bench_args *a) {
   }
   double ms_cl = time_pipeline(pl, frames, n, &mask);
   size_t dev_bytes = hc_cl_bytes_allocated(cl);
+  /* The same frames again, each stage waited for: the per-stage times and
+   * the total above then describe the same work. */
   hc_pipeline_set_profile(pl, 1);
-  time_pipeline(pl, frames, n < 10 ? n : 10, &mask);
+  time_pipeline(pl, frames, n, &mask);
   double ms_mog2 = time_mog2(frames, n, &mask);
   double bw = copy_bandwidth();
   /* The least any such pipeline moves: read frame and plate (RGBA), write

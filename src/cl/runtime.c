@@ -2,6 +2,7 @@
 #include "runtime.h"
 
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,6 +24,8 @@ struct hc_cl {
   cl_command_queue queue;
   cl_program program;
   int profile;
+  int host_unified;  /* the device works on host memory (CPU, iGPU) */
+  size_t base_align; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN, in bytes */
   char describe[256];
   struct {
     char name[64];
@@ -207,6 +210,14 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
     hc_cl_release(cl);
     return s;
   }
+  cl_bool unified = CL_FALSE;
+  cl_uint align_bits = 0;
+  clGetDeviceInfo(cl->device, CL_DEVICE_HOST_UNIFIED_MEMORY, sizeof unified,
+                  &unified, NULL);
+  clGetDeviceInfo(cl->device, CL_DEVICE_MEM_BASE_ADDR_ALIGN, sizeof align_bits,
+                  &align_bits, NULL);
+  cl->host_unified = unified == CL_TRUE;
+  cl->base_align = align_bits >= 8 ? align_bits / 8 : 1;
   char pname[100] = "", dname[100] = "";
   clGetPlatformInfo(cl->platform, CL_PLATFORM_NAME, sizeof pname, pname, NULL);
   clGetDeviceInfo(cl->device, CL_DEVICE_NAME, sizeof dname, dname, NULL);
@@ -342,6 +353,32 @@ void hc_cl_buffer_release(hc_cl *cl, cl_mem *buf, size_t bytes) {
 }
 
 size_t hc_cl_bytes_allocated(const hc_cl *cl) { return cl->allocated; }
+
+int hc_cl_host_unified(const hc_cl *cl) { return cl->host_unified; }
+
+int hc_cl_can_wrap_host(const hc_cl *cl, const void *host) {
+  return cl->host_unified && host && (uintptr_t)host % cl->base_align == 0;
+}
+
+hc_status hc_cl_wrap_host(hc_cl *cl, const void *host, size_t bytes,
+                          int device_writes, cl_mem *out) {
+  *out = NULL;
+  if (!hc_cl_can_wrap_host(cl, host) || bytes == 0)
+    return hc_fail(HC_E_UNSUPPORTED,
+                   "host memory at %p cannot back a device buffer", host);
+  cl_int err;
+  /* USE_HOST_PTR takes a non-const pointer; a READ_ONLY buffer (kernels
+   * taking it as const) never writes through it. */
+  cl_mem_flags rw = device_writes ? CL_MEM_READ_WRITE : CL_MEM_READ_ONLY;
+  *out = clCreateBuffer(cl->context, rw | CL_MEM_USE_HOST_PTR, bytes,
+                        (void *)host, &err);
+  if (err != CL_SUCCESS) {
+    *out = NULL;
+    return hc_fail(HC_E_CL, "cannot wrap %zu host bytes: %s", bytes,
+                   hc_cl_error_name(err));
+  }
+  return HC_OK;
+}
 
 hc_status hc_cl_write(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
                       const void *src) {

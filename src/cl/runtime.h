@@ -77,6 +77,21 @@ void hc_cl_profile_reset(hc_cl *cl);
 size_t hc_cl_bytes_allocated(const hc_cl *cl);
 void hc_cl_buffer_release(hc_cl *cl, cl_mem *buf, size_t bytes);
 
+/* Nonzero when the device reports CL_DEVICE_HOST_UNIFIED_MEMORY (PoCL's CPU
+ * device, integrated GPUs): a buffer over host memory then costs no copy. */
+int hc_cl_host_unified(const hc_cl *cl);
+/* Nonzero when hc_cl_wrap_host can take this pointer. */
+int hc_cl_can_wrap_host(const hc_cl *cl, const void *host);
+/* A device buffer over `bytes` of host memory (CL_MEM_USE_HOST_PTR), no
+ * copy; read-only unless device_writes. Only on a host-unified device and
+ * for a pointer aligned to the device's base-address alignment (else
+ * HC_E_UNSUPPORTED: copy instead). The memory must stay valid until the
+ * buffer is released and the queue has finished with it; host and device
+ * see the same bytes between commands (map/unmap orders them where a
+ * device keeps its own copy). Not counted in hc_cl_bytes_allocated. */
+hc_status hc_cl_wrap_host(hc_cl *cl, const void *host, size_t bytes,
+                          int device_writes, cl_mem *out);
+
 static inline size_t hc_cl_round_up(size_t v, size_t m) {
   return (v + m - 1) / m * m;
 }

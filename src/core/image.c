@@ -13,10 +13,15 @@ hc_status hc_image_new(hc_image *im, int width, int height, int channels) {
   if (channels != 1 && channels != 3 && channels != 4)
     return hc_fail(HC_E_INVAL, "unsupported channel count %d", channels);
   size_t stride = (size_t)width * (size_t)channels;
-  im->data = calloc((size_t)height, stride);
-  if (!im->data)
+  size_t bytes = stride * (size_t)height;
+  /* Aligned (pages for frames, 128 bytes for small images), so that a
+   * host-unified OpenCL device can read the pixels in place (USE_HOST_PTR
+   * alignment) instead of copying each frame. */
+  void *data = NULL;
+  if (posix_memalign(&data, bytes >= 65536 ? 4096 : 128, bytes) != 0 || !data)
     return hc_fail(HC_E_NOMEM, "cannot allocate %dx%dx%d image", width, height,
                    channels);
+  im->data = memset(data, 0, bytes);
   im->width = width;
   im->height = height;
   im->channels = channels;

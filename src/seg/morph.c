@@ -155,7 +155,13 @@ hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
 
 /* ---- connected components --------------------------------------------- */
 
-/* Maximal horizontal runs [x0, x1) of one class in row y. */
+/* One pass over the pixels: the foreground's maximal horizontal runs. The
+ * later steps need the runs of other classes, and those are the gaps
+ * between the runs that survived the step before (the rest after removal:
+ * the gaps between the kept foreground runs; the foreground after filling:
+ * the gaps between the unfilled runs of the rest), so they come from the
+ * run lists, not from the pixels again. Each class is labelled by
+ * union-find over its runs. */
 typedef struct {
   int y, x0, x1;
 } comp_run;
@@ -181,7 +187,7 @@ static void comp_free(comp_set *s) {
 
 static int comp_push(comp_set *s, int y, int x0, int x1) {
   if (s->n == s->cap) {
-    int cap = s->cap ? 2 * s->cap : 1024;
+    int cap = s->cap ? 2 * s->cap : 4096;
     comp_run *r = realloc(s->run, (size_t)cap * sizeof *r);
     if (!r)
       return 0;
@@ -192,37 +198,60 @@ static int comp_push(comp_set *s, int y, int x0, int x1) {
   return 1;
 }
 
-/* Nonzero when some byte of v is zero (exact: borrows start only at a zero
- * byte, the lowest of which is always reported). */
-static int has_zero_byte(uint64_t v) {
-  return ((v - 0x0101010101010101ull) & ~v & 0x8080808080808080ull) != 0;
+static uint64_t load64(const uint8_t *p) {
+  uint64_t v;
+  memcpy(&v, p, sizeof v);
+  return v;
 }
 
-/* First x' >= x with (row[x'] == 255) == fg, or w; skips 8 bytes at a time
- * (masks are mostly long runs). */
+/* 0x80 in each byte of v that is nonzero, exactly (the low 7 bits carry
+ * into bit 7 only when one is set, and never into the next byte). */
+static uint64_t nonzero_bytes(uint64_t v) {
+  const uint64_t low7 = 0x7f7f7f7f7f7f7f7full;
+  return (((v & low7) + low7) | v) & ~low7;
+}
+
+/* First x' >= x with (row[x'] == 255) == fg, or w. Masks are mostly long
+ * runs: 32 bytes are skipped at once when none can qualify (looking for
+ * 255: no byte has its high bit set; for the rest: all are 255), then 8 at
+ * a time, and the byte is found in its word by counting zero bits. */
 static int scan_to(const uint8_t *row, int x, int w, int fg) {
-  for (; x + 8 <= w; x += 8) {
-    uint64_t v;
-    memcpy(&v, row + x, sizeof v);
-    if (fg ? has_zero_byte(~v) : v != ~0ull)
+  const uint64_t high = 0x8080808080808080ull;
+  for (; x + 32 <= w; x += 32) {
+    uint64_t a = load64(row + x), b = load64(row + x + 8);
+    uint64_t c = load64(row + x + 16), d = load64(row + x + 24);
+    if (fg ? ((a | b | c | d) & high) != 0 : (a & b & c & d) != ~0ull)
       break;
+  }
+  for (; x + 8 <= w; x += 8) {
+    /* bytes == 255 are the zero bytes of ~v */
+    uint64_t hit = nonzero_bytes(~load64(row + x));
+    hit = fg ? hit ^ high : hit;
+    if (hit) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+      return x + __builtin_ctzll(hit) / 8;
+#else
+      break;
+#endif
+    }
   }
   while (x < w && (row[x] == HC_FG) != fg)
     x++;
   return x;
 }
 
-/* Runs of the pixels whose (label == 255) equals fg. */
-static hc_status comp_runs(const hc_image *lab, int fg, comp_set *s) {
+/* The foreground runs, from the pixels. */
+static hc_status comp_runs(const hc_image *lab, comp_set *s) {
   int w = lab->width, h = lab->height;
+  s->n = 0;
   for (int y = 0; y < h; y++) {
     const uint8_t *row = hc_image_row(lab, y);
     s->row_start[y] = s->n;
-    for (int x = scan_to(row, 0, w, fg); x < w;) {
-      int x1 = scan_to(row, x, w, !fg);
+    for (int x = scan_to(row, 0, w, 1); x < w;) {
+      int x1 = scan_to(row, x, w, 0);
       if (!comp_push(s, y, x, x1))
         return hc_fail(HC_E_NOMEM, "component runs of a %dx%d mask", w, h);
-      x = scan_to(row, x1, w, fg);
+      x = scan_to(row, x1, w, 1);
     }
   }
   s->row_start[h] = s->n;
@@ -235,6 +264,28 @@ static int comp_find(int *parent, int i) {
     i = parent[i];
   }
   return i;
+}
+
+/* The runs of the pixels outside src's unmarked components: per row, the
+ * gaps between them. */
+static hc_status comp_complement(comp_set *src, comp_set *dst, int w, int h) {
+  dst->n = 0;
+  for (int y = 0; y < h; y++) {
+    dst->row_start[y] = dst->n;
+    int x = 0;
+    for (int i = src->row_start[y]; i < src->row_start[y + 1]; i++) {
+      const comp_run *r = &src->run[i];
+      if (src->mark[comp_find(src->parent, i)])
+        continue;
+      if (r->x0 > x && !comp_push(dst, y, x, r->x0))
+        return hc_fail(HC_E_NOMEM, "component runs of a %dx%d mask", w, h);
+      x = r->x1;
+    }
+    if (x < w && !comp_push(dst, y, x, w))
+      return hc_fail(HC_E_NOMEM, "component runs of a %dx%d mask", w, h);
+  }
+  dst->row_start[h] = dst->n;
+  return HC_OK;
 }
 
 static void comp_union(int *parent, int a, int b) {
@@ -267,12 +318,8 @@ static void comp_link(comp_set *s, int h, int eight) {
   }
 }
 
-/* Labels one class and sums area and border contact per root. */
-static hc_status comp_label(const hc_image *lab, int fg, int eight,
-                            comp_set *s) {
-  int w = lab->width, h = lab->height;
-  s->n = 0;
-  HC_TRY(comp_runs(lab, fg, s));
+/* Labels the runs in s and sums area and border contact per root. */
+static hc_status comp_label(comp_set *s, int w, int h, int eight) {
   size_t n = (size_t)(s->n ? s->n : 1);
   free(s->parent);
   free(s->area);
@@ -303,20 +350,17 @@ static void comp_paint(hc_image *lab, comp_set *s, uint8_t v) {
     }
 }
 
-static hc_status remove_small(hc_image *lab, comp_set *s, int min_area) {
-  HC_TRY(comp_label(lab, 1, 1, s));
+/* Marks (and paints over) the 8-connected foreground below min_area. */
+static void remove_small(hc_image *lab, comp_set *s, int min_area) {
   for (int i = 0; i < s->n; i++)
     s->mark[i] = s->parent[i] == i && s->area[i] < min_area;
   comp_paint(lab, s, HC_BG);
-  return HC_OK;
 }
 
-static hc_status fill_holes(hc_image *lab, comp_set *s, int hole_area) {
-  HC_TRY(comp_label(lab, 0, 0, s));
+static void fill_holes(hc_image *lab, comp_set *s, int hole_area) {
   for (int i = 0; i < s->n; i++)
     s->mark[i] = s->parent[i] == i && !s->border[i] && s->area[i] < hole_area;
   comp_paint(lab, s, HC_FG);
-  return HC_OK;
 }
 
 typedef struct {
@@ -331,14 +375,14 @@ static int by_area(const void *a, const void *b) {
   return (x->root > y->root) - (x->root < y->root);
 }
 
+/* Components already marked (removed) are no candidates. */
 static hc_status keep_largest(hc_image *lab, comp_set *s, int keep) {
-  HC_TRY(comp_label(lab, 1, 1, s));
   int nroots = 0;
   comp_size *roots = malloc((size_t)(s->n ? s->n : 1) * sizeof *roots);
   if (!roots)
     return hc_fail(HC_E_NOMEM, "component list of %d runs", s->n);
   for (int i = 0; i < s->n; i++)
-    if (s->parent[i] == i) {
+    if (s->parent[i] == i && !s->mark[i]) {
       roots[nroots++] = (comp_size){s->area[i], i};
       s->mark[i] = 1;
     }
@@ -350,6 +394,31 @@ static hc_status keep_largest(hc_image *lab, comp_set *s, int keep) {
   return HC_OK;
 }
 
+/* fg: the foreground runs (marks: removed); rest: the other pixels' runs
+ * after removal (marks: filled). Without filling, keep_largest works on the
+ * first labelling, whose removed components are still marked. */
+static hc_status comp_steps(hc_image *lab, comp_set *fg, comp_set *rest,
+                            const hc_morph_params *m) {
+  int w = lab->width, h = lab->height;
+  HC_TRY(comp_runs(lab, fg));
+  HC_TRY(comp_label(fg, w, h, 1));
+  /* An area test "< 1" never holds: those steps are no-ops. */
+  if (m->min_area > 1)
+    remove_small(lab, fg, m->min_area);
+  if (m->hole_area > 1) {
+    HC_TRY(comp_complement(fg, rest, w, h));
+    HC_TRY(comp_label(rest, w, h, 0));
+    fill_holes(lab, rest, m->hole_area);
+    if (m->keep_largest > 0) {
+      HC_TRY(comp_complement(rest, fg, w, h));
+      HC_TRY(comp_label(fg, w, h, 1));
+    }
+  }
+  if (m->keep_largest > 0)
+    HC_TRY(keep_largest(lab, fg, m->keep_largest));
+  return HC_OK;
+}
+
 hc_status hc_components_ref(hc_planes *p, const hc_morph_params *m) {
   if (m->min_area < 0 || m->hole_area < 0 || m->keep_largest < 0)
     return hc_fail(HC_E_INVAL, "component areas %d / %d / %d must be >= 0",
@@ -357,18 +426,17 @@ hc_status hc_components_ref(hc_planes *p, const hc_morph_params *m) {
   if (p->width <= 0 || p->height <= 0)
     return hc_fail(HC_E_INVAL, "components of an empty %dx%d image", p->width,
                    p->height);
-  comp_set s = {0};
-  s.row_start = malloc(((size_t)p->height + 1) * sizeof *s.row_start);
-  hc_status st =
-      s.row_start ? HC_OK : hc_fail(HC_E_NOMEM, "component row table");
-  /* An area test "< 1" never holds: those steps are no-ops. */
-  if (st == HC_OK && m->min_area > 1)
-    st = remove_small(&p->label, &s, m->min_area);
-  if (st == HC_OK && m->hole_area > 1)
-    st = fill_holes(&p->label, &s, m->hole_area);
-  if (st == HC_OK && m->keep_largest > 0)
-    st = keep_largest(&p->label, &s, m->keep_largest);
-  comp_free(&s);
+  if (m->min_area <= 1 && m->hole_area <= 1 && m->keep_largest <= 0)
+    return HC_OK;
+  comp_set fg = {0}, rest = {0};
+  size_t rows = ((size_t)p->height + 1) * sizeof *fg.row_start;
+  fg.row_start = malloc(rows);
+  rest.row_start = malloc(rows);
+  hc_status st = fg.row_start && rest.row_start
+                     ? comp_steps(&p->label, &fg, &rest, m)
+                     : hc_fail(HC_E_NOMEM, "component row tables");
+  comp_free(&fg);
+  comp_free(&rest);
   return st;
 }
 

@@ -17,7 +17,9 @@
  * (background or shadow) that do not touch the image border and have fewer
  * than hole_area pixels (they become 255); then, if keep_largest > 0, keeps
  * only that many largest 8-connected components (ties: the one met first in
- * raster order). Run-length labelling with union-find, linear time. */
+ * raster order). Run-length labelling with union-find, linear time; the
+ * pixels are read once (the later steps' runs are the gaps between the
+ * runs that survived the step before). */
 #ifndef HC_SEG_MORPH_H
 #define HC_SEG_MORPH_H
 

@@ -27,7 +27,7 @@ struct hc_pipeline {
   int profile;
   int debug;
   hc_image green_removed; /* debug: 255 where the green filter removed */
-  hc_stage_time times[NSTAGES + 2];
+  hc_stage_time times[NSTAGES + 3];
 };
 
 int hc_pipeline_stages(const hc_stage *const **stages) {
@@ -56,6 +56,7 @@ hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
     pl->times[i].stage = studio_stages[i]->name;
   pl->times[NSTAGES].stage = "upload";
   pl->times[NSTAGES + 1].stage = "download";
+  pl->times[NSTAGES + 2].stage = "mask"; /* label -> the caller's mask */
   *out = pl;
   return HC_OK;
 }
@@ -74,7 +75,7 @@ void hc_pipeline_set_profile(hc_pipeline *pl, int on) { pl->profile = on; }
 
 int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times) {
   *times = pl->times;
-  return NSTAGES + 2;
+  return NSTAGES + 3;
 }
 
 /* Debug capture around the green stage: before it, remember the label in
@@ -216,6 +217,32 @@ static hc_status run_stages(hc_pipeline *pl) {
   return HC_OK;
 }
 
+/* One row of the label as the caller's mask, shadow (50) as background.
+ * Blocks of a fixed 32 bytes with restrict pointers: compilers turn the
+ * block into vector compares at -O2 (a plain loop over the row stays
+ * scalar there, and at 1080p it took about 1 ms). */
+static void row_without_shadow(const uint8_t *restrict src,
+                               uint8_t *restrict dst, int w) {
+  int x = 0;
+  for (; x + 32 <= w; x += 32)
+    for (int k = 0; k < 32; k++)
+      dst[x + k] = src[x + k] == HC_SHADOW ? HC_BG : src[x + k];
+  for (; x < w; x++)
+    dst[x] = src[x] == HC_SHADOW ? HC_BG : src[x];
+}
+
+static void label_to_mask(const hc_image *label, hc_image *mask,
+                          int keep_shadow) {
+  for (int y = 0; y < label->height; y++) {
+    const uint8_t *src = hc_image_row(label, y);
+    uint8_t *dst = hc_image_row(mask, y);
+    if (keep_shadow)
+      memcpy(dst, src, (size_t)label->width);
+    else
+      row_without_shadow(src, dst, label->width);
+  }
+}
+
 hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
                           hc_image *mask) {
   hc_planes *p = &pl->planes;
@@ -226,12 +253,18 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
     return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel", p->width,
                    p->height);
   uint64_t t0 = hc_now_ns();
-  HC_TRY(pl->use_cl ? hc_planes_upload_frame(p, frame)
+  /* The device reads the caller's frame in place where it can (the frame is
+   * only ours during this call: unbound before returning). */
+  HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
   add_time(pl, NSTAGES, t0);
   if (!pl->cfg.bgsub.enabled) /* stages below refine a full mask */
     memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
   hc_status s = run_stages(pl);
+  if (p->cl) {
+    hc_status unbound = hc_planes_unbind_frame(p);
+    s = s == HC_OK ? unbound : s;
+  }
   if (s != HC_OK && s != HC_E_INVAL && pl->use_cl) {
     fall_back(pl, "stage");
     HC_TRY(hc_planes_set_frame_host(p, frame));
@@ -241,12 +274,9 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
   }
   if (s != HC_OK)
     return s;
-  for (int y = 0; y < p->height; y++) {
-    const uint8_t *src = hc_image_row(&p->label, y);
-    uint8_t *dst = hc_image_row(mask, y);
-    for (int x = 0; x < p->width; x++)
-      dst[x] = src[x] == HC_SHADOW && !pl->cfg.shadow_label ? HC_BG : src[x];
-  }
+  t0 = hc_now_ns();
+  label_to_mask(&p->label, mask, pl->cfg.shadow_label);
+  add_time(pl, NSTAGES + 2, t0);
   return HC_OK;
 }
 

@@ -6,6 +6,31 @@ static size_t plane_bytes(const hc_planes *p, int bpp) {
   return hc_planes_bytes(p, bpp);
 }
 
+/* The device frame plane that copied frames go to, allocated (and its
+ * padding zeroed) on first use; a bound frame is let go first, so that no
+ * copy can ever write into the caller's pixels. */
+static hc_status own_frame_plane(hc_planes *p) {
+  HC_TRY(hc_planes_unbind_frame(p));
+  if (p->frame_d)
+    return HC_OK;
+  HC_TRY(hc_cl_buffer(p->cl, plane_bytes(p, 4), &p->frame_d));
+  return hc_cl_fill(p->cl, p->frame_d, 0, plane_bytes(p, 4));
+}
+
+/* The label goes to the host for the CPU-only stages every frame: where
+ * the device works on host memory the device plane is the host plane. */
+static hc_status new_label_plane(hc_planes *p) {
+  if ((size_t)p->pitch == p->label.stride &&
+      hc_cl_can_wrap_host(p->cl, p->label.data)) {
+    hc_status s = hc_cl_wrap_host(p->cl, p->label.data, plane_bytes(p, 1), 1,
+                                  &p->label_d);
+    p->label_shared = s == HC_OK;
+    if (s == HC_OK)
+      return HC_OK;
+  }
+  return hc_cl_buffer(p->cl, plane_bytes(p, 1), &p->label_d);
+}
+
 hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   memset(p, 0, sizeof *p);
   p->width = width;
@@ -28,11 +53,9 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
     p->scratch_bytes = plane_bytes(p, 4);
     if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
       p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
-    s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->frame_d);
+    s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);
     if (s == HC_OK)
-      s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->label_d);
+      s = new_label_plane(p);
     if (s == HC_OK)
       s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->ground_d);
     if (s == HC_OK)
@@ -41,9 +64,10 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
       s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
     if (s == HC_OK)
       s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
+    /* Where frames are read in place the frame plane may never be needed. */
+    if (s == HC_OK && !hc_cl_host_unified(cl))
+      s = own_frame_plane(p);
     /* Padding must hold defined values: zero everything once. */
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->frame_d, 0, plane_bytes(p, 4));
     if (s == HC_OK)
       s = hc_cl_fill(cl, p->plate_d, 0, plane_bytes(p, 4));
     if (s == HC_OK)
@@ -59,23 +83,27 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
 }
 
 void hc_planes_release(hc_planes *p) {
-  /* Uploads are asynchronous: the host planes must outlive them. */
-  if (p->cl)
-    hc_cl_finish(p->cl);
-  hc_image_release(&p->frame);
-  hc_image_release(&p->plate);
-  hc_image_release(&p->label);
-  hc_image_release(&p->ground);
-  hc_image_release(&p->spread);
+  /* Uploads are asynchronous and a shared label is host memory: the host
+   * planes must outlive the device's work and buffers. */
   if (p->cl) {
+    hc_cl_finish(p->cl);
+    hc_planes_unbind_frame(p);
     hc_cl_buffer_release(p->cl, &p->frame_d, plane_bytes(p, 4));
     hc_cl_buffer_release(p->cl, &p->plate_d, plane_bytes(p, 4));
-    hc_cl_buffer_release(p->cl, &p->label_d, plane_bytes(p, 1));
+    if (p->label_shared && p->label_d)
+      clReleaseMemObject(p->label_d); /* not counted as device bytes */
+    else
+      hc_cl_buffer_release(p->cl, &p->label_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->ground_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->spread_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->scratch_d, p->scratch_bytes);
     hc_cl_buffer_release(p->cl, &p->aux_d, HC_PLANES_AUX_BYTES);
   }
+  hc_image_release(&p->frame);
+  hc_image_release(&p->plate);
+  hc_image_release(&p->label);
+  hc_image_release(&p->ground);
+  hc_image_release(&p->spread);
   memset(p, 0, sizeof *p);
 }
 
@@ -134,6 +162,8 @@ static hc_status set_colour(hc_planes *p, hc_image *host, cl_mem dev,
 }
 
 hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img) {
+  if (p->cl)
+    HC_TRY(own_frame_plane(p));
   return set_colour(p, &p->frame, p->frame_d, img, "frame");
 }
 
@@ -141,8 +171,36 @@ hc_status hc_planes_upload_frame(hc_planes *p, const hc_image *img) {
   if (!p->cl || img->channels != 4)
     return hc_planes_set_frame(p, img);
   HC_TRY(check_shape(p, img, "frame"));
+  HC_TRY(own_frame_plane(p));
   HC_TRY(upload(p, p->frame_d, img));
   return hc_cl_finish(p->cl); /* the caller may free img on return */
+}
+
+hc_status hc_planes_bind_frame(hc_planes *p, const hc_image *img) {
+  HC_TRY(hc_planes_unbind_frame(p));
+  size_t bytes = hc_planes_bytes(p, 4);
+  /* The view replaces the whole padded plane, so the frame's rows must be
+   * the pitch (no padding to keep zero) and its memory at least the plane. */
+  if (!p->cl || img->channels != 4 || img->width != p->width ||
+      img->height != p->height || img->stride != (size_t)p->pitch * 4 ||
+      !hc_cl_can_wrap_host(p->cl, img->data))
+    return hc_planes_upload_frame(p, img);
+  cl_mem view;
+  HC_TRY(hc_cl_wrap_host(p->cl, img->data, bytes, 0, &view));
+  p->frame_own = p->frame_d;
+  p->frame_d = p->frame_view = view;
+  return HC_OK;
+}
+
+hc_status hc_planes_unbind_frame(hc_planes *p) {
+  if (!p->frame_view)
+    return HC_OK;
+  /* Kernels may still read the caller's pixels until the queue drains. */
+  hc_status s = hc_cl_finish(p->cl);
+  clReleaseMemObject(p->frame_view);
+  p->frame_d = p->frame_own;
+  p->frame_view = p->frame_own = NULL;
+  return s;
 }
 
 hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
@@ -161,7 +219,7 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
     return hc_fail(HC_E_FORMAT, "%s must have 1 channel", what);
   for (int y = 0; y < mask->height; y++)
     memcpy(hc_image_row(host, y), hc_image_row(mask, y), (size_t)mask->width);
-  return p->cl ? upload(p, dev, host) : HC_OK;
+  return p->cl && dev ? upload(p, dev, host) : HC_OK;
 }
 
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
@@ -172,11 +230,38 @@ hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread) {
   return set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
 }
 
+/* A shared label needs no copy, only the order: a blocking map waits for
+ * the kernels that wrote it (and is where a device that keeps its own copy
+ * brings it to the host); a write map and its unmap hand the host's bytes
+ * to the device. */
+static hc_status sync_shared_label(hc_planes *p, int to_host) {
+  size_t bytes = plane_bytes(p, 1);
+  cl_int err;
+  cl_map_flags flags = to_host ? CL_MAP_READ : CL_MAP_WRITE_INVALIDATE_REGION;
+  void *m = clEnqueueMapBuffer(hc_cl_queue(p->cl), p->label_d, CL_TRUE, flags,
+                               0, bytes, 0, NULL, NULL, &err);
+  HC_TRY(hc_cl_check(err, "map label"));
+  /* USE_HOST_PTR maps return the host pointer itself; copy if not. */
+  if (m != p->label.data && to_host)
+    memcpy(p->label.data, m, bytes);
+  else if (m != p->label.data)
+    memcpy(m, p->label.data, bytes);
+  return hc_cl_check(
+      clEnqueueUnmapMemObject(hc_cl_queue(p->cl), p->label_d, m, 0, NULL, NULL),
+      "unmap label");
+}
+
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask) {
-  return set_mask(p, &p->label, p->label_d, mask, "label mask");
+  if (!p->label_shared)
+    return set_mask(p, &p->label, p->label_d, mask, "label mask");
+  HC_TRY(hc_cl_finish(p->cl)); /* no kernel may still use the plane */
+  HC_TRY(set_mask(p, &p->label, NULL, mask, "label mask"));
+  return sync_shared_label(p, 0);
 }
 
 hc_status hc_planes_fetch_label(hc_planes *p) {
+  if (p->cl && p->label_shared)
+    return sync_shared_label(p, 1);
   return p->cl ? download(p, p->label_d, &p->label) : HC_OK;
 }
 
@@ -189,5 +274,7 @@ hc_status hc_planes_fetch_plate(hc_planes *p) {
 }
 
 hc_status hc_planes_push_label(hc_planes *p) {
+  if (p->cl && p->label_shared)
+    return sync_shared_label(p, 0);
   return p->cl ? upload(p, p->label_d, &p->label) : HC_OK;
 }

@@ -25,6 +25,14 @@ typedef struct hc_planes {
                      * HC_PLANES_SCRATCH_MIN), free for any stage */
   size_t scratch_bytes;
   cl_mem aux_d; /* HC_PLANES_AUX_BYTES for small results (histograms) */
+  /* While a caller's frame is bound (hc_planes_bind_frame), frame_d is
+   * frame_view, a device view of its pixels, and frame_own keeps the
+   * plane's own buffer. On a host-unified device that buffer is only
+   * allocated when a frame has to be copied (NULL until then). */
+  cl_mem frame_view, frame_own;
+  /* 1: label_d is a view of the host label (host-unified device, rows of
+   * exactly the pitch), so fetching and pushing it copies nothing. */
+  int label_shared;
 } hc_planes;
 
 #define HC_PLANES_AUX_BYTES 65536
@@ -42,13 +50,23 @@ hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
  * image to the device, leaving the host frame plane stale (one 8 MB copy
  * less per 1080p frame); other input falls back to hc_planes_set_frame. */
 hc_status hc_planes_upload_frame(hc_planes *p, const hc_image *img);
+/* Per-frame zero-copy path: on a host-unified device, an RGBA frame whose
+ * rows are exactly the device pitch and whose pixels meet the device's
+ * alignment becomes frame_d itself (a read-only buffer over its memory, no
+ * copy, never written); otherwise as hc_planes_upload_frame. Until
+ * hc_planes_unbind_frame, img must stay valid and unchanged. */
+hc_status hc_planes_bind_frame(hc_planes *p, const hc_image *img);
+/* Waits for the device, drops the view and restores the frame plane; a
+ * no-op when nothing is bound. */
+hc_status hc_planes_unbind_frame(hc_planes *p);
 /* The host frame plane only, for a fallback to the C path. */
 hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread);
 
-/* Device -> host copies of the 1-channel planes. */
+/* Device -> host copies of the 1-channel planes (a shared label is only
+ * synchronised, no bytes move). */
 hc_status hc_planes_fetch_label(hc_planes *p);
 hc_status hc_planes_fetch_ground(hc_planes *p);
 hc_status hc_planes_fetch_plate(hc_planes *p);
