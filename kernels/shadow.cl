@@ -289,6 +289,13 @@ SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)
  * place. */
 
 /* One step of 8 lanes; returns the lanes to put back to foreground. */
+/* The band's reach on row y (hc_shadow_band_reach in shadow.h). */
+inline int shadow_band_reach(int reach, int reach_top, int y, int height) {
+  if (reach_top < 0 || height < 2)
+    return reach;
+  return reach_top + (reach - reach_top) * y / (height - 1);
+}
+
 inline int8 shadow_band_step8(int8 lab, int8 *d, int8 *run, int reach,
                               int gap) {
   int8 bg = (lab != SHADOW_LABEL) & (lab != SHADOW_FG);
@@ -299,7 +306,8 @@ inline int8 shadow_band_step8(int8 lab, int8 *d, int8 *run, int reach,
 
 /* Sides down (0) and up (1): 8 columns per work-item. */
 __kernel void shadow_band_columns(__global uchar *label, int width, int height,
-                                  int pitch, int reach, int gap, int side) {
+                                  int pitch, int reach, int reach_top, int gap,
+                                  int side) {
   int x0 = (int)get_global_id(0) * HC_PPW;
   int8 inside = hc_lanes_inside(x0, width);
   int8 d = (int8)(-1), run = (int8)(0);
@@ -308,7 +316,9 @@ __kernel void shadow_band_columns(__global uchar *label, int width, int height,
     size_t px = (size_t)y * pitch + x0;
     uchar8 lab = vload8(0, label + px);
     int8 back =
-        shadow_band_step8(convert_int8(lab), &d, &run, reach, gap) & inside;
+        shadow_band_step8(convert_int8(lab), &d, &run,
+                          shadow_band_reach(reach, reach_top, y, height), gap) &
+        inside;
     if (any(back))
       vstore8(select(lab, (uchar8)(SHADOW_FG), convert_char8(back)), 0,
               label + px);
@@ -317,12 +327,14 @@ __kernel void shadow_band_columns(__global uchar *label, int width, int height,
 
 /* Sides left (2) and right (3): one row per work-item. */
 __kernel void shadow_band_rows(__global uchar *label, int width, int height,
-                               int pitch, int reach, int gap, int side) {
+                               int pitch, int reach, int reach_top, int gap,
+                               int side) {
   int y = (int)get_global_id(0);
   if (y >= height)
     return;
   __global uchar *row = label + (size_t)y * pitch;
   int d = -1, run = 0;
+  reach = shadow_band_reach(reach, reach_top, y, height);
   for (int i = 0; i < width; i++) {
     int x = side == 3 ? width - 1 - i : i;
     int lab = row[x];

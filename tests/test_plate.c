@@ -60,15 +60,31 @@ static void test_spread_by_hand(void **state) {
     if (i >= 1)
       tu_rect(&f[i], 1, 0, 2, 1, 50, 75, 50);
   }
-  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, &out), HC_OK);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, 0.75f, &out),
+                   HC_OK);
   assert_int_equal(*hc_image_px(&out, 0, 0), 0);
   assert_int_equal(*hc_image_px(&out, 1, 0), 236);
   hc_image_release(&out);
-  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 3.0f, &out), HC_OK);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 3.0f, 0.75f, &out),
+                   HC_OK);
   assert_int_equal(*hc_image_px(&out, 1, 0), 255);
   hc_image_release(&out);
-  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, -1.0f, &out), HC_E_INVAL);
-  assert_int_equal(hc_plate_spread(f, 0, &plate, &bg, 2.0f, &out), HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, -1.0f, 0.75f, &out),
+                   HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 0, &plate, &bg, 2.0f, 0.75f, &out),
+                   HC_E_INVAL);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, 1.5f, &out),
+                   HC_E_INVAL);
+  /* q = 0.25: rank floor(0.75) = 0 of {0,118,118,118} -> 0; q = 1: the
+   * largest, 349 at (0,0), saturates at 255 with k = 2. */
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, 0.25f, &out),
+                   HC_OK);
+  assert_int_equal(*hc_image_px(&out, 1, 0), 0);
+  hc_image_release(&out);
+  assert_int_equal(hc_plate_spread(f, 4, &plate, &bg, 2.0f, 1.0f, &out), HC_OK);
+  assert_int_equal(*hc_image_px(&out, 0, 0), 255);
+  assert_int_equal(*hc_image_px(&out, 1, 0), 236);
+  hc_image_release(&out);
   for (int i = 0; i < 4; i++)
     hc_image_release(&f[i]);
   hc_image_release(&plate);

@@ -691,7 +691,7 @@ static uint8_t band_expect(int t, int u, int reach, int gap) {
       return HC_BG;
     if (t >= 10 && t <= 12)
       return t - 9 <= reach ? HC_SHADOW : HC_FG;
-    return t == 15 && gap == 1 ? HC_SHADOW : HC_FG;
+    return t == 15 && gap == 1 && reach >= 1 ? HC_SHADOW : HC_FG;
   }
   if (u < 12)
     return HC_FG;
@@ -700,24 +700,37 @@ static uint8_t band_expect(int t, int u, int reach, int gap) {
   return (t == 5 || t == 6) && gap <= 5 && t - 4 <= reach ? HC_SHADOW : HC_FG;
 }
 
+/* The row of line position t on line u (band_px). */
+static int band_row(hc_shadow_side side, int t, int u) {
+  return side == HC_SHADOW_SIDE_DOWN ? 15 - t
+                                     : (side == HC_SHADOW_SIDE_UP ? t : u);
+}
+
 static void test_band_by_hand(void **state) {
   (void)state;
-  const int cases[4][2] = {{3, 8}, {2, 8}, {3, 1}, {1, 5}}; /* reach, gap */
+  /* reach, gap, reach at the top row (-1: constant) */
+  const int cases[6][3] = {{3, 8, -1}, {2, 8, -1}, {3, 1, -1},
+                           {1, 5, -1}, {3, 8, 0},  {3, 1, 1}};
   hc_cl *paths[2] = {NULL, tu_cl()};
   for (int side = 0; side < 4; side++) {
     scene sc;
     band_scene(&sc, (hc_shadow_side)side);
-    for (int c = 0; c < 4; c++) {
+    for (int c = 0; c < 6; c++) {
       hc_shadow_params prm = params_for(HC_SHADOW_NRGB);
       prm.reach = cases[c][0];
       prm.gap = cases[c][1];
+      prm.reach_top = cases[c][2];
       prm.side = (hc_shadow_side)side;
       for (int i = 0; i < 2; i++) {
         hc_image out;
         run_path(paths[i], &sc, &prm, &out);
         for (int u = 0; u < 16; u++)
           for (int t = 0; t < 16; t++) {
-            uint8_t want = band_expect(t, u, prm.reach, prm.gap);
+            int y = band_row(prm.side, t, u);
+            int r = prm.reach_top < 0
+                        ? prm.reach
+                        : prm.reach_top + (prm.reach - prm.reach_top) * y / 15;
+            uint8_t want = band_expect(t, u, r, prm.gap);
             uint8_t got = *band_px(&out, prm.side, t, u);
             if (got != want)
               fail_msg("side %d reach %d gap %d %s: t %d u %d is %d, not %d",
@@ -751,7 +764,8 @@ static void test_band_cl_matches_ref(void **state) {
     for (int i = 0; i < 16; i++) {
       hc_shadow_params prm = params_for(models[i % 4]);
       prm.side = (hc_shadow_side)(i / 4);
-      prm.reach = 2 + i % 3;
+      prm.reach = 2 + i % 3 + 4 * (s % 2);
+      prm.reach_top = s % 2 ? i % 3 : -1; /* growing band on odd sizes */
       prm.gap = 1 + s % 2;
       hc_image r, c, none;
       run_path(NULL, &sc, &prm, &r);
@@ -772,6 +786,19 @@ static void test_band_cl_matches_ref(void **state) {
   }
   assert_true(reverted > 3000);
   assert_true(kept > 3000);
+}
+
+/* The reach by row, worked out: 16 at the bottom of 240 rows, 0 at the
+ * top; row 119 gets 16 * 119 / 239 = 7.97 -> 7. */
+static void test_band_reach_by_row(void **state) {
+  (void)state;
+  assert_int_equal(hc_shadow_band_reach(16, 0, 0, 240), 0);
+  assert_int_equal(hc_shadow_band_reach(16, 0, 239, 240), 16);
+  assert_int_equal(hc_shadow_band_reach(16, 0, 119, 240), 7);
+  assert_int_equal(hc_shadow_band_reach(16, -1, 0, 240), 16);
+  assert_int_equal(hc_shadow_band_reach(4, 10, 0, 240), 10); /* shrinking */
+  assert_int_equal(hc_shadow_band_reach(4, 10, 239, 240), 4);
+  assert_int_equal(hc_shadow_band_reach(5, 0, 0, 1), 5); /* one row */
 }
 
 static void test_bad_params(void **state) {
@@ -819,6 +846,11 @@ static void test_bad_params(void **state) {
   assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
   b = params_for(HC_SHADOW_HSV);
   b.gap = 0;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b = params_for(HC_SHADOW_HSV);
+  b.reach_top = -2;
+  assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
+  b.reach_top = HC_SHADOW_REACH_MAX + 1;
   assert_int_equal(hc_shadow_validate(&b), HC_E_INVAL);
   b = params_for(HC_SHADOW_HSV);
   b.side = (hc_shadow_side)4;
@@ -889,6 +921,7 @@ int main(void) {
       cmocka_unit_test(test_odd_label_bytes),
       cmocka_unit_test(test_band_by_hand),
       cmocka_unit_test(test_band_cl_matches_ref),
+      cmocka_unit_test(test_band_reach_by_row),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

@@ -33,6 +33,7 @@ enum {
   O_TIMES,
   O_QUIET,
   O_SPREAD,
+  O_SPREAD_Q,
   O_HELP,
   O_SEG /* + index into the shared segmentation table */
 };
@@ -40,7 +41,7 @@ enum {
 typedef struct {
   const char *plate, *overlay, *out, *device, *platform;
   int plate_frames, estimate, json, cpu, cpu_fallback, times, quiet;
-  float spread_k;
+  float spread_k, spread_q;
   hc_seg_config cfg;
 } seg_args;
 
@@ -60,10 +61,14 @@ static void usage(FILE *to) {
       "inputs\n"
       "  --spread-k K            with --plate-from-frames: each pixel must "
       "also differ\n"
-      "                          by K x its own 75th-percentile difference "
+      "                          by K x its own --spread-q quantile difference "
       "over those\n"
       "                          frames (moving leaves, water); 0 off (default "
       "2)\n"
+      "  --spread-q Q            the quantile of those differences used, 0..1 "
+      "(default\n"
+      "                          0.75; 0.5 where traffic stands still in many "
+      "frames)\n"
       "  --estimate-plate        estimate a clean plate from each frame (green "
       "screen)\n"
       "  --overlay DIR           write figure-style overlays (fg blue, shadow "
@@ -141,6 +146,13 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
       return bad("--spread-k needs a number in 0..64, got '%s'", arg);
     return 0;
   }
+  case O_SPREAD_Q: {
+    char *end;
+    a->spread_q = strtof(arg, &end);
+    if (end == arg || *end || !(a->spread_q >= 0 && a->spread_q <= 1))
+      return bad("--spread-q needs a number in 0..1, got '%s'", arg);
+    return 0;
+  }
   default:
     break;
   }
@@ -168,6 +180,7 @@ static int parse_args(int argc, char **argv, seg_args *a) {
       {"times", 0, 0, O_TIMES},
       {"quiet", 0, 0, O_QUIET},
       {"spread-k", 1, 0, O_SPREAD},
+      {"spread-q", 1, 0, O_SPREAD_Q},
       {"help", 0, 0, O_HELP},
   };
   enum { NFIXED = sizeof fixed / sizeof fixed[0] };
@@ -249,7 +262,8 @@ static hc_status median_plate(char **inputs, int ninputs, int n,
   if (s == HC_OK)
     s = hc_plate_median(imgs, got, plate);
   if (s == HC_OK && a->spread_k > 0)
-    s = hc_plate_spread(imgs, got, plate, &a->cfg.bgsub, a->spread_k, spread);
+    s = hc_plate_spread(imgs, got, plate, &a->cfg.bgsub, a->spread_k,
+                        a->spread_q, spread);
   for (int i = 0; i < got; i++)
     hc_image_release(&imgs[i]);
   free(imgs);
@@ -392,6 +406,7 @@ int main(int argc, char **argv) {
   seg_run r = {0};
   seg_args a = {0};
   a.spread_k = 2.0f;
+  a.spread_q = 0.75f;
   hc_seg_config_defaults(&a.cfg);
   r.a = &a;
   int rc = parse_args(argc, argv, &a);

@@ -38,6 +38,7 @@ void hc_seg_config_defaults(hc_seg_config *cfg) {
                  .tau_r = 0.03f,
                  .tau_b = 0.03f,
                  .reach = 0,
+                 .reach_top = -1,
                  .gap = 8,
                  .side = HC_SHADOW_SIDE_DOWN},
       .morph = {.enabled = 1,

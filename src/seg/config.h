@@ -83,7 +83,11 @@ typedef struct hc_shadow_params {
    * pixels (shorter runs are holes in the blob); 0 switches the test off.
    * Cast shadows are a band along the blob's shadow side; dark car parts
    * (windows, paint) lie deeper inside the blob. */
-  int reach;           /* 0 (off) */
+  int reach; /* 0 (off) */
+  /* The band's reach at the top row, growing linearly to `reach` at the
+   * bottom row: seen from above a ground plane, objects and their shadows
+   * grow towards the image bottom. -1: `reach` on every row. */
+  int reach_top;       /* -1 */
   int gap;             /* 8 */
   hc_shadow_side side; /* down */
 } hc_shadow_params;

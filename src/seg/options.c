@@ -64,6 +64,9 @@ static const row rows[] = {
     F("tau-b", shadow.tau_b, "nrgb eq. 11 threshold on b"),
     I("shadow-reach", shadow.reach,
       "shadow only within N px of the blob edge (0: off)"),
+    I("shadow-reach-top", shadow.reach_top,
+      "edge band reach at the top row, growing to --shadow-reach at the "
+      "bottom (-1: constant)"),
     I("shadow-gap", shadow.gap,
       "edge band: background runs this long end a blob"),
     {{"shadow-side", 1, "shadow side: down (default), up, left, right"},

@@ -64,11 +64,14 @@ static uint16_t select_rank(uint16_t *v, int n, int rank) {
 }
 
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
-                          const hc_bgsub_params *bg, float k, hc_image *out) {
+                          const hc_bgsub_params *bg, float k, float q,
+                          hc_image *out) {
   if (n <= 0 || n > 4096)
     return hc_fail(HC_E_INVAL, "spread needs 1..4096 frames, got %d", n);
   if (!(k >= 0 && k <= 64))
     return hc_fail(HC_E_INVAL, "spread factor %g outside 0..64", (double)k);
+  if (!(q >= 0 && q <= 1))
+    return hc_fail(HC_E_INVAL, "spread quantile %g outside 0..1", (double)q);
   for (int i = 0; i < n; i++)
     if (frames[i].width != plate->width || frames[i].height != plate->height)
       return hc_fail(HC_E_SIZE, "spread frame %d is %dx%d, plate is %dx%d", i,
@@ -78,7 +81,7 @@ hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
   uint16_t *bins = malloc((size_t)n * sizeof *bins);
   if (!bins)
     return hc_fail(HC_E_NOMEM, "spread");
-  int rank = 3 * (n - 1) / 4; /* lower 75th percentile */
+  int rank = (int)floorf(q * (float)(n - 1)); /* lower q-quantile */
   for (int y = 0; y < plate->height; y++)
     for (int x = 0; x < plate->width; x++) {
       const uint8_t *b = hc_image_px(plate, x, y);

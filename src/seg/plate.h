@@ -9,14 +9,17 @@
 hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
 
 /* Per-pixel spread of the background around a plate, from the frames it
- * was learned from: spread = min(255, floor(k * q)) where q is the lower
- * 75th percentile of the pixel's binned spherical differences (bgsub.h)
- * to the plate over the n frames. A foreground object crossing a pixel in
- * fewer than a quarter of the frames does not raise it; leaves that move
- * all the time do. k = 0 gives an all-zero plane. out is allocated. */
+ * was learned from: spread = min(255, floor(k * d)) where d is the lower
+ * q-quantile (rank floor(q (n - 1)) of n) of the pixel's binned spherical
+ * differences (bgsub.h) to the plate over the n frames. With q = 0.75 a
+ * foreground object crossing a pixel in fewer than a quarter of the frames
+ * does not raise it; leaves that move all the time do. Where traffic stands
+ * still in many plate frames, a lower q (0.5) keeps it out. k = 0 gives an
+ * all-zero plane. out is allocated. */
 #include "config.h"
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
-                          const hc_bgsub_params *bg, float k, hc_image *out);
+                          const hc_bgsub_params *bg, float k, float q,
+                          hc_image *out);
 
 /* Overlay coloured like the studio paper's figures: foreground blue, shadow
  * grey, ground region red, pixels removed by the green filter green, over a

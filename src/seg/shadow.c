@@ -155,6 +155,9 @@ hc_status hc_shadow_validate(const hc_shadow_params *s) {
     return HC_OK;
   SH_CHECK(s->reach >= 0 && s->reach <= HC_SHADOW_REACH_MAX,
            "shadow reach %d outside 0..%d", s->reach, HC_SHADOW_REACH_MAX);
+  SH_CHECK(s->reach_top >= -1 && s->reach_top <= HC_SHADOW_REACH_MAX,
+           "shadow reach at the top %d outside -1..%d", s->reach_top,
+           HC_SHADOW_REACH_MAX);
   SH_CHECK(s->gap >= 1 && s->gap <= HC_SHADOW_REACH_MAX,
            "shadow gap %d outside 1..%d", s->gap, HC_SHADOW_REACH_MAX);
   SH_CHECK((int)s->side >= HC_SHADOW_SIDE_DOWN &&
@@ -301,15 +304,17 @@ static hc_status ref_windowed(hc_planes *p, const hc_shadow_params *s) {
  * distance); -1 before the first such run, since at the image border the
  * blob may go on. A shadow pixel farther than reach from the edge goes back
  * to foreground. */
-static void band_line(uint8_t *first, ptrdiff_t step, int n,
-                      const hc_shadow_params *s) {
+static void band_line(uint8_t *first, ptrdiff_t step, int n, int y0, int dy,
+                      int h, const hc_shadow_params *s) {
   int d = -1, run = 0;
   for (int i = 0; i < n; i++) {
     uint8_t *l = first + step * i;
     int bg = *l != HC_SHADOW && *l != HC_FG;
     run = bg ? run + 1 : 0;
     d = run >= s->gap ? 0 : (d >= 0 ? d + 1 : -1);
-    if (*l == HC_SHADOW && (d < 0 || d > s->reach))
+    if (*l == HC_SHADOW &&
+        (d < 0 ||
+         d > hc_shadow_band_reach(s->reach, s->reach_top, y0 + dy * i, h)))
       *l = HC_FG;
   }
 }
@@ -321,11 +326,12 @@ void hc_shadow_band_ref(hc_image *label, const hc_shadow_params *s) {
     int down = s->side == HC_SHADOW_SIDE_DOWN;
     for (int x = 0; x < w; x++)
       band_line(hc_image_px(label, x, down ? h - 1 : 0), down ? -row : row, h,
-                s);
+                down ? h - 1 : 0, down ? -1 : 1, h, s);
   } else {
     int right = s->side == HC_SHADOW_SIDE_RIGHT;
     for (int y = 0; y < h; y++)
-      band_line(hc_image_px(label, right ? w - 1 : 0, y), right ? -1 : 1, w, s);
+      band_line(hc_image_px(label, right ? w - 1 : 0, y), right ? -1 : 1, w, y,
+                0, h, s);
   }
 }
 
@@ -384,8 +390,8 @@ static hc_status cl_band(hc_planes *p, const hc_shadow_params *s) {
   int side = (int)s->side;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
                     sizeof(int), &p->height, sizeof(int), &p->pitch,
-                    sizeof(int), &s->reach, sizeof(int), &s->gap, sizeof(int),
-                    &side, (size_t)0));
+                    sizeof(int), &s->reach, sizeof(int), &s->reach_top,
+                    sizeof(int), &s->gap, sizeof(int), &side, (size_t)0));
   size_t n = vertical ? (size_t)p->pitch / HC_CL_PPW : (size_t)p->height;
   return hc_cl_run2d(p->cl, k, n, 1, "shadow band");
 }

@@ -65,6 +65,15 @@ int hc_shadow_nrgb_fits(const uint8_t *f, const uint8_t *b,
  * in the blob. The image border is not an edge (the blob may go on). */
 void hc_shadow_band_ref(hc_image *label, const hc_shadow_params *s);
 
+/* The band's reach on row y of h: reach_top at the top, reach at the
+ * bottom, linear between (integer division, as kernels/shadow.cl);
+ * reach_top < 0: reach on every row. */
+static inline int hc_shadow_band_reach(int reach, int reach_top, int y, int h) {
+  if (reach_top < 0 || h < 2)
+    return reach;
+  return reach_top + (reach - reach_top) * y / (h - 1);
+}
+
 /* Rejects an unknown model or absurd thresholds of the chosen model. */
 hc_status hc_shadow_validate(const hc_shadow_params *s);
 
