@@ -29,17 +29,12 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
   green_clear(label, px, bg, x0, width);
 }
 
-/* AGF keeps no factor planes: a work-item owns 8 pixels of each of
- * GREEN_ROWS rows (HC_GREEN_ROWS in green.c) and works out the factors of
- * its window rows from frame and plate, only for rows that a foreground
- * pixel's 5x5 window covers, each row once, in a ring of the last five. */
-#define GREEN_ROWS 8
-
-/* Factors (eq. 2 with +1, src/seg/green.h) of 16 pixels of one row:
- * phi1, phi2 of the frame (f1, f2) and of the plate (b1, b2). */
-typedef struct {
-  float16 f1, f2, b1, b2;
-} green_fac16;
+/* AGF keeps no factor planes: a work-item owns 16 pixels of each of
+ * GREEN_ROWS rows (HC_GREEN_COLS, HC_GREEN_ROWS in green.c) and works out
+ * the factors of its window rows from frame and plate, only for rows that
+ * a foreground pixel's 5x5 window covers, each row once, in a ring of the
+ * last five. */
+#define GREEN_ROWS 16
 
 /* x rounded to half and back, as hc_green_factor on the host (a half
  * variable needs cl_khr_fp16, a half pointer does not). */
@@ -75,32 +70,34 @@ inline void green_load16(__global const uchar *rgba, size_t row, int xs,
   *b = vload16(0, vb);
 }
 
-/* Factors of pixels x0-4 .. x0+11 of image row y (already clamped). */
-inline green_fac16 green_factors16(__global const uchar *frame,
-                                   __global const uchar *plate, int x0, int y,
-                                   int width, int pitch) {
-  size_t row = (size_t)y * pitch;
-  float16 r, g, b;
-  green_fac16 o;
-  green_load16(frame, row, x0 - 4, width, &r, &g, &b);
-  o.f1 = green_half16((g + 1.0f) / (r + 1.0f));
-  o.f2 = green_half16((g + 1.0f) / (b + 1.0f));
-  green_load16(plate, row, x0 - 4, width, &r, &g, &b);
-  o.b1 = green_half16((g + 1.0f) / (r + 1.0f));
-  o.b2 = green_half16((g + 1.0f) / (b + 1.0f));
-  return o;
+inline float8 green_half8(float8 x) {
+  ushort h[8];
+  vstore_half8_rte(x, 0, (half *)h);
+  return vload_half8(0, (half *)h);
 }
 
-/* 5x5 means of 8 pixels from the factors of its five window rows, top to
- * bottom: column sums top to bottom, then the five column sums of each
- * window left to right, times 0.04f, as agf_mean5 in the reference. Lane
- * j of window column dx is element j + dx + 4. */
-inline float8 green_mean5(float16 r0, float16 r1, float16 r2, float16 r3,
-                          float16 r4) {
-  float16 cs = r0 + r1 + r2 + r3 + r4;
-  float8 s = cs.s23456789 + cs.s3456789a + cs.s456789ab + cs.s56789abc +
-             cs.s6789abcd;
-  return s * 0.04f;
+/* green_load16 on the 8 pixels xs .. xs+7. */
+inline void green_load8(__global const uchar *rgba, size_t row, int xs,
+                        int width, float8 *r, float8 *g, float8 *b) {
+#ifdef __ENDIAN_LITTLE__
+  if (xs >= 0 && xs + 7 < width) {
+    uint8 v = vload8(0, (__global const uint *)(rgba + (row + xs) * 4));
+    *r = convert_float8(v & 0xffu);
+    *g = convert_float8(v >> 8 & 0xffu);
+    *b = convert_float8(v >> 16 & 0xffu);
+    return;
+  }
+#endif
+  float vr[8], vg[8], vb[8];
+  for (int i = 0; i < 8; i++) {
+    uchar4 p = vload4(0, rgba + (row + clamp(xs + i, 0, width - 1)) * 4);
+    vr[i] = p.x;
+    vg[i] = p.y;
+    vb[i] = p.z;
+  }
+  *r = vload8(0, vr);
+  *g = vload8(0, vg);
+  *b = vload8(0, vb);
 }
 
 /* Eqs. 3-4 for one factor, eq. 4 multiplied by pf (> 0): no division. */
@@ -110,52 +107,174 @@ inline int8 green_agf8(float8 pf, float8 pb, float alpha, float t) {
   return (pb > alpha) & (pf > alpha) & (lo < pb) & (pb < hi);
 }
 
-/* Eqs. 3-4 on one row of 8 pixels whose window rows, top to bottom, are
- * ring slots (i + 1) % 5 .. i % 5. */
-inline int8 green_agf_row(const green_fac16 *w, int i, float alpha1,
-                          float alpha2, float t) {
-  const green_fac16 *a = w + (i + 1) % 5, *b = w + (i + 2) % 5,
-                    *c = w + (i + 3) % 5, *d = w + (i + 4) % 5, *e = w + i % 5;
-  float8 f1 = green_mean5(a->f1, b->f1, c->f1, d->f1, e->f1);
-  float8 f2 = green_mean5(a->f2, b->f2, c->f2, d->f2, e->f2);
-  float8 b1 = green_mean5(a->b1, b->b1, c->b1, d->b1, e->b1);
-  float8 b2 = green_mean5(a->b2, b->b2, c->b2, d->b2, e->b2);
-  return green_agf8(f1, b1, alpha1, t) & green_agf8(f2, b2, alpha2, t);
+/* Ring slot of window row k (0 top .. 4 bottom) of the output row whose
+ * bottom window row was just stored in slot i % 5. */
+#define GREEN_SLOT(i, k) (((i) + 1 + (k)) % 5)
+
+/* One factor of the 24 pixels x0-4 .. x0+19 of a window row that a
+ * 16-pixel work-item (x0 ..) needs: x0-4 .. x0+11 in a, the rest in b. */
+typedef struct {
+  float16 a;
+  float8 b;
+} green_f24;
+
+/* Both factors of those 24 pixels of image row y (already clamped). */
+inline void green_factors24(__global const uchar *rgba, int x0, int y,
+                            int width, int pitch, green_f24 *p1,
+                            green_f24 *p2) {
+  size_t row = (size_t)y * pitch;
+  float16 r, g, b;
+  float8 r8, g8, b8;
+  green_load16(rgba, row, x0 - 4, width, &r, &g, &b);
+  green_load8(rgba, row, x0 + 12, width, &r8, &g8, &b8);
+  p1->a = green_half16((g + 1.0f) / (r + 1.0f));
+  p2->a = green_half16((g + 1.0f) / (b + 1.0f));
+  p1->b = green_half8((g8 + 1.0f) / (r8 + 1.0f));
+  p2->b = green_half8((g8 + 1.0f) / (b8 + 1.0f));
 }
 
-/* Bit r set when row y0 + r of the 8 pixels at x0 holds a foreground label
- * (padding lanes may set it too; green_clear leaves them alone). */
-inline uint green_fg_rows(__global const uchar *label, int x0, int y0,
-                          int height, int pitch) {
+/* The five column sums of each 5x5 window left to right, times 0.04f, of
+ * the 8 pixels whose window columns are elements 2 .. 13 of cs. */
+inline float8 green_hsum5(float16 cs) {
+  float8 s =
+      cs.s23456789 + cs.s3456789a + cs.s456789ab + cs.s56789abc + cs.s6789abcd;
+  return s * 0.04f;
+}
+
+/* 5x5 means of the 16 pixels x0 .. x0+15 (lo: the first 8, hi: the rest)
+ * from one factor's ring: column sums top to bottom, then green_hsum5, as
+ * agf_mean5 in the reference (a column sum is per lane, so hi may take
+ * its columns from both parts). */
+inline void green_mean5x16(const green_f24 *w, int i, float8 *lo, float8 *hi) {
+  int a = GREEN_SLOT(i, 0), b = GREEN_SLOT(i, 1), c = GREEN_SLOT(i, 2),
+      d = GREEN_SLOT(i, 3), e = GREEN_SLOT(i, 4);
+  float16 cs = w[a].a + w[b].a + w[c].a + w[d].a + w[e].a;
+  float8 cs8 = w[a].b + w[b].b + w[c].b + w[d].b + w[e].b;
+  *lo = green_hsum5(cs);
+  *hi = green_hsum5((float16)(cs.s89abcdef, cs8));
+}
+
+/* Eqs. 3-4 on one row of 16 pixels (lo, hi as green_mean5x16) from the
+ * rings of the frame's (f1, f2) and the plate's (b1, b2) factors. */
+inline void green_agf_row(const green_f24 *f1, const green_f24 *f2,
+                          const green_f24 *b1, const green_f24 *b2, int i,
+                          float alpha1, float alpha2, float t, int8 *lo,
+                          int8 *hi) {
+  float8 f1l, f1h, f2l, f2h, b1l, b1h, b2l, b2h;
+  green_mean5x16(f1, i, &f1l, &f1h);
+  green_mean5x16(f2, i, &f2l, &f2h);
+  green_mean5x16(b1, i, &b1l, &b1h);
+  green_mean5x16(b2, i, &b2l, &b2h);
+  *lo = green_agf8(f1l, b1l, alpha1, t) & green_agf8(f2l, b2l, alpha2, t);
+  *hi = green_agf8(f1h, b1h, alpha1, t) & green_agf8(f2h, b2h, alpha2, t);
+}
+
+/* Bit j set when label x + j of the 8 at px may be foreground: its top
+ * bit is set. Labels are 0, 50 and 255, so that is 255; any other value
+ * only costs work, since green_clear tests for 255 itself. Scalar bit
+ * tricks on one 8-byte word: vector compares and any() cost more here. */
+inline uint green_fg_bits(__global const uchar *label, size_t px) {
+#ifdef __ENDIAN_LITTLE__
+  ulong v = *(__global const ulong *)(label + px);
+  ulong top = v >> 7 & 0x0101010101010101UL; /* byte j: top bit of label j */
+  return (uint)(top * 0x0102040810204080UL >> 56); /* bit j: byte j */
+#else
+  uchar8 top = green_label8(label, px) >> (uchar8)(7);
+  top *= (uchar8)(1, 2, 4, 8, 16, 32, 64, 128);
+  return top.s0 | top.s1 | top.s2 | top.s3 | top.s4 | top.s5 | top.s6 | top.s7;
+#endif
+}
+
+/* Nonzero when one of the 8 pixels at px may hold a foreground label whose
+ * plate passes eq. 3 (one byte per 8 pixels of the mask, bit j for pixel
+ * j, hc_plate_cache), or without the mask any foreground label (padding
+ * lanes may count too; green_clear leaves them alone). */
+inline uint green_fg8(__global const uchar *label, __global const uchar *pass,
+                      int use_pass, size_t px) {
+  uint fg = green_fg_bits(label, px);
+  return use_pass ? fg & pass[px / 8] : fg;
+}
+
+/* Bit r set when row y0 + r of the 16 pixels at x0 (8 where the row ends
+ * first, `two` = 0) has a pixel for green_fg8. */
+inline uint green_fg_rows(__global const uchar *label,
+                          __global const uchar *pass, int use_pass, int x0,
+                          int y0, int two, int height, int pitch) {
   uint act = 0;
   for (int r = 0; r < GREEN_ROWS && y0 + r < height; r++) {
-    uchar8 lab = green_label8(label, (size_t)(y0 + r) * pitch + x0);
-    act |= (uint)any(convert_char8(lab == (uchar8)(255))) << r;
+    size_t px = (size_t)(y0 + r) * pitch + x0;
+    uint fg = green_fg8(label, pass, use_pass, px);
+    if (two)
+      fg |= green_fg8(label, pass, use_pass, px + 8);
+    act |= (uint)(fg != 0) << r;
   }
   return act;
 }
 
+/* A work-item owns 16 pixels (x0 = 16 * id; the last one of a row whose
+ * pitch is an odd multiple of 8 owns 8) of GREEN_ROWS rows. */
 __kernel void green_agf(__global const uchar *frame,
-                        __global const uchar *plate, __global uchar *label,
-                        int width, int height, int pitch, float alpha1,
-                        float alpha2, float t) {
-  int x0 = get_global_id(0) * HC_PPW, y0 = get_global_id(1) * GREEN_ROWS;
-  uint act = green_fg_rows(label, x0, y0, height, pitch);
-  /* Most pixels are background after subtraction: skip their windows. */
+                        __global const uchar *plate, __global const uchar *pass,
+                        __global uchar *label, int width, int height, int pitch,
+                        float alpha1, float alpha2, float t, int use_pass) {
+  int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
+  int two = x0 + 8 < pitch;
+  uint act = green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch);
+  /* Most pixels are background after subtraction, or cannot be green
+   * screen by their plate alone: skip their windows. */
   if (!act)
     return;
   /* Window row i is image row y0 - 2 + i (clamped); output row r reads
    * window rows r .. r + 4, so those are the rows to work out. */
   uint need = act | act << 1 | act << 2 | act << 3 | act << 4;
-  green_fac16 w[5];
+  green_f24 f1[5], f2[5], b1[5], b2[5];
   for (int i = 0; i < GREEN_ROWS + 4; i++) {
-    if (need >> i & 1)
-      w[i % 5] = green_factors16(frame, plate, x0,
-                                 clamp(y0 - 2 + i, 0, height - 1), width,
-                                 pitch);
+    if (need >> i & 1) {
+      int y = clamp(y0 - 2 + i, 0, height - 1);
+      green_factors24(frame, x0, y, width, pitch, &f1[i % 5], &f2[i % 5]);
+      green_factors24(plate, x0, y, width, pitch, &b1[i % 5], &b2[i % 5]);
+    }
     int r = i - 4;
-    if (r >= 0 && (act >> r & 1))
-      green_clear(label, (size_t)(y0 + r) * pitch + x0,
-                  green_agf_row(w, i, alpha1, alpha2, t), x0, width);
+    if (r < 0 || !(act >> r & 1))
+      continue;
+    int8 lo, hi;
+    green_agf_row(f1, f2, b1, b2, i, alpha1, alpha2, t, &lo, &hi);
+    size_t px = (size_t)(y0 + r) * pitch + x0;
+    green_clear(label, px, lo, x0, width);
+    if (two)
+      green_clear(label, px + 8, hi, x0 + 8, width);
+  }
+}
+
+/* One byte of the plate pass mask: bit j for lane j of ok. */
+inline uchar green_pass_byte(int8 ok) {
+  uchar8 on = select((uchar8)(0), (uchar8)(1, 2, 4, 8, 16, 32, 64, 128),
+                     convert_char8(ok));
+  return on.s0 | on.s1 | on.s2 | on.s3 | on.s4 | on.s5 | on.s6 | on.s7;
+}
+
+/* The plate pass mask (hc_plate_cache): the plate's side of eq. 3 for
+ * both factors, worked out once per plate with the same factors and means
+ * as green_agf, on the same 16-pixel work-items; lanes outside the image
+ * get 0. */
+__kernel void green_plate_pass(__global const uchar *plate,
+                               __global uchar *pass, int width, int height,
+                               int pitch, float alpha1, float alpha2) {
+  int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
+  green_f24 b1[5], b2[5];
+  for (int i = 0; i < GREEN_ROWS + 4 && y0 + i - 4 < height; i++) {
+    green_factors24(plate, x0, clamp(y0 - 2 + i, 0, height - 1), width, pitch,
+                    &b1[i % 5], &b2[i % 5]);
+    if (i < 4)
+      continue;
+    float8 m1l, m1h, m2l, m2h;
+    green_mean5x16(b1, i, &m1l, &m1h);
+    green_mean5x16(b2, i, &m2l, &m2h);
+    size_t px = (size_t)(y0 + i - 4) * pitch + x0;
+    pass[px / 8] = green_pass_byte((m1l > alpha1) & (m2l > alpha2) &
+                                   hc_lanes_inside(x0, width));
+    if (x0 + 8 < pitch)
+      pass[px / 8 + 1] = green_pass_byte((m1h > alpha1) & (m2h > alpha2) &
+                                         hc_lanes_inside(x0 + 8, width));
   }
 }

@@ -1,13 +1,15 @@
 /* Green filtering: half rounding, hand-worked pixels for eq. 1 and for
  * eqs. 2-4 on uniform patches and at the image border, label codes and
- * padding left alone, bad parameters, and the OpenCL path against the C
- * reference on dense and sparse foreground. */
+ * padding left alone, bad parameters, the OpenCL path against the C
+ * reference on dense and sparse foreground, and the plate pass mask that
+ * the OpenCL path keeps per plate (by hand, and rebuilt on a new plate). */
 #include "testutil.h"
 
 #include <math.h>
 #include <string.h>
 
 #include "../src/seg/green.h"
+#include "../src/seg/plate_cache.h"
 
 static const hc_green_params agf = {HC_GREEN_AGF, 20, 20, 1.1f, 1.1f, 0.25f};
 static const hc_green_params bgf = {HC_GREEN_BGF, 20, 20, 1.1f, 1.1f, 0.25f};
@@ -111,8 +113,19 @@ static void run_green(hc_cl *cl, const hc_image *frame, const hc_image *plate,
   assert_int_equal(hc_planes_set_plate(&p, plate), HC_OK);
   assert_int_equal(hc_planes_set_label(&p, label), HC_OK);
   if (cl) {
+    /* The first frame on a plate runs without the plate pass mask, the
+     * second builds and uses it (plate_cache.h): both must agree. */
     assert_int_equal(hc_green_cl(&p, g), HC_OK);
     assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+    hc_image first;
+    assert_int_equal(hc_image_copy(&first, &p.label), HC_OK);
+    assert_int_equal(hc_planes_set_label(&p, label), HC_OK);
+    assert_int_equal(hc_green_cl(&p, g), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+    if (g->mode == HC_GREEN_AGF)
+      assert_true(p.plate_cache && p.plate_cache->green_valid);
+    assert_int_equal(tu_mask_diff(&first, &p.label), 0);
+    hc_image_release(&first);
   } else {
     assert_int_equal(hc_green_ref(&p, g), HC_OK);
   }
@@ -461,6 +474,9 @@ static void test_cl_matches_ref_sparse(void **state) {
     int w = sizes[s][0], h = sizes[s][1];
     hc_image frame, plate, label, ref, dev;
     make_scene(w, h, 99u + (uint32_t)s, &frame, &plate, &label);
+    /* A grey stripe of plate (no screen there) clears the pass mask over
+     * it and two pixels either side. */
+    tu_rect(&plate, w / 4, 0, w / 2, h, 128, 128, 128);
     for (int mode = 0; mode <= 8; mode++) {
       sparse_labels(&label, mode, &seed);
       run_green(NULL, &frame, &plate, &label, &agf, &ref);
@@ -476,6 +492,104 @@ static void test_cl_matches_ref_sparse(void **state) {
     hc_image_release(&plate);
     hc_image_release(&label);
   }
+}
+
+/* Bits of the plate pass mask of p (one per pixel of each device row). */
+static void read_pass(hc_planes *p, uint8_t *bits, size_t n) {
+  assert_non_null(p->plate_cache);
+  assert_true(p->plate_cache->green_valid);
+  assert_int_equal(n, hc_plate_cache_green_bytes(p));
+  assert_int_equal(hc_cl_read(p->cl, p->plate_cache->green_pass_d, 0, n, bits),
+                   HC_OK);
+}
+
+/* Two frames of green on p, each from an all-foreground label. */
+static void green_twice(hc_planes *p, const hc_green_params *g) {
+  for (int i = 0; i < 2; i++) {
+    memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
+    assert_int_equal(hc_planes_push_label(p), HC_OK);
+    assert_int_equal(hc_green_cl(p, g), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(p), HC_OK);
+  }
+}
+
+/* Plate grey (99, 99, 99) left of column 10, screen (49, 99, 49) from it:
+ * factors 100/100 = 1 and 100/50 = 2 (exact halves). A window holding k
+ * screen columns has both means (5 + 5k) * 0.04 = 1 + k/5: k = 0 fails
+ * alpha 1.1, k >= 1 passes, so the mask is set from x = 8 (window 6..10)
+ * and clear in the padding (x >= 21). Frame = plate: eq. 4 holds wherever
+ * eq. 3 does, so exactly the masked pixels become background. */
+static void test_plate_pass_by_hand(void **state) {
+  (void)state;
+  int w = 21, h = 11;
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, tu_cl(), w, h), HC_OK);
+  hc_image plate;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 99, 99, 99, 0, NULL);
+  tu_rect(&plate, 10, 0, w, h, 49, 99, 49);
+  assert_int_equal(hc_planes_set_frame(&p, &plate), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+  green_twice(&p, &agf);
+  uint8_t bits[24 * 11 / 8];
+  read_pass(&p, bits, sizeof bits);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < p.pitch; x++) {
+      int i = y * p.pitch + x, on = bits[i / 8] >> (i % 8) & 1;
+      assert_int_equal(on, x >= 8 && x < w);
+      if (x < w)
+        assert_int_equal(*hc_image_px(&p.label, x, y), on ? HC_BG : HC_FG);
+    }
+  hc_image_release(&plate);
+  hc_planes_release(&p);
+}
+
+/* A new plate drops the mask and the next frames rebuild it; so do new
+ * alphas. Screen (49, 99, 49): both factors 2; grey: both 1. */
+static void test_plate_pass_rebuilt(void **state) {
+  (void)state;
+  int w = 16, h = 4;
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, tu_cl(), w, h), HC_OK);
+  hc_image screen, grey;
+  assert_int_equal(hc_image_new(&screen, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(&grey, w, h, 4), HC_OK);
+  tu_fill(&screen, 49, 99, 49, 0, NULL);
+  tu_fill(&grey, 99, 99, 99, 0, NULL);
+  uint8_t bits[16 * 4 / 8];
+  assert_int_equal(hc_planes_set_frame(&p, &screen), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &screen), HC_OK);
+  green_twice(&p, &agf);
+  read_pass(&p, bits, sizeof bits);
+  for (size_t i = 0; i < sizeof bits; i++)
+    assert_int_equal(bits[i], 0xff);
+  assert_int_equal(tu_count(&p.label, HC_BG), w * h);
+  /* Grey plate: nothing passes, nothing is removed. */
+  assert_int_equal(hc_planes_set_plate(&p, &grey), HC_OK);
+  assert_null(p.plate_cache);
+  green_twice(&p, &agf);
+  read_pass(&p, bits, sizeof bits);
+  for (size_t i = 0; i < sizeof bits; i++)
+    assert_int_equal(bits[i], 0);
+  assert_int_equal(tu_count(&p.label, HC_FG), w * h);
+  /* Screen again, then alpha2 = 2 (not < 2): the mask clears. */
+  assert_int_equal(hc_planes_set_plate(&p, &screen), HC_OK);
+  green_twice(&p, &agf);
+  read_pass(&p, bits, sizeof bits);
+  assert_int_equal(bits[0], 0xff);
+  hc_green_params strict = agf;
+  strict.alpha2 = 2.0f;
+  green_twice(&p, &strict);
+  read_pass(&p, bits, sizeof bits);
+  for (size_t i = 0; i < sizeof bits; i++)
+    assert_int_equal(bits[i], 0);
+  assert_int_equal(tu_count(&p.label, HC_FG), w * h);
+  /* A plate read back from the device (after an estimate) drops it too. */
+  assert_int_equal(hc_planes_fetch_plate(&p), HC_OK);
+  assert_null(p.plate_cache);
+  hc_image_release(&screen);
+  hc_image_release(&grey);
+  hc_planes_release(&p);
 }
 
 static void test_bad_params(void **state) {
@@ -553,6 +667,8 @@ int main(void) {
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_agf_border),
       cmocka_unit_test(test_cl_matches_ref_sparse),
+      cmocka_unit_test(test_plate_pass_by_hand),
+      cmocka_unit_test(test_plate_pass_rebuilt),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

@@ -1,5 +1,7 @@
 #include "green.h"
 
+#include "plate_cache.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -73,7 +75,7 @@ static int clampi(int v, int hi) { return v < 0 ? 0 : (v > hi ? hi : v); }
 
 /* 5x5 mean with replicated border: each column summed top to bottom, the
  * five column sums added left to right, times 0.04f; the kernel adds in
- * this order (it shares the column sums of 8 neighbouring pixels). For a
+ * this order (it shares the column sums of 16 neighbouring pixels). For a
  * uniform window the sum 25v is exact and 25v * 0.04f rounds back to v:
  * 0.04f is 1/25 within 2.3e-8 relative, less than half an ulp. */
 static float agf_mean5(const float *pl, int w, int h, int x, int y) {
@@ -141,23 +143,75 @@ static hc_status bgf_cl(hc_planes *p, const hc_green_params *g) {
                      "green");
 }
 
-/* Rows per work-item of green_agf (GREEN_ROWS in the kernel). */
-#define HC_GREEN_ROWS 8
+/* Rows per work-item of green_agf and green_plate_pass (GREEN_ROWS in the
+ * kernel). */
+#define HC_GREEN_ROWS 16
+/* Pixels per row of their work-items: 16 share more of their window
+ * columns than 8 (24 factor lanes for 16 pixels instead of 16 for 8). */
+#define HC_GREEN_COLS 16
 
-/* One pass: each work-item owns 8 pixels of HC_GREEN_ROWS rows and works
- * out the factors of its windows from frame and plate where a window holds
- * a foreground pixel; no factor planes, no scratch. */
+/* Builds the plate pass mask of the cache for the alphas of g. */
+static hc_status agf_build_pass(hc_planes *p, hc_plate_cache *c,
+                                const hc_green_params *g) {
+  cl_kernel k = green_kernel(p, "green_plate_pass");
+  if (!k)
+    return HC_E_CL;
+  if (!c->green_pass_d)
+    HC_TRY(
+        hc_cl_buffer(p->cl, hc_plate_cache_green_bytes(p), &c->green_pass_d));
+  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->plate_d, sizeof(cl_mem),
+                    &c->green_pass_d, sizeof(int), &p->width, sizeof(int),
+                    &p->height, sizeof(int), &p->pitch, sizeof(float),
+                    &g->alpha1, sizeof(float), &g->alpha2, (size_t)0));
+  size_t gx = ((size_t)p->pitch + HC_GREEN_COLS - 1) / HC_GREEN_COLS;
+  size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
+  HC_TRY(hc_cl_run2d(p->cl, k, gx, gy, "green"));
+  c->green_valid = 1;
+  return HC_OK;
+}
+
+/* The plate pass mask for this frame in *pass, or *use_pass = 0 to run
+ * without it. The mask costs the plate's half of AGF on every pixel, a
+ * few frames' worth of AGF on sparse foreground, so it is built on the
+ * second frame with the same plate and alphas: a plate estimated per frame
+ * (hc_cleanplate) never pays for it. */
+static hc_status agf_plate_pass(hc_planes *p, const hc_green_params *g,
+                                cl_mem *pass, int *use_pass) {
+  hc_plate_cache *c;
+  HC_TRY(hc_plate_cache_get(p, &c));
+  if (c->green_alpha1 != g->alpha1 || c->green_alpha2 != g->alpha2) {
+    c->green_valid = 0;
+    c->green_frames = 0;
+    c->green_alpha1 = g->alpha1;
+    c->green_alpha2 = g->alpha2;
+  }
+  if (!c->green_valid && c->green_frames++ >= 1)
+    HC_TRY(agf_build_pass(p, c, g));
+  *use_pass = c->green_valid;
+  /* Without a mask the kernel never reads it: any buffer will do. */
+  *pass = c->green_valid ? c->green_pass_d : p->label_d;
+  return HC_OK;
+}
+
+/* One pass: each work-item owns HC_GREEN_COLS pixels of HC_GREEN_ROWS rows
+ * and works out the factors of its windows from frame and plate where a
+ * window holds a foreground pixel that the plate pass mask lets through;
+ * no factor planes, no scratch. */
 static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
   cl_kernel k = green_kernel(p, "green_agf");
   if (!k)
     return HC_E_CL;
-  size_t gx = (size_t)p->pitch / HC_CL_PPW;
+  cl_mem pass;
+  int use_pass;
+  HC_TRY(agf_plate_pass(p, g, &pass, &use_pass));
+  size_t gx = ((size_t)p->pitch + HC_GREEN_COLS - 1) / HC_GREEN_COLS;
   size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
-                    sizeof(int), &p->height, sizeof(int), &p->pitch,
-                    sizeof(float), &g->alpha1, sizeof(float), &g->alpha2,
-                    sizeof(float), &g->t, (size_t)0));
+                    sizeof(cl_mem), &pass, sizeof(cl_mem), &p->label_d,
+                    sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(float), &g->alpha1,
+                    sizeof(float), &g->alpha2, sizeof(float), &g->t,
+                    sizeof(int), &use_pass, (size_t)0));
   return hc_cl_run2d(p->cl, k, gx, gy, "green");
 }
 

@@ -1,5 +1,7 @@
 #include "planes.h"
 
+#include "plate_cache.h"
+
 #include <string.h>
 
 static size_t plane_bytes(const hc_planes *p, int bpp) {
@@ -85,6 +87,7 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
 void hc_planes_release(hc_planes *p) {
   /* Uploads are asynchronous and a shared label is host memory: the host
    * planes must outlive the device's work and buffers. */
+  hc_plate_cache_drop(p);
   if (p->cl) {
     hc_cl_finish(p->cl);
     hc_planes_unbind_frame(p);
@@ -209,6 +212,7 @@ hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
 }
 
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
+  hc_plate_cache_drop(p);
   return set_colour(p, &p->plate, p->plate_d, img, "plate");
 }
 
@@ -270,6 +274,7 @@ hc_status hc_planes_fetch_ground(hc_planes *p) {
 }
 
 hc_status hc_planes_fetch_plate(hc_planes *p) {
+  hc_plate_cache_drop(p); /* the device plate may be a new estimate */
   return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
 }
 

@@ -33,6 +33,7 @@ typedef struct hc_planes {
   /* 1: label_d is a view of the host label (host-unified device, rows of
    * exactly the pitch), so fetching and pushing it copies nothing. */
   int label_shared;
+  struct hc_plate_cache *plate_cache; /* plate-derived values (plate_cache.h) */
 } hc_planes;
 
 #define HC_PLANES_AUX_BYTES 65536

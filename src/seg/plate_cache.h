@@ -1,0 +1,33 @@
+/* Values that stages derive from the plate alone, worked out on first use
+ * and kept until the plate changes: the plate is fixed for a whole take,
+ * so per-frame kernels need not redo its part of the work. The planes own
+ * the cache (planes.plate_cache); hc_planes_set_plate and
+ * hc_planes_fetch_plate (the step after a device-side plate estimate)
+ * drop it, so a stage never reads values of an older plate. */
+#ifndef HC_SEG_PLATE_CACHE_H
+#define HC_SEG_PLATE_CACHE_H
+
+#include "planes.h"
+
+typedef struct hc_plate_cache {
+  /* Green (AGF): one byte per 8 pixels of a device row, (y * pitch + x) / 8;
+   * bit j set when pixel x + j passes eq. 3 on the plate's side for both
+   * factors (5x5 mean phi1 > alpha1 and phi2 > alpha2). No other pixel can
+   * be green screen, so green_agf skips the rest. NULL until built. */
+  cl_mem green_pass_d;
+  int green_valid;  /* green_pass_d holds the mask for these alphas */
+  int green_frames; /* frames green ran on this plate with these alphas */
+  float green_alpha1, green_alpha2;
+} hc_plate_cache;
+
+/* Bytes of the green pass mask of p (device rows, one bit per pixel). */
+static inline size_t hc_plate_cache_green_bytes(const hc_planes *p) {
+  return hc_planes_bytes(p, 1) / 8;
+}
+
+/* The cache of p, allocated (empty, no buffers) on first use. */
+hc_status hc_plate_cache_get(hc_planes *p, hc_plate_cache **out);
+/* Frees the cache and its buffers; the next stage that needs it rebuilds. */
+void hc_plate_cache_drop(hc_planes *p);
+
+#endif
