@@ -17,6 +17,10 @@ typedef struct hc_pbound {
   double c[3], m[3][3]; /* ellipsoid: centre, rows ax[i] / half[i] */
   double minhalf;
   double rect[4]; /* conservative footprint on the floor */
+  /* a point's beam (hc_floor_grid_class): beam_span's answer and span,
+   * the same for every floor point (they depend on z and u[2] only) */
+  int pt_span;
+  double pt_s0, pt_s1;
 } pbound;
 
 static double dot3(const double a[3], const double b[3]) {
@@ -138,7 +142,11 @@ static int ellipsoid_beam(const pbound *q, const beam *bm, double s0,
          dist + (bm->hc + s * bm->k + MARGIN) / q->minhalf <= 1;
 }
 
-static int beam_class(const pbound *q, const beam *bm) {
+/* The beam's parameter range [*s0, *s1] within the solid's height range:
+ * HC_VIS_MIXED when the beam does not rise, HC_VIS_CLEAR when the range
+ * is empty, else -1. */
+static int beam_span(const pbound *q, const beam *bm, double *s0_out,
+                     double *s1_out) {
   double uz = bm->u[2], z = bm->pc[2];
   if (!(uz > 0))
     return HC_VIS_MIXED;
@@ -150,8 +158,16 @@ static int beam_class(const pbound *q, const beam *bm) {
       uz > bm->k ? (q->zhi - z + bm->hc + MARGIN) / (uz - bm->k) : bm->smax;
   s0 = s0 > 0 ? s0 : 0;
   s1 = s1 < bm->smax ? s1 : bm->smax;
-  if (s0 > s1)
-    return HC_VIS_CLEAR; /* the beam passes below or above the solid */
+  *s0_out = s0;
+  *s1_out = s1;
+  /* an empty range: the beam passes below or above the solid */
+  return s0 > s1 ? HC_VIS_CLEAR : -1;
+}
+
+/* beam_class past beam_span, on the range [s0, s1]. */
+static int beam_class_in(const pbound *q, const beam *bm, double s0,
+                         double s1) {
+  double z = bm->pc[2];
   double p0[3], p1[3], sg, tg;
   for (int i = 0; i < 3; i++) {
     p0[i] = bm->pc[i] + s0 * bm->u[i];
@@ -171,6 +187,32 @@ static int beam_class(const pbound *q, const beam *bm) {
       return HC_VIS_BLOCKED;
   }
   return e > 0 ? HC_VIS_BLOCKED : HC_VIS_MIXED;
+}
+
+static void beam_at(beam *bm, const hc_beam_light *L, double x, double y) {
+  bm->pc[0] = x;
+  bm->pc[1] = y;
+  for (int k = 0; k < 3; k++)
+    bm->u[k] = L->directional ? L->c[k] : L->c[k] - bm->pc[k];
+}
+
+static int beam_class(const pbound *q, const beam *bm) {
+  double s0 = 0, s1 = 0;
+  int v = beam_span(q, bm, &s0, &s1);
+  return v >= 0 ? v : beam_class_in(q, bm, s0, s1);
+}
+
+/* A point's beam under light L on the floor z0: hc_floor_grid_class's. */
+static void point_beam(beam *bm, const hc_beam_light *L, double z0, double x,
+                       double y) {
+  beam b = {{0, 0, z0},
+            {0, 0, 0},
+            1e-9,
+            L->k,
+            L->directional ? 1e9 : 1,
+            L->directional ? 1e9 : 1 - 1e-3};
+  *bm = b;
+  beam_at(bm, L, x, y);
 }
 
 /* Corners of the light's bounding square (disk) or of the cone's bounding
@@ -264,13 +306,6 @@ static hc_status grid_alloc(hc_floor_grid *g, const double u[4]) {
   return HC_OK;
 }
 
-static void beam_at(beam *bm, const hc_beam_light *L, double x, double y) {
-  bm->pc[0] = x;
-  bm->pc[1] = y;
-  for (int k = 0; k < 3; k++)
-    bm->u[k] = L->directional ? L->c[k] : L->c[k] - bm->pc[k];
-}
-
 static void grid_mark(hc_floor_grid *g, const hc_beam_light *L, int id,
                       const pbound *q, double z0) {
   beam bm = {{0, 0, z0},
@@ -327,8 +362,12 @@ hc_status hc_floor_grid_build(hc_floor_grid *g, const hc_beam_light *L,
   if (!(u[2] - u[0] < 1e4 && u[3] - u[1] < 1e4))
     return HC_OK; /* grazing light: footprints too long to grid */
   HC_TRY(grid_alloc(g, u));
-  for (int i = 0; i < n; i++)
+  beam pt;
+  point_beam(&pt, L, z0, 0, 0);
+  for (int i = 0; i < n; i++) {
     grid_mark(g, L, i, &q[i], z0);
+    q[i].pt_span = beam_span(&q[i], &pt, &q[i].pt_s0, &q[i].pt_s1);
+  }
   return HC_OK;
 }
 
@@ -344,17 +383,14 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
   int v = g->cls[c];
   if (v != HC_VIS_MIXED)
     return v;
-  const hc_beam_light *L = &g->light;
-  beam bm = {{0, 0, g->z0},
-             {0, 0, 0},
-             1e-9,
-             L->k,
-             L->directional ? 1e9 : 1,
-             L->directional ? 1e9 : 1 - 1e-3};
-  beam_at(&bm, L, x, y);
+  beam bm;
+  point_beam(&bm, &g->light, g->z0, x, y);
   v = HC_VIS_CLEAR;
   for (uint64_t m = g->who[c]; m; m &= m - 1) {
-    int b = __builtin_ctzll(m), w = beam_class(&g->pb[b], &bm);
+    int b = __builtin_ctzll(m);
+    const pbound *q = &g->pb[b];
+    int w = q->pt_span >= 0 ? q->pt_span
+                            : beam_class_in(q, &bm, q->pt_s0, q->pt_s1);
     if (w == HC_VIS_BLOCKED)
       return w;
     if (w == HC_VIS_MIXED)

@@ -1404,7 +1404,7 @@ static int lane_colour(const frame_job *j, const lane_hit hit[][16],
     for (int q = 0; q < 3; q++)
       acc[q] += c[q];
   }
-  for (int q = 0; q < 3; q++)
+  for (int q = 0; q < 3 && S > 1; q++) /* x / 1 is x */
     acc[q] /= (float)S;
   return cached;
 }
@@ -1420,6 +1420,32 @@ static void quick_labels(const frame_job *j, size_t i0, uint8_t *g, int label) {
     g[k] = (uint8_t)bg_label(j, i0 + (size_t)k, NULL);
 }
 
+/* sensor_counts of the lanes in lit of a full run from pixel i0 (colours
+ * col), 16 values per step in sensor_counts' operation order. */
+static void counts16(const hc_renderer *r, const hc_sensor *s, size_t i0,
+                     const float col[48], unsigned lit, float dn[48],
+                     float sig[48]) {
+  float g[48], d[48], e[48];
+  for (int k = 0; k < 16; k++)
+    g[3 * k] = g[3 * k + 1] = g[3 * k + 2] = r->vig[i0 + (size_t)k];
+  for (int q = 0; q < 48; q += 16) {
+    v16f c, v, vd, vs;
+    memcpy(&c, col + q, sizeof c);
+    memcpy(&v, g + q, sizeof v);
+    vd = c * v * s->exposure * 4095.0f;
+    vs = 0.5f * V16_POS0(vd) + 6.25f;
+    v16_sqrt(&vs);
+    vs = s->noise * vs;
+    memcpy(d + q, &vd, sizeof vd);
+    memcpy(e + q, &vs, sizeof vs);
+  }
+  for (; lit; lit &= lit - 1) {
+    int k = __builtin_ctz(lit);
+    memcpy(dn + 3 * k, d + 3 * k, 3 * sizeof(float));
+    memcpy(sig + 3 * k, e + 3 * k, 3 * sizeof(float));
+  }
+}
+
 /* A run some actor may touch, lane by lane: each lane's counts and noise
  * spread (the cached ones where untouched), its label; then the noise of
  * a full run 16 pixels at a time, the same values as pixel by pixel. */
@@ -1428,7 +1454,8 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
   const hc_renderer *r = j->r;
   const int S = j->f->nsamples;
   uint64_t aw[HC_MAX_BLUR][HC_MAX_LIGHTS];
-  float dn[48], sig[48];
+  float dn[48], sig[48], col[48] = {0};
+  unsigned lit = 0; /* lanes whose colour col holds, to count */
   for (int s = 0; s < S && any; s++)
     actor_occ(j, hit[s], i0, nl, s, aw[s]);
   for (int k = 0; k < nl; k++) {
@@ -1447,6 +1474,9 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
         /* the cached colour: its cached counts (the same values) */
         memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
         memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
+      } else if (nl == 16) { /* counted below, 16 values a step */
+        memcpy(col + 3 * k, acc, sizeof acc);
+        lit |= 1u << k;
       } else {
         sensor_counts(r, j->sen, i, acc, dn + 3 * k, sig + 3 * k);
       }
@@ -1460,6 +1490,8 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
                                           have && j->gt_scene == 0 ? &h0 : NULL)
                                : HC_BG));
   }
+  if (lit)
+    counts16(r, j->sen, i0, col, lit, dn, sig);
   uint8_t *px = hc_image_px(j->rgb, x0, y);
   if (nl == 16)
     sensor_run16(r, dn, sig, j->key, i0, px);
