@@ -241,6 +241,21 @@ static int die(const char *what) {
   return 1;
 }
 
+/* The median needs all n frames at once: refuse before the machine runs
+ * out of memory (half of it, leaving room for the pipeline and the OS). */
+static hc_status check_plate_memory(const hc_image *first, int n) {
+  double need = (double)n * (double)first->stride * first->height;
+  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  double have = pages > 0 && page > 0 ? (double)pages * (double)page : 0;
+  if (have > 0 && need > have / 2)
+    return hc_fail(
+        HC_E_NOMEM,
+        "--plate-from-frames %d would hold up to %d frames of %dx%d "
+        "in memory (%.1f GB); this machine has %.1f GB: use fewer frames",
+        n, n, first->width, first->height, need / 1e9, have / 1e9);
+  return HC_OK;
+}
+
 /* Median plate of the first n frames of the inputs. */
 static hc_status median_plate(char **inputs, int ninputs, int n,
                               const seg_args *a, hc_image *plate,
@@ -255,7 +270,8 @@ static hc_status median_plate(char **inputs, int ninputs, int n,
     s = hc_frames_next(fr, &imgs[got], name, sizeof name, &done);
     if (s != HC_OK || done)
       break;
-    got++;
+    if (got++ == 0)
+      s = check_plate_memory(&imgs[0], n);
   }
   if (s == HC_OK && got < n)
     hc_warn("only %d frames for --plate-from-frames %d", got, n);
