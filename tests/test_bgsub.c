@@ -51,6 +51,18 @@ static void test_threshold_by_hand(void **state) {
 
 /* Plate and frame of 37x23 (rows not a multiple of 8) with noise; a
  * rectangle of another colour must come out exactly, on both paths. */
+/* bgsub on the device (and the label fetched back) with cl, else the C
+ * reference: the label ends up on the host either way. */
+static void run_bgsub(hc_cl *cl, hc_planes *p, const hc_bgsub_params *prm,
+                      float *thr) {
+  if (cl) {
+    assert_int_equal(hc_bgsub_cl(p, prm, thr), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(p), HC_OK);
+  } else {
+    assert_int_equal(hc_bgsub_ref(p, prm, thr), HC_OK);
+  }
+}
+
 static void run_rect_case(hc_cl *cl) {
   uint32_t seed = 12345;
   int w = 37, h = 23;
@@ -64,12 +76,7 @@ static void run_rect_case(hc_cl *cl) {
   assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
   assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
   float thr = 0;
-  if (cl) {
-    assert_int_equal(hc_bgsub_cl(&p, &defaults, &thr), HC_OK);
-    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
-  } else {
-    assert_int_equal(hc_bgsub_ref(&p, &defaults, &thr), HC_OK);
-  }
+  run_bgsub(cl, &p, &defaults, &thr);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       int inside = x >= 9 && x < 30 && y >= 5 && y < 17;
@@ -104,12 +111,7 @@ static void run_spread_case(hc_cl *cl) {
   assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
   assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
   assert_int_equal(hc_planes_set_spread(&p, &spread), HC_OK);
-  if (cl) {
-    assert_int_equal(hc_bgsub_cl(&p, &defaults, NULL), HC_OK);
-    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
-  } else {
-    assert_int_equal(hc_bgsub_ref(&p, &defaults, NULL), HC_OK);
-  }
+  run_bgsub(cl, &p, &defaults, NULL);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       int fg = x >= 20 && x < 25 && y >= 5 && y < 17;
@@ -216,13 +218,9 @@ static void run_sampled_rows_case(hc_cl *cl) {
   hc_bgsub_params prm = defaults;
   prm.min_threshold = 0.0f;
   float thr = 0;
-  if (cl) {
+  if (cl)
     dirty_scratch(&p);
-    assert_int_equal(hc_bgsub_cl(&p, &prm, &thr), HC_OK);
-    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
-  } else {
-    assert_int_equal(hc_bgsub_ref(&p, &prm, &thr), HC_OK);
-  }
+  run_bgsub(cl, &p, &prm, &thr);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       int fg = y == 2 && x >= 15 && x < 20;
