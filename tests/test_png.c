@@ -84,19 +84,24 @@ static void round_trip(int channels, int level) {
   char path[256];
   snprintf(path, sizeof path, "/tmp/hc_test_png_%d_%d_%d.png", (int)getpid(),
            channels, level);
-  assert_int_equal(hc_imwrite(path, &im), HC_OK);
-  assert_int_equal(hc_png_write(path, &im, level), HC_OK);
-  hc_image back;
-  int rch = channels == 1 ? 1 : 3;
-  assert_int_equal(hc_imread(path, &back, rch), HC_OK);
-  assert_int_equal(back.width, 37);
-  assert_int_equal(back.height, 23);
-  for (int y = 0; y < 23; y++)
-    for (int x = 0; x < 37; x++)
-      assert_memory_equal(hc_image_px(&back, x, y), hc_image_px(&im, x, y),
-                          rch);
+  /* hc_imwrite's .png goes to the same writer at its fast level. */
+  for (int via_imwrite = 0; via_imwrite < 2; via_imwrite++) {
+    if (via_imwrite)
+      assert_int_equal(hc_imwrite(path, &im), HC_OK);
+    else
+      assert_int_equal(hc_png_write(path, &im, level), HC_OK);
+    hc_image back;
+    int rch = channels == 1 ? 1 : 3;
+    assert_int_equal(hc_imread(path, &back, rch), HC_OK);
+    assert_int_equal(back.width, 37);
+    assert_int_equal(back.height, 23);
+    for (int y = 0; y < 23; y++)
+      for (int x = 0; x < 37; x++)
+        assert_memory_equal(hc_image_px(&back, x, y), hc_image_px(&im, x, y),
+                            rch);
+    hc_image_release(&back);
+  }
   remove(path);
-  hc_image_release(&back);
   free(im.data);
 }
 
@@ -104,8 +109,8 @@ static void test_round_trip(void **state) {
   (void)state;
   for (int c = 1; c <= 4; c++)
     if (c != 2)
-      for (int level = 0; level <= 12; level += 6)
-        round_trip(c, level == 0 ? HC_PNG_LEVEL_FAST : level);
+      for (int level = HC_PNG_LEVEL_FAST; level <= 12; level += 5)
+        round_trip(c, level); /* 1, 6, 11 */
 }
 
 static void test_bad_arguments(void **state) {

@@ -105,6 +105,19 @@ static void test_prim_occludes(void **state) {
     int want = hc_prim_intersect(&p, o, d, 0, tmax, &t, n);
     assert_int_equal(hc_prim_occludes(&p, o, d, 0, tmax), want);
     hits += want;
+    /* The 4-lane test from one origin (penumbra samples): d and three
+     * nearby directions, each lane against hc_prim_occludes. */
+    float d4[3][4];
+    int bits = 0;
+    hc_occ_origin q;
+    hc_occ_origin_init(&q, &p, o);
+    for (int r = 0; r < 4; r++) {
+      float dr[3];
+      for (int k = 0; k < 3; k++)
+        dr[k] = d4[k][r] = d[k] + (r ? hc_rng_uniform(&g, -0.3f, 0.3f) : 0);
+      bits |= hc_prim_occludes(&p, o, dr, 0, tmax) << r;
+    }
+    assert_int_equal(hc_occ_test4(&q, (const float(*)[4])d4, 0, tmax), bits);
   }
   print_message("occludes: %d of 20000 random rays blocked\n", hits);
   assert_true(hits > 2000 && hits < 18000); /* both answers exercised */
@@ -879,7 +892,6 @@ static void test_floor_grid_rays(void **state) {
               count[HC_VIS_BLOCKED] > 0);
 }
 
-/* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
 /* The studio room's 16-ray path (exits in lanes, noise grouped by face)
  * against its scalar reference ray by ray, bit for bit: runs of every
  * length 1..16, from a camera and from off-centre points, directions
@@ -922,6 +934,7 @@ static void test_room_lanes_match_scalar(void **state) {
   hc_take_free(t);
 }
 
+/* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
 static void test_small_take_speed(void **state) {
   (void)state;
   char dir[] = "/tmp/hc_synth_speed_XXXXXX";

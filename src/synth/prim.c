@@ -1,9 +1,10 @@
 #include "prim.h"
 
+#include "lanes.h"
+
 #include <math.h>
 #include <string.h>
 #ifdef __SSE2__
-#include <emmintrin.h>
 #endif
 
 static float dot3f(const float a[3], const float b[3]) {
@@ -214,71 +215,12 @@ void hc_occ_origin_init(hc_occ_origin *q, const hc_prim *p, const float o[3]) {
   }
 }
 
-/* sphere_entry with the origin's terms (oc = o - c, cc) given. */
-static float sphere_entry_at(const float oc[3], float cc, const float d[3],
-                             float a) {
-  float b = dot3f(oc, d), h = b * b - a * cc;
-  if (h < 0)
-    return INFINITY;
-  return (-b - sqrtf(h)) / a;
-}
-
-static int capsule_occ(const hc_occ_origin *q, const float d[3], float tmin,
-                       float tmax) {
-  float dd = dot3f(d, d), bard = dot3f(q->ba, d), best = INFINITY;
-  float qa = q->baba * dd - bard * bard;
-  if (qa > 1e-12f * q->baba) {
-    float qb = q->baba * dot3f(q->oa, d) - q->baoa * bard;
-    float h = qb * qb - qa * q->qc;
-    if (h >= 0) {
-      float tc = (-qb - sqrtf(h)) / qa, y = q->baoa + tc * bard;
-      if (y > 0 && y < q->baba)
-        best = tc;
-    }
-  }
-  float ta = sphere_entry_at(q->oa, q->ca, d, dd),
-        tb = sphere_entry_at(q->ob, q->cb, d, dd);
-  best = ta < best ? ta : best;
-  best = tb < best ? tb : best;
-  return best > tmin && best < tmax;
-}
-
-int hc_occ_test(const hc_occ_origin *q, const float d[3], float tmin,
-                float tmax) {
-  const hc_prim *p = q->p;
-  if (p->type == HC_PRIM_CAPSULE)
-    return capsule_occ(q, d, tmin, tmax);
-  if (p->type != HC_PRIM_ELLIPSOID)
-    return hc_prim_occludes(p, q->o, d, tmin, tmax);
-  float ld[3];
-  for (int i = 0; i < 3; i++)
-    ld[i] = dot3f(p->ax[i], d) * q->inv[i];
-  float a = dot3f(ld, ld), b = dot3f(q->lo, ld);
-  float h = b * b - a * q->c;
-  if (h < 0)
-    return 0;
-  float te = (-b - sqrtf(h)) / a;
-  return te > tmin && te < tmax;
-}
-
-/* 4 lanes with GCC's vector extensions: each lane does hc_occ_test's
- * operations in the same order (IEEE single precision, no contraction),
- * so the same answers. */
-typedef float v4f __attribute__((vector_size(16)));
-typedef int v4i __attribute__((vector_size(16)));
-
+/* 4 lanes with GCC's vector extensions (lanes.h): each lane does the
+ * scalar test's operations in the same order (IEEE single precision, no
+ * contraction), so hc_prim_occludes's answers (test_synth checks). */
 static v4f sqrt4(v4f x) {
-#ifdef __SSE2__
-  return _mm_sqrt_ps(x);
-#else
-  for (int i = 0; i < 4; i++)
-    x[i] = sqrtf(x[i]);
+  v4_sqrtf(&x);
   return x;
-#endif
-}
-
-static v4f sel4(v4i m, v4f a, v4f b) { /* m ? a : b, lane by lane */
-  return (v4f)((m & (v4i)a) | (~m & (v4i)b));
 }
 
 static v4f dot4(const float a[3], v4f x, v4f y, v4f z) {
@@ -289,7 +231,7 @@ static v4f sphere_entry4(const float oc[3], float cc, v4f x, v4f y, v4f z,
                          v4f a) {
   v4f b = dot4(oc, x, y, z), h = b * b - a * cc;
   v4f inf = {INFINITY, INFINITY, INFINITY, INFINITY};
-  return sel4(h < 0, inf, (-b - sqrt4(h)) / a);
+  return V4_SEL(h < 0, inf, (-b - sqrt4(h)) / a);
 }
 
 static v4i capsule_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z, float tmin,
@@ -301,11 +243,11 @@ static v4i capsule_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z, float tmin,
   v4f h = qb * qb - qa * q->qc;
   v4f tc = (-qb - sqrt4(h)) / qa, yy = q->baoa + tc * bard;
   v4i m = (qa > 1e-12f * q->baba) & (h >= 0) & (yy > 0) & (yy < q->baba);
-  best = sel4(m, tc, best);
+  best = V4_SEL(m, tc, best);
   v4f ta = sphere_entry4(q->oa, q->ca, x, y, z, dd),
       tb = sphere_entry4(q->ob, q->cb, x, y, z, dd);
-  best = sel4(ta < best, ta, best);
-  best = sel4(tb < best, tb, best);
+  best = V4_SEL(ta < best, ta, best);
+  best = V4_SEL(tb < best, tb, best);
   return (best > tmin) & (best < tmax);
 }
 
@@ -337,7 +279,7 @@ int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
     int bits = 0;
     for (int i = 0; i < 4; i++) {
       float di[3] = {d[0][i], d[1][i], d[2][i]};
-      bits |= hc_occ_test(q, di, tmin, tmax) << i;
+      bits |= hc_prim_occludes(q->p, q->o, di, tmin, tmax) << i;
     }
     return bits;
   }

@@ -38,7 +38,7 @@ int hc_prim_occludes(const hc_prim *p, const float o[3], const float d[3],
                      float tmin, float tmax);
 /* One solid against many shadow rays from one origin (soft-shadow
  * samples): the terms that depend on the origin alone, worked out once;
- * hc_occ_test gives hc_prim_occludes's answer bit for bit. */
+ * hc_occ_test4 gives hc_prim_occludes's answer bit for bit. */
 typedef struct hc_occ_origin {
   const hc_prim *p;
   float o[3], oa[3], ob[3];
@@ -46,9 +46,7 @@ typedef struct hc_occ_origin {
   float lo[3], inv[3], c;              /* ellipsoid */
 } hc_occ_origin;
 void hc_occ_origin_init(hc_occ_origin *q, const hc_prim *p, const float o[3]);
-int hc_occ_test(const hc_occ_origin *q, const float d[3], float tmin,
-                float tmax);
-/* hc_occ_test for 4 directions (d[axis][ray]) at once: bit i for ray i. */
+/* 4 directions (d[axis][ray]) at once: bit i for ray i. */
 int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
                  float tmax);
 /* 1 when x lies inside or on the solid (double precision). */

@@ -47,8 +47,8 @@ struct hc_renderer {
 #ifdef HC_HAVE_AVX2
   uint32_t lut32[4096]; /* lut widened for AVX2 gathers */
 #endif
-  int nodist;        /* pinhole without lens distortion */
-  double *colx;      /* nodist: (x - cx) / fx per column, padded to 16 */
+  double *colx;      /* pinhole without distortion: (x - cx) / fx per column,
+                      * padded to 16; NULL otherwise */
   float *dn, *sig;   /* counts and noise spread of the cached colour */
   hc_sensor dn_for;  /* the sensor they were computed for */
   chunk_info *chunk; /* per 16-pixel run of a row */
@@ -713,17 +713,6 @@ typedef struct cache_job {
   shade_ctx sc;
 } cache_job;
 
-/* hc_pinhole_unproject without distortion, the same arithmetic: with
- * every coefficient 0 its Newton iteration returns its start, the
- * normalised coordinates, at the first step. */
-static void pinhole_ray(const hc_pinhole *c, double u, double v,
-                        double dir[3]) {
-  double dc[3] = {(u - c->cx) / c->fx, (v - c->cy) / c->fy, 1};
-  double n = sqrt(dc[0] * dc[0] + dc[1] * dc[1] + dc[2] * dc[2]);
-  for (int i = 0; i < 3; i++)
-    dir[i] = (c->R[i] * dc[0] + c->R[3 + i] * dc[1] + c->R[6 + i] * dc[2]) / n;
-}
-
 static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
                      float *vig) {
   double dd[3];
@@ -731,9 +720,7 @@ static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
   if (r->v.model == HC_CAM_EQUIRECT) {
     hc_equirect_ray(&r->v.eq, x + 0.5, y + 0.5, dd);
   } else {
-    if (r->nodist)
-      pinhole_ray(&r->v.pin, x, y, dd);
-    else if (hc_pinhole_unproject(&r->v.pin, x, y, dd) != HC_OK)
+    if (hc_pinhole_unproject(&r->v.pin, x, y, dd) != HC_OK)
       return 0;
     const double *f = r->v.pin.R + 6; /* optical axis */
     double c = dd[0] * f[0] + dd[1] * f[1] + dd[2] * f[2];
@@ -744,8 +731,10 @@ static int pixel_ray(const hc_renderer *r, int x, int y, float d[3],
   return 1;
 }
 
-/* pinhole_ray for the 16 pixels from column x0 of row y (nodist), 4
- * lanes at a time, and the vignetting of pixel_ray. */
+/* The rays of the 16 pixels from column x0 of row y of a pinhole without
+ * distortion, 4 lanes at a time, and the vignetting of pixel_ray:
+ * hc_pinhole_unproject's arithmetic (with every coefficient 0 its Newton
+ * iteration returns its start, the normalised coordinates). */
 static void pinhole_rays16(hc_renderer *r, int y, int x0, int nl) {
   const hc_pinhole *c = &r->v.pin;
   const double *R = c->R, *f = c->R + 6, vg = r->v.vignetting;
@@ -952,12 +941,15 @@ static hc_status alloc_cache(hc_renderer *r, int with_base) {
   r->chunk = malloc((size_t)r->height * (size_t)((r->width + 15) / 16) *
                     sizeof *r->chunk);
   size_t ncol = ((size_t)r->width + 15) / 16 * 16;
-  r->colx = r->nodist ? calloc(ncol, sizeof(double)) : NULL;
+  const hc_pinhole *pin = &r->v.pin;
+  int nodist = r->v.model == HC_CAM_PINHOLE && pin->k1 == 0 && pin->k2 == 0 &&
+               pin->p1 == 0 && pin->p2 == 0;
+  r->colx = nodist ? calloc(ncol, sizeof(double)) : NULL;
   for (int x = 0; x < r->width && r->colx; x++)
     r->colx[x] = ((double)x - r->v.pin.cx) / r->v.pin.fx;
   if (!r->dir || !r->nrm || !r->alb || !r->bgt || !r->vig || !r->surf ||
       !r->chunk || (with_base && (!r->base || !r->dn || !r->sig)) ||
-      (r->nodist && !r->colx))
+      (nodist && !r->colx))
     return hc_fail(HC_E_NOMEM, "render: no memory for a %dx%d camera cache",
                    r->width, r->height);
   return HC_OK;
@@ -998,8 +990,6 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   r->rt = rt;
   r->w = *w;
   r->v = *v;
-  r->nodist = v->model == HC_CAM_PINHOLE && v->pin.k1 == 0 && v->pin.k2 == 0 &&
-              v->pin.p1 == 0 && v->pin.p2 == 0;
   r->threads = threads < 1 ? 1 : threads;
   r->base_light = *light;
   disk_pattern(r->disk);
