@@ -1,5 +1,7 @@
 #include "crc32c.h"
 
+#include "../core/le.h"
+
 #include <pthread.h>
 #include <string.h>
 
@@ -22,17 +24,12 @@ static void crc_init_tables(void) {
       table[k][b] = (table[k - 1][b] >> 8) ^ table[0][table[k - 1][b] & 0xFF];
 }
 
-static inline uint32_t crc_le32(const uint8_t *p) {
-  return (uint32_t)p[0] | (uint32_t)p[1] << 8 | (uint32_t)p[2] << 16 |
-         (uint32_t)p[3] << 24;
-}
-
 uint32_t hc_crc32c_sw(uint32_t crc, const void *data, size_t len) {
   pthread_once(&table_once, crc_init_tables);
   const uint8_t *p = data;
   uint32_t c = ~crc;
   for (; len >= 8; p += 8, len -= 8) {
-    uint32_t lo = c ^ crc_le32(p), hi = crc_le32(p + 4);
+    uint32_t lo = c ^ hc_get32(p), hi = hc_get32(p + 4);
     c = table[7][lo & 0xFF] ^ table[6][(lo >> 8) & 0xFF] ^
         table[5][(lo >> 16) & 0xFF] ^ table[4][lo >> 24] ^ table[3][hi & 0xFF] ^
         table[2][(hi >> 8) & 0xFF] ^ table[1][(hi >> 16) & 0xFF] ^

@@ -52,14 +52,15 @@ static void *carve_part(void *arg) {
 hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g, int threads) {
   if (n < 1)
     return hc_fail(HC_E_INVAL, "carving: no cameras");
-  if (threads < 1 || threads > 64)
-    threads = 1;
-  carve_job jobs[64];
+  threads = threads < 1                 ? 1
+            : threads > HC_PARALLEL_MAX ? HC_PARALLEL_MAX
+                                        : threads;
+  carve_job jobs[HC_PARALLEL_MAX];
   for (int t = 0; t < threads; t++)
     jobs[t] = (carve_job){
         .views = views, .n = n, .part = t, .parts = threads, .g = g};
   hc_parallel(carve_part, jobs, sizeof *jobs, threads);
-  hc_grid_builder b[64];
+  hc_grid_builder b[HC_PARALLEL_MAX];
   hc_status s = HC_OK;
   for (int t = 0; t < threads; t++) {
     if (jobs[t].s != HC_OK)

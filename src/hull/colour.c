@@ -158,10 +158,6 @@ static hc_status check_inputs(const hc_mesh *m, const hc_view *v,
   return HC_OK;
 }
 
-static void run_jobs(colour_job *jobs, int threads) {
-  hc_parallel(colour_part, jobs, sizeof *jobs, threads);
-}
-
 hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
                          int n, int threads, hc_colour_stats *st) {
   memset(st, 0, sizeof *st);
@@ -194,7 +190,7 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
       jobs[t] = (colour_job){
           m,        v, images, n, t, threads, vn, scene, (float)(0.01 * edge),
           {0, 0, 0}};
-    run_jobs(jobs, threads);
+    hc_parallel(colour_part, jobs, sizeof *jobs, threads);
     for (int t = 0; t < threads; t++) {
       st->coloured += jobs[t].st.coloured;
       st->unseen += jobs[t].st.unseen;

@@ -1,4 +1,3 @@
-#define _GNU_SOURCE /* memrchr */
 #include "hull.h"
 
 #include <embree3/rtcore.h>
