@@ -469,11 +469,19 @@ static void test_image_border_loop_policy(void **state) {
   double lo[3] = {-0.85, -0.85, -0.7}, hi[3] = {0.85, 0.85, 0.7};
   memcpy(o.lo, lo, sizeof lo);
   memcpy(o.hi, hi, sizeof hi);
+  /* The image core asks about the grid's node extent (the box plus its
+   * padding), so count the cameras on that. */
+  hc_hull_grid g;
+  assert_int_equal(hc_grid_setup(&g, lo, hi, o.cells, 0), HC_OK);
+  double glo[3], ghi[3];
+  for (int d = 0; d < 3; d++)
+    glo[d] = g.origin[d], ghi[d] = g.origin[d] + (g.n[d] - 1) * g.voxel;
+  hc_grid_release(&g);
   int inside = 0;
   for (int c = 0; c < NCAM; c++) {
     hc_cone cone;
     assert_int_equal(hc_cone_build(&cone, &views[c], lo, hi, 0.5), HC_OK);
-    inside += hc_cone_box_in_view(&cone, &views[c], lo, hi);
+    inside += hc_cone_box_in_view(&cone, &views[c], glo, ghi);
     hc_cone_release(&cone);
   }
   assert_true(inside > 0 && inside < NCAM);
