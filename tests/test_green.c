@@ -8,6 +8,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "../src/seg/cleanplate.h"
 #include "../src/seg/green.h"
 #include "../src/seg/plate_cache.h"
 
@@ -584,8 +585,13 @@ static void test_plate_pass_rebuilt(void **state) {
   for (size_t i = 0; i < sizeof bits; i++)
     assert_int_equal(bits[i], 0);
   assert_int_equal(tu_count(&p.label, HC_FG), w * h);
-  /* A plate read back from the device (after an estimate) drops it too. */
-  assert_int_equal(hc_planes_fetch_plate(&p), HC_OK);
+  /* A plate estimated on the device drops it too (whatever the estimate
+   * returns: it rewrites the device plate). */
+  green_twice(&p, &agf);
+  assert_non_null(p.plate_cache);
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_cleanplate_cl(&p, &cfg.cleanplate);
   assert_null(p.plate_cache);
   hc_image_release(&screen);
   hc_image_release(&grey);

@@ -1,5 +1,7 @@
 #include "cleanplate.h"
 
+#include "plate_cache.h"
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -408,6 +410,7 @@ hc_status hc_cleanplate_cl(hc_planes *p, const hc_cleanplate_params *c) {
   cp_dlevel lv[CP_MAX_LEVELS];
   int n = level_count(p->width, p->height), known = 0;
   HC_TRY(place_levels(p, lv, n));
+  hc_plate_cache_drop(p); /* the device plate is rewritten from here on */
   HC_TRY(cl_key(p, c));
   if (n > 1)
     HC_TRY(cl_push(p, lv, n));

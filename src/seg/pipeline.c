@@ -142,13 +142,15 @@ hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
 
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   hc_planes *p = &pl->planes;
-  HC_TRY(pl->use_cl ? hc_planes_upload_frame(p, frame)
+  HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
   hc_status s = HC_E_CL;
   if (pl->use_cl) {
     s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
     if (s == HC_OK)
       s = hc_planes_fetch_plate(p);
+    hc_status unbound = hc_planes_unbind_frame(p); /* the frame is theirs */
+    s = s == HC_OK ? unbound : s;
     if (s == HC_E_EMPTY || s == HC_E_INVAL)
       return s;
     if (s != HC_OK)

@@ -274,7 +274,6 @@ hc_status hc_planes_fetch_ground(hc_planes *p) {
 }
 
 hc_status hc_planes_fetch_plate(hc_planes *p) {
-  hc_plate_cache_drop(p); /* the device plate may be a new estimate */
   return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
 }
 

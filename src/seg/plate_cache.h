@@ -1,9 +1,9 @@
 /* Values that stages derive from the plate alone, worked out on first use
  * and kept until the plate changes: the plate is fixed for a whole take,
  * so per-frame kernels need not redo its part of the work. The planes own
- * the cache (planes.plate_cache); hc_planes_set_plate and
- * hc_planes_fetch_plate (the step after a device-side plate estimate)
- * drop it, so a stage never reads values of an older plate. */
+ * the cache (planes.plate_cache); whatever writes the device plate
+ * (hc_planes_set_plate, the device-side estimate hc_cleanplate_cl) drops
+ * it, so a stage never reads values of an older plate. */
 #ifndef HC_SEG_PLATE_CACHE_H
 #define HC_SEG_PLATE_CACHE_H
 
