@@ -598,6 +598,43 @@ static void test_plate_pass_rebuilt(void **state) {
   hc_planes_release(&p);
 }
 
+/* The device's plate pass mask bit for bit against its C reference, on
+ * the random plates of make_scene with a grey stripe (some bits set, some
+ * clear), odd sizes and padding included. */
+static void test_plate_pass_matches_ref(void **state) {
+  (void)state;
+  const int sizes[3][2] = {{37, 23}, {203, 97}, {5, 3}};
+  for (int s = 0; s < 3; s++) {
+    int w = sizes[s][0], h = sizes[s][1];
+    hc_image frame, plate, label;
+    make_scene(w, h, 7u + (uint32_t)s, &frame, &plate, &label);
+    tu_rect(&plate, w / 4, 0, w / 2, h, 128, 128, 128);
+    hc_planes p;
+    assert_int_equal(hc_planes_new(&p, tu_cl(), w, h), HC_OK);
+    assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+    assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+    green_twice(&p, &agf);
+    size_t n = hc_plate_cache_green_bytes(&p);
+    uint8_t *dev = malloc(n), *ref = malloc(n);
+    read_pass(&p, dev, n);
+    assert_int_equal(hc_green_plate_pass_ref(&p, agf.alpha1, agf.alpha2, ref),
+                     HC_OK);
+    int set = 0;
+    for (size_t i = 0; i < n; i++) {
+      assert_int_equal(dev[i], ref[i]);
+      set += __builtin_popcount(ref[i]);
+    }
+    if (s < 2)
+      assert_true(set > 0 && set < w * h);
+    free(dev);
+    free(ref);
+    hc_planes_release(&p);
+    hc_image_release(&frame);
+    hc_image_release(&plate);
+    hc_image_release(&label);
+  }
+}
+
 static void test_bad_params(void **state) {
   (void)state;
   hc_green_params bad[7];
@@ -675,6 +712,7 @@ int main(void) {
       cmocka_unit_test(test_cl_matches_ref_sparse),
       cmocka_unit_test(test_plate_pass_by_hand),
       cmocka_unit_test(test_plate_pass_rebuilt),
+      cmocka_unit_test(test_plate_pass_matches_ref),
       cmocka_unit_test(test_bad_params),
       cmocka_unit_test(test_stage),
   };

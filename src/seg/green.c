@@ -115,6 +115,26 @@ static hc_status agf_ref(hc_planes *p, const hc_green_params *g) {
   return HC_OK;
 }
 
+hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
+                                  float alpha2, uint8_t *bits) {
+  int w = p->width, h = p->height;
+  size_t n = (size_t)w * (size_t)h;
+  float *fac = malloc(4 * n * sizeof *fac);
+  if (!fac)
+    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
+  agf_factors(p, fac);
+  memset(bits, 0, hc_planes_bytes(p, 1) / 8);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      size_t i = (size_t)y * (size_t)p->pitch + (size_t)x;
+      if (agf_mean5(fac + 2 * n, w, h, x, y) > alpha1 &&
+          agf_mean5(fac + 3 * n, w, h, x, y) > alpha2)
+        bits[i / 8] |= (uint8_t)(1u << (i % 8));
+    }
+  free(fac);
+  return HC_OK;
+}
+
 hc_status hc_green_ref(hc_planes *p, const hc_green_params *g) {
   HC_TRY(hc_green_check(g));
   if (g->mode == HC_GREEN_BGF)

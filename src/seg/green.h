@@ -44,6 +44,11 @@ hc_status hc_green_check(const hc_green_params *g);
 
 /* Both update the label plane in place; mode HC_GREEN_NONE does nothing. */
 hc_status hc_green_ref(hc_planes *p, const hc_green_params *g);
+/* C reference of the device's plate pass mask (plate_cache.h): bit
+ * (y * pitch + x) set where the plate's 5x5 means pass eq. 3 for both
+ * factors; bits holds hc_planes_bytes(p, 1) / 8 bytes. */
+hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
+                                  float alpha2, uint8_t *bits);
 hc_status hc_green_cl(hc_planes *p, const hc_green_params *g);
 
 extern const hc_stage hc_stage_green;
