@@ -288,7 +288,6 @@ SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)
  * goes back to foreground. One work-item owns its lines, so it relabels in
  * place. */
 
-/* One step of 8 lanes; returns the lanes to put back to foreground. */
 /* The band's reach on row y (hc_shadow_band_reach in shadow.h). */
 inline int shadow_band_reach(int reach, int reach_top, int y, int height) {
   if (reach_top < 0 || height < 2)
@@ -296,6 +295,7 @@ inline int shadow_band_reach(int reach, int reach_top, int y, int height) {
   return reach_top + (reach - reach_top) * y / (height - 1);
 }
 
+/* One step of 8 lanes; returns the lanes to put back to foreground. */
 inline int8 shadow_band_step8(int8 lab, int8 *d, int8 *run, int reach,
                               int gap) {
   int8 bg = (lab != SHADOW_LABEL) & (lab != SHADOW_FG);

@@ -95,6 +95,22 @@ static int bad(const char *fmt, const char *what) {
   return 2;
 }
 
+/* A number in lo..hi for option name, else the usage error. */
+static int parse_float(const char *name, const char *arg, float lo, float hi,
+                       float *out) {
+  char *end;
+  float v = strtof(arg, &end);
+  if (end == arg || *end || !(v >= lo && v <= hi)) {
+    fprintf(stderr,
+            "hullcast-seg: %s needs a number in %g..%g, got '%s'"
+            " (see --help)\n",
+            name, (double)lo, (double)hi, arg);
+    return 2;
+  }
+  *out = v;
+  return 0;
+}
+
 static int parse_flag(seg_args *a, int c, const char *arg) {
   switch (c) {
   case O_PROFILE:
@@ -139,20 +155,10 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
   case O_QUIET:
     a->quiet = 1;
     return 0;
-  case O_SPREAD: {
-    char *end;
-    a->spread_k = strtof(arg, &end);
-    if (end == arg || *end || !(a->spread_k >= 0 && a->spread_k <= 64))
-      return bad("--spread-k needs a number in 0..64, got '%s'", arg);
-    return 0;
-  }
-  case O_SPREAD_Q: {
-    char *end;
-    a->spread_q = strtof(arg, &end);
-    if (end == arg || *end || !(a->spread_q >= 0 && a->spread_q <= 1))
-      return bad("--spread-q needs a number in 0..1, got '%s'", arg);
-    return 0;
-  }
+  case O_SPREAD:
+    return parse_float("--spread-k", arg, 0, 64, &a->spread_k);
+  case O_SPREAD_Q:
+    return parse_float("--spread-q", arg, 0, 1, &a->spread_q);
   default:
     break;
   }
