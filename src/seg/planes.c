@@ -93,10 +93,9 @@ void hc_planes_release(hc_planes *p) {
     hc_planes_unbind_frame(p);
     hc_cl_buffer_release(p->cl, &p->frame_d, plane_bytes(p, 4));
     hc_cl_buffer_release(p->cl, &p->plate_d, plane_bytes(p, 4));
-    if (p->label_shared && p->label_d)
-      clReleaseMemObject(p->label_d); /* not counted as device bytes */
-    else
-      hc_cl_buffer_release(p->cl, &p->label_d, plane_bytes(p, 1));
+    /* A shared label is host memory, not counted as device bytes. */
+    hc_cl_buffer_release(p->cl, &p->label_d,
+                         p->label_shared ? 0 : plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->ground_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->spread_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->scratch_d, p->scratch_bytes);
@@ -200,9 +199,9 @@ hc_status hc_planes_unbind_frame(hc_planes *p) {
     return HC_OK;
   /* Kernels may still read the caller's pixels until the queue drains. */
   hc_status s = hc_cl_finish(p->cl);
-  clReleaseMemObject(p->frame_view);
+  hc_cl_buffer_release(p->cl, &p->frame_view, 0); /* the caller's memory */
   p->frame_d = p->frame_own;
-  p->frame_view = p->frame_own = NULL;
+  p->frame_own = NULL;
   return s;
 }
 
