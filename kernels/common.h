@@ -45,3 +45,14 @@ inline int8 hc_lanes_inside(int x0, int width) {
   int8 x = (int8)(x0) + (int8)(0, 1, 2, 3, 4, 5, 6, 7);
   return x < (int8)(width);
 }
+
+/* 16 label bytes to 16 bits, bit i = (v.si == 255, foreground): each
+ * 0x00/0xFF byte keeps one distinct bit, and the multiplication sums the 8
+ * bytes of a ulong into its top byte without carries. Needs little-endian
+ * lanes (callers test __ENDIAN_LITTLE__). */
+inline ulong hc_fg_bits16(uchar16 v) {
+  ulong2 m = as_ulong2(as_uchar16(v == (uchar16)(255)));
+  m = (m & (ulong2)(0x8040201008040201ul)) * (ulong2)(0x0101010101010101ul);
+  m >>= (ulong2)(56);
+  return m.x | (m.y << 8);
+}

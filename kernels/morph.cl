@@ -45,16 +45,6 @@ inline uchar16 morph_bytes16(uint bits) {
   return as_uchar16((b & MORPH_BIT16) != (uchar16)(0));
 }
 
-/* 16 label bytes to 16 bits, bit i = (v.si == 255): each 0x00/0xFF byte
- * keeps one distinct bit, and the multiplication sums the 8 bytes of a
- * ulong into its top byte without carries. Needs little-endian lanes. */
-inline ulong morph_bits16(uchar16 v) {
-  ulong2 m = as_ulong2(as_uchar16(v == (uchar16)(MORPH_FG)));
-  m = (m & (ulong2)(0x8040201008040201ul)) * (ulong2)(0x0101010101010101ul);
-  m >>= (ulong2)(56);
-  return m.x | (m.y << 8);
-}
-
 /* Label -> bit plane at word offset dst, one word per work-item (padding
  * words of the stride too). Padding columns are loaded with their 8-pixel
  * block but masked off. */
@@ -65,8 +55,8 @@ __kernel void morph_pack(__global const uchar *label, __global ulong *s,
   ulong w = 0;
 #ifdef __ENDIAN_LITTLE__
   if (x0 + MORPH_WBITS <= pitch) /* twice as fast as the OR tree */
-    w = morph_bits16(vload16(0, px)) | morph_bits16(vload16(1, px)) << 16 |
-        morph_bits16(vload16(2, px)) << 32 | morph_bits16(vload16(3, px)) << 48;
+    w = hc_fg_bits16(vload16(0, px)) | hc_fg_bits16(vload16(1, px)) << 16 |
+        hc_fg_bits16(vload16(2, px)) << 32 | hc_fg_bits16(vload16(3, px)) << 48;
   else
 #endif
     for (int j = 0; j < MORPH_WBITS / HC_PPW && x0 + j * HC_PPW < pitch; j++)

@@ -9,8 +9,10 @@ bin=${BIN:-build/bin}
 mkdir -p "$out"
 
 echo "== tsinghua-lkB: estimated clean plate, AGF, no shadow model (green floor)"
+# The outline decided again by its alpha (--edge-alpha); no hole filling or
+# closing: the gaps between arms and body are real.
 "$bin/hullcast-seg" --quiet --estimate-plate --green agf --shadow none \
-  ${LKB_OPTS:---keep-largest 1 --agf-t 0.3 --open 2 --bg-min 0.15} --out "$out/lkB" "$data/tsinghua-lkB/images"
+  ${LKB_OPTS:---keep-largest 1 --agf-t 0.3 --open 2 --bg-min 0.15 --edge-alpha 0.4 --hole-area 0 --close 0} --out "$out/lkB" "$data/tsinghua-lkB/images"
 "$bin/hullcast-eval" --map 'lkB_%05d.png:lkB_000%d_segmented.png' --offset -1 \
   --range 1-20 ${EVAL_OPTS:-} "$out/lkB" "$data/tsinghua-lkB/lkB_segmented" | tee "$out/lkB.txt"
 

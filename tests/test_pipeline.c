@@ -131,11 +131,12 @@ static void test_shadow_off_and_label_off(void **state) {
 static void test_cl_matches_ref(void **state) {
   (void)state;
   for (int g = 0; g < 3; g++)
-    for (int s = 0; s < 5; s++) {
+    for (int s = 0; s < 10; s++) {
       hc_seg_config cfg;
       hc_seg_config_defaults(&cfg);
       cfg.green.mode = (hc_green_mode)g;
-      cfg.shadow.model = (hc_shadow_model)s;
+      cfg.shadow.model = (hc_shadow_model)(s % 5);
+      cfg.edge.alpha = s < 5 ? 0 : 0.4f; /* the edge stage off and on */
       cfg.shadow_label = 1;
       hc_image a, b;
       run(NULL, &cfg, &a);

@@ -204,6 +204,16 @@ static int bench_seg(const bench_args *a) {
          hc_peak_rss_bytes() / 1e6);
   print_stage_times(pl);
   hc_pipeline_release(pl);
+  /* The optional edge stage (off by default) on top, for its cost. */
+  cfg.edge.alpha = 0.4f;
+  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) == HC_OK &&
+      hc_pipeline_set_plate(pl, &plate) == HC_OK) {
+    double ms_edge = time_pipeline(pl, frames, n, &mask);
+    printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
+           "(%.2fx MOG2)\n",
+           ms_edge, ms_mog2 / ms_edge);
+    hc_pipeline_release(pl);
+  }
   hc_cl_release(cl);
   for (int i = 0; i < n; i++)
     hc_image_release(&frames[i]);

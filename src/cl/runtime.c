@@ -394,6 +394,12 @@ hc_status hc_cl_read(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
                      "clEnqueueReadBuffer");
 }
 
+hc_status hc_cl_copy(hc_cl *cl, cl_mem src, cl_mem dst, size_t bytes) {
+  return hc_cl_check(
+      clEnqueueCopyBuffer(cl->queue, src, dst, 0, 0, bytes, 0, NULL, NULL),
+      "clEnqueueCopyBuffer");
+}
+
 hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes) {
   return hc_cl_check(
       clEnqueueFillBuffer(cl->queue, buf, &value, 1, 0, bytes, 0, NULL, NULL),

@@ -58,6 +58,8 @@ hc_status hc_cl_write(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
                       const void *src);
 hc_status hc_cl_read(hc_cl *cl, cl_mem buf, size_t offset, size_t bytes,
                      void *dst);
+/* Device-side copy of the first `bytes` of src into dst. */
+hc_status hc_cl_copy(hc_cl *cl, cl_mem src, cl_mem dst, size_t bytes);
 hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes);
 hc_status hc_cl_finish(hc_cl *cl);
 /* Wraps an OpenCL error code with context into an hc_status. */

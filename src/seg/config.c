@@ -47,6 +47,7 @@ void hc_seg_config_defaults(hc_seg_config *cfg) {
                 .hole_area = 400,
                 .min_area = 200,
                 .keep_largest = 0},
+      .edge = {.alpha = 0, .window = 3, .contrast = 40},
       .cleanplate = {.key_ratio = 1.12f, .key_min_g = 30, .grow = 4},
       .shadow_label = 0,
   };
@@ -87,6 +88,12 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
   CHECK(c->morph.hole_area >= 0 && c->morph.min_area >= 0 &&
             c->morph.keep_largest >= 0,
         "morphology areas must be >= 0");
+  CHECK(c->edge.alpha >= 0 && c->edge.alpha < 1, "edge alpha %g outside [0, 1)",
+        c->edge.alpha);
+  CHECK(c->edge.window >= 1 && c->edge.window <= 8,
+        "edge window %d outside 1..8", c->edge.window);
+  CHECK(c->edge.contrast >= 0 && c->edge.contrast <= 255,
+        "edge contrast %g outside 0..255", c->edge.contrast);
   CHECK(c->cleanplate.key_ratio >= 1 && c->cleanplate.key_ratio < 4,
         "clean-plate key ratio %g outside [1, 4)", c->cleanplate.key_ratio);
   CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= 64,

@@ -103,6 +103,14 @@ typedef struct hc_morph_params {
   int keep_largest; /* keep only the N largest components; 0 keeps all */
 } hc_morph_params;
 
+/* Edge refinement (edge.h): outline pixels decided again by their alpha
+ * against the plate and the solid foreground nearby. */
+typedef struct hc_edge_params {
+  float alpha;    /* foreground when a > alpha; 0 switches it off (0) */
+  int window;     /* solid-foreground square radius, 1..8 (3) */
+  float contrast; /* least |F - B| to decide on, 0..255 (40) */
+} hc_edge_params;
+
 /* Estimated clean plate: key the screen colour, fill the keyed-out area
  * from the surrounding screen pixels (push-pull pyramid). */
 typedef struct hc_cleanplate_params {
@@ -117,6 +125,7 @@ typedef struct hc_seg_config {
   hc_ground_params ground;
   hc_shadow_params shadow;
   hc_morph_params morph;
+  hc_edge_params edge;
   hc_cleanplate_params cleanplate;
   int shadow_label; /* keep HC_SHADOW (50) in the output mask */
 } hc_seg_config;

@@ -7,6 +7,7 @@
 #include "../core/timing.h"
 #include "bgsub.h"
 #include "cleanplate.h"
+#include "edge.h"
 #include "green.h"
 #include "ground.h"
 #include "morph.h"
@@ -15,7 +16,7 @@
 /* The one list: the studio stages in order. */
 static const hc_stage *const studio_stages[] = {
     &hc_stage_bgsub, &hc_stage_green,      &hc_stage_shadow,
-    &hc_stage_morph, &hc_stage_components,
+    &hc_stage_morph, &hc_stage_components, &hc_stage_edge,
 };
 #define NSTAGES ((int)(sizeof studio_stages / sizeof studio_stages[0]))
 
