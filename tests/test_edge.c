@@ -270,6 +270,13 @@ static void test_bad_params(void **state) {
                        HC_E_INVAL);
     hc_planes_release(&p);
   }
+  /* Device planes allocate the host frame only for the C path: before a
+   * frame is set there, the C path says so instead of reading nothing. */
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, tu_cl(), W, H), HC_OK);
+  assert_null(p.frame.data);
+  assert_int_equal(hc_edge_ref(&p, &(hc_edge_params){0.4f, 3, 20}), HC_E_INVAL);
+  hc_planes_release(&p);
   hc_seg_config cfg;
   hc_seg_config_defaults(&cfg);
   assert_false(hc_stage_edge.enabled(&cfg)); /* off by default */

@@ -186,8 +186,9 @@ static int bench_seg(const bench_args *a) {
    * the mask: 9 bytes per pixel. */
   double floor_bytes = 9.0 * a->width * a->height;
   double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
-  /* Host planes: frame, plate (RGBA), label, ground, spread. */
-  size_t host_bytes = (size_t)a->width * a->height * (4 + 4 + 1 + 1 + 1);
+  /* Host planes: plate (RGBA), label, ground, spread; the host frame plane
+   * is only allocated for the C path. */
+  size_t host_bytes = (size_t)a->width * a->height * (4 + 1 + 1 + 1);
   printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, n,
          hc_cl_describe(cl));
   printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",

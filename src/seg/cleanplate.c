@@ -24,8 +24,9 @@ hc_status hc_cleanplate_check(const hc_cleanplate_params *c) {
   return HC_OK;
 }
 
-static hc_status check_planes(const hc_planes *p) {
-  if (!p || p->width < 1 || p->height < 1 || !p->frame.data)
+/* The C path reads the host frame, the OpenCL path the device frame. */
+static hc_status check_planes(const hc_planes *p, int host) {
+  if (!p || p->width < 1 || p->height < 1 || (host && !p->frame.data))
     return hc_fail(HC_E_INVAL, "clean plate needs allocated planes");
   return HC_OK;
 }
@@ -228,7 +229,7 @@ static hc_status ref_pyramid(hc_planes *p, const hc_image *screen, cp_level *lv,
 }
 
 hc_status hc_cleanplate_ref(hc_planes *p, const hc_cleanplate_params *c) {
-  HC_TRY(check_planes(p));
+  HC_TRY(check_planes(p, 1));
   hc_image screen;
   HC_TRY(hc_cleanplate_key_ref(&p->frame, &screen, c));
   cp_level lv[CP_MAX_LEVELS];
@@ -403,7 +404,7 @@ static hc_status cl_top_known(hc_planes *p, const cp_dlevel *lv, int n,
 }
 
 hc_status hc_cleanplate_cl(hc_planes *p, const hc_cleanplate_params *c) {
-  HC_TRY(check_planes(p));
+  HC_TRY(check_planes(p, 0));
   HC_TRY(hc_cleanplate_check(c));
   if (!p->cl)
     return hc_fail(HC_E_INVAL, "clean plate on OpenCL needs device planes");

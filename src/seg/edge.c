@@ -68,6 +68,8 @@ static int decide(const hc_planes *p, const uint8_t *fg, int x, int y, int r,
 
 hc_status hc_edge_ref(hc_planes *p, const hc_edge_params *e) {
   HC_TRY(check_edge(p, e));
+  if (!p->frame.data)
+    return hc_fail(HC_E_INVAL, "edge: no host frame for the C path");
   int w = p->width, h = p->height;
   uint8_t *fg = malloc((size_t)w * (size_t)h);
   if (!fg)

@@ -39,7 +39,9 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   p->height = height;
   p->pitch = (int)hc_cl_round_up((size_t)(width > 0 ? width : 1), HC_CL_PPW);
   p->cl = cl;
-  hc_status s = hc_image_new(&p->frame, width, height, 4);
+  /* With a device the host frame plane is only needed by the C path (a
+   * fallback, or tests): allocated on first use (host_frame). */
+  hc_status s = cl ? HC_OK : hc_image_new(&p->frame, width, height, 4);
   if (s == HC_OK)
     s = hc_image_new(&p->plate, width, height, 4);
   if (s == HC_OK)
@@ -156,6 +158,12 @@ static hc_status to_rgba(hc_image *dst, const hc_image *src) {
   return HC_OK;
 }
 
+/* The host frame plane, allocated on first use (hc_planes_new). */
+static hc_status host_frame(hc_planes *p) {
+  return p->frame.data ? HC_OK
+                       : hc_image_new(&p->frame, p->width, p->height, 4);
+}
+
 static hc_status set_colour(hc_planes *p, hc_image *host, cl_mem dev,
                             const hc_image *img, const char *what) {
   HC_TRY(check_shape(p, img, what));
@@ -166,6 +174,7 @@ static hc_status set_colour(hc_planes *p, hc_image *host, cl_mem dev,
 hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img) {
   if (p->cl)
     HC_TRY(own_frame_plane(p));
+  HC_TRY(host_frame(p));
   return set_colour(p, &p->frame, p->frame_d, img, "frame");
 }
 
@@ -207,6 +216,7 @@ hc_status hc_planes_unbind_frame(hc_planes *p) {
 
 hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
   HC_TRY(check_shape(p, img, "frame"));
+  HC_TRY(host_frame(p));
   return to_rgba(&p->frame, img);
 }
 

@@ -12,7 +12,8 @@ typedef struct hc_planes {
   int width, height;
   int pitch; /* device row length in pixels */
   hc_cl *cl; /* NULL: host planes only */
-  /* Host planes, used by the reference path. frame/plate are RGBA. */
+  /* Host planes, used by the reference path. frame/plate are RGBA; with a
+   * device, frame is allocated on first use (NULL data until then). */
   hc_image frame, plate;
   hc_image label;  /* 0 background, 50 shadow, 255 foreground */
   hc_image ground; /* 255 ground region, 0 elsewhere */

@@ -195,7 +195,7 @@ static hc_status check_args(const hc_planes *p, const hc_shadow_params *s) {
   SH_CHECK(p, "shadow: no planes");
   HC_TRY(hc_shadow_validate(s));
   SH_CHECK(p->width > 0 && p->height > 0 && p->label.data && p->ground.data &&
-               p->frame.data && p->plate.data,
+               p->plate.data,
            "shadow: empty planes");
   return HC_OK;
 }
@@ -350,6 +350,7 @@ static hc_status colour_ref(hc_planes *p, const hc_shadow_params *s) {
 
 hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
   HC_TRY(check_args(p, s));
+  SH_CHECK(p->frame.data, "shadow: no host frame for the C path");
   HC_TRY(colour_ref(p, s));
   if (s->model != HC_SHADOW_NONE && s->reach > 0)
     hc_shadow_band_ref(&p->label, s);
