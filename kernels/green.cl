@@ -169,6 +169,23 @@ inline void green_agf_row(const green_f24 *f1, const green_f24 *f2,
   *hi = green_agf8(f1h, b1h, alpha1, t) & green_agf8(f2h, b2h, alpha2, t);
 }
 
+/* green_agf_row with the plate's 5x5 means from the plate cache: plane 1
+ * at means, plane 2 at means + plane, indexed like the label; hi only
+ * where the work-item has 16 pixels (two). */
+inline void green_agf_row_cached(const green_f24 *f1, const green_f24 *f2,
+                                 __global const float *means, size_t plane,
+                                 size_t px, int two, int i, float alpha1,
+                                 float alpha2, float t, int8 *lo, int8 *hi) {
+  float8 f1l, f1h, f2l, f2h;
+  green_mean5x16(f1, i, &f1l, &f1h);
+  green_mean5x16(f2, i, &f2l, &f2h);
+  float8 b1l = vload8(0, means + px), b2l = vload8(0, means + plane + px);
+  float8 b1h = two ? vload8(0, means + px + 8) : (float8)(0.0f);
+  float8 b2h = two ? vload8(0, means + plane + px + 8) : (float8)(0.0f);
+  *lo = green_agf8(f1l, b1l, alpha1, t) & green_agf8(f2l, b2l, alpha2, t);
+  *hi = green_agf8(f1h, b1h, alpha1, t) & green_agf8(f2h, b2h, alpha2, t);
+}
+
 /* Bit j set when label x + j of the 8 at px may be foreground: its top
  * bit is set. Labels are 0, 50 and 255, so that is 255; any other value
  * only costs work, since green_clear tests for 255 itself. Scalar bit
@@ -215,8 +232,9 @@ inline uint green_fg_rows(__global const uchar *label,
  * pitch is an odd multiple of 8 owns 8) of GREEN_ROWS rows. */
 __kernel void green_agf(__global const uchar *frame,
                         __global const uchar *plate, __global const uchar *pass,
-                        __global uchar *label, int width, int height, int pitch,
-                        float alpha1, float alpha2, float t, int use_pass) {
+                        __global const float *means, __global uchar *label,
+                        int width, int height, int pitch, float alpha1,
+                        float alpha2, float t, int use_pass) {
   int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
   int two = x0 + 8 < pitch;
   uint act = green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch);
@@ -232,14 +250,19 @@ __kernel void green_agf(__global const uchar *frame,
     if (need >> i & 1) {
       int y = clamp(y0 - 2 + i, 0, height - 1);
       green_factors24(frame, x0, y, width, pitch, &f1[i % 5], &f2[i % 5]);
-      green_factors24(plate, x0, y, width, pitch, &b1[i % 5], &b2[i % 5]);
+      if (!use_pass) /* with the cache the plate's means are stored */
+        green_factors24(plate, x0, y, width, pitch, &b1[i % 5], &b2[i % 5]);
     }
     int r = i - 4;
     if (r < 0 || !(act >> r & 1))
       continue;
     int8 lo, hi;
-    green_agf_row(f1, f2, b1, b2, i, alpha1, alpha2, t, &lo, &hi);
     size_t px = (size_t)(y0 + r) * pitch + x0;
+    if (use_pass)
+      green_agf_row_cached(f1, f2, means, (size_t)pitch * height, px, two, i,
+                           alpha1, alpha2, t, &lo, &hi);
+    else
+      green_agf_row(f1, f2, b1, b2, i, alpha1, alpha2, t, &lo, &hi);
     green_clear(label, px, lo, x0, width);
     if (two)
       green_clear(label, px + 8, hi, x0 + 8, width);
@@ -256,10 +279,12 @@ inline uchar green_pass_byte(int8 ok) {
 /* The plate pass mask (hc_plate_cache): the plate's side of eq. 3 for
  * both factors, worked out once per plate with the same factors and means
  * as green_agf, on the same 16-pixel work-items; lanes outside the image
- * get 0. */
+ * get 0. The means themselves are kept too, for green_agf's eq. 4. */
 __kernel void green_plate_pass(__global const uchar *plate,
-                               __global uchar *pass, int width, int height,
-                               int pitch, float alpha1, float alpha2) {
+                               __global uchar *pass, __global float *means,
+                               int width, int height, int pitch, float alpha1,
+                               float alpha2) {
+  size_t plane = (size_t)pitch * height;
   int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
   green_f24 b1[5], b2[5];
   for (int i = 0; i < GREEN_ROWS + 4 && y0 + i - 4 < height; i++) {
@@ -273,8 +298,13 @@ __kernel void green_plate_pass(__global const uchar *plate,
     size_t px = (size_t)(y0 + i - 4) * pitch + x0;
     pass[px / 8] = green_pass_byte((m1l > alpha1) & (m2l > alpha2) &
                                    hc_lanes_inside(x0, width));
-    if (x0 + 8 < pitch)
+    vstore8(m1l, 0, means + px);
+    vstore8(m2l, 0, means + plane + px);
+    if (x0 + 8 < pitch) {
       pass[px / 8 + 1] = green_pass_byte((m1h > alpha1) & (m2h > alpha2) &
                                          hc_lanes_inside(x0 + 8, width));
+      vstore8(m1h, 0, means + px + 8);
+      vstore8(m2h, 0, means + plane + px + 8);
+    }
   }
 }

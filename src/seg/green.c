@@ -181,10 +181,14 @@ static hc_status agf_build_pass(hc_planes *p, hc_plate_cache *c,
   if (!c->green_pass_d)
     HC_TRY(
         hc_cl_buffer(p->cl, hc_plate_cache_green_bytes(p), &c->green_pass_d));
+  if (!c->green_means_d)
+    HC_TRY(
+        hc_cl_buffer(p->cl, hc_plate_cache_means_bytes(p), &c->green_means_d));
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->plate_d, sizeof(cl_mem),
-                    &c->green_pass_d, sizeof(int), &p->width, sizeof(int),
-                    &p->height, sizeof(int), &p->pitch, sizeof(float),
-                    &g->alpha1, sizeof(float), &g->alpha2, (size_t)0));
+                    &c->green_pass_d, sizeof(cl_mem), &c->green_means_d,
+                    sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(float), &g->alpha1,
+                    sizeof(float), &g->alpha2, (size_t)0));
   size_t gx = ((size_t)p->pitch + HC_GREEN_COLS - 1) / HC_GREEN_COLS;
   size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
   HC_TRY(hc_cl_run2d(p->cl, k, gx, gy, "green"));
@@ -198,7 +202,7 @@ static hc_status agf_build_pass(hc_planes *p, hc_plate_cache *c,
  * second frame with the same plate and alphas: a plate estimated per frame
  * (hc_cleanplate) never pays for it. */
 static hc_status agf_plate_pass(hc_planes *p, const hc_green_params *g,
-                                cl_mem *pass, int *use_pass) {
+                                cl_mem *pass, cl_mem *means, int *use_pass) {
   hc_plate_cache *c;
   HC_TRY(hc_plate_cache_get(p, &c));
   if (c->green_alpha1 != g->alpha1 || c->green_alpha2 != g->alpha2) {
@@ -212,6 +216,7 @@ static hc_status agf_plate_pass(hc_planes *p, const hc_green_params *g,
   *use_pass = c->green_valid;
   /* Without a mask the kernel never reads it: any buffer will do. */
   *pass = c->green_valid ? c->green_pass_d : p->label_d;
+  *means = c->green_valid ? c->green_means_d : p->scratch_d;
   return HC_OK;
 }
 
@@ -223,17 +228,17 @@ static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
   cl_kernel k = green_kernel(p, "green_agf");
   if (!k)
     return HC_E_CL;
-  cl_mem pass;
+  cl_mem pass, means;
   int use_pass;
-  HC_TRY(agf_plate_pass(p, g, &pass, &use_pass));
+  HC_TRY(agf_plate_pass(p, g, &pass, &means, &use_pass));
   size_t gx = ((size_t)p->pitch + HC_GREEN_COLS - 1) / HC_GREEN_COLS;
   size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &pass, sizeof(cl_mem), &p->label_d,
-                    sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, sizeof(float), &g->alpha1,
-                    sizeof(float), &g->alpha2, sizeof(float), &g->t,
-                    sizeof(int), &use_pass, (size_t)0));
+                    sizeof(cl_mem), &pass, sizeof(cl_mem), &means,
+                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(float), &g->alpha1, sizeof(float), &g->alpha2,
+                    sizeof(float), &g->t, sizeof(int), &use_pass, (size_t)0));
   return hc_cl_run2d(p->cl, k, gx, gy, "green");
 }
 

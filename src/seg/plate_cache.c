@@ -21,6 +21,7 @@ void hc_plate_cache_drop(hc_planes *p) {
     return;
   /* OpenCL keeps a buffer alive for kernels queued earlier. */
   hc_cl_buffer_release(p->cl, &c->green_pass_d, hc_plate_cache_green_bytes(p));
+  hc_cl_buffer_release(p->cl, &c->green_means_d, hc_plate_cache_means_bytes(p));
   free(c);
   p->plate_cache = NULL;
 }

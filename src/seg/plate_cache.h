@@ -15,6 +15,10 @@ typedef struct hc_plate_cache {
    * factors (5x5 mean phi1 > alpha1 and phi2 > alpha2). No other pixel can
    * be green screen, so green_agf skips the rest. NULL until built. */
   cl_mem green_pass_d;
+  /* The plate's 5x5 mean factors phi1 and phi2 (eq. 2) as floats, two
+   * planes indexed like the label, built with the pass mask: per frame
+   * green_agf then works out the frame's half of eq. 4 only. */
+  cl_mem green_means_d;
   int green_valid;  /* green_pass_d holds the mask for these alphas */
   int green_frames; /* frames green ran on this plate with these alphas */
   float green_alpha1, green_alpha2;
@@ -23,6 +27,11 @@ typedef struct hc_plate_cache {
 /* Bytes of the green pass mask of p (device rows, one bit per pixel). */
 static inline size_t hc_plate_cache_green_bytes(const hc_planes *p) {
   return hc_planes_bytes(p, 1) / 8;
+}
+
+/* Bytes of the two plate mean planes. */
+static inline size_t hc_plate_cache_means_bytes(const hc_planes *p) {
+  return hc_planes_bytes(p, 2 * (int)sizeof(float));
 }
 
 /* The cache of p, allocated (empty, no buffers) on first use. */
