@@ -13,7 +13,7 @@ LDFLAGS  += $(SAN)
 
 LIB_C    := $(filter-out src/node/% src/fuse/%,$(wildcard src/*/*.c))
 LIB_CXX  := $(wildcard src/shim/*.cpp)
-KERNELS  := kernels/common.h $(sort $(wildcard kernels/*.cl))
+KERNELS  := kernels/shared.h kernels/common.h $(sort $(wildcard kernels/*.cl))
 GEN_C    := $(BUILD)/gen/kernels.c
 LIB_OBJ  := $(LIB_C:%.c=$(BUILD)/obj/%.o) $(LIB_CXX:%.cpp=$(BUILD)/obj/%.o) $(BUILD)/obj/gen/kernels.o
 LIB      := $(BUILD)/libhullcast.a

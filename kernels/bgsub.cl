@@ -2,7 +2,6 @@
  * src/seg/bgsub.c for the C reference of the same formula. */
 #include "common.h"
 
-#define BGSUB_BINS 1024
 /* Sub-histograms per group: lane k counts into copy k % BGSUB_SUBS, so
  * that runs of equal bins do not wait on each other's increments. */
 #define BGSUB_SUBS 4
@@ -27,7 +26,7 @@ inline int8 bgsub_bins8(__global const uchar *frame,
                         float dw) {
   float8 d =
       bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw);
-  return clamp(convert_int8_rtz(d * 512.0f), 0, BGSUB_BINS - 1);
+  return clamp(convert_int8_rtz(d * 512.0f), 0, HC_BGSUB_BINS - 1);
 }
 
 /* Counts the inside lanes of one 8-pixel block (x0.., image width). */
@@ -36,11 +35,11 @@ inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
   vstore8(bin, 0, b);
   if (x0 + HC_PPW <= width) {
     for (int i = 0; i < HC_PPW; i++)
-      lh[(i % BGSUB_SUBS) * BGSUB_BINS + b[i]]++;
+      lh[(i % BGSUB_SUBS) * HC_BGSUB_BINS + b[i]]++;
     return;
   }
   for (int i = 0; i < width - x0; i++)
-    lh[(i % BGSUB_SUBS) * BGSUB_BINS + b[i]]++;
+    lh[(i % BGSUB_SUBS) * HC_BGSUB_BINS + b[i]]++;
 }
 
 /* Histogram pass, only on the rows the statistics use (every 4th,
@@ -53,12 +52,12 @@ __kernel void bgsub_sample(__global const uchar *frame,
                            __global const uchar *plate, __global ushort *bins,
                            __global uint *hist, int width, int height,
                            int pitch, float wb, float dw) {
-  __local uint lh[BGSUB_SUBS * BGSUB_BINS];
-  for (int i = 0; i < BGSUB_SUBS * BGSUB_BINS; i++)
+  __local uint lh[BGSUB_SUBS * HC_BGSUB_BINS];
+  for (int i = 0; i < BGSUB_SUBS * HC_BGSUB_BINS; i++)
     lh[i] = 0;
   int n = get_num_groups(0);
-  for (int i = get_group_id(0); i * 4 < height; i += n) {
-    size_t row = (size_t)i * 4 * pitch;
+  for (int i = get_group_id(0); i * HC_BGSUB_HIST_ROW_STEP < height; i += n) {
+    size_t row = (size_t)i * HC_BGSUB_HIST_ROW_STEP * pitch;
     __global ushort *out = bins + (size_t)i * pitch;
     for (int x0 = 0; x0 < width; x0 += HC_PPW) {
       int8 bin = bgsub_bins8(frame, plate, row + x0, wb, dw);
@@ -66,10 +65,10 @@ __kernel void bgsub_sample(__global const uchar *frame,
       bgsub_count8(lh, bin, x0, width);
     }
   }
-  for (int i = 0; i < BGSUB_BINS; i++) {
+  for (int i = 0; i < HC_BGSUB_BINS; i++) {
     uint c = 0;
     for (int s = 0; s < BGSUB_SUBS; s++)
-      c += lh[s * BGSUB_BINS + i];
+      c += lh[s * HC_BGSUB_BINS + i];
     if (c)
       atomic_add(&hist[i], c);
   }
@@ -86,9 +85,9 @@ __kernel void bgsub_label(__global const uchar *frame,
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
   int8 bin;
-  if (y % 4 == 0)
+  if (y % HC_BGSUB_HIST_ROW_STEP == 0)
     bin = convert_int8(
-        *(__global const ushort8 *)(bins + (size_t)(y / 4) * pitch + x0));
+        *(__global const ushort8 *)(bins + (size_t)(y / HC_BGSUB_HIST_ROW_STEP) * pitch + x0));
   else
     bin = bgsub_bins8(frame, plate, px, wb, dw);
   int8 own = convert_int8(*(__global const uchar8 *)(spread + px));

@@ -4,7 +4,6 @@
  * level and a known flag). */
 #include "common.h"
 
-#define CLEANPLATE_MAX_GROW 64
 
 /* Step (a): 255 where the pixel is screen colour, 0 elsewhere and in the
  * padding. Same float comparisons as the reference. */
@@ -32,7 +31,7 @@ __kernel void cleanplate_erode_h(__global uchar *scratch, int in_off,
     for (int d = 1; d <= 2 * grow; d++)
       v &= vload8(0, row + lo + d);
   } else {
-    uchar span[HC_PPW + 2 * CLEANPLATE_MAX_GROW];
+    uchar span[HC_PPW + 2 * HC_CLEANPLATE_MAX_GROW];
     for (int i = 0; i < HC_PPW + 2 * grow; i++)
       span[i] = row[clamp(lo + i, 0, width - 1)];
     v = vload8(0, span);

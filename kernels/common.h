@@ -3,9 +3,9 @@
  * 8 consecutive pixels of a row: global id 0 is x / 8, global id 1 is y.
  * PoCL's CPU device vectorises float8 maths well and one-pixel work-items
  * badly (DESIGN.md). */
-#pragma OPENCL FP_CONTRACT OFF
+#include "shared.h"
 
-#define HC_PPW 8
+#pragma OPENCL FP_CONTRACT OFF
 
 typedef struct {
   float8 r, g, b;

@@ -11,11 +11,8 @@
  * pixels' windows. */
 #include "common.h"
 
-#define EDGE_FG 255
-#define EDGE_SHADOW 50
-#define EDGE_MAX_WINDOW 8 /* HC_EDGE_MAX_WINDOW */
-#define EDGE_ROWS (2 * EDGE_MAX_WINDOW + 3)
-#define EDGE_COLS (HC_PPW + 2 * EDGE_MAX_WINDOW + 2)
+#define EDGE_ROWS (2 * HC_EDGE_MAX_WINDOW + 3)
+#define EDGE_COLS (HC_PPW + 2 * HC_EDGE_MAX_WINDOW + 2)
 
 /* Bits j = 0 .. n - 1 (n <= 26) for columns xs + j of one row: fg where the
  * label is foreground, in where the column lies inside the image. On a
@@ -35,7 +32,7 @@ inline uint edge_row_bits(__global const uchar *row, int xs, int n, int width,
 #else
   uint fg = 0;
   for (int j = lo; j < hi; j++)
-    fg |= (row[xs + j] == EDGE_FG ? 1u : 0u) << j;
+    fg |= (row[xs + j] == HC_LABEL_FG ? 1u : 0u) << j;
   return fg;
 #endif
 }
@@ -68,7 +65,7 @@ inline int edge_near_outline(__global const uchar *src, int x0, int y,
   for (int yy = max(y - 1, 0); yy <= min(y + 1, height - 1); yy++) {
     size_t at = (size_t)yy * pitch + (size_t)x0;
     char16 f = as_char16(vload16(0, src + (at >= 4 ? at - 4 : 0)) ==
-                         (uchar16)(EDGE_FG));
+                         (uchar16)(HC_LABEL_FG));
     anyfg |= f;
     allfg &= f;
   }
@@ -129,7 +126,7 @@ __kernel void edge_refine(__global const uchar *scratch, int list_at, int n,
       f |= fg[i] & m3;
       o |= ~fg[i] & in[i] & m3;
     }
-    if (f && o && src[(size_t)y * pitch + x] != EDGE_SHADOW)
+    if (f && o && src[(size_t)y * pitch + x] != HC_LABEL_SHADOW)
       todo |= 1u << j;
   }
   if (!todo)
@@ -168,6 +165,6 @@ __kernel void edge_refine(__global const uchar *scratch, int list_at, int n,
     int v = edge_decide(s, n, frame, plate, at, alpha_milli, contrast_sq);
     int isfg = (fg[c] >> j) & 1u;
     if (v >= 0 && v != isfg)
-      label[at] = v ? EDGE_FG : 0;
+      label[at] = v ? HC_LABEL_FG : 0;
   }
 }

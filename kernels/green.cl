@@ -13,7 +13,7 @@ inline uchar8 green_label8(__global const uchar *label, size_t px) {
 inline void green_clear(__global uchar *label, size_t px, int8 bg, int x0,
                         int width) {
   uchar8 lab = green_label8(label, px);
-  int8 hit = bg & (convert_int8(lab) == (int8)(255)) &
+  int8 hit = bg & (convert_int8(lab) == (int8)(HC_LABEL_FG)) &
              hc_lanes_inside(x0, width);
   *(__global uchar8 *)(label + px) =
       select(lab, (uchar8)(0), convert_char8(hit));
@@ -30,11 +30,10 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
 }
 
 /* AGF keeps no factor planes: a work-item owns 16 pixels of each of
- * GREEN_ROWS rows (HC_GREEN_COLS, HC_GREEN_ROWS in green.c) and works out
+ * HC_GREEN_ROWS rows (the code below is written for HC_GREEN_COLS = 16) and works out
  * the factors of its window rows from frame and plate, only for rows that
  * a foreground pixel's 5x5 window covers, each row once, in a ring of the
  * last five. */
-#define GREEN_ROWS 16
 
 /* x rounded to half and back, as hc_green_factor on the host (a half
  * variable needs cl_khr_fp16, a half pointer does not). */
@@ -218,7 +217,7 @@ inline uint green_fg_rows(__global const uchar *label,
                           __global const uchar *pass, int use_pass, int x0,
                           int y0, int two, int height, int pitch) {
   uint act = 0;
-  for (int r = 0; r < GREEN_ROWS && y0 + r < height; r++) {
+  for (int r = 0; r < HC_GREEN_ROWS && y0 + r < height; r++) {
     size_t px = (size_t)(y0 + r) * pitch + x0;
     uint fg = green_fg8(label, pass, use_pass, px);
     if (two)
@@ -229,13 +228,13 @@ inline uint green_fg_rows(__global const uchar *label,
 }
 
 /* A work-item owns 16 pixels (x0 = 16 * id; the last one of a row whose
- * pitch is an odd multiple of 8 owns 8) of GREEN_ROWS rows. */
+ * pitch is an odd multiple of 8 owns 8) of HC_GREEN_ROWS rows. */
 __kernel void green_agf(__global const uchar *frame,
                         __global const uchar *plate, __global const uchar *pass,
                         __global const float *means, __global uchar *label,
                         int width, int height, int pitch, float alpha1,
                         float alpha2, float t, int use_pass) {
-  int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
+  int x0 = get_global_id(0) * HC_GREEN_COLS, y0 = get_global_id(1) * HC_GREEN_ROWS;
   int two = x0 + 8 < pitch;
   uint act = green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch);
   /* Most pixels are background after subtraction, or cannot be green
@@ -246,7 +245,7 @@ __kernel void green_agf(__global const uchar *frame,
    * window rows r .. r + 4, so those are the rows to work out. */
   uint need = act | act << 1 | act << 2 | act << 3 | act << 4;
   green_f24 f1[5], f2[5], b1[5], b2[5];
-  for (int i = 0; i < GREEN_ROWS + 4; i++) {
+  for (int i = 0; i < HC_GREEN_ROWS + 4; i++) {
     if (need >> i & 1) {
       int y = clamp(y0 - 2 + i, 0, height - 1);
       green_factors24(frame, x0, y, width, pitch, &f1[i % 5], &f2[i % 5]);
@@ -285,9 +284,9 @@ __kernel void green_plate_pass(__global const uchar *plate,
                                int width, int height, int pitch, float alpha1,
                                float alpha2) {
   size_t plane = (size_t)pitch * height;
-  int x0 = get_global_id(0) * 16, y0 = get_global_id(1) * GREEN_ROWS;
+  int x0 = get_global_id(0) * HC_GREEN_COLS, y0 = get_global_id(1) * HC_GREEN_ROWS;
   green_f24 b1[5], b2[5];
-  for (int i = 0; i < GREEN_ROWS + 4 && y0 + i - 4 < height; i++) {
+  for (int i = 0; i < HC_GREEN_ROWS + 4 && y0 + i - 4 < height; i++) {
     green_factors24(plate, x0, clamp(y0 - 2 + i, 0, height - 1), width, pitch,
                     &b1[i % 5], &b2[i % 5]);
     if (i < 4)

@@ -8,10 +8,7 @@
  * (256 pixels, a ulong4: scalar words ran 4x slower on PoCL). */
 #include "common.h"
 
-#define MORPH_FG 255
-#define MORPH_SHADOW 50
 #define MORPH_WBITS 64
-#define MORPH_VW 4 /* words per work-item of an operation */
 
 #define MORPH_BIT8 ((uchar8)(1, 2, 4, 8, 16, 32, 64, 128))
 #define MORPH_BIT16 ((uchar16)(MORPH_BIT8, MORPH_BIT8))
@@ -33,7 +30,7 @@ inline ulong4 morph_inside4(int wx0, int width) {
 /* 8 label bytes to 8 bits, bit i = (v.si == 255); lane weights and an OR
  * tree, so the result does not depend on the device's byte order. */
 inline uint morph_bits8(uchar8 v) {
-  uchar8 b = as_uchar8(v == (uchar8)(MORPH_FG)) & MORPH_BIT8;
+  uchar8 b = as_uchar8(v == (uchar8)(HC_LABEL_FG)) & MORPH_BIT8;
   uchar4 q = b.lo | b.hi;
   uchar2 d = q.lo | q.hi;
   return (uint)(d.x | d.y);
@@ -76,16 +73,16 @@ inline ulong4 morph_square(__global const ulong *src, int wx0, int y, int width,
                            int height, int stride, int r, int dilate) {
   ulong inv = dilate ? 0ul : ~0ul, pl = 0, pn = 0;
   ulong4 c = (ulong4)(0);
-  int hasl = wx0 > 0, hasn = wx0 + MORPH_VW < stride;
+  int hasl = wx0 > 0, hasn = wx0 + HC_MORPH_VW < stride;
   for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++) {
     __global const ulong *row = src + (size_t)yy * stride + wx0;
     c |= vload4(0, row) ^ (ulong4)(inv);
     pl |= hasl ? row[-1] ^ inv : 0ul; /* a whole word, inside the image */
-    pn |= hasn ? row[MORPH_VW] ^ inv : 0ul;
+    pn |= hasn ? row[HC_MORPH_VW] ^ inv : 0ul;
   }
   ulong4 in = morph_inside4(wx0, width);
   c &= in;
-  pn &= morph_inside64(wx0 + MORPH_VW, width);
+  pn &= morph_inside64(wx0 + HC_MORPH_VW, width);
   ulong4 l = (ulong4)(pl, c.s012), n = (ulong4)(c.s123, pn), acc = c;
   for (int k = 1; k <= r; k++) {
     ulong4 kk = (ulong4)(k), rk = (ulong4)(MORPH_WBITS - k);
@@ -97,7 +94,7 @@ inline ulong4 morph_square(__global const ulong *src, int wx0, int y, int width,
 /* Bit plane at word offset src -> bit plane at dst. */
 __kernel void morph_op(__global ulong *s, int src, int dst, int width,
                        int height, int stride, int r, int dilate) {
-  int wx0 = get_global_id(0) * MORPH_VW, y = get_global_id(1);
+  int wx0 = get_global_id(0) * HC_MORPH_VW, y = get_global_id(1);
   vstore4(morph_square(s + src, wx0, y, width, height, stride, r, dilate), 0,
           s + dst + (size_t)y * stride + wx0);
 }
@@ -113,12 +110,12 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
     __global uchar *px = row + x0 + j * 16;
     if (x0 + j * 16 + 16 <= pitch) {
       uchar16 old = vload16(0, px);
-      v |= as_uchar16(old == (uchar16)(MORPH_SHADOW)) & (uchar16)(MORPH_SHADOW);
+      v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) & (uchar16)(HC_LABEL_SHADOW);
       vstore16(v & m, 0, px);
     } else { /* pitch is a multiple of 8: one half block is left */
       uchar8 old = vload8(0, px);
-      uchar8 keep = as_uchar8(old == (uchar8)(MORPH_SHADOW));
-      vstore8((v.lo | (keep & (uchar8)(MORPH_SHADOW))) & m.lo, 0, px);
+      uchar8 keep = as_uchar8(old == (uchar8)(HC_LABEL_SHADOW));
+      vstore8((v.lo | (keep & (uchar8)(HC_LABEL_SHADOW))) & m.lo, 0, px);
     }
   }
 }
@@ -128,7 +125,7 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
 inline void morph_unpack16(__global uchar *px, int j, ulong word, int part) {
   uchar16 v = morph_bytes16((uint)(word >> (16 * part)));
   uchar16 old = vload16(j, px);
-  v |= as_uchar16(old == (uchar16)(MORPH_SHADOW)) & (uchar16)(MORPH_SHADOW);
+  v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) & (uchar16)(HC_LABEL_SHADOW);
   vstore16(v, j, px);
 }
 
@@ -147,11 +144,11 @@ inline void morph_unpack256(__global uchar *px, ulong4 fg) {
 __kernel void morph_last(__global uchar *label, __global const ulong *s,
                          int src, int width, int height, int pitch, int stride,
                          int r, int dilate) {
-  int wx0 = get_global_id(0) * MORPH_VW, y = get_global_id(1);
+  int wx0 = get_global_id(0) * HC_MORPH_VW, y = get_global_id(1);
   ulong4 fg = morph_square(s + src, wx0, y, width, height, stride, r, dilate);
   __global uchar *row = label + (size_t)y * pitch;
   int x0 = wx0 * MORPH_WBITS;
-  if (x0 + MORPH_VW * MORPH_WBITS <= width) {
+  if (x0 + HC_MORPH_VW * MORPH_WBITS <= width) {
     morph_unpack256(row + x0, fg);
     return;
   }

@@ -3,8 +3,6 @@
  * order, so that both give the same mask. */
 #include "common.h"
 
-#define SHADOW_LABEL 50
-#define SHADOW_FG 255
 #define SHADOW_PI_4 0.78539816339744830962f
 #define SHADOW_PI_2 1.57079632679489661923f
 
@@ -61,7 +59,7 @@ inline int8 shadow_eligible8(uchar8 lab, __global const uchar *ground,
                              __global const uchar *frame, hc_rgb8 *f,
                              size_t px, int x0, int width, int inside_ground,
                              float dark) {
-  int8 ok = (convert_int8(lab) == SHADOW_FG) & hc_lanes_inside(x0, width);
+  int8 ok = (convert_int8(lab) == HC_LABEL_FG) & hc_lanes_inside(x0, width);
   if (inside_ground && any(ok))
     ok &= convert_int8(vload8(0, ground + px)) == 255;
   if (!any(ok))
@@ -74,7 +72,7 @@ inline void shadow_store8(__global uchar *label, size_t px, uchar8 lab,
                           int8 shadow) {
   if (!any(shadow))
     return;
-  uchar8 out = select(lab, (uchar8)(SHADOW_LABEL), convert_char8(shadow));
+  uchar8 out = select(lab, (uchar8)(HC_LABEL_SHADOW), convert_char8(shadow));
   vstore8(out, 0, label + px);
 }
 
@@ -157,11 +155,10 @@ inline hc_rgb8 shadow_means8(__global const uchar *frame,
 
 /* ---- decision kernels, one signature; t holds the model's thresholds ---- */
 
-/* A work-item owns SHADOW_BLOCKS = 8 blocks of 8 consecutive pixels of a
+/* A work-item owns HC_SHADOW_BLOCKS = 8 blocks of 8 consecutive pixels of a
  * row, one 64-byte span of the label: so few blocks have an eligible pixel
  * that skipping the others cheaply is most of the work. The host sizes the
- * global range by the same number (SH_BLOCKS in src/seg/shadow.c). */
-#define SHADOW_BLOCKS 8
+ * global range by the same number (kernels/shared.h). */
 
 #define SHADOW_DECIDE_ARGS                                                     \
   __global const uchar *frame, __global const uchar *plate,                    \
@@ -183,7 +180,7 @@ inline ulong8 shadow_maybe255(ulong8 v) {
 inline ulong8 shadow_span_candidates(__global const uchar *label,
                                      __global const uchar *ground, size_t px,
                                      int xs, int pitch, int inside_ground) {
-  if (xs + SHADOW_BLOCKS * HC_PPW > pitch)
+  if (xs + HC_SHADOW_BLOCKS * HC_PPW > pitch)
     return (ulong8)(1);
   ulong8 m = shadow_maybe255(vload8(0, (__global const ulong *)(label + px)));
   if (inside_ground && any(m != 0))
@@ -207,15 +204,15 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
 #define SHADOW_DECIDE_KERNEL(name, block)                                      \
   __kernel void name(SHADOW_DECIDE_ARGS) {                                     \
     int y = get_global_id(1);                                                  \
-    int xs = (int)get_global_id(0) * SHADOW_BLOCKS * HC_PPW;                   \
+    int xs = (int)get_global_id(0) * HC_SHADOW_BLOCKS * HC_PPW;                   \
     size_t ps = (size_t)y * pitch + xs;                                        \
     ulong8 m =                                                                 \
         shadow_span_candidates(label, ground, ps, xs, pitch, inside_ground);   \
     if (!any(m != 0))                                                          \
       return;                                                                  \
-    ulong c[SHADOW_BLOCKS];                                                    \
+    ulong c[HC_SHADOW_BLOCKS];                                                    \
     vstore8(m, 0, c);                                                          \
-    for (int i = 0; i < SHADOW_BLOCKS; i++) {                                  \
+    for (int i = 0; i < HC_SHADOW_BLOCKS; i++) {                                  \
       int x0 = xs + i * HC_PPW;                                                \
       if (x0 >= pitch)                                                         \
         return;                                                                \
@@ -298,10 +295,10 @@ inline int shadow_band_reach(int reach, int reach_top, int y, int height) {
 /* One step of 8 lanes; returns the lanes to put back to foreground. */
 inline int8 shadow_band_step8(int8 lab, int8 *d, int8 *run, int reach,
                               int gap) {
-  int8 bg = (lab != SHADOW_LABEL) & (lab != SHADOW_FG);
+  int8 bg = (lab != HC_LABEL_SHADOW) & (lab != HC_LABEL_FG);
   *run = select((int8)(0), *run + 1, bg);
   *d = select(select((int8)(-1), *d + 1, *d >= 0), (int8)(0), *run >= gap);
-  return (lab == SHADOW_LABEL) & ((*d < 0) | (*d > reach));
+  return (lab == HC_LABEL_SHADOW) & ((*d < 0) | (*d > reach));
 }
 
 /* Sides down (0) and up (1): 8 columns per work-item. */
@@ -320,7 +317,7 @@ __kernel void shadow_band_columns(__global uchar *label, int width, int height,
                           shadow_band_reach(reach, reach_top, y, height), gap) &
         inside;
     if (any(back))
-      vstore8(select(lab, (uchar8)(SHADOW_FG), convert_char8(back)), 0,
+      vstore8(select(lab, (uchar8)(HC_LABEL_FG), convert_char8(back)), 0,
               label + px);
   }
 }
@@ -338,9 +335,9 @@ __kernel void shadow_band_rows(__global uchar *label, int width, int height,
   for (int i = 0; i < width; i++) {
     int x = side == 3 ? width - 1 - i : i;
     int lab = row[x];
-    run = lab != SHADOW_LABEL && lab != SHADOW_FG ? run + 1 : 0;
+    run = lab != HC_LABEL_SHADOW && lab != HC_LABEL_FG ? run + 1 : 0;
     d = run >= gap ? 0 : (d >= 0 ? d + 1 : -1);
-    if (lab == SHADOW_LABEL && (d < 0 || d > reach))
-      row[x] = SHADOW_FG;
+    if (lab == HC_LABEL_SHADOW && (d < 0 || d > reach))
+      row[x] = HC_LABEL_FG;
   }
 }

@@ -1,7 +1,8 @@
 #!/bin/sh
-# Embeds kernels/common.h and every kernels/*.cl into one C string, so the
-# binaries carry their kernels and build them once at start-up.
-# usage: embed_kernels.sh OUT.c kernels/common.h kernels/a.cl ...
+# Embeds kernels/shared.h, kernels/common.h and every kernels/*.cl into one
+# C string, so the binaries carry their kernels and build them once at
+# start-up; their includes of each other are dropped (the order is theirs).
+# usage: embed_kernels.sh OUT.c kernels/shared.h kernels/common.h kernels/a.cl ...
 set -e
 out=$1; shift
 {
@@ -9,7 +10,7 @@ out=$1; shift
   echo "const char hc_kernel_source[] ="
   for f in "$@"; do
     printf "\"/* ---- %s ---- */\\\\n\"\n" "$f"
-    grep -v '^#include "common.h"' "$f" |
+    grep -Ev '^#include "(common|shared)\.h"' "$f" |
       sed -e 's/\\/\\\\/g' -e 's/"/\\"/g' -e 's/^/"/' -e 's/$/\\n"/'
   done
   echo ";"

@@ -9,8 +9,10 @@
 
 #include "../core/status.h"
 
+#include "../../kernels/shared.h"
+
 /* Pixels per work-item along a row; device planes pad rows to a multiple. */
-#define HC_CL_PPW 8
+#define HC_CL_PPW HC_PPW
 
 typedef struct hc_cl hc_cl;
 

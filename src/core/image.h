@@ -9,8 +9,10 @@
 
 #include "status.h"
 
+#include "../../kernels/shared.h"
+
 /* Mask codes (CDnet convention, DESIGN.md "Formats"). */
-enum { HC_BG = 0, HC_SHADOW = 50, HC_FG = 255 };
+enum { HC_BG = HC_LABEL_BG, HC_SHADOW = HC_LABEL_SHADOW, HC_FG = HC_LABEL_FG };
 
 /* Upper bound on either side, so that absurd sizes fail before allocating. */
 #define HC_IMAGE_MAX_SIDE 16384

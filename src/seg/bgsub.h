@@ -13,11 +13,11 @@
 
 #include "stage.h"
 
-#define HC_BGSUB_BINS 1024
+#include "../../kernels/shared.h" /* HC_BGSUB_BINS, HC_BGSUB_HIST_ROW_STEP */
+
 #define HC_BGSUB_BIN_SCALE 512.0f /* bin = floor(d * 512), d in [0, 2) */
-/* The robust statistics use every 4th row (y % 4 == 0): a 1080p frame still
- * gives 518k samples, and the histogram pass costs a quarter. */
-#define HC_BGSUB_HIST_ROW_STEP 4
+/* The robust statistics use every 4th row (HC_BGSUB_HIST_ROW_STEP): a 1080p
+ * frame still gives 518k samples, and the histogram pass costs a quarter. */
 /* The OpenCL histogram pass runs this many work-groups of one work-item,
  * each over every 16th sampled row: enough for 2-16 compute units. */
 #define HC_BGSUB_GROUPS 16

@@ -19,8 +19,9 @@ hc_status hc_cleanplate_check(const hc_cleanplate_params *c) {
   if (!(c->key_min_g >= 0.0f && c->key_min_g <= 255.0f))
     return hc_fail(HC_E_INVAL, "clean-plate key_min_g %g outside [0, 255]",
                    (double)c->key_min_g);
-  if (c->grow < 0 || c->grow > 64)
-    return hc_fail(HC_E_INVAL, "clean-plate grow %d outside 0..64", c->grow);
+  if (c->grow < 0 || c->grow > HC_CLEANPLATE_MAX_GROW)
+    return hc_fail(HC_E_INVAL, "clean-plate grow %d outside 0..%d", c->grow,
+                   HC_CLEANPLATE_MAX_GROW);
   return HC_OK;
 }
 

@@ -1,5 +1,7 @@
 #include "config.h"
 
+#include "../../kernels/shared.h"
+
 void hc_seg_config_defaults(hc_seg_config *cfg) {
   *cfg = (hc_seg_config){
       .bgsub = {.enabled = 1,
@@ -90,13 +92,13 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
         "morphology areas must be >= 0");
   CHECK(c->edge.alpha >= 0 && c->edge.alpha < 1, "edge alpha %g outside [0, 1)",
         c->edge.alpha);
-  CHECK(c->edge.window >= 1 && c->edge.window <= 8,
-        "edge window %d outside 1..8", c->edge.window);
+  CHECK(c->edge.window >= 1 && c->edge.window <= HC_EDGE_MAX_WINDOW,
+        "edge window %d outside 1..%d", c->edge.window, HC_EDGE_MAX_WINDOW);
   CHECK(c->edge.contrast >= 0 && c->edge.contrast <= 255,
         "edge contrast %g outside 0..255", c->edge.contrast);
   CHECK(c->cleanplate.key_ratio >= 1 && c->cleanplate.key_ratio < 4,
         "clean-plate key ratio %g outside [1, 4)", c->cleanplate.key_ratio);
-  CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= 64,
-        "clean-plate grow outside 0..64");
+  CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= HC_CLEANPLATE_MAX_GROW,
+        "clean-plate grow outside 0..%d", HC_CLEANPLATE_MAX_GROW);
   return HC_OK;
 }

@@ -24,9 +24,8 @@
 #ifndef HC_SEG_EDGE_H
 #define HC_SEG_EDGE_H
 
+#include "../../kernels/shared.h" /* HC_EDGE_MAX_WINDOW */
 #include "stage.h"
-
-#define HC_EDGE_MAX_WINDOW 8
 
 /* The integer thresholds above, from the parameters. */
 void hc_edge_thresholds(const hc_edge_params *e, long long *alpha_milli,

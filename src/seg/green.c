@@ -165,12 +165,9 @@ static hc_status bgf_cl(hc_planes *p, const hc_green_params *g) {
                      "green");
 }
 
-/* Rows per work-item of green_agf and green_plate_pass (GREEN_ROWS in the
- * kernel). */
-#define HC_GREEN_ROWS 16
-/* Pixels per row of their work-items: 16 share more of their window
+/* green_agf and green_plate_pass: HC_GREEN_COLS x HC_GREEN_ROWS pixels per
+ * work-item (kernels/shared.h); 16 pixels share more of their window
  * columns than 8 (24 factor lanes for 16 pixels instead of 16 for 8). */
-#define HC_GREEN_COLS 16
 
 /* Builds the plate pass mask of the cache for the alphas of g. */
 static hc_status agf_build_pass(hc_planes *p, hc_plate_cache *c,

@@ -82,12 +82,11 @@ hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m) {
 }
 
 /* Bit planes for the OpenCL path (layout in kernels/morph.cl): rows of
- * ceil(width / 64) 64-bit words, padded to a multiple of 4 words, the
- * operations' vector width; two planes in scratch, for ping-pong. */
-#define MORPH_VW 4
+ * ceil(width / 64) 64-bit words, padded to a multiple of HC_MORPH_VW words,
+ * the operations' vector width; two planes in scratch, for ping-pong. */
 
 static int morph_stride(const hc_planes *p) {
-  return (p->width + 64 * MORPH_VW - 1) / (64 * MORPH_VW) * MORPH_VW;
+  return (p->width + 64 * HC_MORPH_VW - 1) / (64 * HC_MORPH_VW) * HC_MORPH_VW;
 }
 
 /* One operation, vertical and horizontal together, from bit plane src to
@@ -96,7 +95,7 @@ static hc_status morph_run_op(hc_planes *p, const morph_op *op, int src,
                               int dst) {
   hc_cl *cl = p->cl;
   int stride = morph_stride(p);
-  size_t gx = (size_t)(stride / MORPH_VW), gy = (size_t)p->height;
+  size_t gx = (size_t)(stride / HC_MORPH_VW), gy = (size_t)p->height;
   if (dst >= 0) {
     cl_kernel k = hc_cl_kernel(cl, "morph_op");
     if (!k)

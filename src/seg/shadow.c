@@ -359,9 +359,6 @@ hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
 
 /* ---- OpenCL path ---- */
 
-/* Blocks of 8 pixels per work-item: SHADOW_BLOCKS in kernels/shadow.cl. */
-#define SH_BLOCKS 8
-
 /* The one pass; every decision kernel takes the same arguments, the
  * model's thresholds packed into t. The windowed models compute their 5x5
  * window inputs on the fly, only for blocks with an eligible pixel. */
@@ -376,7 +373,8 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                     sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
                     sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
   size_t blocks = (size_t)p->pitch / HC_CL_PPW;
-  return hc_cl_run2d(p->cl, k, (blocks + SH_BLOCKS - 1) / SH_BLOCKS,
+  return hc_cl_run2d(p->cl, k,
+                     (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS,
                      (size_t)p->height, "shadow");
 }
 
