@@ -1,6 +1,7 @@
 #include "parallel.h"
 
 #include <pthread.h>
+#include <stdatomic.h>
 
 void hc_parallel(void *(*fn)(void *), void *jobs, size_t size, int n) {
   n = n < 1 ? 1 : (n > HC_PARALLEL_MAX ? HC_PARALLEL_MAX : n);
@@ -16,4 +17,34 @@ void hc_parallel(void *(*fn)(void *), void *jobs, size_t size, int n) {
     else
       fn(p + (size_t)i * size);
   }
+}
+
+typedef struct rows_ctx {
+  void (*fn)(void *, int);
+  void *ctx;
+  int n;
+  atomic_int next;
+} rows_ctx;
+
+static void *rows_worker(void *arg) {
+  rows_ctx *c = arg;
+  for (int y; (y = atomic_fetch_add(&c->next, 1)) < c->n;)
+    c->fn(c->ctx, y);
+  return NULL;
+}
+
+void hc_parallel_rows(int threads, int n, void (*fn)(void *ctx, int row),
+                      void *ctx) {
+  rows_ctx c = {fn, ctx, n, 0};
+  pthread_t th[HC_PARALLEL_MAX - 1];
+  int extra = threads < 1 ? 0
+                          : (threads > HC_PARALLEL_MAX ? HC_PARALLEL_MAX - 1
+                                                       : threads - 1);
+  int started = 0;
+  for (; started < extra; started++)
+    if (pthread_create(&th[started], NULL, rows_worker, &c) != 0)
+      break; /* fewer threads still finish the rows */
+  rows_worker(&c);
+  for (int i = 0; i < started; i++)
+    pthread_join(th[i], NULL);
 }

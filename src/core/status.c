@@ -2,6 +2,7 @@
 
 #include <stdarg.h>
 #include <stdio.h>
+#include <string.h>
 
 static _Thread_local char last_error[1024];
 
@@ -33,4 +34,18 @@ hc_status hc_fail(hc_status s, const char *fmt, ...) {
   vsnprintf(last_error, sizeof last_error, fmt, ap);
   va_end(ap);
   return s;
+}
+
+hc_status hc_note_keep(hc_error_note *n, hc_status s) {
+  if (s != HC_OK && n->code == HC_OK) {
+    size_t len = strnlen(last_error, sizeof n->msg - 1);
+    memcpy(n->msg, last_error, len);
+    n->msg[len] = 0;
+    n->code = s;
+  }
+  return s;
+}
+
+hc_status hc_note_raise(const hc_error_note *n) {
+  return n->code == HC_OK ? HC_OK : hc_fail(n->code, "%s", n->msg);
 }

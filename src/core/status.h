@@ -28,6 +28,24 @@ const char *hc_last_error(void);
 hc_status hc_fail(hc_status s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 
+/* A failure carried from a worker thread to the thread that joins it:
+ * messages are per thread, so a worker's would be lost otherwise. Small,
+ * as jobs carry one each: workers' messages are short, longer ones cut. */
+#define HC_NOTE_LEN 256
+
+typedef struct hc_error_note {
+  hc_status code; /* HC_OK: nothing noted */
+  char msg[HC_NOTE_LEN];
+} hc_error_note;
+
+/* Notes s with this thread's last message, unless s is HC_OK or n holds
+ * an earlier failure (the first one says what went wrong); returns s. */
+hc_status hc_note_keep(hc_error_note *n, hc_status s);
+
+/* Raises n's failure on this thread (code, and hc_last_error() its
+ * message); HC_OK when nothing is noted. */
+hc_status hc_note_raise(const hc_error_note *n);
+
 #define HC_TRY(expr)                                                           \
   do {                                                                         \
     hc_status hc_try_s_ = (expr);                                              \

@@ -10,6 +10,7 @@ typedef struct {
   const hc_hull_grid *g;
   hc_grid_builder b;
   hc_status s;
+  hc_error_note note; /* s with its message, for the joining thread */
 } carve_job;
 
 static int node_kept(const carve_job *j, const double X[3], int *last) {
@@ -46,6 +47,7 @@ static void *carve_part(void *arg) {
       if (run >= 0 && j->s == HC_OK)
         j->s = hc_grid_builder_add(&j->b, c, run - 0.5f, nk - 1.5f);
     }
+  hc_note_keep(&j->note, j->s);
   return NULL;
 }
 
@@ -63,8 +65,8 @@ hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g, int threads) {
   hc_grid_builder b[HC_PARALLEL_MAX];
   hc_status s = HC_OK;
   for (int t = 0; t < threads; t++) {
-    if (jobs[t].s != HC_OK)
-      s = jobs[t].s;
+    if (s == HC_OK)
+      s = hc_note_raise(&jobs[t].note);
     b[t] = jobs[t].b;
   }
   if (s != HC_OK) {

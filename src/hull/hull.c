@@ -2,7 +2,6 @@
 
 #include <embree3/rtcore.h>
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -317,6 +316,7 @@ typedef struct {
   cast_ctx cc;
   long rays, hits;
   hc_status s;
+  hc_error_note note; /* s with its message, for the joining thread */
 } cast_job;
 
 static void sort_hits(hit_rec *h, int n) {
@@ -437,6 +437,7 @@ static void *cast_part(void *arg) {
   for (int i = 0; i < 16; i++)
     free(j->cc.lane[i].h);
   tls_cast = NULL;
+  hc_note_keep(&j->note, j->s);
   return NULL;
 }
 
@@ -486,8 +487,8 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
   if (s == HC_OK) {
     hc_parallel(cast_part, jobs, sizeof *jobs, threads);
     for (int t = 0; t < threads; t++) {
-      if (jobs[t].s != HC_OK)
-        s = jobs[t].s;
+      if (s == HC_OK)
+        s = hc_note_raise(&jobs[t].note);
       st->rays += jobs[t].rays;
       st->hits += jobs[t].hits;
       b[t] = jobs[t].b;
@@ -512,7 +513,7 @@ typedef struct {
   hc_cone *cones;
   int n, what, part, parts;
   hc_status s;
-  char msg[256]; /* messages are thread-local: carried back */
+  hc_error_note note; /* s with its message, for the joining thread */
 } cone_job;
 
 static void *cone_part(void *arg) {
@@ -520,8 +521,7 @@ static void *cone_part(void *arg) {
   for (int c = j->part; c < j->n && j->s == HC_OK; c += j->parts)
     j->s = hc_cone_build_from(&j->cones[c], &j->v[c], &j->rects[4 * c], j->lo,
                               j->hi, j->tol, j->what);
-  if (j->s != HC_OK)
-    snprintf(j->msg, sizeof j->msg, "%s", hc_last_error());
+  hc_note_keep(&j->note, j->s);
   return NULL;
 }
 
@@ -531,12 +531,19 @@ static hc_status build_cones(const hc_view *v, const int *rects, int n,
                              int what, int threads, hc_cone *cones) {
   cone_job jobs[HULL_MAX_THREADS];
   for (int t = 0; t < threads; t++)
-    jobs[t] = (cone_job){v, rects, lo, hi,      tol,   cones,
-                         n, what,  t,  threads, HC_OK, ""};
+    jobs[t] = (cone_job){.v = v,
+                         .rects = rects,
+                         .lo = lo,
+                         .hi = hi,
+                         .tol = tol,
+                         .cones = cones,
+                         .n = n,
+                         .what = what,
+                         .part = t,
+                         .parts = threads};
   hc_parallel(cone_part, jobs, sizeof *jobs, threads);
   for (int t = 0; t < threads; t++)
-    if (jobs[t].s != HC_OK)
-      return hc_fail(jobs[t].s, "%s", jobs[t].msg);
+    HC_TRY(hc_note_raise(&jobs[t].note));
   return HC_OK;
 }
 

@@ -1,7 +1,6 @@
 #include "image.h"
 
 #include <math.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -189,6 +188,7 @@ typedef struct {
   hc_grid_builder b;
   long rays;
   hc_status s;
+  hc_error_note note; /* s with its message, for the joining thread */
 } im_job;
 
 static void im_sort(double *x, int n) {
@@ -342,6 +342,7 @@ static void *im_part(void *arg) {
                                    (float)e);
     }
   }
+  hc_note_keep(&j->note, j->s);
   return NULL;
 }
 
@@ -362,8 +363,8 @@ static hc_status im_run(im_cam *cams, int n, int maxbin, int threads,
     hc_parallel(im_part, jobs, sizeof *jobs, threads);
   hc_grid_builder b[IM_MAX_THREADS];
   for (int t = 0; t < threads; t++) {
-    if (s == HC_OK && jobs[t].s != HC_OK)
-      s = jobs[t].s;
+    if (s == HC_OK)
+      s = hc_note_raise(&jobs[t].note);
     st->rays += jobs[t].rays;
     b[t] = jobs[t].b;
     free(jobs[t].k), free(jobs[t].run), free(jobs[t].tmp);
@@ -376,8 +377,7 @@ static hc_status im_run(im_cam *cams, int n, int maxbin, int threads,
   return s;
 }
 
-/* Cameras' bins are independent: threads take every parts-th camera.
- * Messages are thread-local: a failure's is carried back. */
+/* Cameras' bins are independent: threads take every parts-th camera. */
 typedef struct {
   im_cam *cams;
   const hc_view *v;
@@ -385,15 +385,14 @@ typedef struct {
   const hc_hull_grid *g;
   int n, part, parts;
   hc_status s;
-  char msg[256];
+  hc_error_note note; /* s with its message, for the joining thread */
 } im_setup_job;
 
 static void *im_setup_part(void *arg) {
   im_setup_job *j = arg;
   for (int c = j->part; c < j->n && j->s == HC_OK; c += j->parts)
     j->s = im_setup(&j->cams[c], &j->v[c], &j->cones[c], j->g);
-  if (j->s != HC_OK)
-    snprintf(j->msg, sizeof j->msg, "%s", hc_last_error());
+  hc_note_keep(&j->note, j->s);
   return NULL;
 }
 
@@ -402,11 +401,16 @@ static hc_status im_setup_all(im_cam *cams, const hc_view *v,
                               const hc_hull_grid *g) {
   im_setup_job jobs[IM_MAX_THREADS];
   for (int t = 0; t < threads; t++)
-    jobs[t] = (im_setup_job){cams, v, cones, g, n, t, threads, HC_OK, ""};
+    jobs[t] = (im_setup_job){.cams = cams,
+                             .v = v,
+                             .cones = cones,
+                             .g = g,
+                             .n = n,
+                             .part = t,
+                             .parts = threads};
   hc_parallel(im_setup_part, jobs, sizeof *jobs, threads);
   for (int t = 0; t < threads; t++)
-    if (jobs[t].s != HC_OK)
-      return hc_fail(jobs[t].s, "%s", jobs[t].msg);
+    HC_TRY(hc_note_raise(&jobs[t].note));
   return HC_OK;
 }
 

@@ -152,6 +152,7 @@ typedef struct {
    * 2 * slot (edge along u) or 2 * interval end + 1. */
   int *shared, nshared, cap_shared;
   hc_status s;
+  hc_error_note note; /* s with its message, for the joining thread */
 } mc_state;
 
 static int col_inside(const hc_hull_grid *g, int c, int k, int *cur) {
@@ -295,6 +296,7 @@ static void *slab_run(void *arg) {
   for (int iw = st->iw0; st->s == HC_OK && iw < st->iw1; iw++)
     for (int iu = 0; st->s == HC_OK && iu + 1 < g->n[g->u]; iu++)
       st->s = cell_column(st, iu, iw);
+  hc_note_keep(&st->note, st->s);
   return NULL;
 }
 
@@ -449,7 +451,7 @@ hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
   if (s == HC_OK)
     hc_parallel(slab_run, st, sizeof *st, t);
   for (int i = 0; i < ready && s == HC_OK; i++)
-    s = st[i].s;
+    s = hc_note_raise(&st[i].note);
   if (s == HC_OK)
     s = merge_all(m, st, t);
   for (int i = 0; i < ready; i++)

@@ -1,11 +1,11 @@
 #include "render.h"
 
 #include <math.h>
-#include <pthread.h>
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/parallel.h"
 #include "floorgrid.h"
 #include "lanes.h"
 #include "noise.h"
@@ -56,36 +56,6 @@ struct hc_renderer {
   /* per traced scene and light, rebuilt every frame (buffers reused) */
   hc_floor_grid grid[HC_MAX_BLUR + 1][HC_MAX_LIGHTS];
 };
-
-/* ---- threads ---------------------------------------------------------- */
-
-typedef struct rows_ctx {
-  void (*fn)(void *, int);
-  void *ctx;
-  int n;
-  atomic_int next;
-} rows_ctx;
-
-static void *rows_worker(void *arg) {
-  rows_ctx *c = arg;
-  for (int y; (y = atomic_fetch_add(&c->next, 1)) < c->n;)
-    c->fn(c->ctx, y);
-  return NULL;
-}
-
-hc_status hc_parallel_rows(int threads, int n, void (*fn)(void *, int),
-                           void *ctx) {
-  rows_ctx c = {fn, ctx, n, 0};
-  pthread_t th[63];
-  int extra = threads < 1 ? 0 : (threads > 64 ? 63 : threads - 1), started = 0;
-  for (; started < extra; started++)
-    if (pthread_create(&th[started], NULL, rows_worker, &c) != 0)
-      break; /* fewer threads still finish the rows */
-  rows_worker(&c);
-  for (int i = 0; i < started; i++)
-    pthread_join(th[i], NULL);
-  return HC_OK;
-}
 
 /* ---- occluder sets: which shadow rays can possibly be blocked --------- */
 
@@ -1626,18 +1596,18 @@ static hc_status grid_build(frame_job *j, int s, int l, const hc_prim *p) {
 typedef struct grid_job {
   frame_job *j;
   const hc_prim *p[HC_MAX_BLUR + 1];
-  hc_status st[(HC_MAX_BLUR + 1) * HC_MAX_LIGHTS];
+  hc_error_note note[(HC_MAX_BLUR + 1) * HC_MAX_LIGHTS];
 } grid_job;
 
 static void grid_task(void *arg, int t) {
   grid_job *g = arg;
   int nl = g->j->f->light.n;
-  g->st[t] = grid_build(g->j, t / nl, t % nl, g->p[t / nl]);
+  hc_note_keep(&g->note[t], grid_build(g->j, t / nl, t % nl, g->p[t / nl]));
 }
 
 /* Every sample's and light's grid, spread over the threads (the other
- * core would wait otherwise). A failed one is built again here, so that
- * its message is on this thread. */
+ * core would wait otherwise); a failure is raised here with its own
+ * message. */
 static hc_status job_grids(frame_job *j) {
   grid_job g = {.j = j};
   int nl = j->f->light.n, n = j->ns * nl;
@@ -1645,8 +1615,7 @@ static hc_status job_grids(frame_job *j) {
     g.p[s] = s < j->f->nsamples ? j->f->prims[s] : j->f->gt;
   hc_parallel_rows(n > 1 ? j->r->threads : 1, n, grid_task, &g);
   for (int t = 0; t < n; t++)
-    if (g.st[t] != HC_OK)
-      HC_TRY(grid_build(j, t / nl, t % nl, g.p[t / nl]));
+    HC_TRY(hc_note_raise(&g.note[t]));
   return HC_OK;
 }
 

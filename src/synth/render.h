@@ -120,8 +120,4 @@ void hc_renderer_free(hc_renderer *r);
 hc_status hc_render(hc_renderer *r, const hc_frame *f, const hc_sensor *s,
                     uint64_t noise_key, hc_image *rgb, hc_image *gt);
 
-/* Runs fn(ctx, row) for rows 0..n-1 on `threads` threads. */
-hc_status hc_parallel_rows(int threads, int n, void (*fn)(void *ctx, int row),
-                           void *ctx);
-
 #endif
