@@ -42,28 +42,34 @@ inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
     lh[(i % BGSUB_SUBS) * HC_BGSUB_BINS + b[i]]++;
 }
 
-/* Histogram pass, only on the rows the statistics use (every 4th,
- * HC_BGSUB_HIST_ROW_STEP): n groups of one work-item each take every
- * n-th sampled row, keep the bins of those rows in `bins`
- * (sampled row i at i * pitch) for bgsub_label, count them in local
- * memory without atomics and add their nonzero bins to `hist` (zeroed by
- * the host). */
-__kernel void bgsub_sample(__global const uchar *frame,
-                           __global const uchar *plate, __global ushort *bins,
-                           __global uint *hist, int width, int height,
-                           int pitch, float wb, float dw) {
+/* Bins of the rows the statistics use (every HC_BGSUB_HIST_ROW_STEP-th):
+ * sampled row i goes to `bins` at i * pitch, for bgsub_hist and for
+ * bgsub_label, which then need not work them out again. A data-parallel
+ * pass of its own: inside the histogram's few serial work-items the same
+ * arithmetic ran at half the speed. */
+__kernel void bgsub_bins(__global const uchar *frame,
+                         __global const uchar *plate, __global ushort *bins,
+                         int pitch, float wb, float dw) {
+  int x0 = get_global_id(0) * HC_PPW, i = get_global_id(1);
+  size_t px = (size_t)i * HC_BGSUB_HIST_ROW_STEP * pitch + x0;
+  int8 bin = bgsub_bins8(frame, plate, px, wb, dw);
+  *(__global ushort8 *)(bins + (size_t)i * pitch + x0) = convert_ushort8(bin);
+}
+
+/* Histogram of the sampled rows' bins: n groups of one work-item each take
+ * every n-th sampled row, count in local memory without atomics and add
+ * their nonzero bins to `hist` (zeroed by the host). */
+__kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
+                         int width, int rows, int pitch) {
   __local uint lh[BGSUB_SUBS * HC_BGSUB_BINS];
   for (int i = 0; i < BGSUB_SUBS * HC_BGSUB_BINS; i++)
     lh[i] = 0;
   int n = get_num_groups(0);
-  for (int i = get_group_id(0); i * HC_BGSUB_HIST_ROW_STEP < height; i += n) {
-    size_t row = (size_t)i * HC_BGSUB_HIST_ROW_STEP * pitch;
-    __global ushort *out = bins + (size_t)i * pitch;
-    for (int x0 = 0; x0 < width; x0 += HC_PPW) {
-      int8 bin = bgsub_bins8(frame, plate, row + x0, wb, dw);
-      *(__global ushort8 *)(out + x0) = convert_ushort8(bin);
-      bgsub_count8(lh, bin, x0, width);
-    }
+  for (int i = get_group_id(0); i < rows; i += n) {
+    __global const ushort *row = bins + (size_t)i * pitch;
+    for (int x0 = 0; x0 < width; x0 += HC_PPW)
+      bgsub_count8(lh, convert_int8(*(__global const ushort8 *)(row + x0)), x0,
+                   width);
   }
   for (int i = 0; i < HC_BGSUB_BINS; i++) {
     uint c = 0;
@@ -76,7 +82,7 @@ __kernel void bgsub_sample(__global const uchar *frame,
 
 /* Foreground: above the frame's robust threshold tb and above the pixel's
  * own spread learned with the plate. Sampled rows take their bins from
- * bgsub_sample, the others work them out; padding lanes stay 0. */
+ * bgsub_bins, the others work them out; padding lanes stay 0. */
 __kernel void bgsub_label(__global const uchar *frame,
                           __global const uchar *plate,
                           __global const ushort *bins,

@@ -78,23 +78,28 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   return HC_OK;
 }
 
-/* Histogram of the sampled rows (bgsub_sample), which also leaves their
- * bins in scratch for bgsub_label. */
+/* Bins of the sampled rows into scratch (bgsub_bins, which bgsub_label
+ * reads again), then their histogram (bgsub_hist). */
 static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
-                               uint32_t hist[HC_BGSUB_BINS]) {
+                               size_t rows, uint32_t hist[HC_BGSUB_BINS]) {
   hc_cl *cl = p->cl;
-  cl_kernel k = hc_cl_kernel(cl, "bgsub_sample");
-  if (!k)
+  cl_kernel kb = hc_cl_kernel(cl, "bgsub_bins");
+  cl_kernel kh = hc_cl_kernel(cl, "bgsub_hist");
+  if (!kb || !kh)
     return HC_E_CL;
   float wb = prm->brightness_weight, dw = prm->dark_weight;
+  int nrows = (int)rows;
+  HC_TRY(hc_cl_args(kb, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
+                    &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
+                    &p->pitch, sizeof(float), &wb, sizeof(float), &dw,
+                    (size_t)0));
+  HC_TRY(hc_cl_run2d(cl, kb, (size_t)p->pitch / HC_CL_PPW, rows, "bgsub"));
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t)));
-  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->aux_d,
-                    sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, sizeof(float), &wb, sizeof(float),
-                    &dw, (size_t)0));
+  HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
+                    &p->aux_d, sizeof(int), &p->width, sizeof(int), &nrows,
+                    sizeof(int), &p->pitch, (size_t)0));
   /* Groups of one work-item: each counts in its own local histogram. */
-  HC_TRY(hc_cl_run2d_local(cl, k, HC_BGSUB_GROUPS, 1, 1, 1, "bgsub"));
+  HC_TRY(hc_cl_run2d_local(cl, kh, HC_BGSUB_GROUPS, 1, 1, 1, "bgsub"));
   return hc_cl_read(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t), hist);
 }
 
@@ -110,7 +115,7 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
     return hc_fail(HC_E_SIZE, "bgsub: scratch too small for %zu bin rows",
                    rows);
   uint32_t hist[HC_BGSUB_BINS];
-  HC_TRY(bgsub_cl_hist(p, prm, hist));
+  HC_TRY(bgsub_cl_hist(p, prm, rows, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   float wb = prm->brightness_weight, dw = prm->dark_weight;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
