@@ -158,28 +158,23 @@ typedef struct png_writer {
   pthread_cond_t cv;
   png_job q[PNG_QUEUE];
   int head, count, done, threaded;
-  hc_status err;
-  char msg[1024]; /* the writer thread's error message */
+  hc_error_note err; /* the first failed write, with its message */
 } png_writer;
 
 /* Writes and releases j's images (skipping the writes after an error);
  * the caller holds w->mu only around the error fields. */
 static void png_run(png_writer *w, png_job *j, int failed) {
-  hc_status e = HC_OK;
-  char msg[1024] = "";
+  hc_error_note e = {HC_OK, ""};
   for (int k = 0; k < j->n; k++) {
-    if (!failed && e == HC_OK && hc_imwrite(j->path[k], &j->im[k]) != HC_OK) {
-      e = HC_E_IO;
-      snprintf(msg, sizeof msg, "%s", hc_last_error());
-    }
+    if (!failed && e.code == HC_OK &&
+        hc_imwrite(j->path[k], &j->im[k]) != HC_OK)
+      hc_note_keep(&e, HC_E_IO);
     hc_image_release(&j->im[k]);
   }
   if (w->threaded)
     pthread_mutex_lock(&w->mu);
-  if (e != HC_OK && w->err == HC_OK) {
+  if (e.code != HC_OK && w->err.code == HC_OK)
     w->err = e;
-    memcpy(w->msg, msg, sizeof msg);
-  }
   if (w->threaded)
     pthread_mutex_unlock(&w->mu);
 }
@@ -193,7 +188,7 @@ static void *png_main(void *arg) {
     if (w->count == 0)
       break;
     png_job *j = &w->q[w->head];
-    int failed = w->err != HC_OK;
+    int failed = w->err.code != HC_OK;
     pthread_mutex_unlock(&w->mu);
     png_run(w, j, failed);
     pthread_mutex_lock(&w->mu);
@@ -216,7 +211,7 @@ static void png_start(png_writer *w) {
 static hc_status png_push(png_writer *w, const png_job *j) {
   if (!w->threaded) {
     png_job c = *j;
-    png_run(w, &c, w->err != HC_OK);
+    png_run(w, &c, w->err.code != HC_OK);
   } else {
     pthread_mutex_lock(&w->mu);
     while (w->count == PNG_QUEUE)
@@ -227,13 +222,13 @@ static hc_status png_push(png_writer *w, const png_job *j) {
     pthread_mutex_unlock(&w->mu);
   }
   pthread_mutex_lock(&w->mu);
-  hc_status e = w->err;
+  hc_error_note e = w->err;
   pthread_mutex_unlock(&w->mu);
-  return e == HC_OK ? HC_OK : hc_fail(e, "%s", w->msg);
+  return hc_note_raise(&e);
 }
 
 /* Waits for the queue; returns the writer's first error (message in
- * w->msg, not raised). */
+ * w->err, not raised). */
 static hc_status png_finish(png_writer *w) {
   if (w->threaded) {
     pthread_mutex_lock(&w->mu);
@@ -244,7 +239,7 @@ static hc_status png_finish(png_writer *w) {
   }
   pthread_mutex_destroy(&w->mu);
   pthread_cond_destroy(&w->cv);
-  return w->err;
+  return w->err.code;
 }
 
 static hc_status write_camera(hc_take *t, int c, png_writer *pw,
@@ -296,5 +291,5 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
   hc_status w = png_finish(&pw); /* everything queued is written */
   if (s != HC_OK)
     return s;
-  return w == HC_OK ? HC_OK : hc_fail(w, "%s", pw.msg);
+  return w == HC_OK ? HC_OK : hc_note_raise(&pw.err);
 }
