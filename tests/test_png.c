@@ -67,6 +67,18 @@ static void test_hand_worked_grey(void **state) {
   assert_int_equal(n, 0);
   assert_int_equal(len, 33 + 12 + be32(b + 33) + 12);
   free(b);
+  /* Level 0: filter None, so the scanlines are the rows behind a 0 byte,
+   * in one stored deflate block: the zlib header (2 bytes), the block
+   * header (final, stored: 1), LEN 6 and NLEN ~6 (little-endian), the 6
+   * bytes, Adler-32: IDAT data of 2 + 1 + 4 + 6 + 4 = 17 bytes. */
+  assert_int_equal(hc_png_encode(&im, 0, &b, &len), HC_OK);
+  d = chunk(b + 33, "IDAT", &n);
+  assert_int_equal(n, 17);
+  static const uint8_t stored[5] = {1, 6, 0, 0xf9, 0xff};
+  assert_memory_equal(d + 2, stored, 5);
+  static const uint8_t none[6] = {0, 10, 20, 0, 15, 5};
+  assert_memory_equal(d + 7, none, 6);
+  free(b);
   hc_image_release(&im);
 }
 
@@ -109,8 +121,8 @@ static void test_round_trip(void **state) {
   (void)state;
   for (int c = 1; c <= 4; c++)
     if (c != 2)
-      for (int level = HC_PNG_LEVEL_FAST; level <= 12; level += 5)
-        round_trip(c, level); /* 1, 6, 11 */
+      for (int level = 0; level <= 12; level += level ? 5 : 1)
+        round_trip(c, level); /* 0, 1, 6, 11 */
 }
 
 static void test_bad_arguments(void **state) {

@@ -511,23 +511,29 @@ static int files_equal(const char *p, const char *q) {
   return same;
 }
 
-static void write_take(int take, const char *dir) {
-  char out[64] = {0};
+static void write_take_level(int take, const char *dir, const char *level) {
+  char out[64] = {0}, lv[8] = {0};
   snprintf(out, sizeof out, "%s", dir);
-  char *argv[] = {"synth",     take ? "outdoor" : "studio",
-                  "--out",     out,
-                  "--size",    "80x40",
-                  "--cameras", "2",
-                  "--frames",  "2",
-                  "--seed",    "7",
+  snprintf(lv, sizeof lv, "%s", level);
+  char *argv[] = {"synth",       take ? "outdoor" : "studio",
+                  "--out",       out,
+                  "--size",      "80x40",
+                  "--cameras",   "2",
+                  "--frames",    "2",
+                  "--seed",      "7",
+                  "--png-level", lv,
                   "--quiet"};
   hc_synth_opts o;
   int help;
-  assert_int_equal(hc_synth_parse(13, argv, &o, &help), HC_OK);
+  assert_int_equal(hc_synth_parse(15, argv, &o, &help), HC_OK);
   hc_take *t;
   assert_int_equal(hc_take_new(&t, &o), HC_OK);
   assert_int_equal(hc_take_write(t, NULL, NULL), HC_OK);
   hc_take_free(t);
+}
+
+static void write_take(int take, const char *dir) {
+  write_take_level(take, dir, "1");
 }
 
 static void remove_take(const char *dir, char names[][48], int n) {
@@ -600,6 +606,64 @@ static void test_written_takes_identical(void **state) {
     assert_int_equal(rmdir(a), 0);
     assert_int_equal(rmdir(b), 0);
   }
+}
+
+static long file_size(const char *path) {
+  struct stat st;
+  return stat(path, &st) == 0 ? (long)st.st_size : -1;
+}
+
+/* --png-level 0 stores the images uncompressed: the same pixels as the
+ * default level, in larger files; the masks stay compressed. */
+static void test_png_level_same_pixels(void **state) {
+  (void)state;
+  char a[] = "/tmp/hc_synth_a_XXXXXX", b[] = "/tmp/hc_synth_b_XXXXXX";
+  assert_non_null(mkdtemp(a));
+  assert_non_null(mkdtemp(b));
+  write_take_level(0, a, "1");
+  write_take_level(0, b, "0");
+  char names[32][48];
+  int n = 0;
+  snprintf(names[n++], 48, "rig.yml");
+  for (int c = 0; c < 2; c++) {
+    snprintf(names[n++], 48, "cam%02d/plate.png", c);
+    for (int f = 0; f < 2; f++) {
+      snprintf(names[n++], 48, "cam%02d/%06d.png", c, f);
+      snprintf(names[n++], 48, "cam%02d/gt%06d.png", c, f);
+    }
+  }
+  for (int i = 1; i < n; i++) {
+    char p[200], q[200];
+    snprintf(p, sizeof p, "%s/%.47s", a, names[i]);
+    snprintf(q, sizeof q, "%s/%.47s", b, names[i]);
+    int mask = strstr(names[i], "/gt") != NULL;
+    hc_image x, y;
+    assert_int_equal(hc_imread(p, &x, mask ? 1 : 3), HC_OK);
+    assert_int_equal(hc_imread(q, &y, mask ? 1 : 3), HC_OK);
+    assert_int_equal(x.width, y.width);
+    for (int r = 0; r < x.height; r++)
+      assert_memory_equal(hc_image_row(&x, r), hc_image_row(&y, r),
+                          (size_t)x.width * (size_t)x.channels);
+    if (mask) /* the same level for masks: the same bytes */
+      assert_true(files_equal(p, q));
+    else /* stored: at least the raw RGB bytes */
+      assert_true(file_size(q) >= 80L * 40 * 3 && file_size(q) > file_size(p));
+    hc_image_release(&x);
+    hc_image_release(&y);
+  }
+  char truth[6][48];
+  int nt = 0;
+  for (int f = 0; f < 2; f++) {
+    snprintf(truth[nt++], 48, "truth/%06d.json", f);
+    snprintf(truth[nt++], 48, "truth/%06d.ply", f);
+    snprintf(truth[nt++], 48, "truth/%06d.occ", f);
+  }
+  remove_take(a, names, n);
+  remove_take(b, names, n);
+  remove_take(a, truth, nt);
+  remove_take(b, truth, nt);
+  assert_int_equal(rmdir(a), 0);
+  assert_int_equal(rmdir(b), 0);
 }
 
 /* Noise-free: the frame equals the plate except near the actor and its
@@ -767,6 +831,12 @@ static void test_options(void **state) {
   expect_error("studio --out d --outfit plaid", "plaid");
   expect_error("studio --out d --distortion 0.1,0.2,0.3", "--distortion");
   expect_error("studio --out d --lights 9", "--lights");
+  expect_error("studio --out d --png-level 13", "--png-level");
+  expect_error("studio --out d --png-level -1", "--png-level");
+  assert_int_equal(parse("studio --out d", &o, &help), HC_OK);
+  assert_int_equal(o.png_level, 1);
+  assert_int_equal(parse("studio --out d --png-level 0", &o, &help), HC_OK);
+  assert_int_equal(o.png_level, 0);
   expect_error("outdoor --out d --people 0", "--people");
   expect_error("studio --out d --seed -3", "--seed");
 }
@@ -990,6 +1060,7 @@ int main(void) {
       cmocka_unit_test(test_outdoor_cloud),
       cmocka_unit_test(test_motion_blur),
       cmocka_unit_test(test_options),
+      cmocka_unit_test(test_png_level_same_pixels),
       cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
   };

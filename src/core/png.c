@@ -36,15 +36,16 @@ static const uint8_t *raw_row(const hc_image *im, int y, uint8_t *tmp) {
 }
 
 /* The filtered scanlines: filter type 2 (Up) on every row, the byte minus
- * the byte above (the row above the first is zero). */
-static void filter_rows(const hc_image *im, size_t row, uint8_t *out,
+ * the byte above (the row above the first is zero); type 0 (None) when
+ * the rows are stored uncompressed (level 0), where a filter buys nothing. */
+static void filter_rows(const hc_image *im, size_t row, int up, uint8_t *out,
                         uint8_t *tmp[2]) {
   const uint8_t *prev = NULL;
   for (int y = 0; y < im->height; y++) {
     const uint8_t *cur = raw_row(im, y, tmp[y & 1]);
     uint8_t *d = out + (size_t)y * (row + 1);
-    d[0] = 2;
-    if (prev)
+    d[0] = up ? 2 : 0;
+    if (prev && up)
       for (size_t i = 0; i < row; i++)
         d[1 + i] = (uint8_t)(cur[i] - prev[i]);
     else
@@ -77,7 +78,7 @@ static hc_status deflate_rows(const hc_image *im, int level, size_t off,
   if (!*buf) {
     s = hc_fail(HC_E_NOMEM, "png: no memory for %dx%d", im->width, im->height);
   } else {
-    filter_rows(im, row, f, tmp);
+    filter_rows(im, row, level > 0, f, tmp);
     *n = libdeflate_zlib_compress(z, f, raw, *buf + off, cap);
     if (*n == 0)
       s = hc_fail(HC_E_FORMAT, "png: deflate failed");

@@ -1,4 +1,5 @@
-/* PNG writer for 8-bit images: one fixed filter (Up) and libdeflate.
+/* PNG writer for 8-bit images: one fixed filter (Up; None at level 0) and
+ * libdeflate.
  * libpng tries five filters on every row and zlib's deflate is slower;
  * on noisy 1080p frames this writes about twice as fast, with files about
  * a tenth larger. Readers see an ordinary PNG (any decoder reads it). */
@@ -10,7 +11,9 @@
 
 #include "image.h"
 
-/* Fastest libdeflate level; 2-12 compress more, more slowly. */
+/* Fastest compressing libdeflate level; 2-12 compress more, more slowly,
+ * and 0 stores the rows uncompressed (no filter), about 4x faster than 1
+ * and about twice the size on noisy frames. */
 #define HC_PNG_LEVEL_FAST 1
 
 /* Encodes im (1 channel: grey; 3: RGB; 4: RGBA written as RGB, alpha

@@ -24,6 +24,9 @@ static const char usage[] =
     "  --shutter F          exposure time as a fraction of a frame (0.5)\n"
     "  --noise X            sensor-noise multiplier, 0 = none (1)\n"
     "  --render-only        render, but write only rig.yml and truth/\n"
+    "  --png-level L        deflate level of plates and frames: 0 stores\n"
+    "                       them uncompressed (fastest, about twice the\n"
+    "                       size), 1..12 compress more and more slowly (1)\n"
     "  --quiet              no progress on stderr\n"
     "studio options:\n"
     "  --distortion K1[,K2[,P1,P2]]  lens distortion, OpenCV model (0)\n"
@@ -58,6 +61,7 @@ static void defaults(hc_synth_opts *o) {
   o->outfit = HC_OUTFIT_DEFAULT;
   o->motion = HC_MOTION_WALK;
   o->voxel = 0.01;
+  o->png_level = 1;
   o->people = 2;
   o->cam_height = 1.6;
   o->cloud_start = o->cloud_end = -2; /* -2: default, -1: none */
@@ -194,6 +198,8 @@ static hc_status parse_opt(const char *k, const char *v, hc_synth_opts *o) {
     return parse_real(k, v, 0, 1, &o->shutter);
   if (!strcmp(k, "--noise"))
     return parse_real(k, v, 0, 20, &o->noise);
+  if (!strcmp(k, "--png-level"))
+    return parse_int(k, v, 0, 12, &o->png_level);
   if (!strcmp(k, "--distortion"))
     return parse_distortion(v, o);
   if (!strcmp(k, "--fov"))

@@ -22,6 +22,7 @@ typedef struct hc_synth_opts {
   double noise;      /* sensor-noise multiplier, 1; 0 = none */
   int quiet;         /* no progress lines */
   int render_only;   /* render but write only rig and truth (benchmark) */
+  int png_level;     /* deflate level of plates and frames, 0..12, 1 */
   /* studio */
   double dist[4];    /* k1 k2 p1 p2, 0 */
   double fov;        /* vertical field of view, degrees, 50 */

@@ -7,8 +7,8 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "../core/png.h"
 #include "../geom/rig.h"
-#include "../shim/opencv_shim.h"
 #include "noise.h"
 
 hc_status hc_take_alloc_frames(hc_take *t) {
@@ -149,6 +149,7 @@ static hc_status write_rig(const hc_take *t) {
 typedef struct png_job {
   char path[2][4200];
   hc_image im[2];
+  int level[2]; /* deflate level per image */
   int n;
 } png_job;
 
@@ -167,7 +168,7 @@ static void png_run(png_writer *w, png_job *j, int failed) {
   hc_error_note e = {HC_OK, ""};
   for (int k = 0; k < j->n; k++) {
     if (!failed && e.code == HC_OK &&
-        hc_imwrite(j->path[k], &j->im[k]) != HC_OK)
+        hc_png_write(j->path[k], &j->im[k], j->level[k]) != HC_OK)
       hc_note_keep(&e, HC_E_IO);
     hc_image_release(&j->im[k]);
   }
@@ -253,6 +254,9 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
     memset(&j, 0, sizeof j);
     HC_TRY(hc_take_render(t, c, f, &j.im[0], &j.im[1]));
     j.n = f < 0 ? 1 : 2;
+    /* Masks compress a hundredfold at the fastest level, always. */
+    j.level[0] = t->o.png_level;
+    j.level[1] = HC_PNG_LEVEL_FAST;
     if (f < 0)
       snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/plate.png", t->o.out,
                c);
