@@ -93,7 +93,10 @@ __kernel void bgsub_label(__global const uchar *frame,
   int8 bin;
   if (y % HC_BGSUB_HIST_ROW_STEP == 0)
     bin = convert_int8(
-        *(__global const ushort8 *)(bins + (size_t)(y / HC_BGSUB_HIST_ROW_STEP) * pitch + x0));
+        *(__global const ushort8 *)(bins +
+                                    (size_t)(y / HC_BGSUB_HIST_ROW_STEP) *
+                                        pitch +
+                                    x0));
   else
     bin = bgsub_bins8(frame, plate, px, wb, dw);
   int8 own = convert_int8(*(__global const uchar8 *)(spread + px));

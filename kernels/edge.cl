@@ -49,7 +49,7 @@ inline int edge_decide(long3 s, long n, __global const uchar *frame,
   long3 d = s - n * b, e = n * (c - b);
   long dd = d.x * d.x + d.y * d.y + d.z * d.z;
   long ed = e.x * d.x + e.y * d.y + e.z * d.z;
-  if (dd < contrast_sq * n * n)
+  if (dd == 0 || dd < contrast_sq * n * n) /* dd = 0: no alpha at all */
     return -1;
   return 1000 * ed > alpha_milli * dd;
 }
@@ -80,10 +80,84 @@ inline int edge_near_outline(__global const uchar *src, int x0, int y,
 __kernel void edge_find(__global uchar *scratch, __global uint *count,
                         int width, int height, int pitch, int list_at) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
-  if (x0 >= width || !edge_near_outline(scratch, x0, y, height, pitch))
+  if (x0 >= width || y >= height ||
+      !edge_near_outline(scratch, x0, y, height, pitch))
     return;
   __global uint *list = (__global uint *)(scratch + list_at);
   list[atomic_inc(count)] = (uint)y << 16 | (uint)(x0 / HC_PPW);
+}
+
+/* The label around a block as bit rows: rows y - r - 1 .. y + r + 1 (i =
+ * 0 .. 2r + 2), columns xs = x0 - r - 1 .. xs + span - 1. fg and in as
+ * edge_row_bits; solid[1 .. 2r + 1] the solid foreground (3x3 all
+ * foreground inside the image: rows and columns outside it count as
+ * foreground for the erosion, and are never solid themselves). */
+typedef struct {
+  uint fg[EDGE_ROWS], in[EDGE_ROWS], solid[EDGE_ROWS];
+} edge_rows;
+
+inline void edge_block_rows(__global const uchar *src, int xs, int y, int r,
+                            int width, int height, int pitch, edge_rows *b) {
+  int span = HC_PPW + 2 * r + 2, nrows = 2 * r + 3;
+  uint er[EDGE_ROWS];
+  for (int i = 0; i < nrows; i++) {
+    int yy = y - r - 1 + i;
+    if (yy < 0 || yy >= height) {
+      b->fg[i] = b->in[i] = 0;
+      er[i] = ~0u;
+      continue;
+    }
+    b->fg[i] =
+        edge_row_bits(src + (size_t)yy * pitch, xs, span, width, &b->in[i]);
+    uint f = b->fg[i] | ~b->in[i];
+    er[i] = f & (f << 1) & (f >> 1);
+  }
+  for (int i = 1; i < nrows - 1; i++)
+    b->solid[i] = er[i - 1] & er[i] & er[i + 1] & b->fg[i];
+}
+
+/* Bits j (column xs + j) of the block's pixels on the outline (3x3 holds
+ * foreground and other pixels) that are not shadow; row y is b->fg[c]. */
+inline uint edge_block_todo(__global const uchar *src, const edge_rows *b,
+                            int x0, int xs, int y, int c, int width,
+                            int pitch) {
+  uint todo = 0;
+  for (int x = x0; x < min(x0 + HC_PPW, width); x++) {
+    int j = x - xs;
+    uint m3 = 7u << (j - 1), f = 0, o = 0;
+    for (int i = c - 1; i <= c + 1; i++) {
+      f |= b->fg[i] & m3;
+      o |= ~b->fg[i] & b->in[i] & m3;
+    }
+    if (f && o && src[(size_t)y * pitch + x] != HC_LABEL_SHADOW)
+      todo |= 1u << j;
+  }
+  return todo;
+}
+
+/* Column sums (colour, count) of the solid foreground over rows y - r ..
+ * y + r, for columns j = 1 .. span - 2; each window is 2r + 1 of them.
+ * Uniform trip counts (no loops over set bits): the work-items of a vector
+ * of them then run in step instead of waiting for the slowest. */
+inline void edge_column_sums(__global const uchar *frame, const edge_rows *b,
+                             int xs, int y, int r, int c, int width,
+                             int height, int pitch, long3 *cs, long *cn) {
+  int span = HC_PPW + 2 * r + 2;
+  for (int j = 0; j < span; j++) {
+    cs[j] = (long3)(0);
+    cn[j] = 0;
+  }
+  for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++) {
+    __global const uchar *frow = frame + (size_t)yy * pitch * 4;
+    uint m = b->solid[yy - y + c];
+    for (int j = 1; j < span - 1; j++) {
+      long3 v = convert_long3(
+          vload4(0, frow + (size_t)clamp(xs + j, 0, width - 1) * 4).xyz);
+      long on = (m >> j) & 1u;
+      cs[j] += v * on;
+      cn[j] += on;
+    }
+  }
 }
 
 /* Pass 2: one listed block per work-item. */
@@ -95,76 +169,29 @@ __kernel void edge_refine(__global const uchar *scratch, int list_at, int n,
   int id = get_global_id(0);
   if (id >= n)
     return;
-  __global const uchar *src = scratch;
   uint blk = ((__global const uint *)(scratch + list_at))[id];
   int x0 = (int)(blk & 0xffffu) * HC_PPW, y = (int)(blk >> 16), r = window;
-  /* Rows y - r - 1 .. y + r + 1 as bits; rows outside the image count as
-   * all foreground for the erosion (the border is ignored), as do columns
-   * outside it, which are never solid themselves. */
-  int xs = x0 - r - 1, span = HC_PPW + 2 * r + 2, nrows = 2 * r + 3;
-  uint fg[EDGE_ROWS], in[EDGE_ROWS], er[EDGE_ROWS], solid[EDGE_ROWS];
-  for (int i = 0; i < nrows; i++) {
-    int yy = y - r - 1 + i;
-    if (yy < 0 || yy >= height) {
-      fg[i] = in[i] = 0;
-      er[i] = ~0u;
-      continue;
-    }
-    fg[i] = edge_row_bits(src + (size_t)yy * pitch, xs, span, width, &in[i]);
-    uint f = fg[i] | ~in[i];
-    er[i] = f & (f << 1) & (f >> 1);
-  }
-  for (int i = 1; i < nrows - 1; i++)
-    solid[i] = er[i - 1] & er[i] & er[i + 1] & fg[i];
-  /* Which of the 8 pixels are on the outline and not shadow. */
-  int c = r + 1; /* row y */
-  uint todo = 0;
-  for (int x = x0; x < min(x0 + HC_PPW, width); x++) {
-    int j = x - xs;
-    uint m3 = 7u << (j - 1), f = 0, o = 0;
-    for (int i = c - 1; i <= c + 1; i++) {
-      f |= fg[i] & m3;
-      o |= ~fg[i] & in[i] & m3;
-    }
-    if (f && o && src[(size_t)y * pitch + x] != HC_LABEL_SHADOW)
-      todo |= 1u << j;
-  }
+  int xs = x0 - r - 1, c = r + 1; /* c: row y in the bit rows */
+  edge_rows b;
+  edge_block_rows(scratch, xs, y, r, width, height, pitch, &b);
+  uint todo = edge_block_todo(scratch, &b, x0, xs, y, c, width, pitch);
   if (!todo)
     return;
-  /* Column sums of the solid foreground over rows y - r .. y + r, for
-   * columns j = 1 .. 8 + 2r; each window is then 2r + 1 of them. */
   long3 cs[EDGE_COLS];
   long cn[EDGE_COLS];
-  for (int j = 0; j < span; j++) {
-    cs[j] = (long3)(0);
-    cn[j] = 0;
-  }
-  /* Uniform trip counts (no loops over set bits): the work-items of a
-   * vector of them then run in step instead of waiting for the slowest. */
-  for (int yy = max(y - r, 0); yy <= min(y + r, height - 1); yy++) {
-    __global const uchar *frow = frame + (size_t)yy * pitch * 4;
-    uint m = solid[yy - y + c];
-    for (int j = 1; j < span - 1; j++) {
-      long3 v = convert_long3(
-          vload4(0, frow + (size_t)clamp(xs + j, 0, width - 1) * 4).xyz);
-      long on = (m >> j) & 1u;
-      cs[j] += v * on;
-      cn[j] += on;
-    }
-  }
+  edge_column_sums(frame, &b, xs, y, r, c, width, height, pitch, cs, cn);
   for (int j = r + 1; j < r + 1 + HC_PPW; j++) {
     if (!((todo >> j) & 1u))
       continue;
     long3 s = (long3)(0);
-    long n = 0;
+    long m = 0;
     for (int k = j - r; k <= j + r; k++) {
       s += cs[k];
-      n += cn[k];
+      m += cn[k];
     }
     size_t at = (size_t)y * pitch + (size_t)(xs + j);
-    int v = edge_decide(s, n, frame, plate, at, alpha_milli, contrast_sq);
-    int isfg = (fg[c] >> j) & 1u;
-    if (v >= 0 && v != isfg)
-      label[at] = v ? HC_LABEL_FG : 0;
+    int v = edge_decide(s, m, frame, plate, at, alpha_milli, contrast_sq);
+    if (v >= 0 && v != (int)((b.fg[c] >> j) & 1u))
+      label[at] = v ? HC_LABEL_FG : HC_LABEL_BG;
   }
 }

@@ -29,10 +29,11 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
   green_clear(label, px, bg, x0, width);
 }
 
-/* AGF keeps no factor planes: a work-item owns 16 pixels of each of
- * HC_GREEN_ROWS rows (the code below is written for HC_GREEN_COLS = 16) and works out
- * the factors of its window rows from frame and plate, only for rows that
- * a foreground pixel's 5x5 window covers, each row once, in a ring of the
+/* AGF keeps no frame factor planes: a work-item owns 16 pixels of each of
+ * HC_GREEN_ROWS rows (the code is written for HC_GREEN_COLS = 16) and
+ * works out the factors of its window rows from the frame (and from the
+ * plate until the plate cache holds its means), only for rows that a
+ * foreground pixel's 5x5 window covers, each row once, in a ring of the
  * last five. */
 
 /* x rounded to half and back, as hc_green_factor on the host (a half
@@ -234,7 +235,8 @@ __kernel void green_agf(__global const uchar *frame,
                         __global const float *means, __global uchar *label,
                         int width, int height, int pitch, float alpha1,
                         float alpha2, float t, int use_pass) {
-  int x0 = get_global_id(0) * HC_GREEN_COLS, y0 = get_global_id(1) * HC_GREEN_ROWS;
+  int x0 = get_global_id(0) * HC_GREEN_COLS;
+  int y0 = get_global_id(1) * HC_GREEN_ROWS;
   int two = x0 + 8 < pitch;
   uint act = green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch);
   /* Most pixels are background after subtraction, or cannot be green
@@ -284,7 +286,8 @@ __kernel void green_plate_pass(__global const uchar *plate,
                                int width, int height, int pitch, float alpha1,
                                float alpha2) {
   size_t plane = (size_t)pitch * height;
-  int x0 = get_global_id(0) * HC_GREEN_COLS, y0 = get_global_id(1) * HC_GREEN_ROWS;
+  int x0 = get_global_id(0) * HC_GREEN_COLS;
+  int y0 = get_global_id(1) * HC_GREEN_ROWS;
   green_f24 b1[5], b2[5];
   for (int i = 0; i < HC_GREEN_ROWS + 4 && y0 + i - 4 < height; i++) {
     green_factors24(plate, x0, clamp(y0 - 2 + i, 0, height - 1), width, pitch,

@@ -110,7 +110,8 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
     __global uchar *px = row + x0 + j * 16;
     if (x0 + j * 16 + 16 <= pitch) {
       uchar16 old = vload16(0, px);
-      v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) & (uchar16)(HC_LABEL_SHADOW);
+      v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) &
+           (uchar16)(HC_LABEL_SHADOW);
       vstore16(v & m, 0, px);
     } else { /* pitch is a multiple of 8: one half block is left */
       uchar8 old = vload8(0, px);
@@ -125,7 +126,8 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
 inline void morph_unpack16(__global uchar *px, int j, ulong word, int part) {
   uchar16 v = morph_bytes16((uint)(word >> (16 * part)));
   uchar16 old = vload16(j, px);
-  v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) & (uchar16)(HC_LABEL_SHADOW);
+  v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) &
+       (uchar16)(HC_LABEL_SHADOW);
   vstore16(v, j, px);
 }
 

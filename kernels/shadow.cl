@@ -204,15 +204,15 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
 #define SHADOW_DECIDE_KERNEL(name, block)                                      \
   __kernel void name(SHADOW_DECIDE_ARGS) {                                     \
     int y = get_global_id(1);                                                  \
-    int xs = (int)get_global_id(0) * HC_SHADOW_BLOCKS * HC_PPW;                   \
+    int xs = (int)get_global_id(0) * HC_SHADOW_BLOCKS * HC_PPW;                \
     size_t ps = (size_t)y * pitch + xs;                                        \
     ulong8 m =                                                                 \
         shadow_span_candidates(label, ground, ps, xs, pitch, inside_ground);   \
     if (!any(m != 0))                                                          \
       return;                                                                  \
-    ulong c[HC_SHADOW_BLOCKS];                                                    \
+    ulong c[HC_SHADOW_BLOCKS];                                                 \
     vstore8(m, 0, c);                                                          \
-    for (int i = 0; i < HC_SHADOW_BLOCKS; i++) {                                  \
+    for (int i = 0; i < HC_SHADOW_BLOCKS; i++) {                               \
       int x0 = xs + i * HC_PPW;                                                \
       if (x0 >= pitch)                                                         \
         return;                                                                \

@@ -134,7 +134,8 @@ static void test_keeps_label(void **state) {
     check_columns(&p, label);
     hc_planes_release(&p);
   }
-  /* Solid red actor on a red plate: |F - B| = 0 < contrast. */
+  /* Solid red actor on a red plate: |F - B| = 0 < contrast, and with
+   * contrast 0 there is no alpha at all (0 / 0): kept either way. */
   for (int x = 0; x < W; x++)
     tenths[x] = 10, label[x] = x < 12 ? F : B;
   for (int cl = 0; cl < 2; cl++) {
@@ -146,6 +147,8 @@ static void test_keeps_label(void **state) {
     assert_int_equal(hc_planes_set_plate(&p, &red), HC_OK);
     hc_image_release(&red);
     run_edge(&p, &(hc_edge_params){0.4f, 3, 20});
+    check_columns(&p, label);
+    run_edge(&p, &(hc_edge_params){0.4f, 3, 0});
     check_columns(&p, label);
     hc_planes_release(&p);
   }
@@ -254,12 +257,132 @@ static void test_discs_and_paths(void **state) {
   hc_image_release(&want);
 }
 
+/* A horizontal outline runs through the first and last columns: rows 0-7
+ * solid red actor, row 8 (a = 0.3) called foreground becomes background,
+ * row 9 (a = 0.6) called background becomes foreground (its solid
+ * foreground, rows 6-7, is red; with window 1 it reaches none and stays),
+ * rows 10-15 the plate. Every column is decided, the image's first and
+ * last among them. */
+static void test_outline_through_the_sides(void **state) {
+  (void)state;
+  enum { RW = 13, RH = 16 }; /* not a multiple of 8 */
+  hc_image frame, plate, lab;
+  assert_int_equal(hc_image_new(&frame, RW, RH, 4), HC_OK);
+  assert_int_equal(hc_image_new(&plate, RW, RH, 4), HC_OK);
+  assert_int_equal(hc_image_new(&lab, RW, RH, 1), HC_OK);
+  for (int y = 0; y < RH; y++)
+    for (int x = 0; x < RW; x++) {
+      mix(hc_image_px(&frame, x, y),
+          y < 8 ? 10 : (y == 8 ? 3 : (y == 9 ? 6 : 0)));
+      mix(hc_image_px(&plate, x, y), 0);
+      *hc_image_px(&lab, x, y) = y <= 8 ? F : B;
+    }
+  for (int cl = 0; cl < 2; cl++)
+    for (int r = 1; r <= 3; r++) {
+      hc_planes p;
+      assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, RW, RH), HC_OK);
+      assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+      assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+      assert_int_equal(hc_planes_set_label(&p, &lab), HC_OK);
+      run_edge(&p, &(hc_edge_params){0.4f, r, 20});
+      for (int y = 0; y < RH; y++)
+        for (int x = 0; x < RW; x++) {
+          /* window 1 at row 9 reaches rows 8-10, none of them solid */
+          int want = y < 8 || (y == 9 && r > 1) ? F : B;
+          if (*hc_image_px(&p.label, x, y) != want)
+            fail_msg("%s, window %d: (%d, %d) is %d, expected %d",
+                     cl ? "OpenCL" : "C", r, x, y, *hc_image_px(&p.label, x, y),
+                     want);
+        }
+      hc_planes_release(&p);
+    }
+  hc_image_release(&frame);
+  hc_image_release(&plate);
+  hc_image_release(&lab);
+}
+
+/* Random scenes, OpenCL against the C reference bit for bit: blobs of
+ * random colours (some cut by the border, some shadow) on a noisy plate,
+ * every window 1..8, thresholds and contrasts from the whole range
+ * (contrast 0 too), widths below and not a multiple of 8, single rows and
+ * columns. */
+static void random_scene(int w, int h, uint32_t *seed, hc_image *frame,
+                         hc_image *plate, hc_image *lab) {
+  assert_int_equal(hc_image_new(frame, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(plate, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(lab, w, h, 1), HC_OK);
+  int pr = tu_randi(seed, 0, 255), pg = tu_randi(seed, 0, 255),
+      pb = tu_randi(seed, 0, 255);
+  tu_fill(plate, pr, pg, pb, 6, seed);
+  assert_int_equal(hc_image_copy(frame, plate), HC_OK);
+  memset(lab->data, HC_BG, lab->stride * (size_t)h);
+  int nb = tu_randi(seed, 1, 5);
+  for (int k = 0; k < nb; k++) {
+    int cx = tu_randi(seed, -4, w + 3), cy = tu_randi(seed, -4, h + 3);
+    int rad = tu_randi(seed, 1, 12), code = tu_randi(seed, 0, 3) ? F : S;
+    int cr = tu_randi(seed, 0, 255), cg = tu_randi(seed, 0, 255),
+        cb = tu_randi(seed, 0, 255);
+    for (int y = 0; y < h; y++)
+      for (int x = 0; x < w; x++) {
+        int d2 = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+        if (d2 > rad * rad)
+          continue;
+        uint8_t *f = hc_image_px(frame, x, y);
+        /* the rim mixes blob and what was there */
+        int a = d2 > (rad - 1) * (rad - 1) ? tu_randi(seed, 0, 10) : 10;
+        f[0] = (uint8_t)((cr * a + f[0] * (10 - a)) / 10);
+        f[1] = (uint8_t)((cg * a + f[1] * (10 - a)) / 10);
+        f[2] = (uint8_t)((cb * a + f[2] * (10 - a)) / 10);
+        if (a >= 3 || tu_randi(seed, 0, 1))
+          *hc_image_px(lab, x, y) = (uint8_t)code;
+      }
+  }
+}
+
+static void test_random_paths_agree(void **state) {
+  (void)state;
+  const int sizes[][2] = {{1, 1},   {7, 1},  {1, 9},    {13, 5},
+                          {31, 17}, {64, 3}, {203, 97}, {300, 41}};
+  uint32_t seed = 0x9e3779b9u;
+  long changed = 0;
+  for (size_t s = 0; s < sizeof sizes / sizeof sizes[0]; s++)
+    for (int r = 1; r <= HC_EDGE_MAX_WINDOW; r++) {
+      int w = sizes[s][0], h = sizes[s][1];
+      hc_image frame, plate, lab, out[2];
+      random_scene(w, h, &seed, &frame, &plate, &lab);
+      hc_edge_params e = {(float)tu_randi(&seed, 1, 999) / 1000.0f, r,
+                          (float)tu_randi(&seed, 0, 3) * 20.0f};
+      for (int cl = 0; cl < 2; cl++) {
+        hc_planes p;
+        assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, w, h), HC_OK);
+        assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+        assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+        assert_int_equal(hc_planes_set_label(&p, &lab), HC_OK);
+        run_edge(&p, &e);
+        assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
+        hc_planes_release(&p);
+      }
+      long d = tu_mask_diff(&out[0], &out[1]);
+      if (d)
+        fail_msg("%dx%d, window %d, alpha %g, contrast %g: %ld pixels differ",
+                 w, h, r, e.alpha, e.contrast, d);
+      changed += tu_mask_diff(&out[0], &lab);
+      hc_image_release(&out[0]);
+      hc_image_release(&out[1]);
+      hc_image_release(&frame);
+      hc_image_release(&plate);
+      hc_image_release(&lab);
+    }
+  assert_true(changed > 100); /* the scenes give the stage work to do */
+}
+
 static void test_bad_params(void **state) {
   (void)state;
   const hc_edge_params bad[] = {
-      {0.4f, 0, 20},  {0.4f, HC_EDGE_MAX_WINDOW + 1, 20},
-      {1.0f, 3, 20},  {-0.1f, 3, 20},
-      {0.4f, 3, 256}, {0.4f, 3, -1}};
+      {0.4f, 0, 20},   {0.4f, HC_EDGE_MAX_WINDOW + 1, 20},
+      {1.0f, 3, 20},   {-0.1f, 3, 20},
+      {0.4f, 3, 256},  {0.4f, 3, -1},
+      {0.0004f, 3, 20}}; /* alpha steps are 0.001 */
   int tenths[W] = {0};
   uint8_t label[W] = {0};
   for (int cl = 0; cl < 2; cl++) {
@@ -293,6 +416,8 @@ int main(void) {
       cmocka_unit_test(test_threshold),
       cmocka_unit_test(test_keeps_label),
       cmocka_unit_test(test_discs_and_paths),
+      cmocka_unit_test(test_outline_through_the_sides),
+      cmocka_unit_test(test_random_paths_agree),
       cmocka_unit_test(test_bad_params),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);

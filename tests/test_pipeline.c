@@ -5,7 +5,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../src/seg/bgsub.h"
+#include "../src/seg/cleanplate.h"
+#include "../src/seg/edge.h"
+#include "../src/seg/green.h"
+#include "../src/seg/morph.h"
 #include "../src/seg/pipeline.h"
+#include "../src/seg/shadow.h"
 
 enum { W = 121, H = 91 };
 /* Actor [50,70) x [20,70); cast shadow [76,101) x [60,72) on the floor. */
@@ -284,6 +290,43 @@ static void test_frame_in_place_or_copied(void **state) {
   hc_image_release(&buf);
 }
 
+/* Device planes allocate the host frame only for the C path; before a
+ * frame is set there, every C reference that reads it says so. */
+static void test_c_path_needs_host_frame(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.edge.alpha = 0.4f;
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, tu_cl(), W, H), HC_OK);
+  assert_null(p.frame.data);
+  assert_int_equal(hc_bgsub_ref(&p, &cfg.bgsub, NULL), HC_E_INVAL);
+  assert_int_equal(hc_green_ref(&p, &cfg.green), HC_E_INVAL);
+  assert_int_equal(hc_shadow_ref(&p, &cfg.shadow), HC_E_INVAL);
+  assert_int_equal(hc_cleanplate_ref(&p, &cfg.cleanplate), HC_E_INVAL);
+  assert_int_equal(hc_edge_ref(&p, &cfg.edge), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "host frame"));
+  hc_planes_release(&p);
+}
+
+/* The edge stage may split a blob or leave a small piece: it runs before
+ * the components stage, whose area rules and keep-largest then hold on
+ * the output. */
+static void test_edge_before_components(void **state) {
+  (void)state;
+  const hc_stage *const *st;
+  int n = hc_pipeline_stages(&st), edge = -1, comp = -1, morph = -1;
+  for (int i = 0; i < n; i++) {
+    if (st[i] == &hc_stage_edge)
+      edge = i;
+    if (st[i] == &hc_stage_components)
+      comp = i;
+    if (st[i] == &hc_stage_morph)
+      morph = i;
+  }
+  assert_true(morph >= 0 && edge > morph && comp > edge);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults_give_actor),
@@ -293,6 +336,8 @@ int main(void) {
       cmocka_unit_test(test_green_removed_capture),
       cmocka_unit_test(test_rejects_bad_input),
       cmocka_unit_test(test_frame_in_place_or_copied),
+      cmocka_unit_test(test_c_path_needs_host_frame),
+      cmocka_unit_test(test_edge_before_components),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

@@ -207,14 +207,21 @@ static int bench_seg(const bench_args *a) {
   hc_pipeline_release(pl);
   /* The optional edge stage (off by default) on top, for its cost. */
   cfg.edge.alpha = 0.4f;
+  pl = NULL;
   if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) == HC_OK &&
       hc_pipeline_set_plate(pl, &plate) == HC_OK) {
     double ms_edge = time_pipeline(pl, frames, n, &mask);
-    printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
-           "(%.2fx MOG2)\n",
-           ms_edge, ms_mog2 / ms_edge);
-    hc_pipeline_release(pl);
+    if (hc_pipeline_uses_cl(pl))
+      printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
+             "(%.2fx MOG2)\n",
+             ms_edge, ms_mog2 / ms_edge);
+    else /* a fallback's time would not be the device's */
+      fprintf(stderr, "bench: the edge run fell back to the C path: %s\n",
+              hc_last_error());
+  } else {
+    fprintf(stderr, "bench: edge pipeline: %s\n", hc_last_error());
   }
+  hc_pipeline_release(pl);
   hc_cl_release(cl);
   for (int i = 0; i < n; i++)
     hc_image_release(&frames[i]);

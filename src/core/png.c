@@ -70,10 +70,14 @@ static hc_status deflate_rows(const hc_image *im, int level, size_t off,
                               uint8_t **buf, size_t *n) {
   int ch = im->channels == 1 ? 1 : 3;
   size_t row = (size_t)im->width * ch, raw = (size_t)im->height * (row + 1);
+  *buf = NULL;
   struct libdeflate_compressor *z = libdeflate_alloc_compressor(level);
+  if (!z) /* no memory, or a libdeflate without this level (0 is new) */
+    return hc_fail(HC_E_INVAL, "png: libdeflate has no compressor at level %d",
+                   level);
   uint8_t *f = malloc(raw), *tmp[2] = {malloc(row), malloc(row)};
-  size_t cap = z ? libdeflate_zlib_compress_bound(z, raw) : 0;
-  *buf = z && f && tmp[0] && tmp[1] ? malloc(off + cap + 24) : NULL;
+  size_t cap = libdeflate_zlib_compress_bound(z, raw);
+  *buf = f && tmp[0] && tmp[1] ? malloc(off + cap + 24) : NULL;
   hc_status s = HC_OK;
   if (!*buf) {
     s = hc_fail(HC_E_NOMEM, "png: no memory for %dx%d", im->width, im->height);
@@ -86,8 +90,7 @@ static hc_status deflate_rows(const hc_image *im, int level, size_t off,
   free(f);
   free(tmp[0]);
   free(tmp[1]);
-  if (z)
-    libdeflate_free_compressor(z);
+  libdeflate_free_compressor(z);
   return s;
 }
 

@@ -29,9 +29,8 @@ hc_status hc_fail(hc_status s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 
 /* A failure carried from a worker thread to the thread that joins it:
- * messages are per thread, so a worker's would be lost otherwise. Small,
- * as jobs carry one each: workers' messages are short, longer ones cut. */
-#define HC_NOTE_LEN 256
+ * messages are per thread, so a worker's would be lost otherwise. */
+#define HC_NOTE_LEN 1024 /* as long as a thread's own message */
 
 typedef struct hc_error_note {
   hc_status code; /* HC_OK: nothing noted */

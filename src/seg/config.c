@@ -90,8 +90,8 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
   CHECK(c->morph.hole_area >= 0 && c->morph.min_area >= 0 &&
             c->morph.keep_largest >= 0,
         "morphology areas must be >= 0");
-  CHECK(c->edge.alpha >= 0 && c->edge.alpha < 1, "edge alpha %g outside [0, 1)",
-        c->edge.alpha);
+  CHECK(c->edge.alpha == 0 || (c->edge.alpha >= 0.001f && c->edge.alpha < 1),
+        "edge alpha %g outside 0 (off) or [0.001, 1)", c->edge.alpha);
   CHECK(c->edge.window >= 1 && c->edge.window <= HC_EDGE_MAX_WINDOW,
         "edge window %d outside 1..%d", c->edge.window, HC_EDGE_MAX_WINDOW);
   CHECK(c->edge.contrast >= 0 && c->edge.contrast <= 255,

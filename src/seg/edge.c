@@ -14,10 +14,12 @@ static hc_status check_edge(const hc_planes *p, const hc_edge_params *e) {
   if (e->window < 1 || e->window > HC_EDGE_MAX_WINDOW)
     return hc_fail(HC_E_INVAL, "edge window %d outside 1..%d", e->window,
                    HC_EDGE_MAX_WINDOW);
-  if (!(e->alpha >= 0 && e->alpha < 1) ||
+  /* alpha is applied in steps of 0.001 (edge.h): a smaller nonzero one
+   * would switch the stage on with a threshold of 0 */
+  if (!(e->alpha == 0 || (e->alpha >= 0.001f && e->alpha < 1)) ||
       !(e->contrast >= 0 && e->contrast <= 255))
     return hc_fail(HC_E_INVAL,
-                   "edge alpha %g / contrast %g outside [0, 1) / "
+                   "edge alpha %g / contrast %g outside 0 or [0.001, 1) / "
                    "0..255",
                    e->alpha, e->contrast);
   if (p->width <= 0 || p->height <= 0)
@@ -61,7 +63,7 @@ static int decide(const hc_planes *p, const uint8_t *fg, int x, int y, int r,
     dd += d * d;
     ed += e * d;
   }
-  if (dd < contrast_sq * n * n)
+  if (dd == 0 || dd < contrast_sq * n * n) /* dd = 0: no alpha at all */
     return -1;
   return 1000 * ed > alpha_milli * dd;
 }
@@ -100,11 +102,18 @@ hc_status hc_edge_ref(hc_planes *p, const hc_edge_params *e) {
 hc_status hc_edge_cl(hc_planes *p, const hc_edge_params *e) {
   HC_TRY(check_edge(p, e));
   hc_cl *cl = p->cl;
+  if (!cl)
+    return hc_fail(HC_E_INVAL, "edge refinement on OpenCL needs device planes");
   size_t bytes = hc_planes_bytes(p, 1), gx = (size_t)(p->pitch / HC_CL_PPW);
+  if (p->height > 65535 || gx > 65535) /* the list's 16-bit fields */
+    return hc_fail(HC_E_INVAL,
+                   "edge refinement: %dx%d is too large for its "
+                   "block list",
+                   p->width, p->height);
   /* edge_near_outline and edge_row_bits read up to 32 bytes past it */
   size_t list_at = hc_cl_round_up(bytes + 64, 64);
   if (list_at + gx * (size_t)p->height * 4 > p->scratch_bytes ||
-      list_at > INT32_MAX || p->height > 65535 || gx > 65535)
+      list_at > INT32_MAX)
     return hc_fail(HC_E_INVAL, "edge label copy for %dx%d exceeds scratch",
                    p->width, p->height);
   cl_kernel find = hc_cl_kernel(cl, "edge_find");

@@ -19,8 +19,8 @@
  *
  * In integers, so that both paths agree bit for bit: with n solid pixels of
  * colour sum S, D = S - n B and E = n (c - B), the pixel is foreground when
- * 1000 E.D > round(1000 alpha) |D|^2, and keeps its label when
- * |D|^2 < round(contrast^2) n^2. */
+ * 1000 E.D > round(1000 alpha) |D|^2 (alpha in steps of 0.001), and keeps
+ * its label when |D|^2 < round(contrast^2) n^2 or D = 0 (no alpha). */
 #ifndef HC_SEG_EDGE_H
 #define HC_SEG_EDGE_H
 

@@ -218,9 +218,10 @@ static hc_status agf_plate_pass(hc_planes *p, const hc_green_params *g,
 }
 
 /* One pass: each work-item owns HC_GREEN_COLS pixels of HC_GREEN_ROWS rows
- * and works out the factors of its windows from frame and plate where a
- * window holds a foreground pixel that the plate pass mask lets through;
- * no factor planes, no scratch. */
+ * and works out the factors of its windows from the frame where a window
+ * holds a foreground pixel that the plate pass mask lets through, the
+ * plate's means coming from the plate cache (from the plate itself on a
+ * plate's first frame); no frame factor planes, no scratch. */
 static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
   cl_kernel k = green_kernel(p, "green_agf");
   if (!k)

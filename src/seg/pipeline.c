@@ -14,9 +14,11 @@
 #include "shadow.h"
 
 /* The one list: the studio stages in order. */
+/* The edge stage comes before components, so that the blobs it may split
+ * or leave small still go through the area rules and keep-largest. */
 static const hc_stage *const studio_stages[] = {
-    &hc_stage_bgsub, &hc_stage_green,      &hc_stage_shadow,
-    &hc_stage_morph, &hc_stage_components, &hc_stage_edge,
+    &hc_stage_bgsub, &hc_stage_green, &hc_stage_shadow,
+    &hc_stage_morph, &hc_stage_edge,  &hc_stage_components,
 };
 #define NSTAGES ((int)(sizeof studio_stages / sizeof studio_stages[0]))
 

@@ -49,8 +49,9 @@ void hc_planes_release(hc_planes *p);
 hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
 /* The per-frame fast path: an RGBA frame goes straight from the caller's
- * image to the device, leaving the host frame plane stale (one 8 MB copy
- * less per 1080p frame); other input falls back to hc_planes_set_frame. */
+ * image to the device, leaving the host frame plane stale or unallocated
+ * (one 8 MB copy less per 1080p frame); other input falls back to
+ * hc_planes_set_frame. */
 hc_status hc_planes_upload_frame(hc_planes *p, const hc_image *img);
 /* Per-frame zero-copy path: on a host-unified device, an RGBA frame whose
  * rows are exactly the device pitch and whose pixels meet the device's

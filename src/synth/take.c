@@ -167,9 +167,8 @@ typedef struct png_writer {
 static void png_run(png_writer *w, png_job *j, int failed) {
   hc_error_note e = {HC_OK, ""};
   for (int k = 0; k < j->n; k++) {
-    if (!failed && e.code == HC_OK &&
-        hc_png_write(j->path[k], &j->im[k], j->level[k]) != HC_OK)
-      hc_note_keep(&e, HC_E_IO);
+    if (!failed && e.code == HC_OK)
+      hc_note_keep(&e, hc_png_write(j->path[k], &j->im[k], j->level[k]));
     hc_image_release(&j->im[k]);
   }
   if (w->threaded)
