@@ -16,6 +16,15 @@ static void mix(uint8_t *px, int tenths) {
   px[3] = 255;
 }
 
+/* Planes on one path (cl NULL: host only) holding the three images. */
+static void images_planes(hc_planes *p, hc_cl *cl, const hc_image *frame,
+                          const hc_image *plate, const hc_image *lab) {
+  assert_int_equal(hc_planes_new(p, cl, frame->width, frame->height), HC_OK);
+  assert_int_equal(hc_planes_set_frame(p, frame), HC_OK);
+  assert_int_equal(hc_planes_set_plate(p, plate), HC_OK);
+  assert_int_equal(hc_planes_set_label(p, lab), HC_OK);
+}
+
 /* Frame, plate (GREEN) and label planes from per-column alphas (tenths) and
  * labels; every row alike. */
 static void columns_planes(hc_planes *p, hc_cl *cl, const int *tenths,
@@ -30,10 +39,7 @@ static void columns_planes(hc_planes *p, hc_cl *cl, const int *tenths,
       mix(hc_image_px(&plate, x, y), 0);
       *hc_image_px(&lab, x, y) = label[x];
     }
-  assert_int_equal(hc_planes_new(p, cl, w, h), HC_OK);
-  assert_int_equal(hc_planes_set_frame(p, &frame), HC_OK);
-  assert_int_equal(hc_planes_set_plate(p, &plate), HC_OK);
-  assert_int_equal(hc_planes_set_label(p, &lab), HC_OK);
+  images_planes(p, cl, &frame, &plate, &lab);
   hc_image_release(&frame);
   hc_image_release(&plate);
   hc_image_release(&lab);
@@ -229,10 +235,7 @@ static void test_discs_and_paths(void **state) {
   hc_edge_params e = {0.4f, 3, 40};
   for (int cl = 0; cl < 2; cl++) {
     hc_planes p;
-    assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, DW, DH), HC_OK);
-    assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
-    assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
-    assert_int_equal(hc_planes_set_label(&p, &lab), HC_OK);
+    images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
     run_edge(&p, &e);
     assert_int_equal(hc_image_new(&out[cl], DW, DH, 1), HC_OK);
     for (int y = 0; y < DH; y++)
@@ -280,10 +283,7 @@ static void test_outline_through_the_sides(void **state) {
   for (int cl = 0; cl < 2; cl++)
     for (int r = 1; r <= 3; r++) {
       hc_planes p;
-      assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, RW, RH), HC_OK);
-      assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
-      assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
-      assert_int_equal(hc_planes_set_label(&p, &lab), HC_OK);
+      images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
       run_edge(&p, &(hc_edge_params){0.4f, r, 20});
       for (int y = 0; y < RH; y++)
         for (int x = 0; x < RW; x++) {
@@ -354,10 +354,7 @@ static void test_random_paths_agree(void **state) {
                           (float)tu_randi(&seed, 0, 3) * 20.0f};
       for (int cl = 0; cl < 2; cl++) {
         hc_planes p;
-        assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, w, h), HC_OK);
-        assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
-        assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
-        assert_int_equal(hc_planes_set_label(&p, &lab), HC_OK);
+        images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
         run_edge(&p, &e);
         assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
         hc_planes_release(&p);

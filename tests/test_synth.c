@@ -532,6 +532,20 @@ static void write_take_level(int take, const char *dir, const char *level) {
   hc_take_free(t);
 }
 
+/* rig.yml and the images of write_take's 2 cameras and 2 frames. */
+static int take_image_names(char names[][48]) {
+  int n = 0;
+  snprintf(names[n++], 48, "rig.yml");
+  for (int c = 0; c < 2; c++) {
+    snprintf(names[n++], 48, "cam%02d/plate.png", c);
+    for (int f = 0; f < 2; f++) {
+      snprintf(names[n++], 48, "cam%02d/%06d.png", c, f);
+      snprintf(names[n++], 48, "cam%02d/gt%06d.png", c, f);
+    }
+  }
+  return n;
+}
+
 static void write_take(int take, const char *dir) {
   write_take_level(take, dir, "1");
 }
@@ -560,15 +574,7 @@ static void test_written_takes_identical(void **state) {
     write_take(take, a);
     write_take(take, b);
     char names[32][48];
-    int n = 0;
-    snprintf(names[n++], 48, "rig.yml");
-    for (int c = 0; c < 2; c++) {
-      snprintf(names[n++], 48, "cam%02d/plate.png", c);
-      for (int f = 0; f < 2; f++) {
-        snprintf(names[n++], 48, "cam%02d/%06d.png", c, f);
-        snprintf(names[n++], 48, "cam%02d/gt%06d.png", c, f);
-      }
-    }
+    int n = take_image_names(names);
     for (int f = 0; f < 2; f++) {
       snprintf(names[n++], 48, "truth/%06d.json", f);
       if (take == 0) {
@@ -623,15 +629,7 @@ static void test_png_level_same_pixels(void **state) {
   write_take_level(0, a, "1");
   write_take_level(0, b, "0");
   char names[32][48];
-  int n = 0;
-  snprintf(names[n++], 48, "rig.yml");
-  for (int c = 0; c < 2; c++) {
-    snprintf(names[n++], 48, "cam%02d/plate.png", c);
-    for (int f = 0; f < 2; f++) {
-      snprintf(names[n++], 48, "cam%02d/%06d.png", c, f);
-      snprintf(names[n++], 48, "cam%02d/gt%06d.png", c, f);
-    }
-  }
+  int n = take_image_names(names);
   for (int i = 1; i < n; i++) {
     char p[200], q[200];
     snprintf(p, sizeof p, "%s/%.47s", a, names[i]);
