@@ -121,41 +121,26 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
   }
 }
 
-/* 16 pixels from bits: 255 where set, else 50 where the label was 50,
- * else 0; block j of 16 from px, all inside the image. */
-inline void morph_unpack16(__global uchar *px, int j, ulong word, int part) {
-  uchar16 v = morph_bytes16((uint)(word >> (16 * part)));
-  uchar16 old = vload16(j, px);
-  v |= as_uchar16(old == (uchar16)(HC_LABEL_SHADOW)) &
-       (uchar16)(HC_LABEL_SHADOW);
-  vstore16(v, j, px);
-}
-
-/* All 256 pixels inside the image: straight-line code (a loop over the
- * words ran 25 % slower). */
-inline void morph_unpack256(__global uchar *px, ulong4 fg) {
-  for (int p = 0; p < 4; p++) {
-    morph_unpack16(px, p, fg.s0, p);
-    morph_unpack16(px, 4 + p, fg.s1, p);
-    morph_unpack16(px, 8 + p, fg.s2, p);
-    morph_unpack16(px, 12 + p, fg.s3, p);
-  }
-}
-
-/* The last operation, written into the label instead of a bit plane. */
+/* The last operation, written into the label instead of a bit plane: only
+ * the words whose bits differ from the label as packed (plane orig), since
+ * the others already hold 255 where set and 0 or 50 where not (padding
+ * columns stay 0: no stage writes them). Most words do not change. */
 __kernel void morph_last(__global uchar *label, __global const ulong *s,
-                         int src, int width, int height, int pitch, int stride,
-                         int r, int dilate) {
+                         int src, int orig, int width, int height, int pitch,
+                         int stride, int r, int dilate) {
   int wx0 = get_global_id(0) * HC_MORPH_VW, y = get_global_id(1);
   ulong4 fg = morph_square(s + src, wx0, y, width, height, stride, r, dilate);
+  ulong4 ch = fg ^ vload4(0, s + orig + (size_t)y * stride + wx0);
+  if (!(ch.s0 | ch.s1 | ch.s2 | ch.s3))
+    return;
   __global uchar *row = label + (size_t)y * pitch;
   int x0 = wx0 * MORPH_WBITS;
-  if (x0 + HC_MORPH_VW * MORPH_WBITS <= width) {
-    morph_unpack256(row + x0, fg);
-    return;
-  }
-  morph_unpack64(row, x0, width, pitch, fg.s0);
-  morph_unpack64(row, x0 + MORPH_WBITS, width, pitch, fg.s1);
-  morph_unpack64(row, x0 + 2 * MORPH_WBITS, width, pitch, fg.s2);
-  morph_unpack64(row, x0 + 3 * MORPH_WBITS, width, pitch, fg.s3);
+  if (ch.s0)
+    morph_unpack64(row, x0, width, pitch, fg.s0);
+  if (ch.s1)
+    morph_unpack64(row, x0 + MORPH_WBITS, width, pitch, fg.s1);
+  if (ch.s2)
+    morph_unpack64(row, x0 + 2 * MORPH_WBITS, width, pitch, fg.s2);
+  if (ch.s3)
+    morph_unpack64(row, x0 + 3 * MORPH_WBITS, width, pitch, fg.s3);
 }

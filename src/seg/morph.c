@@ -90,7 +90,8 @@ static int morph_stride(const hc_planes *p) {
 }
 
 /* One operation, vertical and horizontal together, from bit plane src to
- * bit plane dst (word offsets), or into the label when dst < 0. */
+ * bit plane dst (word offsets), or into the label when dst < 0, where only
+ * the words that differ from the packed label (plane 0) are written. */
 static hc_status morph_run_op(hc_planes *p, const morph_op *op, int src,
                               int dst) {
   hc_cl *cl = p->cl;
@@ -109,11 +110,12 @@ static hc_status morph_run_op(hc_planes *p, const morph_op *op, int src,
   cl_kernel k = hc_cl_kernel(cl, "morph_last");
   if (!k)
     return HC_E_CL;
+  int orig = 0;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
-                    &p->scratch_d, sizeof(int), &src, sizeof(int), &p->width,
-                    sizeof(int), &p->height, sizeof(int), &p->pitch,
-                    sizeof(int), &stride, sizeof(int), &op->radius, sizeof(int),
-                    &op->dilate, (size_t)0));
+                    &p->scratch_d, sizeof(int), &src, sizeof(int), &orig,
+                    sizeof(int), &p->width, sizeof(int), &p->height,
+                    sizeof(int), &p->pitch, sizeof(int), &stride, sizeof(int),
+                    &op->radius, sizeof(int), &op->dilate, (size_t)0));
   return hc_cl_run2d(cl, k, gx, gy, "morph");
 }
 
@@ -132,8 +134,10 @@ static hc_status morph_pack(hc_planes *p) {
 /* The horizontal step shifts bits in from the neighbouring words only. */
 _Static_assert(HC_MORPH_MAX_RADIUS < 64, "radius must stay below 64 bits");
 
-/* Packs the label once, runs every operation on bits and unpacks in the
- * last one: two passes over the byte label instead of eight. */
+/* Packs the label once into plane 0, runs every operation on bits in
+ * planes 1 and 2 (plane 0 stays the label as it was) and unpacks in the
+ * last one, writing only the 64-pixel words that changed: one pass over
+ * the byte label and a few of its words instead of eight passes. */
 hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
   HC_TRY(check_morph(p, m));
   morph_op ops[4];
@@ -141,14 +145,16 @@ hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
   if (nops == 0)
     return HC_OK;
   size_t pw = (size_t)morph_stride(p) * (size_t)p->height;
-  if (2 * pw * sizeof(cl_ulong) > p->scratch_bytes || pw > INT32_MAX / 2)
+  if (3 * pw * sizeof(cl_ulong) > p->scratch_bytes || pw > INT32_MAX / 3)
     return hc_fail(HC_E_INVAL, "morphology bit planes for %dx%d exceed scratch",
                    p->width, p->height);
   HC_TRY(morph_pack(p));
-  int plane[2] = {0, (int)pw};
-  for (int i = 0; i < nops; i++)
-    HC_TRY(morph_run_op(p, &ops[i], plane[i & 1],
-                        i == nops - 1 ? -1 : plane[(i + 1) & 1]));
+  int plane[2] = {(int)pw, (int)(2 * pw)}, src = 0;
+  for (int i = 0; i < nops; i++) {
+    int dst = i == nops - 1 ? -1 : plane[i & 1];
+    HC_TRY(morph_run_op(p, &ops[i], src, dst));
+    src = dst;
+  }
   return HC_OK;
 }
 
