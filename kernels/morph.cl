@@ -123,8 +123,9 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
 
 /* The last operation, written into the label instead of a bit plane: only
  * the words whose bits differ from the label as packed (plane orig), since
- * the others already hold 255 where set and 0 or 50 where not (padding
- * columns stay 0: no stage writes them). Most words do not change. */
+ * the others already hold 255 where set and 0 or 50 where not. Most words
+ * do not change. Padding columns of unchanged words keep whatever they
+ * held; no kernel reads padding as pixels. */
 __kernel void morph_last(__global uchar *label, __global const ulong *s,
                          int src, int orig, int width, int height, int pitch,
                          int stride, int r, int dilate) {
