@@ -290,6 +290,45 @@ static void test_frame_in_place_or_copied(void **state) {
   hc_image_release(&buf);
 }
 
+/* darktable's rule: an OpenCL failure in any stage falls back to the C
+ * path for good, and the frame still comes out as the C path makes it
+ * (the host frame plane, never needed before, is allocated then). */
+static void test_fallback_to_c(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.shadow_label = 1;
+  cfg.edge.alpha = 0.4f;
+  hc_image ref;
+  run(NULL, &cfg, &ref);
+  const char *stages[] = {"bgsub", "green", "shadow", "morph", "edge"};
+  for (size_t i = 0; i < sizeof stages / sizeof stages[0]; i++) {
+    hc_image plate, frame, mask;
+    make_scene(&plate, &frame);
+    hc_pipeline *pl;
+    assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+    assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+    assert_int_equal(hc_image_new(&mask, W, H, 1), HC_OK);
+    assert_int_equal(hc_pipeline_fail_next_cl(pl, stages[i]), HC_OK);
+    assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_OK);
+    assert_false(hc_pipeline_uses_cl(pl));
+    if (tu_mask_diff(&mask, &ref))
+      fail_msg("after a failure in %s: %ld pixels differ from the C path",
+               stages[i], tu_mask_diff(&mask, &ref));
+    assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_OK); /* again */
+    assert_int_equal(tu_mask_diff(&mask, &ref), 0);
+    hc_pipeline_release(pl);
+    hc_image_release(&plate);
+    hc_image_release(&frame);
+    hc_image_release(&mask);
+  }
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_fail_next_cl(pl, "sharpen"), HC_E_INVAL);
+  hc_pipeline_release(pl);
+  hc_image_release(&ref);
+}
+
 /* Device planes allocate the host frame only for the C path; before a
  * frame is set there, every C reference that reads it says so. */
 static void test_c_path_needs_host_frame(void **state) {
@@ -337,6 +376,7 @@ int main(void) {
       cmocka_unit_test(test_rejects_bad_input),
       cmocka_unit_test(test_frame_in_place_or_copied),
       cmocka_unit_test(test_c_path_needs_host_frame),
+      cmocka_unit_test(test_fallback_to_c),
       cmocka_unit_test(test_edge_before_components),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);

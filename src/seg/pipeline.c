@@ -31,6 +31,7 @@ struct hc_pipeline {
   int debug;
   hc_image green_removed; /* debug: 255 where the green filter removed */
   hc_stage_time times[NSTAGES + 3];
+  int fail_next_cl; /* tests: 1 + index of a stage whose next CL run fails */
 };
 
 int hc_pipeline_stages(const hc_stage *const **stages) {
@@ -97,6 +98,25 @@ static hc_status capture_green(hc_image *dst, const hc_image *label,
 }
 
 void hc_pipeline_set_debug(hc_pipeline *pl, int on) { pl->debug = on; }
+
+hc_status hc_pipeline_fail_next_cl(hc_pipeline *pl, const char *stage) {
+  for (int i = 0; i < NSTAGES; i++)
+    if (!strcmp(studio_stages[i]->name, stage)) {
+      pl->fail_next_cl = i + 1;
+      return HC_OK;
+    }
+  return hc_fail(HC_E_INVAL, "no stage named '%s'", stage);
+}
+
+/* The stage's OpenCL path, or the failure a test asked for. */
+static hc_status stage_cl(hc_pipeline *pl, int i) {
+  if (pl->fail_next_cl == i + 1) {
+    pl->fail_next_cl = 0;
+    return hc_fail(HC_E_CL, "%s: injected OpenCL failure",
+                   studio_stages[i]->name);
+  }
+  return studio_stages[i]->process_cl(&pl->planes, &pl->cfg);
+}
 
 const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl) {
   return pl->debug && pl->green_removed.data ? &pl->green_removed : NULL;
@@ -200,7 +220,7 @@ static hc_status run_stages(hc_pipeline *pl) {
       if (on_host)
         HC_TRY(hc_planes_push_label(p));
       on_host = 0;
-      HC_TRY(st->process_cl(p, &pl->cfg));
+      HC_TRY(stage_cl(pl, i));
     } else {
       if (!on_host)
         HC_TRY(hc_planes_fetch_label(p));

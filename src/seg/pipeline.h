@@ -56,4 +56,9 @@ int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times);
 /* The per-frame stages in order (for --help and tests). */
 int hc_pipeline_stages(const hc_stage *const **stages);
 
+/* For tests of the fallback: the next OpenCL run of the stage named
+ * `stage` fails with HC_E_CL, as a device error would, and the pipeline
+ * goes on on the C path for good. HC_E_INVAL for an unknown name. */
+hc_status hc_pipeline_fail_next_cl(hc_pipeline *pl, const char *stage);
+
 #endif
