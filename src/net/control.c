@@ -76,14 +76,6 @@ hc_status hc_control_decode(const void *buf, size_t len, hc_control_msg *m,
   return HC_OK;
 }
 
-static hc_status zfail(const char *what) {
-  return hc_fail(HC_E_IO, "%s: %s", what, zmq_strerror(zmq_errno()));
-}
-
-static hc_status setopt_int(void *sock, int opt, int v, const char *what) {
-  return zmq_setsockopt(sock, opt, &v, sizeof v) == 0 ? HC_OK : zfail(what);
-}
-
 /* ---- publisher -------------------------------------------------------- */
 
 struct hc_control_pub {
@@ -98,19 +90,14 @@ static hc_status pub_socket(hc_control_pub *p,
                             const hc_control_pub_options *o) {
   p->sock = zmq_socket(hc_zmq_context(), ZMQ_PUB);
   if (!p->sock)
-    return zfail("PUB socket");
+    return hc_zmq_fail("PUB socket");
   /* Requests are small and rare; a node away long enough to fill this
    * misses them rather than the host holding them. */
-  HC_TRY(setopt_int(p->sock, ZMQ_SNDHWM, 1000, "SNDHWM"));
-  HC_TRY(setopt_int(p->sock, ZMQ_LINGER, 0, "LINGER"));
+  HC_TRY(hc_zmq_setopt_int(p->sock, ZMQ_SNDHWM, 1000, "SNDHWM"));
+  HC_TRY(hc_zmq_setopt_int(p->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_keys)
     HC_TRY(hc_curve_server(p->sock, o->server_keys, o->allowed_keys, &p->zap));
-  if (zmq_bind(p->sock, o->endpoint) != 0)
-    return hc_fail(HC_E_IO, "bind %s: %s", o->endpoint,
-                   zmq_strerror(zmq_errno()));
-  size_t len = sizeof p->endpoint;
-  zmq_getsockopt(p->sock, ZMQ_LAST_ENDPOINT, p->endpoint, &len);
-  return HC_OK;
+  return hc_zmq_bind(p->sock, o->endpoint, p->endpoint, sizeof p->endpoint);
 }
 
 hc_status hc_control_pub_new(hc_control_pub **out,
@@ -154,7 +141,7 @@ hc_status hc_control_request_jpeg(hc_control_pub *p, int camera, uint64_t seq) {
   HC_TRY(hc_control_encode(&m, b));
   /* PUB never blocks: past the HWM ZeroMQ drops the message. */
   if (zmq_send(p->sock, b, sizeof b, ZMQ_DONTWAIT) < 0 && zmq_errno() != EAGAIN)
-    return zfail("control send");
+    return hc_zmq_fail("control send");
   p->sent++;
   return HC_OK;
 }
@@ -176,14 +163,15 @@ static hc_status sub_socket(hc_control_sub *s,
                             const hc_control_sub_options *o) {
   s->sock = zmq_socket(hc_zmq_context(), ZMQ_SUB);
   if (!s->sock)
-    return zfail("SUB socket");
-  HC_TRY(setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
-  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL, 100, "RECONNECT_IVL"));
-  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL_MAX, 2000, "RECONNECT_IVL_MAX"));
+    return hc_zmq_fail("SUB socket");
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_RECONNECT_IVL, 100, "RECONNECT_IVL"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_RECONNECT_IVL_MAX, 2000,
+                           "RECONNECT_IVL_MAX"));
   /* Everything: the camera field is checked after validation, so a bad
    * message is counted rather than filtered away unseen. */
   if (zmq_setsockopt(s->sock, ZMQ_SUBSCRIBE, "", 0) != 0)
-    return zfail("SUBSCRIBE");
+    return hc_zmq_fail("SUBSCRIBE");
   if (o->server_key)
     HC_TRY(hc_curve_client(s->sock, o->server_key, o->client_keys));
   if (zmq_connect(s->sock, o->endpoint) != 0)
@@ -242,7 +230,7 @@ hc_status hc_control_sub_recv(hc_control_sub *s, int timeout_ms,
   zmq_pollitem_t it = {s->sock, 0, ZMQ_POLLIN, 0};
   int n = zmq_poll(&it, 1, timeout_ms);
   if (n < 0 && zmq_errno() != EINTR)
-    return zfail("control poll");
+    return hc_zmq_fail("control poll");
   if (n <= 0)
     return HC_OK;
   zmq_msg_t f;
@@ -250,8 +238,9 @@ hc_status hc_control_sub_recv(hc_control_sub *s, int timeout_ms,
   int parts = recv_all(s->sock, &f);
   if (parts < 0) {
     zmq_msg_close(&f);
-    return zmq_errno() == EINTR || zmq_errno() == EAGAIN ? HC_OK
-                                                         : zfail("control");
+    return zmq_errno() == EINTR || zmq_errno() == EAGAIN
+               ? HC_OK
+               : hc_zmq_fail("control");
   }
   if (parts != 1)
     *why = HC_CTL_REJ_PARTS;

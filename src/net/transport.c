@@ -32,12 +32,20 @@ void hc_zmq_shutdown(void) {
   pthread_mutex_unlock(&zctx_lock);
 }
 
-static hc_status zfail(const char *what) {
+hc_status hc_zmq_fail(const char *what) {
   return hc_fail(HC_E_IO, "%s: %s", what, zmq_strerror(zmq_errno()));
 }
 
-static hc_status setopt_int(void *sock, int opt, int v, const char *what) {
-  return zmq_setsockopt(sock, opt, &v, sizeof v) == 0 ? HC_OK : zfail(what);
+hc_status hc_zmq_setopt_int(void *sock, int opt, int v, const char *what) {
+  return zmq_setsockopt(sock, opt, &v, sizeof v) == 0 ? HC_OK
+                                                      : hc_zmq_fail(what);
+}
+
+hc_status hc_zmq_bind(void *sock, const char *endpoint, char *out, size_t len) {
+  if (zmq_bind(sock, endpoint) != 0)
+    return hc_fail(HC_E_IO, "bind %s: %s", endpoint, zmq_strerror(zmq_errno()));
+  zmq_getsockopt(sock, ZMQ_LAST_ENDPOINT, out, &len);
+  return HC_OK;
 }
 
 /* ---- key files -------------------------------------------------------- */
@@ -97,7 +105,7 @@ hc_status hc_curve_read_keys(const char *path, char *public_key,
 hc_status hc_curve_write_keypair(const char *path, char *public_key) {
   char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
   if (zmq_curve_keypair(pub, sec) != 0)
-    return zfail("CURVE key pair (libzmq without CURVE?)");
+    return hc_zmq_fail("CURVE key pair (libzmq without CURVE?)");
   int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
   if (fd < 0)
     return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
@@ -137,22 +145,25 @@ hc_status hc_curve_client(void *sock, const char *server_key,
   if (zmq_setsockopt(sock, ZMQ_CURVE_SERVERKEY, server, HC_Z85_KEY_LEN) ||
       zmq_setsockopt(sock, ZMQ_CURVE_PUBLICKEY, pub, HC_Z85_KEY_LEN) ||
       zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN))
-    return zfail("CURVE keys");
+    return hc_zmq_fail("CURVE keys");
   return HC_OK;
 }
 
 static hc_status sender_socket(hc_sender *s, const hc_sender_options *o) {
   s->sock = zmq_socket(hc_zmq_context(), ZMQ_PUSH);
   if (!s->sock)
-    return zfail("PUSH socket");
-  HC_TRY(setopt_int(s->sock, ZMQ_SNDHWM, o->sndhwm ? o->sndhwm : 4, "SNDHWM"));
-  HC_TRY(setopt_int(s->sock, ZMQ_IMMEDIATE, o->immediate >= 0, "IMMEDIATE"));
-  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL,
-                    o->reconnect_ms ? o->reconnect_ms : 100, "RECONNECT_IVL"));
-  HC_TRY(setopt_int(s->sock, ZMQ_RECONNECT_IVL_MAX,
-                    o->reconnect_max_ms ? o->reconnect_max_ms : 2000,
-                    "RECONNECT_IVL_MAX"));
-  HC_TRY(setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
+    return hc_zmq_fail("PUSH socket");
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_SNDHWM, o->sndhwm ? o->sndhwm : 4,
+                           "SNDHWM"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_IMMEDIATE, o->immediate >= 0,
+                           "IMMEDIATE"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_RECONNECT_IVL,
+                           o->reconnect_ms ? o->reconnect_ms : 100,
+                           "RECONNECT_IVL"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_RECONNECT_IVL_MAX,
+                           o->reconnect_max_ms ? o->reconnect_max_ms : 2000,
+                           "RECONNECT_IVL_MAX"));
+  HC_TRY(hc_zmq_setopt_int(s->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_key)
     HC_TRY(hc_curve_client(s->sock, o->server_key, o->client_keys));
   if (zmq_connect(s->sock, o->endpoint) != 0)
@@ -241,7 +252,7 @@ hc_status hc_sender_pump(hc_sender *s, int timeout_ms) {
     return HC_OK;
   zmq_pollitem_t it = {s->sock, 0, ZMQ_POLLOUT, 0};
   if (zmq_poll(&it, 1, timeout_ms) < 0 && zmq_errno() != EINTR)
-    return zfail("poll");
+    return hc_zmq_fail("poll");
   while (s->depth && send_one(s))
     ;
   return HC_OK;
@@ -258,7 +269,7 @@ int hc_sender_drain(hc_sender *s, int timeout_ms) {
     if (!s->depth || ms >= timeout_ms)
       break;
   }
-  setopt_int(s->sock, ZMQ_LINGER, timeout_ms, "LINGER");
+  hc_zmq_setopt_int(s->sock, ZMQ_LINGER, timeout_ms, "LINGER");
   return s->depth;
 }
 
@@ -395,7 +406,7 @@ static void *zap_main(void *arg) {
 static hc_status zap_start(void) {
   zap.sock = zmq_socket(hc_zmq_context(), ZMQ_REP);
   if (!zap.sock || zmq_bind(zap.sock, "inproc://zeromq.zap.01") != 0) {
-    hc_status s = zfail("ZAP handler");
+    hc_status s = hc_zmq_fail("ZAP handler");
     if (zap.sock)
       zmq_close(zap.sock);
     zap.sock = NULL;
@@ -476,7 +487,7 @@ hc_status hc_curve_server(void *sock, const char *server_keys,
       (zmq_setsockopt(sock, ZMQ_CURVE_SERVER, &one, sizeof one) ||
        zmq_setsockopt(sock, ZMQ_CURVE_SECRETKEY, sec, HC_Z85_KEY_LEN) ||
        zmq_setsockopt(sock, ZMQ_ZAP_DOMAIN, d->name, strlen(d->name))))
-    s = zfail("CURVE server");
+    s = hc_zmq_fail("CURVE server");
   if (s != HC_OK) {
     hc_zap_domain_free(d);
     return s;
@@ -497,18 +508,13 @@ struct hc_receiver {
 static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
   r->sock = zmq_socket(hc_zmq_context(), ZMQ_PULL);
   if (!r->sock)
-    return zfail("PULL socket");
-  HC_TRY(
-      setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000, "RCVHWM"));
-  HC_TRY(setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
+    return hc_zmq_fail("PULL socket");
+  HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000,
+                           "RCVHWM"));
+  HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_keys)
     HC_TRY(hc_curve_server(r->sock, o->server_keys, o->allowed_keys, &r->zap));
-  if (zmq_bind(r->sock, o->endpoint) != 0)
-    return hc_fail(HC_E_IO, "bind %s: %s", o->endpoint,
-                   zmq_strerror(zmq_errno()));
-  size_t len = sizeof r->endpoint;
-  zmq_getsockopt(r->sock, ZMQ_LAST_ENDPOINT, r->endpoint, &len);
-  return HC_OK;
+  return hc_zmq_bind(r->sock, o->endpoint, r->endpoint, sizeof r->endpoint);
 }
 
 hc_status hc_receiver_new(hc_receiver **out, const hc_receiver_options *opt) {
@@ -548,7 +554,7 @@ hc_status hc_receiver_recv(hc_receiver *r, int timeout_ms, hc_message *m,
   zmq_pollitem_t it = {r->sock, 0, ZMQ_POLLIN, 0};
   int n = zmq_poll(&it, 1, timeout_ms);
   if (n < 0 && zmq_errno() != EINTR)
-    return zfail("poll");
+    return hc_zmq_fail("poll");
   if (n <= 0)
     return HC_OK;
   memset(m, 0, sizeof *m);
@@ -560,7 +566,7 @@ hc_status hc_receiver_recv(hc_receiver *r, int timeout_ms, hc_message *m,
       zmq_msg_close(&tmp);
       if (zmq_errno() == EINTR && m->parts == 0)
         return HC_OK;
-      return zfail("receive");
+      return hc_zmq_fail("receive");
     }
     more = zmq_msg_more(dst);
     if (m->parts < 3) {

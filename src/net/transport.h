@@ -30,6 +30,13 @@ void *hc_zmq_context(void);
 /* Ends the context (after every socket is closed). */
 void hc_zmq_shutdown(void);
 
+/* Helpers every ZeroMQ socket here uses: a failure with ZeroMQ's message
+ * for errno (HC_E_IO), an int option, and a bind that stores the bound
+ * address in out[len] (a TCP port of 0 becomes the port chosen). */
+hc_status hc_zmq_fail(const char *what);
+hc_status hc_zmq_setopt_int(void *sock, int opt, int v, const char *what);
+hc_status hc_zmq_bind(void *sock, const char *endpoint, char *out, size_t len);
+
 /* Key files. public_key / secret_key may be NULL when not wanted; a
  * missing requested key fails with the file named. */
 hc_status hc_curve_read_keys(const char *path, char *public_key,
