@@ -36,69 +36,53 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
  * foreground pixel's 5x5 window covers, each row once, in a ring of the
  * last five. */
 
-/* x rounded to half and back, as hc_green_factor on the host (a half
- * variable needs cl_khr_fp16, a half pointer does not). */
-inline float16 green_half16(float16 x) {
-  ushort h[16];
-  vstore_half16_rte(x, 0, (half *)h);
-  return vload_half16(0, (half *)h);
-}
-
-/* R, G, B of the 16 pixels xs .. xs+15 of one row, x clamped to the image
- * (replicated border, never padding). Inside the image: one load of 16
- * RGBA words split by shifts, much cheaper here than byte swizzles. */
-inline void green_load16(__global const uchar *rgba, size_t row, int xs,
-                         int width, float16 *r, float16 *g, float16 *b) {
 #ifdef __ENDIAN_LITTLE__
-  if (xs >= 0 && xs + 15 < width) {
-    uint16 v = vload16(0, (__global const uint *)(rgba + (row + xs) * 4));
-    *r = convert_float16(v & 0xffu);
-    *g = convert_float16(v >> 8 & 0xffu);
-    *b = convert_float16(v >> 16 & 0xffu);
-    return;
-  }
+#define GREEN_LE 1
+#else
+#define GREEN_LE 0
 #endif
-  float vr[16], vg[16], vb[16];
-  for (int i = 0; i < 16; i++) {
-    uchar4 p = vload4(0, rgba + (row + clamp(xs + i, 0, width - 1)) * 4);
-    vr[i] = p.x;
-    vg[i] = p.y;
-    vb[i] = p.z;
-  }
-  *r = vload16(0, vr);
-  *g = vload16(0, vg);
-  *b = vload16(0, vb);
-}
 
-inline float8 green_half8(float8 x) {
-  ushort h[8];
-  vstore_half8_rte(x, 0, (half *)h);
-  return vload_half8(0, (half *)h);
-}
+/* green_halfN: x rounded to half and back, as hc_green_factor on the host
+ * (a half variable needs cl_khr_fp16, a half pointer does not). */
+#define GREEN_HALF(N)                                                          \
+  inline float##N green_half##N(float##N x) {                                  \
+    ushort h[N];                                                               \
+    vstore_half##N##_rte(x, 0, (half *)h);                                     \
+    return vload_half##N(0, (half *)h);                                        \
+  }
 
-/* green_load16 on the 8 pixels xs .. xs+7. */
-inline void green_load8(__global const uchar *rgba, size_t row, int xs,
-                        int width, float8 *r, float8 *g, float8 *b) {
-#ifdef __ENDIAN_LITTLE__
-  if (xs >= 0 && xs + 7 < width) {
-    uint8 v = vload8(0, (__global const uint *)(rgba + (row + xs) * 4));
-    *r = convert_float8(v & 0xffu);
-    *g = convert_float8(v >> 8 & 0xffu);
-    *b = convert_float8(v >> 16 & 0xffu);
-    return;
+/* green_loadN: R, G, B of the N pixels xs .. xs+N-1 of one row, x clamped
+ * to the image (replicated border, never padding). Inside the image on a
+ * little-endian device: one load of N RGBA words split by shifts, much
+ * cheaper here than byte swizzles. */
+#define GREEN_LOAD(N)                                                          \
+  inline void green_load##N(__global const uchar *rgba, size_t row, int xs,    \
+                            int width, float##N *r, float##N *g,               \
+                            float##N *b) {                                     \
+    if (GREEN_LE && xs >= 0 && xs + N - 1 < width) {                           \
+      uint##N v =                                                              \
+          vload##N(0, (__global const uint *)(rgba + (row + xs) * 4));         \
+      *r = convert_float##N(v & 0xffu);                                        \
+      *g = convert_float##N(v >> 8 & 0xffu);                                   \
+      *b = convert_float##N(v >> 16 & 0xffu);                                  \
+      return;                                                                  \
+    }                                                                          \
+    float vr[N], vg[N], vb[N];                                                 \
+    for (int i = 0; i < N; i++) {                                              \
+      uchar4 p = vload4(0, rgba + (row + clamp(xs + i, 0, width - 1)) * 4);    \
+      vr[i] = p.x;                                                             \
+      vg[i] = p.y;                                                             \
+      vb[i] = p.z;                                                             \
+    }                                                                          \
+    *r = vload##N(0, vr);                                                      \
+    *g = vload##N(0, vg);                                                      \
+    *b = vload##N(0, vb);                                                      \
   }
-#endif
-  float vr[8], vg[8], vb[8];
-  for (int i = 0; i < 8; i++) {
-    uchar4 p = vload4(0, rgba + (row + clamp(xs + i, 0, width - 1)) * 4);
-    vr[i] = p.x;
-    vg[i] = p.y;
-    vb[i] = p.z;
-  }
-  *r = vload8(0, vr);
-  *g = vload8(0, vg);
-  *b = vload8(0, vb);
-}
+
+GREEN_HALF(16)
+GREEN_HALF(8)
+GREEN_LOAD(16)
+GREEN_LOAD(8)
 
 /* Eqs. 3-4 for one factor, eq. 4 multiplied by pf (> 0): no division. */
 inline int8 green_agf8(float8 pf, float8 pb, float alpha, float t) {
