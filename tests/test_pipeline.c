@@ -345,6 +345,11 @@ static void test_c_path_needs_host_frame(void **state) {
   assert_int_equal(hc_cleanplate_ref(&p, &cfg.cleanplate), HC_E_INVAL);
   assert_int_equal(hc_edge_ref(&p, &cfg.edge), HC_E_INVAL);
   assert_non_null(strstr(hc_last_error(), "host frame"));
+  /* The plate pass mask needs the plate alone. */
+  uint8_t *bits = malloc(hc_planes_bytes(&p, 1) / 8);
+  assert_non_null(bits);
+  assert_int_equal(hc_green_plate_pass_ref(&p, 1.1f, 1.1f, bits), HC_OK);
+  free(bits);
   hc_planes_release(&p);
 }
 

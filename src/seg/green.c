@@ -55,20 +55,32 @@ static void bgf_ref(hc_planes *p, const hc_green_params *g) {
   }
 }
 
-/* Factor planes, each w*h: phi1 and phi2 of the frame, then of the plate
- * (the device works out the same halves per window row, green_agf). */
-static void agf_factors(const hc_planes *p, float *fac) {
-  size_t n = (size_t)p->width * (size_t)p->height;
-  for (int y = 0; y < p->height; y++)
-    for (int x = 0; x < p->width; x++) {
-      const uint8_t *f = hc_image_px(&p->frame, x, y);
-      const uint8_t *b = hc_image_px(&p->plate, x, y);
-      size_t i = (size_t)y * (size_t)p->width + (size_t)x;
-      fac[i] = hc_green_factor(f[1], f[0]);
-      fac[n + i] = hc_green_factor(f[1], f[2]);
-      fac[2 * n + i] = hc_green_factor(b[1], b[0]);
-      fac[3 * n + i] = hc_green_factor(b[1], b[2]);
+/* The factor planes phi1, phi2 of an RGBA image, w*h each, at fac and
+ * fac + w*h (the device works out the same per window row, green_agf). */
+static void agf_factors_of(const hc_image *im, float *fac) {
+  size_t n = (size_t)im->width * (size_t)im->height;
+  for (int y = 0; y < im->height; y++)
+    for (int x = 0; x < im->width; x++) {
+      const uint8_t *c = hc_image_px(im, x, y);
+      size_t i = (size_t)y * (size_t)im->width + (size_t)x;
+      fac[i] = hc_green_factor(c[1], c[0]);
+      fac[n + i] = hc_green_factor(c[1], c[2]);
     }
+}
+
+/* Four factor planes in one allocation: the plate's at fac + 2 w*h, and
+ * with `four` the frame's at fac (else left unset, unread). */
+static hc_status agf_factors(const hc_planes *p, int four, float **fac) {
+  int w = p->width, h = p->height;
+  size_t n = (size_t)w * (size_t)h;
+  float *f = malloc(4 * n * sizeof *f);
+  if (!f)
+    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
+  if (four)
+    agf_factors_of(&p->frame, f);
+  agf_factors_of(&p->plate, f + 2 * n);
+  *fac = f;
+  return HC_OK;
 }
 
 static int clampi(int v, int hi) { return v < 0 ? 0 : (v > hi ? hi : v); }
@@ -93,10 +105,8 @@ static float agf_mean5(const float *pl, int w, int h, int x, int y) {
 static hc_status agf_ref(hc_planes *p, const hc_green_params *g) {
   int w = p->width, h = p->height;
   size_t n = (size_t)w * (size_t)h;
-  float *fac = malloc(4 * n * sizeof *fac);
-  if (!fac)
-    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
-  agf_factors(p, fac);
+  float *fac;
+  HC_TRY(agf_factors(p, 1, &fac));
   for (int y = 0; y < h; y++) {
     uint8_t *lab = hc_image_row(&p->label, y);
     for (int x = 0; x < w; x++) {
@@ -119,10 +129,8 @@ hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
                                   float alpha2, uint8_t *bits) {
   int w = p->width, h = p->height;
   size_t n = (size_t)w * (size_t)h;
-  float *fac = malloc(4 * n * sizeof *fac);
-  if (!fac)
-    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
-  agf_factors(p, fac);
+  float *fac; /* the plate alone: the frame plane may not even exist */
+  HC_TRY(agf_factors(p, 0, &fac));
   memset(bits, 0, hc_planes_bytes(p, 1) / 8);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
