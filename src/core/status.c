@@ -4,7 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static _Thread_local char last_error[1024];
+static _Thread_local char last_error[HC_NOTE_LEN]; /* notes copy it whole */
 
 static const char *const names[HC_STATUS_COUNT] = {
     [HC_OK] = "ok",

@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "../core/image.h"
+#include "../core/png.h"
 #include "figure.h"
 #include "render.h"
 
@@ -61,7 +62,7 @@ static void defaults(hc_synth_opts *o) {
   o->outfit = HC_OUTFIT_DEFAULT;
   o->motion = HC_MOTION_WALK;
   o->voxel = 0.01;
-  o->png_level = 1;
+  o->png_level = HC_PNG_LEVEL_FAST;
   o->people = 2;
   o->cam_height = 1.6;
   o->cloud_start = o->cloud_end = -2; /* -2: default, -1: none */

@@ -148,8 +148,7 @@ static hc_status write_rig(const hc_take *t) {
 
 typedef struct png_job {
   char path[2][4200];
-  hc_image im[2];
-  int level[2]; /* deflate level per image */
+  hc_image im[2]; /* the plate or a frame, then its mask */
   int n;
 } png_job;
 
@@ -159,24 +158,27 @@ typedef struct png_writer {
   pthread_cond_t cv;
   png_job q[PNG_QUEUE];
   int head, count, done, threaded;
+  int level;         /* deflate level of plates and frames (--png-level) */
   hc_error_note err; /* the first failed write, with its message */
 } png_writer;
 
 /* Writes and releases j's images (skipping the writes after an error);
- * the caller holds w->mu only around the error fields. */
+ * the caller holds w->mu only around the error note. Masks compress a
+ * hundredfold at the fastest level, so they always get it. */
 static void png_run(png_writer *w, png_job *j, int failed) {
-  hc_error_note e = {HC_OK, ""};
   for (int k = 0; k < j->n; k++) {
-    if (!failed && e.code == HC_OK)
-      hc_note_keep(&e, hc_png_write(j->path[k], &j->im[k], j->level[k]));
+    int level = k ? HC_PNG_LEVEL_FAST : w->level;
+    hc_status s = failed ? HC_OK : hc_png_write(j->path[k], &j->im[k], level);
+    if (s != HC_OK) {
+      failed = 1;
+      if (w->threaded)
+        pthread_mutex_lock(&w->mu);
+      hc_note_keep(&w->err, s); /* the first failure wins */
+      if (w->threaded)
+        pthread_mutex_unlock(&w->mu);
+    }
     hc_image_release(&j->im[k]);
   }
-  if (w->threaded)
-    pthread_mutex_lock(&w->mu);
-  if (e.code != HC_OK && w->err.code == HC_OK)
-    w->err = e;
-  if (w->threaded)
-    pthread_mutex_unlock(&w->mu);
 }
 
 static void *png_main(void *arg) {
@@ -200,8 +202,9 @@ static void *png_main(void *arg) {
   return NULL;
 }
 
-static void png_start(png_writer *w) {
+static void png_start(png_writer *w, int level) {
   memset(w, 0, sizeof *w);
+  w->level = level;
   pthread_mutex_init(&w->mu, NULL);
   pthread_cond_init(&w->cv, NULL);
   w->threaded = pthread_create(&w->th, NULL, png_main, w) == 0;
@@ -227,9 +230,8 @@ static hc_status png_push(png_writer *w, const png_job *j) {
   return hc_note_raise(&e);
 }
 
-/* Waits for the queue; returns the writer's first error (message in
- * w->err, not raised). */
-static hc_status png_finish(png_writer *w) {
+/* Waits for the queue; the writer's first error stays in w->err. */
+static void png_finish(png_writer *w) {
   if (w->threaded) {
     pthread_mutex_lock(&w->mu);
     w->done = 1;
@@ -239,7 +241,6 @@ static hc_status png_finish(png_writer *w) {
   }
   pthread_mutex_destroy(&w->mu);
   pthread_cond_destroy(&w->cv);
-  return w->err.code;
 }
 
 static hc_status write_camera(hc_take *t, int c, png_writer *pw,
@@ -253,9 +254,6 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
     memset(&j, 0, sizeof j);
     HC_TRY(hc_take_render(t, c, f, &j.im[0], &j.im[1]));
     j.n = f < 0 ? 1 : 2;
-    /* Masks compress a hundredfold at the fastest level, always. */
-    j.level[0] = t->o.png_level;
-    j.level[1] = HC_PNG_LEVEL_FAST;
     if (f < 0)
       snprintf(j.path[0], sizeof j.path[0], "%s/cam%02d/plate.png", t->o.out,
                c);
@@ -287,12 +285,10 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
                                        : hc_outdoor_truth(t, f, path));
   int done = 0, total = t->ncam * (t->nframes + 1);
   png_writer pw;
-  png_start(&pw);
+  png_start(&pw, t->o.png_level);
   hc_status s = HC_OK;
   for (int c = 0; c < t->ncam && s == HC_OK; c++)
     s = write_camera(t, c, &pw, progress, ctx, &done, total);
-  hc_status w = png_finish(&pw); /* everything queued is written */
-  if (s != HC_OK)
-    return s;
-  return w == HC_OK ? HC_OK : hc_note_raise(&pw.err);
+  png_finish(&pw); /* everything queued is written */
+  return s != HC_OK ? s : hc_note_raise(&pw.err);
 }
