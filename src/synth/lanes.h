@@ -9,9 +9,11 @@
 #include <math.h>
 #include <stdint.h>
 
+/* x86-64 with GCC's intrinsics: SSE2 on every core, AVX2 where the code
+ * asks the CPU at run time. */
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
-#define HC_LANES_SSE2 1 /* every x86-64 core */
+#define HC_LANES_X86 1
 #endif
 
 typedef float v16f __attribute__((vector_size(64)));
@@ -21,18 +23,8 @@ typedef float v4f __attribute__((vector_size(16)));
 typedef int32_t v4i __attribute__((vector_size(16)));
 
 /* Square roots in place. */
-static inline void v16_sqrt(v16f *x) {
-#ifdef HC_LANES_SSE2
-  for (int k = 0; k < 16; k += 4)
-    _mm_storeu_ps((float *)x + k, _mm_sqrt_ps(_mm_loadu_ps((float *)x + k)));
-#else
-  for (int k = 0; k < 16; k++)
-    (*x)[k] = sqrtf((*x)[k]);
-#endif
-}
-
 static inline void v4_sqrtf(v4f *x) {
-#ifdef HC_LANES_SSE2
+#ifdef HC_LANES_X86
   _mm_storeu_ps((float *)x, _mm_sqrt_ps(_mm_loadu_ps((float *)x)));
 #else
   for (int k = 0; k < 4; k++)
@@ -40,8 +32,13 @@ static inline void v4_sqrtf(v4f *x) {
 #endif
 }
 
+static inline void v16_sqrt(v16f *x) {
+  for (int k = 0; k < 16; k += 4)
+    v4_sqrtf((v4f *)((float *)x + k));
+}
+
 static inline void v4_sqrt(v4d *x) {
-#ifdef HC_LANES_SSE2
+#ifdef HC_LANES_X86
   for (int k = 0; k < 4; k += 2)
     _mm_storeu_pd((double *)x + k, _mm_sqrt_pd(_mm_loadu_pd((double *)x + k)));
 #else

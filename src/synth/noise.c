@@ -4,8 +4,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <immintrin.h>
+#include "lanes.h"
+
+#ifdef HC_LANES_X86
 #define HC_NOISE_AVX2 1 /* chosen at run time */
 #endif
 

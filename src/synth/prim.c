@@ -4,8 +4,6 @@
 
 #include <math.h>
 #include <string.h>
-#ifdef __SSE2__
-#endif
 
 static float dot3f(const float a[3], const float b[3]) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
