@@ -177,7 +177,7 @@ static void room_exit4(const hc_room *rm, const float o[3], const float *d,
   memcpy(t, &best, sizeof best);
   v4_store3(&p[0][0], pv);
   for (int k = 0; k < n && k < 4; k++)
-    face[k] = f[k] < 0 ? -1 : f[k];
+    face[k] = f[k]; /* -1 for a miss */
 }
 
 /* floor_cloth and room_shade's floor for 4 points as lanes (noise f[q]
@@ -244,9 +244,9 @@ static void room_floor16(const hc_room *rm, const float (*p)[3], const int *idx,
 static void room_wall16(const hc_room *rm, int f, const float (*p)[3],
                         const int *idx, int m, hc_bg_hit *h) {
   float x[2][16] = {{0}}, y[2][16] = {{0}}, v[2][16];
+  int tab[4] = {0}; /* the same two tables for every ray of face f */
   for (int j = 0; j < m; j++) {
     float xq[4] = {0}, yq[4] = {0};
-    int tab[4];
     cloth_lookups(f, p[idx[j]], tab, xq, yq);
     for (int q = 0; q < 2; q++) {
       x[q][j] = xq[q];
@@ -254,7 +254,7 @@ static void room_wall16(const hc_room *rm, int f, const float (*p)[3],
     }
   }
   for (int q = 0; q < 2; q++)
-    hc_fbm2_tab_n(cloth_tab(rm, 2 + 4 * q + f), x[q], y[q], v[q], m);
+    hc_fbm2_tab_n(cloth_tab(rm, tab[q]), x[q], y[q], v[q], m);
   for (int j = 0; j < m; j++) {
     const float nv[4] = {v[0][j], v[1][j], 0, 0};
     room_shade(rm, f, p[idx[j]], nv, &h[idx[j]]);
