@@ -474,8 +474,7 @@ static void test_image_border_loop_policy(void **state) {
   hc_hull_grid g;
   assert_int_equal(hc_grid_setup(&g, lo, hi, o.cells, 0), HC_OK);
   double glo[3], ghi[3];
-  for (int d = 0; d < 3; d++)
-    glo[d] = g.origin[d], ghi[d] = g.origin[d] + (g.n[d] - 1) * g.voxel;
+  hc_grid_extent(&g, glo, ghi);
   hc_grid_release(&g);
   int inside = 0;
   for (int c = 0; c < NCAM; c++) {

@@ -54,6 +54,13 @@ void hc_grid_release(hc_hull_grid *g) {
   memset(g, 0, sizeof *g);
 }
 
+void hc_grid_extent(const hc_hull_grid *g, double lo[3], double hi[3]) {
+  for (int d = 0; d < 3; d++) {
+    lo[d] = g->origin[d];
+    hi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
+  }
+}
+
 void hc_grid_node(const hc_hull_grid *g, int iu, int iw, double k,
                   double X[3]) {
   X[g->u] = g->origin[g->u] + iu * g->voxel;

@@ -27,6 +27,9 @@ typedef struct hc_hull_grid {
 hc_status hc_grid_setup(hc_hull_grid *g, const double lo[3], const double hi[3],
                         int cells, double voxel);
 void hc_grid_release(hc_hull_grid *g);
+/* The box the grid's nodes span: lo = origin, hi = origin + (n - 1) voxel
+ * (the requested box plus the grid's padding). */
+void hc_grid_extent(const hc_hull_grid *g, double lo[3], double hi[3]);
 /* World position of node (iu, iw) of the column plane and k on the axis. */
 void hc_grid_node(const hc_hull_grid *g, int iu, int iw, double k, double X[3]);
 /* Node occupancy (0 outside the grid). */

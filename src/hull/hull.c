@@ -582,10 +582,7 @@ static hc_status cones_and_cast(hc_hull *h, const hc_view *v, const int *rects,
   if (!cones)
     return hc_fail(HC_E_NOMEM, "hull: cones");
   double glo[3], ghi[3];
-  for (int d = 0; d < 3; d++) {
-    glo[d] = g->origin[d];
-    ghi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
-  }
+  hc_grid_extent(g, glo, ghi);
   /* The image core reads only the outlines; Embree needs the triangles. */
   int what = o->core == HC_CORE_IMAGE ? HC_CONE_OUTLINE : HC_CONE_TRIANGLES;
   hc_status s =

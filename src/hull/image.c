@@ -129,8 +129,7 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
    * is left out, and the far end of each line (its projection off to
    * infinity) then counts as carved, not kept. */
   double glo[3], ghi[3];
-  for (int d = 0; d < 3; d++)
-    glo[d] = g->origin[d], ghi[d] = g->origin[d] + (g->n[d] - 1) * g->voxel;
+  hc_grid_extent(g, glo, ghi);
   c->far_carved = hc_cone_box_in_view(cone, v, glo, ghi);
   int skip0 = c->far_carved ? cone->border0 : 0;
   int skip1 = c->far_carved ? cone->border1 : 0;
