@@ -4,7 +4,7 @@
 #include <stdatomic.h>
 
 void hc_parallel(void *(*fn)(void *), void *jobs, size_t size, int n) {
-  n = n < 1 ? 1 : (n > HC_PARALLEL_MAX ? HC_PARALLEL_MAX : n);
+  n = hc_threads_clamp(n, HC_PARALLEL_MAX);
   pthread_t tid[HC_PARALLEL_MAX];
   int started[HC_PARALLEL_MAX] = {0};
   char *p = jobs;
@@ -37,9 +37,7 @@ void hc_parallel_rows(int threads, int n, void (*fn)(void *ctx, int row),
                       void *ctx) {
   rows_ctx c = {fn, ctx, n, 0};
   pthread_t th[HC_PARALLEL_MAX - 1];
-  int extra = threads < 1 ? 0
-                          : (threads > HC_PARALLEL_MAX ? HC_PARALLEL_MAX - 1
-                                                       : threads - 1);
+  int extra = hc_threads_clamp(threads, HC_PARALLEL_MAX) - 1;
   int started = 0;
   for (; started < extra; started++)
     if (pthread_create(&th[started], NULL, rows_worker, &c) != 0)

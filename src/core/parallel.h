@@ -9,6 +9,11 @@
 
 #define HC_PARALLEL_MAX 64
 
+/* A requested thread count clamped to 1 .. max. */
+static inline int hc_threads_clamp(int threads, int max) {
+  return threads < 1 ? 1 : (threads > max ? max : threads);
+}
+
 /* Runs fn on each of n jobs, job i at (char *)jobs + i * size: job 0 on
  * the calling thread, the others on threads of their own, and returns
  * when all are done. A thread that cannot be started runs its job here

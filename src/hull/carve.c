@@ -54,9 +54,7 @@ static void *carve_part(void *arg) {
 hc_status hc_carve(const hc_view *views, int n, hc_hull_grid *g, int threads) {
   if (n < 1)
     return hc_fail(HC_E_INVAL, "carving: no cameras");
-  threads = threads < 1                 ? 1
-            : threads > HC_PARALLEL_MAX ? HC_PARALLEL_MAX
-                                        : threads;
+  threads = hc_threads_clamp(threads, HC_PARALLEL_MAX);
   carve_job jobs[HC_PARALLEL_MAX];
   for (int t = 0; t < threads; t++)
     jobs[t] = (carve_job){

@@ -162,9 +162,7 @@ hc_status hc_mesh_colour(hc_mesh *m, const hc_view *v, const hc_image *images,
                          int n, int threads, hc_colour_stats *st) {
   memset(st, 0, sizeof *st);
   HC_TRY(check_inputs(m, v, images, n));
-  threads = threads < 1
-                ? 1
-                : (threads > COLOUR_MAX_THREADS ? COLOUR_MAX_THREADS : threads);
+  threads = hc_threads_clamp(threads, COLOUR_MAX_THREADS);
   uint8_t *rgb = realloc(m->rgb, 3 * (m->nv > 0 ? (size_t)m->nv : 1));
   if (!rgb)
     return hc_fail(HC_E_NOMEM, "colour: %d vertices", m->nv);

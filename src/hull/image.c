@@ -415,8 +415,7 @@ static hc_status im_setup_all(im_cam *cams, const hc_view *v,
 
 hc_status hc_image_cast(const hc_view *v, const hc_cone *cones, int n,
                         int threads, hc_hull_grid *g, hc_hull_stats *st) {
-  threads =
-      threads < 1 ? 1 : (threads > IM_MAX_THREADS ? IM_MAX_THREADS : threads);
+  threads = hc_threads_clamp(threads, IM_MAX_THREADS);
   im_cam *cams = calloc((size_t)(n > 0 ? n : 1), sizeof *cams);
   if (!cams)
     return hc_fail(HC_E_NOMEM, "image core: %d cameras", n);

@@ -435,9 +435,7 @@ static hc_status merge_all(hc_mesh *m, mc_state *st, int t) {
 hc_status hc_mcubes_threads(const hc_hull_grid *g, int threads, hc_mesh *m) {
   pthread_once(&mc_once, build_table);
   int iw0[MC_MAX_THREADS + 1];
-  threads = threads < 1                ? 1
-            : threads > MC_MAX_THREADS ? MC_MAX_THREADS
-                                       : threads;
+  threads = hc_threads_clamp(threads, MC_MAX_THREADS);
   int t = 1;
   HC_TRY(split_rows(g, threads, iw0, &t));
   mc_state st[MC_MAX_THREADS] = {0};
