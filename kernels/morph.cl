@@ -122,16 +122,16 @@ inline void morph_unpack64(__global uchar *row, int x0, int width, int pitch,
 }
 
 /* The last operation, written into the label instead of a bit plane: only
- * the words whose bits differ from the label as packed (plane orig), since
+ * the words whose bits differ from the label as packed (plane 0), since
  * the others already hold 255 where set and 0 or 50 where not. Most words
  * do not change. Padding columns of unchanged words keep whatever they
  * held; no kernel reads padding as pixels. */
 __kernel void morph_last(__global uchar *label, __global const ulong *s,
-                         int src, int orig, int width, int height, int pitch,
-                         int stride, int r, int dilate) {
+                         int src, int width, int height, int pitch, int stride,
+                         int r, int dilate) {
   int wx0 = get_global_id(0) * HC_MORPH_VW, y = get_global_id(1);
   ulong4 fg = morph_square(s + src, wx0, y, width, height, stride, r, dilate);
-  ulong4 ch = fg ^ vload4(0, s + orig + (size_t)y * stride + wx0);
+  ulong4 ch = fg ^ vload4(0, s + (size_t)y * stride + wx0); /* plane 0 */
   if (!(ch.s0 | ch.s1 | ch.s2 | ch.s3))
     return;
   __global uchar *row = label + (size_t)y * pitch;

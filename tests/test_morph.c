@@ -420,6 +420,43 @@ static void test_full_and_empty(void **state) {
 /* Every radius the parameters allow, on widths that are no multiple of 8
  * or 64, and on sizes around the 64-pixel words and the 256-pixel
  * work-items of the OpenCL path; random labels and stripes. */
+/* The last operation writes only the 64-pixel words that change: a lone
+ * foreground pixel, in each of the four words of a work-item in turn (and
+ * in the next work-item), is the only change an opening makes to a mask
+ * that is otherwise background, shadow and a 5x5 block. Opening (r = 1)
+ * removes the pixel and keeps the block and the shadow, on both paths. */
+static void test_morph_single_word_changes(void **state) {
+  (void)state;
+  const int xs[] = {10, 70, 140, 200, 300, 511};
+  for (int k = 0; k < 6; k++)
+    for (int cl = 0; cl < 2; cl++) {
+      hc_image m;
+      assert_int_equal(hc_image_new(&m, 512, 9, 1), HC_OK);
+      memset(m.data, HC_BG, m.stride * 9);
+      *hc_image_px(&m, 33, 1) = HC_SHADOW;
+      for (int y = 2; y < 7; y++)
+        for (int x = 400; x < 405; x++)
+          *hc_image_px(&m, x, y) = HC_FG;
+      *hc_image_px(&m, xs[k], 4) = HC_FG;
+      hc_planes p;
+      assert_int_equal(hc_planes_new(&p, cl ? tu_cl() : NULL, 512, 9), HC_OK);
+      assert_int_equal(hc_planes_set_label(&p, &m), HC_OK);
+      hc_morph_params mp = {1, 1, 0, 0, 0, 0};
+      if (cl) {
+        assert_int_equal(hc_morph_cl(&p, &mp), HC_OK);
+        assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+      } else {
+        assert_int_equal(hc_morph_ref(&p, &mp), HC_OK);
+      }
+      *hc_image_px(&m, xs[k], 4) = HC_BG; /* what the opening must give */
+      if (tu_mask_diff(&p.label, &m))
+        fail_msg("%s, pixel at x = %d: %ld pixels wrong", cl ? "OpenCL" : "C",
+                 xs[k], tu_mask_diff(&p.label, &m));
+      hc_planes_release(&p);
+      hc_image_release(&m);
+    }
+}
+
 static void test_morph_cl_all_radii(void **state) {
   (void)state;
   for (int r = 0; r <= HC_MORPH_MAX_RADIUS; r++) {
@@ -850,6 +887,7 @@ int main(void) {
       cmocka_unit_test(test_word_boundary_opening),
       cmocka_unit_test(test_full_and_empty),
       cmocka_unit_test(test_morph_cl_all_radii),
+      cmocka_unit_test(test_morph_single_word_changes),
       cmocka_unit_test(test_hole_area),
       cmocka_unit_test(test_border_and_diagonal_holes),
       cmocka_unit_test(test_small_components),

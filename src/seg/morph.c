@@ -110,12 +110,11 @@ static hc_status morph_run_op(hc_planes *p, const morph_op *op, int src,
   cl_kernel k = hc_cl_kernel(cl, "morph_last");
   if (!k)
     return HC_E_CL;
-  int orig = 0;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->label_d, sizeof(cl_mem),
-                    &p->scratch_d, sizeof(int), &src, sizeof(int), &orig,
-                    sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, sizeof(int), &stride, sizeof(int),
-                    &op->radius, sizeof(int), &op->dilate, (size_t)0));
+                    &p->scratch_d, sizeof(int), &src, sizeof(int), &p->width,
+                    sizeof(int), &p->height, sizeof(int), &p->pitch,
+                    sizeof(int), &stride, sizeof(int), &op->radius, sizeof(int),
+                    &op->dilate, (size_t)0));
   return hc_cl_run2d(cl, k, gx, gy, "morph");
 }
 
