@@ -339,12 +339,17 @@ static void test_c_path_needs_host_frame(void **state) {
   hc_planes p;
   assert_int_equal(hc_planes_new(&p, tu_cl(), W, H), HC_OK);
   assert_null(p.frame.data);
-  assert_int_equal(hc_bgsub_ref(&p, &cfg.bgsub, NULL), HC_E_INVAL);
-  assert_int_equal(hc_green_ref(&p, &cfg.green), HC_E_INVAL);
-  assert_int_equal(hc_shadow_ref(&p, &cfg.shadow), HC_E_INVAL);
-  assert_int_equal(hc_cleanplate_ref(&p, &cfg.cleanplate), HC_E_INVAL);
-  assert_int_equal(hc_edge_ref(&p, &cfg.edge), HC_E_INVAL);
-  assert_non_null(strstr(hc_last_error(), "host frame"));
+#define NEEDS_FRAME(call)                                                      \
+  do {                                                                         \
+    assert_int_equal((call), HC_E_INVAL);                                      \
+    assert_non_null(strstr(hc_last_error(), "host frame"));                    \
+  } while (0)
+  NEEDS_FRAME(hc_bgsub_ref(&p, &cfg.bgsub, NULL));
+  NEEDS_FRAME(hc_green_ref(&p, &cfg.green));
+  NEEDS_FRAME(hc_shadow_ref(&p, &cfg.shadow));
+  NEEDS_FRAME(hc_cleanplate_ref(&p, &cfg.cleanplate));
+  NEEDS_FRAME(hc_edge_ref(&p, &cfg.edge));
+#undef NEEDS_FRAME
   /* The plate pass mask needs the plate alone. */
   uint8_t *bits = malloc(hc_planes_bytes(&p, 1) / 8);
   assert_non_null(bits);

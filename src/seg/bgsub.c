@@ -49,8 +49,7 @@ int hc_bgsub_threshold_bin(const uint32_t hist[HC_BGSUB_BINS],
 
 hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
                        float *threshold) {
-  if (!p->frame.data)
-    return hc_fail(HC_E_INVAL, "bgsub: no host frame for the C path");
+  HC_TRY(hc_planes_need_host_frame(p, "bgsub"));
   uint32_t hist[HC_BGSUB_BINS] = {0};
   /* Written for clarity: the difference is computed twice, once for the
    * histogram and once for the decision. */

@@ -27,9 +27,9 @@ hc_status hc_cleanplate_check(const hc_cleanplate_params *c) {
 
 /* The C path reads the host frame, the OpenCL path the device frame. */
 static hc_status check_planes(const hc_planes *p, int host) {
-  if (!p || p->width < 1 || p->height < 1 || (host && !p->frame.data))
+  if (!p || p->width < 1 || p->height < 1)
     return hc_fail(HC_E_INVAL, "clean plate needs allocated planes");
-  return HC_OK;
+  return host ? hc_planes_need_host_frame(p, "clean plate") : HC_OK;
 }
 
 static hc_status fail_empty(void) {

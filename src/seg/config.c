@@ -1,6 +1,7 @@
 #include "config.h"
 
 #include "../../kernels/shared.h"
+#include "edge.h"
 
 void hc_seg_config_defaults(hc_seg_config *cfg) {
   *cfg = (hc_seg_config){
@@ -90,12 +91,7 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
   CHECK(c->morph.hole_area >= 0 && c->morph.min_area >= 0 &&
             c->morph.keep_largest >= 0,
         "morphology areas must be >= 0");
-  CHECK(c->edge.alpha == 0 || (c->edge.alpha >= 0.001f && c->edge.alpha < 1),
-        "edge alpha %g outside 0 (off) or [0.001, 1)", c->edge.alpha);
-  CHECK(c->edge.window >= 1 && c->edge.window <= HC_EDGE_MAX_WINDOW,
-        "edge window %d outside 1..%d", c->edge.window, HC_EDGE_MAX_WINDOW);
-  CHECK(c->edge.contrast >= 0 && c->edge.contrast <= 255,
-        "edge contrast %g outside 0..255", c->edge.contrast);
+  HC_TRY(hc_edge_check(&c->edge));
   CHECK(c->cleanplate.key_ratio >= 1 && c->cleanplate.key_ratio < 4,
         "clean-plate key ratio %g outside [1, 4)", c->cleanplate.key_ratio);
   CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= HC_CLEANPLATE_MAX_GROW,

@@ -10,7 +10,7 @@ void hc_edge_thresholds(const hc_edge_params *e, long long *alpha_milli,
   *contrast_sq = llround((double)e->contrast * (double)e->contrast);
 }
 
-static hc_status check_edge(const hc_planes *p, const hc_edge_params *e) {
+hc_status hc_edge_check(const hc_edge_params *e) {
   if (e->window < 1 || e->window > HC_EDGE_MAX_WINDOW)
     return hc_fail(HC_E_INVAL, "edge window %d outside 1..%d", e->window,
                    HC_EDGE_MAX_WINDOW);
@@ -22,6 +22,11 @@ static hc_status check_edge(const hc_planes *p, const hc_edge_params *e) {
                    "edge alpha %g / contrast %g outside 0 or [0.001, 1) / "
                    "0..255",
                    e->alpha, e->contrast);
+  return HC_OK;
+}
+
+static hc_status check_edge(const hc_planes *p, const hc_edge_params *e) {
+  HC_TRY(hc_edge_check(e));
   if (p->width <= 0 || p->height <= 0)
     return hc_fail(HC_E_INVAL, "edge refinement on an empty %dx%d image",
                    p->width, p->height);
@@ -70,8 +75,7 @@ static int decide(const hc_planes *p, const uint8_t *fg, int x, int y, int r,
 
 hc_status hc_edge_ref(hc_planes *p, const hc_edge_params *e) {
   HC_TRY(check_edge(p, e));
-  if (!p->frame.data)
-    return hc_fail(HC_E_INVAL, "edge: no host frame for the C path");
+  HC_TRY(hc_planes_need_host_frame(p, "edge"));
   int w = p->width, h = p->height;
   uint8_t *fg = malloc((size_t)w * (size_t)h);
   if (!fg)

@@ -27,6 +27,8 @@
 #include "../../kernels/shared.h" /* HC_EDGE_MAX_WINDOW */
 #include "stage.h"
 
+/* Rejects parameters outside their ranges (config validation uses it). */
+hc_status hc_edge_check(const hc_edge_params *e);
 /* The integer thresholds above, from the parameters. */
 void hc_edge_thresholds(const hc_edge_params *e, long long *alpha_milli,
                         long long *contrast_sq);

@@ -145,8 +145,8 @@ hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
 
 hc_status hc_green_ref(hc_planes *p, const hc_green_params *g) {
   HC_TRY(hc_green_check(g));
-  if (g->mode != HC_GREEN_NONE && !p->frame.data)
-    return hc_fail(HC_E_INVAL, "green: no host frame for the C path");
+  if (g->mode != HC_GREEN_NONE)
+    HC_TRY(hc_planes_need_host_frame(p, "green"));
   if (g->mode == HC_GREEN_BGF)
     bgf_ref(p, g);
   else if (g->mode == HC_GREEN_AGF)

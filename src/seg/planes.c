@@ -158,6 +158,12 @@ static hc_status to_rgba(hc_image *dst, const hc_image *src) {
   return HC_OK;
 }
 
+hc_status hc_planes_need_host_frame(const hc_planes *p, const char *stage) {
+  return p->frame.data
+             ? HC_OK
+             : hc_fail(HC_E_INVAL, "%s: no host frame for the C path", stage);
+}
+
 /* The host frame plane, allocated on first use (hc_planes_new). */
 static hc_status host_frame(hc_planes *p) {
   return p->frame.data ? HC_OK

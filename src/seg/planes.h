@@ -62,6 +62,9 @@ hc_status hc_planes_bind_frame(hc_planes *p, const hc_image *img);
 /* Waits for the device, drops the view and restores the frame plane; a
  * no-op when nothing is bound. */
 hc_status hc_planes_unbind_frame(hc_planes *p);
+/* HC_OK when the host frame plane exists, else HC_E_INVAL naming `stage`:
+ * with a device it is allocated only once a C path needs a frame. */
+hc_status hc_planes_need_host_frame(const hc_planes *p, const char *stage);
 /* The host frame plane only, for a fallback to the C path. */
 hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);

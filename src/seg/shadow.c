@@ -350,7 +350,7 @@ static hc_status colour_ref(hc_planes *p, const hc_shadow_params *s) {
 
 hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
   HC_TRY(check_args(p, s));
-  SH_CHECK(p->frame.data, "shadow: no host frame for the C path");
+  HC_TRY(hc_planes_need_host_frame(p, "shadow"));
   HC_TRY(colour_ref(p, s));
   if (s->model != HC_SHADOW_NONE && s->reach > 0)
     hc_shadow_band_ref(&p->label, s);
