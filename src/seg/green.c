@@ -68,17 +68,16 @@ static void agf_factors_of(const hc_image *im, float *fac) {
     }
 }
 
-/* Four factor planes in one allocation: the plate's at fac + 2 w*h, and
- * with `four` the frame's at fac (else left unset, unread). */
-static hc_status agf_factors(const hc_planes *p, int four, float **fac) {
-  int w = p->width, h = p->height;
-  size_t n = (size_t)w * (size_t)h;
-  float *f = malloc(4 * n * sizeof *f);
+/* The factor planes of the given images (each 2 w*h floats), in order,
+ * in one allocation. */
+static hc_status agf_factors(const hc_planes *p, const hc_image *const *im,
+                             int nim, float **fac) {
+  size_t n = (size_t)p->width * (size_t)p->height;
+  float *f = malloc(2 * (size_t)nim * n * sizeof *f);
   if (!f)
-    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", w, h);
-  if (four)
-    agf_factors_of(&p->frame, f);
-  agf_factors_of(&p->plate, f + 2 * n);
+    return hc_fail(HC_E_NOMEM, "green factors of %dx%d", p->width, p->height);
+  for (int k = 0; k < nim; k++)
+    agf_factors_of(im[k], f + 2 * (size_t)k * n);
   *fac = f;
   return HC_OK;
 }
@@ -106,7 +105,8 @@ static hc_status agf_ref(hc_planes *p, const hc_green_params *g) {
   int w = p->width, h = p->height;
   size_t n = (size_t)w * (size_t)h;
   float *fac;
-  HC_TRY(agf_factors(p, 1, &fac));
+  const hc_image *im[2] = {&p->frame, &p->plate};
+  HC_TRY(agf_factors(p, im, 2, &fac));
   for (int y = 0; y < h; y++) {
     uint8_t *lab = hc_image_row(&p->label, y);
     for (int x = 0; x < w; x++) {
@@ -130,13 +130,14 @@ hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
   int w = p->width, h = p->height;
   size_t n = (size_t)w * (size_t)h;
   float *fac; /* the plate alone: the frame plane may not even exist */
-  HC_TRY(agf_factors(p, 0, &fac));
+  const hc_image *plate = &p->plate;
+  HC_TRY(agf_factors(p, &plate, 1, &fac));
   memset(bits, 0, hc_planes_bytes(p, 1) / 8);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       size_t i = (size_t)y * (size_t)p->pitch + (size_t)x;
-      if (agf_mean5(fac + 2 * n, w, h, x, y) > alpha1 &&
-          agf_mean5(fac + 3 * n, w, h, x, y) > alpha2)
+      if (agf_mean5(fac, w, h, x, y) > alpha1 &&
+          agf_mean5(fac + n, w, h, x, y) > alpha2)
         bits[i / 8] |= (uint8_t)(1u << (i % 8));
     }
   free(fac);
