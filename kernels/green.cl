@@ -138,36 +138,36 @@ inline void green_mean5x16(const green_f24 *w, int i, float8 *lo, float8 *hi) {
   *hi = green_hsum5((float16)(cs.s89abcdef, cs8));
 }
 
-/* Eqs. 3-4 on one row of 16 pixels (lo, hi as green_mean5x16) from the
- * rings of the frame's (f1, f2) and the plate's (b1, b2) factors. */
-inline void green_agf_row(const green_f24 *f1, const green_f24 *f2,
-                          const green_f24 *b1, const green_f24 *b2, int i,
-                          float alpha1, float alpha2, float t, int8 *lo,
-                          int8 *hi) {
-  float8 f1l, f1h, f2l, f2h, b1l, b1h, b2l, b2h;
-  green_mean5x16(f1, i, &f1l, &f1h);
-  green_mean5x16(f2, i, &f2l, &f2h);
-  green_mean5x16(b1, i, &b1l, &b1h);
-  green_mean5x16(b2, i, &b2l, &b2h);
-  *lo = green_agf8(f1l, b1l, alpha1, t) & green_agf8(f2l, b2l, alpha2, t);
-  *hi = green_agf8(f1h, b1h, alpha1, t) & green_agf8(f2h, b2h, alpha2, t);
+/* The plate's 5x5 means of a row of 16 pixels, b = (phi1 lo, phi1 hi,
+ * phi2 lo, phi2 hi) as green_mean5x16: from the plate's rings (b1, b2),
+ * or with `cached` from the plate cache's two planes (plane 1 at means,
+ * plane 2 at means + plane, indexed like the label; hi only where the
+ * work-item has 16 pixels, two). */
+inline void green_plate_means(const green_f24 *b1, const green_f24 *b2,
+                              __global const float *means, size_t plane,
+                              size_t px, int two, int cached, int i,
+                              float8 b[4]) {
+  if (!cached) {
+    green_mean5x16(b1, i, &b[0], &b[1]);
+    green_mean5x16(b2, i, &b[2], &b[3]);
+    return;
+  }
+  b[0] = vload8(0, means + px);
+  b[2] = vload8(0, means + plane + px);
+  b[1] = two ? vload8(0, means + px + 8) : (float8)(0.0f);
+  b[3] = two ? vload8(0, means + plane + px + 8) : (float8)(0.0f);
 }
 
-/* green_agf_row with the plate's 5x5 means from the plate cache: plane 1
- * at means, plane 2 at means + plane, indexed like the label; hi only
- * where the work-item has 16 pixels (two). */
-inline void green_agf_row_cached(const green_f24 *f1, const green_f24 *f2,
-                                 __global const float *means, size_t plane,
-                                 size_t px, int two, int i, float alpha1,
-                                 float alpha2, float t, int8 *lo, int8 *hi) {
+/* Eqs. 3-4 on one row of 16 pixels (lo, hi as green_mean5x16) from the
+ * rings of the frame's factors (f1, f2) and the plate's means b. */
+inline void green_agf_row(const green_f24 *f1, const green_f24 *f2,
+                          const float8 b[4], int i, float alpha1, float alpha2,
+                          float t, int8 *lo, int8 *hi) {
   float8 f1l, f1h, f2l, f2h;
   green_mean5x16(f1, i, &f1l, &f1h);
   green_mean5x16(f2, i, &f2l, &f2h);
-  float8 b1l = vload8(0, means + px), b2l = vload8(0, means + plane + px);
-  float8 b1h = two ? vload8(0, means + px + 8) : (float8)(0.0f);
-  float8 b2h = two ? vload8(0, means + plane + px + 8) : (float8)(0.0f);
-  *lo = green_agf8(f1l, b1l, alpha1, t) & green_agf8(f2l, b2l, alpha2, t);
-  *hi = green_agf8(f1h, b1h, alpha1, t) & green_agf8(f2h, b2h, alpha2, t);
+  *lo = green_agf8(f1l, b[0], alpha1, t) & green_agf8(f2l, b[2], alpha2, t);
+  *hi = green_agf8(f1h, b[1], alpha1, t) & green_agf8(f2h, b[3], alpha2, t);
 }
 
 /* Bit j set when label x + j of the 8 at px may be foreground: its top
@@ -243,11 +243,10 @@ __kernel void green_agf(__global const uchar *frame,
       continue;
     int8 lo, hi;
     size_t px = (size_t)(y0 + r) * pitch + x0;
-    if (use_pass)
-      green_agf_row_cached(f1, f2, means, (size_t)pitch * height, px, two, i,
-                           alpha1, alpha2, t, &lo, &hi);
-    else
-      green_agf_row(f1, f2, b1, b2, i, alpha1, alpha2, t, &lo, &hi);
+    float8 b[4];
+    green_plate_means(b1, b2, means, (size_t)pitch * height, px, two,
+                      use_pass, i, b);
+    green_agf_row(f1, f2, b, i, alpha1, alpha2, t, &lo, &hi);
     green_clear(label, px, lo, x0, width);
     if (two)
       green_clear(label, px + 8, hi, x0 + 8, width);
