@@ -120,7 +120,11 @@ static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
   for (int i = 0; i < n; i++)
     if (hc_pipeline_run(pl, &frames[i], mask) != HC_OK)
       fprintf(stderr, "bench: frame %d: %s\n", i, hc_last_error());
-  return (double)(hc_now_ns() - t0) / 1e6 / n;
+  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  if (!hc_pipeline_uses_cl(pl)) /* the time is then not the device's */
+    fprintf(stderr, "bench: the pipeline fell back to the C path: %s\n",
+            hc_last_error());
+  return ms;
 }
 
 static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
@@ -186,9 +190,7 @@ static int bench_seg(const bench_args *a) {
    * the mask: 9 bytes per pixel. */
   double floor_bytes = 9.0 * a->width * a->height;
   double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
-  /* Host planes: plate (RGBA), label, ground, spread; the host frame plane
-   * is only allocated for the C path. */
-  size_t host_bytes = (size_t)a->width * a->height * (4 + 1 + 1 + 1);
+  size_t host_bytes = hc_planes_host_bytes(hc_pipeline_planes(pl));
   printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, n,
          hc_cl_describe(cl));
   printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",
@@ -211,13 +213,9 @@ static int bench_seg(const bench_args *a) {
   if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) == HC_OK &&
       hc_pipeline_set_plate(pl, &plate) == HC_OK) {
     double ms_edge = time_pipeline(pl, frames, n, &mask);
-    if (hc_pipeline_uses_cl(pl))
-      printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
-             "(%.2fx MOG2)\n",
-             ms_edge, ms_mog2 / ms_edge);
-    else /* a fallback's time would not be the device's */
-      fprintf(stderr, "bench: the edge run fell back to the C path: %s\n",
-              hc_last_error());
+    printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
+           "(%.2fx MOG2)\n",
+           ms_edge, ms_mog2 / ms_edge);
   } else {
     fprintf(stderr, "bench: edge pipeline: %s\n", hc_last_error());
   }

@@ -158,6 +158,15 @@ static hc_status to_rgba(hc_image *dst, const hc_image *src) {
   return HC_OK;
 }
 
+size_t hc_planes_host_bytes(const hc_planes *p) {
+  const hc_image *im[5] = {&p->frame, &p->plate, &p->label, &p->ground,
+                           &p->spread};
+  size_t n = 0;
+  for (int i = 0; i < 5; i++)
+    n += im[i]->data ? im[i]->stride * (size_t)im[i]->height : 0;
+  return n;
+}
+
 hc_status hc_planes_need_host_frame(const hc_planes *p, const char *stage) {
   return p->frame.data
              ? HC_OK

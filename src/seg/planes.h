@@ -79,6 +79,10 @@ hc_status hc_planes_fetch_plate(hc_planes *p);
 /* Host -> device copies, for mixing CPU-only stages into a device pipeline. */
 hc_status hc_planes_push_label(hc_planes *p);
 
+/* Bytes of the host planes allocated now (the host frame plane only once
+ * a C path needed it). */
+size_t hc_planes_host_bytes(const hc_planes *p);
+
 /* Device bytes of one padded plane with `bpp` bytes per pixel. */
 static inline size_t hc_planes_bytes(const hc_planes *p, int bpp) {
   return (size_t)p->pitch * (size_t)p->height * (size_t)bpp;
