@@ -9,10 +9,7 @@
 
 #include "../core/status.h"
 
-#include "../../kernels/shared.h"
-
-/* Pixels per work-item along a row; device planes pad rows to a multiple. */
-#define HC_CL_PPW HC_PPW
+#include "../../kernels/shared.h" /* HC_PPW: pixels per work-item */
 
 typedef struct hc_cl hc_cl;
 

@@ -92,7 +92,7 @@ static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
                     &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
                     &p->pitch, sizeof(float), &wb, sizeof(float), &dw,
                     (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, kb, (size_t)p->pitch / HC_CL_PPW, rows, "bgsub"));
+  HC_TRY(hc_cl_run2d(cl, kb, (size_t)p->pitch / HC_PPW, rows, "bgsub"));
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t)));
   HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
                     &p->aux_d, sizeof(int), &p->width, sizeof(int), &nrows,
@@ -122,7 +122,7 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
                     sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
                     sizeof(int), &p->pitch, sizeof(int), &tb, sizeof(float),
                     &wb, sizeof(float), &dw, (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+  HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "bgsub"));
   if (threshold)
     *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;

@@ -272,7 +272,7 @@ size_t hc_cleanplate_pyramid_bytes(int width, int height) {
       height > HC_IMAGE_MAX_SIDE)
     return 0;
   cp_dlevel lv[CP_MAX_LEVELS];
-  int pitch = (int)hc_cl_round_up((size_t)width, HC_CL_PPW);
+  int pitch = (int)hc_cl_round_up((size_t)width, HC_PPW);
   return plan_levels(width, height, pitch, lv, level_count(width, height));
 }
 
@@ -316,7 +316,7 @@ static hc_status cl_key(hc_planes *p, const hc_cleanplate_params *c) {
   cl_kernel kv = hc_cl_kernel(cl, "cleanplate_erode_v");
   if (!kk || !kh || !kv)
     return HC_E_CL;
-  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
+  size_t gx = (size_t)p->pitch / HC_PPW, gy = (size_t)p->height;
   int plane = p->pitch * p->height, key_off = 0, row_off = plane;
   float ratio = c->key_ratio, min_g = c->key_min_g;
   HC_TRY(hc_cl_args(kk, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
@@ -352,7 +352,7 @@ static hc_status cl_push(hc_planes *p, const cp_dlevel *lv, int n) {
                     sizeof(int), &p->height, sizeof(int), &p->pitch,
                     sizeof(cl_mem), &lv[1].buf, sizeof(int), &lv[1].off,
                     sizeof(int), &lv[1].pitch, (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, k0, (size_t)p->pitch / HC_CL_PPW, (size_t)lv[1].h,
+  HC_TRY(hc_cl_run2d(cl, k0, (size_t)p->pitch / HC_PPW, (size_t)lv[1].h,
                      "cleanplate"));
   for (int k = 1; k + 1 < n; k++) {
     const cp_dlevel *f = &lv[k], *c = &lv[k + 1];
@@ -384,7 +384,7 @@ static hc_status cl_pull(hc_planes *p, const cp_dlevel *lv, int n) {
                     sizeof(cl_mem), &lv[1].buf, sizeof(int), &lv[1].off,
                     sizeof(int), &lv[1].w, sizeof(int), &lv[1].h, sizeof(int),
                     &lv[1].pitch, (size_t)0));
-  return hc_cl_run2d(cl, k0, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+  return hc_cl_run2d(cl, k0, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "cleanplate");
 }
 

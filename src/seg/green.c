@@ -170,7 +170,7 @@ static hc_status bgf_cl(hc_planes *p, const hc_green_params *g) {
                     sizeof(int), &p->width, sizeof(int), &p->pitch,
                     sizeof(float), &g->tau1, sizeof(float), &g->tau2,
                     (size_t)0));
-  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_CL_PPW, (size_t)p->height,
+  return hc_cl_run2d(p->cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "green");
 }
 

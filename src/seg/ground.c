@@ -170,7 +170,7 @@ static hc_status prepare_cl(hc_planes *p, const hc_ground_params *g, int sx,
   cl_kernel ki = hc_cl_kernel(cl, "ground_init");
   if (!ks || !kf || !ki)
     return HC_E_CL;
-  size_t gx = (size_t)p->pitch / HC_CL_PPW, gy = (size_t)p->height;
+  size_t gx = (size_t)p->pitch / HC_PPW, gy = (size_t)p->height;
   HC_TRY(hc_cl_args(ks, sizeof(cl_mem), &p->plate_d, sizeof(cl_mem), &p->aux_d,
                     sizeof(int), &sx, sizeof(int), &sy, sizeof(int), &p->width,
                     sizeof(int), &p->height, sizeof(int), &p->pitch,
@@ -207,7 +207,7 @@ static hc_status grow_cl(hc_planes *p) {
     HC_TRY(hc_cl_write(cl, p->aux_d, GROUND_AUX_CHANGED, sizeof changed,
                        &changed));
     HC_TRY(hc_cl_run2d(cl, kr, 1, (size_t)p->height, "ground"));
-    HC_TRY(hc_cl_run2d(cl, kc, (size_t)p->pitch / HC_CL_PPW, 1, "ground"));
+    HC_TRY(hc_cl_run2d(cl, kc, (size_t)p->pitch / HC_PPW, 1, "ground"));
     HC_TRY(
         hc_cl_read(cl, p->aux_d, GROUND_AUX_CHANGED, sizeof changed, &changed));
     if (!changed)

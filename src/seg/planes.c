@@ -37,7 +37,7 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   memset(p, 0, sizeof *p);
   p->width = width;
   p->height = height;
-  p->pitch = (int)hc_cl_round_up((size_t)(width > 0 ? width : 1), HC_CL_PPW);
+  p->pitch = (int)hc_cl_round_up((size_t)(width > 0 ? width : 1), HC_PPW);
   p->cl = cl;
   /* With a device the host frame plane is only needed by the C path (a
    * fallback, or tests): allocated on first use (host_frame). */

@@ -1,6 +1,6 @@
 /* The images a segmentation pipeline works on, on the host (reference path)
  * or on the device (OpenCL path). Device planes pad rows to `pitch` pixels,
- * a multiple of HC_CL_PPW, so every work-item owns HC_CL_PPW whole pixels;
+ * a multiple of HC_PPW, so every work-item owns HC_PPW whole pixels;
  * kernels must never read padding as image content (clamp x to width - 1). */
 #ifndef HC_SEG_PLANES_H
 #define HC_SEG_PLANES_H

@@ -372,7 +372,7 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                     sizeof(int), &p->width, sizeof(int), &p->height,
                     sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
                     sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
-  size_t blocks = (size_t)p->pitch / HC_CL_PPW;
+  size_t blocks = (size_t)p->pitch / HC_PPW;
   return hc_cl_run2d(p->cl, k,
                      (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS,
                      (size_t)p->height, "shadow");
@@ -391,7 +391,7 @@ static hc_status cl_band(hc_planes *p, const hc_shadow_params *s) {
                     sizeof(int), &p->height, sizeof(int), &p->pitch,
                     sizeof(int), &s->reach, sizeof(int), &s->reach_top,
                     sizeof(int), &s->gap, sizeof(int), &side, (size_t)0));
-  size_t n = vertical ? (size_t)p->pitch / HC_CL_PPW : (size_t)p->height;
+  size_t n = vertical ? (size_t)p->pitch / HC_PPW : (size_t)p->height;
   return hc_cl_run2d(p->cl, k, n, 1, "shadow band");
 }
 
