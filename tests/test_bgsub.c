@@ -49,8 +49,6 @@ static void test_threshold_by_hand(void **state) {
   assert_int_equal(hc_bgsub_threshold_bin(h, &p), 51);
 }
 
-/* Plate and frame of 37x23 (rows not a multiple of 8) with noise; a
- * rectangle of another colour must come out exactly, on both paths. */
 /* bgsub on the device (and the label fetched back) with cl, else the C
  * reference: the label ends up on the host either way. */
 static void run_bgsub(hc_cl *cl, hc_planes *p, const hc_bgsub_params *prm,
@@ -63,6 +61,8 @@ static void run_bgsub(hc_cl *cl, hc_planes *p, const hc_bgsub_params *prm,
   }
 }
 
+/* Plate and frame of 37x23 (rows not a multiple of 8) with noise; a
+ * rectangle of another colour must come out exactly, on both paths. */
 static void run_rect_case(hc_cl *cl) {
   uint32_t seed = 12345;
   int w = 37, h = 23;

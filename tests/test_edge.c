@@ -16,6 +16,20 @@ static void mix(uint8_t *px, int tenths) {
   px[3] = 255;
 }
 
+/* Frame and plate (RGBA) and label images of one size. */
+static void new_images(int w, int h, hc_image *frame, hc_image *plate,
+                       hc_image *lab) {
+  assert_int_equal(hc_image_new(frame, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(plate, w, h, 4), HC_OK);
+  assert_int_equal(hc_image_new(lab, w, h, 1), HC_OK);
+}
+
+static void release_images(hc_image *frame, hc_image *plate, hc_image *lab) {
+  hc_image_release(frame);
+  hc_image_release(plate);
+  hc_image_release(lab);
+}
+
 /* Planes on one path (cl NULL: host only) holding the three images. */
 static void images_planes(hc_planes *p, hc_cl *cl, const hc_image *frame,
                           const hc_image *plate, const hc_image *lab) {
@@ -30,9 +44,7 @@ static void images_planes(hc_planes *p, hc_cl *cl, const hc_image *frame,
 static void columns_planes(hc_planes *p, hc_cl *cl, const int *tenths,
                            const uint8_t *label, int w, int h) {
   hc_image frame, plate, lab;
-  assert_int_equal(hc_image_new(&frame, w, h, 4), HC_OK);
-  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
-  assert_int_equal(hc_image_new(&lab, w, h, 1), HC_OK);
+  new_images(w, h, &frame, &plate, &lab);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       mix(hc_image_px(&frame, x, y), tenths[x]);
@@ -40,9 +52,7 @@ static void columns_planes(hc_planes *p, hc_cl *cl, const int *tenths,
       *hc_image_px(&lab, x, y) = label[x];
     }
   images_planes(p, cl, &frame, &plate, &lab);
-  hc_image_release(&frame);
-  hc_image_release(&plate);
-  hc_image_release(&lab);
+  release_images(&frame, &plate, &lab);
 }
 
 static void run_edge(hc_planes *p, const hc_edge_params *e) {
@@ -210,9 +220,7 @@ static void test_discs_and_paths(void **state) {
   const disc d[] = {
       {50.3f, 48.7f, 30.2f}, {140.6f, 40.1f, 22.7f}, {195.2f, 80.4f, 19.9f}};
   hc_image frame, plate, lab, want;
-  assert_int_equal(hc_image_new(&frame, DW, DH, 4), HC_OK);
-  assert_int_equal(hc_image_new(&plate, DW, DH, 4), HC_OK);
-  assert_int_equal(hc_image_new(&lab, DW, DH, 1), HC_OK);
+  new_images(DW, DH, &frame, &plate, &lab);
   assert_int_equal(hc_image_new(&want, DW, DH, 1), HC_OK);
   uint32_t seed = 0x2545f491u;
   long outline = 0;
@@ -237,9 +245,7 @@ static void test_discs_and_paths(void **state) {
     hc_planes p;
     images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
     run_edge(&p, &e);
-    assert_int_equal(hc_image_new(&out[cl], DW, DH, 1), HC_OK);
-    for (int y = 0; y < DH; y++)
-      memcpy(hc_image_row(&out[cl], y), hc_image_row(&p.label, y), DW);
+    assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
     hc_planes_release(&p);
   }
   long after = tu_mask_diff(&out[0], &want);
@@ -254,9 +260,7 @@ static void test_discs_and_paths(void **state) {
   assert_int_equal(tu_mask_diff(&out[0], &out[1]), 0);
   hc_image_release(&out[0]);
   hc_image_release(&out[1]);
-  hc_image_release(&frame);
-  hc_image_release(&plate);
-  hc_image_release(&lab);
+  release_images(&frame, &plate, &lab);
   hc_image_release(&want);
 }
 
@@ -270,9 +274,7 @@ static void test_outline_through_the_sides(void **state) {
   (void)state;
   enum { RW = 13, RH = 16 }; /* not a multiple of 8 */
   hc_image frame, plate, lab;
-  assert_int_equal(hc_image_new(&frame, RW, RH, 4), HC_OK);
-  assert_int_equal(hc_image_new(&plate, RW, RH, 4), HC_OK);
-  assert_int_equal(hc_image_new(&lab, RW, RH, 1), HC_OK);
+  new_images(RW, RH, &frame, &plate, &lab);
   for (int y = 0; y < RH; y++)
     for (int x = 0; x < RW; x++) {
       mix(hc_image_px(&frame, x, y),
@@ -296,9 +298,7 @@ static void test_outline_through_the_sides(void **state) {
         }
       hc_planes_release(&p);
     }
-  hc_image_release(&frame);
-  hc_image_release(&plate);
-  hc_image_release(&lab);
+  release_images(&frame, &plate, &lab);
 }
 
 /* Random scenes, OpenCL against the C reference bit for bit: blobs of
@@ -308,9 +308,7 @@ static void test_outline_through_the_sides(void **state) {
  * columns. */
 static void random_scene(int w, int h, uint32_t *seed, hc_image *frame,
                          hc_image *plate, hc_image *lab) {
-  assert_int_equal(hc_image_new(frame, w, h, 4), HC_OK);
-  assert_int_equal(hc_image_new(plate, w, h, 4), HC_OK);
-  assert_int_equal(hc_image_new(lab, w, h, 1), HC_OK);
+  new_images(w, h, frame, plate, lab);
   int pr = tu_randi(seed, 0, 255), pg = tu_randi(seed, 0, 255),
       pb = tu_randi(seed, 0, 255);
   tu_fill(plate, pr, pg, pb, 6, seed);
@@ -366,9 +364,7 @@ static void test_random_paths_agree(void **state) {
       changed += tu_mask_diff(&out[0], &lab);
       hc_image_release(&out[0]);
       hc_image_release(&out[1]);
-      hc_image_release(&frame);
-      hc_image_release(&plate);
-      hc_image_release(&lab);
+      release_images(&frame, &plate, &lab);
     }
   assert_true(changed > 100); /* the scenes give the stage work to do */
 }

@@ -113,9 +113,9 @@ static void run_green(hc_cl *cl, const hc_image *frame, const hc_image *plate,
   assert_int_equal(hc_planes_set_frame(&p, frame), HC_OK);
   assert_int_equal(hc_planes_set_plate(&p, plate), HC_OK);
   assert_int_equal(hc_planes_set_label(&p, label), HC_OK);
-  if (cl) {
-    /* The first frame on a plate runs without the plate pass mask, the
-     * second builds and uses it (plate_cache.h): both must agree. */
+  if (cl && g->mode == HC_GREEN_AGF) {
+    /* The first frame on a plate runs without the plate cache, the second
+     * builds and uses it (plate_cache.h): both must agree. */
     assert_int_equal(hc_green_cl(&p, g), HC_OK);
     assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
     hc_image first;
@@ -123,10 +123,12 @@ static void run_green(hc_cl *cl, const hc_image *frame, const hc_image *plate,
     assert_int_equal(hc_planes_set_label(&p, label), HC_OK);
     assert_int_equal(hc_green_cl(&p, g), HC_OK);
     assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
-    if (g->mode == HC_GREEN_AGF)
-      assert_true(p.plate_cache && p.plate_cache->green_valid);
+    assert_true(p.plate_cache && p.plate_cache->green_valid);
     assert_int_equal(tu_mask_diff(&first, &p.label), 0);
     hc_image_release(&first);
+  } else if (cl) {
+    assert_int_equal(hc_green_cl(&p, g), HC_OK);
+    assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
   } else {
     assert_int_equal(hc_green_ref(&p, g), HC_OK);
   }
