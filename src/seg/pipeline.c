@@ -21,6 +21,9 @@ static const hc_stage *const studio_stages[] = {
     &hc_stage_morph, &hc_stage_edge,  &hc_stage_components,
 };
 #define NSTAGES ((int)(sizeof studio_stages / sizeof studio_stages[0]))
+/* Profile slots after the stages': the frame upload, the label's last
+ * download and the label -> the caller's mask pass. */
+enum { SLOT_UPLOAD = NSTAGES, SLOT_DOWNLOAD, SLOT_MASK, NSLOTS };
 
 struct hc_pipeline {
   hc_seg_config cfg;
@@ -30,7 +33,7 @@ struct hc_pipeline {
   int profile;
   int debug;
   hc_image green_removed; /* debug: 255 where the green filter removed */
-  hc_stage_time times[NSTAGES + 3];
+  hc_stage_time times[NSLOTS];
   int fail_next_cl; /* tests: 1 + index of a stage whose next CL run fails */
 };
 
@@ -58,9 +61,9 @@ hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
   pl->use_cl = cl != NULL;
   for (int i = 0; i < NSTAGES; i++)
     pl->times[i].stage = studio_stages[i]->name;
-  pl->times[NSTAGES].stage = "upload";
-  pl->times[NSTAGES + 1].stage = "download";
-  pl->times[NSTAGES + 2].stage = "mask"; /* label -> the caller's mask */
+  pl->times[SLOT_UPLOAD].stage = "upload";
+  pl->times[SLOT_DOWNLOAD].stage = "download";
+  pl->times[SLOT_MASK].stage = "mask";
   *out = pl;
   return HC_OK;
 }
@@ -79,7 +82,7 @@ void hc_pipeline_set_profile(hc_pipeline *pl, int on) { pl->profile = on; }
 
 int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times) {
   *times = pl->times;
-  return NSTAGES + 3;
+  return NSLOTS;
 }
 
 /* Debug capture around the green stage: before it, remember the label in
@@ -120,6 +123,12 @@ static hc_status stage_cl(hc_pipeline *pl, int i) {
 
 const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl) {
   return pl->debug && pl->green_removed.data ? &pl->green_removed : NULL;
+}
+
+/* Lets the caller's frame go; the first error of s and the unbinding. */
+static hc_status unbind_keeping(hc_planes *p, hc_status s) {
+  hc_status unbound = hc_planes_unbind_frame(p);
+  return s == HC_OK ? unbound : s;
 }
 
 /* darktable's rule: an OpenCL failure falls back to the C path, for good. */
@@ -172,8 +181,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
     s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
     if (s == HC_OK)
       s = hc_planes_fetch_plate(p);
-    hc_status unbound = hc_planes_unbind_frame(p); /* the frame is theirs */
-    s = s == HC_OK ? unbound : s;
+    s = unbind_keeping(p, s); /* the frame is theirs */
     if (s == HC_E_EMPTY || s == HC_E_INVAL)
       return s;
     if (s != HC_OK)
@@ -237,7 +245,7 @@ static hc_status run_stages(hc_pipeline *pl) {
   if (!on_host) {
     uint64_t t0 = hc_now_ns();
     HC_TRY(hc_planes_fetch_label(p));
-    add_time(pl, NSTAGES + 1, t0);
+    add_time(pl, SLOT_DOWNLOAD, t0);
   }
   return HC_OK;
 }
@@ -282,14 +290,12 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
    * only ours during this call: unbound before returning). */
   HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
-  add_time(pl, NSTAGES, t0);
+  add_time(pl, SLOT_UPLOAD, t0);
   if (!pl->cfg.bgsub.enabled) /* stages below refine a full mask */
     memset(p->label.data, HC_FG, p->label.stride * (size_t)p->height);
   hc_status s = run_stages(pl);
-  if (p->cl) {
-    hc_status unbound = hc_planes_unbind_frame(p);
-    s = s == HC_OK ? unbound : s;
-  }
+  if (p->cl)
+    s = unbind_keeping(p, s);
   if (s != HC_OK && s != HC_E_INVAL && pl->use_cl) {
     fall_back(pl, "stage");
     HC_TRY(hc_planes_set_frame_host(p, frame));
@@ -301,7 +307,7 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
     return s;
   t0 = hc_now_ns();
   label_to_mask(&p->label, mask, pl->cfg.shadow_label);
-  add_time(pl, NSTAGES + 2, t0);
+  add_time(pl, SLOT_MASK, t0);
   return HC_OK;
 }
 
