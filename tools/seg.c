@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <stddef.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -88,10 +89,13 @@ static void usage(FILE *to) {
   hc_seg_options_usage(to);
 }
 
-static int bad(const char *fmt, const char *what) {
+__attribute__((format(printf, 1, 2))) static int bad(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
   fprintf(stderr, "hullcast-seg: ");
-  fprintf(stderr, fmt, what);
+  vfprintf(stderr, fmt, ap);
   fprintf(stderr, " (see --help)\n");
+  va_end(ap);
   return 2;
 }
 
@@ -100,13 +104,9 @@ static int parse_float(const char *name, const char *arg, float lo, float hi,
                        float *out) {
   char *end;
   float v = strtof(arg, &end);
-  if (end == arg || *end || !(v >= lo && v <= hi)) {
-    fprintf(stderr,
-            "hullcast-seg: %s needs a number in %g..%g, got '%s'"
-            " (see --help)\n",
-            name, (double)lo, (double)hi, arg);
-    return 2;
-  }
+  if (end == arg || *end || !(v >= lo && v <= hi))
+    return bad("%s needs a number in %g..%g, got '%s'", name, (double)lo,
+               (double)hi, arg);
   *out = v;
   return 0;
 }
