@@ -1,5 +1,7 @@
 #include "silhouette.h"
 
+#include "../core/runs.h"
+
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdlib.h>
@@ -121,41 +123,14 @@ size_t hc_silhouette_bound(int width, int height, hc_sil_levels lv) {
 
 /* ---- encoder ---------------------------------------------------------- */
 
-/* Index of the first byte that differs, from the XOR of two 8-byte words. */
-static inline int sil_first_diff(uint64_t d) {
-#if __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-  return __builtin_ctzll(d) >> 3;
-#else
-  return __builtin_clzll(d) >> 3;
-#endif
-}
-
-/* First x >= x0 with row[x] != v (or w): eight pixels per step, since
- * foreground runs are long. */
-static int sil_run_end(const uint8_t *row, int x, int w, uint8_t v) {
-  const uint64_t pat = 0x0101010101010101ull * v;
-  for (; x + 8 <= w; x += 8) {
-    uint64_t q;
-    memcpy(&q, row + x, 8);
-    if (q != pat)
-      return x + sil_first_diff(q ^ pat);
-  }
-  while (x < w && row[x] == v)
-    x++;
-  return x;
-}
-
 /* Run boundaries of the pixels equal to v; memchr skips the background
  * (most of a silhouette) at the speed of the C library's vector code. */
 static int sil_transitions(const uint8_t *row, int w, uint8_t v, int *t) {
   int n = 0;
-  for (int x = 0; x < w;) {
-    const uint8_t *p = memchr(row + x, v, (size_t)(w - x));
-    if (!p)
-      break;
-    x = (int)(p - row);
+  for (int x = hc_run_start(row, 0, w, v); x < w;
+       x = hc_run_start(row, x, w, v)) {
     t[n++] = x;
-    x = sil_run_end(row, x, w, v);
+    x = hc_run_end(row, x, w, v);
     t[n++] = x;
   }
   return n;

@@ -1,5 +1,7 @@
 #include "morph.h"
 
+#include "../core/runs.h"
+
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -202,48 +204,6 @@ static int comp_push(comp_set *s, int y, int x0, int x1) {
   return 1;
 }
 
-static uint64_t load64(const uint8_t *p) {
-  uint64_t v;
-  memcpy(&v, p, sizeof v);
-  return v;
-}
-
-/* 0x80 in each byte of v that is nonzero, exactly (the low 7 bits carry
- * into bit 7 only when one is set, and never into the next byte). */
-static uint64_t nonzero_bytes(uint64_t v) {
-  const uint64_t low7 = 0x7f7f7f7f7f7f7f7full;
-  return (((v & low7) + low7) | v) & ~low7;
-}
-
-/* First x' >= x with (row[x'] == 255) == fg, or w. Masks are mostly long
- * runs: 32 bytes are skipped at once when none can qualify (looking for
- * 255: no byte has its high bit set; for the rest: all are 255), then 8 at
- * a time, and the byte is found in its word by counting zero bits. */
-static int scan_to(const uint8_t *row, int x, int w, int fg) {
-  const uint64_t high = 0x8080808080808080ull;
-  for (; x + 32 <= w; x += 32) {
-    uint64_t a = load64(row + x), b = load64(row + x + 8);
-    uint64_t c = load64(row + x + 16), d = load64(row + x + 24);
-    if (fg ? ((a | b | c | d) & high) != 0 : (a & b & c & d) != ~0ull)
-      break;
-  }
-  for (; x + 8 <= w; x += 8) {
-    /* bytes == 255 are the zero bytes of ~v */
-    uint64_t hit = nonzero_bytes(~load64(row + x));
-    hit = fg ? hit ^ high : hit;
-    if (hit) {
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-      return x + __builtin_ctzll(hit) / 8;
-#else
-      break;
-#endif
-    }
-  }
-  while (x < w && (row[x] == HC_FG) != fg)
-    x++;
-  return x;
-}
-
 /* The foreground runs, from the pixels. */
 static hc_status comp_runs(const hc_image *lab, comp_set *s) {
   int w = lab->width, h = lab->height;
@@ -251,11 +211,11 @@ static hc_status comp_runs(const hc_image *lab, comp_set *s) {
   for (int y = 0; y < h; y++) {
     const uint8_t *row = hc_image_row(lab, y);
     s->row_start[y] = s->n;
-    for (int x = scan_to(row, 0, w, 1); x < w;) {
-      int x1 = scan_to(row, x, w, 0);
+    for (int x = hc_run_start(row, 0, w, HC_FG); x < w;) {
+      int x1 = hc_run_end(row, x, w, HC_FG);
       if (!comp_push(s, y, x, x1))
         return hc_fail(HC_E_NOMEM, "component runs of a %dx%d mask", w, h);
-      x = scan_to(row, x1, w, 1);
+      x = hc_run_start(row, x1, w, HC_FG);
     }
   }
   s->row_start[h] = s->n;
