@@ -196,18 +196,13 @@ static void beam_at(beam *bm, const hc_beam_light *L, double x, double y) {
     bm->u[k] = L->directional ? L->c[k] : L->c[k] - bm->pc[k];
 }
 
-static int beam_class(const pbound *q, const beam *bm) {
-  double s0 = 0, s1 = 0;
-  int v = beam_span(q, bm, &s0, &s1);
-  return v >= 0 ? v : beam_class_in(q, bm, s0, s1);
-}
-
-/* A point's beam under light L on the floor z0: hc_floor_grid_class's. */
-static void point_beam(beam *bm, const hc_beam_light *L, double z0, double x,
-                       double y) {
+/* The beam under light L from (x, y) on the floor z0, of half-width hc
+ * there: a point's (hc_floor_grid_class) or a grid cell's. */
+static void point_beam(beam *bm, const hc_beam_light *L, double z0, double hc,
+                       double x, double y) {
   beam b = {{0, 0, z0},
             {0, 0, 0},
-            1e-9,
+            hc,
             L->k,
             L->directional ? 1e9 : 1,
             L->directional ? 1e9 : 1 - 1e-3};
@@ -308,12 +303,12 @@ static hc_status grid_alloc(hc_floor_grid *g, const double u[4]) {
 
 static void grid_mark(hc_floor_grid *g, const hc_beam_light *L, int id,
                       const pbound *q, double z0) {
-  beam bm = {{0, 0, z0},
-             {0, 0, 0},
-             g->cs * 0.7072 + 1e-6,
-             L->k,
-             L->directional ? 1e9 : 1,
-             L->directional ? 1e9 : 1 - 1e-3};
+  beam bm;
+  point_beam(&bm, L, z0, g->cs * 0.7072 + 1e-6, g->x0, g->y0);
+  /* the span along the beam depends on its rise, floor height and widths
+   * only, the same for every cell: worked out once */
+  double s0 = 0, s1 = 0;
+  int span = beam_span(q, &bm, &s0, &s1);
   int i0 = (int)fmax(0, floor((q->rect[0] - g->x0) * g->inv));
   int j0 = (int)fmax(0, floor((q->rect[1] - g->y0) * g->inv));
   int i1 = (int)fmin(g->nx - 1, floor((q->rect[2] - g->x0) * g->inv));
@@ -324,7 +319,7 @@ static void grid_mark(hc_floor_grid *g, const hc_beam_light *L, int id,
       if (*c == HC_VIS_BLOCKED)
         continue;
       beam_at(&bm, L, g->x0 + (i + 0.5) * g->cs, g->y0 + (j + 0.5) * g->cs);
-      int v = beam_class(q, &bm);
+      int v = span >= 0 ? span : beam_class_in(q, &bm, s0, s1);
       *c = (uint8_t)(v > *c ? v : *c);
       if (v == HC_VIS_MIXED)
         g->who[(size_t)j * (size_t)g->nx + (size_t)i] |= 1ull << id;
@@ -363,7 +358,7 @@ hc_status hc_floor_grid_build(hc_floor_grid *g, const hc_beam_light *L,
     return HC_OK; /* grazing light: footprints too long to grid */
   HC_TRY(grid_alloc(g, u));
   beam pt;
-  point_beam(&pt, L, z0, 0, 0);
+  point_beam(&pt, L, z0, 1e-9, 0, 0);
   for (int i = 0; i < n; i++) {
     grid_mark(g, L, i, &q[i], z0);
     q[i].pt_span = beam_span(&q[i], &pt, &q[i].pt_s0, &q[i].pt_s1);
@@ -384,7 +379,7 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
   if (v != HC_VIS_MIXED)
     return v;
   beam bm;
-  point_beam(&bm, &g->light, g->z0, x, y);
+  point_beam(&bm, &g->light, g->z0, 1e-9, x, y);
   v = HC_VIS_CLEAR;
   for (uint64_t m = g->who[c]; m; m &= m - 1) {
     int b = __builtin_ctzll(m);
