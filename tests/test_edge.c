@@ -74,6 +74,19 @@ static void check_columns(const hc_planes *p, const uint8_t *want) {
 }
 
 enum { W = 24, H = 16 };
+
+/* The stage with e on both paths over columns_planes(tenths, label) must
+ * give the columns want. */
+static void columns_case(const int *tenths, const uint8_t *label,
+                         const uint8_t *want, hc_edge_params e) {
+  for (int cl = 0; cl < 2; cl++) {
+    hc_planes p;
+    columns_planes(&p, cl ? tu_cl() : NULL, tenths, label, W, H);
+    run_edge(&p, &e);
+    check_columns(&p, want);
+    hc_planes_release(&p);
+  }
+}
 #define F HC_FG
 #define B HC_BG
 #define S HC_SHADOW
@@ -97,14 +110,7 @@ static void test_hand_worked_outline(void **state) {
   tenths[11] = 3, label[11] = B, want[11] = B;
   tenths[12] = 0, label[12] = B, want[12] = B;
   tenths[13] = 3, label[13] = F, want[13] = B;
-  hc_edge_params e = {0.4f, 3, 20};
-  for (int cl = 0; cl < 2; cl++) {
-    hc_planes p;
-    columns_planes(&p, cl ? tu_cl() : NULL, tenths, label, W, H);
-    run_edge(&p, &e);
-    check_columns(&p, want);
-    hc_planes_release(&p);
-  }
+  columns_case(tenths, label, want, (hc_edge_params){0.4f, 3, 20});
 }
 
 /* The threshold decides: at alpha 0.65 column 10 (a = 0.6) stays
@@ -121,15 +127,8 @@ static void test_threshold(void **state) {
   tenths[11] = 0, label[11] = want_hi[11] = want_lo[11] = B;
   tenths[12] = 0, label[12] = want_hi[12] = want_lo[12] = B;
   tenths[13] = 3, label[13] = F, want_hi[13] = B, want_lo[13] = F;
-  for (int cl = 0; cl < 2; cl++)
-    for (int hi = 0; hi < 2; hi++) {
-      hc_edge_params e = {hi ? 0.65f : 0.25f, 3, 20};
-      hc_planes p;
-      columns_planes(&p, cl ? tu_cl() : NULL, tenths, label, W, H);
-      run_edge(&p, &e);
-      check_columns(&p, hi ? want_hi : want_lo);
-      hc_planes_release(&p);
-    }
+  columns_case(tenths, label, want_hi, (hc_edge_params){0.65f, 3, 20});
+  columns_case(tenths, label, want_lo, (hc_edge_params){0.25f, 3, 20});
 }
 
 /* Nothing is decided without contrast (the plate is the actor's colour), or
@@ -143,13 +142,7 @@ static void test_keeps_label(void **state) {
     tenths[x] = 0, label[x] = B;
   tenths[5] = 10, label[5] = F; /* a line: no pixel of it is solid */
   tenths[6] = 6;                /* a = 0.6, but no solid F within reach */
-  for (int cl = 0; cl < 2; cl++) {
-    hc_planes p;
-    columns_planes(&p, cl ? tu_cl() : NULL, tenths, label, W, H);
-    run_edge(&p, &(hc_edge_params){0.4f, 3, 20});
-    check_columns(&p, label);
-    hc_planes_release(&p);
-  }
+  columns_case(tenths, label, label, (hc_edge_params){0.4f, 3, 20});
   /* Solid red actor on a red plate: |F - B| = 0 < contrast, and with
    * contrast 0 there is no alpha at all (0 / 0): kept either way. */
   for (int x = 0; x < W; x++)
@@ -177,13 +170,7 @@ static void test_keeps_label(void **state) {
   label[10] = want[10] = S;
   for (int y = 0; y < 2; y++) {
     tenths[10] = y ? 6 : 0;
-    for (int cl = 0; cl < 2; cl++) {
-      hc_planes p;
-      columns_planes(&p, cl ? tu_cl() : NULL, tenths, label, W, H);
-      run_edge(&p, &(hc_edge_params){0.4f, 3, 20});
-      check_columns(&p, want);
-      hc_planes_release(&p);
-    }
+    columns_case(tenths, label, want, (hc_edge_params){0.4f, 3, 20});
   }
 }
 
