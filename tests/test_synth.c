@@ -1002,6 +1002,84 @@ static void test_room_lanes_match_scalar(void **state) {
   hc_take_free(t);
 }
 
+/* 1 and the first byte where two images of one shape differ in msg, as
+ * "(x, y) a/b"; 0 when none does. */
+static int first_diff(const hc_image *a, const hc_image *b, char *msg,
+                      size_t n) {
+  for (int y = 0; y < a->height; y++)
+    for (int x = 0; x < a->width * a->channels; x++) {
+      uint8_t u = hc_image_row(a, y)[x], v = hc_image_row(b, y)[x];
+      if (u != v) {
+        snprintf(msg, n, "(%d, %d) %d/%d", x / a->channels, y, u, v);
+        return 1;
+      }
+    }
+  return 0;
+}
+
+#define LANE_MAX_FRAMES 4
+
+/* Every image of every camera (plate, frames and labels) rendered by the
+ * lanes and then by the scalar code: the same bytes. Counts the labelled
+ * pixels in fg and shadow so the caller can see both were exercised. */
+static void lanes_vs_scalar(const hc_synth_opts *o, long *fg, long *shadow) {
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, o), HC_OK);
+  assert_true(t->nframes <= LANE_MAX_FRAMES);
+  for (int c = 0; c < t->ncam; c++) {
+    hc_image rgb[2][LANE_MAX_FRAMES + 1], gt[2][LANE_MAX_FRAMES + 1];
+    for (int way = 0; way < 2; way++) {
+      if (way == 1) /* camera c's renderer, built by the first pass */
+        assert_int_equal(hc_renderer_force_scalar(t->cur, 1), HC_OK);
+      for (int f = -1; f < t->nframes; f++)
+        assert_int_equal(
+            hc_take_render(t, c, f, &rgb[way][f + 1], &gt[way][f + 1]), HC_OK);
+    }
+    for (int f = -1; f < t->nframes; f++) {
+      char at[64];
+      int im = f + 1;
+      assert_true(hc_image_same_shape(&rgb[0][im], &rgb[1][im]));
+      if (first_diff(&rgb[0][im], &rgb[1][im], at, sizeof at))
+        fail_msg("cam %d frame %d: colour differs at %s", c, f, at);
+      if (f >= 0 && first_diff(&gt[0][im], &gt[1][im], at, sizeof at))
+        fail_msg("cam %d frame %d: label differs at %s", c, f, at);
+      for (int y = 0; y < gt[0][im].height && f >= 0; y++)
+        for (int x = 0; x < gt[0][im].width; x++) {
+          *fg += *hc_image_px(&gt[0][im], x, y) == HC_FG;
+          *shadow += *hc_image_px(&gt[0][im], x, y) == HC_SHADOW;
+        }
+      hc_image_release(&rgb[0][im]);
+      hc_image_release(&rgb[1][im]);
+      if (f >= 0) {
+        hc_image_release(&gt[0][im]);
+        hc_image_release(&gt[1][im]);
+      }
+    }
+  }
+  hc_take_free(t);
+}
+
+/* The renderer's lanes (pinhole rays, cached shading, the actors' box,
+ * sensor counts and noise) against the scalar code, byte for byte, at
+ * widths no multiple of 16 or 4 so that every row ends in short runs:
+ * the studio plain, with blur and 4 lamps, and outdoors. */
+static void test_render_lanes_match_scalar(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  long fg = 0, shadow = 0;
+  small_opts(&o, HC_TAKE_STUDIO, 203, 117, 3, 2);
+  o.seed = 3;
+  lanes_vs_scalar(&o, &fg, &shadow);
+  small_opts(&o, HC_TAKE_STUDIO, 161, 90, 3, 2);
+  o.blur = 3;
+  o.lights = 4;
+  lanes_vs_scalar(&o, &fg, &shadow);
+  small_opts(&o, HC_TAKE_OUTDOOR, 203, 101, 1, 2);
+  lanes_vs_scalar(&o, &fg, &shadow);
+  print_message("lanes = scalar: %ld actor, %ld shadow pixels\n", fg, shadow);
+  assert_true(fg > 1000 && shadow > 1000);
+}
+
 /* 160x120, 4 cameras, 3 frames: well under a second outside sanitizers. */
 static void test_small_take_speed(void **state) {
   (void)state;
@@ -1060,6 +1138,7 @@ int main(void) {
       cmocka_unit_test(test_options),
       cmocka_unit_test(test_png_level_same_pixels),
       cmocka_unit_test(test_room_lanes_match_scalar),
+      cmocka_unit_test(test_render_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

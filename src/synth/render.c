@@ -43,7 +43,8 @@ struct hc_renderer {
   float disk[HC_SHADOW_SAMPLES][2];
   double disk_r; /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
-  int avx2; /* the sensor runs may use AVX2 */
+  int avx2;   /* the sensor runs may use AVX2 */
+  int scalar; /* tests: the scalar code wherever lanes stand in for it */
 #ifdef HC_HAVE_AVX2
   uint32_t lut32[4096]; /* lut widened for AVX2 gathers */
 #endif
@@ -387,14 +388,15 @@ typedef struct vis_hint {
   const hc_prim *prims;
 } vis_hint;
 
-static void surface_point(const hc_renderer *r, size_t i, float p[3],
-                          float o[3]) {
+static inline void surface_point(const hc_renderer *r, size_t i, float p[3],
+                                 float o[3]) {
   const float *d = r->dir + 3 * i, *n = r->nrm + 3 * i;
-  for (int k = 0; k < 3; k++)
-    p[k] = r->org[k] + r->bgt[i] * d[k];
+  float t = r->bgt[i]; /* read once: the stores below may alias it */
   int floor = r->surf[i] == HC_SURF_FLOOR;
-  for (int k = 0; k < 3; k++) /* floor rays start exactly at z = EPS */
+  for (int k = 0; k < 3; k++) { /* floor rays start exactly at z = EPS */
+    p[k] = r->org[k] + t * d[k];
     o[k] = floor ? (k == 2 ? EPS : p[k]) : p[k] + EPS * n[k];
+  }
 }
 
 /* h: what the moving solids do (then c->occ holds the static solids
@@ -653,6 +655,11 @@ sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
 static void sensor_run16(const hc_renderer *r, const float *dn,
                          const float *sig, uint32_t key, size_t i,
                          uint8_t *px) {
+  if (r->scalar) {
+    for (int k = 0; k < 16; k++)
+      sensor_out(r, dn + 3 * k, sig + 3 * k, key, i + (size_t)k, px + 3 * k);
+    return;
+  }
 #ifdef HC_HAVE_AVX2
   if (r->avx2) {
     sensor_run16_avx2(r->lut32, dn, sig, key, i, px);
@@ -673,6 +680,27 @@ static void sensor_counts(const hc_renderer *r, const hc_sensor *s, size_t i,
   for (int k = 0; k < 3; k++) {
     dn[k] = sensor_dn(s, c[k] * g);
     sig[k] = sensor_sigma(s, dn[k]);
+  }
+}
+
+/* sensor_counts of the 16 pixels from i0 (colours col, 48 values), 16
+ * values per step: sensor_dn and sensor_sigma in their operation order. */
+static inline void sensor_counts16(const hc_renderer *r, const hc_sensor *s,
+                                   size_t i0, const float *col, float *dn,
+                                   float *sig) {
+  float g[48];
+  for (int k = 0; k < 16; k++)
+    g[3 * k] = g[3 * k + 1] = g[3 * k + 2] = r->vig[i0 + (size_t)k];
+  for (int q = 0; q < 48; q += 16) {
+    v16f c, v, vd, vs;
+    memcpy(&c, col + q, sizeof c);
+    memcpy(&v, g + q, sizeof v);
+    vd = c * v * s->exposure * 4095.0f;
+    vs = 0.5f * V16_POS0(vd) + 6.25f;
+    v16_sqrt(&vs);
+    vs = s->noise * vs;
+    memcpy(dn + q, &vd, sizeof vd);
+    memcpy(sig + q, &vs, sizeof vs);
   }
 }
 
@@ -738,7 +766,7 @@ static void pinhole_rays16(hc_renderer *r, int y, int x0, int nl) {
 
 static void run_rays(hc_renderer *r, int y, int x0, int nl) {
   size_t i0 = (size_t)y * r->width + (size_t)x0;
-  if (r->colx) {
+  if (r->colx && !r->scalar) {
     pinhole_rays16(r, y, x0, nl);
     return;
   }
@@ -762,19 +790,16 @@ static void chunk_setup(hc_renderer *r, int y, int x0, int nl) {
   float o[16][3];
   int nb = 0, bg[16];
   for (int k = 0; k < nl; k++) {
-    const float *d = r->dir + 3 * (i0 + k), *n = r->nrm + 3 * (i0 + k);
-    float t = r->bgt[i0 + k];
+    const float *d = r->dir + 3 * (i0 + k);
+    float p[3];
     for (int q = 0; q < 3; q++)
       a[q] += d[q];
     bg[k] = r->surf[i0 + k] != HC_SURF_SKY;
     if (!bg[k])
       continue;
-    int floor = r->surf[i0 + k] == HC_SURF_FLOOR;
-    for (int q = 0; q < 3; q++) { /* surface_point, in registers */
-      float pq = r->org[q] + t * d[q];
-      o[k][q] = floor ? (q == 2 ? EPS : pq) : pq + EPS * n[q];
+    surface_point(r, i0 + k, p, o[k]);
+    for (int q = 0; q < 3; q++)
       c[q] += o[k][q];
-    }
     nb++;
   }
   for (int q = 0; q < 3; q++)
@@ -839,9 +864,10 @@ static void cache_row(void *arg, int y) {
     size_t i0 = (size_t)y * r->width + x0;
     run_rays(r, y, x0, nl);
     memset(hs, 0, sizeof hs);
-    if (r->w.hit16) /* the run at once: its textures vectorise */
+    int lanes = r->w.hit16 && !r->scalar;
+    if (lanes) /* the run at once: its textures vectorise */
       r->w.hit16(r->w.ctx, r->org, r->dir + 3 * i0, nl, hs, ok);
-    for (int k = 0; k < nl && !r->w.hit16; k++)
+    for (int k = 0; k < nl && !lanes; k++)
       ok[k] = r->w.hit(r->w.ctx, r->org, r->dir + 3 * (i0 + k), &hs[k]);
     for (int k = 0; k < nl; k++) {
       size_t i = i0 + k;
@@ -856,7 +882,7 @@ static void cache_row(void *arg, int y) {
     chunk_setup(r, y, x0, nl);
     if (!r->base)
       continue;
-    if (j->sc.occ->nb == 0) { /* nothing casts a shadow: 4 lanes a step */
+    if (j->sc.occ->nb == 0 && !r->scalar) { /* no shadows: 4 lanes a step */
       for (int g = 0; g < nl; g += 4)
         shade_run4(r, j->sc.lt, i0 + (size_t)g, nl - g);
       continue;
@@ -946,6 +972,28 @@ static hc_status view_setup(hc_renderer *r, const hc_synth_view *v) {
   return HC_OK;
 }
 
+/* The per-camera cache under the plate's lighting (again after a change
+ * of code path); the sensor counts follow on the next frame. */
+static hc_status build_cache(hc_renderer *r) {
+  light_aux aux[HC_MAX_LIGHTS];
+  occ_set occ = {0};
+  light_aux_init(&r->base_light, aux);
+  for (int i = 0; i < r->w.nstatic; i++) {
+    hc_prim_bounds(&r->w.statics[i], r->sbox[i].lo, r->sbox[i].hi);
+    occ.box[occ.nb++] = r->sbox[i];
+  }
+  occ_finish(&occ, &r->base_light, aux);
+  cache_job j = {r, {&r->base_light, aux, &occ, &r->stat}};
+  atomic_store(&r->failed, 0);
+  hc_parallel_rows(r->threads, r->height, cache_row, &j);
+  r->dn_for.exposure = 0; /* the cached counts are stale */
+  if (atomic_load(&r->failed))
+    return hc_fail(HC_E_INVAL,
+                   "render: the lens distortion cannot be inverted over the "
+                   "whole image (use smaller coefficients)");
+  return HC_OK;
+}
+
 hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
                           const hc_synth_view *v, const hc_lighting *light,
                           int threads) {
@@ -976,28 +1024,19 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
     s = alloc_cache(r, w->static_light);
   if (s == HC_OK)
     s = hc_rt_scene_build(rt, &r->stat, w->statics, w->nstatic);
+  if (s == HC_OK)
+    s = build_cache(r);
   if (s != HC_OK) {
     hc_renderer_free(r);
     return s;
   }
-  light_aux aux[HC_MAX_LIGHTS];
-  occ_set occ = {0};
-  light_aux_init(light, aux);
-  for (int i = 0; i < w->nstatic; i++) {
-    hc_prim_bounds(&w->statics[i], r->sbox[i].lo, r->sbox[i].hi);
-    occ.box[occ.nb++] = r->sbox[i];
-  }
-  occ_finish(&occ, light, aux);
-  cache_job j = {r, {light, aux, &occ, &r->stat}};
-  hc_parallel_rows(r->threads, r->height, cache_row, &j);
-  if (atomic_load(&r->failed)) {
-    hc_renderer_free(r);
-    return hc_fail(HC_E_INVAL,
-                   "render: the lens distortion cannot be inverted over the "
-                   "whole image (use smaller coefficients)");
-  }
   *out = r;
   return HC_OK;
+}
+
+hc_status hc_renderer_force_scalar(hc_renderer *r, int on) {
+  r->scalar = on != 0;
+  return build_cache(r); /* the cache's runs take the chosen code too */
 }
 
 /* ---- frames ----------------------------------------------------------- */
@@ -1272,7 +1311,7 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   for (int sc = 0; sc < j->ns && !near; sc++)
     for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
       near = chunk_sees(ch, &j->bview[sc][b]);
-  int k4 = near ? nl / 4 * 4 : 0; /* 4 lanes a step, then the tail */
+  int k4 = near && !r->scalar ? nl / 4 * 4 : 0; /* 4 lanes, then the tail */
   for (int k = 0; k < k4; k += 4)
     reach_hit4(j, i0 + (size_t)k, cand + k);
   for (int k = k4; k < nl && near; k++)
@@ -1380,25 +1419,12 @@ static void quick_labels(const frame_job *j, size_t i0, uint8_t *g, int label) {
     g[k] = (uint8_t)bg_label(j, i0 + (size_t)k, NULL);
 }
 
-/* sensor_counts of the lanes in lit of a full run from pixel i0 (colours
- * col), 16 values per step in sensor_counts' operation order. */
+/* sensor_counts16 of the lanes in lit of a full run from pixel i0. */
 static void counts16(const hc_renderer *r, const hc_sensor *s, size_t i0,
                      const float col[48], unsigned lit, float dn[48],
                      float sig[48]) {
-  float g[48], d[48], e[48];
-  for (int k = 0; k < 16; k++)
-    g[3 * k] = g[3 * k + 1] = g[3 * k + 2] = r->vig[i0 + (size_t)k];
-  for (int q = 0; q < 48; q += 16) {
-    v16f c, v, vd, vs;
-    memcpy(&c, col + q, sizeof c);
-    memcpy(&v, g + q, sizeof v);
-    vd = c * v * s->exposure * 4095.0f;
-    vs = 0.5f * V16_POS0(vd) + 6.25f;
-    v16_sqrt(&vs);
-    vs = s->noise * vs;
-    memcpy(d + q, &vd, sizeof vd);
-    memcpy(e + q, &vs, sizeof vs);
-  }
+  float d[48], e[48];
+  sensor_counts16(r, s, i0, col, d, e);
   for (; lit; lit &= lit - 1) {
     int k = __builtin_ctz(lit);
     memcpy(dn + 3 * k, d + 3 * k, 3 * sizeof(float));
@@ -1434,7 +1460,7 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
         /* the cached colour: its cached counts (the same values) */
         memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
         memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
-      } else if (nl == 16) { /* counted below, 16 values a step */
+      } else if (nl == 16 && !r->scalar) { /* counted below, 16 a step */
         memcpy(col + 3 * k, acc, sizeof acc);
         lit |= 1u << k;
       } else {
@@ -1492,36 +1518,14 @@ typedef struct dn_job {
   const hc_sensor *s;
 } dn_job;
 
-/* sensor_counts of 16 cached pixels from i, 16 values per step. */
-static void dn_run16(hc_renderer *r, const hc_sensor *s, size_t i) {
-  float g[48];
-  for (int k = 0; k < 48; k++)
-    g[k] = r->vig[i + (size_t)(k / 3)];
-  for (int q = 0; q < 48; q += 16) {
-    v16f c, v, dn, sig;
-    memcpy(&c, r->base + 3 * i + (size_t)q, sizeof c);
-    memcpy(&v, g + q, sizeof v);
-    dn = c * v * s->exposure * 4095.0f;
-    sig = 0.5f * V16_POS0(dn) + 6.25f;
-    v16_sqrt(&sig);
-    sig = s->noise * sig;
-    memcpy(r->dn + 3 * i + (size_t)q, &dn, sizeof dn);
-    memcpy(r->sig + 3 * i + (size_t)q, &sig, sizeof sig);
-  }
-}
-
 static void dn_row(void *arg, int y) {
   dn_job *j = arg;
   hc_renderer *r = j->r;
   size_t i = (size_t)y * r->width, end = i + (size_t)r->width;
-  for (; i + 16 <= end; i += 16)
-    dn_run16(r, j->s, i);
+  for (; i + 16 <= end && !r->scalar; i += 16)
+    sensor_counts16(r, j->s, i, r->base + 3 * i, r->dn + 3 * i, r->sig + 3 * i);
   for (; i < end; i++)
-    for (int k = 0; k < 3; k++) {
-      float dn = sensor_dn(j->s, r->base[3 * i + k] * r->vig[i]);
-      r->dn[3 * i + k] = dn;
-      r->sig[3 * i + k] = sensor_sigma(j->s, dn);
-    }
+    sensor_counts(r, j->s, i, r->base + 3 * i, r->dn + 3 * i, r->sig + 3 * i);
 }
 
 static void ensure_dn(hc_renderer *r, const hc_sensor *s) {

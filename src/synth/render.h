@@ -114,6 +114,11 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
                           int threads);
 void hc_renderer_free(hc_renderer *r);
 
+/* For tests: on = 1 sends every run of pixels down the scalar code that
+ * its lanes (4- and 16-wide paths) must match byte for byte; 0 back to
+ * the lanes. Rebuilds the camera's cache. */
+hc_status hc_renderer_force_scalar(hc_renderer *r, int on);
+
 /* Renders f (nprims 0: the empty plate) into rgb (3 channels, allocated
  * here) and, when gt is not NULL, the labels (1 channel). noise_key
  * selects the sensor-noise realisation. */
