@@ -376,6 +376,166 @@ static void test_edge_before_components(void **state) {
   assert_true(morph >= 0 && edge > morph && comp > edge);
 }
 
+/* ---- frames in flight ---------------------------------------------------- */
+
+enum { NMOVE = 7 };
+/* Frame k of a take: the plate with a red block [30 + 6k, 50 + 6k) x
+ * [20, 70) (the actor walking right); `shade` shifts the room's green. */
+static int in_mover(int k, int x, int y) {
+  return x >= 30 + 6 * k && x < 50 + 6 * k && y >= 20 && y < 70;
+}
+
+static void make_take(hc_image *plate, hc_image frames[NMOVE], int shade) {
+  uint32_t seed = 77u + (uint32_t)shade;
+  assert_int_equal(hc_image_new(plate, W, H, 4), HC_OK);
+  tu_fill(plate, 55, 150 + shade, 65, 3, &seed);
+  for (int k = 0; k < NMOVE; k++) {
+    assert_int_equal(hc_image_copy(&frames[k], plate), HC_OK);
+    for (int y = 0; y < H; y++)
+      for (int x = 0; x < W; x++)
+        if (in_mover(k, x, y)) {
+          uint8_t *p = hc_image_px(&frames[k], x, y);
+          p[0] = 200, p[1] = 60, p[2] = 60;
+        }
+  }
+}
+
+/* The block's inside (2 px in from its outline, AGF's reach) is
+ * foreground, everything 2 px or more outside it background. */
+static void expect_mover(const hc_image *m, int k) {
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      int inner = in_mover(k, x - 2, y) && in_mover(k, x + 2, y) &&
+                  in_mover(k, x, y - 2) && in_mover(k, x, y + 2);
+      int near = in_mover(k, x - 1, y) || in_mover(k, x + 1, y) ||
+                 in_mover(k, x, y - 1) || in_mover(k, x, y + 1);
+      uint8_t v = *hc_image_px(m, x, y);
+      if ((inner && v != HC_FG) || (!near && !in_mover(k, x, y) && v))
+        fail_msg("frame %d: pixel (%d,%d) is %d", k, x, y, v);
+    }
+}
+
+static void release_take(hc_image *plate, hc_image *frames, hc_image *masks) {
+  hc_image_release(plate);
+  for (int k = 0; k < NMOVE; k++) {
+    hc_image_release(&frames[k]);
+    hc_image_release(&masks[k]);
+  }
+}
+
+/* Two takes in a row (the plate changes in between, while a lane made
+ * for the first lives on), each segmented one frame at a time and then
+ * with 2 and 3 frames in flight: the same masks, on the device and on the
+ * C path, and each the block of its frame. */
+static void lanes_match(hc_cl *cl) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, cl, W, H, &cfg), HC_OK);
+  for (int shade = 0; shade <= 20; shade += 20) {
+    hc_image plate, frames[NMOVE], one[NMOVE], many[NMOVE];
+    make_take(&plate, frames, shade);
+    assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+    for (int k = 0; k < NMOVE; k++) {
+      assert_int_equal(hc_image_new(&one[k], W, H, 1), HC_OK);
+      assert_int_equal(hc_image_new(&many[k], W, H, 1), HC_OK);
+      assert_int_equal(hc_pipeline_run(pl, &frames[k], &one[k]), HC_OK);
+      expect_mover(&one[k], k);
+    }
+    for (int lanes = 2; lanes <= 3; lanes++) {
+      assert_int_equal(hc_pipeline_set_lanes(pl, lanes), HC_OK);
+      assert_int_equal(hc_pipeline_lanes(pl), lanes);
+      for (int k = 0; k < NMOVE; k++)
+        memset(many[k].data, 7, many[k].stride * H);
+      hc_status st[NMOVE];
+      assert_int_equal(hc_pipeline_run_many(pl, frames, many, NMOVE, st),
+                       HC_OK);
+      for (int k = 0; k < NMOVE; k++) {
+        assert_int_equal(st[k], HC_OK);
+        if (tu_mask_diff(&many[k], &one[k]))
+          fail_msg("%d in flight, frame %d: %ld pixels differ", lanes, k,
+                   tu_mask_diff(&many[k], &one[k]));
+      }
+    }
+    release_take(&plate, frames, one); /* lane 1 lives on into take 2 */
+    for (int k = 0; k < NMOVE; k++)
+      hc_image_release(&many[k]);
+  }
+  assert_int_equal(hc_pipeline_uses_cl(pl), cl != NULL);
+  hc_pipeline_release(pl);
+}
+
+static void test_lanes_match_one_at_a_time(void **state) {
+  (void)state;
+  lanes_match(tu_cl());
+  lanes_match(NULL);
+}
+
+/* A frame of the wrong size among good ones: its own status says so, the
+ * call returns it, and every other frame is still segmented. */
+static void test_lanes_report_bad_frames(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+  hc_image plate, frames[NMOVE], masks[NMOVE];
+  make_take(&plate, frames, 0);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  hc_image_release(&frames[4]);
+  assert_int_equal(hc_image_new(&frames[4], W - 1, H, 4), HC_OK);
+  for (int k = 0; k < NMOVE; k++)
+    assert_int_equal(hc_image_new(&masks[k], W, H, 1), HC_OK);
+  assert_int_equal(hc_pipeline_set_lanes(pl, 2), HC_OK);
+  hc_status st[NMOVE];
+  assert_int_equal(hc_pipeline_run_many(pl, frames, masks, NMOVE, st),
+                   HC_E_SIZE);
+  assert_non_null(strstr(hc_last_error(), "120x91"));
+  for (int k = 0; k < NMOVE; k++) {
+    assert_int_equal(st[k], k == 4 ? HC_E_SIZE : HC_OK);
+    if (k != 4)
+      expect_mover(&masks[k], k);
+  }
+  assert_int_equal(hc_pipeline_run_many(pl, frames, masks, -1, NULL),
+                   HC_E_INVAL);
+  assert_int_equal(hc_pipeline_run_many(pl, frames, masks, 0, NULL), HC_OK);
+  assert_int_equal(hc_pipeline_set_lanes(pl, 0), HC_E_INVAL);
+  assert_int_equal(hc_pipeline_set_lanes(pl, HC_PIPELINE_MAX_LANES + 1),
+                   HC_E_INVAL);
+  assert_int_equal(hc_pipeline_lanes(pl), 2);
+  hc_pipeline_release(pl);
+  release_take(&plate, frames, masks);
+}
+
+/* Lane planes read the lender's plate side and refuse to write it; a
+ * lane needs a device exactly when its lender has one. */
+static void test_lane_planes_borrow(void **state) {
+  (void)state;
+  hc_planes owner, lane;
+  assert_int_equal(hc_planes_new(&owner, tu_cl(), W, H), HC_OK);
+  assert_int_equal(hc_planes_new_lane(&lane, &owner, NULL), HC_E_INVAL);
+  hc_cl *sib;
+  assert_int_equal(hc_cl_new_sibling(&sib, tu_cl()), HC_OK);
+  assert_int_equal(hc_planes_new_lane(&lane, &owner, sib), HC_OK);
+  assert_ptr_equal(lane.plate_d, owner.plate_d);
+  assert_ptr_equal(lane.plate.data, owner.plate.data);
+  assert_ptr_not_equal(lane.label.data, owner.label.data);
+  assert_true(lane.scratch_d != owner.scratch_d);
+  hc_image plate;
+  assert_int_equal(hc_image_new(&plate, W, H, 4), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&lane, &plate), HC_E_INVAL);
+  assert_int_equal(hc_planes_set_spread(&lane, &lane.label), HC_E_INVAL);
+  assert_int_equal(hc_planes_set_ground(&lane, &lane.label), HC_E_INVAL);
+  /* Only its own planes count, and releasing it frees only those. */
+  assert_int_equal(hc_planes_host_bytes(&lane), lane.label.stride * H);
+  hc_planes_release(&lane);
+  hc_cl_release(sib);
+  assert_non_null(owner.plate.data);
+  assert_int_equal(hc_planes_set_plate(&owner, &plate), HC_OK);
+  hc_planes_release(&owner);
+  hc_image_release(&plate);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults_give_actor),
@@ -388,6 +548,9 @@ int main(void) {
       cmocka_unit_test(test_c_path_needs_host_frame),
       cmocka_unit_test(test_fallback_to_c),
       cmocka_unit_test(test_edge_before_components),
+      cmocka_unit_test(test_lanes_match_one_at_a_time),
+      cmocka_unit_test(test_lanes_report_bad_frames),
+      cmocka_unit_test(test_lane_planes_borrow),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

@@ -127,6 +127,19 @@ static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
   return ms;
 }
 
+/* Two frames in flight (hc_pipeline_set_lanes): pairs of frames, each
+ * pair segmented at once, as a node with two frames in flight would. */
+static double time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
+                         hc_image masks[2]) {
+  hc_pipeline_run_many(pl, frames, masks, n < 2 ? n : 2, NULL); /* warm-up */
+  uint64_t t0 = hc_now_ns();
+  for (int i = 0; i < n; i += 2)
+    if (hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
+                             NULL) != HC_OK)
+      fprintf(stderr, "bench: frames %d..: %s\n", i, hc_last_error());
+  return (double)(hc_now_ns() - t0) / 1e6 / n;
+}
+
 static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
   hc_mog2 *m;
   if (hc_mog2_new(&m, 500, 16, 1) != HC_OK)
@@ -206,6 +219,20 @@ static int bench_seg(const bench_args *a) {
          dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
          hc_peak_rss_bytes() / 1e6);
   print_stage_times(pl);
+  hc_pipeline_set_profile(pl, 0);
+  hc_image pair[2] = {mask, {0}};
+  double ms_two = 0;
+  if (hc_image_new(&pair[1], a->width, a->height, 1) == HC_OK &&
+      hc_pipeline_set_lanes(pl, 2) == HC_OK) {
+    ms_two = time_lanes(pl, frames, n, pair);
+    printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
+           " %.2fx MOG2, %.1fx the floor; buffers %.1f MB\n",
+           ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
+           hc_pipeline_buffer_bytes(pl) / 1e6);
+  } else {
+    fprintf(stderr, "bench: two frames in flight: %s\n", hc_last_error());
+  }
+  hc_image_release(&pair[1]);
   hc_pipeline_release(pl);
   /* The optional edge stage (off by default) on top, for its cost. */
   cfg.edge.alpha = 0.4f;

@@ -354,6 +354,37 @@ void hc_cl_buffer_release(hc_cl *cl, cl_mem *buf, size_t bytes) {
 
 size_t hc_cl_bytes_allocated(const hc_cl *cl) { return cl->allocated; }
 
+hc_status hc_cl_new_sibling(hc_cl **out, const hc_cl *parent) {
+  *out = NULL;
+  hc_cl *cl = calloc(1, sizeof *cl);
+  if (!cl)
+    return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
+  cl->platform = parent->platform;
+  cl->device = parent->device;
+  cl->profile = parent->profile;
+  cl->host_unified = parent->host_unified;
+  cl->base_align = parent->base_align;
+  memcpy(cl->describe, parent->describe, sizeof cl->describe);
+  /* The context and program are shared (reference counted); the queue and
+   * the kernel objects are the sibling's own, since clSetKernelArg on one
+   * kernel from two threads is not safe. */
+  cl->context = parent->context;
+  cl->program = parent->program;
+  clRetainContext(cl->context);
+  clRetainProgram(cl->program);
+  cl_int err;
+  cl->queue =
+      clCreateCommandQueue(cl->context, cl->device,
+                           cl->profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err);
+  hc_status s = hc_cl_check(err, "clCreateCommandQueue");
+  if (s != HC_OK) {
+    hc_cl_release(cl);
+    return s;
+  }
+  *out = cl;
+  return HC_OK;
+}
+
 int hc_cl_host_unified(const hc_cl *cl) { return cl->host_unified; }
 
 int hc_cl_can_wrap_host(const hc_cl *cl, const void *host) {

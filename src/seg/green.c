@@ -209,7 +209,14 @@ static hc_status agf_build_pass(hc_planes *p, hc_plate_cache *c,
  * (hc_cleanplate) never pays for it. */
 static hc_status agf_plate_pass(hc_planes *p, const hc_green_params *g,
                                 cl_mem *pass, cl_mem *means, int *use_pass) {
-  hc_plate_cache *c;
+  hc_plate_cache *c = p->plate_cache;
+  if (p->lender) { /* the lender's cache, as it is: lanes only read it */
+    *use_pass = c && c->green_valid && c->green_alpha1 == g->alpha1 &&
+                c->green_alpha2 == g->alpha2;
+    *pass = *use_pass ? c->green_pass_d : p->label_d;
+    *means = *use_pass ? c->green_means_d : p->scratch_d;
+    return HC_OK;
+  }
   HC_TRY(hc_plate_cache_get(p, &c));
   if (c->green_alpha1 != g->alpha1 || c->green_alpha2 != g->alpha2) {
     c->green_valid = 0;
@@ -247,6 +254,20 @@ static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
                     sizeof(float), &g->alpha1, sizeof(float), &g->alpha2,
                     sizeof(float), &g->t, sizeof(int), &use_pass, (size_t)0));
   return hc_cl_run2d(p->cl, k, gx, gy, "green");
+}
+
+hc_status hc_green_prepare(hc_planes *p, const hc_green_params *g) {
+  HC_TRY(hc_green_check(g));
+  if (!p->cl || p->lender || g->mode != HC_GREEN_AGF)
+    return HC_OK;
+  hc_plate_cache *c;
+  HC_TRY(hc_plate_cache_get(p, &c));
+  if (c->green_valid && c->green_alpha1 == g->alpha1 &&
+      c->green_alpha2 == g->alpha2)
+    return HC_OK;
+  c->green_alpha1 = g->alpha1;
+  c->green_alpha2 = g->alpha2;
+  return agf_build_pass(p, c, g);
 }
 
 hc_status hc_green_cl(hc_planes *p, const hc_green_params *g) {

@@ -50,6 +50,10 @@ hc_status hc_green_ref(hc_planes *p, const hc_green_params *g);
 hc_status hc_green_plate_pass_ref(const hc_planes *p, float alpha1,
                                   float alpha2, uint8_t *bits);
 hc_status hc_green_cl(hc_planes *p, const hc_green_params *g);
+/* Builds AGF's plate cache now (it is otherwise built on a plate's second
+ * frame), so that lane planes (hc_planes_new_lane) find it; a no-op
+ * without a device, on lane planes, for other modes and once built. */
+hc_status hc_green_prepare(hc_planes *p, const hc_green_params *g);
 
 extern const hc_stage hc_stage_green;
 

@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "../core/log.h"
+#include "../core/parallel.h"
 #include "../core/timing.h"
 #include "bgsub.h"
 #include "cleanplate.h"
@@ -35,11 +36,26 @@ struct hc_pipeline {
   hc_image green_removed; /* debug: 255 where the green filter removed */
   hc_stage_time times[NSLOTS];
   int fail_next_cl; /* tests: 1 + index of a stage whose next CL run fails */
+  /* Frames in flight (hc_pipeline_set_lanes): lanes 1.. are pipelines of
+   * their own over lane planes; a lane has a parent and its own runtime. */
+  int nlanes;
+  hc_pipeline *lane[HC_PIPELINE_MAX_LANES];
+  hc_pipeline *parent;
+  hc_cl *own_cl;
 };
 
 int hc_pipeline_stages(const hc_stage *const **stages) {
   *stages = studio_stages;
   return NSTAGES;
+}
+
+static void name_slots(hc_pipeline *pl) {
+  for (int i = 0; i < NSTAGES; i++)
+    pl->times[i].stage = studio_stages[i]->name;
+  pl->times[SLOT_UPLOAD].stage = "upload";
+  pl->times[SLOT_DOWNLOAD].stage = "download";
+  pl->times[SLOT_MASK].stage = "mask";
+  pl->nlanes = 1;
 }
 
 hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
@@ -59,19 +75,24 @@ hc_status hc_pipeline_new(hc_pipeline **out, hc_cl *cl, int width, int height,
     return s;
   }
   pl->use_cl = cl != NULL;
-  for (int i = 0; i < NSTAGES; i++)
-    pl->times[i].stage = studio_stages[i]->name;
-  pl->times[SLOT_UPLOAD].stage = "upload";
-  pl->times[SLOT_DOWNLOAD].stage = "download";
-  pl->times[SLOT_MASK].stage = "mask";
+  name_slots(pl);
   *out = pl;
   return HC_OK;
+}
+
+static void release_lanes(hc_pipeline *pl, int keep) {
+  for (; pl->nlanes > keep; pl->nlanes--) {
+    hc_pipeline_release(pl->lane[pl->nlanes - 1]);
+    pl->lane[pl->nlanes - 1] = NULL;
+  }
 }
 
 void hc_pipeline_release(hc_pipeline *pl) {
   if (!pl)
     return;
+  release_lanes(pl, 1);
   hc_planes_release(&pl->planes);
+  hc_cl_release(pl->own_cl); /* after the planes: they use its queue */
   hc_image_release(&pl->green_removed);
   free(pl);
 }
@@ -316,4 +337,119 @@ hc_status hc_pipeline_fetch_debug(hc_pipeline *pl) {
     return HC_OK;
   HC_TRY(hc_planes_fetch_ground(&pl->planes));
   return hc_planes_fetch_plate(&pl->planes);
+}
+
+/* ---- frames in flight --------------------------------------------------- */
+
+/* A lane: the parent's config, lane planes over the parent's plate side,
+ * and a sibling runtime (own queue and kernels) when the parent has one. */
+static hc_status new_lane(hc_pipeline **out, hc_pipeline *parent) {
+  *out = NULL;
+  hc_pipeline *pl = calloc(1, sizeof *pl);
+  if (!pl)
+    return hc_fail(HC_E_NOMEM, "cannot allocate pipeline lane");
+  pl->cfg = parent->cfg;
+  pl->parent = parent;
+  name_slots(pl);
+  hc_status s = parent->planes.cl
+                    ? hc_cl_new_sibling(&pl->own_cl, parent->planes.cl)
+                    : HC_OK;
+  if (s == HC_OK)
+    s = hc_planes_new_lane(&pl->planes, &parent->planes, pl->own_cl);
+  if (s != HC_OK) {
+    hc_cl_release(pl->own_cl);
+    free(pl);
+    return s;
+  }
+  pl->use_cl = pl->own_cl != NULL;
+  *out = pl;
+  return HC_OK;
+}
+
+hc_status hc_pipeline_set_lanes(hc_pipeline *pl, int lanes) {
+  if (pl->parent)
+    return hc_fail(HC_E_INVAL, "a pipeline lane has no lanes of its own");
+  if (lanes < 1 || lanes > HC_PIPELINE_MAX_LANES)
+    return hc_fail(HC_E_INVAL, "frames in flight must be 1..%d, not %d",
+                   HC_PIPELINE_MAX_LANES, lanes);
+  release_lanes(pl, lanes);
+  while (pl->nlanes < lanes) {
+    HC_TRY(new_lane(&pl->lane[pl->nlanes], pl));
+    pl->nlanes++;
+  }
+  return HC_OK;
+}
+
+int hc_pipeline_lanes(const hc_pipeline *pl) { return pl->nlanes; }
+
+size_t hc_pipeline_buffer_bytes(const hc_pipeline *pl) {
+  size_t n = hc_planes_host_bytes(&pl->planes);
+  n += pl->planes.cl ? hc_cl_bytes_allocated(pl->planes.cl) : 0;
+  for (int i = 1; i < pl->nlanes; i++)
+    n += hc_pipeline_buffer_bytes(pl->lane[i]);
+  return n;
+}
+
+/* Before lanes run beside the parent: the parent's queue has finished
+ * what it wrote (queues do not order each other), AGF's plate cache
+ * exists (lanes only read it), and every lane sees the current plate. */
+static void lanes_ready(hc_pipeline *pl) {
+  hc_planes *p = &pl->planes;
+  if (pl->use_cl) {
+    hc_status s = hc_green_prepare(p, &pl->cfg.green);
+    if (s == HC_OK)
+      s = hc_cl_finish(p->cl);
+    if (s != HC_OK) /* lanes then run without the cache, or fall back */
+      hc_warn("frames in flight: plate cache: %s", hc_last_error());
+  }
+  for (int i = 1; i < pl->nlanes; i++) {
+    hc_pipeline *l = pl->lane[i];
+    hc_planes_borrow(&l->planes);
+    l->has_plate = pl->has_plate;
+    l->use_cl = l->use_cl && pl->use_cl; /* device planes may be stale */
+  }
+}
+
+typedef struct lane_job {
+  hc_pipeline *pl;
+  const hc_image *frames;
+  hc_image *masks;
+  hc_status *status;
+  int first, step, n;
+  int failed; /* index of the lane's first failed frame, or n */
+  hc_error_note note;
+} lane_job;
+
+static void *lane_run(void *arg) {
+  lane_job *j = arg;
+  j->failed = j->n;
+  for (int i = j->first; i < j->n; i += j->step) {
+    hc_status s = hc_pipeline_run(j->pl, &j->frames[i], &j->masks[i]);
+    if (j->status)
+      j->status[i] = s;
+    if (s != HC_OK && j->failed == j->n)
+      j->failed = i;
+    hc_note_keep(&j->note, s);
+  }
+  return NULL;
+}
+
+hc_status hc_pipeline_run_many(hc_pipeline *pl, const hc_image *frames,
+                               hc_image *masks, int n, hc_status *status) {
+  if (n < 0 || (n > 0 && (!frames || !masks)))
+    return hc_fail(HC_E_INVAL, "run_many: %d frames without arrays", n);
+  if (pl->nlanes > 1)
+    lanes_ready(pl);
+  lane_job jobs[HC_PIPELINE_MAX_LANES];
+  for (int k = 0; k < pl->nlanes; k++)
+    jobs[k] = (lane_job){k ? pl->lane[k] : pl, frames, masks, status, k,
+                         pl->nlanes,           n,      n,     {0}};
+  hc_parallel(lane_run, jobs, sizeof jobs[0], pl->nlanes);
+  /* The error of the earliest failed frame, whichever lane it was in. */
+  int worst = -1;
+  for (int k = 0; k < pl->nlanes; k++)
+    if (jobs[k].failed < n &&
+        (worst < 0 || jobs[k].failed < jobs[worst].failed))
+      worst = k;
+  return worst < 0 ? HC_OK : hc_note_raise(&jobs[worst].note);
 }

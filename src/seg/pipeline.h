@@ -30,6 +30,27 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame);
 hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
                           hc_image *mask);
 
+/* Frames in flight: with lanes > 1, hc_pipeline_run_many segments that
+ * many frames at once, each lane on a thread of its own with its own
+ * command queue and per-frame planes, all reading this pipeline's plate,
+ * spread, ground region and plate cache (each lane costs a label and a
+ * scratch plane, about 6 MB at 1080p). On PoCL's CPU device the stages
+ * leave cores idle between launches and while the host works (components,
+ * the threshold); a second frame fills them. Results are the same as one
+ * frame at a time. 1 (the default) releases the lanes. */
+#define HC_PIPELINE_MAX_LANES 4
+hc_status hc_pipeline_set_lanes(hc_pipeline *pl, int lanes);
+int hc_pipeline_lanes(const hc_pipeline *pl);
+/* Segments frames[0..n-1] into masks[0..n-1] (as hc_pipeline_run each),
+ * frame i in lane i % lanes. status (NULL or n entries) gets each frame's
+ * result; the return value is the earliest failed frame's (HC_OK when none
+ * failed), and every other frame is still segmented. Set the plate and
+ * spread before, never during, a call. */
+hc_status hc_pipeline_run_many(hc_pipeline *pl, const hc_image *frames,
+                               hc_image *masks, int n, hc_status *status);
+/* Host and device bytes of the pipeline's buffers, its lanes' included. */
+size_t hc_pipeline_buffer_bytes(const hc_pipeline *pl);
+
 /* The planes of the last frame (ground region, plate) for overlays. Host
  * planes are current after hc_pipeline_fetch_debug(). */
 hc_planes *hc_pipeline_planes(hc_pipeline *pl);

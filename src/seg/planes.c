@@ -86,9 +86,74 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   return s;
 }
 
+/* Scratch bytes per pixel that the per-frame stages need: the edge
+ * stage's label copy and list (1.5), bgsub's bins (0.5), morph's three bit
+ * planes (0.4); the clean plate's pyramid and the ground region, which
+ * need more, run on the lender only. */
+#define LANE_SCRATCH_BPP 2
+
+hc_status hc_planes_new_lane(hc_planes *p, const hc_planes *lender, hc_cl *cl) {
+  memset(p, 0, sizeof *p);
+  if (!cl != !lender->cl)
+    return hc_fail(HC_E_INVAL, "lane planes need a device exactly when their "
+                               "lender has one");
+  p->width = lender->width;
+  p->height = lender->height;
+  p->pitch = lender->pitch;
+  p->cl = cl;
+  p->lender = lender;
+  hc_planes_borrow(p);
+  hc_status s = cl ? HC_OK : hc_image_new(&p->frame, p->width, p->height, 4);
+  if (s == HC_OK)
+    s = hc_image_new(&p->label, p->width, p->height, 1);
+  if (s == HC_OK && cl) {
+    p->scratch_bytes = plane_bytes(p, LANE_SCRATCH_BPP);
+    if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
+      p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
+    s = new_label_plane(p);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
+    if (s == HC_OK)
+      s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
+    if (s == HC_OK && !hc_cl_host_unified(cl))
+      s = own_frame_plane(p);
+    if (s == HC_OK)
+      s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
+  }
+  if (s != HC_OK)
+    hc_planes_release(p);
+  return s;
+}
+
+void hc_planes_borrow(hc_planes *p) {
+  const hc_planes *l = p->lender;
+  if (!l)
+    return;
+  p->plate = l->plate;
+  p->ground = l->ground;
+  p->spread = l->spread;
+  p->plate_d = l->plate_d;
+  p->ground_d = l->ground_d;
+  p->spread_d = l->spread_d;
+  p->plate_cache = l->plate_cache;
+}
+
+/* Forgets what lane planes borrowed, so that releasing them frees only
+ * their own planes. */
+static void unborrow(hc_planes *p) {
+  if (!p->lender)
+    return;
+  memset(&p->plate, 0, sizeof p->plate);
+  memset(&p->ground, 0, sizeof p->ground);
+  memset(&p->spread, 0, sizeof p->spread);
+  p->plate_d = p->ground_d = p->spread_d = NULL;
+  p->plate_cache = NULL;
+}
+
 void hc_planes_release(hc_planes *p) {
   /* Uploads are asynchronous and a shared label is host memory: the host
    * planes must outlive the device's work and buffers. */
+  unborrow(p);
   hc_plate_cache_drop(p);
   if (p->cl) {
     hc_cl_finish(p->cl);
@@ -159,10 +224,10 @@ static hc_status to_rgba(hc_image *dst, const hc_image *src) {
 }
 
 size_t hc_planes_host_bytes(const hc_planes *p) {
-  const hc_image *im[5] = {&p->frame, &p->plate, &p->label, &p->ground,
+  const hc_image *im[5] = {&p->frame, &p->label, &p->plate, &p->ground,
                            &p->spread};
   size_t n = 0;
-  for (int i = 0; i < 5; i++)
+  for (int i = 0; i < (p->lender ? 2 : 5); i++) /* the lender counts its own */
     n += im[i]->data ? im[i]->stride * (size_t)im[i]->height : 0;
   return n;
 }
@@ -235,7 +300,17 @@ hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
   return to_rgba(&p->frame, img);
 }
 
+/* Lane planes read their lender's plate-side planes and never write them. */
+static hc_status check_owner(const hc_planes *p, const char *what) {
+  return p->lender ? hc_fail(HC_E_INVAL,
+                             "%s: lane planes share their lender's; set it "
+                             "there",
+                             what)
+                   : HC_OK;
+}
+
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
+  HC_TRY(check_owner(p, "plate"));
   hc_plate_cache_drop(p);
   return set_colour(p, &p->plate, p->plate_d, img, "plate");
 }
@@ -251,10 +326,12 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
 }
 
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
+  HC_TRY(check_owner(p, "ground mask"));
   return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
 }
 
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread) {
+  HC_TRY(check_owner(p, "spread plane"));
   return set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
 }
 

@@ -35,6 +35,10 @@ typedef struct hc_planes {
    * exactly the pitch), so fetching and pushing it copies nothing. */
   int label_shared;
   struct hc_plate_cache *plate_cache; /* plate-derived values (plate_cache.h) */
+  /* Lane planes (hc_planes_new_lane): the plate, spread and ground planes
+   * and the plate cache above are the lender's, read-only; NULL for planes
+   * that own them. */
+  const struct hc_planes *lender;
 } hc_planes;
 
 #define HC_PLANES_AUX_BYTES 65536
@@ -43,6 +47,16 @@ typedef struct hc_planes {
 /* Allocates host planes, and device planes too when cl is given. */
 hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height);
 void hc_planes_release(hc_planes *p);
+/* Planes for a second frame in flight beside `lender`'s: their own frame,
+ * label, scratch (only what per-frame stages need) and aux, on cl (a
+ * sibling of the lender's runtime, or NULL when the lender has no device),
+ * and the lender's plate, spread, ground region and plate cache, which
+ * they never write: setting those on lane planes fails. The lender must
+ * outlive them; hc_planes_borrow picks up its current planes. */
+hc_status hc_planes_new_lane(hc_planes *p, const hc_planes *lender, hc_cl *cl);
+/* Copies the lender's plate-side planes into lane planes again (after the
+ * lender's plate changed); call while neither works. */
+void hc_planes_borrow(hc_planes *p);
 
 /* Copies an RGB or RGBA image into the frame / plate plane(s); sizes must
  * match. Host planes are filled always, device planes when present. */
