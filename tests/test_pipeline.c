@@ -9,6 +9,7 @@
 #include "../src/seg/cleanplate.h"
 #include "../src/seg/edge.h"
 #include "../src/seg/green.h"
+#include "../src/seg/ground.h"
 #include "../src/seg/morph.h"
 #include "../src/seg/pipeline.h"
 #include "../src/seg/shadow.h"
@@ -443,6 +444,9 @@ static void lanes_match(hc_cl *cl) {
       expect_mover(&one[k], k);
     }
     for (int lanes = 2; lanes <= 3; lanes++) {
+      /* Straight after the plate: its upload still queued, no plate
+       * cache yet (hc_green_prepare and the finish in lanes_ready). */
+      assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
       assert_int_equal(hc_pipeline_set_lanes(pl, lanes), HC_OK);
       assert_int_equal(hc_pipeline_lanes(pl), lanes);
       for (int k = 0; k < NMOVE; k++)
@@ -457,11 +461,19 @@ static void lanes_match(hc_cl *cl) {
                    tu_mask_diff(&many[k], &one[k]));
       }
     }
+    if (cl && shade) { /* the parent on the C path: its lanes follow */
+      assert_int_equal(hc_pipeline_fail_next_cl(pl, "bgsub"), HC_OK);
+      assert_int_equal(hc_pipeline_run(pl, &frames[0], &many[0]), HC_OK);
+      assert_int_equal(hc_pipeline_run_many(pl, frames, many, NMOVE, NULL),
+                       HC_OK);
+      for (int k = 0; k < NMOVE; k++)
+        assert_int_equal(tu_mask_diff(&many[k], &one[k]), 0);
+    }
     release_take(&plate, frames, one); /* lane 1 lives on into take 2 */
     for (int k = 0; k < NMOVE; k++)
       hc_image_release(&many[k]);
   }
-  assert_int_equal(hc_pipeline_uses_cl(pl), cl != NULL);
+  assert_false(hc_pipeline_uses_cl(pl)); /* fell back above, or no device */
   hc_pipeline_release(pl);
 }
 
@@ -471,8 +483,10 @@ static void test_lanes_match_one_at_a_time(void **state) {
   lanes_match(NULL);
 }
 
-/* A frame of the wrong size among good ones: its own status says so, the
- * call returns it, and every other frame is still segmented. */
+/* Bad frames among good ones, in both lanes (frame 3 on the second
+ * thread, 4 on the calling one): each status says what was wrong, the
+ * call returns the earliest failure's, and every other frame is still
+ * segmented. */
 static void test_lanes_report_bad_frames(void **state) {
   (void)state;
   hc_seg_config cfg;
@@ -482,8 +496,10 @@ static void test_lanes_report_bad_frames(void **state) {
   hc_image plate, frames[NMOVE], masks[NMOVE];
   make_take(&plate, frames, 0);
   assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  hc_image_release(&frames[3]);
+  assert_int_equal(hc_image_new(&frames[3], W - 1, H, 4), HC_OK);
   hc_image_release(&frames[4]);
-  assert_int_equal(hc_image_new(&frames[4], W - 1, H, 4), HC_OK);
+  assert_int_equal(hc_image_new(&frames[4], W, H, 1), HC_OK);
   for (int k = 0; k < NMOVE; k++)
     assert_int_equal(hc_image_new(&masks[k], W, H, 1), HC_OK);
   assert_int_equal(hc_pipeline_set_lanes(pl, 2), HC_OK);
@@ -492,8 +508,8 @@ static void test_lanes_report_bad_frames(void **state) {
                    HC_E_SIZE);
   assert_non_null(strstr(hc_last_error(), "120x91"));
   for (int k = 0; k < NMOVE; k++) {
-    assert_int_equal(st[k], k == 4 ? HC_E_SIZE : HC_OK);
-    if (k != 4)
+    assert_int_equal(st[k], k == 3 ? HC_E_SIZE : k == 4 ? HC_E_FORMAT : HC_OK);
+    if (k != 3 && k != 4)
       expect_mover(&masks[k], k);
   }
   assert_int_equal(hc_pipeline_run_many(pl, frames, masks, -1, NULL),
@@ -508,29 +524,42 @@ static void test_lanes_report_bad_frames(void **state) {
 }
 
 /* Lane planes read the lender's plate side and refuse to write it; a
- * lane needs a device exactly when its lender has one. */
+ * lane needs a runtime of its own exactly when its lender has one; the
+ * lane's device buffers are its runtime's, and all go with it. */
 static void test_lane_planes_borrow(void **state) {
   (void)state;
   hc_planes owner, lane;
   assert_int_equal(hc_planes_new(&owner, tu_cl(), W, H), HC_OK);
+  size_t owner_bytes = hc_cl_bytes_allocated(tu_cl());
   assert_int_equal(hc_planes_new_lane(&lane, &owner, NULL), HC_E_INVAL);
+  assert_int_equal(hc_planes_new_lane(&lane, &owner, tu_cl()), HC_E_INVAL);
   hc_cl *sib;
   assert_int_equal(hc_cl_new_sibling(&sib, tu_cl()), HC_OK);
+  assert_int_equal(hc_cl_bytes_allocated(sib), 0);
   assert_int_equal(hc_planes_new_lane(&lane, &owner, sib), HC_OK);
   assert_ptr_equal(lane.plate_d, owner.plate_d);
-  assert_ptr_equal(lane.plate.data, owner.plate.data);
+  assert_ptr_equal(lane.ground.data, owner.ground.data);
   assert_ptr_not_equal(lane.label.data, owner.label.data);
-  assert_true(lane.scratch_d != owner.scratch_d);
+  /* scratch (the floor, at this size) and aux, plus the label unless it
+   * is a view of host memory */
+  size_t label = lane.label_shared ? 0 : hc_planes_bytes(&lane, 1);
+  assert_int_equal(hc_cl_bytes_allocated(sib),
+                   HC_PLANES_SCRATCH_MIN + HC_PLANES_AUX_BYTES + label);
+  assert_int_equal(hc_cl_bytes_allocated(tu_cl()), owner_bytes);
   hc_image plate;
   assert_int_equal(hc_image_new(&plate, W, H, 4), HC_OK);
   assert_int_equal(hc_planes_set_plate(&lane, &plate), HC_E_INVAL);
   assert_int_equal(hc_planes_set_spread(&lane, &lane.label), HC_E_INVAL);
   assert_int_equal(hc_planes_set_ground(&lane, &lane.label), HC_E_INVAL);
-  /* Only its own planes count, and releasing it frees only those. */
-  assert_int_equal(hc_planes_host_bytes(&lane), lane.label.stride * H);
+  assert_int_equal(hc_planes_fetch_plate(&lane), HC_E_INVAL);
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  assert_int_equal(hc_ground_cl(&lane, &cfg.ground), HC_E_INVAL);
+  assert_int_equal(hc_cleanplate_cl(&lane, &cfg.cleanplate), HC_E_INVAL);
   hc_planes_release(&lane);
+  assert_int_equal(hc_cl_bytes_allocated(sib), 0);
   hc_cl_release(sib);
-  assert_non_null(owner.plate.data);
+  assert_int_equal(hc_cl_bytes_allocated(tu_cl()), owner_bytes);
   assert_int_equal(hc_planes_set_plate(&owner, &plate), HC_OK);
   hc_planes_release(&owner);
   hc_image_release(&plate);

@@ -137,7 +137,10 @@ static double time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
     if (hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
                              NULL) != HC_OK)
       fprintf(stderr, "bench: frames %d..: %s\n", i, hc_last_error());
-  return (double)(hc_now_ns() - t0) / 1e6 / n;
+  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  if (!hc_pipeline_uses_cl(pl))
+    fprintf(stderr, "bench: a lane fell back to the C path\n");
+  return ms;
 }
 
 static double time_mog2(const hc_image *frames, int n, hc_image *mask) {

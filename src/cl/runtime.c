@@ -361,7 +361,6 @@ hc_status hc_cl_new_sibling(hc_cl **out, const hc_cl *parent) {
     return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
   cl->platform = parent->platform;
   cl->device = parent->device;
-  cl->profile = parent->profile;
   cl->host_unified = parent->host_unified;
   cl->base_align = parent->base_align;
   memcpy(cl->describe, parent->describe, sizeof cl->describe);
@@ -373,9 +372,7 @@ hc_status hc_cl_new_sibling(hc_cl **out, const hc_cl *parent) {
   clRetainContext(cl->context);
   clRetainProgram(cl->program);
   cl_int err;
-  cl->queue =
-      clCreateCommandQueue(cl->context, cl->device,
-                           cl->profile ? CL_QUEUE_PROFILING_ENABLE : 0, &err);
+  cl->queue = clCreateCommandQueue(cl->context, cl->device, 0, &err);
   hc_status s = hc_cl_check(err, "clCreateCommandQueue");
   if (s != HC_OK) {
     hc_cl_release(cl);

@@ -30,8 +30,9 @@ void hc_cl_release(hc_cl *cl);
 /* A second runtime on parent's device and context, with its own command
  * queue and kernel objects, for a second host thread: buffers of either
  * are valid in both, but the queues do not order each other's commands
- * (finish one before the other reads what it wrote). Release it before
- * the parent's buffers that it uses. */
+ * (finish one before the other reads what it wrote). It never profiles
+ * (profiling serialises a queue). Release it before the parent's buffers
+ * that it uses. */
 hc_status hc_cl_new_sibling(hc_cl **out, const hc_cl *parent);
 
 cl_context hc_cl_context(const hc_cl *cl);

@@ -230,6 +230,7 @@ static hc_status ref_pyramid(hc_planes *p, const hc_image *screen, cp_level *lv,
 }
 
 hc_status hc_cleanplate_ref(hc_planes *p, const hc_cleanplate_params *c) {
+  HC_TRY(hc_planes_check_owner(p, "clean plate"));
   HC_TRY(check_planes(p, 1));
   hc_image screen;
   HC_TRY(hc_cleanplate_key_ref(&p->frame, &screen, c));
@@ -405,6 +406,7 @@ static hc_status cl_top_known(hc_planes *p, const cp_dlevel *lv, int n,
 }
 
 hc_status hc_cleanplate_cl(hc_planes *p, const hc_cleanplate_params *c) {
+  HC_TRY(hc_planes_check_owner(p, "clean plate"));
   HC_TRY(check_planes(p, 0));
   HC_TRY(hc_cleanplate_check(c));
   if (!p->cl)

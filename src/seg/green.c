@@ -265,6 +265,8 @@ hc_status hc_green_prepare(hc_planes *p, const hc_green_params *g) {
   if (c->green_valid && c->green_alpha1 == g->alpha1 &&
       c->green_alpha2 == g->alpha2)
     return HC_OK;
+  c->green_valid = 0; /* until the build below has been queued */
+  c->green_frames = 0;
   c->green_alpha1 = g->alpha1;
   c->green_alpha2 = g->alpha2;
   return agf_build_pass(p, c, g);

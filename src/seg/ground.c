@@ -146,6 +146,7 @@ static void grow_ref(hc_planes *p, int32_t *queue, int sx, int sy,
 }
 
 hc_status hc_ground_ref(hc_planes *p, const hc_ground_params *g) {
+  HC_TRY(hc_planes_check_owner(p, "ground region"));
   int sx, sy;
   HC_TRY(hc_ground_seed_xy(g, p->width, p->height, &sx, &sy));
   int32_t *queue = malloc((size_t)p->width * (size_t)p->height * sizeof *queue);
@@ -216,6 +217,7 @@ static hc_status grow_cl(hc_planes *p) {
 }
 
 hc_status hc_ground_cl(hc_planes *p, const hc_ground_params *g) {
+  HC_TRY(hc_planes_check_owner(p, "ground region"));
   int sx, sy;
   HC_TRY(hc_ground_seed_xy(g, p->width, p->height, &sx, &sy));
   HC_TRY(prepare_cl(p, g, sx, sy));

@@ -12,6 +12,7 @@
 #include "green.h"
 #include "ground.h"
 #include "morph.h"
+#include "plate_cache.h"
 #include "shadow.h"
 
 /* The one list: the studio stages in order. */
@@ -98,7 +99,12 @@ void hc_pipeline_release(hc_pipeline *pl) {
 }
 
 hc_planes *hc_pipeline_planes(hc_pipeline *pl) { return &pl->planes; }
-int hc_pipeline_uses_cl(const hc_pipeline *pl) { return pl->use_cl; }
+int hc_pipeline_uses_cl(const hc_pipeline *pl) {
+  int on = pl->use_cl;
+  for (int i = 1; i < pl->nlanes; i++)
+    on &= pl->lane[i]->use_cl;
+  return on;
+}
 void hc_pipeline_set_profile(hc_pipeline *pl, int on) { pl->profile = on; }
 
 int hc_pipeline_times(const hc_pipeline *pl, const hc_stage_time **times) {
@@ -157,6 +163,10 @@ static void fall_back(hc_pipeline *pl, const char *what) {
   hc_warn("OpenCL %s failed (%s); continuing on the C reference path", what,
           hc_last_error());
   pl->use_cl = 0;
+  /* Kernels queued before the failure must not run on under the C path
+   * (a shared label is the same memory), nor read the plate later. */
+  if (pl->planes.cl)
+    hc_cl_finish(pl->planes.cl);
 }
 
 /* Ground region from the current plate, on the device when possible; the
@@ -372,9 +382,14 @@ hc_status hc_pipeline_set_lanes(hc_pipeline *pl, int lanes) {
   if (lanes < 1 || lanes > HC_PIPELINE_MAX_LANES)
     return hc_fail(HC_E_INVAL, "frames in flight must be 1..%d, not %d",
                    HC_PIPELINE_MAX_LANES, lanes);
+  int before = pl->nlanes;
   release_lanes(pl, lanes);
   while (pl->nlanes < lanes) {
-    HC_TRY(new_lane(&pl->lane[pl->nlanes], pl));
+    hc_status s = new_lane(&pl->lane[pl->nlanes], pl);
+    if (s != HC_OK) {
+      release_lanes(pl, before); /* as it was */
+      return s;
+    }
     pl->nlanes++;
   }
   return HC_OK;
@@ -395,18 +410,22 @@ size_t hc_pipeline_buffer_bytes(const hc_pipeline *pl) {
  * exists (lanes only read it), and every lane sees the current plate. */
 static void lanes_ready(hc_pipeline *pl) {
   hc_planes *p = &pl->planes;
-  if (pl->use_cl) {
-    hc_status s = hc_green_prepare(p, &pl->cfg.green);
-    if (s == HC_OK)
-      s = hc_cl_finish(p->cl);
-    if (s != HC_OK) /* lanes then run without the cache, or fall back */
-      hc_warn("frames in flight: plate cache: %s", hc_last_error());
+  int device = pl->use_cl;
+  if (device && hc_green_prepare(p, &pl->cfg.green) != HC_OK) {
+    /* Lanes then run without it; the parent makes a new one of its own,
+     * which the lanes (holding NULL) never see half built. */
+    hc_warn("frames in flight: plate cache: %s", hc_last_error());
+    hc_plate_cache_drop(p);
+  }
+  if (device && hc_cl_finish(p->cl) != HC_OK) {
+    hc_warn("frames in flight: %s; lanes use the C path", hc_last_error());
+    device = 0;
   }
   for (int i = 1; i < pl->nlanes; i++) {
     hc_pipeline *l = pl->lane[i];
     hc_planes_borrow(&l->planes);
     l->has_plate = pl->has_plate;
-    l->use_cl = l->use_cl && pl->use_cl; /* device planes may be stale */
+    l->use_cl = l->use_cl && device; /* device planes may be stale */
   }
 }
 

@@ -37,7 +37,10 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
  * scratch plane, about 6 MB at 1080p). On PoCL's CPU device the stages
  * leave cores idle between launches and while the host works (components,
  * the threshold); a second frame fills them. Results are the same as one
- * frame at a time. 1 (the default) releases the lanes. */
+ * frame at a time. 1 (the default) releases the lanes. On failure the
+ * lanes stay as they were. Profiling, the debug capture and the planes
+ * for overlays describe the calling thread's lane (frames 0, L, 2L, ...)
+ * only. */
 #define HC_PIPELINE_MAX_LANES 4
 hc_status hc_pipeline_set_lanes(hc_pipeline *pl, int lanes);
 int hc_pipeline_lanes(const hc_pipeline *pl);
@@ -48,7 +51,9 @@ int hc_pipeline_lanes(const hc_pipeline *pl);
  * spread before, never during, a call. */
 hc_status hc_pipeline_run_many(hc_pipeline *pl, const hc_image *frames,
                                hc_image *masks, int n, hc_status *status);
-/* Host and device bytes of the pipeline's buffers, its lanes' included. */
+/* Host bytes of the pipeline's planes and device bytes of its runtime (all
+ * that runtime's buffers: the caller's runtime may hold others too), its
+ * lanes' included. */
 size_t hc_pipeline_buffer_bytes(const hc_pipeline *pl);
 
 /* The planes of the last frame (ground region, plate) for overlays. Host
@@ -62,7 +67,8 @@ hc_status hc_pipeline_fetch_debug(hc_pipeline *pl);
 void hc_pipeline_set_debug(hc_pipeline *pl, int on);
 const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl);
 
-/* 1 while the OpenCL path is in use; 0 on the reference path. */
+/* 1 while the OpenCL path is in use (by every lane); 0 once the pipeline,
+ * or one of its lanes, went on on the reference path. */
 int hc_pipeline_uses_cl(const hc_pipeline *pl);
 
 /* Wall time per stage (ms, summed over frames) when profiling is on. */

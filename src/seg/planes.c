@@ -94,8 +94,9 @@ hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
 
 hc_status hc_planes_new_lane(hc_planes *p, const hc_planes *lender, hc_cl *cl) {
   memset(p, 0, sizeof *p);
-  if (!cl != !lender->cl)
-    return hc_fail(HC_E_INVAL, "lane planes need a device exactly when their "
+  if (!cl != !lender->cl || (cl && cl == lender->cl))
+    return hc_fail(HC_E_INVAL, "lane planes need a runtime of their own "
+                               "(hc_cl_new_sibling) exactly when their "
                                "lender has one");
   p->width = lender->width;
   p->height = lender->height;
@@ -300,8 +301,7 @@ hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img) {
   return to_rgba(&p->frame, img);
 }
 
-/* Lane planes read their lender's plate-side planes and never write them. */
-static hc_status check_owner(const hc_planes *p, const char *what) {
+hc_status hc_planes_check_owner(const hc_planes *p, const char *what) {
   return p->lender ? hc_fail(HC_E_INVAL,
                              "%s: lane planes share their lender's; set it "
                              "there",
@@ -310,7 +310,7 @@ static hc_status check_owner(const hc_planes *p, const char *what) {
 }
 
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
-  HC_TRY(check_owner(p, "plate"));
+  HC_TRY(hc_planes_check_owner(p, "plate"));
   hc_plate_cache_drop(p);
   return set_colour(p, &p->plate, p->plate_d, img, "plate");
 }
@@ -326,12 +326,12 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
 }
 
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
-  HC_TRY(check_owner(p, "ground mask"));
+  HC_TRY(hc_planes_check_owner(p, "ground mask"));
   return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
 }
 
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread) {
-  HC_TRY(check_owner(p, "spread plane"));
+  HC_TRY(hc_planes_check_owner(p, "spread plane"));
   return set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
 }
 
@@ -371,10 +371,12 @@ hc_status hc_planes_fetch_label(hc_planes *p) {
 }
 
 hc_status hc_planes_fetch_ground(hc_planes *p) {
+  HC_TRY(hc_planes_check_owner(p, "ground mask"));
   return p->cl ? download(p, p->ground_d, &p->ground) : HC_OK;
 }
 
 hc_status hc_planes_fetch_plate(hc_planes *p) {
+  HC_TRY(hc_planes_check_owner(p, "plate"));
   return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
 }
 

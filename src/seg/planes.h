@@ -54,6 +54,9 @@ void hc_planes_release(hc_planes *p);
  * they never write: setting those on lane planes fails. The lender must
  * outlive them; hc_planes_borrow picks up its current planes. */
 hc_status hc_planes_new_lane(hc_planes *p, const hc_planes *lender, hc_cl *cl);
+/* HC_E_INVAL naming `what` on lane planes: for everything that writes the
+ * plate-side planes or the plate cache. */
+hc_status hc_planes_check_owner(const hc_planes *p, const char *what);
 /* Copies the lender's plate-side planes into lane planes again (after the
  * lender's plate changed); call while neither works. */
 void hc_planes_borrow(hc_planes *p);

@@ -17,7 +17,7 @@ hc_status hc_plate_cache_get(hc_planes *p, hc_plate_cache **out) {
 
 void hc_plate_cache_drop(hc_planes *p) {
   hc_plate_cache *c = p->plate_cache;
-  if (!c)
+  if (!c || p->lender) /* lane planes borrow their lender's */
     return;
   /* OpenCL keeps a buffer alive for kernels queued earlier. */
   hc_cl_buffer_release(p->cl, &c->green_pass_d, hc_plate_cache_green_bytes(p));

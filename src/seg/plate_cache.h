@@ -36,7 +36,8 @@ static inline size_t hc_plate_cache_means_bytes(const hc_planes *p) {
 
 /* The cache of p, allocated (empty, no buffers) on first use. */
 hc_status hc_plate_cache_get(hc_planes *p, hc_plate_cache **out);
-/* Frees the cache and its buffers; the next stage that needs it rebuilds. */
+/* Frees the cache and its buffers; the next stage that needs it rebuilds.
+ * A no-op on lane planes (planes.h), whose cache is their lender's. */
 void hc_plate_cache_drop(hc_planes *p);
 
 #endif
