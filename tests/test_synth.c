@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "../src/core/png.h"
 #include "../src/core/timing.h"
 #include "../src/shim/opencv_shim.h"
 #include "../src/synth/floorgrid.h"
@@ -619,14 +620,13 @@ static long file_size(const char *path) {
   return stat(path, &st) == 0 ? (long)st.st_size : -1;
 }
 
-/* --png-level 0 stores the images uncompressed: the same pixels as the
- * default level, in larger files; the masks stay compressed. */
-static void test_png_level_same_pixels(void **state) {
-  (void)state;
+/* --png-level 0 stores the images uncompressed: the same pixels as level
+ * 1 or Huffman only, in larger files; the masks stay compressed. */
+static void png_level_same_pixels(const char *level) {
   char a[] = "/tmp/hc_synth_a_XXXXXX", b[] = "/tmp/hc_synth_b_XXXXXX";
   assert_non_null(mkdtemp(a));
   assert_non_null(mkdtemp(b));
-  write_take_level(0, a, "1");
+  write_take_level(0, a, level);
   write_take_level(0, b, "0");
   char names[32][48];
   int n = take_image_names(names);
@@ -662,6 +662,12 @@ static void test_png_level_same_pixels(void **state) {
   remove_take(b, truth, nt);
   assert_int_equal(rmdir(a), 0);
   assert_int_equal(rmdir(b), 0);
+}
+
+static void test_png_level_same_pixels(void **state) {
+  (void)state;
+  png_level_same_pixels("1");
+  png_level_same_pixels("huff");
 }
 
 /* Noise-free: the frame equals the plate except near the actor and its
@@ -832,7 +838,10 @@ static void test_options(void **state) {
   expect_error("studio --out d --png-level 13", "--png-level");
   expect_error("studio --out d --png-level -1", "--png-level");
   assert_int_equal(parse("studio --out d", &o, &help), HC_OK);
+  assert_int_equal(o.png_level, HC_PNG_HUFFMAN);
+  assert_int_equal(parse("studio --out d --png-level 1", &o, &help), HC_OK);
   assert_int_equal(o.png_level, 1);
+  expect_error("studio --out d --png-level huffman", "--png-level");
   assert_int_equal(parse("studio --out d --png-level 0", &o, &help), HC_OK);
   assert_int_equal(o.png_level, 0);
   expect_error("outdoor --out d --people 0", "--people");

@@ -2,6 +2,8 @@
  * sections 5 and 11). */
 #include "png.h"
 
+#include "huffdeflate.h"
+
 #include <errno.h>
 #include <libdeflate.h>
 #include <stdio.h>
@@ -60,9 +62,40 @@ static hc_status check_image(const hc_image *im, int level) {
   if (im->channels != 1 && im->channels != 3 && im->channels != 4)
     return hc_fail(HC_E_INVAL, "png: %d channels (want 1, 3 or 4)",
                    im->channels);
-  if (level < 0 || level > 12)
-    return hc_fail(HC_E_INVAL, "png: compression level %d (want 0-12)", level);
+  if (level < HC_PNG_HUFFMAN || level > 12)
+    return hc_fail(HC_E_INVAL,
+                   "png: compression level %d (want 0-12, or %d: Huffman "
+                   "only)",
+                   level, HC_PNG_HUFFMAN);
   return HC_OK;
+}
+
+/* The compressor of a level: libdeflate's, or the literals-only coder. */
+typedef struct {
+  struct libdeflate_compressor *z;
+} png_deflater;
+
+static hc_status deflater_new(png_deflater *d, int level) {
+  d->z = NULL;
+  if (level == HC_PNG_HUFFMAN)
+    return HC_OK;
+  d->z = libdeflate_alloc_compressor(level);
+  if (!d->z) /* no memory, or a libdeflate without this level (0 is new) */
+    return hc_fail(HC_E_INVAL, "png: libdeflate has no compressor at level %d",
+                   level);
+  return HC_OK;
+}
+
+static size_t deflater_bound(const png_deflater *d, size_t n) {
+  return d->z ? libdeflate_zlib_compress_bound(d->z, n) : hc_huff_zlib_bound(n);
+}
+
+static hc_status deflater_run(const png_deflater *d, const uint8_t *src,
+                              size_t n, uint8_t *dst, size_t cap, size_t *len) {
+  if (!d->z)
+    return hc_huff_zlib(src, n, dst, cap, len);
+  *len = libdeflate_zlib_compress(d->z, src, n, dst, cap);
+  return *len ? HC_OK : hc_fail(HC_E_FORMAT, "png: deflate failed");
 }
 
 /* Filters and compresses into the IDAT chunk's data at *buf + off. */
@@ -71,26 +104,22 @@ static hc_status deflate_rows(const hc_image *im, int level, size_t off,
   int ch = im->channels == 1 ? 1 : 3;
   size_t row = (size_t)im->width * ch, raw = (size_t)im->height * (row + 1);
   *buf = NULL;
-  struct libdeflate_compressor *z = libdeflate_alloc_compressor(level);
-  if (!z) /* no memory, or a libdeflate without this level (0 is new) */
-    return hc_fail(HC_E_INVAL, "png: libdeflate has no compressor at level %d",
-                   level);
+  png_deflater z;
+  HC_TRY(deflater_new(&z, level));
   uint8_t *f = malloc(raw), *tmp[2] = {malloc(row), malloc(row)};
-  size_t cap = libdeflate_zlib_compress_bound(z, raw);
+  size_t cap = deflater_bound(&z, raw);
   *buf = f && tmp[0] && tmp[1] ? malloc(off + cap + 24) : NULL;
   hc_status s = HC_OK;
   if (!*buf) {
     s = hc_fail(HC_E_NOMEM, "png: no memory for %dx%d", im->width, im->height);
   } else {
-    filter_rows(im, row, level > 0, f, tmp);
-    *n = libdeflate_zlib_compress(z, f, raw, *buf + off, cap);
-    if (*n == 0)
-      s = hc_fail(HC_E_FORMAT, "png: deflate failed");
+    filter_rows(im, row, level != 0, f, tmp);
+    s = deflater_run(&z, f, raw, *buf + off, cap, n);
   }
   free(f);
   free(tmp[0]);
   free(tmp[1]);
-  libdeflate_free_compressor(z);
+  libdeflate_free_compressor(z.z);
   return s;
 }
 

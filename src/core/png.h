@@ -1,5 +1,5 @@
 /* PNG writer for 8-bit images: one fixed filter (Up; None at level 0) and
- * libdeflate.
+ * libdeflate, or the literals-only coder of huffdeflate.h.
  * libpng tries five filters on every row and zlib's deflate is slower;
  * on noisy 1080p frames this writes about twice as fast, with files about
  * a tenth larger. Readers see an ordinary PNG (any decoder reads it). */
@@ -15,6 +15,12 @@
  * and 0 stores the rows uncompressed (no filter), about 4x faster than 1
  * and about twice the size on noisy frames. */
 #define HC_PNG_LEVEL_FAST 1
+
+/* Not a deflate level: the Up filter, then literals only, one Huffman
+ * code per strip of rows (huffdeflate.h). On noisy frames it is about 4x
+ * faster than level 1 and a little smaller; on flat images (masks), where
+ * runs are everything, it is many times larger. */
+#define HC_PNG_HUFFMAN (-1)
 
 /* Encodes im (1 channel: grey; 3: RGB; 4: RGBA written as RGB, alpha
  * dropped as the other writers do) into a malloc'd *buf of *len bytes. */

@@ -25,9 +25,11 @@ static const char usage[] =
     "  --shutter F          exposure time as a fraction of a frame (0.5)\n"
     "  --noise X            sensor-noise multiplier, 0 = none (1)\n"
     "  --render-only        render, but write only rig.yml and truth/\n"
-    "  --png-level L        deflate level of plates and frames: 0 stores\n"
-    "                       them uncompressed (fastest, about twice the\n"
-    "                       size), 1..12 compress more and more slowly (1)\n"
+    "  --png-level L        how plates and frames are compressed: huff\n"
+    "                       (literals only, a Huffman code per strip:\n"
+    "                       as fast as 0 and smaller than 1 on noisy\n"
+    "                       frames), 0 (stored, about twice the size)\n"
+    "                       or a deflate level 1..12 (huff)\n"
     "  --quiet              no progress on stderr\n"
     "studio options:\n"
     "  --distortion K1[,K2[,P1,P2]]  lens distortion, OpenCV model (0)\n"
@@ -62,7 +64,7 @@ static void defaults(hc_synth_opts *o) {
   o->outfit = HC_OUTFIT_DEFAULT;
   o->motion = HC_MOTION_WALK;
   o->voxel = 0.01;
-  o->png_level = HC_PNG_LEVEL_FAST;
+  o->png_level = HC_PNG_HUFFMAN;
   o->people = 2;
   o->cam_height = 1.6;
   o->cloud_start = o->cloud_end = -2; /* -2: default, -1: none */
@@ -199,8 +201,13 @@ static hc_status parse_opt(const char *k, const char *v, hc_synth_opts *o) {
     return parse_real(k, v, 0, 1, &o->shutter);
   if (!strcmp(k, "--noise"))
     return parse_real(k, v, 0, 20, &o->noise);
-  if (!strcmp(k, "--png-level"))
+  if (!strcmp(k, "--png-level")) {
+    if (!strcmp(v, "huff")) {
+      o->png_level = HC_PNG_HUFFMAN;
+      return HC_OK;
+    }
     return parse_int(k, v, 0, 12, &o->png_level);
+  }
   if (!strcmp(k, "--distortion"))
     return parse_distortion(v, o);
   if (!strcmp(k, "--fov"))

@@ -1,0 +1,235 @@
+#include "huffdeflate.h"
+
+#include <libdeflate.h>
+#include <string.h>
+
+enum { NLIT = 257, NCL = 19, MAX_BITS = 15, MAX_CL_BITS = 7 };
+
+/* Huffman's construction on the used symbols, leaves sorted by count and
+ * the merged nodes taken in the order they are made (two queues); the
+ * depth of each leaf is its code length. */
+static int build_lengths(const uint64_t *w0, int n, uint8_t *len) {
+  int leaf[288], m = 0;
+  for (int s = 0; s < n; s++) {
+    len[s] = 0;
+    if (w0[s])
+      leaf[m++] = s;
+  }
+  for (int i = 1; i < m; i++) /* insertion sort by count, then symbol */
+    for (int j = i; j > 0 && w0[leaf[j - 1]] > w0[leaf[j]]; j--) {
+      int t = leaf[j];
+      leaf[j] = leaf[j - 1];
+      leaf[j - 1] = t;
+    }
+  if (m == 1)
+    len[leaf[0]] = 1;
+  if (m <= 1)
+    return m;
+  uint64_t w[2 * 288];
+  int parent[2 * 288] = {0}, depth[2 * 288], i = 0, j = m;
+  for (int k = 0; k < m; k++)
+    w[k] = w0[leaf[k]];
+  for (int k = m; k < 2 * m - 1; k++) {
+    int pick[2];
+    for (int q = 0; q < 2; q++)
+      pick[q] = i < m && (j >= k || w[i] <= w[j]) ? i++ : j++;
+    w[k] = w[pick[0]] + w[pick[1]];
+    parent[pick[0]] = parent[pick[1]] = k;
+  }
+  int longest = 0;
+  depth[2 * m - 2] = 0;
+  for (int k = 2 * m - 3; k >= 0; k--) /* a parent comes after its children */
+    depth[k] = depth[parent[k]] + 1;
+  for (int k = 0; k < m; k++) {
+    len[leaf[k]] = (uint8_t)depth[k];
+    longest = depth[k] > longest ? depth[k] : longest;
+  }
+  return longest;
+}
+
+void hc_huff_code_lengths(const uint32_t *freq, int n, int max, uint8_t *len) {
+  uint64_t w[288];
+  for (int s = 0; s < n; s++)
+    w[s] = freq[s];
+  while (build_lengths(w, n, len) > max)
+    for (int s = 0; s < n; s++)
+      w[s] = (w[s] + 1) / 2;
+}
+
+/* Canonical codes of the lengths (RFC 1951 3.2.2), bit-reversed: deflate
+ * sends a code's first bit first into a stream filled from the LSB. */
+static void canonical_codes(const uint8_t *len, int n, uint16_t *code) {
+  int count[MAX_BITS + 1] = {0}, next[MAX_BITS + 1];
+  for (int s = 0; s < n; s++)
+    count[len[s]]++;
+  count[0] = 0;
+  for (int b = 1, c = 0; b <= MAX_BITS; b++)
+    next[b] = c = (c + count[b - 1]) << 1;
+  for (int s = 0; s < n; s++) {
+    code[s] = 0;
+    if (!len[s])
+      continue;
+    unsigned c = (unsigned)next[len[s]]++, r = 0;
+    for (int b = 0; b < len[s]; b++, c >>= 1)
+      r = r << 1 | (c & 1);
+    code[s] = (uint16_t)r;
+  }
+}
+
+/* LSB-first bit writer; the caller has checked the room (the bound). */
+typedef struct {
+  uint8_t *p;
+  uint64_t acc;
+  int n;
+} bitw;
+
+static inline void put(bitw *w, uint32_t v, int k) {
+  w->acc |= (uint64_t)v << w->n;
+  w->n += k;
+  if (w->n >= 32) {
+    for (int i = 0; i < 4; i++)
+      w->p[i] = (uint8_t)(w->acc >> (8 * i));
+    w->p += 4;
+    w->acc >>= 32;
+    w->n -= 32;
+  }
+}
+
+static void flush(bitw *w) {
+  for (; w->n > 0; w->n -= 8, w->acc >>= 8)
+    *w->p++ = (uint8_t)w->acc;
+  w->n = 0;
+}
+
+/* Byte counts of src, in four sub-histograms (runs of equal bytes would
+ * otherwise wait on one counter). */
+static void count_bytes(const uint8_t *src, size_t n, uint32_t freq[NLIT]) {
+  uint32_t h[4][256];
+  memset(h, 0, sizeof h);
+  size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    h[0][src[i]]++;
+    h[1][src[i + 1]]++;
+    h[2][src[i + 2]]++;
+    h[3][src[i + 3]]++;
+  }
+  for (; i < n; i++)
+    h[0][src[i]]++;
+  for (int s = 0; s < 256; s++)
+    freq[s] = h[0][s] + h[1][s] + h[2][s] + h[3][s];
+  freq[256] = 1; /* end of block */
+}
+
+/* The block header (RFC 1951 3.2.7): 257 literal/length codes and one
+ * unused distance code, their lengths sent with the code-length code as
+ * plain lengths 0..15 (no repeat codes). */
+static void put_header(bitw *w, const uint8_t *lit, int final) {
+  static const uint8_t order[NCL] = {16, 17, 18, 0, 8,  7, 9,  6, 10, 5,
+                                     11, 4,  12, 3, 13, 2, 14, 1, 15};
+  uint8_t all[NLIT + 1];
+  memcpy(all, lit, NLIT);
+  all[NLIT] = 0; /* the distance code: none used */
+  uint32_t cf[NCL] = {0};
+  for (int i = 0; i <= NLIT; i++)
+    cf[all[i]]++;
+  uint8_t cl[NCL];
+  uint16_t cc[NCL];
+  hc_huff_code_lengths(cf, NCL, MAX_CL_BITS, cl);
+  canonical_codes(cl, NCL, cc);
+  int hclen = NCL;
+  while (hclen > 4 && cl[order[hclen - 1]] == 0)
+    hclen--;
+  put(w, (uint32_t) final, 1);
+  put(w, 2, 2); /* dynamic Huffman codes */
+  put(w, NLIT - 257, 5);
+  put(w, 0, 5); /* one distance code */
+  put(w, (uint32_t)(hclen - 4), 4);
+  for (int i = 0; i < hclen; i++)
+    put(w, cl[order[i]], 3);
+  for (int i = 0; i <= NLIT; i++)
+    put(w, cc[all[i]], cl[all[i]]);
+}
+
+static inline void store_le64(uint8_t *p, uint64_t v) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  memcpy(p, &v, 8);
+#else
+  for (int k = 0; k < 8; k++)
+    p[k] = (uint8_t)(v >> (8 * k));
+#endif
+}
+
+/* The literals, two codes (at most 30 bits) per step into a word that
+ * holds fewer than 8 bits before it, then every whole byte out at once:
+ * an 8-byte store that may reach 7 bytes past the data (the bound's
+ * slack covers it). */
+static void put_literals(bitw *w, const uint8_t *src, size_t n,
+                         const uint16_t *code, const uint8_t *len) {
+  uint64_t acc = w->acc;
+  int nb = w->n;
+  uint8_t *p = w->p;
+  for (; nb >= 8; nb -= 8, acc >>= 8)
+    *p++ = (uint8_t)acc;
+  size_t i = 0;
+  for (; i + 2 <= n; i += 2) {
+    acc |= (uint64_t)code[src[i]] << nb;
+    nb += len[src[i]];
+    acc |= (uint64_t)code[src[i + 1]] << nb;
+    nb += len[src[i + 1]];
+    store_le64(p, acc);
+    p += nb >> 3;
+    acc >>= nb & ~7;
+    nb &= 7;
+  }
+  w->acc = acc;
+  w->n = nb;
+  w->p = p;
+  for (; i < n; i++)
+    put(w, code[src[i]], len[src[i]]);
+}
+
+static void put_block(bitw *w, const uint8_t *src, size_t n, int final) {
+  uint32_t freq[NLIT];
+  uint8_t len[NLIT];
+  uint16_t code[NLIT];
+  count_bytes(src, n, freq);
+  hc_huff_code_lengths(freq, NLIT, MAX_BITS, len);
+  canonical_codes(len, NLIT, code);
+  put_header(w, len, final);
+  put_literals(w, src, n, code, len);
+  put(w, code[256], len[256]);
+}
+
+static size_t nblocks(size_t n) {
+  return n ? (n + HC_HUFF_BLOCK - 1) / HC_HUFF_BLOCK : 1;
+}
+
+size_t hc_huff_zlib_bound(size_t n) {
+  /* header and Adler-32; per block at most 1880 header bits and a 15-bit
+   * end code; 15 bits per byte at most; 32 bytes for put_literals' wide
+   * stores and the rounding */
+  return 6 + nblocks(n) * 240 + n / 8 * 15 + 32;
+}
+
+hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
+                       size_t *len) {
+  *len = 0;
+  if (cap < hc_huff_zlib_bound(n))
+    return hc_fail(HC_E_SIZE, "huffman deflate: %zu bytes of room for %zu", cap,
+                   n);
+  dst[0] = 0x78; /* deflate, 32 KiB window */
+  dst[1] = 0x01; /* (0x78 * 256 + 0x01) % 31 == 0 */
+  bitw w = {dst + 2, 0, 0};
+  size_t nb = nblocks(n);
+  for (size_t b = 0; b < nb; b++) {
+    size_t at = b * HC_HUFF_BLOCK,
+           k = n - at < HC_HUFF_BLOCK ? n - at : HC_HUFF_BLOCK;
+    put_block(&w, src + at, k, b == nb - 1);
+  }
+  flush(&w);
+  uint32_t a = libdeflate_adler32(1, src, n);
+  for (int i = 0; i < 4; i++)
+    w.p[i] = (uint8_t)(a >> (24 - 8 * i));
+  *len = (size_t)(w.p + 4 - dst);
+  return HC_OK;
+}

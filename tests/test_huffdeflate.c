@@ -1,0 +1,140 @@
+/* The literals-only zlib coder: code lengths worked out by hand, the
+ * length limit, sizes from the entropy, and round trips through
+ * libdeflate's inflater (an independent reader). */
+#include "testutil.h"
+
+#include <libdeflate.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "../src/core/huffdeflate.h"
+
+/* Kraft sum of the used lengths times 2^15: 2^15 for a complete code. */
+static long kraft(const uint8_t *len, int n) {
+  long k = 0;
+  for (int s = 0; s < n; s++)
+    k += len[s] ? 1L << (15 - len[s]) : 0;
+  return k;
+}
+
+/* Counts 1, 1, 2, 4 (and an unused symbol): Huffman merges 1+1, then 2+2,
+ * then 4+4, so the lengths are 3, 3, 2, 1. */
+static void test_lengths_by_hand(void **state) {
+  (void)state;
+  uint32_t f[5] = {1, 0, 1, 2, 4};
+  uint8_t len[5];
+  hc_huff_code_lengths(f, 5, 15, len);
+  uint8_t want[5] = {3, 0, 3, 2, 1};
+  assert_memory_equal(len, want, 5);
+  uint32_t one[3] = {0, 9, 0}; /* one used symbol: length 1 */
+  hc_huff_code_lengths(one, 3, 15, len);
+  assert_int_equal(len[0], 0);
+  assert_int_equal(len[1], 1);
+  assert_int_equal(len[2], 0);
+  uint32_t even[4] = {5, 5, 5, 5}; /* four equal counts: 2 bits each */
+  hc_huff_code_lengths(even, 4, 15, len);
+  for (int s = 0; s < 4; s++)
+    assert_int_equal(len[s], 2);
+}
+
+/* Fibonacci counts make the deepest Huffman tree: 30 symbols would need
+ * codes of 29 bits. Limited to 15 (and to 7) the code stays complete and
+ * a more frequent symbol never gets a longer code. */
+static void test_length_limit(void **state) {
+  (void)state;
+  uint32_t f[30];
+  f[0] = f[1] = 1;
+  for (int s = 2; s < 30; s++)
+    f[s] = f[s - 1] + f[s - 2];
+  uint8_t len[30];
+  hc_huff_code_lengths(f, 30, 29, len);
+  assert_int_equal(len[0], 29);
+  for (int max = 15; max >= 7; max -= 8) {
+    hc_huff_code_lengths(f, 30, max, len);
+    for (int s = 0; s < 30; s++) {
+      assert_true(len[s] >= 1 && len[s] <= max);
+      if (s)
+        assert_true(len[s] <= len[s - 1]);
+    }
+    assert_int_equal(kraft(len, 30), 1L << 15);
+  }
+}
+
+/* Compresses and inflates with libdeflate; returns the compressed size. */
+static size_t round_trip(const uint8_t *src, size_t n) {
+  size_t cap = hc_huff_zlib_bound(n), len = 0, got = 0;
+  uint8_t *z = malloc(cap), *back = malloc(n ? n : 1);
+  assert_non_null(z);
+  assert_non_null(back);
+  assert_int_equal(hc_huff_zlib(src, n, z, cap, &len), HC_OK);
+  assert_true(len <= cap);
+  struct libdeflate_decompressor *d = libdeflate_alloc_decompressor();
+  assert_int_equal(libdeflate_zlib_decompress(d, z, len, back, n, &got),
+                   LIBDEFLATE_SUCCESS);
+  assert_int_equal(got, n);
+  assert_memory_equal(back, src, n);
+  libdeflate_free_decompressor(d);
+  free(z);
+  free(back);
+  return len;
+}
+
+/* Sizes across the block boundaries, one byte, one value only, and every
+ * value: all read back. */
+static void test_round_trips(void **state) {
+  (void)state;
+  size_t n = 3 * HC_HUFF_BLOCK + 17;
+  uint8_t *b = malloc(n);
+  uint32_t seed = 11;
+  for (size_t i = 0; i < n; i++)
+    b[i] = (uint8_t)(tu_rand(&seed) % 7 + (i & 64));
+  size_t sizes[] = {
+      1, 2, 255, HC_HUFF_BLOCK - 1, HC_HUFF_BLOCK, HC_HUFF_BLOCK + 1, n};
+  for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++)
+    round_trip(b, sizes[k]);
+  memset(b, 200, 5000);
+  round_trip(b, 5000);
+  for (size_t i = 0; i < 4096; i++)
+    b[i] = (uint8_t)i;
+  round_trip(b, 4096);
+  free(b);
+}
+
+/* 16 values, each equally often, and the end-of-block code once: the
+ * Huffman code of those 17 counts gives 15 values 4 bits and one value and
+ * the end code 5 (Kraft: 15/16 + 2/32 = 1), so a block of k bytes is
+ * k * 65 / 128 bytes of literals plus its header (under 240 bytes), and
+ * the zlib wrapper adds 6. */
+static void test_size_from_entropy(void **state) {
+  (void)state;
+  size_t n = 2 * HC_HUFF_BLOCK;
+  uint8_t *b = malloc(n);
+  for (size_t i = 0; i < n; i++)
+    b[i] = (uint8_t)(40 + (i * 7) % 16);
+  size_t len = round_trip(b, n), lits = n * 65 / 128;
+  assert_true(len >= lits + 6);
+  assert_true(len <= lits + 6 + 2 * 240);
+  free(b);
+}
+
+static void test_too_little_room(void **state) {
+  (void)state;
+  uint8_t src[100] = {0}, dst[512];
+  size_t len = 1;
+  size_t need = hc_huff_zlib_bound(100);
+  assert_true(need <= sizeof dst);
+  assert_int_equal(hc_huff_zlib(src, 100, dst, need - 1, &len), HC_E_SIZE);
+  assert_int_equal(len, 0);
+  assert_non_null(strstr(hc_last_error(), "room"));
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_lengths_by_hand),
+      cmocka_unit_test(test_length_limit),
+      cmocka_unit_test(test_round_trips),
+      cmocka_unit_test(test_size_from_entropy),
+      cmocka_unit_test(test_too_little_room),
+  };
+  return cmocka_run_group_tests(tests, NULL, NULL);
+}
