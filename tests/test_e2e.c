@@ -23,7 +23,8 @@
 #define NFRAMES 20
 
 static char bin[1024], dir[] = "/tmp/hc_e2e_XXXXXX";
-static pid_t kids[16];
+#define MAX_KIDS 64 /* every child of the whole run, for kill_all */
+static pid_t kids[MAX_KIDS];
 static int nkids;
 
 static void kill_all(void) {
@@ -43,6 +44,10 @@ static pid_t spawn(char *const argv[]) {
     _exit(127);
   }
   assert_true(p > 0);
+  if (nkids == MAX_KIDS) {
+    kill(p, SIGKILL);
+    fail_msg("more than %d children", MAX_KIDS);
+  }
   kids[nkids++] = p;
   return p;
 }
@@ -146,7 +151,8 @@ typedef struct {
   pid_t pid;
 } node_cmd;
 
-/* extra: more arguments (NULL-terminated, kept by the caller), or NULL. */
+/* extra: more arguments (NULL-terminated, kept by the caller), or NULL;
+ * a first "--segment" drops --passthrough (colour frames, segmented). */
 static pid_t start_node_args(node_cmd *n, int cam, int port, int loop,
                              char *const *extra) {
   snprintf(n->exe, sizeof n->exe, "%s/hullcast-node", bin);
@@ -157,14 +163,17 @@ static pid_t start_node_args(node_cmd *n, int cam, int port, int loop,
   char **a = n->argv;
   a[k++] = n->exe;
   a[k++] = "--camera", a[k++] = n->cam, a[k++] = "--source", a[k++] = n->src;
-  a[k++] = "--connect", a[k++] = n->ep, a[k++] = "--passthrough";
+  int segment = extra && extra[0] && !strcmp(extra[0], "--segment");
+  a[k++] = "--connect", a[k++] = n->ep;
+  if (!segment)
+    a[k++] = "--passthrough";
   a[k++] = "--fps", a[k++] = "20", a[k++] = "--log-level", a[k++] = "warn";
   a[k++] = "--queue", a[k++] = "64";
   if (loop)
     a[k++] = "--loop";
   else
     a[k++] = "--trigger", a[k++] = "counter";
-  for (int i = 0; extra && extra[i] && k < 31; i++)
+  for (int i = segment; extra && extra[i] && k < 31; i++)
     a[k++] = extra[i];
   a[k] = NULL;
   return n->pid = spawn(n->argv);
@@ -446,9 +455,100 @@ static void test_kill_restart(void **state) {
   free(r2);
 }
 
+/* Camera c's colour frames for segmenting nodes, 64x48: a green studio
+ * plate (plate.png) and a red block [x, x + 12) x [8, 38) with x = 4 + 3c
+ * + f % 10 (360 pixels: above the default --min-area). */
+static void write_colour_frames(void) {
+  char p[512];
+  hc_image plate;
+  assert_int_equal(hc_image_new(&plate, 64, 48, 3), HC_OK);
+  tu_rect(&plate, 0, 0, 64, 48, 55, 150, 65);
+  snprintf(p, sizeof p, "%s/plate.png", dir);
+  assert_int_equal(hc_imwrite(p, &plate), HC_OK);
+  for (int c = 0; c < NCAM; c++) {
+    snprintf(p, sizeof p, "%s/col%d", dir, c);
+    mkdir(p, 0777);
+    for (int f = 0; f < NFRAMES; f++) {
+      hc_image im;
+      assert_int_equal(hc_image_copy(&im, &plate), HC_OK);
+      int x = 4 + 3 * c + f % 10;
+      tu_rect(&im, x, 8, x + 12, 38, 200, 60, 60);
+      snprintf(p, sizeof p, "%s/col%d/%06d.png", dir, c, f);
+      assert_int_equal(hc_imwrite(p, &im), HC_OK);
+      hc_image_release(&im);
+    }
+  }
+  hc_image_release(&plate);
+}
+
+/* Segmenting nodes with 1, 2 and 3 frames in flight (20 frames: with 3,
+ * the last 2 are still held when the replay ends): every frame complete,
+ * and every dumped mask the same as hullcast-seg's for that frame, so no
+ * frame was lost, reordered or given another's sequence. */
+static void test_frames_in_flight(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  write_colour_frames();
+  char seg[1100], plate[600], ref[NCAM][600], col[NCAM][600];
+  snprintf(seg, sizeof seg, "%s/hullcast-seg", bin);
+  snprintf(plate, sizeof plate, "%s/plate.png", dir);
+  for (int c = 0; c < NCAM; c++) {
+    snprintf(ref[c], sizeof ref[c], "%s/ref%d", dir, c);
+    snprintf(col[c], sizeof col[c], "%s/col%d", dir, c);
+    char *argv[] = {seg,     "--plate", plate,  "--quiet",
+                    "--out", ref[c],    col[c], NULL};
+    assert_int_equal(wait_exit(spawn(argv), 20000), 0);
+  }
+  int port = free_port();
+  fuse_cmd f;
+  pid_t fp = start_fuse(&f, port, "inflight", 3, "400");
+  sleep_ms(200);
+  node_cmd n[NCAM];
+  pid_t np[NCAM];
+  for (int c = 0; c < NCAM; c++) {
+    static char src[NCAM][620], k[NCAM][4];
+    snprintf(src[c], sizeof src[c], "files:%.600s", col[c]);
+    snprintf(k[c], sizeof k[c], "%d", c + 1);
+    char *extra[] = {"--segment", "--plate",  plate,  "--inflight",
+                     k[c],        "--source", src[c], NULL};
+    np[c] = start_node_args(&n[c], c, port, 0, extra);
+  }
+  for (int c = 0; c < NCAM; c++)
+    assert_int_equal(wait_exit(np[c], 20000), 0);
+  sleep_ms(600);
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 0);
+  char *r = slurp(f.report);
+  assert_int_equal(num(r, "complete"), NFRAMES);
+  for (int c = 0; c < NCAM; c++) {
+    assert_int_equal(num(cam_entry(r, c), "accepted"), NFRAMES);
+    for (int fr = 0; fr < NFRAMES; fr++) {
+      char a[800], b[800];
+      snprintf(a, sizeof a, "%s/cam%02d/%06d.png", f.dump, c, fr);
+      snprintf(b, sizeof b, "%.600s/%06d.png", ref[c], fr);
+      hc_image ma, mb;
+      assert_int_equal(hc_imread(a, &ma, 1), HC_OK);
+      assert_int_equal(hc_imread(b, &mb, 1), HC_OK);
+      long fg = 0; /* the block is there (not removed as noise) */
+      for (int y = 0; y < mb.height; y++)
+        for (int x = 0; x < mb.width; x++)
+          fg += *hc_image_px(&mb, x, y) == 255;
+      assert_true(fg >= 300 && fg <= 360);
+      if (tu_mask_diff(&ma, &mb))
+        fail_msg("camera %d frame %d: %ld pixels differ from hullcast-seg", c,
+                 fr, tu_mask_diff(&ma, &mb));
+      hc_image_release(&ma);
+      hc_image_release(&mb);
+    }
+  }
+  free(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_frame),
+      cmocka_unit_test(test_frames_in_flight),
       cmocka_unit_test(test_kill_restart),
       cmocka_unit_test(test_jpeg_request),
   };

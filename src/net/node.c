@@ -27,6 +27,7 @@ void hc_node_config_defaults(hc_node_config *c) {
   c->status_ms = 1000;
   c->queue = 8;
   c->drain_ms = 2000;
+  c->inflight = 1;
   hc_seg_config_defaults(&c->seg);
 }
 
@@ -65,6 +66,7 @@ static const node_opt opts[] = {
     O("platform", T_STR, platform),
     O("device", T_STR, device),
     O("cpu", T_FLAG, cpu),
+    O("inflight", T_INT, inflight),
     {"profile", T_SPECIAL, 0},
     {"log-level", T_SPECIAL, 0},
 };
@@ -216,6 +218,9 @@ hc_status hc_node_check(const hc_node_config *c) {
       c->drain_ms < 0 || c->max_frames < 0)
     return hc_fail(HC_E_INVAL, "--status-ms >= 10, --queue 1..100000, "
                                "--sndhwm, --drain-ms, --max-frames >= 0");
+  if (c->inflight < 1 || c->inflight > HC_PIPELINE_MAX_LANES)
+    return hc_fail(HC_E_INVAL, "--inflight %d out of 1..%d", c->inflight,
+                   HC_PIPELINE_MAX_LANES);
   if (c->jpeg_history < 1 || c->jpeg_history > HC_NODE_MAX_HISTORY)
     return hc_fail(HC_E_INVAL, "--jpeg-history %d out of 1..%d",
                    c->jpeg_history, HC_NODE_MAX_HISTORY);
@@ -266,6 +271,8 @@ void hc_node_usage(FILE *to) {
       "                         this node's key pair file\n"
       "  --gen-key FILE         write a new CURVE key pair and exit\n"
       "  --platform P --device D --cpu   OpenCL choice / C reference path\n"
+      "  --inflight N           frames segmented at once, 1..4 (1): more\n"
+      "                         frames per second, N - 1 frames later\n"
       "  --log-level L          error | warn | info | debug\n\n"
       "Segmentation options:\n");
   hc_seg_options_usage(to);

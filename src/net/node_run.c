@@ -38,7 +38,12 @@ typedef struct {
   uint64_t pending[MAX_PENDING]; /* requested sequences, oldest first */
   int npending;
   unsigned long long requests, requests_dropped;
-  hc_image mask, plate;
+  /* Frames in flight (--inflight): captured frames wait in their history
+   * slots until there are c->inflight of them, then are segmented at once
+   * (hc_pipeline_run_many), each into its own mask. */
+  int inflight; /* 1 with --passthrough: nothing to segment */
+  int held, held_slot[HC_PIPELINE_MAX_LANES];
+  hc_image masks[HC_PIPELINE_MAX_LANES], plate;
   uint8_t *buf;
   size_t cap;
   long frames, jpegs;
@@ -123,14 +128,16 @@ static hc_status setup_segmentation(node *n) {
 }
 
 static hc_status ensure_buffers(node *n) {
-  const hc_image *f = n->frame;
-  if (n->mask.data && n->mask.width == f->width && n->mask.height == f->height)
+  const hc_image *f = n->frame, *m = &n->masks[0];
+  if (m->data && m->width == f->width && m->height == f->height)
     return HC_OK;
   if (n->pl)
     return hc_fail(HC_E_SIZE, "frame size changed to %dx%d", f->width,
                    f->height);
-  hc_image_release(&n->mask);
-  HC_TRY(hc_image_new(&n->mask, f->width, f->height, 1));
+  for (int i = 0; i < n->inflight; i++) {
+    hc_image_release(&n->masks[i]);
+    HC_TRY(hc_image_new(&n->masks[i], f->width, f->height, 1));
+  }
   n->cap = hc_silhouette_bound(f->width, f->height, HC_SIL_SHADOW);
   if (!n->cap)
     return hc_fail(HC_E_SIZE, "frame %dx%d out of range", f->width, f->height);
@@ -141,6 +148,7 @@ static hc_status ensure_buffers(node *n) {
     return HC_OK;
   HC_TRY(hc_pipeline_new(&n->pl, n->cl, f->width, f->height, &n->c->seg));
   hc_pipeline_set_profile(n->pl, 1);
+  HC_TRY(hc_pipeline_set_lanes(n->pl, n->inflight));
   return hc_pipeline_set_plate(n->pl, &n->plate);
 }
 
@@ -162,22 +170,73 @@ static int has_shadow(const hc_image *m) {
   return 0;
 }
 
-static hc_status silhouette(node *n, uint64_t seq, uint64_t ts) {
-  uint64_t t0 = hc_now_ns();
-  const hc_image *m = n->c->passthrough ? n->frame : &n->mask;
-  if (!n->c->passthrough)
-    HC_TRY(hc_pipeline_run(n->pl, n->frame, &n->mask));
+static hc_status colour(node *n, const hc_image *img, uint64_t seq,
+                        uint64_t ts);
+
+/* Encodes and sends mask m as the silhouette of frame seq. */
+static hc_status send_silhouette(node *n, const hc_image *m, uint64_t seq,
+                                 uint64_t ts) {
   uint64_t t1 = hc_now_ns();
   int shadow = n->c->passthrough ? has_shadow(m) : n->c->seg.shadow_label;
   size_t len;
   HC_TRY(hc_silhouette_encode(n->coder, m,
                               shadow ? HC_SIL_SHADOW : HC_SIL_BINARY, n->buf,
                               n->cap, &len));
-  n->seg_ms += (double)(t1 - t0) / 1e6;
   n->enc_ms += (double)(hc_now_ns() - t1) / 1e6;
   n->bytes += (double)len;
   return send_packet(n, shadow ? HC_MSG_SILHOUETTE_SHADOW : HC_MSG_SILHOUETTE,
                      seq, ts, m->width, m->height, n->buf, len);
+}
+
+/* Segments the frames in history slots k[0..m) (all at once when m > 1),
+ * then sends each one's silhouette in order; a frame that fails is
+ * skipped and its error returned after the others went out. */
+static hc_status segment_frames(node *n, const int *k, int m, hc_status *st) {
+  hc_image fr[HC_PIPELINE_MAX_LANES];
+  for (int i = 0; i < m; i++) {
+    fr[i] = n->hist[k[i]];
+    st[i] = HC_OK;
+  }
+  if (n->c->passthrough)
+    return HC_OK;
+  uint64_t t0 = hc_now_ns();
+  hc_status s = m == 1 ? (st[0] = hc_pipeline_run(n->pl, &fr[0], &n->masks[0]))
+                       : hc_pipeline_run_many(n->pl, fr, n->masks, m, st);
+  n->seg_ms += (double)(hc_now_ns() - t0) / 1e6;
+  return s;
+}
+
+static hc_status deliver(node *n, const int *k, int m) {
+  hc_status st[HC_PIPELINE_MAX_LANES], first = HC_OK;
+  char why[HC_NOTE_LEN] = "";
+  hc_status s = segment_frames(n, k, m, st);
+  if (s != HC_OK)
+    snprintf(why, sizeof why, "%s", hc_last_error());
+  for (int i = 0; i < m; i++) {
+    const hc_image *mask = n->c->passthrough ? &n->hist[k[i]] : &n->masks[i];
+    hc_status e = st[i] == HC_OK ? send_silhouette(n, mask, n->hist_seq[k[i]],
+                                                   n->hist_ts[k[i]])
+                                 : st[i];
+    if (e == HC_OK) {
+      n->hist_ok[k[i]] = 1;
+      if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
+        e = colour(n, &n->hist[k[i]], n->hist_seq[k[i]], n->hist_ts[k[i]]);
+      n->frames++;
+    }
+    if (e != HC_OK && first == HC_OK) {
+      first = e;
+      if (st[i] == HC_OK || !why[0]) /* else why holds the segmentation's */
+        snprintf(why, sizeof why, "%s", hc_last_error());
+    }
+  }
+  return first == HC_OK ? HC_OK : hc_fail(first, "%s", why);
+}
+
+/* The frames still held (fewer than --inflight), segmented and sent. */
+static hc_status deliver_held(node *n) {
+  int m = n->held;
+  n->held = 0;
+  return m ? deliver(n, n->held_slot, m) : HC_OK;
 }
 
 static hc_status colour(node *n, const hc_image *img, uint64_t seq,
@@ -324,15 +383,13 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
     return HC_OK;
   HC_TRY(ensure_buffers(n));
   n->last_seq = seq;
-  HC_TRY(silhouette(n, seq, ts));
   n->hist_seq[n->cur] = seq;
   n->hist_ts[n->cur] = ts;
-  n->hist_ok[n->cur] = 1;
-  if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
-    HC_TRY(colour(n, n->frame, seq, ts));
+  n->held_slot[n->held++] = n->cur;
+  if (n->held == n->inflight)
+    HC_TRY(deliver_held(n));
   if (n->ctl)
     HC_TRY(serve(n));
-  n->frames++;
   uint64_t now = hc_now_ns();
   if (now - n->t_status >= (uint64_t)n->c->status_ms * 1000000ull)
     HC_TRY(status(n, now));
@@ -342,13 +399,17 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
 static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
   n->t_start = n->t_status = hc_now_ns();
   while (!*stop && !*eof &&
-         (!n->c->max_frames || n->frames < n->c->max_frames)) {
+         (!n->c->max_frames || n->frames + n->held < n->c->max_frames)) {
     hc_status s = one_frame(n, stop, eof);
     if (s == HC_E_NOMEM || s == HC_E_IO || s == HC_E_CL || s == HC_E_NODEV)
       return s;
     if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
       hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
   }
+  /* Frames captured but not yet segmented go out too, also on a stop. */
+  hc_status s = deliver_held(n);
+  if (s != HC_OK)
+    hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
   n->t_end = hc_now_ns();
   if (!*stop) /* end of a replay or --max-frames */
     HC_TRY(linger(n, stop));
@@ -365,7 +426,8 @@ static void teardown(node *n) {
   hc_source_close(n->src);
   for (int i = 0; i < n->nhist; i++)
     hc_image_release(&n->hist[i]);
-  hc_image_release(&n->mask);
+  for (int i = 0; i < HC_PIPELINE_MAX_LANES; i++)
+    hc_image_release(&n->masks[i]);
   hc_image_release(&n->plate);
   free(n->buf);
 }
@@ -378,7 +440,10 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   if (!n)
     return hc_fail(HC_E_NOMEM, "node");
   n->c = c;
+  n->inflight = c->passthrough ? 1 : c->inflight;
   n->nhist = c->jpeg_request ? c->jpeg_history : 1;
+  if (n->nhist < n->inflight) /* held frames keep their slots */
+    n->nhist = n->inflight;
   n->cur = n->nhist - 1;
   n->frame = &n->hist[0];
   hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
