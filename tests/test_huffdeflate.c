@@ -60,14 +60,19 @@ static void test_length_limit(void **state) {
   }
 }
 
-/* Compresses and inflates with libdeflate; returns the compressed size. */
+/* Compresses into exactly the bound (64 guard bytes behind it must stay
+ * as they were) and inflates with libdeflate; returns the size. */
 static size_t round_trip(const uint8_t *src, size_t n) {
   size_t cap = hc_huff_zlib_bound(n), len = 0, got = 0;
-  uint8_t *z = malloc(cap), *back = malloc(n ? n : 1);
+  uint8_t *z = malloc(cap + 64), *back = malloc(n ? n : 1);
   assert_non_null(z);
   assert_non_null(back);
+  memset(z, 0xA5, cap + 64);
   assert_int_equal(hc_huff_zlib(src, n, z, cap, &len), HC_OK);
   assert_true(len <= cap);
+  for (size_t i = cap; i < cap + 64; i++)
+    if (z[i] != 0xA5)
+      fail_msg("n = %zu: byte %zu past the bound was written", n, i - cap);
   struct libdeflate_decompressor *d = libdeflate_alloc_decompressor();
   assert_int_equal(libdeflate_zlib_decompress(d, z, len, back, n, &got),
                    LIBDEFLATE_SUCCESS);
@@ -92,11 +97,78 @@ static void test_round_trips(void **state) {
       1, 2, 255, HC_HUFF_BLOCK - 1, HC_HUFF_BLOCK, HC_HUFF_BLOCK + 1, n};
   for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; k++)
     round_trip(b, sizes[k]);
+  for (size_t k = 0; k <= 64; k++) /* 0 included: only the end code */
+    round_trip(b, k);
   memset(b, 200, 5000);
   round_trip(b, 5000);
   for (size_t i = 0; i < 4096; i++)
     b[i] = (uint8_t)i;
   round_trip(b, 4096);
+  free(b);
+}
+
+/* The longest code (unlimited) of lengths for counts f[0..n). */
+static int longest(const uint32_t *f, int n) {
+  uint8_t len[288];
+  hc_huff_code_lengths(f, n, 64, len);
+  int m = 0;
+  for (int s = 0; s < n; s++)
+    m = len[s] > m ? len[s] : m;
+  return m;
+}
+
+/* Blocks that need each limit: byte v appearing F(v + 2) times (1, 2, 3,
+ * 5, ... for v = 0 .. 23; with the end code's 1 every merge takes the last
+ * merged node and the next byte) wants literal codes of 24 bits; bytes with
+ * counts 2^(18 - L) for a spread of lengths L (many long ones) make the
+ * lengths' own counts Fibonacci-like, so the code-length code wants more than 7
+ * bits. Both must come out limited, and read back. */
+static void test_limits_in_a_stream(void **state) {
+  (void)state;
+  uint8_t *b = malloc(HC_HUFF_BLOCK);
+  uint32_t f[257] = {0}, fib[26] = {1, 1};
+  for (int v = 2; v < 26; v++)
+    fib[v] = fib[v - 1] + fib[v - 2];
+  size_t n = 0;
+  for (int v = 0; v < 24; v++)
+    for (uint32_t k = 0; k < fib[v + 1]; k++)
+      b[n++] = (uint8_t)v;
+  for (size_t i = 0; i < n; i++)
+    f[b[i]]++;
+  f[256] = 1;
+  assert_true(longest(f, 257) > 15);
+  round_trip(b, n);
+  /* 16 such bytes: exactly 16 bits deep, one too many */
+  memset(f, 0, sizeof f);
+  n = 0;
+  for (int v = 0; v < 16; v++)
+    for (uint32_t k = 0; k < fib[v + 1]; k++)
+      b[n++] = (uint8_t)v, f[v]++;
+  f[256] = 1;
+  assert_int_equal(longest(f, 257), 16);
+  round_trip(b, n);
+  /* how many bytes get each length L: 1, 1, 1, 1, 0, 1, 1, 3, 4, 6, 8,
+   * 14, 21, 34, 55 for L = 1 .. 15 */
+  static const int per_len[16] = {0, 1, 1, 1, 1,  0,  1,  1,
+                                  3, 4, 6, 8, 14, 21, 34, 55};
+  memset(f, 0, sizeof f);
+  n = 0;
+  int v = 0;
+  for (int L = 1; L <= 15; L++)
+    for (int k = 0; k < per_len[L]; k++, v++)
+      for (uint32_t c = 0; c < (1u << (18 - L)); c++)
+        b[n++] = (uint8_t)v;
+  assert_true(n <= HC_HUFF_BLOCK);
+  for (size_t i = 0; i < n; i++)
+    f[b[i]]++;
+  f[256] = 1;
+  uint8_t len[257];
+  hc_huff_code_lengths(f, 257, 15, len);
+  uint32_t cf[19] = {1}; /* the unused distance code's length 0 */
+  for (int s = 0; s < 257; s++)
+    cf[len[s]]++;
+  assert_true(longest(cf, 19) > 7);
+  round_trip(b, n);
   free(b);
 }
 
@@ -133,6 +205,7 @@ int main(void) {
       cmocka_unit_test(test_lengths_by_hand),
       cmocka_unit_test(test_length_limit),
       cmocka_unit_test(test_round_trips),
+      cmocka_unit_test(test_limits_in_a_stream),
       cmocka_unit_test(test_size_from_entropy),
       cmocka_unit_test(test_too_little_room),
   };

@@ -841,7 +841,12 @@ static void test_options(void **state) {
   assert_int_equal(o.png_level, HC_PNG_HUFFMAN);
   assert_int_equal(parse("studio --out d --png-level 1", &o, &help), HC_OK);
   assert_int_equal(o.png_level, 1);
-  expect_error("studio --out d --png-level huffman", "--png-level");
+  expect_error("studio --out d --png-level huffman", "huff, 0 or 1..12");
+  assert_int_equal(parse("studio --out d --noise 0", &o, &help), HC_OK);
+  assert_int_equal(o.png_level, 1); /* no noise: flat rows want matching */
+  assert_int_equal(
+      parse("studio --out d --noise 0 --png-level huff", &o, &help), HC_OK);
+  assert_int_equal(o.png_level, HC_PNG_HUFFMAN);
   assert_int_equal(parse("studio --out d --png-level 0", &o, &help), HC_OK);
   assert_int_equal(o.png_level, 0);
   expect_error("outdoor --out d --people 0", "--people");

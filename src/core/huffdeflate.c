@@ -51,9 +51,16 @@ void hc_huff_code_lengths(const uint32_t *freq, int n, int max, uint8_t *len) {
   uint64_t w[288];
   for (int s = 0; s < n; s++)
     w[s] = freq[s];
-  while (build_lengths(w, n, len) > max)
-    for (int s = 0; s < n; s++)
-      w[s] = (w[s] + 1) / 2;
+  int changed = 1;
+  /* All counts 1 give the flattest code: nothing more to halve then. */
+  while (build_lengths(w, n, len) > max && changed) {
+    changed = 0;
+    for (int s = 0; s < n; s++) {
+      uint64_t h = (w[s] + 1) / 2;
+      changed |= h != w[s];
+      w[s] = h;
+    }
+  }
 }
 
 /* Canonical codes of the lengths (RFC 1951 3.2.2), bit-reversed: deflate
@@ -224,7 +231,7 @@ hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
   for (size_t b = 0; b < nb; b++) {
     size_t at = b * HC_HUFF_BLOCK,
            k = n - at < HC_HUFF_BLOCK ? n - at : HC_HUFF_BLOCK;
-    put_block(&w, src + at, k, b == nb - 1);
+    put_block(&w, k ? src + at : src, k, b == nb - 1); /* src may be NULL */
   }
   flush(&w);
   uint32_t a = libdeflate_adler32(1, src, n);

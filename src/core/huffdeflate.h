@@ -27,7 +27,9 @@ hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
  * code), none longer than max bits, n <= 288. Huffman's construction;
  * while the longest code is too long, the counts are halved (rounding up,
  * so no used symbol drops out) and the code is built again. One used
- * symbol gets length 1. Exposed for tests. */
+ * symbol gets length 1. With more used symbols than 2^max no code fits:
+ * the flattest one (all counts 1) is returned, longer than max (the coder
+ * never asks: 257 <= 2^15, 19 <= 2^7). Exposed for tests. */
 void hc_huff_code_lengths(const uint32_t *freq, int n, int max, uint8_t *len);
 
 #endif

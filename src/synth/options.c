@@ -29,7 +29,8 @@ static const char usage[] =
     "                       (literals only, a Huffman code per strip:\n"
     "                       as fast as 0 and smaller than 1 on noisy\n"
     "                       frames), 0 (stored, about twice the size)\n"
-    "                       or a deflate level 1..12 (huff)\n"
+    "                       or a deflate level 1..12 (huff; 1 with\n"
+    "                       --noise 0)\n"
     "  --quiet              no progress on stderr\n"
     "studio options:\n"
     "  --distortion K1[,K2[,P1,P2]]  lens distortion, OpenCV model (0)\n"
@@ -64,7 +65,7 @@ static void defaults(hc_synth_opts *o) {
   o->outfit = HC_OUTFIT_DEFAULT;
   o->motion = HC_MOTION_WALK;
   o->voxel = 0.01;
-  o->png_level = HC_PNG_HUFFMAN;
+  o->png_level = -2; /* by the noise, in resolve() */
   o->people = 2;
   o->cam_height = 1.6;
   o->cloud_start = o->cloud_end = -2; /* -2: default, -1: none */
@@ -206,7 +207,10 @@ static hc_status parse_opt(const char *k, const char *v, hc_synth_opts *o) {
       o->png_level = HC_PNG_HUFFMAN;
       return HC_OK;
     }
-    return parse_int(k, v, 0, 12, &o->png_level);
+    if (parse_int(k, v, 0, 12, &o->png_level) != HC_OK)
+      return hc_fail(HC_E_INVAL, "--png-level: '%s' is not huff, 0 or 1..12",
+                     v);
+    return HC_OK;
   }
   if (!strcmp(k, "--distortion"))
     return parse_distortion(v, o);
@@ -247,6 +251,8 @@ static void resolve(hc_synth_opts *o) {
   } else if (o->cloud_end == -3) {
     o->cloud_end = o->frames;
   }
+  if (o->png_level == -2)
+    o->png_level = o->noise > 0 ? HC_PNG_HUFFMAN : HC_PNG_LEVEL_FAST;
 }
 
 static int is_flag(const char *k, hc_synth_opts *o) {

@@ -22,7 +22,10 @@ typedef struct hc_synth_opts {
   double noise;      /* sensor-noise multiplier, 1; 0 = none */
   int quiet;         /* no progress lines */
   int render_only;   /* render but write only rig and truth (benchmark) */
-  int png_level;     /* deflate level of plates and frames, 0..12, 1 */
+  /* How plates and frames are compressed: HC_PNG_HUFFMAN (-1; the default
+   * when there is sensor noise), 0 stored, 1..12 deflate (1 without noise,
+   * where literals alone cannot go below a bit a pixel) */
+  int png_level;
   /* studio */
   double dist[4];    /* k1 k2 p1 p2, 0 */
   double fov;        /* vertical field of view, degrees, 50 */

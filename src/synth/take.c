@@ -158,7 +158,7 @@ typedef struct png_writer {
   pthread_cond_t cv;
   png_job q[PNG_QUEUE];
   int head, count, done, threaded;
-  int level;         /* deflate level of plates and frames (--png-level) */
+  int level;         /* plates and frames: HC_PNG_HUFFMAN, 0..12 */
   hc_error_note err; /* the first failed write, with its message */
 } png_writer;
 
