@@ -482,15 +482,24 @@ static void write_colour_frames(void) {
 }
 
 /* Segmenting nodes with 1, 2 and 3 frames in flight (20 frames: with 3,
- * the last 2 are still held when the replay ends): every frame complete,
- * and every dumped mask the same as hullcast-seg's for that frame, so no
- * frame was lost, reordered or given another's sequence. */
+ * the last 2 are still held when the replay ends), camera 1's frame 5 a
+ * truncated file (skipped, and its slot must not take a held frame's):
+ * every other frame complete, none twice, and every dumped mask the same
+ * as hullcast-seg's for that frame, so no frame was lost, reordered or
+ * given another's sequence. The sync timeout is long because three nodes
+ * may build their OpenCL programs at once (no kernel cache); a frame with
+ * all its cameras goes on at once anyway. */
 static void test_frames_in_flight(void **state) {
   (void)state;
   if (!have_binaries())
     skip();
   write_colour_frames();
-  char seg[1100], plate[600], ref[NCAM][600], col[NCAM][600];
+  char seg[1100], plate[600], ref[NCAM][600], col[NCAM][600], bad[620];
+  snprintf(bad, sizeof bad, "%s/col1/000005.png", dir);
+  FILE *t = fopen(bad, "r+b");
+  assert_non_null(t);
+  assert_int_equal(ftruncate(fileno(t), 40), 0); /* the header, no pixels */
+  fclose(t);
   snprintf(seg, sizeof seg, "%s/hullcast-seg", bin);
   snprintf(plate, sizeof plate, "%s/plate.png", dir);
   for (int c = 0; c < NCAM; c++) {
@@ -498,11 +507,11 @@ static void test_frames_in_flight(void **state) {
     snprintf(col[c], sizeof col[c], "%s/col%d", dir, c);
     char *argv[] = {seg,     "--plate", plate,  "--quiet",
                     "--out", ref[c],    col[c], NULL};
-    assert_int_equal(wait_exit(spawn(argv), 20000), 0);
+    assert_int_equal(wait_exit(spawn(argv), 20000), c == 1); /* frame 5 */
   }
   int port = free_port();
   fuse_cmd f;
-  pid_t fp = start_fuse(&f, port, "inflight", 3, "400");
+  pid_t fp = start_fuse(&f, port, "inflight", 3, "8000");
   sleep_ms(200);
   node_cmd n[NCAM];
   pid_t np[NCAM];
@@ -520,10 +529,14 @@ static void test_frames_in_flight(void **state) {
   kill(fp, SIGTERM);
   assert_int_equal(wait_exit(fp, 5000), 0);
   char *r = slurp(f.report);
-  assert_int_equal(num(r, "complete"), NFRAMES);
+  assert_int_equal(num(r, "complete"), NFRAMES - 1);
   for (int c = 0; c < NCAM; c++) {
-    assert_int_equal(num(cam_entry(r, c), "accepted"), NFRAMES);
+    const char *e = cam_entry(r, c);
+    assert_int_equal(num(e, "accepted"), NFRAMES - (c == 1));
+    assert_int_equal(num(e, "late"), 0);
     for (int fr = 0; fr < NFRAMES; fr++) {
+      if (fr == 5) /* without camera 1 the host hands it on to nobody */
+        continue;
       char a[800], b[800];
       snprintf(a, sizeof a, "%s/cam%02d/%06d.png", f.dump, c, fr);
       snprintf(b, sizeof b, "%.600s/%06d.png", ref[c], fr);

@@ -221,6 +221,9 @@ hc_status hc_node_check(const hc_node_config *c) {
   if (c->inflight < 1 || c->inflight > HC_PIPELINE_MAX_LANES)
     return hc_fail(HC_E_INVAL, "--inflight %d out of 1..%d", c->inflight,
                    HC_PIPELINE_MAX_LANES);
+  if (c->inflight > 1 && c->passthrough)
+    return hc_fail(HC_E_INVAL, "--inflight is for segmenting nodes: "
+                               "--passthrough frames are sent as they come");
   if (c->jpeg_history < 1 || c->jpeg_history > HC_NODE_MAX_HISTORY)
     return hc_fail(HC_E_INVAL, "--jpeg-history %d out of 1..%d",
                    c->jpeg_history, HC_NODE_MAX_HISTORY);

@@ -19,6 +19,8 @@
 #include "transport.h"
 
 #define MAX_PENDING 64 /* colour requests not answered yet */
+/* History slots: the frames kept for requests and the frames in flight. */
+#define HIST_SLOTS (HC_NODE_MAX_HISTORY + HC_PIPELINE_MAX_LANES - 1)
 
 typedef struct {
   const hc_node_config *c;
@@ -31,9 +33,9 @@ typedef struct {
   hc_control_sub *ctl;
   /* The last `nhist` frames (one unless --jpeg request): the source fills
    * slot `cur` in place, so keeping frames costs no copy. */
-  hc_image hist[HC_NODE_MAX_HISTORY], *frame;
-  uint64_t hist_seq[HC_NODE_MAX_HISTORY], hist_ts[HC_NODE_MAX_HISTORY];
-  int hist_ok[HC_NODE_MAX_HISTORY], hist_sent[HC_NODE_MAX_HISTORY];
+  hc_image hist[HIST_SLOTS], *frame;
+  uint64_t hist_seq[HIST_SLOTS], hist_ts[HIST_SLOTS];
+  int hist_ok[HIST_SLOTS], hist_sent[HIST_SLOTS];
   int nhist, cur;
   uint64_t pending[MAX_PENDING]; /* requested sequences, oldest first */
   int npending;
@@ -375,13 +377,18 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
     return hc_sender_pump(n->tx, 0);
   uint64_t sts;
   /* The oldest kept frame's slot takes the new one. */
+  int prev = n->cur;
   n->cur = (n->cur + 1) % n->nhist;
   n->frame = &n->hist[n->cur];
   n->hist_ok[n->cur] = n->hist_sent[n->cur] = 0;
-  HC_TRY(hc_source_next(n->src, n->frame, &sts, eof));
-  if (*eof)
-    return HC_OK;
-  HC_TRY(ensure_buffers(n));
+  hc_status s = hc_source_next(n->src, n->frame, &sts, eof);
+  if (s == HC_OK && !*eof)
+    s = ensure_buffers(n);
+  if (s != HC_OK || *eof) { /* no frame here: the next capture takes the */
+    n->cur = prev;          /* slot again, never a held frame's */
+    n->frame = &n->hist[n->cur];
+    return s;
+  }
   n->last_seq = seq;
   n->hist_seq[n->cur] = seq;
   n->hist_ts[n->cur] = ts;
@@ -401,8 +408,13 @@ static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
   while (!*stop && !*eof &&
          (!n->c->max_frames || n->frames + n->held < n->c->max_frames)) {
     hc_status s = one_frame(n, stop, eof);
-    if (s == HC_E_NOMEM || s == HC_E_IO || s == HC_E_CL || s == HC_E_NODEV)
-      return s;
+    if (s == HC_E_NOMEM || s == HC_E_IO || s == HC_E_CL || s == HC_E_NODEV) {
+      char why[HC_NOTE_LEN];
+      snprintf(why, sizeof why, "%s", hc_last_error());
+      if (deliver_held(n) != HC_OK) /* what was captured still goes out */
+        hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
+      return hc_fail(s, "%s", why);
+    }
     if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
       hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
   }
@@ -441,9 +453,8 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
     return hc_fail(HC_E_NOMEM, "node");
   n->c = c;
   n->inflight = c->passthrough ? 1 : c->inflight;
-  n->nhist = c->jpeg_request ? c->jpeg_history : 1;
-  if (n->nhist < n->inflight) /* held frames keep their slots */
-    n->nhist = n->inflight;
+  /* Held frames keep their slots on top of the frames kept for requests. */
+  n->nhist = (c->jpeg_request ? c->jpeg_history : 1) + n->inflight - 1;
   n->cur = n->nhist - 1;
   n->frame = &n->hist[0];
   hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
