@@ -516,7 +516,7 @@ static void test_frames_in_flight(void **state) {
   node_cmd n[NCAM];
   pid_t np[NCAM];
   for (int c = 0; c < NCAM; c++) {
-    static char src[NCAM][620], k[NCAM][4];
+    static char src[NCAM][620], k[NCAM][12];
     snprintf(src[c], sizeof src[c], "files:%.600s", col[c]);
     snprintf(k[c], sizeof k[c], "%d", c + 1);
     char *extra[] = {"--segment", "--plate",  plate,  "--inflight",
