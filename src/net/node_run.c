@@ -49,7 +49,8 @@ typedef struct {
   uint8_t *buf;
   size_t cap;
   long frames, jpegs;
-  uint64_t last_seq, t_start, t_status, t_end; /* t_end: capture ended */
+  uint64_t last_seq; /* the last frame whose silhouette went out */
+  uint64_t t_start, t_status, t_end; /* t_end: capture ended */
   double seg_ms, enc_ms, bytes;
 } node;
 
@@ -221,6 +222,7 @@ static hc_status deliver(node *n, const int *k, int m) {
                                  : st[i];
     if (e == HC_OK) {
       n->hist_ok[k[i]] = 1;
+      n->last_seq = n->hist_seq[k[i]]; /* status: the last frame sent */
       if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
         e = colour(n, &n->hist[k[i]], n->hist_seq[k[i]], n->hist_ts[k[i]]);
       n->frames++;
@@ -389,7 +391,6 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
     n->frame = &n->hist[n->cur];
     return s;
   }
-  n->last_seq = seq;
   n->hist_seq[n->cur] = seq;
   n->hist_ts[n->cur] = ts;
   n->held_slot[n->held++] = n->cur;
