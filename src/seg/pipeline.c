@@ -455,8 +455,11 @@ static void *lane_run(void *arg) {
 
 hc_status hc_pipeline_run_many(hc_pipeline *pl, const hc_image *frames,
                                hc_image *masks, int n, hc_status *status) {
-  if (n < 0 || (n > 0 && (!frames || !masks)))
-    return hc_fail(HC_E_INVAL, "run_many: %d frames without arrays", n);
+  if (n < 0)
+    return hc_fail(HC_E_INVAL, "run_many: %d frames", n);
+  if (n > 0 && (!frames || !masks))
+    return hc_fail(HC_E_INVAL, "run_many: %d frames but no %s array", n,
+                   frames ? "mask" : "frame");
   if (pl->nlanes > 1)
     lanes_ready(pl);
   lane_job jobs[HC_PIPELINE_MAX_LANES];
@@ -465,10 +468,10 @@ hc_status hc_pipeline_run_many(hc_pipeline *pl, const hc_image *frames,
                          pl->nlanes,           n,      n,     {0}};
   hc_parallel(lane_run, jobs, sizeof jobs[0], pl->nlanes);
   /* The error of the earliest failed frame, whichever lane it was in. */
-  int worst = -1;
+  int earliest = -1;
   for (int k = 0; k < pl->nlanes; k++)
     if (jobs[k].failed < n &&
-        (worst < 0 || jobs[k].failed < jobs[worst].failed))
-      worst = k;
-  return worst < 0 ? HC_OK : hc_note_raise(&jobs[worst].note);
+        (earliest < 0 || jobs[k].failed < jobs[earliest].failed))
+      earliest = k;
+  return earliest < 0 ? HC_OK : hc_note_raise(&jobs[earliest].note);
 }
