@@ -362,6 +362,60 @@ static void test_c_path_needs_host_frame(void **state) {
 /* The edge stage may split a blob or leave a small piece: it runs before
  * the components stage, whose area rules and keep-largest then hold on
  * the output. */
+/* A big red block and an 8x8 one (64 pixels, under the default min-area
+ * of 200) joined by a 2-pixel-wide bridge of pixels 20 % of the way from
+ * the plate to the red (alpha 0.2), no opening (which would cut it) and
+ * no closing. Without the edge stage the three are one blob and all stay;
+ * with it (alpha > 0.4) the bridge, all outline, goes, and the small
+ * block, now a blob of its own, must then meet the area rule: so the edge
+ * stage has to run before the components stage. */
+static void run_bridge(float edge_alpha, hc_image *m) {
+  hc_image plate, frame;
+  uint32_t seed = 5;
+  assert_int_equal(hc_image_new(&plate, W, H, 4), HC_OK);
+  tu_fill(&plate, 50, 150, 60, 0, &seed);
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  tu_rect(&frame, 20, 20, 50, 60, 200, 60, 60); /* big: [20,50) x [20,60) */
+  tu_rect(&frame, 62, 36, 70, 44, 200, 60, 60); /* small: [62,70) x [36,44) */
+  /* the bridge [50,62) x [39,41): plate + 0.2 (red - plate) */
+  tu_rect(&frame, 50, 39, 62, 41, 80, 132, 60);
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.green.mode = HC_GREEN_NONE;
+  cfg.shadow.model = HC_SHADOW_NONE;
+  cfg.edge.alpha = edge_alpha;
+  cfg.morph.open_radius = cfg.morph.close_radius = 0;
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_image_new(m, W, H, 1), HC_OK);
+  assert_int_equal(hc_pipeline_run(pl, &frame, m), HC_OK);
+  hc_pipeline_release(pl);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+static long fg_in(const hc_image *m, int x0, int y0, int x1, int y1) {
+  long n = 0;
+  for (int y = y0; y < y1; y++)
+    for (int x = x0; x < x1; x++)
+      n += *hc_image_px(m, x, y) == HC_FG;
+  return n;
+}
+
+static void test_edge_split_meets_area_rule(void **state) {
+  (void)state;
+  hc_image off, on;
+  run_bridge(0, &off);
+  run_bridge(0.4f, &on);
+  assert_true(fg_in(&off, 50, 39, 62, 41) == 24);     /* the bridge is there */
+  assert_true(fg_in(&off, 63, 37, 69, 43) == 36);     /* and the small block */
+  assert_int_equal(fg_in(&on, 50, 30, W, 50), 0);     /* both gone */
+  assert_true(fg_in(&on, 22, 22, 48, 58) == 26 * 36); /* the big one stays */
+  hc_image_release(&off);
+  hc_image_release(&on);
+}
+
 static void test_edge_before_components(void **state) {
   (void)state;
   const hc_stage *const *st;
@@ -577,6 +631,7 @@ int main(void) {
       cmocka_unit_test(test_c_path_needs_host_frame),
       cmocka_unit_test(test_fallback_to_c),
       cmocka_unit_test(test_edge_before_components),
+      cmocka_unit_test(test_edge_split_meets_area_rule),
       cmocka_unit_test(test_lanes_match_one_at_a_time),
       cmocka_unit_test(test_lanes_report_bad_frames),
       cmocka_unit_test(test_lane_planes_borrow),
