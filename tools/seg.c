@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include "../src/capture/frames.h"
+#include "../src/capture/prefetch.h"
 #include "../src/core/log.h"
 #include "../src/core/timing.h"
 #include "../src/seg/options.h"
@@ -397,11 +398,18 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
   if (hc_frames_open(&fr, inputs, ninputs) != HC_OK)
     return die("");
   int total = hc_frames_count(fr);
-  char name[1024];
+  /* The next two frames decode on a thread of their own meanwhile. */
+  hc_prefetch *pf;
+  if (hc_prefetch_start(&pf, fr, 2) != HC_OK) {
+    hc_frames_close(fr);
+    return die("");
+  }
+  char name[1024], path[4096];
   hc_image frame;
   long i = 0;
   for (int done = 0;;) {
-    hc_status s = hc_frames_next(fr, &frame, name, sizeof name, &done);
+    hc_status s = hc_prefetch_next(pf, &frame, name, sizeof name, path,
+                                   sizeof path, &done);
     if (s == HC_OK && done)
       break;
     i++;
@@ -412,13 +420,14 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
       r->ok++;
     else {
       r->failed++;
-      fprintf(stderr, "hullcast-seg: error: %s: %s (frame skipped)\n",
-              hc_frames_current(fr), hc_last_error());
+      fprintf(stderr, "hullcast-seg: error: %s: %s (frame skipped)\n", path,
+              hc_last_error());
       if (s == HC_E_NOMEM || s == HC_E_BUILD)
         break;
     }
     progress(r, i, total, name);
   }
+  hc_prefetch_stop(pf); /* before the source it reads */
   hc_frames_close(fr);
   return 0;
 }
