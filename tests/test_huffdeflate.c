@@ -189,6 +189,33 @@ static void test_size_from_entropy(void **state) {
   free(b);
 }
 
+/* Uniformly random bytes: a code would cost more than 8 bits a byte, so
+ * the blocks are stored (at most 6 bytes per 65535 over the bytes); a
+ * stream mixing a skewed block, a random one and a constant one reads
+ * back too, and only the random block is stored. */
+static void test_stored_where_smaller(void **state) {
+  (void)state;
+  size_t n = 2 * HC_HUFF_BLOCK + 1000;
+  uint8_t *b = malloc(3 * HC_HUFF_BLOCK);
+  uint32_t seed = 99;
+  for (size_t i = 0; i < n; i++)
+    b[i] = (uint8_t)tu_rand(&seed);
+  size_t len = round_trip(b, n);
+  assert_true(len >= n + 6);
+  assert_true(len <= n + 6 + 6 * (n / 65535 + 3));
+  for (size_t i = 0; i < HC_HUFF_BLOCK; i++) /* skewed, random, constant */
+    b[i] = (uint8_t)(tu_rand(&seed) % 4);
+  memset(b + 2 * HC_HUFF_BLOCK, 7, HC_HUFF_BLOCK);
+  len = round_trip(b, 3 * HC_HUFF_BLOCK);
+  /* four equal counts and the end code: lengths 2, 2, 2, 3 (2.25 bits a
+   * byte); the random block stored (its bytes, 5 pieces of 6); one value
+   * and the end code: 1 bit a byte */
+  size_t k = HC_HUFF_BLOCK;
+  assert_true(len >= k * 9 / 32 + k + k / 8);
+  assert_true(len <= k * 9 / 32 + k + 5 * 6 + k / 8 + 3 * 240 + 6);
+  free(b);
+}
+
 static void test_too_little_room(void **state) {
   (void)state;
   uint8_t src[100] = {0}, dst[512];
@@ -207,6 +234,7 @@ int main(void) {
       cmocka_unit_test(test_round_trips),
       cmocka_unit_test(test_limits_in_a_stream),
       cmocka_unit_test(test_size_from_entropy),
+      cmocka_unit_test(test_stored_where_smaller),
       cmocka_unit_test(test_too_little_room),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

@@ -4,6 +4,8 @@
 #include <string.h>
 
 enum { NLIT = 257, NCL = 19, MAX_BITS = 15, MAX_CL_BITS = 7 };
+/* A dynamic block's header at most: 17 bits, 19 x 3, 258 x 7. */
+#define HEADER_BITS_MAX 1880
 
 /* Huffman's construction on the used symbols, leaves sorted by count and
  * the merged nodes taken in the order they are made (two queues); the
@@ -195,12 +197,41 @@ static void put_literals(bitw *w, const uint8_t *src, size_t n,
     put(w, code[src[i]], len[src[i]]);
 }
 
+/* Stored blocks (RFC 1951 3.2.4) of at most 65535 bytes each: the header
+ * bits, padding to a byte, LEN and its complement, the bytes. */
+static void put_stored(bitw *w, const uint8_t *src, size_t n, int final) {
+  size_t at = 0;
+  do {
+    size_t k = n - at < 65535 ? n - at : 65535;
+    put(w, (uint32_t)(final && at + k == n), 1);
+    put(w, 0, 2);
+    put(w, 0, (8 - w->n % 8) % 8);
+    flush(w);
+    uint8_t h[4] = {(uint8_t)k, (uint8_t)(k >> 8), (uint8_t)~k,
+                    (uint8_t)(~k >> 8)};
+    memcpy(w->p, h, 4);
+    if (k)
+      memcpy(w->p + 4, src + at, k);
+    w->p += 4 + k;
+    at += k;
+  } while (at < n);
+}
+
+/* A block with a code of its own, or stored when the code would not make
+ * it smaller (random bytes: literals cost more than 8 bits there). */
 static void put_block(bitw *w, const uint8_t *src, size_t n, int final) {
   uint32_t freq[NLIT];
   uint8_t len[NLIT];
   uint16_t code[NLIT];
   count_bytes(src, n, freq);
   hc_huff_code_lengths(freq, NLIT, MAX_BITS, len);
+  uint64_t bits = HEADER_BITS_MAX;
+  for (int s = 0; s < NLIT; s++)
+    bits += (uint64_t)freq[s] * len[s];
+  if (bits >= 8 * (uint64_t)n) {
+    put_stored(w, src, n, final);
+    return;
+  }
   canonical_codes(len, NLIT, code);
   put_header(w, len, final);
   put_literals(w, src, n, code, len);
@@ -212,10 +243,11 @@ static size_t nblocks(size_t n) {
 }
 
 size_t hc_huff_zlib_bound(size_t n) {
-  /* header and Adler-32; per block at most 1880 header bits and a 15-bit
-   * end code; 15 bits per byte at most; 32 bytes for put_literals' wide
-   * stores and the rounding */
-  return 6 + nblocks(n) * 240 + n / 8 * 15 + 32;
+  /* A block is coded only when that is smaller than its bytes, so no block
+   * passes its stored size: the bytes and, per stored piece of 65535 (a
+   * block may start one more), 6 bytes of header and padding. Then the
+   * zlib header and Adler-32, and 32 bytes for put_literals' wide stores. */
+  return n + 6 * (n / 65535 + 2 * nblocks(n)) + 6 + 32;
 }
 
 hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,

@@ -1,6 +1,7 @@
 /* A zlib stream (RFC 1950, 1951) of literals only: each strip of the input
- * gets a Huffman code of its own (a dynamic block) and no string matching
- * is tried, as zlib's Z_HUFFMAN_ONLY strategy. For data with sensor noise
+ * gets a Huffman code of its own (a dynamic block), or is stored where a
+ * code would not make it smaller, and no string matching is tried, as
+ * zlib's Z_HUFFMAN_ONLY strategy. For data with sensor noise
  * (PNG rows of rendered frames) string matching finds little: the result
  * is smaller than libdeflate's level 1 there, and several times faster.
  * Any inflater reads it. */
