@@ -33,54 +33,70 @@ static hc_status new_label_plane(hc_planes *p) {
   return hc_cl_buffer(p->cl, plane_bytes(p, 1), &p->label_d);
 }
 
+/* The per-frame planes of a pipeline or a lane: the host label, and with
+ * a device the label plane (zeroed), a scratch of scratch_bpp bytes per
+ * pixel (at least HC_PLANES_SCRATCH_MIN), aux, and the own frame plane
+ * where frames cannot be read in place. The host frame plane is only
+ * needed by the C path: without a device it is made here, with one on
+ * first use (host_frame). */
+static hc_status frame_planes(hc_planes *p, int scratch_bpp) {
+  hc_cl *cl = p->cl;
+  hc_status s = cl ? HC_OK : hc_image_new(&p->frame, p->width, p->height, 4);
+  if (s == HC_OK)
+    s = hc_image_new(&p->label, p->width, p->height, 1);
+  if (s != HC_OK || !cl)
+    return s;
+  p->scratch_bytes = plane_bytes(p, scratch_bpp);
+  if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
+    p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
+  s = new_label_plane(p);
+  if (s == HC_OK)
+    s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
+  if (s == HC_OK)
+    s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
+  if (s == HC_OK && !hc_cl_host_unified(cl))
+    s = own_frame_plane(p);
+  if (s == HC_OK)
+    s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
+  return s;
+}
+
+/* The plate-side planes: plate, ground region, spread (lane planes borrow
+ * them), zeroed on the device, where padding must hold defined values. */
+static hc_status plate_planes(hc_planes *p) {
+  hc_cl *cl = p->cl;
+  hc_status s = hc_image_new(&p->plate, p->width, p->height, 4);
+  if (s == HC_OK)
+    s = hc_image_new(&p->ground, p->width, p->height, 1);
+  if (s == HC_OK)
+    s = hc_image_new(&p->spread, p->width, p->height, 1);
+  if (s != HC_OK || !cl)
+    return s;
+  s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);
+  if (s == HC_OK)
+    s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->ground_d);
+  if (s == HC_OK)
+    s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->spread_d);
+  if (s == HC_OK)
+    s = hc_cl_fill(cl, p->plate_d, 0, plane_bytes(p, 4));
+  if (s == HC_OK)
+    s = hc_cl_fill(cl, p->ground_d, 0, plane_bytes(p, 1));
+  if (s == HC_OK)
+    s = hc_cl_fill(cl, p->spread_d, 0, plane_bytes(p, 1));
+  return s;
+}
+
 hc_status hc_planes_new(hc_planes *p, hc_cl *cl, int width, int height) {
   memset(p, 0, sizeof *p);
   p->width = width;
   p->height = height;
   p->pitch = (int)hc_cl_round_up((size_t)(width > 0 ? width : 1), HC_PPW);
   p->cl = cl;
-  /* With a device the host frame plane is only needed by the C path (a
-   * fallback, or tests): allocated on first use (host_frame). */
-  hc_status s = cl ? HC_OK : hc_image_new(&p->frame, width, height, 4);
+  /* Scratch: 4 bytes per pixel, the most any stage needs (the clean-plate
+   * pyramid 2.7, bgsub's bins 0.5; green and shadow work without). */
+  hc_status s = plate_planes(p);
   if (s == HC_OK)
-    s = hc_image_new(&p->plate, width, height, 4);
-  if (s == HC_OK)
-    s = hc_image_new(&p->label, width, height, 1);
-  if (s == HC_OK)
-    s = hc_image_new(&p->ground, width, height, 1);
-  if (s == HC_OK)
-    s = hc_image_new(&p->spread, width, height, 1);
-  if (s == HC_OK && cl) {
-    /* 4 bytes per pixel: the most any stage needs (bgsub's bins 2, the
-     * clean-plate pyramid 2.7; green and shadow work without, morph needs
-     * bits), with a floor for the pyramids of very thin frames. */
-    p->scratch_bytes = plane_bytes(p, 4);
-    if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
-      p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
-    s = hc_cl_buffer(cl, plane_bytes(p, 4), &p->plate_d);
-    if (s == HC_OK)
-      s = new_label_plane(p);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->ground_d);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, plane_bytes(p, 1), &p->spread_d);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
-    /* Where frames are read in place the frame plane may never be needed. */
-    if (s == HC_OK && !hc_cl_host_unified(cl))
-      s = own_frame_plane(p);
-    /* Padding must hold defined values: zero everything once. */
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->plate_d, 0, plane_bytes(p, 4));
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->ground_d, 0, plane_bytes(p, 1));
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->spread_d, 0, plane_bytes(p, 1));
-  }
+    s = frame_planes(p, 4);
   if (s != HC_OK)
     hc_planes_release(p);
   return s;
@@ -104,23 +120,7 @@ hc_status hc_planes_new_lane(hc_planes *p, const hc_planes *lender, hc_cl *cl) {
   p->cl = cl;
   p->lender = lender;
   hc_planes_borrow(p);
-  hc_status s = cl ? HC_OK : hc_image_new(&p->frame, p->width, p->height, 4);
-  if (s == HC_OK)
-    s = hc_image_new(&p->label, p->width, p->height, 1);
-  if (s == HC_OK && cl) {
-    p->scratch_bytes = plane_bytes(p, LANE_SCRATCH_BPP);
-    if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
-      p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
-    s = new_label_plane(p);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
-    if (s == HC_OK)
-      s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
-    if (s == HC_OK && !hc_cl_host_unified(cl))
-      s = own_frame_plane(p);
-    if (s == HC_OK)
-      s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
-  }
+  hc_status s = frame_planes(p, LANE_SCRATCH_BPP);
   if (s != HC_OK)
     hc_planes_release(p);
   return s;
