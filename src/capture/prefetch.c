@@ -8,8 +8,8 @@
 /* One frame read ahead, with everything hc_frames_next says about it. */
 typedef struct {
   hc_image img;
-  char name[1024], path[4096], why[HC_NOTE_LEN];
-  hc_status s;
+  char name[1024], path[4096];
+  hc_error_note err; /* the read's failure, with the reader's message */
   int done;
 } slot;
 
@@ -28,11 +28,10 @@ struct hc_prefetch {
 static void read_one(hc_frames *f, slot *s) {
   memset(&s->img, 0, sizeof s->img);
   s->done = 0;
-  s->why[0] = '\0';
-  s->s = hc_frames_next(f, &s->img, s->name, sizeof s->name, &s->done);
+  s->err.code = HC_OK;
+  hc_note_keep(&s->err,
+               hc_frames_next(f, &s->img, s->name, sizeof s->name, &s->done));
   snprintf(s->path, sizeof s->path, "%s", hc_frames_current(f));
-  if (s->s != HC_OK) /* the message is this thread's: carry it over */
-    snprintf(s->why, sizeof s->why, "%s", hc_last_error());
 }
 
 /* The reader: fills the ring while there is room, outside the lock. Only
@@ -83,7 +82,7 @@ static hc_status hand_over(const slot *s, hc_image *img, char *name,
   snprintf(name, name_len, "%s", s->name);
   snprintf(path, path_len, "%s", s->path);
   *done = s->done;
-  return s->s == HC_OK ? HC_OK : hc_fail(s->s, "%s", s->why);
+  return hc_note_raise(&s->err);
 }
 
 hc_status hc_prefetch_next(hc_prefetch *p, hc_image *img, char *name,

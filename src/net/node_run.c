@@ -43,7 +43,6 @@ typedef struct {
   /* Frames in flight (--inflight): captured frames wait in their history
    * slots until there are c->inflight of them, then are segmented at once
    * (hc_pipeline_run_many), each into its own mask. */
-  int inflight; /* 1 with --passthrough: nothing to segment */
   int held, held_slot[HC_PIPELINE_MAX_LANES];
   hc_image masks[HC_PIPELINE_MAX_LANES], plate;
   uint8_t *buf;
@@ -137,7 +136,7 @@ static hc_status ensure_buffers(node *n) {
   if (n->pl)
     return hc_fail(HC_E_SIZE, "frame size changed to %dx%d", f->width,
                    f->height);
-  for (int i = 0; i < n->inflight; i++) {
+  for (int i = 0; i < n->c->inflight; i++) {
     hc_image_release(&n->masks[i]);
     HC_TRY(hc_image_new(&n->masks[i], f->width, f->height, 1));
   }
@@ -151,7 +150,7 @@ static hc_status ensure_buffers(node *n) {
     return HC_OK;
   HC_TRY(hc_pipeline_new(&n->pl, n->cl, f->width, f->height, &n->c->seg));
   hc_pipeline_set_profile(n->pl, 1);
-  HC_TRY(hc_pipeline_set_lanes(n->pl, n->inflight));
+  HC_TRY(hc_pipeline_set_lanes(n->pl, n->c->inflight));
   return hc_pipeline_set_plate(n->pl, &n->plate);
 }
 
@@ -210,16 +209,18 @@ static hc_status segment_frames(node *n, const int *k, int m, hc_status *st) {
 }
 
 static hc_status deliver(node *n, const int *k, int m) {
-  hc_status st[HC_PIPELINE_MAX_LANES], first = HC_OK;
-  char why[HC_NOTE_LEN] = "";
-  hc_status s = segment_frames(n, k, m, st);
-  if (s != HC_OK)
-    snprintf(why, sizeof why, "%s", hc_last_error());
+  hc_status st[HC_PIPELINE_MAX_LANES];
+  hc_error_note seg = {0}, first = {0};
+  /* run_many's message is the earliest failed frame's: the first below */
+  hc_note_keep(&seg, segment_frames(n, k, m, st));
   for (int i = 0; i < m; i++) {
+    if (st[i] != HC_OK) {
+      if (first.code == HC_OK)
+        first = seg;
+      continue;
+    }
     const hc_image *mask = n->c->passthrough ? &n->hist[k[i]] : &n->masks[i];
-    hc_status e = st[i] == HC_OK ? send_silhouette(n, mask, n->hist_seq[k[i]],
-                                                   n->hist_ts[k[i]])
-                                 : st[i];
+    hc_status e = send_silhouette(n, mask, n->hist_seq[k[i]], n->hist_ts[k[i]]);
     if (e == HC_OK) {
       n->hist_ok[k[i]] = 1;
       n->last_seq = n->hist_seq[k[i]]; /* status: the last frame sent */
@@ -227,13 +228,9 @@ static hc_status deliver(node *n, const int *k, int m) {
         e = colour(n, &n->hist[k[i]], n->hist_seq[k[i]], n->hist_ts[k[i]]);
       n->frames++;
     }
-    if (e != HC_OK && first == HC_OK) {
-      first = e;
-      if (st[i] == HC_OK || !why[0]) /* else why holds the segmentation's */
-        snprintf(why, sizeof why, "%s", hc_last_error());
-    }
+    hc_note_keep(&first, e);
   }
-  return first == HC_OK ? HC_OK : hc_fail(first, "%s", why);
+  return hc_note_raise(&first);
 }
 
 /* The frames still held (fewer than --inflight), segmented and sent. */
@@ -394,7 +391,7 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
   n->hist_seq[n->cur] = seq;
   n->hist_ts[n->cur] = ts;
   n->held_slot[n->held++] = n->cur;
-  if (n->held == n->inflight)
+  if (n->held == n->c->inflight)
     HC_TRY(deliver_held(n));
   if (n->ctl)
     HC_TRY(serve(n));
@@ -410,11 +407,11 @@ static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
          (!n->c->max_frames || n->frames + n->held < n->c->max_frames)) {
     hc_status s = one_frame(n, stop, eof);
     if (s == HC_E_NOMEM || s == HC_E_IO || s == HC_E_CL || s == HC_E_NODEV) {
-      char why[HC_NOTE_LEN];
-      snprintf(why, sizeof why, "%s", hc_last_error());
+      hc_error_note why = {0};
+      hc_note_keep(&why, s);
       if (deliver_held(n) != HC_OK) /* what was captured still goes out */
         hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
-      return hc_fail(s, "%s", why);
+      return hc_note_raise(&why);
     }
     if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
       hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
@@ -453,9 +450,8 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   if (!n)
     return hc_fail(HC_E_NOMEM, "node");
   n->c = c;
-  n->inflight = c->passthrough ? 1 : c->inflight;
   /* Held frames keep their slots on top of the frames kept for requests. */
-  n->nhist = (c->jpeg_request ? c->jpeg_history : 1) + n->inflight - 1;
+  n->nhist = (c->jpeg_request ? c->jpeg_history : 1) + c->inflight - 1;
   n->cur = n->nhist - 1;
   n->frame = &n->hist[0];
   hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
