@@ -43,6 +43,7 @@ struct hc_pipeline {
   hc_pipeline *lane[HC_PIPELINE_MAX_LANES];
   hc_pipeline *parent;
   hc_cl *own_cl;
+  int lanes_stale; /* the plate side changed since the lanes borrowed it */
 };
 
 int hc_pipeline_stages(const hc_stage *const **stages) {
@@ -192,11 +193,13 @@ hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
   HC_TRY(hc_planes_set_plate(&pl->planes, plate));
   HC_TRY(compute_ground(pl));
   pl->has_plate = 1;
+  pl->lanes_stale = 1;
   return HC_OK;
 }
 
 hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
   hc_planes *p = &pl->planes;
+  pl->lanes_stale = 1;
   if (spread)
     return hc_planes_set_spread(p, spread);
   memset(p->spread.data, 0, p->spread.stride * (size_t)p->height);
@@ -226,6 +229,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   }
   HC_TRY(compute_ground(pl));
   pl->has_plate = 1;
+  pl->lanes_stale = 1;
   return HC_OK;
 }
 
@@ -391,6 +395,7 @@ hc_status hc_pipeline_set_lanes(hc_pipeline *pl, int lanes) {
       return s;
     }
     pl->nlanes++;
+    pl->lanes_stale = 1;
   }
   return HC_OK;
 }
@@ -405,11 +410,19 @@ size_t hc_pipeline_buffer_bytes(const hc_pipeline *pl) {
   return n;
 }
 
-/* Before lanes run beside the parent: the parent's queue has finished
- * what it wrote (queues do not order each other), AGF's plate cache
- * exists (lanes only read it), and every lane sees the current plate. */
+/* Before lanes run beside the parent, once per change of the plate side
+ * (plate, spread, new lanes): the parent's queue has finished what it
+ * wrote (queues do not order each other), AGF's plate cache exists (lanes
+ * only read it), and every lane sees the current plate. Every call: lanes
+ * follow a parent that went on on the C path. */
 static void lanes_ready(hc_pipeline *pl) {
   hc_planes *p = &pl->planes;
+  if (!pl->lanes_stale) {
+    for (int i = 1; i < pl->nlanes; i++)
+      pl->lane[i]->use_cl &= pl->use_cl;
+    return;
+  }
+  pl->lanes_stale = 0;
   int device = pl->use_cl;
   if (device && hc_green_prepare(p, &pl->cfg.green) != HC_OK) {
     /* Lanes then run without it; the parent makes a new one of its own,
