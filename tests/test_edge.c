@@ -64,6 +64,19 @@ static void run_edge(hc_planes *p, const hc_edge_params *e) {
   }
 }
 
+/* The stage with e on the C path into out[0], on the device into out[1]. */
+static void edge_both_paths(const hc_image *frame, const hc_image *plate,
+                            const hc_image *lab, const hc_edge_params *e,
+                            hc_image out[2]) {
+  for (int cl = 0; cl < 2; cl++) {
+    hc_planes p;
+    images_planes(&p, cl ? tu_cl() : NULL, frame, plate, lab);
+    run_edge(&p, e);
+    assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
+    hc_planes_release(&p);
+  }
+}
+
 static void check_columns(const hc_planes *p, const uint8_t *want) {
   for (int y = 0; y < p->height; y++)
     for (int x = 0; x < p->width; x++)
@@ -228,13 +241,7 @@ static void test_discs_and_paths(void **state) {
   long before = tu_mask_diff(&lab, &want);
   hc_image out[2];
   hc_edge_params e = {0.4f, 3, 40};
-  for (int cl = 0; cl < 2; cl++) {
-    hc_planes p;
-    images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
-    run_edge(&p, &e);
-    assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
-    hc_planes_release(&p);
-  }
+  edge_both_paths(&frame, &plate, &lab, &e, out);
   long after = tu_mask_diff(&out[0], &want);
   print_message("outline %ld, wrong before %ld, after %ld\n", outline, before,
                 after);
@@ -337,13 +344,7 @@ static void test_random_paths_agree(void **state) {
       random_scene(w, h, &seed, &frame, &plate, &lab);
       hc_edge_params e = {(float)tu_randi(&seed, 1, 999) / 1000.0f, r,
                           (float)tu_randi(&seed, 0, 3) * 20.0f};
-      for (int cl = 0; cl < 2; cl++) {
-        hc_planes p;
-        images_planes(&p, cl ? tu_cl() : NULL, &frame, &plate, &lab);
-        run_edge(&p, &e);
-        assert_int_equal(hc_image_copy(&out[cl], &p.label), HC_OK);
-        hc_planes_release(&p);
-      }
+      edge_both_paths(&frame, &plate, &lab, &e, out);
       long d = tu_mask_diff(&out[0], &out[1]);
       if (d)
         fail_msg("%dx%d, window %d, alpha %g, contrast %g: %ld pixels differ",

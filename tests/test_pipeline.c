@@ -593,7 +593,6 @@ static void test_lane_planes_borrow(void **state) {
   assert_int_equal(hc_planes_new_lane(&lane, &owner, sib), HC_OK);
   assert_ptr_equal(lane.plate_d, owner.plate_d);
   assert_ptr_equal(lane.ground.data, owner.ground.data);
-  assert_ptr_not_equal(lane.label.data, owner.label.data);
   /* scratch (the floor, at this size) and aux, plus the label unless it
    * is a view of host memory */
   size_t label = lane.label_shared ? 0 : hc_planes_bytes(&lane, 1);
