@@ -577,6 +577,109 @@ static void test_lanes_report_bad_frames(void **state) {
   release_take(&plate, frames, masks);
 }
 
+/* A plate refused for its size changes nothing: with lanes that borrowed
+ * the plate cache, the next frames in flight give the same masks. A plate
+ * estimate that fails (a red frame: no screen to key) leaves no plate on
+ * either path, so frames are refused instead of meeting a half-keyed
+ * device plate; a new plate brings the same masks back. Under the
+ * sanitizer build a lane reading a dropped cache shows as a
+ * use-after-free. */
+static void failed_plate_changes(hc_cl *cl) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, cl, W, H, &cfg), HC_OK);
+  hc_image plate, frames[NMOVE], first[NMOVE], again[NMOVE], small, red;
+  make_take(&plate, frames, 0);
+  for (int k = 0; k < NMOVE; k++) {
+    assert_int_equal(hc_image_new(&first[k], W, H, 1), HC_OK);
+    assert_int_equal(hc_image_new(&again[k], W, H, 1), HC_OK);
+  }
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_set_lanes(pl, 2), HC_OK);
+  assert_int_equal(hc_pipeline_run_many(pl, frames, first, NMOVE, NULL), HC_OK);
+  assert_int_equal(hc_image_new(&small, W - 1, H, 4), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pl, &small), HC_E_SIZE);
+  assert_int_equal(hc_pipeline_run_many(pl, frames, again, NMOVE, NULL), HC_OK);
+  for (int k = 0; k < NMOVE; k++)
+    assert_int_equal(tu_mask_diff(&again[k], &first[k]), 0);
+  uint32_t seed = 5;
+  assert_int_equal(hc_image_new(&red, W, H, 4), HC_OK);
+  tu_fill(&red, 200, 40, 40, 5, &seed);
+  assert_int_equal(hc_pipeline_estimate_plate(pl, &red), HC_E_EMPTY);
+  assert_int_equal(hc_pipeline_run(pl, &frames[0], &again[0]), HC_E_INVAL);
+  hc_status st[NMOVE];
+  assert_int_equal(hc_pipeline_run_many(pl, frames, again, NMOVE, st),
+                   HC_E_INVAL);
+  for (int k = 0; k < NMOVE; k++)
+    assert_int_equal(st[k], HC_E_INVAL);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_run_many(pl, frames, again, NMOVE, NULL), HC_OK);
+  for (int k = 0; k < NMOVE; k++)
+    assert_int_equal(tu_mask_diff(&again[k], &first[k]), 0);
+  assert_int_equal(hc_pipeline_uses_cl(pl), cl != NULL);
+  hc_pipeline_release(pl);
+  hc_image_release(&small);
+  hc_image_release(&red);
+  release_take(&plate, frames, first);
+  for (int k = 0; k < NMOVE; k++)
+    hc_image_release(&again[k]);
+}
+
+static void test_failed_plate_changes(void **state) {
+  (void)state;
+  failed_plate_changes(tu_cl());
+  failed_plate_changes(NULL);
+}
+
+/* Tall, narrow frames: morphology's bit-plane rows are at least 256 px,
+ * more scratch per pixel than a wide frame needs. The device path must
+ * run them (not refuse them), one at a time and in a lane, with the C
+ * path's masks: a 12 x 40 red block on a green plate, 8 x 2800 and
+ * 40 x 3000. */
+static void tall_frame(int w, int h) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_image plate, frame[2], dev[2], ref;
+  uint32_t seed = 11;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 55, 150, 65, 3, &seed);
+  for (int k = 0; k < 2; k++) {
+    assert_int_equal(hc_image_copy(&frame[k], &plate), HC_OK);
+    tu_rect(&frame[k], 0, h / 2 + 60 * k, w < 12 ? w : 12, h / 2 + 60 * k + 40,
+            200, 60, 60);
+    assert_int_equal(hc_image_new(&dev[k], w, h, 1), HC_OK);
+  }
+  assert_int_equal(hc_image_new(&ref, w, h, 1), HC_OK);
+  hc_pipeline *pc, *pr;
+  assert_int_equal(hc_pipeline_new(&pc, tu_cl(), w, h, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_new(&pr, NULL, w, h, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pc, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pr, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_set_lanes(pc, 2), HC_OK);
+  assert_int_equal(hc_pipeline_run_many(pc, frame, dev, 2, NULL), HC_OK);
+  assert_true(hc_pipeline_uses_cl(pc));
+  for (int k = 0; k < 2; k++) {
+    assert_int_equal(hc_pipeline_run(pr, &frame[k], &ref), HC_OK);
+    assert_int_equal(tu_mask_diff(&dev[k], &ref), 0);
+    assert_int_equal(*hc_image_px(&ref, 0, h / 2 + 60 * k + 20), HC_FG);
+  }
+  hc_pipeline_release(pc);
+  hc_pipeline_release(pr);
+  hc_image_release(&plate);
+  hc_image_release(&ref);
+  for (int k = 0; k < 2; k++) {
+    hc_image_release(&frame[k]);
+    hc_image_release(&dev[k]);
+  }
+}
+
+static void test_tall_narrow_frames(void **state) {
+  (void)state;
+  tall_frame(8, 2800);
+  tall_frame(40, 3000);
+}
+
 /* Lane planes read the lender's plate side and refuse to write it; a
  * lane needs a runtime of its own exactly when its lender has one; the
  * lane's device buffers are its runtime's, and all go with it. */
@@ -634,6 +737,8 @@ int main(void) {
       cmocka_unit_test(test_lanes_match_one_at_a_time),
       cmocka_unit_test(test_lanes_report_bad_frames),
       cmocka_unit_test(test_lane_planes_borrow),
+      cmocka_unit_test(test_failed_plate_changes),
+      cmocka_unit_test(test_tall_narrow_frames),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

@@ -296,6 +296,53 @@ static void test_summary(void **state) {
   assert_float_equal(s.werr_mean, 0.725, 1e-12);
 }
 
+/* A ground truth all 85 (CDnet's unscored frames) beside a hand case: the
+ * pair reads fine but has nothing to score, so the summary's means are
+ * those of the hand case alone (IoU 1/2, F 2/3, wFP 1 per frame), not
+ * pulled up by a perfect 0/0 frame. */
+static void test_all_ignored_frame_not_scored(void **state) {
+  (void)state;
+  const char *tmp = getenv("TMPDIR");
+  char root[256], pp[300], pg[300], hp[300], hg[300];
+  snprintf(root, sizeof root, "%s/hc_empty_XXXXXX", tmp ? tmp : "/tmp");
+  assert_non_null(mkdtemp(root));
+  hc_image a, b, out85;
+  mask_from(&a, hand_pr, 4);
+  mask_from(&b, hand_gt, 4);
+  assert_int_equal(hc_image_new(&out85, 4, 4, 1), HC_OK);
+  memset(out85.data, 85, out85.stride * 4);
+  snprintf(pp, sizeof pp, "%s/p1.png", root);
+  snprintf(pg, sizeof pg, "%s/g1.png", root);
+  snprintf(hp, sizeof hp, "%s/p2.png", root);
+  snprintf(hg, sizeof hg, "%s/g2.png", root);
+  assert_int_equal(hc_imwrite(pp, &a), HC_OK);
+  assert_int_equal(hc_imwrite(pg, &out85), HC_OK);
+  assert_int_equal(hc_imwrite(hp, &a), HC_OK);
+  assert_int_equal(hc_imwrite(hg, &b), HC_OK);
+  hc_eval_pair pairs[2] = {{"p1", 1, pp, pg}, {"p2", 2, hp, hg}};
+  hc_summary s;
+  hc_summary_init(&s);
+  hc_eval_outcome o[2];
+  for (int i = 0; i < 2; i++) {
+    hc_score c;
+    assert_int_equal(hc_eval_score_pair(&pairs[i], &c, &o[i]), HC_OK);
+    hc_summary_count(&s, o[i], &c);
+  }
+  hc_summary_finish(&s);
+  assert_int_equal(o[0], HC_EVAL_EMPTY);
+  assert_int_equal(o[1], HC_EVAL_SCORED);
+  assert_int_equal(s.scored, 1);
+  assert_int_equal(s.empty, 1);
+  assert_float_equal(s.iou_mean, 0.5, 1e-12);
+  assert_float_equal(s.f_mean, 2.0 / 3.0, 1e-12);
+  assert_float_equal(s.wfp_mean, 1.0, 1e-12);
+  unlink(pp), unlink(pg), unlink(hp), unlink(hg);
+  rmdir(root);
+  hc_image_release(&a);
+  hc_image_release(&b);
+  hc_image_release(&out85);
+}
+
 static void test_bad_frames_rejected(void **state) {
   (void)state;
   hc_image a, b, c;
@@ -540,7 +587,8 @@ static void score_all(const hc_eval_pairs *p, hc_summary *s,
   for (size_t i = 0; i < p->n; i++) {
     hc_score c;
     hc_status st = hc_eval_score_pair(&p->v[i], &c, &out[i]);
-    assert_int_equal(st == HC_OK, out[i] == HC_EVAL_SCORED);
+    assert_int_equal(st == HC_OK,
+                     out[i] == HC_EVAL_SCORED || out[i] == HC_EVAL_EMPTY);
     if (out[i] == HC_EVAL_SIZE)
       assert_non_null(strstr(hc_last_error(), p->v[i].gt));
     if (out[i] == HC_EVAL_MISSING)
@@ -629,6 +677,7 @@ int main(void) {
       cmocka_unit_test(test_cdnet_codes),
       cmocka_unit_test(test_empty_cases),
       cmocka_unit_test(test_summary),
+      cmocka_unit_test(test_all_ignored_frame_not_scored),
       cmocka_unit_test(test_bad_frames_rejected),
       cmocka_unit_test(test_pattern_expansion),
       cmocka_unit_test(test_pattern_rejected),

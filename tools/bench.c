@@ -349,6 +349,7 @@ static void usage(FILE *to) {
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-bench");
   hc_heap_retain(); /* per-frame buffers keep their pages */
   bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
   static const struct option opts[] = {

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "../src/geom/calib.h"
+#include "../src/core/log.h"
 #include "../src/geom/rig_read.h"
 #include "../src/shim/opencv_shim.h"
 
@@ -51,6 +52,7 @@ static hc_status image_size(const char *dir, const char *name, int *w, int *h) {
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-calib");
   const char *out = NULL, *images = NULL;
   int W = 0, H = 0;
   static const struct option opts[] = {{"out", 1, 0, 'o'},

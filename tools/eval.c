@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "../src/core/json.h"
 #include "../src/core/log.h"
 #include "../src/eval/score.h"
 
@@ -110,20 +111,6 @@ static int parse_args(int argc, char **argv, opts *o) {
 }
 
 /* JSON string with the escapes RFC 8259 requires. */
-static void json_str(const char *s) {
-  putchar('"');
-  for (; *s; s++) {
-    unsigned char ch = (unsigned char)*s;
-    if (ch == '"' || ch == '\\')
-      printf("\\%c", ch);
-    else if (ch < 0x20)
-      printf("\\u%04x", ch);
-    else
-      putchar(ch);
-  }
-  putchar('"');
-}
-
 static const char *outcome_name(hc_eval_outcome o) {
   switch (o) {
   case HC_EVAL_SCORED:
@@ -134,6 +121,8 @@ static const char *outcome_name(hc_eval_outcome o) {
     return "size_mismatch";
   case HC_EVAL_UNREADABLE:
     return "unreadable";
+  case HC_EVAL_EMPTY:
+    return "nothing_to_score";
   }
   return "unknown";
 }
@@ -160,32 +149,35 @@ static void json_counts(const hc_score *c, const hc_metrics *m) {
 static void json_frame(const hc_eval_pair *p, hc_eval_outcome o,
                        const hc_score *c, int first) {
   printf("%s\n  {\"name\": ", first ? "" : ",");
-  json_str(p->name);
+  hc_json_str(stdout, p->name);
   if (p->frame >= 0)
     printf(", \"frame\": %d", p->frame);
   else
     printf(", \"frame\": null");
   printf(", \"pred\": ");
-  json_str(p->pred);
+  hc_json_str(stdout, p->pred);
   printf(", \"gt\": ");
-  json_str(p->gt);
+  hc_json_str(stdout, p->gt);
   printf(", \"status\": \"%s\", ", outcome_name(o));
   if (o == HC_EVAL_SCORED) {
     hc_metrics m;
     hc_metrics_from(c, &m);
     json_counts(c, &m);
+  } else if (o == HC_EVAL_EMPTY) {
+    json_counts(c, NULL);
   } else {
     printf("\"error\": ");
-    json_str(hc_last_error());
+    hc_json_str(stdout, hc_last_error());
   }
   putchar('}');
 }
 
 static void json_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   printf("\n],\n\"summary\": {\"frames_scored\": %d, \"missing\": %d, "
-         "\"size_mismatch\": %d, \"unreadable\": %d, \"unmatched_pred\": %zu, "
+         "\"size_mismatch\": %d, \"unreadable\": %d, "
+         "\"nothing_to_score\": %d, \"unmatched_pred\": %zu, "
          "\"unmatched_gt\": %zu, ",
-         s->scored, s->missing, s->size_mismatch, s->unreadable,
+         s->scored, s->missing, s->size_mismatch, s->unreadable, s->empty,
          pairs->unmatched_pred, pairs->unmatched_gt);
   json_counts(&s->total, s->scored ? &s->overall : NULL);
   if (!s->scored) {
@@ -221,6 +213,8 @@ static void table_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   const hc_metrics *m = &s->overall;
   printf("frames scored %d; missing %d, size mismatch %d, unreadable %d",
          s->scored, s->missing, s->size_mismatch, s->unreadable);
+  if (s->empty)
+    printf(", nothing to score (all 85/170) %d", s->empty);
   if (pairs->unmatched_pred || pairs->unmatched_gt)
     printf("; without partner: %zu predictions, %zu ground truths",
            pairs->unmatched_pred, pairs->unmatched_gt);
@@ -259,6 +253,9 @@ static void run(const opts *o, const hc_eval_pairs *pairs, hc_summary *sum) {
       json_frame(p, out, &c, i == 0);
     else if (o->per_frame && out == HC_EVAL_SCORED)
       table_row(p->name, &c);
+    else if (o->per_frame && out == HC_EVAL_EMPTY)
+      printf("%-28s nothing to score: every ground-truth pixel is 85 or 170\n",
+             p->name);
   }
   hc_summary_finish(sum);
   if (o->json)
@@ -268,6 +265,7 @@ static void run(const opts *o, const hc_eval_pairs *pairs, hc_summary *sum) {
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-eval");
   opts o;
   int rc = parse_args(argc, argv, &o);
   if (rc >= 0)

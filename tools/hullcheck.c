@@ -12,6 +12,7 @@
 #include <string.h>
 
 #include "../src/geom/rig_read.h"
+#include "../src/core/log.h"
 #include "../src/hull/accuracy.h"
 #include "../src/hull/carve.h"
 #include "../src/hull/frame.h"
@@ -102,6 +103,7 @@ static int occupancy(const hc_view *v, int n, const char *occ, int cells,
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-hullcheck");
   const char *rig = NULL, *masks = NULL, *mesh = NULL, *occ = NULL;
   double radius = 2;
   int json = 0, cells = 128, carve = 0, c;

@@ -2,6 +2,8 @@
  * pipeline. Option parsing and wiring only; the algorithms are in src/seg. */
 #include <errno.h>
 #include <getopt.h>
+#include <libgen.h>
+#include <limits.h>
 #include <stddef.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -12,7 +14,9 @@
 
 #include "../src/capture/frames.h"
 #include "../src/capture/prefetch.h"
+#include "../src/core/json.h"
 #include "../src/core/log.h"
+#include "../src/core/nameset.h"
 #include "../src/core/timing.h"
 #include "../src/seg/options.h"
 #include "../src/seg/pipeline.h"
@@ -121,11 +125,16 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
   case O_PLATE:
     a->plate = arg;
     return 0;
-  case O_PLATE_FRAMES:
-    a->plate_frames = atoi(arg);
-    return a->plate_frames > 0
-               ? 0
-               : bad("--plate-from-frames needs N > 0, got '%s'", arg);
+  case O_PLATE_FRAMES: {
+    char *end;
+    errno = 0;
+    long n = strtol(arg, &end, 10);
+    if (errno || end == arg || *end || n < 1 || n > HC_PLATE_MAX_FRAMES)
+      return bad("--plate-from-frames needs N in 1..%d, got '%s'",
+                 HC_PLATE_MAX_FRAMES, arg);
+    a->plate_frames = (int)n;
+    return 0;
+  }
   case O_ESTIMATE:
     a->estimate = 1;
     return 0;
@@ -234,10 +243,58 @@ static int make_dir(const char *dir) {
       mkdir(tmp, 0777);
       *p = '/';
     }
+  struct stat st;
   if (mkdir(tmp, 0777) != 0 && errno != EEXIST) {
     fprintf(stderr, "hullcast-seg: cannot create %s: %s\n", dir,
             strerror(errno));
     return -1;
+  }
+  if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
+    fprintf(stderr, "hullcast-seg: %s exists and is not a directory\n", dir);
+    return -1;
+  }
+  return 0;
+}
+
+/* The folder an input's frames live in: the input itself for a
+ * directory, else the file's folder (resolved; 0 when it cannot be). */
+static int input_folder(const char *in, char out[PATH_MAX]) {
+  struct stat st;
+  char copy[PATH_MAX];
+  if (stat(in, &st) == 0 && S_ISDIR(st.st_mode))
+    return realpath(in, out) != NULL;
+  snprintf(copy, sizeof copy, "%s", in);
+  return realpath(dirname(copy), out) != NULL;
+}
+
+/* Masks named after the inputs must not land among them (a frame x.png
+ * would be replaced by its mask), nor overlays on masks of the same name. */
+static int check_out_dirs(const seg_args *a, char **inputs, int n) {
+  char out[PATH_MAX], ov[PATH_MAX], in[PATH_MAX];
+  if (!realpath(a->out, out))
+    return 0; /* make_dir made it; a failure shows when writing */
+  if (a->overlay && realpath(a->overlay, ov) && !strcmp(out, ov)) {
+    fprintf(stderr,
+            "hullcast-seg: --overlay and --out are the same folder "
+            "(%s): overlays would replace the masks\n",
+            a->out);
+    return -1;
+  }
+  for (int i = 0; i < n; i++) {
+    if (!input_folder(inputs[i], in))
+      continue;
+    const char *hit =
+        !strcmp(in, out)                                            ? a->out
+        : a->overlay && realpath(a->overlay, ov) && !strcmp(in, ov) ? a->overlay
+                                                                    : NULL;
+    if (hit) {
+      fprintf(stderr,
+              "hullcast-seg: %s holds the input %s: its masks or overlays "
+              "would replace or mix with the frames; write them to another "
+              "folder\n",
+              hit, inputs[i]);
+      return -1;
+    }
   }
   return 0;
 }
@@ -263,25 +320,49 @@ static hc_status check_plate_memory(const hc_image *first, int n) {
   return HC_OK;
 }
 
-/* Median plate of the first n frames of the inputs. */
+/* Frame got of the plate's, or the reason it is left out (named; it
+ * fails again, counted, when the frames are segmented). */
+static hc_status plate_frame(hc_frames *fr, hc_image *imgs, int got, int n,
+                             int *done) {
+  char name[1024];
+  hc_status s = hc_frames_next(fr, &imgs[got], name, sizeof name, done);
+  if (s == HC_OK && !*done && got == 0)
+    s = check_plate_memory(&imgs[0], n);
+  if (s == HC_OK && !*done && got > 0 &&
+      (imgs[got].width != imgs[0].width || imgs[got].height != imgs[0].height))
+    s = hc_fail(HC_E_SIZE,
+                "%s: frame is %dx%d, the plate's first frame is "
+                "%dx%d",
+                hc_frames_current(fr), imgs[got].width, imgs[got].height,
+                imgs[0].width, imgs[0].height);
+  if (s != HC_OK && s != HC_E_NOMEM) {
+    hc_warn("%s; not used for the plate", hc_last_error());
+    hc_image_release(&imgs[got]);
+  }
+  return s;
+}
+
+/* Median plate of the first n frames of the inputs that can be read. */
 static hc_status median_plate(char **inputs, int ninputs, int n,
                               const seg_args *a, hc_image *plate,
                               hc_image *spread) {
   hc_frames *fr;
   HC_TRY(hc_frames_open(&fr, inputs, ninputs));
   hc_image *imgs = calloc((size_t)n, sizeof *imgs);
-  int got = 0, done = 0;
+  int got = 0, done = 0, left_out = 0;
   hc_status s = imgs ? HC_OK : hc_fail(HC_E_NOMEM, "plate frames");
-  char name[1024];
-  while (s == HC_OK && got < n) {
-    s = hc_frames_next(fr, &imgs[got], name, sizeof name, &done);
-    if (s != HC_OK || done)
-      break;
-    if (got++ == 0)
-      s = check_plate_memory(&imgs[0], n);
+  while (s == HC_OK && got < n && !done) {
+    hc_status f = plate_frame(fr, imgs, got, n, &done);
+    if (f == HC_E_NOMEM)
+      s = f;
+    else if (f != HC_OK)
+      left_out++;
+    else if (!done)
+      got++;
   }
   if (s == HC_OK && got < n)
-    hc_warn("only %d frames for --plate-from-frames %d", got, n);
+    hc_warn("only %d frames for --plate-from-frames %d (%d left out)", got, n,
+            left_out);
   if (s == HC_OK)
     s = hc_plate_median(imgs, got, plate);
   if (s == HC_OK && a->spread_k > 0)
@@ -299,10 +380,14 @@ typedef struct {
   hc_cl *cl;
   hc_pipeline *pl;
   hc_image plate, spread;
+  hc_nameset names; /* outputs written, by base name */
   long ok, failed;
-  double ms_total;
+  double ms_total, ms_first; /* the first frame also compiles kernels */
+  int fatal;                 /* the pipeline could not be made: stop */
 } seg_run;
 
+/* The pipeline, made for the first frame that can be read; its failure
+ * (a seed outside the image, no memory) would repeat on every frame. */
 static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
   if (r->pl)
     return HC_OK;
@@ -311,11 +396,16 @@ static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
   HC_TRY(hc_pipeline_new(&r->pl, r->cl, size->width, size->height, &r->a->cfg));
   hc_pipeline_set_profile(r->pl, r->a->times);
   hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
+  hc_status s = HC_OK;
   if (r->plate.data)
-    HC_TRY(hc_pipeline_set_plate(r->pl, &r->plate));
-  if (r->spread.data)
-    HC_TRY(hc_pipeline_set_spread(r->pl, &r->spread));
-  return HC_OK;
+    s = hc_pipeline_set_plate(r->pl, &r->plate);
+  if (s == HC_OK && r->spread.data)
+    s = hc_pipeline_set_spread(r->pl, &r->spread);
+  if (s != HC_OK) {
+    hc_pipeline_release(r->pl);
+    r->pl = NULL;
+  }
+  return s;
 }
 
 static hc_status write_outputs(seg_run *r, const char *name,
@@ -328,7 +418,10 @@ static hc_status write_outputs(seg_run *r, const char *name,
   HC_TRY(hc_pipeline_fetch_debug(r->pl));
   hc_planes *p = hc_pipeline_planes(r->pl);
   hc_image ov;
-  HC_TRY(hc_overlay(frame, mask, r->a->cfg.ground.enabled ? &p->ground : NULL,
+  /* the label, not the mask: removed shadow is 50 there even without
+   * --shadow-label, for the overlay's grey */
+  HC_TRY(hc_overlay(frame, &p->label,
+                    r->a->cfg.ground.enabled ? &p->ground : NULL,
                     hc_pipeline_green_removed(r->pl), &ov));
   snprintf(path, sizeof path, "%s/%s.png", r->a->overlay, name);
   hc_status s = hc_imwrite(path, &ov);
@@ -336,9 +429,45 @@ static hc_status write_outputs(seg_run *r, const char *name,
   return s;
 }
 
+/* Claims the output name; a second input of the same base name fails
+ * instead of overwriting the first one's mask. */
+static hc_status claim_name(seg_run *r, const char *name) {
+  int seen = hc_nameset_add(&r->names, name);
+  if (seen < 0)
+    return hc_fail(HC_E_NOMEM, "output names");
+  if (seen)
+    return hc_fail(HC_E_INVAL,
+                   "%s/%s.png was already written for an earlier input of "
+                   "the same name; rename one, or segment them in separate "
+                   "runs",
+                   r->a->out, name);
+  return HC_OK;
+}
+
+static void json_frame(const char *name, long fg, long sh, double ms) {
+  printf("{\"frame\":");
+  hc_json_str(stdout, name);
+  printf(",\"foreground\":%ld,\"shadow\":%ld,\"ms\":%.3f}\n", fg, sh, ms);
+}
+
+static void json_failed(const char *name, const char *path) {
+  printf("{\"frame\":");
+  hc_json_str(stdout, name);
+  printf(",\"path\":");
+  hc_json_str(stdout, path);
+  printf(",\"error\":");
+  hc_json_str(stdout, hc_last_error());
+  printf("}\n");
+}
+
 static hc_status segment_one(seg_run *r, const char *name,
                              const hc_image *frame) {
-  HC_TRY(ensure_pipeline(r, frame));
+  hc_status made = ensure_pipeline(r, frame);
+  if (made != HC_OK) {
+    r->fatal = made == HC_E_INVAL ? 2 : 1;
+    return made;
+  }
+  HC_TRY(claim_name(r, name));
   const hc_planes *pp = hc_pipeline_planes(r->pl);
   if (frame->width != pp->width || frame->height != pp->height)
     return hc_fail(HC_E_SIZE, "frame is %dx%d, the %s is %dx%d", frame->width,
@@ -361,11 +490,13 @@ static hc_status segment_one(seg_run *r, const char *name,
         fg += v == HC_FG;
         sh += v == HC_SHADOW;
       }
-    printf("{\"frame\":\"%s\",\"foreground\":%ld,\"shadow\":%ld,\"ms\":%.3f}\n",
-           name, fg, sh, ms);
+    json_frame(name, fg, sh, ms);
   }
   hc_image_release(&mask);
-  r->ms_total += ms;
+  if (s == HC_OK && r->ok == 0)
+    r->ms_first = ms;
+  else if (s == HC_OK)
+    r->ms_total += ms;
   return s;
 }
 
@@ -420,19 +551,46 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
       r->ok++;
     else {
       r->failed++;
-      fprintf(stderr, "hullcast-seg: error: %s: %s (frame skipped)\n", path,
-              hc_last_error());
-      if (s == HC_E_NOMEM || s == HC_E_BUILD)
+      const char *msg = hc_last_error();
+      int named = !strncmp(msg, path, strlen(path)); /* reader's own */
+      fprintf(stderr, "hullcast-seg: error: %s%s%s (%s)\n", named ? "" : path,
+              named ? "" : ": ", msg, r->fatal ? "stopped" : "frame skipped");
+      if (r->a->json)
+        json_failed(name, path);
+      if (s == HC_E_NOMEM || s == HC_E_BUILD || r->fatal)
         break;
     }
     progress(r, i, total, name);
   }
   hc_prefetch_stop(pf); /* before the source it reads */
   hc_frames_close(fr);
-  return 0;
+  return r->fatal;
+}
+
+/* Mean over the frames after the first, which also compiles the device's
+ * kernels (PoCL builds them for a work size on first use). */
+static double ms_per_frame(const seg_run *r) {
+  return r->ok > 1 ? r->ms_total / (double)(r->ok - 1) : r->ms_first;
+}
+
+static void summary(const seg_run *r) {
+  const seg_args *a = r->a;
+  if (!a->quiet)
+    fprintf(stderr,
+            "hullcast-seg: %ld frames written, %ld failed, %.2f ms/frame%s "
+            "(%s)\n",
+            r->ok, r->failed, ms_per_frame(r),
+            r->ok > 1 ? " after the first" : "",
+            r->cl && r->pl && hc_pipeline_uses_cl(r->pl) ? hc_cl_describe(r->cl)
+                                                         : "C reference");
+  if (a->json)
+    printf("{\"summary\":{\"frames\":%ld,\"failed\":%ld,"
+           "\"ms_per_frame\":%.3f,\"first_frame_ms\":%.3f}}\n",
+           r->ok, r->failed, ms_per_frame(r), r->ms_first);
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-seg");
   hc_heap_retain(); /* per-frame buffers keep their pages */
   seg_run r = {0};
   seg_args a = {0};
@@ -444,11 +602,12 @@ int main(int argc, char **argv) {
   if (rc)
     return rc;
   if (hc_seg_config_validate(&a.cfg) != HC_OK)
-    return die("bad parameter");
-  if (make_dir(a.out) || (a.overlay && make_dir(a.overlay)))
-    return 1;
+    return die("bad parameter") + 1; /* 2: a usage error */
   char **inputs = argv + optind;
   int ninputs = argc - optind;
+  if (make_dir(a.out) || (a.overlay && make_dir(a.overlay)) ||
+      check_out_dirs(&a, inputs, ninputs))
+    return 1;
   if (!a.cpu) {
     hc_cl_options o = {a.platform, a.device, 0};
     hc_status s = hc_cl_new(&r.cl, &o);
@@ -467,18 +626,9 @@ int main(int argc, char **argv) {
     rc = run_all(&r, inputs, ninputs);
   if (!rc && r.pl && a.times)
     print_times(&r);
-  long n = r.ok + r.failed;
-  if (!rc && !a.quiet)
-    fprintf(
-        stderr,
-        "hullcast-seg: %ld frames written, %ld failed, %.2f ms/frame (%s)\n",
-        r.ok, r.failed, n ? r.ms_total / (double)(r.ok ? r.ok : 1) : 0.0,
-        r.cl && r.pl && hc_pipeline_uses_cl(r.pl) ? hc_cl_describe(r.cl)
-                                                  : "C reference");
-  if (!rc && a.json)
-    printf(
-        "{\"summary\":{\"frames\":%ld,\"failed\":%ld,\"ms_per_frame\":%.3f}}\n",
-        r.ok, r.failed, r.ok ? r.ms_total / (double)r.ok : 0.0);
+  if (!rc)
+    summary(&r);
+  hc_nameset_free(&r.names);
   hc_pipeline_release(r.pl);
   hc_image_release(&r.plate);
   hc_image_release(&r.spread);

@@ -3,6 +3,7 @@
 #include <stdio.h>
 
 #include "../src/core/timing.h"
+#include "../src/core/log.h"
 #include "../src/synth/take.h"
 #include "../src/core/heap.h"
 
@@ -14,6 +15,7 @@ static void progress(void *ctx, int done, int total, const char *note) {
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-synth");
   hc_heap_retain(); /* per-frame buffers keep their pages */
   hc_synth_opts o;
   int help = 0;

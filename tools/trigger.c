@@ -107,6 +107,7 @@ static int parse_args(int argc, char **argv, trig_args *a) {
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-trigger");
   trig_args a = {0};
   int r = parse_args(argc, argv, &a);
   if (r) {

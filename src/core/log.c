@@ -6,6 +6,11 @@
 
 static hc_log_level current = HC_LOG_INFO;
 static const char *const tags[] = {"error", "warn", "info", "debug"};
+static const char *program = "hullcast";
+
+void hc_log_set_program(const char *name) {
+  program = name ? name : "hullcast";
+}
 
 void hc_log_set_level(hc_log_level level) { current = level; }
 hc_log_level hc_log_get_level(void) { return current; }
@@ -22,7 +27,7 @@ void hc_log(hc_log_level level, const char *fmt, ...) {
     return;
   va_list ap;
   va_start(ap, fmt);
-  fprintf(stderr, "hullcast: %s: ", tags[level]);
+  fprintf(stderr, "%s: %s: ", program, tags[level]);
   vfprintf(stderr, fmt, ap);
   fputc('\n', stderr);
   va_end(ap);

@@ -10,6 +10,9 @@ typedef enum {
 } hc_log_level;
 
 void hc_log_set_level(hc_log_level level);
+/* The name that starts every line (a tool's own, e.g. "hullcast-eval";
+ * "hullcast" until set). Set once, before threads start. */
+void hc_log_set_program(const char *name);
 hc_log_level hc_log_get_level(void);
 /* Parses "error|warn|info|debug"; returns -1 on an unknown name. */
 int hc_log_parse_level(const char *name);

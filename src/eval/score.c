@@ -163,6 +163,9 @@ void hc_summary_count(hc_summary *s, hc_eval_outcome o, const hc_score *c) {
   case HC_EVAL_UNREADABLE:
     s->unreadable++;
     break;
+  case HC_EVAL_EMPTY:
+    s->empty++;
+    break;
   }
 }
 
@@ -577,6 +580,10 @@ hc_status hc_eval_score_pair(const hc_eval_pair *p, hc_score *out,
   } else {
     s = hc_score_frame(&a, &b, out);
     *outcome = s == HC_OK ? HC_EVAL_SCORED : HC_EVAL_UNREADABLE;
+    /* CDnet's unscored frames are all 85: a perfect 0/0 would inflate
+     * the per-frame means */
+    if (s == HC_OK && out->tp + out->fp + out->fn + out->tn == 0)
+      *outcome = HC_EVAL_EMPTY;
   }
   hc_image_release(&a);
   hc_image_release(&b);

@@ -66,7 +66,7 @@ void hc_metrics_from(const hc_score *c, hc_metrics *m);
  * spread of the per-frame IoU and F. Frames that could not be scored are
  * only counted. */
 typedef struct hc_summary {
-  int scored, missing, size_mismatch, unreadable;
+  int scored, missing, size_mismatch, unreadable, empty;
   hc_score total;
   hc_metrics overall; /* from total, set by hc_summary_finish */
   double iou_sum, iou_min, iou_max, f_sum, f_min, f_max;
@@ -144,6 +144,8 @@ typedef enum hc_eval_outcome {
   HC_EVAL_MISSING,    /* a file of the pair does not exist */
   HC_EVAL_SIZE,       /* the two images differ in size */
   HC_EVAL_UNREADABLE, /* a file exists but is not a readable image */
+  HC_EVAL_EMPTY,      /* read, but every ground-truth pixel is ignored (85,
+                       * 170): nothing to score, kept out of the means */
 } hc_eval_outcome;
 
 /* Reads and scores one pair. A failure (not HC_OK) says which in

@@ -81,6 +81,7 @@ static int parse(int argc, char **argv, struct option *o, hc_node_config *c,
 }
 
 int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-node");
   hc_heap_retain(); /* per-frame buffers keep their pages */
   hc_node_config c;
   hc_node_config_defaults(&c);

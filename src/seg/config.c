@@ -1,7 +1,11 @@
 #include "config.h"
 
 #include "../../kernels/shared.h"
+#include "cleanplate.h"
 #include "edge.h"
+#include "green.h"
+#include "ground.h"
+#include "shadow.h"
 
 void hc_seg_config_defaults(hc_seg_config *cfg) {
   *cfg = (hc_seg_config){
@@ -71,20 +75,9 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
         "bgsub dark weight %g outside 0..1000", c->bgsub.dark_weight);
   CHECK(c->bgsub.min_threshold >= 0 && c->bgsub.min_threshold < 2,
         "bgsub min threshold %g outside [0, 2)", c->bgsub.min_threshold);
-  CHECK(c->green.alpha1 > 0 && c->green.alpha2 > 0,
-        "agf alpha must be positive");
-  CHECK(c->green.t > 0 && c->green.t < 4, "agf tolerance t %g outside (0, 4)",
-        c->green.t);
-  CHECK(c->green.tau1 >= -255 && c->green.tau1 <= 255 &&
-            c->green.tau2 >= -255 && c->green.tau2 <= 255,
-        "bgf thresholds outside -255..255");
-  CHECK(c->shadow.dark >= 0 && c->shadow.dark <= 255,
-        "shadow dark threshold %g outside 0..255", c->shadow.dark);
-  CHECK(c->shadow.beta1 >= 0 && c->shadow.beta1 <= c->shadow.beta2 &&
-            c->shadow.beta2 <= 1.5f,
-        "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
-  CHECK(c->shadow.tau_C > 0 && c->shadow.tau_C < 1,
-        "shadow tau_C outside (0,1)");
+  HC_TRY(hc_green_check(&c->green));
+  HC_TRY(hc_ground_check(&c->ground));
+  HC_TRY(hc_shadow_validate(&c->shadow));
   CHECK(c->morph.open_radius >= 0 && c->morph.open_radius <= 15 &&
             c->morph.close_radius >= 0 && c->morph.close_radius <= 15,
         "morphology radius outside 0..15");
@@ -92,9 +85,6 @@ hc_status hc_seg_config_validate(const hc_seg_config *c) {
             c->morph.keep_largest >= 0,
         "morphology areas must be >= 0");
   HC_TRY(hc_edge_check(&c->edge));
-  CHECK(c->cleanplate.key_ratio >= 1 && c->cleanplate.key_ratio < 4,
-        "clean-plate key ratio %g outside [1, 4)", c->cleanplate.key_ratio);
-  CHECK(c->cleanplate.grow >= 0 && c->cleanplate.grow <= HC_CLEANPLATE_MAX_GROW,
-        "clean-plate grow outside 0..%d", HC_CLEANPLATE_MAX_GROW);
+  HC_TRY(hc_cleanplate_check(&c->cleanplate));
   return HC_OK;
 }

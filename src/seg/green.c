@@ -28,19 +28,20 @@ int hc_green_agf_factor(float phi_f, float phi_b, float alpha, float t) {
 }
 
 /* Same bounds as hc_seg_config_validate; negated tests also catch NaN. */
+/* Every parameter, whichever mode uses it: a bad value is an error when
+ * it is set, not when a later mode would read it. */
 hc_status hc_green_check(const hc_green_params *g) {
   if (g->mode != HC_GREEN_NONE && g->mode != HC_GREEN_BGF &&
       g->mode != HC_GREEN_AGF)
     return hc_fail(HC_E_INVAL, "green mode %d unknown", (int)g->mode);
-  if (g->mode == HC_GREEN_BGF &&
-      !(g->tau1 >= -255 && g->tau1 <= 255 && g->tau2 >= -255 && g->tau2 <= 255))
+  if (!(g->tau1 >= -255 && g->tau1 <= 255 && g->tau2 >= -255 && g->tau2 <= 255))
     return hc_fail(HC_E_INVAL, "bgf thresholds %g, %g outside -255..255",
                    g->tau1, g->tau2);
-  if (g->mode == HC_GREEN_AGF && !(g->alpha1 > 0 && g->alpha2 > 0 &&
-                                   isfinite(g->alpha1) && isfinite(g->alpha2)))
-    return hc_fail(HC_E_INVAL, "agf alpha %g, %g must be positive", g->alpha1,
-                   g->alpha2);
-  if (g->mode == HC_GREEN_AGF && !(g->t > 0 && g->t < 4))
+  if (!(g->alpha1 > 0 && g->alpha2 > 0 && isfinite(g->alpha1) &&
+        isfinite(g->alpha2)))
+    return hc_fail(HC_E_INVAL, "agf alpha %g, %g must be finite and positive",
+                   g->alpha1, g->alpha2);
+  if (!(g->t > 0 && g->t < 4))
     return hc_fail(HC_E_INVAL, "agf tolerance t %g outside (0, 4)", g->t);
   return HC_OK;
 }

@@ -70,7 +70,10 @@ int hc_ground_close(const hc_hsvq *a, const hc_hsvq *b,
 
 static int in_range(float v, float lo, float hi) { return v >= lo && v <= hi; }
 
-static hc_status check_params(const hc_ground_params *g) {
+hc_status hc_ground_check(const hc_ground_params *g) {
+  if (g->seed_x < -1 || g->seed_y < -1)
+    return hc_fail(HC_E_INVAL, "ground seed (%d, %d): -1 or a pixel", g->seed_x,
+                   g->seed_y);
   if (!in_range(g->step_hue, 0, 180) || !in_range(g->seed_hue, 0, 180))
     return hc_fail(HC_E_INVAL, "ground hue tolerances %g / %g outside 0..180",
                    g->step_hue, g->seed_hue);
@@ -89,7 +92,7 @@ static hc_status check_params(const hc_ground_params *g) {
 
 hc_status hc_ground_seed_xy(const hc_ground_params *g, int w, int h, int *x,
                             int *y) {
-  HC_TRY(check_params(g));
+  HC_TRY(hc_ground_check(g));
   if (w <= 0 || h <= 0)
     return hc_fail(HC_E_INVAL, "ground region of an empty %dx%d image", w, h);
   *x = g->seed_x == -1 ? w / 2 : g->seed_x;

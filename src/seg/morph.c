@@ -88,7 +88,7 @@ hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m) {
  * the operations' vector width; two planes in scratch, for ping-pong. */
 
 static int morph_stride(const hc_planes *p) {
-  return (p->width + 64 * HC_MORPH_VW - 1) / (64 * HC_MORPH_VW) * HC_MORPH_VW;
+  return hc_morph_stride(p->width);
 }
 
 /* One operation, vertical and horizontal together, from bit plane src to

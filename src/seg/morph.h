@@ -27,6 +27,16 @@
 
 #define HC_MORPH_MAX_RADIUS 15
 
+/* 64-bit words per row of the OpenCL path's bit planes: whole groups of
+ * HC_MORPH_VW words, so a narrow image still takes 4 words (256 px) a row. */
+static inline int hc_morph_stride(int width) {
+  return (width + 64 * HC_MORPH_VW - 1) / (64 * HC_MORPH_VW) * HC_MORPH_VW;
+}
+/* Scratch bytes the OpenCL path's three bit planes take. */
+static inline size_t hc_morph_scratch_bytes(int width, int height) {
+  return 3 * (size_t)hc_morph_stride(width) * (size_t)height * 8;
+}
+
 hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m);
 /* On bit-packed masks: uses 2 x 32 x ceil(width / 256) bytes of scratch
  * per row (two bit planes). */

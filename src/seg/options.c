@@ -1,6 +1,8 @@
 #include "options.h"
 
 #include <errno.h>
+#include <limits.h>
+#include <math.h>
 #include <stddef.h>
 #include <stdlib.h>
 #include <string.h>
@@ -117,9 +119,10 @@ static hc_status number(const row *r, const char *s, void *dst) {
   if (errno || end == s || *end)
     return hc_fail(HC_E_INVAL, "--%s: bad number '%s'", r->pub.name, s);
   if (r->k == K_INT) {
-    if (v != (double)(int)v)
-      return hc_fail(HC_E_INVAL, "--%s: '%s' is not an integer", r->pub.name,
-                     s);
+    if (!(v >= INT_MIN && v <= INT_MAX) || v != floor(v))
+      return hc_fail(HC_E_INVAL,
+                     "--%s: '%s' is not a whole number in the int range",
+                     r->pub.name, s);
     *(int *)dst = (int)v;
   } else {
     *(float *)dst = (float)v;

@@ -189,11 +189,23 @@ static hc_status compute_ground(hc_pipeline *pl) {
   return hc_ground_ref(p, &pl->cfg.ground);
 }
 
+/* The plate side changes from here on, whatever the outcome: lanes must
+ * not keep the plate cache they borrowed (it may be dropped before a
+ * failure), and a plate half written (a failed estimate keys into the
+ * device plate) is no plate. */
+static void plate_changing(hc_pipeline *pl) {
+  pl->lanes_stale = 1;
+  pl->has_plate = 0;
+}
+
 hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
+  hc_status s = hc_planes_check_plate(&pl->planes, plate);
+  if (s != HC_OK)
+    return s; /* refused before anything changed: the old plate stays */
+  plate_changing(pl);
   HC_TRY(hc_planes_set_plate(&pl->planes, plate));
   HC_TRY(compute_ground(pl));
   pl->has_plate = 1;
-  pl->lanes_stale = 1;
   return HC_OK;
 }
 
@@ -210,6 +222,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   hc_planes *p = &pl->planes;
   HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
+  plate_changing(pl);
   hc_status s = HC_E_CL;
   if (pl->use_cl) {
     s = hc_cleanplate_cl(p, &pl->cfg.cleanplate);
@@ -229,7 +242,6 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   }
   HC_TRY(compute_ground(pl));
   pl->has_plate = 1;
-  pl->lanes_stale = 1;
   return HC_OK;
 }
 

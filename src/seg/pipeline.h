@@ -21,7 +21,9 @@ hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate);
 /* Per-pixel bgsub spread learned with the plate (hc_plate_spread); NULL
  * clears it. */
 hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread);
-/* Builds the plate from a frame (estimated clean plate), then as above. */
+/* Builds the plate from a frame (estimated clean plate), then as above.
+ * On failure the pipeline has no plate (runs fail) until a plate is set
+ * or estimated again: a half-keyed plate is never used. */
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame);
 
 /* Segments one RGB/RGBA frame into mask (1 channel, allocated by the caller

@@ -1,5 +1,6 @@
 #include "planes.h"
 
+#include "morph.h"
 #include "plate_cache.h"
 
 #include <string.h>
@@ -49,6 +50,10 @@ static hc_status frame_planes(hc_planes *p, int scratch_bpp) {
   p->scratch_bytes = plane_bytes(p, scratch_bpp);
   if (p->scratch_bytes < HC_PLANES_SCRATCH_MIN)
     p->scratch_bytes = HC_PLANES_SCRATCH_MIN;
+  /* morph's rows are at least 256 px: more than bpp for narrow frames */
+  size_t morph = hc_morph_scratch_bytes(p->width, p->height);
+  if (p->scratch_bytes < morph)
+    p->scratch_bytes = morph;
   s = new_label_plane(p);
   if (s == HC_OK)
     s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
@@ -309,8 +314,13 @@ hc_status hc_planes_check_owner(const hc_planes *p, const char *what) {
                    : HC_OK;
 }
 
-hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
+hc_status hc_planes_check_plate(const hc_planes *p, const hc_image *img) {
   HC_TRY(hc_planes_check_owner(p, "plate"));
+  return check_shape(p, img, "plate");
+}
+
+hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img) {
+  HC_TRY(hc_planes_check_plate(p, img)); /* a refused plate keeps the cache */
   hc_plate_cache_drop(p);
   return set_colour(p, &p->plate, p->plate_d, img, "plate");
 }

@@ -65,6 +65,9 @@ void hc_planes_borrow(hc_planes *p);
  * match. Host planes are filled always, device planes when present. */
 hc_status hc_planes_set_frame(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_plate(hc_planes *p, const hc_image *img);
+/* Whether hc_planes_set_plate would take img (owner, size, channels),
+ * changing nothing. */
+hc_status hc_planes_check_plate(const hc_planes *p, const hc_image *img);
 /* The per-frame fast path: an RGBA frame goes straight from the caller's
  * image to the device, leaving the host frame plane stale or unallocated
  * (one 8 MB copy less per 1080p frame); other input falls back to

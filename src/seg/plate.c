@@ -9,6 +9,9 @@
 hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
   if (n <= 0)
     return hc_fail(HC_E_EMPTY, "no frames for a median plate");
+  if (n > HC_PLATE_MAX_FRAMES)
+    return hc_fail(HC_E_INVAL, "a median plate takes at most %d frames, got %d",
+                   HC_PLATE_MAX_FRAMES, n);
   for (int i = 1; i < n; i++)
     if (frames[i].width != frames[0].width ||
         frames[i].height != frames[0].height)
@@ -17,7 +20,7 @@ hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out) {
                      frames[0].height);
   HC_TRY(hc_image_new(out, frames[0].width, frames[0].height, 4));
   /* Counting histogram per value: n is small, values are bytes. */
-  uint16_t hist[256];
+  uint32_t hist[256];
   int want = (n - 1) / 2; /* 0-based rank of the lower median */
   for (int y = 0; y < out->height; y++)
     for (int x = 0; x < out->width; x++) {
@@ -66,8 +69,9 @@ static uint16_t select_rank(uint16_t *v, int n, int rank) {
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
                           const hc_bgsub_params *bg, float k, float q,
                           hc_image *out) {
-  if (n <= 0 || n > 4096)
-    return hc_fail(HC_E_INVAL, "spread needs 1..4096 frames, got %d", n);
+  if (n <= 0 || n > HC_PLATE_MAX_FRAMES)
+    return hc_fail(HC_E_INVAL, "spread needs 1..%d frames, got %d",
+                   HC_PLATE_MAX_FRAMES, n);
   if (!(k >= 0 && k <= 64))
     return hc_fail(HC_E_INVAL, "spread factor %g outside 0..64", (double)k);
   if (!(q >= 0 && q <= 1))

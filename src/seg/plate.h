@@ -4,18 +4,22 @@
 
 #include "../core/image.h"
 
-/* Per-pixel, per-channel median of n same-sized colour frames (RGB or
- * RGBA) into out (RGBA). For even n the lower median. */
+/* Most frames a plate and its spread are learned from. */
+#define HC_PLATE_MAX_FRAMES 65535
+
+/* Per-pixel, per-channel median of n (1..HC_PLATE_MAX_FRAMES) same-sized
+ * colour frames (RGB or RGBA) into out (RGBA). For even n the lower
+ * median. */
 hc_status hc_plate_median(const hc_image *frames, int n, hc_image *out);
 
 /* Per-pixel spread of the background around a plate, from the frames it
  * was learned from: spread = min(255, floor(k * d)) where d is the lower
- * q-quantile (rank floor(q (n - 1)) of n) of the pixel's binned spherical
- * differences (bgsub.h) to the plate over the n frames. With q = 0.75 a
- * foreground object crossing a pixel in fewer than a quarter of the frames
- * does not raise it; leaves that move all the time do. Where traffic stands
- * still in many plate frames, a lower q (0.5) keeps it out. k = 0 gives an
- * all-zero plane. out is allocated. */
+ * q-quantile (rank floor(q (n - 1)) of n, 1..HC_PLATE_MAX_FRAMES) of the
+ * pixel's binned spherical differences (bgsub.h) to the plate over the n
+ * frames. With q = 0.75 a foreground object crossing a pixel in fewer than a
+ * quarter of the frames does not raise it; leaves that move all the time do.
+ * Where traffic stands still in many plate frames, a lower q (0.5) keeps it
+ * out. k = 0 gives an all-zero plane. out is allocated. */
 #include "config.h"
 hc_status hc_plate_spread(const hc_image *frames, int n, const hc_image *plate,
                           const hc_bgsub_params *bg, float k, float q,

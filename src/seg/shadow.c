@@ -146,13 +146,13 @@ static hc_status validate_candidates(const hc_shadow_params *s) {
   return HC_OK;
 }
 
+/* Every parameter, whichever model uses it: a bad value is an error when
+ * it is set, not when a later model would read it. */
 hc_status hc_shadow_validate(const hc_shadow_params *s) {
   SH_CHECK(s, "shadow: no parameters");
   int m = (int)s->model;
   SH_CHECK(m >= HC_SHADOW_NONE && m <= HC_SHADOW_NRGB,
            "shadow model %d unknown", m);
-  if (m == HC_SHADOW_NONE)
-    return HC_OK;
   SH_CHECK(s->reach >= 0 && s->reach <= HC_SHADOW_REACH_MAX,
            "shadow reach %d outside 0..%d", s->reach, HC_SHADOW_REACH_MAX);
   SH_CHECK(s->reach_top >= -1 && s->reach_top <= HC_SHADOW_REACH_MAX,
@@ -165,29 +165,21 @@ hc_status hc_shadow_validate(const hc_shadow_params *s) {
            "shadow side %d unknown", (int)s->side);
   SH_CHECK(s->dark >= 0 && s->dark <= 255, "shadow dark %g outside 0..255",
            s->dark);
-  if (m == HC_SHADOW_RGB) {
-    SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
-             "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
-    SH_CHECK(s->ratio_hi > s->ratio_lo && s->ratio_hi <= 1,
-             "shadow ratio_hi %g outside (ratio_lo, 1]", s->ratio_hi);
-    SH_CHECK(s->tau_C > 0 && s->tau_C < 1, "shadow tau_C %g outside (0, 1)",
-             s->tau_C);
-  } else if (m == HC_SHADOW_HSV) {
-    SH_CHECK(s->beta1 >= 0 && s->beta1 <= s->beta2 && s->beta2 <= 1.5f,
-             "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
-    SH_CHECK(s->tau_S >= -1 && s->tau_S <= 1, "shadow tau_S %g outside -1..1",
-             s->tau_S);
-    SH_CHECK(s->tau_H >= 0 && s->tau_H <= 180,
-             "shadow tau_H %g outside 0..180 degrees", s->tau_H);
-  } else {
-    HC_TRY(validate_candidates(s));
-    if (m == HC_SHADOW_C1C2C3)
-      SH_CHECK(s->tau_c1c2c3 > 0 && s->tau_c1c2c3 <= SH_PI_2,
-               "shadow tau_c1c2c3 %g outside (0, pi/2]", s->tau_c1c2c3);
-    else
-      SH_CHECK(s->tau_r > 0 && s->tau_r <= 1 && s->tau_b > 0 && s->tau_b <= 1,
-               "shadow tau_r/tau_b outside (0, 1]");
-  }
+  SH_CHECK(s->ratio_hi > s->ratio_lo && s->ratio_hi <= 1,
+           "shadow ratio_hi %g outside (ratio_lo, 1]", s->ratio_hi);
+  SH_CHECK(s->tau_C > 0 && s->tau_C < 1, "shadow tau_C %g outside (0, 1)",
+           s->tau_C);
+  SH_CHECK(s->beta1 >= 0 && s->beta1 <= s->beta2 && s->beta2 <= 1.5f,
+           "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
+  SH_CHECK(s->tau_S >= -1 && s->tau_S <= 1, "shadow tau_S %g outside -1..1",
+           s->tau_S);
+  SH_CHECK(s->tau_H >= 0 && s->tau_H <= 180,
+           "shadow tau_H %g outside 0..180 degrees", s->tau_H);
+  HC_TRY(validate_candidates(s));
+  SH_CHECK(s->tau_c1c2c3 > 0 && s->tau_c1c2c3 <= SH_PI_2,
+           "shadow tau_c1c2c3 %g outside (0, pi/2]", s->tau_c1c2c3);
+  SH_CHECK(s->tau_r > 0 && s->tau_r <= 1 && s->tau_b > 0 && s->tau_b <= 1,
+           "shadow tau_r/tau_b outside (0, 1]");
   return HC_OK;
 }
 

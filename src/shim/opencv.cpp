@@ -137,6 +137,9 @@ extern "C" int hc_is_video_path(const char *path) {
 struct hc_video {
   cv::VideoCapture cap;
   std::string path;
+  long announced = 0; /* frame count from the container, <= 0 unknown */
+  long read = 0;
+  bool ended = false;
 };
 
 extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
@@ -149,18 +152,29 @@ extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
     delete v;
     return hc_fail(HC_E_FORMAT, "%s: cannot open as video", path);
   }
+  v->announced = (long)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
   *out = v;
   return HC_OK;
 }
 
+/* The end of a video that stops short of the frames its header announces
+ * is reported once (a truncated file), then it ends. */
 extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
   cv::Mat m;
   *eof = 0;
   std::memset(out, 0, sizeof *out);
-  if (!v->cap.read(m) || m.empty()) {
+  if (v->ended || !v->cap.read(m) || m.empty()) {
+    bool first = !v->ended;
+    v->ended = true;
+    if (first && v->announced > 0 && v->read < v->announced)
+      return hc_fail(HC_E_FORMAT,
+                     "%s: the video ends after %ld of the %ld frames its "
+                     "header announces (truncated or damaged)",
+                     v->path.c_str(), v->read, v->announced);
     *eof = 1;
     return HC_OK;
   }
+  v->read++;
   return from_mat(m, out, 4);
 }
 
