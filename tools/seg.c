@@ -1,5 +1,6 @@
 /* hullcast-seg: segments image sequences or videos offline with the studio
  * pipeline. Option parsing and wiring only; the algorithms are in src/seg. */
+#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
 #include <libgen.h>
@@ -18,6 +19,7 @@
 #include "../src/core/log.h"
 #include "../src/core/nameset.h"
 #include "../src/core/timing.h"
+#include "../src/seg/ground.h"
 #include "../src/seg/options.h"
 #include "../src/seg/pipeline.h"
 #include "../src/seg/plate.h"
@@ -129,7 +131,8 @@ static int parse_flag(seg_args *a, int c, const char *arg) {
     char *end;
     errno = 0;
     long n = strtol(arg, &end, 10);
-    if (errno || end == arg || *end || n < 1 || n > HC_PLATE_MAX_FRAMES)
+    if (errno || !isdigit((unsigned char)arg[0]) || *end || n < 1 ||
+        n > HC_PLATE_MAX_FRAMES)
       return bad("--plate-from-frames needs N in 1..%d, got '%s'",
                  HC_PLATE_MAX_FRAMES, arg);
     a->plate_frames = (int)n;
@@ -256,24 +259,31 @@ static int make_dir(const char *dir) {
   return 0;
 }
 
-/* The folder an input's frames live in: the input itself for a
- * directory, else the file's folder (resolved; 0 when it cannot be). */
-static int input_folder(const char *in, char out[PATH_MAX]) {
+/* The folders an input's frames live in: the input itself for a
+ * directory; else the file's folder, and the folder of the file a link
+ * points to (resolved; returns how many could be). */
+static int input_folders(const char *in, char out[2][PATH_MAX]) {
   struct stat st;
-  char copy[PATH_MAX];
+  char copy[PATH_MAX], real[PATH_MAX];
   if (stat(in, &st) == 0 && S_ISDIR(st.st_mode))
-    return realpath(in, out) != NULL;
+    return realpath(in, out[0]) != NULL;
+  int n = 0;
   snprintf(copy, sizeof copy, "%s", in);
-  return realpath(dirname(copy), out) != NULL;
+  if (realpath(dirname(copy), out[n]))
+    n++;
+  if (realpath(in, real) && realpath(dirname(real), out[n]))
+    n++;
+  return n;
 }
 
 /* Masks named after the inputs must not land among them (a frame x.png
  * would be replaced by its mask), nor overlays on masks of the same name. */
 static int check_out_dirs(const seg_args *a, char **inputs, int n) {
-  char out[PATH_MAX], ov[PATH_MAX], in[PATH_MAX];
+  char out[PATH_MAX], ov[PATH_MAX], in[2][PATH_MAX];
   if (!realpath(a->out, out))
-    return 0; /* make_dir made it; a failure shows when writing */
-  if (a->overlay && realpath(a->overlay, ov) && !strcmp(out, ov)) {
+    return 0; /* not made yet; checked again once it is */
+  int has_ov = a->overlay && realpath(a->overlay, ov);
+  if (has_ov && !strcmp(out, ov)) {
     fprintf(stderr,
             "hullcast-seg: --overlay and --out are the same folder "
             "(%s): overlays would replace the masks\n",
@@ -281,12 +291,11 @@ static int check_out_dirs(const seg_args *a, char **inputs, int n) {
     return -1;
   }
   for (int i = 0; i < n; i++) {
-    if (!input_folder(inputs[i], in))
-      continue;
-    const char *hit =
-        !strcmp(in, out)                                            ? a->out
-        : a->overlay && realpath(a->overlay, ov) && !strcmp(in, ov) ? a->overlay
-                                                                    : NULL;
+    const char *hit = NULL;
+    for (int k = input_folders(inputs[i], in); k-- > 0 && !hit;)
+      hit = !strcmp(in[k], out)            ? a->out
+            : has_ov && !strcmp(in[k], ov) ? a->overlay
+                                           : NULL;
     if (hit) {
       fprintf(stderr,
               "hullcast-seg: %s holds the input %s: its masks or overlays "
@@ -320,57 +329,87 @@ static hc_status check_plate_memory(const hc_image *first, int n) {
   return HC_OK;
 }
 
-/* Frame got of the plate's, or the reason it is left out (named; it
- * fails again, counted, when the frames are segmented). */
-static hc_status plate_frame(hc_frames *fr, hc_image *imgs, int got, int n,
-                             int *done) {
+/* Reads the next frame of the plate's into *img (its path into *path);
+ * a frame that cannot be read is named and skipped (it fails again,
+ * counted, when the frames are segmented). */
+static hc_status plate_frame(hc_frames *fr, hc_image *img, char **path,
+                             int first, int n, int *done) {
   char name[1024];
-  hc_status s = hc_frames_next(fr, &imgs[got], name, sizeof name, done);
-  if (s == HC_OK && !*done && got == 0)
-    s = check_plate_memory(&imgs[0], n);
-  if (s == HC_OK && !*done && got > 0 &&
-      (imgs[got].width != imgs[0].width || imgs[got].height != imgs[0].height))
-    s = hc_fail(HC_E_SIZE,
-                "%s: frame is %dx%d, the plate's first frame is "
-                "%dx%d",
-                hc_frames_current(fr), imgs[got].width, imgs[got].height,
-                imgs[0].width, imgs[0].height);
-  if (s != HC_OK && s != HC_E_NOMEM) {
-    hc_warn("%s; not used for the plate", hc_last_error());
-    hc_image_release(&imgs[got]);
+  hc_status s = hc_frames_next(fr, img, name, sizeof name, done);
+  if (s == HC_OK && !*done && first)
+    s = check_plate_memory(img, n);
+  if (s == HC_OK && !*done && !(*path = strdup(hc_frames_current(fr))))
+    s = hc_fail(HC_E_NOMEM, "plate frames");
+  if (s != HC_OK) {
+    if (s != HC_E_NOMEM)
+      hc_warn("%s; not used for the plate", hc_last_error());
+    hc_image_release(img);
   }
   return s;
 }
 
-/* Median plate of the first n frames of the inputs that can be read. */
+/* Keeps the frames of the size most of them have (the earliest such on a
+ * tie), naming the others; returns how many are kept, in order. */
+static int keep_common_size(hc_image *imgs, char **paths, int got) {
+  int best = 0, best_n = 0;
+  for (int i = 0; i < got; i++) {
+    int c = 0;
+    for (int j = 0; j < got; j++)
+      c += imgs[j].width == imgs[i].width && imgs[j].height == imgs[i].height;
+    if (c > best_n)
+      best = i, best_n = c;
+  }
+  int w = imgs[best].width, h = imgs[best].height, kept = 0;
+  for (int i = 0; i < got; i++) {
+    if (imgs[i].width == w && imgs[i].height == h) {
+      imgs[kept] = imgs[i];
+      paths[kept++] = paths[i];
+      continue;
+    }
+    hc_warn("%s: frame is %dx%d, most plate frames are %dx%d; not used for "
+            "the plate",
+            paths[i], imgs[i].width, imgs[i].height, w, h);
+    hc_image_release(&imgs[i]);
+    free(paths[i]);
+  }
+  return kept;
+}
+
+/* Median plate (and spread) of the first n frames of the inputs that can
+ * be read, of the size most of them have. */
 static hc_status median_plate(char **inputs, int ninputs, int n,
                               const seg_args *a, hc_image *plate,
                               hc_image *spread) {
   hc_frames *fr;
   HC_TRY(hc_frames_open(&fr, inputs, ninputs));
   hc_image *imgs = calloc((size_t)n, sizeof *imgs);
-  int got = 0, done = 0, left_out = 0;
-  hc_status s = imgs ? HC_OK : hc_fail(HC_E_NOMEM, "plate frames");
+  char **paths = calloc((size_t)n, sizeof *paths);
+  int got = 0, done = 0, bad = 0;
+  hc_status s = imgs && paths ? HC_OK : hc_fail(HC_E_NOMEM, "plate frames");
   while (s == HC_OK && got < n && !done) {
-    hc_status f = plate_frame(fr, imgs, got, n, &done);
+    hc_status f = plate_frame(fr, &imgs[got], &paths[got], got == 0, n, &done);
     if (f == HC_E_NOMEM)
       s = f;
     else if (f != HC_OK)
-      left_out++;
+      bad++;
     else if (!done)
       got++;
   }
-  if (s == HC_OK && got < n)
-    hc_warn("only %d frames for --plate-from-frames %d (%d left out)", got, n,
-            left_out);
+  int kept = got ? keep_common_size(imgs, paths, got) : 0;
+  if (s == HC_OK && kept < n)
+    hc_warn("only %d frames for --plate-from-frames %d (%d left out)", kept, n,
+            bad + got - kept);
   if (s == HC_OK)
-    s = hc_plate_median(imgs, got, plate);
+    s = hc_plate_median(imgs, kept, plate);
   if (s == HC_OK && a->spread_k > 0)
-    s = hc_plate_spread(imgs, got, plate, &a->cfg.bgsub, a->spread_k,
+    s = hc_plate_spread(imgs, kept, plate, &a->cfg.bgsub, a->spread_k,
                         a->spread_q, spread);
-  for (int i = 0; i < got; i++)
+  for (int i = 0; i < kept; i++) {
     hc_image_release(&imgs[i]);
+    free(paths[i]);
+  }
   free(imgs);
+  free(paths);
   hc_frames_close(fr);
   return s;
 }
@@ -397,7 +436,11 @@ static hc_status ensure_pipeline(seg_run *r, const hc_image *frame) {
   hc_pipeline_set_profile(r->pl, r->a->times);
   hc_pipeline_set_debug(r->pl, r->a->overlay != NULL);
   hc_status s = HC_OK;
-  if (r->plate.data)
+  int sx, sy; /* a seed outside the image fails every frame alike */
+  if (r->a->cfg.ground.enabled)
+    s = hc_ground_seed_xy(&r->a->cfg.ground, size->width, size->height, &sx,
+                          &sy);
+  if (s == HC_OK && r->plate.data)
     s = hc_pipeline_set_plate(r->pl, &r->plate);
   if (s == HC_OK && r->spread.data)
     s = hc_pipeline_set_spread(r->pl, &r->spread);
@@ -429,13 +472,11 @@ static hc_status write_outputs(seg_run *r, const char *name,
   return s;
 }
 
-/* Claims the output name; a second input of the same base name fails
- * instead of overwriting the first one's mask. */
-static hc_status claim_name(seg_run *r, const char *name) {
-  int seen = hc_nameset_add(&r->names, name);
-  if (seen < 0)
-    return hc_fail(HC_E_NOMEM, "output names");
-  if (seen)
+/* A second input of the same base name as one already written fails
+ * instead of overwriting the first one's mask (a name is taken when its
+ * mask is written, so a failed frame leaves it free). */
+static hc_status name_free(const seg_run *r, const char *name) {
+  if (hc_nameset_has(&r->names, name))
     return hc_fail(HC_E_INVAL,
                    "%s/%s.png was already written for an earlier input of "
                    "the same name; rename one, or segment them in separate "
@@ -467,7 +508,7 @@ static hc_status segment_one(seg_run *r, const char *name,
     r->fatal = made == HC_E_INVAL ? 2 : 1;
     return made;
   }
-  HC_TRY(claim_name(r, name));
+  HC_TRY(name_free(r, name));
   const hc_planes *pp = hc_pipeline_planes(r->pl);
   if (frame->width != pp->width || frame->height != pp->height)
     return hc_fail(HC_E_SIZE, "frame is %dx%d, the %s is %dx%d", frame->width,
@@ -482,6 +523,8 @@ static hc_status segment_one(seg_run *r, const char *name,
   double ms = (double)(hc_now_ns() - t0) / 1e6;
   if (s == HC_OK)
     s = write_outputs(r, name, frame, &mask);
+  if (s == HC_OK && hc_nameset_add(&r->names, name) < 0)
+    s = hc_fail(HC_E_NOMEM, "output names");
   if (s == HC_OK && r->a->json) {
     long fg = 0, sh = 0;
     for (int y = 0; y < mask.height; y++)
@@ -553,11 +596,12 @@ static int run_all(seg_run *r, char **inputs, int ninputs) {
       r->failed++;
       const char *msg = hc_last_error();
       int named = !strncmp(msg, path, strlen(path)); /* reader's own */
+      int stop = r->fatal || s == HC_E_NOMEM || s == HC_E_BUILD;
       fprintf(stderr, "hullcast-seg: error: %s%s%s (%s)\n", named ? "" : path,
-              named ? "" : ": ", msg, r->fatal ? "stopped" : "frame skipped");
+              named ? "" : ": ", msg, stop ? "stopped" : "frame skipped");
       if (r->a->json)
         json_failed(name, path);
-      if (s == HC_E_NOMEM || s == HC_E_BUILD || r->fatal)
+      if (stop)
         break;
     }
     progress(r, i, total, name);
@@ -605,8 +649,9 @@ int main(int argc, char **argv) {
     return die("bad parameter") + 1; /* 2: a usage error */
   char **inputs = argv + optind;
   int ninputs = argc - optind;
-  if (make_dir(a.out) || (a.overlay && make_dir(a.overlay)) ||
-      check_out_dirs(&a, inputs, ninputs))
+  /* checked before making the folders where they exist, and after */
+  if (check_out_dirs(&a, inputs, ninputs) || make_dir(a.out) ||
+      (a.overlay && make_dir(a.overlay)) || check_out_dirs(&a, inputs, ninputs))
     return 1;
   if (!a.cpu) {
     hc_cl_options o = {a.platform, a.device, 0};
@@ -622,11 +667,12 @@ int main(int argc, char **argv) {
       median_plate(inputs, ninputs, a.plate_frames, &a, &r.plate, &r.spread) !=
           HC_OK)
     rc = die("plate from frames");
-  if (!rc)
-    rc = run_all(&r, inputs, ninputs);
-  if (!rc && r.pl && a.times)
+  int ran = !rc;
+  if (ran)
+    rc = run_all(&r, inputs, ninputs); /* 1 or 2 when it had to stop */
+  if (ran && r.pl && a.times)
     print_times(&r);
-  if (!rc)
+  if (ran && (r.ok || r.failed))
     summary(&r);
   hc_nameset_free(&r.names);
   hc_pipeline_release(r.pl);

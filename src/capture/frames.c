@@ -158,11 +158,12 @@ hc_status hc_frames_next(hc_frames *f, hc_image *img, char *name,
   for (;;) {
     if (f->video) {
       int eof = 0;
+      char s[1024]; /* named before reading: a failure says which frame */
+      stem(f->items[f->next - 1].path, s, sizeof s);
+      snprintf(name, name_len, "%s_%06d", s, f->video_frame);
       HC_TRY(hc_video_read(f->video, img, &eof));
       if (!eof) {
-        char s[1024];
-        stem(f->items[f->next - 1].path, s, sizeof s);
-        snprintf(name, name_len, "%s_%06d", s, f->video_frame++);
+        f->video_frame++;
         return HC_OK;
       }
       hc_video_close(f->video);
@@ -175,6 +176,7 @@ hc_status hc_frames_next(hc_frames *f, hc_image *img, char *name,
     entry *e = &f->items[f->next++];
     snprintf(f->current, sizeof f->current, "%s", e->path);
     if (e->is_video) {
+      stem(e->path, name, name_len);
       HC_TRY(hc_video_open(&f->video, e->path));
       f->video_frame = 0;
       continue;

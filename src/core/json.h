@@ -5,7 +5,9 @@
 #include <stdio.h>
 
 /* Writes s as a JSON string literal: quotes, backslashes and control
- * characters escaped; other bytes (UTF-8 file names) as they are. */
+ * characters escaped, UTF-8 as it is, and each byte that is not part of
+ * well-formed UTF-8 (a Latin-1 file name) as U+FFFD, so that the output
+ * stays valid JSON. */
 void hc_json_str(FILE *to, const char *s);
 
 #endif

@@ -27,7 +27,7 @@ int hc_green_agf_factor(float phi_f, float phi_b, float alpha, float t) {
   return phi_b > alpha && phi_f > alpha && lo < phi_b && phi_b < hi;
 }
 
-/* Same bounds as hc_seg_config_validate; negated tests also catch NaN. */
+/* Negated tests also catch NaN. */
 /* Every parameter, whichever mode uses it: a bad value is an error when
  * it is set, not when a later mode would read it. */
 hc_status hc_green_check(const hc_green_params *g) {

@@ -42,12 +42,12 @@ hc_ground_tol hc_ground_seed_tol(const hc_ground_params *g);
  * exceed sat_for_hue, the circular hue difference <= hue6 sextants. */
 int hc_ground_close(const hc_hsvq *a, const hc_hsvq *b, const hc_ground_tol *t);
 
-/* Checks the tolerances and resolves the seed position on a w x h image
- * (-1, -1: bottom-centre). HC_E_INVAL with a message when the seed lies
- * outside the image or a tolerance is absurd. */
 /* The tolerances in range and the seed -1 (bottom-centre) or >= 0; where
  * the seed lies in the image is checked with the image. */
 hc_status hc_ground_check(const hc_ground_params *g);
+/* Checks the tolerances and resolves the seed position on a w x h image
+ * (-1, -1: bottom-centre). HC_E_INVAL with a message when the seed lies
+ * outside the image or a tolerance is absurd. */
 hc_status hc_ground_seed_xy(const hc_ground_params *g, int w, int h, int *x,
                             int *y);
 

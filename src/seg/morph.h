@@ -38,8 +38,8 @@ static inline size_t hc_morph_scratch_bytes(int width, int height) {
 }
 
 hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m);
-/* On bit-packed masks: uses 2 x 32 x ceil(width / 256) bytes of scratch
- * per row (two bit planes). */
+/* On bit-packed masks: three bit planes in scratch, 3 x 32 x
+ * ceil(width / 256) bytes per row (hc_morph_scratch_bytes). */
 hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m);
 
 /* On the host label p->label. */

@@ -138,21 +138,11 @@ static int c1c2c3_fits(const float m[3], const uint8_t *f, const uint8_t *b,
       return hc_fail(HC_E_INVAL, __VA_ARGS__);                                 \
   } while (0)
 
-static hc_status validate_candidates(const hc_shadow_params *s) {
-  SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
-           "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
-  SH_CHECK(s->tau_cand > s->ratio_lo && s->tau_cand <= 1,
-           "shadow tau_cand %g outside (ratio_lo, 1]", s->tau_cand);
-  return HC_OK;
-}
-
-/* Every parameter, whichever model uses it: a bad value is an error when
- * it is set, not when a later model would read it. */
-hc_status hc_shadow_validate(const hc_shadow_params *s) {
-  SH_CHECK(s, "shadow: no parameters");
-  int m = (int)s->model;
-  SH_CHECK(m >= HC_SHADOW_NONE && m <= HC_SHADOW_NRGB,
-           "shadow model %d unknown", m);
+/* Each parameter in its own range, whichever model uses it (a NaN or a
+ * typo is an error when it is set); the relations between parameters only
+ * for the model that reads them, so that e.g. --shadow rgb with a high
+ * --ratio-lo is not refused over nrgb's tau_cand. */
+static hc_status validate_ranges(const hc_shadow_params *s) {
   SH_CHECK(s->reach >= 0 && s->reach <= HC_SHADOW_REACH_MAX,
            "shadow reach %d outside 0..%d", s->reach, HC_SHADOW_REACH_MAX);
   SH_CHECK(s->reach_top >= -1 && s->reach_top <= HC_SHADOW_REACH_MAX,
@@ -165,21 +155,45 @@ hc_status hc_shadow_validate(const hc_shadow_params *s) {
            "shadow side %d unknown", (int)s->side);
   SH_CHECK(s->dark >= 0 && s->dark <= 255, "shadow dark %g outside 0..255",
            s->dark);
-  SH_CHECK(s->ratio_hi > s->ratio_lo && s->ratio_hi <= 1,
-           "shadow ratio_hi %g outside (ratio_lo, 1]", s->ratio_hi);
+  SH_CHECK(s->ratio_lo >= 0 && s->ratio_lo < 1,
+           "shadow ratio_lo %g outside [0, 1)", s->ratio_lo);
+  SH_CHECK(s->ratio_hi > 0 && s->ratio_hi <= 1,
+           "shadow ratio_hi %g outside (0, 1]", s->ratio_hi);
+  SH_CHECK(s->tau_cand > 0 && s->tau_cand <= 1,
+           "shadow tau_cand %g outside (0, 1]", s->tau_cand);
   SH_CHECK(s->tau_C > 0 && s->tau_C < 1, "shadow tau_C %g outside (0, 1)",
            s->tau_C);
-  SH_CHECK(s->beta1 >= 0 && s->beta1 <= s->beta2 && s->beta2 <= 1.5f,
-           "shadow beta1/beta2 must satisfy 0 <= beta1 <= beta2 <= 1.5");
+  SH_CHECK(s->beta1 >= 0 && s->beta1 <= 1.5f && s->beta2 >= 0 &&
+               s->beta2 <= 1.5f,
+           "shadow beta1 %g / beta2 %g outside 0..1.5", s->beta1, s->beta2);
   SH_CHECK(s->tau_S >= -1 && s->tau_S <= 1, "shadow tau_S %g outside -1..1",
            s->tau_S);
   SH_CHECK(s->tau_H >= 0 && s->tau_H <= 180,
            "shadow tau_H %g outside 0..180 degrees", s->tau_H);
-  HC_TRY(validate_candidates(s));
   SH_CHECK(s->tau_c1c2c3 > 0 && s->tau_c1c2c3 <= SH_PI_2,
            "shadow tau_c1c2c3 %g outside (0, pi/2]", s->tau_c1c2c3);
   SH_CHECK(s->tau_r > 0 && s->tau_r <= 1 && s->tau_b > 0 && s->tau_b <= 1,
            "shadow tau_r/tau_b outside (0, 1]");
+  return HC_OK;
+}
+
+hc_status hc_shadow_validate(const hc_shadow_params *s) {
+  SH_CHECK(s, "shadow: no parameters");
+  int m = (int)s->model;
+  SH_CHECK(m >= HC_SHADOW_NONE && m <= HC_SHADOW_NRGB,
+           "shadow model %d unknown", m);
+  HC_TRY(validate_ranges(s));
+  if (m == HC_SHADOW_RGB)
+    SH_CHECK(s->ratio_hi > s->ratio_lo,
+             "shadow ratio_hi %g must be above ratio_lo %g (rgb)", s->ratio_hi,
+             s->ratio_lo);
+  if (m == HC_SHADOW_HSV)
+    SH_CHECK(s->beta1 <= s->beta2, "shadow beta1 %g above beta2 %g (hsv)",
+             s->beta1, s->beta2);
+  if (m == HC_SHADOW_C1C2C3 || m == HC_SHADOW_NRGB)
+    SH_CHECK(s->tau_cand > s->ratio_lo,
+             "shadow tau_cand %g must be above ratio_lo %g (eq. 9)",
+             s->tau_cand, s->ratio_lo);
   return HC_OK;
 }
 

@@ -5,6 +5,7 @@ extern "C" {
 }
 
 #include <cstring>
+#include <strings.h>
 #include <new>
 #include <string>
 #include <vector>
@@ -142,6 +143,16 @@ struct hc_video {
   bool ended = false;
 };
 
+static bool has_frame_index(const char *path) {
+  const char *dot = std::strrchr(path, '.');
+  if (!dot)
+    return false;
+  for (const char *ext : {".avi", ".mp4", ".mov", ".m4v"})
+    if (!strcasecmp(dot, ext))
+      return true;
+  return false;
+}
+
 extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
   *out = nullptr;
   hc_video *v = new (std::nothrow) hc_video;
@@ -152,7 +163,10 @@ extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
     delete v;
     return hc_fail(HC_E_FORMAT, "%s: cannot open as video", path);
   }
-  v->announced = (long)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
+  /* AVI and MP4/MOV carry the count in their index; others (MKV, WebM)
+   * only an estimate from the duration, which may exceed the frames. */
+  if (has_frame_index(path))
+    v->announced = (long)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
   *out = v;
   return HC_OK;
 }

@@ -1,0 +1,188 @@
+/* hullcast-seg as a user runs it, on generated frames in a temporary
+ * folder: what it must refuse, what it must keep going past, and that it
+ * never writes one mask over another or over an input. The binary comes
+ * from $HC_BIN_DIR (default build/bin); the tests skip when it is
+ * missing. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include "../src/shim/opencv_shim.h"
+
+enum { W = 64, H = 48 };
+static char bin[1024], dir[] = "/tmp/hc_segcli_XXXXXX";
+
+/* A green plate, and frames with a red block at x0 (12 x 24 px: above
+ * the default --min-area 200). */
+static void write_frame(const char *name, int x0, int w, int h) {
+  hc_image im;
+  uint32_t seed = 9;
+  char path[1200];
+  assert_int_equal(hc_image_new(&im, w, h, 3), HC_OK);
+  tu_fill(&im, 55, 150, 65, 3, &seed);
+  if (x0 >= 0)
+    tu_rect(&im, x0, 12, x0 + 12, 36, 200, 60, 60);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  hc_image_release(&im);
+}
+
+static void write_text(const char *name) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "w");
+  assert_non_null(f);
+  fputs("not an image\n", f);
+  fclose(f);
+}
+
+static int setup(void **state) {
+  (void)state;
+  const char *b = getenv("HC_BIN_DIR");
+  snprintf(bin, sizeof bin, "%s", b && *b ? b : "build/bin");
+  if (!mkdtemp(dir))
+    return -1;
+  const char *sub[] = {"a", "b", "c", "p"};
+  for (int i = 0; i < 4; i++) {
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", dir, sub[i]);
+    if (mkdir(path, 0700) != 0)
+      return -1;
+  }
+  write_frame("plate.png", -1, W, H);
+  write_frame("a/x.png", 10, W, H);     /* block left */
+  write_frame("b/x.png", 40, W, H);     /* the same name, block right */
+  write_frame("c/x.png", 10, W / 2, H); /* the same name, wrong size */
+  for (int i = 0; i < 5; i++) {         /* plate frames: 5 good, 1 bad */
+    char name[32];
+    snprintf(name, sizeof name, "p/f%d.png", i);
+    write_frame(name, i == 4 ? 30 : -1, W, H);
+  }
+  write_text("p/f2b.png");
+  return 0;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  char cmd[1200];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
+/* Exit status of hullcast-seg --cpu --quiet ARGS (run in dir), stdout to
+ * dir/stdout.txt; -1 when the binary is missing. */
+static int seg(const char *args) {
+  char exe[1100], cmd[4096];
+  snprintf(exe, sizeof exe, "%s/hullcast-seg", bin);
+  if (access(exe, X_OK) != 0) {
+    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+    return -1;
+  }
+  char *abs = realpath(exe, NULL);
+  snprintf(cmd, sizeof cmd,
+           "cd '%s' && '%s' --cpu --quiet %s > stdout.txt 2> stderr.txt", dir,
+           abs, args);
+  free(abs);
+  int st = system(cmd);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+}
+
+static int exists(const char *name) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  return access(path, F_OK) == 0;
+}
+
+/* Pixel (x, y) of a mask the run wrote. */
+static int mask_at(const char *name, int x, int y) {
+  char path[1200];
+  hc_image m;
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  assert_int_equal(hc_imread(path, &m, 1), HC_OK);
+  int v = *hc_image_px(&m, x, y);
+  hc_image_release(&m);
+  return v;
+}
+
+static int file_has(const char *name, const char *text) {
+  char path[1200], buf[8192];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "r");
+  assert_non_null(f);
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return strstr(buf, text) != NULL;
+}
+
+/* a/x.png, c/x.png (too small: fails), b/x.png: the failed frame leaves
+ * the name free, b's mask is written and a later a's refused; the mask
+ * is b's block (right), never overwritten by a's (left). */
+static void test_same_name_never_overwrites(void **state) {
+  (void)state;
+  int rc = seg("--plate plate.png --json --out o1 c/x.png b/x.png a/x.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_int_equal(mask_at("o1/x.png", 46, 24), 255);
+  assert_int_equal(mask_at("o1/x.png", 16, 24), 0);
+  assert_true(file_has("stdout.txt", "\"frames\":1,\"failed\":2"));
+  assert_true(file_has("stdout.txt", "already written"));
+}
+
+/* Masks into a folder that holds an input, or overlays onto the masks,
+ * are refused before anything is read or written. */
+static void test_out_folder_refused(void **state) {
+  (void)state;
+  int rc = seg("--plate plate.png --out a a/x.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "holds the input"));
+  assert_int_equal(seg("--plate plate.png --out o2 --overlay o2 b/x.png"), 1);
+  assert_false(exists("o2/x.png"));
+  assert_int_equal(seg("--plate plate.png --out plate.png b/x.png"), 1);
+  assert_true(file_has("stderr.txt", "not a directory"));
+}
+
+/* Six plate frames, one not an image: the plate comes from the five
+ * others (the median of four empty ones and one with a block is empty),
+ * every good frame is segmented, the bad one named and counted. */
+static void test_plate_frames_skip_bad(void **state) {
+  (void)state;
+  int rc = seg("--plate-from-frames 6 --spread-k 0 --json --out o3 p");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "f2b.png"));
+  assert_true(file_has("stdout.txt", "\"frames\":5,\"failed\":1"));
+  assert_int_equal(mask_at("o3/f4.png", 36, 24), 255);
+  assert_int_equal(mask_at("o3/f0.png", 36, 24), 0);
+}
+
+/* A bad value stops the run with status 2 before any frame, also for a
+ * parameter only another shadow model reads. */
+static void test_bad_parameter_stops(void **state) {
+  (void)state;
+  int rc = seg("--plate plate.png --shadow hsv --tau-r nan --out o4 a/x.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 2);
+  assert_false(exists("o4/x.png"));
+  assert_int_equal(seg("--plate plate.png --seed-x 999 --out o4 a/x.png"), 2);
+  assert_int_equal(seg("--plate-from-frames 2x --out o4 a/x.png"), 2);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_same_name_never_overwrites),
+      cmocka_unit_test(test_out_folder_refused),
+      cmocka_unit_test(test_plate_frames_skip_bad),
+      cmocka_unit_test(test_bad_parameter_stops),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
