@@ -853,6 +853,62 @@ static void test_options(void **state) {
   expect_error("studio --out d --seed -3", "--seed");
 }
 
+/* --cloud takes whole frame numbers, a non-empty range, and a cloud that
+ * changes the light within the take. */
+static void test_cloud_option(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  int help;
+  const char *bad[] = {"nan", "0x10",  "2.9",   "1e1", "-1",
+                       "+2",  " 3",    "3,3",   "5,2", "2,",
+                       ",4",  "2,4,6", "2,inf", "",    "2,nan"};
+  for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+    char *argv[] = {"synth", "outdoor", "--out",
+                    "d",     "--cloud", (char *)bad[i]};
+    if (hc_synth_parse(6, argv, &o, &help) != HC_E_INVAL ||
+        !strstr(hc_last_error(), "--cloud"))
+      fail_msg("--cloud '%s' accepted (%s)", bad[i], hc_last_error());
+  }
+  expect_error("outdoor --out d --frames 10 --cloud 10", "10 frames");
+  expect_error("outdoor --out d --cloud 12,15 --frames 10", "10 frames");
+  expect_error("outdoor --out d --frames 10 --cloud 0", "all 10 frames");
+  expect_error("outdoor --out d --frames 10 --cloud 0,10", "all 10 frames");
+  assert_int_equal(parse("outdoor --out d --frames 10 --cloud 9", &o, &help),
+                   HC_OK);
+  assert_int_equal(o.cloud_start, 9);
+  assert_int_equal(o.cloud_end, 10);
+  assert_int_equal(
+      parse("outdoor --out d --frames 10 --cloud 0,12", &o, &help) == HC_OK,
+      0); /* all of them again */
+  assert_int_equal(parse("outdoor --out d --frames 10 --cloud 3,12", &o, &help),
+                   HC_OK);
+  assert_int_equal(o.cloud_end, 12);
+  assert_int_equal(parse("outdoor --out d --frames 1 --cloud 0", &o, &help),
+                   HC_OK); /* one frame: no change is possible */
+  assert_int_equal(parse("outdoor --out d --cloud none", &o, &help), HC_OK);
+  assert_int_equal(o.cloud_start, -1);
+}
+
+/* An option of the other take is an error, not silently ignored. */
+static void test_other_take_options(void **state) {
+  (void)state;
+  const char *studio[] = {"--distortion 0.1", "--fov 20",      "--vignetting 1",
+                          "--lights 4",       "--outfit dark", "--motion arms",
+                          "--voxel 0.3"};
+  const char *outdoor[] = {"--people 3", "--cam-height 9", "--cloud 0",
+                           "--cloud none"};
+  char line[128];
+  for (size_t i = 0; i < sizeof studio / sizeof *studio; i++) {
+    snprintf(line, sizeof line, "outdoor --out d %s", studio[i]);
+    expect_error(line, "is a studio option");
+  }
+  for (size_t i = 0; i < sizeof outdoor / sizeof *outdoor; i++) {
+    snprintf(line, sizeof line, "studio --out d %s", outdoor[i]);
+    expect_error(line, "is an outdoor option");
+  }
+  expect_error("outdoor --out d --lights=4", "--lights is a studio option");
+}
+
 /* Floor grid by hand: a vertical capsule (axis z 0.5..1.0, r 0.1) under a
  * disk light at (0, 0, 3), radius 0.15. */
 static void test_floor_grid_by_hand(void **state) {
@@ -1150,6 +1206,8 @@ int main(void) {
       cmocka_unit_test(test_outdoor_cloud),
       cmocka_unit_test(test_motion_blur),
       cmocka_unit_test(test_options),
+      cmocka_unit_test(test_cloud_option),
+      cmocka_unit_test(test_other_take_options),
       cmocka_unit_test(test_png_level_same_pixels),
       cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_render_lanes_match_scalar),

@@ -1,5 +1,6 @@
 #include "options.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,7 +33,7 @@ static const char usage[] =
     "                       or a deflate level 1..12 (huff; 1 with\n"
     "                       --noise 0)\n"
     "  --quiet              no progress on stderr\n"
-    "studio options:\n"
+    "studio options (errors in an outdoor take):\n"
     "  --distortion K1[,K2[,P1,P2]]  lens distortion, OpenCV model (0)\n"
     "  --fov DEG            vertical field of view (50)\n"
     "  --vignetting V       cos^4 fall-off weight, 0..1 (0.35)\n"
@@ -40,11 +41,11 @@ static const char usage[] =
     "  --outfit NAME        default | dark | greenish | bright (default)\n"
     "  --motion NAME        walk | arms (walk)\n"
     "  --voxel M            occupancy-grid voxel edge in metres (0.01)\n"
-    "outdoor options:\n"
+    "outdoor options (errors in a studio take):\n"
     "  --people N           walking people, 1..3 (2)\n"
     "  --cam-height H       camera height above the ground, m (1.6)\n"
-    "  --cloud A[,B]|none   frames [A, B) under a passing cloud\n"
-    "                       (frames/3 .. 2*frames/3)\n"
+    "  --cloud A[,B]|none   frames [A, B) under a passing cloud, whole\n"
+    "                       numbers, A < frames (frames/3 .. 2*frames/3)\n"
     "  --help               this text\n";
 
 const char *hc_synth_usage(void) { return usage; }
@@ -145,18 +146,40 @@ static hc_status parse_distortion(const char *v, hc_synth_opts *o) {
   return HC_OK;
 }
 
+/* A frame number of --cloud: decimal digits only (strtod would take NaN,
+ * fractions and hex). */
+static int frame_number(const char *s, const char **end, int *out) {
+  if (!isdigit((unsigned char)*s))
+    return 0;
+  char *e;
+  errno = 0;
+  long x = strtol(s, &e, 10);
+  if (errno || x > 1000000)
+    return 0;
+  *out = (int)x;
+  *end = e;
+  return 1;
+}
+
+/* The range only; resolve() checks it against --frames. */
 static hc_status parse_cloud(const char *v, hc_synth_opts *o) {
   if (strcmp(v, "none") == 0) {
     o->cloud_start = o->cloud_end = -1;
     return HC_OK;
   }
-  double d[2];
-  int n;
-  HC_TRY(parse_list("--cloud", v, d, 2, &n));
-  if (d[0] < 0 || d[0] > 1e6 || (n == 2 && !(d[1] > d[0] && d[1] <= 1e6)))
-    return hc_fail(HC_E_INVAL, "--cloud: need 0 <= A < B");
-  o->cloud_start = (int)d[0];
-  o->cloud_end = n == 2 ? (int)d[1] : -3; /* -3: until the end */
+  int a, b = -3; /* -3: until the end */
+  const char *p;
+  if (!frame_number(v, &p, &a) || (*p && *p != ',') ||
+      (*p == ',' && (!frame_number(p + 1, &p, &b) || *p)))
+    return hc_fail(HC_E_INVAL,
+                   "--cloud: '%s' is not A or A,B (frame numbers 0..1000000) "
+                   "or none",
+                   v);
+  if (b != -3 && b <= a)
+    return hc_fail(HC_E_INVAL, "--cloud: '%s' is an empty range (need A < B)",
+                   v);
+  o->cloud_start = a;
+  o->cloud_end = b;
   return HC_OK;
 }
 
@@ -168,8 +191,27 @@ static hc_status parse_name(const char *opt, const char *v, int k, int *out) {
   return HC_OK;
 }
 
+/* Options that only one take reads: given to the other one they would be
+ * ignored without a word, so they are errors. */
+static hc_status check_take_option(const char *k, int take) {
+  static const char *const studio[] = {
+      "--distortion", "--fov",    "--vignetting", "--lights",
+      "--outfit",     "--motion", "--voxel"};
+  static const char *const outdoor[] = {"--people", "--cam-height", "--cloud"};
+  const char *const *other = take == HC_TAKE_STUDIO ? outdoor : studio;
+  size_t n = take == HC_TAKE_STUDIO ? sizeof outdoor / sizeof *outdoor
+                                    : sizeof studio / sizeof *studio;
+  for (size_t i = 0; i < n; i++)
+    if (!strcmp(k, other[i]))
+      return hc_fail(HC_E_INVAL, "%s is %s option (this is %s take)", k,
+                     take == HC_TAKE_STUDIO ? "an outdoor" : "a studio",
+                     take == HC_TAKE_STUDIO ? "a studio" : "an outdoor");
+  return HC_OK;
+}
+
 /* One option with its value. */
 static hc_status parse_opt(const char *k, const char *v, hc_synth_opts *o) {
+  HC_TRY(check_take_option(k, o->take));
   if (!strcmp(k, "--frames"))
     return parse_int(k, v, 1, 1000000, &o->frames);
   if (!strcmp(k, "--cameras"))
@@ -235,7 +277,25 @@ static hc_status parse_opt(const char *k, const char *v, hc_synth_opts *o) {
   return hc_fail(HC_E_INVAL, "unknown option '%s' (see --help)", k);
 }
 
-static void resolve(hc_synth_opts *o) {
+/* An explicit cloud must darken at least one frame and, where the take
+ * has two or more, leave one clear: the take promises a sudden change. */
+static hc_status check_cloud(const hc_synth_opts *o) {
+  if (o->cloud_start < 0)
+    return HC_OK;
+  if (o->cloud_start >= o->frames)
+    return hc_fail(HC_E_INVAL,
+                   "--cloud: starts at frame %d but the take has %d frames "
+                   "(0..%d); --cloud none for no cloud",
+                   o->cloud_start, o->frames, o->frames - 1);
+  if (o->frames >= 2 && o->cloud_start == 0 && o->cloud_end >= o->frames)
+    return hc_fail(HC_E_INVAL,
+                   "--cloud: covers all %d frames, so the light never "
+                   "changes; --cloud none for no cloud",
+                   o->frames);
+  return HC_OK;
+}
+
+static hc_status resolve(hc_synth_opts *o) {
   int studio = o->take == HC_TAKE_STUDIO;
   if (o->cameras < 0)
     o->cameras = studio ? 13 : 1;
@@ -253,6 +313,7 @@ static void resolve(hc_synth_opts *o) {
   }
   if (o->png_level == -2)
     o->png_level = o->noise > 0 ? HC_PNG_HUFFMAN : HC_PNG_LEVEL_FAST;
+  return studio ? HC_OK : check_cloud(o);
 }
 
 static int is_flag(const char *k, hc_synth_opts *o) {
@@ -302,7 +363,7 @@ hc_status hc_synth_parse(int argc, char **argv, hc_synth_opts *out, int *help) {
   }
   if (!o.out)
     return hc_fail(HC_E_INVAL, "--out DIR is required");
-  resolve(&o);
+  HC_TRY(resolve(&o));
   *out = o;
   return HC_OK;
 }
