@@ -262,19 +262,28 @@ static double nearest_t(const hc_prim *p, int n, const double o[3],
   return best;
 }
 
-/* The room's exit distance / the ground plane and static solids. */
+/* The room's exit distance / the ground plane and static solids; *floor:
+ * the point lies on the floor (the ground). */
 static double background_t(const hc_take *t, const double o[3],
-                           const double d[3]) {
+                           const double d[3], int *floor) {
   if (t->o.take == HC_TAKE_OUTDOOR) {
     double g = d[2] < 0 ? -o[2] / d[2] : INFINITY;
     g = g < t->ground.range ? g : INFINITY;
-    return fmin(g, nearest_t(t->statics, t->nstatic, o, d, 0));
+    double s = nearest_t(t->statics, t->nstatic, o, d, 0);
+    *floor = g < s;
+    return fmin(g, s);
   }
   double hi[3] = {t->room.hx, t->room.hy, t->room.hz};
   double lo[3] = {-t->room.hx, -t->room.hy, 0}, best = INFINITY;
-  for (int a = 0; a < 3; a++)
-    if (d[a] != 0)
-      best = fmin(best, ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) / d[a]);
+  *floor = 0;
+  for (int a = 0; a < 3; a++) {
+    double u =
+        d[a] != 0 ? ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) / d[a] : INFINITY;
+    if (u < best) {
+      best = u;
+      *floor = a == 2 && d[a] < 0;
+    }
+  }
   return best;
 }
 
@@ -289,27 +298,43 @@ static void view_ray(const hc_synth_view *v, int x, int y, double C[3],
   }
 }
 
-/* The expected label of one pixel, from first principles. */
-static int expected_label(const hc_take *t, int f, const double C[3],
-                          const double d[3]) {
+/* What one pixel's ray meets, from first principles: an actor, or the
+ * background (none: the sky), on the floor or not, and whether the ray
+ * from that point to the centre of some light is blocked by an actor. */
+typedef struct ray_truth {
+  int actor, bg, floor, shadow;
+} ray_truth;
+
+static ray_truth ray_truth_of(const hc_take *t, int f, const double C[3],
+                              const double d[3]) {
+  ray_truth r = {0, 0, 0, 0};
   const hc_prim *p = hc_take_prims(t, f);
-  double ta = nearest_t(p, t->nprims, C, d, 0), tb = background_t(t, C, d);
-  if (ta < tb)
-    return HC_FG;
-  if (!isfinite(tb))
-    return HC_BG;
+  double ta = nearest_t(p, t->nprims, C, d, 0);
+  double tb = background_t(t, C, d, &r.floor);
+  r.actor = ta < tb;
+  r.bg = !r.actor && isfinite(tb);
+  if (!r.bg)
+    return r;
   double P[3] = {C[0] + tb * d[0], C[1] + tb * d[1], C[2] + tb * d[2]};
   const hc_lighting *L = &t->light[f];
-  for (int l = 0; l < L->n; l++) {
+  for (int l = 0; l < L->n && !r.shadow; l++) {
     const hc_light *q = &L->l[l];
     double w[3];
     for (int k = 0; k < 3; k++)
       w[k] = q->directional ? q->pos[k] : q->pos[k] - P[k];
     double s = nearest_t(p, t->nprims, P, w, 1e-9);
-    if (q->directional ? isfinite(s) : s < 1)
-      return HC_SHADOW;
+    r.shadow = q->directional ? isfinite(s) : s < 1;
   }
-  return HC_BG;
+  return r;
+}
+
+/* The expected label: 50 only for a shadow on the floor. */
+static int expected_label(const hc_take *t, int f, const double C[3],
+                          const double d[3]) {
+  ray_truth r = ray_truth_of(t, f, C, d);
+  if (r.actor)
+    return HC_FG;
+  return r.bg && r.floor && r.shadow ? HC_SHADOW : HC_BG;
 }
 
 /* 1 when the 3x3 neighbourhood of (x, y) is not all one label: a pixel
@@ -339,9 +364,11 @@ static void small_opts(hc_synth_opts *o, int take, int w, int h, int cams,
   o->cloud_end = frames / 3 + 1;
 }
 
-/* Every label against the independent recomputation: differences only on
- * label edges (float rendering vs double here, shadow rays that start
- * 1 mm off the surface), and few of those. */
+/* Every label against the independent recomputation (255: the ray meets
+ * an actor first; 50: it meets the floor where the ray to a light's
+ * centre is blocked by an actor; 0 else): differences only on label
+ * edges (float rendering vs double here, shadow rays that start 1 mm off
+ * the surface), and few of those. */
 static void check_labels(hc_take *t) {
   long bad = 0, edge = 0, total = 0;
   for (int c = 0; c < t->ncam; c++)
@@ -1189,6 +1216,61 @@ static void test_small_take_speed(void **state) {
   assert_int_equal(rmdir(dir), 0);
 }
 
+/* Which background surface the renderer's cache sees at a pixel: the
+ * world's own hit function on the pixel's ray in floats. */
+static int pixel_surface(const hc_take *t, int c, int x, int y) {
+  double C[3], d[3];
+  float o[3], df[3];
+  view_ray(&t->views[c], x, y, C, d);
+  for (int k = 0; k < 3; k++) {
+    o[k] = (float)C[k];
+    df[k] = (float)d[k];
+  }
+  hc_bg_hit h;
+  memset(&h, 0, sizeof h);
+  return t->world.hit(t->world.ctx, o, df, &h) ? h.surf : HC_SURF_SKY;
+}
+
+/* The actor raising its arms under 4 lamps shadows the bottom of a wall:
+ * those pixels are 0, and 50 appears on the floor only. */
+static void test_no_shadow_label_off_floor(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 240, 180, 5, 4);
+  o.lights = 4;
+  o.fps = 1.3;
+  o.blur = 3;
+  o.seed = 77;
+  o.motion = HC_MOTION_ARMS;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  long wall = 0, floor = 0;
+  for (int c = 1; c <= 2; c++) {
+    hc_image rgb, gt;
+    assert_int_equal(hc_take_render(t, c, 2, &rgb, &gt), HC_OK);
+    for (int y = 0; y < gt.height; y++)
+      for (int x = 0; x < gt.width; x++) {
+        int v = *hc_image_px(&gt, x, y), surf = pixel_surface(t, c, x, y);
+        if (v == HC_SHADOW && surf != HC_SURF_FLOOR)
+          fail_msg("cam %d (%d, %d): 50 on surface %d", c, x, y, surf);
+        floor += v == HC_SHADOW;
+        double C[3], d[3];
+        view_ray(&t->views[c], x, y, C, d);
+        ray_truth r = ray_truth_of(t, 2, C, d);
+        if (r.bg && !r.floor && r.shadow && !on_edge(&gt, x, y, 0)) {
+          wall++;
+          assert_int_equal(v, HC_BG);
+        }
+      }
+    hc_image_release(&rgb);
+    hc_image_release(&gt);
+  }
+  print_message("%ld wall pixels in the actor's shadow (0), %ld floor (50)\n",
+                wall, floor);
+  assert_true(wall > 0 && floor > 0);
+  hc_take_free(t);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
@@ -1212,6 +1294,7 @@ int main(void) {
       cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_render_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
+      cmocka_unit_test(test_no_shadow_label_off_floor),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1154,21 +1154,21 @@ static int bg_colour(const frame_job *j, int s, size_t i, float out[3],
   return 0;
 }
 
-/* Label of a background pixel: the ray to a light's centre is blocked by
- * an actor at the frame's instant. h: the classes for the label's scene
- * when already known. */
+/* Label of a background pixel: a floor pixel whose ray to a light's
+ * centre is blocked by an actor at the frame's instant (the masks mark
+ * cast shadows on the floor only; walls and objects stay 0). h: the
+ * classes for the label's scene when already known. */
 static int bg_label(const frame_job *j, size_t i, const vis_hint *h) {
   const hc_renderer *r = j->r;
   const hc_lighting *lt = &j->f->light;
-  if (r->surf[i] == HC_SURF_SKY)
+  if (r->surf[i] != HC_SURF_FLOOR)
     return HC_BG;
   float p[3], o[3], w[3];
-  int floor = r->surf[i] == HC_SURF_FLOOR;
   surface_point(r, i, p, o);
   for (int l = 0; l < lt->n; l++) {
     const hc_light *L = &lt->l[l];
     uint64_t who = h ? h->who[l] : 0;
-    int c = h ? h->cls[l] : dyn_class(j, j->gt_scene, l, o, floor, &who);
+    int c = h ? h->cls[l] : dyn_class(j, j->gt_scene, l, o, 1, &who);
     if (c == HC_VIS_BLOCKED)
       return HC_SHADOW; /* the centre ray is one of the beam's */
     if (c == HC_VIS_CLEAR)
@@ -1176,7 +1176,7 @@ static int bg_label(const frame_job *j, size_t i, const vis_hint *h) {
     float tfar = L->directional ? INFINITY : 1 - 1e-4f;
     for (int k = 0; k < 3; k++)
       w[k] = L->directional ? L->pos[k] : L->pos[k] - o[k];
-    if (floor && j->r->grid[j->gt_scene][l].nx > 0) {
+    if (j->r->grid[j->gt_scene][l].nx > 0) {
       /* only the solids in who can block it: test them directly */
       for (; who; who &= who - 1)
         if (hc_prim_occludes(&scene_prims(j, j->gt_scene)[__builtin_ctzll(who)],

@@ -14,9 +14,10 @@
  *
  * Ground-truth labels (CDnet codes) at the frame's instant:
  *   255  the primary ray hits an actor (owner >= 0);
- *    50  it hits the background and the ray from that point to the centre
- *        of at least one light is blocked by an actor;
- *     0  everything else (static objects and their own shadows included). */
+ *    50  it hits the floor (the ground) and the ray from that point to the
+ *        centre of at least one light is blocked by an actor;
+ *     0  everything else (walls and static objects in an actor's shadow,
+ *        and the static objects' own shadows, included). */
 #ifndef HC_SYNTH_RENDER_H
 #define HC_SYNTH_RENDER_H
 

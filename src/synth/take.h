@@ -7,7 +7,8 @@
  *   rig.yml                    cameras, OpenCV FileStorage YAML
  *   cam%02d/plate.png          empty scene, same sensor model
  *   cam%02d/%06d.png           frame
- *   cam%02d/gt%06d.png         labels: 255 actor, 50 actor's shadow, 0
+ *   cam%02d/gt%06d.png         labels: 255 actor, 50 actor's shadow on the
+ *                              floor, 0 other
  *   truth/%06d.json            per frame: time, lights, people
  *   truth/%06d.ply, .occ       studio: actor mesh and occupancy grid */
 #ifndef HC_SYNTH_TAKE_H
