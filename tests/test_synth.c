@@ -1216,6 +1216,30 @@ static void test_small_take_speed(void **state) {
   assert_int_equal(rmdir(dir), 0);
 }
 
+/* The sun of the longest take --frames allows stays well above the
+ * horizon: the drift turns back at HC_SUN_MIN_ELEVATION; before the
+ * first turn it is the plain drift of 0.01 degree a frame. */
+static void test_sun_stays_up(void **state) {
+  (void)state;
+  const double e0s[] = {28, 31.7, 45};
+  for (int k = 0; k < 3; k++) {
+    double e0 = e0s[k], lo = 90, hi = -90;
+    for (int f = 0; f < 1000000; f++) {
+      double e = hc_outdoor_sun_elevation(e0, f);
+      lo = fmin(lo, e);
+      hi = fmax(hi, e);
+    }
+    print_message("e0 %.1f: elevation %.4f .. %.4f over 10^6 frames\n", e0, lo,
+                  hi);
+    assert_true(lo >= HC_SUN_MIN_ELEVATION - 1e-9 && lo > 0);
+    assert_true(hi <= e0);
+    assert_true(hc_outdoor_sun_elevation(e0, 500) == e0 - 0.01 * 500);
+    int turn = (int)((e0 - HC_SUN_MIN_ELEVATION) / 0.01); /* the lowest */
+    assert_near(hc_outdoor_sun_elevation(e0, turn + 300),
+                HC_SUN_MIN_ELEVATION + 3, 0.011); /* on its way up */
+  }
+}
+
 /* Which background surface the renderer's cache sees at a pixel: the
  * world's own hit function on the pixel's ray in floats. */
 static int pixel_surface(const hc_take *t, int c, int x, int y) {
@@ -1294,6 +1318,7 @@ int main(void) {
       cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_render_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
+      cmocka_unit_test(test_sun_stays_up),
       cmocka_unit_test(test_no_shadow_label_off_floor),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

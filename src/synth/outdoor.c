@@ -136,6 +136,15 @@ static void people_frames(hc_take *t, const walker *w) {
     }
 }
 
+double hc_outdoor_sun_elevation(double e0, int f) {
+  double span = e0 - HC_SUN_MIN_ELEVATION, d = 0.01 * f;
+  if (!(span > 0))
+    return e0;
+  /* fmod is exact: below the first turn this is e0 - 0.01 f, as before */
+  double m = fmod(d, 2 * span);
+  return e0 - (m <= span ? m : 2 * span - m);
+}
+
 /* Slow drift of the sun; frames in [cloud_start, cloud_end) are clouded:
  * the direct light drops to a quarter and the light turns bluer. */
 static void sun_frames(hc_take *t, hc_rng *rng) {
@@ -143,7 +152,7 @@ static void sun_frames(hc_take *t, hc_rng *rng) {
   for (int f = 0; f < t->nframes; f++) {
     hc_lighting *L = &t->light[f];
     int cloud = f >= t->o.cloud_start && f < t->o.cloud_end;
-    double e = (e0 - 0.01 * f) * DEG, a = (a0 + 0.03 * f) * DEG;
+    double e = hc_outdoor_sun_elevation(e0, f) * DEG, a = (a0 + 0.03 * f) * DEG;
     float s = (float)(2.4 * (1 + 0.05 * sin(2 * M_PI * f / 120.0)));
     static const float warm[3] = {1.0f, 0.93f, 0.82f};
     static const float cool[3] = {0.85f, 0.93f, 1.10f};
@@ -269,10 +278,13 @@ static void json_person(FILE *f, const hc_take *t, int i, const hc_prim *p,
 hc_status hc_outdoor_truth(const hc_take *t, int fr, const char *dir) {
   char path[4200];
   snprintf(path, sizeof path, "%s/%06d.json", dir, fr);
+  const hc_light *sun = &t->light[fr].l[0];
+  if (!(sun->pos[2] > 0)) /* no head shadow on the ground to write */
+    return hc_fail(HC_E_INVAL, "frame %d: the sun is not above the horizon",
+                   fr);
   FILE *f = fopen(path, "w");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
-  const hc_light *sun = &t->light[fr].l[0];
   int cloud = fr >= t->o.cloud_start && fr < t->o.cloud_end;
   fprintf(f, "{\n  \"take\": \"outdoor\", \"frame\": %d, \"time\": %.6f,\n", fr,
           fr / t->o.fps);

@@ -86,4 +86,11 @@ hc_status hc_outdoor_setup(hc_take *t);
 hc_status hc_studio_truth(const hc_take *t, int f, const char *dir);
 hc_status hc_outdoor_truth(const hc_take *t, int f, const char *dir);
 
+/* The outdoor sun's elevation in degrees at frame f, from e0 (28..45):
+ * down 0.01 degree a frame to HC_SUN_MIN_ELEVATION, then back up to e0
+ * and down again (a triangle wave), so that no take's sun nears the
+ * horizon, whatever its length. */
+#define HC_SUN_MIN_ELEVATION 10.0
+double hc_outdoor_sun_elevation(double e0, int f);
+
 #endif
