@@ -4,7 +4,9 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <signal.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -1295,6 +1297,55 @@ static void test_no_shadow_label_off_floor(void **state) {
   hc_take_free(t);
 }
 
+/* Truth writers report a failed write and leave no partial file: on
+ * /dev/full every write fails (the device is not removed); under a file
+ * size limit the first bytes go out, then the write fails (EFBIG). */
+static void test_truth_write_failures(void **state) {
+  (void)state;
+  hc_prim e;
+  float c[3] = {0, 0, 1}, r[3] = {0.1f, 0.1f, 0.1f};
+  hc_prim_ellipsoid(&e, c, I3, r);
+  hc_occ g;
+  assert_int_equal(hc_occ_build(&g, &e, 1, 0.01), HC_OK);
+  assert_int_equal(hc_occ_write(&g, "/dev/full"), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "/dev/full"));
+  assert_int_equal(hc_mesh_write_ply("/dev/full", &e, 1, 24), HC_E_IO);
+  struct stat st;
+  assert_int_equal(stat("/dev/full", &st), 0);
+  assert_true(S_ISCHR(st.st_mode));
+  hc_synth_opts so, oo;
+  small_opts(&so, HC_TAKE_STUDIO, 32, 24, 1, 1);
+  small_opts(&oo, HC_TAKE_OUTDOOR, 32, 16, 1, 2);
+  hc_take *ts, *to;
+  assert_int_equal(hc_take_new(&ts, &so), HC_OK);
+  assert_int_equal(hc_take_new(&to, &oo), HC_OK);
+  hc_rig_camera rc;
+  hc_rig_from_pinhole(&rc, 0, &ts->views[0].pin);
+  char dir[] = "/tmp/hc_synth_full_XXXXXX", p[5][64];
+  assert_non_null(mkdtemp(dir));
+  const char *names[5] = {"a.occ", "a.ply", "000000.json", "rig.yml", ""};
+  for (int i = 0; i < 4; i++)
+    snprintf(p[i], sizeof p[i], "%s/%s", dir, names[i]);
+  struct rlimit old, lim;
+  assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+  lim = old;
+  lim.rlim_cur = 200; /* under every file's size: each is cut short */
+  void (*prev)(int) = signal(SIGXFSZ, SIG_IGN);
+  assert_int_equal(setrlimit(RLIMIT_FSIZE, &lim), 0);
+  hc_status s[5] = {hc_occ_write(&g, p[0]), hc_mesh_write_ply(p[1], &e, 1, 24),
+                    hc_studio_truth(ts, 0, dir), hc_rig_write(p[3], &rc, 1),
+                    hc_outdoor_truth(to, 1, dir)};
+  assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
+  signal(SIGXFSZ, prev);
+  for (int i = 0; i < 5; i++)
+    assert_int_equal(s[i], HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "000001.json"));
+  hc_occ_release(&g);
+  hc_take_free(ts);
+  hc_take_free(to);
+  assert_int_equal(rmdir(dir), 0); /* no file left behind */
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
@@ -1320,6 +1371,7 @@ int main(void) {
       cmocka_unit_test(test_small_take_speed),
       cmocka_unit_test(test_sun_stays_up),
       cmocka_unit_test(test_no_shadow_label_off_floor),
+      cmocka_unit_test(test_truth_write_failures),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -3,6 +3,7 @@
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 
 void hc_rig_from_pinhole(hc_rig_camera *rc, int id, const hc_pinhole *c) {
   memset(rc, 0, sizeof *rc);
@@ -62,13 +63,20 @@ hc_status hc_rig_write(const char *path, const hc_rig_camera *cams, int n) {
   FILE *f = fopen(path, "w");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  struct stat st;
+  int regular = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
+  errno = 0; /* what a failed write leaves is the reason */
   fprintf(f, "%%YAML:1.0\n---\n");
   fprintf(f, "camera_count: %d\n", n);
   fprintf(f, "cameras:\n");
   for (int i = 0; i < n; i++)
     write_camera(f, &cams[i]);
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
-  return HC_OK;
+  int err = ferror(f) ? (errno ? errno : EIO) : 0;
+  if (fclose(f) != 0 && !err)
+    err = errno ? errno : EIO;
+  if (!err)
+    return HC_OK;
+  if (regular) /* a truncated rig.yml is worse than none */
+    remove(path);
+  return hc_fail(HC_E_IO, "%s: write failed: %s", path, strerror(err));
 }

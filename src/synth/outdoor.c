@@ -10,6 +10,7 @@
 
 #include "noise.h"
 #include "take.h"
+#include "truth.h"
 
 #define DEG (M_PI / 180)
 
@@ -285,6 +286,7 @@ hc_status hc_outdoor_truth(const hc_take *t, int fr, const char *dir) {
   FILE *f = fopen(path, "w");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  errno = 0; /* what a failed write leaves is the reason */
   int cloud = fr >= t->o.cloud_start && fr < t->o.cloud_end;
   fprintf(f, "{\n  \"take\": \"outdoor\", \"frame\": %d, \"time\": %.6f,\n", fr,
           fr / t->o.fps);
@@ -302,8 +304,5 @@ hc_status hc_outdoor_truth(const hc_take *t, int fr, const char *dir) {
     fprintf(f, i + 1 < t->npeople ? ",\n" : "\n");
   }
   fprintf(f, "  ]\n}\n");
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
-  return HC_OK;
+  return hc_truth_close(f, path);
 }

@@ -433,6 +433,7 @@ static hc_status studio_json(const hc_take *t, int fr, const char *path) {
   FILE *f = fopen(path, "w");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  errno = 0; /* what a failed write leaves is the reason */
   const hc_prim *p = hc_take_prims(t, fr);
   const hc_lighting *L = &t->light[fr];
   hc_aabb b;
@@ -458,10 +459,7 @@ static hc_status studio_json(const hc_take *t, int fr, const char *path) {
     fprintf(f, i + 1 < t->nprims ? ",\n" : "\n");
   }
   fprintf(f, "  ]\n}\n");
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
-  return HC_OK;
+  return hc_truth_close(f, path);
 }
 
 hc_status hc_studio_truth(const hc_take *t, int f, const char *dir) {

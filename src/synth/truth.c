@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #define OCC_MAX_VOXELS (512u * 1024u * 1024u)
 
@@ -72,17 +73,29 @@ int hc_occ_at_point(const hc_occ *g, const double x[3]) {
   return g->v[((size_t)id[2] * g->ny + (size_t)id[1]) * g->nx + (size_t)id[0]];
 }
 
+hc_status hc_truth_close(FILE *f, const char *path) {
+  struct stat st;
+  int regular = fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode);
+  int err = ferror(f) ? (errno ? errno : EIO) : 0;
+  if (fclose(f) != 0 && !err)
+    err = errno ? errno : EIO;
+  if (!err)
+    return HC_OK;
+  if (regular) /* a truncated file would pass for truth: none is better */
+    remove(path);
+  return hc_fail(HC_E_IO, "%s: write failed: %s", path, strerror(err));
+}
+
 hc_status hc_occ_write(const hc_occ *g, const char *path) {
   FILE *f = fopen(path, "wb");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
   size_t n = (size_t)g->nx * g->ny * g->nz;
+  errno = 0; /* what a failed write leaves is the reason */
   fprintf(f, "HCOCC 1\n%d %d %d\n%.17g %.17g %.17g %.17g\n", g->nx, g->ny,
           g->nz, g->origin[0], g->origin[1], g->origin[2], g->voxel);
-  size_t put = fwrite(g->v, 1, n, f);
-  if (fclose(f) != 0 || put != n)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
-  return HC_OK;
+  fwrite(g->v, 1, n, f); /* a short write sets the error flag */
+  return hc_truth_close(f, path);
 }
 
 hc_status hc_occ_read(hc_occ *g, const char *path) {
@@ -233,6 +246,7 @@ static hc_status ply_write(const char *path, const mesh *m) {
   FILE *f = fopen(path, "wb");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  errno = 0; /* what a failed write leaves is the reason */
   fprintf(f,
           "ply\nformat binary_little_endian 1.0\ncomment hullcast-synth "
           "ground truth, metres, z up\nelement vertex %zu\nproperty float x\n"
@@ -241,15 +255,12 @@ static hc_status ply_write(const char *path, const mesh *m) {
           m->nv, m->nf);
   /* x86 and ARM hosts are little-endian: the arrays go out as they are. */
   fwrite(m->v, sizeof(float), 3 * m->nv, f);
-  for (size_t i = 0; i < m->nf; i++) {
+  for (size_t i = 0; i < m->nf && !ferror(f); i++) {
     unsigned char three = 3;
     fwrite(&three, 1, 1, f);
     fwrite(m->f + 3 * i, sizeof(int32_t), 3, f);
   }
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
-  return HC_OK;
+  return hc_truth_close(f, path);
 }
 
 hc_status hc_mesh_write_ply(const char *path, const hc_prim *p, int n,

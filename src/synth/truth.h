@@ -18,6 +18,7 @@
 #define HC_SYNTH_TRUTH_H
 
 #include <stdint.h>
+#include <stdio.h>
 
 #include "../core/status.h"
 #include "prim.h"
@@ -41,5 +42,10 @@ int hc_occ_at_point(const hc_occ *g, const double x[3]);
 /* Binary PLY of the tessellated solids (segments around, >= 6). */
 hc_status hc_mesh_write_ply(const char *path, const hc_prim *p, int n,
                             int segments);
+
+/* Closes a truth file written with stdio: HC_E_IO when a write or the
+ * close failed (the stream's error flag included), and then a regular
+ * file at path is removed rather than left truncated. */
+hc_status hc_truth_close(FILE *f, const char *path);
 
 #endif
