@@ -3,6 +3,7 @@
  * illumination change, determinism, the option parser. */
 #include "testutil.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <signal.h>
 #include <string.h>
@@ -880,6 +881,8 @@ static void test_options(void **state) {
   assert_int_equal(o.png_level, 0);
   expect_error("outdoor --out d --people 0", "--people");
   expect_error("studio --out d --seed -3", "--seed");
+  assert_int_equal(parse("studio --out d --overwrite", &o, &help), HC_OK);
+  assert_int_equal(o.overwrite, 1);
 }
 
 /* --cloud takes whole frame numbers, a non-empty range, and a cloud that
@@ -1189,6 +1192,7 @@ static void test_small_take_speed(void **state) {
     small_opts(&o, take, 160, 120, 4, 3);
     o.out = dir;
     o.render_only = 1;
+    o.overwrite = take == 1; /* the studio take's rig and truth are there */
     uint64_t t0 = hc_now_ns();
     hc_take *t;
     assert_int_equal(hc_take_new(&t, &o), HC_OK);
@@ -1198,6 +1202,9 @@ static void test_small_take_speed(void **state) {
     print_message("%s 160x120 x 4 cameras x 3 frames: %.3f s\n",
                   take ? "outdoor" : "studio", s);
     assert_true(s < 20); /* generous for sanitizer builds */
+    char cam[128];
+    snprintf(cam, sizeof cam, "%s/cam00", dir);
+    assert_int_equal(access(cam, F_OK), -1); /* rig.yml and truth/ only */
   }
   char p[128];
   const char *rm[] = {"rig.yml",           "truth/000000.json",
@@ -1346,6 +1353,99 @@ static void test_truth_write_failures(void **state) {
   assert_int_equal(rmdir(dir), 0); /* no file left behind */
 }
 
+/* ---- the output folder ------------------------------------------------ */
+
+/* rm -r of a test's own folder (the takes here are two levels deep). */
+static void rm_tree(const char *dir) {
+  DIR *d = opendir(dir);
+  assert_non_null(d);
+  for (struct dirent *e; (e = readdir(d));) {
+    char p[512];
+    struct stat st;
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+      continue;
+    snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+    assert_int_equal(lstat(p, &st), 0);
+    if (S_ISDIR(st.st_mode))
+      rm_tree(p);
+    else
+      assert_int_equal(unlink(p), 0);
+  }
+  closedir(d);
+  assert_int_equal(rmdir(dir), 0);
+}
+
+static int present(const char *dir, const char *name) {
+  char p[256];
+  snprintf(p, sizeof p, "%s/%s", dir, name);
+  return access(p, F_OK) == 0;
+}
+
+static void put_file(const char *dir, const char *name) {
+  char p[256];
+  snprintf(p, sizeof p, "%s/%s", dir, name);
+  FILE *f = fopen(p, "w");
+  assert_non_null(f);
+  fputs("the user's\n", f);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A 32x24 take of `cams` cameras and `frames` frames into dir. */
+static hc_status write_small(const char *dir, const char *take, int cams,
+                             int frames, int overwrite) {
+  char line[256];
+  snprintf(line, sizeof line,
+           "%s --out %s --size 32x24 --cameras %d --frames %d --quiet%s", take,
+           dir, cams, frames, overwrite ? " --overwrite" : "");
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  hc_status s = hc_take_write(t, NULL, NULL);
+  hc_take_free(t);
+  return s;
+}
+
+/* A second take into a folder that holds one: refused, the first take
+ * untouched; with --overwrite the first take's files go (camera folders
+ * and frames beyond the new take's included, so a synth: replay cannot
+ * mix them in) and the user's own files stay, with their folders. */
+static void test_overwrite_earlier_take(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_over_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  assert_int_equal(write_small(dir, "studio", 4, 4, 0), HC_OK); /* empty */
+  put_file(dir, "notes.txt");
+  put_file(dir, "cam03/mine.txt");
+  put_file(dir, "truth/extra.dat");
+  assert_int_equal(write_small(dir, "studio", 2, 2, 0), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "--overwrite"));
+  assert_true(present(dir, "cam03/000003.png"));
+  assert_true(present(dir, "truth/000003.occ"));
+  assert_int_equal(write_small(dir, "studio", 2, 2, 1), HC_OK);
+  assert_true(present(dir, "cam01/000001.png"));
+  assert_true(present(dir, "truth/000001.occ"));
+  const char *gone[] = {
+      "cam00/000002.png", "cam00/gt000003.png", "cam02",
+      "cam03/plate.png",  "cam03/000000.png",   "truth/000002.json",
+      "truth/000003.ply"};
+  for (size_t i = 0; i < sizeof gone / sizeof *gone; i++)
+    if (present(dir, gone[i]))
+      fail_msg("%s is left from the earlier take", gone[i]);
+  assert_true(present(dir, "notes.txt"));
+  assert_true(present(dir, "cam03/mine.txt"));
+  assert_true(present(dir, "truth/extra.dat"));
+  /* an outdoor take over a studio one: no studio .ply or .occ stays */
+  assert_int_equal(write_small(dir, "outdoor", 1, 2, 1), HC_OK);
+  assert_false(present(dir, "truth/000000.ply"));
+  assert_false(present(dir, "truth/000001.occ"));
+  assert_false(present(dir, "cam01"));
+  assert_true(present(dir, "truth/000001.json"));
+  assert_true(present(dir, "cam00/gt000001.png"));
+  rm_tree(dir);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
@@ -1372,6 +1472,7 @@ int main(void) {
       cmocka_unit_test(test_sun_stays_up),
       cmocka_unit_test(test_no_shadow_label_off_floor),
       cmocka_unit_test(test_truth_write_failures),
+      cmocka_unit_test(test_overwrite_earlier_take),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -15,7 +15,10 @@ static const char usage[] =
     "Renders a synthetic take with exact ground truth (see docs/synth.md).\n"
     "\n"
     "common options:\n"
-    "  --out DIR            output directory (created)\n"
+    "  --out DIR            output directory (created; one that holds a\n"
+    "                       take is refused unless --overwrite)\n"
+    "  --overwrite          replace the take in --out: its files are\n"
+    "                       removed first (only those of the take layout)\n"
     "  --frames N           frames to render (10)\n"
     "  --cameras K          cameras (studio 13, outdoor 1)\n"
     "  --size WxH           image size (studio 1280x720, outdoor 2048x1024)\n"
@@ -321,6 +324,8 @@ static int is_flag(const char *k, hc_synth_opts *o) {
     return o->quiet = 1;
   if (!strcmp(k, "--render-only"))
     return o->render_only = 1;
+  if (!strcmp(k, "--overwrite"))
+    return o->overwrite = 1;
   return 0;
 }
 

@@ -22,6 +22,7 @@ typedef struct hc_synth_opts {
   double noise;      /* sensor-noise multiplier, 1; 0 = none */
   int quiet;         /* no progress lines */
   int render_only;   /* render but write only rig and truth (benchmark) */
+  int overwrite;     /* out may hold a take: its files are removed first */
   /* How plates and frames are compressed: HC_PNG_HUFFMAN (-1; the default
    * when there is sensor noise), 0 stored, 1..12 deflate (1 without noise,
    * where literals alone cannot go below a bit a pixel) */

@@ -1,12 +1,16 @@
 #include "take.h"
 
+#include <ctype.h>
+#include <dirent.h>
 #include <errno.h>
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
+#include "../core/log.h"
 #include "../core/png.h"
 #include "../geom/rig.h"
 #include "noise.h"
@@ -121,6 +125,109 @@ static hc_status make_dirs(const char *path) {
     if (stat(buf, &st) != 0 || !S_ISDIR(st.st_mode))
       return hc_fail(HC_E_IO, "%s: not a directory", buf);
     buf[i] = c;
+  }
+  return HC_OK;
+}
+
+/* ---- an earlier take in the output folder --------------------------- */
+
+/* name is prefix, exactly `digits` decimal digits, then suffix. */
+static int layout_name(const char *name, const char *prefix, int digits,
+                       const char *suffix) {
+  size_t n = strlen(prefix);
+  if (strncmp(name, prefix, n) != 0)
+    return 0;
+  for (int i = 0; i < digits; i++)
+    if (!isdigit((unsigned char)name[n + i]))
+      return 0;
+  return strcmp(name + n + digits, suffix) == 0;
+}
+
+static int camera_file(const char *name) {
+  return !strcmp(name, "plate.png") || layout_name(name, "", 6, ".png") ||
+         layout_name(name, "gt", 6, ".png");
+}
+
+static int truth_file(const char *name) {
+  return layout_name(name, "", 6, ".json") ||
+         layout_name(name, "", 6, ".ply") || layout_name(name, "", 6, ".occ");
+}
+
+static int exists(const char *path) {
+  struct stat st;
+  return lstat(path, &st) == 0;
+}
+
+/* 1 when out holds rig.yml, truth or a cam%02d entry. */
+static int holds_take(const char *out) {
+  char p[4200];
+  snprintf(p, sizeof p, "%s/rig.yml", out);
+  int found = exists(p);
+  snprintf(p, sizeof p, "%s/truth", out);
+  found |= exists(p);
+  for (int c = 0; c < 100 && !found; c++) {
+    snprintf(p, sizeof p, "%s/cam%02d", out, c);
+    found = exists(p);
+  }
+  return found;
+}
+
+/* Removes dir's entries that `mine` names (never a folder), until a pass
+ * finds none: readdir need not list what follows a removal. */
+static hc_status remove_files(const char *dir, int (*mine)(const char *)) {
+  DIR *d = opendir(dir);
+  if (!d)
+    return errno == ENOENT || errno == ENOTDIR
+               ? HC_OK
+               : hc_fail(HC_E_IO, "%s: cannot list: %s", dir, strerror(errno));
+  hc_status s = HC_OK;
+  for (int removed = 1; removed && s == HC_OK;) {
+    removed = 0;
+    rewinddir(d);
+    for (struct dirent *e; s == HC_OK && (e = readdir(d));) {
+      char p[4600];
+      struct stat st;
+      snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+      if (!mine(e->d_name) || lstat(p, &st) != 0 || S_ISDIR(st.st_mode))
+        continue;
+      if (unlink(p) == 0)
+        removed = 1;
+      else if (errno != ENOENT)
+        s = hc_fail(HC_E_IO, "%s: cannot remove: %s", p, strerror(errno));
+    }
+  }
+  closedir(d);
+  return s;
+}
+
+/* out/sub's take files, then the folder unless something else is left. */
+static hc_status clear_folder(const char *out, const char *sub,
+                              int (*mine)(const char *)) {
+  char dir[4200];
+  snprintf(dir, sizeof dir, "%s/%s", out, sub);
+  if (!exists(dir))
+    return HC_OK;
+  HC_TRY(remove_files(dir, mine));
+  if (rmdir(dir) != 0)
+    hc_warn("%s: kept: %s", dir,
+            errno == ENOTEMPTY || errno == EEXIST
+                ? "it holds files that are not part of a take"
+                : strerror(errno));
+  return HC_OK;
+}
+
+/* --overwrite: the earlier take's files (layout in take.h), nothing else. */
+static hc_status clear_take(const char *out) {
+  char p[4200];
+  struct stat st;
+  snprintf(p, sizeof p, "%s/rig.yml", out);
+  if (lstat(p, &st) == 0 && !S_ISDIR(st.st_mode) && unlink(p) != 0)
+    return hc_fail(HC_E_IO, "%s: cannot remove: %s", p, strerror(errno));
+  HC_TRY(clear_folder(out, "truth", truth_file));
+  for (int c = 0; c < 100; c++) {
+    char sub[16];
+    snprintf(sub, sizeof sub, "cam%02d", c);
+    HC_TRY(clear_folder(out, sub, camera_file));
   }
   return HC_OK;
 }
@@ -248,7 +355,8 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
                               int total) {
   char path[4200], note[64];
   snprintf(path, sizeof path, "%s/cam%02d", t->o.out, c);
-  HC_TRY(make_dirs(path));
+  if (!t->o.render_only) /* it writes rig.yml and truth/ only */
+    HC_TRY(make_dirs(path));
   for (int f = -1; f < t->nframes; f++) {
     png_job j;
     memset(&j, 0, sizeof j);
@@ -277,6 +385,14 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
 
 hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
   char path[4200];
+  int earlier = holds_take(t->o.out);
+  if (earlier && !t->o.overwrite)
+    return hc_fail(HC_E_INVAL,
+                   "%s already holds a take (rig.yml, cam%%02d/ or truth/): "
+                   "give --overwrite to replace it, or another --out",
+                   t->o.out);
+  if (earlier)
+    HC_TRY(clear_take(t->o.out));
   snprintf(path, sizeof path, "%s/truth", t->o.out);
   HC_TRY(make_dirs(path));
   HC_TRY(write_rig(t));

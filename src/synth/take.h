@@ -74,7 +74,11 @@ hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
 /* Progress callback: done of total images, and a short note. */
 typedef void (*hc_progress_fn)(void *ctx, int done, int total,
                                const char *note);
-/* Writes the whole take (layout above). */
+/* Writes the whole take (layout above). An output folder that already
+ * holds a take (rig.yml, a cam%02d folder or truth/) is refused unless
+ * o.overwrite; then the files of the layout are removed first, and
+ * nothing else (a folder left holding other files is kept, with a
+ * warning). */
 hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx);
 
 /* Allocates prims, light and sun_scale for nframes x nsamples (set-up). */
