@@ -1,6 +1,7 @@
 /* Synthetic takes: primitives by hand, the ground truth against
  * independent recomputation (occupancy projection, shadow rays), sudden
- * illumination change, determinism, the option parser. */
+ * illumination change, determinism, the option parser, the output folder
+ * (an earlier take, failures before and while writing). */
 #include "testutil.h"
 
 #include <dirent.h>
@@ -1446,6 +1447,38 @@ static void test_overwrite_earlier_take(void **state) {
   rm_tree(dir);
 }
 
+/* A lens distortion that cannot be inverted fails before anything is
+ * written or removed. */
+static void test_bad_take_writes_nothing(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_bad_XXXXXX", line[200];
+  assert_non_null(mkdtemp(dir));
+  snprintf(line, sizeof line,
+           "studio --out %s --size 64x48 --cameras 2 --frames 2 --quiet "
+           "--distortion 0.5,-1,0.1,0.1 --fov 90",
+           dir);
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  assert_int_equal(hc_take_write(t, NULL, NULL), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "cannot be inverted"));
+  hc_take_free(t);
+  assert_false(present(dir, "rig.yml"));
+  assert_false(present(dir, "truth"));
+  assert_int_equal(rmdir(dir), 0); /* nothing at all */
+  /* the same over an earlier take, with --overwrite: it stays whole */
+  assert_int_equal(write_small(dir, "studio", 2, 2, 0), HC_OK);
+  o.overwrite = 1;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  assert_int_equal(hc_take_write(t, NULL, NULL), HC_E_INVAL);
+  hc_take_free(t);
+  assert_true(present(dir, "rig.yml"));
+  assert_true(present(dir, "cam01/gt000001.png"));
+  rm_tree(dir);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
@@ -1473,6 +1506,7 @@ int main(void) {
       cmocka_unit_test(test_no_shadow_label_off_floor),
       cmocka_unit_test(test_truth_write_failures),
       cmocka_unit_test(test_overwrite_earlier_take),
+      cmocka_unit_test(test_bad_take_writes_nothing),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -972,6 +972,14 @@ static hc_status view_setup(hc_renderer *r, const hc_synth_view *v) {
   return HC_OK;
 }
 
+static hc_status distortion_failure(const hc_pinhole *p) {
+  return hc_fail(HC_E_INVAL,
+                 "the lens distortion (%g, %g, %g, %g) cannot be inverted "
+                 "over the whole %dx%d image; use smaller coefficients or a "
+                 "smaller --fov",
+                 p->k1, p->k2, p->p1, p->p2, p->width, p->height);
+}
+
 /* The per-camera cache under the plate's lighting (again after a change
  * of code path); the sensor counts follow on the next frame. */
 static hc_status build_cache(hc_renderer *r) {
@@ -988,9 +996,21 @@ static hc_status build_cache(hc_renderer *r) {
   hc_parallel_rows(r->threads, r->height, cache_row, &j);
   r->dn_for.exposure = 0; /* the cached counts are stale */
   if (atomic_load(&r->failed))
-    return hc_fail(HC_E_INVAL,
-                   "render: the lens distortion cannot be inverted over the "
-                   "whole image (use smaller coefficients)");
+    return distortion_failure(&r->v.pin);
+  return HC_OK;
+}
+
+hc_status hc_synth_view_check(const hc_synth_view *v) {
+  const hc_pinhole *p = &v->pin;
+  if (v->model != HC_CAM_PINHOLE ||
+      (p->k1 == 0 && p->k2 == 0 && p->p1 == 0 && p->p2 == 0))
+    return HC_OK; /* rays in closed form: they cannot fail */
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++) {
+      double d[3]; /* the pixels and the call of pixel_ray */
+      if (hc_pinhole_unproject(p, x, y, d) != HC_OK)
+        return distortion_failure(p);
+    }
   return HC_OK;
 }
 

@@ -108,6 +108,11 @@ typedef struct hc_frame {
 
 typedef struct hc_renderer hc_renderer;
 
+/* HC_E_INVAL when some pixel's ray cannot be computed (a lens distortion
+ * that cannot be inverted over the image): what hc_renderer_new would
+ * find, without the cache (about 0.3 s for a distorted 1080p camera). */
+hc_status hc_synth_view_check(const hc_synth_view *v);
+
 /* Builds the camera's cache; `light` is the lighting of the static cache
  * (used when w->static_light). threads >= 1. */
 hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,

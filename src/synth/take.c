@@ -14,6 +14,7 @@
 #include "../core/png.h"
 #include "../geom/rig.h"
 #include "noise.h"
+#include "truth.h"
 
 hc_status hc_take_alloc_frames(hc_take *t) {
   t->nframes = t->o.frames;
@@ -45,6 +46,28 @@ void hc_take_free(hc_take *t) {
   free(t);
 }
 
+static int same_intrinsics(const hc_pinhole *a, const hc_pinhole *b) {
+  return a->width == b->width && a->height == b->height && a->fx == b->fx &&
+         a->fy == b->fy && a->cx == b->cx && a->cy == b->cy && a->k1 == b->k1 &&
+         a->k2 == b->k2 && a->p1 == b->p1 && a->p2 == b->p2;
+}
+
+/* A frame's occupancy grid too large for --voxel would otherwise fail
+ * only when its truth file is written. */
+static hc_status check_grids(const hc_take *t) {
+  char why[HC_NOTE_LEN]; /* hc_fail must not read its own buffer */
+  for (int f = 0; f < t->nframes && t->o.take == HC_TAKE_STUDIO; f++) {
+    int dim[3];
+    double origin[3];
+    if (hc_occ_dims(hc_take_prims(t, f), t->nprims, t->o.voxel, dim, origin) !=
+        HC_OK) {
+      snprintf(why, sizeof why, "%s", hc_last_error());
+      return hc_fail(HC_E_INVAL, "frame %d: %s", f, why);
+    }
+  }
+  return HC_OK;
+}
+
 hc_status hc_take_new(hc_take **out, const hc_synth_opts *o) {
   *out = NULL;
   if (o->frames < 1 || o->cameras < 1 || o->width < 1 || o->height < 1 ||
@@ -59,6 +82,8 @@ hc_status hc_take_new(hc_take **out, const hc_synth_opts *o) {
   hc_status s = hc_rt_init(&t->rt);
   if (s == HC_OK)
     s = o->take == HC_TAKE_STUDIO ? hc_studio_setup(t) : hc_outdoor_setup(t);
+  if (s == HC_OK)
+    s = check_grids(t);
   if (s != HC_OK) {
     hc_take_free(t);
     return s;
@@ -88,18 +113,45 @@ void hc_take_frame(const hc_take *t, int f, hc_frame *fr) {
   fr->light = t->light[f];
 }
 
+/* Camera cam's renderer (its cache) in t->cur, built when another one is. */
+static hc_status use_camera(hc_take *t, int cam) {
+  if (t->cur_cam == cam)
+    return HC_OK;
+  hc_renderer_free(t->cur);
+  t->cur = NULL;
+  t->cur_cam = -1;
+  HC_TRY(hc_renderer_new(&t->cur, &t->rt, &t->world, &t->views[cam],
+                         &t->plate_light, t->o.threads));
+  t->cur_cam = cam;
+  return HC_OK;
+}
+
+/* Before anything is written: camera 0's cache (needed first anyway; it
+ * checks the rays of every camera with the same intrinsics, which all
+ * studio cameras share) and the rays of any camera with other ones. */
+static hc_status check_cameras(hc_take *t) {
+  char why[HC_NOTE_LEN]; /* hc_fail must not read its own buffer */
+  for (int c = 0; c < t->ncam; c++) {
+    int seen = 0;
+    for (int k = 0; k < c && !seen; k++)
+      seen = t->views[k].model == HC_CAM_PINHOLE &&
+             t->views[c].model == HC_CAM_PINHOLE &&
+             same_intrinsics(&t->views[k].pin, &t->views[c].pin);
+    hc_status s = c == 0 ? use_camera(t, 0)
+                         : (seen ? HC_OK : hc_synth_view_check(&t->views[c]));
+    if (s != HC_OK) {
+      snprintf(why, sizeof why, "%s", hc_last_error());
+      return hc_fail(s, "camera %d: %s", c, why);
+    }
+  }
+  return HC_OK;
+}
+
 hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
                          hc_image *gt) {
   if (cam < 0 || cam >= t->ncam || f < -1 || f >= t->nframes)
     return hc_fail(HC_E_INVAL, "take: no camera %d / frame %d", cam, f);
-  if (t->cur_cam != cam) {
-    hc_renderer_free(t->cur);
-    t->cur = NULL;
-    t->cur_cam = -1;
-    HC_TRY(hc_renderer_new(&t->cur, &t->rt, &t->world, &t->views[cam],
-                           &t->plate_light, t->o.threads));
-    t->cur_cam = cam;
-  }
+  HC_TRY(use_camera(t, cam));
   hc_frame fr;
   hc_take_frame(t, f, &fr);
   uint64_t key =
@@ -391,6 +443,7 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
                    "%s already holds a take (rig.yml, cam%%02d/ or truth/): "
                    "give --overwrite to replace it, or another --out",
                    t->o.out);
+  HC_TRY(check_cameras(t)); /* before anything is removed or written */
   if (earlier)
     HC_TRY(clear_take(t->o.out));
   snprintf(path, sizeof path, "%s/truth", t->o.out);

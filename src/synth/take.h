@@ -59,6 +59,8 @@ typedef struct hc_take {
   int cur_cam;
 } hc_take;
 
+/* Sets the take up; refuses options whose occupancy grids would be too
+ * large (hc_take_write checks the cameras before it writes). */
 hc_status hc_take_new(hc_take **out, const hc_synth_opts *o);
 void hc_take_free(hc_take *t);
 
@@ -78,7 +80,9 @@ typedef void (*hc_progress_fn)(void *ctx, int done, int total,
  * holds a take (rig.yml, a cam%02d folder or truth/) is refused unless
  * o.overwrite; then the files of the layout are removed first, and
  * nothing else (a folder left holding other files is kept, with a
- * warning). */
+ * warning). Before anything is removed or written, camera 0's cache is
+ * built and every camera's rays checked (a lens distortion that cannot
+ * be inverted), so that such a failure leaves the folder as it was. */
 hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx);
 
 /* Allocates prims, light and sun_scale for nframes x nsamples (set-up). */

@@ -9,23 +9,29 @@
 
 #define OCC_MAX_VOXELS (512u * 1024u * 1024u)
 
-hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel) {
-  memset(g, 0, sizeof *g);
+hc_status hc_occ_dims(const hc_prim *p, int n, double voxel, int dim[3],
+                      double origin[3]) {
   if (n < 1 || !(voxel > 0))
     return hc_fail(HC_E_INVAL, "occupancy: %d solids, voxel %g", n, voxel);
   hc_aabb b;
   hc_aabb_of_prims(&b, p, n);
-  int dim[3];
   for (int a = 0; a < 3; a++) {
-    g->origin[a] = (floor(b.lo[a] / voxel) - 1) * voxel;
-    dim[a] = (int)ceil((b.hi[a] - g->origin[a]) / voxel) + 1;
+    origin[a] = (floor(b.lo[a] / voxel) - 1) * voxel;
+    dim[a] = (int)ceil((b.hi[a] - origin[a]) / voxel) + 1;
   }
-  double total = (double)dim[0] * dim[1] * dim[2];
-  if (total > OCC_MAX_VOXELS)
+  if ((double)dim[0] * dim[1] * dim[2] > OCC_MAX_VOXELS)
     return hc_fail(HC_E_INVAL,
                    "occupancy: %dx%dx%d voxels is too many "
                    "(use a larger voxel)",
                    dim[0], dim[1], dim[2]);
+  return HC_OK;
+}
+
+hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel) {
+  memset(g, 0, sizeof *g);
+  int dim[3];
+  HC_TRY(hc_occ_dims(p, n, voxel, dim, g->origin));
+  double total = (double)dim[0] * dim[1] * dim[2];
   g->nx = dim[0];
   g->ny = dim[1];
   g->nz = dim[2];

@@ -32,6 +32,10 @@ typedef struct hc_occ {
 /* Grid over the solids' bounds (plus one voxel each side), its origin on
  * a multiple of voxel. */
 hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel);
+/* The size and origin hc_occ_build would give, and its refusal of too
+ * many voxels, without building (checked before a take is written). */
+hc_status hc_occ_dims(const hc_prim *p, int n, double voxel, int dim[3],
+                      double origin[3]);
 hc_status hc_occ_write(const hc_occ *g, const char *path);
 /* Reads and checks a file written by hc_occ_write. */
 hc_status hc_occ_read(hc_occ *g, const char *path);
