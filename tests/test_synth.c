@@ -1,10 +1,14 @@
 /* Synthetic takes: primitives by hand, the ground truth against
  * independent recomputation (occupancy projection, shadow rays), sudden
- * illumination change, determinism, the option parser. */
+ * illumination change, determinism, the option parser, the output folder
+ * (an earlier take, failures before and while writing). */
 #include "testutil.h"
 
+#include <dirent.h>
 #include <math.h>
+#include <signal.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -262,19 +266,28 @@ static double nearest_t(const hc_prim *p, int n, const double o[3],
   return best;
 }
 
-/* The room's exit distance / the ground plane and static solids. */
+/* The room's exit distance / the ground plane and static solids; *floor:
+ * the point lies on the floor (the ground). */
 static double background_t(const hc_take *t, const double o[3],
-                           const double d[3]) {
+                           const double d[3], int *floor) {
   if (t->o.take == HC_TAKE_OUTDOOR) {
     double g = d[2] < 0 ? -o[2] / d[2] : INFINITY;
     g = g < t->ground.range ? g : INFINITY;
-    return fmin(g, nearest_t(t->statics, t->nstatic, o, d, 0));
+    double s = nearest_t(t->statics, t->nstatic, o, d, 0);
+    *floor = g < s;
+    return fmin(g, s);
   }
   double hi[3] = {t->room.hx, t->room.hy, t->room.hz};
   double lo[3] = {-t->room.hx, -t->room.hy, 0}, best = INFINITY;
-  for (int a = 0; a < 3; a++)
-    if (d[a] != 0)
-      best = fmin(best, ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) / d[a]);
+  *floor = 0;
+  for (int a = 0; a < 3; a++) {
+    double u =
+        d[a] != 0 ? ((d[a] > 0 ? hi[a] : lo[a]) - o[a]) / d[a] : INFINITY;
+    if (u < best) {
+      best = u;
+      *floor = a == 2 && d[a] < 0;
+    }
+  }
   return best;
 }
 
@@ -289,27 +302,43 @@ static void view_ray(const hc_synth_view *v, int x, int y, double C[3],
   }
 }
 
-/* The expected label of one pixel, from first principles. */
-static int expected_label(const hc_take *t, int f, const double C[3],
-                          const double d[3]) {
+/* What one pixel's ray meets, from first principles: an actor, or the
+ * background (none: the sky), on the floor or not, and whether the ray
+ * from that point to the centre of some light is blocked by an actor. */
+typedef struct ray_truth {
+  int actor, bg, floor, shadow;
+} ray_truth;
+
+static ray_truth ray_truth_of(const hc_take *t, int f, const double C[3],
+                              const double d[3]) {
+  ray_truth r = {0, 0, 0, 0};
   const hc_prim *p = hc_take_prims(t, f);
-  double ta = nearest_t(p, t->nprims, C, d, 0), tb = background_t(t, C, d);
-  if (ta < tb)
-    return HC_FG;
-  if (!isfinite(tb))
-    return HC_BG;
+  double ta = nearest_t(p, t->nprims, C, d, 0);
+  double tb = background_t(t, C, d, &r.floor);
+  r.actor = ta < tb;
+  r.bg = !r.actor && isfinite(tb);
+  if (!r.bg)
+    return r;
   double P[3] = {C[0] + tb * d[0], C[1] + tb * d[1], C[2] + tb * d[2]};
   const hc_lighting *L = &t->light[f];
-  for (int l = 0; l < L->n; l++) {
+  for (int l = 0; l < L->n && !r.shadow; l++) {
     const hc_light *q = &L->l[l];
     double w[3];
     for (int k = 0; k < 3; k++)
       w[k] = q->directional ? q->pos[k] : q->pos[k] - P[k];
     double s = nearest_t(p, t->nprims, P, w, 1e-9);
-    if (q->directional ? isfinite(s) : s < 1)
-      return HC_SHADOW;
+    r.shadow = q->directional ? isfinite(s) : s < 1;
   }
-  return HC_BG;
+  return r;
+}
+
+/* The expected label: 50 only for a shadow on the floor. */
+static int expected_label(const hc_take *t, int f, const double C[3],
+                          const double d[3]) {
+  ray_truth r = ray_truth_of(t, f, C, d);
+  if (r.actor)
+    return HC_FG;
+  return r.bg && r.floor && r.shadow ? HC_SHADOW : HC_BG;
 }
 
 /* 1 when the 3x3 neighbourhood of (x, y) is not all one label: a pixel
@@ -339,9 +368,11 @@ static void small_opts(hc_synth_opts *o, int take, int w, int h, int cams,
   o->cloud_end = frames / 3 + 1;
 }
 
-/* Every label against the independent recomputation: differences only on
- * label edges (float rendering vs double here, shadow rays that start
- * 1 mm off the surface), and few of those. */
+/* Every label against the independent recomputation (255: the ray meets
+ * an actor first; 50: it meets the floor where the ray to a light's
+ * centre is blocked by an actor; 0 else): differences only on label
+ * edges (float rendering vs double here, shadow rays that start 1 mm off
+ * the surface), and few of those. */
 static void check_labels(hc_take *t) {
   long bad = 0, edge = 0, total = 0;
   for (int c = 0; c < t->ncam; c++)
@@ -851,6 +882,64 @@ static void test_options(void **state) {
   assert_int_equal(o.png_level, 0);
   expect_error("outdoor --out d --people 0", "--people");
   expect_error("studio --out d --seed -3", "--seed");
+  assert_int_equal(parse("studio --out d --overwrite", &o, &help), HC_OK);
+  assert_int_equal(o.overwrite, 1);
+}
+
+/* --cloud takes whole frame numbers, a non-empty range, and a cloud that
+ * changes the light within the take. */
+static void test_cloud_option(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  int help;
+  const char *bad[] = {"nan", "0x10",  "2.9",   "1e1", "-1",
+                       "+2",  " 3",    "3,3",   "5,2", "2,",
+                       ",4",  "2,4,6", "2,inf", "",    "2,nan"};
+  for (size_t i = 0; i < sizeof bad / sizeof *bad; i++) {
+    char *argv[] = {"synth", "outdoor", "--out",
+                    "d",     "--cloud", (char *)bad[i]};
+    if (hc_synth_parse(6, argv, &o, &help) != HC_E_INVAL ||
+        !strstr(hc_last_error(), "--cloud"))
+      fail_msg("--cloud '%s' accepted (%s)", bad[i], hc_last_error());
+  }
+  expect_error("outdoor --out d --frames 10 --cloud 10", "10 frames");
+  expect_error("outdoor --out d --cloud 12,15 --frames 10", "10 frames");
+  expect_error("outdoor --out d --frames 10 --cloud 0", "all 10 frames");
+  expect_error("outdoor --out d --frames 10 --cloud 0,10", "all 10 frames");
+  assert_int_equal(parse("outdoor --out d --frames 10 --cloud 9", &o, &help),
+                   HC_OK);
+  assert_int_equal(o.cloud_start, 9);
+  assert_int_equal(o.cloud_end, 10);
+  assert_int_equal(
+      parse("outdoor --out d --frames 10 --cloud 0,12", &o, &help) == HC_OK,
+      0); /* all of them again */
+  assert_int_equal(parse("outdoor --out d --frames 10 --cloud 3,12", &o, &help),
+                   HC_OK);
+  assert_int_equal(o.cloud_end, 12);
+  assert_int_equal(parse("outdoor --out d --frames 1 --cloud 0", &o, &help),
+                   HC_OK); /* one frame: no change is possible */
+  assert_int_equal(parse("outdoor --out d --cloud none", &o, &help), HC_OK);
+  assert_int_equal(o.cloud_start, -1);
+}
+
+/* An option of the other take is an error, not silently ignored. */
+static void test_other_take_options(void **state) {
+  (void)state;
+  const char *studio[] = {"--distortion 0.1", "--fov 20",      "--vignetting 1",
+                          "--lights 4",       "--outfit dark", "--motion arms",
+                          "--voxel 0.3"};
+  const char *outdoor[] = {"--people 3", "--cam-height 9", "--cloud 0",
+                           "--cloud none"};
+  char line[128];
+  for (size_t i = 0; i < sizeof studio / sizeof *studio; i++) {
+    snprintf(line, sizeof line, "outdoor --out d %s", studio[i]);
+    expect_error(line, "is a studio option");
+  }
+  for (size_t i = 0; i < sizeof outdoor / sizeof *outdoor; i++) {
+    snprintf(line, sizeof line, "studio --out d %s", outdoor[i]);
+    expect_error(line, "is an outdoor option");
+  }
+  expect_error("outdoor --out d --lights=4", "--lights is a studio option");
 }
 
 /* Floor grid by hand: a vertical capsule (axis z 0.5..1.0, r 0.1) under a
@@ -1104,6 +1193,7 @@ static void test_small_take_speed(void **state) {
     small_opts(&o, take, 160, 120, 4, 3);
     o.out = dir;
     o.render_only = 1;
+    o.overwrite = take == 1; /* the studio take's rig and truth are there */
     uint64_t t0 = hc_now_ns();
     hc_take *t;
     assert_int_equal(hc_take_new(&t, &o), HC_OK);
@@ -1113,6 +1203,9 @@ static void test_small_take_speed(void **state) {
     print_message("%s 160x120 x 4 cameras x 3 frames: %.3f s\n",
                   take ? "outdoor" : "studio", s);
     assert_true(s < 20); /* generous for sanitizer builds */
+    char cam[128];
+    snprintf(cam, sizeof cam, "%s/cam00", dir);
+    assert_int_equal(access(cam, F_OK), -1); /* rig.yml and truth/ only */
   }
   char p[128];
   const char *rm[] = {"rig.yml",           "truth/000000.json",
@@ -1133,6 +1226,259 @@ static void test_small_take_speed(void **state) {
   assert_int_equal(rmdir(dir), 0);
 }
 
+/* The sun of the longest take --frames allows stays well above the
+ * horizon: the drift turns back at HC_SUN_MIN_ELEVATION; before the
+ * first turn it is the plain drift of 0.01 degree a frame. */
+static void test_sun_stays_up(void **state) {
+  (void)state;
+  const double e0s[] = {28, 31.7, 45};
+  for (int k = 0; k < 3; k++) {
+    double e0 = e0s[k], lo = 90, hi = -90;
+    for (int f = 0; f < 1000000; f++) {
+      double e = hc_outdoor_sun_elevation(e0, f);
+      lo = fmin(lo, e);
+      hi = fmax(hi, e);
+    }
+    print_message("e0 %.1f: elevation %.4f .. %.4f over 10^6 frames\n", e0, lo,
+                  hi);
+    assert_true(lo >= HC_SUN_MIN_ELEVATION - 1e-9 && lo > 0);
+    assert_true(hi <= e0);
+    assert_true(hc_outdoor_sun_elevation(e0, 500) == e0 - 0.01 * 500);
+    int turn = (int)((e0 - HC_SUN_MIN_ELEVATION) / 0.01); /* the lowest */
+    assert_near(hc_outdoor_sun_elevation(e0, turn + 300),
+                HC_SUN_MIN_ELEVATION + 3, 0.011); /* on its way up */
+  }
+}
+
+/* Which background surface the renderer's cache sees at a pixel: the
+ * world's own hit function on the pixel's ray in floats. */
+static int pixel_surface(const hc_take *t, int c, int x, int y) {
+  double C[3], d[3];
+  float o[3], df[3];
+  view_ray(&t->views[c], x, y, C, d);
+  for (int k = 0; k < 3; k++) {
+    o[k] = (float)C[k];
+    df[k] = (float)d[k];
+  }
+  hc_bg_hit h;
+  memset(&h, 0, sizeof h);
+  return t->world.hit(t->world.ctx, o, df, &h) ? h.surf : HC_SURF_SKY;
+}
+
+/* The actor raising its arms under 4 lamps shadows the bottom of a wall:
+ * those pixels are 0, and 50 appears on the floor only. */
+static void test_no_shadow_label_off_floor(void **state) {
+  (void)state;
+  hc_synth_opts o;
+  small_opts(&o, HC_TAKE_STUDIO, 240, 180, 5, 4);
+  o.lights = 4;
+  o.fps = 1.3;
+  o.blur = 3;
+  o.seed = 77;
+  o.motion = HC_MOTION_ARMS;
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  long wall = 0, floor = 0;
+  for (int c = 1; c <= 2; c++) {
+    hc_image rgb, gt;
+    assert_int_equal(hc_take_render(t, c, 2, &rgb, &gt), HC_OK);
+    for (int y = 0; y < gt.height; y++)
+      for (int x = 0; x < gt.width; x++) {
+        int v = *hc_image_px(&gt, x, y), surf = pixel_surface(t, c, x, y);
+        if (v == HC_SHADOW && surf != HC_SURF_FLOOR)
+          fail_msg("cam %d (%d, %d): 50 on surface %d", c, x, y, surf);
+        floor += v == HC_SHADOW;
+        double C[3], d[3];
+        view_ray(&t->views[c], x, y, C, d);
+        ray_truth r = ray_truth_of(t, 2, C, d);
+        if (r.bg && !r.floor && r.shadow && !on_edge(&gt, x, y, 0)) {
+          wall++;
+          assert_int_equal(v, HC_BG);
+        }
+      }
+    hc_image_release(&rgb);
+    hc_image_release(&gt);
+  }
+  print_message("%ld wall pixels in the actor's shadow (0), %ld floor (50)\n",
+                wall, floor);
+  assert_true(wall > 0 && floor > 0);
+  hc_take_free(t);
+}
+
+/* Truth writers report a failed write and leave no partial file: on
+ * /dev/full every write fails (the device is not removed); under a file
+ * size limit the first bytes go out, then the write fails (EFBIG). */
+static void test_truth_write_failures(void **state) {
+  (void)state;
+  hc_prim e;
+  float c[3] = {0, 0, 1}, r[3] = {0.1f, 0.1f, 0.1f};
+  hc_prim_ellipsoid(&e, c, I3, r);
+  hc_occ g;
+  assert_int_equal(hc_occ_build(&g, &e, 1, 0.01), HC_OK);
+  assert_int_equal(hc_occ_write(&g, "/dev/full"), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "/dev/full"));
+  assert_int_equal(hc_mesh_write_ply("/dev/full", &e, 1, 24), HC_E_IO);
+  struct stat st;
+  assert_int_equal(stat("/dev/full", &st), 0);
+  assert_true(S_ISCHR(st.st_mode));
+  hc_synth_opts so, oo;
+  small_opts(&so, HC_TAKE_STUDIO, 32, 24, 1, 1);
+  small_opts(&oo, HC_TAKE_OUTDOOR, 32, 16, 1, 2);
+  hc_take *ts, *to;
+  assert_int_equal(hc_take_new(&ts, &so), HC_OK);
+  assert_int_equal(hc_take_new(&to, &oo), HC_OK);
+  hc_rig_camera rc;
+  hc_rig_from_pinhole(&rc, 0, &ts->views[0].pin);
+  char dir[] = "/tmp/hc_synth_full_XXXXXX", p[5][64];
+  assert_non_null(mkdtemp(dir));
+  const char *names[5] = {"a.occ", "a.ply", "000000.json", "rig.yml", ""};
+  for (int i = 0; i < 4; i++)
+    snprintf(p[i], sizeof p[i], "%s/%s", dir, names[i]);
+  struct rlimit old, lim;
+  assert_int_equal(getrlimit(RLIMIT_FSIZE, &old), 0);
+  lim = old;
+  lim.rlim_cur = 200; /* under every file's size: each is cut short */
+  void (*prev)(int) = signal(SIGXFSZ, SIG_IGN);
+  assert_int_equal(setrlimit(RLIMIT_FSIZE, &lim), 0);
+  hc_status s[5] = {hc_occ_write(&g, p[0]), hc_mesh_write_ply(p[1], &e, 1, 24),
+                    hc_studio_truth(ts, 0, dir), hc_rig_write(p[3], &rc, 1),
+                    hc_outdoor_truth(to, 1, dir)};
+  assert_int_equal(setrlimit(RLIMIT_FSIZE, &old), 0);
+  signal(SIGXFSZ, prev);
+  for (int i = 0; i < 5; i++)
+    assert_int_equal(s[i], HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "000001.json"));
+  hc_occ_release(&g);
+  hc_take_free(ts);
+  hc_take_free(to);
+  assert_int_equal(rmdir(dir), 0); /* no file left behind */
+}
+
+/* ---- the output folder ------------------------------------------------ */
+
+/* rm -r of a test's own folder (the takes here are two levels deep). */
+static void rm_tree(const char *dir) {
+  DIR *d = opendir(dir);
+  assert_non_null(d);
+  for (struct dirent *e; (e = readdir(d));) {
+    char p[512];
+    struct stat st;
+    if (!strcmp(e->d_name, ".") || !strcmp(e->d_name, ".."))
+      continue;
+    snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+    assert_int_equal(lstat(p, &st), 0);
+    if (S_ISDIR(st.st_mode))
+      rm_tree(p);
+    else
+      assert_int_equal(unlink(p), 0);
+  }
+  closedir(d);
+  assert_int_equal(rmdir(dir), 0);
+}
+
+static int present(const char *dir, const char *name) {
+  char p[256];
+  snprintf(p, sizeof p, "%s/%s", dir, name);
+  return access(p, F_OK) == 0;
+}
+
+static void put_file(const char *dir, const char *name) {
+  char p[256];
+  snprintf(p, sizeof p, "%s/%s", dir, name);
+  FILE *f = fopen(p, "w");
+  assert_non_null(f);
+  fputs("the user's\n", f);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A 32x24 take of `cams` cameras and `frames` frames into dir. */
+static hc_status write_small(const char *dir, const char *take, int cams,
+                             int frames, int overwrite) {
+  char line[256];
+  snprintf(line, sizeof line,
+           "%s --out %s --size 32x24 --cameras %d --frames %d --quiet%s", take,
+           dir, cams, frames, overwrite ? " --overwrite" : "");
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  hc_status s = hc_take_write(t, NULL, NULL);
+  hc_take_free(t);
+  return s;
+}
+
+/* A second take into a folder that holds one: refused, the first take
+ * untouched; with --overwrite the first take's files go (camera folders
+ * and frames beyond the new take's included, so a synth: replay cannot
+ * mix them in) and the user's own files stay, with their folders. */
+static void test_overwrite_earlier_take(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_over_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  assert_int_equal(write_small(dir, "studio", 4, 4, 0), HC_OK); /* empty */
+  put_file(dir, "notes.txt");
+  put_file(dir, "cam03/mine.txt");
+  put_file(dir, "truth/extra.dat");
+  assert_int_equal(write_small(dir, "studio", 2, 2, 0), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "--overwrite"));
+  assert_true(present(dir, "cam03/000003.png"));
+  assert_true(present(dir, "truth/000003.occ"));
+  assert_int_equal(write_small(dir, "studio", 2, 2, 1), HC_OK);
+  assert_true(present(dir, "cam01/000001.png"));
+  assert_true(present(dir, "truth/000001.occ"));
+  const char *gone[] = {
+      "cam00/000002.png", "cam00/gt000003.png", "cam02",
+      "cam03/plate.png",  "cam03/000000.png",   "truth/000002.json",
+      "truth/000003.ply"};
+  for (size_t i = 0; i < sizeof gone / sizeof *gone; i++)
+    if (present(dir, gone[i]))
+      fail_msg("%s is left from the earlier take", gone[i]);
+  assert_true(present(dir, "notes.txt"));
+  assert_true(present(dir, "cam03/mine.txt"));
+  assert_true(present(dir, "truth/extra.dat"));
+  /* an outdoor take over a studio one: no studio .ply or .occ stays */
+  assert_int_equal(write_small(dir, "outdoor", 1, 2, 1), HC_OK);
+  assert_false(present(dir, "truth/000000.ply"));
+  assert_false(present(dir, "truth/000001.occ"));
+  assert_false(present(dir, "cam01"));
+  assert_true(present(dir, "truth/000001.json"));
+  assert_true(present(dir, "cam00/gt000001.png"));
+  rm_tree(dir);
+}
+
+/* A lens distortion that cannot be inverted fails before anything is
+ * written or removed. */
+static void test_bad_take_writes_nothing(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_bad_XXXXXX", line[200];
+  assert_non_null(mkdtemp(dir));
+  snprintf(line, sizeof line,
+           "studio --out %s --size 64x48 --cameras 2 --frames 2 --quiet "
+           "--distortion 0.5,-1,0.1,0.1 --fov 90",
+           dir);
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  assert_int_equal(hc_take_write(t, NULL, NULL), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "cannot be inverted"));
+  hc_take_free(t);
+  assert_false(present(dir, "rig.yml"));
+  assert_false(present(dir, "truth"));
+  assert_int_equal(rmdir(dir), 0); /* nothing at all */
+  /* the same over an earlier take, with --overwrite: it stays whole */
+  assert_int_equal(write_small(dir, "studio", 2, 2, 0), HC_OK);
+  o.overwrite = 1;
+  assert_int_equal(hc_take_new(&t, &o), HC_OK);
+  assert_int_equal(hc_take_write(t, NULL, NULL), HC_E_INVAL);
+  hc_take_free(t);
+  assert_true(present(dir, "rig.yml"));
+  assert_true(present(dir, "cam01/gt000001.png"));
+  rm_tree(dir);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_prims_by_hand),
@@ -1150,10 +1496,17 @@ int main(void) {
       cmocka_unit_test(test_outdoor_cloud),
       cmocka_unit_test(test_motion_blur),
       cmocka_unit_test(test_options),
+      cmocka_unit_test(test_cloud_option),
+      cmocka_unit_test(test_other_take_options),
       cmocka_unit_test(test_png_level_same_pixels),
       cmocka_unit_test(test_room_lanes_match_scalar),
       cmocka_unit_test(test_render_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
+      cmocka_unit_test(test_sun_stays_up),
+      cmocka_unit_test(test_no_shadow_label_off_floor),
+      cmocka_unit_test(test_truth_write_failures),
+      cmocka_unit_test(test_overwrite_earlier_take),
+      cmocka_unit_test(test_bad_take_writes_nothing),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -14,9 +14,10 @@
  *
  * Ground-truth labels (CDnet codes) at the frame's instant:
  *   255  the primary ray hits an actor (owner >= 0);
- *    50  it hits the background and the ray from that point to the centre
- *        of at least one light is blocked by an actor;
- *     0  everything else (static objects and their own shadows included). */
+ *    50  it hits the floor (the ground) and the ray from that point to the
+ *        centre of at least one light is blocked by an actor;
+ *     0  everything else (walls and static objects in an actor's shadow,
+ *        and the static objects' own shadows, included). */
 #ifndef HC_SYNTH_RENDER_H
 #define HC_SYNTH_RENDER_H
 
@@ -106,6 +107,11 @@ typedef struct hc_frame {
 } hc_frame;
 
 typedef struct hc_renderer hc_renderer;
+
+/* HC_E_INVAL when some pixel's ray cannot be computed (a lens distortion
+ * that cannot be inverted over the image): what hc_renderer_new would
+ * find, without the cache (about 0.3 s for a distorted 1080p camera). */
+hc_status hc_synth_view_check(const hc_synth_view *v);
 
 /* Builds the camera's cache; `light` is the lighting of the static cache
  * (used when w->static_light). threads >= 1. */

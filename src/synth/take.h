@@ -7,7 +7,8 @@
  *   rig.yml                    cameras, OpenCV FileStorage YAML
  *   cam%02d/plate.png          empty scene, same sensor model
  *   cam%02d/%06d.png           frame
- *   cam%02d/gt%06d.png         labels: 255 actor, 50 actor's shadow, 0
+ *   cam%02d/gt%06d.png         labels: 255 actor, 50 actor's shadow on the
+ *                              floor, 0 other
  *   truth/%06d.json            per frame: time, lights, people
  *   truth/%06d.ply, .occ       studio: actor mesh and occupancy grid */
 #ifndef HC_SYNTH_TAKE_H
@@ -58,6 +59,8 @@ typedef struct hc_take {
   int cur_cam;
 } hc_take;
 
+/* Sets the take up; refuses options whose occupancy grids would be too
+ * large (hc_take_write checks the cameras before it writes). */
 hc_status hc_take_new(hc_take **out, const hc_synth_opts *o);
 void hc_take_free(hc_take *t);
 
@@ -73,7 +76,13 @@ hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
 /* Progress callback: done of total images, and a short note. */
 typedef void (*hc_progress_fn)(void *ctx, int done, int total,
                                const char *note);
-/* Writes the whole take (layout above). */
+/* Writes the whole take (layout above). An output folder that already
+ * holds a take (rig.yml, a cam%02d folder or truth/) is refused unless
+ * o.overwrite; then the files of the layout are removed first, and
+ * nothing else (a folder left holding other files is kept, with a
+ * warning). Before anything is removed or written, camera 0's cache is
+ * built and every camera's rays checked (a lens distortion that cannot
+ * be inverted), so that such a failure leaves the folder as it was. */
 hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx);
 
 /* Allocates prims, light and sun_scale for nframes x nsamples (set-up). */
@@ -84,5 +93,12 @@ hc_status hc_outdoor_setup(hc_take *t);
 /* Per-frame truth files other than images. */
 hc_status hc_studio_truth(const hc_take *t, int f, const char *dir);
 hc_status hc_outdoor_truth(const hc_take *t, int f, const char *dir);
+
+/* The outdoor sun's elevation in degrees at frame f, from e0 (28..45):
+ * down 0.01 degree a frame to HC_SUN_MIN_ELEVATION, then back up to e0
+ * and down again (a triangle wave), so that no take's sun nears the
+ * horizon, whatever its length. */
+#define HC_SUN_MIN_ELEVATION 10.0
+double hc_outdoor_sun_elevation(double e0, int f);
 
 #endif

@@ -18,6 +18,7 @@
 #define HC_SYNTH_TRUTH_H
 
 #include <stdint.h>
+#include <stdio.h>
 
 #include "../core/status.h"
 #include "prim.h"
@@ -31,6 +32,10 @@ typedef struct hc_occ {
 /* Grid over the solids' bounds (plus one voxel each side), its origin on
  * a multiple of voxel. */
 hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel);
+/* The size and origin hc_occ_build would give, and its refusal of too
+ * many voxels, without building (checked before a take is written). */
+hc_status hc_occ_dims(const hc_prim *p, int n, double voxel, int dim[3],
+                      double origin[3]);
 hc_status hc_occ_write(const hc_occ *g, const char *path);
 /* Reads and checks a file written by hc_occ_write. */
 hc_status hc_occ_read(hc_occ *g, const char *path);
@@ -41,5 +46,10 @@ int hc_occ_at_point(const hc_occ *g, const double x[3]);
 /* Binary PLY of the tessellated solids (segments around, >= 6). */
 hc_status hc_mesh_write_ply(const char *path, const hc_prim *p, int n,
                             int segments);
+
+/* Closes a truth file written with stdio: HC_E_IO when a write or the
+ * close failed (the stream's error flag included), and then a regular
+ * file at path is removed rather than left truncated. */
+hc_status hc_truth_close(FILE *f, const char *path);
 
 #endif
