@@ -1447,6 +1447,63 @@ static void test_overwrite_earlier_take(void **state) {
   rm_tree(dir);
 }
 
+/* --overwrite never reaches outside the folder: a cam%02d or truth entry
+ * that is a link to another folder is refused before anything is removed
+ * (the files it points at stay, even layout-named ones), and a folder
+ * with camera folders but no rig.yml (a mask dump) is not a take. */
+static void test_overwrite_refuses_links_and_non_takes(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_link_XXXXXX", path[300], target[300];
+  assert_non_null(mkdtemp(dir));
+  const char *sub[] = {"elsewhere", "take", "dump", "dump/cam00"};
+  for (int i = 0; i < 4; i++) {
+    snprintf(path, sizeof path, "%s/%s", dir, sub[i]);
+    assert_int_equal(mkdir(path, 0700), 0);
+  }
+  put_file(dir, "elsewhere/000500.json");
+  put_file(dir, "elsewhere/000777.png");
+  put_file(dir, "take/rig.yml");
+  snprintf(path, sizeof path, "%s/take/cam05", dir);
+  snprintf(target, sizeof target, "%s/elsewhere", dir);
+  assert_int_equal(symlink(target, path), 0);
+  snprintf(path, sizeof path, "%s/take", dir);
+  assert_int_equal(write_small(path, "studio", 1, 1, 1), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "cam05 is not a folder"));
+  assert_true(present(dir, "elsewhere/000500.json"));
+  assert_true(present(dir, "elsewhere/000777.png"));
+  assert_true(present(dir, "take/rig.yml"));
+  put_file(dir, "dump/cam00/000001.png");
+  snprintf(path, sizeof path, "%s/dump", dir);
+  assert_int_equal(write_small(path, "studio", 1, 1, 1), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "no rig.yml"));
+  assert_true(present(dir, "dump/cam00/000001.png"));
+  rm_tree(dir);
+}
+
+/* An occupancy grid too large for --voxel (1 mm over a walking figure:
+ * more voxels than the grid allows) fails before anything is written. */
+static void test_voxel_too_fine_writes_nothing(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_synth_vox_XXXXXX", line[200];
+  assert_non_null(mkdtemp(dir));
+  snprintf(line, sizeof line,
+           "studio --out %s --size 32x24 --cameras 1 --frames 10 --quiet "
+           "--voxel 0.001 --motion arms",
+           dir);
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  hc_status s = hc_take_new(&t, &o);
+  if (s == HC_OK) {
+    s = hc_take_write(t, NULL, NULL);
+    hc_take_free(t);
+  }
+  assert_int_equal(s, HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "--voxel"));
+  assert_int_equal(rmdir(dir), 0); /* nothing at all */
+}
+
 /* A lens distortion that cannot be inverted fails before anything is
  * written or removed. */
 static void test_bad_take_writes_nothing(void **state) {
@@ -1506,6 +1563,8 @@ int main(void) {
       cmocka_unit_test(test_no_shadow_label_off_floor),
       cmocka_unit_test(test_truth_write_failures),
       cmocka_unit_test(test_overwrite_earlier_take),
+      cmocka_unit_test(test_voxel_too_fine_writes_nothing),
+      cmocka_unit_test(test_overwrite_refuses_links_and_non_takes),
       cmocka_unit_test(test_bad_take_writes_nothing),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);

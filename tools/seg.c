@@ -7,6 +7,7 @@
 #include <limits.h>
 #include <stddef.h>
 #include <stdarg.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -635,7 +636,8 @@ static void summary(const seg_run *r) {
 
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-seg");
-  hc_heap_retain(); /* per-frame buffers keep their pages */
+  signal(SIGXFSZ, SIG_IGN); /* a write past ulimit -f fails, named */
+  hc_heap_retain();         /* per-frame buffers keep their pages */
   seg_run r = {0};
   seg_args a = {0};
   a.spread_k = 2.0f;

@@ -1,5 +1,6 @@
 /* hullcast-synth: renders studio and outdoor takes with exact ground
  * truth. Option parsing and wiring only; see src/synth/. */
+#include <signal.h>
 #include <stdio.h>
 
 #include "../src/core/timing.h"
@@ -16,6 +17,9 @@ static void progress(void *ctx, int done, int total, const char *note) {
 
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-synth");
+  /* past a file-size limit a write fails (and its file is removed)
+   * instead of the process being killed mid-file */
+  signal(SIGXFSZ, SIG_IGN);
   hc_heap_retain(); /* per-frame buffers keep their pages */
   hc_synth_opts o;
   int help = 0;
@@ -37,7 +41,7 @@ int main(int argc, char **argv) {
   if (s != HC_OK) {
     fprintf(stderr, "\nhullcast-synth: error: %s: %s\n", hc_status_name(s),
             hc_last_error());
-    return 1;
+    return s == HC_E_INVAL ? 2 : 1; /* 2: a value or a folder refused */
   }
   double sec = (double)(hc_now_ns() - t0) * 1e-9;
   if (!o.quiet)

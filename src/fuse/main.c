@@ -98,7 +98,8 @@ static int run(hc_fuse_options *o) {
 
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-fuse");
-  hc_heap_retain(); /* per-frame buffers keep their pages */
+  signal(SIGXFSZ, SIG_IGN); /* a write past ulimit -f fails, named */
+  hc_heap_retain();         /* per-frame buffers keep their pages */
   for (int i = 1; i < argc; i++)
     if (!strcmp(argv[i], "--masks") || !strncmp(argv[i], "--masks=", 8))
       return hc_fuse_offline_main(argc, argv);

@@ -62,7 +62,8 @@ static hc_status check_grids(const hc_take *t) {
     if (hc_occ_dims(hc_take_prims(t, f), t->nprims, t->o.voxel, dim, origin) !=
         HC_OK) {
       snprintf(why, sizeof why, "%s", hc_last_error());
-      return hc_fail(HC_E_INVAL, "frame %d: %s", f, why);
+      return hc_fail(HC_E_INVAL, "--voxel %g: frame %d: %s", t->o.voxel, f,
+                     why);
     }
   }
   return HC_OK;
@@ -252,12 +253,14 @@ static hc_status remove_files(const char *dir, int (*mine)(const char *)) {
   return s;
 }
 
-/* out/sub's take files, then the folder unless something else is left. */
+/* out/sub's take files, then the folder unless something else is left
+ * (a link is never followed: check_clearable refused it). */
 static hc_status clear_folder(const char *out, const char *sub,
                               int (*mine)(const char *)) {
   char dir[4200];
+  struct stat st;
   snprintf(dir, sizeof dir, "%s/%s", out, sub);
-  if (!exists(dir))
+  if (lstat(dir, &st) != 0 || !S_ISDIR(st.st_mode))
     return HC_OK;
   HC_TRY(remove_files(dir, mine));
   if (rmdir(dir) != 0)
@@ -265,6 +268,33 @@ static hc_status clear_folder(const char *out, const char *sub,
             errno == ENOTEMPTY || errno == EEXIST
                 ? "it holds files that are not part of a take"
                 : strerror(errno));
+  return HC_OK;
+}
+
+/* What --overwrite may clear: a take this tool wrote (its rig.yml is
+ * there; a mask dump of hullcast-fuse has the same cam%02d names), whose
+ * truth/ and cam%02d entries are real folders, not links to elsewhere. */
+static hc_status check_clearable(const char *out) {
+  char p[4200];
+  struct stat st;
+  snprintf(p, sizeof p, "%s/rig.yml", out);
+  if (lstat(p, &st) != 0 || !S_ISREG(st.st_mode))
+    return hc_fail(HC_E_INVAL,
+                   "%s holds cam%%02d/ or truth/ but no rig.yml: not a take "
+                   "this tool wrote, so --overwrite leaves it; choose "
+                   "another --out",
+                   out);
+  for (int c = -1; c < 100; c++) {
+    if (c < 0)
+      snprintf(p, sizeof p, "%s/truth", out);
+    else
+      snprintf(p, sizeof p, "%s/cam%02d", out, c);
+    if (lstat(p, &st) == 0 && !S_ISDIR(st.st_mode))
+      return hc_fail(HC_E_INVAL,
+                     "%s is not a folder (a link or a file): --overwrite "
+                     "does not follow or remove it; remove it yourself",
+                     p);
+  }
   return HC_OK;
 }
 
@@ -444,6 +474,8 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
                    "give --overwrite to replace it, or another --out",
                    t->o.out);
   HC_TRY(check_cameras(t)); /* before anything is removed or written */
+  if (earlier)
+    HC_TRY(check_clearable(t->o.out));
   if (earlier)
     HC_TRY(clear_take(t->o.out));
   snprintf(path, sizeof path, "%s/truth", t->o.out);
