@@ -42,16 +42,16 @@ inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
     lh[(i % BGSUB_SUBS) * HC_BGSUB_BINS + b[i]]++;
 }
 
-/* Bins of the rows the statistics use (every HC_BGSUB_HIST_ROW_STEP-th):
+/* Bins of the rows the statistics use (every step-th, hc_bgsub_row_step):
  * sampled row i goes to `bins` at i * pitch, for bgsub_hist and for
  * bgsub_label, which then need not work them out again. A data-parallel
  * pass of its own: inside the histogram's few serial work-items the same
  * arithmetic ran at half the speed. */
 __kernel void bgsub_bins(__global const uchar *frame,
                          __global const uchar *plate, __global ushort *bins,
-                         int pitch, float wb, float dw) {
+                         int pitch, int step, float wb, float dw) {
   int x0 = get_global_id(0) * HC_PPW, i = get_global_id(1);
-  size_t px = (size_t)i * HC_BGSUB_HIST_ROW_STEP * pitch + x0;
+  size_t px = (size_t)i * step * pitch + x0;
   int8 bin = bgsub_bins8(frame, plate, px, wb, dw);
   *(__global ushort8 *)(bins + (size_t)i * pitch + x0) = convert_ushort8(bin);
 }
@@ -87,16 +87,14 @@ __kernel void bgsub_label(__global const uchar *frame,
                           __global const uchar *plate,
                           __global const ushort *bins,
                           __global const uchar *spread, __global uchar *label,
-                          int width, int pitch, int tb, float wb, float dw) {
+                          int width, int pitch, int step, int tb, float wb,
+                          float dw) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
   int8 bin;
-  if (y % HC_BGSUB_HIST_ROW_STEP == 0)
+  if (y % step == 0)
     bin = convert_int8(
-        *(__global const ushort8 *)(bins +
-                                    (size_t)(y / HC_BGSUB_HIST_ROW_STEP) *
-                                        pitch +
-                                    x0));
+        *(__global const ushort8 *)(bins + (size_t)(y / step) * pitch + x0));
   else
     bin = bgsub_bins8(frame, plate, px, wb, dw);
   int8 own = convert_int8(*(__global const uchar8 *)(spread + px));

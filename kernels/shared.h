@@ -13,9 +13,8 @@
 #define HC_PPW 8
 
 /* bgsub: difference bins (bin = floor(d * 512), d in [0, 2)); the robust
- * statistics use every HC_BGSUB_HIST_ROW_STEP-th row. */
+ * statistics use every step-th row, step from hc_bgsub_row_step. */
 #define HC_BGSUB_BINS 1024
-#define HC_BGSUB_HIST_ROW_STEP 4
 
 /* green_agf and green_plate_pass: a work-item owns HC_GREEN_COLS pixels of
  * HC_GREEN_ROWS rows. */

@@ -238,6 +238,56 @@ static void test_sampled_rows(void **state) {
   run_sampled_rows_case(tu_cl());
 }
 
+/* The sampling step: 4, doubled (up to 16) while the doubled step still
+ * samples 250000 pixels. 1080p: 1080 / 8 = 135 rows x 1920 = 259200, so
+ * 8; 1080 / 16 = 67 x 1920 = 128640, so not 16. 2000 x 2000: 2000 / 16 =
+ * 125 x 2000 = 250000 exactly, so 16; one column less (1999) stops at 8.
+ * lkB's 768 / 8 = 96 x 1024 = 98304: 4. 4K: 16, the largest. */
+static void test_row_step(void **state) {
+  (void)state;
+  assert_int_equal(hc_bgsub_row_step(1920, 1080), 8);
+  assert_int_equal(hc_bgsub_row_step(2000, 2000), 16);
+  assert_int_equal(hc_bgsub_row_step(1999, 2000), 8);
+  assert_int_equal(hc_bgsub_row_step(1024, 768), 4);
+  assert_int_equal(hc_bgsub_row_step(320, 240), 4);
+  assert_int_equal(hc_bgsub_row_step(3840, 2160), 16);
+  assert_int_equal(hc_bgsub_row_step(1, 1), 4);
+}
+
+/* Step 8 on both paths, 1999 x 2000: rows 0, 8, 16, .. are (200,50,50)
+ * over x < 1400 (bin 293, see run_sampled_rows_case), rows 4, 12, .. are
+ * the plate, like the rest. Sampled (step 8): 70 % in bin 293, so the
+ * median is 293 and the red rows are background. Every 4th row would
+ * sample as many plate rows, 35 % in bin 293: median 0, red foreground. */
+static void run_step8_case(hc_cl *cl) {
+  int w = 1999, h = 2000;
+  hc_image plate, frame;
+  assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
+  tu_fill(&plate, 100, 150, 100, 0, NULL);
+  assert_int_equal(hc_image_copy(&frame, &plate), HC_OK);
+  for (int y = 0; y < h; y += 8)
+    tu_rect(&frame, 0, y, 1400, y + 1, 200, 50, 50);
+  hc_planes p;
+  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
+  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
+  hc_bgsub_params prm = defaults;
+  prm.min_threshold = 0.0f;
+  float thr = 0;
+  run_bgsub(cl, &p, &prm, &thr);
+  assert_float_equal(thr, 294.0f / 512.0f, 1e-6f);
+  assert_int_equal(tu_count(&p.label, HC_FG), 0);
+  hc_planes_release(&p);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+}
+
+static void test_step8_sampling(void **state) {
+  (void)state;
+  run_step8_case(NULL);
+  run_step8_case(tu_cl());
+}
+
 /* Both paths on one generated size: a noisy gradient plate, a frame with
  * noise of its own and random blobs, a random per-pixel spread on a third
  * of the pixels; stale scratch. */
@@ -314,6 +364,8 @@ int main(void) {
       cmocka_unit_test(test_rect_cl),
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_sampled_rows),
+      cmocka_unit_test(test_row_step),
+      cmocka_unit_test(test_step8_sampling),
       cmocka_unit_test(test_cl_matches_ref_sizes),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);

@@ -53,7 +53,8 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   uint32_t hist[HC_BGSUB_BINS] = {0};
   /* Written for clarity: the difference is computed twice, once for the
    * histogram and once for the decision. */
-  for (int y = 0; y < p->height; y += HC_BGSUB_HIST_ROW_STEP)
+  int step = hc_bgsub_row_step(p->width, p->height);
+  for (int y = 0; y < p->height; y += step)
     for (int x = 0; x < p->width; x++) {
       float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
                               hc_image_px(&p->plate, x, y),
@@ -80,7 +81,8 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
 /* Bins of the sampled rows into scratch (bgsub_bins, which bgsub_label
  * reads again), then their histogram (bgsub_hist). */
 static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
-                               size_t rows, uint32_t hist[HC_BGSUB_BINS]) {
+                               size_t rows, int step,
+                               uint32_t hist[HC_BGSUB_BINS]) {
   hc_cl *cl = p->cl;
   cl_kernel kb = hc_cl_kernel(cl, "bgsub_bins");
   cl_kernel kh = hc_cl_kernel(cl, "bgsub_hist");
@@ -90,8 +92,8 @@ static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
   int nrows = (int)rows;
   HC_TRY(hc_cl_args(kb, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem),
                     &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
-                    &p->pitch, sizeof(float), &wb, sizeof(float), &dw,
-                    (size_t)0));
+                    &p->pitch, sizeof(int), &step, sizeof(float), &wb,
+                    sizeof(float), &dw, (size_t)0));
   HC_TRY(hc_cl_run2d(cl, kb, (size_t)p->pitch / HC_PPW, rows, "bgsub"));
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t)));
   HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
@@ -108,20 +110,20 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
   cl_kernel k = hc_cl_kernel(cl, "bgsub_label");
   if (!k)
     return HC_E_CL;
-  size_t rows =
-      (size_t)(p->height + HC_BGSUB_HIST_ROW_STEP - 1) / HC_BGSUB_HIST_ROW_STEP;
+  int step = hc_bgsub_row_step(p->width, p->height);
+  size_t rows = (size_t)(p->height + step - 1) / (size_t)step;
   if (rows * (size_t)p->pitch * sizeof(uint16_t) > p->scratch_bytes)
     return hc_fail(HC_E_SIZE, "bgsub: scratch too small for %zu bin rows",
                    rows);
   uint32_t hist[HC_BGSUB_BINS];
-  HC_TRY(bgsub_cl_hist(p, prm, rows, hist));
+  HC_TRY(bgsub_cl_hist(p, prm, rows, step, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   float wb = prm->brightness_weight, dw = prm->dark_weight;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
                     sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->spread_d,
                     sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
-                    sizeof(int), &p->pitch, sizeof(int), &tb, sizeof(float),
-                    &wb, sizeof(float), &dw, (size_t)0));
+                    sizeof(int), &p->pitch, sizeof(int), &step, sizeof(int),
+                    &tb, sizeof(float), &wb, sizeof(float), &dw, (size_t)0));
   HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "bgsub"));
   if (threshold)

@@ -13,11 +13,22 @@
 
 #include "stage.h"
 
-#include "../../kernels/shared.h" /* HC_BGSUB_BINS, HC_BGSUB_HIST_ROW_STEP */
+#include "../../kernels/shared.h" /* HC_BGSUB_BINS */
 
 #define HC_BGSUB_BIN_SCALE 512.0f /* bin = floor(d * 512), d in [0, 2) */
-/* The robust statistics use every 4th row (HC_BGSUB_HIST_ROW_STEP): a 1080p
- * frame still gives 518k samples, and the histogram pass costs a quarter. */
+/* The robust statistics use every step-th row: 4, doubled (up to 16)
+ * while the doubled step still samples HC_BGSUB_MIN_SAMPLES pixels
+ * (1080p: 8, 259k samples; 4K: 16; lkB's 1024x768 and smaller: 4). The median
+ * and MAD of that many are as good as of all, and the serial histogram pass
+ * costs an eighth of a full one. */
+#define HC_BGSUB_MIN_SAMPLES 250000
+static inline int hc_bgsub_row_step(int width, int height) {
+  int step = 4;
+  while (step < 16 &&
+         (double)(height / (2 * step)) * width >= HC_BGSUB_MIN_SAMPLES)
+    step *= 2;
+  return step;
+}
 /* The OpenCL histogram pass runs this many work-groups of one work-item,
  * each over every 16th sampled row: enough for 2-16 compute units. */
 #define HC_BGSUB_GROUPS 16

@@ -370,8 +370,7 @@ hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
  * window inputs on the fly, only for the rows an eligible pixel needs, on
  * tiles of HC_SHADOW_ROWS rows (kernels/shadow.cl). */
 static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
-                           const char *name, const cl_float8 *t,
-                           int windowed) {
+                           const char *name, const cl_float8 *t, int windowed) {
   cl_kernel k = hc_cl_kernel(p->cl, name);
   if (!k)
     return HC_E_CL;
@@ -382,10 +381,9 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                     sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
   size_t blocks = (size_t)p->pitch / HC_PPW;
   if (windowed) /* tiles of one block x HC_SHADOW_ROWS rows */
-    return hc_cl_run2d(p->cl, k, blocks,
-                       ((size_t)p->height + HC_SHADOW_ROWS - 1) /
-                           HC_SHADOW_ROWS,
-                       "shadow");
+    return hc_cl_run2d(
+        p->cl, k, blocks,
+        ((size_t)p->height + HC_SHADOW_ROWS - 1) / HC_SHADOW_ROWS, "shadow");
   return hc_cl_run2d(p->cl, k,
                      (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS,
                      (size_t)p->height, "shadow");
