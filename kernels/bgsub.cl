@@ -6,18 +6,24 @@
  * that runs of equal bins do not wait on each other's increments. */
 #define BGSUB_SUBS 4
 
-/* Spherical difference of 8 pixels: sin(angle) + wb * brightness term. */
+/* Spherical difference of 8 pixels: sin(angle) * conf + wb * brightness
+ * term, over one division (hc_bgsub_diff: the same operations in the same
+ * order). */
 inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
   float8 ff = f.r * f.r + f.g * f.g + f.b * f.b;
   float8 pp = b.r * b.r + b.g * b.g + b.b * b.b;
-  float8 dot = f.r * b.r + f.g * b.g + f.b * b.b;
-  float8 prod = ff * pp;
-  float8 s2 = select((float8)(0.0f), 1.0f - (dot * dot) / prod, prod > 0.0f);
-  float8 sin_a = sqrt(fmax(s2, 0.0f));
+  float8 cx = f.g * b.b - f.b * b.g, cy = f.b * b.r - f.r * b.b;
+  float8 cz = f.r * b.g - f.g * b.r;
+  float8 cr = sqrt(cx * cx + cy * cy + cz * cz);
   float8 nf = sqrt(ff), nb = sqrt(pp);
+  float8 q = nf * nb;
+  q = select((float8)(1.0f), q, q > 0.0f);
   float8 m = fmin(nf, nb);
-  float8 conf = dw > 0.0f ? m / (m + dw) : (float8)(1.0f);
-  return sin_a * conf + wb * (fabs(nf - nb) / (nb + 16.0f));
+  float8 cn = dw > 0.0f ? m : (float8)(1.0f);
+  float8 cd = dw > 0.0f ? m + dw : (float8)(1.0f);
+  float8 nb16 = nb + 16.0f;
+  float8 num = cr * cn * nb16 + wb * fabs(nf - nb) * q * cd;
+  return num / (q * cd * nb16);
 }
 
 /* Bins (hc_bgsub_bin) of the 8 pixels at px. */

@@ -2,22 +2,29 @@
 
 #include <math.h>
 
+/* d = sin(angle) * conf + wb * |nf - nb| / (nb + 16) over one division:
+ * sin = |F x B| / (nf nb) (the cross product of whole channel values is
+ * exact in float, unlike 1 - cos^2 near parallel colours), conf = m / (m +
+ * dark_weight); the kernel (bgsub_diff8) does the same operations in the
+ * same order. */
 float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb,
                     float dark_weight) {
   float fr = f[0], fg = f[1], fb = f[2], br = b[0], bg = b[1], bb = b[2];
   float ff = fr * fr + fg * fg + fb * fb;
   float pp = br * br + bg * bg + bb * bb;
-  float dot = fr * br + fg * bg + fb * bb;
-  float prod = ff * pp;
-  /* sin^2 of the angle = 1 - cos^2; black pixels have no direction. */
-  float s2 = prod > 0.0f ? 1.0f - (dot * dot) / prod : 0.0f;
-  float sin_a = sqrtf(fmaxf(s2, 0.0f));
+  float cx = fg * bb - fb * bg, cy = fb * br - fr * bb, cz = fr * bg - fg * br;
+  float cr = sqrtf(cx * cx + cy * cy + cz * cz);
   float nf = sqrtf(ff), nb = sqrtf(pp);
+  float q = nf * nb;
+  q = q > 0.0f ? q : 1.0f; /* a black pixel has no direction: cr = 0 */
   /* Sensor noise turns the direction of near-black colours at random: the
    * angle counts in proportion m / (m + dark_weight), m the darker norm. */
   float m = fminf(nf, nb);
-  float conf = dark_weight > 0.0f ? m / (m + dark_weight) : 1.0f;
-  return sin_a * conf + wb * (fabsf(nf - nb) / (nb + 16.0f));
+  float cn = dark_weight > 0.0f ? m : 1.0f;
+  float cd = dark_weight > 0.0f ? m + dark_weight : 1.0f;
+  float nb16 = nb + 16.0f;
+  float num = cr * cn * nb16 + wb * fabsf(nf - nb) * q * cd;
+  return num / (q * cd * nb16);
 }
 
 int hc_bgsub_bin(float d) {

@@ -1,11 +1,11 @@
 /* Background subtraction in the spherical colour representation (studio
  * paper, section 2.2): per pixel the difference between frame F and plate B
- * is the sine of the angle between the colour vectors (from a dot product,
- * no trigonometry) plus a brightness term; foreground pixels are the
- * outliers of that distribution, background being the majority. Where the
- * plate was learned from frames, a pixel must also exceed its own spread
- * (planes.spread, in bins; see hc_plate_spread), so that moving background
- * such as leaves needs a larger difference than still background. */
+ * is the sine of the angle between the colour vectors (the cross product's
+ * length over the norms, no trigonometry) plus a brightness term; foreground
+ * pixels are the outliers of that distribution, background being the majority.
+ * Where the plate was learned from frames, a pixel must also exceed its own
+ * spread (planes.spread, in bins; see hc_plate_spread), so that moving
+ * background such as leaves needs a larger difference than still background. */
 #ifndef HC_SEG_BGSUB_H
 #define HC_SEG_BGSUB_H
 
