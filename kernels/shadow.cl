@@ -129,33 +129,22 @@ inline float16 shadow_hsum5(float16 a, float16 b) {
   return a + s1 + s2 + s3 + b;
 }
 
-/* The horizontal 5-sums of one window row for 8 pixels (a: pixels 0..3,
- * b: 4..7, interleaved), from image row y of frame and plate. */
-typedef struct {
-  float16 a, b;
-} shadow_hrow;
-
-inline shadow_hrow shadow_hrow8(__global const uchar *frame,
-                                __global const uchar *plate, int x0, int y,
-                                int width, int pitch, int c123) {
-  size_t row = (size_t)y * pitch;
-  float16 f[3], b[3], q[3];
-  shadow_row12(frame, row, x0, width, f);
-  shadow_row12(plate, row, x0, width, b);
-  for (int i = 0; i < 3; i++)
-    q[i] = shadow_input16(f[i], b[i], c123);
-  shadow_hrow h = {shadow_hsum5(q[0], q[1]), shadow_hsum5(q[1], q[2])};
-  return h;
-}
-
-/* 5x5 means of the window inputs of 8 pixels from the ring of their five
- * window rows, r the ring index of the top one: rows summed top to bottom,
- * divided by 25 (the reference's window_mean, in its order). */
-inline hc_rgb8 shadow_ring_means(const shadow_hrow *h, int r) {
+/* 5x5 means of the window inputs of 8 pixels, computed from frame and
+ * plate (only blocks with an eligible pixel get here): rows summed top to
+ * bottom, divided by 25 (the reference's window_mean). */
+inline hc_rgb8 shadow_means8(__global const uchar *frame,
+                             __global const uchar *plate, int x0, int y,
+                             int width, int height, int pitch, int c123) {
   float16 s0 = (float16)(0.0f), s1 = (float16)(0.0f);
-  for (int k = 0; k < 5; k++) {
-    s0 += h[(r + k) % 5].a;
-    s1 += h[(r + k) % 5].b;
+  for (int dy = -2; dy <= 2; dy++) {
+    size_t row = (size_t)clamp(y + dy, 0, height - 1) * pitch;
+    float16 f[3], b[3], q[3];
+    shadow_row12(frame, row, x0, width, f);
+    shadow_row12(plate, row, x0, width, b);
+    for (int i = 0; i < 3; i++)
+      q[i] = shadow_input16(f[i], b[i], c123);
+    s0 += shadow_hsum5(q[0], q[1]);
+    s1 += shadow_hsum5(q[1], q[2]);
   }
   hc_rgb8 m;
   m.r = (float8)(s0.s048c, s1.s048c) / 25.0f;
@@ -233,6 +222,20 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
     }                                                                          \
   }
 
+/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi).
+ * t = (ratio_lo, tau_C, ratio_hi). */
+inline void shadow_rgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 0);
+  float lo = t.s0, tau = t.s1, hi = t.s2;
+  ok &= (m.r >= lo) & (m.r < hi) & (m.g >= lo) & (m.g < hi) & (m.b >= lo) &
+        (m.b < hi);
+  ok &= (fabs(m.r - m.g) < tau) & (fabs(m.r - m.b) < tau) &
+        (fabs(m.g - m.b) < tau);
+  shadow_store8(label, px, lab, ok);
+}
+SHADOW_DECIDE_KERNEL(shadow_rgb_decide, shadow_rgb_block)
+
 /* Eq. 8. t = (beta1, beta2, tau_S, tau_H, sat_for_hue). */
 inline void shadow_hsv_block(SHADOW_DECIDE_ARGS, int x0, int y) {
   SHADOW_BLOCK_BEGIN
@@ -250,6 +253,19 @@ inline void shadow_hsv_block(SHADOW_DECIDE_ARGS, int x0, int y) {
 }
 SHADOW_DECIDE_KERNEL(shadow_hsv_decide, shadow_hsv_block)
 
+/* Eq. 10 on 5x5 mean differences, eq. 9 on the pixel itself.
+ * t = (ratio_lo, tau_cand, tau_c1c2c3). */
+inline void shadow_c123_block(SHADOW_DECIDE_ARGS, int x0, int y) {
+  SHADOW_BLOCK_BEGIN
+  ok &= shadow_candidate8(f, hc_load_rgb8(plate, px), t.s0, t.s1);
+  if (!any(ok))
+    return;
+  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 1);
+  ok &= (m.r < t.s2) & (m.g < t.s2) & (m.b < t.s2);
+  shadow_store8(label, px, lab, ok);
+}
+SHADOW_DECIDE_KERNEL(shadow_c123_decide, shadow_c123_block)
+
 /* Eqs. 9 and 11: r = R / (R + G + B), b = B / (R + G + B).
  * t = (ratio_lo, tau_cand, tau_r, tau_b). */
 inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
@@ -261,84 +277,6 @@ inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
   shadow_store8(label, px, lab, ok);
 }
 SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)
-
-/* ---- windowed models: tiles of 8 pixels x HC_SHADOW_ROWS rows ----
- * A work-item owns one 8-pixel column of HC_SHADOW_ROWS rows. It first
- * finds the rows with an eligible pixel, then walks the window rows they
- * need once, keeping their horizontal 5-sums in a ring of 5: a window row
- * is worked out once for up to 5 output rows instead of once for each. */
-
-/* Eq. 9 on the pixel itself for c1c2c3 (t = (ratio_lo, tau_cand, ..)). */
-inline int8 shadow_c123_cand(hc_rgb8 f, __global const uchar *plate, size_t px,
-                             float8 t) {
-  return shadow_candidate8(f, hc_load_rgb8(plate, px), t.s0, t.s1);
-}
-/* rgb has no per-pixel test before its window. */
-inline int8 shadow_rgb_cand(hc_rgb8 f, __global const uchar *plate, size_t px,
-                            float8 t) {
-  return (int8)(-1);
-}
-
-/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi).
- * t = (ratio_lo, tau_C, ratio_hi). */
-inline int8 shadow_rgb_test(hc_rgb8 m, float8 t) {
-  float lo = t.s0, tau = t.s1, hi = t.s2;
-  return (m.r >= lo) & (m.r < hi) & (m.g >= lo) & (m.g < hi) & (m.b >= lo) &
-         (m.b < hi) & (fabs(m.r - m.g) < tau) & (fabs(m.r - m.b) < tau) &
-         (fabs(m.g - m.b) < tau);
-}
-/* Eq. 10 on 5x5 mean differences. t = (ratio_lo, tau_cand, tau_c1c2c3). */
-inline int8 shadow_c123_test(hc_rgb8 m, float8 t) {
-  return (m.r < t.s2) & (m.g < t.s2) & (m.b < t.s2);
-}
-
-/* Whether the 8 label bytes at px may hold a 255 (cheap, before the
- * exact per-lane test). */
-inline int shadow_row_maybe(__global const uchar *label, size_t px) {
-  ulong v = ~*(__global const ulong *)(label + px);
-  return ((v - 0x0101010101010101UL) & ~v & 0x8080808080808080UL) != 0;
-}
-
-#define SHADOW_TILE_KERNEL(name, cand, test, c123)                             \
-  __kernel void name(SHADOW_DECIDE_ARGS) {                                     \
-    int x0 = (int)get_global_id(0) * HC_PPW;                                   \
-    int y0 = (int)get_global_id(1) * HC_SHADOW_ROWS;                           \
-    int8 ok[HC_SHADOW_ROWS];                                                   \
-    uchar8 lab[HC_SHADOW_ROWS];                                                \
-    uint act = 0;                                                              \
-    for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++) {             \
-      size_t px = (size_t)(y0 + r) * pitch + x0;                               \
-      if (!shadow_row_maybe(label, px))                                        \
-        continue;                                                              \
-      hc_rgb8 f;                                                               \
-      lab[r] = vload8(0, label + px);                                          \
-      ok[r] = shadow_eligible8(lab[r], ground, frame, &f, px, x0, width,       \
-                               inside_ground, dark);                           \
-      if (any(ok[r]))                                                          \
-        ok[r] &= cand(f, plate, px, t);                                        \
-      act |= (uint)(any(ok[r]) != 0) << r;                                     \
-    }                                                                          \
-    if (!act)                                                                  \
-      return;                                                                  \
-    /* window row i is image row y0 - 2 + i (clamped); output row r reads   \
-     * window rows r .. r + 4 */                                               \
-    uint need = act | act << 1 | act << 2 | act << 3 | act << 4;               \
-    shadow_hrow h[5];                                                          \
-    for (int i = 0; i < HC_SHADOW_ROWS + 4; i++) {                             \
-      if (need >> i & 1)                                                       \
-        h[i % 5] = shadow_hrow8(frame, plate, x0,                              \
-                                clamp(y0 - 2 + i, 0, height - 1), width,       \
-                                pitch, c123);                                  \
-      int r = i - 4;                                                           \
-      if (r < 0 || !(act >> r & 1))                                            \
-        continue;                                                              \
-      int8 o = ok[r] & test(shadow_ring_means(h, r), t);                       \
-      shadow_store8(label, (size_t)(y0 + r) * pitch + x0, lab[r], o);          \
-    }                                                                          \
-  }
-
-SHADOW_TILE_KERNEL(shadow_rgb_decide, shadow_rgb_cand, shadow_rgb_test, 0)
-SHADOW_TILE_KERNEL(shadow_c123_decide, shadow_c123_cand, shadow_c123_test, 1)
 
 /* ---- edge band (src/seg/shadow.c, band_line) ----
  * Each line of the label is walked from the shadow side inwards; d counts

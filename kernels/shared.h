@@ -21,10 +21,8 @@
 #define HC_GREEN_ROWS 16
 #define HC_GREEN_COLS 16
 
-/* Shadow decisions: 8-pixel blocks per work-item; the windowed models
- * (rgb, c1c2c3) one 8-pixel column of HC_SHADOW_ROWS rows. */
+/* Shadow decisions: 8-pixel blocks per work-item. */
 #define HC_SHADOW_BLOCKS 8
-#define HC_SHADOW_ROWS 8
 
 /* Morphology: 64-bit words per work-item of an operation. */
 #define HC_MORPH_VW 4

@@ -367,10 +367,9 @@ hc_status hc_shadow_ref(hc_planes *p, const hc_shadow_params *s) {
 
 /* The one pass; every decision kernel takes the same arguments, the
  * model's thresholds packed into t. The windowed models compute their 5x5
- * window inputs on the fly, only for the rows an eligible pixel needs, on
- * tiles of HC_SHADOW_ROWS rows (kernels/shadow.cl). */
+ * window inputs on the fly, only for blocks with an eligible pixel. */
 static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
-                           const char *name, const cl_float8 *t, int windowed) {
+                           const char *name, const cl_float8 *t) {
   cl_kernel k = hc_cl_kernel(p->cl, name);
   if (!k)
     return HC_E_CL;
@@ -380,10 +379,6 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                     sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
                     sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
   size_t blocks = (size_t)p->pitch / HC_PPW;
-  if (windowed) /* tiles of one block x HC_SHADOW_ROWS rows */
-    return hc_cl_run2d(
-        p->cl, k, blocks,
-        ((size_t)p->height + HC_SHADOW_ROWS - 1) / HC_SHADOW_ROWS, "shadow");
   return hc_cl_run2d(p->cl, k,
                      (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS,
                      (size_t)p->height, "shadow");
@@ -411,17 +406,17 @@ static hc_status colour_cl(hc_planes *p, const hc_shadow_params *s) {
   switch (s->model) {
   case HC_SHADOW_RGB:
     t = (cl_float8){{s->ratio_lo, s->tau_C, s->ratio_hi}};
-    return cl_decide(p, s, "shadow_rgb_decide", &t, 1);
+    return cl_decide(p, s, "shadow_rgb_decide", &t);
   case HC_SHADOW_HSV:
     t = (cl_float8){
         {s->beta1, s->beta2, s->tau_S, s->tau_H, HC_SHADOW_SAT_FOR_HUE}};
-    return cl_decide(p, s, "shadow_hsv_decide", &t, 0);
+    return cl_decide(p, s, "shadow_hsv_decide", &t);
   case HC_SHADOW_C1C2C3:
     t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_c1c2c3}};
-    return cl_decide(p, s, "shadow_c123_decide", &t, 1);
+    return cl_decide(p, s, "shadow_c123_decide", &t);
   case HC_SHADOW_NRGB:
     t = (cl_float8){{s->ratio_lo, s->tau_cand, s->tau_r, s->tau_b}};
-    return cl_decide(p, s, "shadow_nrgb_decide", &t, 0);
+    return cl_decide(p, s, "shadow_nrgb_decide", &t);
   default:
     return HC_OK; /* HC_SHADOW_NONE */
   }
