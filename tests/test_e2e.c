@@ -7,6 +7,7 @@
 #define _GNU_SOURCE
 #include "testutil.h"
 
+#include <fcntl.h>
 #include <signal.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -15,6 +16,7 @@
 #include <unistd.h>
 
 #include "../src/codec/packet.h"
+#include "../src/codec/silhouette.h"
 #include "../src/net/take.h"
 #include "../src/net/transport.h"
 #include "../src/shim/opencv_shim.h"
@@ -309,6 +311,8 @@ static int take_jpegs(const char *path, int jpeg[NCAM][NFRAMES]) {
     hc_take_record r;
     hc_packet_header h;
     assert_int_equal(hc_take_read(t, i, &r), HC_OK);
+    if (r.session)
+      continue;
     assert_int_equal(
         hc_packet_parse(r.hdr, r.hdr_len, r.payload, r.payload_len, &h, NULL),
         HC_OK);
@@ -558,12 +562,87 @@ static void test_frames_in_flight(void **state) {
   free(r);
 }
 
+/* Appends camera c's silhouette packet for seq (a 16x12 mask) arriving at
+ * t_ns to an open take. */
+static void append_mask(hc_take *t, int c, uint64_t seq, uint64_t t_ns) {
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, 16, 12, 1), HC_OK);
+  tu_rect(&m, 2 + c, 2, 9, 9, 255, 255, 255);
+  uint8_t pay[4096], hdr[HC_PACKET_HEADER_SIZE];
+  size_t len;
+  assert_int_equal(
+      hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, pay, sizeof pay, &len),
+      HC_OK);
+  hc_packet_header h;
+  hc_packet_header_init(&h, HC_MSG_SILHOUETTE, (uint16_t)c, seq, t_ns - 5000000,
+                        16, 12);
+  assert_int_equal(hc_packet_encode(&h, pay, len, hdr, NULL), HC_OK);
+  assert_int_equal(hc_take_append(t, t_ns, hdr, sizeof hdr, pay, len), HC_OK);
+  hc_image_release(&m);
+}
+
+/* A take of two sessions (two host runs, each numbering frames 0..9 from
+ * 3 cameras) with camera 1's packet for frame 5 of the first damaged.
+ * The replay skips and counts the damaged record and goes on (it used to
+ * stop there and log every record as replayed), and starts a fresh
+ * synchroniser at the second session (whose packets were all late):
+ * 20 frames, 19 complete, none late. */
+static void test_replay_sessions_damage(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  char take[700], rep[700], exe[1100];
+  snprintf(take, sizeof take, "%s/two.take", dir);
+  snprintf(rep, sizeof rep, "%s/two.json", dir);
+  snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
+  off_t bad = 0;
+  for (int run = 0; run < 2; run++) {
+    hc_take *t;
+    assert_int_equal(hc_take_open(&t, take, HC_TAKE_APPEND, NULL), HC_OK);
+    uint64_t t0 = 1000000000000ull + (uint64_t)run * 60000000000ull;
+    assert_int_equal(hc_take_mark_session(t, t0), HC_OK);
+    for (uint64_t f = 0; f < 10; f++)
+      for (int c = 0; c < NCAM; c++) {
+        if (!run && f == 5 && c == 1) {
+          struct stat st;
+          assert_int_equal(stat(take, &st), 0);
+          bad = st.st_size;
+        }
+        append_mask(t, c, f, t0 + (f * 33 + 1 + (uint64_t)c) * 1000000);
+      }
+    hc_take_close(t);
+  }
+  int fd = open(take, O_RDWR);
+  assert_true(fd >= 0);
+  assert_int_equal(pwrite(fd, "\xde\xad\xbe\xef", 4, bad + 60), 4);
+  close(fd);
+  char *argv[] = {exe,     "--replay",
+                  take,    "--cameras",
+                  "3",     "--min-cameras",
+                  "1",     "--sync-timeout",
+                  "100",   "--report",
+                  rep,     "--log-level",
+                  "error", "--as-fast-as-possible",
+                  NULL};
+  assert_int_equal(wait_exit(spawn(argv), 10000), 0);
+  char *r = slurp(rep);
+  assert_int_equal(num(r, "seen"), 20);
+  assert_int_equal(num(r, "complete"), 19);
+  assert_int_equal(num(r, "partial"), 1);
+  assert_int_equal(num(r, "late"), 0);
+  assert_int_equal(num(r, "records"), 59);
+  assert_int_equal(num(r, "damaged"), 1);
+  assert_int_equal(num(r, "sessions"), 2);
+  free(r);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_frame),
       cmocka_unit_test(test_frames_in_flight),
       cmocka_unit_test(test_kill_restart),
       cmocka_unit_test(test_jpeg_request),
+      cmocka_unit_test(test_replay_sessions_damage),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -10,17 +10,17 @@
 
 typedef struct {
   int calls, complete, partial;
-  uint64_t seq[64];
-  int present[64];
-  uint8_t have[64][8];
-  uint8_t pixel[64][8]; /* first pixel of each camera's mask */
-  uint64_t decided[64];
+  uint64_t seq[256];
+  int present[256];
+  uint8_t have[256][8];
+  uint8_t pixel[256][8]; /* first pixel of each camera's mask */
+  uint64_t decided[256];
 } rec;
 
 static void on_frame(void *user, const hc_sync_frame *f) {
   rec *r = user;
   int i = r->calls++;
-  assert_true(i < 64);
+  assert_true(i < 256);
   r->seq[i] = f->seq;
   r->present[i] = f->present;
   r->decided[i] = f->decided_ns;
@@ -38,6 +38,17 @@ static hc_sync *make(int n, int min, uint64_t timeout_ms, int pending, rec *r) {
   return s;
 }
 
+/* Commits, checking that hc_sync_classify's answer holds: any verdict but
+ * ACCEPT is final. */
+static hc_sync_verdict commit(hc_sync *s, int c, uint64_t seq, uint64_t ts,
+                              uint64_t now) {
+  hc_sync_verdict v0 = hc_sync_classify(s, c, seq);
+  hc_sync_verdict v = hc_sync_commit(s, c, seq, ts, now);
+  if (v0 != HC_SYNC_ACCEPT)
+    assert_int_equal(v, v0);
+  return v;
+}
+
 /* Puts a 2x2 mask with value v in camera c's scratch and commits it. */
 static hc_sync_verdict put(hc_sync *s, int c, uint64_t seq, uint64_t t_ms,
                            uint8_t v) {
@@ -45,7 +56,17 @@ static hc_sync_verdict put(hc_sync *s, int c, uint64_t seq, uint64_t t_ms,
   if (!m->data)
     assert_int_equal(hc_image_new(m, 2, 2, 1), HC_OK);
   m->data[0] = v;
-  return hc_sync_commit(s, c, seq, 1000 + seq, t_ms * MS);
+  return commit(s, c, seq, 1000 + seq, t_ms * MS);
+}
+
+/* A mask of value seq % 256, committed with capture time ts. */
+static hc_sync_verdict commit_mask(hc_sync *s, int c, uint64_t seq, uint64_t ts,
+                                   uint64_t now) {
+  hc_image *m = hc_sync_scratch(s, c);
+  if (!m->data)
+    assert_int_equal(hc_image_new(m, 2, 2, 1), HC_OK);
+  m->data[0] = (uint8_t)seq;
+  return commit(s, c, seq, ts, now);
 }
 
 static void check_sum(hc_sync *s) {
@@ -207,21 +228,245 @@ static void test_overflow(void **state) {
   hc_sync_free(s);
 }
 
-/* A sequence a whole window ahead moves the window: the pending frame 0
- * is superseded (dropped with 1 of 2, min 2); sequences below the new
- * window are stale. */
+/* A single sequence a whole window ahead is far ahead: it moves nothing
+ * (it used to slide the window, superseding frame 0 and making the rest
+ * stale); frame 0 still completes. */
 static void test_window(void **state) {
   (void)state;
   rec r = {0};
   hc_sync *s = make(2, 2, 100, 0, &r);
   put(s, 0, 0, 0, 0);
-  put(s, 0, HC_SYNC_HISTORY + 10, 1, 0);
+  assert_int_equal(put(s, 0, HC_SYNC_HISTORY + 10, 1, 0), HC_SYNC_FAR_AHEAD);
+  assert_int_equal(put(s, 1, 0, 2, 0), HC_SYNC_ACCEPT);
   hc_sync_stats st;
   hc_sync_get_stats(s, &st);
-  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 1);
-  assert_int_equal(put(s, 1, 1, 2, 0), HC_SYNC_STALE);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 0);
+  assert_int_equal(st.complete, 1);
+  assert_int_equal(st.far_ahead, 1);
+  assert_int_equal(hc_sync_camera(s, 0)->far_ahead, 1);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* Polls, then puts (the receiving loop's order). */
+static hc_sync_verdict tick(hc_sync *s, int c, uint64_t seq, uint64_t t_ms) {
+  hc_sync_poll(s, t_ms * MS);
+  return put(s, c, seq, t_ms, 0);
+}
+
+/* The review's repro: camera 0 at 1000..1004, one packet of camera 2 at
+ * 10^9, camera 0 goes on at 1005..1024: every packet of camera 0 is
+ * accepted, the outlier is counted far ahead. */
+static void test_far_outlier(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 1, 100, 0, &r);
+  for (uint64_t i = 0; i < 5; i++)
+    assert_int_equal(tick(s, 0, 1000 + i, 20 * i), HC_SYNC_ACCEPT);
+  assert_int_equal(tick(s, 2, 1000000000, 100), HC_SYNC_FAR_AHEAD);
+  for (uint64_t i = 0; i < 20; i++)
+    assert_int_equal(tick(s, 0, 1005 + i, 100 + 20 * i), HC_SYNC_ACCEPT);
+  hc_sync_flush(s, 1000 * MS);
+  hc_sync_stats st;
   hc_sync_get_stats(s, &st);
-  assert_int_equal(st.stale, 1);
+  assert_int_equal(st.stale, 0);
+  assert_int_equal(st.far_ahead, 1);
+  assert_int_equal(st.rebases, 0);
+  assert_int_equal(st.partial, 25);
+  assert_int_equal(r.seq[24], 1024);
+  assert_int_equal(hc_sync_camera(s, 0)->accepted, 25);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* Cameras 0 and 1 on a counter trigger (0..29), camera 2 on a clock
+ * trigger (10^9 + f), every 33 ms, camera 2 first unless cam2_first is 0
+ * (then camera 0 is first). */
+static void mixed(hc_sync *s, int cam2_first) {
+  for (uint64_t f = 0; f < 30; f++) {
+    uint64_t t = 33 * f;
+    if (cam2_first)
+      tick(s, 2, 1000000000 + f, t);
+    tick(s, 0, f, t + 1);
+    tick(s, 1, f, t + 2);
+    if (!cam2_first)
+      tick(s, 2, 1000000000 + f, t + 3);
+  }
+  hc_sync_flush(s, 10000 * MS);
+}
+
+/* The counter cameras' frames all go on (partial, camera 2 missing), camera
+ * 2 is far ahead throughout: one camera alone never moves the rig. */
+static void test_other_trigger(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  mixed(s, 0);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.partial, 30);
+  assert_int_equal(st.far_ahead, 30);
+  assert_int_equal(st.rebases + st.restarts + st.stale, 0);
+  assert_int_equal(hc_sync_camera(s, 2)->missing, 30);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* Camera 2's packet comes first, so the synchroniser starts on its
+ * numbering; at the third frame the two counter cameras outnumber it and
+ * the rig moves to theirs: frames 2..29 partial, the three of camera 2
+ * pending superseded, camera 2 far ahead from then on. */
+static void test_other_trigger_first(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  mixed(s, 1);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 1);
+  assert_int_equal(st.partial, 28);
+  assert_int_equal(r.seq[0], 2);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 3);
+  assert_int_equal(st.stale, 4);
+  assert_int_equal(st.far_ahead, 27);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* Both cameras jump from 9 to 500 (the rig went on while the host heard
+ * nothing): 2 packets each are far ahead, the third of camera 0 moves the
+ * rig; 10 + 8 frames complete. */
+static void test_rig_moves(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(2, 2, 100, 0, &r);
+  for (uint64_t f = 0; f < 20; f++) {
+    uint64_t seq = f < 10 ? f : 490 + f;
+    tick(s, 0, seq, 33 * f);
+    tick(s, 1, seq, 33 * f + 1);
+  }
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 1);
+  assert_int_equal(st.far_ahead, 4);
+  assert_int_equal(st.complete, 18);
+  assert_int_equal(r.seq[17], 509);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* 3 cameras every 33 ms (camera 1 first, 0 and 2 1 and 2 ms later) for
+ * nframes; camera 1 is off for frames [off, on) and numbers from 0 again
+ * at on (a restarted node). Capture times 5000 s + 33 ms x frame (0 with
+ * no_ts). */
+static void restart_run(hc_sync *s, uint64_t nframes, uint64_t off, uint64_t on,
+                        int no_ts) {
+  for (uint64_t f = 0; f < nframes; f++) {
+    uint64_t t = 33 * f, ts = no_ts ? 0 : 5000000 * MS + t * MS;
+    hc_sync_poll(s, t * MS);
+    if (f < off || f >= on)
+      commit_mask(s, 1, f < off ? f : f - on, ts, t * MS);
+    hc_sync_poll(s, (t + 1) * MS);
+    commit_mask(s, 0, f, ts, (t + 1) * MS);
+    commit_mask(s, 2, f, ts, (t + 2) * MS);
+  }
+}
+
+/* Camera 1 off for frames 60..79, then 0, 1, 2, ...: 0 and 1 are stale
+ * (a jump back), 2 re-bases it by capture time onto frame 82 (the nearest
+ * pending frame is 81, one period earlier): frames 82..99 complete. Before,
+ * it was late for ever and no frame after 59 was complete. */
+static void test_restart(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 100, 60, 80, 0);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.complete, 60 + 18);
+  assert_int_equal(st.partial, 22);
+  assert_int_equal(st.restarts, 1);
+  const hc_sync_camera_stats *c1 = hc_sync_camera(s, 1);
+  assert_int_equal(c1->restarts, 1);
+  assert_int_equal(c1->offset, 80);
+  assert_int_equal(c1->stale, 2);
+  assert_int_equal(c1->late, 0);
+  int i = 0;
+  while (i < r.calls && r.seq[i] != 99)
+    i++;
+  assert_int_equal(r.pixel[i][1], 99 - 80); /* its own mask, seq 19 */
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* Without capture times the newest frame (81, opened 32 ms before) moved
+ * by the periods since it opened (1) gives the same frame 82. */
+static void test_restart_no_timestamps(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 100, 60, 80, 1);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.complete, 60 + 18);
+  assert_int_equal(hc_sync_camera(s, 1)->offset, 80);
+  hc_sync_free(s);
+}
+
+/* A restart 25 frames into the take (closer than the far bound): the jump
+ * back from 19 to 0 is still a restart; frames 27..39 complete. */
+static void test_restart_early(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 40, 20, 25, 0);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.complete, 20 + 13);
+  assert_int_equal(hc_sync_camera(s, 1)->offset, 25);
+  assert_int_equal(hc_sync_camera(s, 1)->late, 0);
+  hc_sync_free(s);
+}
+
+/* Camera 1's node starts at frame 100 numbering from 0: far behind, no
+ * sequence of its own yet; re-based at its third packet. */
+static void test_late_start(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 130, 0, 100, 0);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.complete, 28);
+  assert_int_equal(hc_sync_camera(s, 1)->restarts, 1);
+  assert_int_equal(hc_sync_camera(s, 1)->offset, 100);
+  hc_sync_free(s);
+}
+
+/* A new session numbers from 0 again: after hc_sync_reset its frames are
+ * new (not late); the counters go on. */
+static void test_reset(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(2, 2, 100, 0, &r);
+  for (int run = 0; run < 2; run++) {
+    for (uint64_t f = 0; f < 10; f++) {
+      assert_int_equal(tick(s, 0, f, 1000 * run + 33 * f), HC_SYNC_ACCEPT);
+      assert_int_equal(tick(s, 1, f, 1000 * run + 33 * f + 1), HC_SYNC_ACCEPT);
+    }
+    put(s, 0, 10, 1000 * run + 340, 0); /* pending at the end */
+    hc_sync_reset(s, (1000 * run + 400) * MS);
+  }
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.complete, 20);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SHUTDOWN], 2);
+  assert_int_equal(st.late, 0);
+  assert_int_equal(hc_sync_pending(s), 0);
   check_sum(s);
   hc_sync_free(s);
 }
@@ -262,7 +507,7 @@ static void test_random_counts(void **state) {
     hc_image *m = hc_sync_scratch(s, ev[i].cam);
     if (!m->data)
       assert_int_equal(hc_image_new(m, 1, 1, 1), HC_OK);
-    hc_sync_commit(s, ev[i].cam, ev[i].seq, 0, ev[i].t * MS);
+    commit(s, ev[i].cam, ev[i].seq, 0, ev[i].t * MS);
     commits[ev[i].cam]++;
   }
   hc_sync_flush(s, 1000000 * MS);
@@ -277,8 +522,10 @@ static void test_random_counts(void **state) {
   assert_true(st.partial > 0 && st.late > 0 && st.duplicate > 0);
   for (int c = 0; c < NC; c++) {
     const hc_sync_camera_stats *cs = hc_sync_camera(s, c);
-    assert_int_equal(cs->accepted + cs->late + cs->duplicate + cs->stale,
+    assert_int_equal(cs->accepted + cs->late + cs->duplicate + cs->stale +
+                         cs->far_ahead,
                      commits[c]);
+    assert_int_equal(cs->stale + cs->far_ahead + cs->restarts, 0);
   }
   hc_sync_free(s);
 }
@@ -306,6 +553,15 @@ int main(void) {
       cmocka_unit_test(test_period_estimate),
       cmocka_unit_test(test_overflow),
       cmocka_unit_test(test_window),
+      cmocka_unit_test(test_far_outlier),
+      cmocka_unit_test(test_other_trigger),
+      cmocka_unit_test(test_other_trigger_first),
+      cmocka_unit_test(test_rig_moves),
+      cmocka_unit_test(test_restart),
+      cmocka_unit_test(test_restart_no_timestamps),
+      cmocka_unit_test(test_restart_early),
+      cmocka_unit_test(test_late_start),
+      cmocka_unit_test(test_reset),
       cmocka_unit_test(test_random_counts),
       cmocka_unit_test(test_bad_config),
   };

@@ -1,6 +1,7 @@
 /* Take files: write and read back, reopen and append, a torn tail cut on
- * open (data and index), a damaged index entry rebuilt from the data, and
- * files that are not takes refused. */
+ * open (data and index), a damaged index entry rebuilt from the data,
+ * damaged records skipped, session markers and version 1 takes, and files
+ * that are not takes refused. */
 #include "testutil.h"
 
 #include <fcntl.h>
@@ -140,8 +141,21 @@ static void test_bad_index(void **state) {
   assert_int_equal(info.reindexed, 3);
 }
 
-/* A damaged byte inside record 2's payload: records 0 and 1 survive,
- * 2 and 3 are the torn tail. */
+/* Reads records 0 .. n - 1 but bad (damaged: HC_E_FORMAT), as written. */
+static void check_but(hc_take *t, int n, int bad) {
+  assert_int_equal(hc_take_count(t), n);
+  for (int i = 0; i < n; i++) {
+    hc_take_record r;
+    assert_int_equal(hc_take_read(t, (uint64_t)i, &r),
+                     i == bad ? HC_E_FORMAT : HC_OK);
+    if (i != bad)
+      assert_int_equal(r.payload[r.payload_len - 1], 255 - i);
+  }
+}
+
+/* A damaged byte inside record 2's payload, with no index: the scan finds
+ * record 3 after it (it used to cut 2 and 3 as a torn tail); record 2 is
+ * indexed as damaged, fails its read, and appending keeps record 3. */
 static void test_damaged_record(void **state) {
   (void)state;
   clean();
@@ -152,8 +166,74 @@ static void test_damaged_record(void **state) {
   close(fd);
   unlink(ipath); /* no index at all: everything from a scan */
   hc_take_info info;
-  check_n(2, HC_TAKE_READ, &info);
-  assert_int_equal(info.cut_bytes, 84 + 85);
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  check_but(t, 4, 2);
+  assert_int_equal(info.damaged, 1);
+  assert_int_equal(info.cut_bytes, 0);
+  hc_take_close(t);
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_APPEND, &info), HC_OK);
+  hc_take_close(t);
+  write_n(4, 5);
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  check_but(t, 5, 2);
+  assert_int_equal(info.damaged + info.index_bad + info.reindexed, 0);
+  hc_take_close(t);
+}
+
+/* Damage that breaks the record's length (its header) with a good index:
+ * the record fails its read, the ones after it read. */
+static void test_damaged_header(void **state) {
+  (void)state;
+  clean();
+  write_n(0, 4);
+  int fd = open(path, O_RDWR);
+  uint8_t b[4] = {0xde, 0xad, 0xbe, 0xef};
+  assert_int_equal(pwrite(fd, b, 4, 16 + 82 + 4), 4);
+  close(fd);
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, NULL), HC_OK);
+  check_but(t, 4, 1);
+  hc_take_close(t);
+  unlink(ipath); /* the same from a scan */
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, NULL), HC_OK);
+  check_but(t, 4, 1);
+  hc_take_close(t);
+}
+
+/* Session markers: empty records flagged as such; a version 1 take (no
+ * markers) is read, and marking a session in it makes it version 2. */
+static void test_sessions(void **state) {
+  (void)state;
+  clean();
+  write_n(0, 2);
+  int fd = open(path, O_RDWR);
+  uint8_t v[4] = {1, 0, 0, 0};
+  assert_int_equal(pwrite(fd, v, 4, 8), 4);
+  close(fd);
+  check_n(2, HC_TAKE_READ, NULL);
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_APPEND, NULL), HC_OK);
+  assert_int_equal(hc_take_mark_session(t, 5000), HC_OK);
+  hc_take_close(t);
+  fd = open(path, O_RDONLY);
+  assert_int_equal(pread(fd, v, 4, 8), 4);
+  close(fd);
+  assert_int_equal(v[0], 2);
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, NULL), HC_OK);
+  assert_int_equal(hc_take_count(t), 3);
+  hc_take_record r;
+  assert_int_equal(hc_take_read(t, 1, &r), HC_OK);
+  assert_false(r.session);
+  assert_int_equal(hc_take_read(t, 2, &r), HC_OK);
+  assert_true(r.session);
+  assert_int_equal(r.recv_ns, 5000);
+  hc_take_close(t);
+  fd = open(path, O_RDWR);
+  v[0] = 3;
+  assert_int_equal(pwrite(fd, v, 4, 8), 4);
+  close(fd);
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, NULL), HC_E_FORMAT);
 }
 
 static void test_not_a_take(void **state) {
@@ -182,6 +262,8 @@ int main(void) {
       cmocka_unit_test(test_index_behind),
       cmocka_unit_test(test_bad_index),
       cmocka_unit_test(test_damaged_record),
+      cmocka_unit_test(test_damaged_header),
+      cmocka_unit_test(test_sessions),
       cmocka_unit_test(test_not_a_take),
   };
   return cmocka_run_group_tests(tests, setup, teardown);

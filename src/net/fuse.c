@@ -20,6 +20,7 @@ typedef struct {
   unsigned long long dump_errors, record_errors, control_errors;
   uint64_t refused; /* CURVE handshakes refused */
   uint64_t handed_off, jpeg_requests;
+  uint64_t replayed, damaged, sessions; /* --replay */
 } fuse;
 
 static uint64_t real_ns(void) {
@@ -48,10 +49,18 @@ static void request_colour(fuse *f, const hc_sync_frame *fr) {
   int n = f->c->request_jpeg_every;
   if (!n || !f->c->control || ++f->handed_off % (uint64_t)n)
     return;
-  if (hc_control_request_jpeg(f->c->control, -1, fr->seq) == HC_OK)
-    f->jpeg_requests++;
-  else if (!f->control_errors++)
-    hc_error("--control: %s", hc_last_error());
+  int own = 0; /* a re-based camera numbers this frame its own way */
+  for (int c = 0; c < fr->ncameras; c++)
+    own |= fr->have[c] && fr->cam_seq[c] != fr->seq;
+  for (int c = own ? 0 : -1; c < (own ? fr->ncameras : 0); c++) {
+    if (c >= 0 && !fr->have[c])
+      continue;
+    if (hc_control_request_jpeg(f->c->control, c,
+                                c < 0 ? fr->seq : fr->cam_seq[c]) == HC_OK)
+      f->jpeg_requests++;
+    else if (!f->control_errors++)
+      hc_error("--control: %s", hc_last_error());
+  }
 }
 
 static void handoff(void *user, const hc_sync_frame *fr) {
@@ -124,39 +133,74 @@ static void pace(uint64_t *clock_ns, uint64_t *prev_rec, uint64_t rec) {
     ;
 }
 
+/* The end of a session: its last frames time out as they did live. */
+static void end_session(fuse *f, uint64_t last) {
+  hc_rx_poll(f->rx, last + hc_sync_timeout_ns(hc_rx_sync(f->rx)) + 1);
+  hc_rx_finish(f->rx, last);
+}
+
+/* One record: a packet, a session marker (a new host run: a fresh
+ * synchroniser, as live) or damaged (skipped and counted). Fails only
+ * when the take cannot be read on. */
+static hc_status replay_one(fuse *f, hc_take *t, uint64_t i, uint64_t *clock,
+                            uint64_t *prev, uint64_t *last) {
+  hc_take_record rec;
+  hc_status s = hc_take_read(t, i, &rec);
+  if (s == HC_E_FORMAT) {
+    if (f->damaged++ < 10)
+      hc_warn("%s, skipped", hc_last_error());
+    return HC_OK;
+  }
+  if (s != HC_OK)
+    return s;
+  if (rec.session) {
+    if (f->replayed && *last)
+      end_session(f, *last);
+    if (f->sessions++)
+      hc_rx_new_session(f->rx, *last);
+    return HC_OK;
+  }
+  if (!f->c->as_fast_as_possible)
+    pace(clock, prev, rec.recv_ns);
+  hc_message m = {
+      2, {rec.hdr, rec.payload, NULL}, {rec.hdr_len, rec.payload_len, 0}};
+  /* The recorded arrival times drive the synchroniser, so the replay
+   * decides every frame as the live run did, at any speed. */
+  hc_rx_handle(f->rx, &m, rec.recv_ns, NULL);
+  *last = rec.recv_ns;
+  f->replayed++;
+  return HC_OK;
+}
+
 static hc_status replay(fuse *f, volatile sig_atomic_t *stop) {
   hc_take *t;
   hc_take_info info;
   HC_TRY(hc_take_open(&t, f->c->replay, HC_TAKE_READ, &info));
-  if (info.index_bad || info.cut_bytes)
-    hc_warn("%s: %llu bad index entries, %llu bytes of torn tail ignored",
+  if (info.index_bad || info.cut_bytes || info.damaged)
+    hc_warn("%s: %llu bad index entries, %llu damaged regions, %llu bytes of "
+            "torn tail ignored",
             f->c->replay, (unsigned long long)info.index_bad,
+            (unsigned long long)info.damaged,
             (unsigned long long)info.cut_bytes);
   struct timespec ts;
   clock_gettime(CLOCK_MONOTONIC, &ts);
   uint64_t clock_ns =
                (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec,
-           prev = 0, last = 0;
+           prev = 0, last = 0, i = 0;
   hc_status s = HC_OK;
-  for (uint64_t i = 0; i < hc_take_count(t) && !*stop && s == HC_OK; i++) {
-    hc_take_record rec;
-    s = hc_take_read(t, i, &rec);
-    if (s != HC_OK)
-      break;
-    if (!f->c->as_fast_as_possible)
-      pace(&clock_ns, &prev, rec.recv_ns);
-    hc_message m = {
-        2, {rec.hdr, rec.payload, NULL}, {rec.hdr_len, rec.payload_len, 0}};
-    /* The recorded arrival times drive the synchroniser, so the replay
-     * decides every frame as the live run did, at any speed. */
-    hc_rx_handle(f->rx, &m, rec.recv_ns, NULL);
-    last = rec.recv_ns;
-  }
-  hc_rx_poll(f->rx, last + hc_sync_timeout_ns(hc_rx_sync(f->rx)) + 1);
-  hc_rx_finish(f->rx, last);
+  for (; i < hc_take_count(t) && !*stop && s == HC_OK; i++)
+    s = replay_one(f, t, i, &clock_ns, &prev, &last);
+  end_session(f, last);
   hc_take_close(t);
-  hc_info("replayed %llu records of %s", (unsigned long long)info.records,
-          f->c->replay);
+  f->sessions += !f->sessions; /* a version 1 take has no markers */
+  if (s != HC_OK)
+    hc_error("replay stopped at record %llu of %llu: %s",
+             (unsigned long long)(i - 1), (unsigned long long)info.records,
+             hc_last_error());
+  hc_info("replayed %llu packet records of %s (%llu damaged, skipped; %llu "
+          "sessions)",
+          (unsigned long long)f->replayed, f->c->replay,
+          (unsigned long long)f->damaged, (unsigned long long)f->sessions);
   return s;
 }
 
@@ -165,9 +209,14 @@ static hc_status write_report(fuse *f) {
   if (!to)
     return hc_fail(HC_E_IO, "%s: %s", f->c->report, strerror(errno));
   hc_rx_report_extra x = {
-      f->refused, f->jpeg_requests,
+      f->refused,
+      f->jpeg_requests,
       f->c->control ? hc_control_pub_sent(f->c->control) : 0,
-      f->c->control ? hc_control_pub_refused(f->c->control) : 0};
+      f->c->control ? hc_control_pub_refused(f->c->control) : 0,
+      f->c->replay != NULL,
+      f->replayed,
+      f->damaged,
+      f->sessions};
   hc_rx_report_json(f->rx, to, &x);
   if (to != stdout && fclose(to) != 0)
     return hc_fail(HC_E_IO, "%s: write failed", f->c->report);
@@ -181,10 +230,12 @@ static void summary(const fuse *f) {
   for (int r = 0; r < HC_SYNC_DROP_COUNT; r++)
     d += st.dropped[r];
   hc_info("frames: %llu seen, %llu complete, %llu partial, %llu dropped; "
-          "packets: %llu late, %llu duplicate, %llu stale",
+          "packets: %llu late, %llu duplicate, %llu stale, %llu far ahead; "
+          "%llu camera restarts",
           (unsigned long long)st.frames_seen, (unsigned long long)st.complete,
           (unsigned long long)st.partial, d, (unsigned long long)st.late,
-          (unsigned long long)st.duplicate, (unsigned long long)st.stale);
+          (unsigned long long)st.duplicate, (unsigned long long)st.stale,
+          (unsigned long long)st.far_ahead, (unsigned long long)st.restarts);
 }
 
 static hc_status open_outputs(fuse *f) {
@@ -194,6 +245,8 @@ static hc_status open_outputs(fuse *f) {
     return HC_OK;
   hc_take_info info;
   HC_TRY(hc_take_open(&f->take, f->c->record, HC_TAKE_APPEND, &info));
+  /* This run is a session of its own for a later replay. */
+  HC_TRY(hc_take_mark_session(f->take, real_ns()));
   if (info.index_bad || info.cut_bytes || info.reindexed)
     hc_warn("%s: repaired on open: %llu index entries bad, %llu records "
             "re-indexed, %llu bytes of torn tail cut",

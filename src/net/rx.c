@@ -180,6 +180,11 @@ void hc_rx_poll(hc_rx *rx, uint64_t now_ns) { hc_sync_poll(rx->sync, now_ns); }
 void hc_rx_finish(hc_rx *rx, uint64_t now_ns) {
   hc_sync_flush(rx->sync, now_ns);
 }
+void hc_rx_new_session(hc_rx *rx, uint64_t now_ns) {
+  hc_sync_reset(rx->sync, now_ns);
+  for (int c = 0; c < rx->opt.sync.ncameras; c++)
+    rx->cams[c].width = rx->cams[c].height = 0;
+}
 hc_sync *hc_rx_sync(hc_rx *rx) { return rx->sync; }
 
 const hc_rx_camera *hc_rx_camera_stats(const hc_rx *rx, int camera) {
@@ -213,15 +218,18 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
   fprintf(to,
           "    {\"camera\": %d, \"packets\": %llu, \"received\": %llu, "
           "\"accepted\": %llu, \"late\": %llu, \"duplicate\": %llu, "
-          "\"stale\": %llu, \"dropped\": %llu, \"missing\": %llu, "
+          "\"stale\": %llu, \"far_ahead\": %llu, \"restarts\": %llu, "
+          "\"offset\": %lld, \"dropped\": %llu, \"missing\": %llu, "
           "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d,\n"
           "     \"rejected\": %llu, \"rejected_by_reason\": ",
           i, (unsigned long long)c->packets, (unsigned long long)c->silhouettes,
           (unsigned long long)s->accepted, (unsigned long long)s->late,
           (unsigned long long)s->duplicate, (unsigned long long)s->stale,
-          (unsigned long long)s->dropped, (unsigned long long)s->missing,
-          (unsigned long long)c->jpeg, (unsigned long long)c->status, c->width,
-          c->height, (unsigned long long)rej);
+          (unsigned long long)s->far_ahead, (unsigned long long)s->restarts,
+          (long long)s->offset, (unsigned long long)s->dropped,
+          (unsigned long long)s->missing, (unsigned long long)c->jpeg,
+          (unsigned long long)c->status, c->width, c->height,
+          (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
   fprintf(to,
@@ -234,7 +242,7 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
 
 void hc_rx_report_json(const hc_rx *rx, FILE *to,
                        const hc_rx_report_extra *extra) {
-  hc_rx_report_extra none = {0, 0, 0, 0};
+  hc_rx_report_extra none = {0};
   const hc_rx_report_extra *x = extra ? extra : &none;
   hc_sync_stats st;
   hc_sync_get_stats(rx->sync, &st);
@@ -255,18 +263,28 @@ void hc_rx_report_json(const hc_rx *rx, FILE *to,
     fprintf(to, "%s\"%s\": %llu", r ? ", " : "", hc_sync_drop_name(r),
             (unsigned long long)st.dropped[r]);
   fprintf(to,
-          "}},\n  \"packets\": {\"late\": %llu, \"duplicate\": %llu, "
-          "\"stale\": %llu, \"curve_refused\": %llu, "
+          "}, \"rebases\": %llu, \"restarts\": %llu},\n  \"packets\": "
+          "{\"late\": %llu, \"duplicate\": %llu, \"stale\": %llu, "
+          "\"far_ahead\": %llu, \"curve_refused\": %llu, "
           "\"rejected_unattributed\": ",
+          (unsigned long long)st.rebases, (unsigned long long)st.restarts,
           (unsigned long long)st.late, (unsigned long long)st.duplicate,
-          (unsigned long long)st.stale, (unsigned long long)x->curve_refused);
+          (unsigned long long)st.stale, (unsigned long long)st.far_ahead,
+          (unsigned long long)x->curve_refused);
   reasons_json(to, rx->unattributed);
   fprintf(to,
           "},\n  \"control\": {\"jpeg_requests\": %llu, \"sent\": %llu, "
-          "\"curve_refused\": %llu},\n  \"per_camera\": [\n",
+          "\"curve_refused\": %llu},\n",
           (unsigned long long)x->jpeg_requests,
           (unsigned long long)x->control_sent,
           (unsigned long long)x->control_refused);
+  if (x->replay)
+    fprintf(to,
+            "  \"replay\": {\"records\": %llu, \"damaged\": %llu, "
+            "\"sessions\": %llu},\n",
+            (unsigned long long)x->replayed, (unsigned long long)x->damaged,
+            (unsigned long long)x->sessions);
+  fprintf(to, "  \"per_camera\": [\n");
   for (int i = 0; i < rx->opt.sync.ncameras; i++) {
     camera_json(rx, to, i);
     fprintf(to, i + 1 < rx->opt.sync.ncameras ? ",\n" : "\n");

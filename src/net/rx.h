@@ -67,6 +67,9 @@ void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid);
 void hc_rx_poll(hc_rx *rx, uint64_t now_ns);
 /* Decides every pending frame (end of a replay, shutdown). */
 void hc_rx_finish(hc_rx *rx, uint64_t now_ns);
+/* A new session of a replayed take: a fresh synchroniser (hc_sync_reset)
+ * and silhouette sizes, as a new host run had; the counters go on. */
+void hc_rx_new_session(hc_rx *rx, uint64_t now_ns);
 
 hc_sync *hc_rx_sync(hc_rx *rx);
 const hc_rx_camera *hc_rx_camera_stats(const hc_rx *rx, int camera);
@@ -79,6 +82,10 @@ typedef struct hc_rx_report_extra {
   uint64_t jpeg_requests;   /* colour requests the host made */
   uint64_t control_sent;    /* control messages published */
   uint64_t control_refused; /* CURVE handshakes refused on the control socket */
+  int replay;               /* a take was replayed: the next three apply */
+  uint64_t replayed;        /* packet records replayed */
+  uint64_t damaged;         /* damaged records skipped */
+  uint64_t sessions;        /* recording sessions in the take */
 } hc_rx_report_extra;
 
 /* The report (frames seen, complete, partial, dropped by reason; per camera

@@ -1,5 +1,6 @@
 #include "sync.h"
 
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -18,8 +19,21 @@ typedef struct {
   uint64_t seq, deadline;
   uint8_t *have;
   hc_image *masks;
-  uint64_t *ts, *arrive;
+  uint64_t *ts, *arrive, *cam_seq;
 } pending;
+
+/* How a camera's sequences map onto the rig's frames, and its current run
+ * of out-of-line packets (the evidence for a re-base). */
+typedef struct {
+  uint64_t offset;     /* rig sequence = camera sequence + offset (mod 2^64) */
+  uint64_t max_seq;    /* newest own sequence in line (valid with have_max) */
+  uint64_t last_in_ns; /* arrival of its last packet in line */
+  int have_max, have_in;
+  int run;           /* consecutive out-of-line packets */
+  int run_back;      /* the run began with a jump back below max_seq */
+  uint64_t run_last; /* camera sequence of the run's last packet */
+  uint64_t run_start_ns;
+} track;
 
 struct hc_sync {
   hc_sync_config cfg;
@@ -28,10 +42,11 @@ struct hc_sync {
   pending *slots;
   hc_image *scratch;
   hc_sync_camera_stats *cams;
+  track *tracks;
   hc_sync_stats st;
   /* Decided sequences: bit (seq % HISTORY) for seq in [low, low + HISTORY). */
   uint8_t *decided;
-  uint64_t low;
+  uint64_t low, head; /* head: the newest frame opened (or re-based to) */
   int started;
   /* Period estimate from the arrival of new, higher sequences. */
   uint64_t max_open_seq, last_open_ns;
@@ -52,8 +67,9 @@ static hc_status alloc_slots(hc_sync *s) {
   s->slots = calloc((size_t)s->cfg.max_pending, sizeof *s->slots);
   s->scratch = calloc((size_t)n, sizeof *s->scratch);
   s->cams = calloc((size_t)n, sizeof *s->cams);
+  s->tracks = calloc((size_t)n, sizeof *s->tracks);
   s->decided = calloc(HC_SYNC_HISTORY / 8, 1);
-  if (!s->slots || !s->scratch || !s->cams || !s->decided)
+  if (!s->slots || !s->scratch || !s->cams || !s->tracks || !s->decided)
     return hc_fail(HC_E_NOMEM, "synchroniser");
   for (int i = 0; i < s->cfg.max_pending; i++) {
     pending *p = &s->slots[i];
@@ -61,7 +77,8 @@ static hc_status alloc_slots(hc_sync *s) {
     p->masks = calloc((size_t)n, sizeof *p->masks);
     p->ts = calloc((size_t)n, sizeof *p->ts);
     p->arrive = calloc((size_t)n, sizeof *p->arrive);
-    if (!p->have || !p->masks || !p->ts || !p->arrive)
+    p->cam_seq = calloc((size_t)n, sizeof *p->cam_seq);
+    if (!p->have || !p->masks || !p->ts || !p->arrive || !p->cam_seq)
       return hc_fail(HC_E_NOMEM, "synchroniser");
   }
   return HC_OK;
@@ -109,12 +126,14 @@ void hc_sync_free(hc_sync *s) {
     free(p->masks);
     free(p->ts);
     free(p->arrive);
+    free(p->cam_seq);
   }
   for (int c = 0; s->scratch && c < s->cfg.ncameras; c++)
     hc_image_release(&s->scratch[c]);
   free(s->slots);
   free(s->scratch);
   free(s->cams);
+  free(s->tracks);
   free(s->decided);
   free(s);
 }
@@ -138,14 +157,15 @@ static pending *find(const hc_sync *s, uint64_t seq) {
   return NULL;
 }
 
-hc_sync_verdict hc_sync_classify(const hc_sync *s, int camera, uint64_t seq) {
-  if (!s->started || seq >= s->low + HC_SYNC_HISTORY)
+/* The verdict on rig sequence r of a packet in line. */
+static hc_sync_verdict in_line(const hc_sync *s, int camera, uint64_t r) {
+  if (r >= s->low + HC_SYNC_HISTORY)
     return HC_SYNC_ACCEPT;
-  if (seq < s->low)
+  if (r < s->low)
     return HC_SYNC_STALE;
-  if (bit_get(s, seq))
+  if (bit_get(s, r))
     return HC_SYNC_LATE;
-  const pending *p = find(s, seq);
+  const pending *p = find(s, r);
   return p && p->have[camera] ? HC_SYNC_DUPLICATE : HC_SYNC_ACCEPT;
 }
 
@@ -164,9 +184,8 @@ static void decide(hc_sync *s, pending *p, uint64_t now, hc_sync_drop why) {
       s->cams[c].dropped += p->have[c];
     return;
   }
-  hc_sync_frame f = {p->seq,          n,         p->present,
-                     p->present == n, p->have,   p->masks,
-                     p->ts,           p->arrive, now};
+  hc_sync_frame f = {p->seq,   n,     p->present, p->present == n, p->have,
+                     p->masks, p->ts, p->arrive,  p->cam_seq,      now};
   if (f.complete)
     s->st.complete++;
   else
@@ -236,6 +255,8 @@ static pending *open_frame(hc_sync *s, uint64_t seq, uint64_t now) {
     decide(s, p, now, HC_SYNC_DROP_OVERFLOW);
   }
   estimate_period(s, seq, now);
+  if (seq > s->head)
+    s->head = seq;
   p->used = 1;
   p->seq = seq;
   p->present = 0;
@@ -255,30 +276,214 @@ static hc_sync_verdict count(hc_sync *s, int camera, hc_sync_verdict v) {
   } else if (v == HC_SYNC_STALE) {
     s->st.stale++;
     s->cams[camera].stale++;
+  } else if (v == HC_SYNC_FAR_AHEAD) {
+    s->st.far_ahead++;
+    s->cams[camera].far_ahead++;
   }
   return v;
+}
+
+/* ---- Out-of-line packets and re-basing (sync.h explains the policy) ---- */
+
+_Static_assert(HC_SYNC_REBASE_RUN >= 2, "a run starts with one packet");
+
+static uint64_t gap(uint64_t a, uint64_t b) { return a > b ? a - b : b - a; }
+
+static uint64_t far_bound(const hc_sync *s) {
+  return (uint64_t)HC_SYNC_FAR_FACTOR * (uint64_t)s->cfg.max_pending;
+}
+
+static uint64_t rig_seq(const hc_sync *s, int c, uint64_t seq) {
+  return seq + s->tracks[c].offset;
+}
+
+/* Far from the newest frame, or a jump back below the camera's own newest
+ * sequence by more than the pending window (no node reorders that much). */
+static int out_of_line(const hc_sync *s, int c, uint64_t seq) {
+  const track *k = &s->tracks[c];
+  if (gap(rig_seq(s, c, seq), s->head) > far_bound(s))
+    return 1;
+  return k->have_max && seq < k->max_seq &&
+         k->max_seq - seq > (uint64_t)s->cfg.max_pending;
+}
+
+static hc_sync_verdict far_verdict(const hc_sync *s, int c, uint64_t seq) {
+  uint64_t r = rig_seq(s, c, seq);
+  return r > s->head && r - s->head > far_bound(s) ? HC_SYNC_FAR_AHEAD
+                                                   : HC_SYNC_STALE;
+}
+
+/* The run that one more out-of-line packet seq makes: increasing, each
+ * step at most the pending window (a node may skip frames). */
+static int next_run(const hc_sync *s, const track *k, uint64_t seq) {
+  return k->run && seq > k->run_last &&
+                 seq - k->run_last <= (uint64_t)s->cfg.max_pending
+             ? k->run + 1
+             : 1;
+}
+
+/* Camera o's latest packets are out of line near rig sequence r. */
+static int agrees(const hc_sync *s, int o, uint64_t r) {
+  const track *t = &s->tracks[o];
+  return t->run && gap(t->run_last + t->offset, r) <= far_bound(s);
+}
+
+typedef enum { KEEP, MOVE_CAMERA, MOVE_RIG } far_action;
+
+/* What one more out-of-line packet of camera c does. Pure, so that
+ * hc_sync_classify and hc_sync_commit agree. */
+static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
+  const track *k = &s->tracks[c];
+  if (next_run(s, k, seq) < HC_SYNC_REBASE_RUN)
+    return KEEP;
+  uint64_t r = rig_seq(s, c, seq);
+  int agree = 1, stay = 0;
+  for (int o = 0; o < s->cfg.ncameras; o++) {
+    const track *t = &s->tracks[o];
+    if (o == c)
+      continue;
+    if (agrees(s, o, r))
+      agree++;
+    else if (!t->run && t->have_in && t->last_in_ns >= k->run_start_ns)
+      stay++;
+  }
+  if (agree > stay)
+    return MOVE_RIG;
+  if (k->run_back || (!k->have_max && r < s->head))
+    return MOVE_CAMERA;
+  return KEEP;
+}
+
+static void note_out(hc_sync *s, int c, uint64_t seq, uint64_t now) {
+  track *k = &s->tracks[c];
+  int run = next_run(s, k, seq);
+  if (run == 1) {
+    k->run_back = k->have_max && seq < k->max_seq &&
+                  k->max_seq - seq > (uint64_t)s->cfg.max_pending;
+    k->run_start_ns = now;
+  }
+  k->run = run;
+  k->run_last = seq;
+}
+
+static void note_in(hc_sync *s, int c, uint64_t seq, uint64_t now) {
+  track *k = &s->tracks[c];
+  k->run = 0;
+  k->have_in = 1;
+  k->last_in_ns = now;
+  if (!k->have_max || seq > k->max_seq)
+    k->max_seq = seq;
+  k->have_max = 1;
+}
+
+/* The whole rig moved to r: pending frames are superseded and the window
+ * starts over. The cameras that moved forget their newest sequence (the
+ * rig may have restarted its numbering); the others keep theirs. */
+static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
+  uint64_t r = rig_seq(s, c, seq);
+  for (pending *o; (o = oldest(s));)
+    decide(s, o, now, HC_SYNC_DROP_SUPERSEDED);
+  memset(s->decided, 0, HC_SYNC_HISTORY / 8);
+  s->low = r >= HC_SYNC_HISTORY / 2 ? r - HC_SYNC_HISTORY / 2 : 0;
+  s->head = r;
+  s->have_open = 0;
+  for (int o = 0; o < s->cfg.ncameras; o++) {
+    if (o == c || agrees(s, o, r))
+      s->tracks[o].have_max = 0;
+    s->tracks[o].run = 0;
+  }
+  s->st.rebases++;
+}
+
+/* Rig frame for camera c's packet captured at ts: the pending frame whose
+ * other cameras were captured nearest to ts, moved by whole periods;
+ * without one (or with clocks too far apart), the newest frame moved by
+ * the periods since it opened. Kept in line. */
+static uint64_t place(const hc_sync *s, int c, uint64_t ts, uint64_t now) {
+  const pending *best = NULL;
+  uint64_t bts = 0, bd = UINT64_MAX, far = far_bound(s);
+  for (int i = 0; ts && i < s->cfg.max_pending; i++) {
+    const pending *p = &s->slots[i];
+    for (int o = 0; p->used && o < s->cfg.ncameras; o++)
+      if (o != c && p->have[o] && p->ts[o] && gap(p->ts[o], ts) < bd) {
+        bd = gap(p->ts[o], ts);
+        best = p;
+        bts = p->ts[o];
+      }
+  }
+  double per = s->period_ns;
+  if (best) {
+    double d = ts >= bts ? (double)(ts - bts) : -(double)(bts - ts);
+    double n = per > 0 ? round(d / per) : 0;
+    uint64_t t =
+        best->seq + (uint64_t)(int64_t)(fabs(n) <= (double)far ? n : 0);
+    if (fabs(n) <= (double)far && gap(t, s->head) <= far / 2)
+      return t;
+  }
+  uint64_t n = 0;
+  if (per > 0 && s->have_open && now > s->last_open_ns)
+    n = (uint64_t)round((double)(now - s->last_open_ns) / per);
+  return s->head + (n < far / 2 ? n : far / 2);
+}
+
+static void move_camera(hc_sync *s, int c, uint64_t seq, uint64_t ts,
+                        uint64_t now) {
+  track *k = &s->tracks[c];
+  k->offset = place(s, c, ts, now) - seq;
+  k->have_max = 0;
+  s->cams[c].offset = (int64_t)k->offset;
+  s->cams[c].restarts++;
+  s->st.restarts++;
+}
+
+hc_sync_verdict hc_sync_classify(const hc_sync *s, int camera, uint64_t seq) {
+  if (!s->started)
+    return HC_SYNC_ACCEPT;
+  if (out_of_line(s, camera, seq))
+    return far_decision(s, camera, seq) != KEEP ? HC_SYNC_ACCEPT
+                                                : far_verdict(s, camera, seq);
+  return in_line(s, camera, rig_seq(s, camera, seq));
+}
+
+/* Out of line: counted, or the evidence re-bases the rig or the camera. */
+static int handle_out_of_line(hc_sync *s, int camera, uint64_t seq,
+                              uint64_t ts_ns, uint64_t now_ns) {
+  far_action a = far_decision(s, camera, seq);
+  note_out(s, camera, seq, now_ns);
+  if (a == MOVE_RIG)
+    move_rig(s, camera, seq, now_ns);
+  else if (a == MOVE_CAMERA)
+    move_camera(s, camera, seq, ts_ns, now_ns);
+  return a != KEEP;
 }
 
 hc_sync_verdict hc_sync_commit(hc_sync *s, int camera, uint64_t seq,
                                uint64_t ts_ns, uint64_t now_ns) {
   if (!s->started) {
     s->started = 1;
-    s->low = seq >= HC_SYNC_HISTORY / 2 ? seq - HC_SYNC_HISTORY / 2 : 0;
-  } else if (seq >= s->low + HC_SYNC_HISTORY) {
-    slide(s, seq, now_ns);
+    s->head = rig_seq(s, camera, seq);
+    s->low = s->head >= HC_SYNC_HISTORY / 2 ? s->head - HC_SYNC_HISTORY / 2 : 0;
+  } else if (out_of_line(s, camera, seq) &&
+             !handle_out_of_line(s, camera, seq, ts_ns, now_ns)) {
+    return count(s, camera, far_verdict(s, camera, seq));
   }
-  hc_sync_verdict v = hc_sync_classify(s, camera, seq);
+  note_in(s, camera, seq, now_ns);
+  uint64_t r = rig_seq(s, camera, seq);
+  if (r >= s->low + HC_SYNC_HISTORY)
+    slide(s, r, now_ns);
+  hc_sync_verdict v = in_line(s, camera, r);
   if (v != HC_SYNC_ACCEPT)
     return count(s, camera, v);
-  pending *p = find(s, seq);
+  pending *p = find(s, r);
   if (!p)
-    p = open_frame(s, seq, now_ns);
+    p = open_frame(s, r, now_ns);
   hc_image t = p->masks[camera];
   p->masks[camera] = s->scratch[camera];
   s->scratch[camera] = t;
   p->have[camera] = 1;
   p->ts[camera] = ts_ns;
   p->arrive[camera] = now_ns;
+  p->cam_seq[camera] = seq;
   p->present++;
   s->cams[camera].accepted++;
   if (p->present == s->cfg.ncameras)
@@ -312,6 +517,17 @@ uint64_t hc_sync_next_deadline(const hc_sync *s) {
 void hc_sync_flush(hc_sync *s, uint64_t now_ns) {
   for (pending *o; (o = oldest(s));)
     decide(s, o, now_ns, HC_SYNC_DROP_SHUTDOWN);
+}
+
+void hc_sync_reset(hc_sync *s, uint64_t now_ns) {
+  hc_sync_flush(s, now_ns);
+  memset(s->decided, 0, HC_SYNC_HISTORY / 8);
+  memset(s->tracks, 0, (size_t)s->cfg.ncameras * sizeof *s->tracks);
+  for (int c = 0; c < s->cfg.ncameras; c++)
+    s->cams[c].offset = 0;
+  s->started = s->have_open = 0;
+  s->low = s->head = s->max_open_seq = s->last_open_ns = 0;
+  s->period_ns = 0;
 }
 
 int hc_sync_pending(const hc_sync *s) {

@@ -9,8 +9,27 @@
  * Every frame sequence that opens a pending frame is decided exactly once:
  * frames_seen == complete + partial + sum(dropped[reason]). A packet for a
  * decided frame is late; a second packet of a camera for a pending frame is
- * a duplicate; a packet older than the history window is stale. None of
- * these three opens or changes a frame. */
+ * a duplicate. None of these opens or changes a frame, nor does a packet
+ * out of line with the frames being worked on (README "Frame
+ * synchronisation"): more than HC_SYNC_FAR_FACTOR x max_pending frames
+ * ahead of the newest frame (far ahead) or behind it, or a camera's jump
+ * back of more than max_pending below its own newest sequence (stale).
+ *
+ * Sequences are mapped: the rig's frame = the camera's sequence + the
+ * camera's offset (0 until re-based). Out-of-line packets move nothing by
+ * themselves; only HC_SYNC_REBASE_RUN consecutive ones of a camera do:
+ *  - when the cameras whose latest packets are out of line in that same
+ *    range outnumber those that stayed in line since that run began, the
+ *    whole rig moves there (pending frames superseded, offsets kept);
+ *  - else, when the run jumped back below the camera's own sequences (a
+ *    restarted node: counter and gpiod triggers count from 0 again) or is
+ *    the camera's first packets and lies behind (a node started late), the
+ *    camera alone is re-based: its packet goes to the pending frame whose
+ *    capture timestamps are nearest to its own, moved by whole frame
+ *    periods; without usable timestamps to the newest frame, moved by the
+ *    periods since it opened. The camera's restarts are counted.
+ * A camera running alone far ahead (another trigger) stays counted as far
+ * ahead and missing from the frames of the others. */
 #ifndef HC_NET_SYNC_H
 #define HC_NET_SYNC_H
 
@@ -21,6 +40,11 @@
 
 /* Decided sequences are remembered in a window of this many sequences. */
 #define HC_SYNC_HISTORY 65536u
+/* A packet more than this many pending windows from the newest frame is
+ * out of line (64 frames with the default 16 pending). */
+#define HC_SYNC_FAR_FACTOR 4
+/* Consecutive out-of-line packets of a camera that count as evidence. */
+#define HC_SYNC_REBASE_RUN 3
 
 typedef enum hc_sync_drop {
   HC_SYNC_DROP_TOO_FEW,    /* timeout with fewer than min_cameras */
@@ -37,20 +61,22 @@ typedef enum hc_sync_verdict {
   HC_SYNC_ACCEPT,    /* stored in its frame */
   HC_SYNC_LATE,      /* frame already handed off or dropped */
   HC_SYNC_DUPLICATE, /* this camera already delivered this frame */
-  HC_SYNC_STALE,     /* older than the history window */
+  HC_SYNC_STALE,     /* far behind the newest frame, or a jump back */
+  HC_SYNC_FAR_AHEAD, /* far ahead of the newest frame */
 } hc_sync_verdict;
 
 /* One frame handed to reconstruction. masks[c], ts_ns[c] are valid where
  * have[c]; the images stay owned by the synchroniser (valid during the
  * call only). */
 typedef struct hc_sync_frame {
-  uint64_t seq;
+  uint64_t seq; /* the rig's frame sequence */
   int ncameras, present;
   int complete;              /* present == ncameras */
   const uint8_t *have;       /* [ncameras] */
   const hc_image *masks;     /* [ncameras] */
   const uint64_t *ts_ns;     /* capture timestamps from the packets */
   const uint64_t *arrive_ns; /* arrival times (caller's clock) */
+  const uint64_t *cam_seq;   /* each camera's own sequence (seq - offset) */
   uint64_t decided_ns;       /* caller's time of the hand-off */
 } hc_sync_frame;
 
@@ -67,14 +93,20 @@ typedef struct hc_sync_config {
 typedef struct hc_sync_stats {
   uint64_t frames_seen, complete, partial;
   uint64_t dropped[HC_SYNC_DROP_COUNT];
-  uint64_t late, duplicate, stale; /* packets */
-  double period_ms;                /* estimated frame period (0: none yet) */
+  uint64_t late, duplicate, stale, far_ahead; /* packets */
+  uint64_t rebases;  /* the whole rig moved to another sequence range */
+  uint64_t restarts; /* cameras re-based alone (sum over cameras) */
+  double period_ms;  /* estimated frame period (0: none yet) */
 } hc_sync_stats;
 
-/* Per camera: packets accepted, late/duplicate/stale packets, packets lost
- * with a dropped frame, and handed-off frames this camera was missing in. */
+/* Per camera: packets accepted, late/duplicate/stale/far-ahead packets,
+ * packets lost with a dropped frame, handed-off frames this camera was
+ * missing in, times it was re-based alone, and its current offset (rig
+ * sequence - camera sequence). */
 typedef struct hc_sync_camera_stats {
-  uint64_t accepted, late, duplicate, stale, dropped, missing;
+  uint64_t accepted, late, duplicate, stale, far_ahead, dropped, missing;
+  uint64_t restarts;
+  int64_t offset;
 } hc_sync_camera_stats;
 
 typedef struct hc_sync hc_sync;
@@ -84,7 +116,9 @@ hc_status hc_sync_new(hc_sync **out, const hc_sync_config *cfg,
 void hc_sync_free(hc_sync *s);
 
 /* What hc_sync_commit would answer now, so that callers skip decoding a
- * late or duplicate packet. */
+ * packet that will not be stored. ACCEPT may still end as another verdict
+ * (a packet that re-bases is placed by its timestamp); any other answer is
+ * final. */
 hc_sync_verdict hc_sync_classify(const hc_sync *s, int camera, uint64_t seq);
 
 /* The image the caller decodes camera's next silhouette into (empty or of
@@ -102,6 +136,10 @@ void hc_sync_poll(hc_sync *s, uint64_t now_ns);
 uint64_t hc_sync_next_deadline(const hc_sync *s);
 /* Decides every pending frame now (end of a replay, shutdown). */
 void hc_sync_flush(hc_sync *s, uint64_t now_ns);
+/* A new session (a take appended by another run of the host): flushes,
+ * then forgets the sequences, offsets and period as a new synchroniser
+ * would; the counters go on. */
+void hc_sync_reset(hc_sync *s, uint64_t now_ns);
 
 int hc_sync_pending(const hc_sync *s);
 uint64_t hc_sync_timeout_ns(const hc_sync *s);

@@ -15,7 +15,7 @@
 #define FILE_HDR 16
 #define REC_HDR 24
 #define IDX_ENTRY 24
-#define VERSION 1u
+#define VERSION 2u /* 2: session markers; 1 is read too */
 static const uint8_t data_magic[8] = {'H', 'C', 'T', 'A', 'K', 'E', 0, 1};
 static const uint8_t idx_magic[8] = {'H', 'C', 'T', 'I', 'D', 'X', 0, 1};
 #define REC_MAGIC 0x43524348u /* "HCRC" little-endian */
@@ -30,6 +30,7 @@ struct hc_take {
   hc_take_mode mode;
   entry *e;
   uint64_t n, cap, end; /* end: offset after the last record */
+  uint32_t version;     /* of the data file */
   uint8_t *buf;
   size_t buf_cap;
   char path[4096];
@@ -136,8 +137,8 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
     if (read_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY)) != 1)
       return hc_fail(HC_E_IO, "%s.idx: read failed", t->path);
     uint64_t off = hc_get64(b), len = hc_get32(b + 16);
-    if (hc_crc32c(0, b, 20) != hc_get32(b + 20) || off != expect ||
-        len < REC_HDR || off + len > size) {
+    if (hc_crc32c(0, b, 20) != hc_get32(b + 20) || off != expect || !len ||
+        off + len > size) { /* a damaged region may be shorter */
       info->index_bad = count - i;
       break;
     }
@@ -187,14 +188,48 @@ static hc_status init_data(hc_take *t, uint64_t *size) {
     hc_put32(h + 8, VERSION);
     HC_TRY(write_all(t->fd, h, FILE_HDR, 0, "take file"));
     *size = FILE_HDR;
+    t->version = VERSION;
     return HC_OK;
   }
   if (*size < FILE_HDR || read_all(t->fd, h, FILE_HDR, 0) != 1 ||
       memcmp(h, data_magic, 8) != 0)
     return hc_fail(HC_E_FORMAT, "%s: not a hullcast take file", t->path);
-  if (hc_get32(h + 8) != VERSION)
-    return hc_fail(HC_E_FORMAT, "%s: take version %u, expected %u", t->path,
-                   hc_get32(h + 8), VERSION);
+  t->version = hc_get32(h + 8);
+  if (t->version != 1 && t->version != VERSION)
+    return hc_fail(HC_E_FORMAT, "%s: take version %u, expected 1..%u", t->path,
+                   t->version, VERSION);
+  return HC_OK;
+}
+
+/* The next intact record after damage at t->end, looked for as far as the
+ * longest record reaches (a damaged record hides at most its own bytes);
+ * 0 when there is none: the rest is a torn tail. */
+static hc_status resync(hc_take *t, uint64_t size, uint64_t *next) {
+  *next = 0;
+  uint64_t from = t->end + 1,
+           to = t->end + REC_HDR + HC_TAKE_MAX_HEADER + HC_TAKE_MAX_PAYLOAD;
+  if (to > size)
+    to = size;
+  enum { CHUNK = 1 << 20 };
+  uint8_t *b = malloc(CHUNK + 3);
+  if (!b)
+    return hc_fail(HC_E_NOMEM, "take scan");
+  uint8_t magic[4];
+  hc_put32(magic, REC_MAGIC);
+  for (uint64_t at = from; at + REC_HDR <= to && !*next; at += CHUNK) {
+    size_t len = (size_t)(to - at < CHUNK + 3 ? to - at : CHUNK + 3);
+    if (read_all(t->fd, b, len, (off_t)at) != 1)
+      break;
+    for (uint8_t *p = b;
+         !*next && (p = memmem(p, len - (size_t)(p - b), magic, 4)) != NULL;
+         p++) {
+      uint64_t r, off = at + (uint64_t)(p - b);
+      uint32_t l;
+      if (p - b < CHUNK && check_record(t, off, size, &r, &l))
+        *next = off;
+    }
+  }
+  free(b);
   return HC_OK;
 }
 
@@ -209,8 +244,18 @@ static hc_status recover(hc_take *t, hc_take_info *info) {
     HC_TRY(load_index(t, size, info));
   uint64_t indexed = t->n, r;
   uint32_t l;
-  while (check_record(t, t->end, size, &r, &l))
-    HC_TRY(push(t, t->end, r, l));
+  for (;;) {
+    while (check_record(t, t->end, size, &r, &l))
+      HC_TRY(push(t, t->end, r, l));
+    uint64_t next;
+    HC_TRY(resync(t, size, &next));
+    if (!next)
+      break;
+    /* The damaged bytes stay indexed as one record that fails its check:
+     * a replay skips and counts it, and the index stays contiguous. */
+    HC_TRY(push(t, t->end, 0, (uint32_t)(next - t->end)));
+    info->damaged++;
+  }
   info->reindexed = t->n - indexed;
   info->cut_bytes = size - t->end;
   info->records = t->n;
@@ -301,7 +346,7 @@ hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec) {
                    (unsigned long long)i, (unsigned long long)t->n);
   uint64_t r;
   uint32_t l;
-  if (!check_record(t, t->e[i].off, t->end, &r, &l))
+  if (!check_record(t, t->e[i].off, t->end, &r, &l) || l != t->e[i].len)
     return hc_fail(HC_E_FORMAT, "%s: record %llu damaged", t->path,
                    (unsigned long long)i);
   uint8_t h[REC_HDR];
@@ -312,5 +357,17 @@ hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec) {
   rec->payload_len = hc_get32(h + 8);
   rec->hdr = t->buf;
   rec->payload = t->buf + rec->hdr_len;
+  rec->session = !rec->hdr_len && !rec->payload_len;
   return HC_OK;
+}
+
+hc_status hc_take_mark_session(hc_take *t, uint64_t now_ns) {
+  if (t->mode == HC_TAKE_APPEND && t->version == 1) {
+    /* Readers of version 1 would take the marker for a bad packet. */
+    uint8_t v[4];
+    hc_put32(v, VERSION);
+    HC_TRY(write_all(t->fd, v, 4, 8, "take file"));
+    t->version = VERSION;
+  }
+  return hc_take_append(t, now_ns, NULL, 0, NULL, 0);
 }

@@ -7,6 +7,10 @@
  *  12 u64 arrival time (ns, CLOCK_REALTIME)
  *  20 u32 CRC-32C of bytes 0..19, the header frame and the payload frame
  *  24 header frame, payload frame
+ * Version 2 adds session markers: a record with both frames empty, written
+ * when a host run opens the take to record, so that a replay starts a new
+ * synchroniser where the live host did. Version 1 takes (no markers) are
+ * read as one session; appending to one makes it version 2.
  * FILE.idx holds a 16-byte header ("HCTIDX" 0 1, ...) and one 24-byte entry
  * per record: u64 offset, u64 arrival time, u32 record length, u32 CRC-32C
  * of the entry's first 20 bytes. Records are written before their entry,
@@ -15,9 +19,11 @@
  *
  * Opening checks the index (entry CRCs, contiguous offsets inside the data,
  * the last indexed record's CRC), then scans records past the last good
- * entry: complete ones are indexed again, the first torn or damaged one
- * and everything after it is the torn tail, cut (in append mode) from both
- * files. */
+ * entry: complete ones are indexed again; after a damaged one the scan
+ * looks for the next intact record (its magic and CRC, within the longest
+ * record's reach) and indexes the damaged bytes as one record that fails
+ * hc_take_read; when none follows, the rest is the torn tail, cut (in
+ * append mode) from both files. */
 #ifndef HC_NET_TAKE_H
 #define HC_NET_TAKE_H
 
@@ -39,12 +45,14 @@ typedef struct hc_take_info {
   uint64_t index_bad; /* index entries that failed their checks */
   uint64_t reindexed; /* records found past the good index entries */
   uint64_t cut_bytes; /* torn tail of the data file (cut in append mode) */
+  uint64_t damaged;   /* damaged regions found between intact records */
 } hc_take_info;
 
 typedef struct hc_take_record {
   uint64_t recv_ns;
   const uint8_t *hdr, *payload; /* valid until the next read */
   size_t hdr_len, payload_len;
+  int session; /* a session marker (no frames): a new host run began */
 } hc_take_record;
 
 /* Append mode creates FILE (and FILE.idx) when missing. */
@@ -55,12 +63,15 @@ void hc_take_close(hc_take *t);
 hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
                          size_t hdr_len, const void *payload,
                          size_t payload_len);
+/* Marks the start of a recording session (see above). */
+hc_status hc_take_mark_session(hc_take *t, uint64_t now_ns);
 /* Flushes both files to the disk (power-loss safety; a crash of the
  * process needs no flush). */
 hc_status hc_take_sync(hc_take *t);
 
 uint64_t hc_take_count(const hc_take *t);
-/* Record i (0 .. count - 1), its CRC checked again. */
+/* Record i (0 .. count - 1), its CRC checked again; HC_E_FORMAT when it
+ * is damaged (the next one may still be read). */
 hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec);
 
 #endif
