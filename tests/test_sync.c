@@ -355,6 +355,44 @@ static void test_rig_moves(void **state) {
   hc_sync_free(s);
 }
 
+/* Camera 2's link stalls for 100 frames (3.3 s, beyond the 64-frame far
+ * bound) and then delivers its backlog in one burst, in order, before it
+ * goes on: the burst is late or stale, the rig stays where it is, and
+ * every frame number is handed off once (moving the rig to the backlog
+ * reopened the decided frames). 3 cameras every 33 ms, 150 frames: 0..19
+ * and 120..149 complete, and 118 and 119 too (opened 68 and 35 ms before
+ * the burst, under the 100 ms timeout, so the burst completes them);
+ * 20..117 partial, their packets of camera 2 late or stale. */
+static void test_stall_burst(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  for (uint64_t f = 0; f < 150; f++) {
+    uint64_t t = 33 * f;
+    tick(s, 0, f, t);
+    tick(s, 1, f, t + 1);
+    if (f == 120)
+      for (uint64_t b = 20; b < 120; b++)
+        tick(s, 2, b, t + 2);
+    if (f < 20 || f >= 120)
+      tick(s, 2, f, t + 2);
+  }
+  hc_sync_flush(s, 10000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 0);
+  assert_int_equal(r.calls, 150);
+  for (int i = 0; i < r.calls; i++)
+    assert_int_equal(r.seq[i], (uint64_t)i);
+  assert_int_equal(st.complete, 52);
+  assert_int_equal(st.partial, 98);
+  const hc_sync_camera_stats *c2 = hc_sync_camera(s, 2);
+  assert_int_equal(c2->accepted, 52);
+  assert_int_equal(c2->late + c2->stale, 98);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* 3 cameras every 33 ms (camera 1 first, 0 and 2 1 and 2 ms later) for
  * nframes; camera 1 is off for frames [off, on) and numbers from 0 again
  * at on (a restarted node). Capture times 5000 s + 33 ms x frame (0 with
@@ -557,6 +595,7 @@ int main(void) {
       cmocka_unit_test(test_other_trigger),
       cmocka_unit_test(test_other_trigger_first),
       cmocka_unit_test(test_rig_moves),
+      cmocka_unit_test(test_stall_burst),
       cmocka_unit_test(test_restart),
       cmocka_unit_test(test_restart_no_timestamps),
       cmocka_unit_test(test_restart_early),

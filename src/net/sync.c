@@ -32,7 +32,6 @@ typedef struct {
   int run;           /* consecutive out-of-line packets */
   int run_back;      /* the run began with a jump back below max_seq */
   uint64_t run_last; /* camera sequence of the run's last packet */
-  uint64_t run_start_ns;
 } track;
 
 struct hc_sync {
@@ -328,6 +327,16 @@ static int agrees(const hc_sync *s, int o, uint64_t r) {
   return t->run && gap(t->run_last + t->offset, r) <= far_bound(s);
 }
 
+/* Camera o follows the rig: its newest in-line packet is within reach of
+ * the newest frame. Counted by where it is, not by when it last sent, so
+ * that one camera's burst after a stall (three packets in a millisecond)
+ * cannot outvote cameras that simply had no packet in that millisecond. */
+static int following(const hc_sync *s, int o) {
+  const track *t = &s->tracks[o];
+  return !t->run && t->have_in && t->have_max &&
+         gap(rig_seq(s, o, t->max_seq), s->head) <= far_bound(s);
+}
+
 typedef enum { KEEP, MOVE_CAMERA, MOVE_RIG } far_action;
 
 /* What one more out-of-line packet of camera c does. Pure, so that
@@ -339,12 +348,11 @@ static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
   uint64_t r = rig_seq(s, c, seq);
   int agree = 1, stay = 0;
   for (int o = 0; o < s->cfg.ncameras; o++) {
-    const track *t = &s->tracks[o];
     if (o == c)
       continue;
     if (agrees(s, o, r))
       agree++;
-    else if (!t->run && t->have_in && t->last_in_ns >= k->run_start_ns)
+    else if (following(s, o))
       stay++;
   }
   if (agree > stay)
@@ -354,14 +362,12 @@ static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
   return KEEP;
 }
 
-static void note_out(hc_sync *s, int c, uint64_t seq, uint64_t now) {
+static void note_out(hc_sync *s, int c, uint64_t seq) {
   track *k = &s->tracks[c];
   int run = next_run(s, k, seq);
-  if (run == 1) {
+  if (run == 1)
     k->run_back = k->have_max && seq < k->max_seq &&
                   k->max_seq - seq > (uint64_t)s->cfg.max_pending;
-    k->run_start_ns = now;
-  }
   k->run = run;
   k->run_last = seq;
 }
@@ -449,7 +455,7 @@ hc_sync_verdict hc_sync_classify(const hc_sync *s, int camera, uint64_t seq) {
 static int handle_out_of_line(hc_sync *s, int camera, uint64_t seq,
                               uint64_t ts_ns, uint64_t now_ns) {
   far_action a = far_decision(s, camera, seq);
-  note_out(s, camera, seq, now_ns);
+  note_out(s, camera, seq);
   if (a == MOVE_RIG)
     move_rig(s, camera, seq, now_ns);
   else if (a == MOVE_CAMERA)

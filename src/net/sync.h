@@ -19,8 +19,10 @@
  * camera's offset (0 until re-based). Out-of-line packets move nothing by
  * themselves; only HC_SYNC_REBASE_RUN consecutive ones of a camera do:
  *  - when the cameras whose latest packets are out of line in that same
- *    range outnumber those that stayed in line since that run began, the
- *    whole rig moves there (pending frames superseded, offsets kept);
+ *    range outnumber those that follow the rig (their newest in-line
+ *    packet within the far bound of the newest frame: a camera's burst
+ *    after a stall cannot outvote the others), the whole rig moves there
+ *    (pending frames superseded, offsets kept);
  *  - else, when the run jumped back below the camera's own sequences (a
  *    restarted node: counter and gpiod triggers count from 0 again) or is
  *    the camera's first packets and lies behind (a node started late), the
