@@ -1,10 +1,12 @@
 /* Take files: write and read back, reopen and append, a torn tail cut on
  * open (data and index), a damaged index entry rebuilt from the data,
- * damaged records skipped, session markers and version 1 takes, and files
- * that are not takes refused. */
+ * damaged records skipped (also read while appending), session markers and
+ * version 1 takes, files that are not takes refused, and an appending
+ * take's memory not growing with its records. */
 #include "testutil.h"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -181,6 +183,52 @@ static void test_damaged_record(void **state) {
   hc_take_close(t);
 }
 
+/* Appending keeps no index in memory, so a read while appending takes its
+ * entry from FILE.idx: the entries the scan wrote on open, the damaged
+ * region's (it fails its read) and those after it, then a session marker
+ * (a record, counted) and a packet appended after it. */
+static void test_append_after_damage(void **state) {
+  (void)state;
+  clean();
+  write_n(0, 4);
+  int fd = open(path, O_RDWR);
+  uint8_t b = 0;
+  assert_int_equal(pwrite(fd, &b, 1, 16 + 82 + 2), 1);
+  close(fd);
+  unlink(ipath);
+  hc_take_info info;
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_APPEND, &info), HC_OK);
+  assert_int_equal(info.damaged, 1);
+  assert_int_equal(info.records, 4);
+  assert_int_equal(info.cut_bytes, 0);
+  check_but(t, 4, 1);
+  assert_int_equal(hc_take_mark_session(t, 7000), HC_OK);
+  uint8_t h[48], p[64];
+  memset(h, 5, sizeof h);
+  memset(p, 250, sizeof p);
+  assert_int_equal(hc_take_append(t, 1005, h, 48, p, 15), HC_OK);
+  assert_int_equal(hc_take_count(t), 6);
+  hc_take_record r;
+  assert_int_equal(hc_take_read(t, 4, &r), HC_OK);
+  assert_true(r.session);
+  assert_int_equal(r.recv_ns, 7000);
+  assert_int_equal(hc_take_read(t, 5, &r), HC_OK);
+  assert_false(r.session);
+  assert_int_equal(r.payload[r.payload_len - 1], 250);
+  assert_int_equal(hc_take_read(t, 1, &r), HC_E_FORMAT);
+  assert_int_equal(hc_take_read(t, 3, &r), HC_OK);
+  assert_int_equal(r.recv_ns, 1003);
+  hc_take_close(t);
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  assert_int_equal(info.records, 6);
+  assert_int_equal(info.damaged + info.index_bad + info.reindexed, 0);
+  assert_int_equal(hc_take_read(t, 1, &r), HC_E_FORMAT);
+  assert_int_equal(hc_take_read(t, 4, &r), HC_OK);
+  assert_true(r.session);
+  hc_take_close(t);
+}
+
 /* Damage that breaks the record's length (its header) with a good index:
  * the record fails its read, the ones after it read. */
 static void test_damaged_header(void **state) {
@@ -255,6 +303,39 @@ static void test_not_a_take(void **state) {
   hc_take_close(t);
 }
 
+static size_t heap_in_use(void) {
+  struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+
+/* A recording host appends for days: 50000 records (a 24-byte index entry
+ * each in memory would be 1.2 MB) leave the heap where it was, and the
+ * take reads back whole. (Under a sanitizer mallinfo2 sees nothing.) */
+static void test_append_memory_flat(void **state) {
+  (void)state;
+  clean();
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_APPEND, NULL), HC_OK);
+  uint8_t h[48] = {0}, p[16] = {0};
+  assert_int_equal(hc_take_append(t, 1, h, 48, p, 16), HC_OK);
+  size_t before = heap_in_use();
+  for (unsigned i = 0; i < 50000; i++)
+    assert_int_equal(hc_take_append(t, 2 + i, h, 48, p, 16), HC_OK);
+  size_t after = heap_in_use();
+  assert_int_equal(hc_take_count(t), 50001);
+  hc_take_record r;
+  assert_int_equal(hc_take_read(t, 40000, &r), HC_OK);
+  assert_int_equal(r.recv_ns, 40001);
+  hc_take_close(t);
+  if (after > before + 64 * 1024)
+    fail_msg("heap grew by %zu bytes over 50000 appends", after - before);
+  hc_take_info info;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  assert_int_equal(info.records, 50001);
+  assert_int_equal(info.index_bad + info.reindexed + info.cut_bytes, 0);
+  hc_take_close(t);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_roundtrip_and_append),
@@ -263,8 +344,10 @@ int main(void) {
       cmocka_unit_test(test_bad_index),
       cmocka_unit_test(test_damaged_record),
       cmocka_unit_test(test_damaged_header),
+      cmocka_unit_test(test_append_after_damage),
       cmocka_unit_test(test_sessions),
       cmocka_unit_test(test_not_a_take),
+      cmocka_unit_test(test_append_memory_flat),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -25,11 +25,15 @@ typedef struct {
   uint32_t len;
 } entry;
 
+/* The index lives in memory only for reading (a replay reads records in
+ * any order); an appending host needs only the count and the end, so its
+ * memory does not grow with the take, and reads entries from FILE.idx. */
 struct hc_take {
   int fd, ifd;
   hc_take_mode mode;
-  entry *e;
+  entry *e;             /* [n], read mode only */
   uint64_t n, cap, end; /* end: offset after the last record */
+  uint64_t last_off;    /* offset of the last record (while opening) */
   uint32_t version;     /* of the data file */
   uint8_t *buf;
   size_t buf_cap;
@@ -83,6 +87,12 @@ static hc_status grow_buf(hc_take *t, size_t need) {
 
 static hc_status push(hc_take *t, uint64_t off, uint64_t recv_ns,
                       uint32_t len) {
+  t->last_off = off;
+  if (t->mode == HC_TAKE_APPEND) {
+    t->n++;
+    t->end = off + len;
+    return HC_OK;
+  }
   if (t->n == t->cap) {
     uint64_t cap = t->cap ? t->cap * 2 : 1024;
     entry *e = realloc(t->e, cap * sizeof *e);
@@ -145,35 +155,50 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
     HC_TRY(push(t, off, hc_get64(b + 8), (uint32_t)len));
     expect = off + len;
   }
-  /* The last indexed record may be the one a crash tore. */
+  /* The last indexed record may be the one a crash tore; the entries
+   * chain, so the one before it ends where it starts. */
   uint64_t r;
   uint32_t l;
-  if (t->n && !check_record(t, t->e[t->n - 1].off, size, &r, &l)) {
+  if (t->n && !check_record(t, t->last_off, size, &r, &l)) {
     t->n--;
+    t->end = t->last_off;
     info->index_bad++;
   }
-  t->end = t->n ? t->e[t->n - 1].off + t->e[t->n - 1].len : FILE_HDR;
   return HC_OK;
 }
 
-static hc_status write_entry(hc_take *t, uint64_t i) {
+static hc_status write_entry(hc_take *t, uint64_t i, entry e) {
   uint8_t b[IDX_ENTRY];
-  hc_put64(b, t->e[i].off);
-  hc_put64(b + 8, t->e[i].recv_ns);
-  hc_put32(b + 16, t->e[i].len);
+  hc_put64(b, e.off);
+  hc_put64(b + 8, e.recv_ns);
+  hc_put32(b + 16, e.len);
   hc_put32(b + 20, hc_crc32c(0, b, 20));
   return write_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY),
                    "take index");
 }
 
-/* Append mode: both files end exactly at the last good record. */
-static hc_status repair(hc_take *t, uint64_t first_new) {
+/* Entry i < n: from memory, or (append mode) from FILE.idx, checked. */
+static hc_status get_entry(hc_take *t, uint64_t i, entry *e) {
+  if (t->mode == HC_TAKE_READ) {
+    *e = t->e[i];
+    return HC_OK;
+  }
+  uint8_t b[IDX_ENTRY];
+  if (read_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY)) != 1 ||
+      hc_crc32c(0, b, 20) != hc_get32(b + 20))
+    return hc_fail(HC_E_FORMAT, "%s.idx: entry %llu damaged", t->path,
+                   (unsigned long long)i);
+  *e = (entry){hc_get64(b), hc_get64(b + 8), hc_get32(b + 16)};
+  return HC_OK;
+}
+
+/* Append mode: both files end exactly at the last good record (the
+ * entries of re-indexed records are written as they are found). */
+static hc_status repair(hc_take *t) {
   uint8_t h[FILE_HDR] = {0};
   memcpy(h, idx_magic, 8);
   hc_put32(h + 8, VERSION);
   HC_TRY(write_all(t->ifd, h, FILE_HDR, 0, "take index"));
-  for (uint64_t i = first_new; i < t->n; i++)
-    HC_TRY(write_entry(t, i));
   if (ftruncate(t->fd, (off_t)t->end) != 0 ||
       ftruncate(t->ifd, (off_t)(FILE_HDR + t->n * IDX_ENTRY)) != 0)
     return hc_fail(HC_E_IO, "%s: cannot cut the torn tail: %s", t->path,
@@ -233,6 +258,17 @@ static hc_status resync(hc_take *t, uint64_t size, uint64_t *next) {
   return HC_OK;
 }
 
+/* A record (or damaged region) found by the scan past the good index
+ * entries; appending writes its entry at once, as it keeps none in memory
+ * (a read in append mode fetches it from FILE.idx). */
+static hc_status found(hc_take *t, uint64_t off, uint64_t recv_ns,
+                       uint32_t len) {
+  HC_TRY(push(t, off, recv_ns, len));
+  if (t->mode != HC_TAKE_APPEND)
+    return HC_OK;
+  return write_entry(t, t->n - 1, (entry){off, recv_ns, len});
+}
+
 static hc_status recover(hc_take *t, hc_take_info *info) {
   struct stat st;
   if (fstat(t->fd, &st) != 0)
@@ -246,21 +282,21 @@ static hc_status recover(hc_take *t, hc_take_info *info) {
   uint32_t l;
   for (;;) {
     while (check_record(t, t->end, size, &r, &l))
-      HC_TRY(push(t, t->end, r, l));
+      HC_TRY(found(t, t->end, r, l));
     uint64_t next;
     HC_TRY(resync(t, size, &next));
     if (!next)
       break;
     /* The damaged bytes stay indexed as one record that fails its check:
      * a replay skips and counts it, and the index stays contiguous. */
-    HC_TRY(push(t, t->end, 0, (uint32_t)(next - t->end)));
+    HC_TRY(found(t, t->end, 0, (uint32_t)(next - t->end)));
     info->damaged++;
   }
   info->reindexed = t->n - indexed;
   info->cut_bytes = size - t->end;
   info->records = t->n;
   if (t->mode == HC_TAKE_APPEND)
-    return repair(t, indexed);
+    return repair(t);
   return HC_OK;
 }
 
@@ -329,7 +365,7 @@ hc_status hc_take_append(hc_take *t, uint64_t recv_ns, const void *hdr,
   uint64_t off = t->end;
   HC_TRY(write_all(t->fd, b, total, (off_t)off, "take file"));
   HC_TRY(push(t, off, recv_ns, (uint32_t)total));
-  return write_entry(t, t->n - 1);
+  return write_entry(t, t->n - 1, (entry){off, recv_ns, (uint32_t)total});
 }
 
 hc_status hc_take_sync(hc_take *t) {
@@ -344,13 +380,15 @@ hc_status hc_take_read(hc_take *t, uint64_t i, hc_take_record *rec) {
   if (i >= t->n)
     return hc_fail(HC_E_INVAL, "take record %llu of %llu",
                    (unsigned long long)i, (unsigned long long)t->n);
+  entry e = {0};
+  HC_TRY(get_entry(t, i, &e));
   uint64_t r;
   uint32_t l;
-  if (!check_record(t, t->e[i].off, t->end, &r, &l) || l != t->e[i].len)
+  if (!check_record(t, e.off, t->end, &r, &l) || l != e.len)
     return hc_fail(HC_E_FORMAT, "%s: record %llu damaged", t->path,
                    (unsigned long long)i);
   uint8_t h[REC_HDR];
-  if (read_all(t->fd, h, REC_HDR, (off_t)t->e[i].off) != 1)
+  if (read_all(t->fd, h, REC_HDR, (off_t)e.off) != 1)
     return hc_fail(HC_E_IO, "%s: read failed", t->path);
   rec->recv_ns = r;
   rec->hdr_len = hc_get32(h + 4);

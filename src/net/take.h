@@ -23,7 +23,11 @@
  * looks for the next intact record (its magic and CRC, within the longest
  * record's reach) and indexes the damaged bytes as one record that fails
  * hc_take_read; when none follows, the rest is the torn tail, cut (in
- * append mode) from both files. */
+ * append mode) from both files. Reading keeps the index in memory;
+ * appending keeps only the count and the end, so a recording host's memory
+ * stays flat: the entries the scan finds (damaged regions included) are
+ * written to FILE.idx at once, and hc_take_read there reads its entry
+ * from FILE.idx. Session markers are records: they are counted. */
 #ifndef HC_NET_TAKE_H
 #define HC_NET_TAKE_H
 
