@@ -232,6 +232,25 @@ static void test_bad_messages(void **state) {
   hc_rx_free(rx);
 }
 
+/* The default pending table (max_pending 0) holds 16 frames, as sync.h
+ * and the README say: 17 frames with 1 of 2 cameras leave 16 pending and
+ * decide the first early, an overflow drop. */
+static void test_default_pending(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  for (uint64_t q = 0; q < 17; q++) {
+    pkt k;
+    make_sil(&k, 0, q, 16, 8, 1);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+  }
+  hc_sync_stats st;
+  hc_sync_get_stats(hc_rx_sync(rx), &st);
+  assert_int_equal(hc_sync_pending(hc_rx_sync(rx)), 16);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_OVERFLOW], 1);
+  hc_rx_free(rx);
+}
+
 /* 2000 random messages (random lengths and bytes, and valid packets with
  * one random byte flipped): nothing crashes, every one is counted once. */
 static void test_random_garbage(void **state) {
@@ -720,6 +739,7 @@ int main(void) {
       cmocka_unit_test(test_send_receive),
       cmocka_unit_test(test_drop_oldest),
       cmocka_unit_test(test_bad_messages),
+      cmocka_unit_test(test_default_pending),
       cmocka_unit_test(test_random_garbage),
       cmocka_unit_test(test_curve),
       cmocka_unit_test(test_key_files),

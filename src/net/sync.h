@@ -87,7 +87,7 @@ typedef struct hc_sync_config {
   int ncameras;        /* 1 .. HC_PACKET_MAX_CAMERAS */
   int min_cameras;     /* 1 .. ncameras */
   uint64_t timeout_ns; /* 0: 1.5 estimated frame periods (50 ms until known) */
-  int max_pending;     /* frames waiting at once; 0: 64 */
+  int max_pending;     /* frames waiting at once; 0: 16 */
 } hc_sync_config;
 
 typedef struct hc_sync_stats {
