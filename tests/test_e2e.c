@@ -636,6 +636,38 @@ static void test_replay_sessions_damage(void **state) {
   free(r);
 }
 
+/* A bad hullcast-node setting is a usage error, exit status 2, on the
+ * command line and in --config alike (a NaN --fps once left the node
+ * asleep for good); a slow paced replay stops at once on SIGTERM. */
+static void test_node_bad_values(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  int port = free_port();
+  char conf[700];
+  snprintf(conf, sizeof conf, "%s/nan.conf", dir);
+  tu_write_text(conf, "fps = nan\n");
+  static const char *const bad[][2] = {
+      {"--camera", "x"},  {"--camera", "-1"}, {"--fps", "nan"},
+      {"--fps", "0.005"}, {"--config", NULL},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    node_cmd n;
+    char *extra[] = {(char *)bad[i][0], bad[i][1] ? (char *)bad[i][1] : conf,
+                     NULL};
+    start_node_args(&n, 0, port, 0, extra);
+    int rc = wait_exit(n.pid, 5000);
+    if (rc != 2)
+      fail_msg("%s %s: exit status %d", bad[i][0], extra[1], rc);
+  }
+  node_cmd n;
+  char *slow[] = {"--fps", "0.02", NULL};
+  start_node_args(&n, 0, port, 0, slow);
+  sleep_ms(800);
+  kill(n.pid, SIGTERM);
+  assert_int_equal(wait_exit(n.pid, 2000), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_every_frame),
@@ -643,6 +675,7 @@ int main(void) {
       cmocka_unit_test(test_kill_restart),
       cmocka_unit_test(test_jpeg_request),
       cmocka_unit_test(test_replay_sessions_damage),
+      cmocka_unit_test(test_node_bad_values),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

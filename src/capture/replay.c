@@ -37,16 +37,25 @@ static uint64_t real_ns(void) {
   return (uint64_t)ts.tv_sec * 1000000000ull + (uint64_t)ts.tv_nsec;
 }
 
+#define PACE_SLICE_NS 100000000ull
+
+/* Sleeps to the frame's due time in slices of 100 ms, looking at the stop
+ * flag between them: a signal may land on another thread and not end the
+ * sleep, and a slow --fps must not keep SIGTERM waiting for a period. */
 static void pace(replay *r) {
-  if (r->opt.fps <= 0)
+  if (!(r->opt.fps > 0))
     return;
   uint64_t period = (uint64_t)(1e9 / r->opt.fps), now = mono_ns();
   if (!r->due || r->due + 4 * period < now)
     r->due = now; /* first frame, or far behind: do not burst to catch up */
-  struct timespec at = {(time_t)(r->due / 1000000000ull),
-                        (long)(r->due % 1000000000ull)};
-  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL) == EINTR)
-    ;
+  while (now < r->due && !(r->opt.stop && *r->opt.stop)) {
+    uint64_t until =
+        r->due - now > PACE_SLICE_NS ? now + PACE_SLICE_NS : r->due;
+    struct timespec at = {(time_t)(until / 1000000000ull),
+                          (long)(until % 1000000000ull)};
+    clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &at, NULL);
+    now = mono_ns();
+  }
   r->due += period;
 }
 
@@ -175,7 +184,8 @@ static hc_status replay_setup(replay *r, const char *kind, const char *arg) {
 hc_status hc_source_open_replay(hc_source **out, const char *kind,
                                 const char *arg, const hc_source_options *opt) {
   *out = NULL;
-  if (opt->fps < 0 || opt->fps > 10000 || opt->camera < 0 || opt->camera > 99)
+  if (!(opt->fps == 0 || (opt->fps > 0.01 && opt->fps <= 10000)) ||
+      opt->camera < 0 || opt->camera > 99)
     return hc_fail(HC_E_INVAL, "replay: fps %g or camera %d out of range",
                    opt->fps, opt->camera);
   hc_source *s = calloc(1, sizeof *s);

@@ -5,6 +5,7 @@
 #ifndef HC_CAPTURE_SOURCE_H
 #define HC_CAPTURE_SOURCE_H
 
+#include <signal.h>
 #include <stdint.h>
 
 #include "../core/image.h"
@@ -15,6 +16,8 @@ typedef struct hc_source_options {
   int loop;          /* replay: start again at the end */
   int width, height; /* live sources: requested size; 0: the default */
   int masks;         /* replay: frames are masks (1 channel), --passthrough */
+  /* Replay: a paced wait ends early when *stop is set (may be NULL). */
+  volatile sig_atomic_t *stop;
 } hc_source_options;
 
 typedef struct hc_source hc_source;

@@ -2,6 +2,8 @@
 #include "node.h"
 
 #include <errno.h>
+#include <limits.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -153,12 +155,16 @@ static hc_status set_typed(hc_node_config *c, const node_opt *o,
   if (o->t == T_SPECIAL)
     return special(c, o->name, v);
   double d = strtod(v, &end);
-  if (errno || end == v || *end)
+  /* strtod takes "nan" and "inf", which pass every range check after. */
+  if (errno || end == v || *end || !isfinite(d))
     return hc_fail(HC_E_INVAL, "--%s: bad number '%s'", o->name, v);
+  double lo = o->t == T_INT ? INT_MIN : (double)LONG_MIN,
+         hi = o->t == T_INT ? INT_MAX + 1.0 : -(double)LONG_MIN;
   if (o->t == T_DOUBLE)
     *(double *)dst = d;
-  else if (d != (double)(long)d)
-    return hc_fail(HC_E_INVAL, "--%s: '%s' is not an integer", o->name, v);
+  else if (!(d >= lo && d < hi) || d != floor(d)) /* cast only in range */
+    return hc_fail(HC_E_INVAL, "--%s: '%s' is not an integer in range", o->name,
+                   v);
   else if (o->t == T_LONG)
     *(long *)dst = (long)d;
   else
@@ -204,8 +210,12 @@ hc_status hc_node_check(const hc_node_config *c) {
     return hc_fail(HC_E_INVAL, "--source SRC is required");
   if (!c->connect)
     return hc_fail(HC_E_INVAL, "--connect tcp://HOST:PORT is required");
-  if (c->fps < 0 || c->fps > 10000)
-    return hc_fail(HC_E_INVAL, "--fps %g out of 0..10000", c->fps);
+  /* The clock trigger a paced replay gets needs more than 0.01. */
+  if (!(c->fps == 0 || (c->fps > 0.01 && c->fps <= 10000)))
+    return hc_fail(HC_E_INVAL,
+                   "--fps %g: 0 (as fast as possible) or above 0.01 up to "
+                   "10000",
+                   c->fps);
   if (c->plate && c->plate_frames)
     return hc_fail(HC_E_INVAL, "give --plate or --plate-frames, not both");
   if (c->plate_frames < 0 || c->plate_frames > 1000)
@@ -249,7 +259,9 @@ void hc_node_usage(FILE *to) {
       "synth:DIR\n"
       "  --config FILE          key = value lines, the long option names;\n"
       "                         the command line overrides it\n"
-      "  --fps F                replay pacing (0: as fast as possible)\n"
+      "  --fps F                replay pacing, 0.01 < F <= 10000 (0: as fast "
+      "as\n"
+      "                         possible)\n"
       "  --loop                 replay: start again at the end\n"
       "  --trigger T            counter | clock:FPS | gpiod:CHIP:LINE "
       "(default:\n"

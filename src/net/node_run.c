@@ -60,7 +60,7 @@ static int is_replay(const char *spec) {
 
 /* A paced replay ticks on the clock trigger, so the source must not pace
  * again; with the counter trigger the source paces. */
-static hc_status open_capture(node *n) {
+static hc_status open_capture(node *n, volatile sig_atomic_t *stop) {
   const hc_node_config *c = n->c;
   char spec[64];
   const char *trig = c->trigger;
@@ -71,7 +71,7 @@ static hc_status open_capture(node *n) {
       snprintf(spec, sizeof spec, "counter");
     trig = spec;
   }
-  hc_source_options so = {c->camera, 0, c->loop, 0, 0, c->passthrough};
+  hc_source_options so = {c->camera, 0, c->loop, 0, 0, c->passthrough, stop};
   if (!strcmp(trig, "counter"))
     so.fps = c->fps;
   HC_TRY(hc_source_open(&n->src, c->source, &so));
@@ -457,7 +457,7 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
                           0,          0,        c->server_key, c->client_keys};
   hc_control_sub_options co = {c->control, c->server_key, c->client_keys};
-  hc_status s = open_capture(n);
+  hc_status s = open_capture(n, stop);
   if (s == HC_OK && c->control) /* before the data: requests reach it */
     s = hc_control_sub_new(&n->ctl, &co);
   if (s == HC_OK)

@@ -18,10 +18,10 @@ static void on_signal(int sig) {
   stop_flag = 1;
 }
 
-static int fail(const char *what) {
+static int fail(const char *what, int rc) {
   fprintf(stderr, "hullcast-node: error: %s%s%s\n", what, *what ? ": " : "",
           hc_last_error());
-  return 1;
+  return rc;
 }
 
 enum { O_CONFIG = 1000, O_GENKEY, O_HELP, O_BASE };
@@ -60,18 +60,19 @@ static int parse(int argc, char **argv, struct option *o, hc_node_config *c,
     }
     if (ch == '?')
       return 2;
+    /* A bad setting is a usage error (2), as hc_node_check's are. */
     if (pass == 1 && ch == O_CONFIG && hc_node_read_config(c, optarg) != HC_OK)
-      return fail("config");
+      return fail("config", 2);
     if (pass == 1 && ch == O_GENKEY) {
       char pub[HC_Z85_KEY_LEN + 1];
       if (hc_curve_write_keypair(optarg, pub) != HC_OK)
-        exit(fail("gen-key"));
+        exit(fail("gen-key", 1));
       printf("%s\n", pub);
       exit(0);
     }
     if (pass == 2 && ch >= O_BASE &&
         hc_node_option(c, o[ch - O_BASE].name, optarg) != HC_OK)
-      return fail("");
+      return fail("", 2);
   }
   if (optind < argc) {
     fprintf(stderr, "hullcast-node: unexpected argument '%s'\n", argv[optind]);
@@ -94,10 +95,8 @@ int main(int argc, char **argv) {
   free(o);
   if (rc)
     return rc;
-  if (hc_node_check(&c) != HC_OK) {
-    fail("");
-    return 2;
-  }
+  if (hc_node_check(&c) != HC_OK)
+    return fail("", 2);
   struct sigaction sa = {0};
   sa.sa_handler = on_signal; /* no SA_RESTART: waits return on a signal */
   sigaction(SIGINT, &sa, NULL);
@@ -113,5 +112,5 @@ int main(int argc, char **argv) {
           : r.eof   ? " (end of replay)"
                     : "");
   hc_zmq_shutdown();
-  return s == HC_OK ? 0 : fail("");
+  return s == HC_OK ? 0 : fail("", 1);
 }

@@ -1,0 +1,150 @@
+/* hullcast-node settings and the replay source's pacing: numbers that are
+ * not finite or do not fit are refused when set, --fps is checked against
+ * what the node can pace (with a message about --fps), and a paced replay
+ * wait ends when the stop flag is set, also from another thread. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../src/capture/source.h"
+#include "../src/net/node.h"
+#include "../src/shim/opencv_shim.h"
+
+static char dir[] = "/tmp/hc_nodeopts_XXXXXX";
+
+static void base(hc_node_config *c) {
+  hc_node_config_defaults(c);
+  c->camera = 0;
+  c->source = "files:/nonexistent";
+  c->connect = "tcp://127.0.0.1:1";
+  c->passthrough = 1;
+}
+
+/* strtod reads "nan" and "inf": refused as numbers. An integer option
+ * takes no value its type cannot hold. */
+static void test_numbers(void **state) {
+  (void)state;
+  static const char *const bad[][2] = {
+      {"fps", "nan"},    {"fps", "-nan"},         {"fps", "inf"},
+      {"camera", "nan"}, {"camera", "1e30"},      {"queue", "3000000000"},
+      {"camera", "2.5"}, {"max-frames", "1e300"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    hc_node_config c;
+    base(&c);
+    if (hc_node_option(&c, bad[i][0], bad[i][1]) != HC_E_INVAL)
+      fail_msg("--%s %s accepted", bad[i][0], bad[i][1]);
+    assert_non_null(strstr(hc_last_error(), bad[i][0]));
+  }
+  hc_node_config c;
+  base(&c);
+  assert_int_equal(hc_node_option(&c, "queue", "2147483647"), HC_OK);
+  assert_int_equal(c.queue, 2147483647);
+  assert_int_equal(hc_node_option(&c, "camera", "-1"), HC_OK);
+  assert_int_equal(hc_node_check(&c), HC_E_INVAL); /* range: the check */
+}
+
+/* --fps 0 or 0.01 < F <= 10000; below, the clock trigger could not pace
+ * it, and the message names --fps, not the trigger the node would pick. */
+static void test_fps_range(void **state) {
+  (void)state;
+  static const double bad[] = {-1, 0.005, 0.01, 10001};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    hc_node_config c;
+    base(&c);
+    c.fps = bad[i];
+    assert_int_equal(hc_node_check(&c), HC_E_INVAL);
+    assert_non_null(strstr(hc_last_error(), "--fps"));
+    assert_null(strstr(hc_last_error(), "clock"));
+  }
+  static const double good[] = {0, 0.02, 30, 10000};
+  for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+    hc_node_config c;
+    base(&c);
+    c.fps = good[i];
+    assert_int_equal(hc_node_check(&c), HC_OK);
+  }
+}
+
+static volatile sig_atomic_t stop_flag;
+
+static void *set_stop(void *arg) {
+  (void)arg;
+  usleep(200000);
+  stop_flag = 1;
+  return NULL;
+}
+
+static double mono_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + (double)ts.tv_nsec / 1e9;
+}
+
+/* Two masks at 0.05 fps (20 s apart): the second frame's wait ends within
+ * a fraction of a second of the stop flag, set by another thread (where a
+ * signal may land without interrupting the sleep). */
+static void test_replay_stop(void **state) {
+  (void)state;
+  char p[300], src[300];
+  for (int i = 0; i < 2; i++) {
+    hc_image m;
+    assert_int_equal(hc_image_new(&m, 8, 6, 1), HC_OK);
+    memset(m.data, 0, m.stride * 6);
+    snprintf(p, sizeof p, "%s/%06d.png", dir, i);
+    assert_int_equal(hc_imwrite(p, &m), HC_OK);
+    hc_image_release(&m);
+  }
+  snprintf(src, sizeof src, "files:%s", dir);
+  stop_flag = 0;
+  hc_source_options o = {0, 0.05, 0, 0, 0, 1, &stop_flag};
+  hc_source *s;
+  assert_int_equal(hc_source_open(&s, src, &o), HC_OK);
+  hc_image img = {0};
+  uint64_t ts;
+  int eof;
+  assert_int_equal(hc_source_next(s, &img, &ts, &eof), HC_OK);
+  pthread_t t;
+  assert_int_equal(pthread_create(&t, NULL, set_stop, NULL), 0);
+  double t0 = mono_s();
+  assert_int_equal(hc_source_next(s, &img, &ts, &eof), HC_OK);
+  double waited = mono_s() - t0;
+  pthread_join(t, NULL);
+  if (waited > 1.0)
+    fail_msg("the paced wait went on %.1f s after the stop", waited - 0.2);
+  hc_image_release(&img);
+  hc_source_close(s);
+  o.fps = (double)NAN;
+  assert_int_equal(hc_source_open(&s, src, &o), HC_E_INVAL);
+}
+
+static int setup(void **state) {
+  (void)state;
+  return mkdtemp(dir) ? 0 : -1;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  char p[300];
+  for (int i = 0; i < 2; i++) {
+    snprintf(p, sizeof p, "%s/%06d.png", dir, i);
+    unlink(p);
+  }
+  rmdir(dir);
+  return 0;
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_numbers),
+      cmocka_unit_test(test_fps_range),
+      cmocka_unit_test(test_replay_stop),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
