@@ -22,8 +22,10 @@ typedef struct {
   size_t len;
 } pkt;
 
-/* A w x h mask with a foreground rectangle whose left edge is at x0. */
-static void make_sil(pkt *k, int cam, uint64_t seq, int w, int h, int x0) {
+/* A w x h mask with a foreground rectangle whose left edge is at x0,
+ * captured at ts (ns). */
+static void make_sil_at(pkt *k, int cam, uint64_t seq, int w, int h, int x0,
+                        uint64_t ts) {
   hc_image m;
   assert_int_equal(hc_image_new(&m, w, h, 1), HC_OK);
   memset(m.data, 0, m.stride * (size_t)h);
@@ -32,10 +34,14 @@ static void make_sil(pkt *k, int cam, uint64_t seq, int w, int h, int x0) {
       hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, k->p, sizeof k->p, &k->len),
       HC_OK);
   hc_packet_header hd;
-  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, (uint16_t)cam, seq, 1000 + seq,
+  hc_packet_header_init(&hd, HC_MSG_SILHOUETTE, (uint16_t)cam, seq, ts,
                         (uint32_t)w, (uint32_t)h);
   assert_int_equal(hc_packet_encode(&hd, k->p, k->len, k->h, NULL), HC_OK);
   hc_image_release(&m);
+}
+
+static void make_sil(pkt *k, int cam, uint64_t seq, int w, int h, int x0) {
+  make_sil_at(k, cam, seq, w, h, x0, 1000 + seq);
 }
 
 typedef struct {
@@ -63,7 +69,7 @@ static void on_frame(void *user, const hc_sync_frame *f) {
 }
 
 static hc_rx *make_rx(int ncams, sink *s) {
-  hc_rx_options o = {{ncams, ncams, 100000000ull, 0}, 0};
+  hc_rx_options o = {{ncams, ncams, 100000000ull, 0}, 0, NULL};
   hc_rx *rx;
   assert_int_equal(hc_rx_new(&rx, &o, on_frame, s), HC_OK);
   return rx;
@@ -229,6 +235,106 @@ static void test_bad_messages(void **state) {
   assert_int_equal(c0->rejected[HC_RX_REJ_SIZE], 1);
   assert_int_equal(c0->silhouettes, 3); /* junk, good, 32x8 */
   assert_int_equal(hc_sync_camera(hc_rx_sync(rx), 0)->accepted, 1);
+  hc_rx_free(rx);
+}
+
+/* With the rig's sizes (16x8 for both cameras) a camera that first sends
+ * 32x8 is refused by the rig's size, not locked to it: its 16x8 packets
+ * after are accepted and frames complete. */
+static void test_rig_size(void **state) {
+  (void)state;
+  sink s = {0};
+  const int sizes[] = {16, 8, 16, 8};
+  hc_rx_options o = {{2, 2, 100000000ull, 0}, 0, sizes};
+  hc_rx *rx;
+  assert_int_equal(hc_rx_new(&rx, &o, on_frame, &s), HC_OK);
+  pkt k;
+  for (uint64_t q = 0; q < 3; q++) {
+    make_sil(&k, 0, q, 32, 8, 1);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+  }
+  for (uint64_t q = 3; q < 6; q++)
+    for (int c = 0; c < 2; c++) {
+      make_sil(&k, c, q, 16, 8, 1);
+      feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+    }
+  const hc_rx_camera *c0 = hc_rx_camera_stats(rx, 0);
+  assert_int_equal(c0->rejected[HC_RX_REJ_RIG_SIZE], 3);
+  assert_int_equal(c0->rejected[HC_RX_REJ_SIZE], 0);
+  assert_int_equal(c0->width, 16);
+  assert_int_equal(s.complete, 3);
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  hc_rx_report_json(rx, f, NULL);
+  fclose(f);
+  assert_non_null(strstr(buf, "\"size differs from the rig's\": 3"));
+  free(buf);
+  hc_rx_free(rx);
+}
+
+/* Without a rig: one 32x8 packet among 16x8 ones is refused; three in a
+ * row are a new node session, and the size changes (counted); the old
+ * size is then the stray one. */
+static void test_size_change(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(1, &s);
+  static const int w[] = {16, 32, 16, 32, 32, 32, 32, 16};
+  for (uint64_t q = 0; q < 8; q++) {
+    pkt k;
+    make_sil(&k, 0, q, w[q], 8, 1);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+  }
+  const hc_rx_camera *c0 = hc_rx_camera_stats(rx, 0);
+  assert_int_equal(c0->rejected[HC_RX_REJ_SIZE], 4); /* 1, 3, 4, 7 */
+  assert_int_equal(c0->size_changes, 1);
+  assert_int_equal(c0->width, 32);
+  assert_int_equal(s.frames, 4); /* 0, 2, 5, 6 */
+  assert_int_equal(s.last_seq, 6);
+  hc_rx_free(rx);
+}
+
+/* Without a rig, a node restarted at another size: 3 cameras every 33 ms,
+ * camera 1 off for frames 30..39 and then numbering from 0 again with
+ * 32x8 silhouettes instead of 16x8. Its first two are refused by size,
+ * the third switches the size (size_changes) and is the first of the run
+ * out of line below its own sequences (stale), and the fifth re-bases the
+ * camera onto frame 44 by capture time (restarts, offset 40): frames
+ * 0..29 and 44..59 complete, camera 1 with its new mask. */
+static void test_size_change_restart(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx_options o = {{3, 2, 100000000ull, 0}, 0, NULL};
+  hc_rx *rx;
+  assert_int_equal(hc_rx_new(&rx, &o, on_frame, &s), HC_OK);
+  const uint64_t ms = 1000000;
+  for (uint64_t f = 0; f < 60; f++) {
+    uint64_t ts = 5000000 * ms + 33 * f * ms;
+    for (int c = 0; c < 3; c++) {
+      if (c == 1 && f >= 30 && f < 40)
+        continue;
+      int re = c == 1 && f >= 40;
+      pkt k;
+      make_sil_at(&k, c, re ? f - 40 : f, re ? 32 : 16, 8, re ? 20 : 1, ts);
+      hc_message m = {2, {k.h, k.p, NULL}, {sizeof k.h, k.len, 0}};
+      hc_rx_handle(rx, &m, (33 * f + (uint64_t)c) * ms, NULL);
+    }
+  }
+  hc_rx_finish(rx, 60 * 33 * ms);
+  const hc_rx_camera *c1 = hc_rx_camera_stats(rx, 1);
+  const hc_sync_camera_stats *k1 = hc_sync_camera(hc_rx_sync(rx), 1);
+  assert_int_equal(c1->rejected[HC_RX_REJ_SIZE], 2);
+  assert_int_equal(c1->size_changes, 1);
+  assert_int_equal(c1->width, 32);
+  assert_int_equal(k1->stale, 2);
+  assert_int_equal(k1->restarts, 1);
+  assert_int_equal(k1->offset, 40);
+  hc_sync_stats st;
+  hc_sync_get_stats(hc_rx_sync(rx), &st);
+  assert_int_equal(st.complete, 30 + 16);
+  assert_int_equal(s.last_seq, 59);
+  assert_int_equal(s.x0[1], 20);
   hc_rx_free(rx);
 }
 
@@ -723,7 +829,7 @@ static void test_bad_options(void **state) {
   hc_receiver_options ro = {"tcp://256.1.1.1:5", 0, NULL, NULL};
   assert_int_equal(hc_receiver_new(&r, &ro), HC_E_IO);
   hc_rx *rx;
-  hc_rx_options o = {{2, 3, 0, 0}, 0};
+  hc_rx_options o = {{2, 3, 0, 0}, 0, NULL};
   assert_int_equal(hc_rx_new(&rx, &o, NULL, NULL), HC_E_INVAL);
 }
 
@@ -740,6 +846,9 @@ int main(void) {
       cmocka_unit_test(test_drop_oldest),
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_default_pending),
+      cmocka_unit_test(test_rig_size),
+      cmocka_unit_test(test_size_change),
+      cmocka_unit_test(test_size_change_restart),
       cmocka_unit_test(test_random_garbage),
       cmocka_unit_test(test_curve),
       cmocka_unit_test(test_key_files),

@@ -83,6 +83,7 @@ static int run(hc_fuse_options *o) {
     recon.preview = o->preview;
     c->handoff = hc_fuse_recon_handoff;
     c->handoff_user = &recon;
+    c->sizes = recon.sizes;
   }
   hc_control_pub_options po = {o->control, c->server_keys, c->allowed_keys};
   hc_status s = o->control ? hc_control_pub_new(&c->control, &po) : HC_OK;

@@ -40,8 +40,13 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
     return hc_fail(HC_E_IO, "%s: cannot create: %s", out, strerror(errno));
   }
   r->masks = calloc((size_t)r->ncams, sizeof *r->masks);
-  hc_status s =
-      r->masks ? hc_hull_new(&r->hull) : hc_fail(HC_E_NOMEM, "recon masks");
+  r->sizes = calloc(2 * (size_t)ncameras, sizeof *r->sizes);
+  hc_status s = r->masks && r->sizes ? hc_hull_new(&r->hull)
+                                     : hc_fail(HC_E_NOMEM, "recon masks");
+  for (int c = 0; s == HC_OK && c < ncameras; c++) {
+    r->sizes[2 * c] = r->cams[rig_index(r, c)].width;
+    r->sizes[2 * c + 1] = r->cams[rig_index(r, c)].height;
+  }
   if (s != HC_OK) {
     hc_fuse_recon_close(r);
     return s;
@@ -151,5 +156,6 @@ void hc_fuse_recon_close(hc_fuse_recon *r) {
   hc_hull_free(r->hull);
   free(r->cams);
   free(r->masks);
+  free(r->sizes);
   memset(r, 0, sizeof *r);
 }

@@ -19,6 +19,7 @@ typedef struct hc_fuse_recon {
   int obj;
   FILE *log;           /* JSON lines, one per frame */
   hc_image *masks;     /* [ncams], borrowed per call */
+  int *sizes;          /* [2 * ncameras]: rig image size by packet camera */
   const char *preview; /* render the last mesh here at close (or NULL) */
   char last[4096];     /* path of the last mesh written */
   long written, failed;
@@ -26,7 +27,8 @@ typedef struct hc_fuse_recon {
 } hc_fuse_recon;
 
 /* Loads the rig and checks that every packet camera id 0..ncameras-1 has
- * a rig camera. out: directory for frame_%06llu.ply (created). */
+ * a rig camera (its image size in sizes, for the receiver to check).
+ * out: directory for frame_%06llu.ply (created). */
 /* o->core picks the hull core (image by default). */
 hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
                              const char *out, const hc_hull_opts *o, int obj);

@@ -207,7 +207,7 @@ static int run(bench *b, FILE *out) {
     return 1;
   b->ep = hc_receiver_endpoint(r);
   hc_rx *rx;
-  hc_rx_options o = {{b->nodes, b->nodes, 0, 0}, 0};
+  hc_rx_options o = {{b->nodes, b->nodes, 0, 0}, 0, NULL};
   if (hc_rx_new(&rx, &o, on_frame, b) != HC_OK) {
     hc_receiver_free(r);
     return 1;

@@ -270,7 +270,8 @@ hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop) {
   fuse f = {.c = c};
   hc_rx_options ro = {{c->cameras, c->min_cameras ? c->min_cameras : c->cameras,
                        (uint64_t)(c->sync_timeout_ms * 1e6), 0},
-                      0};
+                      0,
+                      c->sizes};
   HC_TRY(hc_rx_new(&f.rx, &ro, handoff, &f));
   hc_status s = open_outputs(&f);
   if (s == HC_OK)

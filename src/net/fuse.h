@@ -23,6 +23,9 @@ typedef struct hc_fuse_config {
   const char *allowed_keys; /* CURVE: allowed node public keys */
   double duration_s;        /* live: stop after this long; 0: until signal */
   hc_sync_handoff handoff;  /* reconstruction hook (may be NULL) */
+  /* [2 * cameras]: the rig's image size per camera, which the packets
+   * must have (NULL: no rig; see hc_rx_options). */
+  const int *sizes;
   void *handoff_user;
   /* Control channel to the nodes (opened by the caller with
    * hc_control_pub_new, so that the reconstruction can ask for colour

@@ -13,6 +13,7 @@ struct hc_rx {
   hc_sync *sync;
   hc_sil_coder *coder;
   hc_rx_camera *cams;
+  int *sizes; /* [2 * ncameras] or NULL */
   uint64_t unattributed[HC_RX_REJ_COUNT];
   hc_rx_colour colour;
   void *colour_user;
@@ -20,7 +21,8 @@ struct hc_rx {
 
 static const char *const extra_names[] = {
     "not header + payload", "camera not below --cameras",
-    "size differs from the camera's first", "size above the bound"};
+    "size differs from the camera's", "size above the bound",
+    "size differs from the rig's"};
 
 const char *hc_rx_reject_name(int reason) {
   if (reason >= 0 && reason < HC_REJ_COUNT)
@@ -45,9 +47,13 @@ hc_status hc_rx_new(hc_rx **out, const hc_rx_options *opt,
   if (s == HC_OK)
     s = hc_sil_coder_new(&rx->coder, 0);
   if (s == HC_OK) {
-    rx->cams = calloc((size_t)opt->sync.ncameras, sizeof *rx->cams);
-    if (!rx->cams)
+    size_t n = (size_t)opt->sync.ncameras;
+    rx->cams = calloc(n, sizeof *rx->cams);
+    rx->sizes = opt->sizes ? malloc(2 * n * sizeof *rx->sizes) : NULL;
+    if (!rx->cams || (opt->sizes && !rx->sizes))
       s = hc_fail(HC_E_NOMEM, "receiver");
+    else if (rx->sizes)
+      memcpy(rx->sizes, opt->sizes, 2 * n * sizeof *rx->sizes);
   }
   if (s != HC_OK) {
     hc_rx_free(rx);
@@ -63,6 +69,7 @@ void hc_rx_free(hc_rx *rx) {
   hc_sync_free(rx->sync);
   hc_sil_coder_free(rx->coder);
   free(rx->cams);
+  free(rx->sizes);
   free(rx);
 }
 
@@ -115,13 +122,52 @@ static void parse_status(hc_rx_camera *c, const char *text, size_t len) {
     n->seq = strtoull(f + 4, NULL, 10);
 }
 
+/* With a rig, the rig's size or nothing: a misconfigured node must not
+ * fill frames that every reconstruction then refuses. */
+static int rig_size(hc_rx *rx, hc_rx_camera *c, int cam, int w, int h) {
+  const int *r = &rx->sizes[2 * cam];
+  if (w == r[0] && h == r[1])
+    return HC_REJ_NONE;
+  if (!c->rig_warned++)
+    hc_warn("camera %d sends %dx%d silhouettes, the rig says %dx%d: "
+            "rejected",
+            cam, w, h, r[0], r[1]);
+  return HC_RX_REJ_RIG_SIZE;
+}
+
+/* Without a rig, a size the camera did not send before takes over after
+ * HC_RX_SIZE_SWITCH packets in a row (a restarted node, not one stray). */
+static int own_size(hc_rx_camera *c, int cam, int w, int h) {
+  if (!c->width || (w == c->width && h == c->height)) {
+    c->next_run = 0;
+    return HC_REJ_NONE;
+  }
+  if (w != c->next_w || h != c->next_h || !c->next_run) {
+    c->next_w = w;
+    c->next_h = h;
+    c->next_run = 0;
+  }
+  if (++c->next_run < HC_RX_SIZE_SWITCH)
+    return HC_RX_REJ_SIZE;
+  hc_warn("camera %d: silhouettes now %dx%d, were %dx%d", cam, w, h, c->width,
+          c->height);
+  c->size_changes++;
+  c->next_run = 0;
+  c->width = w;
+  c->height = h;
+  return HC_REJ_NONE;
+}
+
 static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
                        const void *payload, uint64_t now) {
   c->silhouettes++;
   if ((long)h->width * (long)h->height > rx->opt.max_pixels)
     return reject(rx, c, HC_RX_REJ_TOO_LARGE);
-  if (c->width && ((int)h->width != c->width || (int)h->height != c->height))
-    return reject(rx, c, HC_RX_REJ_SIZE);
+  int w = (int)h->width, ht = (int)h->height, cam = h->camera;
+  int bad = rx->sizes && rx->sizes[2 * cam] ? rig_size(rx, c, cam, w, ht)
+                                            : own_size(c, cam, w, ht);
+  if (bad)
+    return reject(rx, c, bad);
   if (hc_sync_classify(rx->sync, h->camera, h->sequence) != HC_SYNC_ACCEPT) {
     hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
     return; /* counted late / duplicate / stale there, not decoded */
@@ -182,8 +228,11 @@ void hc_rx_finish(hc_rx *rx, uint64_t now_ns) {
 }
 void hc_rx_new_session(hc_rx *rx, uint64_t now_ns) {
   hc_sync_reset(rx->sync, now_ns);
-  for (int c = 0; c < rx->opt.sync.ncameras; c++)
+  for (int c = 0; c < rx->opt.sync.ncameras; c++) {
+    /* A new run may bring new sizes: the first one is taken, as live. */
     rx->cams[c].width = rx->cams[c].height = 0;
+    rx->cams[c].next_run = 0;
+  }
 }
 hc_sync *hc_rx_sync(hc_rx *rx) { return rx->sync; }
 
@@ -220,7 +269,8 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           "\"accepted\": %llu, \"late\": %llu, \"duplicate\": %llu, "
           "\"stale\": %llu, \"far_ahead\": %llu, \"restarts\": %llu, "
           "\"offset\": %lld, \"dropped\": %llu, \"missing\": %llu, "
-          "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d,\n"
+          "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d, "
+          "\"size_changes\": %llu,\n"
           "     \"rejected\": %llu, \"rejected_by_reason\": ",
           i, (unsigned long long)c->packets, (unsigned long long)c->silhouettes,
           (unsigned long long)s->accepted, (unsigned long long)s->late,
@@ -229,7 +279,7 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           (long long)s->offset, (unsigned long long)s->dropped,
           (unsigned long long)s->missing, (unsigned long long)c->jpeg,
           (unsigned long long)c->status, c->width, c->height,
-          (unsigned long long)rej);
+          (unsigned long long)c->size_changes, (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
   fprintf(to,

@@ -19,15 +19,24 @@
 enum {
   HC_RX_REJ_PARTS = HC_REJ_COUNT, /* message is not header + payload */
   HC_RX_REJ_CAMERA,               /* camera id not below --cameras */
-  HC_RX_REJ_SIZE,      /* silhouette size differs from the camera's first */
+  HC_RX_REJ_SIZE,      /* silhouette size differs from the camera's */
   HC_RX_REJ_TOO_LARGE, /* silhouette above the size bound */
+  HC_RX_REJ_RIG_SIZE,  /* silhouette size differs from the rig's */
   HC_RX_REJ_COUNT
 };
+
+/* Without a rig a camera keeps the size of its first silhouette until
+ * this many in a row come with one other size (a node restarted with
+ * another camera mode); the change is counted. */
+#define HC_RX_SIZE_SWITCH 3
 const char *hc_rx_reject_name(int reason);
 
 typedef struct hc_rx_options {
   hc_sync_config sync;
   long max_pixels; /* bound on width x height; 0: 4096 x 4096 */
+  /* [2 * ncameras]: width and height each camera must send (the rig's;
+   * 0 x 0: not known), copied; NULL: no rig. */
+  const int *sizes;
 } hc_rx_options;
 
 /* Colour frames (HC_MSG_JPEG) go to this hook when set. */
@@ -48,7 +57,10 @@ typedef struct hc_rx_camera {
   uint64_t silhouettes; /* valid silhouette packets */
   uint64_t jpeg, status;
   uint64_t rejected[HC_RX_REJ_COUNT];
-  int width, height; /* from the first valid silhouette; 0 before */
+  int width, height;     /* of the valid silhouettes; 0 before the first */
+  uint64_t size_changes; /* times a new size took over (no rig) */
+  int next_w, next_h, next_run; /* a new size and how often in a row */
+  int rig_warned;
   hc_rx_node_status node;
 } hc_rx_camera;
 
@@ -68,7 +80,9 @@ void hc_rx_poll(hc_rx *rx, uint64_t now_ns);
 /* Decides every pending frame (end of a replay, shutdown). */
 void hc_rx_finish(hc_rx *rx, uint64_t now_ns);
 /* A new session of a replayed take: a fresh synchroniser (hc_sync_reset)
- * and silhouette sizes, as a new host run had; the counters go on. */
+ * and silhouette sizes (each camera's first is taken again, a size change
+ * under way is forgotten; with a rig its sizes still apply), as a new host
+ * run had; the counters go on. */
 void hc_rx_new_session(hc_rx *rx, uint64_t now_ns);
 
 hc_sync *hc_rx_sync(hc_rx *rx);
