@@ -67,9 +67,13 @@ WRAP_test_v4l2 = -Wl,--wrap=v4l2_open,--wrap=v4l2_ioctl,--wrap=v4l2_mmap,--wrap=
 WRAP_test_trigger_gpiod = -Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,--wrap=gpiod_line_request_output,--wrap=gpiod_line_set_value,--wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,--wrap=gpiod_line_release,--wrap=clock_nanosleep
 WRAP_test_libcamera = -Wl,--wrap=hc_lc_open,--wrap=hc_lc_start,--wrap=hc_lc_requeue,--wrap=hc_lc_close
 
+# Tests of a daemon's own code (not in the library) link its objects.
+OBJS_test_fuse_recon = $(BUILD)/obj/src/fuse/recon.o
+$(BUILD)/tests/test_fuse_recon: $(OBJS_test_fuse_recon)
+
 $(BUILD)/tests/%: $(BUILD)/obj/tests/%.o $(LIB)
 	@mkdir -p $(dir $@)
-	$(CC) $(LDFLAGS) $(WRAP_$*) $< $(LIB) $(LDLIBS) -lcmocka -o $@
+	$(CC) $(LDFLAGS) $(WRAP_$*) $< $(OBJS_$*) $(LIB) $(LDLIBS) -lcmocka -o $@
 
 tests: $(TESTS)
 

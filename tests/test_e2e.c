@@ -636,6 +636,50 @@ static void test_replay_sessions_damage(void **state) {
   free(r);
 }
 
+/* Output paths are checked before the session: a report in a missing
+ * folder and a plain file as --dump-masks exit 2 at once (not after
+ * --duration). A mask dump that fails while running (camera 0's folder
+ * is a plain file) is counted in the report and makes the exit status 1. */
+static void test_fuse_outputs(void **state) {
+  (void)state;
+  if (!have_binaries())
+    skip();
+  int port = free_port();
+  char exe[1100], ep[64], plain[700];
+  snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
+  snprintf(ep, sizeof ep, "tcp://127.0.0.1:%d", port);
+  snprintf(plain, sizeof plain, "%s/plain", dir);
+  tu_write_text(plain, "x\n");
+  char *a1[] = {
+      exe,          "--bind", ep,         "--cameras",           "3",
+      "--duration", "20",     "--report", "/nonexistent/r.json", NULL};
+  assert_int_equal(wait_exit(spawn(a1), 3000), 2);
+  char *a2[] = {exe,  "--bind",       ep,    "--cameras", "3", "--duration",
+                "20", "--dump-masks", plain, NULL};
+  assert_int_equal(wait_exit(spawn(a2), 3000), 2);
+  char cam0[700];
+  snprintf(cam0, sizeof cam0, "%s/dumpfail-masks", dir);
+  mkdir(cam0, 0777);
+  snprintf(cam0, sizeof cam0, "%s/dumpfail-masks/cam00", dir);
+  tu_write_text(cam0, "not a folder\n");
+  fuse_cmd f;
+  pid_t fp = start_fuse(&f, port, "dumpfail", 3, "400");
+  sleep_ms(200);
+  node_cmd n[NCAM];
+  for (int c = 0; c < NCAM; c++)
+    start_node(&n[c], c, port, 0);
+  for (int c = 0; c < NCAM; c++)
+    assert_int_equal(wait_exit(n[c].pid, 10000), 0);
+  sleep_ms(600);
+  kill(fp, SIGTERM);
+  assert_int_equal(wait_exit(fp, 5000), 1);
+  char *r = slurp(f.report);
+  assert_int_equal(num(r, "complete"), NFRAMES);
+  assert_int_equal(num(r, "mask_dump_errors"), NFRAMES);
+  assert_int_equal(num(r, "record_errors"), 0);
+  free(r);
+}
+
 /* A bad hullcast-node setting is a usage error, exit status 2, on the
  * command line and in --config alike (a NaN --fps once left the node
  * asleep for good); a slow paced replay stops at once on SIGTERM. */
@@ -676,6 +720,7 @@ int main(void) {
       cmocka_unit_test(test_jpeg_request),
       cmocka_unit_test(test_replay_sessions_damage),
       cmocka_unit_test(test_node_bad_values),
+      cmocka_unit_test(test_fuse_outputs),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

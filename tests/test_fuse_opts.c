@@ -5,6 +5,7 @@
 #include "testutil.h"
 
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "../src/net/fuse_opts.h"
@@ -123,6 +124,8 @@ static void test_check(void **state) {
       "cameras = 2\nreplay = t.take\ncontrol = tcp://x:2\n",
       "cameras = 2\nbind = tcp://x:1\nrig = r.yml\n",
       "cameras = 2\nbind = tcp://x:1\ncurve-keys = k\n",
+      "cameras = 2\nbind = tcp://x:1\nrig = r.yml\nout = o\nobj\n"
+      "preview = p.png\n",
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     hc_fuse_options o;
@@ -133,6 +136,45 @@ static void test_check(void **state) {
       fail_msg("case %zu accepted", i);
     hc_fuse_options_release(&o);
   }
+}
+
+/* Output paths are checked at start-up, creating nothing: a plain file
+ * as --out or --dump-masks, a folder as --report, and a missing folder
+ * are refused naming the option; paths that can be created pass. */
+static void test_paths(void **state) {
+  (void)state;
+  char file[300], sub[300], missing[300], ok[300];
+  snprintf(file, sizeof file, "%s/plain", dir);
+  snprintf(sub, sizeof sub, "%s/sub", dir);
+  snprintf(missing, sizeof missing, "%s/none/x.json", dir);
+  snprintf(ok, sizeof ok, "%s/new", dir);
+  tu_write_text(file, "not a folder\n");
+  assert_int_equal(mkdir(sub, 0777), 0);
+  static const char *const opt[] = {"out",    "dump-masks", "report",
+                                    "report", "preview",    "dump-masks"};
+  const char *const bad[] = {file, file, sub, missing, missing, missing};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    hc_fuse_options o;
+    hc_fuse_options_defaults(&o);
+    assert_int_equal(hc_fuse_option(&o, opt[i], bad[i]), HC_OK);
+    if (hc_fuse_check_paths(&o) == HC_OK)
+      fail_msg("--%s %s accepted", opt[i], bad[i]);
+    char want[64];
+    snprintf(want, sizeof want, "--%s ", opt[i]);
+    assert_non_null(strstr(hc_last_error(), want));
+  }
+  hc_fuse_options o;
+  hc_fuse_options_defaults(&o);
+  assert_int_equal(hc_fuse_option(&o, "out", ok), HC_OK);
+  assert_int_equal(hc_fuse_option(&o, "dump-masks", sub), HC_OK);
+  assert_int_equal(hc_fuse_option(&o, "report", file), HC_OK);
+  assert_int_equal(hc_fuse_option(&o, "preview", ok), HC_OK);
+  assert_int_equal(hc_fuse_check_paths(&o), HC_OK);
+  assert_int_equal(access(ok, F_OK), -1); /* nothing created */
+  assert_int_equal(hc_fuse_option(&o, "report", "-"), HC_OK);
+  assert_int_equal(hc_fuse_check_paths(&o), HC_OK);
+  unlink(file);
+  rmdir(sub);
 }
 
 static int setup(void **state) {
@@ -154,10 +196,9 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_example_parses),
-      cmocka_unit_test(test_values),
-      cmocka_unit_test(test_errors),
-      cmocka_unit_test(test_check),
+      cmocka_unit_test(test_example_parses), cmocka_unit_test(test_values),
+      cmocka_unit_test(test_errors),         cmocka_unit_test(test_check),
+      cmocka_unit_test(test_paths),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

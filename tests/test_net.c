@@ -530,8 +530,18 @@ static void test_status_and_report(void **state) {
   char *buf = NULL;
   size_t len = 0;
   FILE *f = open_memstream(&buf, &len);
-  hc_rx_report_json(rx, f, NULL);
+  hc_rx_report_extra x = {.meshes = 7,
+                          .recon_failed = 2,
+                          .latency_skipped_clock = 3,
+                          .dump_errors = 4,
+                          .record_errors = 5};
+  hc_rx_report_json(rx, f, &x);
   fclose(f);
+  assert_non_null(strstr(buf,
+                         "\"outputs\": {\"meshes\": 7, "
+                         "\"reconstructions_failed\": 2, "
+                         "\"latency_skipped_clock\": 3, "
+                         "\"mask_dump_errors\": 4, \"record_errors\": 5}"));
   assert_non_null(strstr(buf, "\"seen\": 1, \"complete\": 0, \"partial\": 0, "
                               "\"dropped\": 1"));
   assert_non_null(strstr(buf, "\"too few cameras at shutdown\": 1"));

@@ -83,6 +83,7 @@ static int run(hc_fuse_options *o) {
     recon.preview = o->preview;
     c->handoff = hc_fuse_recon_handoff;
     c->handoff_user = &recon;
+    c->handoff_counts = &recon.counts;
     c->sizes = recon.sizes;
   }
   hc_control_pub_options po = {o->control, c->server_keys, c->allowed_keys};
@@ -91,10 +92,13 @@ static int run(hc_fuse_options *o) {
     hc_info("control channel on %s", hc_control_pub_endpoint(c->control));
   if (s == HC_OK)
     s = hc_fuse_run(c, &stop_flag);
+  int rc = s == HC_OK ? 0 : fail("", 1);
   hc_control_pub_free(c->control);
+  if (o->rig && hc_fuse_recon_finish(&recon) != HC_OK)
+    rc = fail("", 1);
   hc_fuse_recon_close(&recon);
   hc_zmq_shutdown();
-  return s == HC_OK ? 0 : fail("", 1);
+  return rc;
 }
 
 int main(int argc, char **argv) {
@@ -113,7 +117,8 @@ int main(int argc, char **argv) {
   if (!rc)
     rc = parse(argc, argv, o, &fo, 2);
   free(o);
-  if (!rc && hc_fuse_options_check(&fo) != HC_OK)
+  if (!rc && (hc_fuse_options_check(&fo) != HC_OK ||
+              hc_fuse_check_paths(&fo) != HC_OK))
     rc = fail("", 2);
   if (!rc) {
     struct sigaction sa = {0};

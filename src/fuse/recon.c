@@ -35,9 +35,14 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
       return hc_fail(HC_E_INVAL, "%s: no camera with id %d (--cameras %d)", rig,
                      c, ncameras);
     }
+  struct stat st;
   if (mkdir(out, 0777) != 0 && errno != EEXIST) {
     hc_fuse_recon_close(r);
     return hc_fail(HC_E_IO, "%s: cannot create: %s", out, strerror(errno));
+  }
+  if (stat(out, &st) != 0 || !S_ISDIR(st.st_mode)) {
+    hc_fuse_recon_close(r);
+    return hc_fail(HC_E_INVAL, "--out %s: not a folder", out);
   }
   r->masks = calloc((size_t)r->ncams, sizeof *r->masks);
   r->sizes = calloc(2 * (size_t)ncameras, sizeof *r->sizes);
@@ -58,31 +63,55 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
   return HC_OK;
 }
 
+/* latency: "%.2f" of the latency, or "null" without a trusted clock. */
 static void log_frame(hc_fuse_recon *r, const hc_sync_frame *f,
-                      const hc_frame_result *res, double latency_ms) {
+                      const hc_frame_result *res, const char *latency) {
   const hc_hull_stats *st = &res->stats;
   fprintf(r->log,
           "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%.2f,"
           "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
           "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
-          "\"latency_ms\":%.2f}\n",
+          "\"latency_ms\":%s}\n",
           (unsigned long long)f->seq, res->cameras,
           f->complete ? "true" : "false", st->box_ms, st->cones_ms,
           st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms, res->mesh.nf,
-          latency_ms);
+          latency);
   fflush(r->log);
+}
+
+/* Arrival and capture share CLOCK_REALTIME only if the node's clock is
+ * right; one far off would turn the latency figures into nonsense. */
+uint64_t hc_fuse_recon_capture_ns(hc_fuse_recon *r, const hc_sync_frame *f) {
+  uint64_t newest = 0;
+  for (int c = 0; c < f->ncameras; c++) {
+    if (!f->have[c])
+      continue;
+    uint64_t ts = f->ts_ns[c], at = f->arrive_ns[c];
+    if (ts <= at + HC_RECON_CLOCK_AHEAD_NS &&
+        ts + HC_RECON_CLOCK_BEHIND_NS >= at) {
+      newest = ts > newest ? ts : newest;
+      continue;
+    }
+    r->counts.latency_skipped_clock++;
+    uint8_t bit = (uint8_t)(1u << (c & 7));
+    if (c < HC_PACKET_MAX_CAMERAS && !(r->clock_warned[c >> 3] & bit)) {
+      r->clock_warned[c >> 3] |= bit;
+      hc_warn("camera %d: capture time %.3f s off its arrival: its clock is "
+              "wrong; left out of the latency figures",
+              c, ((double)ts - (double)at) / 1e9);
+    }
+  }
+  return newest;
 }
 
 void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   hc_fuse_recon *r = user;
-  uint64_t newest = 0;
   memset(r->masks, 0, (size_t)r->ncams * sizeof *r->masks);
   for (int c = 0; c < f->ncameras; c++) {
     int i = rig_index(r, c);
     if (i < 0 || !f->have[c])
       continue; /* a missing camera does not vote */
     r->masks[i] = f->masks[c];
-    newest = f->ts_ns[c] > newest ? f->ts_ns[c] : newest;
   }
   hc_frame_result res;
   hc_status s =
@@ -95,15 +124,21 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
                : hc_mesh_save_ply(&res.mesh, path);
   }
   /* Capture (newest camera) to mesh on disk, both on CLOCK_REALTIME. */
+  uint64_t newest = hc_fuse_recon_capture_ns(r, f);
   double latency_ms = (double)(int64_t)(realtime_ns() - newest) / 1e6;
+  char latency[32] = "null";
   if (s == HC_OK) {
     snprintf(r->last, sizeof r->last, "%s", path);
-    r->written++;
-    r->latency_ms_sum += latency_ms;
+    r->counts.meshes++;
+    if (newest) {
+      r->latency_n++;
+      r->latency_ms_sum += latency_ms;
+      snprintf(latency, sizeof latency, "%.2f", latency_ms);
+    }
     r->total_ms_sum += res.total_ms;
-    log_frame(r, f, &res, latency_ms);
+    log_frame(r, f, &res, latency);
   } else {
-    r->failed++;
+    r->counts.failed++;
     hc_error("frame %llu: reconstruction failed: %s",
              (unsigned long long)f->seq, hc_last_error());
   }
@@ -112,7 +147,7 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
 
 /* The last mesh from an orbit view at 30 degrees, as a person wants to see
  * it after a take; PLY only (OBJ meshes are not read back). */
-static void write_preview(const hc_fuse_recon *r) {
+static hc_status write_preview(const hc_fuse_recon *r) {
   hc_mesh m = {0};
   hc_preview_view pv;
   hc_image img = {0};
@@ -130,29 +165,53 @@ static void write_preview(const hc_fuse_recon *r) {
     hc_error("--preview %s: %s", r->preview, hc_last_error());
   hc_image_release(&img);
   hc_mesh_release(&m);
+  return s;
+}
+
+static hc_status write_summary(const hc_fuse_recon *r) {
+  const hc_fuse_handoff_counts *k = &r->counts;
+  double n = k->meshes ? (double)k->meshes : 1.0,
+         nl = r->latency_n ? (double)r->latency_n : 1.0;
+  hc_info("%llu meshes written to %s, %llu reconstructions failed; mean "
+          "hull %.1f ms, mean capture-to-mesh latency %.1f ms (%llu camera "
+          "times left out: clock)",
+          (unsigned long long)k->meshes, r->out, (unsigned long long)k->failed,
+          r->total_ms_sum / n, r->latency_ms_sum / nl,
+          (unsigned long long)k->latency_skipped_clock);
+  char path[4200];
+  snprintf(path, sizeof path, "%s/recon.json", r->out);
+  FILE *f = fopen(path, "w");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
+  fprintf(f,
+          "{\"meshes\":%llu,\"failed\":%llu,\"mean_hull_ms\":%.3f,"
+          "\"mean_latency_ms\":%.3f,\"latency_skipped_clock\":%llu}\n",
+          (unsigned long long)k->meshes, (unsigned long long)k->failed,
+          r->total_ms_sum / n, r->latency_ms_sum / nl,
+          (unsigned long long)k->latency_skipped_clock);
+  if (fclose(f) != 0)
+    return hc_fail(HC_E_IO, "%s: write failed", path);
+  return HC_OK;
+}
+
+hc_status hc_fuse_recon_finish(hc_fuse_recon *r) {
+  hc_status p = HC_OK, w = HC_OK;
+  if (r->preview && r->counts.meshes)
+    p = write_preview(r);
+  if (r->out && (r->counts.meshes || r->counts.failed))
+    w = write_summary(r);
+  if (w != HC_OK)
+    return w;
+  if (r->counts.failed)
+    return hc_fail(HC_E_IO, "%llu of %llu reconstructions failed",
+                   (unsigned long long)r->counts.failed,
+                   (unsigned long long)(r->counts.failed + r->counts.meshes));
+  if (p != HC_OK)
+    return hc_fail(HC_E_IO, "--preview %s not written", r->preview);
+  return HC_OK;
 }
 
 void hc_fuse_recon_close(hc_fuse_recon *r) {
-  if (r->preview && r->written)
-    write_preview(r);
-  if (r->out && (r->written || r->failed)) {
-    double n = r->written ? (double)r->written : 1.0;
-    hc_info("%ld meshes written to %s, %ld reconstructions failed; mean "
-            "hull %.1f ms, mean capture-to-mesh latency %.1f ms",
-            r->written, r->out, r->failed, r->total_ms_sum / n,
-            r->latency_ms_sum / n);
-    char path[4096];
-    snprintf(path, sizeof path, "%s/recon.json", r->out);
-    FILE *f = fopen(path, "w");
-    if (f) {
-      fprintf(f,
-              "{\"meshes\":%ld,\"failed\":%ld,\"mean_hull_ms\":%.3f,"
-              "\"mean_latency_ms\":%.3f}\n",
-              r->written, r->failed, r->total_ms_sum / n,
-              r->latency_ms_sum / n);
-      fclose(f);
-    }
-  }
   hc_hull_free(r->hull);
   free(r->cams);
   free(r->masks);

@@ -8,7 +8,15 @@
 
 #include "../geom/rig.h"
 #include "../hull/frame.h"
+#include "../codec/packet.h"
+#include "../net/fuse.h"
 #include "../net/sync.h"
+
+/* A capture time more than this after its packet's arrival (a node clock
+ * ahead), or this much before it (a clock far behind), is left out of
+ * the latency figures. */
+#define HC_RECON_CLOCK_AHEAD_NS 1000000000ull
+#define HC_RECON_CLOCK_BEHIND_NS 60000000000ull
 
 typedef struct hc_fuse_recon {
   hc_rig_camera *cams;
@@ -22,8 +30,10 @@ typedef struct hc_fuse_recon {
   int *sizes;          /* [2 * ncameras]: rig image size by packet camera */
   const char *preview; /* render the last mesh here at close (or NULL) */
   char last[4096];     /* path of the last mesh written */
-  long written, failed;
+  hc_fuse_handoff_counts counts; /* meshes, failed, latency_skipped_clock */
+  uint64_t latency_n;            /* meshes with a latency */
   double latency_ms_sum, total_ms_sum;
+  uint8_t clock_warned[HC_PACKET_MAX_CAMERAS / 8];
 } hc_fuse_recon;
 
 /* Loads the rig and checks that every packet camera id 0..ncameras-1 has
@@ -33,7 +43,14 @@ typedef struct hc_fuse_recon {
 hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
                              const char *out, const hc_hull_opts *o, int obj);
 void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f);
-/* Summary line to stderr and recon.json in the output directory. */
+/* The newest capture time of f's cameras whose clocks look right against
+ * their packets' arrival (HC_RECON_CLOCK_*); 0 when none. The others are
+ * counted in counts.latency_skipped_clock, with a warning once a camera. */
+uint64_t hc_fuse_recon_capture_ns(hc_fuse_recon *r, const hc_sync_frame *f);
+/* At the end: --preview, the summary line and recon.json in the output
+ * folder. HC_E_IO when a reconstruction failed or a file was not
+ * written. */
+hc_status hc_fuse_recon_finish(hc_fuse_recon *r);
 void hc_fuse_recon_close(hc_fuse_recon *r);
 
 #endif

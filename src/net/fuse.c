@@ -208,15 +208,22 @@ static hc_status write_report(fuse *f) {
   FILE *to = strcmp(f->c->report, "-") ? fopen(f->c->report, "w") : stdout;
   if (!to)
     return hc_fail(HC_E_IO, "%s: %s", f->c->report, strerror(errno));
+  const hc_fuse_handoff_counts *h = f->c->handoff_counts;
   hc_rx_report_extra x = {
-      f->refused,
-      f->jpeg_requests,
-      f->c->control ? hc_control_pub_sent(f->c->control) : 0,
-      f->c->control ? hc_control_pub_refused(f->c->control) : 0,
-      f->c->replay != NULL,
-      f->replayed,
-      f->damaged,
-      f->sessions};
+      .curve_refused = f->refused,
+      .jpeg_requests = f->jpeg_requests,
+      .control_sent = f->c->control ? hc_control_pub_sent(f->c->control) : 0,
+      .control_refused =
+          f->c->control ? hc_control_pub_refused(f->c->control) : 0,
+      .replay = f->c->replay != NULL,
+      .replayed = f->replayed,
+      .damaged = f->damaged,
+      .sessions = f->sessions,
+      .meshes = h ? h->meshes : 0,
+      .recon_failed = h ? h->failed : 0,
+      .latency_skipped_clock = h ? h->latency_skipped_clock : 0,
+      .dump_errors = f->dump_errors,
+      .record_errors = f->record_errors};
   hc_rx_report_json(f->rx, to, &x);
   if (to != stdout && fclose(to) != 0)
     return hc_fail(HC_E_IO, "%s: write failed", f->c->report);
@@ -238,9 +245,21 @@ static void summary(const fuse *f) {
           (unsigned long long)st.far_ahead, (unsigned long long)st.restarts);
 }
 
+/* Lost output makes the exit status 1, not only a line in the log. */
+static hc_status lost_outputs(const fuse *f) {
+  if (!f->dump_errors && !f->record_errors)
+    return HC_OK;
+  return hc_fail(HC_E_IO, "%llu masks not dumped, %llu packets not recorded",
+                 f->dump_errors, f->record_errors);
+}
+
 static hc_status open_outputs(fuse *f) {
-  if (f->c->dump_masks && mkdir(f->c->dump_masks, 0777) != 0 && errno != EEXIST)
-    return hc_fail(HC_E_IO, "%s: %s", f->c->dump_masks, strerror(errno));
+  struct stat st;
+  const char *d = f->c->dump_masks;
+  if (d && mkdir(d, 0777) != 0 && errno != EEXIST)
+    return hc_fail(HC_E_IO, "%s: %s", d, strerror(errno));
+  if (d && (stat(d, &st) != 0 || !S_ISDIR(st.st_mode)))
+    return hc_fail(HC_E_INVAL, "--dump-masks %s: not a folder", d);
   if (!f->c->record)
     return HC_OK;
   hc_take_info info;
@@ -278,6 +297,8 @@ hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop) {
     s = c->replay ? replay(&f, stop) : live(&f, stop);
   summary(&f);
   hc_status r = c->report ? write_report(&f) : HC_OK;
+  if (r == HC_OK)
+    r = lost_outputs(&f);
   hc_take_close(f.take);
   hc_rx_free(f.rx);
   return s != HC_OK ? s : r;

@@ -10,6 +10,12 @@
 #include "control.h"
 #include "sync.h"
 
+/* What the hand-off hook (reconstruction) counts, for the report. */
+typedef struct hc_fuse_handoff_counts {
+  uint64_t meshes, failed;        /* reconstructions written, failed */
+  uint64_t latency_skipped_clock; /* capture times left out of latency */
+} hc_fuse_handoff_counts;
+
 typedef struct hc_fuse_config {
   const char *bind;         /* tcp://HOST:PORT (live) */
   const char *replay;       /* take file instead of the socket */
@@ -27,6 +33,7 @@ typedef struct hc_fuse_config {
    * must have (NULL: no rig; see hc_rx_options). */
   const int *sizes;
   void *handoff_user;
+  const hc_fuse_handoff_counts *handoff_counts; /* kept by the hook, or NULL */
   /* Control channel to the nodes (opened by the caller with
    * hc_control_pub_new, so that the reconstruction can ask for colour
    * frames itself with hc_control_request_jpeg); may be NULL. */
@@ -36,6 +43,8 @@ typedef struct hc_fuse_config {
   int request_jpeg_every;
 } hc_fuse_config;
 
+/* HC_E_IO also when masks could not be dumped or packets recorded (the
+ * report, written first, counts them). */
 hc_status hc_fuse_run(const hc_fuse_config *c, volatile sig_atomic_t *stop);
 
 #endif

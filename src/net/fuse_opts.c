@@ -1,8 +1,11 @@
 #define _GNU_SOURCE
 #include "fuse_opts.h"
 
+#include <errno.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "../core/log.h"
 #include "conf.h"
@@ -255,6 +258,8 @@ hc_status hc_fuse_options_check(const hc_fuse_options *o) {
     return hc_fail(HC_E_INVAL, "--rig and --out go together");
   if (o->preview && !o->rig)
     return hc_fail(HC_E_INVAL, "--preview needs --rig and --out");
+  if (o->preview && o->obj) /* found at the end of the session otherwise */
+    return hc_fail(HC_E_INVAL, "--preview needs PLY meshes, not --obj");
   if (c->request_jpeg_every && !o->control)
     return hc_fail(HC_E_INVAL, "--request-jpeg-every needs --control");
   if (o->control && c->replay)
@@ -263,6 +268,61 @@ hc_status hc_fuse_options_check(const hc_fuse_options *o) {
   if (!!c->server_keys != !!c->allowed_keys)
     return hc_fail(HC_E_INVAL, "CURVE needs both --curve-keys and "
                                "--curve-allowed");
+  return HC_OK;
+}
+
+/* The folder path would be created in exists and may be written. */
+static hc_status parent_writable(const char *opt, const char *path) {
+  char dir[4096];
+  snprintf(dir, sizeof dir, "%s", path);
+  size_t n = strlen(dir);
+  while (n > 1 && dir[n - 1] == '/')
+    dir[--n] = '\0';
+  char *slash = strrchr(dir, '/');
+  if (!slash)
+    snprintf(dir, sizeof dir, ".");
+  else
+    slash[slash == dir] = '\0'; /* "/x": the root */
+  struct stat st;
+  if (stat(dir, &st) != 0)
+    return hc_fail(HC_E_IO, "--%s %s: folder %s: %s", opt, path, dir,
+                   strerror(errno));
+  if (!S_ISDIR(st.st_mode))
+    return hc_fail(HC_E_INVAL, "--%s %s: %s is not a folder", opt, path, dir);
+  if (access(dir, W_OK | X_OK) != 0)
+    return hc_fail(HC_E_IO, "--%s %s: cannot write in %s: %s", opt, path, dir,
+                   strerror(errno));
+  return HC_OK;
+}
+
+static hc_status check_path(const char *opt, const char *path, int folder) {
+  struct stat st;
+  if (stat(path, &st) != 0)
+    return errno == ENOENT
+               ? parent_writable(opt, path)
+               : hc_fail(HC_E_IO, "--%s %s: %s", opt, path, strerror(errno));
+  if (folder && !S_ISDIR(st.st_mode))
+    return hc_fail(HC_E_INVAL, "--%s %s: exists and is not a folder", opt,
+                   path);
+  if (!folder && S_ISDIR(st.st_mode))
+    return hc_fail(HC_E_INVAL, "--%s %s: is a folder", opt, path);
+  if (access(path, folder ? W_OK | X_OK : W_OK) != 0)
+    return hc_fail(HC_E_IO, "--%s %s: cannot write: %s", opt, path,
+                   strerror(errno));
+  return HC_OK;
+}
+
+/* Found now rather than after a day's session, when the report is due. */
+hc_status hc_fuse_check_paths(const hc_fuse_options *o) {
+  const hc_fuse_config *c = &o->fuse;
+  if (o->out)
+    HC_TRY(check_path("out", o->out, 1));
+  if (c->dump_masks)
+    HC_TRY(check_path("dump-masks", c->dump_masks, 1));
+  if (c->report && strcmp(c->report, "-"))
+    HC_TRY(check_path("report", c->report, 0));
+  if (o->preview)
+    HC_TRY(check_path("preview", o->preview, 0));
   return HC_OK;
 }
 
@@ -303,6 +363,9 @@ void hc_fuse_usage(FILE *to) {
       "  --request-jpeg-every N ask every camera for the colour frame of the\n"
       "                         Nth, 2Nth, ... handed-off frame\n"
       "  --log-level L          error | warn | info | debug\n"
-      "On SIGINT/SIGTERM and at the end of a replay the report is written\n"
-      "and the exit status is 0.\n");
+      "On SIGINT/SIGTERM and at the end of a replay the report is written;\n"
+      "exit status 0, 1 when an output was lost (a reconstruction failed,\n"
+      "masks not dumped, packets not recorded, the preview or report not\n"
+      "written), 2 for bad options or an output path that cannot be "
+      "written.\n");
 }

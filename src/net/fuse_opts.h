@@ -38,6 +38,11 @@ const char *const *hc_fuse_option_names(void);
 hc_status hc_fuse_read_config(hc_fuse_options *o, const char *path);
 /* Checks the combination (after the file and the command line). */
 hc_status hc_fuse_options_check(const hc_fuse_options *o);
+/* Checks at start-up that the outputs can be written: --out and
+ * --dump-masks are folders or can be created, --report (but "-") and
+ * --preview are not folders and can be created or overwritten. Creates
+ * nothing. HC_E_INVAL or HC_E_IO naming the option and the path. */
+hc_status hc_fuse_check_paths(const hc_fuse_options *o);
 void hc_fuse_usage(FILE *to);
 
 #endif

@@ -290,6 +290,18 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           n->text);
 }
 
+/* What was lost on the way out: exit status 1 goes with any of them. */
+static void outputs_json(FILE *to, const hc_rx_report_extra *x) {
+  fprintf(to,
+          "  \"outputs\": {\"meshes\": %llu, \"reconstructions_failed\": "
+          "%llu, \"latency_skipped_clock\": %llu, \"mask_dump_errors\": "
+          "%llu, \"record_errors\": %llu},\n",
+          (unsigned long long)x->meshes, (unsigned long long)x->recon_failed,
+          (unsigned long long)x->latency_skipped_clock,
+          (unsigned long long)x->dump_errors,
+          (unsigned long long)x->record_errors);
+}
+
 void hc_rx_report_json(const hc_rx *rx, FILE *to,
                        const hc_rx_report_extra *extra) {
   hc_rx_report_extra none = {0};
@@ -334,6 +346,7 @@ void hc_rx_report_json(const hc_rx *rx, FILE *to,
             "\"sessions\": %llu},\n",
             (unsigned long long)x->replayed, (unsigned long long)x->damaged,
             (unsigned long long)x->sessions);
+  outputs_json(to, x);
   fprintf(to, "  \"per_camera\": [\n");
   for (int i = 0; i < rx->opt.sync.ncameras; i++) {
     camera_json(rx, to, i);
