@@ -586,21 +586,22 @@ static void append_mask(hc_take *t, int c, uint64_t seq, uint64_t t_ns) {
  * The replay skips and counts the damaged record and goes on (it used to
  * stop there and log every record as replayed), and starts a fresh
  * synchroniser at the second session (whose packets were all late):
- * 20 frames, 19 complete, none late. */
-static void test_replay_sessions_damage(void **state) {
-  (void)state;
+ * 20 frames, 19 complete, none late. Without a marker before the first
+ * session (a take recorded as version 1, then appended to), the same. */
+static void replay_two_sessions(int mark_first) {
   if (!have_binaries())
     skip();
   char take[700], rep[700], exe[1100];
-  snprintf(take, sizeof take, "%s/two.take", dir);
-  snprintf(rep, sizeof rep, "%s/two.json", dir);
+  snprintf(take, sizeof take, "%s/two%d.take", dir, mark_first);
+  snprintf(rep, sizeof rep, "%s/two%d.json", dir, mark_first);
   snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
   off_t bad = 0;
   for (int run = 0; run < 2; run++) {
     hc_take *t;
     assert_int_equal(hc_take_open(&t, take, HC_TAKE_APPEND, NULL), HC_OK);
     uint64_t t0 = 1000000000000ull + (uint64_t)run * 60000000000ull;
-    assert_int_equal(hc_take_mark_session(t, t0), HC_OK);
+    if (run || mark_first)
+      assert_int_equal(hc_take_mark_session(t, t0), HC_OK);
     for (uint64_t f = 0; f < 10; f++)
       for (int c = 0; c < NCAM; c++) {
         if (!run && f == 5 && c == 1) {
@@ -634,6 +635,12 @@ static void test_replay_sessions_damage(void **state) {
   assert_int_equal(num(r, "damaged"), 1);
   assert_int_equal(num(r, "sessions"), 2);
   free(r);
+}
+
+static void test_replay_sessions_damage(void **state) {
+  (void)state;
+  replay_two_sessions(1);
+  replay_two_sessions(0);
 }
 
 /* Output paths are checked before the session: a report in a missing

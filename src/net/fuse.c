@@ -21,6 +21,7 @@ typedef struct {
   uint64_t refused; /* CURVE handshakes refused */
   uint64_t handed_off, jpeg_requests;
   uint64_t replayed, damaged, sessions; /* --replay */
+  uint64_t in_session; /* packets replayed since the last session marker */
 } fuse;
 
 static uint64_t real_ns(void) {
@@ -153,11 +154,15 @@ static hc_status replay_one(fuse *f, hc_take *t, uint64_t i, uint64_t *clock,
   }
   if (s != HC_OK)
     return s;
-  if (rec.session) {
-    if (f->replayed && *last)
+  if (rec.session) { /* a session with packets before it ends here: also
+                      * the unmarked first one of a version 1 take that a
+                      * later run appended to */
+    if (f->in_session) {
       end_session(f, *last);
-    if (f->sessions++)
       hc_rx_new_session(f->rx, *last);
+      f->sessions++;
+    }
+    f->in_session = 0;
     return HC_OK;
   }
   if (!f->c->as_fast_as_possible)
@@ -169,6 +174,7 @@ static hc_status replay_one(fuse *f, hc_take *t, uint64_t i, uint64_t *clock,
   hc_rx_handle(f->rx, &m, rec.recv_ns, NULL);
   *last = rec.recv_ns;
   f->replayed++;
+  f->in_session++;
   return HC_OK;
 }
 
@@ -192,7 +198,8 @@ static hc_status replay(fuse *f, volatile sig_atomic_t *stop) {
     s = replay_one(f, t, i, &clock_ns, &prev, &last);
   end_session(f, last);
   hc_take_close(t);
-  f->sessions += !f->sessions; /* a version 1 take has no markers */
+  f->sessions += f->in_session > 0; /* the last one (a version 1 take has
+                                     * no markers at all) */
   if (s != HC_OK)
     hc_error("replay stopped at record %llu of %llu: %s",
              (unsigned long long)(i - 1), (unsigned long long)info.records,
