@@ -138,9 +138,11 @@ static void test_check(void **state) {
   }
 }
 
-/* Output paths are checked at start-up, creating nothing: a plain file
- * as --out or --dump-masks, a folder as --report, and a missing folder
- * are refused naming the option; paths that can be created pass. */
+/* Output paths are checked at start-up: a plain file as --out or
+ * --dump-masks, a folder as --report, and a missing folder are refused
+ * naming the option; paths that can be created pass, --out is made (as
+ * the session makes it first thing) so that a preview or report inside a
+ * fresh --out passes too, and nothing else is created. */
 static void test_paths(void **state) {
   (void)state;
   char file[300], sub[300], missing[300], ok[300];
@@ -168,13 +170,17 @@ static void test_paths(void **state) {
   assert_int_equal(hc_fuse_option(&o, "out", ok), HC_OK);
   assert_int_equal(hc_fuse_option(&o, "dump-masks", sub), HC_OK);
   assert_int_equal(hc_fuse_option(&o, "report", file), HC_OK);
-  assert_int_equal(hc_fuse_option(&o, "preview", ok), HC_OK);
+  char inside[400]; /* a preview inside the fresh --out: checked once made */
+  snprintf(inside, sizeof inside, "%s/p.png", ok);
+  assert_int_equal(hc_fuse_option(&o, "preview", inside), HC_OK);
   assert_int_equal(hc_fuse_check_paths(&o), HC_OK);
-  assert_int_equal(access(ok, F_OK), -1); /* nothing created */
+  assert_int_equal(access(ok, F_OK), 0); /* --out made, as the session would */
+  assert_int_equal(access(inside, F_OK), -1); /* the preview not */
   assert_int_equal(hc_fuse_option(&o, "report", "-"), HC_OK);
   assert_int_equal(hc_fuse_check_paths(&o), HC_OK);
   unlink(file);
   rmdir(sub);
+  rmdir(ok);
 }
 
 static int setup(void **state) {

@@ -1,7 +1,8 @@
 /* hullcast-fuse's network-mode reconstruction, the parts around the hull:
- * capture times from a node clock far off are left out of the latency
- * and counted, and the end of a session reports failed reconstructions
- * and an unwritten preview as errors (exit status 1), with recon.json. */
+ * capture times from a node clock that is off are left out of the latency
+ * and counted, and the end of a session reports meshes not written and an
+ * unwritten preview as errors (exit status 1), frames without a hull only
+ * as counts, with recon.json. */
 #include "testutil.h"
 
 #include <string.h>
@@ -36,16 +37,22 @@ static void test_clock_sanity(void **state) {
   assert_int_equal(r.counts.latency_skipped_clock, 2);
   assert_int_equal(hc_fuse_recon_capture_ns(&r, &f), ts[0]);
   assert_int_equal(r.counts.latency_skipped_clock, 4);
-  /* Within the tolerance: half a second ahead, 30 s behind. */
-  ts[1] = at + S / 2;
+  /* Within the tolerance: 40 ms ahead (a capture cannot follow its
+   * arrival; 50 ms of clock error pass), 30 s behind; 60 ms ahead does
+   * not pass. */
+  ts[1] = at + 40000000ull;
   ts[2] = at - 30 * S;
   assert_int_equal(hc_fuse_recon_capture_ns(&r, &f), ts[1]);
   assert_int_equal(r.counts.latency_skipped_clock, 4);
+  ts[1] = at + 60000000ull;
+  assert_int_equal(hc_fuse_recon_capture_ns(&r, &f), ts[0]);
+  assert_int_equal(r.counts.latency_skipped_clock, 5);
+  ts[1] = at + 40000000ull;
   /* No trusted clock at all: 0, the frame has no latency. */
   have[1] = have[2] = 0;
   ts[0] = at + 10 * S;
   assert_int_equal(hc_fuse_recon_capture_ns(&r, &f), 0);
-  assert_int_equal(r.counts.latency_skipped_clock, 5);
+  assert_int_equal(r.counts.latency_skipped_clock, 6);
 }
 
 static char *slurp(const char *path) {
@@ -58,8 +65,11 @@ static char *slurp(const char *path) {
   return buf;
 }
 
-/* A session with failed reconstructions ends in an error naming them,
- * recon.json counts them; a preview that cannot be made is an error. */
+/* Frames without a hull (a partial frame whose one view is unbounded) are
+ * counted, not an error; meshes made but not written end the session in
+ * an error naming them; recon.json counts both, and its mean latency is
+ * null when none was measured; a preview that cannot be made is an
+ * error. */
 static void test_finish(void **state) {
   (void)state;
   char json[300];
@@ -70,13 +80,19 @@ static void test_finish(void **state) {
   r.counts.meshes = 3;
   r.counts.failed = 2;
   r.counts.latency_skipped_clock = 6;
-  assert_int_equal(hc_fuse_recon_finish(&r), HC_E_IO);
-  assert_non_null(strstr(hc_last_error(), "2 of 5 reconstructions failed"));
-  const char *j = slurp(json);
-  assert_non_null(strstr(j, "\"meshes\":3,\"failed\":2,"));
-  assert_non_null(strstr(j, "\"latency_skipped_clock\":6}"));
-  r.counts.failed = 0;
   assert_int_equal(hc_fuse_recon_finish(&r), HC_OK);
+  const char *j = slurp(json);
+  assert_non_null(strstr(j, "\"meshes\":3,\"failed\":2,\"write_failed\":0,"));
+  assert_non_null(strstr(j, "\"mean_latency_ms\":null,"));
+  assert_non_null(strstr(j, "\"latency_skipped_clock\":6}"));
+  r.counts.write_failed = 1;
+  assert_int_equal(hc_fuse_recon_finish(&r), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "1 meshes made but not written"));
+  r.counts.write_failed = 0;
+  r.latency_n = 2;
+  r.latency_ms_sum = 30.0;
+  assert_int_equal(hc_fuse_recon_finish(&r), HC_OK);
+  assert_non_null(strstr(slurp(json), "\"mean_latency_ms\":15.000,"));
   r.preview = "/nonexistent/p.png";
   snprintf(r.last, sizeof r.last, "%s/missing.ply", dir);
   assert_int_equal(hc_fuse_recon_finish(&r), HC_E_IO);

@@ -532,6 +532,7 @@ static void test_status_and_report(void **state) {
   FILE *f = open_memstream(&buf, &len);
   hc_rx_report_extra x = {.meshes = 7,
                           .recon_failed = 2,
+                          .write_failed = 6,
                           .latency_skipped_clock = 3,
                           .dump_errors = 4,
                           .record_errors = 5};
@@ -540,6 +541,7 @@ static void test_status_and_report(void **state) {
   assert_non_null(strstr(buf,
                          "\"outputs\": {\"meshes\": 7, "
                          "\"reconstructions_failed\": 2, "
+                         "\"meshes_not_written\": 6, "
                          "\"latency_skipped_clock\": 3, "
                          "\"mask_dump_errors\": 4, \"record_errors\": 5}"));
   assert_non_null(strstr(buf, "\"seen\": 1, \"complete\": 0, \"partial\": 0, "

@@ -81,6 +81,7 @@ static int run(hc_fuse_options *o) {
                            o->obj) != HC_OK)
       return fail("", 1);
     recon.preview = o->preview;
+    recon.replay = c->replay != NULL;
     c->handoff = hc_fuse_recon_handoff;
     c->handoff_user = &recon;
     c->handoff_counts = &recon.counts;

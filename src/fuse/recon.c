@@ -116,15 +116,17 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   hc_frame_result res;
   hc_status s =
       hc_hull_frame(r->hull, r->cams, r->masks, r->ncams, &r->opts, &res);
+  int made = s == HC_OK;
   char path[4096];
-  if (s == HC_OK) {
+  if (made) {
     snprintf(path, sizeof path, "%s/frame_%06llu.%s", r->out,
              (unsigned long long)f->seq, r->obj ? "obj" : "ply");
     s = r->obj ? hc_mesh_save_obj(&res.mesh, path)
                : hc_mesh_save_ply(&res.mesh, path);
   }
-  /* Capture (newest camera) to mesh on disk, both on CLOCK_REALTIME. */
-  uint64_t newest = hc_fuse_recon_capture_ns(r, f);
+  /* Capture (newest camera) to mesh on disk, both on CLOCK_REALTIME; a
+   * replay's capture times are the recording's, hours ago maybe. */
+  uint64_t newest = r->replay ? 0 : hc_fuse_recon_capture_ns(r, f);
   double latency_ms = (double)(int64_t)(realtime_ns() - newest) / 1e6;
   char latency[32] = "null";
   if (s == HC_OK) {
@@ -137,10 +139,14 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
     }
     r->total_ms_sum += res.total_ms;
     log_frame(r, f, &res, latency);
-  } else {
+  } else if (!made) {
     r->counts.failed++;
-    hc_error("frame %llu: reconstruction failed: %s",
-             (unsigned long long)f->seq, hc_last_error());
+    hc_warn("frame %llu: no hull: %s", (unsigned long long)f->seq,
+            hc_last_error());
+  } else {
+    r->counts.write_failed++;
+    hc_error("frame %llu: mesh not written: %s", (unsigned long long)f->seq,
+             hc_last_error());
   }
   hc_frame_result_release(&res);
 }
@@ -170,13 +176,15 @@ static hc_status write_preview(const hc_fuse_recon *r) {
 
 static hc_status write_summary(const hc_fuse_recon *r) {
   const hc_fuse_handoff_counts *k = &r->counts;
-  double n = k->meshes ? (double)k->meshes : 1.0,
-         nl = r->latency_n ? (double)r->latency_n : 1.0;
-  hc_info("%llu meshes written to %s, %llu reconstructions failed; mean "
-          "hull %.1f ms, mean capture-to-mesh latency %.1f ms (%llu camera "
-          "times left out: clock)",
+  double n = k->meshes ? (double)k->meshes : 1.0;
+  char lat[32] = "null"; /* none measured: a replay, or no clock trusted */
+  if (r->latency_n)
+    snprintf(lat, sizeof lat, "%.3f", r->latency_ms_sum / (double)r->latency_n);
+  hc_info("%llu meshes written to %s, %llu frames without a hull, %llu "
+          "meshes not written; mean hull %.1f ms, mean capture-to-mesh "
+          "latency %s ms (%llu camera times left out: clock)",
           (unsigned long long)k->meshes, r->out, (unsigned long long)k->failed,
-          r->total_ms_sum / n, r->latency_ms_sum / nl,
+          (unsigned long long)k->write_failed, r->total_ms_sum / n, lat,
           (unsigned long long)k->latency_skipped_clock);
   char path[4200];
   snprintf(path, sizeof path, "%s/recon.json", r->out);
@@ -184,10 +192,11 @@ static hc_status write_summary(const hc_fuse_recon *r) {
   if (!f)
     return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
   fprintf(f,
-          "{\"meshes\":%llu,\"failed\":%llu,\"mean_hull_ms\":%.3f,"
-          "\"mean_latency_ms\":%.3f,\"latency_skipped_clock\":%llu}\n",
+          "{\"meshes\":%llu,\"failed\":%llu,\"write_failed\":%llu,"
+          "\"mean_hull_ms\":%.3f,\"mean_latency_ms\":%s,"
+          "\"latency_skipped_clock\":%llu}\n",
           (unsigned long long)k->meshes, (unsigned long long)k->failed,
-          r->total_ms_sum / n, r->latency_ms_sum / nl,
+          (unsigned long long)k->write_failed, r->total_ms_sum / n, lat,
           (unsigned long long)k->latency_skipped_clock);
   if (fclose(f) != 0)
     return hc_fail(HC_E_IO, "%s: write failed", path);
@@ -198,14 +207,14 @@ hc_status hc_fuse_recon_finish(hc_fuse_recon *r) {
   hc_status p = HC_OK, w = HC_OK;
   if (r->preview && r->counts.meshes)
     p = write_preview(r);
-  if (r->out && (r->counts.meshes || r->counts.failed))
+  if (r->out &&
+      (r->counts.meshes || r->counts.failed || r->counts.write_failed))
     w = write_summary(r);
   if (w != HC_OK)
     return w;
-  if (r->counts.failed)
-    return hc_fail(HC_E_IO, "%llu of %llu reconstructions failed",
-                   (unsigned long long)r->counts.failed,
-                   (unsigned long long)(r->counts.failed + r->counts.meshes));
+  if (r->counts.write_failed)
+    return hc_fail(HC_E_IO, "%llu meshes made but not written",
+                   (unsigned long long)r->counts.write_failed);
   if (p != HC_OK)
     return hc_fail(HC_E_IO, "--preview %s not written", r->preview);
   return HC_OK;

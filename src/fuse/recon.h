@@ -15,7 +15,7 @@
 /* A capture time more than this after its packet's arrival (a node clock
  * ahead), or this much before it (a clock far behind), is left out of
  * the latency figures. */
-#define HC_RECON_CLOCK_AHEAD_NS 1000000000ull
+#define HC_RECON_CLOCK_AHEAD_NS 50000000ull
 #define HC_RECON_CLOCK_BEHIND_NS 60000000000ull
 
 typedef struct hc_fuse_recon {
@@ -34,6 +34,7 @@ typedef struct hc_fuse_recon {
   uint64_t latency_n;            /* meshes with a latency */
   double latency_ms_sum, total_ms_sum;
   uint8_t clock_warned[HC_PACKET_MAX_CAMERAS / 8];
+  int replay; /* arrival times are the recording's: no latency */
 } hc_fuse_recon;
 
 /* Loads the rig and checks that every packet camera id 0..ncameras-1 has
@@ -48,8 +49,9 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f);
  * counted in counts.latency_skipped_clock, with a warning once a camera. */
 uint64_t hc_fuse_recon_capture_ns(hc_fuse_recon *r, const hc_sync_frame *f);
 /* At the end: --preview, the summary line and recon.json in the output
- * folder. HC_E_IO when a reconstruction failed or a file was not
- * written. */
+ * folder. HC_E_IO when a mesh, the preview or recon.json was not written
+ * (a frame whose hull could not be made, e.g. one camera's view alone, is
+ * counted as failed but loses nothing). */
 hc_status hc_fuse_recon_finish(hc_fuse_recon *r);
 void hc_fuse_recon_close(hc_fuse_recon *r);
 

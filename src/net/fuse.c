@@ -228,6 +228,7 @@ static hc_status write_report(fuse *f) {
       .sessions = f->sessions,
       .meshes = h ? h->meshes : 0,
       .recon_failed = h ? h->failed : 0,
+      .write_failed = h ? h->write_failed : 0,
       .latency_skipped_clock = h ? h->latency_skipped_clock : 0,
       .dump_errors = f->dump_errors,
       .record_errors = f->record_errors};

@@ -13,6 +13,7 @@
 /* What the hand-off hook (reconstruction) counts, for the report. */
 typedef struct hc_fuse_handoff_counts {
   uint64_t meshes, failed;        /* reconstructions written, failed */
+  uint64_t write_failed;          /* meshes made but not written (lost) */
   uint64_t latency_skipped_clock; /* capture times left out of latency */
 } hc_fuse_handoff_counts;
 

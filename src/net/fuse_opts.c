@@ -312,13 +312,25 @@ static hc_status check_path(const char *opt, const char *path, int folder) {
   return HC_OK;
 }
 
+/* An output folder, made now as the session would make it first thing,
+ * so that a report or preview inside a fresh --out can be checked. */
+static hc_status out_folder(const char *opt, const char *path) {
+  HC_TRY(check_path(opt, path, 1));
+  if (mkdir(path, 0777) != 0 && errno != EEXIST)
+    return hc_fail(HC_E_IO, "--%s %s: cannot create: %s", opt, path,
+                   strerror(errno));
+  return HC_OK;
+}
+
 /* Found now rather than after a day's session, when the report is due. */
 hc_status hc_fuse_check_paths(const hc_fuse_options *o) {
   const hc_fuse_config *c = &o->fuse;
   if (o->out)
-    HC_TRY(check_path("out", o->out, 1));
+    HC_TRY(out_folder("out", o->out));
   if (c->dump_masks)
-    HC_TRY(check_path("dump-masks", c->dump_masks, 1));
+    HC_TRY(out_folder("dump-masks", c->dump_masks));
+  if (c->record)
+    HC_TRY(check_path("record", c->record, 0));
   if (c->report && strcmp(c->report, "-"))
     HC_TRY(check_path("report", c->report, 0));
   if (o->preview)

@@ -128,10 +128,12 @@ static int rig_size(hc_rx *rx, hc_rx_camera *c, int cam, int w, int h) {
   const int *r = &rx->sizes[2 * cam];
   if (w == r[0] && h == r[1])
     return HC_REJ_NONE;
-  if (!c->rig_warned++)
+  if (!c->rig_warned) { /* once: a flag, not a count */
+    c->rig_warned = 1;
     hc_warn("camera %d sends %dx%d silhouettes, the rig says %dx%d: "
             "rejected",
             cam, w, h, r[0], r[1]);
+  }
   return HC_RX_REJ_RIG_SIZE;
 }
 
@@ -294,9 +296,10 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
 static void outputs_json(FILE *to, const hc_rx_report_extra *x) {
   fprintf(to,
           "  \"outputs\": {\"meshes\": %llu, \"reconstructions_failed\": "
-          "%llu, \"latency_skipped_clock\": %llu, \"mask_dump_errors\": "
-          "%llu, \"record_errors\": %llu},\n",
+          "%llu, \"meshes_not_written\": %llu, \"latency_skipped_clock\": "
+          "%llu, \"mask_dump_errors\": %llu, \"record_errors\": %llu},\n",
           (unsigned long long)x->meshes, (unsigned long long)x->recon_failed,
+          (unsigned long long)x->write_failed,
           (unsigned long long)x->latency_skipped_clock,
           (unsigned long long)x->dump_errors,
           (unsigned long long)x->record_errors);

@@ -100,7 +100,8 @@ typedef struct hc_rx_report_extra {
   uint64_t replayed;        /* packet records replayed */
   uint64_t damaged;         /* damaged records skipped */
   uint64_t sessions;        /* recording sessions in the take */
-  uint64_t meshes, recon_failed, latency_skipped_clock; /* reconstruction */
+  uint64_t meshes, recon_failed, write_failed; /* reconstruction */
+  uint64_t latency_skipped_clock;
   uint64_t dump_errors, record_errors; /* masks, packets not written */
 } hc_rx_report_extra;
 
