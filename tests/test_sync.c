@@ -393,36 +393,6 @@ static void test_stall_burst(void **state) {
   hc_sync_free(s);
 }
 
-/* Camera 2's node counts one frame ahead of the others (a counter trigger
- * started a frame apart): its packet for rig frame q was captured at the
- * others' frame q - 1, 33 ms before them. Nothing moves (it is in line),
- * but its frames are counted as misaligned; the others', and a camera
- * merely 10 ms late, are not. 3 cameras every 33 ms, 40 frames. */
-static void test_misaligned_numbering(void **state) {
-  (void)state;
-  rec r = {0};
-  hc_sync *s = make(3, 3, 100, 0, &r);
-  uint64_t t0 = 5000 * 1000 * MS;
-  for (uint64_t f = 0; f < 40; f++) {
-    uint64_t at = 33 * f, ts = t0 + 33 * MS * f;
-    hc_sync_poll(s, at * MS);
-    commit_mask(s, 0, f, ts, at * MS);
-    commit_mask(s, 1, f, ts + 10 * MS, (at + 1) * MS);
-    commit_mask(s, 2, f + 1, ts, (at + 2) * MS);
-  }
-  hc_sync_flush(s, 100000 * MS);
-  assert_int_equal(hc_sync_camera(s, 0)->misaligned, 0);
-  assert_int_equal(hc_sync_camera(s, 1)->misaligned, 0);
-  /* every complete frame once the period is known (after the first) */
-  assert_true(hc_sync_camera(s, 2)->misaligned >= 35);
-  assert_true(hc_sync_camera(s, 2)->misaligned <= 39);
-  hc_sync_stats st;
-  hc_sync_get_stats(s, &st);
-  assert_int_equal(st.rebases + st.restarts, 0);
-  check_sum(s);
-  hc_sync_free(s);
-}
-
 /* 3 cameras every 33 ms (camera 1 first, 0 and 2 1 and 2 ms later) for
  * nframes; camera 1 is off for frames [off, on) and numbers from 0 again
  * at on (a restarted node). Capture times 5000 s + 33 ms x frame (0 with
@@ -626,7 +596,6 @@ int main(void) {
       cmocka_unit_test(test_other_trigger_first),
       cmocka_unit_test(test_rig_moves),
       cmocka_unit_test(test_stall_burst),
-      cmocka_unit_test(test_misaligned_numbering),
       cmocka_unit_test(test_restart),
       cmocka_unit_test(test_restart_no_timestamps),
       cmocka_unit_test(test_restart_early),

@@ -272,7 +272,7 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           "\"stale\": %llu, \"far_ahead\": %llu, \"restarts\": %llu, "
           "\"offset\": %lld, \"dropped\": %llu, \"missing\": %llu, "
           "\"jpeg\": %llu, \"status\": %llu, \"width\": %d, \"height\": %d, "
-          "\"size_changes\": %llu, \"misaligned\": %llu,\n"
+          "\"size_changes\": %llu,\n"
           "     \"rejected\": %llu, \"rejected_by_reason\": ",
           i, (unsigned long long)c->packets, (unsigned long long)c->silhouettes,
           (unsigned long long)s->accepted, (unsigned long long)s->late,
@@ -281,8 +281,7 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           (long long)s->offset, (unsigned long long)s->dropped,
           (unsigned long long)s->missing, (unsigned long long)c->jpeg,
           (unsigned long long)c->status, c->width, c->height,
-          (unsigned long long)c->size_changes,
-          (unsigned long long)s->misaligned, (unsigned long long)rej);
+          (unsigned long long)c->size_changes, (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
   fprintf(to,

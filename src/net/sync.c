@@ -5,7 +5,6 @@
 #include <string.h>
 
 #include "../codec/packet.h"
-#include "../core/log.h"
 
 /* Until a frame period is estimated the timeout is this (the issue's
  * fallback); estimates are clamped so that a burst or a pause cannot make
@@ -30,11 +29,9 @@ typedef struct {
   uint64_t max_seq;    /* newest own sequence in line (valid with have_max) */
   uint64_t last_in_ns; /* arrival of its last packet in line */
   int have_max, have_in;
-  int run;            /* consecutive out-of-line packets */
-  int run_back;       /* the run began with a jump back below max_seq */
-  uint64_t run_last;  /* camera sequence of the run's last packet */
-  int misaligned_run; /* handed-off frames in a row captured apart */
-  int misaligned_warned;
+  int run;           /* consecutive out-of-line packets */
+  int run_back;      /* the run began with a jump back below max_seq */
+  uint64_t run_last; /* camera sequence of the run's last packet */
 } track;
 
 struct hc_sync {
@@ -54,11 +51,6 @@ struct hc_sync {
   uint64_t max_open_seq, last_open_ns;
   int have_open;
   double period_ns;
-  /* Capture period from the median capture times of handed-off frames
-   * (check_capture_times): unlike period_ns, not moved by a camera that
-   * opens frames at its own numbering. */
-  double cap_period_ns;
-  uint64_t cap_seq, cap_med;
 };
 
 static const char *const drop_names[HC_SYNC_DROP_COUNT] = {
@@ -181,56 +173,6 @@ hc_image *hc_sync_scratch(hc_sync *s, int camera) {
 }
 
 /* Hands off (enough cameras) or drops (with reason) and frees the slot. */
-static int cmp_u64(const void *a, const void *b) {
-  uint64_t x = *(const uint64_t *)a, y = *(const uint64_t *)b;
-  return (x > y) - (x < y);
-}
-
-/* Cameras whose capture time lies more than half a period from the median
- * of the frame's (3 or more cameras with times, and a period estimate):
- * their silhouettes joined a frame of another instant. Counted; warned
- * about once a camera, after HC_SYNC_MISALIGNED_RUN frames in a row. */
-static void check_capture_times(hc_sync *s, const pending *p) {
-  int n = s->cfg.ncameras, m = 0;
-  uint64_t t[HC_PACKET_MAX_CAMERAS];
-  for (int c = 0; c < n; c++)
-    if (p->have[c] && p->ts[c])
-      t[m++] = p->ts[c];
-  if (m < 3)
-    return;
-  qsort(t, (size_t)m, sizeof *t, cmp_u64);
-  double med = (double)t[m / 2];
-  if (s->cap_med && p->seq > s->cap_seq && t[m / 2] > s->cap_med) {
-    double per = (med - (double)s->cap_med) / (double)(p->seq - s->cap_seq);
-    s->cap_period_ns = s->cap_period_ns > 0
-                           ? s->cap_period_ns + (per - s->cap_period_ns) / 8
-                           : per;
-  }
-  s->cap_seq = p->seq;
-  s->cap_med = t[m / 2];
-  if (s->cap_period_ns <= 0)
-    return;
-  for (int c = 0; c < n; c++) {
-    track *k = &s->tracks[c];
-    if (!p->have[c] || !p->ts[c])
-      continue;
-    double d = ((double)p->ts[c] - med) / s->cap_period_ns;
-    if (fabs(d) <= 0.5) {
-      k->misaligned_run = 0;
-      continue;
-    }
-    s->cams[c].misaligned++;
-    if (++k->misaligned_run == HC_SYNC_MISALIGNED_RUN &&
-        !k->misaligned_warned) {
-      k->misaligned_warned = 1;
-      hc_warn("camera %d: captured %+.1f frames from the other cameras in "
-              "%d frames in a row: its frame numbering is off (a node on a "
-              "counter or gpiod trigger started apart from the others?)",
-              c, d, HC_SYNC_MISALIGNED_RUN);
-    }
-  }
-}
-
 static void decide(hc_sync *s, pending *p, uint64_t now, hc_sync_drop why) {
   int n = s->cfg.ncameras;
   bit_put(s, p->seq, 1);
@@ -247,7 +189,6 @@ static void decide(hc_sync *s, pending *p, uint64_t now, hc_sync_drop why) {
     s->st.complete++;
   else
     s->st.partial++;
-  check_capture_times(s, p);
   for (int c = 0; c < n; c++)
     s->cams[c].missing += !p->have[c];
   if (s->cb)
@@ -592,8 +533,7 @@ void hc_sync_reset(hc_sync *s, uint64_t now_ns) {
     s->cams[c].offset = 0;
   s->started = s->have_open = 0;
   s->low = s->head = s->max_open_seq = s->last_open_ns = 0;
-  s->period_ns = s->cap_period_ns = 0;
-  s->cap_seq = s->cap_med = 0;
+  s->period_ns = 0;
 }
 
 int hc_sync_pending(const hc_sync *s) {

@@ -103,18 +103,12 @@ typedef struct hc_sync_stats {
 
 /* Per camera: packets accepted, late/duplicate/stale/far-ahead packets,
  * packets lost with a dropped frame, handed-off frames this camera was
- * missing in, times it was re-based alone, its current offset (rig
- * sequence - camera sequence), and handed-off frames in which its capture
- * time lay more than half a frame period from the median of the frame's
- * capture times (its numbering is off: a node on a counter or gpiod
- * trigger started apart from the others; warned about after
- * HC_SYNC_MISALIGNED_RUN frames in a row). */
-#define HC_SYNC_MISALIGNED_RUN 5
+ * missing in, times it was re-based alone, and its current offset (rig
+ * sequence - camera sequence). */
 typedef struct hc_sync_camera_stats {
   uint64_t accepted, late, duplicate, stale, far_ahead, dropped, missing;
   uint64_t restarts;
   int64_t offset;
-  uint64_t misaligned;
 } hc_sync_camera_stats;
 
 typedef struct hc_sync hc_sync;
