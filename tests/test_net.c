@@ -5,6 +5,10 @@
  * (message codec, bad messages counted, publisher to subscriber). */
 #include "testutil.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
 #include <string.h>
 #include <unistd.h>
 
@@ -123,6 +127,26 @@ static void test_send_receive(void **state) {
   hc_rx_free(rx);
 }
 
+/* 1 once a TCP connect to the port of endpoint "tcp://127.0.0.1:P" is
+ * refused (nobody listens), within 2 s. */
+static int wait_port_closed(const char *ep) {
+  const char *colon = strrchr(ep, ':');
+  struct sockaddr_in a = {.sin_family = AF_INET,
+                          .sin_port = htons((uint16_t)atoi(colon + 1)),
+                          .sin_addr.s_addr = htonl(INADDR_LOOPBACK)};
+  for (int k = 0; k < 200; k++) {
+    int fd = socket(AF_INET, SOCK_STREAM, 0);
+    if (fd < 0)
+      return 0;
+    int up = connect(fd, (struct sockaddr *)&a, sizeof a) == 0;
+    close(fd);
+    if (!up)
+      return 1;
+    usleep(10000);
+  }
+  return 0;
+}
+
 /* Nobody listens: with a queue of 8, 20 pushes drop the 12 oldest; when a
  * receiver binds, exactly sequences 12..19 arrive, in order. */
 static void test_drop_oldest(void **state) {
@@ -140,7 +164,11 @@ static void test_drop_oldest(void **state) {
       r = NULL;
   }
   assert_non_null(r);
-  hc_receiver_free(r); /* the port is now free and nobody listens */
+  hc_receiver_free(r);
+  /* zmq_close stops listening in ZeroMQ's I/O thread, later: until then a
+   * sender could connect to the old socket (ZeroMQ then takes SNDHWM
+   * messages and fewer are dropped). Wait until nobody listens. */
+  assert_true(wait_port_closed(ep));
   hc_sender_options so = {.endpoint = ep, .queue = 8};
   hc_sender *tx;
   assert_int_equal(hc_sender_new(&tx, &so), HC_OK);
