@@ -16,6 +16,7 @@
 
 #include "../src/capture/frames.h"
 #include "../src/capture/prefetch.h"
+#include "../src/core/fsutil.h"
 #include "../src/core/json.h"
 #include "../src/core/log.h"
 #include "../src/core/nameset.h"
@@ -239,25 +240,10 @@ static int parse_args(int argc, char **argv, seg_args *a) {
 }
 
 static int make_dir(const char *dir) {
-  char tmp[4096];
-  snprintf(tmp, sizeof tmp, "%s", dir);
-  for (char *p = tmp + 1; *p; p++)
-    if (*p == '/') {
-      *p = '\0';
-      mkdir(tmp, 0777);
-      *p = '/';
-    }
-  struct stat st;
-  if (mkdir(tmp, 0777) != 0 && errno != EEXIST) {
-    fprintf(stderr, "hullcast-seg: cannot create %s: %s\n", dir,
-            strerror(errno));
-    return -1;
-  }
-  if (stat(dir, &st) != 0 || !S_ISDIR(st.st_mode)) {
-    fprintf(stderr, "hullcast-seg: %s exists and is not a directory\n", dir);
-    return -1;
-  }
-  return 0;
+  if (hc_make_dirs(dir) == HC_OK)
+    return 0;
+  fprintf(stderr, "hullcast-seg: %s\n", hc_last_error());
+  return -1;
 }
 
 /* The folders an input's frames live in: the input itself for a

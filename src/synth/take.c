@@ -1,5 +1,7 @@
 #include "take.h"
 
+#include "../core/fsutil.h"
+
 #include <ctype.h>
 #include <dirent.h>
 #include <errno.h>
@@ -158,28 +160,6 @@ hc_status hc_take_render(hc_take *t, int cam, int f, hc_image *rgb,
   uint64_t key =
       hc_hash2(hc_hash2(t->o.seed, 1000 + (uint64_t)cam), (uint64_t)(f + 1));
   return hc_render(t->cur, &fr, &t->sensor, key, rgb, f < 0 ? NULL : gt);
-}
-
-/* mkdir -p for the output tree. */
-static hc_status make_dirs(const char *path) {
-  char buf[4096];
-  size_t n = strlen(path);
-  if (n == 0 || n >= sizeof buf)
-    return hc_fail(HC_E_INVAL, "output path too long or empty");
-  memcpy(buf, path, n + 1);
-  for (size_t i = 1; i <= n; i++) {
-    if (buf[i] != '/' && buf[i] != 0)
-      continue;
-    char c = buf[i];
-    buf[i] = 0;
-    struct stat st;
-    if (mkdir(buf, 0777) != 0 && errno != EEXIST)
-      return hc_fail(HC_E_IO, "%s: cannot create: %s", buf, strerror(errno));
-    if (stat(buf, &st) != 0 || !S_ISDIR(st.st_mode))
-      return hc_fail(HC_E_IO, "%s: not a directory", buf);
-    buf[i] = c;
-  }
-  return HC_OK;
 }
 
 /* ---- an earlier take in the output folder --------------------------- */
@@ -438,7 +418,7 @@ static hc_status write_camera(hc_take *t, int c, png_writer *pw,
   char path[4200], note[64];
   snprintf(path, sizeof path, "%s/cam%02d", t->o.out, c);
   if (!t->o.render_only) /* it writes rig.yml and truth/ only */
-    HC_TRY(make_dirs(path));
+    HC_TRY(hc_make_dirs(path));
   for (int f = -1; f < t->nframes; f++) {
     png_job j;
     memset(&j, 0, sizeof j);
@@ -479,7 +459,7 @@ hc_status hc_take_write(hc_take *t, hc_progress_fn progress, void *ctx) {
   if (earlier)
     HC_TRY(clear_take(t->o.out));
   snprintf(path, sizeof path, "%s/truth", t->o.out);
-  HC_TRY(make_dirs(path));
+  HC_TRY(hc_make_dirs(path));
   HC_TRY(write_rig(t));
   for (int f = 0; f < t->nframes; f++)
     HC_TRY(t->o.take == HC_TAKE_STUDIO ? hc_studio_truth(t, f, path)
