@@ -63,6 +63,7 @@ static int setup(void **state) {
     write_frame(name, i == 4 ? 30 : -1, W, H);
   }
   write_text("p/f2b.png");
+  write_frame("p/a_small.png", -1, W / 2, H / 2); /* read first, odd size */
   return 0;
 }
 
@@ -149,9 +150,12 @@ static void test_out_folder_refused(void **state) {
   assert_true(file_has("stderr.txt", "not a directory"));
 }
 
-/* Six plate frames, one not an image: the plate comes from the five
- * others (the median of four empty ones and one with a block is empty),
- * every good frame is segmented, the bad one named and counted. */
+/* Seven plate frames in name order: a_small (half size, read first), f0,
+ * f1, f2, f2b (not an image), f3, f4 (a block). The first six are the
+ * plate's: the odd-sized one is left out by the size most have (it used
+ * to set the size and leave out all the others), f2b as unreadable, so
+ * the plate is the median of four empty frames. Every good frame is
+ * segmented, the two bad ones named and counted. */
 static void test_plate_frames_skip_bad(void **state) {
   (void)state;
   int rc = seg("--plate-from-frames 6 --spread-k 0 --json --out o3 p");
@@ -159,7 +163,8 @@ static void test_plate_frames_skip_bad(void **state) {
     skip();
   assert_int_equal(rc, 1);
   assert_true(file_has("stderr.txt", "f2b.png"));
-  assert_true(file_has("stdout.txt", "\"frames\":5,\"failed\":1"));
+  assert_true(file_has("stderr.txt", "most plate frames are 64x48"));
+  assert_true(file_has("stdout.txt", "\"frames\":5,\"failed\":2"));
   assert_int_equal(mask_at("o3/f4.png", 36, 24), 255);
   assert_int_equal(mask_at("o3/f0.png", 36, 24), 0);
 }

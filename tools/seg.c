@@ -335,27 +335,36 @@ static hc_status plate_frame(hc_frames *fr, hc_image *img, char **path,
   return s;
 }
 
-/* Keeps the frames of the size most of them have (the earliest such on a
- * tie), naming the others; returns how many are kept, in order. */
+/* Keeps the frames of the size most of them have (on a tie, the size
+ * that got there first), naming the others; returns how many are kept,
+ * in order. Sizes are tallied over the few distinct ones (up to 65535
+ * frames: no pairwise comparison). */
 static int keep_common_size(hc_image *imgs, char **paths, int got) {
-  int best = 0, best_n = 0;
+  enum { KINDS = 16 };
+  int w[KINDS], h[KINDS], count[KINDS], kinds = 0, best = 0;
   for (int i = 0; i < got; i++) {
-    int c = 0;
-    for (int j = 0; j < got; j++)
-      c += imgs[j].width == imgs[i].width && imgs[j].height == imgs[i].height;
-    if (c > best_n)
-      best = i, best_n = c;
+    int k = 0;
+    while (k < kinds && (w[k] != imgs[i].width || h[k] != imgs[i].height))
+      k++;
+    if (k == kinds && kinds == KINDS)
+      continue; /* a 17th size: never the most common that matters */
+    if (k == kinds) {
+      w[k] = imgs[i].width, h[k] = imgs[i].height, count[k] = 0;
+      kinds++;
+    }
+    if (++count[k] > count[best])
+      best = k;
   }
-  int w = imgs[best].width, h = imgs[best].height, kept = 0;
+  int kept = 0;
   for (int i = 0; i < got; i++) {
-    if (imgs[i].width == w && imgs[i].height == h) {
+    if (imgs[i].width == w[best] && imgs[i].height == h[best]) {
       imgs[kept] = imgs[i];
       paths[kept++] = paths[i];
       continue;
     }
     hc_warn("%s: frame is %dx%d, most plate frames are %dx%d; not used for "
             "the plate",
-            paths[i], imgs[i].width, imgs[i].height, w, h);
+            paths[i], imgs[i].width, imgs[i].height, w[best], h[best]);
     hc_image_release(&imgs[i]);
     free(paths[i]);
   }
