@@ -203,6 +203,22 @@ static void dirty_scratch(hc_planes *p) {
  * 293 +- 0): threshold bin 293 (min_threshold 0). The red block is the
  * background of this frame; only the blue patch is foreground. Counting
  * all rows instead would give median 0 and a red foreground. */
+/* Planes for plate and frame on one path (stale scratch on the device),
+ * bgsub run with the threshold from the data alone (min_threshold 0). */
+static float threshold_case(hc_cl *cl, hc_planes *p, const hc_image *plate,
+                            const hc_image *frame) {
+  assert_int_equal(hc_planes_new(p, cl, plate->width, plate->height), HC_OK);
+  assert_int_equal(hc_planes_set_plate(p, plate), HC_OK);
+  assert_int_equal(hc_planes_set_frame(p, frame), HC_OK);
+  hc_bgsub_params prm = defaults;
+  prm.min_threshold = 0.0f;
+  float thr = 0;
+  if (cl)
+    dirty_scratch(p);
+  run_bgsub(cl, p, &prm, &thr);
+  return thr;
+}
+
 static void run_sampled_rows_case(hc_cl *cl) {
   int w = 21, h = 9;
   hc_image plate, frame;
@@ -212,15 +228,7 @@ static void run_sampled_rows_case(hc_cl *cl) {
   tu_rect(&frame, 0, 0, 14, h, 200, 50, 50);
   tu_rect(&frame, 15, 2, 20, 3, 0, 0, 200);
   hc_planes p;
-  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
-  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
-  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
-  hc_bgsub_params prm = defaults;
-  prm.min_threshold = 0.0f;
-  float thr = 0;
-  if (cl)
-    dirty_scratch(&p);
-  run_bgsub(cl, &p, &prm, &thr);
+  float thr = threshold_case(cl, &p, &plate, &frame);
   for (int y = 0; y < h; y++)
     for (int x = 0; x < w; x++) {
       int fg = y == 2 && x >= 15 && x < 20;
@@ -268,14 +276,8 @@ static void run_step8_case(hc_cl *cl) {
   for (int y = 0; y < h; y += 8)
     tu_rect(&frame, 0, y, 1400, y + 1, 200, 50, 50);
   hc_planes p;
-  assert_int_equal(hc_planes_new(&p, cl, w, h), HC_OK);
-  assert_int_equal(hc_planes_set_plate(&p, &plate), HC_OK);
-  assert_int_equal(hc_planes_set_frame(&p, &frame), HC_OK);
-  hc_bgsub_params prm = defaults;
-  prm.min_threshold = 0.0f;
-  float thr = 0;
-  run_bgsub(cl, &p, &prm, &thr);
-  assert_float_equal(thr, 294.0f / 512.0f, 1e-6f);
+  assert_float_equal(threshold_case(cl, &p, &plate, &frame), 294.0f / 512.0f,
+                     1e-6f);
   assert_int_equal(tu_count(&p.label, HC_FG), 0);
   hc_planes_release(&p);
   hc_image_release(&plate);

@@ -114,8 +114,7 @@ static void write_masks(void) {
 
 static int setup(void **state) {
   (void)state;
-  const char *b = getenv("HC_BIN_DIR");
-  snprintf(bin, sizeof bin, "%s", b && *b ? b : "build/bin");
+  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   write_masks();
@@ -125,9 +124,7 @@ static int setup(void **state) {
 static int teardown(void **state) {
   (void)state;
   kill_all();
-  char cmd[600];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  if (system(cmd) != 0)
+  if (tu_rm_rf(dir) != 0)
     fprintf(stderr, "could not remove %s\n", dir);
   /* No hc_zmq_shutdown(): after a failed check a socket may still be
    * open and zmq_ctx_term would wait for it forever. */

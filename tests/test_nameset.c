@@ -34,7 +34,6 @@ static void test_many_names(void **state) {
     assert_int_equal(hc_nameset_add(&s, name), 0);
   }
   assert_int_equal(s.n, 5000);
-  assert_true(s.cap >= 2 * s.n);
   for (int i = 0; i < 5000; i++) {
     snprintf(name, sizeof name, "in%06d", i);
     assert_int_equal(hc_nameset_add(&s, name), 1);

@@ -534,10 +534,7 @@ static void write_mask(const char *dir, const char *name, int w, int h,
 static void write_text(const char *dir, const char *name) {
   char path[600];
   snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("not an image\n", f);
-  fclose(f);
+  tu_write_text(path, "not an image\n");
 }
 
 static void remove_files(const char *dir, const char *const *names, int n) {

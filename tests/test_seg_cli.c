@@ -34,16 +34,12 @@ static void write_frame(const char *name, int x0, int w, int h) {
 static void write_text(const char *name) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "w");
-  assert_non_null(f);
-  fputs("not an image\n", f);
-  fclose(f);
+  tu_write_text(path, "not an image\n");
 }
 
 static int setup(void **state) {
   (void)state;
-  const char *b = getenv("HC_BIN_DIR");
-  snprintf(bin, sizeof bin, "%s", b && *b ? b : "build/bin");
+  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   const char *sub[] = {"a", "b", "c", "p"};
@@ -69,9 +65,7 @@ static int setup(void **state) {
 
 static int teardown(void **state) {
   (void)state;
-  char cmd[1200];
-  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
-  return system(cmd) == 0 ? 0 : -1;
+  return tu_rm_rf(dir);
 }
 
 /* Exit status of hullcast-seg --cpu --quiet ARGS (run in dir), stdout to

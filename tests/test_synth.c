@@ -1385,27 +1385,32 @@ static int present(const char *dir, const char *name) {
 static void put_file(const char *dir, const char *name) {
   char p[256];
   snprintf(p, sizeof p, "%s/%s", dir, name);
-  FILE *f = fopen(p, "w");
-  assert_non_null(f);
-  fputs("the user's\n", f);
-  assert_int_equal(fclose(f), 0);
+  tu_write_text(p, "the user's\n");
+}
+
+/* The take a command line (which must parse) describes, made and
+ * written: the first failure's status. */
+static hc_status run_line(const char *line) {
+  hc_synth_opts o;
+  int help;
+  assert_int_equal(parse(line, &o, &help), HC_OK);
+  hc_take *t;
+  hc_status s = hc_take_new(&t, &o);
+  if (s == HC_OK) {
+    s = hc_take_write(t, NULL, NULL);
+    hc_take_free(t);
+  }
+  return s;
 }
 
 /* A 32x24 take of `cams` cameras and `frames` frames into dir. */
 static hc_status write_small(const char *dir, const char *take, int cams,
                              int frames, int overwrite) {
-  char line[256];
+  char line[512];
   snprintf(line, sizeof line,
            "%s --out %s --size 32x24 --cameras %d --frames %d --quiet%s", take,
            dir, cams, frames, overwrite ? " --overwrite" : "");
-  hc_synth_opts o;
-  int help;
-  assert_int_equal(parse(line, &o, &help), HC_OK);
-  hc_take *t;
-  assert_int_equal(hc_take_new(&t, &o), HC_OK);
-  hc_status s = hc_take_write(t, NULL, NULL);
-  hc_take_free(t);
-  return s;
+  return run_line(line);
 }
 
 /* A second take into a folder that holds one: refused, the first take
@@ -1490,16 +1495,7 @@ static void test_voxel_too_fine_writes_nothing(void **state) {
            "studio --out %s --size 32x24 --cameras 1 --frames 10 --quiet "
            "--voxel 0.001 --motion arms",
            dir);
-  hc_synth_opts o;
-  int help;
-  assert_int_equal(parse(line, &o, &help), HC_OK);
-  hc_take *t;
-  hc_status s = hc_take_new(&t, &o);
-  if (s == HC_OK) {
-    s = hc_take_write(t, NULL, NULL);
-    hc_take_free(t);
-  }
-  assert_int_equal(s, HC_E_INVAL);
+  assert_int_equal(run_line(line), HC_E_INVAL);
   assert_non_null(strstr(hc_last_error(), "--voxel"));
   assert_int_equal(rmdir(dir), 0); /* nothing at all */
 }

@@ -88,6 +88,19 @@ static inline void tu_write_text(const char *path, const char *text) {
   assert_int_equal(fclose(f), 0);
 }
 
+/* The tools' folder for tests that run them: $HC_BIN_DIR, else build/bin. */
+static inline void tu_bin_dir(char *out, size_t len) {
+  const char *b = getenv("HC_BIN_DIR");
+  snprintf(out, len, "%s", b && *b ? b : "build/bin");
+}
+
+/* rm -rf dir (a test's temporary tree); 0 when removed. */
+static inline int tu_rm_rf(const char *dir) {
+  char cmd[4200];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", dir);
+  return system(cmd) == 0 ? 0 : -1;
+}
+
 /* One OpenCL runtime per test program (building kernels is the slow part). */
 static hc_cl *tu_cl_shared;
 static inline hc_cl *tu_cl(void) {
