@@ -7,9 +7,10 @@
 #define BGSUB_SUBS 4
 
 /* Spherical difference of 8 pixels: sin(angle) * conf + wb * brightness
- * term, over one division (hc_bgsub_diff: the same operations in the same
- * order). */
-inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
+ * term, as numerator and denominator (hc_bgsub_parts: the same operations
+ * in the same order). */
+inline float8 bgsub_parts8(hc_rgb8 f, hc_rgb8 b, float wb, float dw,
+                           float8 *den) {
   float8 ff = f.r * f.r + f.g * f.g + f.b * f.b;
   float8 pp = b.r * b.r + b.g * b.g + b.b * b.b;
   float8 cx = f.g * b.b - f.b * b.g, cy = f.b * b.r - f.r * b.b;
@@ -23,7 +24,14 @@ inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
   float8 cd = dw > 0.0f ? m + dw : (float8)(1.0f);
   float8 nb16 = nb + 16.0f;
   float8 num = cr * cn * nb16 + wb * fabs(nf - nb) * q * cd;
-  return num / (q * cd * nb16);
+  *den = q * cd * nb16;
+  return num;
+}
+
+/* The difference itself (hc_bgsub_diff). */
+inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
+  float8 den, num = bgsub_parts8(f, b, wb, dw, &den);
+  return num / den;
 }
 
 /* Bins (hc_bgsub_bin) of the 8 pixels at px. */
@@ -88,7 +96,8 @@ __kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
 
 /* Foreground: above the frame's robust threshold tb and above the pixel's
  * own spread learned with the plate. Sampled rows take their bins from
- * bgsub_bins, the others work them out; padding lanes stay 0. */
+ * bgsub_bins, the others compare without the division (hc_bgsub_above);
+ * padding lanes stay 0. */
 __kernel void bgsub_label(__global const uchar *frame,
                           __global const uchar *plate,
                           __global const ushort *bins,
@@ -97,13 +106,19 @@ __kernel void bgsub_label(__global const uchar *frame,
                           float dw) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
-  int8 bin;
-  if (y % step == 0)
-    bin = convert_int8(
-        *(__global const ushort8 *)(bins + (size_t)(y / step) * pitch + x0));
-  else
-    bin = bgsub_bins8(frame, plate, px, wb, dw);
   int8 own = convert_int8(*(__global const uchar8 *)(spread + px));
-  int8 fg = bin > (int8)(tb) & bin > own & hc_lanes_inside(x0, width);
+  int8 t = max(own, (int8)(tb));
+  int8 fg;
+  if (y % step == 0) {
+    int8 bin = convert_int8(
+        *(__global const ushort8 *)(bins + (size_t)(y / step) * pitch + x0));
+    fg = bin > t;
+  } else {
+    float8 den, num = bgsub_parts8(hc_load_rgb8(frame, px),
+                                   hc_load_rgb8(plate, px), wb, dw, &den);
+    fg = (t < HC_BGSUB_BINS - 1) &
+         (num * 512.0f >= convert_float8(t + 1) * den);
+  }
+  fg &= hc_lanes_inside(x0, width);
   *(__global uchar8 *)(label + px) = as_uchar8(convert_char8(fg));
 }

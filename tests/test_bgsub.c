@@ -49,6 +49,45 @@ static void test_threshold_by_hand(void **state) {
   assert_int_equal(hc_bgsub_threshold_bin(h, &p), 51);
 }
 
+static void test_above_by_hand(void **state) {
+  (void)state;
+  /* d = 3 / 512 exactly lies in bin 3: above 2, not above 3. */
+  assert_true(hc_bgsub_above(3.0f, 512.0f, 2));
+  assert_false(hc_bgsub_above(3.0f, 512.0f, 3));
+  /* d = 1 / 3 is bin 170 (170.67): above 170 only up to t = 169. */
+  assert_true(hc_bgsub_above(1.0f, 3.0f, 169));
+  assert_false(hc_bgsub_above(1.0f, 3.0f, 170));
+  /* The last bin holds everything from 1023 / 512 up: nothing is above
+   * it, however large d is. */
+  assert_true(hc_bgsub_above(1.9999f, 1.0f, HC_BGSUB_BINS - 2));
+  assert_false(hc_bgsub_above(100.0f, 1.0f, HC_BGSUB_BINS - 1));
+  /* Identical pixels: d = 0 is above no threshold. */
+  const uint8_t b[3] = {100, 150, 100};
+  float den, num = hc_bgsub_parts(b, b, 0.5f, 40.0f, &den);
+  assert_true(den > 0.0f);
+  assert_false(hc_bgsub_above(num, den, 0));
+}
+
+/* The comparison without division agrees with the binned difference on
+ * seeded colour pairs and every threshold that the pairs' bins border. */
+static void test_above_matches_bins(void **state) {
+  (void)state;
+  uint32_t seed = 7;
+  int differ = 0;
+  for (int i = 0; i < 20000; i++) {
+    uint8_t f[3], b[3];
+    for (int c = 0; c < 3; c++) {
+      f[c] = (uint8_t)((seed = seed * 1664525u + 1013904223u) >> 24);
+      b[c] = (uint8_t)((seed = seed * 1664525u + 1013904223u) >> 24);
+    }
+    float den, num = hc_bgsub_parts(f, b, 0.5f, 40.0f, &den);
+    int bin = hc_bgsub_bin(num / den);
+    for (int t = bin - 1; t <= bin; t++)
+      differ += t >= 0 && hc_bgsub_above(num, den, t) != (bin > t);
+  }
+  assert_int_equal(differ, 0);
+}
+
 /* bgsub on the device (and the label fetched back) with cl, else the C
  * reference: the label ends up on the host either way. */
 static void run_bgsub(hc_cl *cl, hc_planes *p, const hc_bgsub_params *prm,
@@ -361,6 +400,8 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_diff_by_hand),
       cmocka_unit_test(test_threshold_by_hand),
+      cmocka_unit_test(test_above_by_hand),
+      cmocka_unit_test(test_above_matches_bins),
       cmocka_unit_test(test_spread),
       cmocka_unit_test(test_rect_ref),
       cmocka_unit_test(test_rect_cl),

@@ -7,8 +7,8 @@
  * exact in float, unlike 1 - cos^2 near parallel colours), conf = m / (m +
  * dark_weight); the kernel (bgsub_diff8) does the same operations in the
  * same order. */
-float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb,
-                    float dark_weight) {
+float hc_bgsub_parts(const uint8_t *f, const uint8_t *b, float wb,
+                     float dark_weight, float *den) {
   float fr = f[0], fg = f[1], fb = f[2], br = b[0], bg = b[1], bb = b[2];
   float ff = fr * fr + fg * fg + fb * fb;
   float pp = br * br + bg * bg + bb * bb;
@@ -24,7 +24,14 @@ float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb,
   float cd = dark_weight > 0.0f ? m + dark_weight : 1.0f;
   float nb16 = nb + 16.0f;
   float num = cr * cn * nb16 + wb * fabsf(nf - nb) * q * cd;
-  return num / (q * cd * nb16);
+  *den = q * cd * nb16;
+  return num;
+}
+
+float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float wb,
+                    float dark_weight) {
+  float den, num = hc_bgsub_parts(f, b, wb, dark_weight, &den);
+  return num / den;
 }
 
 int hc_bgsub_bin(float d) {
@@ -59,7 +66,9 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   HC_TRY(hc_planes_need_host_frame(p, "bgsub"));
   uint32_t hist[HC_BGSUB_BINS] = {0};
   /* Written for clarity: the difference is computed twice, once for the
-   * histogram and once for the decision. */
+   * histogram and once for the decision. The decision takes the sampled
+   * rows' bins, as the kernel does, and the other rows' difference without
+   * its division (hc_bgsub_above). */
   int step = hc_bgsub_row_step(p->width, p->height);
   for (int y = 0; y < p->height; y += step)
     for (int x = 0; x < p->width; x++) {
@@ -72,12 +81,17 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
   for (int y = 0; y < p->height; y++) {
     uint8_t *out = hc_image_row(&p->label, y);
     for (int x = 0; x < p->width; x++) {
-      float d = hc_bgsub_diff(hc_image_px(&p->frame, x, y),
-                              hc_image_px(&p->plate, x, y),
-                              prm->brightness_weight, prm->dark_weight);
-      int bin = hc_bgsub_bin(d);
+      const uint8_t *f = hc_image_px(&p->frame, x, y);
+      const uint8_t *b = hc_image_px(&p->plate, x, y);
       int local = *hc_image_px(&p->spread, x, y); /* per-pixel floor */
-      out[x] = bin > tb && bin > local ? HC_FG : HC_BG;
+      int t = tb > local ? tb : local, fg;
+      float den, num = hc_bgsub_parts(f, b, prm->brightness_weight,
+                                      prm->dark_weight, &den);
+      if (y % step == 0)
+        fg = hc_bgsub_bin(num / den) > t;
+      else
+        fg = hc_bgsub_above(num, den, t);
+      out[x] = fg ? HC_FG : HC_BG;
     }
   }
   if (threshold)

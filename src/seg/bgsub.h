@@ -33,10 +33,19 @@ static inline int hc_bgsub_row_step(int width, int height) {
  * each over every 16th sampled row: enough for 2-16 compute units. */
 #define HC_BGSUB_GROUPS 16
 
-/* Difference of one pixel (0..255 channels). */
+/* Difference of one pixel (0..255 channels): hc_bgsub_parts' num / den. */
 float hc_bgsub_diff(const uint8_t *f, const uint8_t *b, float brightness_weight,
                     float dark_weight);
+/* Numerator of the difference; its denominator (> 0) in *den. */
+float hc_bgsub_parts(const uint8_t *f, const uint8_t *b,
+                     float brightness_weight, float dark_weight, float *den);
 int hc_bgsub_bin(float d);
+/* bin(num / den) > t without the division: num * 512 >= (t + 1) * den,
+ * which differs from the binned form only where the two round apart. */
+static inline int hc_bgsub_above(float num, float den, int t) {
+  return t < HC_BGSUB_BINS - 1 &&
+         num * HC_BGSUB_BIN_SCALE >= (float)(t + 1) * den;
+}
 /* Robust rule: median m and MAD of the binned differences; foreground is
  * bin > floor(max(m + k * 1.4826 * MAD, min_threshold * 512)). Returns that
  * floor (the last background bin). */
