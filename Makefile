@@ -25,6 +25,9 @@ DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wil
 BINS     := $(TOOLS) $(DAEMONS)
 
 .PHONY: all deps test check-asan bench eval format lint clean tests fuzz install demo
+# Objects of the tools and tests are intermediate files to make: keep them,
+# or every later make recompiles and relinks each tool and test once.
+.SECONDARY:
 all: $(BINS) $(TESTS)
 
 deps:
@@ -110,7 +113,7 @@ fuzz:
 	@mkdir -p build-fuzz/corpus
 	clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
 	  -std=gnu11 -Wall -Wextra -Werror tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
-	  src/codec/silhouette.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
+	  src/codec/silhouette.c src/core/runs.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
 	build-fuzz/fuzz_packet -max_total_time=$(FUZZ_SECONDS) -max_len=4096 build-fuzz/corpus
 
 # Binaries, systemd units and example configs; DESTDIR and PREFIX as usual.

@@ -1,4 +1,4 @@
-/* hullcast-calib FORMAT INPUT --out RIG.yml [--image-size WxH] [--images DIR]
+/* hullcast-calib FORMAT INPUT --out RIG.yml (--image-size WxH | --images DIR)
  * Converts a data set's calibration into rig YAML (src/geom/calib.h). */
 #include <dirent.h>
 #include <getopt.h>
@@ -13,7 +13,7 @@
 
 static void usage(FILE *f) {
   fprintf(f, "usage: hullcast-calib tsinghua|middlebury|nerf|pmatrix INPUT "
-             "--out RIG.yml [--image-size WxH] [--images DIR]\n");
+             "--out RIG.yml (--image-size WxH | --images DIR)\n");
 }
 
 static int fail(const char *what) {
@@ -77,6 +77,9 @@ int main(int argc, char **argv) {
     }
   }
   if (optind + 2 != argc || !out || (!W && !images)) {
+    if (optind + 2 == argc && out)
+      fprintf(stderr, "hullcast-calib: error: need --image-size WxH or "
+                      "--images DIR (the image size is not in the file)\n");
     usage(stderr);
     return 2;
   }

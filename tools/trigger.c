@@ -24,7 +24,8 @@ static void usage(FILE *f) {
   fprintf(
       f, "usage: hullcast-trigger --chip CHIP --line N [--rate HZ] "
          "[--duty D] [--count N] [--log LEVEL]\n"
-         "  --chip CHIP   gpio chip: name, path, label or number (gpiochip0)\n"
+         "  --chip CHIP   gpio chip (required): name, path, label or number,\n"
+         "                e.g. gpiochip0\n"
          "  --line N      line offset on the chip (e.g. 17)\n"
          "  --rate HZ     pulses per second (default 30)\n"
          "  --duty D      high fraction of a period, 0..1 (default 0.5)\n"

@@ -376,8 +376,8 @@ void hc_fuse_usage(FILE *to) {
       "                         Nth, 2Nth, ... handed-off frame\n"
       "  --log-level L          error | warn | info | debug\n"
       "On SIGINT/SIGTERM and at the end of a replay the report is written;\n"
-      "exit status 0, 1 when an output was lost (a reconstruction failed,\n"
+      "exit status 0, 1 when an output was lost (a mesh not written,\n"
       "masks not dumped, packets not recorded, the preview or report not\n"
-      "written), 2 for bad options or an output path that cannot be "
-      "written.\n");
+      "written; frames without a hull are only counted), 2 for bad options\n"
+      "or an output path that cannot be written.\n");
 }

@@ -252,7 +252,7 @@ void hc_node_usage(FILE *to) {
       to,
       "usage: hullcast-node --camera N --source SRC --connect tcp://HOST:PORT\n"
       "         [--config FILE] [--fps F] [--loop] [--trigger T]\n"
-      "         [--plate FILE | --plate-frames K] [--profile studio|outdoor]\n"
+      "         [--plate FILE | --plate-frames K] [--profile studio]\n"
       "         [--passthrough] [--jpeg every|N|request|off]\n"
       "         [--control tcp://HOST:PORT] [segmentation options]\n\n"
       "SRC: v4l2:/dev/videoX | libcamera:ID | files:DIR | video:FILE | "
