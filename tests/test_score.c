@@ -662,6 +662,35 @@ static void test_tree_scan_and_stem(void **state) {
   assert_non_null(strstr(hc_last_error(), t.pred));
 }
 
+/* Empty folders list as nothing (no sort of a NULL array) and pair up to
+ * no pairs in every mode. */
+static void test_empty_folders(void **state) {
+  (void)state;
+  char root[] = "/tmp/hc_score_empty_XXXXXX", a[64], b[64];
+  assert_non_null(mkdtemp(root));
+  snprintf(a, sizeof a, "%s/p", root);
+  snprintf(b, sizeof b, "%s/g", root);
+  assert_int_equal(mkdir(a, 0700), 0);
+  assert_int_equal(mkdir(b, 0700), 0);
+  char **names = NULL;
+  size_t n = 1;
+  assert_int_equal(hc_list_images(a, &names, &n), HC_OK);
+  assert_int_equal(n, 0);
+  hc_names_release(names, n);
+  hc_eval_spec stem = {a, b, NULL, NULL, 0, 0, 0, 0};
+  hc_eval_spec scan = {a, b, "in%d.png", "gt%d.png", 0, 0, 0, 0};
+  hc_eval_pairs p;
+  assert_int_equal(hc_eval_pairs_build(&stem, &p), HC_OK);
+  assert_int_equal(p.n, 0);
+  hc_eval_pairs_release(&p);
+  assert_int_equal(hc_eval_pairs_build(&scan, &p), HC_OK);
+  assert_int_equal(p.n, 0);
+  hc_eval_pairs_release(&p);
+  rmdir(a);
+  rmdir(b);
+  rmdir(root);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_eq12_false_positives),
@@ -685,6 +714,7 @@ int main(void) {
       cmocka_unit_test(test_pair_by_stem),
       cmocka_unit_test(test_tree_range),
       cmocka_unit_test(test_tree_scan_and_stem),
+      cmocka_unit_test(test_empty_folders),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

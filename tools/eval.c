@@ -173,12 +173,12 @@ static void json_frame(const hc_eval_pair *p, hc_eval_outcome o,
 }
 
 static void json_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
-  printf("\n],\n\"summary\": {\"frames_scored\": %d, \"missing\": %d, "
-         "\"size_mismatch\": %d, \"unreadable\": %d, "
+  printf("\n],\n\"summary\": {\"pairs\": %zu, \"frames_scored\": %d, "
+         "\"missing\": %d, \"size_mismatch\": %d, \"unreadable\": %d, "
          "\"nothing_to_score\": %d, \"unmatched_pred\": %zu, "
          "\"unmatched_gt\": %zu, ",
-         s->scored, s->missing, s->size_mismatch, s->unreadable, s->empty,
-         pairs->unmatched_pred, pairs->unmatched_gt);
+         pairs->n, s->scored, s->missing, s->size_mismatch, s->unreadable,
+         s->empty, pairs->unmatched_pred, pairs->unmatched_gt);
   json_counts(&s->total, s->scored ? &s->overall : NULL);
   if (!s->scored) {
     printf(", \"iou_mean\": null, \"iou_min\": null, \"iou_max\": null, "
@@ -211,8 +211,11 @@ static void table_row(const char *name, const hc_score *c) {
 static void table_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   const hc_score *t = &s->total;
   const hc_metrics *m = &s->overall;
-  printf("frames scored %d; missing %d, size mismatch %d, unreadable %d",
-         s->scored, s->missing, s->size_mismatch, s->unreadable);
+  if (!pairs->n)
+    printf("nothing scored: no pairs");
+  else
+    printf("frames scored %d; missing %d, size mismatch %d, unreadable %d",
+           s->scored, s->missing, s->size_mismatch, s->unreadable);
   if (s->empty)
     printf(", nothing to score (all 85/170) %d", s->empty);
   if (pairs->unmatched_pred || pairs->unmatched_gt)
@@ -278,7 +281,14 @@ int main(int argc, char **argv) {
   hc_summary sum;
   hc_summary_init(&sum);
   run(&o, &pairs, &sum);
+  size_t npairs = pairs.n;
   hc_eval_pairs_release(&pairs);
+  if (npairs == 0) {
+    hc_error("nothing scored: no prediction and ground truth pair up in %s "
+             "and %s",
+             o.spec.pred_dir, o.spec.gt_dir);
+    return EXIT_NOTHING;
+  }
   if (sum.scored == 0) {
     hc_error("no frame could be scored");
     return EXIT_NOTHING;

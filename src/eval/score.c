@@ -484,7 +484,8 @@ static hc_status list_dir(const char *dir, int images_only, char ***names,
     *n = 0;
     return s;
   }
-  qsort(*names, *n, sizeof **names, name_cmp);
+  if (*n) /* qsort wants a valid pointer even for no elements */
+    qsort(*names, *n, sizeof **names, name_cmp);
   return HC_OK;
 }
 
