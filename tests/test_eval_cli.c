@@ -10,12 +10,25 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "../src/shim/opencv_shim.h"
+
 static char bin[1024], dir[] = "/tmp/hc_evalcli_XXXXXX";
 
 static void make_dir(const char *name) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s", dir, name);
   assert_int_equal(mkdir(path, 0700), 0);
+}
+
+/* An 8x6 mask (or RGB image), foreground from column x0 on. */
+static void write_mask(const char *name, int channels, int x0) {
+  hc_image m;
+  char path[1200];
+  assert_int_equal(hc_image_new(&m, 8, 6, channels), HC_OK);
+  tu_rect(&m, x0, 1, 8, 5, 255, 0, 0);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  assert_int_equal(hc_imwrite(path, &m), HC_OK);
+  hc_image_release(&m);
 }
 
 static int setup(void **state) {
@@ -73,9 +86,49 @@ static void test_empty_folders(void **state) {
   assert_true(file_has("stdout.txt", "nothing scored: no pairs"));
 }
 
+/* Stray names: 2147483647 overflows with --offset 1, -1 is no frame
+ * number; both are skipped and counted, the good pair still scores, and
+ * every listed frame has its number. */
+static void test_stray_frame_numbers(void **state) {
+  (void)state;
+  make_dir("s");
+  write_mask("s/in000001.png", 1, 4);
+  write_mask("s/in2147483647.png", 1, 4);
+  write_mask("s/in-00001.png", 1, 4);
+  write_mask("s/gt000002.png", 1, 4);
+  write_mask("s/gt000005.png", 1, 4);
+  int rc = eval("--json --map 'in%06d.png:gt%06d.png' --offset 1 s s");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stdout.txt", "\"frames_scored\": 1"));
+  assert_true(file_has("stdout.txt", "\"out_of_range\": 2"));
+  assert_true(file_has("stdout.txt", "\"unmatched_gt\": 1"));
+  assert_false(file_has("stdout.txt", "\"frame\": null"));
+  assert_true(file_has("stderr.txt", "in2147483647.png"));
+  assert_int_equal(eval("--map 'in%06d.png:gt%06d.png' --offset 1 s s"), 0);
+  assert_true(file_has("stdout.txt", "0 predictions, 1 ground truths"));
+}
+
+/* A pattern with a folder finds its files without --range too. */
+static void test_pattern_with_folder(void **state) {
+  (void)state;
+  make_dir("f");
+  make_dir("f/sub");
+  write_mask("f/sub/in3.png", 1, 4);
+  write_mask("f/gt3.png", 1, 4);
+  int rc = eval("--map 'sub/in%d.png:gt%d.png' f f");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stdout.txt", "frames scored 1;"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_empty_folders),
+      cmocka_unit_test(test_stray_frame_numbers),
+      cmocka_unit_test(test_pattern_with_folder),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

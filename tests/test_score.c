@@ -319,7 +319,7 @@ static void test_all_ignored_frame_not_scored(void **state) {
   assert_int_equal(hc_imwrite(pg, &out85), HC_OK);
   assert_int_equal(hc_imwrite(hp, &a), HC_OK);
   assert_int_equal(hc_imwrite(hg, &b), HC_OK);
-  hc_eval_pair pairs[2] = {{"p1", 1, pp, pg}, {"p2", 2, hp, hg}};
+  hc_eval_pair pairs[2] = {{"p1", 1, pp, pg, 1}, {"p2", 2, hp, hg, 1}};
   hc_summary s;
   hc_summary_init(&s);
   hc_eval_outcome o[2];
@@ -467,6 +467,13 @@ static void test_pair_by_pattern_offset(void **state) {
                    HC_OK);
   assert_string_equal(p.v[0].gt, "b/gt000001.png");
   hc_eval_pairs_release(&p);
+  const int minus[] = {-1}; /* a frame number, not "paired by name" */
+  assert_int_equal(hc_pair_by_pattern("a", "in%d.png", "b", "gt%d.png", 0,
+                                      minus, 1, &p),
+                   HC_OK);
+  assert_true(p.v[0].has_frame);
+  assert_int_equal(p.v[0].frame, -1);
+  hc_eval_pairs_release(&p);
   assert_int_equal(
       hc_pair_by_pattern("a", "in.png", "b", "gt%d.png", 0, frames, 1, &p),
       HC_E_INVAL);
@@ -500,7 +507,7 @@ static void test_pair_by_stem(void **state) {
   assert_string_equal(p.v[1].gt, "g/a-b.bmp");
   assert_string_equal(p.v[2].pred, "p/b.png");
   assert_string_equal(p.v[2].gt, "g/b.jpg");
-  assert_int_equal(p.v[2].frame, -1);
+  assert_int_equal(p.v[2].has_frame, 0);
   assert_int_equal(p.unmatched_pred, 2);
   assert_int_equal(p.unmatched_gt, 1);
   hc_eval_pairs_release(&p);
@@ -644,6 +651,11 @@ static void test_tree_scan_and_stem(void **state) {
   assert_int_equal(hc_eval_pairs_build(&sp, &p), HC_OK);
   assert_int_equal(p.n, 4);
   assert_int_equal(p.v[3].frame, 5);
+  assert_int_equal(p.unmatched_gt, 1); /* gt000004.png */
+  hc_eval_pairs_release(&p);
+  sp.offset = -1; /* 0 1 2 4 against truth 1..5: 3 and 5 left */
+  assert_int_equal(hc_eval_pairs_build(&sp, &p), HC_OK);
+  assert_int_equal(p.unmatched_gt, 2);
   hc_eval_pairs_release(&p);
   /* By stem: in* and gt* never meet. */
   hc_eval_spec st = {t.pred, t.gt, NULL, NULL, 0, 0, 0, 0};
@@ -691,6 +703,55 @@ static void test_empty_folders(void **state) {
   rmdir(root);
 }
 
+/* Scanning: names whose numbers are out of range (2147483647 would
+ * overflow with the offset, -1 is no frame) are skipped and counted, not
+ * fatal; a pattern's directories are scanned as well, before the %d
+ * component (listed) and after it (looked up). */
+static void test_scan_strays_and_dirs(void **state) {
+  (void)state;
+  char root[] = "/tmp/hc_score_scan_XXXXXX", d[5][96];
+  const char *sub[] = {"p", "g", "p/sub", "p/cam7", "g/cam8"};
+  assert_non_null(mkdtemp(root));
+  for (int i = 0; i < 5; i++) {
+    snprintf(d[i], sizeof d[i], "%s/%s", root, sub[i]);
+    assert_int_equal(mkdir(d[i], 0700), 0);
+  }
+  write_mask(d[0], "in000001.png", 8, 6, 4);
+  write_mask(d[0], "in2147483647.png", 8, 6, 4);
+  write_mask(d[0], "in-00001.png", 8, 6, 4);
+  write_mask(d[1], "gt000002.png", 8, 6, 4);
+  write_mask(d[2], "in000004.png", 8, 6, 4);
+  write_mask(d[3], "m.png", 8, 6, 4);
+  write_mask(d[4], "m.png", 8, 6, 4);
+  hc_eval_spec sp = {d[0], d[1], "in%06d.png", "gt%06d.png", 0, 0, 0, 1};
+  hc_eval_pairs p;
+  assert_int_equal(hc_eval_pairs_build(&sp, &p), HC_OK);
+  assert_int_equal(p.n, 1);
+  assert_int_equal(p.out_of_range, 2);
+  assert_true(p.v[0].has_frame);
+  assert_int_equal(p.v[0].frame, 1);
+  assert_int_equal(p.unmatched_gt, 0);
+  hc_eval_pairs_release(&p);
+  sp.pred_pattern = "sub/in%06d.png";
+  sp.offset = -2;
+  assert_int_equal(hc_eval_pairs_build(&sp, &p), HC_OK);
+  assert_int_equal(p.n, 1);
+  assert_string_equal(p.v[0].name, "sub/in000004.png");
+  assert_int_equal(p.unmatched_gt, 0);
+  hc_eval_pairs_release(&p);
+  hc_eval_spec cam = {root, d[1], "p/cam%d/m.png", "cam%d/m.png", 0, 0, 0, 1};
+  assert_int_equal(hc_eval_pairs_build(&cam, &p), HC_OK);
+  assert_int_equal(p.n, 1);
+  assert_int_equal(p.v[0].frame, 7);
+  assert_int_equal(p.unmatched_gt, 0); /* cam8: the pair of cam7 */
+  hc_eval_pairs_release(&p);
+  cam.offset = 0;
+  assert_int_equal(hc_eval_pairs_build(&cam, &p), HC_OK);
+  assert_int_equal(p.unmatched_gt, 1);
+  hc_eval_pairs_release(&p);
+  tu_rm_rf(root);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_eq12_false_positives),
@@ -715,6 +776,7 @@ int main(void) {
       cmocka_unit_test(test_tree_range),
       cmocka_unit_test(test_tree_scan_and_stem),
       cmocka_unit_test(test_empty_folders),
+      cmocka_unit_test(test_scan_strays_and_dirs),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -20,7 +20,11 @@ static const char usage_text[] =
     "\n"
     "  --map PRED:GT     pair by printf-style patterns with one %d each,\n"
     "                    e.g. 'in%06d.png:gt%06d.png'; frames from --range,\n"
-    "                    else every PRED_DIR name matching PRED\n"
+    "                    else every PRED_DIR name matching PRED (frame\n"
+    "                    numbers 0..1000000000; others are skipped) and\n"
+    "                    GT_DIR names matching GT count as without partner\n"
+    "                    when no prediction pairs with them; patterns may\n"
+    "                    hold folders ('sub/in%d.png', 'cam%d/m.png')\n"
     "  --range A-B       frames A..B (with --map); missing files are counted\n"
     "  --offset K        prediction frame n pairs with ground truth n+K\n"
     "  --per-frame       table row per frame (JSON always lists frames)\n"
@@ -150,7 +154,7 @@ static void json_frame(const hc_eval_pair *p, hc_eval_outcome o,
                        const hc_score *c, int first) {
   printf("%s\n  {\"name\": ", first ? "" : ",");
   hc_json_str(stdout, p->name);
-  if (p->frame >= 0)
+  if (p->has_frame)
     printf(", \"frame\": %d", p->frame);
   else
     printf(", \"frame\": null");
@@ -176,9 +180,10 @@ static void json_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   printf("\n],\n\"summary\": {\"pairs\": %zu, \"frames_scored\": %d, "
          "\"missing\": %d, \"size_mismatch\": %d, \"unreadable\": %d, "
          "\"nothing_to_score\": %d, \"unmatched_pred\": %zu, "
-         "\"unmatched_gt\": %zu, ",
+         "\"unmatched_gt\": %zu, \"out_of_range\": %zu, ",
          pairs->n, s->scored, s->missing, s->size_mismatch, s->unreadable,
-         s->empty, pairs->unmatched_pred, pairs->unmatched_gt);
+         s->empty, pairs->unmatched_pred, pairs->unmatched_gt,
+         pairs->out_of_range);
   json_counts(&s->total, s->scored ? &s->overall : NULL);
   if (!s->scored) {
     printf(", \"iou_mean\": null, \"iou_min\": null, \"iou_max\": null, "
@@ -221,6 +226,9 @@ static void table_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   if (pairs->unmatched_pred || pairs->unmatched_gt)
     printf("; without partner: %zu predictions, %zu ground truths",
            pairs->unmatched_pred, pairs->unmatched_gt);
+  if (pairs->out_of_range)
+    printf("; %zu names skipped (frame number outside 0..%d)",
+           pairs->out_of_range, HC_EVAL_FRAME_MAX);
   putchar('\n');
   if (!s->scored)
     return;

@@ -74,6 +74,10 @@ hc_status hc_pattern_check(const char *pattern) {
   return pattern_parse(pattern, &s, &e);
 }
 
+hc_status hc_pattern_span(const char *pattern, size_t *start, size_t *end) {
+  return pattern_parse(pattern, start, end);
+}
+
 hc_status hc_pattern_format(const char *pattern, int n, char *buf,
                             size_t size) {
   HC_TRY(hc_pattern_check(pattern));

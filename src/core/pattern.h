@@ -13,6 +13,9 @@
 #define HC_PATTERN_MAX 256
 
 hc_status hc_pattern_check(const char *pattern);
+/* Where the one conversion lies: pattern[*start, *end), e.g. [2, 6) for
+ * "in%06d.png". */
+hc_status hc_pattern_span(const char *pattern, size_t *start, size_t *end);
 /* Expands a pattern for n; HC_E_INVAL if it is bad or does not fit. */
 hc_status hc_pattern_format(const char *pattern, int n, char *buf, size_t size);
 /* True when name is exactly the expansion of pattern for some n (stored). */

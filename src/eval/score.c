@@ -9,6 +9,7 @@
 #include <strings.h>
 #include <sys/stat.h>
 
+#include "../core/log.h"
 #include "../shim/opencv_shim.h"
 
 /* ---- per-frame measures ---- */
@@ -266,9 +267,10 @@ void hc_eval_pairs_release(hc_eval_pairs *p) {
 /* Appends into storage sized by the caller. */
 static hc_status pairs_push(hc_eval_pairs *out, const char *pdir,
                             const char *pname, const char *gdir,
-                            const char *gname, int frame) {
+                            const char *gname, int has_frame, int frame) {
   hc_eval_pair *q = &out->v[out->n];
-  q->frame = frame;
+  q->has_frame = has_frame;
+  q->frame = has_frame ? frame : 0;
   q->name = strdup(pname);
   q->pred = join_path(pdir, pname);
   q->gt = join_path(gdir, gname);
@@ -331,7 +333,7 @@ static hc_status merge_stems(const char *pred_dir, const stem_ent *a, size_t na,
   while (i < na && j < nb) {
     int r = stem_cmp(&a[i], &b[j]);
     if (r == 0)
-      HC_TRY(pairs_push(out, pred_dir, a[i++].name, gt_dir, b[j++].name, -1));
+      HC_TRY(pairs_push(out, pred_dir, a[i++].name, gt_dir, b[j++].name, 0, 0));
     else if (r < 0)
       i++, out->unmatched_pred++;
     else
@@ -383,7 +385,7 @@ hc_status hc_pair_by_pattern(const char *pred_dir, const char *pred_pattern,
     if (s == HC_OK)
       s = hc_pattern_format(gt_pattern, (int)g, gn, sizeof gn);
     if (s == HC_OK)
-      s = pairs_push(out, pred_dir, pn, gt_dir, gn, frames[i]);
+      s = pairs_push(out, pred_dir, pn, gt_dir, gn, 1, frames[i]);
   }
   if (s != HC_OK)
     hc_eval_pairs_release(out);
@@ -436,13 +438,16 @@ void hc_names_release(char **names, size_t n) {
   free(names);
 }
 
-/* Keeps a regular, non-hidden file (optionally only images). */
-static int keep_entry(const char *dir, const char *name, int images_only) {
-  if (name[0] == '.' || (images_only && !is_image_name(name)))
+/* What a directory listing keeps (never hidden names). */
+typedef enum list_kind { LIST_IMAGES, LIST_FILES, LIST_DIRS } list_kind;
+
+static int keep_entry(const char *dir, const char *name, list_kind kind) {
+  if (name[0] == '.' || (kind == LIST_IMAGES && !is_image_name(name)))
     return 0;
   char *path = join_path(dir, name);
   struct stat st;
-  int ok = path && stat(path, &st) == 0 && S_ISREG(st.st_mode);
+  int ok = path && stat(path, &st) == 0 &&
+           (kind == LIST_DIRS ? S_ISDIR(st.st_mode) : S_ISREG(st.st_mode));
   free(path);
   return ok;
 }
@@ -463,7 +468,7 @@ static hc_status names_push(char ***v, size_t *n, size_t *cap,
   return HC_OK;
 }
 
-static hc_status list_dir(const char *dir, int images_only, char ***names,
+static hc_status list_dir(const char *dir, list_kind kind, char ***names,
                           size_t *n) {
   *names = NULL;
   *n = 0;
@@ -475,7 +480,7 @@ static hc_status list_dir(const char *dir, int images_only, char ***names,
   hc_status s = HC_OK;
   struct dirent *e;
   while (s == HC_OK && (e = readdir(d)))
-    if (keep_entry(dir, e->d_name, images_only))
+    if (keep_entry(dir, e->d_name, kind))
       s = names_push(names, n, &cap, e->d_name);
   closedir(d);
   if (s != HC_OK) {
@@ -490,7 +495,7 @@ static hc_status list_dir(const char *dir, int images_only, char ***names,
 }
 
 hc_status hc_list_images(const char *dir, char ***names, size_t *n) {
-  return list_dir(dir, 1, names, n);
+  return list_dir(dir, LIST_IMAGES, names, n);
 }
 
 static hc_status build_by_stem(const hc_eval_spec *sp, hc_eval_pairs *out) {
@@ -506,9 +511,88 @@ static hc_status build_by_stem(const hc_eval_spec *sp, hc_eval_pairs *out) {
   return s;
 }
 
-/* Frames of the range, or those whose names match in pred_dir (any
- * regular file: the pattern is the filter). */
-static hc_status spec_frames(const hc_eval_spec *sp, int **frames, size_t *n) {
+/* Literal text of pattern[0, len) with "%%" as '%'. */
+static void unescape_prefix(const char *pat, size_t len, char *out) {
+  size_t k = 0;
+  for (size_t i = 0; i < len; i++) {
+    out[k++] = pat[i];
+    if (pat[i] == '%' && i + 1 < len && pat[i + 1] == '%')
+      i++;
+  }
+  out[k] = 0;
+}
+
+/* Keeps the frames whose whole path (pattern under dir) is a regular
+ * file: for patterns with directories after the %d component. */
+static void keep_existing(const char *dir, const char *pattern, int *f,
+                          size_t *n) {
+  size_t k = 0;
+  for (size_t i = 0; i < *n; i++) {
+    char name[HC_EVAL_PATTERN_MAX + 64];
+    char *path = NULL;
+    if (hc_pattern_format(pattern, f[i], name, sizeof name) == HC_OK)
+      path = join_path(dir, name);
+    struct stat st;
+    if (path && stat(path, &st) == 0 && S_ISREG(st.st_mode))
+      f[k++] = f[i];
+    free(path);
+  }
+  *n = k;
+}
+
+/* Frame numbers of the files under dir that pattern names, ascending:
+ * lists the literal directories before the component with the %d and
+ * matches that component (any regular file: the pattern is the filter). */
+static hc_status scan_pattern(const char *dir, const char *pattern,
+                              int **frames, size_t *n) {
+  size_t s = 0, e = 0, cut = 0;
+  HC_TRY(hc_pattern_span(pattern, &s, &e));
+  for (size_t i = 0; i < s; i++)
+    cut = pattern[i] == '/' ? i + 1 : cut;
+  const char *after = strchr(pattern + e, '/');
+  size_t clen = after ? (size_t)(after - pattern) - cut : strlen(pattern + cut);
+  char sub[HC_EVAL_PATTERN_MAX], comp[HC_EVAL_PATTERN_MAX];
+  unescape_prefix(pattern, cut, sub);
+  memcpy(comp, pattern + cut, clen);
+  comp[clen] = 0;
+  char *where = join_path(dir, sub), **names = NULL;
+  size_t nn = 0;
+  hc_status st = where ? list_dir(where, after ? LIST_DIRS : LIST_FILES,
+                                  &names, &nn)
+                       : hc_fail(HC_E_NOMEM, "out of memory scanning %s", dir);
+  free(where);
+  if (st == HC_OK)
+    st = hc_pattern_scan(comp, (const char *const *)names, nn, frames, n);
+  hc_names_release(names, nn);
+  if (st == HC_OK && after)
+    keep_existing(dir, pattern, *frames, n);
+  return st;
+}
+
+/* Drops scanned frames outside 0..HC_EVAL_FRAME_MAX (a stray name must
+ * not stop the run, nor pass for "paired by name"), warning for each. */
+static size_t drop_out_of_range(const char *pattern, int *f, size_t *n) {
+  size_t k = 0;
+  for (size_t i = 0; i < *n; i++) {
+    if (f[i] >= 0 && f[i] <= HC_EVAL_FRAME_MAX) {
+      f[k++] = f[i];
+      continue;
+    }
+    char name[HC_EVAL_PATTERN_MAX + 64];
+    if (hc_pattern_format(pattern, f[i], name, sizeof name) != HC_OK)
+      snprintf(name, sizeof name, "frame %d", f[i]);
+    hc_warn("%s: frame number %d outside 0..%d: skipped", name, f[i],
+            HC_EVAL_FRAME_MAX);
+  }
+  size_t dropped = *n - k;
+  *n = k;
+  return dropped;
+}
+
+/* Frames of the range, or those whose names match in pred_dir. */
+static hc_status spec_frames(const hc_eval_spec *sp, int **frames, size_t *n,
+                             size_t *dropped) {
+  *dropped = 0;
   if (sp->has_range) {
     if (sp->first > sp->last || sp->first < 0 || sp->last > HC_EVAL_FRAME_MAX ||
         (long long)sp->last - sp->first + 1 > HC_EVAL_MAX_FRAMES)
@@ -520,13 +604,26 @@ static hc_status spec_frames(const hc_eval_spec *sp, int **frames, size_t *n) {
       (*frames)[i] = sp->first + (int)i;
     return HC_OK;
   }
-  char **names = NULL;
-  size_t nn = 0;
-  HC_TRY(list_dir(sp->pred_dir, 0, &names, &nn));
-  hc_status s = hc_pattern_scan(sp->pred_pattern, (const char *const *)names,
-                                nn, frames, n);
-  hc_names_release(names, nn);
-  return s;
+  HC_TRY(scan_pattern(sp->pred_dir, sp->pred_pattern, frames, n));
+  *dropped = drop_out_of_range(sp->pred_pattern, *frames, n);
+  return HC_OK;
+}
+
+/* Ground-truth frames in gt_dir that no prediction frame + offset names
+ * (both lists ascending). */
+static hc_status count_unmatched_gt(const hc_eval_spec *sp, const int *pf,
+                                    size_t np, size_t *unmatched) {
+  int *gf = NULL;
+  size_t ng = 0, i = 0;
+  HC_TRY(scan_pattern(sp->gt_dir, sp->gt_pattern, &gf, &ng));
+  *unmatched = 0;
+  for (size_t j = 0; j < ng; j++) {
+    while (i < np && (long long)pf[i] + sp->offset < gf[j])
+      i++;
+    *unmatched += !(i < np && (long long)pf[i] + sp->offset == gf[j]);
+  }
+  free(gf);
+  return HC_OK;
 }
 
 hc_status hc_eval_pairs_build(const hc_eval_spec *sp, hc_eval_pairs *out) {
@@ -538,11 +635,16 @@ hc_status hc_eval_pairs_build(const hc_eval_spec *sp, hc_eval_pairs *out) {
   if (!sp->pred_pattern)
     return build_by_stem(sp, out);
   int *frames = NULL;
-  size_t n = 0;
-  HC_TRY(spec_frames(sp, &frames, &n));
-  hc_status s = hc_pair_by_pattern(sp->pred_dir, sp->pred_pattern, sp->gt_dir,
-                                   sp->gt_pattern, sp->offset, frames, n, out);
+  size_t n = 0, dropped = 0, unmatched = 0;
+  HC_TRY(spec_frames(sp, &frames, &n, &dropped));
+  hc_status s = sp->has_range ? HC_OK
+                              : count_unmatched_gt(sp, frames, n, &unmatched);
+  if (s == HC_OK)
+    s = hc_pair_by_pattern(sp->pred_dir, sp->pred_pattern, sp->gt_dir,
+                           sp->gt_pattern, sp->offset, frames, n, out);
   free(frames);
+  out->out_of_range = dropped;
+  out->unmatched_gt = unmatched;
   return s;
 }
 

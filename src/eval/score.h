@@ -92,16 +92,23 @@ hc_status hc_offset_parse(const char *arg, int *offset);
 
 /* One prediction / ground-truth pair. */
 typedef struct hc_eval_pair {
-  char *name; /* prediction file name (label) */
-  int frame;  /* prediction frame number; -1 when paired by name */
-  char *pred; /* paths */
+  char *name;    /* prediction file name (label) */
+  int frame;     /* prediction frame number (when has_frame) */
+  char *pred;    /* paths */
   char *gt;
+  int has_frame; /* 0 when paired by name (any frame number is valid) */
 } hc_eval_pair;
 
 typedef struct hc_eval_pairs {
   hc_eval_pair *v;
   size_t n;
-  size_t unmatched_pred, unmatched_gt; /* by-name pairing only */
+  /* Files without a partner: by name both ways; by pattern without a
+   * range, the ground truths no scanned prediction pairs with (a
+   * prediction without truth is a pair, scored as missing). */
+  size_t unmatched_pred, unmatched_gt;
+  /* Scanned prediction names whose frame number lies outside
+   * 0..HC_EVAL_FRAME_MAX: skipped (with a warning each). */
+  size_t out_of_range;
 } hc_eval_pairs;
 
 void hc_eval_pairs_release(hc_eval_pairs *p);
@@ -119,7 +126,8 @@ hc_status hc_pair_by_pattern(const char *pred_dir, const char *pred_pattern,
                              const char *gt_dir, const char *gt_pattern,
                              int offset, const int *frames, size_t nframes,
                              hc_eval_pairs *out);
-/* Frame numbers of the names that match pattern, ascending (malloc'd). */
+/* Frame numbers of the names that match pattern, ascending (malloc'd);
+ * any int, negative ones included. */
 hc_status hc_pattern_scan(const char *pattern, const char *const *names,
                           size_t n, int **frames, size_t *nframes);
 
@@ -136,7 +144,10 @@ typedef struct hc_eval_spec {
 } hc_eval_spec;
 
 /* Pairs for a spec (by stem, or by pattern over the range or the frames
- * found in pred_dir). An empty result is not an error. */
+ * found in pred_dir). A pattern may hold directories: the literal ones
+ * before the component with the %d are listed ("sub/in%d.png" scans
+ * pred_dir/sub), the ones after it ("cam%d/m.png") are looked up per
+ * frame. An empty result is not an error. */
 hc_status hc_eval_pairs_build(const hc_eval_spec *spec, hc_eval_pairs *out);
 
 typedef enum hc_eval_outcome {
