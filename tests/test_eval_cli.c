@@ -124,11 +124,31 @@ static void test_pattern_with_folder(void **state) {
   assert_true(file_has("stdout.txt", "frames scored 1;"));
 }
 
+/* A missing option argument is named as such (getopt's own message and
+ * "unknown option" used to follow each other), status 2. */
+static void test_option_errors(void **state) {
+  (void)state;
+  int rc = eval("--map");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 2);
+  assert_true(file_has("stderr.txt", "--map needs an argument"));
+  assert_false(file_has("stderr.txt", "unknown option"));
+  assert_false(file_has("stderr.txt", "requires an argument"));
+  assert_int_equal(eval("--json --offset"), 2);
+  assert_true(file_has("stderr.txt", "--offset needs an argument"));
+  assert_int_equal(eval("--bogus a b"), 2);
+  assert_true(file_has("stderr.txt", "unknown option '--bogus'"));
+  assert_int_equal(eval("--json=1 a b"), 2);
+  assert_true(file_has("stderr.txt", "--json takes no argument"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_empty_folders),
       cmocka_unit_test(test_stray_frame_numbers),
       cmocka_unit_test(test_pattern_with_folder),
+      cmocka_unit_test(test_option_errors),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

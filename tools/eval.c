@@ -57,8 +57,31 @@ static int usage_error(const char *msg) {
   return EXIT_USAGE;
 }
 
+static const struct option longs[] = {
+    {"json", no_argument, NULL, 'j'},
+    {"per-frame", no_argument, NULL, 'p'},
+    {"map", required_argument, NULL, 'm'},
+    {"range", required_argument, NULL, 'r'},
+    {"offset", required_argument, NULL, 'o'},
+    {"help", no_argument, NULL, 'h'},
+    {NULL, 0, NULL, 0}};
+
+/* getopt's ':' and '?' (with a leading ':' it prints nothing itself):
+ * for a long option, optopt is the value of a known one, 0 otherwise
+ * (short options are all unknown). */
+static int option_error(int c, const char *arg) {
+  char msg[320];
+  int known = optopt && !strncmp(arg, "--", 2);
+  snprintf(msg, sizeof msg, "unknown option '%.256s'", arg);
+  for (const struct option *l = longs; known && l->name; l++)
+    if (l->val == optopt)
+      snprintf(msg, sizeof msg, "--%s %s", l->name,
+               c == ':' ? "needs an argument" : "takes no argument");
+  return usage_error(msg);
+}
+
 /* Applies one option; returns -1 to go on, else the exit status. */
-static int apply_option(int c, opts *o) {
+static int apply_option(int c, opts *o, const char *arg) {
   hc_status s = HC_OK;
   switch (c) {
   case 'j':
@@ -83,25 +106,17 @@ static int apply_option(int c, opts *o) {
     o->has_offset = 1;
     break;
   default:
-    return usage_error("unknown option");
+    return option_error(c, arg);
   }
   return s == HC_OK ? -1 : usage_error(hc_last_error());
 }
 
 /* Parses argv into o; returns -1 to go on, else the exit status. */
 static int parse_args(int argc, char **argv, opts *o) {
-  static const struct option longs[] = {
-      {"json", no_argument, NULL, 'j'},
-      {"per-frame", no_argument, NULL, 'p'},
-      {"map", required_argument, NULL, 'm'},
-      {"range", required_argument, NULL, 'r'},
-      {"offset", required_argument, NULL, 'o'},
-      {"help", no_argument, NULL, 'h'},
-      {NULL, 0, NULL, 0}};
   memset(o, 0, sizeof *o);
   int c, rc;
-  while ((c = getopt_long(argc, argv, "", longs, NULL)) != -1)
-    if ((rc = apply_option(c, o)) >= 0)
+  while ((c = getopt_long(argc, argv, ":", longs, NULL)) != -1)
+    if ((rc = apply_option(c, o, argv[optind - 1])) >= 0)
       return rc;
   if (argc - optind != 2)
     return usage_error("need PRED_DIR and GT_DIR");
