@@ -143,12 +143,30 @@ static void test_option_errors(void **state) {
   assert_true(file_has("stderr.txt", "--json takes no argument"));
 }
 
+/* A red-on-black RGB prediction is no mask: refused and named, not read
+ * as grey 76 (all background). */
+static void test_colour_mask_refused(void **state) {
+  (void)state;
+  make_dir("c");
+  make_dir("c/p");
+  make_dir("c/g");
+  write_mask("c/p/x.png", 3, 4);
+  write_mask("c/g/x.png", 1, 4);
+  int rc = eval("--json c/p c/g");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stdout.txt", "\"status\": \"unreadable\""));
+  assert_true(file_has("stdout.txt", "c/p/x.png: not a mask: 8-bit, 3"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_empty_folders),
       cmocka_unit_test(test_stray_frame_numbers),
       cmocka_unit_test(test_pattern_with_folder),
       cmocka_unit_test(test_option_errors),
+      cmocka_unit_test(test_colour_mask_refused),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

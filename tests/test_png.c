@@ -145,11 +145,84 @@ static void test_bad_arguments(void **state) {
   hc_image_release(&im);
 }
 
+/* A binary PGM (maxval 255 or 65535: 16-bit big-endian samples), value v
+ * everywhere but the last column, 255 there. */
+static void write_pgm(const char *path, int w, int h, int maxval, int v) {
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  fprintf(f, "P5\n%d %d\n%d\n", w, h, maxval);
+  for (int i = 0; i < w * h; i++) {
+    int x = i % w == w - 1 ? 255 : v;
+    if (maxval > 255)
+      fputc(x >> 8, f);
+    fputc(x & 255, f);
+  }
+  assert_int_equal(fclose(f), 0);
+}
+
+/* Masks as stored: grey and grey-in-RGB read as they are; red on black
+ * (grey 76 after conversion: background) and 16-bit 0/255 (1 after
+ * scaling) are refused, named, with their depth and channels, while
+ * hc_imread still converts them for its other callers. */
+static void test_mask_reading(void **state) {
+  (void)state;
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_mask_%d.png", (int)getpid());
+  hc_image rgb, m;
+  assert_int_equal(hc_image_new(&rgb, 6, 4, 3), HC_OK);
+  tu_rect(&rgb, 3, 0, 6, 4, 200, 200, 200);
+  assert_int_equal(hc_imwrite(path, &rgb), HC_OK);
+  assert_int_equal(hc_imread_mask(path, &m), HC_OK);
+  assert_int_equal(m.channels, 1);
+  assert_int_equal(*hc_image_px(&m, 4, 1), 200);
+  assert_int_equal(*hc_image_px(&m, 1, 1), 0);
+  hc_image_release(&m);
+  tu_rect(&rgb, 3, 0, 6, 4, 255, 0, 0);
+  assert_int_equal(hc_imwrite(path, &rgb), HC_OK);
+  assert_int_equal(hc_imread_mask(path, &m), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), path));
+  assert_non_null(strstr(hc_last_error(), "8-bit, 3 channels"));
+  assert_int_equal(hc_imread(path, &m, 1), HC_OK);
+  assert_int_equal(*hc_image_px(&m, 4, 1), 76);
+  hc_image_release(&m);
+  hc_image_release(&rgb);
+  remove(path);
+  snprintf(path, sizeof path, "/tmp/hc_test_mask_%d.pgm", (int)getpid());
+  write_pgm(path, 5, 3, 65535, 0);
+  assert_int_equal(hc_imread_mask(path, &m), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "16-bit, 1 channel"));
+  assert_int_equal(hc_imread(path, &m, 1), HC_OK);
+  assert_int_equal(*hc_image_px(&m, 4, 0), 1);
+  hc_image_release(&m);
+  write_pgm(path, 5, 3, 255, 0);
+  assert_int_equal(hc_imread_mask(path, &m), HC_OK);
+  assert_int_equal(*hc_image_px(&m, 4, 2), 255);
+  hc_image_release(&m);
+  remove(path);
+}
+
+/* An image OpenCV reads but hc_image refuses names the file. */
+static void test_oversized_image_named(void **state) {
+  (void)state;
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_wide_%d.pgm", (int)getpid());
+  write_pgm(path, 100000, 2, 255, 0);
+  hc_image m;
+  assert_int_equal(hc_imread(path, &m, 1), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), path));
+  assert_non_null(strstr(hc_last_error(), "100000x2"));
+  assert_int_equal(hc_imread_mask(path, &m), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), path));
+  remove(path);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_hand_worked_grey),
       cmocka_unit_test(test_round_trip),
       cmocka_unit_test(test_bad_arguments),
+      cmocka_unit_test(test_mask_reading),
+      cmocka_unit_test(test_oversized_image_named),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -148,7 +148,7 @@ int main(int argc, char **argv) {
   for (int i = 0; !rc && i < n; i++) {
     char path[4096];
     if (hc_pattern_format(masks, cams[i].id, path, sizeof path) != HC_OK ||
-        hc_imread(path, &im[i], 1) != HC_OK ||
+        hc_imread_mask(path, &im[i]) != HC_OK ||
         hc_view_from_rig(&v[i], &cams[i], &im[i]) != HC_OK)
       rc = fail("masks");
   }

@@ -670,8 +670,8 @@ hc_status hc_eval_score_pair(const hc_eval_pair *p, hc_score *out,
     return missing_fail(p, mp, mg);
   hc_image a, b;
   *outcome = HC_EVAL_UNREADABLE;
-  HC_TRY(hc_imread(p->pred, &a, 1));
-  hc_status s = hc_imread(p->gt, &b, 1);
+  HC_TRY(hc_imread_mask(p->pred, &a));
+  hc_status s = hc_imread_mask(p->gt, &b);
   if (s != HC_OK) {
     hc_image_release(&a);
     return s;

@@ -193,7 +193,7 @@ static hc_status load_masks(const offline_args *a, const hc_rig_camera *cams,
   for (int i = 0; i < n; i++) {
     char path[4096];
     HC_TRY(hc_pattern_format(a->masks, cams[i].id, path, sizeof path));
-    HC_TRY(hc_imread(path, &masks[i], 1));
+    HC_TRY(hc_imread_mask(path, &masks[i]));
   }
   return HC_OK;
 }

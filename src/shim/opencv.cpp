@@ -55,6 +55,59 @@ bool ends_with(const std::string &s, const char *suf) {
   return true;
 }
 
+/* The file as stored; HC_E_IO or HC_E_FORMAT naming it when unreadable. */
+hc_status read_unchanged(const char *path, cv::Mat *m) {
+  *m = cv::imread(path, cv::IMREAD_UNCHANGED);
+  if (!m->empty())
+    return HC_OK;
+  FILE *f = std::fopen(path, "rb");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
+  std::fclose(f);
+  return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
+}
+
+/* from_mat's failure (the image size) with the file named. */
+hc_status from_mat_named(const cv::Mat &m, hc_image *out, int channels, const char *path) {
+  hc_status s = from_mat(m, out, channels);
+  if (s != HC_OK) {
+    std::string why = hc_last_error();
+    return hc_fail(s, "%s: %s", path, why.c_str());
+  }
+  return HC_OK;
+}
+
+const char *depth_name(int depth) {
+  switch (depth) {
+  case CV_8U:
+    return "8-bit";
+  case CV_8S:
+    return "8-bit signed";
+  case CV_16U:
+    return "16-bit";
+  case CV_16S:
+    return "16-bit signed";
+  case CV_32S:
+    return "32-bit integer";
+  case CV_32F:
+    return "32-bit float";
+  default:
+    return "64-bit float";
+  }
+}
+
+/* Colour channels all equal and alpha (channel 3) opaque. */
+bool grey_in_colour(const cv::Mat &m) {
+  int ch = m.channels();
+  for (int y = 0; y < m.rows; y++) {
+    const uint8_t *p = m.ptr<uint8_t>(y);
+    for (int x = 0; x < m.cols; x++, p += ch)
+      if (p[1] != p[0] || p[2] != p[0] || (ch == 4 && p[3] != 255))
+        return false;
+  }
+  return true;
+}
+
 } // namespace
 
 extern "C" hc_status hc_imread(const char *path, hc_image *out, int channels) {
@@ -62,20 +115,40 @@ extern "C" hc_status hc_imread(const char *path, hc_image *out, int channels) {
   if (channels != 1 && channels != 3 && channels != 4)
     return hc_fail(HC_E_INVAL, "%s: bad channel request %d", path, channels);
   try {
-    cv::Mat m = cv::imread(path, cv::IMREAD_UNCHANGED);
-    if (m.empty()) {
-      FILE *f = std::fopen(path, "rb");
-      if (!f)
-        return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
-      std::fclose(f);
-      return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
-    }
+    cv::Mat m;
+    HC_TRY(read_unchanged(path, &m));
     if (m.depth() != CV_8U) {
       cv::Mat m8;
       m.convertTo(m8, CV_8U, m.depth() == CV_16U ? 1.0 / 257.0 : 1.0);
       m = m8;
     }
-    return from_mat(m, out, channels);
+    return from_mat_named(m, out, channels, path);
+  } catch (const std::exception &e) {
+    return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
+  }
+}
+
+extern "C" hc_status hc_imread_mask(const char *path, hc_image *out) {
+  std::memset(out, 0, sizeof *out);
+  try {
+    cv::Mat m;
+    HC_TRY(read_unchanged(path, &m));
+    int ch = m.channels();
+    bool ok = m.depth() == CV_8U && (ch == 1 || ((ch == 3 || ch == 4) && grey_in_colour(m)));
+    const char *detail = m.depth() != CV_8U || ch == 1 ? ""
+                         : ch == 4                     ? " (differing, or alpha not opaque)"
+                                                       : " (differing)";
+    if (!ok)
+      return hc_fail(HC_E_FORMAT,
+                     "%s: not a mask: %s, %d channel%s%s; masks are 8-bit grey or "
+                     "8-bit colour with equal channels",
+                     path, depth_name(m.depth()), ch, ch == 1 ? "" : "s", detail);
+    if (ch > 1) {
+      cv::Mat grey;
+      cv::extractChannel(m, grey, 0);
+      m = grey;
+    }
+    return from_mat_named(m, out, 1, path);
   } catch (const std::exception &e) {
     return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
   }

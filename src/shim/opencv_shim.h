@@ -11,6 +11,12 @@ extern "C" {
 
 /* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
 hc_status hc_imread(const char *path, hc_image *out, int channels);
+/* A mask as stored, 1 channel: 8-bit grey, or 8-bit colour whose channels
+ * are equal (grey saved as RGB or palette; alpha, if any, opaque).
+ * Colour, 16-bit or float images fail with HC_E_FORMAT naming the file,
+ * its sample depth and channels, where hc_imread would convert them
+ * (red on black to grey 76, i.e. background; 16-bit 255 to 1). */
+hc_status hc_imread_mask(const char *path, hc_image *out);
 /* Format from the extension: .png (core/png.h, level 1), .jpg/.jpeg
  * (quality 90), .bmp, .ppm. */
 hc_status hc_imwrite(const char *path, const hc_image *im);
