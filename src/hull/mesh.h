@@ -44,8 +44,15 @@ void hc_mesh_release(hc_mesh *m);
  * uchar count + int indices (the layout of src/synth/truth.h). */
 hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path);
 hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path);
-/* Reads binary little-endian or ASCII PLY with float/double x y z and
- * triangle (or polygon: fanned) faces. */
+/* Reads PLY 1.0, ascii or binary_little_endian: a vertex element with
+ * float or double x y z (finite as floats; other properties skipped by
+ * their types, lists too), an optional face element whose vertex_indices
+ * (or vertex_index) lists int or uint indices after an 8- or 32-bit
+ * count (list uchar int, uchar uint, int int; polygons fanned into
+ * triangles; other face properties skipped), and any other
+ * element skipped, in any order. Anything else fails with HC_E_FORMAT
+ * naming the file and the element, property or header line. Colours are
+ * not read (m->rgb stays NULL). */
 hc_status hc_mesh_load_ply(hc_mesh *m, const char *path);
 
 /* Signed volume (positive for outward-facing triangles). */
