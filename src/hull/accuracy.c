@@ -4,19 +4,24 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Fills a triangle: pixel (i, j) when its centre lies inside or on it. */
+static double min3(double a, double b, double c) { return fmin(a, fmin(b, c)); }
+static double max3(double a, double b, double c) { return fmax(a, fmax(b, c)); }
+
+/* Fills a triangle: pixel (i, j) when its centre lies inside or on it.
+ * The box is clamped to the image in double before it becomes int: a
+ * vertex near a camera plane projects to +-1e14, which no int holds. */
 static void fill_tri(hc_image *im, const double *a, const double *b,
                      const double *c) {
   double area = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
-  if (area == 0)
+  if (!(area != 0))
     return;
-  int x0 = (int)ceil(fmin(a[0], fmin(b[0], c[0]))),
-      x1 = (int)floor(fmax(a[0], fmax(b[0], c[0])));
-  int y0 = (int)ceil(fmin(a[1], fmin(b[1], c[1]))),
-      y1 = (int)floor(fmax(a[1], fmax(b[1], c[1])));
-  x0 = x0 < 0 ? 0 : x0, y0 = y0 < 0 ? 0 : y0;
-  x1 = x1 >= im->width ? im->width - 1 : x1;
-  y1 = y1 >= im->height ? im->height - 1 : y1;
+  double bx0 = fmax(ceil(min3(a[0], b[0], c[0])), 0);
+  double bx1 = fmin(floor(max3(a[0], b[0], c[0])), im->width - 1);
+  double by0 = fmax(ceil(min3(a[1], b[1], c[1])), 0);
+  double by1 = fmin(floor(max3(a[1], b[1], c[1])), im->height - 1);
+  if (!(bx0 <= bx1 && by0 <= by1))
+    return;
+  int x0 = (int)bx0, x1 = (int)bx1, y0 = (int)by0, y1 = (int)by1;
   double s = area > 0 ? 1 : -1;
   for (int y = y0; y <= y1; y++)
     for (int x = x0; x <= x1; x++) {
@@ -42,7 +47,9 @@ hc_status hc_accuracy_raster(const hc_mesh *m, const hc_view *v, hc_image *im) {
   }
   for (int i = 0; i < m->nv; i++) {
     double X[3] = {m->v[3 * i], m->v[3 * i + 1], m->v[3 * i + 2]};
-    ok[i] = (uint8_t)hc_view_project(v, X, &uv[2 * i], &uv[2 * i + 1]);
+    double *p = &uv[2 * i];
+    ok[i] =
+        hc_view_project(v, X, &p[0], &p[1]) && isfinite(p[0]) && isfinite(p[1]);
   }
   for (int f = 0; f < m->nf; f++) {
     const int *t = m->f + 3 * (size_t)f;
@@ -69,8 +76,17 @@ static int near_fg(const hc_image *mask, double u, double v, double r) {
   return 0;
 }
 
+/* Projected inside the image; NaN (from an infinite vertex) is not. */
+static int seen(const hc_view *v, const double X[3], double *u, double *w) {
+  return hc_view_project(v, X, u, w) && *u >= -0.5 && *w >= -0.5 &&
+         *u < v->width - 0.5 && *w < v->height - 0.5;
+}
+
 hc_status hc_accuracy_views(const hc_mesh *m, const hc_view *v, int n,
                             double radius, hc_view_accuracy *out) {
+  if (!(radius >= 0 && radius <= HC_ACCURACY_MAX_RADIUS))
+    return hc_fail(HC_E_INVAL, "accuracy: radius %g px outside 0..%d", radius,
+                   HC_ACCURACY_MAX_RADIUS);
   for (int c = 0; c < n; c++) {
     hc_view_accuracy *a = &out[c];
     memset(a, 0, sizeof *a);
@@ -90,8 +106,7 @@ hc_status hc_accuracy_views(const hc_mesh *m, const hc_view *v, int n,
     a->iou = uni ? (double)a->both_px / (double)uni : 1;
     for (int i = 0; i < m->nv; i++) {
       double X[3] = {m->v[3 * i], m->v[3 * i + 1], m->v[3 * i + 2]}, u, w;
-      if (!hc_view_project(&v[c], X, &u, &w) || u < -0.5 || w < -0.5 ||
-          u >= v[c].width - 0.5 || w >= v[c].height - 0.5)
+      if (!seen(&v[c], X, &u, &w))
         continue; /* not seen: this camera does not vote (view.h) */
       a->vertices++;
       a->vertices_in += near_fg(v[c].mask, u, w, radius);

@@ -16,7 +16,11 @@ typedef struct hc_view_accuracy {
   long vertices, vertices_in; /* projected in the image; within radius */
 } hc_view_accuracy;
 
-/* One entry per view (out[n]). radius: pixels (2 in issue 5). */
+/* Largest vertex radius: each vertex looks at (2r + 1)^2 mask pixels. */
+#define HC_ACCURACY_MAX_RADIUS 50
+
+/* One entry per view (out[n]). radius: pixels (2 in issue 5), 0 up to
+ * HC_ACCURACY_MAX_RADIUS (HC_E_INVAL otherwise, NaN included). */
 hc_status hc_accuracy_views(const hc_mesh *m, const hc_view *v, int n,
                             double radius, hc_view_accuracy *out);
 /* Renders the mesh's silhouette in view v into im (1 channel, 255 on). */
