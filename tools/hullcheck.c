@@ -6,7 +6,9 @@
  *   --rig RIG.yml --masks PATTERN --occ TRUTH.occ [--grid N] [--carve]
  *       hull occupancy at the ground-truth voxel centres against the
  *       synth take's occupancy grid (docs/synth.md). */
+#include <errno.h>
 #include <getopt.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,6 +26,14 @@ static int fail(const char *what) {
   return 1;
 }
 
+/* A share, or null / "-" for a camera that sees no vertex (-1). */
+static void print_share(double v, int json) {
+  if (v < 0)
+    printf(json ? "null" : "-");
+  else
+    printf(json ? "%.5f" : "%.2f %%", json ? v : 100 * v);
+}
+
 static int reproject(const hc_mesh *m, const hc_view *v, int n, double r,
                      int json) {
   hc_view_accuracy *a = calloc((size_t)n, sizeof *a);
@@ -31,26 +41,25 @@ static int reproject(const hc_mesh *m, const hc_view *v, int n, double r,
     free(a);
     return fail("accuracy");
   }
-  double sum = 0, mn = 1, vmin = 1;
+  double sum = 0, mn = 1, vmin = -1;
   if (!json)
-    printf("| camera | IoU | vertices within %.0f px |\n|---|---|---|\n", r);
+    printf("| camera | IoU | vertices within %g px |\n|---|---|---|\n", r);
   for (int c = 0; c < n; c++) {
-    double vin = a[c].vertices ? (double)a[c].vertices_in / a[c].vertices : 1;
+    double vin = a[c].vertices ? (double)a[c].vertices_in / a[c].vertices : -1;
     sum += a[c].iou;
     mn = a[c].iou < mn ? a[c].iou : mn;
-    vmin = vin < vmin ? vin : vmin;
-    if (json)
-      printf("{\"camera\":%d,\"iou\":%.5f,\"vertices_in\":%.5f}\n", a[c].id,
-             a[c].iou, vin);
-    else
-      printf("| %d | %.4f | %.2f %% |\n", a[c].id, a[c].iou, 100 * vin);
+    vmin = vin >= 0 && (vmin < 0 || vin < vmin) ? vin : vmin;
+    printf(json ? "{\"camera\":%d,\"iou\":%.5f,\"vertices_in\":"
+                : "| %d | %.4f | ",
+           a[c].id, a[c].iou);
+    print_share(vin, json);
+    printf(json ? "}\n" : " |\n");
   }
-  if (json)
-    printf("{\"mean_iou\":%.5f,\"min_iou\":%.5f,\"min_vertices_in\":%.5f}\n",
-           sum / n, mn, vmin);
-  else
-    printf("| mean | %.4f (min %.4f) | min %.2f %% |\n", sum / n, mn,
-           100 * vmin);
+  printf(json ? "{\"mean_iou\":%.5f,\"min_iou\":%.5f,\"min_vertices_in\":"
+              : "| mean | %.4f (min %.4f) | min ",
+         sum / n, mn);
+  print_share(vmin, json);
+  printf(json ? "}\n" : " |\n");
   free(a);
   return 0;
 }
@@ -102,63 +111,134 @@ static int occupancy(const hc_view *v, int n, const char *occ, int cells,
   return 0;
 }
 
-int main(int argc, char **argv) {
-  hc_log_set_program("hullcast-hullcheck");
-  const char *rig = NULL, *masks = NULL, *mesh = NULL, *occ = NULL;
-  double radius = 2;
-  int json = 0, cells = 128, carve = 0, c;
+static int usage(void) {
+  fprintf(stderr, "usage: hullcast-hullcheck --rig RIG --masks PATTERN "
+                  "(--mesh MESH.ply [--radius PX] [--json] | --occ F.occ "
+                  "[--grid N] [--carve])\n");
+  return 2;
+}
+
+/* --radius: a number of pixels, 0..HC_ACCURACY_MAX_RADIUS (strtod alone
+ * takes "nan", and atof made "abc" 0). */
+static int parse_radius(const char *s, double *r) {
+  char *end;
+  errno = 0;
+  *r = strtod(s, &end);
+  if (end == s || *end || errno || !isfinite(*r) || *r < 0 ||
+      *r > HC_ACCURACY_MAX_RADIUS) {
+    fprintf(stderr,
+            "hullcast-hullcheck: --radius '%s': expected pixels, 0..%d\n", s,
+            HC_ACCURACY_MAX_RADIUS);
+    return 0;
+  }
+  return 1;
+}
+
+/* --grid: cells along the longest side, 2..4096, digits only. */
+static int parse_grid(const char *s, int *cells) {
+  char *end;
+  errno = 0;
+  long v = strtol(s, &end, 10);
+  if (end == s || *end || errno || v < 2 || v > 4096) {
+    fprintf(stderr, "hullcast-hullcheck: --grid '%s': expected 2..4096\n", s);
+    return 0;
+  }
+  *cells = (int)v;
+  return 1;
+}
+
+/* A mesh without vertices or triangles has nothing to project: its
+ * shares would read as a perfect 100 %. */
+static int load_mesh(hc_mesh *m, const char *path) {
+  if (hc_mesh_load_ply(m, path) != HC_OK)
+    return fail("mesh");
+  if (m->nv && m->nf)
+    return 0;
+  fprintf(stderr,
+          "hullcast-hullcheck: error: mesh: %s: empty (%d vertices, "
+          "%d triangles)\n",
+          path, m->nv, m->nf);
+  return 1;
+}
+
+typedef struct args {
+  const char *rig, *masks, *mesh, *occ;
+  double radius;
+  int json, cells, carve;
+} args;
+
+/* 0: run; else the exit status (2: bad usage). */
+static int parse_args(int argc, char **argv, args *a) {
   static const struct option opts[] = {
       {"rig", 1, 0, 'r'},  {"masks", 1, 0, 'm'},  {"mesh", 1, 0, 'e'},
       {"occ", 1, 0, 'o'},  {"radius", 1, 0, 'R'}, {"json", 0, 0, 'j'},
       {"grid", 1, 0, 'g'}, {"carve", 0, 0, 'c'},  {0, 0, 0, 0}};
+  *a = (args){.radius = 2, .cells = 128};
+  int c;
   while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-    if (c == 'r')
-      rig = optarg;
-    else if (c == 'm')
-      masks = optarg;
-    else if (c == 'e')
-      mesh = optarg;
-    else if (c == 'o')
-      occ = optarg;
-    else if (c == 'R')
-      radius = atof(optarg);
-    else if (c == 'j')
-      json = 1;
-    else if (c == 'g')
-      cells = atoi(optarg);
-    else if (c == 'c')
-      carve = 1;
-    else
-      return 2;
+    switch (c) {
+    case 'r':
+      a->rig = optarg;
+      break;
+    case 'm':
+      a->masks = optarg;
+      break;
+    case 'e':
+      a->mesh = optarg;
+      break;
+    case 'o':
+      a->occ = optarg;
+      break;
+    case 'R':
+      if (!parse_radius(optarg, &a->radius))
+        return 2;
+      break;
+    case 'j':
+      a->json = 1;
+      break;
+    case 'g':
+      if (!parse_grid(optarg, &a->cells))
+        return 2;
+      break;
+    case 'c':
+      a->carve = 1;
+      break;
+    default:
+      return usage();
+    }
   }
-  if (!rig || !masks || (!mesh == !occ) || radius < 0 || cells < 2 ||
-      cells > 4096) {
-    fprintf(stderr, "usage: hullcast-hullcheck --rig RIG --masks PATTERN "
-                    "(--mesh MESH.ply [--radius PX] [--json] | --occ F.occ "
-                    "[--grid N] [--carve])\n");
-    return 2;
-  }
+  if (!a->rig || !a->masks || (!a->mesh == !a->occ) || optind < argc)
+    return usage();
+  return 0;
+}
+
+int main(int argc, char **argv) {
+  hc_log_set_program("hullcast-hullcheck");
+  args a;
+  int rc = parse_args(argc, argv, &a);
+  if (rc)
+    return rc;
   hc_rig_camera *cams;
   int n;
-  if (hc_rig_load(rig, &cams, &n) != HC_OK)
+  if (hc_rig_load(a.rig, &cams, &n) != HC_OK)
     return fail("rig");
   hc_image *im = calloc((size_t)n, sizeof *im);
   hc_view *v = calloc((size_t)n, sizeof *v);
-  int rc = !im || !v;
+  rc = !im || !v;
   for (int i = 0; !rc && i < n; i++) {
     char path[4096];
-    if (hc_pattern_format(masks, cams[i].id, path, sizeof path) != HC_OK ||
+    if (hc_pattern_format(a.masks, cams[i].id, path, sizeof path) != HC_OK ||
         hc_imread_mask(path, &im[i]) != HC_OK ||
         hc_view_from_rig(&v[i], &cams[i], &im[i]) != HC_OK)
       rc = fail("masks");
   }
   hc_mesh m = {0};
-  if (!rc && mesh) {
-    rc = hc_mesh_load_ply(&m, mesh) != HC_OK ? fail("mesh") : 0;
+  if (!rc && a.mesh) {
+    rc = load_mesh(&m, a.mesh);
     if (!rc)
-      rc = reproject(&m, v, n, radius, json);
+      rc = reproject(&m, v, n, a.radius, a.json);
   } else if (!rc)
-    rc = occupancy(v, n, occ, cells, carve);
+    rc = occupancy(v, n, a.occ, a.cells, a.carve);
   hc_mesh_release(&m);
   for (int i = 0; im && i < n; i++)
     hc_image_release(&im[i]);
