@@ -178,6 +178,59 @@ static void test_occupancy(void **state) {
   hc_occ_release(&g);
 }
 
+/* Writes head and then n bytes of v to path. */
+static void write_occ(const char *path, const char *head, size_t n, int v) {
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  fputs(head, f);
+  for (size_t i = 0; i < n; i++)
+    fputc(v, f);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* What hc_occ_read refuses: a NaN origin, an infinite or absurd voxel, a
+ * size %d would wrap (4294967358 read as 62), bytes after the voxels,
+ * voxels other than 0/1; and a header promising 512 Mi voxels in a short
+ * file fails on the file size, before allocating. */
+static void test_occupancy_read_checks(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_occ_XXXXXX", path[64];
+  assert_non_null(mkdtemp(dir));
+  snprintf(path, sizeof path, "%s/b.occ", dir);
+  hc_occ g;
+  write_occ(path, "HCOCC 1\n2 1 1\n0.5 -1 0 0.01\n", 2, 1);
+  assert_int_equal(hc_occ_read(&g, path), HC_OK);
+  assert_int_equal(g.nx, 2);
+  hc_occ_release(&g);
+  static const struct {
+    const char *head;
+    size_t n;
+    int v;
+    const char *why;
+  } bad[] = {
+      {"HCOCC 1\n1 1 1\nnan 0 0 1\n", 1, 1, "line 3"},
+      {"HCOCC 1\n1 1 1\n0 0 0 inf\n", 1, 1, "line 3"},
+      {"HCOCC 1\n1 1 1\n0 0 0 1e-300\n", 1, 1, "line 3"},
+      {"HCOCC 1\n1 1 1\n1e300 0 0 1\n", 1, 1, "beyond"},
+      {"HCOCC 1\n4294967358 1 1\n0 0 0 1\n", 62, 0, "line 2"},
+      {"HCOCC 1\n1 1 1 1\n0 0 0 1\n", 1, 0, "line 2"},
+      {"HCOCC 1\n1 1 1\n0 0 0 1\n", 2, 0, "2 bytes of voxel data"},
+      {"HCOCC 1\n1 1 1\n0 0 0 1\n", 0, 0, "0 bytes of voxel data"},
+      {"HCOCC 1\n1 1 1\n0 0 0 1\n", 1, 2, "voxel 0 is 2"},
+      {"HCOCC 1\n512 1024 1024\n0 0 0 0.01\n", 8, 0, "the header says"},
+      {"HCOCC 10\n1 1 1\n0 0 0 1\n", 1, 0, "not an HCOCC 1"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    write_occ(path, bad[i].head, bad[i].n, bad[i].v);
+    assert_int_equal(hc_occ_read(&g, path), HC_E_FORMAT);
+    if (!strstr(hc_last_error(), bad[i].why))
+      fail_msg("case %zu: '%s' lacks '%s'", i, hc_last_error(), bad[i].why);
+    assert_null(g.v);
+  }
+  unlink(path);
+  rmdir(dir);
+}
+
 /* ---- independent ray casting, double precision ------------------------ */
 
 static double dot3(const double a[3], const double b[3]) {
@@ -1540,6 +1593,7 @@ int main(void) {
       cmocka_unit_test(test_floor_grid_by_hand),
       cmocka_unit_test(test_floor_grid_rays),
       cmocka_unit_test(test_occupancy),
+      cmocka_unit_test(test_occupancy_read_checks),
       cmocka_unit_test(test_studio_labels),
       cmocka_unit_test(test_outdoor_labels),
       cmocka_unit_test(test_mask_is_occupancy_projection),

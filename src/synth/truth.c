@@ -1,6 +1,7 @@
 #include "truth.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -8,6 +9,11 @@
 #include <sys/stat.h>
 
 #define OCC_MAX_VOXELS (512u * 1024u * 1024u)
+/* What hc_occ_read accepts beyond what the writer needs (--voxel is
+ * 0.001..0.5): metres. */
+#define OCC_MIN_VOXEL 1e-6
+#define OCC_MAX_VOXEL 1e3
+#define OCC_MAX_EXTENT 1e6
 
 hc_status hc_occ_dims(const hc_prim *p, int n, double voxel, int dim[3],
                       double origin[3]) {
@@ -104,24 +110,95 @@ hc_status hc_occ_write(const hc_occ *g, const char *path) {
   return hc_truth_close(f, path);
 }
 
+/* One header line, newline included; 0 when it does not fit. */
+static int occ_line(FILE *f, char *buf, size_t len) {
+  if (!fgets(buf, (int)len, f))
+    return 0;
+  size_t n = strlen(buf);
+  return n > 0 && buf[n - 1] == '\n';
+}
+
+/* n numbers separated by blanks, then the newline: ints 1..INT_MAX
+ * (strtol, not %d, which wraps 4294967358 to 62) or finite reals. */
+static int occ_numbers(const char *line, int n, int *iv, double *dv) {
+  const char *p = line;
+  for (int k = 0; k < n; k++) {
+    char *end;
+    errno = 0;
+    if (iv) {
+      long v = strtol(p, &end, 10);
+      if (end == p || errno || v < 1 || v > INT_MAX)
+        return 0;
+      iv[k] = (int)v;
+    } else {
+      dv[k] = strtod(p, &end);
+      if (end == p || errno == ERANGE || !isfinite(dv[k]))
+        return 0;
+    }
+    p = end;
+  }
+  return !strcmp(p, "\n");
+}
+
+/* The three header lines: size, origin and voxel in range. */
+static hc_status occ_header(FILE *f, const char *path, hc_occ *g) {
+  char l1[16], l2[128], l3[256];
+  int dim[3];
+  double r[4];
+  if (!occ_line(f, l1, sizeof l1) || strcmp(l1, "HCOCC 1\n"))
+    return hc_fail(HC_E_FORMAT, "%s: not an HCOCC 1 occupancy grid", path);
+  if (!occ_line(f, l2, sizeof l2) || !occ_numbers(l2, 3, dim, NULL) ||
+      (double)dim[0] * dim[1] * dim[2] > OCC_MAX_VOXELS)
+    return hc_fail(HC_E_FORMAT,
+                   "%s: line 2 must be nx ny nz, each 1 or more, at most %u "
+                   "voxels",
+                   path, OCC_MAX_VOXELS);
+  if (!occ_line(f, l3, sizeof l3) || !occ_numbers(l3, 4, NULL, r) ||
+      !(r[3] >= OCC_MIN_VOXEL && r[3] <= OCC_MAX_VOXEL))
+    return hc_fail(HC_E_FORMAT,
+                   "%s: line 3 must be ox oy oz voxel, finite, voxel %g..%g m",
+                   path, OCC_MIN_VOXEL, OCC_MAX_VOXEL);
+  for (int a = 0; a < 3; a++)
+    if (!(fabs(r[a]) + dim[a] * r[3] <= OCC_MAX_EXTENT))
+      return hc_fail(HC_E_FORMAT, "%s: grid beyond %g m of the origin", path,
+                     OCC_MAX_EXTENT);
+  g->nx = dim[0], g->ny = dim[1], g->nz = dim[2];
+  memcpy(g->origin, r, sizeof g->origin);
+  g->voxel = r[3];
+  return HC_OK;
+}
+
+/* Exactly n voxel bytes of 0 or 1 follow; the file's size is checked
+ * before anything is allocated. */
+static hc_status occ_body(FILE *f, const char *path, hc_occ *g, size_t n) {
+  struct stat st;
+  long at = ftell(f);
+  if (fstat(fileno(f), &st) == 0 && S_ISREG(st.st_mode) && at >= 0 &&
+      (uint64_t)st.st_size - (uint64_t)at != n)
+    return hc_fail(HC_E_FORMAT,
+                   "%s: %lld bytes of voxel data, the header says %zu", path,
+                   (long long)st.st_size - at, n);
+  if (!(g->v = malloc(n)))
+    return hc_fail(HC_E_NOMEM, "%s: no memory", path);
+  if (fread(g->v, 1, n, f) != n)
+    return hc_fail(HC_E_FORMAT, "%s: truncated voxel data", path);
+  if (fgetc(f) != EOF)
+    return hc_fail(HC_E_FORMAT, "%s: bytes after the voxel data", path);
+  for (size_t i = 0; i < n; i++)
+    if (g->v[i] > 1)
+      return hc_fail(HC_E_FORMAT, "%s: voxel %zu is %d (0 or 1)", path, i,
+                     g->v[i]);
+  return HC_OK;
+}
+
 hc_status hc_occ_read(hc_occ *g, const char *path) {
   memset(g, 0, sizeof *g);
   FILE *f = fopen(path, "rb");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot open: %s", path, strerror(errno));
-  int ver = 0;
-  hc_status s = HC_OK;
-  if (fscanf(f, "HCOCC %d %d %d %d %lf %lf %lf %lf", &ver, &g->nx, &g->ny,
-             &g->nz, &g->origin[0], &g->origin[1], &g->origin[2],
-             &g->voxel) != 8 ||
-      ver != 1 || fgetc(f) != '\n' || g->nx < 1 || g->ny < 1 || g->nz < 1 ||
-      (double)g->nx * g->ny * g->nz > OCC_MAX_VOXELS || !(g->voxel > 0))
-    s = hc_fail(HC_E_FORMAT, "%s: not an HCOCC 1 occupancy grid", path);
-  size_t n = s == HC_OK ? (size_t)g->nx * g->ny * g->nz : 0;
-  if (s == HC_OK && !(g->v = malloc(n)))
-    s = hc_fail(HC_E_NOMEM, "%s: no memory", path);
-  if (s == HC_OK && fread(g->v, 1, n, f) != n)
-    s = hc_fail(HC_E_FORMAT, "%s: truncated voxel data", path);
+  hc_status s = occ_header(f, path, g);
+  if (s == HC_OK)
+    s = occ_body(f, path, g, (size_t)g->nx * g->ny * g->nz);
   fclose(f);
   if (s != HC_OK)
     hc_occ_release(g);

@@ -37,7 +37,10 @@ hc_status hc_occ_build(hc_occ *g, const hc_prim *p, int n, double voxel);
 hc_status hc_occ_dims(const hc_prim *p, int n, double voxel, int dim[3],
                       double origin[3]);
 hc_status hc_occ_write(const hc_occ *g, const char *path);
-/* Reads and checks a file written by hc_occ_write. */
+/* Reads and checks a file written by hc_occ_write: each of nx ny nz 1 or
+ * more (at most 512 Mi voxels), origin finite, voxel 1e-6..1e3 m, the
+ * grid within 1e6 m, exactly nx*ny*nz bytes of 0 or 1 after the header
+ * (the file size is checked before allocating). HC_E_FORMAT otherwise. */
 hc_status hc_occ_read(hc_occ *g, const char *path);
 void hc_occ_release(hc_occ *g);
 /* Occupancy at a world point (0 outside the grid). */
