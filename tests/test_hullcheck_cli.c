@@ -27,8 +27,12 @@ static void write_rig(void) {
   const double at[2][3] = {{0, 0, 0}, {0, 0, 8}};
   char path[1200];
   for (int c = 0; c < 2; c++) {
-    hc_pinhole p = {.width = 64, .height = 48, .fx = 100, .fy = 100,
-                    .cx = 31.5, .cy = 23.5};
+    hc_pinhole p = {.width = 64,
+                    .height = 48,
+                    .fx = 100,
+                    .fy = 100,
+                    .cx = 31.5,
+                    .cy = 23.5};
     assert_int_equal(hc_pose_look_at(p.R, p.t, eye[c], at[c], up), HC_OK);
     hc_rig_from_pinhole(&rc[c], c, &p);
     hc_image m;
@@ -114,13 +118,11 @@ static void test_bad_values_refused(void **state) {
     skip();
   assert_int_equal(rc, 2);
   assert_true(file_has("stderr.txt", "--radius 'nan'"));
-  const char *bad[] = {"--mesh tri.ply --radius abc",
-                       "--mesh tri.ply --radius 1e5",
-                       "--mesh tri.ply --radius inf",
-                       "--mesh tri.ply --radius 2px",
-                       "--occ x.occ --grid 12abc",
-                       "--occ x.occ --grid 1e3",
-                       "--mesh tri.ply stray"};
+  const char *bad[] = {
+      "--mesh tri.ply --radius abc", "--mesh tri.ply --radius 1e5",
+      "--mesh tri.ply --radius inf", "--mesh tri.ply --radius 2px",
+      "--occ x.occ --grid 12abc",    "--occ x.occ --grid 1e3",
+      "--mesh tri.ply stray"};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
     assert_int_equal(check(bad[i]), 2);
   assert_int_equal(check("--mesh tri.ply --radius 2.5"), 0);

@@ -468,9 +468,9 @@ static void test_pair_by_pattern_offset(void **state) {
   assert_string_equal(p.v[0].gt, "b/gt000001.png");
   hc_eval_pairs_release(&p);
   const int minus[] = {-1}; /* a frame number, not "paired by name" */
-  assert_int_equal(hc_pair_by_pattern("a", "in%d.png", "b", "gt%d.png", 0,
-                                      minus, 1, &p),
-                   HC_OK);
+  assert_int_equal(
+      hc_pair_by_pattern("a", "in%d.png", "b", "gt%d.png", 0, minus, 1, &p),
+      HC_OK);
   assert_true(p.v[0].has_frame);
   assert_int_equal(p.v[0].frame, -1);
   hc_eval_pairs_release(&p);

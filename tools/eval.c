@@ -57,14 +57,13 @@ static int usage_error(const char *msg) {
   return EXIT_USAGE;
 }
 
-static const struct option longs[] = {
-    {"json", no_argument, NULL, 'j'},
-    {"per-frame", no_argument, NULL, 'p'},
-    {"map", required_argument, NULL, 'm'},
-    {"range", required_argument, NULL, 'r'},
-    {"offset", required_argument, NULL, 'o'},
-    {"help", no_argument, NULL, 'h'},
-    {NULL, 0, NULL, 0}};
+static const struct option longs[] = {{"json", no_argument, NULL, 'j'},
+                                      {"per-frame", no_argument, NULL, 'p'},
+                                      {"map", required_argument, NULL, 'm'},
+                                      {"range", required_argument, NULL, 'r'},
+                                      {"offset", required_argument, NULL, 'o'},
+                                      {"help", no_argument, NULL, 'h'},
+                                      {NULL, 0, NULL, 0}};
 
 /* getopt's ':' and '?' (with a leading ':' it prints nothing itself):
  * for a long option, optopt is the value of a known one, 0 otherwise

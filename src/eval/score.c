@@ -557,9 +557,9 @@ static hc_status scan_pattern(const char *dir, const char *pattern,
   comp[clen] = 0;
   char *where = join_path(dir, sub), **names = NULL;
   size_t nn = 0;
-  hc_status st = where ? list_dir(where, after ? LIST_DIRS : LIST_FILES,
-                                  &names, &nn)
-                       : hc_fail(HC_E_NOMEM, "out of memory scanning %s", dir);
+  hc_status st =
+      where ? list_dir(where, after ? LIST_DIRS : LIST_FILES, &names, &nn)
+            : hc_fail(HC_E_NOMEM, "out of memory scanning %s", dir);
   free(where);
   if (st == HC_OK)
     st = hc_pattern_scan(comp, (const char *const *)names, nn, frames, n);
@@ -637,14 +637,16 @@ hc_status hc_eval_pairs_build(const hc_eval_spec *sp, hc_eval_pairs *out) {
   int *frames = NULL;
   size_t n = 0, dropped = 0, unmatched = 0;
   HC_TRY(spec_frames(sp, &frames, &n, &dropped));
-  hc_status s = sp->has_range ? HC_OK
-                              : count_unmatched_gt(sp, frames, n, &unmatched);
+  hc_status s =
+      sp->has_range ? HC_OK : count_unmatched_gt(sp, frames, n, &unmatched);
   if (s == HC_OK)
     s = hc_pair_by_pattern(sp->pred_dir, sp->pred_pattern, sp->gt_dir,
                            sp->gt_pattern, sp->offset, frames, n, out);
   free(frames);
-  out->out_of_range = dropped;
-  out->unmatched_gt = unmatched;
+  if (s == HC_OK) {
+    out->out_of_range = dropped;
+    out->unmatched_gt = unmatched;
+  }
   return s;
 }
 

@@ -92,9 +92,9 @@ hc_status hc_offset_parse(const char *arg, int *offset);
 
 /* One prediction / ground-truth pair. */
 typedef struct hc_eval_pair {
-  char *name;    /* prediction file name (label) */
-  int frame;     /* prediction frame number (when has_frame) */
-  char *pred;    /* paths */
+  char *name; /* prediction file name (label) */
+  int frame;  /* prediction frame number (when has_frame) */
+  char *pred; /* paths */
   char *gt;
   int has_frame; /* 0 when paired by name (any frame number is valid) */
 } hc_eval_pair;
