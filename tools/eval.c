@@ -20,7 +20,11 @@ static const char usage_text[] =
     "\n"
     "  --map PRED:GT     pair by printf-style patterns with one %d each,\n"
     "                    e.g. 'in%06d.png:gt%06d.png'; frames from --range,\n"
-    "                    else every PRED_DIR name matching PRED\n"
+    "                    else every PRED_DIR name matching PRED (frame\n"
+    "                    numbers 0..1000000000; others are skipped) and\n"
+    "                    GT_DIR names matching GT count as without partner\n"
+    "                    when no prediction pairs with them; patterns may\n"
+    "                    hold folders ('sub/in%d.png', 'cam%d/m.png')\n"
     "  --range A-B       frames A..B (with --map); missing files are counted\n"
     "  --offset K        prediction frame n pairs with ground truth n+K\n"
     "  --per-frame       table row per frame (JSON always lists frames)\n"
@@ -53,8 +57,30 @@ static int usage_error(const char *msg) {
   return EXIT_USAGE;
 }
 
+static const struct option longs[] = {{"json", no_argument, NULL, 'j'},
+                                      {"per-frame", no_argument, NULL, 'p'},
+                                      {"map", required_argument, NULL, 'm'},
+                                      {"range", required_argument, NULL, 'r'},
+                                      {"offset", required_argument, NULL, 'o'},
+                                      {"help", no_argument, NULL, 'h'},
+                                      {NULL, 0, NULL, 0}};
+
+/* getopt's ':' and '?' (with a leading ':' it prints nothing itself):
+ * for a long option, optopt is the value of a known one, 0 otherwise
+ * (short options are all unknown). */
+static int option_error(int c, const char *arg) {
+  char msg[320];
+  int known = optopt && !strncmp(arg, "--", 2);
+  snprintf(msg, sizeof msg, "unknown option '%.256s'", arg);
+  for (const struct option *l = longs; known && l->name; l++)
+    if (l->val == optopt)
+      snprintf(msg, sizeof msg, "--%s %s", l->name,
+               c == ':' ? "needs an argument" : "takes no argument");
+  return usage_error(msg);
+}
+
 /* Applies one option; returns -1 to go on, else the exit status. */
-static int apply_option(int c, opts *o) {
+static int apply_option(int c, opts *o, const char *arg) {
   hc_status s = HC_OK;
   switch (c) {
   case 'j':
@@ -79,25 +105,17 @@ static int apply_option(int c, opts *o) {
     o->has_offset = 1;
     break;
   default:
-    return usage_error("unknown option");
+    return option_error(c, arg);
   }
   return s == HC_OK ? -1 : usage_error(hc_last_error());
 }
 
 /* Parses argv into o; returns -1 to go on, else the exit status. */
 static int parse_args(int argc, char **argv, opts *o) {
-  static const struct option longs[] = {
-      {"json", no_argument, NULL, 'j'},
-      {"per-frame", no_argument, NULL, 'p'},
-      {"map", required_argument, NULL, 'm'},
-      {"range", required_argument, NULL, 'r'},
-      {"offset", required_argument, NULL, 'o'},
-      {"help", no_argument, NULL, 'h'},
-      {NULL, 0, NULL, 0}};
   memset(o, 0, sizeof *o);
   int c, rc;
-  while ((c = getopt_long(argc, argv, "", longs, NULL)) != -1)
-    if ((rc = apply_option(c, o)) >= 0)
+  while ((c = getopt_long(argc, argv, ":", longs, NULL)) != -1)
+    if ((rc = apply_option(c, o, argv[optind - 1])) >= 0)
       return rc;
   if (argc - optind != 2)
     return usage_error("need PRED_DIR and GT_DIR");
@@ -150,7 +168,7 @@ static void json_frame(const hc_eval_pair *p, hc_eval_outcome o,
                        const hc_score *c, int first) {
   printf("%s\n  {\"name\": ", first ? "" : ",");
   hc_json_str(stdout, p->name);
-  if (p->frame >= 0)
+  if (p->has_frame)
     printf(", \"frame\": %d", p->frame);
   else
     printf(", \"frame\": null");
@@ -173,12 +191,13 @@ static void json_frame(const hc_eval_pair *p, hc_eval_outcome o,
 }
 
 static void json_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
-  printf("\n],\n\"summary\": {\"frames_scored\": %d, \"missing\": %d, "
-         "\"size_mismatch\": %d, \"unreadable\": %d, "
+  printf("\n],\n\"summary\": {\"pairs\": %zu, \"frames_scored\": %d, "
+         "\"missing\": %d, \"size_mismatch\": %d, \"unreadable\": %d, "
          "\"nothing_to_score\": %d, \"unmatched_pred\": %zu, "
-         "\"unmatched_gt\": %zu, ",
-         s->scored, s->missing, s->size_mismatch, s->unreadable, s->empty,
-         pairs->unmatched_pred, pairs->unmatched_gt);
+         "\"unmatched_gt\": %zu, \"out_of_range\": %zu, ",
+         pairs->n, s->scored, s->missing, s->size_mismatch, s->unreadable,
+         s->empty, pairs->unmatched_pred, pairs->unmatched_gt,
+         pairs->out_of_range);
   json_counts(&s->total, s->scored ? &s->overall : NULL);
   if (!s->scored) {
     printf(", \"iou_mean\": null, \"iou_min\": null, \"iou_max\": null, "
@@ -211,13 +230,19 @@ static void table_row(const char *name, const hc_score *c) {
 static void table_summary(const hc_summary *s, const hc_eval_pairs *pairs) {
   const hc_score *t = &s->total;
   const hc_metrics *m = &s->overall;
-  printf("frames scored %d; missing %d, size mismatch %d, unreadable %d",
-         s->scored, s->missing, s->size_mismatch, s->unreadable);
+  if (!pairs->n)
+    printf("nothing scored: no pairs");
+  else
+    printf("frames scored %d; missing %d, size mismatch %d, unreadable %d",
+           s->scored, s->missing, s->size_mismatch, s->unreadable);
   if (s->empty)
     printf(", nothing to score (all 85/170) %d", s->empty);
   if (pairs->unmatched_pred || pairs->unmatched_gt)
     printf("; without partner: %zu predictions, %zu ground truths",
            pairs->unmatched_pred, pairs->unmatched_gt);
+  if (pairs->out_of_range)
+    printf("; %zu names skipped (frame number outside 0..%d)",
+           pairs->out_of_range, HC_EVAL_FRAME_MAX);
   putchar('\n');
   if (!s->scored)
     return;
@@ -278,7 +303,14 @@ int main(int argc, char **argv) {
   hc_summary sum;
   hc_summary_init(&sum);
   run(&o, &pairs, &sum);
+  size_t npairs = pairs.n;
   hc_eval_pairs_release(&pairs);
+  if (npairs == 0) {
+    hc_error("nothing scored: no prediction and ground truth pair up in %s "
+             "and %s",
+             o.spec.pred_dir, o.spec.gt_dir);
+    return EXIT_NOTHING;
+  }
   if (sum.scored == 0) {
     hc_error("no frame could be scored");
     return EXIT_NOTHING;
