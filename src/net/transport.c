@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <pthread.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -300,7 +301,7 @@ static struct {
   unsigned next_id;
   void *sock;
   pthread_t thread;
-  volatile int stop;
+  atomic_int stop; /* read by the handler thread between polls */
   hc_zap_domain *list;
 } zap = {.life = PTHREAD_MUTEX_INITIALIZER, .lock = PTHREAD_MUTEX_INITIALIZER};
 
