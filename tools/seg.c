@@ -651,7 +651,7 @@ int main(int argc, char **argv) {
       (a.overlay && make_dir(a.overlay)) || check_out_dirs(&a, inputs, ninputs))
     return 1;
   if (!a.cpu) {
-    hc_cl_options o = {a.platform, a.device, 0};
+    hc_cl_options o = {a.platform, a.device};
     hc_status s = hc_cl_new(&r.cl, &o);
     if (s == HC_E_NODEV && a.cpu_fallback)
       hc_warn("%s; using the C reference path", hc_last_error());

@@ -15,7 +15,6 @@
 extern const char hc_kernel_source[];
 
 #define MAX_KERNELS 96
-#define MAX_STAGES 48
 
 struct hc_cl {
   cl_platform_id platform;
@@ -23,7 +22,6 @@ struct hc_cl {
   cl_context context;
   cl_command_queue queue;
   cl_program program;
-  int profile;
   int host_unified;  /* the device works on host memory (CPU, iGPU) */
   size_t base_align; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN, in bytes */
   char describe[256];
@@ -32,8 +30,6 @@ struct hc_cl {
     cl_kernel kernel;
   } kernels[MAX_KERNELS];
   int nkernels;
-  hc_cl_stage_time times[MAX_STAGES];
-  int ntimes;
   size_t allocated;
 };
 
@@ -189,7 +185,6 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
   const char *psel =
       opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
   const char *dsel = opt && opt->device ? opt->device : getenv("HC_CL_DEVICE");
-  cl->profile = opt ? opt->profile : 0;
   hc_status s = pick_platform(cl, psel);
   if (s == HC_OK)
     s = pick_device(cl, dsel);
@@ -199,9 +194,7 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
     s = hc_cl_check(err, "clCreateContext");
   }
   if (s == HC_OK) {
-    cl_command_queue_properties props =
-        cl->profile ? CL_QUEUE_PROFILING_ENABLE : 0;
-    cl->queue = clCreateCommandQueue(cl->context, cl->device, props, &err);
+    cl->queue = clCreateCommandQueue(cl->context, cl->device, 0, &err);
     s = hc_cl_check(err, "clCreateCommandQueue");
   }
   if (s == HC_OK)
@@ -286,35 +279,13 @@ hc_status hc_cl_args(cl_kernel k, ...) {
   return s;
 }
 
-static void add_time(hc_cl *cl, const char *stage, double ms) {
-  for (int i = 0; i < cl->ntimes; i++)
-    if (strcmp(cl->times[i].stage, stage) == 0) {
-      cl->times[i].ms += ms;
-      cl->times[i].calls++;
-      return;
-    }
-  if (cl->ntimes < MAX_STAGES)
-    cl->times[cl->ntimes++] = (hc_cl_stage_time){stage, ms, 1};
-}
-
 static hc_status run(hc_cl *cl, cl_kernel k, const size_t *global,
                      const size_t *local, const char *stage) {
   if (!k)
     return HC_E_CL; /* hc_cl_kernel already recorded why */
-  cl_event ev = NULL;
-  cl_int err = clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global, local, 0,
-                                      NULL, cl->profile ? &ev : NULL);
-  HC_TRY(hc_cl_check(err, stage));
-  if (ev) {
-    cl_ulong t0 = 0, t1 = 0;
-    clWaitForEvents(1, &ev);
-    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0,
-                            NULL);
-    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, NULL);
-    clReleaseEvent(ev);
-    add_time(cl, stage, (double)(t1 - t0) / 1e6);
-  }
-  return HC_OK;
+  return hc_cl_check(clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global,
+                                            local, 0, NULL, NULL),
+                     stage);
 }
 
 hc_status hc_cl_run2d(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
@@ -437,10 +408,3 @@ hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes) {
 hc_status hc_cl_finish(hc_cl *cl) {
   return hc_cl_check(clFinish(cl->queue), "clFinish");
 }
-
-int hc_cl_profile(const hc_cl *cl, const hc_cl_stage_time **times) {
-  *times = cl->times;
-  return cl->ntimes;
-}
-
-void hc_cl_profile_reset(hc_cl *cl) { cl->ntimes = 0; }

@@ -1,5 +1,5 @@
 /* OpenCL runtime: device choice, one program built from kernels/ at start-up,
- * kernels by name, buffers, and per-stage profiling. */
+ * kernels by name, buffers. */
 #ifndef HC_CL_RUNTIME_H
 #define HC_CL_RUNTIME_H
 
@@ -20,7 +20,6 @@ typedef struct hc_cl_options {
   /* Device: index within the platform, or a name substring, or "cpu"/"gpu".
    * NULL: $HC_CL_DEVICE, else the platform's first device. */
   const char *device;
-  int profile; /* record per-stage kernel times (serialises the queue) */
 } hc_cl_options;
 
 /* Picks the device and builds every kernel family; on a build failure the
@@ -30,9 +29,8 @@ void hc_cl_release(hc_cl *cl);
 /* A second runtime on parent's device and context, with its own command
  * queue and kernel objects, for a second host thread: buffers of either
  * are valid in both, but the queues do not order each other's commands
- * (finish one before the other reads what it wrote). It never profiles
- * (profiling serialises a queue). Release it before the parent's buffers
- * that it uses. */
+ * (finish one before the other reads what it wrote). Release it before
+ * the parent's buffers that it uses. */
 hc_status hc_cl_new_sibling(hc_cl **out, const hc_cl *parent);
 
 cl_context hc_cl_context(const hc_cl *cl);
@@ -49,8 +47,8 @@ cl_kernel hc_cl_kernel(hc_cl *cl, const char *name);
  */
 hc_status hc_cl_args(cl_kernel k, ...);
 
-/* Enqueues a 2D range (global sizes are rounded up by the caller) and, when
- * profiling, adds its device time to `stage`. */
+/* Enqueues a 2D range (global sizes are rounded up by the caller); `stage`
+ * names it in an error message. */
 hc_status hc_cl_run2d(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
                       const char *stage);
 /* The same with an explicit work-group size (for kernels that use local
@@ -71,15 +69,6 @@ hc_status hc_cl_finish(hc_cl *cl);
 /* Wraps an OpenCL error code with context into an hc_status. */
 hc_status hc_cl_check(cl_int err, const char *what);
 const char *hc_cl_error_name(cl_int err);
-
-/* Profiling: accumulated device time per stage name. */
-typedef struct hc_cl_stage_time {
-  const char *stage;
-  double ms;
-  int calls;
-} hc_cl_stage_time;
-int hc_cl_profile(const hc_cl *cl, const hc_cl_stage_time **times);
-void hc_cl_profile_reset(hc_cl *cl);
 
 /* Bytes of device memory allocated through hc_cl_buffer and still live. */
 size_t hc_cl_bytes_allocated(const hc_cl *cl);

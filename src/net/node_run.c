@@ -119,7 +119,7 @@ static hc_status setup_segmentation(node *n) {
     return hc_fail(HC_E_INVAL, "no plate: give --plate FILE or "
                                "--plate-frames K (synth: takes have one)");
   if (!c->cpu) {
-    hc_cl_options o = {c->platform, c->device, 0};
+    hc_cl_options o = {c->platform, c->device};
     hc_status s = hc_cl_new(&n->cl, &o);
     if (s == HC_E_NODEV)
       hc_warn("%s; using the C reference path", hc_last_error());
