@@ -1,6 +1,9 @@
 #define _GNU_SOURCE
 #include "runtime.h"
 
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -80,66 +83,177 @@ hc_status hc_cl_check(cl_int err, const char *what) {
   return hc_fail(HC_E_CL, "%s: %s (%d)", what, hc_cl_error_name(err), err);
 }
 
+/* An index is digits alone: " 0", "+0" and "1x" are names. */
+static int parse_index(const char *sel, unsigned long *out) {
+  if (!*sel)
+    return 0;
+  for (const char *c = sel; *c; c++)
+    if (!isdigit((unsigned char)*c))
+      return 0;
+  errno = 0;
+  *out = strtoul(sel, NULL, 10);
+  if (errno) /* too long for any index: matches none */
+    *out = ULONG_MAX;
+  return 1;
+}
+
 /* Matches an index ("1") or a case-insensitive name substring. */
-static int selector_matches(const char *sel, int index, const char *name) {
-  char *end;
-  long v = strtol(sel, &end, 10);
-  if (*sel && *end == '\0')
+static int selector_matches(const char *sel, cl_uint index, const char *name) {
+  unsigned long v;
+  if (parse_index(sel, &v))
     return v == index;
   return strcasestr(name, sel) != NULL;
 }
 
-static hc_status pick_platform(hc_cl *cl, const char *sel) {
-  cl_platform_id ids[16];
-  cl_uint n = 0;
-  cl_int err = clGetPlatformIDs(16, ids, &n);
-  if (err != CL_SUCCESS || n == 0)
+/* The option if it is given and not empty, else the environment's (also
+ * when not empty), else NULL: the default choice. */
+static const char *selector(const char *given, const char *env, int *from_env) {
+  *from_env = 0;
+  if (given && *given)
+    return given;
+  const char *e = getenv(env);
+  *from_env = e && *e;
+  return *from_env ? e : NULL;
+}
+
+/* Appends to a list of names for a message; "..." once it is full. */
+static void list_add(char *buf, size_t cap, cl_uint i, const char *name,
+                     const char *type) {
+  size_t len = strlen(buf);
+  if (len + 4 >= cap)
+    return;
+  int n = snprintf(buf + len, cap - len, "%s%u: %s%s%s%s", len ? ", " : "", i,
+                   name, *type ? " (" : "", type, *type ? ")" : "");
+  if (n < 0 || (size_t)n >= cap - len)
+    snprintf(buf + (cap > 4 ? cap - 4 : 0), 4, "...");
+}
+
+/* Every platform, counted first so that none is cut off. */
+static hc_status platform_ids(cl_platform_id **ids, cl_uint *n) {
+  *ids = NULL;
+  *n = 0;
+  cl_int err = clGetPlatformIDs(0, NULL, n);
+  if (err != CL_SUCCESS || *n == 0)
     return hc_fail(HC_E_NODEV,
-                   "no OpenCL platform found (is pocl-opencl-icd installed? "
-                   "run `make deps`; tools take --cpu-fallback to use the C "
-                   "reference path)");
-  int fallback = -1;
-  for (cl_uint i = 0; i < n; i++) {
-    char name[128] = "";
-    clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof name, name, NULL);
-    if (sel ? selector_matches(sel, (int)i, name)
-            : strcasestr(name, "Portable Computing Language") != NULL) {
-      cl->platform = ids[i];
-      return HC_OK;
-    }
-    if (fallback < 0)
-      fallback = (int)i;
+                   "no OpenCL platform found (%s (%d); is pocl-opencl-icd "
+                   "installed? run `make deps`)",
+                   hc_cl_error_name(err), err);
+  cl_uint got = 0;
+  *ids = calloc(*n, sizeof **ids);
+  if (!*ids)
+    return hc_fail(HC_E_NOMEM, "cannot list %u OpenCL platforms", *n);
+  err = clGetPlatformIDs(*n, *ids, &got);
+  if (err != CL_SUCCESS) {
+    free(*ids);
+    *ids = NULL;
+    return hc_fail(HC_E_NODEV, "cannot list the OpenCL platforms: %s (%d)",
+                   hc_cl_error_name(err), err);
   }
-  if (sel)
-    return hc_fail(HC_E_NODEV, "no OpenCL platform matches '%s'", sel);
-  cl->platform = ids[fallback];
+  *n = got < *n ? got : *n;
   return HC_OK;
 }
 
-static hc_status pick_device(hc_cl *cl, const char *sel) {
-  cl_device_id ids[16];
-  cl_uint n = 0;
-  cl_int err = clGetDeviceIDs(cl->platform, CL_DEVICE_TYPE_ALL, 16, ids, &n);
-  if (err != CL_SUCCESS || n == 0)
-    return hc_fail(HC_E_NODEV, "OpenCL platform has no devices");
-  for (cl_uint i = 0; i < n; i++) {
+/* sel NULL: the first PoCL platform, else the first. */
+static hc_status pick_platform(const char *sel, int from_env,
+                               cl_platform_id *out) {
+  cl_platform_id *ids;
+  cl_uint n;
+  HC_TRY(platform_ids(&ids, &n));
+  int hit = -1;
+  char names[640] = "";
+  for (cl_uint i = 0; i < n && hit < 0; i++) {
     char name[128] = "";
-    cl_device_type type = 0;
-    clGetDeviceInfo(ids[i], CL_DEVICE_NAME, sizeof name, name, NULL);
-    clGetDeviceInfo(ids[i], CL_DEVICE_TYPE, sizeof type, &type, NULL);
-    int ok = !sel;
-    if (sel && strcasecmp(sel, "cpu") == 0)
-      ok = (type & CL_DEVICE_TYPE_CPU) != 0;
-    else if (sel && strcasecmp(sel, "gpu") == 0)
-      ok = (type & CL_DEVICE_TYPE_GPU) != 0;
-    else if (sel)
-      ok = selector_matches(sel, (int)i, name);
-    if (ok) {
-      cl->device = ids[i];
-      return HC_OK;
-    }
+    clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof name, name, NULL);
+    list_add(names, sizeof names, i, name, "");
+    if (sel ? selector_matches(sel, i, name)
+            : strcasestr(name, "Portable Computing Language") != NULL)
+      hit = (int)i;
   }
-  return hc_fail(HC_E_NODEV, "no OpenCL device matches '%s'", sel);
+  if (hit < 0 && !sel)
+    hit = 0;
+  if (hit >= 0)
+    *out = ids[hit];
+  free(ids);
+  if (hit < 0)
+    return hc_fail(HC_E_NOMATCH,
+                   "no OpenCL platform matches '%s'%s; there are %s", sel,
+                   from_env ? " (from $HC_CL_PLATFORM)" : "", names);
+  return HC_OK;
+}
+
+/* "cpu"/"gpu" select by type, anything else as selector_matches. */
+static int device_matches(const char *sel, cl_uint i, cl_device_id id,
+                          char *name, size_t cap, const char **type) {
+  cl_device_type t = 0;
+  clGetDeviceInfo(id, CL_DEVICE_NAME, cap, name, NULL);
+  clGetDeviceInfo(id, CL_DEVICE_TYPE, sizeof t, &t, NULL);
+  *type = (t & CL_DEVICE_TYPE_GPU)   ? "gpu"
+          : (t & CL_DEVICE_TYPE_CPU) ? "cpu"
+                                     : "other";
+  if (!sel)
+    return 1;
+  if (!strcasecmp(sel, "cpu"))
+    return (t & CL_DEVICE_TYPE_CPU) != 0;
+  if (!strcasecmp(sel, "gpu"))
+    return (t & CL_DEVICE_TYPE_GPU) != 0;
+  return selector_matches(sel, i, name);
+}
+
+/* Every device of the platform, counted first. */
+static hc_status device_ids(cl_platform_id p, cl_device_id **ids,
+                            cl_uint *n) {
+  *ids = NULL;
+  *n = 0;
+  char pname[128] = "";
+  clGetPlatformInfo(p, CL_PLATFORM_NAME, sizeof pname, pname, NULL);
+  cl_int err = clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, NULL, n);
+  if (err == CL_SUCCESS && *n > 0) {
+    cl_uint got = 0;
+    if (!(*ids = calloc(*n, sizeof **ids)))
+      return hc_fail(HC_E_NOMEM, "cannot list %u OpenCL devices", *n);
+    err = clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, *n, *ids, &got);
+    *n = got < *n ? got : *n;
+  }
+  if (err == CL_SUCCESS && *n > 0)
+    return HC_OK;
+  free(*ids);
+  *ids = NULL;
+  return hc_fail(HC_E_NODEV, "OpenCL platform '%s' has no devices: %s (%d)",
+                 pname, hc_cl_error_name(err), err);
+}
+
+static hc_status pick_device(cl_platform_id p, const char *sel, int from_env,
+                             cl_device_id *out) {
+  cl_device_id *ids;
+  cl_uint n;
+  HC_TRY(device_ids(p, &ids, &n));
+  int hit = -1;
+  char names[640] = "";
+  for (cl_uint i = 0; i < n && hit < 0; i++) {
+    char name[128] = "";
+    const char *type;
+    if (device_matches(sel, i, ids[i], name, sizeof name, &type))
+      hit = (int)i;
+    list_add(names, sizeof names, i, name, type);
+  }
+  if (hit >= 0)
+    *out = ids[hit];
+  free(ids);
+  if (hit < 0)
+    return hc_fail(HC_E_NOMATCH,
+                   "no OpenCL device matches '%s'%s; there are %s", sel,
+                   from_env ? " (from $HC_CL_DEVICE)" : "", names);
+  return HC_OK;
+}
+
+hc_status hc_cl_pick(const hc_cl_options *opt, cl_platform_id *platform,
+                     cl_device_id *device) {
+  int penv, denv;
+  const char *psel =
+      selector(opt ? opt->platform : NULL, "HC_CL_PLATFORM", &penv);
+  const char *dsel = selector(opt ? opt->device : NULL, "HC_CL_DEVICE", &denv);
+  HC_TRY(pick_platform(psel, penv, platform));
+  return pick_device(*platform, dsel, denv, device);
 }
 
 static hc_status build_program(hc_cl *cl) {
@@ -182,12 +296,7 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
   hc_cl *cl = calloc(1, sizeof *cl);
   if (!cl)
     return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
-  const char *psel =
-      opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
-  const char *dsel = opt && opt->device ? opt->device : getenv("HC_CL_DEVICE");
-  hc_status s = pick_platform(cl, psel);
-  if (s == HC_OK)
-    s = pick_device(cl, dsel);
+  hc_status s = hc_cl_pick(opt, &cl->platform, &cl->device);
   cl_int err = CL_SUCCESS;
   if (s == HC_OK) {
     cl->context = clCreateContext(NULL, 1, &cl->device, NULL, NULL, &err);

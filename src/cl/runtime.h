@@ -14,16 +14,25 @@
 typedef struct hc_cl hc_cl;
 
 typedef struct hc_cl_options {
-  /* Platform: index ("0") or a case-insensitive substring of its name.
-   * NULL: $HC_CL_PLATFORM, else the first PoCL platform, else the first. */
+  /* Platform: index ("0", digits only) or a case-insensitive substring of
+   * its name. NULL or "": $HC_CL_PLATFORM (unless empty), else the first
+   * PoCL platform, else the first. */
   const char *platform;
-  /* Device: index within the platform, or a name substring, or "cpu"/"gpu".
-   * NULL: $HC_CL_DEVICE, else the platform's first device. */
+  /* Device: index within the platform, a name substring, or "cpu"/"gpu"
+   * (the first device of that type). NULL or "": $HC_CL_DEVICE (unless
+   * empty), else the platform's first device. */
   const char *device;
 } hc_cl_options;
 
-/* Picks the device and builds every kernel family; on a build failure the
- * build log is in hc_last_error(). HC_E_NODEV when no platform/device. */
+/* Picks the platform and device that opt (or the environment) names and
+ * creates nothing, so that a tool can refuse a bad selector before it
+ * starts. HC_E_NODEV: no platform installed, or the chosen one has no
+ * devices (the C path may stand in); HC_E_NOMATCH: a selector matches
+ * none (the message lists those there are: a bad value). */
+hc_status hc_cl_pick(const hc_cl_options *opt, cl_platform_id *platform,
+                     cl_device_id *device);
+/* Picks the device (hc_cl_pick, the same codes) and builds every kernel
+ * family; on a build failure the build log goes to stderr. */
 hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt);
 void hc_cl_release(hc_cl *cl);
 /* A second runtime on parent's device and context, with its own command

@@ -18,6 +18,7 @@ static const char *const names[HC_STATUS_COUNT] = {
     [HC_E_BUILD] = "OpenCL build failed",
     [HC_E_UNSUPPORTED] = "unsupported",
     [HC_E_EMPTY] = "nothing to do",
+    [HC_E_NOMATCH] = "no OpenCL device matches",
 };
 
 const char *hc_status_name(hc_status s) {

@@ -14,6 +14,7 @@ typedef enum hc_status {
   HC_E_BUILD,       /* OpenCL program build failed */
   HC_E_UNSUPPORTED, /* valid request this build cannot do */
   HC_E_EMPTY,       /* nothing to work on (no frames, empty directory) */
+  HC_E_NOMATCH,     /* an OpenCL platform/device selector matches none */
   HC_STATUS_COUNT
 } hc_status;
 
