@@ -2,11 +2,13 @@
  * enumeration calls are replaced by link-time wrapping): more than 16 of
  * either stay selectable, indices are digits only, an empty selector is
  * unset, "cpu"/"gpu" pick by type, and a selector that matches nothing is
- * told apart from no platform at all, with the choices listed. */
+ * told apart from no platform at all, with the choices listed. Then, on
+ * the real (PoCL) platform, a failed kernel build prints its whole log. */
 #define _GNU_SOURCE
 #include "testutil.h"
 
 #include <string.h>
+#include <unistd.h>
 
 #include "../src/core/status.h"
 
@@ -91,6 +93,39 @@ cl_int __wrap_clGetDeviceInfo(cl_device_id d, cl_device_info what,
   char name[64];
   snprintf(name, sizeof name, "dev-%c", 'a' + i);
   return give(name, size, out, ret);
+}
+
+/* A failing build with a log longer than any status message. */
+static int fail_build;
+#define LOG_LEN 5000
+
+cl_int __real_clBuildProgram(cl_program, cl_uint, const cl_device_id *,
+                             const char *, void(CL_CALLBACK *)(cl_program,
+                                                               void *),
+                             void *);
+cl_int __wrap_clBuildProgram(cl_program prog, cl_uint n,
+                             const cl_device_id *devs, const char *opts,
+                             void(CL_CALLBACK *cb)(cl_program, void *),
+                             void *user) {
+  if (!fail_build)
+    return __real_clBuildProgram(prog, n, devs, opts, cb, user);
+  return CL_BUILD_PROGRAM_FAILURE;
+}
+
+cl_int __real_clGetProgramBuildInfo(cl_program, cl_device_id,
+                                    cl_program_build_info, size_t, void *,
+                                    size_t *);
+cl_int __wrap_clGetProgramBuildInfo(cl_program prog, cl_device_id d,
+                                    cl_program_build_info what, size_t size,
+                                    void *out, size_t *ret) {
+  if (!fail_build || what != CL_PROGRAM_BUILD_LOG)
+    return __real_clGetProgramBuildInfo(prog, d, what, size, out, ret);
+  static char log[LOG_LEN + 1];
+  memset(log, 'x', LOG_LEN);
+  memcpy(log, "START-OF-LOG", 12);
+  memcpy(log + LOG_LEN - 10, "END-OF-LOG", 10);
+  log[LOG_LEN] = '\0';
+  return give(log, size, out, ret);
 }
 
 static hc_status pick(const char *p, const char *d, cl_platform_id *pp,
@@ -222,6 +257,39 @@ static void test_nothing_there(void **state) {
   ndev = 20;
 }
 
+/* The whole build log reaches stderr; the status message stays short and
+ * points there. */
+static void test_build_log(void **state) {
+  (void)state;
+  char path[] = "/tmp/hc_cllog_XXXXXX";
+  int fd = mkstemp(path);
+  assert_true(fd >= 0);
+  fflush(stderr);
+  int saved = dup(2);
+  dup2(fd, 2);
+  fail_build = 1;
+  hc_cl *cl = NULL;
+  hc_status s = hc_cl_new(&cl, NULL);
+  fail_build = 0;
+  fflush(stderr);
+  dup2(saved, 2);
+  close(saved);
+  static char text[LOG_LEN * 2];
+  ssize_t n = pread(fd, text, sizeof text - 1, 0);
+  close(fd);
+  unlink(path);
+  if (s == HC_E_NODEV)
+    skip(); /* no OpenCL platform here */
+  assert_int_equal(s, HC_E_BUILD);
+  assert_null(cl);
+  assert_true(n > LOG_LEN);
+  text[n] = '\0';
+  assert_non_null(strstr(text, "START-OF-LOG"));
+  assert_non_null(strstr(text, "END-OF-LOG"));
+  assert_true(strlen(hc_last_error()) < 200);
+  assert_non_null(strstr(hc_last_error(), "above"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_past_sixteen, setup_fake,
@@ -234,6 +302,7 @@ int main(void) {
                                       teardown_fake),
       cmocka_unit_test_setup_teardown(test_nothing_there, setup_fake,
                                       teardown_fake),
+      cmocka_unit_test(test_build_log),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

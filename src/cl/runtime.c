@@ -256,6 +256,24 @@ hc_status hc_cl_pick(const hc_cl_options *opt, cl_platform_id *platform,
   return pick_device(*platform, dsel, denv, device);
 }
 
+/* The whole build log to stderr: it runs to many kilobytes, more than a
+ * status message holds. */
+static void print_build_log(const hc_cl *cl) {
+  size_t len = 0;
+  clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0, NULL,
+                        &len);
+  char *log = len ? malloc(len + 1) : NULL;
+  if (log && clGetProgramBuildInfo(cl->program, cl->device,
+                                   CL_PROGRAM_BUILD_LOG, len, log,
+                                   NULL) == CL_SUCCESS) {
+    log[len] = '\0';
+    hc_error("kernel build log:\n%s", log);
+  } else {
+    hc_error("kernel build failed and left no log");
+  }
+  free(log);
+}
+
 static hc_status build_program(hc_cl *cl) {
   cl_int err;
   const char *src = hc_kernel_source;
@@ -273,19 +291,10 @@ static hc_status build_program(hc_cl *cl) {
           : "-cl-std=CL1.2";
   err = clBuildProgram(cl->program, 1, &cl->device, opts, NULL, NULL);
   if (err != CL_SUCCESS) {
-    size_t len = 0;
-    clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0,
-                          NULL, &len);
-    char *log = malloc(len + 1);
-    if (log) {
-      clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, len,
-                            log, NULL);
-      log[len] = '\0';
-    }
-    hc_status s = hc_fail(HC_E_BUILD, "kernel build failed (%s):\n%s",
-                          hc_cl_error_name(err), log ? log : "(no log)");
-    free(log);
-    return s;
+    print_build_log(cl);
+    return hc_fail(HC_E_BUILD,
+                   "kernel build failed: %s (%d); the build log is above",
+                   hc_cl_error_name(err), err);
   }
   hc_debug("kernels built in %.1f ms", (double)(hc_now_ns() - t0) / 1e6);
   return HC_OK;
