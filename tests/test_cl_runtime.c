@@ -3,10 +3,12 @@
  * either stay selectable, indices are digits only, an empty selector is
  * unset, "cpu"/"gpu" pick by type, and a selector that matches nothing is
  * told apart from no platform at all, with the choices listed. Then, on
- * the real (PoCL) platform, a failed kernel build prints its whole log. */
+ * the real (PoCL) platform, a failed kernel build prints its whole log,
+ * and the embedded kernel source keeps each file's own line numbers. */
 #define _GNU_SOURCE
 #include "testutil.h"
 
+#include <glob.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -290,6 +292,36 @@ static void test_build_log(void **state) {
   assert_non_null(strstr(hc_last_error(), "above"));
 }
 
+extern const char hc_kernel_source[];
+
+/* Each kernels/ file is embedded after `#line 1 "kernels/NAME"`, line for
+ * line (its includes of the others as empty lines), so that build errors
+ * name the file and line. Needs the source tree (run from its root). */
+static void test_kernel_lines(void **state) {
+  (void)state;
+  glob_t g;
+  if (glob("kernels/*.[ch]*", 0, NULL, &g) != 0)
+    skip();
+  for (size_t i = 0; i < g.gl_pathc; i++) {
+    FILE *f = fopen(g.gl_pathv[i], "r");
+    assert_non_null(f);
+    char mark[300], line[4096];
+    snprintf(mark, sizeof mark, "#line 1 \"%s\"\n", g.gl_pathv[i]);
+    const char *at = strstr(hc_kernel_source, mark);
+    if (!at)
+      fail_msg("no %s", mark);
+    at += strlen(mark);
+    for (int n = 1; fgets(line, sizeof line, f); n++) {
+      const char *want = strncmp(line, "#include \"", 10) ? line : "\n";
+      if (strncmp(at, want, strlen(want)))
+        fail_msg("%s:%d differs in the embedded source", g.gl_pathv[i], n);
+      at += strlen(want);
+    }
+    fclose(f);
+  }
+  globfree(&g);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test_setup_teardown(test_past_sixteen, setup_fake,
@@ -303,6 +335,7 @@ int main(void) {
       cmocka_unit_test_setup_teardown(test_nothing_there, setup_fake,
                                       teardown_fake),
       cmocka_unit_test(test_build_log),
+      cmocka_unit_test(test_kernel_lines),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }
