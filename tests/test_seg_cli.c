@@ -68,9 +68,9 @@ static int teardown(void **state) {
   return tu_rm_rf(dir);
 }
 
-/* Exit status of hullcast-seg --cpu --quiet ARGS (run in dir), stdout to
+/* Exit status of ENV hullcast-seg --quiet ARGS (run in dir), stdout to
  * dir/stdout.txt; -1 when the binary is missing. */
-static int seg(const char *args) {
+static int seg_env(const char *env, const char *args) {
   char exe[1100], cmd[4096];
   snprintf(exe, sizeof exe, "%s/hullcast-seg", bin);
   if (access(exe, X_OK) != 0) {
@@ -79,11 +79,18 @@ static int seg(const char *args) {
   }
   char *abs = realpath(exe, NULL);
   snprintf(cmd, sizeof cmd,
-           "cd '%s' && '%s' --cpu --quiet %s > stdout.txt 2> stderr.txt", dir,
-           abs, args);
+           "cd '%s' && %s '%s' --quiet %s > stdout.txt 2> stderr.txt", dir,
+           env, abs, args);
   free(abs);
   int st = system(cmd);
   return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+}
+
+/* The same on the C reference path (--cpu). */
+static int seg(const char *args) {
+  char with[3000];
+  snprintf(with, sizeof with, "--cpu %s", args);
+  return seg_env("", with);
 }
 
 static int exists(const char *name) {
@@ -176,12 +183,48 @@ static void test_bad_parameter_stops(void **state) {
   assert_int_equal(seg("--plate-from-frames 2x --out o4 a/x.png"), 2);
 }
 
+/* No OpenCL platform (an empty ICD folder): the run stops (1) before it
+ * makes --out, or with --cpu-fallback runs on the C path. A selector that
+ * matches nothing is a bad value (2), with --cpu-fallback too, and
+ * nothing is made; its message lists the devices there are. */
+static void test_opencl_choice(void **state) {
+  (void)state;
+  char env[1300];
+  snprintf(env, sizeof env, "OCL_ICD_VENDORS='%s/p'", dir);
+  int rc = seg_env(env, "--plate plate.png --out o5 a/x.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "no OpenCL platform found"));
+  assert_true(file_has("stderr.txt", "--cpu-fallback"));
+  assert_false(exists("o5"));
+  assert_int_equal(
+      seg_env(env, "--cpu-fallback --plate plate.png --out o5 a/x.png"), 0);
+  assert_true(exists("o5/x.png"));
+  snprintf(env, sizeof env, "HC_CL_PLATFORM= HC_CL_DEVICE="); /* unset */
+  rc = seg_env(env, "--cpu-fallback --device nosuch --plate plate.png "
+                    "--out o6 --overlay v6 a/x.png");
+  if (rc == 1 && file_has("stderr.txt", "no OpenCL platform"))
+    skip(); /* no OpenCL here: nothing to choose among */
+  assert_int_equal(rc, 2);
+  assert_true(file_has("stderr.txt", "no OpenCL device matches 'nosuch'"));
+  assert_true(file_has("stderr.txt", "0: "));
+  assert_false(exists("o6"));
+  assert_false(exists("v6"));
+  assert_int_equal(seg_env(env, "--platform nosuch --plate plate.png --out o6 "
+                                "a/x.png"),
+                   2);
+  assert_true(file_has("stderr.txt", "no OpenCL platform matches 'nosuch'"));
+  assert_false(exists("o6"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
       cmocka_unit_test(test_out_folder_refused),
       cmocka_unit_test(test_plate_frames_skip_bad),
       cmocka_unit_test(test_bad_parameter_stops),
+      cmocka_unit_test(test_opencl_choice),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -87,12 +87,15 @@ static void usage(FILE *to) {
       "green)\n"
       "  --json                  per-frame and summary lines as JSON on "
       "stdout\n"
-      "  --platform P --device D OpenCL choice (index or name; env "
-      "HC_CL_PLATFORM,\n"
-      "                          HC_CL_DEVICE); default: PoCL's CPU device\n"
+      "  --platform P --device D OpenCL choice (index or name, device also "
+      "cpu|gpu; env\n"
+      "                          HC_CL_PLATFORM, HC_CL_DEVICE); default: "
+      "PoCL's CPU device\n"
       "  --cpu                   run the C reference path, no OpenCL\n"
-      "  --cpu-fallback          use the C reference path if no OpenCL device "
-      "exists\n"
+      "  --cpu-fallback          use the C reference path if no OpenCL "
+      "platform or device\n"
+      "                          exists (a choice that matches none is still "
+      "refused)\n"
       "  --times                 per-stage times at the end\n"
       "  --quiet                 no progress on stderr\n\nSegmentation:\n");
   hc_seg_options_usage(to);
@@ -613,6 +616,32 @@ static double ms_per_frame(const seg_run *r) {
   return r->ok > 1 ? r->ms_total / (double)(r->ok - 1) : r->ms_first;
 }
 
+/* The OpenCL runtime unless --cpu. A selector that matches nothing is a
+ * bad value (2), also with --cpu-fallback, which stands in only where no
+ * platform or device exists; without it that stops the run (1). */
+static int open_cl(seg_run *r, const seg_args *a) {
+  if (a->cpu)
+    return 0;
+  hc_cl_options o = {a->platform, a->device};
+  hc_status s = hc_cl_new(&r->cl, &o);
+  if (s == HC_OK)
+    return 0;
+  if (s == HC_E_NOMATCH)
+    return bad("%s", hc_last_error());
+  if (s == HC_E_NODEV && a->cpu_fallback) {
+    hc_warn("%s; --cpu-fallback: using the C reference path", hc_last_error());
+    return 0;
+  }
+  if (s == HC_E_NODEV) {
+    fprintf(stderr,
+            "hullcast-seg: error: %s; --cpu-fallback runs the C reference "
+            "path instead\n",
+            hc_last_error());
+    return 1;
+  }
+  return die("OpenCL");
+}
+
 static void summary(const seg_run *r) {
   const seg_args *a = r->a;
   if (!a->quiet)
@@ -647,16 +676,15 @@ int main(int argc, char **argv) {
   char **inputs = argv + optind;
   int ninputs = argc - optind;
   /* checked before making the folders where they exist, and after */
-  if (check_out_dirs(&a, inputs, ninputs) || make_dir(a.out) ||
-      (a.overlay && make_dir(a.overlay)) || check_out_dirs(&a, inputs, ninputs))
+  if (check_out_dirs(&a, inputs, ninputs))
     return 1;
-  if (!a.cpu) {
-    hc_cl_options o = {a.platform, a.device};
-    hc_status s = hc_cl_new(&r.cl, &o);
-    if (s == HC_E_NODEV && a.cpu_fallback)
-      hc_warn("%s; using the C reference path", hc_last_error());
-    else if (s != HC_OK)
-      return die("OpenCL");
+  rc = open_cl(&r, &a); /* before any folder is made */
+  if (!rc && (make_dir(a.out) || (a.overlay && make_dir(a.overlay)) ||
+              check_out_dirs(&a, inputs, ninputs)))
+    rc = 1;
+  if (rc) {
+    hc_cl_release(r.cl);
+    return rc;
   }
   if (a.plate && hc_imread(a.plate, &r.plate, 4) != HC_OK)
     rc = die("plate");
