@@ -68,6 +68,7 @@ static const node_opt opts[] = {
     O("platform", T_STR, platform),
     O("device", T_STR, device),
     O("cpu", T_FLAG, cpu),
+    O("cpu-fallback", T_FLAG, cpu_fallback),
     O("inflight", T_INT, inflight),
     {"profile", T_SPECIAL, 0},
     {"log-level", T_SPECIAL, 0},
@@ -285,7 +286,11 @@ void hc_node_usage(FILE *to) {
       "  --curve-server-key F --curve-keys F   CURVE: host public key file,\n"
       "                         this node's key pair file\n"
       "  --gen-key FILE         write a new CURVE key pair and exit\n"
-      "  --platform P --device D --cpu   OpenCL choice / C reference path\n"
+      "  --platform P --device D  OpenCL choice (index or name, device also\n"
+      "                         cpu|gpu); one that matches none is refused\n"
+      "  --cpu                  run the C reference path, no OpenCL\n"
+      "  --cpu-fallback         the C reference path if no OpenCL platform\n"
+      "                         or device exists (else the node stops)\n"
       "  --inflight N           frames segmented at once, 1..4 (1): more\n"
       "                         frames per second, N - 1 frames later\n"
       "  --log-level L          error | warn | info | debug\n\n"

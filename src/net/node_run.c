@@ -104,7 +104,7 @@ static hc_status median_plate(node *n) {
   return s;
 }
 
-static hc_status setup_segmentation(node *n) {
+static hc_status setup_plate(node *n) {
   const hc_node_config *c = n->c;
   if (c->passthrough)
     return HC_OK;
@@ -118,15 +118,29 @@ static hc_status setup_segmentation(node *n) {
   if (!n->plate.data)
     return hc_fail(HC_E_INVAL, "no plate: give --plate FILE or "
                                "--plate-frames K (synth: takes have one)");
-  if (!c->cpu) {
-    hc_cl_options o = {c->platform, c->device};
-    hc_status s = hc_cl_new(&n->cl, &o);
-    if (s == HC_E_NODEV)
-      hc_warn("%s; using the C reference path", hc_last_error());
-    else if (s != HC_OK)
-      return s;
-  }
   return HC_OK;
+}
+
+/* The OpenCL runtime, before anything starts: HC_E_NOMATCH (a selector
+ * that matches nothing) is a bad value; no platform or device stops the
+ * node too, unless --cpu-fallback asks for the C path. */
+static hc_status setup_cl(node *n) {
+  const hc_node_config *c = n->c;
+  if (c->passthrough || c->cpu)
+    return HC_OK;
+  hc_cl_options o = {c->platform, c->device};
+  hc_status s = hc_cl_new(&n->cl, &o);
+  if (s == HC_E_NODEV && c->cpu_fallback) {
+    hc_warn("%s; --cpu-fallback: using the C reference path", hc_last_error());
+    return HC_OK;
+  }
+  if (s == HC_E_NODEV) {
+    char why[HC_NOTE_LEN / 2]; /* hc_fail must not read its own buffer */
+    snprintf(why, sizeof why, "%s", hc_last_error());
+    return hc_fail(s, "%s; --cpu-fallback runs the C reference path instead",
+                   why);
+  }
+  return s;
 }
 
 static hc_status ensure_buffers(node *n) {
@@ -457,7 +471,9 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   hc_sender_options so = {c->connect, c->queue, c->sndhwm,     0,
                           0,          0,        c->server_key, c->client_keys};
   hc_control_sub_options co = {c->control, c->server_key, c->client_keys};
-  hc_status s = open_capture(n, stop);
+  hc_status s = setup_cl(n);
+  if (s == HC_OK)
+    s = open_capture(n, stop);
   if (s == HC_OK && c->control) /* before the data: requests reach it */
     s = hc_control_sub_new(&n->ctl, &co);
   if (s == HC_OK)
@@ -465,7 +481,7 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   if (s == HC_OK)
     s = hc_sil_coder_new(&n->coder, 0);
   if (s == HC_OK)
-    s = setup_segmentation(n);
+    s = setup_plate(n);
   if (s == HC_OK)
     s = loop(n, stop, &res->eof);
   if (n->tx) {

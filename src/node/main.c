@@ -112,5 +112,7 @@ int main(int argc, char **argv) {
           : r.eof   ? " (end of replay)"
                     : "");
   hc_zmq_shutdown();
-  return s == HC_OK ? 0 : fail("", 1);
+  /* A selector that matches nothing is a bad value, found before the
+   * node started. */
+  return s == HC_OK ? 0 : fail("", s == HC_E_NOMATCH ? 2 : 1);
 }
