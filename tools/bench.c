@@ -2,6 +2,7 @@
  * the same run. `seg`: the studio pipeline per 1080p frame against OpenCV's
  * MOG2, with the memory floor. Wiring only; timings are printed, never
  * asserted. */
+#include <ctype.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -337,6 +338,9 @@ static void usage(FILE *to) {
       "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames "
       "N]\n"
       "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
+      "  whole numbers: frames 1..1000, size 16..8192 a side, threads "
+      "1..256,\n"
+      "  nodes 1..256, fps 1..1000, seconds 1..3600\n"
       "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
       "             zstd on packed bits, encode/decode time\n"
       "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 "
@@ -348,6 +352,68 @@ static void usage(FILE *to) {
       "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
 }
 
+/* Digits alone (no sign, space or suffix), as a value in lo..hi. */
+static int whole(const char *s, const char *stop, long lo, long hi, int *out) {
+  if (s == stop)
+    return -1;
+  long v = 0;
+  for (const char *c = s; c < stop; c++) {
+    if (!isdigit((unsigned char)*c))
+      return -1;
+    v = v * 10 + (*c - '0');
+    if (v > hi)
+      return -1;
+  }
+  if (v < lo)
+    return -1;
+  *out = (int)v;
+  return 0;
+}
+
+/* --name in lo..hi; else a message naming the option, and 2. */
+static int parse_int(const char *name, const char *arg, long lo, long hi,
+                     int *out) {
+  if (whole(arg, arg + strlen(arg), lo, hi, out) == 0)
+    return 0;
+  fprintf(stderr, "hullcast-bench: --%s needs a whole number in %ld..%ld, "
+                  "got '%s'\n", name, lo, hi, arg);
+  return 2;
+}
+
+/* --size WxH, each side 16..8192. */
+static int parse_size(const char *arg, int *w, int *h) {
+  const char *x = strchr(arg, 'x');
+  if (x && whole(arg, x, 16, 8192, w) == 0 &&
+      whole(x + 1, x + 1 + strlen(x + 1), 16, 8192, h) == 0)
+    return 0;
+  fprintf(stderr, "hullcast-bench: --size needs WxH, each 16..8192, got "
+                  "'%s'\n", arg);
+  return 2;
+}
+
+static int parse_option(bench_args *a, int c, const char *arg) {
+  switch (c) {
+  case 'd':
+    a->data = arg;
+    return 0;
+  case 'n':
+    return parse_int("frames", arg, 1, 1000, &a->frames);
+  case 's':
+    return parse_size(arg, &a->width, &a->height);
+  case 't':
+    return parse_int("threads", arg, 1, 256, &a->threads);
+  case 'N':
+    return parse_int("nodes", arg, 1, 256, &a->nodes);
+  case 'F':
+    return parse_int("fps", arg, 1, 1000, &a->fps);
+  case 'S':
+    return parse_int("seconds", arg, 1, 3600, &a->seconds);
+  default:
+    usage(stderr);
+    return 2;
+  }
+}
+
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-bench");
   hc_heap_retain(); /* per-frame buffers keep their pages */
@@ -356,37 +422,13 @@ int main(int argc, char **argv) {
       {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'}, {"size", 1, 0, 's'},
       {"threads", 1, 0, 't'}, {"nodes", 1, 0, 'N'},  {"fps", 1, 0, 'F'},
       {"seconds", 1, 0, 'S'}, {"help", 0, 0, 'h'},   {0, 0, 0, 0}};
-  int c;
-  while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-    if (c == 'd')
-      a.data = optarg;
-    else if (c == 'n')
-      a.frames = atoi(optarg);
-    else if (c == 's' && sscanf(optarg, "%dx%d", &a.width, &a.height) != 2)
-      c = '?';
-    else if (c == 't')
-      a.threads = atoi(optarg);
-    else if (c == 'N')
-      a.nodes = atoi(optarg);
-    else if (c == 'F')
-      a.fps = atoi(optarg);
-    else if (c == 'S')
-      a.seconds = atoi(optarg);
-    else if (c == 'h') {
+  for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
+    if (c == 'h') {
       usage(stdout);
       return 0;
     }
-    if (c == '?') {
-      usage(stderr);
+    if (parse_option(&a, c, optarg))
       return 2;
-    }
-  }
-  if (a.frames < 1 || a.frames > 1000 || a.width < 16 || a.height < 16 ||
-      a.width > 8192 || a.height > 8192 || a.nodes < 1 || a.nodes > 256 ||
-      a.fps < 1 || a.fps > 1000 || a.seconds < 1 || a.seconds > 3600) {
-    fprintf(stderr, "hullcast-bench: frames 1..1000, size 16..8192, nodes "
-                    "1..256, fps 1..1000, seconds 1..3600\n");
-    return 2;
   }
   if (optind < argc && strcmp(argv[optind], "seg") == 0)
     return bench_seg(&a);

@@ -1,0 +1,86 @@
+/* hullcast-bench as a user runs it: what it must refuse before it starts
+ * and that it says why it stopped. Timings are never checked. The binary
+ * comes from $HC_BIN_DIR (default build/bin); the tests skip when it is
+ * missing. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+static char bin[1024], dir[] = "/tmp/hc_benchcli_XXXXXX";
+
+static int setup(void **state) {
+  (void)state;
+  tu_bin_dir(bin, sizeof bin);
+  if (!mkdtemp(dir))
+    return -1;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/icd", dir); /* no ICD files: no platform */
+  return mkdir(path, 0700);
+}
+
+static int teardown(void **state) {
+  (void)state;
+  return tu_rm_rf(dir);
+}
+
+/* Exit status of ENV hullcast-bench ARGS; stdout and stderr to dir/out.txt
+ * and dir/err.txt; -1 when the binary is missing. */
+static int bench(const char *env, const char *args) {
+  char exe[1100], cmd[4096];
+  snprintf(exe, sizeof exe, "%s/hullcast-bench", bin);
+  if (access(exe, X_OK) != 0) {
+    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+    return -1;
+  }
+  snprintf(cmd, sizeof cmd,
+           "%s timeout 300 '%s' %s > '%s/out.txt' 2> '%s/err.txt'", env, exe,
+           args, dir, dir);
+  int st = system(cmd);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+}
+
+static int file_has(const char *name, const char *text) {
+  char path[1200];
+  static char buf[65536];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "r");
+  assert_non_null(f);
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return strstr(buf, text) != NULL;
+}
+
+/* Numbers with trailing junk, signs, fractions or out of range: exit
+ * status 2 before anything runs, with the option named. */
+static void test_bad_numbers(void **state) {
+  (void)state;
+  static const char *const bad[][2] = {
+      {"seg --size 64x48junk", "--size"},  {"seg --size 64x", "--size"},
+      {"seg --size 8x8", "--size"},        {"seg --frames 2x", "--frames"},
+      {"seg --frames ' 3'", "--frames"},   {"seg --threads abc", "--threads"},
+      {"seg --threads -5", "--threads"},   {"seg --threads 0", "--threads"},
+      {"transport --fps 30.9", "--fps"},   {"transport --seconds 1e3", "--seconds"},
+      {"transport --nodes 1junk", "--nodes"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    int rc = bench("", bad[i][0]);
+    if (rc < 0)
+      skip();
+    if (rc != 2)
+      fail_msg("%s: exit status %d", bad[i][0], rc);
+    if (!file_has("err.txt", bad[i][1]))
+      fail_msg("%s: the message does not name %s", bad[i][0], bad[i][1]);
+  }
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_bad_numbers),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
