@@ -78,9 +78,46 @@ static void test_bad_numbers(void **state) {
   }
 }
 
+/* Generated frames smaller than the moving block's path: the block wraps
+ * round inside the image (it ran past the buffer at 16x16). */
+static void test_generated_small(void **state) {
+  (void)state;
+  char args[1300];
+  snprintf(args, sizeof args, "seg --data '%s/none' --size 16x16 --frames 20",
+           dir);
+  int rc = bench("", args);
+  if (rc < 0)
+    skip();
+  if (rc == 1 && file_has("err.txt", "no OpenCL platform"))
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("out.txt", "seg 16x16, 20 frames"));
+}
+
+/* Frames that do not fit: refused up front when they exceed half the
+ * memory (2), reported as out of memory when an allocation fails (1). */
+static void test_frames_memory(void **state) {
+  (void)state;
+  int rc = bench("", "seg --data /nonexistent --size 8192x8192 --frames 1000");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 2);
+  assert_true(file_has("err.txt", "--frames 1000 x --size 8192x8192"));
+  char args[1300];
+  snprintf(args, sizeof args,
+           "seg --data '%s/none' --size 4096x4096 --frames 40", dir);
+  rc = bench("ulimit -v 1000000;", args);
+  if (file_has("err.txt", "AddressSanitizer"))
+    skip(); /* a sanitizer build cannot start under ulimit -v */
+  assert_int_equal(rc, 1);
+  assert_true(file_has("err.txt", "out of memory"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_bad_numbers),
+      cmocka_unit_test(test_generated_small),
+      cmocka_unit_test(test_frames_memory),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "../src/core/log.h"
 #include "../src/codec/silhouette.h"
@@ -51,13 +52,32 @@ static double copy_bandwidth(void) {
   return best;
 }
 
-/* Real highway frames upscaled when the data is there, else a generated
- * studio-like take (seeded) so the benchmark always runs. */
-static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
+/* Frames and plate need about this much memory (plus the pipeline's). */
+static double frame_bytes(const bench_args *a) {
+  return ((double)a->frames + 2) * 4.0 * a->width * a->height;
+}
+
+/* Refuses --frames x --size that would not fit in half of the memory
+ * (leaving room for the pipeline and the OS): 2, with the numbers. */
+static int check_memory(const bench_args *a) {
+  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  double have = pages > 0 && page > 0 ? (double)pages * (double)page : 0;
+  if (have <= 0 || frame_bytes(a) <= have / 2)
+    return 0;
+  fprintf(stderr,
+          "hullcast-bench: --frames %d x --size %dx%d holds %.1f GB of "
+          "frames; this machine has %.1f GB: use fewer or smaller frames\n",
+          a->frames, a->width, a->height, frame_bytes(a) / 1e9, have / 1e9);
+  return 2;
+}
+
+/* The real highway take: 30 frames for the plate's median, then the
+ * frames from 470 on, upscaled. Returns how many (0: no data), -1 when
+ * memory ran out (hc_last_error() says where). */
+static int load_cdnet(const bench_args *a, hc_image *frames, hc_image *plate) {
   char path[4096];
-  int n = 0;
   hc_image src[30];
-  int nsrc = 0;
+  int nsrc = 0, n = 0, failed = 0;
   for (int i = 1; i <= 30; i++) {
     snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
              i);
@@ -66,31 +86,35 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
       break;
     nsrc++;
   }
-  if (nsrc == 30) {
-    hc_image med;
-    if (hc_plate_median(src, nsrc, &med) == HC_OK) {
-      hc_resize(&med, plate, a->width, a->height);
-      hc_image_release(&med);
-    }
-    for (int i = 0; i < a->frames; i++) {
-      hc_image f;
-      snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
-               470 + i);
-      if (hc_imread(path, &f, 4) != HC_OK)
-        break;
-      hc_resize(&f, &frames[n++], a->width, a->height);
-      hc_image_release(&f);
-    }
-    fprintf(stderr, "bench: %d cdnet-highway frames upscaled to %dx%d\n", n,
-            a->width, a->height);
-  }
+  hc_image med = {0};
+  if (nsrc == 30)
+    failed = hc_plate_median(src, nsrc, &med) != HC_OK ||
+             hc_resize(&med, plate, a->width, a->height) != HC_OK;
+  hc_image_release(&med);
   for (int i = 0; i < nsrc; i++)
     hc_image_release(&src[i]);
-  if (n > 0)
-    return n;
-  /* Generated: green room, a moving dark block, fixed seed. */
+  for (int i = 0; nsrc == 30 && !failed && i < a->frames; i++) {
+    hc_image f;
+    snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
+             470 + i);
+    if (hc_imread(path, &f, 4) != HC_OK)
+      break;
+    failed = hc_resize(&f, &frames[n], a->width, a->height) != HC_OK;
+    n += !failed;
+    hc_image_release(&f);
+  }
+  if (n > 0 && !failed)
+    fprintf(stderr, "bench: %d cdnet-highway frames upscaled to %dx%d\n", n,
+            a->width, a->height);
+  return failed ? -1 : n;
+}
+
+/* Generated: green room, a dark block moving 8 pixels a frame and
+ * wrapping round inside the image, fixed seed. 0, or -1 out of memory. */
+static int generate(const bench_args *a, hc_image *frames, hc_image *plate) {
   uint32_t seed = 42;
-  hc_image_new(plate, a->width, a->height, 4);
+  if (hc_image_new(plate, a->width, a->height, 4) != HC_OK)
+    return -1;
   for (int y = 0; y < a->height; y++)
     for (int x = 0; x < a->width; x++) {
       uint8_t *p = hc_image_px(plate, x, y);
@@ -100,18 +124,31 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
       p[2] = (uint8_t)(50 + ((seed >> 6) & 7));
       p[3] = 255;
     }
+  int bw = a->width / 6, y0 = a->height / 5;
   for (int i = 0; i < a->frames; i++) {
-    hc_image_copy(&frames[i], plate);
-    int x0 = a->width / 4 + i * 8, y0 = a->height / 5;
+    if (hc_image_copy(&frames[i], plate) != HC_OK)
+      return -1;
+    int x0 = (int)((a->width / 4 + (long)i * 8) % (a->width - bw + 1));
     for (int y = y0; y < y0 + a->height / 2; y++)
-      for (int x = x0; x < x0 + a->width / 6; x++) {
+      for (int x = x0; x < x0 + bw; x++) {
         uint8_t *p = hc_image_px(&frames[i], x, y);
         p[0] = 120, p[1] = 60, p[2] = 70;
       }
   }
   fprintf(stderr, "bench: no data under %s; %d generated %dx%d frames\n",
           a->data, a->frames, a->width, a->height);
-  return a->frames;
+  return 0;
+}
+
+/* Real highway frames upscaled when the data is there, else a generated
+ * studio-like take (seeded) so the benchmark always runs. The number of
+ * frames, or -1 when memory ran out. */
+static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
+  int n = load_cdnet(a, frames, plate);
+  if (n != 0)
+    return n;
+  hc_image_release(plate);
+  return generate(a, frames, plate) ? -1 : a->frames;
 }
 
 static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
@@ -172,10 +209,17 @@ static void print_stage_times(hc_pipeline *pl) {
 }
 
 static int bench_seg(const bench_args *a) {
+  if (check_memory(a))
+    return 2;
   hc_image *frames = calloc((size_t)a->frames, sizeof *frames), plate = {0};
-  int n = frames ? load_frames(a, frames, &plate) : 0;
+  int n = frames ? load_frames(a, frames, &plate) : -1;
   if (n <= 0 || !plate.data) {
-    fprintf(stderr, "bench: no frames\n");
+    fprintf(stderr, "hullcast-bench: out of memory: %s\n",
+            frames ? hc_last_error() : "frame list");
+    for (int i = 0; frames && i < a->frames; i++)
+      hc_image_release(&frames[i]);
+    free(frames);
+    hc_image_release(&plate);
     return 1;
   }
   hc_cv_set_threads(a->threads);
@@ -189,7 +233,10 @@ static int bench_seg(const bench_args *a) {
       &cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
   hc_pipeline *pl;
   hc_image mask;
-  hc_image_new(&mask, a->width, a->height, 1);
+  if (hc_image_new(&mask, a->width, a->height, 1) != HC_OK) {
+    fprintf(stderr, "hullcast-bench: out of memory: %s\n", hc_last_error());
+    return 1;
+  }
   if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) != HC_OK ||
       hc_pipeline_set_plate(pl, &plate) != HC_OK) {
     fprintf(stderr, "bench: pipeline: %s\n", hc_last_error());
