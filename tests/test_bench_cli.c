@@ -94,6 +94,36 @@ static void test_generated_small(void **state) {
   assert_true(file_has("out.txt", "seg 16x16, 20 frames"));
 }
 
+/* No platform: seg stops (1) naming --cpu-fallback; with it, the device
+ * line says the C path ran. A selector that matches nothing: 2, also
+ * with --cpu-fallback. */
+static void test_opencl_choice(void **state) {
+  (void)state;
+  char env[1300], args[1300];
+  snprintf(env, sizeof env, "OCL_ICD_VENDORS='%s/icd'", dir);
+  snprintf(args, sizeof args, "seg --data '%s/none' --size 32x32 --frames 3",
+           dir);
+  int rc = bench(env, args);
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("err.txt", "no OpenCL platform found"));
+  assert_true(file_has("err.txt", "--cpu-fallback"));
+  snprintf(args, sizeof args,
+           "seg --data '%s/none' --size 32x32 --frames 3 --cpu-fallback", dir);
+  assert_int_equal(bench(env, args), 0);
+  assert_true(file_has("out.txt", "device C reference path"));
+  snprintf(args, sizeof args,
+           "seg --data '%s/none' --size 32x32 --frames 3 --cpu-fallback "
+           "--device nosuch",
+           dir);
+  rc = bench("HC_CL_PLATFORM= HC_CL_DEVICE=", args);
+  if (rc == 1 && file_has("err.txt", "no OpenCL platform"))
+    skip(); /* no OpenCL here: nothing to choose among */
+  assert_int_equal(rc, 2);
+  assert_true(file_has("err.txt", "no OpenCL device matches 'nosuch'"));
+}
+
 /* Frames that do not fit: refused up front when they exceed half the
  * memory (2), reported as out of memory when an allocation fails (1). */
 static void test_frames_memory(void **state) {
@@ -118,6 +148,7 @@ int main(void) {
       cmocka_unit_test(test_bad_numbers),
       cmocka_unit_test(test_generated_small),
       cmocka_unit_test(test_frames_memory),
+      cmocka_unit_test(test_opencl_choice),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

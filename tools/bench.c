@@ -22,8 +22,8 @@
 #include "../src/core/heap.h"
 
 typedef struct {
-  const char *data;
-  int frames, width, height, threads;
+  const char *data, *platform, *device;
+  int frames, width, height, threads, cpu_fallback;
   int nodes, fps, seconds; /* transport */
 } bench_args;
 
@@ -151,34 +151,41 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
   return generate(a, frames, plate) ? -1 : a->frames;
 }
 
-static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
-                            hc_image *mask) {
-  hc_pipeline_run(pl, &frames[0], mask); /* warm-up */
+/* A failed frame stops the measurement: its status, with the frame. */
+static hc_status frame_failed(hc_status s, int i) {
+  char why[HC_NOTE_LEN / 2]; /* hc_fail must not read its own buffer */
+  snprintf(why, sizeof why, "%s", hc_last_error());
+  return hc_fail(s, "frame %d: %s", i, why);
+}
+
+/* ms per frame over the n frames, after a warm-up run on the first. */
+static hc_status time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
+                               hc_image *mask, double *ms) {
+  hc_status s = hc_pipeline_run(pl, &frames[0], mask); /* warm-up */
+  if (s != HC_OK)
+    return frame_failed(s, 0);
   uint64_t t0 = hc_now_ns();
   for (int i = 0; i < n; i++)
-    if (hc_pipeline_run(pl, &frames[i], mask) != HC_OK)
-      fprintf(stderr, "bench: frame %d: %s\n", i, hc_last_error());
-  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
-  if (!hc_pipeline_uses_cl(pl)) /* the time is then not the device's */
-    fprintf(stderr, "bench: the pipeline fell back to the C path: %s\n",
-            hc_last_error());
-  return ms;
+    if ((s = hc_pipeline_run(pl, &frames[i], mask)) != HC_OK)
+      return frame_failed(s, i);
+  *ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  return HC_OK;
 }
 
 /* Two frames in flight (hc_pipeline_set_lanes): pairs of frames, each
  * pair segmented at once, as a node with two frames in flight would. */
-static double time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
-                         hc_image masks[2]) {
-  hc_pipeline_run_many(pl, frames, masks, n < 2 ? n : 2, NULL); /* warm-up */
+static hc_status time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
+                            hc_image masks[2], double *ms) {
+  hc_status s = hc_pipeline_run_many(pl, frames, masks, n < 2 ? n : 2, NULL);
+  if (s != HC_OK)
+    return frame_failed(s, 0);
   uint64_t t0 = hc_now_ns();
   for (int i = 0; i < n; i += 2)
-    if (hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
-                             NULL) != HC_OK)
-      fprintf(stderr, "bench: frames %d..: %s\n", i, hc_last_error());
-  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
-  if (!hc_pipeline_uses_cl(pl))
-    fprintf(stderr, "bench: a lane fell back to the C path\n");
-  return ms;
+    if ((s = hc_pipeline_run_many(pl, &frames[i], masks,
+                                  n - i < 2 ? n - i : 2, NULL)) != HC_OK)
+      return frame_failed(s, i);
+  *ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  return HC_OK;
 }
 
 static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
@@ -208,55 +215,64 @@ static void print_stage_times(hc_pipeline *pl) {
   printf(" (sum %.2f)\n", sum);
 }
 
-static int bench_seg(const bench_args *a) {
-  if (check_memory(a))
-    return 2;
-  hc_image *frames = calloc((size_t)a->frames, sizeof *frames), plate = {0};
-  int n = frames ? load_frames(a, frames, &plate) : -1;
-  if (n <= 0 || !plate.data) {
-    fprintf(stderr, "hullcast-bench: out of memory: %s\n",
-            frames ? hc_last_error() : "frame list");
-    for (int i = 0; frames && i < a->frames; i++)
-      hc_image_release(&frames[i]);
-    free(frames);
-    hc_image_release(&plate);
-    return 1;
+/* What a pipeline's times were measured on: the device, or the C path
+ * (no platform with --cpu-fallback, or OpenCL failed and it fell back). */
+static const char *path_of(const hc_cl *cl, const hc_pipeline *pl) {
+  if (!cl)
+    return "C reference path (no OpenCL: --cpu-fallback)";
+  if (!hc_pipeline_uses_cl(pl))
+    return "C reference path (OpenCL failed: see above)";
+  return hc_cl_describe(cl);
+}
+
+/* The OpenCL runtime. A selector that matches nothing: 2; no platform
+ * or device: 1, unless --cpu-fallback (then *cl stays NULL). */
+static int open_cl(const bench_args *a, hc_cl **cl) {
+  hc_cl_options o = {a->platform, a->device};
+  hc_status s = hc_cl_new(cl, &o);
+  if (s == HC_OK)
+    return 0;
+  if (s == HC_E_NODEV && a->cpu_fallback) {
+    hc_warn("%s; --cpu-fallback: timing the C reference path",
+            hc_last_error());
+    return 0;
   }
-  hc_cv_set_threads(a->threads);
-  hc_cl *cl = NULL;
-  if (hc_cl_new(&cl, NULL) != HC_OK) {
-    fprintf(stderr, "bench: OpenCL: %s\n", hc_last_error());
-    return 1;
-  }
+  fprintf(stderr, "hullcast-bench: %s%s\n", hc_last_error(),
+          s == HC_E_NODEV ? "; --cpu-fallback times the C reference path "
+                            "instead"
+                          : "");
+  return s == HC_E_NOMATCH ? 2 : 1;
+}
+
+typedef struct {
+  const bench_args *a;
+  hc_cl *cl;
+  hc_image *frames, plate, mask;
+  int n;
   hc_seg_config cfg;
-  hc_seg_config_defaults(
-      &cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
-  hc_pipeline *pl;
-  hc_image mask;
-  if (hc_image_new(&mask, a->width, a->height, 1) != HC_OK) {
-    fprintf(stderr, "hullcast-bench: out of memory: %s\n", hc_last_error());
-    return 1;
-  }
-  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) != HC_OK ||
-      hc_pipeline_set_plate(pl, &plate) != HC_OK) {
-    fprintf(stderr, "bench: pipeline: %s\n", hc_last_error());
-    return 1;
-  }
-  double ms_cl = time_pipeline(pl, frames, n, &mask);
-  size_t dev_bytes = hc_cl_bytes_allocated(cl);
+  double ms_mog2;
+} seg_bench;
+
+/* The studio pipeline against MOG2, its stages, the memory floor. */
+static hc_status seg_main(seg_bench *b, hc_pipeline *pl) {
+  const bench_args *a = b->a;
+  double ms_cl = 0, ms_prof = 0;
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_cl));
+  size_t dev_bytes = b->cl ? hc_cl_bytes_allocated(b->cl) : 0;
   /* The same frames again, each stage waited for: the per-stage times and
    * the total above then describe the same work. */
   hc_pipeline_set_profile(pl, 1);
-  time_pipeline(pl, frames, n, &mask);
-  double ms_mog2 = time_mog2(frames, n, &mask);
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_prof));
+  hc_pipeline_set_profile(pl, 0);
+  double ms_mog2 = b->ms_mog2 = time_mog2(b->frames, b->n, &b->mask);
   double bw = copy_bandwidth();
   /* The least any such pipeline moves: read frame and plate (RGBA), write
    * the mask: 9 bytes per pixel. */
   double floor_bytes = 9.0 * a->width * a->height;
   double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
   size_t host_bytes = hc_planes_host_bytes(hc_pipeline_planes(pl));
-  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, n,
-         hc_cl_describe(cl));
+  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, b->n,
+         path_of(b->cl, pl));
   printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",
          ms_cl, 1e3 / ms_cl);
   printf("  OpenCV MOG2 (%d threads, shadows on): %8.2f ms/frame  %6.1f fps\n",
@@ -270,41 +286,82 @@ static int bench_seg(const bench_args *a) {
          dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
          hc_peak_rss_bytes() / 1e6);
   print_stage_times(pl);
-  hc_pipeline_set_profile(pl, 0);
-  hc_image pair[2] = {mask, {0}};
   double ms_two = 0;
-  if (hc_image_new(&pair[1], a->width, a->height, 1) == HC_OK &&
-      hc_pipeline_set_lanes(pl, 2) == HC_OK) {
-    ms_two = time_lanes(pl, frames, n, pair);
-    printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
-           " %.2fx MOG2, %.1fx the floor; buffers %.1f MB\n",
-           ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
-           hc_pipeline_buffer_bytes(pl) / 1e6);
-  } else {
-    fprintf(stderr, "bench: two frames in flight: %s\n", hc_last_error());
-  }
+  hc_image pair[2] = {b->mask, {0}};
+  hc_status s = hc_image_new(&pair[1], a->width, a->height, 1);
+  if (s == HC_OK)
+    s = hc_pipeline_set_lanes(pl, 2);
+  if (s == HC_OK)
+    s = time_lanes(pl, b->frames, b->n, pair, &ms_two);
   hc_image_release(&pair[1]);
-  hc_pipeline_release(pl);
-  /* The optional edge stage (off by default) on top, for its cost. */
+  HC_TRY(s);
+  printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
+         " %.2fx MOG2, %.1fx the floor; buffers %.1f MB%s\n",
+         ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
+         hc_pipeline_buffer_bytes(pl) / 1e6,
+         b->cl && !hc_pipeline_uses_cl(pl) ? " (C reference path)" : "");
+  return HC_OK;
+}
+
+/* The optional edge stage (off by default) on top, for its cost. */
+static hc_status seg_edge(seg_bench *b) {
+  hc_seg_config cfg = b->cfg;
   cfg.edge.alpha = 0.4f;
-  pl = NULL;
-  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) == HC_OK &&
-      hc_pipeline_set_plate(pl, &plate) == HC_OK) {
-    double ms_edge = time_pipeline(pl, frames, n, &mask);
+  hc_pipeline *pl = NULL;
+  double ms_edge = 0;
+  hc_status s = hc_pipeline_new(&pl, b->cl, b->a->width, b->a->height, &cfg);
+  if (s == HC_OK)
+    s = hc_pipeline_set_plate(pl, &b->plate);
+  if (s == HC_OK)
+    s = time_pipeline(pl, b->frames, b->n, &b->mask, &ms_edge);
+  if (s == HC_OK)
     printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
-           "(%.2fx MOG2)\n",
-           ms_edge, ms_mog2 / ms_edge);
-  } else {
-    fprintf(stderr, "bench: edge pipeline: %s\n", hc_last_error());
-  }
+           "(%.2fx MOG2)%s\n",
+           ms_edge, b->ms_mog2 / ms_edge,
+           b->cl && !hc_pipeline_uses_cl(pl) ? " (C reference path)" : "");
   hc_pipeline_release(pl);
-  hc_cl_release(cl);
-  for (int i = 0; i < n; i++)
-    hc_image_release(&frames[i]);
-  free(frames);
-  hc_image_release(&plate);
-  hc_image_release(&mask);
-  return 0;
+  return s;
+}
+
+static hc_status seg_run(seg_bench *b) {
+  HC_TRY(hc_image_new(&b->mask, b->a->width, b->a->height, 1));
+  hc_seg_config_defaults(&b->cfg); /* all stages on */
+  hc_pipeline *pl;
+  HC_TRY(hc_pipeline_new(&pl, b->cl, b->a->width, b->a->height, &b->cfg));
+  hc_status s = hc_pipeline_set_plate(pl, &b->plate);
+  if (s == HC_OK)
+    s = seg_main(b, pl);
+  hc_pipeline_release(pl);
+  return s == HC_OK ? seg_edge(b) : s;
+}
+
+static int bench_seg(const bench_args *a) {
+  if (check_memory(a))
+    return 2;
+  seg_bench b = {.a = a};
+  int rc = open_cl(a, &b.cl);
+  if (rc)
+    return rc;
+  b.frames = calloc((size_t)a->frames, sizeof *b.frames);
+  b.n = b.frames ? load_frames(a, b.frames, &b.plate) : -1;
+  if (b.n <= 0 || !b.plate.data) {
+    fprintf(stderr, "hullcast-bench: out of memory: %s\n",
+            b.frames ? hc_last_error() : "frame list");
+    rc = 1;
+  } else {
+    hc_cv_set_threads(a->threads);
+    hc_status s = seg_run(&b);
+    if (s != HC_OK)
+      fprintf(stderr, "hullcast-bench: seg: %s\n", hc_last_error());
+    rc = s != HC_OK;
+  }
+  for (int i = 0; b.frames && i < a->frames; i++)
+    hc_image_release(&b.frames[i]);
+  free(b.frames);
+  hc_image_release(&b.plate);
+  hc_image_release(&b.mask);
+  hc_cl_release(b.cl);
+  return rc;
 }
 
 /* zstd-3 of the mask packed to bits: the plain peer a coder must beat. */
@@ -385,9 +442,15 @@ static void usage(FILE *to) {
       "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames "
       "N]\n"
       "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
+      "         [--platform P] [--device D] [--cpu-fallback]\n"
       "  whole numbers: frames 1..1000, size 16..8192 a side, threads "
       "1..256,\n"
       "  nodes 1..256, fps 1..1000, seconds 1..3600\n"
+      "  --platform P --device D  OpenCL choice for seg (index or name, device "
+      "also\n"
+      "             cpu|gpu; env HC_CL_PLATFORM, HC_CL_DEVICE)\n"
+      "  --cpu-fallback  seg times the C reference path if no OpenCL "
+      "platform exists\n"
       "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
       "             zstd on packed bits, encode/decode time\n"
       "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 "
@@ -455,6 +518,15 @@ static int parse_option(bench_args *a, int c, const char *arg) {
     return parse_int("fps", arg, 1, 1000, &a->fps);
   case 'S':
     return parse_int("seconds", arg, 1, 3600, &a->seconds);
+  case 'P':
+    a->platform = arg;
+    return 0;
+  case 'D':
+    a->device = arg;
+    return 0;
+  case 'C':
+    a->cpu_fallback = 1;
+    return 0;
   default:
     usage(stderr);
     return 2;
@@ -464,11 +536,21 @@ static int parse_option(bench_args *a, int c, const char *arg) {
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-bench");
   hc_heap_retain(); /* per-frame buffers keep their pages */
-  bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
+  bench_args a = {.data = "../shared/data",
+                  .frames = 40,
+                  .width = 1920,
+                  .height = 1080,
+                  .threads = 2,
+                  .nodes = 20,
+                  .fps = 30,
+                  .seconds = 30};
   static const struct option opts[] = {
-      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'}, {"size", 1, 0, 's'},
-      {"threads", 1, 0, 't'}, {"nodes", 1, 0, 'N'},  {"fps", 1, 0, 'F'},
-      {"seconds", 1, 0, 'S'}, {"help", 0, 0, 'h'},   {0, 0, 0, 0}};
+      {"data", 1, 0, 'd'},     {"frames", 1, 0, 'n'},
+      {"size", 1, 0, 's'},     {"threads", 1, 0, 't'},
+      {"nodes", 1, 0, 'N'},    {"fps", 1, 0, 'F'},
+      {"seconds", 1, 0, 'S'},  {"platform", 1, 0, 'P'},
+      {"device", 1, 0, 'D'},   {"cpu-fallback", 0, 0, 'C'},
+      {"help", 0, 0, 'h'},     {0, 0, 0, 0}};
   for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
     if (c == 'h') {
       usage(stdout);
