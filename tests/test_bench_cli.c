@@ -143,12 +143,30 @@ static void test_frames_memory(void **state) {
   assert_true(file_has("err.txt", "out of memory"));
 }
 
+/* A bench that cannot run says why: hull without its data, transport
+ * with senders that cannot open a socket (too few descriptors). */
+static void test_failures_reported(void **state) {
+  (void)state;
+  char args[1300];
+  snprintf(args, sizeof args, "hull --data '%s/none'", dir);
+  int rc = bench("", args);
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("err.txt", "hullcast-bench: hull: "));
+  assert_true(file_has("err.txt", "CalibParamsB.txt"));
+  rc = bench("ulimit -n 30;", "transport --nodes 20 --fps 10 --seconds 1");
+  assert_int_equal(rc, 1);
+  assert_true(file_has("err.txt", "senders did not start"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_bad_numbers),
       cmocka_unit_test(test_generated_small),
       cmocka_unit_test(test_frames_memory),
       cmocka_unit_test(test_opencl_choice),
+      cmocka_unit_test(test_failures_reported),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

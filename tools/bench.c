@@ -52,6 +52,13 @@ static double copy_bandwidth(void) {
   return best;
 }
 
+/* A bench that could not run: why, and exit status 1. */
+static int failed(const char *what) {
+  fflush(stdout); /* after what it printed before it stopped */
+  fprintf(stderr, "hullcast-bench: %s: %s\n", what, hc_last_error());
+  return 1;
+}
+
 /* Frames and plate need about this much memory (plus the pipeline's). */
 static double frame_bytes(const bench_args *a) {
   return ((double)a->frames + 2) * 4.0 * a->width * a->height;
@@ -383,7 +390,7 @@ static size_t packed_bits_zstd(const hc_image *m, void *buf, size_t cap) {
 static int bench_codec(const bench_args *a) {
   hc_sil_coder *coder;
   if (hc_sil_coder_new(&coder, HC_SIL_DEFAULT_LEVEL) != HC_OK)
-    return 1;
+    return failed("codec");
   double ours = 0, png = 0, bits = 0, enc_ms = 0, dec_ms = 0;
   int n = 0;
   for (int k = 0; k < 20; k++) {
@@ -562,11 +569,13 @@ int main(int argc, char **argv) {
   if (optind < argc && strcmp(argv[optind], "seg") == 0)
     return bench_seg(&a);
   if (optind < argc && strcmp(argv[optind], "hull") == 0)
-    return hc_bench_hull(a.data, stdout) != 0;
+    return hc_bench_hull(a.data, stdout) != 0 ? failed("hull") : 0;
   if (optind < argc && strcmp(argv[optind], "codec") == 0)
     return bench_codec(&a);
   if (optind < argc && strcmp(argv[optind], "transport") == 0)
-    return hc_bench_transport(a.nodes, a.fps, a.seconds, stdout) != 0;
+    return hc_bench_transport(a.nodes, a.fps, a.seconds, stdout) != 0
+               ? failed("transport")
+               : 0;
   usage(stderr);
   return 2;
 }

@@ -30,6 +30,8 @@ typedef struct {
   uint32_t *hist;
   size_t nlat;
   unsigned long long sender_drops;
+  int senders_failed;   /* senders that could not start */
+  hc_error_note failed; /* the first one's reason */
   pthread_mutex_t lock;
 } bench;
 
@@ -45,10 +47,9 @@ static void sleep_until(uint64_t t) {
 }
 
 /* Masks like a walking actor: an ellipse body moving across the frame. */
-static int make_masks(bench *b) {
+static hc_status make_masks(bench *b) {
   hc_image m;
-  if (hc_image_new(&m, W, H, 1) != HC_OK)
-    return -1;
+  HC_TRY(hc_image_new(&m, W, H, 1));
   size_t cap = 1 << 20;
   for (int k = 0; k < NMASKS; k++) {
     double cx = 300 + 15.0 * k, cy = 400, rx = 90, ry = 300;
@@ -59,13 +60,17 @@ static int make_masks(bench *b) {
             dx * dx + dy * dy <= 1 ? 255 : 0;
       }
     b->payload[k] = malloc(cap);
-    if (!b->payload[k] ||
-        hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, b->payload[k], cap,
-                             &b->len[k]) != HC_OK)
-      return -1;
+    hc_status s = b->payload[k] ? hc_silhouette_encode(NULL, &m, HC_SIL_BINARY,
+                                                       b->payload[k], cap,
+                                                       &b->len[k])
+                                : hc_fail(HC_E_NOMEM, "cannot allocate the masks");
+    if (s != HC_OK) {
+      hc_image_release(&m);
+      return s;
+    }
   }
   hc_image_release(&m);
-  return 0;
+  return HC_OK;
 }
 
 typedef struct {
@@ -78,8 +83,14 @@ static void *node_main(void *arg) {
   bench *b = a->b;
   hc_sender_options so = {.endpoint = b->ep, .queue = 64};
   hc_sender *tx;
-  if (hc_sender_new(&tx, &so) != HC_OK)
+  hc_status s = hc_sender_new(&tx, &so);
+  if (s != HC_OK) { /* messages are per thread: the host reports it */
+    pthread_mutex_lock(&b->lock);
+    b->senders_failed++;
+    hc_note_keep(&b->failed, s);
+    pthread_mutex_unlock(&b->lock);
     return NULL;
+  }
   for (long k = 0; k < b->ticks; k++) {
     sleep_until(b->t0 + (uint64_t)k * b->period);
     int i = (int)(k % NMASKS);
@@ -200,18 +211,9 @@ static void report(bench *b, hc_rx *rx, const double *ts, const double *rs,
           nrs ? rs[0] : 0.0, nrs ? rs[nrs - 1] : 0.0, slope(ts, rs, nrs), nrs);
 }
 
-static int run(bench *b, FILE *out) {
-  hc_receiver *r;
-  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
-  if (hc_receiver_new(&r, &ro) != HC_OK)
-    return 1;
-  b->ep = hc_receiver_endpoint(r);
-  hc_rx *rx;
-  hc_rx_options o = {{b->nodes, b->nodes, 0, 0}, 0, NULL};
-  if (hc_rx_new(&rx, &o, on_frame, b) != HC_OK) {
-    hc_receiver_free(r);
-    return 1;
-  }
+/* Starts the senders and receives until the last tick; the report once
+ * every sender ran. */
+static hc_status run_nodes(bench *b, hc_receiver *r, hc_rx *rx, FILE *out) {
   pthread_t *th = calloc((size_t)b->nodes, sizeof *th);
   node_arg *args = calloc((size_t)b->nodes, sizeof *args);
   double *ts = calloc((size_t)b->seconds + 8, sizeof *ts);
@@ -220,25 +222,52 @@ static int run(bench *b, FILE *out) {
   b->t0 = real_ns() + 500000000ull; /* let every node connect first */
   for (int i = 0; th && args && ts && rs && i < b->nodes; i++) {
     args[i] = (node_arg){b, i};
-    started += pthread_create(&th[i], NULL, node_main, &args[i]) == 0;
+    if (pthread_create(&th[i], NULL, node_main, &args[i]) != 0)
+      break;
+    started++;
   }
   if (started == b->nodes)
     host_loop(b, r, rx, ts, rs, &nrs);
   for (int i = 0; i < started; i++)
     pthread_join(th[i], NULL);
-  if (started == b->nodes)
+  hc_status s = HC_OK;
+  if (started < b->nodes)
+    s = hc_fail(HC_E_NOMEM, "%d of %d sender threads started",
+                started, b->nodes);
+  else if (b->senders_failed) {
+    report(b, rx, ts, rs, nrs, out); /* what the others did */
+    s = hc_note_raise(&b->failed);
+    char why[HC_NOTE_LEN / 2]; /* hc_fail must not read its own buffer */
+    snprintf(why, sizeof why, "%s", hc_last_error());
+    s = hc_fail(s, "%d of %d senders did not start: %s",
+                b->senders_failed, b->nodes, why);
+  } else
     report(b, rx, ts, rs, nrs, out);
   free(th), free(args), free(ts), free(rs);
-  hc_rx_free(rx);
+  return s;
+}
+
+static hc_status run(bench *b, FILE *out) {
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  HC_TRY(hc_receiver_new(&r, &ro));
+  b->ep = hc_receiver_endpoint(r);
+  hc_rx *rx;
+  hc_rx_options o = {{b->nodes, b->nodes, 0, 0}, 0, NULL};
+  hc_status s = hc_rx_new(&rx, &o, on_frame, b);
+  if (s == HC_OK) {
+    s = run_nodes(b, r, rx, out);
+    hc_rx_free(rx);
+  }
   hc_receiver_free(r);
-  return started == b->nodes ? 0 : 1;
+  return s;
 }
 
 int hc_bench_transport(int nodes, int fps, int seconds, FILE *out) {
   if (nodes < 1 || nodes > HC_PACKET_MAX_CAMERAS || fps < 1 || fps > 1000 ||
       seconds < 1 || seconds > 86400) {
-    fprintf(out, "transport: bad arguments (nodes 1..256, fps 1..1000, "
-                 "seconds >= 1)\n");
+    hc_fail(HC_E_INVAL,
+            "bad arguments (nodes 1..256, fps 1..1000, seconds 1..86400)");
     return 1;
   }
   bench b = {.nodes = nodes, .fps = fps, .seconds = seconds};
@@ -248,10 +277,13 @@ int hc_bench_transport(int nodes, int fps, int seconds, FILE *out) {
   b.hist = calloc(NBINS, sizeof *b.hist);
   if (b.hist)
     memset(b.hist, 0, NBINS * sizeof *b.hist);
-  int rc = !b.hist || make_masks(&b) ? 1 : run(&b, out);
+  hc_status s = b.hist ? make_masks(&b)
+                       : hc_fail(HC_E_NOMEM, "cannot allocate the latency histogram");
+  if (s == HC_OK)
+    s = run(&b, out);
   for (int k = 0; k < NMASKS; k++)
     free(b.payload[k]);
   free(b.hist);
   pthread_mutex_destroy(&b.lock);
-  return rc;
+  return s != HC_OK;
 }
