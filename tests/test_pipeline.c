@@ -721,6 +721,44 @@ static void test_lane_planes_borrow(void **state) {
   hc_image_release(&plate);
 }
 
+/* Calls recorded for stage `name` in the pipeline's times; -1: no row. */
+static int calls_of(const hc_pipeline *pl, const char *name) {
+  const hc_stage_time *t;
+  int n = hc_pipeline_times(pl, &t);
+  for (int i = 0; i < n; i++)
+    if (t[i].stage && !strcmp(t[i].stage, name))
+      return t[i].calls;
+  return -1;
+}
+
+/* The profile (--times) has rows for the plate side too: the ground
+ * region once per plate, the clean-plate estimate once per frame. */
+static void test_times_plate_side(void **state) {
+  (void)state;
+  hc_image plate, frame, mask;
+  make_scene(&plate, &frame);
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, NULL, W, H, &cfg), HC_OK);
+  hc_pipeline_set_profile(pl, 1);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(calls_of(pl, "ground"), 1);
+  assert_int_equal(calls_of(pl, "cleanplate"), 0);
+  assert_int_equal(hc_image_new(&mask, W, H, 1), HC_OK);
+  for (int i = 0; i < 2; i++) {
+    assert_int_equal(hc_pipeline_estimate_plate(pl, &frame), HC_OK);
+    assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_OK);
+  }
+  assert_int_equal(calls_of(pl, "cleanplate"), 2);
+  assert_int_equal(calls_of(pl, "ground"), 3);
+  assert_int_equal(calls_of(pl, "bgsub"), 2);
+  hc_pipeline_release(pl);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&mask);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_defaults_give_actor),
@@ -739,6 +777,7 @@ int main(void) {
       cmocka_unit_test(test_lane_planes_borrow),
       cmocka_unit_test(test_failed_plate_changes),
       cmocka_unit_test(test_tall_narrow_frames),
+      cmocka_unit_test(test_times_plate_side),
   };
   return cmocka_run_group_tests(tests, NULL, tu_cl_teardown);
 }

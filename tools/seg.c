@@ -559,7 +559,7 @@ static void progress(const seg_run *r, long i, int total, const char *name) {
 static void print_times(const seg_run *r) {
   const hc_stage_time *t;
   int n = hc_pipeline_times(r->pl, &t);
-  fprintf(stderr, "stage times (ms per frame, wall, %s):\n",
+  fprintf(stderr, "stage times (ms per call, wall, %s):\n",
           hc_pipeline_uses_cl(r->pl) ? "OpenCL" : "C reference");
   for (int i = 0; i < n; i++)
     if (t[i].calls)

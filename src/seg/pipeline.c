@@ -24,8 +24,16 @@ static const hc_stage *const studio_stages[] = {
 };
 #define NSTAGES ((int)(sizeof studio_stages / sizeof studio_stages[0]))
 /* Profile slots after the stages': the frame upload, the label's last
- * download and the label -> the caller's mask pass. */
-enum { SLOT_UPLOAD = NSTAGES, SLOT_DOWNLOAD, SLOT_MASK, NSLOTS };
+ * download, the label -> the caller's mask pass, and the plate side's
+ * work (once per plate, or per frame with --estimate-plate). */
+enum {
+  SLOT_UPLOAD = NSTAGES,
+  SLOT_DOWNLOAD,
+  SLOT_MASK,
+  SLOT_CLEANPLATE,
+  SLOT_GROUND,
+  NSLOTS
+};
 
 struct hc_pipeline {
   hc_seg_config cfg;
@@ -57,6 +65,8 @@ static void name_slots(hc_pipeline *pl) {
   pl->times[SLOT_UPLOAD].stage = "upload";
   pl->times[SLOT_DOWNLOAD].stage = "download";
   pl->times[SLOT_MASK].stage = "mask";
+  pl->times[SLOT_CLEANPLATE].stage = "cleanplate";
+  pl->times[SLOT_GROUND].stage = "ground";
   pl->nlanes = 1;
 }
 
@@ -170,9 +180,19 @@ static void fall_back(hc_pipeline *pl, const char *what) {
     hc_cl_finish(pl->planes.cl);
 }
 
+/* Wall time of one slot when profiling (queued kernels finished). */
+static void add_time(hc_pipeline *pl, int slot, uint64_t t0) {
+  if (!pl->profile)
+    return;
+  if (pl->use_cl)
+    hc_cl_finish(pl->planes.cl);
+  pl->times[slot].ms += (double)(hc_now_ns() - t0) / 1e6;
+  pl->times[slot].calls++;
+}
+
 /* Ground region from the current plate, on the device when possible; the
  * host copy is kept too so that a fallback can go on without it. */
-static hc_status compute_ground(hc_pipeline *pl) {
+static hc_status ground_region(hc_pipeline *pl) {
   hc_planes *p = &pl->planes;
   if (!pl->cfg.ground.enabled) {
     memset(p->ground.data, 255, p->ground.stride * (size_t)p->height);
@@ -187,6 +207,13 @@ static hc_status compute_ground(hc_pipeline *pl) {
     fall_back(pl, "ground region");
   }
   return hc_ground_ref(p, &pl->cfg.ground);
+}
+
+static hc_status compute_ground(hc_pipeline *pl) {
+  uint64_t t0 = hc_now_ns();
+  HC_TRY(ground_region(pl));
+  add_time(pl, SLOT_GROUND, t0);
+  return HC_OK;
 }
 
 /* The plate side changes from here on, whatever the outcome: lanes must
@@ -220,6 +247,7 @@ hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
 
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   hc_planes *p = &pl->planes;
+  uint64_t t0 = hc_now_ns();
   HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
   plate_changing(pl);
@@ -240,18 +268,10 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
     if (p->cl)
       HC_TRY(hc_planes_set_plate(p, &p->plate));
   }
+  add_time(pl, SLOT_CLEANPLATE, t0);
   HC_TRY(compute_ground(pl));
   pl->has_plate = 1;
   return HC_OK;
-}
-
-static void add_time(hc_pipeline *pl, int slot, uint64_t t0) {
-  if (!pl->profile)
-    return;
-  if (pl->use_cl)
-    hc_cl_finish(pl->planes.cl);
-  pl->times[slot].ms += (double)(hc_now_ns() - t0) / 1e6;
-  pl->times[slot].calls++;
 }
 
 /* Runs every enabled stage; the label lives on the device while device

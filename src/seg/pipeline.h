@@ -73,7 +73,9 @@ const hc_image *hc_pipeline_green_removed(const hc_pipeline *pl);
  * or one of its lanes, went on on the reference path. */
 int hc_pipeline_uses_cl(const hc_pipeline *pl);
 
-/* Wall time per stage (ms, summed over frames) when profiling is on. */
+/* Wall time per stage (ms, summed over frames) when profiling is on;
+ * also "cleanplate" (hc_pipeline_estimate_plate) and "ground" (the ground
+ * region, per plate set or estimated), summed over their calls. */
 typedef struct hc_stage_time {
   const char *stage;
   double ms;
