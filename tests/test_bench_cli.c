@@ -60,11 +60,16 @@ static int file_has(const char *name, const char *text) {
 static void test_bad_numbers(void **state) {
   (void)state;
   static const char *const bad[][2] = {
-      {"seg --size 64x48junk", "--size"},  {"seg --size 64x", "--size"},
-      {"seg --size 8x8", "--size"},        {"seg --frames 2x", "--frames"},
-      {"seg --frames ' 3'", "--frames"},   {"seg --threads abc", "--threads"},
-      {"seg --threads -5", "--threads"},   {"seg --threads 0", "--threads"},
-      {"transport --fps 30.9", "--fps"},   {"transport --seconds 1e3", "--seconds"},
+      {"seg --size 64x48junk", "--size"},
+      {"seg --size 64x", "--size"},
+      {"seg --size 8x8", "--size"},
+      {"seg --frames 2x", "--frames"},
+      {"seg --frames ' 3'", "--frames"},
+      {"seg --threads abc", "--threads"},
+      {"seg --threads -5", "--threads"},
+      {"seg --threads 0", "--threads"},
+      {"transport --fps 30.9", "--fps"},
+      {"transport --seconds 1e3", "--seconds"},
       {"transport --nodes 1junk", "--nodes"},
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -79,8 +79,8 @@ cl_int __wrap_clGetDeviceIDs(cl_platform_id p, cl_device_type t, cl_uint num,
 
 cl_int __real_clGetDeviceInfo(cl_device_id, cl_device_info, size_t, void *,
                               size_t *);
-cl_int __wrap_clGetDeviceInfo(cl_device_id d, cl_device_info what,
-                              size_t size, void *out, size_t *ret) {
+cl_int __wrap_clGetDeviceInfo(cl_device_id d, cl_device_info what, size_t size,
+                              void *out, size_t *ret) {
   if (!fake)
     return __real_clGetDeviceInfo(d, what, size, out, ret);
   int i = (int)((char *)d - objs[1]);
@@ -102,9 +102,8 @@ static int fail_build;
 #define LOG_LEN 5000
 
 cl_int __real_clBuildProgram(cl_program, cl_uint, const cl_device_id *,
-                             const char *, void(CL_CALLBACK *)(cl_program,
-                                                               void *),
-                             void *);
+                             const char *,
+                             void(CL_CALLBACK *)(cl_program, void *), void *);
 cl_int __wrap_clBuildProgram(cl_program prog, cl_uint n,
                              const cl_device_id *devs, const char *opts,
                              void(CL_CALLBACK *cb)(cl_program, void *),
@@ -208,8 +207,8 @@ static void test_default_and_empty(void **state) {
 /* An index is digits alone; anything else is a name to look for. */
 static void test_strict_index(void **state) {
   (void)state;
-  static const char *const bad[] = {" 0", "+0", "0x", "-1", "1 ",
-                                    "99999999999999999999999"};
+  static const char *const bad[] = {" 0", "+0", "0x",
+                                    "-1", "1 ", "99999999999999999999999"};
   cl_platform_id p;
   cl_device_id d;
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {

@@ -79,8 +79,8 @@ static int seg_env(const char *env, const char *args) {
   }
   char *abs = realpath(exe, NULL);
   snprintf(cmd, sizeof cmd,
-           "cd '%s' && %s '%s' --quiet %s > stdout.txt 2> stderr.txt", dir,
-           env, abs, args);
+           "cd '%s' && %s '%s' --quiet %s > stdout.txt 2> stderr.txt", dir, env,
+           abs, args);
   free(abs);
   int st = system(cmd);
   return WIFEXITED(st) ? WEXITSTATUS(st) : 128;

@@ -188,8 +188,8 @@ static hc_status time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
     return frame_failed(s, 0);
   uint64_t t0 = hc_now_ns();
   for (int i = 0; i < n; i += 2)
-    if ((s = hc_pipeline_run_many(pl, &frames[i], masks,
-                                  n - i < 2 ? n - i : 2, NULL)) != HC_OK)
+    if ((s = hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
+                                  NULL)) != HC_OK)
       return frame_failed(s, i);
   *ms = (double)(hc_now_ns() - t0) / 1e6 / n;
   return HC_OK;
@@ -240,8 +240,7 @@ static int open_cl(const bench_args *a, hc_cl **cl) {
   if (s == HC_OK)
     return 0;
   if (s == HC_E_NODEV && a->cpu_fallback) {
-    hc_warn("%s; --cpu-fallback: timing the C reference path",
-            hc_last_error());
+    hc_warn("%s; --cpu-fallback: timing the C reference path", hc_last_error());
     return 0;
   }
   fprintf(stderr, "hullcast-bench: %s%s\n", hc_last_error(),
@@ -492,8 +491,10 @@ static int parse_int(const char *name, const char *arg, long lo, long hi,
                      int *out) {
   if (whole(arg, arg + strlen(arg), lo, hi, out) == 0)
     return 0;
-  fprintf(stderr, "hullcast-bench: --%s needs a whole number in %ld..%ld, "
-                  "got '%s'\n", name, lo, hi, arg);
+  fprintf(stderr,
+          "hullcast-bench: --%s needs a whole number in %ld..%ld, got "
+          "'%s'\n",
+          name, lo, hi, arg);
   return 2;
 }
 
@@ -503,8 +504,8 @@ static int parse_size(const char *arg, int *w, int *h) {
   if (x && whole(arg, x, 16, 8192, w) == 0 &&
       whole(x + 1, x + 1 + strlen(x + 1), 16, 8192, h) == 0)
     return 0;
-  fprintf(stderr, "hullcast-bench: --size needs WxH, each 16..8192, got "
-                  "'%s'\n", arg);
+  fprintf(stderr, "hullcast-bench: --size needs WxH, each 16..8192, got '%s'\n",
+          arg);
   return 2;
 }
 
@@ -552,12 +553,12 @@ int main(int argc, char **argv) {
                   .fps = 30,
                   .seconds = 30};
   static const struct option opts[] = {
-      {"data", 1, 0, 'd'},     {"frames", 1, 0, 'n'},
-      {"size", 1, 0, 's'},     {"threads", 1, 0, 't'},
-      {"nodes", 1, 0, 'N'},    {"fps", 1, 0, 'F'},
-      {"seconds", 1, 0, 'S'},  {"platform", 1, 0, 'P'},
-      {"device", 1, 0, 'D'},   {"cpu-fallback", 0, 0, 'C'},
-      {"help", 0, 0, 'h'},     {0, 0, 0, 0}};
+      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'},
+      {"size", 1, 0, 's'},    {"threads", 1, 0, 't'},
+      {"nodes", 1, 0, 'N'},   {"fps", 1, 0, 'F'},
+      {"seconds", 1, 0, 'S'}, {"platform", 1, 0, 'P'},
+      {"device", 1, 0, 'D'},  {"cpu-fallback", 0, 0, 'C'},
+      {"help", 0, 0, 'h'},    {0, 0, 0, 0}};
   for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
     if (c == 'h') {
       usage(stdout);

@@ -200,8 +200,7 @@ static int device_matches(const char *sel, cl_uint i, cl_device_id id,
 }
 
 /* Every device of the platform, counted first. */
-static hc_status device_ids(cl_platform_id p, cl_device_id **ids,
-                            cl_uint *n) {
+static hc_status device_ids(cl_platform_id p, cl_device_id **ids, cl_uint *n) {
   *ids = NULL;
   *n = 0;
   char pname[128] = "";
@@ -263,9 +262,9 @@ static void print_build_log(const hc_cl *cl) {
   clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0, NULL,
                         &len);
   char *log = len ? malloc(len + 1) : NULL;
-  if (log && clGetProgramBuildInfo(cl->program, cl->device,
-                                   CL_PROGRAM_BUILD_LOG, len, log,
-                                   NULL) == CL_SUCCESS) {
+  if (log &&
+      clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, len,
+                            log, NULL) == CL_SUCCESS) {
     log[len] = '\0';
     hc_error("kernel build log:\n%s", log);
   } else {

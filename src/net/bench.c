@@ -60,10 +60,10 @@ static hc_status make_masks(bench *b) {
             dx * dx + dy * dy <= 1 ? 255 : 0;
       }
     b->payload[k] = malloc(cap);
-    hc_status s = b->payload[k] ? hc_silhouette_encode(NULL, &m, HC_SIL_BINARY,
-                                                       b->payload[k], cap,
-                                                       &b->len[k])
-                                : hc_fail(HC_E_NOMEM, "cannot allocate the masks");
+    hc_status s = b->payload[k]
+                      ? hc_silhouette_encode(NULL, &m, HC_SIL_BINARY,
+                                             b->payload[k], cap, &b->len[k])
+                      : hc_fail(HC_E_NOMEM, "cannot allocate the masks");
     if (s != HC_OK) {
       hc_image_release(&m);
       return s;
@@ -232,15 +232,15 @@ static hc_status run_nodes(bench *b, hc_receiver *r, hc_rx *rx, FILE *out) {
     pthread_join(th[i], NULL);
   hc_status s = HC_OK;
   if (started < b->nodes)
-    s = hc_fail(HC_E_NOMEM, "%d of %d sender threads started",
-                started, b->nodes);
+    s = hc_fail(HC_E_NOMEM, "%d of %d sender threads started", started,
+                b->nodes);
   else if (b->senders_failed) {
     report(b, rx, ts, rs, nrs, out); /* what the others did */
     s = hc_note_raise(&b->failed);
     char why[HC_NOTE_LEN / 2]; /* hc_fail must not read its own buffer */
     snprintf(why, sizeof why, "%s", hc_last_error());
-    s = hc_fail(s, "%d of %d senders did not start: %s",
-                b->senders_failed, b->nodes, why);
+    s = hc_fail(s, "%d of %d senders did not start: %s", b->senders_failed,
+                b->nodes, why);
   } else
     report(b, rx, ts, rs, nrs, out);
   free(th), free(args), free(ts), free(rs);
@@ -277,8 +277,9 @@ int hc_bench_transport(int nodes, int fps, int seconds, FILE *out) {
   b.hist = calloc(NBINS, sizeof *b.hist);
   if (b.hist)
     memset(b.hist, 0, NBINS * sizeof *b.hist);
-  hc_status s = b.hist ? make_masks(&b)
-                       : hc_fail(HC_E_NOMEM, "cannot allocate the latency histogram");
+  hc_status s =
+      b.hist ? make_masks(&b)
+             : hc_fail(HC_E_NOMEM, "cannot allocate the latency histogram");
   if (s == HC_OK)
     s = run(&b, out);
   for (int k = 0; k < NMASKS; k++)

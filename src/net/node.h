@@ -44,7 +44,7 @@ typedef struct hc_node_config {
   const char *client_keys; /* CURVE: this node's key pair file */
   const char *platform, *device; /* OpenCL choice */
   int cpu;                       /* C reference path */
-  int cpu_fallback; /* the C path where no OpenCL platform/device exists */
+  int cpu_fallback;              /* C path if no OpenCL platform */
   int inflight; /* frames segmented at once (hc_pipeline_set_lanes); 1 */
   hc_seg_config seg;
 } hc_node_config;
