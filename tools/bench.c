@@ -2,11 +2,13 @@
  * the same run. `seg`: the studio pipeline per 1080p frame against OpenCV's
  * MOG2, with the memory floor. Wiring only; timings are printed, never
  * asserted. */
+#include <ctype.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "../src/core/log.h"
 #include "../src/codec/silhouette.h"
@@ -20,8 +22,8 @@
 #include "../src/core/heap.h"
 
 typedef struct {
-  const char *data;
-  int frames, width, height, threads;
+  const char *data, *platform, *device;
+  int frames, width, height, threads, cpu_fallback;
   int nodes, fps, seconds; /* transport */
 } bench_args;
 
@@ -50,13 +52,39 @@ static double copy_bandwidth(void) {
   return best;
 }
 
-/* Real highway frames upscaled when the data is there, else a generated
- * studio-like take (seeded) so the benchmark always runs. */
-static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
+/* A bench that could not run: why, and exit status 1. */
+static int failed(const char *what) {
+  fflush(stdout); /* after what it printed before it stopped */
+  fprintf(stderr, "hullcast-bench: %s: %s\n", what, hc_last_error());
+  return 1;
+}
+
+/* Frames and plate need about this much memory (plus the pipeline's). */
+static double frame_bytes(const bench_args *a) {
+  return ((double)a->frames + 2) * 4.0 * a->width * a->height;
+}
+
+/* Refuses --frames x --size that would not fit in half of the memory
+ * (leaving room for the pipeline and the OS): 2, with the numbers. */
+static int check_memory(const bench_args *a) {
+  long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
+  double have = pages > 0 && page > 0 ? (double)pages * (double)page : 0;
+  if (have <= 0 || frame_bytes(a) <= have / 2)
+    return 0;
+  fprintf(stderr,
+          "hullcast-bench: --frames %d x --size %dx%d holds %.1f GB of "
+          "frames; this machine has %.1f GB: use fewer or smaller frames\n",
+          a->frames, a->width, a->height, frame_bytes(a) / 1e9, have / 1e9);
+  return 2;
+}
+
+/* The real highway take: 30 frames for the plate's median, then the
+ * frames from 470 on, upscaled. Returns how many (0: no data), -1 when
+ * memory ran out (hc_last_error() says where). */
+static int load_cdnet(const bench_args *a, hc_image *frames, hc_image *plate) {
   char path[4096];
-  int n = 0;
   hc_image src[30];
-  int nsrc = 0;
+  int nsrc = 0, n = 0, failed = 0;
   for (int i = 1; i <= 30; i++) {
     snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
              i);
@@ -65,31 +93,35 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
       break;
     nsrc++;
   }
-  if (nsrc == 30) {
-    hc_image med;
-    if (hc_plate_median(src, nsrc, &med) == HC_OK) {
-      hc_resize(&med, plate, a->width, a->height);
-      hc_image_release(&med);
-    }
-    for (int i = 0; i < a->frames; i++) {
-      hc_image f;
-      snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
-               470 + i);
-      if (hc_imread(path, &f, 4) != HC_OK)
-        break;
-      hc_resize(&f, &frames[n++], a->width, a->height);
-      hc_image_release(&f);
-    }
-    fprintf(stderr, "bench: %d cdnet-highway frames upscaled to %dx%d\n", n,
-            a->width, a->height);
-  }
+  hc_image med = {0};
+  if (nsrc == 30)
+    failed = hc_plate_median(src, nsrc, &med) != HC_OK ||
+             hc_resize(&med, plate, a->width, a->height) != HC_OK;
+  hc_image_release(&med);
   for (int i = 0; i < nsrc; i++)
     hc_image_release(&src[i]);
-  if (n > 0)
-    return n;
-  /* Generated: green room, a moving dark block, fixed seed. */
+  for (int i = 0; nsrc == 30 && !failed && i < a->frames; i++) {
+    hc_image f;
+    snprintf(path, sizeof path, "%s/cdnet-highway/input/in%06d.jpg", a->data,
+             470 + i);
+    if (hc_imread(path, &f, 4) != HC_OK)
+      break;
+    failed = hc_resize(&f, &frames[n], a->width, a->height) != HC_OK;
+    n += !failed;
+    hc_image_release(&f);
+  }
+  if (n > 0 && !failed)
+    fprintf(stderr, "bench: %d cdnet-highway frames upscaled to %dx%d\n", n,
+            a->width, a->height);
+  return failed ? -1 : n;
+}
+
+/* Generated: green room, a dark block moving 8 pixels a frame and
+ * wrapping round inside the image, fixed seed. 0, or -1 out of memory. */
+static int generate(const bench_args *a, hc_image *frames, hc_image *plate) {
   uint32_t seed = 42;
-  hc_image_new(plate, a->width, a->height, 4);
+  if (hc_image_new(plate, a->width, a->height, 4) != HC_OK)
+    return -1;
   for (int y = 0; y < a->height; y++)
     for (int x = 0; x < a->width; x++) {
       uint8_t *p = hc_image_px(plate, x, y);
@@ -99,48 +131,68 @@ static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
       p[2] = (uint8_t)(50 + ((seed >> 6) & 7));
       p[3] = 255;
     }
+  int bw = a->width / 6, y0 = a->height / 5;
   for (int i = 0; i < a->frames; i++) {
-    hc_image_copy(&frames[i], plate);
-    int x0 = a->width / 4 + i * 8, y0 = a->height / 5;
+    if (hc_image_copy(&frames[i], plate) != HC_OK)
+      return -1;
+    int x0 = (int)((a->width / 4 + (long)i * 8) % (a->width - bw + 1));
     for (int y = y0; y < y0 + a->height / 2; y++)
-      for (int x = x0; x < x0 + a->width / 6; x++) {
+      for (int x = x0; x < x0 + bw; x++) {
         uint8_t *p = hc_image_px(&frames[i], x, y);
         p[0] = 120, p[1] = 60, p[2] = 70;
       }
   }
   fprintf(stderr, "bench: no data under %s; %d generated %dx%d frames\n",
           a->data, a->frames, a->width, a->height);
-  return a->frames;
+  return 0;
 }
 
-static double time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
-                            hc_image *mask) {
-  hc_pipeline_run(pl, &frames[0], mask); /* warm-up */
+/* Real highway frames upscaled when the data is there, else a generated
+ * studio-like take (seeded) so the benchmark always runs. The number of
+ * frames, or -1 when memory ran out. */
+static int load_frames(const bench_args *a, hc_image *frames, hc_image *plate) {
+  int n = load_cdnet(a, frames, plate);
+  if (n != 0)
+    return n;
+  hc_image_release(plate);
+  return generate(a, frames, plate) ? -1 : a->frames;
+}
+
+/* A failed frame stops the measurement: its status, with the frame. */
+static hc_status frame_failed(hc_status s, int i) {
+  char why[HC_NOTE_LEN / 2]; /* hc_fail must not read its own buffer */
+  snprintf(why, sizeof why, "%s", hc_last_error());
+  return hc_fail(s, "frame %d: %s", i, why);
+}
+
+/* ms per frame over the n frames, after a warm-up run on the first. */
+static hc_status time_pipeline(hc_pipeline *pl, const hc_image *frames, int n,
+                               hc_image *mask, double *ms) {
+  hc_status s = hc_pipeline_run(pl, &frames[0], mask); /* warm-up */
+  if (s != HC_OK)
+    return frame_failed(s, 0);
   uint64_t t0 = hc_now_ns();
   for (int i = 0; i < n; i++)
-    if (hc_pipeline_run(pl, &frames[i], mask) != HC_OK)
-      fprintf(stderr, "bench: frame %d: %s\n", i, hc_last_error());
-  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
-  if (!hc_pipeline_uses_cl(pl)) /* the time is then not the device's */
-    fprintf(stderr, "bench: the pipeline fell back to the C path: %s\n",
-            hc_last_error());
-  return ms;
+    if ((s = hc_pipeline_run(pl, &frames[i], mask)) != HC_OK)
+      return frame_failed(s, i);
+  *ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  return HC_OK;
 }
 
 /* Two frames in flight (hc_pipeline_set_lanes): pairs of frames, each
  * pair segmented at once, as a node with two frames in flight would. */
-static double time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
-                         hc_image masks[2]) {
-  hc_pipeline_run_many(pl, frames, masks, n < 2 ? n : 2, NULL); /* warm-up */
+static hc_status time_lanes(hc_pipeline *pl, const hc_image *frames, int n,
+                            hc_image masks[2], double *ms) {
+  hc_status s = hc_pipeline_run_many(pl, frames, masks, n < 2 ? n : 2, NULL);
+  if (s != HC_OK)
+    return frame_failed(s, 0);
   uint64_t t0 = hc_now_ns();
   for (int i = 0; i < n; i += 2)
-    if (hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
-                             NULL) != HC_OK)
-      fprintf(stderr, "bench: frames %d..: %s\n", i, hc_last_error());
-  double ms = (double)(hc_now_ns() - t0) / 1e6 / n;
-  if (!hc_pipeline_uses_cl(pl))
-    fprintf(stderr, "bench: a lane fell back to the C path\n");
-  return ms;
+    if ((s = hc_pipeline_run_many(pl, &frames[i], masks, n - i < 2 ? n - i : 2,
+                                  NULL)) != HC_OK)
+      return frame_failed(s, i);
+  *ms = (double)(hc_now_ns() - t0) / 1e6 / n;
+  return HC_OK;
 }
 
 static double time_mog2(const hc_image *frames, int n, hc_image *mask) {
@@ -170,45 +222,63 @@ static void print_stage_times(hc_pipeline *pl) {
   printf(" (sum %.2f)\n", sum);
 }
 
-static int bench_seg(const bench_args *a) {
-  hc_image *frames = calloc((size_t)a->frames, sizeof *frames), plate = {0};
-  int n = frames ? load_frames(a, frames, &plate) : 0;
-  if (n <= 0 || !plate.data) {
-    fprintf(stderr, "bench: no frames\n");
-    return 1;
+/* What a pipeline's times were measured on: the device, or the C path
+ * (no platform with --cpu-fallback, or OpenCL failed and it fell back). */
+static const char *path_of(const hc_cl *cl, const hc_pipeline *pl) {
+  if (!cl)
+    return "C reference path (no OpenCL: --cpu-fallback)";
+  if (!hc_pipeline_uses_cl(pl))
+    return "C reference path (OpenCL failed: see above)";
+  return hc_cl_describe(cl);
+}
+
+/* The OpenCL runtime. A selector that matches nothing: 2; no platform
+ * or device: 1, unless --cpu-fallback (then *cl stays NULL). */
+static int open_cl(const bench_args *a, hc_cl **cl) {
+  hc_cl_options o = {a->platform, a->device};
+  hc_status s = hc_cl_new(cl, &o);
+  if (s == HC_OK)
+    return 0;
+  if (s == HC_E_NODEV && a->cpu_fallback) {
+    hc_warn("%s; --cpu-fallback: timing the C reference path", hc_last_error());
+    return 0;
   }
-  hc_cv_set_threads(a->threads);
-  hc_cl *cl = NULL;
-  if (hc_cl_new(&cl, NULL) != HC_OK) {
-    fprintf(stderr, "bench: OpenCL: %s\n", hc_last_error());
-    return 1;
-  }
+  fprintf(stderr, "hullcast-bench: %s%s\n", hc_last_error(),
+          s == HC_E_NODEV ? "; --cpu-fallback times the C reference path "
+                            "instead"
+                          : "");
+  return s == HC_E_NOMATCH ? 2 : 1;
+}
+
+typedef struct {
+  const bench_args *a;
+  hc_cl *cl;
+  hc_image *frames, plate, mask;
+  int n;
   hc_seg_config cfg;
-  hc_seg_config_defaults(
-      &cfg); /* all stages on: bgsub, agf, rgb shadow, morph */
-  hc_pipeline *pl;
-  hc_image mask;
-  hc_image_new(&mask, a->width, a->height, 1);
-  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) != HC_OK ||
-      hc_pipeline_set_plate(pl, &plate) != HC_OK) {
-    fprintf(stderr, "bench: pipeline: %s\n", hc_last_error());
-    return 1;
-  }
-  double ms_cl = time_pipeline(pl, frames, n, &mask);
-  size_t dev_bytes = hc_cl_bytes_allocated(cl);
+  double ms_mog2;
+} seg_bench;
+
+/* The studio pipeline against MOG2, its stages, the memory floor. */
+static hc_status seg_main(seg_bench *b, hc_pipeline *pl) {
+  const bench_args *a = b->a;
+  double ms_cl = 0, ms_prof = 0;
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_cl));
+  size_t dev_bytes = b->cl ? hc_cl_bytes_allocated(b->cl) : 0;
   /* The same frames again, each stage waited for: the per-stage times and
    * the total above then describe the same work. */
   hc_pipeline_set_profile(pl, 1);
-  time_pipeline(pl, frames, n, &mask);
-  double ms_mog2 = time_mog2(frames, n, &mask);
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_prof));
+  hc_pipeline_set_profile(pl, 0);
+  double ms_mog2 = b->ms_mog2 = time_mog2(b->frames, b->n, &b->mask);
   double bw = copy_bandwidth();
   /* The least any such pipeline moves: read frame and plate (RGBA), write
    * the mask: 9 bytes per pixel. */
   double floor_bytes = 9.0 * a->width * a->height;
   double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
   size_t host_bytes = hc_planes_host_bytes(hc_pipeline_planes(pl));
-  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, n,
-         hc_cl_describe(cl));
+  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, b->n,
+         path_of(b->cl, pl));
   printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",
          ms_cl, 1e3 / ms_cl);
   printf("  OpenCV MOG2 (%d threads, shadows on): %8.2f ms/frame  %6.1f fps\n",
@@ -222,41 +292,82 @@ static int bench_seg(const bench_args *a) {
          dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
          hc_peak_rss_bytes() / 1e6);
   print_stage_times(pl);
-  hc_pipeline_set_profile(pl, 0);
-  hc_image pair[2] = {mask, {0}};
   double ms_two = 0;
-  if (hc_image_new(&pair[1], a->width, a->height, 1) == HC_OK &&
-      hc_pipeline_set_lanes(pl, 2) == HC_OK) {
-    ms_two = time_lanes(pl, frames, n, pair);
-    printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
-           " %.2fx MOG2, %.1fx the floor; buffers %.1f MB\n",
-           ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
-           hc_pipeline_buffer_bytes(pl) / 1e6);
-  } else {
-    fprintf(stderr, "bench: two frames in flight: %s\n", hc_last_error());
-  }
+  hc_image pair[2] = {b->mask, {0}};
+  hc_status s = hc_image_new(&pair[1], a->width, a->height, 1);
+  if (s == HC_OK)
+    s = hc_pipeline_set_lanes(pl, 2);
+  if (s == HC_OK)
+    s = time_lanes(pl, b->frames, b->n, pair, &ms_two);
   hc_image_release(&pair[1]);
-  hc_pipeline_release(pl);
-  /* The optional edge stage (off by default) on top, for its cost. */
+  HC_TRY(s);
+  printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
+         " %.2fx MOG2, %.1fx the floor; buffers %.1f MB%s\n",
+         ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
+         hc_pipeline_buffer_bytes(pl) / 1e6,
+         b->cl && !hc_pipeline_uses_cl(pl) ? " (C reference path)" : "");
+  return HC_OK;
+}
+
+/* The optional edge stage (off by default) on top, for its cost. */
+static hc_status seg_edge(seg_bench *b) {
+  hc_seg_config cfg = b->cfg;
   cfg.edge.alpha = 0.4f;
-  pl = NULL;
-  if (hc_pipeline_new(&pl, cl, a->width, a->height, &cfg) == HC_OK &&
-      hc_pipeline_set_plate(pl, &plate) == HC_OK) {
-    double ms_edge = time_pipeline(pl, frames, n, &mask);
+  hc_pipeline *pl = NULL;
+  double ms_edge = 0;
+  hc_status s = hc_pipeline_new(&pl, b->cl, b->a->width, b->a->height, &cfg);
+  if (s == HC_OK)
+    s = hc_pipeline_set_plate(pl, &b->plate);
+  if (s == HC_OK)
+    s = time_pipeline(pl, b->frames, b->n, &b->mask, &ms_edge);
+  if (s == HC_OK)
     printf("  with the edge stage (--edge-alpha 0.4): %8.2f ms/frame "
-           "(%.2fx MOG2)\n",
-           ms_edge, ms_mog2 / ms_edge);
-  } else {
-    fprintf(stderr, "bench: edge pipeline: %s\n", hc_last_error());
-  }
+           "(%.2fx MOG2)%s\n",
+           ms_edge, b->ms_mog2 / ms_edge,
+           b->cl && !hc_pipeline_uses_cl(pl) ? " (C reference path)" : "");
   hc_pipeline_release(pl);
-  hc_cl_release(cl);
-  for (int i = 0; i < n; i++)
-    hc_image_release(&frames[i]);
-  free(frames);
-  hc_image_release(&plate);
-  hc_image_release(&mask);
-  return 0;
+  return s;
+}
+
+static hc_status seg_run(seg_bench *b) {
+  HC_TRY(hc_image_new(&b->mask, b->a->width, b->a->height, 1));
+  hc_seg_config_defaults(&b->cfg); /* all stages on */
+  hc_pipeline *pl;
+  HC_TRY(hc_pipeline_new(&pl, b->cl, b->a->width, b->a->height, &b->cfg));
+  hc_status s = hc_pipeline_set_plate(pl, &b->plate);
+  if (s == HC_OK)
+    s = seg_main(b, pl);
+  hc_pipeline_release(pl);
+  return s == HC_OK ? seg_edge(b) : s;
+}
+
+static int bench_seg(const bench_args *a) {
+  if (check_memory(a))
+    return 2;
+  seg_bench b = {.a = a};
+  int rc = open_cl(a, &b.cl);
+  if (rc)
+    return rc;
+  b.frames = calloc((size_t)a->frames, sizeof *b.frames);
+  b.n = b.frames ? load_frames(a, b.frames, &b.plate) : -1;
+  if (b.n <= 0 || !b.plate.data) {
+    fprintf(stderr, "hullcast-bench: out of memory: %s\n",
+            b.frames ? hc_last_error() : "frame list");
+    rc = 1;
+  } else {
+    hc_cv_set_threads(a->threads);
+    hc_status s = seg_run(&b);
+    if (s != HC_OK)
+      fprintf(stderr, "hullcast-bench: seg: %s\n", hc_last_error());
+    rc = s != HC_OK;
+  }
+  for (int i = 0; b.frames && i < a->frames; i++)
+    hc_image_release(&b.frames[i]);
+  free(b.frames);
+  hc_image_release(&b.plate);
+  hc_image_release(&b.mask);
+  hc_cl_release(b.cl);
+  return rc;
 }
 
 /* zstd-3 of the mask packed to bits: the plain peer a coder must beat. */
@@ -278,7 +389,7 @@ static size_t packed_bits_zstd(const hc_image *m, void *buf, size_t cap) {
 static int bench_codec(const bench_args *a) {
   hc_sil_coder *coder;
   if (hc_sil_coder_new(&coder, HC_SIL_DEFAULT_LEVEL) != HC_OK)
-    return 1;
+    return failed("codec");
   double ours = 0, png = 0, bits = 0, enc_ms = 0, dec_ms = 0;
   int n = 0;
   for (int k = 0; k < 20; k++) {
@@ -337,6 +448,15 @@ static void usage(FILE *to) {
       "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames "
       "N]\n"
       "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
+      "         [--platform P] [--device D] [--cpu-fallback]\n"
+      "  whole numbers: frames 1..1000, size 16..8192 a side, threads "
+      "1..256,\n"
+      "  nodes 1..256, fps 1..1000, seconds 1..3600\n"
+      "  --platform P --device D  OpenCL choice for seg (index or name, device "
+      "also\n"
+      "             cpu|gpu; env HC_CL_PLATFORM, HC_CL_DEVICE)\n"
+      "  --cpu-fallback  seg times the C reference path if no OpenCL "
+      "platform exists\n"
       "  codec      bytes per silhouette on DIR/tsinghua-lkB masks vs PNG and\n"
       "             zstd on packed bits, encode/decode time\n"
       "  transport  N nodes x F fps on loopback for S seconds (default 20 x 30 "
@@ -348,54 +468,115 @@ static void usage(FILE *to) {
       "        40 frames of DIR/cdnet-highway upscaled, DIR=../shared/data)\n");
 }
 
+/* Digits alone (no sign, space or suffix), as a value in lo..hi. */
+static int whole(const char *s, const char *stop, long lo, long hi, int *out) {
+  if (s == stop)
+    return -1;
+  long v = 0;
+  for (const char *c = s; c < stop; c++) {
+    if (!isdigit((unsigned char)*c))
+      return -1;
+    v = v * 10 + (*c - '0');
+    if (v > hi)
+      return -1;
+  }
+  if (v < lo)
+    return -1;
+  *out = (int)v;
+  return 0;
+}
+
+/* --name in lo..hi; else a message naming the option, and 2. */
+static int parse_int(const char *name, const char *arg, long lo, long hi,
+                     int *out) {
+  if (whole(arg, arg + strlen(arg), lo, hi, out) == 0)
+    return 0;
+  fprintf(stderr,
+          "hullcast-bench: --%s needs a whole number in %ld..%ld, got "
+          "'%s'\n",
+          name, lo, hi, arg);
+  return 2;
+}
+
+/* --size WxH, each side 16..8192. */
+static int parse_size(const char *arg, int *w, int *h) {
+  const char *x = strchr(arg, 'x');
+  if (x && whole(arg, x, 16, 8192, w) == 0 &&
+      whole(x + 1, x + 1 + strlen(x + 1), 16, 8192, h) == 0)
+    return 0;
+  fprintf(stderr, "hullcast-bench: --size needs WxH, each 16..8192, got '%s'\n",
+          arg);
+  return 2;
+}
+
+static int parse_option(bench_args *a, int c, const char *arg) {
+  switch (c) {
+  case 'd':
+    a->data = arg;
+    return 0;
+  case 'n':
+    return parse_int("frames", arg, 1, 1000, &a->frames);
+  case 's':
+    return parse_size(arg, &a->width, &a->height);
+  case 't':
+    return parse_int("threads", arg, 1, 256, &a->threads);
+  case 'N':
+    return parse_int("nodes", arg, 1, 256, &a->nodes);
+  case 'F':
+    return parse_int("fps", arg, 1, 1000, &a->fps);
+  case 'S':
+    return parse_int("seconds", arg, 1, 3600, &a->seconds);
+  case 'P':
+    a->platform = arg;
+    return 0;
+  case 'D':
+    a->device = arg;
+    return 0;
+  case 'C':
+    a->cpu_fallback = 1;
+    return 0;
+  default:
+    usage(stderr);
+    return 2;
+  }
+}
+
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-bench");
   hc_heap_retain(); /* per-frame buffers keep their pages */
-  bench_args a = {"../shared/data", 40, 1920, 1080, 2, 20, 30, 30};
+  bench_args a = {.data = "../shared/data",
+                  .frames = 40,
+                  .width = 1920,
+                  .height = 1080,
+                  .threads = 2,
+                  .nodes = 20,
+                  .fps = 30,
+                  .seconds = 30};
   static const struct option opts[] = {
-      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'}, {"size", 1, 0, 's'},
-      {"threads", 1, 0, 't'}, {"nodes", 1, 0, 'N'},  {"fps", 1, 0, 'F'},
-      {"seconds", 1, 0, 'S'}, {"help", 0, 0, 'h'},   {0, 0, 0, 0}};
-  int c;
-  while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-    if (c == 'd')
-      a.data = optarg;
-    else if (c == 'n')
-      a.frames = atoi(optarg);
-    else if (c == 's' && sscanf(optarg, "%dx%d", &a.width, &a.height) != 2)
-      c = '?';
-    else if (c == 't')
-      a.threads = atoi(optarg);
-    else if (c == 'N')
-      a.nodes = atoi(optarg);
-    else if (c == 'F')
-      a.fps = atoi(optarg);
-    else if (c == 'S')
-      a.seconds = atoi(optarg);
-    else if (c == 'h') {
+      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'},
+      {"size", 1, 0, 's'},    {"threads", 1, 0, 't'},
+      {"nodes", 1, 0, 'N'},   {"fps", 1, 0, 'F'},
+      {"seconds", 1, 0, 'S'}, {"platform", 1, 0, 'P'},
+      {"device", 1, 0, 'D'},  {"cpu-fallback", 0, 0, 'C'},
+      {"help", 0, 0, 'h'},    {0, 0, 0, 0}};
+  for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
+    if (c == 'h') {
       usage(stdout);
       return 0;
     }
-    if (c == '?') {
-      usage(stderr);
+    if (parse_option(&a, c, optarg))
       return 2;
-    }
-  }
-  if (a.frames < 1 || a.frames > 1000 || a.width < 16 || a.height < 16 ||
-      a.width > 8192 || a.height > 8192 || a.nodes < 1 || a.nodes > 256 ||
-      a.fps < 1 || a.fps > 1000 || a.seconds < 1 || a.seconds > 3600) {
-    fprintf(stderr, "hullcast-bench: frames 1..1000, size 16..8192, nodes "
-                    "1..256, fps 1..1000, seconds 1..3600\n");
-    return 2;
   }
   if (optind < argc && strcmp(argv[optind], "seg") == 0)
     return bench_seg(&a);
   if (optind < argc && strcmp(argv[optind], "hull") == 0)
-    return hc_bench_hull(a.data, stdout) != 0;
+    return hc_bench_hull(a.data, stdout) != 0 ? failed("hull") : 0;
   if (optind < argc && strcmp(argv[optind], "codec") == 0)
     return bench_codec(&a);
   if (optind < argc && strcmp(argv[optind], "transport") == 0)
-    return hc_bench_transport(a.nodes, a.fps, a.seconds, stdout) != 0;
+    return hc_bench_transport(a.nodes, a.fps, a.seconds, stdout) != 0
+               ? failed("transport")
+               : 0;
   usage(stderr);
   return 2;
 }

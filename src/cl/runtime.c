@@ -1,6 +1,9 @@
 #define _GNU_SOURCE
 #include "runtime.h"
 
+#include <ctype.h>
+#include <errno.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -15,7 +18,6 @@
 extern const char hc_kernel_source[];
 
 #define MAX_KERNELS 96
-#define MAX_STAGES 48
 
 struct hc_cl {
   cl_platform_id platform;
@@ -23,7 +25,6 @@ struct hc_cl {
   cl_context context;
   cl_command_queue queue;
   cl_program program;
-  int profile;
   int host_unified;  /* the device works on host memory (CPU, iGPU) */
   size_t base_align; /* CL_DEVICE_MEM_BASE_ADDR_ALIGN, in bytes */
   char describe[256];
@@ -32,8 +33,6 @@ struct hc_cl {
     cl_kernel kernel;
   } kernels[MAX_KERNELS];
   int nkernels;
-  hc_cl_stage_time times[MAX_STAGES];
-  int ntimes;
   size_t allocated;
 };
 
@@ -84,66 +83,194 @@ hc_status hc_cl_check(cl_int err, const char *what) {
   return hc_fail(HC_E_CL, "%s: %s (%d)", what, hc_cl_error_name(err), err);
 }
 
+/* An index is digits alone: " 0", "+0" and "1x" are names. */
+static int parse_index(const char *sel, unsigned long *out) {
+  if (!*sel)
+    return 0;
+  for (const char *c = sel; *c; c++)
+    if (!isdigit((unsigned char)*c))
+      return 0;
+  errno = 0;
+  *out = strtoul(sel, NULL, 10);
+  if (errno) /* too long for any index: matches none */
+    *out = ULONG_MAX;
+  return 1;
+}
+
 /* Matches an index ("1") or a case-insensitive name substring. */
-static int selector_matches(const char *sel, int index, const char *name) {
-  char *end;
-  long v = strtol(sel, &end, 10);
-  if (*sel && *end == '\0')
+static int selector_matches(const char *sel, cl_uint index, const char *name) {
+  unsigned long v;
+  if (parse_index(sel, &v))
     return v == index;
   return strcasestr(name, sel) != NULL;
 }
 
-static hc_status pick_platform(hc_cl *cl, const char *sel) {
-  cl_platform_id ids[16];
-  cl_uint n = 0;
-  cl_int err = clGetPlatformIDs(16, ids, &n);
-  if (err != CL_SUCCESS || n == 0)
+/* The option if it is given and not empty, else the environment's (also
+ * when not empty), else NULL: the default choice. */
+static const char *selector(const char *given, const char *env, int *from_env) {
+  *from_env = 0;
+  if (given && *given)
+    return given;
+  const char *e = getenv(env);
+  *from_env = e && *e;
+  return *from_env ? e : NULL;
+}
+
+/* Appends to a list of names for a message; "..." once it is full. */
+static void list_add(char *buf, size_t cap, cl_uint i, const char *name,
+                     const char *type) {
+  size_t len = strlen(buf);
+  if (len + 4 >= cap)
+    return;
+  int n = snprintf(buf + len, cap - len, "%s%u: %s%s%s%s", len ? ", " : "", i,
+                   name, *type ? " (" : "", type, *type ? ")" : "");
+  if (n < 0 || (size_t)n >= cap - len)
+    snprintf(buf + (cap > 4 ? cap - 4 : 0), 4, "...");
+}
+
+/* Every platform, counted first so that none is cut off. */
+static hc_status platform_ids(cl_platform_id **ids, cl_uint *n) {
+  *ids = NULL;
+  *n = 0;
+  cl_int err = clGetPlatformIDs(0, NULL, n);
+  if (err != CL_SUCCESS || *n == 0)
     return hc_fail(HC_E_NODEV,
-                   "no OpenCL platform found (is pocl-opencl-icd installed? "
-                   "run `make deps`; tools take --cpu-fallback to use the C "
-                   "reference path)");
-  int fallback = -1;
-  for (cl_uint i = 0; i < n; i++) {
-    char name[128] = "";
-    clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof name, name, NULL);
-    if (sel ? selector_matches(sel, (int)i, name)
-            : strcasestr(name, "Portable Computing Language") != NULL) {
-      cl->platform = ids[i];
-      return HC_OK;
-    }
-    if (fallback < 0)
-      fallback = (int)i;
+                   "no OpenCL platform found (%s (%d); is pocl-opencl-icd "
+                   "installed? run `make deps`)",
+                   hc_cl_error_name(err), err);
+  cl_uint got = 0;
+  *ids = calloc(*n, sizeof **ids);
+  if (!*ids)
+    return hc_fail(HC_E_NOMEM, "cannot list %u OpenCL platforms", *n);
+  err = clGetPlatformIDs(*n, *ids, &got);
+  if (err != CL_SUCCESS) {
+    free(*ids);
+    *ids = NULL;
+    return hc_fail(HC_E_NODEV, "cannot list the OpenCL platforms: %s (%d)",
+                   hc_cl_error_name(err), err);
   }
-  if (sel)
-    return hc_fail(HC_E_NODEV, "no OpenCL platform matches '%s'", sel);
-  cl->platform = ids[fallback];
+  *n = got < *n ? got : *n;
   return HC_OK;
 }
 
-static hc_status pick_device(hc_cl *cl, const char *sel) {
-  cl_device_id ids[16];
-  cl_uint n = 0;
-  cl_int err = clGetDeviceIDs(cl->platform, CL_DEVICE_TYPE_ALL, 16, ids, &n);
-  if (err != CL_SUCCESS || n == 0)
-    return hc_fail(HC_E_NODEV, "OpenCL platform has no devices");
-  for (cl_uint i = 0; i < n; i++) {
+/* sel NULL: the first PoCL platform, else the first. */
+static hc_status pick_platform(const char *sel, int from_env,
+                               cl_platform_id *out) {
+  cl_platform_id *ids;
+  cl_uint n;
+  HC_TRY(platform_ids(&ids, &n));
+  int hit = -1;
+  char names[640] = "";
+  for (cl_uint i = 0; i < n && hit < 0; i++) {
     char name[128] = "";
-    cl_device_type type = 0;
-    clGetDeviceInfo(ids[i], CL_DEVICE_NAME, sizeof name, name, NULL);
-    clGetDeviceInfo(ids[i], CL_DEVICE_TYPE, sizeof type, &type, NULL);
-    int ok = !sel;
-    if (sel && strcasecmp(sel, "cpu") == 0)
-      ok = (type & CL_DEVICE_TYPE_CPU) != 0;
-    else if (sel && strcasecmp(sel, "gpu") == 0)
-      ok = (type & CL_DEVICE_TYPE_GPU) != 0;
-    else if (sel)
-      ok = selector_matches(sel, (int)i, name);
-    if (ok) {
-      cl->device = ids[i];
-      return HC_OK;
-    }
+    clGetPlatformInfo(ids[i], CL_PLATFORM_NAME, sizeof name, name, NULL);
+    list_add(names, sizeof names, i, name, "");
+    if (sel ? selector_matches(sel, i, name)
+            : strcasestr(name, "Portable Computing Language") != NULL)
+      hit = (int)i;
   }
-  return hc_fail(HC_E_NODEV, "no OpenCL device matches '%s'", sel);
+  if (hit < 0 && !sel)
+    hit = 0;
+  if (hit >= 0)
+    *out = ids[hit];
+  free(ids);
+  if (hit < 0)
+    return hc_fail(HC_E_NOMATCH,
+                   "no OpenCL platform matches '%s'%s; there are %s", sel,
+                   from_env ? " (from $HC_CL_PLATFORM)" : "", names);
+  return HC_OK;
+}
+
+/* "cpu"/"gpu" select by type, anything else as selector_matches. */
+static int device_matches(const char *sel, cl_uint i, cl_device_id id,
+                          char *name, size_t cap, const char **type) {
+  cl_device_type t = 0;
+  clGetDeviceInfo(id, CL_DEVICE_NAME, cap, name, NULL);
+  clGetDeviceInfo(id, CL_DEVICE_TYPE, sizeof t, &t, NULL);
+  *type = (t & CL_DEVICE_TYPE_GPU)   ? "gpu"
+          : (t & CL_DEVICE_TYPE_CPU) ? "cpu"
+                                     : "other";
+  if (!sel)
+    return 1;
+  if (!strcasecmp(sel, "cpu"))
+    return (t & CL_DEVICE_TYPE_CPU) != 0;
+  if (!strcasecmp(sel, "gpu"))
+    return (t & CL_DEVICE_TYPE_GPU) != 0;
+  return selector_matches(sel, i, name);
+}
+
+/* Every device of the platform, counted first. */
+static hc_status device_ids(cl_platform_id p, cl_device_id **ids, cl_uint *n) {
+  *ids = NULL;
+  *n = 0;
+  char pname[128] = "";
+  clGetPlatformInfo(p, CL_PLATFORM_NAME, sizeof pname, pname, NULL);
+  cl_int err = clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, 0, NULL, n);
+  if (err == CL_SUCCESS && *n > 0) {
+    cl_uint got = 0;
+    if (!(*ids = calloc(*n, sizeof **ids)))
+      return hc_fail(HC_E_NOMEM, "cannot list %u OpenCL devices", *n);
+    err = clGetDeviceIDs(p, CL_DEVICE_TYPE_ALL, *n, *ids, &got);
+    *n = got < *n ? got : *n;
+  }
+  if (err == CL_SUCCESS && *n > 0)
+    return HC_OK;
+  free(*ids);
+  *ids = NULL;
+  return hc_fail(HC_E_NODEV, "OpenCL platform '%s' has no devices: %s (%d)",
+                 pname, hc_cl_error_name(err), err);
+}
+
+static hc_status pick_device(cl_platform_id p, const char *sel, int from_env,
+                             cl_device_id *out) {
+  cl_device_id *ids;
+  cl_uint n;
+  HC_TRY(device_ids(p, &ids, &n));
+  int hit = -1;
+  char names[640] = "";
+  for (cl_uint i = 0; i < n && hit < 0; i++) {
+    char name[128] = "";
+    const char *type;
+    if (device_matches(sel, i, ids[i], name, sizeof name, &type))
+      hit = (int)i;
+    list_add(names, sizeof names, i, name, type);
+  }
+  if (hit >= 0)
+    *out = ids[hit];
+  free(ids);
+  if (hit < 0)
+    return hc_fail(HC_E_NOMATCH,
+                   "no OpenCL device matches '%s'%s; there are %s", sel,
+                   from_env ? " (from $HC_CL_DEVICE)" : "", names);
+  return HC_OK;
+}
+
+hc_status hc_cl_pick(const hc_cl_options *opt, cl_platform_id *platform,
+                     cl_device_id *device) {
+  int penv, denv;
+  const char *psel =
+      selector(opt ? opt->platform : NULL, "HC_CL_PLATFORM", &penv);
+  const char *dsel = selector(opt ? opt->device : NULL, "HC_CL_DEVICE", &denv);
+  HC_TRY(pick_platform(psel, penv, platform));
+  return pick_device(*platform, dsel, denv, device);
+}
+
+/* The whole build log to stderr: it runs to many kilobytes, more than a
+ * status message holds. */
+static void print_build_log(const hc_cl *cl) {
+  size_t len = 0;
+  clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0, NULL,
+                        &len);
+  char *log = len ? malloc(len + 1) : NULL;
+  if (log &&
+      clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, len,
+                            log, NULL) == CL_SUCCESS) {
+    log[len] = '\0';
+    hc_error("kernel build log:\n%s", log);
+  } else {
+    hc_error("kernel build failed and left no log");
+  }
+  free(log);
 }
 
 static hc_status build_program(hc_cl *cl) {
@@ -163,19 +290,10 @@ static hc_status build_program(hc_cl *cl) {
           : "-cl-std=CL1.2";
   err = clBuildProgram(cl->program, 1, &cl->device, opts, NULL, NULL);
   if (err != CL_SUCCESS) {
-    size_t len = 0;
-    clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, 0,
-                          NULL, &len);
-    char *log = malloc(len + 1);
-    if (log) {
-      clGetProgramBuildInfo(cl->program, cl->device, CL_PROGRAM_BUILD_LOG, len,
-                            log, NULL);
-      log[len] = '\0';
-    }
-    hc_status s = hc_fail(HC_E_BUILD, "kernel build failed (%s):\n%s",
-                          hc_cl_error_name(err), log ? log : "(no log)");
-    free(log);
-    return s;
+    print_build_log(cl);
+    return hc_fail(HC_E_BUILD,
+                   "kernel build failed: %s (%d); the build log is above",
+                   hc_cl_error_name(err), err);
   }
   hc_debug("kernels built in %.1f ms", (double)(hc_now_ns() - t0) / 1e6);
   return HC_OK;
@@ -186,22 +304,14 @@ hc_status hc_cl_new(hc_cl **out, const hc_cl_options *opt) {
   hc_cl *cl = calloc(1, sizeof *cl);
   if (!cl)
     return hc_fail(HC_E_NOMEM, "cannot allocate OpenCL runtime");
-  const char *psel =
-      opt && opt->platform ? opt->platform : getenv("HC_CL_PLATFORM");
-  const char *dsel = opt && opt->device ? opt->device : getenv("HC_CL_DEVICE");
-  cl->profile = opt ? opt->profile : 0;
-  hc_status s = pick_platform(cl, psel);
-  if (s == HC_OK)
-    s = pick_device(cl, dsel);
+  hc_status s = hc_cl_pick(opt, &cl->platform, &cl->device);
   cl_int err = CL_SUCCESS;
   if (s == HC_OK) {
     cl->context = clCreateContext(NULL, 1, &cl->device, NULL, NULL, &err);
     s = hc_cl_check(err, "clCreateContext");
   }
   if (s == HC_OK) {
-    cl_command_queue_properties props =
-        cl->profile ? CL_QUEUE_PROFILING_ENABLE : 0;
-    cl->queue = clCreateCommandQueue(cl->context, cl->device, props, &err);
+    cl->queue = clCreateCommandQueue(cl->context, cl->device, 0, &err);
     s = hc_cl_check(err, "clCreateCommandQueue");
   }
   if (s == HC_OK)
@@ -286,35 +396,13 @@ hc_status hc_cl_args(cl_kernel k, ...) {
   return s;
 }
 
-static void add_time(hc_cl *cl, const char *stage, double ms) {
-  for (int i = 0; i < cl->ntimes; i++)
-    if (strcmp(cl->times[i].stage, stage) == 0) {
-      cl->times[i].ms += ms;
-      cl->times[i].calls++;
-      return;
-    }
-  if (cl->ntimes < MAX_STAGES)
-    cl->times[cl->ntimes++] = (hc_cl_stage_time){stage, ms, 1};
-}
-
 static hc_status run(hc_cl *cl, cl_kernel k, const size_t *global,
                      const size_t *local, const char *stage) {
   if (!k)
     return HC_E_CL; /* hc_cl_kernel already recorded why */
-  cl_event ev = NULL;
-  cl_int err = clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global, local, 0,
-                                      NULL, cl->profile ? &ev : NULL);
-  HC_TRY(hc_cl_check(err, stage));
-  if (ev) {
-    cl_ulong t0 = 0, t1 = 0;
-    clWaitForEvents(1, &ev);
-    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_START, sizeof t0, &t0,
-                            NULL);
-    clGetEventProfilingInfo(ev, CL_PROFILING_COMMAND_END, sizeof t1, &t1, NULL);
-    clReleaseEvent(ev);
-    add_time(cl, stage, (double)(t1 - t0) / 1e6);
-  }
-  return HC_OK;
+  return hc_cl_check(clEnqueueNDRangeKernel(cl->queue, k, 2, NULL, global,
+                                            local, 0, NULL, NULL),
+                     stage);
 }
 
 hc_status hc_cl_run2d(hc_cl *cl, cl_kernel k, size_t gx, size_t gy,
@@ -437,10 +525,3 @@ hc_status hc_cl_fill(hc_cl *cl, cl_mem buf, unsigned char value, size_t bytes) {
 hc_status hc_cl_finish(hc_cl *cl) {
   return hc_cl_check(clFinish(cl->queue), "clFinish");
 }
-
-int hc_cl_profile(const hc_cl *cl, const hc_cl_stage_time **times) {
-  *times = cl->times;
-  return cl->ntimes;
-}
-
-void hc_cl_profile_reset(hc_cl *cl) { cl->ntimes = 0; }
