@@ -20,10 +20,14 @@
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
 #include "../src/core/heap.h"
+#include <stddef.h>
+
+/* seg: rounds of hullcast and MOG2 back to back (--rounds). */
+#define HC_BENCH_MAX_ROUNDS 20
 
 typedef struct {
   const char *data, *platform, *device;
-  int frames, width, height, threads, cpu_fallback;
+  int frames, width, height, threads, cpu_fallback, rounds;
   int nodes, fps, seconds; /* transport */
 } bench_args;
 
@@ -259,53 +263,129 @@ typedef struct {
   double ms_mog2;
 } seg_bench;
 
-/* The studio pipeline against MOG2, its stages, the memory floor. */
+/* One round's times (ms per frame) and the copy bandwidth (bytes/s). */
+typedef struct {
+  double one, mog2, two, bw;
+} seg_round;
+
+/* One round: the pipeline one frame at a time, MOG2, then two frames in
+ * flight, back to back on the same frames, so that each round's ratios
+ * compare runs under the same load. */
+static hc_status seg_round_run(seg_bench *b, hc_pipeline *pl, hc_image *pair,
+                               seg_round *r) {
+  HC_TRY(hc_pipeline_set_lanes(pl, 1));
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &r->one));
+  r->mog2 = time_mog2(b->frames, b->n, &b->mask);
+  HC_TRY(hc_pipeline_set_lanes(pl, 2));
+  HC_TRY(time_lanes(pl, b->frames, b->n, pair, &r->two));
+  r->bw = copy_bandwidth();
+  return HC_OK;
+}
+
+static int cmp_double(const void *x, const void *y) {
+  double a = *(const double *)x, b = *(const double *)y;
+  return (a > b) - (a < b);
+}
+
+/* Median, least and most of n values (sorted in place). */
+static void spread(double *v, int n, double *med, double *lo, double *hi) {
+  qsort(v, (size_t)n, sizeof *v, cmp_double);
+  *med = n % 2 ? v[n / 2] : (v[n / 2 - 1] + v[n / 2]) / 2;
+  *lo = v[0];
+  *hi = v[n - 1];
+}
+
+/* "median (least-most)" of field f over the rounds, scaled by k / f or by
+ * f / k (ratio), into buf. */
+static const char *round_stat(const seg_round *r, int n, size_t field,
+                              double num, int invert, char *buf, size_t cap) {
+  double v[HC_BENCH_MAX_ROUNDS], med, lo, hi;
+  for (int i = 0; i < n; i++) {
+    double x = *(const double *)((const char *)&r[i] + field);
+    v[i] = invert ? num / x : x / num;
+  }
+  spread(v, n, &med, &lo, &hi);
+  snprintf(buf, cap, "%.2f (%.2f-%.2f)", med, lo, hi);
+  return buf;
+}
+
+/* Per-round ratios against MOG2 (MOG2's time over ours) and the floor. */
+static void print_rounds(const seg_round *r, int n, double floor_bytes) {
+  double v[HC_BENCH_MAX_ROUNDS], one[HC_BENCH_MAX_ROUNDS],
+      two[HC_BENCH_MAX_ROUNDS], fl[2][HC_BENCH_MAX_ROUNDS], med[5], lo[5],
+      hi[5];
+  char b1[64], b2[64];
+  for (int i = 0; i < n; i++) {
+    one[i] = r[i].mog2 / r[i].one;
+    two[i] = r[i].mog2 / r[i].two;
+    double floor_ms = floor_bytes / r[i].bw * 1e3;
+    fl[0][i] = r[i].one / floor_ms;
+    fl[1][i] = r[i].two / floor_ms;
+    v[i] = floor_ms;
+  }
+  spread(one, n, &med[0], &lo[0], &hi[0]);
+  spread(two, n, &med[1], &lo[1], &hi[1]);
+  spread(fl[0], n, &med[2], &lo[2], &hi[2]);
+  spread(fl[1], n, &med[3], &lo[3], &hi[3]);
+  spread(v, n, &med[4], &lo[4], &hi[4]);
+  printf("  %d rounds, each: one frame at a time, MOG2, two in flight; "
+         "median (least-most)\n",
+         n);
+  printf("  hullcast studio pipeline (all stages): %s ms/frame\n",
+         round_stat(r, n, offsetof(seg_round, one), 1, 0, b1, sizeof b1));
+  printf("  OpenCV MOG2 (shadows on):              %s ms/frame\n",
+         round_stat(r, n, offsetof(seg_round, mog2), 1, 0, b2, sizeof b2));
+  printf("  two frames in flight (lanes):          %s ms/frame\n",
+         round_stat(r, n, offsetof(seg_round, two), 1, 0, b1, sizeof b1));
+  printf("  throughput ratio hullcast / MOG2, per round: one frame %.2fx "
+         "(%.2f-%.2f), two in flight %.2fx (%.2f-%.2f)\n",
+         med[0], lo[0], hi[0], med[1], lo[1], hi[1]);
+  printf("  memory floor: %.1f MB/frame = %.2f ms (%.2f-%.2f) at each "
+         "round's copy bandwidth; hullcast is %.1fx (%.1f-%.1f) the floor, "
+         "%.1fx (%.1f-%.1f) with two in flight\n",
+         floor_bytes / 1e6, med[4], lo[4], hi[4], med[2], lo[2], hi[2], med[3],
+         lo[3], hi[3]);
+}
+
+/* The studio pipeline against MOG2 in interleaved rounds, its stages, its
+ * buffers. */
 static hc_status seg_main(seg_bench *b, hc_pipeline *pl) {
   const bench_args *a = b->a;
-  double ms_cl = 0, ms_prof = 0;
-  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_cl));
-  size_t dev_bytes = b->cl ? hc_cl_bytes_allocated(b->cl) : 0;
-  /* The same frames again, each stage waited for: the per-stage times and
-   * the total above then describe the same work. */
-  hc_pipeline_set_profile(pl, 1);
-  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_prof));
-  hc_pipeline_set_profile(pl, 0);
-  double ms_mog2 = b->ms_mog2 = time_mog2(b->frames, b->n, &b->mask);
-  double bw = copy_bandwidth();
   /* The least any such pipeline moves: read frame and plate (RGBA), write
    * the mask: 9 bytes per pixel. */
   double floor_bytes = 9.0 * a->width * a->height;
-  double floor_ms = bw > 0 ? floor_bytes / bw * 1e3 : 0;
-  size_t host_bytes = hc_planes_host_bytes(hc_pipeline_planes(pl));
-  printf("seg %dx%d, %d frames, device %s\n", a->width, a->height, b->n,
-         path_of(b->cl, pl));
-  printf("  hullcast studio pipeline (all stages): %8.2f ms/frame  %6.1f fps\n",
-         ms_cl, 1e3 / ms_cl);
-  printf("  OpenCV MOG2 (%d threads, shadows on): %8.2f ms/frame  %6.1f fps\n",
-         a->threads, ms_mog2, 1e3 / ms_mog2);
-  printf("  throughput ratio hullcast / MOG2:      %8.2fx\n", ms_mog2 / ms_cl);
-  printf("  memory floor: %.1f MB/frame at %.1f GB/s copy bandwidth = %.2f ms;"
-         " hullcast is %.1fx the floor\n",
-         floor_bytes / 1e6, bw / 1e9, floor_ms, ms_cl / floor_ms);
-  printf("  pipeline buffers: device %.1f MB + host planes %.1f MB = %.1f MB;"
-         " peak RSS %.1f MB\n",
-         dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
-         hc_peak_rss_bytes() / 1e6);
-  print_stage_times(pl);
-  double ms_two = 0;
+  seg_round r[HC_BENCH_MAX_ROUNDS];
   hc_image pair[2] = {b->mask, {0}};
-  hc_status s = hc_image_new(&pair[1], a->width, a->height, 1);
+  HC_TRY(hc_image_new(&pair[1], a->width, a->height, 1));
+  hc_status s = HC_OK;
+  for (int i = 0; i < a->rounds && s == HC_OK; i++)
+    s = seg_round_run(b, pl, pair, &r[i]);
+  size_t two_bytes = hc_pipeline_buffer_bytes(pl);
   if (s == HC_OK)
-    s = hc_pipeline_set_lanes(pl, 2);
-  if (s == HC_OK)
-    s = time_lanes(pl, b->frames, b->n, pair, &ms_two);
+    s = hc_pipeline_set_lanes(pl, 1);
   hc_image_release(&pair[1]);
   HC_TRY(s);
-  printf("  two frames in flight (lanes): %8.2f ms/frame  %6.1f fps;"
-         " %.2fx MOG2, %.1fx the floor; buffers %.1f MB%s\n",
-         ms_two, 1e3 / ms_two, ms_mog2 / ms_two, ms_two / floor_ms,
-         hc_pipeline_buffer_bytes(pl) / 1e6,
-         b->cl && !hc_pipeline_uses_cl(pl) ? " (C reference path)" : "");
+  size_t dev_bytes = b->cl ? hc_cl_bytes_allocated(b->cl) : 0;
+  /* The same frames again, each stage waited for. */
+  double ms_prof = 0;
+  hc_pipeline_set_profile(pl, 1);
+  HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_prof));
+  hc_pipeline_set_profile(pl, 0);
+  double v[HC_BENCH_MAX_ROUNDS], lo, hi;
+  for (int i = 0; i < a->rounds; i++)
+    v[i] = r[i].mog2;
+  spread(v, a->rounds, &b->ms_mog2, &lo, &hi);
+  size_t host_bytes = hc_planes_host_bytes(hc_pipeline_planes(pl));
+  printf("seg %dx%d, %d frames, MOG2 on %d threads, device %s\n", a->width,
+         a->height, b->n, a->threads, path_of(b->cl, pl));
+  print_rounds(r, a->rounds, floor_bytes);
+  printf("  pipeline buffers: device %.1f MB + host planes %.1f MB = %.1f MB"
+         " (two in flight %.1f MB); peak RSS %.1f MB\n",
+         dev_bytes / 1e6, host_bytes / 1e6, (dev_bytes + host_bytes) / 1e6,
+         two_bytes / 1e6, hc_peak_rss_bytes() / 1e6);
+  print_stage_times(pl);
+  if (b->cl && !hc_pipeline_uses_cl(pl))
+    printf("  (the C reference path ran: OpenCL failed)\n");
   return HC_OK;
 }
 
@@ -448,9 +528,12 @@ static void usage(FILE *to) {
       "usage: hullcast-bench seg|hull|codec|transport [--data DIR] [--frames "
       "N]\n"
       "         [--size WxH] [--threads T] [--nodes N --fps F --seconds S]\n"
-      "         [--platform P] [--device D] [--cpu-fallback]\n"
+      "         [--platform P] [--device D] [--cpu-fallback] [--rounds R]\n"
       "  whole numbers: frames 1..1000, size 16..8192 a side, threads "
       "1..256,\n"
+      "  rounds 1..20 (seg, default 5: each round times hullcast, MOG2 and\n"
+      "  two frames in flight back to back; medians and spreads of the\n"
+      "  per-round ratios are printed)\n"
       "  nodes 1..256, fps 1..1000, seconds 1..3600\n"
       "  --platform P --device D  OpenCL choice for seg (index or name, device "
       "also\n"
@@ -535,6 +618,8 @@ static int parse_option(bench_args *a, int c, const char *arg) {
   case 'C':
     a->cpu_fallback = 1;
     return 0;
+  case 'R':
+    return parse_int("rounds", arg, 1, HC_BENCH_MAX_ROUNDS, &a->rounds);
   default:
     usage(stderr);
     return 2;
@@ -549,16 +634,23 @@ int main(int argc, char **argv) {
                   .width = 1920,
                   .height = 1080,
                   .threads = 2,
+                  .rounds = 5,
                   .nodes = 20,
                   .fps = 30,
                   .seconds = 30};
-  static const struct option opts[] = {
-      {"data", 1, 0, 'd'},    {"frames", 1, 0, 'n'},
-      {"size", 1, 0, 's'},    {"threads", 1, 0, 't'},
-      {"nodes", 1, 0, 'N'},   {"fps", 1, 0, 'F'},
-      {"seconds", 1, 0, 'S'}, {"platform", 1, 0, 'P'},
-      {"device", 1, 0, 'D'},  {"cpu-fallback", 0, 0, 'C'},
-      {"help", 0, 0, 'h'},    {0, 0, 0, 0}};
+  static const struct option opts[] = {{"data", 1, 0, 'd'},
+                                       {"frames", 1, 0, 'n'},
+                                       {"size", 1, 0, 's'},
+                                       {"threads", 1, 0, 't'},
+                                       {"nodes", 1, 0, 'N'},
+                                       {"fps", 1, 0, 'F'},
+                                       {"seconds", 1, 0, 'S'},
+                                       {"platform", 1, 0, 'P'},
+                                       {"device", 1, 0, 'D'},
+                                       {"cpu-fallback", 0, 0, 'C'},
+                                       {"rounds", 1, 0, 'R'},
+                                       {"help", 0, 0, 'h'},
+                                       {0, 0, 0, 0}};
   for (int c; (c = getopt_long(argc, argv, "h", opts, NULL)) != -1;) {
     if (c == 'h') {
       usage(stdout);
