@@ -124,6 +124,30 @@ static void test_pmatrix(void **state) {
   for (int i = 0; i < 3; i++)
     assert_true(fabs(cams[0].t[i] - t[i]) < 1e-12);
   free(cams);
+  /* The same camera 3 m away in mm, as DLT gives it (unit Frobenius
+   * norm): det of the left 3x3 is ~1e-13, yet P is far from singular. */
+  double t2[3] = {100, -200, 3000}, Pn[12], fro = 0;
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 4; c++) {
+      double v = 0;
+      for (int k = 0; k < 3; k++)
+        v += K[3 * r + k] * (c < 3 ? R[3 * k + c] : t2[k]);
+      Pn[4 * r + c] = v;
+      fro += v * v;
+    }
+  for (int i = 0; i < 12; i++)
+    Pn[i] /= sqrt(fro);
+  double K2[9], R2[9], tt[3];
+  assert_int_equal(hc_calib_decompose_p(Pn, K2, R2, tt), HC_OK);
+  for (int i = 0; i < 9; i++) {
+    assert_true(fabs(K2[i] - K[i]) < 1e-6);
+    assert_true(fabs(R2[i] - R[i]) < 1e-9);
+  }
+  for (int i = 0; i < 3; i++)
+    assert_true(fabs(tt[i] - t2[i]) < 1e-6);
+  /* Rank 2 at any scale is still singular. */
+  const double P2[12] = {1e-3, 0, 0, 0, 0, 1e-3, 0, 0, 1e-3, 1e-3, 0, 1};
+  assert_int_equal(hc_calib_decompose_p(P2, K2, R2, tt), HC_E_FORMAT);
   p = write_file("P_bad.txt", "1 2 3 4 5 6 7 8 9 10 11 12 13");
   assert_int_equal(hc_calib_read(HC_CALIB_PMATRIX, p, &cams, &n, NULL),
                    HC_E_FORMAT);

@@ -256,10 +256,19 @@ hc_status hc_calib_decompose_p(const double P[12], double K[9], double R[9],
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++)
       M[3 * r + c] = P[4 * r + c];
-  double det = M[0] * (M[4] * M[8] - M[5] * M[7]) -
-               M[1] * (M[3] * M[8] - M[5] * M[6]) +
-               M[2] * (M[3] * M[7] - M[4] * M[6]);
-  if (!(fabs(det) > 1e-12) || !isfinite(det))
+  /* P is up to scale: test det(M / ||M||_F), which is scale-free (a
+   * rotation gives 3^-1.5), so that a DLT P of unit norm passes. */
+  double fro = 0;
+  for (int i = 0; i < 9; i++)
+    fro += M[i] * M[i];
+  fro = sqrt(fro);
+  double u[9];
+  for (int i = 0; i < 9; i++)
+    u[i] = M[i] / fro;
+  double det = u[0] * (u[4] * u[8] - u[5] * u[7]) -
+               u[1] * (u[3] * u[8] - u[5] * u[6]) +
+               u[2] * (u[3] * u[7] - u[4] * u[6]);
+  if (!(fro > 0) || !isfinite(fro) || !(fabs(det) > 1e-12) || !isfinite(det))
     return hc_fail(HC_E_FORMAT, "projection matrix: left 3x3 is singular");
   double sg = det < 0 ? -1 : 1; /* P is up to scale: make det(KR) > 0 */
   double m[3][3];
