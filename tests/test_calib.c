@@ -91,6 +91,16 @@ static void test_nerf(void **state) {
   assert_true(fabs(c[0].t[2] - 4) < 1e-12 && fabs(c[0].t[0]) < 1e-12);
   free(c);
   free(names);
+  /* A whole number of radians is a number: 1 rad over 800 px. */
+  p = write_file("t_int.json", "{\"camera_angle_x\": 1, \"frames\": "
+                               "[{\"file_path\": \"./r_0\", "
+                               "\"transform_matrix\": [[1,0,0,0],[0,0,-1,-4],"
+                               "[0,1,0,0],[0,0,0,1]]}]}");
+  assert_int_equal(hc_calib_read(HC_CALIB_NERF, p, &c, &n, &names), HC_OK);
+  hc_calib_set_size(HC_CALIB_NERF, &c[0], 800, 800);
+  assert_true(fabs(c[0].K[0] - 400 / tan(0.5)) < 1e-9);
+  free(c);
+  free(names);
   p = write_file("t_bad.json", "{\"frames\": []}");
   assert_int_equal(hc_calib_read(HC_CALIB_NERF, p, &c, &n, &names),
                    HC_E_FORMAT);

@@ -412,7 +412,8 @@ extern "C" hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
     if (!fs.isOpened())
       return hc_fail(HC_E_FORMAT, "%s: not a JSON file", path);
     cv::FileNode a = fs["camera_angle_x"];
-    if (a.empty() || !a.isReal())
+    /* A whole number of radians ("camera_angle_x": 1) is a number too. */
+    if (a.empty() || !(a.isReal() || a.isInt()))
       return hc_fail(HC_E_FORMAT, "%s: field 'camera_angle_x' missing", path);
     *angle_x = (double)a;
     cv::FileNode fr = fs["frames"];
