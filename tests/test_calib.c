@@ -67,6 +67,43 @@ static void test_middlebury(void **state) {
                    HC_E_FORMAT);
 }
 
+/* A header with junk after the count, a camera line with more than 21
+ * values and cameras past the header's count were taken (the extra
+ * cameras dropped); each is refused at its line. */
+static void test_middlebury_strict(void **state) {
+  (void)state;
+  const char *cam = "img.png 100 0 50 0 100 40 0 0 1 1 0 0 0 1 0 0 0 1 0 0 1";
+  static const char *const bad[][2] = {
+      {"1junk\n%s\n", ":1:"},
+      {"1 2\n%s\n", ":1:"},
+      {"1\n%s 7\n", ":2:"},
+      {"1\n%s x\n", ":2:"},
+      {"1\n%s\n%s\n", ":3:"},
+      {"1\n\n%s\n\n%s\n", ":5:"},
+      {"2\n%s\n", "1 cameras, header says 2"},
+  };
+  char text[512], *names;
+  hc_rig_camera *c;
+  int n;
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    snprintf(text, sizeof text, bad[i][0], cam, cam);
+    const char *p = write_file("m_strict.txt", text);
+    if (hc_calib_read(HC_CALIB_MIDDLEBURY, p, &c, &n, &names) != HC_E_FORMAT)
+      fail_msg("accepted: %s", text);
+    if (!strstr(hc_last_error(), bad[i][1]))
+      fail_msg("'%s': no '%s' in '%s'", text, bad[i][1], hc_last_error());
+  }
+  /* Blank lines and trailing spaces are fine. */
+  snprintf(text, sizeof text, "2 \n%s \n\n%s\r\n\n", cam, cam);
+  const char *p = write_file("m_strict.txt", text);
+  assert_int_equal(hc_calib_read(HC_CALIB_MIDDLEBURY, p, &c, &n, &names),
+                   HC_OK);
+  assert_int_equal(n, 2);
+  assert_int_equal(c[1].id, 1);
+  free(c);
+  free(names);
+}
+
 static void test_nerf(void **state) {
   (void)state;
   /* Camera at (0, -4, 0) looking at the origin along +y, OpenGL axes:
@@ -225,10 +262,11 @@ static int setup(void **state) {
 }
 static int teardown(void **state) {
   (void)state;
-  const char *names[] = {
-      "CalibParams.txt", "bad.txt",    "bad2.txt", "m_par.txt", "m_bad.txt",
-      "transforms.json", "t_bad.json", "P.txt",    "P_bad.txt", "P_sing.txt",
-      "rig.yml",         "m.yml",      "f.yml"};
+  const char *names[] = {"CalibParams.txt", "bad.txt",    "bad2.txt",
+                         "m_par.txt",       "m_bad.txt",  "m_strict.txt",
+                         "transforms.json", "t_int.json", "t_bad.json",
+                         "P.txt",           "P_bad.txt",  "P_sing.txt",
+                         "rig.yml",         "m.yml",      "f.yml"};
   for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
     snprintf(path, sizeof path, "%s/%s", dir, names[i]);
     unlink(path);
@@ -238,9 +276,11 @@ static int teardown(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_tsinghua), cmocka_unit_test(test_middlebury),
-      cmocka_unit_test(test_nerf), cmocka_unit_test(test_pmatrix),
-      cmocka_unit_test(test_rig_read)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_tsinghua),
+                                     cmocka_unit_test(test_middlebury),
+                                     cmocka_unit_test(test_middlebury_strict),
+                                     cmocka_unit_test(test_nerf),
+                                     cmocka_unit_test(test_pmatrix),
+                                     cmocka_unit_test(test_rig_read)};
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -148,44 +148,72 @@ static hc_status read_tsinghua(const char *path, const char *text,
   return HC_OK;
 }
 
+/* The next line that is not blank (NUL-terminated in place); *no is its
+ * 1-based number. NULL at the end of the text. */
+static char *next_line(char **p, int *no) {
+  while (**p) {
+    char *line = *p, *nl = strchr(line, '\n');
+    *p = nl ? nl + 1 : line + strlen(line);
+    if (nl)
+      *nl = '\0';
+    ++*no;
+    if (line[strspn(line, " \t\r")])
+      return line;
+  }
+  return NULL;
+}
+
+static int only_space(const char *p) { return !p[strspn(p, " \t\r")]; }
+
+/* "name k11..k33 r11..r33 t1 t2 t3" and nothing after. */
+static hc_status middlebury_camera(const char *path, int no, const char *line,
+                                   hc_rig_camera *cam, int id, char *name) {
+  int used = 0;
+  if (sscanf(line, "%255s%n", name, &used) != 1)
+    return hc_fail(HC_E_FORMAT, "%s:%d: camera line missing", path, no);
+  const char *p = line + used;
+  double v[21];
+  for (int k = 0; k < 21; k++) {
+    char *end;
+    errno = 0;
+    v[k] = strtod(p, &end);
+    if (end == p || errno == ERANGE || !isfinite(v[k]))
+      return hc_fail(HC_E_FORMAT, "%s:%d: %s: %d numbers, need 21 (K, R, t)",
+                     path, no, name, k);
+    p = end;
+  }
+  if (!only_space(p))
+    return hc_fail(HC_E_FORMAT, "%s:%d: %s: more than 21 values (near '%.12s')",
+                   path, no, name, p + strspn(p, " \t"));
+  set_cam(cam, id, v, v + 9, v + 18);
+  return HC_OK;
+}
+
+/* A count alone on the first line, then exactly that many cameras. */
 static hc_status read_middlebury(const char *path, char *text,
                                  hc_rig_camera **cams, int *n, char **names) {
-  char *save = NULL, *line = strtok_r(text, "\n", &save);
-  char *end;
+  char *at = text, *end;
+  int no = 0;
+  char *line = next_line(&at, &no);
+  errno = 0;
   long count = line ? strtol(line, &end, 10) : -1;
-  if (!line || end == line || count < 1 || count > 100000)
-    return hc_fail(HC_E_FORMAT, "%s:1: expected the number of cameras", path);
+  if (!line || end == line || errno || !only_space(end) || count < 1 ||
+      count > 100000)
+    return hc_fail(HC_E_FORMAT, "%s:%d: expected the number of cameras alone",
+                   path, no ? no : 1);
   *cams = calloc((size_t)count, sizeof **cams);
   char *nm = calloc((size_t)count, 256);
-  if (!*cams || !nm) {
-    free(*cams);
-    free(nm);
-    return hc_fail(HC_E_NOMEM, "%s", path);
+  hc_status s = *cams && nm ? HC_OK : hc_fail(HC_E_NOMEM, "%s", path);
+  for (int i = 0; s == HC_OK && i < count; i++) {
+    if (!(line = next_line(&at, &no)))
+      s = hc_fail(HC_E_FORMAT, "%s: %d cameras, header says %ld", path, i,
+                  count);
+    else
+      s = middlebury_camera(path, no, line, &(*cams)[i], i, nm + 256 * i);
   }
-  hc_status s = HC_OK;
-  int i = 0;
-  for (; s == HC_OK && i < count; i++) {
-    line = strtok_r(NULL, "\n", &save);
-    double v[21];
-    char name[256];
-    int used = 0;
-    if (!line || sscanf(line, "%255s%n", name, &used) != 1) {
-      s = hc_fail(HC_E_FORMAT, "%s: camera %d: line missing", path, i);
-      break;
-    }
-    const char *p = line + used;
-    for (int k = 0; k < 21 && s == HC_OK; k++) {
-      v[k] = strtod(p, &end);
-      if (end == p)
-        s = hc_fail(HC_E_FORMAT, "%s:%d: %s: %d numbers, need 21 (K, R, t)",
-                    path, i + 2, name, k);
-      p = end;
-    }
-    if (s != HC_OK)
-      break;
-    set_cam(&(*cams)[i], i, v, v + 9, v + 18);
-    snprintf(nm + 256 * i, 256, "%s", name);
-  }
+  if (s == HC_OK && (line = next_line(&at, &no)))
+    s = hc_fail(HC_E_FORMAT, "%s:%d: more cameras than the header's %ld", path,
+                no, count);
   if (s != HC_OK) {
     free(*cams);
     free(nm);

@@ -2,7 +2,9 @@
  *   tsinghua   CalibParams*.txt: per camera its index, K (3x3), k1 k2,
  *              [R|t] (3x4, world to camera); its pixel centres sit at
  *              i + 0.5, so cx and cy move by -0.5 to OpenCV's i
- *   middlebury *_par.txt: a count, then "name k11..k33 r11..r33 t1 t2 t3"
+ *   middlebury *_par.txt: a count alone on line 1, then exactly that many
+ *              "name k11..k33 r11..r33 t1 t2 t3" lines (blank lines
+ *              skipped; anything else is refused at its line)
  *   nerf       transforms_*.json: camera_angle_x and per frame a 4x4
  *              camera-to-world matrix in OpenGL axes (x right, y up,
  *              z backwards), turned into OpenCV's (y down, z forward)
