@@ -1,6 +1,7 @@
 /* hullcast-calib FORMAT INPUT --out RIG.yml (--image-size WxH | --images DIR)
  * Converts a data set's calibration into rig YAML (src/geom/calib.h). */
 #include <dirent.h>
+#include <errno.h>
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,12 +22,21 @@ static int fail(const char *what) {
   return 1;
 }
 
+/* 1 when the last component of path has an extension: NeRF's
+ * "./train/r_0" has a '.' but none. */
+static int has_extension(const char *path) {
+  const char *base = strrchr(path, '/');
+  base = base ? base + 1 : path;
+  const char *dot = strrchr(base, '.');
+  return dot && dot != base;
+}
+
 /* Size of the named image, or of the first image found in dir. */
 static hc_status image_size(const char *dir, const char *name, int *w, int *h) {
   char path[4096];
   if (name && *name) {
     snprintf(path, sizeof path, "%s/%s", dir, name);
-    if (!strchr(name, '.'))
+    if (!has_extension(name))
       strncat(path, ".png", sizeof path - strlen(path) - 1);
   } else {
     DIR *d = opendir(dir);
@@ -51,6 +61,40 @@ static hc_status image_size(const char *dir, const char *name, int *w, int *h) {
   return HC_OK;
 }
 
+/* One side of --image-size: 1..65536 (as a rig allows), digits only. */
+static int size_part(const char *s, char **end) {
+  if (*s < '0' || *s > '9')
+    return 0;
+  errno = 0;
+  long v = strtol(s, end, 10);
+  return errno || v < 1 || v > 65536 ? 0 : (int)v;
+}
+
+/* "WxH" and nothing else; 0 when malformed or out of range. */
+static int parse_size(const char *s, int *w, int *h) {
+  char *end;
+  *w = size_part(s, &end);
+  if (!*w || *end != 'x')
+    return 0;
+  *h = size_part(end + 1, &end);
+  return *h && !*end;
+}
+
+/* Every consumer refuses a rig with an id twice (hc_rig_load): so must
+ * the writer. */
+static int check_ids(const hc_rig_camera *cams, int n) {
+  for (int i = 0; i < n; i++)
+    for (int j = 0; j < i; j++)
+      if (cams[i].id == cams[j].id) {
+        fprintf(stderr,
+                "hullcast-calib: error: camera id %d used twice (cameras "
+                "#%d and #%d of the input)\n",
+                cams[i].id, j, i);
+        return 0;
+      }
+  return 1;
+}
+
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-calib");
   const char *out = NULL, *images = NULL;
@@ -67,8 +111,11 @@ int main(int argc, char **argv) {
     else if (c == 'i')
       images = optarg;
     else if (c == 's') {
-      if (sscanf(optarg, "%dx%d", &W, &H) != 2 || W < 1 || H < 1) {
-        fprintf(stderr, "hullcast-calib: error: --image-size WxH\n");
+      if (!parse_size(optarg, &W, &H)) {
+        fprintf(stderr,
+                "hullcast-calib: error: --image-size WxH (1..65536 each), "
+                "got '%s'\n",
+                optarg);
         return 2;
       }
     } else {
@@ -94,7 +141,7 @@ int main(int argc, char **argv) {
   int n;
   if (hc_calib_read((hc_calib_format)f, argv[optind + 1], &cams, &n, &names))
     return fail("reading");
-  int rc = 0;
+  int rc = check_ids(cams, n) ? 0 : 1;
   for (int i = 0; i < n && !rc; i++) {
     int w = W, h = H;
     if (!w && image_size(images, names + 256 * i, &w, &h) != HC_OK)
