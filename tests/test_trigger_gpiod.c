@@ -14,6 +14,7 @@
 
 #include <errno.h>
 #include <gpiod.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <string.h>
@@ -364,12 +365,24 @@ static void test_pulse_deadlines(void **state) {
 
 static void test_pulse_check(void **state) {
   (void)state;
-  const hc_pulse_config bad[] = {{0, 0.5, 0}, {-1, 0.5, 0}, {20000, 0.5, 0},
-                                 {30, 0, 0},  {30, 1, 0},   {10000, 0.05, 0}};
+  /* Below 0.01 Hz (1e-10 overflowed the deadlines) is refused too. */
+  const hc_pulse_config bad[] = {
+      {0, 0.5, 0},      {-1, 0.5, 0},    {20000, 0.5, 0},
+      {30, 0, 0},       {30, 1, 0},      {10000, 0.05, 0},
+      {0.0099, 0.5, 0}, {1e-12, 0.5, 0}, {(double)NAN, 0.5, 0}};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++)
     assert_int_equal(hc_pulse_check(&bad[i]), HC_E_INVAL);
-  const hc_pulse_config ok = {30, 0.5, 0};
-  assert_int_equal(hc_pulse_check(&ok), HC_OK);
+  const hc_pulse_config ok[] = {{30, 0.5, 0}, {0.01, 0.5, 0}, {10000, 0.5, 0}};
+  for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++)
+    assert_int_equal(hc_pulse_check(&ok[i]), HC_OK);
+  assert_false(hc_pulse_chip_ok(""));
+  assert_false(hc_pulse_chip_ok(NULL));
+  char long_name[80];
+  memset(long_name, 'a', 65);
+  long_name[65] = '\0';
+  assert_false(hc_pulse_chip_ok(long_name));
+  long_name[64] = '\0';
+  assert_true(hc_pulse_chip_ok(long_name));
 }
 
 static hc_pulse_out *pulse_open_ok(void) {
@@ -407,8 +420,9 @@ static void test_pulse_run(void **state) {
 }
 
 /* SIGINT while waiting to rise (sleep 3: pulse 1's rising edge) ends the
- * run with one pulse sent; SIGINT while high (sleep 2) still finishes the
- * pulse low at its deadline. Either way the line ends low. */
+ * run with one pulse sent; SIGINT while high (sleep 2) drives the line
+ * low at once, without sleeping to the falling edge (at 0.02 Hz that was
+ * 25 s). Either way the line ends low. */
 static void test_pulse_stop(void **state) {
   (void)state;
   volatile sig_atomic_t stop = 0;
@@ -429,17 +443,29 @@ static void test_pulse_stop(void **state) {
   F.intr_at = 2;
   o = pulse_open_ok();
   assert_int_equal(hc_pulse_run(o, &c, s, &stop, &sent, &late), HC_OK);
-  assert_int_equal(sent, 1);
-  assert_int_equal(F.nsleeps, 3); /* the fall's sleep, resumed */
-  assert_int_equal(F.sleeps[2], s + 50 * MS);
-  const int want[3] = {1, 0, 0};
-  assert_int_equal(F.nvalues, 3);
-  for (int i = 0; i < 3; i++)
+  assert_int_equal(sent, 1);      /* its rising edge went out */
+  assert_int_equal(F.nsleeps, 2); /* the fall's sleep is not resumed */
+  const int want[2] = {1, 0};
+  assert_int_equal(F.nvalues, 2);
+  for (int i = 0; i < 2; i++)
     assert_int_equal(F.values[i], want[i]);
+  hc_pulse_close(o);
+
+  /* The slowest rate allowed, stopped while high: the same. */
+  fake_reset();
+  stop = 0;
+  F.stop = &stop;
+  F.intr_at = 2;
+  o = pulse_open_ok();
+  hc_pulse_config slow = {0.01, 0.5, 0};
+  assert_int_equal(hc_pulse_run(o, &slow, s, &stop, &sent, &late), HC_OK);
+  assert_int_equal(F.nsleeps, 2);
+  assert_int_equal(F.value, 0);
   hc_pulse_close(o);
 }
 
-/* Deadlines 10 s in the past: every edge is more than half a period late. */
+/* Deadlines 10 s in the past: every edge is more than half a period late;
+ * late counts pulses, as sent does (it counted edges: 2 sent, 4 late). */
 static void test_pulse_late(void **state) {
   (void)state;
   hc_pulse_out *o = pulse_open_ok();
@@ -447,7 +473,7 @@ static void test_pulse_late(void **state) {
   uint64_t s = hc_clock_ns(CLOCK_MONOTONIC) - 10000 * MS, sent, late;
   assert_int_equal(hc_pulse_run(o, &c, s, NULL, &sent, &late), HC_OK);
   assert_int_equal(sent, 2);
-  assert_int_equal(late, 4);
+  assert_int_equal(late, 2);
   hc_pulse_close(o);
 }
 

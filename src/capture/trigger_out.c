@@ -20,9 +20,9 @@ struct hc_pulse_out {
 };
 
 hc_status hc_pulse_check(const hc_pulse_config *c) {
-  if (!(c->rate_hz > 0 && c->rate_hz <= 10000))
-    return hc_fail(HC_E_INVAL, "trigger rate %g Hz outside (0, 10000]",
-                   c->rate_hz);
+  if (!(c->rate_hz >= HC_PULSE_MIN_RATE && c->rate_hz <= HC_PULSE_MAX_RATE))
+    return hc_fail(HC_E_INVAL, "trigger rate %g Hz outside [%g, %g]",
+                   c->rate_hz, HC_PULSE_MIN_RATE, HC_PULSE_MAX_RATE);
   if (!(c->duty > 0 && c->duty < 1))
     return hc_fail(HC_E_INVAL, "duty %g outside (0, 1)", c->duty);
   double period = 1e9 / c->rate_hz;
@@ -40,10 +40,17 @@ uint64_t hc_pulse_edge_ns(const hc_pulse_config *c, uint64_t start_ns,
   return start_ns + (uint64_t)llround(t);
 }
 
+int hc_pulse_chip_ok(const char *chip) {
+  return chip && chip[0] && strlen(chip) <= HC_PULSE_CHIP_MAX;
+}
+
 hc_status hc_pulse_open(hc_pulse_out **out, const char *chip, unsigned line) {
   *out = NULL;
-  if (!chip || !chip[0] || strlen(chip) > 64)
-    return hc_fail(HC_E_INVAL, "trigger output: bad chip name");
+  if (!hc_pulse_chip_ok(chip))
+    return hc_fail(HC_E_INVAL,
+                   "trigger output: chip name empty or over %d "
+                   "characters",
+                   HC_PULSE_CHIP_MAX);
   hc_pulse_out *o = calloc(1, sizeof *o);
   if (!o)
     return hc_fail(HC_E_NOMEM, "trigger output");
@@ -90,16 +97,16 @@ static hc_status pulse_set(hc_pulse_out *o, int value) {
   return HC_OK;
 }
 
-/* One edge at its deadline; counts it late when set half a period after. */
+/* One edge at its deadline; *late when set more than half a period
+ * after it. */
 static hc_status pulse_edge(hc_pulse_out *o, uint64_t deadline, int value,
-                            double half_period, uint64_t *late, int *stopped,
+                            double half_period, int *late, int *stopped,
                             volatile sig_atomic_t *stop) {
   if ((*stopped = pulse_sleep_until(deadline, stop)))
     return HC_OK;
   HC_TRY(pulse_set(o, value));
   uint64_t now = hc_clock_ns(CLOCK_MONOTONIC);
-  if (now > deadline && (double)(now - deadline) > half_period)
-    ++*late;
+  *late |= now > deadline && (double)(now - deadline) > half_period;
   return HC_OK;
 }
 
@@ -112,16 +119,18 @@ hc_status hc_pulse_run(hc_pulse_out *o, const hc_pulse_config *c,
   hc_status st = HC_OK;
   int stopped = 0;
   for (uint64_t k = 0; st == HC_OK && (!c->count || k < c->count); k++) {
-    st = pulse_edge(o, hc_pulse_edge_ns(c, start_ns, k, 0), 1, half, late,
+    int is_late = 0;
+    st = pulse_edge(o, hc_pulse_edge_ns(c, start_ns, k, 0), 1, half, &is_late,
                     &stopped, stop);
     if (st != HC_OK || stopped)
       break;
-    /* A stop between the edges still ends the pulse, low. */
-    st = pulse_edge(o, hc_pulse_edge_ns(c, start_ns, k, 1), 0, half, late,
-                    &stopped, NULL);
-    if (st == HC_OK)
-      ++*sent;
-    if (stop && *stop)
+    ++*sent; /* the rising edge is the frame: it went out */
+    /* A stop while high ends the pulse at once (a slow rate would keep
+     * the program for most of a period); the line goes low below. */
+    st = pulse_edge(o, hc_pulse_edge_ns(c, start_ns, k, 1), 0, half, &is_late,
+                    &stopped, stop);
+    *late += (uint64_t)is_late;
+    if (stopped)
       break;
   }
   hc_status low = pulse_set(o, 0);

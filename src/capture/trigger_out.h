@@ -14,9 +14,20 @@ typedef struct hc_pulse_config {
   uint64_t count; /* pulses to send; 0: until stopped */
 } hc_pulse_config;
 
-/* Rejects rates outside (0, 10 kHz], duties outside (0, 1) and pulses
- * (high or low) shorter than 10 us, which a sleeping loop cannot time. */
+/* Rates from one pulse per 100 s (the slowest the node's clock trigger
+ * paces too; far below, deadlines overflow) up to 10 kHz. */
+#define HC_PULSE_MIN_RATE 0.01
+#define HC_PULSE_MAX_RATE 10000.0
+/* Longest gpio chip name (gpiochip0, a path or a label). */
+#define HC_PULSE_CHIP_MAX 64
+
+/* Rejects rates outside [HC_PULSE_MIN_RATE, HC_PULSE_MAX_RATE], duties
+ * outside (0, 1) and pulses (high or low) shorter than 10 us, which a
+ * sleeping loop cannot time. */
 hc_status hc_pulse_check(const hc_pulse_config *c);
+/* 1 when chip is a name hc_pulse_open takes: not empty, at most
+ * HC_PULSE_CHIP_MAX characters. */
+int hc_pulse_chip_ok(const char *chip);
 
 /* Deadline (ns on start's clock) of pulse k's rising (falling = 0) or
  * falling edge: start + k / rate (+ duty / rate). Absolute deadlines keep
@@ -29,9 +40,10 @@ typedef struct hc_pulse_out hc_pulse_out;
 /* Requests the line as an output, driven low. */
 hc_status hc_pulse_open(hc_pulse_out **out, const char *chip, unsigned line);
 /* Sends pulses from start_ns (CLOCK_MONOTONIC) until c->count are sent or
- * *stop becomes non-zero (a signal handler sets it); the line is left
- * low. *sent counts completed pulses, *late those whose edge was set more
- * than half a period after its deadline. */
+ * *stop becomes non-zero (a signal handler sets it): a stop while high
+ * drives the line low at once. The line is left low. *sent counts pulses
+ * whose rising edge went out, *late the pulses with an edge set more than
+ * half a period after its deadline. */
 hc_status hc_pulse_run(hc_pulse_out *o, const hc_pulse_config *c,
                        uint64_t start_ns, volatile sig_atomic_t *stop,
                        uint64_t *sent, uint64_t *late);
