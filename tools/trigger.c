@@ -27,7 +27,7 @@ static void usage(FILE *f) {
          "  --chip CHIP   gpio chip (required): name, path, label or number,\n"
          "                e.g. gpiochip0\n"
          "  --line N      line offset on the chip (e.g. 17)\n"
-         "  --rate HZ     pulses per second (default 30)\n"
+         "  --rate HZ     pulses per second, 0.01..10000 (default 30)\n"
          "  --duty D      high fraction of a period, 0..1 (default 0.5)\n"
          "  --count N     pulses to send, 0: until SIGINT/SIGTERM (default 0)\n"
          "  --log LEVEL   error|warn|info|debug (default info)\n"
@@ -66,6 +66,12 @@ static int parse_args(int argc, char **argv, trig_args *a) {
     switch (c) {
     case 'c':
       a->chip = optarg;
+      if (!hc_pulse_chip_ok(optarg)) {
+        fprintf(stderr,
+                "hullcast-trigger: --chip: empty or over %d characters\n",
+                HC_PULSE_CHIP_MAX);
+        ok = 0;
+      }
       break;
     case 'l':
       ok = parse_num("line", optarg, &a->line);
@@ -81,9 +87,11 @@ static int parse_args(int argc, char **argv, trig_args *a) {
       break;
     case 'L': {
       int lv = hc_log_parse_level(optarg);
-      if (lv < 0)
+      if (lv < 0) {
+        fprintf(stderr, "hullcast-trigger: --log: unknown level '%s'\n",
+                optarg);
         ok = 0;
-      else
+      } else
         hc_log_set_level((hc_log_level)lv);
       break;
     }
@@ -141,7 +149,7 @@ int main(int argc, char **argv) {
   hc_pulse_close(out);
   if (st != HC_OK)
     hc_error("%s", hc_last_error());
-  hc_info("%llu pulses sent, %llu late", (unsigned long long)sent,
+  hc_info("%llu pulses sent, %llu of them late", (unsigned long long)sent,
           (unsigned long long)late);
   return st == HC_OK ? 0 : 1;
 }
