@@ -72,6 +72,62 @@ static void test_fps_range(void **state) {
   }
 }
 
+/* A bad --trigger, --source or --connect was found only when the node
+ * opened it (exit status 1, after the source was open): hc_node_check
+ * refuses them now, before anything is opened, and takes good ones
+ * whether or not the device exists. */
+static void test_specs_checked(void **state) {
+  (void)state;
+  static const char *const bad[][2] = {
+      {"trigger", "bogus"},
+      {"trigger", "clock:nan"},
+      {"trigger", "clock:0"},
+      {"trigger", "gpiod:gpiochip0:x"},
+      {"trigger", "gpiod:gpiochip0:"},
+      {"trigger", "gpiod::17"},
+      {"trigger", "gpiod:gpiochip0:-1"},
+      {"source", "x"},
+      {"source", "files:"},
+      {"source", "webcam:/dev/video0"},
+      {"connect", "bogus"},
+      {"connect", "tcp://host"},
+      {"connect", "tcp://host:x"},
+      {"connect", "tcp://host:0"},
+      {"connect", "tcp://host:65536"},
+      {"connect", "tcp://:5555"},
+      {"control", "tcp://host"},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    hc_node_config c;
+    base(&c);
+    assert_int_equal(hc_node_option(&c, bad[i][0], bad[i][1]), HC_OK);
+    if (!strcmp(bad[i][0], "control"))
+      c.jpeg_request = 1; /* --control goes with --jpeg request */
+    if (hc_node_check(&c) != HC_E_INVAL)
+      fail_msg("--%s %s passed the check", bad[i][0], bad[i][1]);
+    if (!strstr(hc_last_error(), bad[i][1]))
+      fail_msg("--%s %s: '%s'", bad[i][0], bad[i][1], hc_last_error());
+  }
+  static const char *const good[][2] = {
+      {"trigger", "counter"},
+      {"trigger", "clock:30"},
+      {"trigger", "gpiod:gpiochip9:17"},
+      {"source", "v4l2:/dev/nonexistent"},
+      {"source", "libcamera:0"},
+      {"source", "synth:/nonexistent"},
+      {"connect", "tcp://fusion-host:5555"},
+      {"connect", "tcp://[::1]:5555"},
+      {"connect", "inproc://test"},
+  };
+  for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
+    hc_node_config c;
+    base(&c);
+    assert_int_equal(hc_node_option(&c, good[i][0], good[i][1]), HC_OK);
+    if (hc_node_check(&c) != HC_OK)
+      fail_msg("--%s %s: %s", good[i][0], good[i][1], hc_last_error());
+  }
+}
+
 static volatile sig_atomic_t stop_flag;
 
 static void *set_stop(void *arg) {
@@ -144,6 +200,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_numbers),
       cmocka_unit_test(test_fps_range),
+      cmocka_unit_test(test_specs_checked),
       cmocka_unit_test(test_replay_stop),
   };
   return cmocka_run_group_tests(tests, setup, teardown);

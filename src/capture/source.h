@@ -42,6 +42,9 @@ struct hc_source {
 /* spec: v4l2:/dev/videoX | libcamera:ID | files:DIR | video:FILE | synth:DIR */
 hc_status hc_source_open(hc_source **out, const char *spec,
                          const hc_source_options *opt);
+/* Checks a spec's form (a known kind and an argument) without opening
+ * anything, for option checks before a run. */
+hc_status hc_source_check_spec(const char *spec);
 
 /* The kinds (hc_source_open calls these). */
 hc_status hc_source_open_replay(hc_source **out, const char *kind,

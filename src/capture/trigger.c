@@ -91,41 +91,74 @@ hc_status hc_trigger_open_counter(hc_trigger **out) {
   return open_soft(out, 0);
 }
 
-static hc_status open_clock(hc_trigger **out, const char *fps_text) {
+/* A trigger spec taken apart, without opening anything. */
+typedef struct {
+  enum { SPEC_COUNTER, SPEC_CLOCK, SPEC_GPIOD } kind;
+  uint64_t period_ns;
+  char chip[65];
+  unsigned line;
+} trig_spec;
+
+static hc_status parse_clock(const char *fps_text, trig_spec *t) {
   char *end;
   double fps = strtod(fps_text, &end);
   if (end == fps_text || *end || !(fps > 0.01 && fps <= 10000))
     return hc_fail(HC_E_INVAL,
-                   "trigger clock:FPS needs 0.01 < FPS <= 10000, "
-                   "got '%s'",
+                   "trigger 'clock:%s': clock:FPS needs 0.01 < FPS <= 10000",
                    fps_text);
-  return open_soft(out, (uint64_t)(1e9 / fps + 0.5));
+  t->period_ns = (uint64_t)(1e9 / fps + 0.5);
+  return HC_OK;
 }
 
-static hc_status open_gpiod(hc_trigger **out, const char *arg) {
+static hc_status parse_gpiod(const char *arg, trig_spec *t) {
   const char *colon = strrchr(arg, ':');
-  char chip[256];
   char *end;
-  if (!colon || colon == arg || (size_t)(colon - arg) >= sizeof chip)
+  if (!colon || colon == arg)
     return hc_fail(HC_E_INVAL, "trigger 'gpiod:%s': expected gpiod:CHIP:LINE",
                    arg);
+  if ((size_t)(colon - arg) >= sizeof t->chip)
+    return hc_fail(HC_E_INVAL,
+                   "trigger 'gpiod:%s': chip name over %d "
+                   "characters",
+                   arg, (int)sizeof t->chip - 1);
   unsigned long line = strtoul(colon + 1, &end, 10);
-  if (end == colon + 1 || *end || line > 65535)
+  if (colon[1] < '0' || colon[1] > '9' || *end || line > 65535)
     return hc_fail(HC_E_INVAL, "trigger 'gpiod:%s': bad line number", arg);
-  memcpy(chip, arg, (size_t)(colon - arg));
-  chip[colon - arg] = '\0';
-  return hc_trigger_open_gpiod(out, chip, (unsigned)line);
+  memcpy(t->chip, arg, (size_t)(colon - arg));
+  t->chip[colon - arg] = '\0';
+  t->line = (unsigned)line;
+  return HC_OK;
+}
+
+static hc_status parse_spec(const char *spec, trig_spec *t) {
+  memset(t, 0, sizeof *t);
+  if (!spec)
+    return hc_fail(HC_E_INVAL, "no trigger");
+  if (!strcmp(spec, "counter"))
+    return HC_OK;
+  t->kind = SPEC_CLOCK;
+  if (!strncmp(spec, "clock:", 6))
+    return parse_clock(spec + 6, t);
+  t->kind = SPEC_GPIOD;
+  if (!strncmp(spec, "gpiod:", 6))
+    return parse_gpiod(spec + 6, t);
+  return hc_fail(HC_E_INVAL,
+                 "unknown trigger '%s' (counter, clock:FPS, gpiod:CHIP:LINE)",
+                 spec);
+}
+
+hc_status hc_trigger_check_spec(const char *spec) {
+  trig_spec t;
+  return parse_spec(spec, &t);
 }
 
 hc_status hc_trigger_open(hc_trigger **out, const char *spec) {
   *out = NULL;
-  if (!strcmp(spec, "counter"))
+  trig_spec t;
+  HC_TRY(parse_spec(spec, &t));
+  if (t.kind == SPEC_COUNTER)
     return hc_trigger_open_counter(out);
-  if (!strncmp(spec, "clock:", 6))
-    return open_clock(out, spec + 6);
-  if (!strncmp(spec, "gpiod:", 6))
-    return open_gpiod(out, spec + 6);
-  return hc_fail(HC_E_INVAL,
-                 "unknown trigger '%s' (counter, clock:FPS, gpiod:CHIP:LINE)",
-                 spec);
+  if (t.kind == SPEC_CLOCK)
+    return open_soft(out, t.period_ns);
+  return hc_trigger_open_gpiod(out, t.chip, t.line);
 }

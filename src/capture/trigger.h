@@ -26,6 +26,9 @@ struct hc_trigger {
 /* spec: "counter" (every wait is an event) | "gpiod:CHIP:LINE" (rising
  * edges of a line, e.g. gpiod:gpiochip0:17) */
 hc_status hc_trigger_open(hc_trigger **out, const char *spec);
+/* Checks a spec as hc_trigger_open would, without opening anything (no
+ * GPIO chip is touched): for option checks before a run. */
+hc_status hc_trigger_check_spec(const char *spec);
 hc_status hc_trigger_open_counter(hc_trigger **out);
 hc_status hc_trigger_open_gpiod(hc_trigger **out, const char *chip,
                                 unsigned line);

@@ -244,6 +244,14 @@ hc_status hc_node_check(const hc_node_config *c) {
   if (!!c->server_key != !!c->client_keys)
     return hc_fail(HC_E_INVAL,
                    "CURVE needs both --curve-server-key and --curve-keys");
+  /* The specs' form, so that a typo is a usage error before the source
+   * opens (nothing is opened here). */
+  HC_TRY(hc_source_check_spec(c->source));
+  if (c->trigger)
+    HC_TRY(hc_trigger_check_spec(c->trigger));
+  HC_TRY(hc_zmq_check_connect(c->connect, "--connect"));
+  if (c->control)
+    HC_TRY(hc_zmq_check_connect(c->control, "--control"));
   return c->passthrough ? HC_OK : hc_seg_config_validate(&c->seg);
 }
 

@@ -48,6 +48,37 @@ hc_status hc_zmq_bind(void *sock, const char *endpoint, char *out, size_t len) {
   return HC_OK;
 }
 
+/* tcp://HOST:PORT with a port of 1..65535 (ZeroMQ's "SRC;HOST:PORT" and
+ * [IPv6] hosts too): the host part is left to the resolver. */
+static int tcp_connect_ok(const char *a) {
+  const char *colon = strrchr(a, ':');
+  if (!colon || colon == a || colon[-1] == ';' || !colon[1])
+    return 0;
+  long port = 0;
+  for (const char *p = colon + 1; *p; p++) {
+    if (*p < '0' || *p > '9' || port > 65535)
+      return 0;
+    port = port * 10 + (*p - '0');
+  }
+  return port >= 1 && port <= 65535;
+}
+
+hc_status hc_zmq_check_connect(const char *endpoint, const char *what) {
+  static const char *const other[] = {"ipc://", "inproc://"};
+  if (endpoint && !strncmp(endpoint, "tcp://", 6)) {
+    if (tcp_connect_ok(endpoint + 6))
+      return HC_OK;
+  } else {
+    for (size_t i = 0; endpoint && i < sizeof other / sizeof other[0]; i++)
+      if (!strncmp(endpoint, other[i], strlen(other[i])) &&
+          endpoint[strlen(other[i])])
+        return HC_OK;
+  }
+  return hc_fail(HC_E_INVAL,
+                 "%s '%s': expected tcp://HOST:PORT (port 1..65535)", what,
+                 endpoint ? endpoint : "");
+}
+
 /* ---- key files -------------------------------------------------------- */
 
 static int is_z85(const char *s, size_t n) {

@@ -36,6 +36,10 @@ void hc_zmq_shutdown(void);
 hc_status hc_zmq_fail(const char *what);
 hc_status hc_zmq_setopt_int(void *sock, int opt, int v, const char *what);
 hc_status hc_zmq_bind(void *sock, const char *endpoint, char *out, size_t len);
+/* Checks an endpoint to connect to before any socket exists:
+ * tcp://HOST:PORT (port 1..65535), ipc://PATH or inproc://NAME; the
+ * message names it as `what` ("--connect"). The host is not resolved. */
+hc_status hc_zmq_check_connect(const char *endpoint, const char *what);
 
 /* Key files. public_key / secret_key may be NULL when not wanted; a
  * missing requested key fails with the file named. */
