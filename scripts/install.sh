@@ -62,6 +62,7 @@ install -m 0644 "$fw/README.md" "$destdir$docdir/firmware.md"
 echo "  $datadir/udev/99-hullcast-cameras.rules.example"
 echo "  $docdir/firmware.md"
 if [ -z "$destdir" ]; then
-  echo "next: copy $sysconfdir/hullcast/*.example to *.conf, edit, then"
+  echo "next: the hullcast user in groups video and gpio ($docdir/firmware.md),"
+  echo "      copy $sysconfdir/hullcast/*.example to *.conf, edit, then"
   echo "      systemctl daemon-reload && systemctl enable --now hullcast-node@0"
 fi

@@ -128,6 +128,37 @@ static void test_specs_checked(void **state) {
   }
 }
 
+/* Whole text of a repository file (run from the repository root, as
+ * make test does); NULL when missing. */
+static char *read_text(const char *path) {
+  FILE *f = fopen(path, "r");
+  if (!f)
+    return NULL;
+  char *b = calloc(1, 65536);
+  assert_non_null(b);
+  size_t n = fread(b, 1, 65535, f);
+  fclose(f);
+  b[n] = '\0';
+  return b;
+}
+
+/* The node unit named groups in SupplementaryGroups=, which fails every
+ * node (216/GROUP) on a system without a gpio group; a bad setting (exit
+ * 2) restarted the daemons every 2 s. */
+static void test_units(void **state) {
+  (void)state;
+  static const char *const units[] = {"firmware/hullcast-node@.service",
+                                      "firmware/hullcast-fuse.service"};
+  for (size_t i = 0; i < 2; i++) {
+    char *u = read_text(units[i]);
+    if (!u)
+      fail_msg("%s missing (run from the repository root)", units[i]);
+    assert_non_null(strstr(u, "\nRestartPreventExitStatus=2\n"));
+    assert_null(strstr(u, "\nSupplementaryGroups="));
+    free(u);
+  }
+}
+
 static volatile sig_atomic_t stop_flag;
 
 static void *set_stop(void *arg) {
@@ -201,6 +232,7 @@ int main(void) {
       cmocka_unit_test(test_numbers),
       cmocka_unit_test(test_fps_range),
       cmocka_unit_test(test_specs_checked),
+      cmocka_unit_test(test_units),
       cmocka_unit_test(test_replay_stop),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
