@@ -8,6 +8,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 
 #include <string.h>
 #include <unistd.h>
@@ -431,13 +432,18 @@ static void test_random_garbage(void **state) {
 }
 
 /* CURVE: the host allows node A's key only. A's message arrives; B (an
- * unknown key pair) is refused by the ZAP handler and nothing arrives. */
+ * unknown key pair) is refused by the ZAP handler and nothing arrives. A
+ * knows the host by a file of its bare public key, as the firmware notes
+ * make it (hullcast-node --gen-key host.key > host.pub): no node needs the
+ * host's secret. */
 static void test_curve(void **state) {
   (void)state;
   char dir[] = "/tmp/hc_curve_XXXXXX";
   assert_non_null(mkdtemp(dir));
   char host[300], a[300], b[300], allowed[300], pa[41], pb[41], ph[41];
+  char hpub[300];
   snprintf(host, sizeof host, "%s/host.key", dir);
+  snprintf(hpub, sizeof hpub, "%s/host.pub", dir);
   snprintf(a, sizeof a, "%s/a.key", dir);
   snprintf(b, sizeof b, "%s/b.key", dir);
   snprintf(allowed, sizeof allowed, "%s/allowed", dir);
@@ -447,6 +453,8 @@ static void test_curve(void **state) {
   char text[200];
   snprintf(text, sizeof text, "# nodes\n%s\n", pa);
   tu_write_text(allowed, text);
+  snprintf(text, sizeof text, "%s\n", ph);
+  tu_write_text(hpub, text);
   char check[41];
   assert_int_equal(hc_curve_read_keys(a, check, NULL), HC_OK);
   assert_string_equal(check, pa);
@@ -454,9 +462,10 @@ static void test_curve(void **state) {
   hc_receiver *r;
   assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   hc_sender_options sa = {.endpoint = hc_receiver_endpoint(r),
-                          .server_key = host,
+                          .server_key = hpub,
                           .client_keys = a};
   hc_sender_options sb = sa;
+  sb.server_key = host; /* the pair file also names the public key */
   sb.client_keys = b;
   hc_sender *ta, *tb;
   assert_int_equal(hc_sender_new(&ta, &sa), HC_OK);
@@ -493,7 +502,53 @@ static void test_curve(void **state) {
   tu_write_text(b, "public = tooshort\n");
   assert_int_equal(hc_curve_read_keys(b, check, NULL), HC_E_FORMAT);
   assert_int_equal(hc_curve_read_keys(allowed, NULL, check), HC_E_FORMAT);
-  unlink(host), unlink(a), unlink(b), unlink(allowed), rmdir(dir);
+  unlink(host), unlink(hpub), unlink(a), unlink(b), unlink(allowed);
+  rmdir(dir);
+}
+
+/* Public key files: `public = KEY`, or the bare key alone (comments and
+ * blank lines around it are fine); a bare key is no secret, and two bare
+ * keys or other text are refused. --gen-key refuses an existing file
+ * (it truncated it, keeping a 0644 mode) and writes mode 0600. */
+static void test_key_file_forms(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_keyforms_XXXXXX";
+  assert_non_null(mkdtemp(dir));
+  char path[300], pair[300], pub[41], sec[41], text[300];
+  snprintf(path, sizeof path, "%s/pub", dir);
+  snprintf(pair, sizeof pair, "%s/pair", dir);
+  const char *k = "=bcdefghij0123456789ABCDEFGHIJ.-:+=^!/*?";
+  snprintf(text, sizeof text, "# the host\n\n  %s  \n", k);
+  tu_write_text(path, text);
+  assert_int_equal(hc_curve_read_keys(path, pub, NULL), HC_OK);
+  assert_string_equal(pub, k);
+  assert_int_equal(hc_curve_read_keys(path, pub, sec), HC_E_FORMAT);
+  assert_int_equal(hc_curve_read_keys(path, NULL, sec), HC_E_FORMAT);
+  snprintf(text, sizeof text, "%s\n%s\n", k, k);
+  tu_write_text(path, text);
+  assert_int_equal(hc_curve_read_keys(path, pub, NULL), HC_E_FORMAT);
+  snprintf(text, sizeof text, "%s\nsomething else\n", k);
+  tu_write_text(path, text);
+  assert_int_equal(hc_curve_read_keys(path, pub, NULL), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "bare public key"));
+
+  assert_int_equal(hc_curve_write_keypair(pair, pub), HC_OK);
+  struct stat st;
+  assert_int_equal(stat(pair, &st), 0);
+  assert_int_equal(st.st_mode & 0777, 0600);
+  assert_int_equal(hc_curve_read_keys(pair, sec, NULL), HC_OK);
+  assert_string_equal(sec, pub);
+  char again[41];
+  assert_int_equal(hc_curve_write_keypair(pair, again), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "exists"));
+  assert_int_equal(hc_curve_read_keys(pair, sec, NULL), HC_OK);
+  assert_string_equal(sec, pub); /* the first key is kept */
+  tu_write_text(path, "old\n");
+  assert_int_equal(chmod(path, 0644), 0);
+  assert_int_equal(hc_curve_write_keypair(path, again), HC_E_IO);
+  assert_int_equal(stat(path, &st), 0);
+  assert_int_equal(st.st_size, 4); /* untouched */
+  unlink(path), unlink(pair), rmdir(dir);
 }
 
 /* Z85 has '=' and '#' among its characters: a key may start with either.
@@ -892,6 +947,7 @@ int main(void) {
       cmocka_unit_test(test_random_garbage),
       cmocka_unit_test(test_curve),
       cmocka_unit_test(test_key_files),
+      cmocka_unit_test(test_key_file_forms),
       cmocka_unit_test(test_status_and_report),
       cmocka_unit_test(test_bad_options),
       cmocka_unit_test(test_control_codec),

@@ -110,26 +110,59 @@ static int key_line(const char *line, const char *name, char *out) {
   return 1;
 }
 
+/* A line holding one bare Z85 key (what --gen-key prints), spaces
+ * around allowed. */
+static int bare_key_line(const char *line, char *out) {
+  line += strspn(line, " \t");
+  if (!is_z85(line, HC_Z85_KEY_LEN) ||
+      line[HC_Z85_KEY_LEN + strspn(line + HC_Z85_KEY_LEN, " \t\r\n")])
+    return 0;
+  memcpy(out, line, HC_Z85_KEY_LEN);
+  out[HC_Z85_KEY_LEN] = '\0';
+  return 1;
+}
+
+static int blank_line(const char *line) {
+  return !line[strspn(line, " \t\r\n")];
+}
+
 hc_status hc_curve_read_keys(const char *path, char *public_key,
                              char *secret_key) {
   FILE *f = fopen(path, "r");
   if (!f)
     return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
-  int have_pub = 0, have_sec = 0, bad = 0;
-  char line[512], tmp[HC_Z85_KEY_LEN + 1] = {0};
+  int have_pub = 0, have_sec = 0, bad = 0, bare = 0, other = 0;
+  char line[512], tmp[HC_Z85_KEY_LEN + 1] = {0}, key[HC_Z85_KEY_LEN + 1];
   while (fgets(line, sizeof line, f)) {
     int p = key_line(line, "public", public_key ? public_key : tmp);
     int s = key_line(line, "secret", secret_key ? secret_key : tmp);
     bad |= p < 0 || s < 0;
     have_pub |= p > 0;
     have_sec |= s > 0;
+    if (p || s || blank_line(line))
+      continue;
+    if (bare_key_line(line, key))
+      bare++;
+    else if (line[strspn(line, " \t")] != '#') /* # comments */
+      other++;
   }
+  int err = ferror(f);
   fclose(f);
+  if (err)
+    return hc_fail(HC_E_IO, "%s: read error", path);
   if (bad)
     return hc_fail(HC_E_FORMAT, "%s: a key is not 40 Z85 characters", path);
+  /* A public key file may be the bare key alone (--gen-key's output). */
+  if (public_key && !secret_key && !have_pub && !have_sec && bare == 1 &&
+      !other) {
+    memcpy(public_key, key, sizeof key);
+    return HC_OK;
+  }
   if ((public_key && !have_pub) || (secret_key && !have_sec))
-    return hc_fail(HC_E_FORMAT, "%s: no '%s = KEY' line", path,
-                   public_key && !have_pub ? "public" : "secret");
+    return hc_fail(HC_E_FORMAT, "%s: no '%s = KEY' line%s", path,
+                   public_key && !have_pub ? "public" : "secret",
+                   public_key && !secret_key ? " (or a bare public key alone)"
+                                             : "");
   return HC_OK;
 }
 
@@ -137,15 +170,24 @@ hc_status hc_curve_write_keypair(const char *path, char *public_key) {
   char pub[HC_Z85_KEY_LEN + 1], sec[HC_Z85_KEY_LEN + 1];
   if (zmq_curve_keypair(pub, sec) != 0)
     return hc_zmq_fail("CURVE key pair (libzmq without CURVE?)");
-  int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  /* O_EXCL: an existing key (maybe in use, maybe world-readable) is
+   * neither overwritten nor reused; the new file is 0600. */
+  int fd = open(path, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0 && errno == EEXIST)
+    return hc_fail(HC_E_IO,
+                   "%s exists: not overwriting a key (remove it "
+                   "first to replace it)",
+                   path);
   if (fd < 0)
     return hc_fail(HC_E_IO, "%s: %s", path, strerror(errno));
   char text[160];
   int n = snprintf(text, sizeof text, "public = %s\nsecret = %s\n", pub, sec);
   ssize_t w = write(fd, text, (size_t)n);
-  close(fd);
-  if (w != n)
+  int closed = close(fd);
+  if (w != n || closed != 0) {
+    unlink(path); /* no half-written key left behind */
     return hc_fail(HC_E_IO, "%s: write failed", path);
+  }
   if (public_key)
     memcpy(public_key, pub, sizeof pub);
   return HC_OK;

@@ -8,7 +8,8 @@
  * its own (ZMQ_RECONNECT_IVL .. ZMQ_RECONNECT_IVL_MAX).
  *
  * CURVE: key files hold `public = Z85` and/or `secret = Z85` lines (40
- * characters each, as zmq_curve_keypair writes them). The host takes its
+ * characters each, as zmq_curve_keypair writes them); a node's copy of
+ * the host's public key may also be the bare key alone. The host takes its
  * secret key and a file of allowed client public keys (one Z85 key per
  * line, # comments); a ZAP handler refuses every other client, so only
  * known nodes can send. Every CURVE server socket (receivers, the control
@@ -42,10 +43,13 @@ hc_status hc_zmq_bind(void *sock, const char *endpoint, char *out, size_t len);
 hc_status hc_zmq_check_connect(const char *endpoint, const char *what);
 
 /* Key files. public_key / secret_key may be NULL when not wanted; a
- * missing requested key fails with the file named. */
+ * missing requested key fails with the file named. When only the public
+ * key is asked for, a file whose one line is a bare Z85 key (what
+ * --gen-key prints) is taken too. */
 hc_status hc_curve_read_keys(const char *path, char *public_key,
                              char *secret_key);
-/* Writes a new key pair (file mode 0600). */
+/* Writes a new key pair to a new file, mode 0600; an existing file is
+ * refused (HC_E_IO), never overwritten. */
 hc_status hc_curve_write_keypair(const char *path, char *public_key);
 
 /* CURVE on a socket before it connects: client (server_key: the host's
