@@ -1,6 +1,10 @@
 /* Config files of the daemons: `key = value` lines with the names of the
  * long options (a flag is `key` alone, or `key = yes|no|true|false|1|0`),
- * `#` comments and blank lines ignored. */
+ * blank lines ignored. A comment starts with `#` at the start of a line or
+ * after a space or tab (`rep#1.json` is a value, `30 # fps` is 30). A
+ * value in matching double or single quotes is taken without them, `#`
+ * and spaces inside included; an unterminated quote, or text after the
+ * closing one, is refused. A directory or unreadable file is refused. */
 #ifndef HC_NET_CONF_H
 #define HC_NET_CONF_H
 
