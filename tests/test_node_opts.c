@@ -144,7 +144,8 @@ static char *read_text(const char *path) {
 
 /* The node unit named groups in SupplementaryGroups=, which fails every
  * node (216/GROUP) on a system without a gpio group; a bad setting (exit
- * 2) restarted the daemons every 2 s. */
+ * 2) restarted the daemons every 2 s. The node example config passes the
+ * node's checks. */
 static void test_units(void **state) {
   (void)state;
   static const char *const units[] = {"firmware/hullcast-node@.service",
@@ -157,6 +158,13 @@ static void test_units(void **state) {
     assert_null(strstr(u, "\nSupplementaryGroups="));
     free(u);
   }
+  hc_node_config c;
+  hc_node_config_defaults(&c);
+  assert_int_equal(hc_node_read_config(&c, "firmware/node-0.conf.example"),
+                   HC_OK);
+  assert_string_equal(c.trigger, "gpiod:gpiochip0:17");
+  assert_int_equal(c.plate_frames, 30);
+  assert_int_equal(hc_node_check(&c), HC_OK);
 }
 
 static volatile sig_atomic_t stop_flag;
