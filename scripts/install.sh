@@ -4,6 +4,9 @@
 #
 #   scripts/install.sh [BUILD_DIR]        (default: build)
 #
+# A relative BUILD_DIR (or $BUILD) is taken from the repository root, as
+# make passes it, whatever the caller's folder.
+#
 # DESTDIR    staging root for packages (default: empty, the live system)
 # PREFIX     /usr/local; binaries in PREFIX/bin, units in
 #            PREFIX/lib/systemd/system, notes in PREFIX/share/doc/hullcast
@@ -14,7 +17,12 @@
 # are never overwritten. Nothing is started or reloaded.
 set -eu
 
+here=$(cd "$(dirname "$0")/.." && pwd)
 build=${1:-${BUILD:-build}}
+case $build in
+/*) ;;
+*) build=$here/$build ;;
+esac
 destdir=${DESTDIR:-}
 prefix=${PREFIX:-/usr/local}
 sysconfdir=${SYSCONFDIR:-/etc}
@@ -22,7 +30,6 @@ bindir=$prefix/bin
 unitdir=${UNITDIR:-$prefix/lib/systemd/system}
 docdir=$prefix/share/doc/hullcast
 datadir=$prefix/share/hullcast
-here=$(cd "$(dirname "$0")/.." && pwd)
 fw=$here/firmware
 
 case $prefix in
