@@ -1,11 +1,14 @@
 #!/bin/sh
 # make demo: renders a studio take, runs one hullcast-node per camera in
 # replay mode and a hullcast-fuse on loopback, and reports what came out.
-# Environment: BIN (build/bin), OUT (build/demo), CAMS (8), FRAMES (30),
-# SIZE (640x480), FPS (5), GRID (128), SYNC_MS (3000).
+# Environment: BIN (build/bin), OUT (build/demo), both of the repository
+# when unset; CAMS (8), FRAMES (30), SIZE (640x480), FPS (5), GRID (128),
+# SYNC_MS (3000). Exits 1, with the end of the failing program's log, when
+# a program fails; 130/143 on SIGINT/SIGTERM, stopping what it started.
 set -eu
-BIN=${BIN:-build/bin}
-OUT=${OUT:-build/demo}
+here=$(cd "$(dirname "$0")/.." && pwd)
+BIN=${BIN:-$here/build/bin}
+OUT=${OUT:-$here/build/demo}
 CAMS=${CAMS:-8}
 FRAMES=${FRAMES:-30}
 SIZE=${SIZE:-640x480}
@@ -23,14 +26,32 @@ cleanup() {
   [ -n "$nodes" ] && kill $nodes 2>/dev/null || true
   [ -n "$fuse" ] && kill "$fuse" 2>/dev/null || true
   wait 2>/dev/null || true
+  nodes=""
+  fuse=""
 }
-trap cleanup EXIT INT TERM
+trap cleanup EXIT
+trap 'cleanup; exit 130' INT
+trap 'cleanup; exit 143' TERM
 
+# Says what failed and shows the end of its log.
+failed=0
+failure() {
+  echo "demo: $1 (see $2):" >&2
+  tail -n 15 "$2" >&2 2>/dev/null || true
+  failed=1
+}
+
+case $OUT in
+"" | / | .) echo "demo: refusing OUT='$OUT'" >&2; exit 2 ;;
+esac
 rm -rf "$OUT"
 mkdir -p "$OUT"
 echo "demo: rendering a studio take: $CAMS cameras, $FRAMES frames, $SIZE"
-"$BIN/hullcast-synth" studio --cameras "$CAMS" --frames "$FRAMES" --size "$SIZE" \
-  --seed 1 --out "$OUT/take" 2>"$OUT/synth.log"
+if ! "$BIN/hullcast-synth" studio --cameras "$CAMS" --frames "$FRAMES" \
+  --size "$SIZE" --seed 1 --out "$OUT/take" 2>"$OUT/synth.log"; then
+  failure "hullcast-synth failed" "$OUT/synth.log"
+  exit 1
+fi
 
 echo "demo: fusion host on tcp://127.0.0.1:$PORT, $CAMS nodes replaying at $FPS fps"
 "$BIN/hullcast-fuse" --bind "tcp://127.0.0.1:$PORT" --cameras "$CAMS" \
@@ -41,6 +62,12 @@ echo "demo: fusion host on tcp://127.0.0.1:$PORT, $CAMS nodes replaying at $FPS 
   --report "$OUT/report.json" >"$OUT/frames.jsonl" 2>"$OUT/fuse.log" &
 fuse=$!
 sleep 0.5
+if ! kill -0 "$fuse" 2>/dev/null; then
+  wait "$fuse" || true
+  fuse=""
+  failure "the fusion host did not start" "$OUT/fuse.log"
+  exit 1
+fi
 i=0
 while [ "$i" -lt "$CAMS" ]; do
   "$BIN/hullcast-node" --camera "$i" --source "synth:$OUT/take" \
@@ -49,14 +76,21 @@ while [ "$i" -lt "$CAMS" ]; do
   nodes="$nodes $!"
   i=$((i + 1))
 done
+i=0
 for p in $nodes; do
-  wait "$p" || echo "demo: a node exited with an error (see $OUT/node*.log)"
+  wait "$p" || failure "node $i exited with an error" "$OUT/node$i.log"
+  i=$((i + 1))
 done
 nodes=""
 sleep 1
-kill -INT "$fuse"
-wait "$fuse" || echo "demo: the fusion host exited with an error (see $OUT/fuse.log)"
+kill -INT "$fuse" 2>/dev/null || true
+wait "$fuse" || failure "the fusion host exited with an error" "$OUT/fuse.log"
 fuse=""
+if [ "$failed" -ne 0 ] || [ ! -f "$OUT/report.json" ]; then
+  [ -f "$OUT/report.json" ] || failure "no report written" "$OUT/fuse.log"
+  echo "demo: FAILED" >&2
+  exit 1
+fi
 
 # The report is JSON; pick numbers with sed so the demo needs no interpreter.
 field() { sed -n "s/.*\"$1\": *\([0-9.]*\).*/\1/p" "$2" | head -n 1; }
