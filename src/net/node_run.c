@@ -51,6 +51,8 @@ typedef struct {
   uint64_t last_seq; /* the last frame whose silhouette went out */
   uint64_t t_start, t_status, t_end; /* t_end: capture ended */
   double seg_ms, enc_ms, bytes;
+  volatile sig_atomic_t *stop;
+  int edge_plate; /* gpiod trigger: plate frames wait for their edges */
 } node;
 
 static int is_replay(const char *spec) {
@@ -76,8 +78,38 @@ static hc_status open_capture(node *n, volatile sig_atomic_t *stop) {
     so.fps = c->fps;
   HC_TRY(hc_source_open(&n->src, c->source, &so));
   HC_TRY(hc_trigger_open(&n->trig, trig));
+  n->edge_plate = !strncmp(trig, "gpiod:", 6);
   hc_info("camera %d: source %s, trigger %s", c->camera, c->source, trig);
   return HC_OK;
+}
+
+/* Waits for the next trigger edge; 1 when *stop ended the wait. */
+static int plate_edge(node *n, hc_status *s) {
+  for (int waited = 0;; waited++) {
+    uint64_t seq, ts;
+    int to;
+    if ((*s = hc_trigger_wait(n->trig, 200, &seq, &ts, &to)) != HC_OK || !to)
+      return 0;
+    if (*n->stop)
+      return 1;
+    if (waited == 10)
+      hc_info("camera %d: waiting for trigger edges to learn the plate",
+              n->c->camera);
+  }
+}
+
+/* The next plate frame. On a GPIO trigger the camera sends a frame per
+ * edge only, so each plate frame waits for its edge: read straight, the
+ * source timed out when the trigger started after the nodes (the
+ * documented order). */
+static hc_status plate_frame(node *n, hc_image *img, int *eof) {
+  hc_status s = HC_OK;
+  if (n->edge_plate && plate_edge(n, &s)) {
+    *eof = 1; /* stopping: no more frames wanted */
+    return HC_OK;
+  }
+  uint64_t ts;
+  return s != HC_OK ? s : hc_source_next(n->src, img, &ts, eof);
 }
 
 static hc_status median_plate(node *n) {
@@ -87,15 +119,23 @@ static hc_status median_plate(node *n) {
     return hc_fail(HC_E_NOMEM, "plate frames");
   hc_status s = HC_OK;
   for (int eof = 0; s == HC_OK && got < k;) {
-    uint64_t ts;
-    s = hc_source_next(n->src, &imgs[got], &ts, &eof);
+    s = plate_frame(n, &imgs[got], &eof);
     if (s != HC_OK || eof)
       break;
     got++;
   }
-  if (s == HC_OK && got < k)
+  if (s != HC_OK) {
+    char msg[1024];
+    snprintf(msg, sizeof msg, "%s", hc_last_error());
+    s = hc_fail(s, "learning the plate (frame %d of %d): %s%s", got + 1, k, msg,
+                n->edge_plate ? "; is the trigger running, and the camera "
+                                "in its trigger mode?"
+                              : "");
+  } else if (*n->stop)
+    got = 0; /* stopping: no plate needed */
+  else if (got < k)
     hc_warn("only %d frames for --plate-frames %d", got, k);
-  if (s == HC_OK)
+  if (s == HC_OK && (got || !*n->stop))
     s = got ? hc_plate_median(imgs, got, &n->plate)
             : hc_fail(HC_E_EMPTY, "no frames for the plate");
   for (int i = 0; i < k; i++)
@@ -115,7 +155,7 @@ static hc_status setup_segmentation(node *n) {
     HC_TRY(median_plate(n));
   else
     HC_TRY(hc_source_plate(n->src, &n->plate, &have));
-  if (!n->plate.data)
+  if (!n->plate.data && !*n->stop) /* stopped while learning it: fine */
     return hc_fail(HC_E_INVAL, "no plate: give --plate FILE or "
                                "--plate-frames K (synth: takes have one)");
   if (!c->cpu) {
@@ -450,6 +490,7 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
   if (!n)
     return hc_fail(HC_E_NOMEM, "node");
   n->c = c;
+  n->stop = stop;
   /* Held frames keep their slots on top of the frames kept for requests. */
   n->nhist = (c->jpeg_request ? c->jpeg_history : 1) + c->inflight - 1;
   n->cur = n->nhist - 1;

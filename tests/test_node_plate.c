@@ -1,0 +1,198 @@
+/* hullcast-node learning its plate on a GPIO trigger, against a fake GPIO
+ * chip (libgpiod wrapped at link time: -Wl,--wrap=gpiod_chip_open_lookup,
+ * --wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,
+ * --wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,
+ * --wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,
+ * --wrap=gpiod_line_release) and a replay of files standing in for the
+ * camera. The trigger starts after the node, as the firmware notes say:
+ * the plate frames wait for their edges, so a camera on an external
+ * trigger is not read before it has anything to send. */
+#define _GNU_SOURCE
+#include "testutil.h"
+
+#include <errno.h>
+#include <gpiod.h>
+#include <pthread.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../src/capture/hwutil.h"
+#include "../src/codec/packet.h"
+#include "../src/core/log.h"
+#include "../src/net/node.h"
+#include "../src/net/transport.h"
+#include "../src/shim/opencv_shim.h"
+
+static char dir[] = "/tmp/hc_nodeplate_XXXXXX";
+static int chip_token, line_token;
+
+/* The trigger is silent for the first `idle` waits (not started yet),
+ * then every wait has an edge; idle < 0: silent for ever. */
+static struct { int idle, waits, pending, edges; } F;
+
+struct gpiod_chip *__wrap_gpiod_chip_open_lookup(const char *descr) {
+  (void)descr;
+  return (struct gpiod_chip *)&chip_token;
+}
+void __wrap_gpiod_chip_close(struct gpiod_chip *chip) { (void)chip; }
+unsigned int __wrap_gpiod_chip_num_lines(struct gpiod_chip *chip) {
+  (void)chip;
+  return 54;
+}
+struct gpiod_line *__wrap_gpiod_chip_get_line(struct gpiod_chip *chip,
+                                              unsigned int offset) {
+  (void)chip;
+  (void)offset;
+  return (struct gpiod_line *)&line_token;
+}
+int __wrap_gpiod_line_request_rising_edge_events(struct gpiod_line *line,
+                                                 const char *consumer) {
+  (void)line;
+  (void)consumer;
+  return 0;
+}
+void __wrap_gpiod_line_release(struct gpiod_line *line) { (void)line; }
+
+int __wrap_gpiod_line_event_wait(struct gpiod_line *line,
+                                 const struct timespec *timeout) {
+  (void)line;
+  (void)timeout;
+  if (F.idle < 0 || F.waits++ < F.idle) {
+    usleep(1000); /* a timeout, shortened */
+    return 0;
+  }
+  F.pending = 1;
+  return 1;
+}
+
+int __wrap_gpiod_line_event_read(struct gpiod_line *line,
+                                 struct gpiod_line_event *event) {
+  (void)line;
+  assert_true(F.pending);
+  F.pending = 0;
+  F.edges++;
+  uint64_t t = hc_clock_ns(CLOCK_MONOTONIC);
+  event->event_type = GPIOD_LINE_EVENT_RISING_EDGE;
+  event->ts.tv_sec = (time_t)(t / 1000000000u);
+  event->ts.tv_nsec = (long)(t % 1000000000u);
+  return 0;
+}
+
+static void write_frames(int n) {
+  for (int i = 0; i < n; i++) {
+    hc_image im;
+    assert_int_equal(hc_image_new(&im, 32, 24, 4), HC_OK);
+    uint32_t seed = 7;
+    tu_fill(&im, 40, 200, 60, 4, &seed);
+    char p[300];
+    snprintf(p, sizeof p, "%s/%06d.png", dir, i);
+    assert_int_equal(hc_imwrite(p, &im), HC_OK);
+    hc_image_release(&im);
+  }
+}
+
+static void config(hc_node_config *c, char *src, size_t len, const char *ep) {
+  hc_node_config_defaults(c);
+  snprintf(src, len, "files:%s", dir);
+  c->camera = 0;
+  c->source = src;
+  c->connect = ep;
+  c->trigger = "gpiod:gpiochip0:17";
+  c->plate_frames = 2;
+  c->cpu = 1;
+  c->status_ms = 100000;
+  c->drain_ms = 1000;
+}
+
+/* The plate read its frames straight from the source, before any edge:
+ * on a camera waiting for its trigger nothing came and the node gave up.
+ * Now plate frames take edges 0 and 1, and the first silhouette is
+ * frame 2. */
+static void test_plate_waits_for_edges(void **state) {
+  (void)state;
+  memset(&F, 0, sizeof F);
+  F.idle = 20;
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_node_config c;
+  char src[400];
+  config(&c, src, sizeof src, hc_receiver_endpoint(r));
+  c.max_frames = 2;
+  volatile sig_atomic_t stop = 0;
+  hc_node_result res;
+  if (hc_node_run(&c, &stop, &res) != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 2);
+  assert_int_equal(F.edges, 4);
+  uint64_t seqs[8];
+  int n = 0;
+  for (int got = 1; got && n < 8;) {
+    hc_message m;
+    assert_int_equal(hc_receiver_recv(r, 1000, &m, &got), HC_OK);
+    hc_packet_header h;
+    if (got &&
+        hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h, NULL) ==
+            HC_OK &&
+        (h.type == HC_MSG_SILHOUETTE || h.type == HC_MSG_SILHOUETTE_SHADOW))
+      seqs[n++] = h.sequence;
+  }
+  assert_int_equal(n, 2);
+  assert_int_equal(seqs[0], 2);
+  assert_int_equal(seqs[1], 3);
+  hc_receiver_free(r);
+}
+
+static volatile sig_atomic_t stop_flag;
+static void *set_stop(void *arg) {
+  (void)arg;
+  usleep(300000);
+  stop_flag = 1;
+  return NULL;
+}
+
+/* A stop while waiting for the trigger ends the run cleanly: no plate,
+ * no error. */
+static void test_stop_while_waiting(void **state) {
+  (void)state;
+  memset(&F, 0, sizeof F);
+  F.idle = -1;
+  hc_node_config c;
+  char src[400];
+  config(&c, src, sizeof src, "tcp://127.0.0.1:1");
+  stop_flag = 0;
+  pthread_t t;
+  assert_int_equal(pthread_create(&t, NULL, set_stop, NULL), 0);
+  hc_node_result res;
+  hc_status s = hc_node_run(&c, &stop_flag, &res);
+  pthread_join(t, NULL);
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 0);
+  assert_int_equal(F.edges, 0);
+}
+
+static int setup(void **state) {
+  (void)state;
+  hc_log_set_level(HC_LOG_ERROR);
+  if (!mkdtemp(dir))
+    return -1;
+  write_frames(6);
+  return 0;
+}
+
+static int teardown(void **state) {
+  (void)state;
+  /* No hc_zmq_shutdown(): after a failed check a socket may still be
+   * open and zmq_ctx_term would wait for it forever. */
+  return tu_rm_rf(dir);
+}
+
+int main(void) {
+  const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_plate_waits_for_edges),
+      cmocka_unit_test(test_stop_while_waiting),
+  };
+  return cmocka_run_group_tests(tests, setup, teardown);
+}
