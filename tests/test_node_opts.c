@@ -237,10 +237,8 @@ static int teardown(void **state) {
 
 int main(void) {
   const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_numbers),
-      cmocka_unit_test(test_fps_range),
-      cmocka_unit_test(test_specs_checked),
-      cmocka_unit_test(test_units),
+      cmocka_unit_test(test_numbers),       cmocka_unit_test(test_fps_range),
+      cmocka_unit_test(test_specs_checked), cmocka_unit_test(test_units),
       cmocka_unit_test(test_replay_stop),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
