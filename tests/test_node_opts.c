@@ -165,6 +165,10 @@ static void test_units(void **state) {
   assert_string_equal(c.trigger, "gpiod:gpiochip0:17");
   assert_int_equal(c.plate_frames, 30);
   assert_int_equal(hc_node_check(&c), HC_OK);
+  /* String settings are kept for the process: the test lets them go. */
+  free((char *)c.source);
+  free((char *)c.trigger);
+  free((char *)c.connect);
 }
 
 static volatile sig_atomic_t stop_flag;
