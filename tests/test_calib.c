@@ -67,6 +67,43 @@ static void test_middlebury(void **state) {
                    HC_E_FORMAT);
 }
 
+/* A header with junk after the count, a camera line with more than 21
+ * values and cameras past the header's count were taken (the extra
+ * cameras dropped); each is refused at its line. */
+static void test_middlebury_strict(void **state) {
+  (void)state;
+  const char *cam = "img.png 100 0 50 0 100 40 0 0 1 1 0 0 0 1 0 0 0 1 0 0 1";
+  static const char *const bad[][2] = {
+      {"1junk\n%s\n", ":1:"},
+      {"1 2\n%s\n", ":1:"},
+      {"1\n%s 7\n", ":2:"},
+      {"1\n%s x\n", ":2:"},
+      {"1\n%s\n%s\n", ":3:"},
+      {"1\n\n%s\n\n%s\n", ":5:"},
+      {"2\n%s\n", "1 cameras, header says 2"},
+  };
+  char text[512], *names;
+  hc_rig_camera *c;
+  int n;
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    snprintf(text, sizeof text, bad[i][0], cam, cam);
+    const char *p = write_file("m_strict.txt", text);
+    if (hc_calib_read(HC_CALIB_MIDDLEBURY, p, &c, &n, &names) != HC_E_FORMAT)
+      fail_msg("accepted: %s", text);
+    if (!strstr(hc_last_error(), bad[i][1]))
+      fail_msg("'%s': no '%s' in '%s'", text, bad[i][1], hc_last_error());
+  }
+  /* Blank lines and trailing spaces are fine. */
+  snprintf(text, sizeof text, "2 \n%s \n\n%s\r\n\n", cam, cam);
+  const char *p = write_file("m_strict.txt", text);
+  assert_int_equal(hc_calib_read(HC_CALIB_MIDDLEBURY, p, &c, &n, &names),
+                   HC_OK);
+  assert_int_equal(n, 2);
+  assert_int_equal(c[1].id, 1);
+  free(c);
+  free(names);
+}
+
 static void test_nerf(void **state) {
   (void)state;
   /* Camera at (0, -4, 0) looking at the origin along +y, OpenGL axes:
@@ -89,6 +126,16 @@ static void test_nerf(void **state) {
    * is 4 in front: X_cam = R 0 + t = (0, 0, 4). */
   assert_true(fabs(c[0].R[7] - 1) < 1e-12 && fabs(c[0].R[5] + 1) < 1e-12);
   assert_true(fabs(c[0].t[2] - 4) < 1e-12 && fabs(c[0].t[0]) < 1e-12);
+  free(c);
+  free(names);
+  /* A whole number of radians is a number: 1 rad over 800 px. */
+  p = write_file("t_int.json", "{\"camera_angle_x\": 1, \"frames\": "
+                               "[{\"file_path\": \"./r_0\", "
+                               "\"transform_matrix\": [[1,0,0,0],[0,0,-1,-4],"
+                               "[0,1,0,0],[0,0,0,1]]}]}");
+  assert_int_equal(hc_calib_read(HC_CALIB_NERF, p, &c, &n, &names), HC_OK);
+  hc_calib_set_size(HC_CALIB_NERF, &c[0], 800, 800);
+  assert_true(fabs(c[0].K[0] - 400 / tan(0.5)) < 1e-9);
   free(c);
   free(names);
   p = write_file("t_bad.json", "{\"frames\": []}");
@@ -124,6 +171,30 @@ static void test_pmatrix(void **state) {
   for (int i = 0; i < 3; i++)
     assert_true(fabs(cams[0].t[i] - t[i]) < 1e-12);
   free(cams);
+  /* The same camera 3 m away in mm, as DLT gives it (unit Frobenius
+   * norm): det of the left 3x3 is ~1e-13, yet P is far from singular. */
+  double t2[3] = {100, -200, 3000}, Pn[12], fro = 0;
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 4; c++) {
+      double v = 0;
+      for (int k = 0; k < 3; k++)
+        v += K[3 * r + k] * (c < 3 ? R[3 * k + c] : t2[k]);
+      Pn[4 * r + c] = v;
+      fro += v * v;
+    }
+  for (int i = 0; i < 12; i++)
+    Pn[i] /= sqrt(fro);
+  double K2[9], R2[9], tt[3];
+  assert_int_equal(hc_calib_decompose_p(Pn, K2, R2, tt), HC_OK);
+  for (int i = 0; i < 9; i++) {
+    assert_true(fabs(K2[i] - K[i]) < 1e-6);
+    assert_true(fabs(R2[i] - R[i]) < 1e-9);
+  }
+  for (int i = 0; i < 3; i++)
+    assert_true(fabs(tt[i] - t2[i]) < 1e-6);
+  /* Rank 2 at any scale is still singular. */
+  const double P2[12] = {1e-3, 0, 0, 0, 0, 1e-3, 0, 0, 1e-3, 1e-3, 0, 1};
+  assert_int_equal(hc_calib_decompose_p(P2, K2, R2, tt), HC_E_FORMAT);
   p = write_file("P_bad.txt", "1 2 3 4 5 6 7 8 9 10 11 12 13");
   assert_int_equal(hc_calib_read(HC_CALIB_PMATRIX, p, &cams, &n, NULL),
                    HC_E_FORMAT);
@@ -191,10 +262,11 @@ static int setup(void **state) {
 }
 static int teardown(void **state) {
   (void)state;
-  const char *names[] = {
-      "CalibParams.txt", "bad.txt",    "bad2.txt", "m_par.txt", "m_bad.txt",
-      "transforms.json", "t_bad.json", "P.txt",    "P_bad.txt", "P_sing.txt",
-      "rig.yml",         "m.yml",      "f.yml"};
+  const char *names[] = {"CalibParams.txt", "bad.txt",    "bad2.txt",
+                         "m_par.txt",       "m_bad.txt",  "m_strict.txt",
+                         "transforms.json", "t_int.json", "t_bad.json",
+                         "P.txt",           "P_bad.txt",  "P_sing.txt",
+                         "rig.yml",         "m.yml",      "f.yml"};
   for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
     snprintf(path, sizeof path, "%s/%s", dir, names[i]);
     unlink(path);
@@ -204,9 +276,11 @@ static int teardown(void **state) {
 }
 
 int main(void) {
-  const struct CMUnitTest tests[] = {
-      cmocka_unit_test(test_tsinghua), cmocka_unit_test(test_middlebury),
-      cmocka_unit_test(test_nerf), cmocka_unit_test(test_pmatrix),
-      cmocka_unit_test(test_rig_read)};
+  const struct CMUnitTest tests[] = {cmocka_unit_test(test_tsinghua),
+                                     cmocka_unit_test(test_middlebury),
+                                     cmocka_unit_test(test_middlebury_strict),
+                                     cmocka_unit_test(test_nerf),
+                                     cmocka_unit_test(test_pmatrix),
+                                     cmocka_unit_test(test_rig_read)};
   return cmocka_run_group_tests(tests, setup, teardown);
 }
