@@ -20,7 +20,6 @@
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
 #include "../src/core/heap.h"
-#include <stddef.h>
 
 /* seg: rounds of hullcast and MOG2 back to back (--rounds). */
 #define HC_BENCH_MAX_ROUNDS 20
@@ -295,56 +294,47 @@ static void spread(double *v, int n, double *med, double *lo, double *hi) {
   *hi = v[n - 1];
 }
 
-/* "median (least-most)" of field f over the rounds, scaled by k / f or by
- * f / k (ratio), into buf. */
-static const char *round_stat(const seg_round *r, int n, size_t field,
-                              double num, int invert, char *buf, size_t cap) {
-  double v[HC_BENCH_MAX_ROUNDS], med, lo, hi;
-  for (int i = 0; i < n; i++) {
-    double x = *(const double *)((const char *)&r[i] + field);
-    v[i] = invert ? num / x : x / num;
-  }
+/* "median<unit> (least-most)" of n values (sorted in place) into buf. */
+static const char *spread_text(double *v, int n, const char *unit, char *buf,
+                               size_t cap) {
+  double med, lo, hi;
   spread(v, n, &med, &lo, &hi);
-  snprintf(buf, cap, "%.2f (%.2f-%.2f)", med, lo, hi);
+  snprintf(buf, cap, "%.2f%s (%.2f-%.2f)", med, unit, lo, hi);
   return buf;
 }
 
-/* Per-round ratios against MOG2 (MOG2's time over ours) and the floor. */
+/* The rounds' times, their ratios against MOG2 (MOG2's time over ours)
+ * and their multiples of the floor at each round's bandwidth. */
 static void print_rounds(const seg_round *r, int n, double floor_bytes) {
-  double v[HC_BENCH_MAX_ROUNDS], one[HC_BENCH_MAX_ROUNDS],
-      two[HC_BENCH_MAX_ROUNDS], fl[2][HC_BENCH_MAX_ROUNDS], med[5], lo[5],
-      hi[5];
-  char b1[64], b2[64];
+  enum { ONE, MOG2, TWO, RATIO1, RATIO2, FLOOR, FLOOR1, FLOOR2, NSERIES };
+  double v[NSERIES][HC_BENCH_MAX_ROUNDS] = {{0}};
+  char b[NSERIES][64];
   for (int i = 0; i < n; i++) {
-    one[i] = r[i].mog2 / r[i].one;
-    two[i] = r[i].mog2 / r[i].two;
     double floor_ms = floor_bytes / r[i].bw * 1e3;
-    fl[0][i] = r[i].one / floor_ms;
-    fl[1][i] = r[i].two / floor_ms;
-    v[i] = floor_ms;
+    v[ONE][i] = r[i].one;
+    v[MOG2][i] = r[i].mog2;
+    v[TWO][i] = r[i].two;
+    v[RATIO1][i] = r[i].mog2 / r[i].one;
+    v[RATIO2][i] = r[i].mog2 / r[i].two;
+    v[FLOOR][i] = floor_ms;
+    v[FLOOR1][i] = r[i].one / floor_ms;
+    v[FLOOR2][i] = r[i].two / floor_ms;
   }
-  spread(one, n, &med[0], &lo[0], &hi[0]);
-  spread(two, n, &med[1], &lo[1], &hi[1]);
-  spread(fl[0], n, &med[2], &lo[2], &hi[2]);
-  spread(fl[1], n, &med[3], &lo[3], &hi[3]);
-  spread(v, n, &med[4], &lo[4], &hi[4]);
+  for (int k = 0; k < NSERIES; k++)
+    spread_text(v[k], n, k >= RATIO1 && k != FLOOR ? "x" : " ms", b[k],
+                sizeof b[k]);
   printf("  %d rounds, each: one frame at a time, MOG2, two in flight; "
          "median (least-most)\n",
          n);
-  printf("  hullcast studio pipeline (all stages): %s ms/frame\n",
-         round_stat(r, n, offsetof(seg_round, one), 1, 0, b1, sizeof b1));
-  printf("  OpenCV MOG2 (shadows on):              %s ms/frame\n",
-         round_stat(r, n, offsetof(seg_round, mog2), 1, 0, b2, sizeof b2));
-  printf("  two frames in flight (lanes):          %s ms/frame\n",
-         round_stat(r, n, offsetof(seg_round, two), 1, 0, b1, sizeof b1));
-  printf("  throughput ratio hullcast / MOG2, per round: one frame %.2fx "
-         "(%.2f-%.2f), two in flight %.2fx (%.2f-%.2f)\n",
-         med[0], lo[0], hi[0], med[1], lo[1], hi[1]);
-  printf("  memory floor: %.1f MB/frame = %.2f ms (%.2f-%.2f) at each "
-         "round's copy bandwidth; hullcast is %.1fx (%.1f-%.1f) the floor, "
-         "%.1fx (%.1f-%.1f) with two in flight\n",
-         floor_bytes / 1e6, med[4], lo[4], hi[4], med[2], lo[2], hi[2], med[3],
-         lo[3], hi[3]);
+  printf("  hullcast studio pipeline (all stages): %s per frame\n", b[ONE]);
+  printf("  OpenCV MOG2 (shadows on):              %s per frame\n", b[MOG2]);
+  printf("  two frames in flight (lanes):          %s per frame\n", b[TWO]);
+  printf("  throughput ratio hullcast / MOG2, per round: one frame %s, two "
+         "in flight %s\n",
+         b[RATIO1], b[RATIO2]);
+  printf("  memory floor: %.1f MB/frame = %s at each round's copy "
+         "bandwidth; hullcast is %s the floor, %s with two in flight\n",
+         floor_bytes / 1e6, b[FLOOR], b[FLOOR1], b[FLOOR2]);
 }
 
 /* The studio pipeline against MOG2 in interleaved rounds, its stages, its
@@ -371,7 +361,7 @@ static hc_status seg_main(seg_bench *b, hc_pipeline *pl) {
   hc_pipeline_set_profile(pl, 1);
   HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &ms_prof));
   hc_pipeline_set_profile(pl, 0);
-  double v[HC_BENCH_MAX_ROUNDS], lo, hi;
+  double v[HC_BENCH_MAX_ROUNDS] = {0}, lo, hi;
   for (int i = 0; i < a->rounds; i++)
     v[i] = r[i].mog2;
   spread(v, a->rounds, &b->ms_mog2, &lo, &hi);
