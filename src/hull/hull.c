@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "../core/log.h"
 #include "../core/parallel.h"
 #include "../core/timing.h"
 #include "image.h"
@@ -24,6 +25,7 @@ void hc_hull_opts_default(hc_hull_opts *o) {
 typedef struct {
   int valid, n, *rect; /* 4 per camera: x0 x1 y0 y1 */
   int *ids;
+  signed char *left; /* 1: the camera was left out of the box */
   double lo[3], hi[3];
 } box_cache;
 
@@ -51,12 +53,13 @@ void hc_hull_free(hc_hull *h) {
   rtcReleaseDevice(h->dev);
   free(h->box.rect);
   free(h->box.ids);
+  free(h->box.left);
   free(h);
 }
 
 static double ms_since(uint64_t t0) { return (double)(hc_now_ns() - t0) / 1e6; }
 
-/* ---- common view: a small convex polytope, vertex enumeration ---- */
+/* ---- common view: a convex polytope ---- */
 
 typedef struct {
   double a[3], b; /* a . X + b >= 0 */
@@ -66,7 +69,10 @@ typedef struct {
  * normalised coordinates, from points along its sides. */
 static hc_status silhouette_rect(const hc_view *v, const int px[4],
                                  double r[4]) {
-  double u0 = px[0] - 1.5, u1 = px[1] + 1.5, w0 = px[2] - 1.5, w1 = px[3] + 1.5;
+  /* Sides on the image border give no plane (camera_planes): their
+   * samples stay on the image. */
+  double u0 = fmax(px[0] - 1.5, -0.5), u1 = fmin(px[1] + 1.5, v->width - 0.5);
+  double w0 = fmax(px[2] - 1.5, -0.5), w1 = fmin(px[3] + 1.5, v->height - 0.5);
   r[0] = r[2] = INFINITY;
   r[1] = r[3] = -INFINITY;
   for (int i = 0; i <= 64; i++) {
@@ -92,163 +98,419 @@ static half_space frustum_plane(const hc_view *v, int row, double c, double s) {
   return h;
 }
 
-static int solve3(const half_space *p, const half_space *q, const half_space *r,
-                  double X[3]) {
-  const double *a = p->a, *b = q->a, *c = r->a;
-  double det = a[0] * (b[1] * c[2] - b[2] * c[1]) -
-               a[1] * (b[0] * c[2] - b[2] * c[0]) +
-               a[2] * (b[0] * c[1] - b[1] * c[0]);
-  double na = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
-  double nb = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
-  double nc = sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
-  if (!(fabs(det) > 1e-12 * na * nb * nc))
-    return 0;
-  double d[3] = {-p->b, -q->b, -r->b};
-  for (int k = 0; k < 3; k++) { /* Cramer's rule */
-    double m[3][3];
-    for (int i = 0; i < 3; i++) {
-      const double *row = i == 0 ? a : (i == 1 ? b : c);
-      for (int j = 0; j < 3; j++)
-        m[i][j] = j == k ? d[i] : row[j];
-    }
-    X[k] = (m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-            m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-            m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])) /
-           det;
-  }
-  return 1;
+/* z_cam >= 0: in front of the camera. */
+static half_space front_plane(const hc_view *v) {
+  half_space h = {{v->R[6], v->R[7], v->R[8]}, v->t[2]};
+  return h;
 }
 
-static int feasible(const half_space *h, int n, const double X[3],
-                    double scale) {
-  for (int i = 0; i < n; i++) {
-    double na = sqrt(h[i].a[0] * h[i].a[0] + h[i].a[1] * h[i].a[1] +
-                     h[i].a[2] * h[i].a[2]);
-    double s = h[i].a[0] * X[0] + h[i].a[1] * X[1] + h[i].a[2] * X[2] + h[i].b;
-    if (s < -1e-9 * na * scale)
+static double side_of(const half_space *h, const double X[3]) {
+  return h->a[0] * X[0] + h->a[1] * X[1] + h->a[2] * X[2] + h->b;
+}
+
+/* A convex polytope as its faces' vertex loops, clipped by one half-space
+ * at a time: O(planes x vertices), where enumerating the vertices of every
+ * triple of planes cost O(planes^4) (6 s at 192 cameras). */
+typedef struct {
+  double *pt; /* 3 per point */
+  int *start; /* nf + 1 offsets into the points */
+  int nf, np, cap_f, cap_p;
+} poly;
+
+static void poly_free(poly *p) {
+  free(p->pt);
+  free(p->start);
+  memset(p, 0, sizeof *p);
+}
+
+static int poly_point(poly *p, const double X[3]) {
+  if (p->np == p->cap_p) {
+    int cap = p->cap_p ? 2 * p->cap_p : 256;
+    double *q = realloc(p->pt, (size_t)cap * 3 * sizeof *q);
+    if (!q)
       return 0;
+    p->pt = q, p->cap_p = cap;
   }
+  memcpy(p->pt + 3 * (size_t)p->np++, X, 3 * sizeof *X);
   return 1;
 }
 
+/* Starts an empty polytope (keeps the buffers). */
+static int poly_reset(poly *p) {
+  if (!p->start) {
+    p->start = malloc(65 * sizeof *p->start);
+    if (!p->start)
+      return 0;
+    p->cap_f = 64;
+  }
+  p->nf = p->np = 0;
+  p->start[0] = 0;
+  return 1;
+}
+
+/* Closes the face of the points added since the last one (dropped when
+ * fewer than 3). */
+static int poly_face(poly *p) {
+  if (p->np - p->start[p->nf] < 3) {
+    p->np = p->start[p->nf];
+    return 1;
+  }
+  if (p->nf == p->cap_f) {
+    int *q = realloc(p->start, ((size_t)2 * p->cap_f + 1) * sizeof *q);
+    if (!q)
+      return 0;
+    p->start = q, p->cap_f *= 2;
+  }
+  p->start[++p->nf] = p->np;
+  return 1;
+}
+
+/* The cube [-big, big]^3. */
+static int poly_cube(poly *p, double big) {
+  static const int cu[4] = {-1, 1, 1, -1}, cw[4] = {-1, -1, 1, 1};
+  int ok = poly_reset(p);
+  for (int f = 0; f < 6 && ok; f++) {
+    int d = f / 2, u = (d + 1) % 3, w = (d + 2) % 3;
+    for (int i = 0; i < 4 && ok; i++) {
+      double X[3];
+      X[d] = f & 1 ? big : -big, X[u] = cu[i] * big, X[w] = cw[i] * big;
+      ok = poly_point(p, X);
+    }
+    ok = ok && poly_face(p);
+  }
+  return ok;
+}
+
+/* Orders the cap's points (one plane, convex position) around their
+ * centroid, drops repeats within eps, and adds them to out as a face. */
+static int poly_cap(poly *out, poly *cap, const half_space *h, double eps) {
+  double m[3] = {0, 0, 0}, e1[3], e2[3], *ang = malloc((size_t)cap->np * sizeof *ang);
+  if (!ang)
+    return 0;
+  for (int i = 0; i < cap->np; i++)
+    for (int k = 0; k < 3; k++)
+      m[k] += cap->pt[3 * i + k] / cap->np;
+  int ax = fabs(h->a[0]) < fabs(h->a[1]) ? (fabs(h->a[0]) < fabs(h->a[2]) ? 0 : 2)
+                                         : (fabs(h->a[1]) < fabs(h->a[2]) ? 1 : 2);
+  double t[3] = {0, 0, 0};
+  t[ax] = 1;
+  for (int k = 0; k < 3; k++) /* e1 = a x t, e2 = a x e1 */
+    e1[k] = h->a[(k + 1) % 3] * t[(k + 2) % 3] - h->a[(k + 2) % 3] * t[(k + 1) % 3];
+  for (int k = 0; k < 3; k++)
+    e2[k] = h->a[(k + 1) % 3] * e1[(k + 2) % 3] - h->a[(k + 2) % 3] * e1[(k + 1) % 3];
+  for (int i = 0; i < cap->np; i++) {
+    const double *P = cap->pt + 3 * i;
+    double d[3] = {P[0] - m[0], P[1] - m[1], P[2] - m[2]};
+    ang[i] = atan2(d[0] * e2[0] + d[1] * e2[1] + d[2] * e2[2],
+                   d[0] * e1[0] + d[1] * e1[1] + d[2] * e1[2]);
+  }
+  for (int i = 1; i < cap->np; i++) /* insertion sort: caps are small */
+    for (int j = i; j > 0 && ang[j - 1] > ang[j]; j--) {
+      double a = ang[j], P[3];
+      ang[j] = ang[j - 1], ang[j - 1] = a;
+      memcpy(P, cap->pt + 3 * j, sizeof P);
+      memcpy(cap->pt + 3 * j, cap->pt + 3 * (j - 1), sizeof P);
+      memcpy(cap->pt + 3 * (j - 1), P, sizeof P);
+    }
+  free(ang);
+  int ok = 1, f0 = out->np;
+  for (int i = 0; i < cap->np && ok; i++) {
+    const double *P = cap->pt + 3 * i, *L = out->pt + 3 * (out->np - 1);
+    if (out->np == f0 || fabs(P[0] - L[0]) + fabs(P[1] - L[1]) + fabs(P[2] - L[2]) > eps)
+      ok = poly_point(out, P);
+  }
+  if (ok && out->np - f0 > 1) { /* the last may repeat the first */
+    const double *P = out->pt + 3 * f0, *L = out->pt + 3 * (out->np - 1);
+    out->np -= fabs(P[0] - L[0]) + fabs(P[1] - L[1]) + fabs(P[2] - L[2]) <= eps;
+  }
+  return ok && poly_face(out);
+}
+
+/* out = in clipped by h (Sutherland-Hodgman per face, then the cap). A
+ * point within eps of the plane counts as on it. */
+static int poly_clip(const poly *in, const half_space *h, double eps, poly *out,
+                     poly *cap) {
+  int ok = poly_reset(out) && poly_reset(cap), cut = 0;
+  double na = sqrt(h->a[0] * h->a[0] + h->a[1] * h->a[1] + h->a[2] * h->a[2]);
+  double es = eps * na;
+  for (int f = 0; f < in->nf && ok; f++) {
+    int f0 = in->start[f], f1 = in->start[f + 1];
+    for (int i = f0; i < f1 && ok; i++) {
+      const double *P = in->pt + 3 * i, *Q = in->pt + 3 * (i + 1 < f1 ? i + 1 : f0);
+      double sp = side_of(h, P), sq = side_of(h, Q);
+      cut |= sp < -es;
+      if (sp >= -es)
+        ok = poly_point(out, P) && (sp > es || poly_point(cap, P));
+      if (ok && ((sp > es && sq < -es) || (sp < -es && sq > es))) {
+        double f = sp / (sp - sq), X[3];
+        for (int k = 0; k < 3; k++)
+          X[k] = P[k] + f * (Q[k] - P[k]);
+        ok = poly_point(out, X) && poly_point(cap, X);
+      }
+    }
+    ok = ok && poly_face(out);
+  }
+  if (ok && cut && cap->np >= 3)
+    ok = poly_cap(out, cap, h, eps);
+  return ok;
+}
+
+/* start clipped by h[0..n) into *res (start itself, x or y; nf == 0 when
+ * empty); start is not changed. */
+static hc_status clip_all(const poly *start, const half_space *h, int n,
+                          double eps, poly *x, poly *y, poly *cap,
+                          const poly **res) {
+  const poly *p = start;
+  poly *out = x;
+  for (int i = 0; i < n && p->nf > 0; i++) {
+    if (!poly_clip(p, &h[i], eps, out, cap))
+      return hc_fail(HC_E_NOMEM, "common view");
+    p = out;
+    out = out == x ? y : x;
+  }
+  *res = p;
+  return HC_OK;
+}
+
+typedef struct {
+  poly cube, x, y, z, w, cap;
+  double big, eps;
+} region_work;
+
+static void region_free(region_work *r) {
+  poly_free(&r->cube), poly_free(&r->x), poly_free(&r->y);
+  poly_free(&r->z), poly_free(&r->w), poly_free(&r->cap);
+}
+
+/* Camera v's half-spaces into h (*k of them): the frustum through its
+ * silhouette's rectangle px, less each side where the silhouette touches
+ * the image border (the camera cannot bound the actor there: then only
+ * "in front"); px NULL: its whole image. */
+static hc_status camera_planes(const hc_view *v, const int *px, half_space *h,
+                               int *k) {
+  int full[4] = {1, v->width - 2, 1, v->height - 2};
+  const int *p = px ? px : full;
+  double r[4];
+  HC_TRY(silhouette_rect(v, p, r));
+  int n = 0;
+  if (p[0] > 0)
+    h[n++] = frustum_plane(v, 0, r[0], 1);
+  if (p[1] < v->width - 1)
+    h[n++] = frustum_plane(v, 0, r[1], -1);
+  if (p[2] > 0)
+    h[n++] = frustum_plane(v, 1, r[2], 1);
+  if (p[3] < v->height - 1)
+    h[n++] = frustum_plane(v, 1, r[3], -1);
+  if (n < 4)
+    h[n++] = front_plane(v);
+  *k = n;
+  return HC_OK;
+}
+
+/* Does camera v's whole view meet the region p? */
+static hc_status view_meets(const hc_view *v, const poly *p, region_work *w,
+                            int *meets) {
+  half_space h[5];
+  int k;
+  const poly *r = NULL;
+  HC_TRY(camera_planes(v, NULL, h, &k));
+  HC_TRY(clip_all(p, h, k, w->eps, &w->z, &w->w, &w->cap, &r));
+  *meets = r->nf > 0;
+  return HC_OK;
+}
+
+/* The planes of the cameras still counted (left[c] == 0), camera skip
+ * excluded, into h; returns their count. */
+static int gather(const half_space *all, const int *p0, int n,
+                  const signed char *left, int skip, half_space *h) {
+  int m = 0;
+  for (int c = 0; c < n; c++)
+    if (c != skip && !left[c])
+      for (int i = p0[c]; i < p0[c + 1]; i++)
+        h[m++] = all[i];
+  return m;
+}
+
+/* With the frusta not meeting: leaves out each camera whose view misses
+ * the others' common region (one looking away, or at something else). */
+static hc_status drop_strays(const hc_view *v, int n, const half_space *all,
+                             const int *p0, half_space *h, region_work *w,
+                             signed char *left) {
+  for (int c = 0; c < n; c++) {
+    if (p0[c + 1] == p0[c])
+      continue;
+    const poly *r = NULL;
+    int m = gather(all, p0, n, left, c, h), meets = 1;
+    HC_TRY(clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r));
+    if (r->nf > 0)
+      HC_TRY(view_meets(&v[c], r, w, &meets));
+    left[c] = (signed char)!meets;
+  }
+  return HC_OK;
+}
+
+static void poly_bounds(const poly *r, double lo[3], double hi[3]) {
+  for (int k = 0; k < 3; k++)
+    lo[k] = INFINITY, hi[k] = -INFINITY;
+  for (int i = 0; i < r->np; i++)
+    for (int k = 0; k < 3; k++)
+      lo[k] = fmin(lo[k], r->pt[3 * i + k]), hi[k] = fmax(hi[k], r->pt[3 * i + k]);
+}
+
+/* The region of the planes all (p0: each camera's first), strays left
+ * out; then the cameras with an empty silhouette: one that sees the
+ * region carves it all, one that does not is left out. */
+static hc_status common_region(const hc_view *v, int n, const int *px,
+                               const half_space *all, const int *p0,
+                               half_space *h, region_work *w,
+                               signed char *left, double lo[3], double hi[3]) {
+  const poly *r = NULL;
+  if (!poly_cube(&w->cube, w->big))
+    return hc_fail(HC_E_NOMEM, "common view");
+  HC_TRY(clip_all(&w->cube, all, p0[n], w->eps, &w->x, &w->y, &w->cap, &r));
+  if (r->nf == 0) {
+    HC_TRY(drop_strays(v, n, all, p0, h, w, left));
+    int m = gather(all, p0, n, left, -1, h);
+    HC_TRY(clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r));
+  }
+  if (r->nf == 0)
+    return hc_fail(HC_E_EMPTY, "the cameras' silhouette frusta do not meet");
+  for (int c = 0; c < n; c++) {
+    int meets;
+    if (!v[c].mask || px[4 * c + 1] >= px[4 * c])
+      continue;
+    HC_TRY(view_meets(&v[c], r, w, &meets));
+    if (meets)
+      return hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
+    left[c] = 1;
+  }
+  poly_bounds(r, lo, hi);
+  for (int d = 0; d < 3; d++)
+    if (hi[d] - lo[d] > 0.5 * w->big)
+      return hc_fail(HC_E_INVAL, "the cameras' common view is unbounded: "
+                                 "give a bounding box");
+  return HC_OK;
+}
+
+/* The common view from each camera's pixel rectangle (px, 4 per camera,
+ * x1 < x0 when empty); left[c] = 1 for each camera left out. */
 static hc_status common_view_rects(const hc_view *v, int n, const int *px,
-                                   double lo[3], double hi[3]);
+                                   double lo[3], double hi[3],
+                                   signed char *left) {
+  if (n < 1 || n > HULL_MAX_CAMS)
+    return hc_fail(HC_E_INVAL, "common view: %d cameras", n);
+  half_space *all = malloc(((size_t)5 * n + 1) * sizeof *all);
+  half_space *h = malloc(((size_t)5 * n + 1) * sizeof *h);
+  int *p0 = malloc(((size_t)n + 1) * sizeof *p0), np = 0;
+  region_work w = {0};
+  hc_status s = all && h && p0 ? HC_OK : hc_fail(HC_E_NOMEM, "common view");
+  double scale = 1;
+  for (int c = 0; c < n && s == HC_OK; c++) {
+    int k = 0;
+    left[c] = 0, p0[c] = np;
+    if (v[c].mask && px[4 * c + 1] >= px[4 * c])
+      s = camera_planes(&v[c], &px[4 * c], all + np, &k);
+    for (int d = 0; d < 3 && v[c].mask; d++)
+      scale = fmax(scale, fabs(v[c].C[d]));
+    np += k;
+  }
+  w.big = 1e4 * scale; /* a box that only an unbounded region reaches */
+  w.eps = 1e-9 * scale;
+  if (s == HC_OK) {
+    p0[n] = np;
+    s = common_region(v, n, px, all, p0, h, &w, left, lo, hi);
+  }
+  region_free(&w);
+  free(all), free(h), free(p0);
+  return s;
+}
+
+static void warn_left_out(const hc_view *v, int c) {
+  hc_warn("camera %d does not see the other cameras' common view: left out "
+          "of the box",
+          v[c].id);
+}
 
 hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
                               double hi[3]) {
   if (n < 1 || n > HULL_MAX_CAMS)
     return hc_fail(HC_E_INVAL, "common view: %d cameras", n);
   int *px = calloc((size_t)n * 4, sizeof *px);
-  if (!px)
+  signed char *left = calloc((size_t)n, 1);
+  if (!px || !left) {
+    free(px), free(left);
     return hc_fail(HC_E_NOMEM, "common view");
-  hc_status s = HC_OK;
+  }
+  for (int c = 0; c < n; c++)
+    if (!v[c].mask || !hc_image_value_rect(v[c].mask, HC_FG, &px[4 * c]))
+      px[4 * c] = px[4 * c + 2] = 0, px[4 * c + 1] = px[4 * c + 3] = -1;
+  hc_status s = common_view_rects(v, n, px, lo, hi, left);
   for (int c = 0; c < n && s == HC_OK; c++)
-    if (v[c].mask && !hc_image_value_rect(v[c].mask, HC_FG, &px[4 * c]))
-      s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
-  if (s == HC_OK)
-    s = common_view_rects(v, n, px, lo, hi);
-  free(px);
+    if (left[c])
+      warn_left_out(v, c);
+  free(px), free(left);
   return s;
 }
 
-/* The common view from each camera's pixel rectangle (px, 4 per camera). */
-static hc_status common_view_rects(const hc_view *v, int n, const int *px,
-                                   double lo[3], double hi[3]) {
-  if (n < 1 || n > HULL_MAX_CAMS)
-    return hc_fail(HC_E_INVAL, "common view: %d cameras", n);
-  int np = 0;
-  half_space *h = malloc(((size_t)4 * n + 6) * sizeof *h);
-  if (!h)
-    return hc_fail(HC_E_NOMEM, "common view");
-  double scale = 1;
-  for (int c = 0; c < n; c++) {
-    if (!v[c].mask)
-      continue;
-    double r[4] = {0, 0, 0, 0};
-    hc_status s = silhouette_rect(&v[c], &px[4 * c], r);
-    if (s != HC_OK) {
-      free(h);
-      return s;
-    }
-    h[np++] = frustum_plane(&v[c], 0, r[0], 1);
-    h[np++] = frustum_plane(&v[c], 0, r[1], -1);
-    h[np++] = frustum_plane(&v[c], 1, r[2], 1);
-    h[np++] = frustum_plane(&v[c], 1, r[3], -1);
-    for (int k = 0; k < 3; k++)
-      scale = fmax(scale, fabs(v[c].C[k]));
-  }
-  double big = 1e4 * scale; /* a box that only an unbounded region reaches */
-  for (int k = 0; k < 6; k++) {
-    half_space b = {{0, 0, 0}, big};
-    b.a[k / 2] = k & 1 ? -1 : 1;
-    h[np++] = b;
-  }
-  for (int k = 0; k < 3; k++)
-    lo[k] = INFINITY, hi[k] = -INFINITY;
-  int found = 0;
-  for (int i = 0; i < np; i++)
-    for (int j = i + 1; j < np; j++)
-      for (int k = j + 1; k < np; k++) {
-        double X[3];
-        if (!solve3(&h[i], &h[j], &h[k], X) || !feasible(h, np, X, scale))
-          continue;
-        found = 1;
-        for (int d = 0; d < 3; d++)
-          lo[d] = fmin(lo[d], X[d]), hi[d] = fmax(hi[d], X[d]);
-      }
-  free(h);
-  if (!found)
-    return hc_fail(HC_E_EMPTY, "the cameras' silhouette frusta do not meet");
-  for (int d = 0; d < 3; d++)
-    if (hi[d] - lo[d] > 0.5 * big)
-      return hc_fail(HC_E_INVAL, "the cameras' common view is unbounded: "
-                                 "give a bounding box");
-  return HC_OK;
+static hc_status cache_size(box_cache *b, int n) {
+  if (b->n == n)
+    return HC_OK;
+  free(b->rect), free(b->ids), free(b->left);
+  b->rect = calloc((size_t)n * 4, sizeof *b->rect);
+  b->ids = calloc((size_t)n, sizeof *b->ids);
+  b->left = calloc((size_t)n, sizeof *b->left);
+  b->valid = 0;
+  b->n = b->rect && b->ids && b->left ? n : 0;
+  return b->n ? HC_OK : hc_fail(HC_E_NOMEM, "hull: box cache");
 }
 
-/* The box for this frame (hull.h: the box cache). */
+/* Does the cached box still hold this frame's hull? Each camera counted
+ * must have its silhouette inside its cached rectangle; a camera left out
+ * does not see the cached box, so nor the hull inside it. */
+static int cache_holds(const box_cache *b, const hc_view *v, int n,
+                       const int *p) {
+  int inside = b->valid;
+  for (int c = 0; c < n && inside; c++) {
+    const int *r = &p[4 * c], *q = &b->rect[4 * c];
+    inside = b->ids[c] == v[c].id;
+    if (inside && v[c].mask && !b->left[c])
+      inside = r[1] >= r[0] && r[0] >= q[0] && r[1] <= q[1] && r[2] >= q[2] &&
+               r[3] <= q[3];
+    else if (inside && !v[c].mask)
+      inside = q[1] < 0 && !b->left[c];
+  }
+  return inside;
+}
+
+/* The box for this frame (hull.h: the box cache). A camera's being left
+ * out is logged when it changes. */
 static hc_status frame_box(hc_hull *h, const hc_view *v, int n,
                            const int *rects, int fresh, double lo[3],
                            double hi[3]) {
   box_cache *b = &h->box;
-  if (b->n != n) {
-    free(b->rect);
-    free(b->ids);
-    b->rect = calloc((size_t)n * 4, sizeof *b->rect);
-    b->ids = calloc((size_t)n, sizeof *b->ids);
-    b->valid = 0;
-    b->n = b->rect && b->ids ? n : 0;
-    if (!b->n)
+  HC_TRY(cache_size(b, n));
+  if (fresh || !cache_holds(b, v, n, rects)) {
+    signed char *left = calloc((size_t)n, 1);
+    if (!left)
       return hc_fail(HC_E_NOMEM, "hull: box cache");
-  }
-  const int *p = rects;
-  int inside = b->valid && !fresh;
-  hc_status s = HC_OK;
-  for (int c = 0; c < n && s == HC_OK; c++) {
-    const int *r = &p[4 * c], *q = &b->rect[4 * c];
-    if (!v[c].mask)
-      inside &= q[1] < 0 && b->ids[c] == v[c].id;
-    else if (r[1] < r[0])
-      s = hc_fail(HC_E_EMPTY, "camera %d: empty silhouette", v[c].id);
-    else
-      inside &= b->ids[c] == v[c].id && r[0] >= q[0] && r[1] <= q[1] &&
-                r[2] >= q[2] && r[3] <= q[3];
-  }
-  if (s == HC_OK && !inside) {
     b->valid = 0;
-    s = common_view_rects(v, n, p, b->lo, b->hi);
-    if (s == HC_OK) {
-      memcpy(b->rect, p, (size_t)n * 4 * sizeof *p);
-      for (int c = 0; c < n; c++)
-        b->ids[c] = v[c].id;
-      b->valid = 1;
+    hc_status s = common_view_rects(v, n, rects, b->lo, b->hi, left);
+    for (int c = 0; c < n && s == HC_OK; c++) {
+      int was = b->ids[c] == v[c].id && b->left[c];
+      if (left[c] && !was)
+        warn_left_out(v, c);
+      else if (!left[c] && was)
+        hc_info("camera %d sees the common view again", v[c].id);
+      b->ids[c] = v[c].id, b->left[c] = left[c];
     }
+    free(left);
+    HC_TRY(s);
+    memcpy(b->rect, rects, (size_t)n * 4 * sizeof *rects);
+    b->valid = 1;
   }
-  if (s == HC_OK) {
-    memcpy(lo, b->lo, 3 * sizeof *lo);
-    memcpy(hi, b->hi, 3 * sizeof *hi);
-  }
-  return s;
+  memcpy(lo, b->lo, 3 * sizeof *lo);
+  memcpy(hi, b->hi, 3 * sizeof *hi);
+  return HC_OK;
 }
 
 /* ---- ray casting ---- */

@@ -57,8 +57,12 @@ void hc_hull_free(hc_hull *h);
 
 /* Box of the cameras' common view of their silhouettes: the intersection
  * of the frusta through each silhouette's bounding rectangle (plus 1 px),
- * found exactly as a convex polytope (vertex enumeration). HC_E_EMPTY when
- * some silhouette is empty or the frusta do not meet; HC_E_INVAL when the
+ * a convex polytope clipped by one half-space at a time (polynomial in the
+ * cameras). A side where the silhouette touches the image border gives no
+ * plane: the camera cannot bound the actor there. A camera whose view
+ * misses the others' common region (one looking away) is left out with a
+ * warning; HC_E_EMPTY when a camera that sees the region has an empty
+ * silhouette or the remaining frusta do not meet; HC_E_INVAL when the
  * region is unbounded (fewer than two cameras in general position). */
 hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
                               double hi[3]);
@@ -70,8 +74,8 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
  * silhouette rectangles it came from, and reuses it while every camera's
  * silhouette stays inside its rectangle: the hull then lies inside the
  * cached box, so the result is only coarser (voxels of the old box), never
- * cut. Finding a new box (vertex enumeration over 4 planes per camera)
- * costs more than casting at grid 128. o->box_each_frame derives it from
+ * cut. A camera left out stays out while the cache holds (it does not see
+ * the cached box); its being left out is logged when it changes. o->box_each_frame derives it from
  * every frame. */
 hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
                           const hc_hull_opts *o, hc_hull_grid *g,
