@@ -20,6 +20,8 @@ typedef struct {
   double lo, scale;     /* bin = (angle - lo) * scale */
   int nbin, outward_up; /* outward_up: the image's infinity lies at t > 0 */
   int far_carved;       /* 1: the border loop is left out (im_setup) */
+  int axis_front_up;    /* z_cam grows along the axis */
+  int axis_carved;      /* the axis direction's image point is carved */
   int maxbin;           /* edges in the fullest bin */
   int *start;           /* nbin + 1 offsets into e */
   im_edge *e;
@@ -115,6 +117,23 @@ static void im_place(im_cam *c, const im_edge *e, int fill, int *cnt) {
   }
 }
 
+/* Where the axis direction projects (the one image point of a column
+ * through the centre): carved by the even-odd rule on the whole outline? */
+static int im_axis_carved(const hc_view *v, const hc_cone *cone, int axis) {
+  double dz = v->R[6 + axis];
+  if (dz == 0)
+    return 0; /* parallel to the image plane: never in front */
+  double x = v->R[axis] / dz, y = v->R[3 + axis] / dz;
+  int odd = 0;
+  for (int k = 0; k < cone->nseg; k++) {
+    const double *e = cone->seg + 4 * (size_t)k;
+    if ((e[1] > y) != (e[3] > y) &&
+        e[0] + (y - e[1]) / (e[3] - e[1]) * (e[2] - e[0]) > x)
+      odd ^= 1;
+  }
+  return odd;
+}
+
 static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
                           const hc_hull_grid *g) {
   memset(c, 0, sizeof *c);
@@ -124,6 +143,8 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
   /* z_cam along +axis: the line leaves the view sideways at t -> -inf
    * (or where z_cam -> 0+) when z grows with t, else at t > 0. */
   c->outward_up = v->R[6 + g->axis] < 0;
+  c->axis_front_up = v->R[6 + g->axis] > 0;
+  c->axis_carved = im_axis_carved(v, cone, g->axis);
   /* With the whole box inside the image the border loop decides nothing
    * there, yet it is two of a ray's five crossings on average (lkB): it
    * is left out, and the far end of each line (its projection off to
@@ -248,6 +269,23 @@ static int im_kept(const im_cam *c, double *k, int m, double T, double *out) {
   return n;
 }
 
+/* The kept intervals of a column through the camera centre (no ray plane
+ * there): its line projects to one point, so the camera keeps it all, or
+ * only the part behind the centre. */
+static int im_axis_kept(const im_cam *c, const hc_hull_grid *g, double T,
+                        double *out) {
+  double tc = (c->ca - g->origin[g->axis]) / g->voxel;
+  double s = 0, e = T;
+  if (c->axis_carved && c->axis_front_up)
+    e = tc < T ? tc : T;
+  else if (c->axis_carved)
+    s = tc > 0 ? tc : 0;
+  if (!(s < e))
+    return 0;
+  out[0] = s, out[1] = e;
+  return 1;
+}
+
 /* a (na) intersect b (nb) -> out; returns the count. */
 static int im_meet(const double *a, int na, const double *b, int nb,
                    double *out) {
@@ -305,9 +343,16 @@ static hc_status im_camera(im_job *j, const im_cam *cam) {
     const im_live *L = &j->live[r];
     double ou = g->origin[g->u] + L->iu * g->voxel;
     double ow = g->origin[g->w] + L->iw * g->voxel;
-    int m = im_cross(cam, g, ou, ow, j->k);
-    double *kept = j->k + m; /* room after the crossings */
-    int nk = im_kept(cam, j->k, m, T, kept);
+    double du = ou - cam->cu, dw = ow - cam->cw, *kept;
+    int nk;
+    if (fabs(du) + fabs(dw) <= 1e-9 * g->voxel) {
+      kept = j->k;
+      nk = im_axis_kept(cam, g, T, kept);
+    } else {
+      int m = im_cross(cam, g, ou, ow, j->k);
+      kept = j->k + m; /* room after the crossings */
+      nk = im_kept(cam, j->k, m, T, kept);
+    }
     if (!im_grow(&j->tmp, &j->cap_tmp, nt + L->cnt + nk))
       return hc_fail(HC_E_NOMEM, "image core: intervals");
     int c = im_meet(j->run + 2 * L->off, L->cnt, kept, nk, j->tmp + 2 * nt);

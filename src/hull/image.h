@@ -11,9 +11,11 @@
  * exactly. Each camera bins its edges by the angular span of their wedge
  * (a cheap monotone "diamond" angle, no atan2), so a ray tests only the
  * edges of one bin. Cameras on the ray's axis or behind it need no special
- * case: wedges hold only points in front of the camera, and a column
- * through C's (u, w) itself (its whole line through the centre) is
- * degenerate and never a grid column in practice.
+ * case: wedges hold only points in front of the camera. A column through
+ * C's (u, w) itself (a symmetric box with an odd node count has one below
+ * an overhead camera) has no ray plane: its line projects to one point,
+ * the axis direction's image, so the camera keeps it whole or only behind
+ * its centre (im_axis_kept).
  *
  * State along a ray is even-odd (as hc_cone_keeps): the half-open side
  * test counts a crossing at a shared loop vertex once; the state at the
