@@ -617,13 +617,11 @@ static void ray_intervals(cast_job *j, int col, const double org[3],
     sort_hits(l->h, l->n);
   else
     qsort(l->h, (size_t)l->n, sizeof *l->h, cmp_hit);
-  memset(state, -1, (size_t)n);
-  for (int i = 0; i < l->n; i++)
-    if (state[l->h[i].cam] < 0) /* first hit leaving: started inside */
-      state[l->h[i].cam] = (signed char)!l->h[i].enter;
+  /* Each camera's state at the ray's start from its cone's own test, not
+   * from its first hit's sense: one hit lost at a shared edge would flip
+   * the whole column. */
   for (int c = 0; c < n; c++) {
-    if (state[c] < 0)
-      state[c] = (signed char)hc_cone_keeps(&j->cones[c], &j->v[c], org);
+    state[c] = (signed char)hc_cone_keeps(&j->cones[c], &j->v[c], org);
     out += !state[c];
   }
   double open = out == 0 ? 0 : -1;
@@ -729,7 +727,10 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
                           hc_hull_stats *st) {
   uint64_t t0 = hc_now_ns();
   RTCScene scene = rtcNewScene(h->dev);
-  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
+  /* Robust traversal: no hit lost where a ray meets a shared edge (those
+   * that come twice count once, ray_intervals). */
+  rtcSetSceneFlags(scene, RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION |
+                              RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(scene, RTC_BUILD_QUALITY_LOW);
   hc_status s = HC_OK;
   for (int c = 0; c < n && s == HC_OK; c++)
