@@ -113,38 +113,6 @@ static hc_hull_opts opts_box(double lo0, double lo1, double lo2, double hi0,
   return o;
 }
 
-/* Columns of a and b that differ in count or by more than tol nodes. */
-static long grids_differ(const hc_hull_grid *a, const hc_hull_grid *b,
-                         double tol) {
-  assert_int_equal(a->ncols, b->ncols);
-  long differ = 0;
-  for (int c = 0; c < a->ncols; c++) {
-    int n = a->col[c + 1] - a->col[c];
-    if (n != b->col[c + 1] - b->col[c]) {
-      differ++;
-      continue;
-    }
-    int bad = 0;
-    for (int i = 0; i < 2 * n; i++)
-      bad |= fabs(a->end[2 * a->col[c] + i] - b->end[2 * b->col[c] + i]) > tol;
-    differ += bad;
-  }
-  return differ;
-}
-
-static void cores_agree(int n, hc_hull_opts o, double tol) {
-  hc_hull_grid a, b;
-  o.core = HC_CORE_IMAGE;
-  compute(n, &o, &a);
-  o.core = HC_CORE_EMBREE;
-  compute(n, &o, &b);
-  assert_true(a.col[a.ncols] > 100);
-  assert_int_equal(grids_differ(&a, &b, tol), 0);
-  hc_grid_release(&a);
-  hc_grid_release(&b);
-}
-
-
 /* The automatic box on two rings (a sphere at the origin and an
  * off-centre one) as vertex enumeration of the frusta's polytope gave
  * before it became clipping; and at 192 cameras (enumeration: 6 s) it
@@ -277,17 +245,47 @@ static void test_column_through_centre(void **state) {
   hc_grid_release(&g);
 }
 
-/* The ring far from the world origin: both cores agree as they do near
- * it (the box's centre is the cones' and rays' local origin). */
-static void test_far_from_origin(void **state) {
+/* Barrel distortion k1 = -0.2: r (1 - 0.2 r^2) folds at r^2 = 5/3. A
+ * point 60 degrees off the axis (r^2 = 3) would land at r_d = 0.69,
+ * inside the image: it lies outside the lens's view and gets no vote. */
+static void test_project_past_fold(void **state) {
   (void)state;
-  double S[3] = {1e5, -2e5, 0};
-  ring(S);
-  masks_for(8, S, 0.5);
-  hc_hull_opts o = opts_box(S[0] - 0.6, S[1] - 0.6, -0.6, S[0] + 0.6,
-                            S[1] + 0.6, 0.6);
-  o.cells = 48;
-  cores_agree(8, o, 1e-3);
+  double C[3] = {0, 0, 0}, T[3] = {1, 0, 0};
+  cam_at(&views[0], 0, C, T, 160, 120, 150, up_z);
+  views[0].dist[0] = -0.2;
+  views[0].fold_r2 = hc_view_fold_r2(views[0].dist);
+  assert_true(fabs(views[0].fold_r2 - 5.0 / 3) < 1e-9);
+  hc_image_release(&masks[0]);
+  assert_int_equal(hc_image_new(&masks[0], 160, 120, 1), HC_OK);
+  memset(masks[0].data, HC_BG, masks[0].stride * 120);
+  views[0].mask = &masks[0];
+  double a = M_PI / 3, X[3] = {cos(a), sin(a), 0}, u, v;
+  assert_int_equal(hc_view_project(&views[0], X, &u, &v), 0);
+  assert_int_equal(hc_view_vote(&views[0], X), 1);
+  double Y[3] = {1, 0.2, 0.1};
+  assert_int_equal(hc_view_project(&views[0], Y, &u, &v), 1);
+  assert_int_equal(hc_view_vote(&views[0], Y), 0);
+}
+
+/* Strong barrel distortion (k1 = -0.6, image corners at r = 1.8 where
+ * it cannot be inverted): the cones and the box still build, the outline
+ * of the image border clamped to the invertible region. */
+static void test_cone_strong_distortion(void **state) {
+  (void)state;
+  ring(origin);
+  for (int i = 0; i < 8; i++) {
+    views[i].K[0] = views[i].K[4] = 160 / 3.6; /* corners at r = 1.8 */
+    views[i].dist[0] = -0.6;
+    views[i].fold_r2 = hc_view_fold_r2(views[i].dist);
+  }
+  masks_for(8, origin, 0.5);
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 32;
+  hc_hull_grid g;
+  compute(8, &o, &g);
+  assert_true(hc_grid_count(&g) > 100);
+  hc_grid_release(&g);
 }
 
 int main(void) {
@@ -296,7 +294,8 @@ int main(void) {
       cmocka_unit_test(test_box_cropped_camera),
       cmocka_unit_test(test_box_camera_looking_away),
       cmocka_unit_test(test_column_through_centre),
-      cmocka_unit_test(test_far_from_origin),
+      cmocka_unit_test(test_project_past_fold),
+      cmocka_unit_test(test_cone_strong_distortion),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }

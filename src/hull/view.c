@@ -22,8 +22,31 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
   memcpy(v->R, rc->R, sizeof v->R);
   memcpy(v->t, rc->t, sizeof v->t);
   hc_pose_center(v->R, v->t, v->C);
+  v->fold_r2 = hc_view_fold_r2(v->dist);
   v->mask = mask;
   return HC_OK;
+}
+
+double hc_view_fold_r2(const double *k) {
+  if (k[0] >= 0 && k[1] >= 0 && k[4] >= 0)
+    return INFINITY; /* d r_d / d r >= 1 everywhere */
+  /* d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2: its first
+   * root, bracketed on a geometric scan, then bisected. */
+#define HC_DRD(s) (1 + (s) * (3 * k[0] + (s) * (5 * k[1] + (s) * 7 * k[4])))
+  double a = 0, b = 1e-4;
+  while (b < 1e8 && HC_DRD(b) > 0)
+    a = b, b *= 1.5;
+  if (!(b < 1e8))
+    return INFINITY;
+  for (int i = 0; i < 80; i++) {
+    double m = 0.5 * (a + b);
+    if (HC_DRD(m) > 0)
+      a = m;
+    else
+      b = m;
+  }
+#undef HC_DRD
+  return a;
 }
 
 static void distort(const double *k, double x, double y, double *xd,
@@ -48,7 +71,13 @@ int hc_view_project(const hc_view *v, const double X[3], double *u,
   hc_pose_to_cam(v->R, v->t, X, Xc);
   if (!(Xc[2] > 0))
     return 0;
-  hc_view_to_pixel(v, Xc[0] / Xc[2], Xc[1] / Xc[2], u, pv);
+  double x = Xc[0] / Xc[2], y = Xc[1] / Xc[2];
+  /* Past the fold the polynomial turns back into the image: such points
+   * lie outside the lens's view. */
+  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(v->dist);
+  if (!(x * x + y * y < fold))
+    return 0;
+  hc_view_to_pixel(v, x, y, u, pv);
   return 1;
 }
 
@@ -57,6 +86,17 @@ hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
   double yd = (pv - v->K[5]) / v->K[4];
   double xd = (u - v->K[2] - v->K[1] * yd) / v->K[0];
   const double *k = v->dist;
+  /* Beyond the fold nothing maps there (hc_view_project): a point of the
+   * outline out there (the image's corners under strong barrel
+   * distortion) moves in to just inside the fold's image radius. */
+  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(k);
+  if (isfinite(fold)) {
+    double rf = sqrt(fold), s = fold;
+    double rdmax = 0.999 * rf * (1 + s * (k[0] + s * (k[1] + s * k[4])));
+    double rd = hypot(xd, yd);
+    if (rd > rdmax)
+      xd *= rdmax / rd, yd *= rdmax / rd;
+  }
   double ux = xd, uy = yd;
   for (int it = 0; it < 30; it++) {
     double fx, fy;

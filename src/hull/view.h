@@ -18,6 +18,8 @@ typedef struct hc_view {
   int id, width, height;
   double K[9], dist[5];
   double R[9], t[3], C[3];
+  double fold_r2; /* x^2 + y^2 where the radial distortion folds over
+                     (hc_view_fold_r2; 0: not set, found per call) */
   const hc_image *mask; /* 1 channel, width x height; NULL: no silhouette */
 } hc_view;
 
@@ -27,10 +29,16 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
 /* Normalised undistorted (x, y) -> pixel (u, v). */
 void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
                       double *pv);
-/* World point -> pixel; 0 when the point is not in front (z_cam <= 0). */
+/* Squared normalised radius where r (1 + k1 r^2 + k2 r^4 + k3 r^6) stops
+ * growing (INFINITY: never); k is OpenCV's k1 k2 p1 p2 k3. */
+double hc_view_fold_r2(const double *k);
+/* World point -> pixel; 0 when the point is not in front (z_cam <= 0) or
+ * lies beyond the distortion's fold (outside the image: no vote). */
 int hc_view_project(const hc_view *v, const double X[3], double *u, double *pv);
-/* Pixel -> normalised undistorted coordinates (Newton on the distortion;
- * HC_E_INVAL where it folds over). */
+/* Pixel -> normalised undistorted coordinates (Newton on the distortion).
+ * A pixel beyond the image of the radial fold (hc_view_fold_r2) is first
+ * moved in radially to just inside it: what lies there is outside the
+ * lens's view. HC_E_INVAL where Newton still fails. */
 hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
                             double *y);
 /* 1: kept (inside the silhouette, or no vote), 0: carved away. */
