@@ -43,8 +43,8 @@ static void cam_at(hc_view *v, int id, const double C[3], const double T[3],
   for (int k = 0; k < 3; k++)
     v->R[k] = x[k], v->R[3 + k] = y[k], v->R[6 + k] = z[k];
   for (int r = 0; r < 3; r++)
-    v->t[r] = -(v->R[3 * r] * C[0] + v->R[3 * r + 1] * C[1] +
-                v->R[3 * r + 2] * C[2]);
+    v->t[r] =
+        -(v->R[3 * r] * C[0] + v->R[3 * r + 1] * C[1] + v->R[3 * r + 2] * C[2]);
   memcpy(v->C, C, sizeof v->C);
 }
 
@@ -139,8 +139,7 @@ static void test_box_values(void **state) {
     double z = 1 - (2 * i + 1.0) / n, a = i * M_PI * (3 - sqrt(5));
     double C[3] = {3 * sqrt(1 - z * z) * cos(a), 3 * sqrt(1 - z * z) * sin(a),
                    3 * z};
-    cam_at(&views[i], i, C, origin, 160, 120, 150,
-           fabs(z) > 0.9 ? up_y : up_z);
+    cam_at(&views[i], i, C, origin, 160, 120, 150, fabs(z) > 0.9 ? up_y : up_z);
   }
   masks_for(n, origin, 0.5);
   double lo[3], hi[3];

@@ -184,20 +184,24 @@ static int poly_cube(poly *p, double big) {
 /* Orders the cap's points (one plane, convex position) around their
  * centroid, drops repeats within eps, and adds them to out as a face. */
 static int poly_cap(poly *out, poly *cap, const half_space *h, double eps) {
-  double m[3] = {0, 0, 0}, e1[3], e2[3], *ang = malloc((size_t)cap->np * sizeof *ang);
+  double m[3] = {0, 0, 0}, e1[3], e2[3],
+         *ang = malloc((size_t)cap->np * sizeof *ang);
   if (!ang)
     return 0;
   for (int i = 0; i < cap->np; i++)
     for (int k = 0; k < 3; k++)
       m[k] += cap->pt[3 * i + k] / cap->np;
-  int ax = fabs(h->a[0]) < fabs(h->a[1]) ? (fabs(h->a[0]) < fabs(h->a[2]) ? 0 : 2)
-                                         : (fabs(h->a[1]) < fabs(h->a[2]) ? 1 : 2);
+  int ax = fabs(h->a[0]) < fabs(h->a[1])
+               ? (fabs(h->a[0]) < fabs(h->a[2]) ? 0 : 2)
+               : (fabs(h->a[1]) < fabs(h->a[2]) ? 1 : 2);
   double t[3] = {0, 0, 0};
   t[ax] = 1;
   for (int k = 0; k < 3; k++) /* e1 = a x t, e2 = a x e1 */
-    e1[k] = h->a[(k + 1) % 3] * t[(k + 2) % 3] - h->a[(k + 2) % 3] * t[(k + 1) % 3];
+    e1[k] =
+        h->a[(k + 1) % 3] * t[(k + 2) % 3] - h->a[(k + 2) % 3] * t[(k + 1) % 3];
   for (int k = 0; k < 3; k++)
-    e2[k] = h->a[(k + 1) % 3] * e1[(k + 2) % 3] - h->a[(k + 2) % 3] * e1[(k + 1) % 3];
+    e2[k] = h->a[(k + 1) % 3] * e1[(k + 2) % 3] -
+            h->a[(k + 2) % 3] * e1[(k + 1) % 3];
   for (int i = 0; i < cap->np; i++) {
     const double *P = cap->pt + 3 * i;
     double d[3] = {P[0] - m[0], P[1] - m[1], P[2] - m[2]};
@@ -216,7 +220,8 @@ static int poly_cap(poly *out, poly *cap, const half_space *h, double eps) {
   int ok = 1, f0 = out->np;
   for (int i = 0; i < cap->np && ok; i++) {
     const double *P = cap->pt + 3 * i, *L = out->pt + 3 * (out->np - 1);
-    if (out->np == f0 || fabs(P[0] - L[0]) + fabs(P[1] - L[1]) + fabs(P[2] - L[2]) > eps)
+    if (out->np == f0 ||
+        fabs(P[0] - L[0]) + fabs(P[1] - L[1]) + fabs(P[2] - L[2]) > eps)
       ok = poly_point(out, P);
   }
   if (ok && out->np - f0 > 1) { /* the last may repeat the first */
@@ -236,7 +241,8 @@ static int poly_clip(const poly *in, const half_space *h, double eps, poly *out,
   for (int f = 0; f < in->nf && ok; f++) {
     int f0 = in->start[f], f1 = in->start[f + 1];
     for (int i = f0; i < f1 && ok; i++) {
-      const double *P = in->pt + 3 * i, *Q = in->pt + 3 * (i + 1 < f1 ? i + 1 : f0);
+      const double *P = in->pt + 3 * i,
+                   *Q = in->pt + 3 * (i + 1 < f1 ? i + 1 : f0);
       double sp = side_of(h, P), sq = side_of(h, Q);
       cut |= sp < -es;
       if (sp >= -es)
@@ -354,7 +360,8 @@ static void poly_bounds(const poly *r, double lo[3], double hi[3]) {
     lo[k] = INFINITY, hi[k] = -INFINITY;
   for (int i = 0; i < r->np; i++)
     for (int k = 0; k < 3; k++)
-      lo[k] = fmin(lo[k], r->pt[3 * i + k]), hi[k] = fmax(hi[k], r->pt[3 * i + k]);
+      lo[k] = fmin(lo[k], r->pt[3 * i + k]),
+      hi[k] = fmax(hi[k], r->pt[3 * i + k]);
 }
 
 /* The region of the planes all (p0: each camera's first), strays left
@@ -362,8 +369,8 @@ static void poly_bounds(const poly *r, double lo[3], double hi[3]) {
  * region carves it all, one that does not is left out. */
 static hc_status common_region(const hc_view *v, int n, const int *px,
                                const half_space *all, const int *p0,
-                               half_space *h, region_work *w,
-                               signed char *left, double lo[3], double hi[3]) {
+                               half_space *h, region_work *w, signed char *left,
+                               double lo[3], double hi[3]) {
   const poly *r = NULL;
   if (!poly_cube(&w->cube, w->big))
     return hc_fail(HC_E_NOMEM, "common view");

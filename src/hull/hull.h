@@ -75,8 +75,8 @@ hc_status hc_hull_common_view(const hc_view *v, int n, double lo[3],
  * silhouette stays inside its rectangle: the hull then lies inside the
  * cached box, so the result is only coarser (voxels of the old box), never
  * cut. A camera left out stays out while the cache holds (it does not see
- * the cached box); its being left out is logged when it changes. o->box_each_frame derives it from
- * every frame. */
+ * the cached box); its being left out is logged when it changes.
+ * o->box_each_frame derives it from every frame. */
 hc_status hc_hull_compute(hc_hull *h, const hc_view *v, int n,
                           const hc_hull_opts *o, hc_hull_grid *g,
                           hc_hull_stats *st);

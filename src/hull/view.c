@@ -30,9 +30,9 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
 double hc_view_fold_r2(const double *k) {
   if (k[0] >= 0 && k[1] >= 0 && k[4] >= 0)
     return INFINITY; /* d r_d / d r >= 1 everywhere */
-  /* d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2: its first
-   * root, bracketed on a geometric scan, then bisected. */
-#define HC_DRD(s) (1 + (s) * (3 * k[0] + (s) * (5 * k[1] + (s) * 7 * k[4])))
+    /* d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2: its first
+     * root, bracketed on a geometric scan, then bisected. */
+#define HC_DRD(s) (1 + (s) * (3 * k[0] + (s) * (5 * k[1] + (s)*7 * k[4])))
   double a = 0, b = 1e-4;
   while (b < 1e8 && HC_DRD(b) > 0)
     a = b, b *= 1.5;

@@ -18,8 +18,8 @@ typedef struct hc_view {
   int id, width, height;
   double K[9], dist[5];
   double R[9], t[3], C[3];
-  double fold_r2; /* x^2 + y^2 where the radial distortion folds over
-                     (hc_view_fold_r2; 0: not set, found per call) */
+  double fold_r2;       /* x^2 + y^2 where the radial distortion folds over
+                           (hc_view_fold_r2; 0: not set, found per call) */
   const hc_image *mask; /* 1 channel, width x height; NULL: no silhouette */
 } hc_view;
 
