@@ -1,9 +1,11 @@
 #include "mesh.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static int grow(void **p, int *cap, int need, size_t elem) {
   if (need <= *cap)
@@ -41,17 +43,44 @@ void hc_mesh_release(hc_mesh *m) {
   memset(m, 0, sizeof *m);
 }
 
-static hc_status close_file(FILE *f, const char *path) {
-  int bad = ferror(f);
-  if (fclose(f) != 0 || bad)
-    return hc_fail(HC_E_IO, "%s: write failed", path);
+/* Meshes go to PATH.PID.tmp beside PATH and are renamed over it only when
+ * complete: a full disk or ulimit -f never leaves a truncated mesh under
+ * the real name, and a reader never sees one half written. */
+static hc_status open_temp(const char *path, const char *mode, char *tmp,
+                           size_t len, FILE **f) {
+  if (snprintf(tmp, len, "%s.%ld.tmp", path, (long)getpid()) >= (int)len)
+    return hc_fail(HC_E_INVAL, "%s: path too long", path);
+  int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC,
+                0666);
+  if (fd < 0)
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  if (!(*f = fdopen(fd, mode))) {
+    int e = errno;
+    close(fd);
+    unlink(tmp);
+    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(e));
+  }
   return HC_OK;
 }
 
+static hc_status commit_file(FILE *f, const char *tmp, const char *path) {
+  int bad = ferror(f);
+  int e = bad ? errno : 0;
+  if (fclose(f) != 0 && !bad)
+    bad = 1, e = errno;
+  if (!bad && rename(tmp, path) != 0)
+    bad = 1, e = errno;
+  if (!bad)
+    return HC_OK;
+  unlink(tmp);
+  return hc_fail(HC_E_IO, "%s: write failed: %s", path,
+                 e ? strerror(e) : "stream error");
+}
+
 hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
-  FILE *f = fopen(path, "wb");
-  if (!f)
-    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  char tmp[4200];
+  FILE *f;
+  HC_TRY(open_temp(path, "wb", tmp, sizeof tmp, &f));
   fprintf(f, "ply\nformat binary_little_endian 1.0\ncomment hullcast\n");
   fprintf(f,
           "element vertex %d\nproperty float x\nproperty float y\n"
@@ -75,13 +104,13 @@ hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
     fwrite(&three, 1, 1, f);
     fwrite(m->f + 3 * (size_t)i, sizeof(int), 3, f);
   }
-  return close_file(f, path);
+  return commit_file(f, tmp, path);
 }
 
 hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path) {
-  FILE *f = fopen(path, "w");
-  if (!f)
-    return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
+  char tmp[4200];
+  FILE *f;
+  HC_TRY(open_temp(path, "w", tmp, sizeof tmp, &f));
   fprintf(f, "# hullcast\n");
   for (int i = 0; i < m->nv; i++) {
     const float *p = m->v + 3 * (size_t)i;
@@ -96,7 +125,7 @@ hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path) {
     const int *t = m->f + 3 * (size_t)i;
     fprintf(f, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
   }
-  return close_file(f, path);
+  return commit_file(f, tmp, path);
 }
 
 double hc_mesh_volume(const hc_mesh *m) {

@@ -42,6 +42,9 @@ void hc_mesh_release(hc_mesh *m);
 
 /* Binary little-endian PLY: float x y z [uchar red green blue], faces as
  * uchar count + int indices (the layout of src/synth/truth.h). */
+/* Both write PATH.PID.tmp beside PATH and rename it over PATH when
+ * complete; on failure (HC_E_IO "write failed") the temporary is removed
+ * and whatever was at PATH stays as it was. */
 hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path);
 hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path);
 /* Reads PLY 1.0, ascii or binary_little_endian: a vertex element with
