@@ -14,7 +14,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "../src/codec/packet.h"
+#include "../src/codec/silhouette.h"
 #include "../src/hull/mesh.h"
+#include "../src/net/take.h"
+#include "../src/shim/opencv_shim.h"
 
 static char bin[1024], dir[] = "/tmp/hc_fuseoff_XXXXXX";
 static int have_take;
@@ -34,6 +38,97 @@ static int setup(void **state) {
            exe, dir);
   have_take = system(cmd) == 0;
   return 0;
+}
+
+/* Exit status of `cd dir && PRE hullcast-fuse ARGS`, stderr in
+ * dir/stderr.txt (stdout as ARGS redirect it, else dir/stdout.txt); -1
+ * (and the test skips) without the binaries. */
+static int fuse(const char *pre, const char *args) {
+  char exe[1100], cmd[4096];
+  snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
+  if (!have_take || access(exe, X_OK) != 0) {
+    fprintf(stderr, "SKIP: %s or hullcast-synth missing (set HC_BIN_DIR)\n",
+            exe);
+    return -1;
+  }
+  char *abs = realpath(exe, NULL);
+  snprintf(cmd, sizeof cmd,
+           "cd '%s' && (%s '%s' %s) > stdout.txt "
+           "2> stderr.txt",
+           dir, pre, abs, args);
+  free(abs);
+  int st = system(cmd);
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+}
+
+/* Offline: the take's frame 0 masks, more arguments after. */
+static int offline(const char *pre, const char *more) {
+  char args[3000];
+  snprintf(args, sizeof args,
+           "--rig T/rig.yml --masks 'T/cam%%02d/gt000000.png' %s", more);
+  return fuse(pre, args);
+}
+
+static int has(const char *name, const char *text) {
+  char path[1200], buf[16384];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "r");
+  if (!f)
+    return 0;
+  size_t n = fread(buf, 1, sizeof buf - 1, f);
+  fclose(f);
+  buf[n] = '\0';
+  return strstr(buf, text) != NULL;
+}
+
+static int exists(const char *name) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  return access(path, F_OK) == 0;
+}
+
+/* dir/NAME: a take of `frames` frames of the six cameras' frame 0 masks,
+ * as a live host would have recorded them. */
+static void write_take(const char *name, int frames) {
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  hc_take *t;
+  assert_int_equal(hc_take_open(&t, path, HC_TAKE_APPEND, NULL), HC_OK);
+  uint64_t t0 = 1000000000000ull;
+  assert_int_equal(hc_take_mark_session(t, t0), HC_OK);
+  static uint8_t pay[1 << 16];
+  for (int f = 0; f < frames; f++)
+    for (int c = 0; c < 6; c++) {
+      char png[1200];
+      snprintf(png, sizeof png, "%s/T/cam%02d/gt000000.png", dir, c);
+      hc_image m;
+      assert_int_equal(hc_imread_mask(png, &m), HC_OK);
+      size_t len;
+      assert_int_equal(hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, pay,
+                                            sizeof pay, &len),
+                       HC_OK);
+      uint64_t at = t0 + (uint64_t)(f * 33 + 1 + c) * 1000000;
+      hc_packet_header h;
+      uint8_t hdr[HC_PACKET_HEADER_SIZE];
+      hc_packet_header_init(&h, HC_MSG_SILHOUETTE, (uint16_t)c, (uint64_t)f,
+                            at - 5000000, (uint16_t)m.width,
+                            (uint16_t)m.height);
+      assert_int_equal(hc_packet_encode(&h, pay, len, hdr, NULL), HC_OK);
+      assert_int_equal(hc_take_append(t, at, hdr, sizeof hdr, pay, len),
+                       HC_OK);
+      hc_image_release(&m);
+    }
+  hc_take_close(t);
+}
+
+/* A replay of `frames` frames into OUT, more arguments after. */
+static int replay(const char *pre, const char *out, const char *more) {
+  char args[3000];
+  snprintf(args, sizeof args,
+           "--replay r.take --as-fast-as-possible --cameras 6 --rig T/rig.yml "
+           "--log-level error --out %s %s",
+           out, more);
+  return fuse(pre, args);
 }
 
 static int teardown(void **state) {
@@ -109,9 +204,46 @@ static void test_failed_write_leaves_no_file(void **state) {
   hc_mesh_release(&small);
 }
 
+/* The fuse binary under ulimit -f: meshes that do not fit are reported,
+ * exit status 1, and no truncated mesh is left (offline and replay). */
+static void test_fuse_ulimit(void **state) {
+  (void)state;
+  int rc = offline("ulimit -f 100;", "--out u1");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(has("stderr.txt", "write failed"));
+  assert_int_equal(count_files("u1"), 0);
+  write_take("r.take", 3);
+  assert_int_equal(replay("ulimit -f 20;", "u2", ""), 1);
+  assert_true(has("stderr.txt", "3 meshes made but not written"));
+  assert_int_equal(count_files("u2"), 1); /* recon.json alone */
+  assert_true(exists("u2/recon.json"));
+}
+
+/* Per-frame JSON lines that cannot be written (stdout is /dev/full) are
+ * lost output: exit status 1 with a message, offline and in a replay. */
+static void test_stdout_full(void **state) {
+  (void)state;
+  int rc = offline("", "--out s1 > /dev/full");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(has("stderr.txt", "stdout"));
+  assert_true(exists("s1/frame_000000.ply")); /* the mesh is kept */
+  write_take("r.take", 3);
+  assert_int_equal(replay("", "s2", "> /dev/full"), 1);
+  assert_true(has("stderr.txt", "JSON line"));
+  assert_true(exists("s2/frame_000002.ply"));
+  assert_int_equal(replay("", "s3", ""), 0);
+  assert_true(has("stdout.txt", "\"frame\":2,"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_failed_write_leaves_no_file),
+      cmocka_unit_test(test_fuse_ulimit),
+      cmocka_unit_test(test_stdout_full),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -89,6 +89,10 @@ static void test_finish(void **state) {
   assert_int_equal(hc_fuse_recon_finish(&r), HC_E_IO);
   assert_non_null(strstr(hc_last_error(), "1 meshes made but not written"));
   r.counts.write_failed = 0;
+  r.log_lost = 2; /* stdout full: the per-frame lines are lost output */
+  assert_int_equal(hc_fuse_recon_finish(&r), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "2 per-frame JSON lines not"));
+  r.log_lost = 0;
   r.latency_n = 2;
   r.latency_ms_sum = 30.0;
   assert_int_equal(hc_fuse_recon_finish(&r), HC_OK);

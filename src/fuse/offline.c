@@ -288,7 +288,13 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
     printf(",\"preview_ms\":%.3f,\"preview\":\"%s\"", x->preview_ms,
            a->preview);
   printf("}\n");
-  fflush(stdout);
+  /* The JSON line is the run's record: lost (stdout on a full disk), the
+   * run lost output. */
+  if (fflush(stdout) != 0 || ferror(stdout)) {
+    fprintf(stderr, "hullcast-fuse: error: stdout: JSON line not written: %s\n",
+            strerror(errno));
+    return 1;
+  }
   return 0;
 }
 

@@ -63,20 +63,29 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
   return HC_OK;
 }
 
-/* latency: "%.2f" of the latency, or "null" without a trusted clock. */
+/* latency: "%.2f" of the latency, or "null" without a trusted clock. A
+ * line that cannot be written (stdout on a full disk) is lost output:
+ * counted, named once, and the session ends in exit status 1. */
 static void log_frame(hc_fuse_recon *r, const hc_sync_frame *f,
                       const hc_frame_result *res, const char *latency) {
   const hc_hull_stats *st = &res->stats;
-  fprintf(r->log,
-          "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%.2f,"
-          "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
-          "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
-          "\"latency_ms\":%s}\n",
-          (unsigned long long)f->seq, res->cameras,
-          f->complete ? "true" : "false", st->box_ms, st->cones_ms,
-          st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms, res->mesh.nf,
-          latency);
-  fflush(r->log);
+  int bad =
+      fprintf(r->log,
+              "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%.2f,"
+              "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
+              "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
+              "\"latency_ms\":%s}\n",
+              (unsigned long long)f->seq, res->cameras,
+              f->complete ? "true" : "false", st->box_ms, st->cones_ms,
+              st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms,
+              res->mesh.nf, latency) < 0;
+  bad |= fflush(r->log) != 0;
+  if (!bad)
+    return;
+  if (!r->log_lost++)
+    hc_error("frame %llu: JSON line not written: %s",
+             (unsigned long long)f->seq, strerror(errno));
+  clearerr(r->log); /* count each later line on its own */
 }
 
 /* Arrival and capture share CLOCK_REALTIME only if the node's clock is
@@ -217,6 +226,9 @@ hc_status hc_fuse_recon_finish(hc_fuse_recon *r) {
                    (unsigned long long)r->counts.write_failed);
   if (p != HC_OK)
     return hc_fail(HC_E_IO, "--preview %s not written", r->preview);
+  if (r->log_lost)
+    return hc_fail(HC_E_IO, "%llu per-frame JSON lines not written",
+                   (unsigned long long)r->log_lost);
   return HC_OK;
 }
 

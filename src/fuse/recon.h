@@ -26,6 +26,7 @@ typedef struct hc_fuse_recon {
   const char *out;
   int obj;
   FILE *log;           /* JSON lines, one per frame */
+  uint64_t log_lost;   /* lines that could not be written to log */
   hc_image *masks;     /* [ncams], borrowed per call */
   int *sizes;          /* [2 * ncameras]: rig image size by packet camera */
   const char *preview; /* render the last mesh here at close (or NULL) */
@@ -49,7 +50,8 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f);
  * counted in counts.latency_skipped_clock, with a warning once a camera. */
 uint64_t hc_fuse_recon_capture_ns(hc_fuse_recon *r, const hc_sync_frame *f);
 /* At the end: --preview, the summary line and recon.json in the output
- * folder. HC_E_IO when a mesh, the preview or recon.json was not written
+ * folder. HC_E_IO when a mesh, a JSON line, the preview or recon.json was
+ * not written
  * (a frame whose hull could not be made, e.g. one camera's view alone, is
  * counted as failed but loses nothing). */
 hc_status hc_fuse_recon_finish(hc_fuse_recon *r);

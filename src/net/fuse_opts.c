@@ -378,6 +378,6 @@ void hc_fuse_usage(FILE *to) {
       "On SIGINT/SIGTERM and at the end of a replay the report is written;\n"
       "exit status 0, 1 when an output was lost (a mesh not written,\n"
       "masks not dumped, packets not recorded, the preview or report not\n"
-      "written; frames without a hull are only counted), 2 for bad options\n"
-      "or an output path that cannot be written.\n");
+      "written, stdout lost; frames without a hull are only counted), 2 for\n"
+      "bad options or an output path that cannot be written.\n");
 }
