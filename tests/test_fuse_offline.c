@@ -239,11 +239,39 @@ static void test_stdout_full(void **state) {
   assert_true(has("stdout.txt", "\"frame\":2,"));
 }
 
+/* A preview that cannot be written or colour images that are missing do
+ * not throw the finished mesh away: it is written (uncoloured), the
+ * failure is named, exit status 1. */
+static void test_extras_fail_mesh_kept(void **state) {
+  (void)state;
+  int rc = offline("", "--out e1 --preview nodir/p.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(has("stderr.txt", "preview"));
+  assert_true(exists("e1/frame_000000.ply"));
+  assert_true(has("stdout.txt", "\"mesh\":\"e1/frame_000000.ply\""));
+  assert_false(has("stdout.txt", "\"preview\""));
+  rc = offline("", "--out e2 --colour 'T/cam%02d/none.png' --preview e2/p.png");
+  assert_int_equal(rc, 1);
+  assert_true(has("stderr.txt", "colour"));
+  assert_true(exists("e2/frame_000000.ply"));
+  assert_true(exists("e2/p.png"));
+  assert_false(has("stdout.txt", "\"coloured\""));
+  hc_mesh m;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/e2/frame_000000.ply", dir);
+  assert_int_equal(hc_mesh_load_ply(&m, path), HC_OK);
+  assert_true(m.nf > 1000);
+  hc_mesh_release(&m);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_failed_write_leaves_no_file),
       cmocka_unit_test(test_fuse_ulimit),
       cmocka_unit_test(test_stdout_full),
+      cmocka_unit_test(test_extras_fail_mesh_kept),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

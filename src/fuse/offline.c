@@ -28,6 +28,7 @@ typedef struct {
 typedef struct {
   double colour_load_ms, colour_ms, preview_ms;
   hc_colour_stats colour;
+  int coloured, previewed; /* made: their JSON fields are printed */
 } extras;
 
 static int usage(FILE *f, int rc) {
@@ -253,18 +254,22 @@ static hc_status preview_mesh(const offline_args *a, const hc_rig_camera *cams,
   return s;
 }
 
-static int write_outputs(const offline_args *a, const hc_frame_result *r,
-                         const extras *x) {
-  char path[4096];
+static int write_mesh(const offline_args *a, const hc_frame_result *r,
+                      char *path, size_t len) {
   if (mkdir(a->out, 0777) != 0 && errno != EEXIST) {
     fprintf(stderr, "hullcast-fuse: error: %s: %s\n", a->out, strerror(errno));
     return 1;
   }
-  snprintf(path, sizeof path, "%s/frame_%06d.%s", a->out, 0,
-           a->obj ? "obj" : "ply");
+  snprintf(path, len, "%s/frame_%06d.%s", a->out, 0, a->obj ? "obj" : "ply");
   if ((a->obj ? hc_mesh_save_obj(&r->mesh, path)
               : hc_mesh_save_ply(&r->mesh, path)) != HC_OK)
     return fail("mesh");
+  return 0;
+}
+
+/* The JSON line; colour and preview fields only for what was made. */
+static int print_line(const offline_args *a, const hc_frame_result *r,
+                      const extras *x, const char *path) {
   const hc_hull_stats *s = &r->stats;
   printf("{\"frame\":0,\"cameras\":%d,\"core\":\"%s\",\"box_ms\":%.3f,"
          "\"cones_ms\":%.3f,\"build_ms\":%.3f,\"cast_ms\":%.3f,"
@@ -279,12 +284,12 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
          s->box_ms, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms,
          r->total_ms, s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv,
          r->mesh.nf, path);
-  if (a->colour)
+  if (x->coloured)
     printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
            "\"unseen\":%d,\"colour_rays\":%ld",
            x->colour_load_ms, x->colour_ms, x->colour.coloured,
            x->colour.unseen, x->colour.rays);
-  if (a->preview)
+  if (x->previewed)
     printf(",\"preview_ms\":%.3f,\"preview\":\"%s\"", x->preview_ms,
            a->preview);
   printf("}\n");
@@ -296,6 +301,29 @@ static int write_outputs(const offline_args *a, const hc_frame_result *r,
     return 1;
   }
   return 0;
+}
+
+/* The mesh is written before the preview is tried, and without colours
+ * when --colour fails: a finished hull is never thrown away for an extra
+ * that failed (that extra is the lost output, exit status 1). */
+static int write_outputs(const offline_args *a, const hc_rig_camera *cams,
+                         int n, hc_frame_result *r) {
+  extras x = {0};
+  int rc = 0;
+  if (a->colour && colour_mesh(a, cams, n, &r->mesh, &x) != HC_OK) {
+    rc = fail("colour");
+    free(r->mesh.rgb);
+    r->mesh.rgb = NULL;
+  } else
+    x.coloured = a->colour != NULL;
+  char path[4096];
+  if (write_mesh(a, r, path, sizeof path))
+    return 1;
+  if (a->preview && preview_mesh(a, cams, n, &r->mesh, &x) != HC_OK)
+    rc = fail("preview");
+  else
+    x.previewed = a->preview != NULL;
+  return print_line(a, r, &x, path) || rc;
 }
 
 int hc_fuse_offline_main(int argc, char **argv) {
@@ -310,7 +338,6 @@ int hc_fuse_offline_main(int argc, char **argv) {
   hc_image *masks = calloc((size_t)n, sizeof *masks);
   hc_hull *h = NULL;
   hc_frame_result r = {0};
-  extras x = {0};
   if (!masks)
     rc = fail("memory");
   else if (load_masks(&a, cams, n, masks) != HC_OK)
@@ -319,12 +346,8 @@ int hc_fuse_offline_main(int argc, char **argv) {
     rc = fail("Embree");
   else if (hc_hull_frame(h, cams, masks, n, &a.o, &r) != HC_OK)
     rc = fail("hull");
-  else if (a.colour && colour_mesh(&a, cams, n, &r.mesh, &x) != HC_OK)
-    rc = fail("colour");
-  else if (a.preview && preview_mesh(&a, cams, n, &r.mesh, &x) != HC_OK)
-    rc = fail("preview");
   else
-    rc = write_outputs(&a, &r, &x);
+    rc = write_outputs(&a, cams, n, &r);
   hc_frame_result_release(&r);
   hc_hull_free(h);
   for (int i = 0; masks && i < n; i++)

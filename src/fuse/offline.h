@@ -10,7 +10,9 @@
  * used, build and cast times, triangles. --preview renders the mesh
  * (src/hull/preview.h) from a rig camera (default the first, at its image
  * size) or from an orbit camera at azimuth DEG, 20 degrees up, around the
- * hull's centre (800x600; azimuth 0 on the first camera's side). */
+ * hull's centre (800x600; azimuth 0 on the first camera's side). The
+ * mesh is written first: a --colour or --preview that fails keeps it
+ * (uncoloured) and ends in exit status 1. */
 #ifndef HC_FUSE_OFFLINE_H
 #define HC_FUSE_OFFLINE_H
 
