@@ -266,12 +266,55 @@ static void test_extras_fail_mesh_kept(void **state) {
   hc_mesh_release(&m);
 }
 
+/* Bad values exit 2 before the masks are read (the pattern names none
+ * that exist: reading them would be exit status 1), naming the option:
+ * values that wrapped through an int cast, NaN and infinities, an
+ * inverted box, a tolerance outside (0, 1), a grid over the box that
+ * hc_grid_setup would refuse, a preview camera the rig does not have. */
+static void test_bad_values_exit_2(void **state) {
+  (void)state;
+  static const struct {
+    const char *args, *named;
+  } cases[] = {
+      {"--grid 4294967298", "--grid"},
+      {"--grid 1", "--grid"},
+      {"--threads 4294967298", "--threads"},
+      {"--voxel nan", "--voxel"},
+      {"--voxel inf", "--voxel"},
+      {"--voxel 0", "--voxel"},
+      {"--bbox 1,0,0,0,1,1", "--bbox"},
+      {"--bbox nan,0,0,1,1,1", "--bbox"},
+      {"--bbox 0,0,0,inf,1,1", "--bbox"},
+      {"--tol 0", "--tol"},
+      {"--tol 5", "--tol"},
+      {"--tol nan", "--tol"},
+      {"--preview-orbit inf --preview p.png", "--preview-orbit"},
+      {"--grid 1300 --bbox -1,-1,0,1,1,2", "--grid 1256 or --voxel"},
+      {"--voxel 1e-9 --bbox -1,-1,0,1,1,2", "--grid 1256 or --voxel"},
+      {"--preview p.png --preview-camera 99", "--preview-camera 99"},
+  };
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+    char args[600];
+    snprintf(args, sizeof args,
+             "--rig T/rig.yml --masks 'T/none/%%d.png' --out b %s",
+             cases[i].args);
+    int rc = fuse("", args);
+    if (rc < 0)
+      skip();
+    if (rc != 2 || !has("stderr.txt", cases[i].named))
+      fail_msg("%s: exit %d, stderr lacks '%s'", cases[i].args, rc,
+               cases[i].named);
+  }
+  assert_false(exists("b"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_failed_write_leaves_no_file),
       cmocka_unit_test(test_fuse_ulimit),
       cmocka_unit_test(test_stdout_full),
       cmocka_unit_test(test_extras_fail_mesh_kept),
+      cmocka_unit_test(test_bad_values_exit_2),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -93,6 +93,10 @@ static void test_errors(void **state) {
       {"masks = a/%d.png\n", "unknown option 'masks'", HC_E_UNSUPPORTED},
       {"log-level = loud\n", "unknown level 'loud'", HC_E_INVAL},
       {"bbox = 1,0,0,0,1,1\n", "--bbox", HC_E_INVAL},
+      {"bbox = -inf,0,0,inf,1,1\n", "not finite", HC_E_INVAL},
+      {"bbox = 0,0,0,nan,1,1\n", "--bbox", HC_E_INVAL},
+      {"voxel = nan\n", "--voxel", HC_E_INVAL},
+      {"grid = 4294967298\n", "--grid", HC_E_INVAL},
   };
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
     hc_fuse_options o;
@@ -126,6 +130,9 @@ static void test_check(void **state) {
       "cameras = 2\nbind = tcp://x:1\ncurve-keys = k\n",
       "cameras = 2\nbind = tcp://x:1\nrig = r.yml\nout = o\nobj\n"
       "preview = p.png\n",
+      /* 1303^3 nodes: above hc_grid_setup's 2e9, found before the run */
+      "cameras = 2\nbind = tcp://x:1\nrig = r.yml\nout = o\ngrid = 1300\n"
+      "bbox = -1,-1,0,1,1,2\n",
   };
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     hc_fuse_options o;
@@ -136,6 +143,31 @@ static void test_check(void **state) {
       fail_msg("case %zu accepted", i);
     hc_fuse_options_release(&o);
   }
+}
+
+/* The grid over a --bbox is checked against hc_grid_setup's limits at
+ * start-up, and the refusal says which --grid and --voxel fit: 1256 is
+ * the most for a cube, a flat box takes more. */
+static void test_grid_limit(void **state) {
+  (void)state;
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  assert_int_equal(hc_fuse_check_grid(&o), HC_OK); /* no box: the masks' */
+  o.have_box = 1;
+  o.lo[0] = o.lo[1] = o.lo[2] = 0;
+  o.hi[0] = o.hi[1] = o.hi[2] = 2;
+  o.cells = 1256;
+  assert_int_equal(hc_fuse_check_grid(&o), HC_OK);
+  o.cells = 1257;
+  assert_int_equal(hc_fuse_check_grid(&o), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "--grid 1256 or --voxel 0.00159"));
+  o.voxel = 2.0 / 9000; /* too many cells on one axis */
+  assert_int_equal(hc_fuse_check_grid(&o), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "9000 cells on one axis"));
+  o.voxel = 0;
+  o.hi[2] = 0.02; /* flat: 4096 x 4096 x 41 */
+  o.cells = 4096;
+  assert_int_equal(hc_fuse_check_grid(&o), HC_OK);
 }
 
 /* Output paths are checked at start-up: a plain file as --out or
@@ -204,6 +236,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_example_parses), cmocka_unit_test(test_values),
       cmocka_unit_test(test_errors),         cmocka_unit_test(test_check),
+      cmocka_unit_test(test_grid_limit),
       cmocka_unit_test(test_paths),
   };
   return cmocka_run_group_tests(tests, setup, teardown);

@@ -2,6 +2,7 @@
 
 #include <errno.h>
 #include <getopt.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -13,6 +14,7 @@
 #include "../hull/colour.h"
 #include "../hull/frame.h"
 #include "../hull/preview.h"
+#include "../net/fuse_opts.h"
 #include "../shim/opencv_shim.h"
 
 typedef struct {
@@ -38,8 +40,51 @@ static int usage(FILE *f, int rc) {
       "--out DIR [--grid N | --voxel SIZE] [--bbox x0,y0,z0,x1,y1,z1] "
       "[--obj] [--carve] [--threads T] [--tol PX] [--colour 'DIR/img_%%d.png'] "
       "[--preview FILE.png [--preview-camera ID | --preview-orbit DEG] "
-      "[--preview-size WxH]]\n");
+      "[--preview-size WxH]]\n"
+      "  --grid 2..4096 cells on the longest side (default 128), --voxel > 0,\n"
+      "  --threads 1..16, --tol 0 < PX < 1 (default 0.5). A grid holds at most\n"
+      "  2e9 nodes, (nx+3)(ny+3)(nz+3), and 8192 cells an axis: a cube-like\n"
+      "  box fits --grid 1256 at most (checked at start with --bbox).\n"
+      "  Exit status 0, 1 when an output was lost (the mesh, the JSON line,\n"
+      "  the colours or the preview; the mesh is kept when only those fail),\n"
+      "  2 for bad options.\n");
   return rc;
+}
+
+static int bad_value(const char *opt, const char *arg, const char *want) {
+  fprintf(stderr, "hullcast-fuse: error: --%s: '%s' is not %s\n", opt, arg,
+          want);
+  return 2;
+}
+
+/* A whole-argument number in lo..hi (open: both bounds excluded); NaN
+ * and infinities never pass. 0, else 2 with the option named. */
+static int num_arg(const char *opt, const char *arg, double lo, double hi,
+                   int open, double *v) {
+  char *e;
+  errno = 0;
+  double x = strtod(arg, &e);
+  int in = open ? x > lo && x < hi : x >= lo && x <= hi;
+  char want[80];
+  snprintf(want, sizeof want, "a number in %s%g, %g%s", open ? "(" : "[", lo,
+           hi, open ? ")" : "]");
+  if (e == arg || *e || errno == ERANGE || !isfinite(x) || !in)
+    return bad_value(opt, arg, want);
+  *v = x;
+  return 0;
+}
+
+/* A whole-argument integer in lo..hi (strtol's long, not cut to int). */
+static int int_arg(const char *opt, const char *arg, long lo, long hi, int *v) {
+  char *e;
+  errno = 0;
+  long x = strtol(arg, &e, 10);
+  char want[80];
+  snprintf(want, sizeof want, "an integer in %ld..%ld", lo, hi);
+  if (e == arg || *e || errno == ERANGE || x < lo || x > hi)
+    return bad_value(opt, arg, want);
+  *v = (int)x;
+  return 0;
 }
 
 static int parse_bbox(offline_args *a, const char *arg) {
@@ -49,12 +94,13 @@ static int parse_bbox(offline_args *a, const char *arg) {
   for (int i = 0; i < 6; i++) {
     char *e;
     *b[i] = strtod(p, &e);
-    if (e == p || (i < 5 && *e != ',') || (i == 5 && *e))
-      return fprintf(stderr, "hullcast-fuse: error: --bbox needs six "
-                             "comma-separated numbers\n"),
-             2;
+    if (e == p || (i < 5 && *e != ',') || (i == 5 && *e) || !isfinite(*b[i]))
+      return bad_value("bbox", arg, "six comma-separated finite numbers");
     p = e + (i < 5);
   }
+  for (int d = 0; d < 3; d++)
+    if (!(a->o.lo[d] < a->o.hi[d]))
+      return bad_value("bbox", arg, "x0,y0,z0 below x1,y1,z1 on every axis");
   a->o.have_box = 1;
   return 0;
 }
@@ -89,7 +135,6 @@ static int parse(offline_args *a, int argc, char **argv) {
   optind = 1;
   int c;
   while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
-    char *end = NULL;
     switch (c) {
     case 'r':
       a->rig = optarg;
@@ -121,16 +166,20 @@ static int parse(offline_args *a, int argc, char **argv) {
                2;
       break;
     case 'g':
-      a->o.cells = (int)strtol(optarg, &end, 10);
+      if (int_arg("grid", optarg, 2, 4096, &a->o.cells))
+        return 2;
       break;
-    case 'v':
-      a->o.voxel = strtod(optarg, &end);
+    case 'v': /* above 1e9 every box is one voxel */
+      if (num_arg("voxel", optarg, 0, 1e9, 1, &a->o.voxel))
+        return 2;
       break;
     case 't':
-      a->o.threads = (int)strtol(optarg, &end, 10);
+      if (int_arg("threads", optarg, 1, 16, &a->o.threads))
+        return 2;
       break;
-    case 'T':
-      a->o.tol_px = strtod(optarg, &end);
+    case 'T': /* the cones' simplification needs (0, 1): cones.c */
+      if (num_arg("tol", optarg, 0, 1, 1, &a->o.tol_px))
+        return 2;
       break;
     case 'C':
       a->colour = optarg;
@@ -139,13 +188,18 @@ static int parse(offline_args *a, int argc, char **argv) {
       a->preview = optarg;
       break;
     case 'P':
-      a->preview_cam = (int)strtol(optarg, &end, 10);
+      if (int_arg("preview-camera", optarg, INT_MIN, INT_MAX, &a->preview_cam))
+        return 2;
       a->have_preview_cam = 1;
       break;
-    case 'O':
-      a->orbit = strtod(optarg, &end);
+    case 'O': {
+      char *e;
+      a->orbit = strtod(optarg, &e);
+      if (e == optarg || *e || !isfinite(a->orbit))
+        return bad_value("preview-orbit", optarg, "a finite number (degrees)");
       a->have_orbit = 1;
       break;
+    }
     case 'b':
       if (parse_bbox(a, optarg))
         return 2;
@@ -159,20 +213,11 @@ static int parse(offline_args *a, int argc, char **argv) {
     default:
       return usage(stderr, 2);
     }
-    if (end && *end)
-      return fprintf(stderr, "hullcast-fuse: error: bad number '%s'\n", optarg),
-             2;
   }
-  if (a->have_orbit && !isfinite(a->orbit))
-    return fprintf(stderr, "hullcast-fuse: error: bad --preview-orbit\n"), 2;
   if (!a->rig || !a->masks || !a->out || optind != argc)
     return usage(stderr, 2);
-  if (a->o.voxel < 0 ||
-      (a->o.voxel == 0 && (a->o.cells < 2 || a->o.cells > 4096)) ||
-      a->o.threads < 1 || a->o.threads > 16)
-    return fprintf(stderr, "hullcast-fuse: error: --grid 2..4096, --voxel > "
-                           "0, --threads 1..16\n"),
-           2;
+  if (hc_fuse_check_grid(&a->o) != HC_OK)
+    return fprintf(stderr, "hullcast-fuse: error: %s\n", hc_last_error()), 2;
   if (a->have_preview_cam && a->have_orbit)
     return fprintf(stderr, "hullcast-fuse: error: --preview-camera or "
                            "--preview-orbit, not both\n"),
@@ -182,6 +227,13 @@ static int parse(offline_args *a, int argc, char **argv) {
                            "--preview FILE.png\n"),
            2;
   return 0;
+}
+
+static int rig_camera(const hc_rig_camera *cams, int n, int id) {
+  for (int k = 0; k < n; k++)
+    if (cams[k].id == id)
+      return k;
+  return -1;
 }
 
 static int fail(const char *what) {
@@ -236,13 +288,10 @@ static hc_status preview_mesh(const offline_args *a, const hc_rig_camera *cams,
     HC_TRY(hc_preview_orbit_rig(&pv, m, cams, n, a->orbit, a->pw ? a->pw : 800,
                                 a->ph ? a->ph : 600));
   else {
-    int k = 0;
-    while (a->have_preview_cam && k < n && cams[k].id != a->preview_cam)
-      k++;
-    if (k == n)
-      return hc_fail(HC_E_INVAL,
-                     "--preview-camera %d: no such camera in "
-                     "the rig",
+    int k = a->have_preview_cam ? rig_camera(cams, n, a->preview_cam) : 0;
+    if (k < 0 || n < 1)
+      return hc_fail(HC_E_INVAL, "--preview-camera %d: no such camera in "
+                                 "the rig",
                      a->preview_cam);
     HC_TRY(hc_preview_from_rig(&pv, &cams[k], a->pw, a->ph));
   }
@@ -335,6 +384,14 @@ int hc_fuse_offline_main(int argc, char **argv) {
   int n;
   if (hc_rig_load(a.rig, &cams, &n) != HC_OK)
     return fail("rig");
+  if (a.have_preview_cam && rig_camera(cams, n, a.preview_cam) < 0) {
+    fprintf(stderr,
+            "hullcast-fuse: error: --preview-camera %d: no such camera in "
+            "%s\n",
+            a.preview_cam, a.rig);
+    free(cams);
+    return 2; /* bad usage, found before the masks are read */
+  }
   hc_image *masks = calloc((size_t)n, sizeof *masks);
   hc_hull *h = NULL;
   hc_frame_result r = {0};

@@ -2,6 +2,7 @@
 #include "fuse_opts.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -127,6 +128,8 @@ static hc_status bbox(const char *s, hc_hull_opts *o) {
              &b[5], &tail) != 6)
     return hc_fail(HC_E_INVAL, "--bbox x0,y0,z0,x1,y1,z1, got '%s'", s);
   for (int i = 0; i < 3; i++) {
+    if (!isfinite(b[i]) || !isfinite(b[i + 3]))
+      return hc_fail(HC_E_INVAL, "--bbox: '%s' is not finite", s);
     if (!(b[i] < b[i + 3]))
       return hc_fail(HC_E_INVAL, "--bbox: lower corner not below upper");
     o->lo[i] = b[i];
@@ -245,6 +248,49 @@ hc_status hc_fuse_read_config(hc_fuse_options *o, const char *path) {
   return hc_conf_read(path, conf_cb, o);
 }
 
+/* Nodes of the grid hc_grid_setup (src/hull/grid.c) lays over lo..hi at
+ * this voxel: one cell more than the box each side plus one padding node
+ * per axis; *axis gets the most cells on one axis. */
+static double grid_nodes(const double lo[3], const double hi[3], double voxel,
+                         double *axis) {
+  double total = 1;
+  *axis = 0;
+  for (int d = 0; d < 3; d++) {
+    double c = ceil((hi[d] - lo[d]) / voxel - 1e-9);
+    *axis = fmax(*axis, c);
+    total *= c + 3;
+  }
+  return total;
+}
+
+static int grid_fits(const hc_hull_opts *o, double voxel) {
+  double axis, n = grid_nodes(o->lo, o->hi, voxel, &axis);
+  return n <= HC_FUSE_GRID_MAX_NODES && axis <= HC_FUSE_GRID_MAX_AXIS;
+}
+
+hc_status hc_fuse_check_grid(const hc_hull_opts *o) {
+  if (!o->have_box)
+    return HC_OK; /* the box comes from the first frame's silhouettes */
+  double longest = 0;
+  for (int d = 0; d < 3; d++)
+    longest = fmax(longest, o->hi[d] - o->lo[d]);
+  double voxel = o->voxel > 0 ? o->voxel : longest / o->cells;
+  if (grid_fits(o, voxel))
+    return HC_OK;
+  double axis, n = grid_nodes(o->lo, o->hi, voxel, &axis);
+  int best = 4096; /* hc_grid_setup's most cells on the longest side */
+  while (best > 2 && !grid_fits(o, longest / best))
+    best--;
+  return hc_fail(HC_E_INVAL,
+                 "--%s %g over this --bbox is a grid of %.3g nodes, %.0f "
+                 "cells on one axis (at most %.3g and %d): --grid %d or "
+                 "--voxel %.4g fits",
+                 o->voxel > 0 ? "voxel" : "grid",
+                 o->voxel > 0 ? o->voxel : (double)o->cells, n, axis,
+                 HC_FUSE_GRID_MAX_NODES, HC_FUSE_GRID_MAX_AXIS, best,
+                 longest / best * 1.0001);
+}
+
 hc_status hc_fuse_options_check(const hc_fuse_options *o) {
   const hc_fuse_config *c = &o->fuse;
   if (!c->cameras)
@@ -260,6 +306,7 @@ hc_status hc_fuse_options_check(const hc_fuse_options *o) {
     return hc_fail(HC_E_INVAL, "--preview needs --rig and --out");
   if (o->preview && o->obj) /* found at the end of the session otherwise */
     return hc_fail(HC_E_INVAL, "--preview needs PLY meshes, not --obj");
+  HC_TRY(hc_fuse_check_grid(&o->hull));
   if (c->request_jpeg_every && !o->control)
     return hc_fail(HC_E_INVAL, "--request-jpeg-every needs --control");
   if (o->control && c->replay)
@@ -352,7 +399,8 @@ void hc_fuse_usage(FILE *to) {
       "hull)\n"
       "  with --rig R.yml --out DIR (network or replay): a visual hull per\n"
       "  handed-off frame, DIR/frame_%%06d.ply and a JSON line per frame;\n"
-      "  --grid N (cells on the longest side, default 128) | --voxel SIZE,\n"
+      "  --grid N (cells on the longest side, 8..2048, default 128; a grid\n"
+      "  holds at most 2e9 nodes: a cube-like box fits 1256) | --voxel SIZE,\n"
       "  --bbox x0,y0,z0,x1,y1,z1, --obj, --carve (voxel carving instead),\n"
       "  --preview FILE.png (the last mesh, rendered from an orbit view)\n\n"
       "  --config FILE          key = value lines, the long option names;\n"

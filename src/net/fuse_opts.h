@@ -36,6 +36,15 @@ int hc_fuse_option_has_arg(const char *name);
 const char *const *hc_fuse_option_names(void);
 /* Reads a config file through hc_fuse_option; errors name FILE:LINE. */
 hc_status hc_fuse_read_config(hc_fuse_options *o, const char *path);
+/* hc_grid_setup's limits (src/hull/grid.c): a grid of at most this many
+ * nodes, (nx + 3)(ny + 3)(nz + 3) for nx..nz cells, and this many cells
+ * on an axis. A cube-like box fits --grid 1256 at most. */
+#define HC_FUSE_GRID_MAX_NODES 2e9
+#define HC_FUSE_GRID_MAX_AXIS 8192
+/* With a --bbox, that --grid or --voxel gives a grid within those limits;
+ * else HC_E_INVAL naming the largest --grid and smallest --voxel that
+ * fit. Without a box, HC_OK (the box comes from the masks). */
+hc_status hc_fuse_check_grid(const hc_hull_opts *o);
 /* Checks the combination (after the file and the command line). */
 hc_status hc_fuse_options_check(const hc_fuse_options *o);
 /* Checks at start-up that the outputs can be written: --out and
