@@ -104,9 +104,9 @@ static void write_take(const char *name, int frames) {
       hc_image m;
       assert_int_equal(hc_imread_mask(png, &m), HC_OK);
       size_t len;
-      assert_int_equal(hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, pay,
-                                            sizeof pay, &len),
-                       HC_OK);
+      assert_int_equal(
+          hc_silhouette_encode(NULL, &m, HC_SIL_BINARY, pay, sizeof pay, &len),
+          HC_OK);
       uint64_t at = t0 + (uint64_t)(f * 33 + 1 + c) * 1000000;
       hc_packet_header h;
       uint8_t hdr[HC_PACKET_HEADER_SIZE];
@@ -114,8 +114,7 @@ static void write_take(const char *name, int frames) {
                             at - 5000000, (uint16_t)m.width,
                             (uint16_t)m.height);
       assert_int_equal(hc_packet_encode(&h, pay, len, hdr, NULL), HC_OK);
-      assert_int_equal(hc_take_append(t, at, hdr, sizeof hdr, pay, len),
-                       HC_OK);
+      assert_int_equal(hc_take_append(t, at, hdr, sizeof hdr, pay, len), HC_OK);
       hc_image_release(&m);
     }
   hc_take_close(t);

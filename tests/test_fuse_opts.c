@@ -236,8 +236,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_example_parses), cmocka_unit_test(test_values),
       cmocka_unit_test(test_errors),         cmocka_unit_test(test_check),
-      cmocka_unit_test(test_grid_limit),
-      cmocka_unit_test(test_paths),
+      cmocka_unit_test(test_grid_limit),     cmocka_unit_test(test_paths),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

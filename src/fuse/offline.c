@@ -42,7 +42,8 @@ static int usage(FILE *f, int rc) {
       "[--preview FILE.png [--preview-camera ID | --preview-orbit DEG] "
       "[--preview-size WxH]]\n"
       "  --grid 2..4096 cells on the longest side (default 128), --voxel > 0,\n"
-      "  --threads 1..16, --tol 0 < PX < 1 (default 0.5). A grid holds at most\n"
+      "  --threads 1..16, --tol 0 < PX < 1 (default 0.5). A grid holds at "
+      "most\n"
       "  2e9 nodes, (nx+3)(ny+3)(nz+3), and 8192 cells an axis: a cube-like\n"
       "  box fits --grid 1256 at most (checked at start with --bbox).\n"
       "  Exit status 0, 1 when an output was lost (the mesh, the JSON line,\n"
@@ -290,8 +291,9 @@ static hc_status preview_mesh(const offline_args *a, const hc_rig_camera *cams,
   else {
     int k = a->have_preview_cam ? rig_camera(cams, n, a->preview_cam) : 0;
     if (k < 0 || n < 1)
-      return hc_fail(HC_E_INVAL, "--preview-camera %d: no such camera in "
-                                 "the rig",
+      return hc_fail(HC_E_INVAL,
+                     "--preview-camera %d: no such camera in "
+                     "the rig",
                      a->preview_cam);
     HC_TRY(hc_preview_from_rig(&pv, &cams[k], a->pw, a->ph));
   }

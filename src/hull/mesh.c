@@ -50,8 +50,8 @@ static hc_status open_temp(const char *path, const char *mode, char *tmp,
                            size_t len, FILE **f) {
   if (snprintf(tmp, len, "%s.%ld.tmp", path, (long)getpid()) >= (int)len)
     return hc_fail(HC_E_INVAL, "%s: path too long", path);
-  int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC,
-                0666);
+  int fd =
+      open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0666);
   if (fd < 0)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
   if (!(*f = fdopen(fd, mode))) {
