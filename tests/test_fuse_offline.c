@@ -307,6 +307,31 @@ static void test_bad_values_exit_2(void **state) {
   assert_false(exists("b"));
 }
 
+/* Six empty masks: nothing to see, an empty mesh, and the box time that
+ * was never measured is null, not 0. */
+static void test_empty_frame_box_null(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/E", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  for (int c = 0; c < 6; c++) {
+    hc_image m;
+    assert_int_equal(hc_image_new(&m, 160, 120, 1), HC_OK);
+    memset(m.data, 0, (size_t)m.stride * (size_t)m.height);
+    snprintf(path, sizeof path, "%s/E/%02d.png", dir, c);
+    assert_int_equal(hc_imwrite(path, &m), HC_OK);
+    hc_image_release(&m);
+  }
+  int rc = fuse("", "--rig T/rig.yml --masks 'E/%02d.png' --out e3");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(has("stdout.txt", "\"box_ms\":null,"));
+  assert_true(has("stdout.txt", "\"triangles\":0,"));
+  assert_int_equal(offline("", "--out e4"), 0);
+  assert_false(has("stdout.txt", "\"box_ms\":null"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_failed_write_leaves_no_file),
@@ -314,6 +339,7 @@ int main(void) {
       cmocka_unit_test(test_stdout_full),
       cmocka_unit_test(test_extras_fail_mesh_kept),
       cmocka_unit_test(test_bad_values_exit_2),
+      cmocka_unit_test(test_empty_frame_box_null),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -322,7 +322,12 @@ static int write_mesh(const offline_args *a, const hc_frame_result *r,
 static int print_line(const offline_args *a, const hc_frame_result *r,
                       const extras *x, const char *path) {
   const hc_hull_stats *s = &r->stats;
-  printf("{\"frame\":0,\"cameras\":%d,\"core\":\"%s\",\"box_ms\":%.3f,"
+  /* 0 exactly: not measured (a frame with nothing to see returns before
+   * the box is timed), which is not a time of 0. */
+  char box[32] = "null";
+  if (s->box_ms > 0)
+    snprintf(box, sizeof box, "%.3f", s->box_ms);
+  printf("{\"frame\":0,\"cameras\":%d,\"core\":\"%s\",\"box_ms\":%s,"
          "\"cones_ms\":%.3f,\"build_ms\":%.3f,\"cast_ms\":%.3f,"
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
          "\"cone_edges\":%d,\"cone_triangles\":%d,\"vertices\":%d,"
@@ -332,9 +337,9 @@ static int print_line(const offline_args *a, const hc_frame_result *r,
          a->o.core == HC_CORE_CARVE    ? "carve"
          : a->o.core == HC_CORE_EMBREE ? "embree"
                                        : "image",
-         s->box_ms, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms,
-         r->total_ms, s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv,
-         r->mesh.nf, path);
+         box, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms, r->total_ms,
+         s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv, r->mesh.nf,
+         path);
   if (x->coloured)
     printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
            "\"unseen\":%d,\"colour_rays\":%ld",

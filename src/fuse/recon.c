@@ -69,16 +69,19 @@ hc_status hc_fuse_recon_open(hc_fuse_recon *r, const char *rig, int ncameras,
 static void log_frame(hc_fuse_recon *r, const hc_sync_frame *f,
                       const hc_frame_result *res, const char *latency) {
   const hc_hull_stats *st = &res->stats;
+  char box[32] = "null"; /* 0 exactly: an empty frame, box not timed */
+  if (st->box_ms > 0)
+    snprintf(box, sizeof box, "%.2f", st->box_ms);
   int bad =
       fprintf(r->log,
-              "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%.2f,"
+              "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%s,"
               "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
               "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
               "\"latency_ms\":%s}\n",
               (unsigned long long)f->seq, res->cameras,
-              f->complete ? "true" : "false", st->box_ms, st->cones_ms,
-              st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms,
-              res->mesh.nf, latency) < 0;
+              f->complete ? "true" : "false", box, st->cones_ms, st->build_ms,
+              st->cast_ms, res->mesh_ms, res->total_ms, res->mesh.nf,
+              latency) < 0;
   bad |= fflush(r->log) != 0;
   if (!bad)
     return;
