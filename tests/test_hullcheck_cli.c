@@ -146,8 +146,25 @@ static void test_nothing_to_score(void **state) {
   assert_true(file_has("stdout.txt", "\"min_vertices_in\":1.00000}"));
 }
 
+/* --help is an answer (exit 0, on stdout) that names every option; an
+ * unknown option is bad usage. */
+static void test_help(void **state) {
+  (void)state;
+  int rc = check("--help");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  const char *names[] = {"--rig", "--masks", "--mesh", "--radius",
+                         "--json", "--occ",   "--grid", "--carve"};
+  for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+    assert_true(file_has("stdout.txt", names[i]));
+  assert_int_equal(check("--bogus"), 2);
+  assert_true(file_has("stderr.txt", "usage:"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_help),
       cmocka_unit_test(test_bad_values_refused),
       cmocka_unit_test(test_nothing_to_score),
   };

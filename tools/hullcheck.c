@@ -111,11 +111,37 @@ static int occupancy(const hc_view *v, int n, const char *occ, int cells,
   return 0;
 }
 
+static void print_usage(FILE *f) {
+  fprintf(f, "usage: hullcast-hullcheck --rig RIG --masks PATTERN "
+             "(--mesh MESH.ply [--radius PX] [--json] | --occ F.occ "
+             "[--grid N] [--carve])\n");
+}
+
+/* Bad usage: the synopsis on stderr, exit status 2. */
 static int usage(void) {
-  fprintf(stderr, "usage: hullcast-hullcheck --rig RIG --masks PATTERN "
-                  "(--mesh MESH.ply [--radius PX] [--json] | --occ F.occ "
-                  "[--grid N] [--carve])\n");
+  print_usage(stderr);
   return 2;
+}
+
+static void help(void) {
+  print_usage(stdout);
+  printf("Checks a hull against the silhouettes it came from, or against a\n"
+         "synthetic take's occupancy grid.\n"
+         "  --rig RIG        rig YAML (hullcast-calib, hullcast-synth)\n"
+         "  --masks PATTERN  one mask per camera, %%d = camera id\n"
+         "                   (e.g. 'take/cam%%02d/gt000000.png')\n"
+         "  --mesh MESH.ply  project the mesh into every camera: IoU with its\n"
+         "                   mask per view, and the share of vertices within\n"
+         "                   --radius pixels (default 2, 0..%d) of every\n"
+         "                   silhouette\n"
+         "  --json           the --mesh figures as JSON on stdout\n"
+         "  --occ F.occ      compare the masks' hull with an occupancy grid\n"
+         "                   (hullcast-synth truth/), on --grid cells along\n"
+         "                   the longest side (default 128, 2..4096); --carve\n"
+         "                   carves voxels instead of the exact hull\n"
+         "exit status 0, 1 when an input cannot be read or is empty, 2 for\n"
+         "bad usage\n",
+         HC_ACCURACY_MAX_RADIUS);
 }
 
 /* --radius: a number of pixels, 0..HC_ACCURACY_MAX_RADIUS (strtod alone
@@ -172,7 +198,8 @@ static int parse_args(int argc, char **argv, args *a) {
   static const struct option opts[] = {
       {"rig", 1, 0, 'r'},  {"masks", 1, 0, 'm'},  {"mesh", 1, 0, 'e'},
       {"occ", 1, 0, 'o'},  {"radius", 1, 0, 'R'}, {"json", 0, 0, 'j'},
-      {"grid", 1, 0, 'g'}, {"carve", 0, 0, 'c'},  {0, 0, 0, 0}};
+      {"grid", 1, 0, 'g'}, {"carve", 0, 0, 'c'},  {"help", 0, 0, 'h'},
+      {0, 0, 0, 0}};
   *a = (args){.radius = 2, .cells = 128};
   int c;
   while ((c = getopt_long(argc, argv, "", opts, NULL)) != -1) {
@@ -203,6 +230,9 @@ static int parse_args(int argc, char **argv, args *a) {
     case 'c':
       a->carve = 1;
       break;
+    case 'h':
+      help();
+      return -1;
     default:
       return usage();
     }
@@ -217,7 +247,7 @@ int main(int argc, char **argv) {
   args a;
   int rc = parse_args(argc, argv, &a);
   if (rc)
-    return rc;
+    return rc < 0 ? 0 : rc; /* -1: --help */
   hc_rig_camera *cams;
   int n;
   if (hc_rig_load(a.rig, &cams, &n) != HC_OK)
