@@ -203,6 +203,58 @@ static void test_failed_write_leaves_no_file(void **state) {
   hc_mesh_release(&small);
 }
 
+/* Saving over a mesh keeps its permissions; a file in the way of a
+ * temporary name is never written (a hard link to another file must not
+ * receive the mesh); a link named as the mesh is written through, as is
+ * a FIFO or device; a read-only mesh is refused, as fopen refuses it. */
+static void test_save_over_existing(void **state) {
+  (void)state;
+  hc_mesh m;
+  big_mesh(&m, 10);
+  char sub[1100], ply[1200], victim[1200], lnk[1200], tmp[1300];
+  snprintf(sub, sizeof sub, "%s/x", dir);
+  assert_int_equal(mkdir(sub, 0700), 0);
+  snprintf(ply, sizeof ply, "%s/a.ply", sub);
+  snprintf(victim, sizeof victim, "%s/victim", sub);
+  assert_int_equal(hc_mesh_save_ply(&m, ply), HC_OK);
+  assert_int_equal(chmod(ply, 0600), 0);
+  /* Every name the writer could pick first in this process is taken by a
+   * hard link to the victim. */
+  FILE *f = fopen(victim, "w");
+  assert_non_null(f);
+  fputs("victim\n", f);
+  fclose(f);
+  for (int n = 0; n < 64; n++) {
+    snprintf(tmp, sizeof tmp, "%s.%ld.%d.tmp", ply, (long)getpid(), n);
+    assert_int_equal(link(victim, tmp), 0);
+  }
+  assert_int_equal(hc_mesh_save_ply(&m, ply), HC_OK);
+  struct stat st;
+  assert_int_equal(stat(ply, &st), 0);
+  assert_int_equal(st.st_mode & 0777, 0600);
+  assert_int_equal(file_size(victim), 7); /* untouched */
+  for (int n = 0; n < 64; n++) {
+    snprintf(tmp, sizeof tmp, "%s.%ld.%d.tmp", ply, (long)getpid(), n);
+    unlink(tmp);
+  }
+  /* A link: its target gets the mesh, the link stays a link. */
+  snprintf(lnk, sizeof lnk, "%s/l.ply", sub);
+  assert_int_equal(symlink("victim", lnk), 0);
+  assert_int_equal(hc_mesh_save_ply(&m, lnk), HC_OK);
+  assert_int_equal(lstat(lnk, &st), 0);
+  assert_true(S_ISLNK(st.st_mode));
+  assert_true(file_size(victim) > 7);
+  /* A device stays a device. */
+  assert_int_equal(hc_mesh_save_ply(&m, "/dev/null"), HC_OK);
+  assert_int_equal(stat("/dev/null", &st), 0);
+  assert_true(S_ISCHR(st.st_mode));
+  /* Read-only: refused unless the process may write anything. */
+  assert_int_equal(chmod(ply, 0400), 0);
+  if (geteuid() != 0)
+    assert_int_equal(hc_mesh_save_ply(&m, ply), HC_E_IO);
+  hc_mesh_release(&m);
+}
+
 /* The fuse binary under ulimit -f: meshes that do not fit are reported,
  * exit status 1, and no truncated mesh is left (offline and replay). */
 static void test_fuse_ulimit(void **state) {
@@ -332,9 +384,22 @@ static void test_empty_frame_box_null(void **state) {
   assert_false(has("stdout.txt", "\"box_ms\":null"));
 }
 
+/* Paths went into the JSON line as they were: a quote or a backslash in
+ * --out made it invalid JSON. They are escaped now. */
+static void test_json_paths_escaped(void **state) {
+  (void)state;
+  int rc = offline("", "--out 'q\"u\\o'");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(has("stdout.txt", "\"mesh\":\"q\\\"u\\\\o/frame_000000.ply\""));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_json_paths_escaped),
       cmocka_unit_test(test_failed_write_leaves_no_file),
+      cmocka_unit_test(test_save_over_existing),
       cmocka_unit_test(test_fuse_ulimit),
       cmocka_unit_test(test_stdout_full),
       cmocka_unit_test(test_extras_fail_mesh_kept),

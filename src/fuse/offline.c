@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 
 #include "../geom/rig_read.h"
+#include "../core/json.h"
 #include "../core/timing.h"
 #include "../hull/colour.h"
 #include "../hull/frame.h"
@@ -331,23 +332,23 @@ static int print_line(const offline_args *a, const hc_frame_result *r,
          "\"cones_ms\":%.3f,\"build_ms\":%.3f,\"cast_ms\":%.3f,"
          "\"mesh_ms\":%.3f,\"total_ms\":%.3f,\"rays\":%ld,\"hits\":%ld,"
          "\"cone_edges\":%d,\"cone_triangles\":%d,\"vertices\":%d,"
-         "\"triangles\":%d,"
-         "\"mesh\":\"%s\"",
+         "\"triangles\":%d,\"mesh\":",
          r->cameras,
          a->o.core == HC_CORE_CARVE    ? "carve"
          : a->o.core == HC_CORE_EMBREE ? "embree"
                                        : "image",
          box, s->cones_ms, s->build_ms, s->cast_ms, r->mesh_ms, r->total_ms,
-         s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv, r->mesh.nf,
-         path);
+         s->rays, s->hits, s->cone_edges, s->triangles, r->mesh.nv, r->mesh.nf);
+  hc_json_str(stdout, path); /* a path may hold quotes or backslashes */
   if (x->coloured)
     printf(",\"colour_load_ms\":%.3f,\"colour_ms\":%.3f,\"coloured\":%d,"
            "\"unseen\":%d,\"colour_rays\":%ld",
            x->colour_load_ms, x->colour_ms, x->colour.coloured,
            x->colour.unseen, x->colour.rays);
-  if (x->previewed)
-    printf(",\"preview_ms\":%.3f,\"preview\":\"%s\"", x->preview_ms,
-           a->preview);
+  if (x->previewed) {
+    printf(",\"preview_ms\":%.3f,\"preview\":", x->preview_ms);
+    hc_json_str(stdout, a->preview);
+  }
   printf("}\n");
   /* The JSON line is the run's record: lost (stdout on a full disk), the
    * run lost output. */

@@ -2,9 +2,11 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static int grow(void **p, int *cap, int need, size_t elem) {
@@ -43,44 +45,82 @@ void hc_mesh_release(hc_mesh *m) {
   memset(m, 0, sizeof *m);
 }
 
-/* Meshes go to PATH.PID.tmp beside PATH and are renamed over it only when
+/* A mesh over a regular file (or a new one) goes to a fresh PATH.XXXXXX
+ * beside it, with the old file's mode, and is renamed over PATH only when
  * complete: a full disk or ulimit -f never leaves a truncated mesh under
- * the real name, and a reader never sees one half written. */
-static hc_status open_temp(const char *path, const char *mode, char *tmp,
-                           size_t len, FILE **f) {
-  if (snprintf(tmp, len, "%s.%ld.tmp", path, (long)getpid()) >= (int)len)
-    return hc_fail(HC_E_INVAL, "%s: path too long", path);
-  int fd =
-      open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_NOFOLLOW | O_CLOEXEC, 0666);
+ * the real name, and a reader never sees one half written (a crash may
+ * still leave the temporary file). A PATH that exists but is not a
+ * regular file (a device, a FIFO, a link) is written through, as asked. */
+typedef struct {
+  FILE *f;
+  char tmp[4200]; /* "" when writing PATH itself */
+} mesh_out;
+
+static hc_status open_direct(const char *path, const char *mode, mesh_out *o) {
+  o->tmp[0] = '\0';
+  if (!(o->f = fopen(path, mode)))
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, strerror(errno));
+  return HC_OK;
+}
+
+/* A fresh PATH.PID.N.tmp, created exclusively (never an existing file or
+ * link); the kernel applies the umask, as fopen would. */
+static int create_temp(const char *path, char *tmp, size_t len) {
+  static atomic_uint serial;
+  for (int tries = 0; tries < 100; tries++) {
+    unsigned n = atomic_fetch_add(&serial, 1u);
+    if (snprintf(tmp, len, "%s.%ld.%u.tmp", path, (long)getpid(), n) >=
+        (int)len) {
+      errno = ENAMETOOLONG;
+      return -1;
+    }
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd >= 0 || errno != EEXIST)
+      return fd;
+  }
+  return -1;
+}
+
+static hc_status open_mesh(const char *path, const char *mode, mesh_out *o) {
+  struct stat st;
+  int exists = lstat(path, &st) == 0;
+  if (exists && !S_ISREG(st.st_mode))
+    return open_direct(path, mode, o);
+  if (exists && access(path, W_OK) != 0) /* as fopen would refuse it */
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, strerror(errno));
+  int fd = create_temp(path, o->tmp, sizeof o->tmp);
   if (fd < 0)
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(errno));
-  if (!(*f = fdopen(fd, mode))) {
+  /* The old file's permissions stay with the name. */
+  if ((exists && fchmod(fd, st.st_mode & 07777) != 0) ||
+      !(o->f = fdopen(fd, mode))) {
     int e = errno;
     close(fd);
-    unlink(tmp);
+    unlink(o->tmp);
     return hc_fail(HC_E_IO, "%s: cannot create: %s", path, strerror(e));
   }
   return HC_OK;
 }
 
-static hc_status commit_file(FILE *f, const char *tmp, const char *path) {
-  int bad = ferror(f);
+static hc_status close_mesh(mesh_out *o, const char *path) {
+  int bad = ferror(o->f);
   int e = bad ? errno : 0;
-  if (fclose(f) != 0 && !bad)
+  if (fclose(o->f) != 0 && !bad)
     bad = 1, e = errno;
-  if (!bad && rename(tmp, path) != 0)
+  if (!bad && o->tmp[0] && rename(o->tmp, path) != 0)
     bad = 1, e = errno;
   if (!bad)
     return HC_OK;
-  unlink(tmp);
+  if (o->tmp[0])
+    unlink(o->tmp);
   return hc_fail(HC_E_IO, "%s: write failed: %s", path,
                  e ? strerror(e) : "stream error");
 }
 
 hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
-  char tmp[4200];
-  FILE *f;
-  HC_TRY(open_temp(path, "wb", tmp, sizeof tmp, &f));
+  mesh_out o;
+  HC_TRY(open_mesh(path, "wb", &o));
+  FILE *f = o.f;
   fprintf(f, "ply\nformat binary_little_endian 1.0\ncomment hullcast\n");
   fprintf(f,
           "element vertex %d\nproperty float x\nproperty float y\n"
@@ -104,13 +144,13 @@ hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path) {
     fwrite(&three, 1, 1, f);
     fwrite(m->f + 3 * (size_t)i, sizeof(int), 3, f);
   }
-  return commit_file(f, tmp, path);
+  return close_mesh(&o, path);
 }
 
 hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path) {
-  char tmp[4200];
-  FILE *f;
-  HC_TRY(open_temp(path, "w", tmp, sizeof tmp, &f));
+  mesh_out o;
+  HC_TRY(open_mesh(path, "w", &o));
+  FILE *f = o.f;
   fprintf(f, "# hullcast\n");
   for (int i = 0; i < m->nv; i++) {
     const float *p = m->v + 3 * (size_t)i;
@@ -125,7 +165,7 @@ hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path) {
     const int *t = m->f + 3 * (size_t)i;
     fprintf(f, "f %d %d %d\n", t[0] + 1, t[1] + 1, t[2] + 1);
   }
-  return commit_file(f, tmp, path);
+  return close_mesh(&o, path);
 }
 
 double hc_mesh_volume(const hc_mesh *m) {
