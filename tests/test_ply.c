@@ -152,6 +152,15 @@ static void test_ascii(void **state) {
             "0 0 0\n3 0 0 0.5\n",
             NULL);
   assert_refused(HC_E_FORMAT, "face 0: not a number of its type");
+  /* A 150-character number was read as two values, shifting the rest. */
+  char text[512];
+  int k = snprintf(text, sizeof text,
+                   "format ascii 1.0\nelement vertex 2\nproperty float x\n"
+                   "property float y\nproperty float z\nend_header\n0.5");
+  memset(text + k, '0', 150);
+  snprintf(text + k + 150, sizeof text - (size_t)(k + 150), "1 2 3\n4 5 6\n");
+  write_ply(text, NULL);
+  assert_refused(HC_E_FORMAT, "vertex 0: value longer than 126 characters");
 }
 
 /* An element other than vertex and face no longer replaces the face
@@ -210,6 +219,29 @@ static void test_long_header_lines(void **state) {
   snprintf(head + n + 1100, sizeof head - (size_t)(n + 1100), "\nend_header\n");
   write_ply(head, &d);
   assert_refused(HC_E_FORMAT, "header line 7 longer than 1022 bytes");
+  /* 1022 bytes is the limit with either end of line: "comment " and 1014
+   * more, then CRLF, loads; one byte more does not. */
+  for (int extra = 0; extra < 2; extra++) {
+    memset(head + n, 'a', (size_t)(1014 + extra));
+    snprintf(head + n + 1014 + extra, sizeof head - (size_t)(n + 1014 + extra),
+             "\r\nend_header\n");
+    write_ply(head, &d);
+    if (extra) {
+      assert_refused(HC_E_FORMAT, "header line 7 longer than 1022 bytes");
+      continue;
+    }
+    assert_int_equal(hc_mesh_load_ply(&m, path), HC_OK);
+    hc_mesh_release(&m);
+  }
+  /* A NUL byte used to end the line early and hand its tail back as a
+   * line of its own ("unknown keyword 'lement'"). */
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  fputs("ply\nformat binary_little_endian 1.0\ncomment x", f);
+  fputc(0, f);
+  fputs("element vertex 1\nend_header\n", f);
+  fclose(f);
+  assert_refused(HC_E_FORMAT, "not text");
 }
 
 /* Types the reader cannot take are refused by name, not misread. */

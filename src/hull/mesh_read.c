@@ -12,7 +12,9 @@
 #include "mesh.h"
 
 enum { PLY_MAX_ELEMS = 16, PLY_MAX_PROPS = 32, PLY_NAME = 64 };
-enum { PLY_LINE = 1024 };        /* header lines longer than this fail */
+enum { PLY_LINE = 1024 }; /* a header line's bytes, its end of line too */
+/* fgets' buffer: the line, \r\n and the NUL. */
+enum { PLY_BUF = PLY_LINE + 2 };
 #define PLY_MAX_COUNT (1L << 28) /* items of one element */
 #define PLY_MAX_LIST (1L << 20)  /* entries of one list */
 
@@ -72,12 +74,16 @@ static int is_int_type(const ply_type *t, int size) {
  * do not fit are refused (fgets would hand back the rest as a line). */
 static int header_line(FILE *f, const char *path, ply_head *h, char *buf,
                        hc_status *s) {
-  if (!fgets(buf, PLY_LINE, f))
+  if (!fgets(buf, PLY_BUF, f))
     return 0;
   h->line++;
   size_t n = strlen(buf);
-  if (n == PLY_LINE - 1 && buf[n - 1] != '\n' && !feof(f)) {
-    *s = hc_fail(HC_E_FORMAT, "%s: header line %d longer than %d bytes", path,
+  /* The end of line is not counted: CRLF and LF lines have one limit. */
+  size_t eol =
+      n && buf[n - 1] == '\n' ? (n > 1 && buf[n - 2] == '\r' ? 2 : 1) : 0;
+  if (n - eol > PLY_LINE - 2 || (!eol && !feof(f))) {
+    *s = hc_fail(HC_E_FORMAT,
+                 "%s: header line %d longer than %d bytes or not text", path,
                  h->line, PLY_LINE - 2);
     return 0;
   }
@@ -239,7 +245,7 @@ static hc_status find_indices(ply_elem *e, const char *path) {
 }
 
 static hc_status read_header(FILE *f, const char *path, ply_head *h) {
-  char line[PLY_LINE];
+  char line[PLY_BUF];
   hc_status s = HC_OK;
   memset(h, 0, sizeof *h);
   if (!header_line(f, path, h, line, &s) || strcmp(line, "ply"))
@@ -281,9 +287,11 @@ static hc_status value_fail(const ply_in *in, const char *what) {
 
 /* One number written out; integer types take integers only. */
 static hc_status ascii_value(ply_in *in, const ply_type *t, double *v) {
-  char tok[64], *end;
-  if (fscanf(in->f, "%63s", tok) != 1)
+  char tok[128], *end;
+  if (fscanf(in->f, "%127s", tok) != 1)
     return value_fail(in, "truncated");
+  if (strlen(tok) == sizeof tok - 1) /* fscanf would split it in two */
+    return value_fail(in, "value longer than 126 characters");
   *v = strtod(tok, &end);
   if (*end || (t->kind != K_FLOAT && !(*v == floor(*v))))
     return value_fail(in, "not a number of its type");
