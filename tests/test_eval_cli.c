@@ -160,8 +160,32 @@ static void test_colour_mask_refused(void **state) {
   assert_true(file_has("stdout.txt", "c/p/x.png: not a mask: 8-bit, 3"));
 }
 
+/* Scores that cannot be written (stdout is /dev/full) are lost output:
+ * exit status 1 with a message, where it used to be 0. */
+static void test_stdout_lost(void **state) {
+  (void)state;
+  make_dir("o");
+  write_mask("o/a.png", 1, 4);
+  make_dir("og");
+  write_mask("og/a.png", 1, 3);
+  char exe[1100], cmd[4096];
+  snprintf(exe, sizeof exe, "%s/hullcast-eval", bin);
+  if (access(exe, X_OK) != 0)
+    skip();
+  char *abs = realpath(exe, NULL);
+  snprintf(cmd, sizeof cmd,
+           "cd '%s' && '%s' --json o og > /dev/full 2> stderr.txt", dir, abs);
+  free(abs);
+  int st = system(cmd);
+  assert_true(WIFEXITED(st));
+  assert_int_equal(WEXITSTATUS(st), 1);
+  assert_true(file_has("stderr.txt", "stdout: write failed"));
+  assert_int_equal(eval("--json o og"), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_stdout_lost),
       cmocka_unit_test(test_empty_folders),
       cmocka_unit_test(test_stray_frame_numbers),
       cmocka_unit_test(test_pattern_with_folder),

@@ -154,7 +154,7 @@ static void test_help(void **state) {
   if (rc < 0)
     skip();
   assert_int_equal(rc, 0);
-  const char *names[] = {"--rig", "--masks", "--mesh", "--radius",
+  const char *names[] = {"--rig",  "--masks", "--mesh", "--radius",
                          "--json", "--occ",   "--grid", "--carve"};
   for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
     assert_true(file_has("stdout.txt", names[i]));
@@ -162,8 +162,22 @@ static void test_help(void **state) {
   assert_true(file_has("stderr.txt", "usage:"));
 }
 
+/* Figures that cannot be written (stdout is /dev/full) are lost output:
+ * exit status 1, where it used to be 0. */
+static void test_stdout_lost(void **state) {
+  (void)state;
+  /* check() redirects after ARGS: these redirections act first. */
+  int rc = check("--mesh tri.ply --json > /dev/full 2> lost.txt; "
+                 "echo $? > rc.txt; true");
+  if (rc < 0)
+    skip();
+  assert_true(file_has("rc.txt", "1"));
+  assert_true(file_has("lost.txt", "stdout: write failed"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_stdout_lost),
       cmocka_unit_test(test_help),
       cmocka_unit_test(test_bad_values_refused),
       cmocka_unit_test(test_nothing_to_score),

@@ -1,8 +1,9 @@
 /* hullcast-node's OpenCL choice as a user meets it: no platform stops the
  * node unless --cpu-fallback, and a --platform/--device that matches
  * nothing is a bad value (exit status 2) found before the node opens its
- * source. The binary comes from $HC_BIN_DIR (default build/bin); the
- * tests skip when it is missing. */
+ * source; and --gen-key, whose printed public key is its only copy, fails
+ * when stdout loses it. The binary comes from $HC_BIN_DIR (default build/bin);
+ * the tests skip when it is missing. */
 #define _GNU_SOURCE
 #include "testutil.h"
 
@@ -113,8 +114,27 @@ static void test_bad_selector(void **state) {
   assert_true(stderr_has("no OpenCL platform matches 'nosuch'"));
 }
 
+/* The public key printed into /dev/full is lost: exit status 1 (it was
+ * 0), while the key pair file is written. */
+static void test_gen_key_stdout_lost(void **state) {
+  (void)state;
+  char exe[1100], cmd[4096], key[1200];
+  snprintf(exe, sizeof exe, "%s/hullcast-node", bin);
+  if (access(exe, X_OK) != 0)
+    skip();
+  snprintf(key, sizeof key, "%s/host.key", dir);
+  snprintf(cmd, sizeof cmd,
+           "'%s' --gen-key '%s' > /dev/full 2> '%s/stderr.txt'", exe, key, dir);
+  int st = system(cmd);
+  assert_true(WIFEXITED(st));
+  assert_int_equal(WEXITSTATUS(st), 1);
+  assert_true(stderr_has("stdout: write failed"));
+  assert_int_equal(access(key, R_OK), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
+      cmocka_unit_test(test_gen_key_stdout_lost),
       cmocka_unit_test(test_no_platform),
       cmocka_unit_test(test_bad_selector),
   };

@@ -616,7 +616,7 @@ static int parse_option(bench_args *a, int c, const char *arg) {
   }
 }
 
-int main(int argc, char **argv) {
+static int tool_main(int argc, char **argv) {
   hc_log_set_program("hullcast-bench");
   hc_heap_retain(); /* per-frame buffers keep their pages */
   bench_args a = {.data = "../shared/data",
@@ -661,4 +661,10 @@ int main(int argc, char **argv) {
                : 0;
   usage(stderr);
   return 2;
+}
+
+/* What the tool printed must have reached stdout (a full disk, a closed
+ * pipe): lost output is exit status 1. */
+int main(int argc, char **argv) {
+  return hc_stdout_status(tool_main(argc, argv));
 }

@@ -289,7 +289,7 @@ static void run(const opts *o, const hc_eval_pairs *pairs, hc_summary *sum) {
     table_summary(sum, pairs);
 }
 
-int main(int argc, char **argv) {
+static int tool_main(int argc, char **argv) {
   hc_log_set_program("hullcast-eval");
   opts o;
   int rc = parse_args(argc, argv, &o);
@@ -316,4 +316,10 @@ int main(int argc, char **argv) {
     return EXIT_NOTHING;
   }
   return EXIT_OK;
+}
+
+/* What the tool printed must have reached stdout (a full disk, a closed
+ * pipe): lost output is exit status 1. */
+int main(int argc, char **argv) {
+  return hc_stdout_status(tool_main(argc, argv));
 }

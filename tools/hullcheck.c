@@ -242,7 +242,7 @@ static int parse_args(int argc, char **argv, args *a) {
   return 0;
 }
 
-int main(int argc, char **argv) {
+static int tool_main(int argc, char **argv) {
   hc_log_set_program("hullcast-hullcheck");
   args a;
   int rc = parse_args(argc, argv, &a);
@@ -276,4 +276,10 @@ int main(int argc, char **argv) {
   free(v);
   free(cams);
   return rc;
+}
+
+/* What the tool printed must have reached stdout (a full disk, a closed
+ * pipe): lost output is exit status 1. */
+int main(int argc, char **argv) {
+  return hc_stdout_status(tool_main(argc, argv));
 }

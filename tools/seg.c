@@ -658,7 +658,7 @@ static void summary(const seg_run *r) {
            r->ok, r->failed, ms_per_frame(r), r->ms_first);
 }
 
-int main(int argc, char **argv) {
+static int tool_main(int argc, char **argv) {
   hc_log_set_program("hullcast-seg");
   signal(SIGXFSZ, SIG_IGN); /* a write past ulimit -f fails, named */
   hc_heap_retain();         /* per-frame buffers keep their pages */
@@ -707,4 +707,10 @@ int main(int argc, char **argv) {
   if (rc)
     return rc;
   return r.failed ? 1 : (r.ok ? 0 : 1);
+}
+
+/* What the tool printed must have reached stdout (a full disk, a closed
+ * pipe): lost output is exit status 1. */
+int main(int argc, char **argv) {
+  return hc_stdout_status(tool_main(argc, argv));
 }

@@ -32,3 +32,10 @@ void hc_log(hc_log_level level, const char *fmt, ...) {
   fputc('\n', stderr);
   va_end(ap);
 }
+
+int hc_stdout_status(int rc) {
+  if (fflush(stdout) == 0 && !ferror(stdout))
+    return rc;
+  hc_error("stdout: write failed: output lost");
+  return rc ? rc : 1;
+}

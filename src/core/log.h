@@ -19,6 +19,11 @@ int hc_log_parse_level(const char *name);
 void hc_log(hc_log_level level, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)));
 
+/* A tool's exit status once stdout is flushed: rc, or 1 (with an error
+ * line) when stdout lost what was written to it (a full disk, a closed
+ * pipe), so that lost output never exits 0. */
+int hc_stdout_status(int rc);
+
 #define hc_error(...) hc_log(HC_LOG_ERROR, __VA_ARGS__)
 #define hc_warn(...) hc_log(HC_LOG_WARN, __VA_ARGS__)
 #define hc_info(...) hc_log(HC_LOG_INFO, __VA_ARGS__)

@@ -104,20 +104,13 @@ static int run(hc_fuse_options *o) {
 
 /* Whatever went to stdout (JSON lines, --report -) and was lost is lost
  * output: exit status 1 unless the run already failed. */
-static int check_stdout(int rc) {
-  if (fflush(stdout) == 0 && !ferror(stdout))
-    return rc;
-  fprintf(stderr, "hullcast-fuse: error: stdout: write failed\n");
-  return rc ? rc : 1;
-}
-
 int main(int argc, char **argv) {
   hc_log_set_program("hullcast-fuse");
   signal(SIGXFSZ, SIG_IGN); /* a write past ulimit -f fails, named */
   hc_heap_retain();         /* per-frame buffers keep their pages */
   for (int i = 1; i < argc; i++)
     if (!strcmp(argv[i], "--masks") || !strncmp(argv[i], "--masks=", 8))
-      return check_stdout(hc_fuse_offline_main(argc, argv));
+      return hc_stdout_status(hc_fuse_offline_main(argc, argv));
   hc_fuse_options fo;
   hc_fuse_options_defaults(&fo);
   struct option *o = long_options();
@@ -138,5 +131,5 @@ int main(int argc, char **argv) {
     rc = run(&fo);
   }
   hc_fuse_options_release(&fo);
-  return check_stdout(rc);
+  return hc_stdout_status(rc);
 }

@@ -67,8 +67,8 @@ static int parse(int argc, char **argv, struct option *o, hc_node_config *c,
       char pub[HC_Z85_KEY_LEN + 1];
       if (hc_curve_write_keypair(optarg, pub) != HC_OK)
         exit(fail("gen-key", 1));
-      printf("%s\n", pub);
-      exit(0);
+      printf("%s\n", pub); /* the one copy of the public key */
+      exit(hc_stdout_status(0));
     }
     if (pass == 2 && ch >= O_BASE &&
         hc_node_option(c, o[ch - O_BASE].name, optarg) != HC_OK)
