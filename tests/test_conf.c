@@ -43,10 +43,16 @@ static void test_comments(void **state) {
                              "  # indented comment = 1\n"
                              "#plate = x\n"
                              "loop # a flag\n"
-                             "cpu #x = y\n",
+                             "cpu #x = y\n"
+                             "tag=#7\n"
+                             "note = #gone\n",
                              &s),
                    HC_OK);
-  assert_int_equal(s.n, 5);
+  assert_int_equal(s.n, 7);
+  /* Straight after '=' a '#' is the value's own; after a blank, a
+   * comment (which leaves the setting empty). */
+  assert_string_equal(s.values[5], "#7");
+  assert_string_equal(s.values[6], "");
   assert_string_equal(s.values[0], "/tmp/x/rep#1.json");
   assert_string_equal(s.values[1], "30");
   assert_string_equal(s.values[2], "8");

@@ -18,9 +18,9 @@ static char *trim(char *s) {
 
 /* Cuts s at a comment: '#' at its start or after a space or tab, so that
  * a '#' inside a value ("rep#1.json") is kept. 1 when cut. */
-static int cut_comment(char *s) {
+static int cut_comment(char *s, int after_blank) {
   for (char *p = s; *p; p++)
-    if (*p == '#' && (p == s || is_blank(p[-1]))) {
+    if (*p == '#' && (p == s ? after_blank : is_blank(p[-1]))) {
       *p = '\0';
       return 1;
     }
@@ -31,9 +31,10 @@ static int cut_comment(char *s) {
  * inside kept) or plain (up to a comment). NULL with *why on an
  * unterminated quote or text after the closing one. */
 static char *conf_value(char *v, const char **why) {
+  int spaced = is_blank(*v); /* "key=#x" is the value "#x" */
   v = trim(v);
   if (*v != '"' && *v != '\'') {
-    cut_comment(v);
+    cut_comment(v, spaced);
     return trim(v);
   }
   char *close = strchr(v + 1, *v);
@@ -60,7 +61,7 @@ static hc_status conf_line(const char *path, int no, char *line, char **key,
   char *eq = strchr(line, '=');
   if (eq)
     *eq = '\0';
-  if (cut_comment(line)) /* in the name part: the rest is comment */
+  if (cut_comment(line, 1)) /* in the name part: the rest is comment */
     eq = NULL;
   if (eq) {
     const char *why = NULL;
