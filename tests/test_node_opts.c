@@ -50,11 +50,12 @@ static void test_numbers(void **state) {
   assert_int_equal(hc_node_check(&c), HC_E_INVAL); /* range: the check */
 }
 
-/* --fps 0 or 0.01 < F <= 10000; below, the clock trigger could not pace
- * it, and the message names --fps, not the trigger the node would pick. */
+/* --fps 0 or 0.01 <= F <= 10000, the clock trigger's range (and
+ * hullcast-trigger's); the message names --fps, not the trigger the node
+ * would pick. */
 static void test_fps_range(void **state) {
   (void)state;
-  static const double bad[] = {-1, 0.005, 0.01, 10001};
+  static const double bad[] = {-1, 0.005, 0.0099, 10001};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
     hc_node_config c;
     base(&c);
@@ -63,7 +64,7 @@ static void test_fps_range(void **state) {
     assert_non_null(strstr(hc_last_error(), "--fps"));
     assert_null(strstr(hc_last_error(), "clock"));
   }
-  static const double good[] = {0, 0.02, 30, 10000};
+  static const double good[] = {0, 0.01, 0.02, 30, 10000};
   for (size_t i = 0; i < sizeof good / sizeof good[0]; i++) {
     hc_node_config c;
     base(&c);
@@ -82,6 +83,8 @@ static void test_specs_checked(void **state) {
       {"trigger", "bogus"},
       {"trigger", "clock:nan"},
       {"trigger", "clock:0"},
+      {"trigger", "clock:0.0099"},
+      {"trigger", "clock:10001"},
       {"trigger", "gpiod:gpiochip0:x"},
       {"trigger", "gpiod:gpiochip0:"},
       {"trigger", "gpiod::17"},
@@ -111,6 +114,8 @@ static void test_specs_checked(void **state) {
   static const char *const good[][2] = {
       {"trigger", "counter"},
       {"trigger", "clock:30"},
+      {"trigger", "clock:0.01"}, /* hullcast-trigger's slowest rate too */
+      {"trigger", "clock:10000"},
       {"trigger", "gpiod:gpiochip9:17"},
       {"source", "v4l2:/dev/nonexistent"},
       {"source", "libcamera:0"},

@@ -211,10 +211,10 @@ hc_status hc_node_check(const hc_node_config *c) {
     return hc_fail(HC_E_INVAL, "--source SRC is required");
   if (!c->connect)
     return hc_fail(HC_E_INVAL, "--connect tcp://HOST:PORT is required");
-  /* The clock trigger a paced replay gets needs more than 0.01. */
-  if (!(c->fps == 0 || (c->fps > 0.01 && c->fps <= 10000)))
+  /* A paced replay gets a clock trigger: its range, 0.01..10000. */
+  if (!(c->fps == 0 || (c->fps >= 0.01 && c->fps <= 10000)))
     return hc_fail(HC_E_INVAL,
-                   "--fps %g: 0 (as fast as possible) or above 0.01 up to "
+                   "--fps %g: 0 (as fast as possible) or 0.01 up to "
                    "10000",
                    c->fps);
   if (c->plate && c->plate_frames)
@@ -268,7 +268,7 @@ void hc_node_usage(FILE *to) {
       "synth:DIR\n"
       "  --config FILE          key = value lines, the long option names;\n"
       "                         the command line overrides it\n"
-      "  --fps F                replay pacing, 0.01 < F <= 10000 (0: as fast "
+      "  --fps F                replay pacing, 0.01 <= F <= 10000 (0: as fast "
       "as\n"
       "                         possible)\n"
       "  --loop                 replay: start again at the end\n"
