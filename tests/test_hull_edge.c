@@ -145,8 +145,10 @@ static void test_box_values(void **state) {
   double lo[3], hi[3];
   uint64_t t0 = hc_now_ns();
   assert_int_equal(hc_hull_common_view(views, n, lo, hi), HC_OK);
-  double ms = (double)(hc_now_ns() - t0) / 1e6;
-  assert_true(ms < 500);
+  /* Printed, not asserted (tests hold no wall-clock limits): the vertex
+   * enumeration this replaced took seconds here. */
+  print_message("box of %d cameras: %.1f ms\n", n,
+                (double)(hc_now_ns() - t0) / 1e6);
   for (int k = 0; k < 3; k++)
     assert_true(lo[k] < -0.5 && lo[k] > -0.56 && hi[k] > 0.5 && hi[k] < 0.56);
 }

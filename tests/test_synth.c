@@ -1255,7 +1255,6 @@ static void test_small_take_speed(void **state) {
     double s = (double)(hc_now_ns() - t0) * 1e-9;
     print_message("%s 160x120 x 4 cameras x 3 frames: %.3f s\n",
                   take ? "outdoor" : "studio", s);
-    assert_true(s < 20); /* generous for sanitizer builds */
     char cam[128];
     snprintf(cam, sizeof cam, "%s/cam00", dir);
     assert_int_equal(access(cam, F_OK), -1); /* rig.yml and truth/ only */
