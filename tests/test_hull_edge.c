@@ -287,6 +287,44 @@ static void test_cone_strong_distortion(void **state) {
   hc_grid_release(&g);
 }
 
+/* A pixel checkerboard at 320x240 (38400 loops, 153600 points) in one
+ * camera: its cone is refused, naming the camera and the counts, and the
+ * frame fails in both cores instead of building gigabytes of edges. */
+static void test_outline_limit(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double C[3] = {0, -3, 0.5};
+  cam_at(&views[8], 8, C, origin, 320, 240, 300, up_z);
+  hc_image_release(&masks[8]);
+  assert_int_equal(hc_image_new(&masks[8], 320, 240, 1), HC_OK);
+  for (int y = 0; y < 240; y++)
+    for (int x = 0; x < 320; x++)
+      *hc_image_px(&masks[8], x, y) = (x + y) % 2 ? HC_FG : HC_BG;
+  views[8].mask = &masks[8];
+  double lo[3] = {-0.6, -0.6, -0.6}, hi[3] = {0.6, 0.6, 0.6};
+  hc_cone c;
+  assert_int_equal(hc_cone_build(&c, &views[8], lo, hi, 0.5), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "camera 8"));
+  assert_non_null(strstr(hc_last_error(), "153600 points in 38400 loops"));
+  hc_cone_release(&c);
+  hc_hull_opts o = opts_box(-0.6, -0.6, -0.6, 0.6, 0.6, 0.6);
+  o.cells = 32;
+  for (int core = 0; core < 2; core++) {
+    o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+    hc_hull *h;
+    assert_int_equal(hc_hull_new(&h), HC_OK);
+    hc_hull_stats st;
+    hc_hull_grid g;
+    assert_int_equal(hc_hull_compute(h, views, 9, &o, &g, &st), HC_E_INVAL);
+    hc_hull_free(h);
+  }
+  /* A real outline stays far below the limits. */
+  assert_int_equal(hc_cone_build(&c, &views[0], lo, hi, 0.5), HC_OK);
+  assert_true(c.raw_points > 100 && c.raw_points < HC_CONE_MAX_POINTS / 100);
+  hc_cone_release(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_box_values),
@@ -295,6 +333,7 @@ int main(void) {
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
+      cmocka_unit_test(test_outline_limit),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }

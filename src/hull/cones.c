@@ -587,6 +587,15 @@ hc_status hc_cone_build_from(hc_cone *c, const hc_view *v, const int *rect,
   HC_TRY(hc_trace_loops_in(v->mask, rect, &l));
   c->loops = l.nloops;
   c->raw_points = l.npts;
+  if (l.npts > HC_CONE_MAX_POINTS || l.nloops > HC_CONE_MAX_LOOPS) {
+    hc_loops_release(&l); /* before the cores spend memory on it */
+    c->sees = 0;
+    return hc_fail(HC_E_INVAL,
+                   "camera %d: silhouette outline of %d points in %d loops "
+                   "(at most %d points, %d loops): a noisy mask?",
+                   v->id, c->raw_points, c->loops, HC_CONE_MAX_POINTS,
+                   HC_CONE_MAX_LOOPS);
+  }
   hc_status s = cone_loops(c, v, &l, tol_px, zn, zf,
                            parts & HC_CONE_TRIANGLES ? HC_CONE_SLABS : 0);
   hc_loops_release(&l);

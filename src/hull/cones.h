@@ -38,7 +38,16 @@ typedef struct hc_cone {
   int *band_seg;
 } hc_cone;
 
-/* Builds camera v's cone over the box lo..hi (world). */
+/* The most outline a camera may have, as traced (before simplification):
+ * a real actor at 1080p traces a few thousand points in a few dozen
+ * loops, so 200k points / 20k loops is ample; a noise-like mask (a pixel
+ * checkerboard at 320x240: 153600 points in 38400 loops) would cost the
+ * cores gigabytes, and its camera fails the frame instead. */
+#define HC_CONE_MAX_POINTS 200000
+#define HC_CONE_MAX_LOOPS 20000
+
+/* Builds camera v's cone over the box lo..hi (world); HC_E_INVAL when the
+ * silhouette's outline exceeds HC_CONE_MAX_POINTS or HC_CONE_MAX_LOOPS. */
 hc_status hc_cone_build(hc_cone *c, const hc_view *v, const double lo[3],
                         const double hi[3], double tol_px);
 void hc_cone_release(hc_cone *c);
