@@ -287,6 +287,53 @@ static void test_cone_strong_distortion(void **state) {
   hc_grid_release(&g);
 }
 
+/* Inside nodes of the grid's plane of columns iu where a and b differ. */
+static long plane_diff(const hc_hull_grid *a, const hc_hull_grid *b, int iu) {
+  long d = 0;
+  for (int iw = 1; iw < a->n[a->w] - 1; iw++)
+    for (int k = 1; k < a->n[a->axis] - 1; k++)
+      d += hc_grid_inside(a, iu, iw, k) != hc_grid_inside(b, iu, iw, k);
+  return d;
+}
+
+/* A camera straight above, principal point on a pixel crack (72 wide):
+ * the grid's columns at x = 0 all project onto the crack, so their ray
+ * planes hold every outline edge along it. A sphere mask with 5 % of its
+ * pixels flipped (fixed seed) gives many such edges. Carving puts a point
+ * on the crack into the pixel at +x; the image core breaks the tie the
+ * same way for every edge (it lost or doubled crossings: 23 of the
+ * plane's nodes differed, now 2: ties at single nodes). */
+static void test_rays_in_edge_planes(void **state) {
+  (void)state;
+  double C[3] = {0, 0, 3};
+  cam_at(&views[0], 0, C, origin, 72, 49, 60, up_y);
+  sphere_mask(&masks[0], &views[0], origin, 0.6);
+  unsigned long r = 5;
+  for (int y = 0; y < 49; y++)
+    for (int x = 0; x < 72; x++) {
+      r = r * 6364136223846793005ul + 1442695040888963407ul;
+      if ((r >> 33) % 100 < 5)
+        *hc_image_px(&masks[0], x, y) ^= HC_FG ^ HC_BG;
+    }
+  views[0].mask = &masks[0];
+  hc_hull_opts o = opts_box(-0.8, -0.8, -2, 0.8, 0.8, 2);
+  o.cells = 48;
+  hc_hull_grid g, ref;
+  compute(1, &o, &g);
+  assert_int_equal(hc_grid_setup(&ref, o.lo, o.hi, o.cells, 0), HC_OK);
+  assert_int_equal(hc_carve(views, 1, &ref, 1), HC_OK);
+  assert_int_equal(g.axis, 2);
+  int iu = (int)lround(-g.origin[g.u] / g.voxel);
+  double X[3];
+  hc_grid_node(&g, iu, 1, 0, X);
+  assert_true(X[0] == 0);
+  long d = plane_diff(&g, &ref, iu);
+  print_message("image core: %ld nodes of the x = 0 plane differ\n", d);
+  assert_true(d <= 10);
+  hc_grid_release(&ref);
+  hc_grid_release(&g);
+}
+
 /* A pixel checkerboard at 320x240 (38400 loops, 153600 points) in one
  * camera: its cone is refused, naming the camera and the counts, and the
  * frame fails in both cores instead of building gigabytes of edges. */
@@ -334,6 +381,7 @@ int main(void) {
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
       cmocka_unit_test(test_outline_limit),
+      cmocka_unit_test(test_rays_in_edge_planes),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }

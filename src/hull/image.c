@@ -23,6 +23,7 @@ typedef struct {
   int axis_front_up;    /* z_cam grows along the axis */
   int axis_carved;      /* the axis direction's image point is carved */
   int maxbin;           /* edges in the fullest bin */
+  double gx[2], gy[2];  /* u, w parts of R^T x_img and R^T y_img (im_tie) */
   int *start;           /* nbin + 1 offsets into e */
   im_edge *e;
 } im_cam;
@@ -140,6 +141,8 @@ static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
   if (!cone->sees || cone->nseg == 0)
     return HC_OK; /* keeps everything: skipped */
   c->cu = v->C[g->u], c->cw = v->C[g->w], c->ca = v->C[g->axis];
+  c->gx[0] = v->R[g->u], c->gx[1] = v->R[g->w];
+  c->gy[0] = v->R[3 + g->u], c->gy[1] = v->R[3 + g->w];
   /* z_cam along +axis: the line leaves the view sideways at t -> -inf
    * (or where z_cam -> 0+) when z grows with t, else at t > 0. */
   c->outward_up = v->R[6 + g->axis] < 0;
@@ -223,6 +226,17 @@ static void im_sort(double *x, int n) {
   }
 }
 
+/* The side of the ray's plane given to an outline point exactly on it
+ * (simulation of simplicity): the ray's image is moved by (+e, +e^2),
+ * as hc_view_vote and hc_cone_keeps move a point on a pixel crack to +x,
+ * then +y. Per ray and camera, and the same for both ends of every edge,
+ * so a closed loop is still crossed an even number of times. */
+static int im_tie(const im_cam *c, double qu, double qw) {
+  double dx = qu * c->gx[1] - qw * c->gx[0]; /* d(q x a) / dx_img */
+  double dy = qu * c->gy[1] - qw * c->gy[0];
+  return dx < 0 || (dx == 0 && dy < 0);
+}
+
 /* Crossings of camera c's edges with the ray at (ou, ow) (node units
  * along the axis, from the grid's origin) into k; returns their count. */
 static int im_cross(const im_cam *c, const hc_hull_grid *g, double ou,
@@ -230,6 +244,7 @@ static int im_cross(const im_cam *c, const hc_hull_grid *g, double ou,
   double qu = ou - c->cu, qw = ow - c->cw, q2 = qu * qu + qw * qw;
   int b = im_bin(c, im_angle(c, qu, qw)), m = 0;
   double iv = 1 / g->voxel, c0 = c->ca - g->origin[g->axis];
+  int tie = im_tie(c, qu, qw);
   /* Branch-free: whether a wedge meets the ray is a coin toss per edge,
    * so every edge's crossing is written and counted only when real. */
   for (int i = c->start[b]; i < c->start[b + 1]; i++) {
@@ -241,7 +256,8 @@ static int im_cross(const im_cam *c, const hc_hull_grid *g, double ou,
      * division for both (the (ca - cb) factors cancel). */
     double den =
         ca * (e->bu * qu + e->bw * qw) - cb * (e->au * qu + e->aw * qw);
-    int hit = ((ca > 0) != (cb > 0)) & (den * (ca - cb) > 0);
+    int sa = (ca > 0) | ((ca == 0) & tie), sb = (cb > 0) | ((cb == 0) & tie);
+    int hit = (sa != sb) & (den * (ca - cb) > 0);
     k[m] = (c0 + q2 * (ca * e->ba - cb * e->aa) / den) * iv;
     m += hit;
   }
