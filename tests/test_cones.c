@@ -57,7 +57,8 @@ static void test_empty_silhouette(void **state) {
   assert_true(c.ntri >= 4 * 2); /* at least the 4 border edges, 2 each */
   /* Clipped to the box's depth 4..6 with 5 % margin: 3.8 .. 6.3. */
   for (int i = 1; i < c.nvtx; i++)
-    assert_true(c.vtx[3 * i + 2] > 3.79f && c.vtx[3 * i + 2] < 6.31f);
+    assert_true(c.vtx[3 * i + 2] + c.org[2] > 3.79 &&
+                c.vtx[3 * i + 2] + c.org[2] < 6.31);
   hc_cone_release(&c);
   hc_image_release(&m);
 }

@@ -334,6 +334,51 @@ static void test_rays_in_edge_planes(void **state) {
   hc_grid_release(&g);
 }
 
+/* Columns of a and b whose intervals differ by more than tol (node units)
+ * or in number. */
+static int cols_diff(const hc_hull_grid *a, const hc_hull_grid *b, double tol) {
+  int d = 0;
+  for (int c = 0; c < a->ncols; c++) {
+    int n = a->col[c + 1] - a->col[c], bad = n != b->col[c + 1] - b->col[c];
+    for (int i = 0; !bad && i < 2 * n; i++)
+      bad = fabs(a->end[2 * a->col[c] + i] - b->end[2 * b->col[c] + i]) > tol;
+    d += bad;
+  }
+  return d;
+}
+
+/* The ring moved to (1e5, -2e5, 0): float cone vertices and ray origins
+ * in world coordinates are 0.016 apart there (most of Embree's columns
+ * differed); relative to the box's centre both cores give the intervals
+ * they give at the origin. */
+static void test_far_from_origin(void **state) {
+  (void)state;
+  const double S[3] = {1e5, -2e5, 0};
+  hc_hull_grid g[2][2];
+  for (int far = 0; far < 2; far++) {
+    const double *c = far ? S : origin;
+    ring(c);
+    masks_for(8, c, 0.5);
+    hc_hull_opts o = opts_box(c[0] - 0.6, c[1] - 0.6, c[2] - 0.6, c[0] + 0.6,
+                              c[1] + 0.6, c[2] + 0.6);
+    o.cells = 40;
+    for (int core = 0; core < 2; core++) {
+      o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+      compute(8, &o, &g[far][core]);
+    }
+  }
+  for (int core = 0; core < 2; core++) {
+    assert_int_equal(g[0][core].ncols, g[1][core].ncols);
+    int d = cols_diff(&g[0][core], &g[1][core], 0.01);
+    print_message("core %d: %d of %d columns differ far away\n", core, d,
+                  g[0][core].ncols);
+    assert_true(d <= g[0][core].ncols / 200);
+  }
+  assert_int_equal(cols_diff(&g[1][0], &g[1][1], 0.01), 0);
+  for (int i = 0; i < 4; i++)
+    hc_grid_release(&g[i / 2][i % 2]);
+}
+
 /* A pixel checkerboard at 320x240 (38400 loops, 153600 points) in one
  * camera: its cone is refused, naming the camera and the counts, and the
  * frame fails in both cores instead of building gigabytes of edges. */
@@ -382,6 +427,7 @@ int main(void) {
       cmocka_unit_test(test_cone_strong_distortion),
       cmocka_unit_test(test_outline_limit),
       cmocka_unit_test(test_rays_in_edge_planes),
+      cmocka_unit_test(test_far_from_origin),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }

@@ -453,7 +453,8 @@ static void ray_vertex(hc_cone *c, const hc_view *v, double x, double y,
   double dc[3] = {x * z, y * z, z}, X[3];
   hc_pose_to_world(v->R, v->t, dc, X);
   float *o = c->vtx + 3 * (size_t)c->nvtx++;
-  o[0] = (float)X[0], o[1] = (float)X[1], o[2] = (float)X[2];
+  for (int k = 0; k < 3; k++)
+    o[k] = (float)(X[k] - c->org[k]);
 }
 
 /* Triangles of one simplified loop (points xy[0..n), kept ones marked).
@@ -531,7 +532,7 @@ static hc_status cone_loops(hc_cone *c, const hc_view *v, const hc_loops *l,
     s = hc_fail(HC_E_NOMEM, "camera %d: cone of %d points", v->id, l->npts);
   if (s == HC_OK && seg > 0) {
     for (int k = 0; k < 3; k++)
-      c->vtx[k] = (float)v->C[k];
+      c->vtx[k] = (float)(v->C[k] - c->org[k]);
     c->nvtx = 1;
   }
   double f = fmin(v->K[0], v->K[4]), tol = tol_px / f;
@@ -574,6 +575,8 @@ hc_status hc_cone_build_from(hc_cone *c, const hc_view *v, const int *rect,
                              const double lo[3], const double hi[3],
                              double tol_px, int parts) {
   memset(c, 0, sizeof *c);
+  for (int k = 0; k < 3; k++)
+    c->org[k] = 0.5 * (lo[k] + hi[k]);
   if (!(tol_px > 0 && tol_px < 1))
     return hc_fail(HC_E_INVAL, "cone tolerance %g px: need (0, 1)", tol_px);
   if (!v->mask)

@@ -19,7 +19,9 @@
 #include "view.h"
 
 typedef struct hc_cone {
-  float *vtx;    /* 3 per vertex; vertex 0 is the camera centre */
+  float *vtx;    /* 3 per vertex, world minus org; vertex 0: the centre */
+  double org[3]; /* the box's centre: floats near 0 keep their precision
+                    when the rig lies far from the world origin */
   unsigned *idx; /* 3 per triangle */
   float *normal; /* 3 per triangle, world, towards the carved side */
   int nvtx, ntri;

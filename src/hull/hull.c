@@ -580,6 +580,7 @@ typedef struct {
   const hc_cone *cones;
   int n, part, parts;
   const hc_hull_grid *g;
+  double org[3]; /* the cones' origin (cones.h): rays start relative to it */
   RTCScene scene;
   hc_grid_builder b;
   cast_ctx cc;
@@ -658,9 +659,9 @@ static void cast_packet(cast_job *j, int iw, int iu0, int cnt) {
     double X[3];
     hc_grid_node(g, iu0 + (i < cnt ? i : 0), iw, 0, X);
     valid[i] = i < cnt ? -1 : 0;
-    rh.ray.org_x[i] = (float)X[0];
-    rh.ray.org_y[i] = (float)X[1];
-    rh.ray.org_z[i] = (float)X[2];
+    rh.ray.org_x[i] = (float)(X[0] - j->org[0]);
+    rh.ray.org_y[i] = (float)(X[1] - j->org[1]);
+    rh.ray.org_z[i] = (float)(X[2] - j->org[2]);
     rh.ray.dir_x[i] = g->axis == 0;
     rh.ray.dir_y[i] = g->axis == 1;
     rh.ray.dir_z[i] = g->axis == 2;
@@ -752,6 +753,7 @@ static hc_status cast_all(hc_hull *h, const hc_view *v, const hc_cone *cones,
     jobs[t].v = v, jobs[t].cones = cones, jobs[t].n = n;
     jobs[t].part = t, jobs[t].parts = threads, jobs[t].g = g;
     jobs[t].scene = scene;
+    memcpy(jobs[t].org, cones[0].org, sizeof jobs[t].org); /* one box */
   }
   hc_grid_builder b[HULL_MAX_THREADS];
   if (s == HC_OK) {
