@@ -289,6 +289,136 @@ static void test_cone_strong_distortion(void **state) {
   hc_grid_release(&g);
 }
 
+/* Inside nodes of the grid's plane of columns iu where a and b differ. */
+static long plane_diff(const hc_hull_grid *a, const hc_hull_grid *b, int iu) {
+  long d = 0;
+  for (int iw = 1; iw < a->n[a->w] - 1; iw++)
+    for (int k = 1; k < a->n[a->axis] - 1; k++)
+      d += hc_grid_inside(a, iu, iw, k) != hc_grid_inside(b, iu, iw, k);
+  return d;
+}
+
+/* A camera straight above, principal point on a pixel crack (72 wide):
+ * the grid's columns at x = 0 all project onto the crack, so their ray
+ * planes hold every outline edge along it. A sphere mask with 5 % of its
+ * pixels flipped (fixed seed) gives many such edges. Carving puts a point
+ * on the crack into the pixel at +x; the image core breaks the tie the
+ * same way for every edge (it lost or doubled crossings: 23 of the
+ * plane's nodes differed, now 2: ties at single nodes). */
+static void test_rays_in_edge_planes(void **state) {
+  (void)state;
+  double C[3] = {0, 0, 3};
+  cam_at(&views[0], 0, C, origin, 72, 49, 60, up_y);
+  sphere_mask(&masks[0], &views[0], origin, 0.6);
+  unsigned long r = 5;
+  for (int y = 0; y < 49; y++)
+    for (int x = 0; x < 72; x++) {
+      r = r * 6364136223846793005ul + 1442695040888963407ul;
+      if ((r >> 33) % 100 < 5)
+        *hc_image_px(&masks[0], x, y) ^= HC_FG ^ HC_BG;
+    }
+  views[0].mask = &masks[0];
+  hc_hull_opts o = opts_box(-0.8, -0.8, -2, 0.8, 0.8, 2);
+  o.cells = 48;
+  hc_hull_grid g, ref;
+  compute(1, &o, &g);
+  assert_int_equal(hc_grid_setup(&ref, o.lo, o.hi, o.cells, 0), HC_OK);
+  assert_int_equal(hc_carve(views, 1, &ref, 1), HC_OK);
+  assert_int_equal(g.axis, 2);
+  int iu = (int)lround(-g.origin[g.u] / g.voxel);
+  double X[3];
+  hc_grid_node(&g, iu, 1, 0, X);
+  assert_true(X[0] == 0);
+  long d = plane_diff(&g, &ref, iu);
+  print_message("image core: %ld nodes of the x = 0 plane differ\n", d);
+  assert_true(d <= 10);
+  hc_grid_release(&ref);
+  hc_grid_release(&g);
+}
+
+/* Columns of a and b whose intervals differ by more than tol (node units)
+ * or in number. */
+static int cols_diff(const hc_hull_grid *a, const hc_hull_grid *b, double tol) {
+  int d = 0;
+  for (int c = 0; c < a->ncols; c++) {
+    int n = a->col[c + 1] - a->col[c], bad = n != b->col[c + 1] - b->col[c];
+    for (int i = 0; !bad && i < 2 * n; i++)
+      bad = fabs(a->end[2 * a->col[c] + i] - b->end[2 * b->col[c] + i]) > tol;
+    d += bad;
+  }
+  return d;
+}
+
+/* The ring moved to (1e5, -2e5, 0): float cone vertices and ray origins
+ * in world coordinates are 0.016 apart there (most of Embree's columns
+ * differed); relative to the box's centre both cores give the intervals
+ * they give at the origin. */
+static void test_far_from_origin(void **state) {
+  (void)state;
+  const double S[3] = {1e5, -2e5, 0};
+  hc_hull_grid g[2][2];
+  for (int far = 0; far < 2; far++) {
+    const double *c = far ? S : origin;
+    ring(c);
+    masks_for(8, c, 0.5);
+    hc_hull_opts o = opts_box(c[0] - 0.6, c[1] - 0.6, c[2] - 0.6, c[0] + 0.6,
+                              c[1] + 0.6, c[2] + 0.6);
+    o.cells = 40;
+    for (int core = 0; core < 2; core++) {
+      o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+      compute(8, &o, &g[far][core]);
+    }
+  }
+  for (int core = 0; core < 2; core++) {
+    assert_int_equal(g[0][core].ncols, g[1][core].ncols);
+    int d = cols_diff(&g[0][core], &g[1][core], 0.01);
+    print_message("core %d: %d of %d columns differ far away\n", core, d,
+                  g[0][core].ncols);
+    assert_true(d <= g[0][core].ncols / 200);
+  }
+  assert_int_equal(cols_diff(&g[1][0], &g[1][1], 0.01), 0);
+  for (int i = 0; i < 4; i++)
+    hc_grid_release(&g[i / 2][i % 2]);
+}
+
+/* A pixel checkerboard at 320x240 (38400 loops, 153600 points) in one
+ * camera: its cone is refused, naming the camera and the counts, and the
+ * frame fails in both cores instead of building gigabytes of edges. */
+static void test_outline_limit(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double C[3] = {0, -3, 0.5};
+  cam_at(&views[8], 8, C, origin, 320, 240, 300, up_z);
+  hc_image_release(&masks[8]);
+  assert_int_equal(hc_image_new(&masks[8], 320, 240, 1), HC_OK);
+  for (int y = 0; y < 240; y++)
+    for (int x = 0; x < 320; x++)
+      *hc_image_px(&masks[8], x, y) = (x + y) % 2 ? HC_FG : HC_BG;
+  views[8].mask = &masks[8];
+  double lo[3] = {-0.6, -0.6, -0.6}, hi[3] = {0.6, 0.6, 0.6};
+  hc_cone c;
+  assert_int_equal(hc_cone_build(&c, &views[8], lo, hi, 0.5), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "camera 8"));
+  assert_non_null(strstr(hc_last_error(), "153600 points in 38400 loops"));
+  hc_cone_release(&c);
+  hc_hull_opts o = opts_box(-0.6, -0.6, -0.6, 0.6, 0.6, 0.6);
+  o.cells = 32;
+  for (int core = 0; core < 2; core++) {
+    o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+    hc_hull *h;
+    assert_int_equal(hc_hull_new(&h), HC_OK);
+    hc_hull_stats st;
+    hc_hull_grid g;
+    assert_int_equal(hc_hull_compute(h, views, 9, &o, &g, &st), HC_E_INVAL);
+    hc_hull_free(h);
+  }
+  /* A real outline stays far below the limits. */
+  assert_int_equal(hc_cone_build(&c, &views[0], lo, hi, 0.5), HC_OK);
+  assert_true(c.raw_points > 100 && c.raw_points < HC_CONE_MAX_POINTS / 100);
+  hc_cone_release(&c);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_box_values),
@@ -297,6 +427,9 @@ int main(void) {
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
+      cmocka_unit_test(test_outline_limit),
+      cmocka_unit_test(test_rays_in_edge_planes),
+      cmocka_unit_test(test_far_from_origin),
   };
   return cmocka_run_group_tests(tests, NULL, teardown);
 }
