@@ -1,5 +1,6 @@
 /* Shared helpers for the cmocka tests: a seeded generator, generated images,
- * an OpenCL runtime on the default (PoCL CPU) device, mask comparison. */
+ * an OpenCL runtime on the default (PoCL CPU) device, mask comparison, and
+ * running the tools (build/bin) from a shell. */
 #ifndef HC_TESTUTIL_H
 #define HC_TESTUTIL_H
 
@@ -9,8 +10,12 @@
 #include <setjmp.h>
 #include <cmocka.h>
 
+#include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include "../src/cl/runtime.h"
 #include "../src/core/image.h"
@@ -92,6 +97,64 @@ static inline void tu_write_text(const char *path, const char *text) {
 static inline void tu_bin_dir(char *out, size_t len) {
   const char *b = getenv("HC_BIN_DIR");
   snprintf(out, len, "%s", b && *b ? b : "build/bin");
+}
+
+/* Absolute path of the tool NAME in tu_bin_dir's folder, into out; 0, or
+ * -1 (with a SKIP line on stderr: the caller skips) when it is missing. */
+static inline int tu_tool_path(char *out, size_t len, const char *name) {
+  char bin[1024], exe[1100];
+  tu_bin_dir(bin, sizeof bin);
+  snprintf(exe, sizeof exe, "%s/%s", bin, name);
+  char *abs = access(exe, X_OK) == 0 ? realpath(exe, NULL) : NULL;
+  int fits = abs && snprintf(out, len, "%s", abs) < (int)len;
+  free(abs);
+  if (!fits) {
+    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+    return -1;
+  }
+  return 0;
+}
+
+/* Runs the printf-formatted command with sh -c (system()); its exit
+ * status, 128 + the signal when it was killed (128 when it could not be
+ * run), -1 (and nothing run) when the command does not fit 4 KiB. */
+__attribute__((format(printf, 1, 2))) static inline int
+tu_shell(const char *fmt, ...) {
+  char cmd[4096];
+  va_list ap;
+  va_start(ap, fmt);
+  int n = vsnprintf(cmd, sizeof cmd, fmt, ap);
+  va_end(ap);
+  if (n < 0 || n >= (int)sizeof cmd) {
+    fprintf(stderr, "tu_shell: command too long: %.80s...\n", cmd);
+    return -1;
+  }
+  int st = system(cmd);
+  if (st != -1 && WIFEXITED(st))
+    return WEXITSTATUS(st);
+  return st != -1 && WIFSIGNALED(st) ? 128 + WTERMSIG(st) : 128;
+}
+
+/* 1 when dir/name (a file a test's command wrote; name alone when dir is
+ * NULL) holds text in its first 64 KiB, else 0; fails the test when the
+ * file cannot be read. */
+static inline int tu_file_has(const char *dir, const char *name,
+                              const char *text) {
+  char path[4200];
+  snprintf(path, sizeof path, "%s%s%s", dir ? dir : "", dir ? "/" : "", name);
+  FILE *f = fopen(path, "r");
+  if (!f) {
+    fail_msg("cannot read %s", path);
+    return 0; /* not reached: fail_msg leaves the test */
+  }
+  char *buf = malloc(65536);
+  assert_non_null(buf);
+  size_t n = fread(buf, 1, 65535, f);
+  fclose(f);
+  buf[n] = '\0';
+  int has = strstr(buf, text) != NULL;
+  free(buf);
+  return has;
 }
 
 /* rm -rf dir (a test's temporary tree); 0 when removed. */
