@@ -7,14 +7,12 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-static char bin[1024], dir[] = "/tmp/hc_benchcli_XXXXXX";
+static char dir[] = "/tmp/hc_benchcli_XXXXXX";
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   char path[1200];
@@ -30,29 +28,15 @@ static int teardown(void **state) {
 /* Exit status of ENV hullcast-bench ARGS; stdout and stderr to dir/out.txt
  * and dir/err.txt; -1 when the binary is missing. */
 static int bench(const char *env, const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-bench", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-bench") != 0)
     return -1;
-  }
-  snprintf(cmd, sizeof cmd,
-           "%s timeout 300 '%s' %s > '%s/out.txt' 2> '%s/err.txt'", env, exe,
-           args, dir, dir);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+  return tu_shell("%s timeout 300 '%s' %s > '%s/out.txt' 2> '%s/err.txt'", env,
+                  exe, args, dir, dir);
 }
 
 static int file_has(const char *name, const char *text) {
-  char path[1200];
-  static char buf[65536];
-  snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, name, text);
 }
 
 /* Numbers with trailing junk, signs, fractions or out of range: exit

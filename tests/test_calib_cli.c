@@ -7,13 +7,12 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/geom/rig_read.h"
 #include "../src/shim/opencv_shim.h"
 
-static char bin[1024], dir[] = "/tmp/hc_calibcli_XXXXXX";
+static char dir[] = "/tmp/hc_calibcli_XXXXXX";
 
 static void in_dir(char *out, size_t len, const char *name) {
   snprintf(out, len, "%s/%s", dir, name);
@@ -22,30 +21,16 @@ static void in_dir(char *out, size_t len, const char *name) {
 /* Exit status of hullcast-calib ARGS run in dir (at most 60 s), stderr to
  * dir/stderr.txt; -1 when the binary is missing. */
 static int calib(const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-calib", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-calib") != 0)
     return -1;
-  }
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd,
-           "cd '%s' && rm -f out.yml && timeout 60 '%s' %s 2> stderr.txt", dir,
-           abs, args);
-  free(abs);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell(
+      "cd '%s' && rm -f out.yml && timeout 60 '%s' %s 2> stderr.txt", dir, exe,
+      args);
 }
 
 static int stderr_has(const char *text) {
-  char path[1200], buf[8192];
-  in_dir(path, sizeof path, "stderr.txt");
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, "stderr.txt", text);
 }
 
 static int out_exists(void) {
@@ -128,7 +113,6 @@ static void test_duplicate_ids(void **state) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   return mkdtemp(dir) ? 0 : -1;
 }
 

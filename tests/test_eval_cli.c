@@ -7,12 +7,11 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/shim/opencv_shim.h"
 
-static char bin[1024], dir[] = "/tmp/hc_evalcli_XXXXXX";
+static char dir[] = "/tmp/hc_evalcli_XXXXXX";
 
 static void make_dir(const char *name) {
   char path[1200];
@@ -33,7 +32,6 @@ static void write_mask(const char *name, int channels, int x0) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   return mkdtemp(dir) ? 0 : -1;
 }
 
@@ -45,29 +43,15 @@ static int teardown(void **state) {
 /* Exit status of hullcast-eval ARGS (run in dir), stdout and stderr to
  * dir/stdout.txt and dir/stderr.txt; -1 when the binary is missing. */
 static int eval(const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-eval", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-eval") != 0)
     return -1;
-  }
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd, "cd '%s' && '%s' %s > stdout.txt 2> stderr.txt",
-           dir, abs, args);
-  free(abs);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("cd '%s' && '%s' %s > stdout.txt 2> stderr.txt", dir, exe,
+                  args);
 }
 
 static int file_has(const char *name, const char *text) {
-  char path[1200], buf[16384];
-  snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, name, text);
 }
 
 /* Two empty folders: nothing pairs up, which the summary says (status 1,
@@ -168,17 +152,13 @@ static void test_stdout_lost(void **state) {
   write_mask("o/a.png", 1, 4);
   make_dir("og");
   write_mask("og/a.png", 1, 3);
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-eval", bin);
-  if (access(exe, X_OK) != 0)
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-eval") != 0)
     skip();
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd,
-           "cd '%s' && '%s' --json o og > /dev/full 2> stderr.txt", dir, abs);
-  free(abs);
-  int st = system(cmd);
-  assert_true(WIFEXITED(st));
-  assert_int_equal(WEXITSTATUS(st), 1);
+  assert_int_equal(
+      tu_shell("cd '%s' && '%s' --json o og > /dev/full 2> stderr.txt", dir,
+               exe),
+      1);
   assert_true(file_has("stderr.txt", "stdout: write failed"));
   assert_int_equal(eval("--json o og"), 0);
 }

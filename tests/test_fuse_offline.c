@@ -20,23 +20,19 @@
 #include "../src/net/take.h"
 #include "../src/shim/opencv_shim.h"
 
-static char bin[1024], dir[] = "/tmp/hc_fuseoff_XXXXXX";
+static char dir[] = "/tmp/hc_fuseoff_XXXXXX";
 static int have_take;
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-synth", bin);
-  if (access(exe, X_OK) != 0)
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-synth") != 0)
     return 0;
-  snprintf(cmd, sizeof cmd,
-           "'%s' studio --frames 1 --cameras 6 --size 160x120 --seed 3 "
-           "--out '%s/T' > /dev/null 2>&1",
-           exe, dir);
-  have_take = system(cmd) == 0;
+  have_take = tu_shell("'%s' studio --frames 1 --cameras 6 --size 160x120 "
+                       "--seed 3 --out '%s/T' > /dev/null 2>&1",
+                       exe, dir) == 0;
   return 0;
 }
 
@@ -44,21 +40,15 @@ static int setup(void **state) {
  * dir/stderr.txt (stdout as ARGS redirect it, else dir/stdout.txt); -1
  * (and the test skips) without the binaries. */
 static int fuse(const char *pre, const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
-  if (!have_take || access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s or hullcast-synth missing (set HC_BIN_DIR)\n",
-            exe);
+  char exe[PATH_MAX];
+  if (!have_take) {
+    fprintf(stderr, "SKIP: no take (hullcast-synth missing or failed)\n");
     return -1;
   }
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd,
-           "cd '%s' && (%s '%s' %s) > stdout.txt "
-           "2> stderr.txt",
-           dir, pre, abs, args);
-  free(abs);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  if (tu_tool_path(exe, sizeof exe, "hullcast-fuse") != 0)
+    return -1;
+  return tu_shell("cd '%s' && (%s '%s' %s) > stdout.txt 2> stderr.txt", dir,
+                  pre, exe, args);
 }
 
 /* Offline: the take's frame 0 masks, more arguments after. */
@@ -69,22 +59,15 @@ static int offline(const char *pre, const char *more) {
   return fuse(pre, args);
 }
 
-static int has(const char *name, const char *text) {
-  char path[1200], buf[16384];
-  snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "r");
-  if (!f)
-    return 0;
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
-}
-
 static int exists(const char *name) {
   char path[1200];
   snprintf(path, sizeof path, "%s/%s", dir, name);
   return access(path, F_OK) == 0;
+}
+
+/* 0 for a missing file too. */
+static int has(const char *name, const char *text) {
+  return exists(name) && tu_file_has(dir, name, text);
 }
 
 /* dir/NAME: a take of `frames` frames of the six cameras' frame 0 masks,

@@ -6,14 +6,13 @@
 #include "testutil.h"
 
 #include <string.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/geom/rig.h"
 #include "../src/hull/mesh.h"
 #include "../src/shim/opencv_shim.h"
 
-static char bin[1024], dir[] = "/tmp/hc_hullcheckcli_XXXXXX";
+static char dir[] = "/tmp/hc_hullcheckcli_XXXXXX";
 
 static void in_dir(char *out, size_t len, const char *name) {
   snprintf(out, len, "%s/%s", dir, name);
@@ -65,7 +64,6 @@ static void write_meshes(void) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   write_rig();
@@ -82,31 +80,16 @@ static int teardown(void **state) {
  * (run in dir, at most 60 s), output to dir/stdout.txt and stderr.txt;
  * -1 when the binary is missing. */
 static int check(const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-hullcheck", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-hullcheck") != 0)
     return -1;
-  }
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd,
-           "cd '%s' && timeout 60 '%s' --rig rig.yml --masks m%%d.png %s "
-           "> stdout.txt 2> stderr.txt",
-           dir, abs, args);
-  free(abs);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("cd '%s' && timeout 60 '%s' --rig rig.yml --masks m%%d.png "
+                  "%s > stdout.txt 2> stderr.txt",
+                  dir, exe, args);
 }
 
 static int file_has(const char *name, const char *text) {
-  char path[1200], buf[8192];
-  in_dir(path, sizeof path, name);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, name, text);
 }
 
 /* nan passed the range check, abc and 12abc read as 0 and 12, 1e5 ran

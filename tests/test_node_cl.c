@@ -9,12 +9,11 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/shim/opencv_shim.h"
 
-static char bin[1024], dir[] = "/tmp/hc_nodecl_XXXXXX";
+static char dir[] = "/tmp/hc_nodecl_XXXXXX";
 
 static void write_png(const char *name, int block) {
   hc_image im;
@@ -31,7 +30,6 @@ static void write_png(const char *name, int block) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   char path[1200];
@@ -54,30 +52,17 @@ static int teardown(void **state) {
 /* Exit status of ENV hullcast-node (one frame of SOURCE, to a port where
  * no host listens) ARGS; stderr to dir/stderr.txt; -1: no binary. */
 static int node(const char *env, const char *source, const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-node", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-node") != 0)
     return -1;
-  }
-  snprintf(cmd, sizeof cmd,
-           "%s timeout 60 '%s' --camera 0 --source '%s' --connect "
-           "tcp://127.0.0.1:1 --plate '%s/plate.png' --max-frames 1 "
-           "--drain-ms 0 %s 2> '%s/stderr.txt'",
-           env, exe, source, dir, args, dir);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("%s timeout 60 '%s' --camera 0 --source '%s' --connect "
+                  "tcp://127.0.0.1:1 --plate '%s/plate.png' --max-frames 1 "
+                  "--drain-ms 0 %s 2> '%s/stderr.txt'",
+                  env, exe, source, dir, args, dir);
 }
 
 static int stderr_has(const char *text) {
-  char path[1200], buf[8192];
-  snprintf(path, sizeof path, "%s/stderr.txt", dir);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, "stderr.txt", text);
 }
 
 /* No platform: the node stops (1) and names --cpu-fallback; with it, the
@@ -118,16 +103,14 @@ static void test_bad_selector(void **state) {
  * 0), while the key pair file is written. */
 static void test_gen_key_stdout_lost(void **state) {
   (void)state;
-  char exe[1100], cmd[4096], key[1200];
-  snprintf(exe, sizeof exe, "%s/hullcast-node", bin);
-  if (access(exe, X_OK) != 0)
+  char exe[PATH_MAX], key[1200];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-node") != 0)
     skip();
   snprintf(key, sizeof key, "%s/host.key", dir);
-  snprintf(cmd, sizeof cmd,
-           "'%s' --gen-key '%s' > /dev/full 2> '%s/stderr.txt'", exe, key, dir);
-  int st = system(cmd);
-  assert_true(WIFEXITED(st));
-  assert_int_equal(WEXITSTATUS(st), 1);
+  assert_int_equal(
+      tu_shell("'%s' --gen-key '%s' > /dev/full 2> '%s/stderr.txt'", exe, key,
+               dir),
+      1);
   assert_true(stderr_has("stdout: write failed"));
   assert_int_equal(access(key, R_OK), 0);
 }

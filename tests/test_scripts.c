@@ -8,28 +8,17 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 static char root[1024], dir[] = "/tmp/hc_scripts_XXXXXX";
 
 /* Exit status of sh -c cmd, stdout and stderr into dir/out.txt. */
 static int run(const char *cmd) {
-  char full[4096];
-  snprintf(full, sizeof full, "(%s) > '%s/out.txt' 2>&1", cmd, dir);
-  int st = system(full);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("(%s) > '%s/out.txt' 2>&1", cmd, dir);
 }
 
 static int out_has(const char *text) {
-  char path[1200], buf[16384];
-  snprintf(path, sizeof path, "%s/out.txt", dir);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, "out.txt", text);
 }
 
 /* An executable shell script dir/name. */

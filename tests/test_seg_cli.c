@@ -8,13 +8,12 @@
 
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include "../src/shim/opencv_shim.h"
 
 enum { W = 64, H = 48 };
-static char bin[1024], dir[] = "/tmp/hc_segcli_XXXXXX";
+static char dir[] = "/tmp/hc_segcli_XXXXXX";
 
 /* A green plate, and frames with a red block at x0 (12 x 24 px: above
  * the default --min-area 200). */
@@ -39,7 +38,6 @@ static void write_text(const char *name) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   if (!mkdtemp(dir))
     return -1;
   const char *sub[] = {"a", "b", "c", "p"};
@@ -71,19 +69,11 @@ static int teardown(void **state) {
 /* Exit status of ENV hullcast-seg --quiet ARGS (run in dir), stdout to
  * dir/stdout.txt; -1 when the binary is missing. */
 static int seg_env(const char *env, const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-seg", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-seg") != 0)
     return -1;
-  }
-  char *abs = realpath(exe, NULL);
-  snprintf(cmd, sizeof cmd,
-           "cd '%s' && %s '%s' --quiet %s > stdout.txt 2> stderr.txt", dir, env,
-           abs, args);
-  free(abs);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("cd '%s' && %s '%s' --quiet %s > stdout.txt 2> stderr.txt",
+                  dir, env, exe, args);
 }
 
 /* The same on the C reference path (--cpu). */
@@ -111,14 +101,7 @@ static int mask_at(const char *name, int x, int y) {
 }
 
 static int file_has(const char *name, const char *text) {
-  char path[1200], buf[8192];
-  snprintf(path, sizeof path, "%s/%s", dir, name);
-  FILE *f = fopen(path, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
+  return tu_file_has(dir, name, text);
 }
 
 /* a/x.png, c/x.png (too small: fails), b/x.png: the failed frame leaves

@@ -6,34 +6,20 @@
 #include "testutil.h"
 
 #include <string.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
-static char bin[1024], err[] = "/tmp/hc_trigcli_XXXXXX";
+static char err[] = "/tmp/hc_trigcli_XXXXXX";
 
 /* Exit status of hullcast-trigger ARGS (at most 20 s), stderr to err;
  * -1 when the binary is missing. */
 static int trig(const char *args) {
-  char exe[1100], cmd[4096];
-  snprintf(exe, sizeof exe, "%s/hullcast-trigger", bin);
-  if (access(exe, X_OK) != 0) {
-    fprintf(stderr, "SKIP: %s missing (set HC_BIN_DIR)\n", exe);
+  char exe[PATH_MAX];
+  if (tu_tool_path(exe, sizeof exe, "hullcast-trigger") != 0)
     return -1;
-  }
-  snprintf(cmd, sizeof cmd, "timeout 20 '%s' %s 2> '%s'", exe, args, err);
-  int st = system(cmd);
-  return WIFEXITED(st) ? WEXITSTATUS(st) : 128;
+  return tu_shell("timeout 20 '%s' %s 2> '%s'", exe, args, err);
 }
 
-static int err_has(const char *text) {
-  char buf[8192];
-  FILE *f = fopen(err, "r");
-  assert_non_null(f);
-  size_t n = fread(buf, 1, sizeof buf - 1, f);
-  fclose(f);
-  buf[n] = '\0';
-  return strstr(buf, text) != NULL;
-}
+static int err_has(const char *text) { return tu_file_has(NULL, err, text); }
 
 /* --log bogus printed only the usage; --chip "" and a name over 64
  * characters exited 1 after trying to open the chip; a rate of 1e-12 Hz
@@ -65,7 +51,6 @@ static void test_bad_options(void **state) {
 
 static int setup(void **state) {
   (void)state;
-  tu_bin_dir(bin, sizeof bin);
   int fd = mkstemp(err);
   if (fd < 0)
     return -1;
