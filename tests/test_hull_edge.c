@@ -289,6 +289,23 @@ static void test_cone_strong_distortion(void **state) {
   hc_grid_release(&g);
 }
 
+/* k1 = -0.2, k2 = 0.018 / 1.001: d r_d / d r dips to -0.001 only near
+ * s = r^2 = 3.34, between two steps of a geometric scan. The fold is
+ * the first root of 1 - 0.6 s + 5 k2 s^2. */
+static void test_fold_narrow(void **state) {
+  (void)state;
+  double k[5] = {-0.2, 0.018 / 1.001, 0, 0, 0};
+  double a = 5 * k[1], b = -0.6;
+  double want = (-b - sqrt(b * b - 4 * a)) / (2 * a);
+  assert_true(fabs(hc_view_fold_r2(k) - want) < 1e-9);
+  double k2[5] = {-0.5, 0.1, 0, 0, 0}; /* 1 - 1.5 s + 0.5 s^2: 1 and 2 */
+  assert_true(fabs(hc_view_fold_r2(k2) - 1) < 1e-12);
+  double k3[5] = {0.1, 0.01, 0, 0, 0}; /* never folds */
+  assert_true(isinf(hc_view_fold_r2(k3)));
+  double k4[5] = {0, 0, 0, 0, -1e-3}; /* 1 - 7e-3 s^3 */
+  assert_true(fabs(hc_view_fold_r2(k4) - cbrt(1 / 7e-3)) < 1e-9);
+}
+
 /* Inside nodes of the grid's plane of columns iu where a and b differ. */
 static long plane_diff(const hc_hull_grid *a, const hc_hull_grid *b, int iu) {
   long d = 0;
@@ -427,6 +444,7 @@ int main(void) {
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
+      cmocka_unit_test(test_fold_narrow),
       cmocka_unit_test(test_outline_limit),
       cmocka_unit_test(test_rays_in_edge_planes),
       cmocka_unit_test(test_far_from_origin),

@@ -27,25 +27,57 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
   return HC_OK;
 }
 
+/* d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2. */
+static double drd(const double *k, double s) {
+  return 1 + s * (3 * k[0] + s * (5 * k[1] + s * 7 * k[4]));
+}
+
+/* The positive roots of a + b s + c s^2 (the critical points of drd),
+ * ascending, into r; returns their count. */
+static int pos_roots2(double a, double b, double c, double r[2]) {
+  int n = 0;
+  if (c == 0) {
+    if (b != 0 && -a / b > 0)
+      r[n++] = -a / b;
+    return n;
+  }
+  double disc = b * b - 4 * a * c;
+  if (disc < 0)
+    return 0;
+  double q = -0.5 * (b + copysign(sqrt(disc), b)); /* no cancellation */
+  double s[2] = {q / c, q != 0 ? a / q : 0};
+  if (s[0] > s[1])
+    q = s[0], s[0] = s[1], s[1] = q;
+  for (int i = 0; i < 2; i++)
+    if (s[i] > 0)
+      r[n++] = s[i];
+  return n;
+}
+
 double hc_view_fold_r2(const double *k) {
-  if (k[0] >= 0 && k[1] >= 0 && k[4] >= 0)
-    return INFINITY; /* d r_d / d r >= 1 everywhere */
-    /* d r_d / d r = 1 + 3 k1 s + 5 k2 s^2 + 7 k3 s^3, s = r^2: its first
-     * root, bracketed on a geometric scan, then bisected. */
-#define HC_DRD(s) (1 + (s) * (3 * k[0] + (s) * (5 * k[1] + (s)*7 * k[4])))
-  double a = 0, b = 1e-4;
-  while (b < 1e8 && HC_DRD(b) > 0)
-    a = b, b *= 1.5;
-  if (!(b < 1e8))
-    return INFINITY;
-  for (int i = 0; i < 80; i++) {
+  if (!(isfinite(k[0]) && isfinite(k[1]) && isfinite(k[4])))
+    return 0;
+  /* drd is monotone between its critical points: the first of 0, those
+   * and a far end where it is not positive brackets the first root
+   * exactly (a narrow dip between steps of a scan is not missed). */
+  double e[4], far = 1e8;
+  int n = pos_roots2(3 * k[0], 10 * k[1], 21 * k[4], e), i = 0;
+  e[n++] = far;
+  double a = 0;
+  while (i < n && drd(k, e[i]) > 0)
+    a = e[i++];
+  if (i == n)
+    return INFINITY; /* never folds within 89.99 degrees */
+  double b = e[i];
+  for (int it = 0; it < 200 && a < b; it++) {
     double m = 0.5 * (a + b);
-    if (HC_DRD(m) > 0)
+    if (m <= a || m >= b)
+      break;
+    if (drd(k, m) > 0)
       a = m;
     else
       b = m;
   }
-#undef HC_DRD
   return a;
 }
 

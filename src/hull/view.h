@@ -30,7 +30,9 @@ hc_status hc_view_from_rig(hc_view *v, const hc_rig_camera *rc,
 void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
                       double *pv);
 /* Squared normalised radius where r (1 + k1 r^2 + k2 r^4 + k3 r^6) stops
- * growing (INFINITY: never); k is OpenCV's k1 k2 p1 p2 k3. */
+ * growing: the first root of its derivative, exactly (INFINITY: never
+ * within 89.99 degrees; 0 for a non-finite k); k is OpenCV's k1 k2 p1 p2
+ * k3. */
 double hc_view_fold_r2(const double *k);
 /* World point -> pixel; 0 when the point is not in front (z_cam <= 0) or
  * lies beyond the distortion's fold (outside the image: no vote). */
