@@ -289,6 +289,78 @@ static void test_cone_strong_distortion(void **state) {
   hc_grid_release(&g);
 }
 
+/* Inside nodes where a and b differ (same grid). */
+static long grid_diff(const hc_hull_grid *a, const hc_hull_grid *b) {
+  long d = 0;
+  for (int iw = 0; iw < a->n[a->w]; iw++)
+    for (int iu = 0; iu < a->n[a->u]; iu++)
+      for (int k = 0; k < a->n[a->axis]; k++)
+        d += hc_grid_inside(a, iu, iw, k) != hc_grid_inside(b, iu, iw, k);
+  return d;
+}
+
+/* Barrel k1 = -0.15, k2 = -0.05 with a small tangential p1 or p2 (as
+ * real calibrations have) at f = 120: the fold's image is no longer a
+ * circle and a few border pixels lay past it, so the image and Embree
+ * cores failed every frame. The border moves in; both agree with
+ * carving. */
+static void test_tangential_border(void **state) {
+  (void)state;
+  static const double p[2][2] = {{0.001, 0}, {0, 0.001}};
+  for (int t = 0; t < 2; t++) {
+    ring(origin);
+    for (int i = 0; i < 8; i++) {
+      views[i].K[0] = views[i].K[4] = 120;
+      double d[5] = {-0.15, -0.05, p[t][0], p[t][1], 0};
+      memcpy(views[i].dist, d, sizeof d);
+      views[i].fold_r2 = hc_view_fold_r2(views[i].dist);
+    }
+    masks_for(8, origin, 0.5);
+    double x, y;
+    for (int i = 0; i <= 64; i++) {
+      double f = i / 64.0;
+      double pu[4] = {-0.5 + f * 160, -0.5 + f * 160, -0.5, 159.5};
+      double pw[4] = {-0.5, 119.5, -0.5 + f * 120, -0.5 + f * 120};
+      for (int k = 0; k < 4; k++)
+        assert_int_equal(hc_view_undistort(&views[0], pu[k], pw[k], &x, &y),
+                         HC_OK);
+    }
+    hc_hull_opts o = opts_box(-0.6, -0.6, -0.6, 0.6, 0.6, 0.6);
+    o.cells = 40;
+    hc_hull_grid g[3];
+    for (int core = 0; core < 2; core++) {
+      o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+      compute(8, &o, &g[core]);
+    }
+    assert_int_equal(hc_grid_setup(&g[2], o.lo, o.hi, 40, 0), HC_OK);
+    assert_int_equal(hc_carve(views, 8, &g[2], 2), HC_OK);
+    long inside = hc_grid_count(&g[2]);
+    assert_true(inside > 1000);
+    for (int core = 0; core < 2; core++)
+      assert_true(grid_diff(&g[core], &g[2]) < inside / 50);
+    for (int i = 0; i < 3; i++)
+      hc_grid_release(&g[i]);
+  }
+}
+
+/* Tangential p1 = 0.01 and no radial fold: the camera-space point (0,
+ * -33.3, 1), 88 degrees off the axis, is past the tangential fold and
+ * would land at the image centre; it is not projected. */
+static void test_project_past_tangential_fold(void **state) {
+  (void)state;
+  double C[3] = {0, 0, 0}, T[3] = {0, 0, 1};
+  cam_at(&views[0], 0, C, T, 160, 120, 150, up_y);
+  views[0].dist[2] = 0.01;
+  views[0].fold_r2 = hc_view_fold_r2(views[0].dist);
+  double xc[3] = {0, -1 / 0.03, 1}, X[3], u, v;
+  for (int k = 0; k < 3; k++)
+    X[k] = views[0].R[k] * xc[0] + views[0].R[3 + k] * xc[1] +
+           views[0].R[6 + k] * xc[2];
+  assert_int_equal(hc_view_project(&views[0], X, &u, &v), 0);
+  double near[3] = {0.1, -0.2, 1};
+  assert_int_equal(hc_view_project(&views[0], near, &u, &v), 1);
+}
+
 /* k1 = -0.2, k2 = 0.018 / 1.001: d r_d / d r dips to -0.001 only near
  * s = r^2 = 3.34, between two steps of a geometric scan. The fold is
  * the first root of 1 - 0.6 s + 5 k2 s^2. */
@@ -444,6 +516,8 @@ int main(void) {
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
+      cmocka_unit_test(test_tangential_border),
+      cmocka_unit_test(test_project_past_tangential_fold),
       cmocka_unit_test(test_fold_narrow),
       cmocka_unit_test(test_outline_limit),
       cmocka_unit_test(test_rays_in_edge_planes),

@@ -97,6 +97,31 @@ void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
   *pv = v->K[4] * yd + v->K[5];
 }
 
+/* The distortion's Jacobian determinant at (x, y) (radial and
+ * tangential), and its entries a b / b d for Newton. */
+static double jacobian(const double *k, double x, double y, double *a,
+                       double *b, double *d) {
+  double r2 = x * x + y * y;
+  double rad = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  double g = 2 * (k[0] + r2 * (2 * k[1] + 3 * r2 * k[4]));
+  *a = rad + g * x * x + 2 * k[2] * y + 6 * k[3] * x;
+  *b = g * x * y + 2 * k[2] * x + 2 * k[3] * y;
+  *d = rad + g * y * y + 6 * k[2] * y + 2 * k[3] * x;
+  return *a * *d - *b * *b;
+}
+
+/* Is (x, y) where the lens maps one to one: inside the radial fold, and
+ * the full model (tangential too) not turned over? Past a tangential
+ * fold a point far off the axis lands back in the image (p1 = 0.01: 88
+ * degrees off it, at the centre); beyond a second fold the quadratic
+ * tangential terms put it far outside the image. */
+static int in_field(const hc_view *v, double x, double y) {
+  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(v->dist);
+  double a, b, d;
+  return x * x + y * y < fold && jacobian(v->dist, x, y, &a, &b, &d) > 0 &&
+         a > 0 && d > 0;
+}
+
 int hc_view_project(const hc_view *v, const double X[3], double *u,
                     double *pv) {
   double Xc[3];
@@ -104,13 +129,34 @@ int hc_view_project(const hc_view *v, const double X[3], double *u,
   if (!(Xc[2] > 0))
     return 0;
   double x = Xc[0] / Xc[2], y = Xc[1] / Xc[2];
-  /* Past the fold the polynomial turns back into the image: such points
-   * lie outside the lens's view. */
-  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(v->dist);
-  if (!(x * x + y * y < fold))
+  if (!in_field(v, x, y))
     return 0;
   hc_view_to_pixel(v, x, y, u, pv);
   return 1;
+}
+
+/* Newton for distort(x, y) = (xd, yd) from (*x, *y); 1 when it converges
+ * to a point of the lens's field. */
+static int newton(const hc_view *v, double xd, double yd, double *x,
+                  double *y) {
+  const double *k = v->dist;
+  double ux = *x, uy = *y;
+  for (int it = 0; it < 30; it++) {
+    double fx, fy, a, b, d;
+    distort(k, ux, uy, &fx, &fy);
+    fx -= xd;
+    fy -= yd;
+    if (fabs(fx) + fabs(fy) < 1e-13 * (1 + fabs(xd) + fabs(yd))) {
+      *x = ux, *y = uy;
+      return in_field(v, ux, uy);
+    }
+    double det = jacobian(k, ux, uy, &a, &b, &d);
+    if (!(det > 1e-9))
+      return 0;
+    ux -= (d * fx - b * fy) / det;
+    uy -= (a * fy - b * fx) / det;
+  }
+  return 0;
 }
 
 hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
@@ -130,27 +176,24 @@ hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
       xd *= rdmax / rd, yd *= rdmax / rd;
   }
   double ux = xd, uy = yd;
-  for (int it = 0; it < 30; it++) {
-    double fx, fy;
-    distort(k, ux, uy, &fx, &fy);
-    fx -= xd;
-    fy -= yd;
-    if (fabs(fx) + fabs(fy) < 1e-13 * (1 + fabs(xd) + fabs(yd))) {
-      *x = ux;
-      *y = uy;
-      return HC_OK;
-    }
-    double r2 = ux * ux + uy * uy;
-    double rad = 1 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
-    double g = 2 * (k[0] + r2 * (2 * k[1] + 3 * r2 * k[4]));
-    double a = rad + g * ux * ux + 2 * k[2] * uy + 6 * k[3] * ux;
-    double b = g * ux * uy + 2 * k[2] * ux + 2 * k[3] * uy;
-    double d = rad + g * uy * uy + 6 * k[2] * uy + 2 * k[3] * ux;
-    double det = a * d - b * b;
-    if (!(det > 1e-9))
-      break;
-    ux -= (d * fx - b * fy) / det;
-    uy -= (a * fy - b * fx) / det;
+  if (newton(v, xd, yd, &ux, &uy)) {
+    *x = ux, *y = uy;
+    return HC_OK;
+  }
+  /* Tangential terms bend the fold's image off the circle: move in along
+   * the ray to the principal point, to the farthest scale that inverts
+   * (the centre always does). */
+  double lo = 0, hi = 1, bx = 0, by = 0;
+  for (int it = 0; it < 40; it++) {
+    double m = 0.5 * (lo + hi), tx = bx, ty = by;
+    if (newton(v, m * xd, m * yd, &tx, &ty))
+      lo = m, bx = tx, by = ty;
+    else
+      hi = m;
+  }
+  if (lo > 0.5) {
+    *x = bx, *y = by;
+    return HC_OK;
   }
   return hc_fail(HC_E_INVAL,
                  "camera %d: distortion cannot be inverted at "

@@ -34,13 +34,17 @@ void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
  * within 89.99 degrees; 0 for a non-finite k); k is OpenCV's k1 k2 p1 p2
  * k3. */
 double hc_view_fold_r2(const double *k);
-/* World point -> pixel; 0 when the point is not in front (z_cam <= 0) or
- * lies beyond the distortion's fold (outside the image: no vote). */
+/* World point -> pixel; 0 when the point is not in front (z_cam <= 0),
+ * lies beyond the radial fold, or where the full distortion (tangential
+ * too) turns over (outside the lens's view: no vote). */
 int hc_view_project(const hc_view *v, const double X[3], double *u, double *pv);
-/* Pixel -> normalised undistorted coordinates (Newton on the distortion).
- * A pixel beyond the image of the radial fold (hc_view_fold_r2) is first
- * moved in radially to just inside it: what lies there is outside the
- * lens's view. HC_E_INVAL where Newton still fails. */
+/* Pixel -> normalised undistorted coordinates (Newton on the distortion),
+ * a point hc_view_project accepts. A pixel beyond the image of the radial
+ * fold (hc_view_fold_r2) is first moved in radially to just inside it;
+ * one that still does not invert (tangential terms bend the fold's
+ * image) moves in towards the principal point to the farthest one that
+ * does: what lies out there is outside the lens's view. HC_E_INVAL where
+ * not even half way out inverts. */
 hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
                             double *y);
 /* 1: kept (inside the silhouette, or no vote), 0: carved away. */
