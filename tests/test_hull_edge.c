@@ -210,6 +210,43 @@ static void test_box_camera_looking_away(void **state) {
   hc_grid_release(&g);
 }
 
+/* Two cameras looking away, each with a foreground block: tested one at
+ * a time, each met the region that still held the other's planes, so
+ * neither was left out and the box (and silently the hull) was empty.
+ * Both are left out; one alone still is, and without strays the box is
+ * the ring's. */
+static void test_box_two_strays(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double rlo[3], rhi[3], lo[3], hi[3];
+  assert_int_equal(hc_hull_common_view(views, 8, rlo, rhi), HC_OK);
+  double C8[3] = {4, 0, 0.5}, T8[3] = {8, 0, 0.5};
+  double C9[3] = {0, 4, 0.5}, T9[3] = {0, 8, 0.5};
+  cam_at(&views[8], 8, C8, T8, 160, 120, 150, up_z);
+  cam_at(&views[9], 9, C9, T9, 160, 120, 150, up_z);
+  for (int c = 8; c < 10; c++) {
+    hc_image_release(&masks[c]);
+    assert_int_equal(hc_image_new(&masks[c], 160, 120, 1), HC_OK);
+    memset(masks[c].data, HC_BG, (size_t)masks[c].stride * 120);
+    for (int y = 40; y < 60; y++)
+      memset(hc_image_px(&masks[c], 50, y), HC_FG, 20);
+    views[c].mask = &masks[c];
+  }
+  for (int n = 9; n <= 10; n++) {
+    assert_int_equal(hc_hull_common_view(views, n, lo, hi), HC_OK);
+    for (int k = 0; k < 3; k++)
+      assert_true(fabs(lo[k] - rlo[k]) < 1e-9 && fabs(hi[k] - rhi[k]) < 1e-9);
+  }
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 48;
+  hc_hull_grid g;
+  compute(10, &o, &g);
+  assert_true(hc_grid_count(&g) > 1000);
+  hc_grid_release(&g);
+}
+
 /* A camera straight above the sphere: the grid's centre column (x = y =
  * 0, a symmetric box with an odd node count) runs through its centre. It
  * projects to one point, the image centre, inside the silhouette: the
@@ -513,6 +550,7 @@ int main(void) {
       cmocka_unit_test(test_box_values),
       cmocka_unit_test(test_box_cropped_camera),
       cmocka_unit_test(test_box_camera_looking_away),
+      cmocka_unit_test(test_box_two_strays),
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),

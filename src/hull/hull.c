@@ -337,22 +337,70 @@ static int gather(const half_space *all, const int *p0, int n,
   return m;
 }
 
-/* With the frusta not meeting: leaves out each camera whose view misses
- * the others' common region (one looking away, or at something else). */
+/* How many other cameras' planes meet camera c's (pairwise regions). */
+static hc_status overlaps(int n, const half_space *all, const int *p0,
+                          half_space *h, region_work *w, int *deg) {
+  for (int c = 0; c < n; c++)
+    for (int d = c + 1; d < n && p0[c + 1] > p0[c]; d++) {
+      if (p0[d + 1] == p0[d])
+        continue;
+      int m = 0;
+      for (int i = p0[c]; i < p0[c + 1]; i++)
+        h[m++] = all[i];
+      for (int i = p0[d]; i < p0[d + 1]; i++)
+        h[m++] = all[i];
+      const poly *r = NULL;
+      HC_TRY(clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r));
+      deg[c] += r->nf > 0, deg[d] += r->nf > 0;
+    }
+  return HC_OK;
+}
+
+/* Cameras in order of their overlaps, most first (ties by index). */
+static void by_overlaps(int n, const int *deg, int *ord) {
+  for (int i = 0; i < n; i++) {
+    int j = i;
+    for (; j > 0 && deg[ord[j - 1]] < deg[i]; j--)
+      ord[j] = ord[j - 1];
+    ord[j] = i;
+  }
+}
+
+/* With the frusta not meeting: the cameras that agree, grown greedily
+ * from those that overlap most (each one that would empty the region
+ * stays out; several strays can hide each other from a one-at-a-time
+ * test). A camera left out whose view still meets the region sees it
+ * and disagrees: it is counted again, and the region is empty. */
 static hc_status drop_strays(const hc_view *v, int n, const half_space *all,
                              const int *p0, half_space *h, region_work *w,
                              signed char *left) {
-  for (int c = 0; c < n; c++) {
-    if (p0[c + 1] == p0[c])
+  int *deg = calloc((size_t)n, sizeof *deg), *ord = malloc(n * sizeof *ord);
+  hc_status s = deg && ord ? overlaps(n, all, p0, h, w, deg)
+                           : hc_fail(HC_E_NOMEM, "common view");
+  const poly *r = NULL;
+  if (s == HC_OK)
+    by_overlaps(n, deg, ord);
+  for (int c = 0; c < n && s == HC_OK; c++)
+    left[c] = p0[c + 1] > p0[c];
+  for (int i = 0; i < n && s == HC_OK; i++) {
+    int c = ord[i], m;
+    if (!left[c])
       continue;
-    const poly *r = NULL;
-    int m = gather(all, p0, n, left, c, h), meets = 1;
-    HC_TRY(clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r));
-    if (r->nf > 0)
-      HC_TRY(view_meets(&v[c], r, w, &meets));
-    left[c] = (signed char)!meets;
+    left[c] = 0, m = gather(all, p0, n, left, -1, h);
+    s = clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r);
+    left[c] = s == HC_OK && r->nf == 0;
   }
-  return HC_OK;
+  if (s == HC_OK)
+    s = clip_all(&w->cube, h, gather(all, p0, n, left, -1, h), w->eps, &w->x,
+                 &w->y, &w->cap, &r);
+  for (int c = 0; c < n && s == HC_OK; c++) {
+    int meets = 0;
+    if (left[c] && r->nf > 0)
+      s = view_meets(&v[c], r, w, &meets);
+    left[c] = (signed char)(left[c] && !meets);
+  }
+  free(deg), free(ord);
+  return s;
 }
 
 static void poly_bounds(const poly *r, double lo[3], double hi[3]) {
