@@ -5,6 +5,7 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../src/core/timing.h"
@@ -245,6 +246,30 @@ static void test_box_two_strays(void **state) {
   compute(10, &o, &g);
   assert_true(hc_grid_count(&g) > 1000);
   hc_grid_release(&g);
+}
+
+/* A camera below the sphere looking sideways, all foreground but a
+ * central hole (its silhouette on every border): the actor may reach
+ * behind it, where it gets no vote, so it must not bound the box with
+ * "in front of me" (that cut the box at x = -0.064). */
+static void test_box_border_camera_no_front(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double rlo[3], rhi[3], lo[3], hi[3];
+  assert_int_equal(hc_hull_common_view(views, 8, rlo, rhi), HC_OK);
+  double C[3] = {0, 0, -1.5}, T[3] = {1, 0, -1.5 + 1.0 / 33};
+  cam_at(&views[8], 8, C, T, 160, 120, 150, up_z);
+  hc_image_release(&masks[8]);
+  assert_int_equal(hc_image_new(&masks[8], 160, 120, 1), HC_OK);
+  for (int y = 0; y < 120; y++)
+    for (int x = 0; x < 160; x++)
+      *hc_image_px(&masks[8], x, y) =
+          abs(x - 80) < 20 && abs(y - 60) < 20 ? HC_BG : HC_FG;
+  views[8].mask = &masks[8];
+  assert_int_equal(hc_hull_common_view(views, 9, lo, hi), HC_OK);
+  for (int k = 0; k < 3; k++)
+    assert_true(fabs(lo[k] - rlo[k]) < 1e-9 && fabs(hi[k] - rhi[k]) < 1e-9);
 }
 
 /* A camera straight above the sphere: the grid's centre column (x = y =
@@ -551,6 +576,7 @@ int main(void) {
       cmocka_unit_test(test_box_cropped_camera),
       cmocka_unit_test(test_box_camera_looking_away),
       cmocka_unit_test(test_box_two_strays),
+      cmocka_unit_test(test_box_border_camera_no_front),
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),

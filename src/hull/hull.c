@@ -290,8 +290,8 @@ static void region_free(region_work *r) {
 
 /* Camera v's half-spaces into h (*k of them): the frustum through its
  * silhouette's rectangle px, less each side where the silhouette touches
- * the image border (the camera cannot bound the actor there: then only
- * "in front"); px NULL: its whole image. */
+ * the image border (the camera cannot bound the actor there, nor in
+ * front: the actor may reach behind it); px NULL: its whole image. */
 static hc_status camera_planes(const hc_view *v, const int *px, half_space *h,
                                int *k) {
   int full[4] = {1, v->width - 2, 1, v->height - 2};
@@ -307,7 +307,9 @@ static hc_status camera_planes(const hc_view *v, const int *px, half_space *h,
     h[n++] = frustum_plane(v, 1, r[2], 1);
   if (p[3] < v->height - 1)
     h[n++] = frustum_plane(v, 1, r[3], -1);
-  if (n < 4)
+  /* A silhouette running off the image may go on behind the camera, where
+   * it gets no vote: then "in front of me" would cut the actor. */
+  if (n == 4)
     h[n++] = front_plane(v);
   *k = n;
   return HC_OK;
