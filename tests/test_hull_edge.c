@@ -5,6 +5,7 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "../src/core/timing.h"
@@ -210,6 +211,67 @@ static void test_box_camera_looking_away(void **state) {
   hc_grid_release(&g);
 }
 
+/* Two cameras looking away, each with a foreground block: tested one at
+ * a time, each met the region that still held the other's planes, so
+ * neither was left out and the box (and silently the hull) was empty.
+ * Both are left out; one alone still is, and without strays the box is
+ * the ring's. */
+static void test_box_two_strays(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double rlo[3], rhi[3], lo[3], hi[3];
+  assert_int_equal(hc_hull_common_view(views, 8, rlo, rhi), HC_OK);
+  double C8[3] = {4, 0, 0.5}, T8[3] = {8, 0, 0.5};
+  double C9[3] = {0, 4, 0.5}, T9[3] = {0, 8, 0.5};
+  cam_at(&views[8], 8, C8, T8, 160, 120, 150, up_z);
+  cam_at(&views[9], 9, C9, T9, 160, 120, 150, up_z);
+  for (int c = 8; c < 10; c++) {
+    hc_image_release(&masks[c]);
+    assert_int_equal(hc_image_new(&masks[c], 160, 120, 1), HC_OK);
+    memset(masks[c].data, HC_BG, (size_t)masks[c].stride * 120);
+    for (int y = 40; y < 60; y++)
+      memset(hc_image_px(&masks[c], 50, y), HC_FG, 20);
+    views[c].mask = &masks[c];
+  }
+  for (int n = 9; n <= 10; n++) {
+    assert_int_equal(hc_hull_common_view(views, n, lo, hi), HC_OK);
+    for (int k = 0; k < 3; k++)
+      assert_true(fabs(lo[k] - rlo[k]) < 1e-9 && fabs(hi[k] - rhi[k]) < 1e-9);
+  }
+  hc_hull_opts o;
+  hc_hull_opts_default(&o);
+  o.cells = 48;
+  hc_hull_grid g;
+  compute(10, &o, &g);
+  assert_true(hc_grid_count(&g) > 1000);
+  hc_grid_release(&g);
+}
+
+/* A camera below the sphere looking sideways, all foreground but a
+ * central hole (its silhouette on every border): the actor may reach
+ * behind it, where it gets no vote, so it must not bound the box with
+ * "in front of me" (that cut the box at x = -0.064). */
+static void test_box_border_camera_no_front(void **state) {
+  (void)state;
+  ring(origin);
+  masks_for(8, origin, 0.5);
+  double rlo[3], rhi[3], lo[3], hi[3];
+  assert_int_equal(hc_hull_common_view(views, 8, rlo, rhi), HC_OK);
+  double C[3] = {0, 0, -1.5}, T[3] = {1, 0, -1.5 + 1.0 / 33};
+  cam_at(&views[8], 8, C, T, 160, 120, 150, up_z);
+  hc_image_release(&masks[8]);
+  assert_int_equal(hc_image_new(&masks[8], 160, 120, 1), HC_OK);
+  for (int y = 0; y < 120; y++)
+    for (int x = 0; x < 160; x++)
+      *hc_image_px(&masks[8], x, y) =
+          abs(x - 80) < 20 && abs(y - 60) < 20 ? HC_BG : HC_FG;
+  views[8].mask = &masks[8];
+  assert_int_equal(hc_hull_common_view(views, 9, lo, hi), HC_OK);
+  for (int k = 0; k < 3; k++)
+    assert_true(fabs(lo[k] - rlo[k]) < 1e-9 && fabs(hi[k] - rhi[k]) < 1e-9);
+}
+
 /* A camera straight above the sphere: the grid's centre column (x = y =
  * 0, a symmetric box with an odd node count) runs through its centre. It
  * projects to one point, the image centre, inside the silhouette: the
@@ -287,6 +349,95 @@ static void test_cone_strong_distortion(void **state) {
   compute(8, &o, &g);
   assert_true(hc_grid_count(&g) > 100);
   hc_grid_release(&g);
+}
+
+/* Inside nodes where a and b differ (same grid). */
+static long grid_diff(const hc_hull_grid *a, const hc_hull_grid *b) {
+  long d = 0;
+  for (int iw = 0; iw < a->n[a->w]; iw++)
+    for (int iu = 0; iu < a->n[a->u]; iu++)
+      for (int k = 0; k < a->n[a->axis]; k++)
+        d += hc_grid_inside(a, iu, iw, k) != hc_grid_inside(b, iu, iw, k);
+  return d;
+}
+
+/* Barrel k1 = -0.15, k2 = -0.05 with a small tangential p1 or p2 (as
+ * real calibrations have) at f = 120: the fold's image is no longer a
+ * circle and a few border pixels lay past it, so the image and Embree
+ * cores failed every frame. The border moves in; both agree with
+ * carving. */
+static void test_tangential_border(void **state) {
+  (void)state;
+  static const double p[2][2] = {{0.001, 0}, {0, 0.001}};
+  for (int t = 0; t < 2; t++) {
+    ring(origin);
+    for (int i = 0; i < 8; i++) {
+      views[i].K[0] = views[i].K[4] = 120;
+      double d[5] = {-0.15, -0.05, p[t][0], p[t][1], 0};
+      memcpy(views[i].dist, d, sizeof d);
+      views[i].fold_r2 = hc_view_fold_r2(views[i].dist);
+    }
+    masks_for(8, origin, 0.5);
+    double x, y;
+    for (int i = 0; i <= 64; i++) {
+      double f = i / 64.0;
+      double pu[4] = {-0.5 + f * 160, -0.5 + f * 160, -0.5, 159.5};
+      double pw[4] = {-0.5, 119.5, -0.5 + f * 120, -0.5 + f * 120};
+      for (int k = 0; k < 4; k++)
+        assert_int_equal(hc_view_undistort(&views[0], pu[k], pw[k], &x, &y),
+                         HC_OK);
+    }
+    hc_hull_opts o = opts_box(-0.6, -0.6, -0.6, 0.6, 0.6, 0.6);
+    o.cells = 40;
+    hc_hull_grid g[3];
+    for (int core = 0; core < 2; core++) {
+      o.core = core ? HC_CORE_EMBREE : HC_CORE_IMAGE;
+      compute(8, &o, &g[core]);
+    }
+    assert_int_equal(hc_grid_setup(&g[2], o.lo, o.hi, 40, 0), HC_OK);
+    assert_int_equal(hc_carve(views, 8, &g[2], 2), HC_OK);
+    long inside = hc_grid_count(&g[2]);
+    assert_true(inside > 1000);
+    for (int core = 0; core < 2; core++)
+      assert_true(grid_diff(&g[core], &g[2]) < inside / 50);
+    for (int i = 0; i < 3; i++)
+      hc_grid_release(&g[i]);
+  }
+}
+
+/* Tangential p1 = 0.01 and no radial fold: the camera-space point (0,
+ * -33.3, 1), 88 degrees off the axis, is past the tangential fold and
+ * would land at the image centre; it is not projected. */
+static void test_project_past_tangential_fold(void **state) {
+  (void)state;
+  double C[3] = {0, 0, 0}, T[3] = {0, 0, 1};
+  cam_at(&views[0], 0, C, T, 160, 120, 150, up_y);
+  views[0].dist[2] = 0.01;
+  views[0].fold_r2 = hc_view_fold_r2(views[0].dist);
+  double xc[3] = {0, -1 / 0.03, 1}, X[3], u, v;
+  for (int k = 0; k < 3; k++)
+    X[k] = views[0].R[k] * xc[0] + views[0].R[3 + k] * xc[1] +
+           views[0].R[6 + k] * xc[2];
+  assert_int_equal(hc_view_project(&views[0], X, &u, &v), 0);
+  double near[3] = {0.1, -0.2, 1};
+  assert_int_equal(hc_view_project(&views[0], near, &u, &v), 1);
+}
+
+/* k1 = -0.2, k2 = 0.018 / 1.001: d r_d / d r dips to -0.001 only near
+ * s = r^2 = 3.34, between two steps of a geometric scan. The fold is
+ * the first root of 1 - 0.6 s + 5 k2 s^2. */
+static void test_fold_narrow(void **state) {
+  (void)state;
+  double k[5] = {-0.2, 0.018 / 1.001, 0, 0, 0};
+  double a = 5 * k[1], b = -0.6;
+  double want = (-b - sqrt(b * b - 4 * a)) / (2 * a);
+  assert_true(fabs(hc_view_fold_r2(k) - want) < 1e-9);
+  double k2[5] = {-0.5, 0.1, 0, 0, 0}; /* 1 - 1.5 s + 0.5 s^2: 1 and 2 */
+  assert_true(fabs(hc_view_fold_r2(k2) - 1) < 1e-12);
+  double k3[5] = {0.1, 0.01, 0, 0, 0}; /* never folds */
+  assert_true(isinf(hc_view_fold_r2(k3)));
+  double k4[5] = {0, 0, 0, 0, -1e-3}; /* 1 - 7e-3 s^3 */
+  assert_true(fabs(hc_view_fold_r2(k4) - cbrt(1 / 7e-3)) < 1e-9);
 }
 
 /* Inside nodes of the grid's plane of columns iu where a and b differ. */
@@ -424,9 +575,14 @@ int main(void) {
       cmocka_unit_test(test_box_values),
       cmocka_unit_test(test_box_cropped_camera),
       cmocka_unit_test(test_box_camera_looking_away),
+      cmocka_unit_test(test_box_two_strays),
+      cmocka_unit_test(test_box_border_camera_no_front),
       cmocka_unit_test(test_column_through_centre),
       cmocka_unit_test(test_project_past_fold),
       cmocka_unit_test(test_cone_strong_distortion),
+      cmocka_unit_test(test_tangential_border),
+      cmocka_unit_test(test_project_past_tangential_fold),
+      cmocka_unit_test(test_fold_narrow),
       cmocka_unit_test(test_outline_limit),
       cmocka_unit_test(test_rays_in_edge_planes),
       cmocka_unit_test(test_far_from_origin),
