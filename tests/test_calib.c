@@ -244,6 +244,17 @@ static void test_rig_read(void **state) {
   assert_int_equal(hc_rig_write(path, w, 2), HC_OK);
   assert_int_equal(hc_rig_load(path, &r, &n), HC_E_FORMAT);
   assert_non_null(strstr(hc_last_error(), "'R'"));
+  /* A coefficient of 1e308 is finite, but the fold search's polynomial
+   * overflowed on it and gave a camera that never votes. */
+  w[1].R[1] /= 1.01;
+  w[1].dist[1] = 1e308;
+  assert_int_equal(hc_rig_write(path, w, 2), HC_OK);
+  assert_int_equal(hc_rig_load(path, &r, &n), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "'distortion' coefficient 1"));
+  w[1].dist[1] = -HC_RIG_MAX_DISTORTION; /* the limit itself is allowed */
+  assert_int_equal(hc_rig_write(path, w, 2), HC_OK);
+  assert_int_equal(hc_rig_load(path, &r, &n), HC_OK);
+  free(r);
   const char *bad = write_file("m.yml", "%YAML:1.0\n---\ncameras:\n   -\n"
                                         "      id: 9\n      model: fisheye\n");
   assert_int_equal(hc_rig_load(bad, &r, &n), HC_E_FORMAT);

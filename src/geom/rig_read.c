@@ -66,6 +66,14 @@ hc_status hc_rig_validate(const hc_rig_camera *c) {
   if (!all_finite(c->dist, 5))
     return hc_fail(HC_E_FORMAT, "camera %d: field 'distortion' not finite",
                    c->id);
+  /* Real lenses stay far below this; beyond it the fold search's
+   * polynomial overflows (a fold at 0: a camera that never votes). */
+  for (int i = 0; i < 5; i++)
+    if (fabs(c->dist[i]) > HC_RIG_MAX_DISTORTION)
+      return hc_fail(HC_E_FORMAT,
+                     "camera %d: field 'distortion' coefficient %d is %g "
+                     "(at most %g in size)",
+                     c->id, i, c->dist[i], HC_RIG_MAX_DISTORTION);
   HC_TRY(check_R(c));
   if (!all_finite(c->t, 3))
     return hc_fail(HC_E_FORMAT, "camera %d: field 't' not finite", c->id);
