@@ -28,7 +28,8 @@ static void usage(FILE *f) {
          "                e.g. gpiochip0\n"
          "  --line N      line offset on the chip (e.g. 17)\n"
          "  --rate HZ     pulses per second, 0.01..10000 (default 30)\n"
-         "  --duty D      high fraction of a period, 0..1 (default 0.5)\n"
+         "  --duty D      high fraction of a period, above 0, below 1\n"
+         "                (default 0.5)\n"
          "  --count N     pulses to send, 0: until SIGINT/SIGTERM (default 0)\n"
          "  --log LEVEL   error|warn|info|debug (default info)\n"
          "Start the nodes first: they number frames from the first edge.\n");

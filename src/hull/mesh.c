@@ -45,7 +45,7 @@ void hc_mesh_release(hc_mesh *m) {
   memset(m, 0, sizeof *m);
 }
 
-/* A mesh over a regular file (or a new one) goes to a fresh PATH.XXXXXX
+/* A mesh over a regular file (or a new one) goes to a fresh PATH.PID.N.tmp
  * beside it, with the old file's mode, and is renamed over PATH only when
  * complete: a full disk or ulimit -f never leaves a truncated mesh under
  * the real name, and a reader never sees one half written (a crash may
