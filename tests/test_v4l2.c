@@ -54,6 +54,7 @@ static struct fake {
   uint32_t req_fourcc, req_w, req_h;
   uint32_t fourcc, w, h, bpl, size;
   unsigned give_bufs, nbufs;
+  unsigned raise_bufs; /* REQBUFS answers with this many, more than asked */
   uint8_t *mem[FAKE_MAXBUF];
   int queue[64], qhead, qtail, queued[FAKE_MAXBUF];
   int qlog[64], nqlog, dqlog[64], ndqlog;
@@ -207,7 +208,9 @@ static int fake_reqbufs(struct v4l2_requestbuffers *rb) {
   fake_free_bufs();
   if (rb->count == 0)
     return 0;
-  rb->count = F.give_bufs < rb->count ? F.give_bufs : rb->count;
+  rb->count = F.raise_bufs              ? F.raise_bufs
+              : F.give_bufs < rb->count ? F.give_bufs
+                                        : rb->count;
   F.nbufs = rb->count;
   for (unsigned i = 0; i < F.nbufs; i++)
     F.mem[i] = calloc(1, F.size);
@@ -665,6 +668,19 @@ static void test_buffer_counts(void **state) {
   F.give_bufs = 1;
   assert_int_equal(open_st(), HC_E_IO);
   assert_non_null(strstr(hc_last_error(), "1 buffers"));
+  /* REQBUFS may raise the count (a driver's minimum): 6 for the 4 asked
+   * were refused as "need 2 to 4"; all 6 are used now. */
+  fake_reset();
+  F.raise_bufs = 6;
+  s = open_ok(&o);
+  for (int n = 0; n < 8; n++) {
+    uint64_t ts;
+    int eof;
+    assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_OK);
+    assert_int_equal(F.dqlog[n], n % 6);
+  }
+  hc_image_release(&im);
+  hc_source_close(s);
 }
 
 /* EINTR from poll and EAGAIN from DQBUF are retried; a frame flagged

@@ -37,7 +37,7 @@ typedef struct {
   hc_pixlayout layout;
   int width, height;
   size_t stride, min_bytes;
-  v4l2_map bufs[V4L2_WANT_BUFFERS];
+  v4l2_map bufs[VIDEO_MAX_FRAME]; /* REQBUFS may raise the count asked */
   unsigned nbufs;
   int streaming;
   uint64_t frames, bad_frames;
@@ -241,9 +241,9 @@ static hc_status v4l2_map_buffers(v4l2_src *v) {
   rb.memory = V4L2_MEMORY_MMAP;
   if (v4l2_xioctl(v->fd, VIDIOC_REQBUFS, &rb) < 0)
     return v4l2_err(v, "VIDIOC_REQBUFS (mmap)");
-  if (rb.count < V4L2_MIN_BUFFERS || rb.count > V4L2_WANT_BUFFERS)
+  if (rb.count < V4L2_MIN_BUFFERS || rb.count > VIDEO_MAX_FRAME)
     return hc_fail(HC_E_IO, "%s: driver gave %u buffers (need %d to %d)",
-                   v->dev, rb.count, V4L2_MIN_BUFFERS, V4L2_WANT_BUFFERS);
+                   v->dev, rb.count, V4L2_MIN_BUFFERS, VIDEO_MAX_FRAME);
   for (unsigned i = 0; i < rb.count; i++) {
     struct v4l2_buffer b;
     memset(&b, 0, sizeof b);
