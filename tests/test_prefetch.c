@@ -130,9 +130,37 @@ static void test_bad_depth(void **state) {
   hc_frames_close(f);
 }
 
+/* A file that goes away (or turns unreadable) after the listing is one
+ * bad frame, as a corrupt file is, so a node skips it: it was HC_E_IO,
+ * the status a node stops on. */
+static void test_vanished_file(void **state) {
+  (void)state;
+  hc_frames *f = open_dir();
+  char gone[256];
+  snprintf(gone, sizeof gone, "%s/f01.png", dir);
+  hc_image keep;
+  assert_int_equal(hc_imread(gone, &keep, 3), HC_OK);
+  assert_int_equal(unlink(gone), 0);
+  char name[64];
+  hc_image im = {0};
+  int done = 0;
+  assert_int_equal(hc_frames_next(f, &im, name, sizeof name, &done), HC_OK);
+  hc_image_release(&im);
+  hc_status s = hc_frames_next(f, &im, name, sizeof name, &done);
+  assert_int_equal(s, HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "f01.png"));
+  assert_int_equal(hc_frames_next(f, &im, name, sizeof name, &done), HC_OK);
+  assert_string_equal(name, "f02");
+  hc_image_release(&im);
+  hc_frames_close(f);
+  assert_int_equal(hc_imwrite(gone, &keep), HC_OK); /* for the others */
+  hc_image_release(&keep);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_frames_in_order),
+      cmocka_unit_test(test_vanished_file),
       cmocka_unit_test(test_stop_early),
       cmocka_unit_test(test_bad_depth),
   };

@@ -182,6 +182,9 @@ hc_status hc_frames_next(hc_frames *f, hc_image *img, char *name,
       continue;
     }
     stem(e->path, name, name_len);
-    return hc_imread(e->path, img, 4);
+    hc_status s = hc_imread(e->path, img, 4);
+    /* A file gone or unreadable since the listing is one bad frame (the
+     * next may read), as a corrupt one is, not a failing source. */
+    return s == HC_E_IO ? HC_E_FORMAT : s;
   }
 }
