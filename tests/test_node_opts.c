@@ -5,6 +5,7 @@
 #define _GNU_SOURCE
 #include "testutil.h"
 
+#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -226,6 +227,62 @@ static void test_replay_stop(void **state) {
   hc_source_close(s);
   o.fps = (double)NAN;
   assert_int_equal(hc_source_open(&s, src, &o), HC_E_INVAL);
+  /* The slowest pacing the node's --fps takes opens a replay too (it
+   * was refused there as "fps 0.01 ... out of range"); below, not. */
+  o.fps = 0.01;
+  assert_int_equal(hc_source_open(&s, src, &o), HC_OK);
+  hc_source_close(s);
+  o.fps = 0.0099;
+  assert_int_equal(hc_source_open(&s, src, &o), HC_E_INVAL);
+}
+
+/* A synth take whose camera lacks frame 2 of 0..3 ended its replay after
+ * frame 1 in silence; it still ends there (the frames must stay in step
+ * with the other cameras'), with a warning that names the gap. */
+static void test_synth_gap(void **state) {
+  (void)state;
+  char take[300], cam[320], p[340], log[320];
+  snprintf(take, sizeof take, "%s/take", dir);
+  snprintf(cam, sizeof cam, "%s/cam00", take);
+  assert_int_equal(mkdir(take, 0700), 0);
+  assert_int_equal(mkdir(cam, 0700), 0);
+  const int have[] = {0, 1, 3};
+  hc_image m;
+  assert_int_equal(hc_image_new(&m, 8, 6, 3), HC_OK);
+  memset(m.data, 90, m.stride * 6);
+  for (int i = 0; i < 3; i++) {
+    snprintf(p, sizeof p, "%s/%06d.png", cam, have[i]);
+    assert_int_equal(hc_imwrite(p, &m), HC_OK);
+  }
+  snprintf(p, sizeof p, "%s/plate.png", cam);
+  assert_int_equal(hc_imwrite(p, &m), HC_OK);
+  hc_image_release(&m);
+  snprintf(log, sizeof log, "%s/stderr.txt", dir);
+  fflush(stderr);
+  int saved = dup(2), fd = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  assert_true(saved >= 0 && fd >= 0);
+  dup2(fd, 2);
+  close(fd);
+  hc_source_options o = {0, 0, 0, 0, 0, 0, NULL};
+  hc_source *s;
+  snprintf(p, sizeof p, "synth:%s", take);
+  hc_status st = hc_source_open(&s, p, &o);
+  fflush(stderr);
+  dup2(saved, 2);
+  close(saved);
+  assert_int_equal(st, HC_OK);
+  assert_true(tu_file_has(dir, "stderr.txt", "000002.png missing"));
+  assert_true(tu_file_has(dir, "stderr.txt", "before 1 later frames"));
+  hc_image img = {0};
+  uint64_t ts;
+  int eof = 0, n = 0;
+  while (hc_source_next(s, &img, &ts, &eof) == HC_OK && !eof)
+    n++;
+  assert_int_equal(n, 2);
+  hc_image_release(&img);
+  hc_source_close(s);
+  tu_rm_rf(take);
+  unlink(log);
 }
 
 static int setup(void **state) {
@@ -248,7 +305,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_numbers),       cmocka_unit_test(test_fps_range),
       cmocka_unit_test(test_specs_checked), cmocka_unit_test(test_units),
-      cmocka_unit_test(test_replay_stop),
+      cmocka_unit_test(test_replay_stop),   cmocka_unit_test(test_synth_gap),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

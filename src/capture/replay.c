@@ -4,6 +4,7 @@
  * Paced at opt.fps against the monotonic clock (0: as fast as possible),
  * optionally looping. */
 #define _GNU_SOURCE
+#include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,6 +12,7 @@
 #include <sys/stat.h>
 #include <time.h>
 
+#include "../core/log.h"
 #include "../shim/opencv_shim.h"
 #include "frames.h"
 #include "source.h"
@@ -143,6 +145,26 @@ static hc_status add_path(replay *r, const char *p) {
   return HC_OK;
 }
 
+/* Frames numbered above `after` in camdir (names as fmt's "%06d.png" or
+ * "gt%06d.png"): a gap that would end the replay early. */
+static int frames_after(const char *camdir, int masks, int after) {
+  DIR *d = opendir(camdir);
+  if (!d)
+    return 0;
+  int n = 0;
+  for (struct dirent *e; (e = readdir(d));) {
+    const char *name = e->d_name;
+    if (masks && strncmp(name, "gt", 2) != 0)
+      continue;
+    name += masks ? 2 : 0;
+    char *end;
+    long k = strtol(name, &end, 10);
+    n += end == name + 6 && !strcmp(end, ".png") && k > after;
+  }
+  closedir(d);
+  return n;
+}
+
 /* The camera's frames (or ground-truth masks) of a synth take, in order. */
 static hc_status synth_list(replay *r, const char *dir) {
   char camdir[4096], p[4200];
@@ -155,9 +177,16 @@ static hc_status synth_list(replay *r, const char *dir) {
   for (int i = 0;; i++) {
     snprintf(p, sizeof p, r->opt.masks ? "%s/gt%06d.png" : "%s/%06d.png",
              camdir, i);
-    if (stat(p, &st) != 0)
-      break;
-    HC_TRY(add_path(r, p));
+    if (stat(p, &st) == 0) {
+      HC_TRY(add_path(r, p));
+      continue;
+    }
+    int later = frames_after(camdir, r->opt.masks, i);
+    if (later) /* the frames must stay in step with the other cameras' */
+      hc_warn("%s: %s%06d.png missing: the replay ends there, before %d "
+              "later frames",
+              camdir, r->opt.masks ? "gt" : "", i, later);
+    break;
   }
   if (!r->npaths)
     return hc_fail(HC_E_EMPTY, "%s: no %s", camdir,
@@ -184,7 +213,7 @@ static hc_status replay_setup(replay *r, const char *kind, const char *arg) {
 hc_status hc_source_open_replay(hc_source **out, const char *kind,
                                 const char *arg, const hc_source_options *opt) {
   *out = NULL;
-  if (!(opt->fps == 0 || (opt->fps > 0.01 && opt->fps <= 10000)) ||
+  if (!(opt->fps == 0 || (opt->fps >= 0.01 && opt->fps <= 10000)) ||
       opt->camera < 0 || opt->camera > 99)
     return hc_fail(HC_E_INVAL, "replay: fps %g or camera %d out of range",
                    opt->fps, opt->camera);
