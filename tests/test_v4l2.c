@@ -771,6 +771,31 @@ static void test_stream_errors(void **state) {
   }
 }
 
+/* Frames that all arrive short end in a timeout that says so: it read
+ * "camera stalled or trigger stopped" while the camera streamed. */
+static void test_timeout_names_bad_frames(void **state) {
+  (void)state;
+  const int script[] = {EV_SHORT, EV_SHORT, EV_TIMEOUT};
+  memcpy(F.script, script, sizeof script);
+  F.nscript = 3;
+  hc_source_options o = opts(0, 0);
+  hc_source *s = open_ok(&o);
+  hc_image im = {0};
+  uint64_t ts;
+  int eof;
+  assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "no usable frame"));
+  assert_non_null(strstr(hc_last_error(), "2 arrived short"));
+  /* A good frame clears the count: the next timeout is a plain one. */
+  assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_OK);
+  F.script[F.nscript++] = EV_TIMEOUT;
+  assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_E_IO);
+  assert_non_null(strstr(hc_last_error(), "camera stalled"));
+  hc_image_release(&im);
+  hc_source_close(s);
+  assert_closed();
+}
+
 /* Monotonic driver stamps come back as CLOCK_REALTIME: a frame stamped 3 s
  * ago on the monotonic clock is 3 s before the realtime now. Without a
  * usable stamp the arrival time is used. */
@@ -853,6 +878,7 @@ int main(void) {
       cmocka_unit_test_setup(test_retries_and_bad_frames, setup),
       cmocka_unit_test_setup(test_open_errors, setup),
       cmocka_unit_test_setup(test_stream_errors, setup),
+      cmocka_unit_test_setup(test_timeout_names_bad_frames, setup),
       cmocka_unit_test_setup(test_timestamps, setup),
       cmocka_unit_test_setup(test_size_and_fps, setup),
       cmocka_unit_test_setup(test_bad_arguments, setup),

@@ -8,6 +8,7 @@
 #include "source.h"
 
 #include <errno.h>
+#include <math.h>
 #include <fcntl.h>
 #include <libv4l2.h>
 #include <linux/videodev2.h>
@@ -41,6 +42,7 @@ typedef struct {
   unsigned nbufs;
   int streaming;
   uint64_t frames, bad_frames;
+  uint64_t bad_waiting; /* bad frames since the last good one */
 } v4l2_src;
 
 static const hc_source_ops v4l2_ops;
@@ -218,8 +220,17 @@ static void v4l2_set_fps(v4l2_src *v, double fps) {
   }
   p.parm.capture.timeperframe.numerator = 1000;
   p.parm.capture.timeperframe.denominator = (uint32_t)(fps * 1000.0 + 0.5);
-  if (v4l2_xioctl(v->fd, VIDIOC_S_PARM, &p) < 0)
+  if (v4l2_xioctl(v->fd, VIDIOC_S_PARM, &p) < 0) {
     hc_warn("%s: VIDIOC_S_PARM %.3g fps: %s", v->dev, fps, strerror(errno));
+    return;
+  }
+  /* The driver answers with the rate it grants (a UVC camera may give 5
+   * fps in YUYV at 1080p for 30 asked): say so when it is not the one
+   * asked for. */
+  const struct v4l2_fract *t = &p.parm.capture.timeperframe;
+  double got = t->numerator ? (double)t->denominator / t->numerator : 0;
+  if (got > 0 && fabs(got - fps) > 0.01 * fps)
+    hc_warn("%s: asked for %.3g fps, the camera gives %.3g", v->dev, fps, got);
 }
 
 static hc_status v4l2_queue(v4l2_src *v, unsigned index) {
@@ -320,6 +331,12 @@ static hc_status v4l2_wait(v4l2_src *v, uint64_t deadline) {
     if (pfd.revents & POLLIN)
       return HC_OK;
   }
+  if (v->bad_waiting) /* frames came, but none that could be used */
+    return hc_fail(HC_E_IO,
+                   "%s: no usable frame within %d ms: %llu arrived short "
+                   "or flagged as errors (size or format not the camera's?)",
+                   v->dev, hc_capture_frame_timeout_ms(),
+                   (unsigned long long)v->bad_waiting);
   return hc_fail(HC_E_IO,
                  "%s: no frame within %d ms (camera stalled or "
                  "trigger stopped)",
@@ -364,6 +381,7 @@ static hc_status v4l2_next(hc_source *s, hc_image *img, uint64_t *ts_ns,
     if (!v4l2_frame_ok(v, &b)) {
       /* Corrupt or short frame: give it back and wait for the next. */
       v->bad_frames++;
+      v->bad_waiting++;
       hc_debug("%s: dropped a bad frame (%u bytes, flags %#x)", v->dev,
                b.bytesused, b.flags);
       HC_TRY(v4l2_queue(v, b.index));
@@ -376,6 +394,7 @@ static hc_status v4l2_next(hc_source *s, hc_image *img, uint64_t *ts_ns,
     *ts_ns = v4l2_timestamp(&b);
     hc_status q = v4l2_queue(v, b.index);
     v->frames++;
+    v->bad_waiting = 0;
     return st != HC_OK ? st : q;
   }
 }
