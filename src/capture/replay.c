@@ -16,6 +16,7 @@
 #include "../shim/opencv_shim.h"
 #include "frames.h"
 #include "source.h"
+#include "trigger.h"
 
 typedef struct {
   hc_source_options opt;
@@ -213,8 +214,8 @@ static hc_status replay_setup(replay *r, const char *kind, const char *arg) {
 hc_status hc_source_open_replay(hc_source **out, const char *kind,
                                 const char *arg, const hc_source_options *opt) {
   *out = NULL;
-  if (!(opt->fps == 0 || (opt->fps >= 0.01 && opt->fps <= 10000)) ||
-      opt->camera < 0 || opt->camera > 99)
+  if (!(opt->fps == 0 || hc_frame_rate_ok(opt->fps)) || opt->camera < 0 ||
+      opt->camera > 99)
     return hc_fail(HC_E_INVAL, "replay: fps %g or camera %d out of range",
                    opt->fps, opt->camera);
   hc_source *s = calloc(1, sizeof *s);

@@ -102,11 +102,10 @@ typedef struct {
 static hc_status parse_clock(const char *fps_text, trig_spec *t) {
   char *end;
   double fps = strtod(fps_text, &end);
-  /* The range of hullcast-trigger's --rate (HC_PULSE_MIN_RATE). */
-  if (end == fps_text || *end || !(fps >= 0.01 && fps <= 10000))
+  if (end == fps_text || *end || !hc_frame_rate_ok(fps))
     return hc_fail(HC_E_INVAL,
-                   "trigger 'clock:%s': clock:FPS needs 0.01 <= FPS <= 10000",
-                   fps_text);
+                   "trigger 'clock:%s': clock:FPS needs %g <= FPS <= %g",
+                   fps_text, HC_FRAME_RATE_MIN, HC_FRAME_RATE_MAX);
   t->period_ns = (uint64_t)(1e9 / fps + 0.5);
   return HC_OK;
 }

@@ -7,6 +7,15 @@
 
 #include "../core/status.h"
 
+/* Frame rates a rig paces at, one range for every place that takes one
+ * (clock:FPS, a replay's --fps, hullcast-trigger --rate): one frame per
+ * 100 s (far below, deadlines overflow) up to 10 kHz. */
+#define HC_FRAME_RATE_MIN 0.01
+#define HC_FRAME_RATE_MAX 10000.0
+static inline int hc_frame_rate_ok(double hz) {
+  return hz >= HC_FRAME_RATE_MIN && hz <= HC_FRAME_RATE_MAX;
+}
+
 typedef struct hc_trigger hc_trigger;
 
 typedef struct hc_trigger_ops {

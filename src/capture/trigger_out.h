@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "../core/status.h"
+#include "trigger.h" /* HC_FRAME_RATE_MIN/MAX */
 
 typedef struct hc_pulse_config {
   double rate_hz; /* pulses per second */
@@ -14,10 +15,9 @@ typedef struct hc_pulse_config {
   uint64_t count; /* pulses to send; 0: until stopped */
 } hc_pulse_config;
 
-/* Rates from one pulse per 100 s (the slowest the node's clock trigger
- * paces too; far below, deadlines overflow) up to 10 kHz. */
-#define HC_PULSE_MIN_RATE 0.01
-#define HC_PULSE_MAX_RATE 10000.0
+/* The node's frame rates (trigger.h). */
+#define HC_PULSE_MIN_RATE HC_FRAME_RATE_MIN
+#define HC_PULSE_MAX_RATE HC_FRAME_RATE_MAX
 /* Longest gpio chip name (gpiochip0, a path or a label). */
 #define HC_PULSE_CHIP_MAX 64
 

@@ -211,12 +211,11 @@ hc_status hc_node_check(const hc_node_config *c) {
     return hc_fail(HC_E_INVAL, "--source SRC is required");
   if (!c->connect)
     return hc_fail(HC_E_INVAL, "--connect tcp://HOST:PORT is required");
-  /* A paced replay gets a clock trigger: its range, 0.01..10000. */
-  if (!(c->fps == 0 || (c->fps >= 0.01 && c->fps <= 10000)))
+  /* A paced replay gets a clock trigger: its range. */
+  if (!(c->fps == 0 || hc_frame_rate_ok(c->fps)))
     return hc_fail(HC_E_INVAL,
-                   "--fps %g: 0 (as fast as possible) or 0.01 up to "
-                   "10000",
-                   c->fps);
+                   "--fps %g: 0 (as fast as possible) or %g up to %g", c->fps,
+                   HC_FRAME_RATE_MIN, HC_FRAME_RATE_MAX);
   if (c->plate && c->plate_frames)
     return hc_fail(HC_E_INVAL, "give --plate or --plate-frames, not both");
   if (c->plate_frames < 0 || c->plate_frames > 1000)
