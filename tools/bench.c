@@ -269,13 +269,12 @@ typedef struct {
 
 /* One round: the pipeline one frame at a time, MOG2, then two frames in
  * flight, back to back on the same frames, so that each round's ratios
- * compare runs under the same load. */
+ * compare runs under the same load. The second lane is made once, before
+ * the rounds: hc_pipeline_run uses the first lane alone. */
 static hc_status seg_round_run(seg_bench *b, hc_pipeline *pl, hc_image *pair,
                                seg_round *r) {
-  HC_TRY(hc_pipeline_set_lanes(pl, 1));
   HC_TRY(time_pipeline(pl, b->frames, b->n, &b->mask, &r->one));
   r->mog2 = time_mog2(b->frames, b->n, &b->mask);
-  HC_TRY(hc_pipeline_set_lanes(pl, 2));
   HC_TRY(time_lanes(pl, b->frames, b->n, pair, &r->two));
   r->bw = copy_bandwidth();
   return HC_OK;
@@ -347,7 +346,7 @@ static hc_status seg_main(seg_bench *b, hc_pipeline *pl) {
   seg_round r[HC_BENCH_MAX_ROUNDS];
   hc_image pair[2] = {b->mask, {0}};
   HC_TRY(hc_image_new(&pair[1], a->width, a->height, 1));
-  hc_status s = HC_OK;
+  hc_status s = hc_pipeline_set_lanes(pl, 2);
   for (int i = 0; i < a->rounds && s == HC_OK; i++)
     s = seg_round_run(b, pl, pair, &r[i]);
   size_t two_bytes = hc_pipeline_buffer_bytes(pl);
