@@ -649,38 +649,36 @@ static void test_buffer_order(void **state) {
   assert_closed();
 }
 
-/* A driver with memory for 3 buffers works with 3; one is too few. */
-static void test_buffer_counts(void **state) {
-  (void)state;
-  F.give_bufs = 3;
+/* Opens the fake, reads `frames` frames and checks that they came from
+ * the driver's `nbufs` buffers in turn. */
+static void reads_in_turn(int frames, unsigned nbufs) {
   hc_source_options o = opts(0, 0);
   hc_source *s = open_ok(&o);
   hc_image im = {0};
-  for (int n = 0; n < 5; n++) {
+  for (int n = 0; n < frames; n++) {
     uint64_t ts;
     int eof;
     assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_OK);
-    assert_int_equal(F.dqlog[n], n % 3);
+    assert_int_equal(F.dqlog[n], n % (int)nbufs);
   }
   hc_image_release(&im);
   hc_source_close(s);
+}
+
+/* A driver with memory for 3 buffers works with 3; one is too few; one
+ * that raises the 4 asked (a driver's minimum) to 6 was refused as "need
+ * 2 to 4", and all 6 are used now. */
+static void test_buffer_counts(void **state) {
+  (void)state;
+  F.give_bufs = 3;
+  reads_in_turn(5, 3);
   fake_reset();
   F.give_bufs = 1;
   assert_int_equal(open_st(), HC_E_IO);
   assert_non_null(strstr(hc_last_error(), "1 buffers"));
-  /* REQBUFS may raise the count (a driver's minimum): 6 for the 4 asked
-   * were refused as "need 2 to 4"; all 6 are used now. */
   fake_reset();
   F.raise_bufs = 6;
-  s = open_ok(&o);
-  for (int n = 0; n < 8; n++) {
-    uint64_t ts;
-    int eof;
-    assert_int_equal(hc_source_next(s, &im, &ts, &eof), HC_OK);
-    assert_int_equal(F.dqlog[n], n % 6);
-  }
-  hc_image_release(&im);
-  hc_source_close(s);
+  reads_in_turn(8, 6);
 }
 
 /* EINTR from poll and EAGAIN from DQBUF are retried; a frame flagged
