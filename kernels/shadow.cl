@@ -129,35 +129,28 @@ inline float16 shadow_hsum5(float16 a, float16 b) {
   return a + s1 + s2 + s3 + b;
 }
 
-/* 5x5 means of the window inputs of 8 pixels, computed from frame and
- * plate (only blocks with an eligible pixel get here): rows summed top to
- * bottom, divided by 25 (the reference's window_mean). */
-inline hc_rgb8 shadow_means8(__global const uchar *frame,
-                             __global const uchar *plate, int x0, int y,
-                             int width, int height, int pitch, int c123) {
-  float16 s0 = (float16)(0.0f), s1 = (float16)(0.0f);
-  for (int dy = -2; dy <= 2; dy++) {
-    size_t row = (size_t)clamp(y + dy, 0, height - 1) * pitch;
-    float16 f[3], b[3], q[3];
-    shadow_row12(frame, row, x0, width, f);
-    shadow_row12(plate, row, x0, width, b);
-    for (int i = 0; i < 3; i++)
-      q[i] = shadow_input16(f[i], b[i], c123);
-    s0 += shadow_hsum5(q[0], q[1]);
-    s1 += shadow_hsum5(q[1], q[2]);
-  }
-  hc_rgb8 m;
-  m.r = (float8)(s0.s048c, s1.s048c) / 25.0f;
-  m.g = (float8)(s0.s159d, s1.s159d) / 25.0f;
-  m.b = (float8)(s0.s26ae, s1.s26ae) / 25.0f;
-  return m;
+/* Horizontal 5-sums of the window inputs of one window row (image row y,
+ * already clamped) for the 8 pixels x0 .. x0+7: x0 .. x0+3 in *h0, the
+ * rest in *h1, 4 interleaved pixels each. */
+inline void shadow_hrow(__global const uchar *frame,
+                        __global const uchar *plate, int x0, int y, int width,
+                        int pitch, int c123, float16 *h0, float16 *h1) {
+  size_t row = (size_t)y * pitch;
+  float16 f[3], b[3], q[3];
+  shadow_row12(frame, row, x0, width, f);
+  shadow_row12(plate, row, x0, width, b);
+  for (int i = 0; i < 3; i++)
+    q[i] = shadow_input16(f[i], b[i], c123);
+  *h0 = shadow_hsum5(q[0], q[1]);
+  *h1 = shadow_hsum5(q[1], q[2]);
 }
 
 /* ---- decision kernels, one signature; t holds the model's thresholds ---- */
 
-/* A work-item owns HC_SHADOW_BLOCKS = 8 blocks of 8 consecutive pixels of a
- * row, one 64-byte span of the label: so few blocks have an eligible pixel
- * that skipping the others cheaply is most of the work. The host sizes the
+/* A work-item of a per-pixel model (hsv, nrgb) owns HC_SHADOW_BLOCKS = 8
+ * blocks of 8 consecutive pixels of a row, one 64-byte span of the label:
+ * so few blocks have an eligible pixel that skipping the others cheaply is
+ * most of the work. The host sizes the
  * global range by the same number (kernels/shared.h). */
 
 #define SHADOW_DECIDE_ARGS                                                     \
@@ -169,6 +162,10 @@ inline hc_rgb8 shadow_means8(__global const uchar *frame,
  * the complement: exact for "some byte of this ulong", and never misses a
  * 255 byte; a borrow can flag more bytes above a true one). */
 inline ulong8 shadow_maybe255(ulong8 v) {
+  v = ~v;
+  return (v - 0x0101010101010101UL) & ~v & 0x8080808080808080UL;
+}
+inline ulong shadow_maybe255_word(ulong v) {
   v = ~v;
   return (v - 0x0101010101010101UL) & ~v & 0x8080808080808080UL;
 }
@@ -222,20 +219,6 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
     }                                                                          \
   }
 
-/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi).
- * t = (ratio_lo, tau_C, ratio_hi). */
-inline void shadow_rgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
-  SHADOW_BLOCK_BEGIN
-  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 0);
-  float lo = t.s0, tau = t.s1, hi = t.s2;
-  ok &= (m.r >= lo) & (m.r < hi) & (m.g >= lo) & (m.g < hi) & (m.b >= lo) &
-        (m.b < hi);
-  ok &= (fabs(m.r - m.g) < tau) & (fabs(m.r - m.b) < tau) &
-        (fabs(m.g - m.b) < tau);
-  shadow_store8(label, px, lab, ok);
-}
-SHADOW_DECIDE_KERNEL(shadow_rgb_decide, shadow_rgb_block)
-
 /* Eq. 8. t = (beta1, beta2, tau_S, tau_H, sat_for_hue). */
 inline void shadow_hsv_block(SHADOW_DECIDE_ARGS, int x0, int y) {
   SHADOW_BLOCK_BEGIN
@@ -253,19 +236,6 @@ inline void shadow_hsv_block(SHADOW_DECIDE_ARGS, int x0, int y) {
 }
 SHADOW_DECIDE_KERNEL(shadow_hsv_decide, shadow_hsv_block)
 
-/* Eq. 10 on 5x5 mean differences, eq. 9 on the pixel itself.
- * t = (ratio_lo, tau_cand, tau_c1c2c3). */
-inline void shadow_c123_block(SHADOW_DECIDE_ARGS, int x0, int y) {
-  SHADOW_BLOCK_BEGIN
-  ok &= shadow_candidate8(f, hc_load_rgb8(plate, px), t.s0, t.s1);
-  if (!any(ok))
-    return;
-  hc_rgb8 m = shadow_means8(frame, plate, x0, y, width, height, pitch, 1);
-  ok &= (m.r < t.s2) & (m.g < t.s2) & (m.b < t.s2);
-  shadow_store8(label, px, lab, ok);
-}
-SHADOW_DECIDE_KERNEL(shadow_c123_decide, shadow_c123_block)
-
 /* Eqs. 9 and 11: r = R / (R + G + B), b = B / (R + G + B).
  * t = (ratio_lo, tau_cand, tau_r, tau_b). */
 inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
@@ -277,6 +247,125 @@ inline void shadow_nrgb_block(SHADOW_DECIDE_ARGS, int x0, int y) {
   shadow_store8(label, px, lab, ok);
 }
 SHADOW_DECIDE_KERNEL(shadow_nrgb_decide, shadow_nrgb_block)
+
+/* ---- windowed models (rgb, c1c2c3) on tiles ----
+ * A work-item owns 8 pixels of HC_SHADOW_ROWS rows. It finds its eligible
+ * lanes first, then works out the horizontal 5-sums of only the window
+ * rows those need, each once, in a ring of the last five (GREEN_SLOT's
+ * scheme): a block per row recomputed all five of its window rows, so
+ * neighbouring rows repeated most of each other's divisions. */
+
+/* Bit j set for lane j of ok, and back. */
+inline uint shadow_lane_bits(int8 ok) {
+  int8 w = ok & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+  return (uint)(w.s0 | w.s1 | w.s2 | w.s3 | w.s4 | w.s5 | w.s6 | w.s7);
+}
+inline int8 shadow_bits_lanes(uint bits) {
+  return ((int8)((int)bits) & (int8)(1, 2, 4, 8, 16, 32, 64, 128)) != 0;
+}
+
+/* Eligible lanes of row y (SHADOW_BLOCK_BEGIN's test), with c123 also
+ * eq. 9 on the pixel itself (t = (ratio_lo, tau_cand, ...)). */
+inline uint shadow_tile_row_ok(SHADOW_DECIDE_ARGS, int x0, int y, int c123) {
+  size_t px = (size_t)y * pitch + x0;
+  hc_rgb8 f;
+  int8 ok = shadow_eligible8(vload8(0, label + px), ground, frame, &f, px, x0,
+                             width, inside_ground, dark);
+  if (c123 && any(ok))
+    ok &= shadow_candidate8(f, hc_load_rgb8(plate, px), t.s0, t.s1);
+  return shadow_lane_bits(ok);
+}
+
+/* The model's test on the 5x5 means m: eq. 7 with the factors in
+ * [ratio_lo, ratio_hi), t = (ratio_lo, tau_C, ratio_hi); or eq. 10,
+ * t = (ratio_lo, tau_cand, tau_c1c2c3). */
+inline int8 shadow_window_fits(hc_rgb8 m, float8 t, int c123) {
+  if (c123)
+    return (m.r < t.s2) & (m.g < t.s2) & (m.b < t.s2);
+  float lo = t.s0, tau = t.s1, hi = t.s2;
+  int8 ok = (m.r >= lo) & (m.r < hi) & (m.g >= lo) & (m.g < hi) &
+            (m.b >= lo) & (m.b < hi);
+  return ok & (fabs(m.r - m.g) < tau) & (fabs(m.r - m.b) < tau) &
+         (fabs(m.g - m.b) < tau);
+}
+
+/* Output row i - 4 of the tile from the ring: its window rows i - 4 .. i
+ * (slots (i + 1) % 5 ..) summed top to bottom, divided by 25 (the
+ * reference's window_mean; its sum starts at +0, which adds nothing to
+ * these non-negative inputs). */
+inline hc_rgb8 shadow_ring_means(const float16 *h0, const float16 *h1, int i) {
+  float16 s0 = h0[(i + 1) % 5], s1 = h1[(i + 1) % 5];
+  for (int k = 2; k <= 5; k++) {
+    s0 += h0[(i + k) % 5];
+    s1 += h1[(i + k) % 5];
+  }
+  hc_rgb8 m;
+  m.r = (float8)(s0.s048c, s1.s048c) / 25.0f;
+  m.g = (float8)(s0.s159d, s1.s159d) / 25.0f;
+  m.b = (float8)(s0.s26ae, s1.s26ae) / 25.0f;
+  return m;
+}
+
+/* Nonzero unless the tile surely has no foreground pixel in the ground
+ * region: shadow_maybe255 on its label rows (and ground rows), one ulong
+ * each, so that the many empty tiles cost a few loads. */
+inline ulong shadow_tile_maybe(__global const uchar *label,
+                               __global const uchar *ground, int x0, int y0,
+                               int height, int pitch, int inside_ground) {
+  ulong m = 0, g = 0;
+  for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
+    m |= shadow_maybe255_word(
+        *(__global const ulong *)(label + (size_t)(y0 + r) * pitch + x0));
+  if (!m || !inside_ground)
+    return m;
+  for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
+    g |= shadow_maybe255_word(
+        *(__global const ulong *)(ground + (size_t)(y0 + r) * pitch + x0));
+  return g;
+}
+
+inline void shadow_window_tile(SHADOW_DECIDE_ARGS, int c123) {
+  int x0 = (int)get_global_id(0) * HC_PPW;
+  int y0 = (int)get_global_id(1) * HC_SHADOW_ROWS;
+  if (!shadow_tile_maybe(label, ground, x0, y0, height, pitch, inside_ground))
+    return;
+  uint ok[HC_SHADOW_ROWS], act = 0;
+  for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++) {
+    ok[r] = shadow_tile_row_ok(frame, plate, label, ground, width, height,
+                               pitch, inside_ground, dark, t, x0, y0 + r, c123);
+    act |= (uint)(ok[r] != 0) << r;
+  }
+  if (!act)
+    return;
+  /* Window row i is image row y0 - 2 + i (clamped); output row r reads
+   * window rows r .. r + 4. */
+  uint need = act | act << 1 | act << 2 | act << 3 | act << 4;
+  float16 h0[5], h1[5];
+  for (int i = 0; i < HC_SHADOW_ROWS + 4; i++) {
+    if (need >> i & 1)
+      shadow_hrow(frame, plate, x0, clamp(y0 - 2 + i, 0, height - 1), width,
+                  pitch, c123, &h0[i % 5], &h1[i % 5]);
+    int r = i - 4;
+    if (r < 0 || !(act >> r & 1))
+      continue;
+    size_t px = (size_t)(y0 + r) * pitch + x0;
+    int8 fits = shadow_bits_lanes(ok[r]) &
+                shadow_window_fits(shadow_ring_means(h0, h1, i), t, c123);
+    shadow_store8(label, px, vload8(0, label + px), fits);
+  }
+}
+
+/* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi). */
+__kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS) {
+  shadow_window_tile(frame, plate, label, ground, width, height, pitch,
+                     inside_ground, dark, t, 0);
+}
+
+/* Eq. 10 on 5x5 mean differences, eq. 9 on the pixel itself. */
+__kernel void shadow_c123_decide(SHADOW_DECIDE_ARGS) {
+  shadow_window_tile(frame, plate, label, ground, width, height, pitch,
+                     inside_ground, dark, t, 1);
+}
 
 /* ---- edge band (src/seg/shadow.c, band_line) ----
  * Each line of the label is walked from the shadow side inwards; d counts

@@ -21,8 +21,10 @@
 #define HC_GREEN_ROWS 16
 #define HC_GREEN_COLS 16
 
-/* Shadow decisions: 8-pixel blocks per work-item. */
+/* Shadow decisions: 8-pixel blocks per work-item of a per-pixel model;
+ * 8 pixels of HC_SHADOW_ROWS rows per work-item of a windowed one. */
 #define HC_SHADOW_BLOCKS 8
+#define HC_SHADOW_ROWS 8
 
 /* Morphology: 64-bit words per work-item of an operation. */
 #define HC_MORPH_VW 4

@@ -484,6 +484,54 @@ static void test_cl_matches_ref(void **state) {
   }
 }
 
+/* Sparse foreground, as after background subtraction: the device works
+ * out a window row only when one of its 8-pixel tile's rows needs it and
+ * keeps it for the next rows, so a row it skipped or a stale ring slot
+ * would give a different mask here, where most rows of a tile have no
+ * eligible pixel. One pixel in 23 is foreground, plus whole columns at
+ * x = 8k + 3 on tile rows 7 and 8 (the last of one tile, the first of the
+ * next). rgb and c1c2c3 opened wide enough that about half the candidates
+ * turn shadow. */
+static void test_sparse_tiles(void **state) {
+  (void)state;
+  const int sizes[3][2] = {{203, 97}, {64, 17}, {29, 9}};
+  long shadows = 0, kept = 0;
+  for (int s = 0; s < 3; s++) {
+    scene sc;
+    scene_random(&sc, sizes[s][0], sizes[s][1], 999u + 31u * (uint32_t)s);
+    uint32_t seed = 5u + (uint32_t)s;
+    for (int y = 0; y < sc.label.height; y++)
+      for (int x = 0; x < sc.label.width; x++) {
+        int fg = tu_randi(&seed, 0, 22) == 0 ||
+                 (x % 8 == 3 && (y % 8 == 7 || y % 8 == 0));
+        *hc_image_px(&sc.label, x, y) = fg ? HC_FG : HC_BG;
+      }
+    for (int i = 0; i < 4; i++) {
+      hc_shadow_params prm =
+          params_for(i % 2 ? HC_SHADOW_C1C2C3 : HC_SHADOW_RGB);
+      prm.inside_ground = i < 2;
+      prm.tau_C = 0.3f;
+      prm.tau_cand = 1.0f;
+      prm.tau_c1c2c3 = 0.2f;
+      hc_image r, c;
+      run_path(NULL, &sc, &prm, &r);
+      run_path(tu_cl(), &sc, &prm, &c);
+      long d = tu_mask_diff(&r, &c);
+      if (d)
+        fail_msg("%dx%d model %d inside_ground %d: %ld pixels differ",
+                 sizes[s][0], sizes[s][1], (int)prm.model, prm.inside_ground,
+                 d);
+      shadows += tu_count(&r, HC_SHADOW);
+      kept += tu_count(&r, HC_FG);
+      hc_image_release(&r);
+      hc_image_release(&c);
+    }
+    scene_free(&sc);
+  }
+  assert_true(shadows > 500);
+  assert_true(kept > 500);
+}
+
 /* The reference's 5x5 mean of channel k at (x, y), recomputed here in its
  * order (half-rounded inputs, replicated border, rows left to right, then
  * top to bottom): rgb factors or c1c2c3 differences. */
@@ -593,9 +641,10 @@ static void test_window_means_exact(void **state) {
 /* Label and ground bytes other than the codes (1, 127, 128, 254 next to
  * 255 in the same 8-pixel block): only a label of exactly 255 in a ground
  * of exactly 255 is eligible, on both paths. The device skips blocks by a
- * byte test on 64-pixel spans that may let extra blocks through but must
- * never drop one. 64 x 5 is one whole span per row; 150 x 11 (pitch 152)
- * has two whole spans and a short one per row. */
+ * byte test (on 64-pixel spans for hsv and nrgb, on 8 x 8 tiles for rgb
+ * and c1c2c3) that may let extra blocks through but must never drop one. 64 x 5
+ * is one whole span per row; 150 x 11 (pitch 152) has two whole spans and a
+ * short one per row. */
 static void test_odd_label_bytes(void **state) {
   (void)state;
   static const uint8_t lab[7] = {0, 1, 50, 127, 128, 254, 255};
@@ -918,6 +967,7 @@ int main(void) {
       cmocka_unit_test(test_only_foreground_changes),
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_window_means_exact),
+      cmocka_unit_test(test_sparse_tiles),
       cmocka_unit_test(test_odd_label_bytes),
       cmocka_unit_test(test_band_by_hand),
       cmocka_unit_test(test_band_cl_matches_ref),

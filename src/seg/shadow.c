@@ -378,10 +378,13 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
                     sizeof(int), &p->width, sizeof(int), &p->height,
                     sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
                     sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
-  size_t blocks = (size_t)p->pitch / HC_PPW;
+  size_t blocks = (size_t)p->pitch / HC_PPW, h = (size_t)p->height;
+  if (s->model == HC_SHADOW_RGB || s->model == HC_SHADOW_C1C2C3)
+    return hc_cl_run2d(p->cl, k, blocks,
+                       (h + HC_SHADOW_ROWS - 1) / HC_SHADOW_ROWS, "shadow");
   return hc_cl_run2d(p->cl, k,
-                     (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS,
-                     (size_t)p->height, "shadow");
+                     (blocks + HC_SHADOW_BLOCKS - 1) / HC_SHADOW_BLOCKS, h,
+                     "shadow");
 }
 
 /* The edge band: one work-item per 8 columns (down, up) or per row (left,
