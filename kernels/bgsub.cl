@@ -103,10 +103,13 @@ __kernel void bgsub_label(__global const uchar *frame,
                           __global const ushort *bins,
                           __global const uchar *spread, __global uchar *label,
                           int width, int pitch, int step, int tb, float wb,
-                          float dw) {
+                          float dw, int use_spread) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
-  int8 own = convert_int8(*(__global const uchar8 *)(spread + px));
+  /* An all-zero spread (planes.spread_any 0) is not read. */
+  int8 own = use_spread
+                 ? convert_int8(*(__global const uchar8 *)(spread + px))
+                 : (int8)(0);
   int8 t = max(own, (int8)(tb));
   int8 fg;
   if (y % step == 0) {

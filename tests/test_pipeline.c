@@ -531,6 +531,57 @@ static void lanes_match(hc_cl *cl) {
   hc_pipeline_release(pl);
 }
 
+/* A spread set after the lanes were made reaches them, and so does one
+ * set back to all zero (the device reads the plane only while a byte is
+ * nonzero). The movers are the plate at 60 % brightness, a difference of
+ * about 0.2 (bin ~100): a spread of 255 everywhere hides them, zero shows
+ * them again. Lanes and one frame at a time agree each time. */
+static void test_spread_reaches_lanes(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.green.mode = HC_GREEN_NONE;    /* a darker copy of the green plate */
+  cfg.shadow.model = HC_SHADOW_NONE; /* and a shadow by every model */
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, tu_cl(), W, H, &cfg), HC_OK);
+  hc_image plate, frames[NMOVE], one[NMOVE], many[NMOVE], spread;
+  make_take(&plate, frames, 0);
+  for (int k = 0; k < NMOVE; k++)
+    for (int y = 0; y < H; y++)
+      for (int x = 0; x < W; x++) {
+        uint8_t *f = hc_image_px(&frames[k], x, y);
+        const uint8_t *b = hc_image_px(&plate, x, y);
+        for (int c = 0; c < 3; c++)
+          f[c] = in_mover(k, x, y) ? (uint8_t)(b[c] * 6 / 10) : b[c];
+      }
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_set_lanes(pl, 2), HC_OK);
+  assert_int_equal(hc_image_new(&spread, W, H, 1), HC_OK);
+  for (int k = 0; k < NMOVE; k++) {
+    assert_int_equal(hc_image_new(&one[k], W, H, 1), HC_OK);
+    assert_int_equal(hc_image_new(&many[k], W, H, 1), HC_OK);
+  }
+  for (int pass = 0; pass < 3; pass++) {
+    memset(spread.data, pass == 1 ? 255 : 0, spread.stride * H);
+    assert_int_equal(hc_pipeline_set_spread(pl, &spread), HC_OK);
+    assert_int_equal(hc_pipeline_run_many(pl, frames, many, NMOVE, NULL),
+                     HC_OK);
+    for (int k = 0; k < NMOVE; k++) {
+      assert_int_equal(hc_pipeline_run(pl, &frames[k], &one[k]), HC_OK);
+      assert_int_equal(tu_mask_diff(&many[k], &one[k]), 0);
+      long fg = tu_count(&one[k], HC_FG);
+      if (pass == 1 ? fg != 0 : fg < 16 * 46) /* the 20 x 50 block's inside */
+        fail_msg("pass %d, frame %d: %ld foreground pixels", pass, k, fg);
+    }
+  }
+  assert_true(hc_pipeline_uses_cl(pl));
+  hc_pipeline_release(pl);
+  release_take(&plate, frames, one);
+  for (int k = 0; k < NMOVE; k++)
+    hc_image_release(&many[k]);
+  hc_image_release(&spread);
+}
+
 static void test_lanes_match_one_at_a_time(void **state) {
   (void)state;
   lanes_match(tu_cl());
@@ -773,6 +824,7 @@ int main(void) {
       cmocka_unit_test(test_edge_before_components),
       cmocka_unit_test(test_edge_split_meets_area_rule),
       cmocka_unit_test(test_lanes_match_one_at_a_time),
+      cmocka_unit_test(test_spread_reaches_lanes),
       cmocka_unit_test(test_lanes_report_bad_frames),
       cmocka_unit_test(test_lane_planes_borrow),
       cmocka_unit_test(test_failed_plate_changes),

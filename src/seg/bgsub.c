@@ -144,7 +144,8 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
                     sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->spread_d,
                     sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
                     sizeof(int), &p->pitch, sizeof(int), &step, sizeof(int),
-                    &tb, sizeof(float), &wb, sizeof(float), &dw, (size_t)0));
+                    &tb, sizeof(float), &wb, sizeof(float), &dw, sizeof(int),
+                    &p->spread_any, (size_t)0));
   HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "bgsub"));
   if (threshold)

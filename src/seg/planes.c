@@ -141,6 +141,7 @@ void hc_planes_borrow(hc_planes *p) {
   p->plate_d = l->plate_d;
   p->ground_d = l->ground_d;
   p->spread_d = l->spread_d;
+  p->spread_any = l->spread_any;
   p->plate_cache = l->plate_cache;
 }
 
@@ -153,6 +154,7 @@ static void unborrow(hc_planes *p) {
   memset(&p->ground, 0, sizeof p->ground);
   memset(&p->spread, 0, sizeof p->spread);
   p->plate_d = p->ground_d = p->spread_d = NULL;
+  p->spread_any = 0;
   p->plate_cache = NULL;
 }
 
@@ -340,9 +342,21 @@ hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
   return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
 }
 
+static int any_nonzero(const hc_image *im) {
+  for (int y = 0; y < im->height; y++) {
+    const uint8_t *row = im->data + (size_t)y * im->stride;
+    for (int x = 0; x < im->width; x++)
+      if (row[x])
+        return 1;
+  }
+  return 0;
+}
+
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread) {
   HC_TRY(hc_planes_check_owner(p, "spread plane"));
-  return set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
+  hc_status s = set_mask(p, &p->spread, p->spread_d, spread, "spread plane");
+  p->spread_any = any_nonzero(&p->spread); /* what the plane now holds */
+  return s;
 }
 
 /* A shared label needs no copy, only the order: a blocking map waits for

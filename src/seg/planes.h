@@ -20,6 +20,10 @@ typedef struct hc_planes {
   /* Per-pixel bgsub threshold in difference bins learned with the plate
    * (0: none), for backgrounds that move (leaves, water). */
   hc_image spread;
+  /* 1 once a spread with a nonzero byte was set: bgsub reads the plane
+   * only then (a plate without one is the usual case, and its byte per
+   * pixel is a tenth of what bgsub_label reads). */
+  int spread_any;
   /* Device planes (cl != NULL): same meaning, pitch-padded. */
   cl_mem frame_d, plate_d, label_d, ground_d, spread_d;
   cl_mem scratch_d; /* 4 bytes per padded pixel (at least
