@@ -1302,6 +1302,76 @@ static void test_sun_stays_up(void **state) {
   }
 }
 
+/* Walkers turn at HC_WALK_TURN and come back: over a day at 1.4 m/s
+ * they stay within it, pass it by no more than rounding, move on
+ * continuously (no step above the distance of one time step), reverse
+ * direction only at the turns, and walk the plain line x0 + v t inside. */
+static void test_walkers_turn_back(void **state) {
+  (void)state;
+  const double v[] = {1.4, -1.0, 1.23};
+  const double x0[] = {2.5, -2.5, 0.3};
+  for (int k = 0; k < 3; k++) {
+    int dir, prev_dir = 0, turns = 0;
+    double prev = 0, dt = 0.04;
+    for (int i = 0; i < 2000000; i++) {
+      double tt = -43200 + i * dt;
+      double x = hc_outdoor_walk_x(x0[k], v[k], tt, &dir);
+      assert_true(fabs(x) <= HC_WALK_TURN + 1e-9);
+      if (i) {
+        assert_true(fabs(x - prev) <= fabs(v[k]) * dt + 1e-9);
+        if (dir != prev_dir) {
+          turns++;
+          assert_true(fabs(x) > HC_WALK_TURN - fabs(v[k]) * dt - 1e-9);
+        }
+      }
+      prev = x;
+      prev_dir = dir;
+    }
+    /* 80000 s at |v| over a 40 m leg: about |v| * 2000 turns */
+    double want = fabs(v[k]) * 80000 / (2 * HC_WALK_TURN);
+    assert_true(turns >= want - 2 && turns <= want + 2);
+    assert_true(hc_outdoor_walk_x(x0[k], v[k], 5.0, &dir) ==
+                x0[k] + v[k] * 5.0);
+    assert_int_equal(dir, v[k] < 0 ? -1 : 1);
+  }
+  int dir;
+  /* 20 m out, then 5 m back: x = 2.5 + 1.4 t reaches 20 at t = 12.5 */
+  assert_near(hc_outdoor_walk_x(2.5, 1.4, 12.5 + 5 / 1.4, &dir), 15.0, 1e-9);
+  assert_int_equal(dir, -1);
+  /* -20 m at 17.5 s, back to +20 m at 57.5 s, then 5 m the first way */
+  assert_near(hc_outdoor_walk_x(-2.5, -1.0, 17.5 + 45, &dir), 15.0, 1e-9);
+  assert_int_equal(dir, -1);
+  assert_near(hc_outdoor_walk_x(-2.5, -1.0, 17.5 + 10, &dir), -10.0, 1e-9);
+  assert_int_equal(dir, 1);
+}
+
+/* An error after parsing that comes before any progress line (the folder
+ * cannot be made: exit status 1) is the first byte of stderr, with and
+ * without --quiet: no blank line ahead of it. */
+static void test_error_line(void **state) {
+  (void)state;
+  char exe[1024], dir[] = "/tmp/hc_synth_err_XXXXXX";
+  if (tu_tool_path(exe, sizeof exe, "hullcast-synth") != 0)
+    skip();
+  assert_non_null(mkdtemp(dir));
+  assert_int_equal(tu_shell("echo x > %s/file", dir), 0);
+  for (int quiet = 0; quiet < 2; quiet++) {
+    int st = tu_shell("'%s' outdoor %s--size 16x8 --frames 1 --out %s/file/t "
+                      "2> %s/err",
+                      exe, quiet ? "--quiet " : "", dir, dir);
+    assert_int_equal(st, 1);
+    char path[128];
+    snprintf(path, sizeof path, "%s/err", dir);
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char first[32] = {0};
+    assert_true(fread(first, 1, sizeof first - 1, f) > 0);
+    fclose(f);
+    assert_int_equal(strncmp(first, "hullcast-synth: error", 21), 0);
+  }
+  assert_int_equal(tu_shell("rm -r %s", dir), 0);
+}
+
 /* Which background surface the renderer's cache sees at a pixel: the
  * world's own hit function on the pixel's ray in floats. */
 static int pixel_surface(const hc_take *t, int c, int x, int y) {
@@ -1609,6 +1679,8 @@ int main(void) {
       cmocka_unit_test(test_render_lanes_match_scalar),
       cmocka_unit_test(test_small_take_speed),
       cmocka_unit_test(test_sun_stays_up),
+      cmocka_unit_test(test_walkers_turn_back),
+      cmocka_unit_test(test_error_line),
       cmocka_unit_test(test_no_shadow_label_off_floor),
       cmocka_unit_test(test_truth_write_failures),
       cmocka_unit_test(test_overwrite_earlier_take),

@@ -8,11 +8,16 @@
 #include "../src/synth/take.h"
 #include "../src/core/heap.h"
 
+/* 1 while a progress line without its newline is on stderr. */
+static int progress_open;
+
 static void progress(void *ctx, int done, int total, const char *note) {
   const hc_synth_opts *o = ctx;
-  if (!o->quiet)
-    fprintf(stderr, "\rhullcast-synth: %d/%d images (%s)%s", done, total, note,
-            done == total ? "\n" : "");
+  if (o->quiet)
+    return;
+  fprintf(stderr, "\rhullcast-synth: %d/%d images (%s)%s", done, total, note,
+          done == total ? "\n" : "");
+  progress_open = done != total;
 }
 
 int main(int argc, char **argv) {
@@ -39,8 +44,8 @@ int main(int argc, char **argv) {
     hc_take_free(t);
   }
   if (s != HC_OK) {
-    fprintf(stderr, "\nhullcast-synth: error: %s: %s\n", hc_status_name(s),
-            hc_last_error());
+    fprintf(stderr, "%shullcast-synth: error: %s: %s\n",
+            progress_open ? "\n" : "", hc_status_name(s), hc_last_error());
     return s == HC_E_INVAL ? 2 : 1; /* 2: a value or a folder refused */
   }
   double sec = (double)(hc_now_ns() - t0) * 1e-9;

@@ -110,6 +110,19 @@ typedef struct walker {
   float dist, dir, speed, height, xmid, phase0;
 } walker;
 
+double hc_outdoor_walk_x(double x0, double v, double tt, int *dir) {
+  double u = x0 + v * tt, L = HC_WALK_TURN;
+  *dir = v < 0 ? -1 : 1;
+  if (fabs(u) <= L)
+    return u;
+  double m = fmod(u + L, 4 * L); /* position on the back-and-forth loop */
+  m = m < 0 ? m + 4 * L : m;
+  if (m <= 2 * L)
+    return m - L;
+  *dir = -*dir;
+  return 3 * L - m;
+}
+
 static void people_frames(hc_take *t, const walker *w) {
   static const int outfit[3] = {HC_OUTFIT_DEFAULT, HC_OUTFIT_DARK,
                                 HC_OUTFIT_BRIGHT};
@@ -123,10 +136,12 @@ static void people_frames(hc_take *t, const walker *w) {
       hc_prim *p = t->prims + ((size_t)f * (t->nsamples + 1) + s) * t->nprims;
       for (int i = 0; i < t->npeople; i++) {
         hc_figure_pose ps = {{0}, 0, 0, 0, 0, 0};
-        double x = w[i].xmid + w[i].dir * w[i].speed * tt;
+        int dir;
+        double x =
+            hc_outdoor_walk_x(w[i].xmid, w[i].dir * w[i].speed, tt, &dir);
         ps.root[0] = (float)x;
         ps.root[1] = w[i].dist;
-        ps.heading = w[i].dir > 0 ? 0 : (float)M_PI;
+        ps.heading = dir > 0 ? 0 : (float)M_PI;
         ps.height = w[i].height;
         ps.walk = 1;
         double stride = 1.4 * w[i].height / 1.75; /* metres per gait cycle */

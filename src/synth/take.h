@@ -101,4 +101,12 @@ hc_status hc_outdoor_truth(const hc_take *t, int f, const char *dir);
 #define HC_SUN_MIN_ELEVATION 10.0
 double hc_outdoor_sun_elevation(double e0, int f);
 
+/* A walker's x at time tt when walking x0 + v * tt (v signed) without
+ * limit would leave |x| <= HC_WALK_TURN: there it turns and walks back (a
+ * triangle wave), so that no take's people leave the ground plane or
+ * shrink to a pixel, whatever its length. *dir gets the walking
+ * direction, +1 or -1. Within the limit it is x0 + v * tt exactly. */
+#define HC_WALK_TURN 20.0
+double hc_outdoor_walk_x(double x0, double v, double tt, int *dir);
+
 #endif
