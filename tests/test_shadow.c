@@ -442,6 +442,21 @@ static void scene_random(scene *sc, int w, int h, uint32_t seed) {
   }
 }
 
+/* Runs both paths on sc with prm and fails unless their masks are the
+ * same; the reference's mask in *ref (the caller releases it). */
+static void paths_agree(const scene *sc, const hc_shadow_params *prm,
+                        hc_image *ref) {
+  hc_image c;
+  run_path(NULL, sc, prm, ref);
+  run_path(tu_cl(), sc, prm, &c);
+  long d = tu_mask_diff(ref, &c);
+  if (d)
+    fail_msg("%dx%d model %d inside_ground %d: %ld pixels differ",
+             sc->frame.width, sc->frame.height, (int)prm->model,
+             prm->inside_ground, d);
+  hc_image_release(&c);
+}
+
 /* Both paths agree pixel for pixel: the kernels repeat the reference's
  * float operations in its order (no contraction, own atan, the same half
  * rounding), so no tolerance is needed on PoCL. Odd sizes, a 1x1 image,
@@ -461,19 +476,12 @@ static void test_cl_matches_ref(void **state) {
       prm.inside_ground = i < 4;
       if (i == 4) /* rgb everywhere, with an upper bound on the factors */
         prm.ratio_hi = 0.8f;
-      hc_image r, c;
-      run_path(NULL, &sc, &prm, &r);
-      run_path(tu_cl(), &sc, &prm, &c);
-      long d = tu_mask_diff(&r, &c);
-      if (d)
-        fail_msg("%dx%d model %d inside_ground %d: %ld pixels differ",
-                 sizes[s][0], sizes[s][1], (int)prm.model, prm.inside_ground,
-                 d);
+      hc_image r;
+      paths_agree(&sc, &prm, &r);
       shadows[i % 4] +=
           tu_count(&r, HC_SHADOW) - tu_count(&sc.label, HC_SHADOW);
       kept[i % 4] += tu_count(&r, HC_FG);
       hc_image_release(&r);
-      hc_image_release(&c);
     }
     scene_free(&sc);
   }
@@ -513,18 +521,11 @@ static void test_sparse_tiles(void **state) {
       prm.tau_C = 0.3f;
       prm.tau_cand = 1.0f;
       prm.tau_c1c2c3 = 0.2f;
-      hc_image r, c;
-      run_path(NULL, &sc, &prm, &r);
-      run_path(tu_cl(), &sc, &prm, &c);
-      long d = tu_mask_diff(&r, &c);
-      if (d)
-        fail_msg("%dx%d model %d inside_ground %d: %ld pixels differ",
-                 sizes[s][0], sizes[s][1], (int)prm.model, prm.inside_ground,
-                 d);
+      hc_image r;
+      paths_agree(&sc, &prm, &r);
       shadows += tu_count(&r, HC_SHADOW);
       kept += tu_count(&r, HC_FG);
       hc_image_release(&r);
-      hc_image_release(&c);
     }
     scene_free(&sc);
   }
