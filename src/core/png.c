@@ -37,6 +37,23 @@ static const uint8_t *raw_row(const hc_image *im, int y, uint8_t *tmp) {
   return tmp;
 }
 
+/* d = c - p bytewise, 16 bytes a step (GCC vector extensions: SSE2 or
+ * NEON where there is one, plain code elsewhere): byte by byte this loop
+ * was a tenth of a synthetic take's CPU. */
+static void sub_row(uint8_t *d, const uint8_t *c, const uint8_t *p, size_t n) {
+  typedef uint8_t v16 __attribute__((vector_size(16)));
+  size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    v16 a, b;
+    memcpy(&a, c + i, 16);
+    memcpy(&b, p + i, 16);
+    a -= b;
+    memcpy(d + i, &a, 16);
+  }
+  for (; i < n; i++)
+    d[i] = (uint8_t)(c[i] - p[i]);
+}
+
 /* The filtered scanlines: filter type 2 (Up) on every row, the byte minus
  * the byte above (the row above the first is zero); type 0 (None) when
  * the rows are stored uncompressed (level 0), where a filter buys nothing. */
@@ -48,8 +65,7 @@ static void filter_rows(const hc_image *im, size_t row, int up, uint8_t *out,
     uint8_t *d = out + (size_t)y * (row + 1);
     d[0] = up ? 2 : 0;
     if (prev && up)
-      for (size_t i = 0; i < row; i++)
-        d[1 + i] = (uint8_t)(cur[i] - prev[i]);
+      sub_row(d + 1, cur, prev, row);
     else
       memcpy(d + 1, cur, row);
     prev = cur;
