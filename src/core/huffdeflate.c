@@ -168,7 +168,7 @@ static inline void store_le64(uint8_t *p, uint64_t v) {
 #endif
 }
 
-/* The literals, two codes (at most 30 bits) per step into a word that
+/* The literals, three codes (at most 45 bits) per step into a word that
  * holds fewer than 8 bits before it, then every whole byte out at once:
  * an 8-byte store that may reach 7 bytes past the data (the bound's
  * slack covers it). */
@@ -180,11 +180,13 @@ static void put_literals(bitw *w, const uint8_t *src, size_t n,
   for (; nb >= 8; nb -= 8, acc >>= 8)
     *p++ = (uint8_t)acc;
   size_t i = 0;
-  for (; i + 2 <= n; i += 2) {
+  for (; i + 3 <= n; i += 3) {
     acc |= (uint64_t)code[src[i]] << nb;
     nb += len[src[i]];
     acc |= (uint64_t)code[src[i + 1]] << nb;
     nb += len[src[i + 1]];
+    acc |= (uint64_t)code[src[i + 2]] << nb;
+    nb += len[src[i + 2]];
     store_le64(p, acc);
     p += nb >> 3;
     acc >>= nb & ~7;
