@@ -60,15 +60,19 @@ static void test_length_limit(void **state) {
   }
 }
 
-/* Compresses into exactly the bound (64 guard bytes behind it must stay
- * as they were) and inflates with libdeflate; returns the size. */
-static size_t round_trip(const uint8_t *src, size_t n) {
-  size_t cap = hc_huff_zlib_bound(n), len = 0, got = 0;
+/* Compresses with the literals-only coder, or with rle the runs-only one,
+ * into exactly the bound (64 guard bytes behind it must stay as they
+ * were) and inflates with libdeflate; returns the size. */
+static size_t coder_round_trip(const uint8_t *src, size_t n, int rle) {
+  size_t cap = rle ? hc_rle_zlib_bound(n) : hc_huff_zlib_bound(n), len = 0,
+         got = 0;
   uint8_t *z = malloc(cap + 64), *back = malloc(n ? n : 1);
   assert_non_null(z);
   assert_non_null(back);
   memset(z, 0xA5, cap + 64);
-  assert_int_equal(hc_huff_zlib(src, n, z, cap, &len), HC_OK);
+  assert_int_equal(rle ? hc_rle_zlib(src, n, z, cap, &len)
+                       : hc_huff_zlib(src, n, z, cap, &len),
+                   HC_OK);
   assert_true(len <= cap);
   for (size_t i = cap; i < cap + 64; i++)
     if (z[i] != 0xA5)
@@ -82,6 +86,49 @@ static size_t round_trip(const uint8_t *src, size_t n) {
   free(z);
   free(back);
   return len;
+}
+
+static size_t round_trip(const uint8_t *src, size_t n) {
+  return coder_round_trip(src, n, 0);
+}
+
+/* Runs of every length 1..600 (matches of 258 and their remainders of 1
+ * and 2, which go as literals), the first byte of a stream a run, 0..64
+ * bytes, and the worst case for the bound: no byte repeats its neighbour
+ * and all take 9-bit literals (144..255). */
+static void test_rle_round_trips(void **state) {
+  (void)state;
+  size_t n = 0, cap = 700 * 601;
+  uint8_t *b = malloc(cap);
+  assert_non_null(b);
+  for (int r = 1; r <= 600; r++)
+    for (int k = 0; k < r; k++)
+      b[n++] = (uint8_t)(r & 1 ? 0 : 255 - r % 3);
+  coder_round_trip(b, n, 1);
+  for (size_t k = 0; k <= 64; k++)
+    coder_round_trip(b, k, 1);
+  for (size_t i = 0; i < 100000; i++)
+    b[i] = (uint8_t)(144 + i % 112);
+  size_t len = coder_round_trip(b, 100000, 1);
+  assert_true(len > 100000 * 9 / 8); /* every byte a literal of 9 bits */
+  free(b);
+}
+
+/* The size worked out from RFC 1951: n = 1 + 258 k zero bytes are 3
+ * header bits, a literal 0 (8 bits), k matches of 258 at distance 1 (code
+ * 285: 8 bits, no extra bits; distance code 0: 5 bits) and the end code
+ * (7 bits); then the 2-byte zlib header and the 4-byte Adler-32. */
+static void test_rle_size_by_hand(void **state) {
+  (void)state;
+  const size_t ks[] = {0, 1, 5, 1000};
+  for (int i = 0; i < 4; i++) {
+    size_t k = ks[i], n = 1 + 258 * k;
+    uint8_t *b = calloc(n, 1);
+    assert_non_null(b);
+    size_t bits = 3 + 8 + 13 * k + 7;
+    assert_int_equal(coder_round_trip(b, n, 1), (bits + 7) / 8 + 2 + 4);
+    free(b);
+  }
 }
 
 /* Sizes across the block boundaries, one byte, one value only, and every
@@ -225,6 +272,11 @@ static void test_too_little_room(void **state) {
   assert_int_equal(hc_huff_zlib(src, 100, dst, need - 1, &len), HC_E_SIZE);
   assert_int_equal(len, 0);
   assert_non_null(strstr(hc_last_error(), "room"));
+  need = hc_rle_zlib_bound(100);
+  assert_true(need <= sizeof dst);
+  len = 1;
+  assert_int_equal(hc_rle_zlib(src, 100, dst, need - 1, &len), HC_E_SIZE);
+  assert_int_equal(len, 0);
 }
 
 int main(void) {
@@ -232,6 +284,8 @@ int main(void) {
       cmocka_unit_test(test_lengths_by_hand),
       cmocka_unit_test(test_length_limit),
       cmocka_unit_test(test_round_trips),
+      cmocka_unit_test(test_rle_round_trips),
+      cmocka_unit_test(test_rle_size_by_hand),
       cmocka_unit_test(test_limits_in_a_stream),
       cmocka_unit_test(test_size_from_entropy),
       cmocka_unit_test(test_stored_where_smaller),

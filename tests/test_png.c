@@ -121,8 +121,8 @@ static void test_round_trip(void **state) {
   (void)state;
   for (int c = 1; c <= 4; c++)
     if (c != 2)
-      for (int level = HC_PNG_HUFFMAN; level <= 12; level += level > 0 ? 5 : 1)
-        round_trip(c, level); /* Huffman only, 0, 1, 6, 11 */
+      for (int level = HC_PNG_RLE; level <= 12; level += level > 0 ? 5 : 1)
+        round_trip(c, level); /* runs, Huffman only, 0, 1, 6, 11 */
 }
 
 static void test_bad_arguments(void **state) {
@@ -136,9 +136,8 @@ static void test_bad_arguments(void **state) {
   assert_int_equal(hc_png_encode(&two, 1, &b, &len), HC_E_INVAL);
   assert_null(b);
   assert_int_equal(hc_png_encode(&im, 13, &b, &len), HC_E_INVAL);
-  assert_int_equal(hc_png_encode(&im, HC_PNG_HUFFMAN - 1, &b, &len),
-                   HC_E_INVAL);
-  assert_non_null(strstr(hc_last_error(), "level -2"));
+  assert_int_equal(hc_png_encode(&im, HC_PNG_RLE - 1, &b, &len), HC_E_INVAL);
+  assert_non_null(strstr(hc_last_error(), "level -3"));
   const char *bad = "/nonexistent-dir-hc/x.png";
   assert_int_equal(hc_png_write(bad, &im, 1), HC_E_IO);
   assert_non_null(strstr(hc_last_error(), bad));

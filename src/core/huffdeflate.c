@@ -274,3 +274,107 @@ hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
   *len = (size_t)(w.p + 4 - dst);
   return HC_OK;
 }
+
+/* ---- runs: the fixed code ---- */
+
+/* Fixed literal/length code of symbol s (RFC 1951 3.2.6), bit-reversed
+ * for the LSB-first writer, and its length. */
+static void fixed_code(int s, uint32_t *code, int *len) {
+  uint32_t c;
+  int k;
+  if (s < 144)
+    c = 0x30u + (uint32_t)s, k = 8;
+  else if (s < 256)
+    c = 0x190u + (uint32_t)(s - 144), k = 9;
+  else if (s < 280)
+    c = (uint32_t)(s - 256), k = 7;
+  else
+    c = 0xc0u + (uint32_t)(s - 280), k = 8;
+  uint32_t r = 0;
+  for (int i = 0; i < k; i++)
+    r |= (c >> i & 1u) << (k - 1 - i);
+  *code = r;
+  *len = k;
+}
+
+/* A match of length 3..258 at distance 1: length symbol, its extra bits,
+ * then distance code 0 (five zero bits, no extra bits). */
+static void put_run(bitw *w, const uint32_t *code, const uint8_t *clen, int n) {
+  static const uint16_t base[29] = {3,  4,  5,  6,   7,   8,   9,   10,  11, 13,
+                                    15, 17, 19, 23,  27,  31,  35,  43,  51, 59,
+                                    67, 83, 99, 115, 131, 163, 195, 227, 258};
+  static const uint8_t extra[29] = {0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2,
+                                    2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0};
+  int k = 28;
+  while (base[k] > n)
+    k--;
+  put(w, code[257 + k], clen[257 + k]);
+  put(w, (uint32_t)(n - base[k]), extra[k]);
+  put(w, 0, 5);
+}
+
+/* How many bytes from src[i] on equal v, at most n - i: 8 a step. */
+static size_t run_length(const uint8_t *src, size_t i, size_t n, uint8_t v) {
+  uint64_t vv = 0x0101010101010101ull * v;
+  size_t j = i;
+  for (; j + 8 <= n; j += 8) {
+    uint64_t x;
+    memcpy(&x, src + j, 8);
+    x ^= vv;
+    if (x) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+      return j - i + (size_t)(__builtin_ctzll(x) >> 3);
+#else
+      break;
+#endif
+    }
+  }
+  while (j < n && src[j] == v)
+    j++;
+  return j - i;
+}
+
+size_t hc_rle_zlib_bound(size_t n) {
+  /* at worst every byte a 9-bit literal: then the block's 3 + 7 bits, the
+   * zlib header and Adler-32, and slack for the writer's 4-byte steps */
+  return n + n / 8 + 2 + 4 + 16;
+}
+
+hc_status hc_rle_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
+                      size_t *len) {
+  *len = 0;
+  if (cap < hc_rle_zlib_bound(n))
+    return hc_fail(HC_E_SIZE, "run-length deflate: %zu bytes of room for %zu",
+                   cap, n);
+  uint32_t code[286];
+  uint8_t clen[286];
+  for (int s = 0; s < 286; s++) {
+    int k;
+    fixed_code(s, &code[s], &k);
+    clen[s] = (uint8_t)k;
+  }
+  dst[0] = 0x78;
+  dst[1] = 0x01;
+  bitw w = {dst + 2, 0, 0};
+  put(&w, 1, 1); /* the final block */
+  put(&w, 1, 2); /* fixed Huffman codes */
+  for (size_t i = 0; i < n;) {
+    put(&w, code[src[i]], clen[src[i]]);
+    size_t r = run_length(src, i + 1, n, src[i]);
+    i++;
+    for (; r >= 3; r -= r < 258 ? r : 258) {
+      int m = r < 258 ? (int)r : 258;
+      put_run(&w, code, clen, m);
+      i += (size_t)m;
+    }
+    for (; r > 0; r--, i++) /* one or two left: literals */
+      put(&w, code[src[i]], clen[src[i]]);
+  }
+  put(&w, code[256], clen[256]);
+  flush(&w);
+  uint32_t a = libdeflate_adler32(1, src, n);
+  for (int i = 0; i < 4; i++)
+    w.p[i] = (uint8_t)(a >> (24 - 8 * i));
+  *len = (size_t)(w.p + 4 - dst);
+  return HC_OK;
+}

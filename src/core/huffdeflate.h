@@ -24,6 +24,16 @@ size_t hc_huff_zlib_bound(size_t n);
 hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
                        size_t *len);
 
+/* A zlib stream for data of long runs (PNG rows of masks): one block of
+ * deflate's fixed code (RFC 1951 3.2.6) in which a byte that repeats the
+ * byte before it starts a run, sent as matches of 3..258 bytes at distance
+ * 1, and every other byte is a literal. No string search, no code to
+ * build: on a 1080p mask about twenty times faster than libdeflate's
+ * level 1, and a few times larger (still a few tens of KB). */
+size_t hc_rle_zlib_bound(size_t n);
+hc_status hc_rle_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
+                      size_t *len);
+
 /* Code lengths of a Huffman code for freq[0..n-1] (0: unused symbol, no
  * code), none longer than max bits, n <= 288. Huffman's construction;
  * while the longest code is too long, the counts are halved (rounding up,

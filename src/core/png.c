@@ -78,22 +78,25 @@ static hc_status check_image(const hc_image *im, int level) {
   if (im->channels != 1 && im->channels != 3 && im->channels != 4)
     return hc_fail(HC_E_INVAL, "png: %d channels (want 1, 3 or 4)",
                    im->channels);
-  if (level < HC_PNG_HUFFMAN || level > 12)
+  if (level < HC_PNG_RLE || level > 12)
     return hc_fail(HC_E_INVAL,
-                   "png: compression level %d (want 0-12, or %d: Huffman "
-                   "only)",
-                   level, HC_PNG_HUFFMAN);
+                   "png: compression level %d (want 0-12, %d: Huffman only, "
+                   "or %d: runs only)",
+                   level, HC_PNG_HUFFMAN, HC_PNG_RLE);
   return HC_OK;
 }
 
-/* The compressor of a level: libdeflate's, or the literals-only coder. */
+/* The compressor of a level: libdeflate's (z), or with z NULL the
+ * literals-only or the runs-only coder. */
 typedef struct {
   struct libdeflate_compressor *z;
+  int level;
 } png_deflater;
 
 static hc_status deflater_new(png_deflater *d, int level) {
   d->z = NULL;
-  if (level == HC_PNG_HUFFMAN)
+  d->level = level;
+  if (level == HC_PNG_HUFFMAN || level == HC_PNG_RLE)
     return HC_OK;
   d->z = libdeflate_alloc_compressor(level);
   if (!d->z) /* no memory, or a libdeflate without this level (0 is new) */
@@ -103,13 +106,16 @@ static hc_status deflater_new(png_deflater *d, int level) {
 }
 
 static size_t deflater_bound(const png_deflater *d, size_t n) {
-  return d->z ? libdeflate_zlib_compress_bound(d->z, n) : hc_huff_zlib_bound(n);
+  if (d->z)
+    return libdeflate_zlib_compress_bound(d->z, n);
+  return d->level == HC_PNG_RLE ? hc_rle_zlib_bound(n) : hc_huff_zlib_bound(n);
 }
 
 static hc_status deflater_run(const png_deflater *d, const uint8_t *src,
                               size_t n, uint8_t *dst, size_t cap, size_t *len) {
   if (!d->z)
-    return hc_huff_zlib(src, n, dst, cap, len);
+    return d->level == HC_PNG_RLE ? hc_rle_zlib(src, n, dst, cap, len)
+                                  : hc_huff_zlib(src, n, dst, cap, len);
   *len = libdeflate_zlib_compress(d->z, src, n, dst, cap);
   return *len ? HC_OK : hc_fail(HC_E_FORMAT, "png: deflate failed");
 }

@@ -22,6 +22,12 @@
  * runs are everything, it is many times larger. */
 #define HC_PNG_HUFFMAN (-1)
 
+/* Not a deflate level either: the Up filter, then runs of repeated bytes
+ * as deflate matches at distance 1 with the fixed code (hc_rle_zlib). For
+ * masks: on a 1080p one about 0.3 ms against level 1's 6 ms, files a few
+ * times larger (tens of KB); on photographs about 1.1x the raw size. */
+#define HC_PNG_RLE (-2)
+
 /* Encodes im (1 channel: grey; 3: RGB; 4: RGBA written as RGB, alpha
  * dropped as the other writers do) into a malloc'd *buf of *len bytes. */
 hc_status hc_png_encode(const hc_image *im, int level, uint8_t **buf,

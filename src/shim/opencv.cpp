@@ -160,8 +160,9 @@ extern "C" hc_status hc_imwrite(const char *path, const hc_image *im) {
     std::string p(path);
     if (ends_with(p, ".jpg") || ends_with(p, ".jpeg"))
       params = {cv::IMWRITE_JPEG_QUALITY, 90};
-    else if (ends_with(p, ".png")) /* our writer: about twice libpng's speed */
-      return hc_png_write(path, im, HC_PNG_LEVEL_FAST);
+    else if (ends_with(p, ".png")) /* our writer: about twice libpng's speed; */
+      return hc_png_write(path, im, /* grey images here are masks: runs */
+                          im->channels == 1 ? HC_PNG_RLE : HC_PNG_LEVEL_FAST);
     else if (!ends_with(p, ".bmp") && !ends_with(p, ".ppm") && !ends_with(p, ".pgm"))
       return hc_fail(HC_E_FORMAT, "%s: unknown image extension (use .png or .jpg)", path);
     if (!cv::imwrite(p, to_mat_bgr(im), params))

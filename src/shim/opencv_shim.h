@@ -17,8 +17,9 @@ hc_status hc_imread(const char *path, hc_image *out, int channels);
  * its sample depth and channels, where hc_imread would convert them
  * (red on black to grey 76, i.e. background; 16-bit 255 to 1). */
 hc_status hc_imread_mask(const char *path, hc_image *out);
-/* Format from the extension: .png (core/png.h, level 1), .jpg/.jpeg
- * (quality 90), .bmp, .ppm. */
+/* Format from the extension: .png (core/png.h: level 1, grey images
+ * (masks) with the runs-only coder HC_PNG_RLE), .jpg/.jpeg (quality 90),
+ * .bmp, .ppm. */
 hc_status hc_imwrite(const char *path, const hc_image *im);
 /* JPEG/PNG encode into a malloc'd buffer (for colour packets). */
 hc_status hc_imencode(const char *ext, const hc_image *im, int quality,
