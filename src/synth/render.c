@@ -636,8 +636,32 @@ sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
                   uint32_t key, size_t i, uint8_t *px) {
   _Alignas(32) int q[48];
   uint32_t n0 = (uint32_t)(3 * i);
-  for (int k = 0; k < 48; k++)
-    q[k] = sensor_count(dn[k], sig[k], key, n0 + (uint32_t)k);
+  /* sensor_count 8 values a step, written out: the Irwin-Hall byte sum
+   * as two multiply-adds by 1 instead of shifts and masks */
+  const __m256i step = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i ones8 = _mm256_set1_epi8(1), ones16 = _mm256_set1_epi16(1);
+  const __m256 scale = _mm256_set1_ps(1.0f / 147.80054f);
+  for (int k = 0; k < 48; k += 8) {
+    __m256i x = _mm256_add_epi32(_mm256_set1_epi32((int)(n0 + (uint32_t)k)),
+                                 step);
+    x = _mm256_mullo_epi32(x, _mm256_set1_epi32((int)0x9e3779b9u));
+    x = _mm256_xor_si256(x, _mm256_set1_epi32((int)key));
+    x = _mm256_xor_si256(x, _mm256_srli_epi32(x, 16));
+    x = _mm256_mullo_epi32(x, _mm256_set1_epi32(0x7feb352d));
+    x = _mm256_xor_si256(x, _mm256_srli_epi32(x, 15));
+    x = _mm256_mullo_epi32(x, _mm256_set1_epi32((int)0x846ca68bu));
+    x = _mm256_xor_si256(x, _mm256_srli_epi32(x, 16));
+    __m256i b = _mm256_madd_epi16(_mm256_maddubs_epi16(x, ones8), ones16);
+    __m256 t = _mm256_mul_ps(
+        _mm256_cvtepi32_ps(_mm256_sub_epi32(b, _mm256_set1_epi32(510))),
+        scale);
+    __m256 v = _mm256_add_ps(_mm256_loadu_ps(dn + k),
+                             _mm256_mul_ps(_mm256_loadu_ps(sig + k), t));
+    v = _mm256_add_ps(v, _mm256_set1_ps(0.5f));
+    v = _mm256_max_ps(v, _mm256_setzero_ps());
+    v = _mm256_min_ps(v, _mm256_set1_ps(4095.0f));
+    _mm256_store_si256((void *)(q + k), _mm256_cvttps_epi32(v));
+  }
   /* the display LUT by 8-wide gathers; byte 0 of each word, in order */
   const __m256i pick = _mm256_setr_epi8(0, 4, 8, 12, -1, -1, -1, -1, -1, -1, -1,
                                         -1, -1, -1, -1, -1, 0, 4, 8, 12, -1, -1,
