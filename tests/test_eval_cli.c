@@ -41,13 +41,14 @@ static int teardown(void **state) {
 }
 
 /* Exit status of hullcast-eval ARGS (run in dir), stdout and stderr to
- * dir/stdout.txt and dir/stderr.txt; -1 when the binary is missing. */
+ * dir/stdout.txt and dir/stderr.txt; -1 when the binary is missing, 124
+ * when it hangs past a minute. */
 static int eval(const char *args) {
   char exe[PATH_MAX];
   if (tu_tool_path(exe, sizeof exe, "hullcast-eval") != 0)
     return -1;
-  return tu_shell("cd '%s' && '%s' %s > stdout.txt 2> stderr.txt", dir, exe,
-                  args);
+  return tu_shell("cd '%s' && timeout 60 '%s' %s > stdout.txt 2> stderr.txt",
+                  dir, exe, args);
 }
 
 static int file_has(const char *name, const char *text) {
@@ -163,6 +164,30 @@ static void test_stdout_lost(void **state) {
   assert_int_equal(eval("--json o og"), 0);
 }
 
+/* A ground truth that is a FIFO (the read used to block: the run hung)
+ * or a directory is counted as unreadable, named, and the good pair
+ * still scores. */
+static void test_special_files_unreadable(void **state) {
+  (void)state;
+  make_dir("q");
+  write_mask("q/in1.png", 1, 4);
+  write_mask("q/gt1.png", 1, 4);
+  write_mask("q/in2.png", 1, 4);
+  write_mask("q/in3.png", 1, 4);
+  make_dir("q/gt3.png");
+  char path[1200];
+  snprintf(path, sizeof path, "%s/q/gt2.png", dir);
+  assert_int_equal(mkfifo(path, 0600), 0);
+  int rc = eval("--json --map 'in%d.png:gt%d.png' q q");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stdout.txt", "\"frames_scored\": 1"));
+  assert_true(file_has("stdout.txt", "\"unreadable\": 2"));
+  assert_true(file_has("stdout.txt", "q/gt2.png: a FIFO"));
+  assert_true(file_has("stdout.txt", "q/gt3.png: a directory"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_stdout_lost),
@@ -171,6 +196,7 @@ int main(void) {
       cmocka_unit_test(test_pattern_with_folder),
       cmocka_unit_test(test_option_errors),
       cmocka_unit_test(test_colour_mask_refused),
+      cmocka_unit_test(test_special_files_unreadable),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

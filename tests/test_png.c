@@ -1,9 +1,11 @@
 /* The PNG writer: hand-worked scanlines and chunk CRCs, and round trips
  * through OpenCV's decoder (an independent reader). */
+#define _GNU_SOURCE /* mkdtemp, mkfifo, truncate */
 #include "testutil.h"
 
 #include <libdeflate.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "../src/core/png.h"
@@ -216,6 +218,57 @@ static void test_oversized_image_named(void **state) {
   remove(path);
 }
 
+/* Only regular files are read: a FIFO (which used to block the read until
+ * a writer came) and a directory fail at once, named. A JPEG cut short,
+ * which OpenCV decodes with the missing rows grey, fails as truncated,
+ * even one that lacks only its end marker; bytes after the end marker
+ * are no harm. */
+static void test_special_and_truncated_files(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_test_special_XXXXXX", path[256];
+  assert_non_null(mkdtemp(dir));
+  hc_image m;
+  snprintf(path, sizeof path, "%s/fifo.png", dir);
+  assert_int_equal(mkfifo(path, 0600), 0);
+  alarm(20); /* a read that blocks fails the test instead of hanging it */
+  assert_int_equal(hc_imread(path, &m, 4), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), path));
+  assert_non_null(strstr(hc_last_error(), "a FIFO"));
+  assert_int_equal(hc_imread_mask(path, &m), HC_E_FORMAT);
+  alarm(0);
+  snprintf(path, sizeof path, "%s/dir.png", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  assert_int_equal(hc_imread(path, &m, 4), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "a directory"));
+  hc_image im;
+  uint32_t seed = 5;
+  assert_int_equal(hc_image_new(&im, 48, 32, 3), HC_OK);
+  tu_fill(&im, 90, 140, 60, 40, &seed);
+  snprintf(path, sizeof path, "%s/f.jpg", dir);
+  assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  hc_image_release(&im);
+  assert_int_equal(hc_imread(path, &m, 4), HC_OK);
+  hc_image_release(&m);
+  struct stat st;
+  assert_int_equal(stat(path, &st), 0);
+  FILE *f = fopen(path, "ab"); /* trailing bytes after EOI */
+  assert_non_null(f);
+  assert_int_equal(fwrite("\0\0\0\0", 1, 4, f), 4);
+  assert_int_equal(fclose(f), 0);
+  assert_int_equal(hc_imread(path, &m, 4), HC_OK);
+  hc_image_release(&m);
+  const off_t cut[] = {st.st_size - 2, st.st_size * 2 / 3};
+  for (int i = 0; i < 2; i++) {
+    assert_int_equal(truncate(path, cut[i]), 0);
+    assert_int_not_equal(hc_imread(path, &m, 4), HC_OK);
+    assert_null(m.data);
+    assert_non_null(strstr(hc_last_error(), path));
+    assert_non_null(strstr(hc_last_error(), "truncated"));
+    assert_int_not_equal(hc_imread_mask(path, &m), HC_OK);
+  }
+  assert_int_equal(tu_rm_rf(dir), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_hand_worked_grey),
@@ -223,6 +276,7 @@ int main(void) {
       cmocka_unit_test(test_bad_arguments),
       cmocka_unit_test(test_mask_reading),
       cmocka_unit_test(test_oversized_image_named),
+      cmocka_unit_test(test_special_and_truncated_files),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

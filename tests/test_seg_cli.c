@@ -201,6 +201,35 @@ static void test_opencl_choice(void **state) {
   assert_false(exists("o6"));
 }
 
+/* A folder with a FIFO named like an image (the read used to block until
+ * a writer came: the run hung) and a JPEG cut short (decoded with grey
+ * rows, it gave a wrong mask counted as written): both are named,
+ * counted and skipped, no mask for them, and the good frame is written. */
+static void test_fifo_and_truncated_jpeg_skipped(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/j", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  write_frame("j/g0.png", 10, W, H);
+  write_frame("j/g1.jpg", 10, W, H);
+  snprintf(path, sizeof path, "%s/j/g1.jpg", dir);
+  struct stat st;
+  assert_int_equal(stat(path, &st), 0);
+  assert_int_equal(truncate(path, st.st_size * 2 / 3), 0);
+  snprintf(path, sizeof path, "%s/j/g2.png", dir);
+  assert_int_equal(mkfifo(path, 0600), 0);
+  int rc = seg_env("timeout 60", "--cpu --plate plate.png --json --out o7 j");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stdout.txt", "\"frames\":1,\"failed\":2"));
+  assert_true(file_has("stderr.txt", "j/g1.jpg: the JPEG data ends before"));
+  assert_true(file_has("stderr.txt", "j/g2.png: a FIFO"));
+  assert_true(exists("o7/g0.png"));
+  assert_false(exists("o7/g1.png"));
+  assert_false(exists("o7/g2.png"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
@@ -208,6 +237,7 @@ int main(void) {
       cmocka_unit_test(test_plate_frames_skip_bad),
       cmocka_unit_test(test_bad_parameter_stops),
       cmocka_unit_test(test_opencl_choice),
+      cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

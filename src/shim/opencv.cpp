@@ -6,6 +6,7 @@ extern "C" {
 
 #include <cstring>
 #include <strings.h>
+#include <sys/stat.h>
 #include <new>
 #include <string>
 #include <vector>
@@ -55,11 +56,77 @@ bool ends_with(const std::string &s, const char *suf) {
   return true;
 }
 
-/* The file as stored; HC_E_IO or HC_E_FORMAT naming it when unreadable. */
+/* True when the JPEG in b ends before its EOI marker (ITU T.81 B.1.1):
+ * libjpeg only warns of that ("Premature end of JPEG file") and fills the
+ * missing rows with grey, an image that would pass for a frame. Walks the
+ * marker segments by their lengths and the entropy-coded data after each
+ * SOS to the next marker (FF 00 is a stuffed byte, FF D0-D7 a restart). */
+bool jpeg_ends_early(const std::vector<unsigned char> &b) {
+  size_t n = b.size(), i = 2;
+  for (;;) {
+    while (i < n && b[i] != 0xFF) /* bytes before a marker: skipped */
+      i++;
+    while (i < n && b[i] == 0xFF) /* fill bytes */
+      i++;
+    if (i >= n)
+      return true;
+    unsigned m = b[i++];
+    if (m == 0xD9) /* EOI */
+      return false;
+    if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) /* no length */
+      continue;
+    if (i + 2 > n)
+      return true;
+    i += (size_t)b[i] << 8 | b[i + 1];
+    if (i > n)
+      return true;
+    if (m != 0xDA)
+      continue;
+    while (i + 1 < n && !(b[i] == 0xFF && b[i + 1] != 0 && b[i + 1] != 0xFF &&
+                          (b[i + 1] < 0xD0 || b[i + 1] > 0xD7)))
+      i++;
+    if (i + 1 >= n)
+      return true;
+  }
+}
+
+/* HC_E_FORMAT naming path when it holds a JPEG that stops short. */
+hc_status check_complete(const char *path) {
+  FILE *f = std::fopen(path, "rb");
+  if (!f)
+    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
+  std::vector<unsigned char> b(2);
+  bool jpeg = std::fread(b.data(), 1, 2, f) == 2 && b[0] == 0xFF && b[1] == 0xD8;
+  unsigned char chunk[65536]; /* only a JPEG is read on */
+  for (size_t k; jpeg && (k = std::fread(chunk, 1, sizeof chunk, f)) > 0;)
+    b.insert(b.end(), chunk, chunk + k);
+  bool err = std::ferror(f);
+  std::fclose(f);
+  if (err)
+    return hc_fail(HC_E_IO, "%s: read error", path);
+  if (jpeg && jpeg_ends_early(b))
+    return hc_fail(HC_E_FORMAT, "%s: the JPEG data ends before its end marker (truncated)",
+                   path);
+  return HC_OK;
+}
+
+/* The file as stored; HC_E_IO or HC_E_FORMAT naming it when unreadable.
+ * Only regular files: a FIFO would block the read until a writer came,
+ * and a directory is no image. */
 hc_status read_unchanged(const char *path, cv::Mat *m) {
+  struct stat st;
+  if (stat(path, &st) == 0 && !S_ISREG(st.st_mode))
+    return hc_fail(HC_E_FORMAT, "%s: %s, not an image file", path,
+                   S_ISDIR(st.st_mode)    ? "a directory"
+                   : S_ISFIFO(st.st_mode) ? "a FIFO"
+                                          : "a special file");
   *m = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (!m->empty())
-    return HC_OK;
+  if (!m->empty()) {
+    hc_status s = check_complete(path);
+    if (s != HC_OK)
+      m->release();
+    return s;
+  }
   FILE *f = std::fopen(path, "rb");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));

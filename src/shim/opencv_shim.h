@@ -9,7 +9,10 @@ extern "C" {
 
 #include "../core/image.h"
 
-/* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
+/* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. Only
+ * regular files are read (a FIFO or directory fails at once, HC_E_FORMAT),
+ * and a JPEG that ends before its end marker fails as truncated (OpenCV
+ * would hand back its missing rows grey). Both hold for hc_imread_mask. */
 hc_status hc_imread(const char *path, hc_image *out, int channels);
 /* A mask as stored, 1 channel: 8-bit grey, or 8-bit colour whose channels
  * are equal (grey saved as RGB or palette; alpha, if any, opaque).
