@@ -230,6 +230,27 @@ static void test_fifo_and_truncated_jpeg_skipped(void **state) {
   assert_false(exists("o7/g2.png"));
 }
 
+/* --plate-from-frames 65535 over two 640x480 frames holds two frames,
+ * not 65535: the memory check used to count the frames asked for (80 GB
+ * here) and refuse the run. Skipped where 80 GB is under half the
+ * machine's memory, where the old check passed too. */
+static void test_plate_frames_more_than_inputs(void **state) {
+  (void)state;
+  double need = 65535.0 * 640 * 480 * 4;
+  double have = (double)sysconf(_SC_PHYS_PAGES) * sysconf(_SC_PAGESIZE);
+  char path[1200];
+  snprintf(path, sizeof path, "%s/v", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  write_frame("v/v0.png", -1, 640, 480);
+  write_frame("v/v1.png", 10, 640, 480);
+  int rc = seg("--plate-from-frames 65535 --spread-k 0 --out o8 v");
+  if (rc < 0 || need <= have / 2)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stderr.txt", "only 2 frames for --plate-from-frames"));
+  assert_true(exists("o8/v1.png"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
@@ -238,6 +259,7 @@ int main(void) {
       cmocka_unit_test(test_bad_parameter_stops),
       cmocka_unit_test(test_opencl_choice),
       cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
+      cmocka_unit_test(test_plate_frames_more_than_inputs),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -304,10 +304,11 @@ static int die(const char *what) {
   return 1;
 }
 
-/* The median needs all n frames at once: refuse before the machine runs
- * out of memory (half of it, leaving room for the pipeline and the OS). */
-static hc_status check_plate_memory(const hc_image *first, int n) {
-  double need = (double)n * (double)first->stride * first->height;
+/* The median needs all the frames at once, up to hold of the n asked
+ * for: refuse before the machine runs out of memory (half of it, leaving
+ * room for the pipeline and the OS). */
+static hc_status check_plate_memory(const hc_image *first, int n, int hold) {
+  double need = (double)hold * (double)first->stride * first->height;
   long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGESIZE);
   double have = pages > 0 && page > 0 ? (double)pages * (double)page : 0;
   if (have > 0 && need > have / 2)
@@ -315,19 +316,20 @@ static hc_status check_plate_memory(const hc_image *first, int n) {
         HC_E_NOMEM,
         "--plate-from-frames %d would hold up to %d frames of %dx%d "
         "in memory (%.1f GB); this machine has %.1f GB: use fewer frames",
-        n, n, first->width, first->height, need / 1e9, have / 1e9);
+        n, hold, first->width, first->height, need / 1e9, have / 1e9);
   return HC_OK;
 }
 
 /* Reads the next frame of the plate's into *img (its path into *path);
  * a frame that cannot be read is named and skipped (it fails again,
- * counted, when the frames are segmented). */
+ * counted, when the frames are segmented). The first one read checks
+ * that hold frames of its size fit in memory. */
 static hc_status plate_frame(hc_frames *fr, hc_image *img, char **path,
-                             int first, int n, int *done) {
+                             int first, int n, int hold, int *done) {
   char name[1024];
   hc_status s = hc_frames_next(fr, img, name, sizeof name, done);
   if (s == HC_OK && !*done && first)
-    s = check_plate_memory(img, n);
+    s = check_plate_memory(img, n, hold);
   if (s == HC_OK && !*done && !(*path = strdup(hc_frames_current(fr))))
     s = hc_fail(HC_E_NOMEM, "plate frames");
   if (s != HC_OK) {
@@ -384,9 +386,14 @@ static hc_status median_plate(char **inputs, int ninputs, int n,
   hc_image *imgs = calloc((size_t)n, sizeof *imgs);
   char **paths = calloc((size_t)n, sizeof *paths);
   int got = 0, done = 0, bad = 0;
+  /* no more frames than the inputs hold (known unless there is a video) */
+  int hold = hc_frames_count(fr) >= 0 && hc_frames_count(fr) < n
+                 ? hc_frames_count(fr)
+                 : n;
   hc_status s = imgs && paths ? HC_OK : hc_fail(HC_E_NOMEM, "plate frames");
   while (s == HC_OK && got < n && !done) {
-    hc_status f = plate_frame(fr, &imgs[got], &paths[got], got == 0, n, &done);
+    hc_status f =
+        plate_frame(fr, &imgs[got], &paths[got], got == 0, n, hold, &done);
     if (f == HC_E_NOMEM)
       s = f;
     else if (f != HC_OK)
