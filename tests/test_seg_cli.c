@@ -251,6 +251,22 @@ static void test_plate_frames_more_than_inputs(void **state) {
   assert_true(exists("o8/v1.png"));
 }
 
+/* An input that stat cannot follow is named with the reason (a link
+ * loop was reported as "no such file or directory"). */
+static void test_input_error_says_why(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/loop.png", dir);
+  assert_int_equal(symlink("loop.png", path), 0);
+  int rc = seg("--plate plate.png --out o9 loop.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "loop.png: Too many levels of symbolic"));
+  assert_int_equal(seg("--plate plate.png --out o9 nosuch.png"), 1);
+  assert_true(file_has("stderr.txt", "nosuch.png: No such file or directory"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
@@ -260,6 +276,7 @@ int main(void) {
       cmocka_unit_test(test_opencl_choice),
       cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
       cmocka_unit_test(test_plate_frames_more_than_inputs),
+      cmocka_unit_test(test_input_error_says_why),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -1,6 +1,7 @@
 #include "frames.h"
 
 #include <dirent.h>
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -101,8 +102,8 @@ hc_status hc_frames_open(hc_frames **out, char *const *paths, int npaths) {
   hc_status s = HC_OK;
   for (int i = 0; i < npaths && s == HC_OK; i++) {
     struct stat st;
-    if (stat(paths[i], &st) != 0)
-      s = hc_fail(HC_E_IO, "%s: no such file or directory", paths[i]);
+    if (stat(paths[i], &st) != 0) /* not only ENOENT: a link loop, EACCES */
+      s = hc_fail(HC_E_IO, "%s: %s", paths[i], strerror(errno));
     else if (S_ISDIR(st.st_mode))
       s = add_dir(f, paths[i]);
     else if (hc_is_video_path(paths[i]))
