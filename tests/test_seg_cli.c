@@ -267,6 +267,74 @@ static void test_input_error_says_why(void **state) {
   assert_true(file_has("stderr.txt", "nosuch.png: No such file or directory"));
 }
 
+/* Little-endian 32-bit value at p. */
+static void le32(uint8_t *p, uint32_t v) {
+  for (int i = 0; i < 4; i++)
+    p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* An MJPEG AVI of W x H with no frame: RIFF 'AVI ', LIST hdrl (avih, LIST
+ * strl: strh, strf), an empty LIST movi and an empty idx1 (232 bytes). */
+static void write_empty_avi(const char *name) {
+  uint8_t b[232] = {0};
+  const struct {
+    int at;
+    const char *tag;
+    uint32_t size;
+  } ch[] = {{0, "RIFF", 224},  {12, "LIST", 192}, {24, "avih", 56},
+            {88, "LIST", 116}, {100, "strh", 56}, {164, "strf", 40},
+            {212, "LIST", 4},  {224, "idx1", 0}};
+  for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++) {
+    memcpy(b + ch[i].at, ch[i].tag, 4);
+    le32(b + ch[i].at + 4, ch[i].size);
+  }
+  memcpy(b + 8, "AVI ", 4);
+  memcpy(b + 20, "hdrl", 4);
+  memcpy(b + 96, "strl", 4);
+  memcpy(b + 220, "movi", 4);
+  le32(b + 32, 100000); /* avih: us per frame, flags, streams, size */
+  le32(b + 44, 0x10);
+  le32(b + 56, 1);
+  le32(b + 64, W);
+  le32(b + 68, H);
+  memcpy(b + 108, "vidsMJPG", 8); /* strh: type, handler, scale, rate */
+  le32(b + 128, 1);
+  le32(b + 132, 10);
+  le32(b + 148, 0xFFFFFFFFu); /* quality: default */
+  b[160] = W, b[162] = H;
+  le32(b + 172, 40); /* strf: BITMAPINFOHEADER */
+  le32(b + 176, W);
+  le32(b + 180, H);
+  b[184] = 1, b[186] = 24;
+  memcpy(b + 188, "MJPG", 4);
+  le32(b + 192, W * H * 3);
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, sizeof b, f), sizeof b);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A video that gives no frame at all is a failed input, named and
+ * counted: it used to end quietly, so a run over it alone exited 1
+ * without a word, and next to other inputs it was never mentioned. */
+static void test_empty_video_counted(void **state) {
+  (void)state;
+  write_empty_avi("empty.avi");
+  int rc = seg("--plate plate.png --json --out o10 empty.avi");
+  if (rc < 0)
+    skip();
+  if (file_has("stderr.txt", "cannot open as video"))
+    skip(); /* an OpenCV without a backend that opens it */
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "empty.avi: no frame could be read"));
+  assert_true(file_has("stdout.txt", "\"frames\":0,\"failed\":1"));
+  assert_int_equal(seg("--plate plate.png --json --out o10 empty.avi a/x.png"),
+                   1);
+  assert_true(file_has("stdout.txt", "\"frames\":1,\"failed\":1"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
@@ -277,6 +345,7 @@ int main(void) {
       cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
       cmocka_unit_test(test_plate_frames_more_than_inputs),
       cmocka_unit_test(test_input_error_says_why),
+      cmocka_unit_test(test_empty_video_counted),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

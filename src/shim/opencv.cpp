@@ -311,8 +311,9 @@ extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
   return HC_OK;
 }
 
-/* The end of a video that stops short of the frames its header announces
- * is reported once (a truncated file), then it ends. */
+/* The end of a video that stops short of the frames its header announces,
+ * or that gives no frame at all, is reported once (a truncated, damaged or
+ * empty file), then it ends. */
 extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
   cv::Mat m;
   *eof = 0;
@@ -325,6 +326,9 @@ extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
                      "%s: the video ends after %ld of the %ld frames its "
                      "header announces (truncated or damaged)",
                      v->path.c_str(), v->read, v->announced);
+    if (first && v->read == 0) /* nothing at all: not a silent end */
+      return hc_fail(HC_E_FORMAT, "%s: no frame could be read (an empty or damaged video)",
+                     v->path.c_str());
     *eof = 1;
     return HC_OK;
   }

@@ -36,8 +36,8 @@ typedef struct hc_video hc_video;
 hc_status hc_video_open(hc_video **out, const char *path);
 /* Next frame as RGBA into *out (allocated by the call); *eof set at end.
  * An AVI/MP4/MOV video that ends short of the frame count its index
- * announces fails once (HC_E_FORMAT, counts named), and the call after
- * that ends it. */
+ * announces, or any video that gives no frame at all, fails once
+ * (HC_E_FORMAT, counts named), and the call after that ends it. */
 hc_status hc_video_read(hc_video *v, hc_image *out, int *eof);
 void hc_video_close(hc_video *v);
 
