@@ -201,6 +201,140 @@ static void test_opencl_choice(void **state) {
   assert_false(exists("o6"));
 }
 
+/* A folder with a FIFO named like an image (the read used to block until
+ * a writer came: the run hung) and a JPEG cut short (decoded with grey
+ * rows, it gave a wrong mask counted as written): both are named,
+ * counted and skipped, no mask for them, and the good frame is written. */
+static void test_fifo_and_truncated_jpeg_skipped(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/j", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  write_frame("j/g0.png", 10, W, H);
+  write_frame("j/g1.jpg", 10, W, H);
+  snprintf(path, sizeof path, "%s/j/g1.jpg", dir);
+  struct stat st;
+  assert_int_equal(stat(path, &st), 0);
+  assert_int_equal(truncate(path, st.st_size * 2 / 3), 0);
+  snprintf(path, sizeof path, "%s/j/g2.png", dir);
+  assert_int_equal(mkfifo(path, 0600), 0);
+  int rc = seg_env("timeout 60", "--cpu --plate plate.png --json --out o7 j");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stdout.txt", "\"frames\":1,\"failed\":2"));
+  assert_true(file_has("stderr.txt", "j/g1.jpg: the JPEG data ends before"));
+  assert_true(file_has("stderr.txt", "j/g2.png: a FIFO"));
+  assert_true(exists("o7/g0.png"));
+  assert_false(exists("o7/g1.png"));
+  assert_false(exists("o7/g2.png"));
+}
+
+/* --plate-from-frames 65535 over two 640x480 frames holds two frames,
+ * not 65535: the memory check used to count the frames asked for (80 GB
+ * here) and refuse the run. Skipped where 80 GB is under half the
+ * machine's memory, where the old check passed too. */
+static void test_plate_frames_more_than_inputs(void **state) {
+  (void)state;
+  double need = 65535.0 * 640 * 480 * 4;
+  double have = (double)sysconf(_SC_PHYS_PAGES) * sysconf(_SC_PAGESIZE);
+  char path[1200];
+  snprintf(path, sizeof path, "%s/v", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  write_frame("v/v0.png", -1, 640, 480);
+  write_frame("v/v1.png", 10, 640, 480);
+  int rc = seg("--plate-from-frames 65535 --spread-k 0 --out o8 v");
+  if (rc < 0 || need <= have / 2)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stderr.txt", "only 2 frames for --plate-from-frames"));
+  assert_true(exists("o8/v1.png"));
+}
+
+/* An input that stat cannot follow is named with the reason (a link
+ * loop was reported as "no such file or directory"). */
+static void test_input_error_says_why(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/loop.png", dir);
+  assert_int_equal(symlink("loop.png", path), 0);
+  int rc = seg("--plate plate.png --out o9 loop.png");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "loop.png: Too many levels of symbolic"));
+  assert_int_equal(seg("--plate plate.png --out o9 nosuch.png"), 1);
+  assert_true(file_has("stderr.txt", "nosuch.png: No such file or directory"));
+}
+
+/* Little-endian 32-bit value at p. */
+static void le32(uint8_t *p, uint32_t v) {
+  for (int i = 0; i < 4; i++)
+    p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* An MJPEG AVI of W x H with no frame: RIFF 'AVI ', LIST hdrl (avih, LIST
+ * strl: strh, strf), an empty LIST movi and an empty idx1 (232 bytes). */
+static void write_empty_avi(const char *name) {
+  uint8_t b[232] = {0};
+  const struct {
+    int at;
+    const char *tag;
+    uint32_t size;
+  } ch[] = {{0, "RIFF", 224},  {12, "LIST", 192}, {24, "avih", 56},
+            {88, "LIST", 116}, {100, "strh", 56}, {164, "strf", 40},
+            {212, "LIST", 4},  {224, "idx1", 0}};
+  for (size_t i = 0; i < sizeof ch / sizeof ch[0]; i++) {
+    memcpy(b + ch[i].at, ch[i].tag, 4);
+    le32(b + ch[i].at + 4, ch[i].size);
+  }
+  memcpy(b + 8, "AVI ", 4);
+  memcpy(b + 20, "hdrl", 4);
+  memcpy(b + 96, "strl", 4);
+  memcpy(b + 220, "movi", 4);
+  le32(b + 32, 100000); /* avih: us per frame, flags, streams, size */
+  le32(b + 44, 0x10);
+  le32(b + 56, 1);
+  le32(b + 64, W);
+  le32(b + 68, H);
+  memcpy(b + 108, "vidsMJPG", 8); /* strh: type, handler, scale, rate */
+  le32(b + 128, 1);
+  le32(b + 132, 10);
+  le32(b + 148, 0xFFFFFFFFu); /* quality: default */
+  b[160] = W, b[162] = H;
+  le32(b + 172, 40); /* strf: BITMAPINFOHEADER */
+  le32(b + 176, W);
+  le32(b + 180, H);
+  b[184] = 1, b[186] = 24;
+  memcpy(b + 188, "MJPG", 4);
+  le32(b + 192, W * H * 3);
+  char path[1200];
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, sizeof b, f), sizeof b);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A video that gives no frame at all is a failed input, named and
+ * counted: it used to end quietly, so a run over it alone exited 1
+ * without a word, and next to other inputs it was never mentioned. */
+static void test_empty_video_counted(void **state) {
+  (void)state;
+  write_empty_avi("empty.avi");
+  int rc = seg("--plate plate.png --json --out o10 empty.avi");
+  if (rc < 0)
+    skip();
+  if (file_has("stderr.txt", "cannot open as video"))
+    skip(); /* an OpenCV without a backend that opens it */
+  assert_int_equal(rc, 1);
+  assert_true(file_has("stderr.txt", "empty.avi: no frame could be read"));
+  assert_true(file_has("stdout.txt", "\"frames\":0,\"failed\":1"));
+  assert_int_equal(seg("--plate plate.png --json --out o10 empty.avi a/x.png"),
+                   1);
+  assert_true(file_has("stdout.txt", "\"frames\":1,\"failed\":1"));
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_same_name_never_overwrites),
@@ -208,6 +342,10 @@ int main(void) {
       cmocka_unit_test(test_plate_frames_skip_bad),
       cmocka_unit_test(test_bad_parameter_stops),
       cmocka_unit_test(test_opencl_choice),
+      cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
+      cmocka_unit_test(test_plate_frames_more_than_inputs),
+      cmocka_unit_test(test_input_error_says_why),
+      cmocka_unit_test(test_empty_video_counted),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

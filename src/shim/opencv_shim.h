@@ -9,7 +9,10 @@ extern "C" {
 
 #include "../core/image.h"
 
-/* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. */
+/* channels: 1 (grey), 3 (RGB) or 4 (RGBA). Errors name the file. Only
+ * regular files are read (a FIFO or directory fails at once, HC_E_FORMAT),
+ * and a JPEG that ends before its end marker fails as truncated (OpenCV
+ * would hand back its missing rows grey). Both hold for hc_imread_mask. */
 hc_status hc_imread(const char *path, hc_image *out, int channels);
 /* A mask as stored, 1 channel: 8-bit grey, or 8-bit colour whose channels
  * are equal (grey saved as RGB or palette; alpha, if any, opaque).
@@ -34,8 +37,8 @@ typedef struct hc_video hc_video;
 hc_status hc_video_open(hc_video **out, const char *path);
 /* Next frame as RGBA into *out (allocated by the call); *eof set at end.
  * An AVI/MP4/MOV video that ends short of the frame count its index
- * announces fails once (HC_E_FORMAT, counts named), and the call after
- * that ends it. */
+ * announces, or any video that gives no frame at all, fails once
+ * (HC_E_FORMAT, counts named), and the call after that ends it. */
 hc_status hc_video_read(hc_video *v, hc_image *out, int *eof);
 void hc_video_close(hc_video *v);
 
