@@ -164,6 +164,12 @@ static void test_bad_parameter_stops(void **state) {
   assert_false(exists("o4/x.png"));
   assert_int_equal(seg("--plate plate.png --seed-x 999 --out o4 a/x.png"), 2);
   assert_int_equal(seg("--plate-from-frames 2x --out o4 a/x.png"), 2);
+  /* an empty folder name is a bad value too, named */
+  assert_int_equal(seg("--plate plate.png --out '' a/x.png"), 2);
+  assert_true(file_has("stderr.txt", "--out: an empty folder name"));
+  assert_int_equal(seg("--plate plate.png --overlay '' --out o5 a/x.png"), 2);
+  assert_true(file_has("stderr.txt", "--overlay: an empty folder name"));
+  assert_false(exists("o5"));
 }
 
 /* No OpenCL platform (an empty ICD folder): the run stops (1) before it

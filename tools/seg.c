@@ -235,8 +235,11 @@ static int parse_args(int argc, char **argv, seg_args *a) {
     return bad(
         "%s",
         "give exactly one of --plate, --plate-from-frames, --estimate-plate");
-  if (!a->out)
-    return bad("%s", "--out DIR is required");
+  if (!a->out || !*a->out)
+    return bad("%s", a->out ? "--out: an empty folder name"
+                            : "--out DIR is required");
+  if (a->overlay && !*a->overlay)
+    return bad("%s", "--overlay: an empty folder name");
   if (optind >= argc)
     return bad("%s", "no INPUT given");
   return 0;
