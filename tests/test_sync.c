@@ -438,6 +438,28 @@ static void test_restart(void **state) {
   hc_sync_free(s);
 }
 
+/* A node that dies after 10 frames (fewer than the pending window) and
+ * comes back numbering from 0 at frame 100: far behind the rig, and below
+ * its own sequences (9), so its third packet re-bases it; before, the jump
+ * back of 9 was too short to count as a restart and the camera stayed
+ * stale for the rest of the session. */
+static void test_restart_after_few_frames(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 160, 10, 100, 0);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  const hc_sync_camera_stats *c1 = hc_sync_camera(s, 1);
+  assert_int_equal(c1->restarts, 1);
+  assert_int_equal(c1->offset, 100);
+  assert_int_equal(c1->stale, 2);
+  assert_int_equal(st.complete, 10 + 58);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Without capture times the newest frame (81, opened 32 ms before) moved
  * by the periods since it opened (1) gives the same frame 82. */
 static void test_restart_no_timestamps(void **state) {
@@ -598,6 +620,7 @@ int main(void) {
       cmocka_unit_test(test_stall_burst),
       cmocka_unit_test(test_restart),
       cmocka_unit_test(test_restart_no_timestamps),
+      cmocka_unit_test(test_restart_after_few_frames),
       cmocka_unit_test(test_restart_early),
       cmocka_unit_test(test_late_start),
       cmocka_unit_test(test_reset),

@@ -362,12 +362,14 @@ static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
   return KEEP;
 }
 
+/* A run that begins below the camera's own newest sequence repeats
+ * numbers it already sent: its node counts again (a restart), however few
+ * frames it had sent before; a backlog after a stall continues above. */
 static void note_out(hc_sync *s, int c, uint64_t seq) {
   track *k = &s->tracks[c];
   int run = next_run(s, k, seq);
   if (run == 1)
-    k->run_back = k->have_max && seq < k->max_seq &&
-                  k->max_seq - seq > (uint64_t)s->cfg.max_pending;
+    k->run_back = k->have_max && seq < k->max_seq;
   k->run = run;
   k->run_last = seq;
 }
