@@ -166,6 +166,35 @@ static void test_duplicate(void **state) {
   hc_sync_free(s);
 }
 
+/* The same near the top of the sequence range (a packet numbered within
+ * the history window of 2^64): the window's end overflowed, so every
+ * packet there was taken as new, and a camera's second copy of a frame
+ * counted as a second camera, handing a frame off as complete with one
+ * camera missing. Late packets there must be late too. */
+static void test_duplicate_near_top(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(2, 1, 100, 0, &r);
+  uint64_t top = UINT64_MAX - 5;
+  assert_int_equal(put(s, 0, top, 0, 1), HC_SYNC_ACCEPT);
+  assert_int_equal(put(s, 0, top, 5, 2), HC_SYNC_DUPLICATE);
+  assert_int_equal(r.calls, 0);
+  assert_int_equal(put(s, 1, top, 6, 3), HC_SYNC_ACCEPT);
+  assert_int_equal(r.calls, 1);
+  assert_int_equal(r.complete, 1);
+  assert_int_equal(r.pixel[0][0], 1);
+  assert_int_equal(put(s, 1, top, 7, 4), HC_SYNC_LATE);
+  assert_int_equal(put(s, 0, top + 1, 8, 5), HC_SYNC_ACCEPT);
+  assert_int_equal(put(s, 1, top + 1, 9, 6), HC_SYNC_ACCEPT);
+  assert_int_equal(r.calls, 2);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.duplicate, 1);
+  assert_int_equal(st.late, 1);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Sequences 3, 1, 2 interleaved: complete frames go at once (order of
  * completion 1, 3); the timeouts of 2 and 4 come in sequence order. */
 static void test_out_of_order(void **state) {
@@ -609,6 +638,7 @@ int main(void) {
       cmocka_unit_test(test_partial),
       cmocka_unit_test(test_dropped_and_late),
       cmocka_unit_test(test_duplicate),
+      cmocka_unit_test(test_duplicate_near_top),
       cmocka_unit_test(test_out_of_order),
       cmocka_unit_test(test_period_estimate),
       cmocka_unit_test(test_overflow),

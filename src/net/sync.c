@@ -156,12 +156,18 @@ static pending *find(const hc_sync *s, uint64_t seq) {
   return NULL;
 }
 
+/* r lies past the history window (written so that a window near the top
+ * of the sequence range does not overflow). */
+static int past_window(const hc_sync *s, uint64_t r) {
+  return r >= s->low && r - s->low >= HC_SYNC_HISTORY;
+}
+
 /* The verdict on rig sequence r of a packet in line. */
 static hc_sync_verdict in_line(const hc_sync *s, int camera, uint64_t r) {
-  if (r >= s->low + HC_SYNC_HISTORY)
-    return HC_SYNC_ACCEPT;
   if (r < s->low)
     return HC_SYNC_STALE;
+  if (past_window(s, r))
+    return HC_SYNC_ACCEPT;
   if (bit_get(s, r))
     return HC_SYNC_LATE;
   const pending *p = find(s, r);
@@ -477,7 +483,7 @@ hc_sync_verdict hc_sync_commit(hc_sync *s, int camera, uint64_t seq,
   }
   note_in(s, camera, seq, now_ns);
   uint64_t r = rig_seq(s, camera, seq);
-  if (r >= s->low + HC_SYNC_HISTORY)
+  if (past_window(s, r))
     slide(s, r, now_ns);
   hc_sync_verdict v = in_line(s, camera, r);
   if (v != HC_SYNC_ACCEPT)
