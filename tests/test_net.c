@@ -635,6 +635,37 @@ static void test_status_and_report(void **state) {
   hc_rx_free(rx);
 }
 
+/* A status text the node did not format (another build, a damaged node):
+ * "fps=nan" printed as nan, and bytes that are not UTF-8, made the whole
+ * report invalid JSON; the queue depth overflowed an int. The report
+ * stays JSON: fps null, the bytes as U+FFFD, the depth clamped. */
+static void test_status_hostile(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(1, &s);
+  const char *text = "camera=0 fps=nan queue=99999999999 name=\xff\xfe";
+  hc_packet_header hd;
+  uint8_t h[HC_PACKET_HEADER_SIZE];
+  hc_packet_header_init(&hd, HC_MSG_STATUS, 0, 1, 0, 0, 0);
+  assert_int_equal(hc_packet_encode(&hd, text, strlen(text), h, NULL), HC_OK);
+  feed(rx, 2, h, sizeof h, text, strlen(text));
+  const hc_rx_camera *c = hc_rx_camera_stats(rx, 0);
+  assert_int_equal(c->status, 1);
+  assert_int_equal(c->node.queue, INT_MAX);
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  hc_rx_report_json(rx, f, NULL);
+  fclose(f);
+  assert_non_null(strstr(buf, "\"fps\": null,"));
+  assert_null(strstr(buf, ": nan"));
+  assert_non_null(strstr(buf, "name=\\ufffd\\ufffd\""));
+  for (size_t i = 0; i < len; i++)
+    assert_true((unsigned char)buf[i] < 0x80);
+  free(buf);
+  hc_rx_free(rx);
+}
+
 /* ---- control channel --------------------------------------------------- */
 
 static void fix_crc(uint8_t *b) {
@@ -949,6 +980,7 @@ int main(void) {
       cmocka_unit_test(test_key_files),
       cmocka_unit_test(test_key_file_forms),
       cmocka_unit_test(test_status_and_report),
+      cmocka_unit_test(test_status_hostile),
       cmocka_unit_test(test_bad_options),
       cmocka_unit_test(test_control_codec),
       cmocka_unit_test(test_control_bad_messages),

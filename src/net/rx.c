@@ -1,9 +1,12 @@
 #include "rx.h"
 
+#include <limits.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "../codec/silhouette.h"
+#include "../core/json.h"
 #include "../core/log.h"
 
 #define DEFAULT_MAX_PIXELS (4096L * 4096L)
@@ -116,8 +119,10 @@ static void parse_status(hc_rx_camera *c, const char *text, size_t len) {
     n->sent = strtoull(f + 5, NULL, 10);
   if ((f = strstr(n->text, "dropped=")))
     n->dropped = strtoull(f + 8, NULL, 10);
-  if ((f = strstr(n->text, "queue=")))
-    n->queue = atoi(f + 6);
+  if ((f = strstr(n->text, "queue="))) {
+    long q = strtol(f + 6, NULL, 10); /* saturates: atoi would overflow */
+    n->queue = q > INT_MAX ? INT_MAX : q < INT_MIN ? INT_MIN : (int)q;
+  }
   if ((f = strstr(n->text, "seq=")))
     n->seq = strtoull(f + 4, NULL, 10);
 }
@@ -284,12 +289,18 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           (unsigned long long)c->size_changes, (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
+  /* The node's text as it came: "fps=nan" or bytes that are not UTF-8
+   * must not make the report something other than JSON. */
+  char fps[32] = "null";
+  if (isfinite(n->fps))
+    snprintf(fps, sizeof fps, "%.2f", n->fps);
   fprintf(to,
-          ",\n     \"node\": {\"reported\": %d, \"fps\": %.2f, \"sent\": %llu, "
-          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": \"%s\"}}",
-          n->have, n->fps, (unsigned long long)n->sent,
-          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq,
-          n->text);
+          ",\n     \"node\": {\"reported\": %d, \"fps\": %s, \"sent\": %llu, "
+          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": ",
+          n->have, fps, (unsigned long long)n->sent,
+          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq);
+  hc_json_str(to, n->text);
+  fputs("}}", to);
 }
 
 /* What was lost on the way out: exit status 1 goes with any of them. */
