@@ -302,6 +302,68 @@ static void test_rig_size(void **state) {
   hc_rx_free(rx);
 }
 
+/* stderr of the calls between capture_start and capture_end, as text. */
+static int saved_stderr = -1;
+static FILE *captured;
+static void capture_start(void) {
+  fflush(stderr);
+  captured = tmpfile();
+  assert_non_null(captured);
+  saved_stderr = dup(2);
+  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
+}
+static char *capture_end(void) {
+  fflush(stderr);
+  assert_int_equal(dup2(saved_stderr, 2), 2);
+  close(saved_stderr);
+  long n = ftell(captured);
+  char *t = calloc(1, (size_t)n + 1);
+  assert_non_null(t);
+  rewind(captured);
+  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
+  fclose(captured);
+  return t;
+}
+
+static int count_of(const char *hay, const char *needle) {
+  int n = 0;
+  for (const char *p = hay; (p = strstr(p, needle)); p++)
+    n++;
+  return n;
+}
+
+/* Two nodes sending as one camera, or a node numbered past --cameras,
+ * were only counted (the report comes at the end of the session), while
+ * the mixed views went into the hulls all day: now each is named in the
+ * log once, and still counted. */
+static void test_wrong_camera_warned(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  pkt k;
+  capture_start();
+  for (uint64_t q = 1; q <= 3; q++) {
+    make_sil(&k, 0, q, 16, 8, 1);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len); /* the second sender */
+  }
+  for (int c = 5; c <= 7; c += 2)
+    for (int i = 0; i < 2; i++) {
+      make_sil(&k, c, 1, 16, 8, 1);
+      feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+    }
+  char *log = capture_end();
+  assert_int_equal(count_of(log, "arrived twice"), 1);
+  assert_non_null(strstr(log, "camera 0: frame 1 arrived twice"));
+  assert_int_equal(count_of(log, "--cameras 2 takes ids 0..1"), 2);
+  assert_non_null(strstr(log, "camera 5 sends"));
+  assert_non_null(strstr(log, "camera 7 sends"));
+  assert_int_equal(hc_sync_camera(hc_rx_sync(rx), 0)->duplicate, 3);
+  assert_int_equal(hc_rx_unattributed(rx)[HC_RX_REJ_CAMERA], 4);
+  free(log);
+  hc_rx_free(rx);
+}
+
 /* Without a rig: one 32x8 packet among 16x8 ones is refused; three in a
  * row are a new node session, and the size changes (counted); the old
  * size is then the stray one. */
@@ -973,6 +1035,7 @@ int main(void) {
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_default_pending),
       cmocka_unit_test(test_rig_size),
+      cmocka_unit_test(test_wrong_camera_warned),
       cmocka_unit_test(test_size_change),
       cmocka_unit_test(test_size_change_restart),
       cmocka_unit_test(test_random_garbage),

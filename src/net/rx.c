@@ -18,6 +18,7 @@ struct hc_rx {
   hc_rx_camera *cams;
   int *sizes; /* [2 * ncameras] or NULL */
   uint64_t unattributed[HC_RX_REJ_COUNT];
+  uint8_t id_warned[HC_PACKET_MAX_CAMERAS / 8]; /* ids not below --cameras */
   hc_rx_colour colour;
   void *colour_user;
 };
@@ -175,8 +176,17 @@ static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
                                             : own_size(c, cam, w, ht);
   if (bad)
     return reject(rx, c, bad);
-  if (hc_sync_classify(rx->sync, h->camera, h->sequence) != HC_SYNC_ACCEPT) {
+  hc_sync_verdict v = hc_sync_classify(rx->sync, h->camera, h->sequence);
+  if (v != HC_SYNC_ACCEPT) {
     hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
+    /* A node never sends a frame twice: a second sender with this id
+     * would mix its views into this camera's frames. Once: a flag. */
+    if (v == HC_SYNC_DUPLICATE && !c->dup_warned) {
+      c->dup_warned = 1;
+      hc_warn("camera %d: frame %llu arrived twice (counted as duplicate): "
+              "does another node send as camera %d?",
+              cam, (unsigned long long)h->sequence, cam);
+    }
     return; /* counted late / duplicate / stale there, not decoded */
   }
   hc_image *img = hc_sync_scratch(rx->sync, h->camera);
@@ -206,8 +216,15 @@ void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid) {
       c->packets++;
     return reject(rx, c, why);
   }
-  if (h.camera >= rx->opt.sync.ncameras)
+  if (h.camera >= rx->opt.sync.ncameras) {
+    uint8_t bit = (uint8_t)(1u << (h.camera & 7));
+    if (!(rx->id_warned[h.camera >> 3] & bit)) { /* once per id */
+      rx->id_warned[h.camera >> 3] |= bit;
+      hc_warn("camera %u sends, but --cameras %d takes ids 0..%d: rejected",
+              h.camera, rx->opt.sync.ncameras, rx->opt.sync.ncameras - 1);
+    }
     return reject(rx, NULL, HC_RX_REJ_CAMERA);
+  }
   if (valid)
     *valid = 1;
   hc_rx_camera *c = &rx->cams[h.camera];

@@ -60,7 +60,7 @@ typedef struct hc_rx_camera {
   int width, height;     /* of the valid silhouettes; 0 before the first */
   uint64_t size_changes; /* times a new size took over (no rig) */
   int next_w, next_h, next_run; /* a new size and how often in a row */
-  int rig_warned;
+  int rig_warned, dup_warned;
   hc_rx_node_status node;
 } hc_rx_camera;
 
