@@ -128,6 +128,33 @@ static void test_send_receive(void **state) {
   hc_rx_free(rx);
 }
 
+/* A host that does not keep up (it reads nothing here): its socket takes
+ * a bounded backlog, then the node's own queue holds the newest messages
+ * and drops the oldest, counted. The host's queue took 10000 messages a
+ * node first (minutes of frames, gigabytes with colour frames), so the
+ * node dropped nothing and the host worked through ever older frames. */
+static void test_slow_host_pushes_back(void **state) {
+  (void)state;
+  hc_receiver_options ro = {"inproc://test-net-slow", 0, NULL, NULL};
+  hc_receiver *r;
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_sender_options so = {.endpoint = "inproc://test-net-slow", .queue = 8};
+  hc_sender *tx;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_OK);
+  pkt k;
+  make_sil(&k, 0, 1, 16, 8, 1);
+  for (int i = 0; i < 1000; i++)
+    assert_int_equal(hc_sender_push(tx, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  hc_sender_stats st;
+  hc_sender_get_stats(tx, &st);
+  assert_int_equal(st.queued, 1000);
+  assert_true(st.sent <= 2 * HC_RECEIVER_HWM);
+  assert_int_equal(st.depth, 8);
+  assert_int_equal(st.dropped, 1000 - 8 - st.sent);
+  hc_sender_free(tx);
+  hc_receiver_free(r);
+}
+
 /* 1 once a TCP connect to the port of endpoint "tcp://127.0.0.1:P" is
  * refused (nobody listens), within 2 s. */
 static int wait_port_closed(const char *ep) {
@@ -1032,6 +1059,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_send_receive),
       cmocka_unit_test(test_drop_oldest),
+      cmocka_unit_test(test_slow_host_pushes_back),
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_default_pending),
       cmocka_unit_test(test_rig_size),

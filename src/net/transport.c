@@ -583,8 +583,8 @@ static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
   r->sock = zmq_socket(hc_zmq_context(), ZMQ_PULL);
   if (!r->sock)
     return hc_zmq_fail("PULL socket");
-  HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_RCVHWM, o->rcvhwm ? o->rcvhwm : 10000,
-                           "RCVHWM"));
+  HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_RCVHWM,
+                           o->rcvhwm ? o->rcvhwm : HC_RECEIVER_HWM, "RCVHWM"));
   HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
   if (o->server_keys)
     HC_TRY(hc_curve_server(r->sock, o->server_keys, o->allowed_keys, &r->zap));

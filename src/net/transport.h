@@ -102,9 +102,16 @@ hc_status hc_sender_pump(hc_sender *s, int timeout_ms);
 int hc_sender_drain(hc_sender *s, int timeout_ms);
 void hc_sender_get_stats(const hc_sender *s, hc_sender_stats *out);
 
+/* Messages the host's socket holds per node before the node's queue
+ * holds them instead (and drops its oldest, counted). A host that does
+ * not keep up then works on recent frames and its memory stays bounded:
+ * a backlog beyond the synchroniser's far bound (64 frames by default)
+ * is no use to it anyway. */
+#define HC_RECEIVER_HWM 64
+
 typedef struct hc_receiver_options {
   const char *endpoint;     /* tcp://HOST:PORT to bind; port 0 or * picks */
-  int rcvhwm;               /* 0: 10000 messages */
+  int rcvhwm;               /* 0: HC_RECEIVER_HWM messages */
   const char *server_keys;  /* host key pair file: enables CURVE */
   const char *allowed_keys; /* client public keys (required with CURVE) */
 } hc_receiver_options;
