@@ -384,6 +384,46 @@ static void test_rig_moves(void **state) {
   hc_sync_free(s);
 }
 
+/* A host (re)started while the nodes run, one of them restarted before
+ * (its counter is 1000 behind the others') and its packet first: the rig
+ * starts on its numbering, and at the others' third frame moves to
+ * theirs. That camera was then neither re-based (it had sequences of its
+ * own, and it did not jump back below them) nor ever in line again:
+ * stale for the whole session. It is placed like a node started late:
+ * re-based at its third packet after the move (sequence 5), by capture
+ * time onto frame 1005. */
+static void test_rig_moves_away_from_first(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  for (uint64_t f = 0; f < 40; f++) {
+    uint64_t t = 33 * f, ts = 5000000 * MS + t * MS;
+    hc_sync_poll(s, t * MS);
+    commit_mask(s, 2, f, ts, t * MS);
+    commit_mask(s, 0, 1000 + f, ts, (t + 1) * MS);
+    commit_mask(s, 1, 1000 + f, ts, (t + 2) * MS);
+  }
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 1);
+  const hc_sync_camera_stats *c2 = hc_sync_camera(s, 2);
+  assert_int_equal(c2->restarts, 1);
+  assert_int_equal(c2->offset, 1000);
+  assert_int_equal(c2->stale, 2);
+  int i = 0;
+  while (i < r.calls && r.seq[i] != 1039)
+    i++;
+  assert_true(i < r.calls);
+  assert_int_equal(r.have[i][2], 1);
+  assert_int_equal(r.pixel[i][2], 39); /* its own mask, its sequence 39 */
+  assert_int_equal(st.complete, 35);   /* 1005..1039; 1002..1004 partial */
+  assert_int_equal(st.partial, 3);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 3); /* its 0..2 */
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Camera 2's link stalls for 100 frames (3.3 s, beyond the 64-frame far
  * bound) and then delivers its backlog in one burst, in order, before it
  * goes on: the burst is late or stale, the rig stays where it is, and
@@ -647,6 +687,7 @@ int main(void) {
       cmocka_unit_test(test_other_trigger),
       cmocka_unit_test(test_other_trigger_first),
       cmocka_unit_test(test_rig_moves),
+      cmocka_unit_test(test_rig_moves_away_from_first),
       cmocka_unit_test(test_stall_burst),
       cmocka_unit_test(test_restart),
       cmocka_unit_test(test_restart_no_timestamps),

@@ -392,20 +392,23 @@ static void note_in(hc_sync *s, int c, uint64_t seq, uint64_t now) {
 
 /* The whole rig moved to r: pending frames are superseded and the window
  * starts over. The cameras that moved forget their newest sequence (the
- * rig may have restarted its numbering); the others keep theirs. */
+ * rig may have restarted its numbering), and so do the cameras that were
+ * following the old frames (outvoted: their numbering has no place in the
+ * new range, and they are placed like nodes started late); the others
+ * (stalled, or on another trigger) keep theirs. */
 static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
   uint64_t r = rig_seq(s, c, seq);
+  for (int o = 0; o < s->cfg.ncameras; o++) { /* against the old head */
+    if (o == c || agrees(s, o, r) || following(s, o))
+      s->tracks[o].have_max = 0;
+    s->tracks[o].run = 0;
+  }
   for (pending *o; (o = oldest(s));)
     decide(s, o, now, HC_SYNC_DROP_SUPERSEDED);
   memset(s->decided, 0, HC_SYNC_HISTORY / 8);
   s->low = r >= HC_SYNC_HISTORY / 2 ? r - HC_SYNC_HISTORY / 2 : 0;
   s->head = r;
   s->have_open = 0;
-  for (int o = 0; o < s->cfg.ncameras; o++) {
-    if (o == c || agrees(s, o, r))
-      s->tracks[o].have_max = 0;
-    s->tracks[o].run = 0;
-  }
   s->st.rebases++;
 }
 

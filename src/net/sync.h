@@ -22,7 +22,8 @@
  *    range outnumber those that follow the rig (their newest in-line
  *    packet within the far bound of the newest frame: a camera's burst
  *    after a stall cannot outvote the others), the whole rig moves there
- *    (pending frames superseded, offsets kept);
+ *    (pending frames superseded, offsets kept; the cameras that followed
+ *    the old frames then count as started late);
  *  - else, when the run jumped back below the camera's own sequences (a
  *    restarted node: counter and gpiod triggers count from 0 again) or is
  *    the camera's first packets and lies behind (a node started late), the
