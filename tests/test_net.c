@@ -128,6 +128,33 @@ static void test_send_receive(void **state) {
   hc_rx_free(rx);
 }
 
+/* A host that does not keep up (it reads nothing here): its socket takes
+ * a bounded backlog, then the node's own queue holds the newest messages
+ * and drops the oldest, counted. The host's queue took 10000 messages a
+ * node first (minutes of frames, gigabytes with colour frames), so the
+ * node dropped nothing and the host worked through ever older frames. */
+static void test_slow_host_pushes_back(void **state) {
+  (void)state;
+  hc_receiver_options ro = {"inproc://test-net-slow", 0, NULL, NULL};
+  hc_receiver *r;
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_sender_options so = {.endpoint = "inproc://test-net-slow", .queue = 8};
+  hc_sender *tx;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_OK);
+  pkt k;
+  make_sil(&k, 0, 1, 16, 8, 1);
+  for (int i = 0; i < 1000; i++)
+    assert_int_equal(hc_sender_push(tx, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  hc_sender_stats st;
+  hc_sender_get_stats(tx, &st);
+  assert_int_equal(st.queued, 1000);
+  assert_true(st.sent <= 2 * HC_RECEIVER_HWM);
+  assert_int_equal(st.depth, 8);
+  assert_int_equal(st.dropped, 1000 - 8 - st.sent);
+  hc_sender_free(tx);
+  hc_receiver_free(r);
+}
+
 /* 1 once a TCP connect to the port of endpoint "tcp://127.0.0.1:P" is
  * refused (nobody listens), within 2 s. */
 static int wait_port_closed(const char *ep) {
@@ -299,6 +326,68 @@ static void test_rig_size(void **state) {
   fclose(f);
   assert_non_null(strstr(buf, "\"size differs from the rig's\": 3"));
   free(buf);
+  hc_rx_free(rx);
+}
+
+/* stderr of the calls between capture_start and capture_end, as text. */
+static int saved_stderr = -1;
+static FILE *captured;
+static void capture_start(void) {
+  fflush(stderr);
+  captured = tmpfile();
+  assert_non_null(captured);
+  saved_stderr = dup(2);
+  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
+}
+static char *capture_end(void) {
+  fflush(stderr);
+  assert_int_equal(dup2(saved_stderr, 2), 2);
+  close(saved_stderr);
+  long n = ftell(captured);
+  char *t = calloc(1, (size_t)n + 1);
+  assert_non_null(t);
+  rewind(captured);
+  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
+  fclose(captured);
+  return t;
+}
+
+static int count_of(const char *hay, const char *needle) {
+  int n = 0;
+  for (const char *p = hay; (p = strstr(p, needle)); p++)
+    n++;
+  return n;
+}
+
+/* Two nodes sending as one camera, or a node numbered past --cameras,
+ * were only counted (the report comes at the end of the session), while
+ * the mixed views went into the hulls all day: now each is named in the
+ * log once, and still counted. */
+static void test_wrong_camera_warned(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(2, &s);
+  pkt k;
+  capture_start();
+  for (uint64_t q = 1; q <= 3; q++) {
+    make_sil(&k, 0, q, 16, 8, 1);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+    feed(rx, 2, k.h, sizeof k.h, k.p, k.len); /* the second sender */
+  }
+  for (int c = 5; c <= 7; c += 2)
+    for (int i = 0; i < 2; i++) {
+      make_sil(&k, c, 1, 16, 8, 1);
+      feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
+    }
+  char *log = capture_end();
+  assert_int_equal(count_of(log, "arrived twice"), 1);
+  assert_non_null(strstr(log, "camera 0: frame 1 arrived twice"));
+  assert_int_equal(count_of(log, "--cameras 2 takes ids 0..1"), 2);
+  assert_non_null(strstr(log, "camera 5 sends"));
+  assert_non_null(strstr(log, "camera 7 sends"));
+  assert_int_equal(hc_sync_camera(hc_rx_sync(rx), 0)->duplicate, 3);
+  assert_int_equal(hc_rx_unattributed(rx)[HC_RX_REJ_CAMERA], 4);
+  free(log);
   hc_rx_free(rx);
 }
 
@@ -635,6 +724,37 @@ static void test_status_and_report(void **state) {
   hc_rx_free(rx);
 }
 
+/* A status text the node did not format (another build, a damaged node):
+ * "fps=nan" printed as nan, and bytes that are not UTF-8, made the whole
+ * report invalid JSON; the queue depth overflowed an int. The report
+ * stays JSON: fps null, the bytes as U+FFFD, the depth clamped. */
+static void test_status_hostile(void **state) {
+  (void)state;
+  sink s = {0};
+  hc_rx *rx = make_rx(1, &s);
+  const char *text = "camera=0 fps=nan queue=99999999999 name=\xff\xfe";
+  hc_packet_header hd;
+  uint8_t h[HC_PACKET_HEADER_SIZE];
+  hc_packet_header_init(&hd, HC_MSG_STATUS, 0, 1, 0, 0, 0);
+  assert_int_equal(hc_packet_encode(&hd, text, strlen(text), h, NULL), HC_OK);
+  feed(rx, 2, h, sizeof h, text, strlen(text));
+  const hc_rx_camera *c = hc_rx_camera_stats(rx, 0);
+  assert_int_equal(c->status, 1);
+  assert_int_equal(c->node.queue, INT_MAX);
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  hc_rx_report_json(rx, f, NULL);
+  fclose(f);
+  assert_non_null(strstr(buf, "\"fps\": null,"));
+  assert_null(strstr(buf, ": nan"));
+  assert_non_null(strstr(buf, "name=\\ufffd\\ufffd\""));
+  for (size_t i = 0; i < len; i++)
+    assert_true((unsigned char)buf[i] < 0x80);
+  free(buf);
+  hc_rx_free(rx);
+}
+
 /* ---- control channel --------------------------------------------------- */
 
 static void fix_crc(uint8_t *b) {
@@ -939,9 +1059,11 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_send_receive),
       cmocka_unit_test(test_drop_oldest),
+      cmocka_unit_test(test_slow_host_pushes_back),
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_default_pending),
       cmocka_unit_test(test_rig_size),
+      cmocka_unit_test(test_wrong_camera_warned),
       cmocka_unit_test(test_size_change),
       cmocka_unit_test(test_size_change_restart),
       cmocka_unit_test(test_random_garbage),
@@ -949,6 +1071,7 @@ int main(void) {
       cmocka_unit_test(test_key_files),
       cmocka_unit_test(test_key_file_forms),
       cmocka_unit_test(test_status_and_report),
+      cmocka_unit_test(test_status_hostile),
       cmocka_unit_test(test_bad_options),
       cmocka_unit_test(test_control_codec),
       cmocka_unit_test(test_control_bad_messages),

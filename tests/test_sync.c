@@ -166,6 +166,35 @@ static void test_duplicate(void **state) {
   hc_sync_free(s);
 }
 
+/* The same near the top of the sequence range (a packet numbered within
+ * the history window of 2^64): the window's end overflowed, so every
+ * packet there was taken as new, and a camera's second copy of a frame
+ * counted as a second camera, handing a frame off as complete with one
+ * camera missing. Late packets there must be late too. */
+static void test_duplicate_near_top(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(2, 1, 100, 0, &r);
+  uint64_t top = UINT64_MAX - 5;
+  assert_int_equal(put(s, 0, top, 0, 1), HC_SYNC_ACCEPT);
+  assert_int_equal(put(s, 0, top, 5, 2), HC_SYNC_DUPLICATE);
+  assert_int_equal(r.calls, 0);
+  assert_int_equal(put(s, 1, top, 6, 3), HC_SYNC_ACCEPT);
+  assert_int_equal(r.calls, 1);
+  assert_int_equal(r.complete, 1);
+  assert_int_equal(r.pixel[0][0], 1);
+  assert_int_equal(put(s, 1, top, 7, 4), HC_SYNC_LATE);
+  assert_int_equal(put(s, 0, top + 1, 8, 5), HC_SYNC_ACCEPT);
+  assert_int_equal(put(s, 1, top + 1, 9, 6), HC_SYNC_ACCEPT);
+  assert_int_equal(r.calls, 2);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.duplicate, 1);
+  assert_int_equal(st.late, 1);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Sequences 3, 1, 2 interleaved: complete frames go at once (order of
  * completion 1, 3); the timeouts of 2 and 4 come in sequence order. */
 static void test_out_of_order(void **state) {
@@ -355,6 +384,46 @@ static void test_rig_moves(void **state) {
   hc_sync_free(s);
 }
 
+/* A host (re)started while the nodes run, one of them restarted before
+ * (its counter is 1000 behind the others') and its packet first: the rig
+ * starts on its numbering, and at the others' third frame moves to
+ * theirs. That camera was then neither re-based (it had sequences of its
+ * own, and it did not jump back below them) nor ever in line again:
+ * stale for the whole session. It is placed like a node started late:
+ * re-based at its third packet after the move (sequence 5), by capture
+ * time onto frame 1005. */
+static void test_rig_moves_away_from_first(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  for (uint64_t f = 0; f < 40; f++) {
+    uint64_t t = 33 * f, ts = 5000000 * MS + t * MS;
+    hc_sync_poll(s, t * MS);
+    commit_mask(s, 2, f, ts, t * MS);
+    commit_mask(s, 0, 1000 + f, ts, (t + 1) * MS);
+    commit_mask(s, 1, 1000 + f, ts, (t + 2) * MS);
+  }
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 1);
+  const hc_sync_camera_stats *c2 = hc_sync_camera(s, 2);
+  assert_int_equal(c2->restarts, 1);
+  assert_int_equal(c2->offset, 1000);
+  assert_int_equal(c2->stale, 2);
+  int i = 0;
+  while (i < r.calls && r.seq[i] != 1039)
+    i++;
+  assert_true(i < r.calls);
+  assert_int_equal(r.have[i][2], 1);
+  assert_int_equal(r.pixel[i][2], 39); /* its own mask, its sequence 39 */
+  assert_int_equal(st.complete, 35);   /* 1005..1039; 1002..1004 partial */
+  assert_int_equal(st.partial, 3);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 3); /* its 0..2 */
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Camera 2's link stalls for 100 frames (3.3 s, beyond the 64-frame far
  * bound) and then delivers its backlog in one burst, in order, before it
  * goes on: the burst is late or stale, the rig stays where it is, and
@@ -434,6 +503,28 @@ static void test_restart(void **state) {
   while (i < r.calls && r.seq[i] != 99)
     i++;
   assert_int_equal(r.pixel[i][1], 99 - 80); /* its own mask, seq 19 */
+  check_sum(s);
+  hc_sync_free(s);
+}
+
+/* A node that dies after 10 frames (fewer than the pending window) and
+ * comes back numbering from 0 at frame 100: far behind the rig, and below
+ * its own sequences (9), so its third packet re-bases it; before, the jump
+ * back of 9 was too short to count as a restart and the camera stayed
+ * stale for the rest of the session. */
+static void test_restart_after_few_frames(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  restart_run(s, 160, 10, 100, 0);
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  const hc_sync_camera_stats *c1 = hc_sync_camera(s, 1);
+  assert_int_equal(c1->restarts, 1);
+  assert_int_equal(c1->offset, 100);
+  assert_int_equal(c1->stale, 2);
+  assert_int_equal(st.complete, 10 + 58);
   check_sum(s);
   hc_sync_free(s);
 }
@@ -587,6 +678,7 @@ int main(void) {
       cmocka_unit_test(test_partial),
       cmocka_unit_test(test_dropped_and_late),
       cmocka_unit_test(test_duplicate),
+      cmocka_unit_test(test_duplicate_near_top),
       cmocka_unit_test(test_out_of_order),
       cmocka_unit_test(test_period_estimate),
       cmocka_unit_test(test_overflow),
@@ -595,9 +687,11 @@ int main(void) {
       cmocka_unit_test(test_other_trigger),
       cmocka_unit_test(test_other_trigger_first),
       cmocka_unit_test(test_rig_moves),
+      cmocka_unit_test(test_rig_moves_away_from_first),
       cmocka_unit_test(test_stall_burst),
       cmocka_unit_test(test_restart),
       cmocka_unit_test(test_restart_no_timestamps),
+      cmocka_unit_test(test_restart_after_few_frames),
       cmocka_unit_test(test_restart_early),
       cmocka_unit_test(test_late_start),
       cmocka_unit_test(test_reset),

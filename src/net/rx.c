@@ -1,9 +1,12 @@
 #include "rx.h"
 
+#include <limits.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "../codec/silhouette.h"
+#include "../core/json.h"
 #include "../core/log.h"
 
 #define DEFAULT_MAX_PIXELS (4096L * 4096L)
@@ -15,6 +18,7 @@ struct hc_rx {
   hc_rx_camera *cams;
   int *sizes; /* [2 * ncameras] or NULL */
   uint64_t unattributed[HC_RX_REJ_COUNT];
+  uint8_t id_warned[HC_PACKET_MAX_CAMERAS / 8]; /* ids not below --cameras */
   hc_rx_colour colour;
   void *colour_user;
 };
@@ -116,8 +120,10 @@ static void parse_status(hc_rx_camera *c, const char *text, size_t len) {
     n->sent = strtoull(f + 5, NULL, 10);
   if ((f = strstr(n->text, "dropped=")))
     n->dropped = strtoull(f + 8, NULL, 10);
-  if ((f = strstr(n->text, "queue=")))
-    n->queue = atoi(f + 6);
+  if ((f = strstr(n->text, "queue="))) {
+    long q = strtol(f + 6, NULL, 10); /* saturates: atoi would overflow */
+    n->queue = q > INT_MAX ? INT_MAX : q < INT_MIN ? INT_MIN : (int)q;
+  }
   if ((f = strstr(n->text, "seq=")))
     n->seq = strtoull(f + 4, NULL, 10);
 }
@@ -170,8 +176,17 @@ static void silhouette(hc_rx *rx, hc_rx_camera *c, const hc_packet_header *h,
                                             : own_size(c, cam, w, ht);
   if (bad)
     return reject(rx, c, bad);
-  if (hc_sync_classify(rx->sync, h->camera, h->sequence) != HC_SYNC_ACCEPT) {
+  hc_sync_verdict v = hc_sync_classify(rx->sync, h->camera, h->sequence);
+  if (v != HC_SYNC_ACCEPT) {
     hc_sync_commit(rx->sync, h->camera, h->sequence, h->timestamp_ns, now);
+    /* A node never sends a frame twice: a second sender with this id
+     * would mix its views into this camera's frames. Once: a flag. */
+    if (v == HC_SYNC_DUPLICATE && !c->dup_warned) {
+      c->dup_warned = 1;
+      hc_warn("camera %d: frame %llu arrived twice (counted as duplicate): "
+              "does another node send as camera %d?",
+              cam, (unsigned long long)h->sequence, cam);
+    }
     return; /* counted late / duplicate / stale there, not decoded */
   }
   hc_image *img = hc_sync_scratch(rx->sync, h->camera);
@@ -201,8 +216,15 @@ void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid) {
       c->packets++;
     return reject(rx, c, why);
   }
-  if (h.camera >= rx->opt.sync.ncameras)
+  if (h.camera >= rx->opt.sync.ncameras) {
+    uint8_t bit = (uint8_t)(1u << (h.camera & 7));
+    if (!(rx->id_warned[h.camera >> 3] & bit)) { /* once per id */
+      rx->id_warned[h.camera >> 3] |= bit;
+      hc_warn("camera %u sends, but --cameras %d takes ids 0..%d: rejected",
+              h.camera, rx->opt.sync.ncameras, rx->opt.sync.ncameras - 1);
+    }
     return reject(rx, NULL, HC_RX_REJ_CAMERA);
+  }
   if (valid)
     *valid = 1;
   hc_rx_camera *c = &rx->cams[h.camera];
@@ -284,12 +306,18 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
           (unsigned long long)c->size_changes, (unsigned long long)rej);
   reasons_json(to, c->rejected);
   const hc_rx_node_status *n = &c->node;
+  /* The node's text as it came: "fps=nan" or bytes that are not UTF-8
+   * must not make the report something other than JSON. */
+  char fps[32] = "null";
+  if (isfinite(n->fps))
+    snprintf(fps, sizeof fps, "%.2f", n->fps);
   fprintf(to,
-          ",\n     \"node\": {\"reported\": %d, \"fps\": %.2f, \"sent\": %llu, "
-          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": \"%s\"}}",
-          n->have, n->fps, (unsigned long long)n->sent,
-          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq,
-          n->text);
+          ",\n     \"node\": {\"reported\": %d, \"fps\": %s, \"sent\": %llu, "
+          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": ",
+          n->have, fps, (unsigned long long)n->sent,
+          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq);
+  hc_json_str(to, n->text);
+  fputs("}}", to);
 }
 
 /* What was lost on the way out: exit status 1 goes with any of them. */

@@ -156,12 +156,18 @@ static pending *find(const hc_sync *s, uint64_t seq) {
   return NULL;
 }
 
+/* r lies past the history window (written so that a window near the top
+ * of the sequence range does not overflow). */
+static int past_window(const hc_sync *s, uint64_t r) {
+  return r >= s->low && r - s->low >= HC_SYNC_HISTORY;
+}
+
 /* The verdict on rig sequence r of a packet in line. */
 static hc_sync_verdict in_line(const hc_sync *s, int camera, uint64_t r) {
-  if (r >= s->low + HC_SYNC_HISTORY)
-    return HC_SYNC_ACCEPT;
   if (r < s->low)
     return HC_SYNC_STALE;
+  if (past_window(s, r))
+    return HC_SYNC_ACCEPT;
   if (bit_get(s, r))
     return HC_SYNC_LATE;
   const pending *p = find(s, r);
@@ -362,12 +368,14 @@ static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
   return KEEP;
 }
 
+/* A run that begins below the camera's own newest sequence repeats
+ * numbers it already sent: its node counts again (a restart), however few
+ * frames it had sent before; a backlog after a stall continues above. */
 static void note_out(hc_sync *s, int c, uint64_t seq) {
   track *k = &s->tracks[c];
   int run = next_run(s, k, seq);
   if (run == 1)
-    k->run_back = k->have_max && seq < k->max_seq &&
-                  k->max_seq - seq > (uint64_t)s->cfg.max_pending;
+    k->run_back = k->have_max && seq < k->max_seq;
   k->run = run;
   k->run_last = seq;
 }
@@ -384,20 +392,23 @@ static void note_in(hc_sync *s, int c, uint64_t seq, uint64_t now) {
 
 /* The whole rig moved to r: pending frames are superseded and the window
  * starts over. The cameras that moved forget their newest sequence (the
- * rig may have restarted its numbering); the others keep theirs. */
+ * rig may have restarted its numbering), and so do the cameras that were
+ * following the old frames (outvoted: their numbering has no place in the
+ * new range, and they are placed like nodes started late); the others
+ * (stalled, or on another trigger) keep theirs. */
 static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
   uint64_t r = rig_seq(s, c, seq);
+  for (int o = 0; o < s->cfg.ncameras; o++) { /* against the old head */
+    if (o == c || agrees(s, o, r) || following(s, o))
+      s->tracks[o].have_max = 0;
+    s->tracks[o].run = 0;
+  }
   for (pending *o; (o = oldest(s));)
     decide(s, o, now, HC_SYNC_DROP_SUPERSEDED);
   memset(s->decided, 0, HC_SYNC_HISTORY / 8);
   s->low = r >= HC_SYNC_HISTORY / 2 ? r - HC_SYNC_HISTORY / 2 : 0;
   s->head = r;
   s->have_open = 0;
-  for (int o = 0; o < s->cfg.ncameras; o++) {
-    if (o == c || agrees(s, o, r))
-      s->tracks[o].have_max = 0;
-    s->tracks[o].run = 0;
-  }
   s->st.rebases++;
 }
 
@@ -475,7 +486,7 @@ hc_sync_verdict hc_sync_commit(hc_sync *s, int camera, uint64_t seq,
   }
   note_in(s, camera, seq, now_ns);
   uint64_t r = rig_seq(s, camera, seq);
-  if (r >= s->low + HC_SYNC_HISTORY)
+  if (past_window(s, r))
     slide(s, r, now_ns);
   hc_sync_verdict v = in_line(s, camera, r);
   if (v != HC_SYNC_ACCEPT)
