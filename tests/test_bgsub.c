@@ -156,6 +156,17 @@ static void run_spread_case(hc_cl *cl) {
       int fg = x >= 20 && x < 25 && y >= 5 && y < 17;
       assert_int_equal(*hc_image_px(&p.label, x, y), fg ? HC_FG : HC_BG);
     }
+  /* One nonzero byte, the rectangle's last pixel (29, 16), in a spread
+   * that is zero elsewhere: the device reads the plane for it too. */
+  memset(spread.data, 0, spread.stride * (size_t)h);
+  *hc_image_px(&spread, 29, 16) = 200;
+  assert_int_equal(hc_planes_set_spread(&p, &spread), HC_OK);
+  run_bgsub(cl, &p, &defaults, NULL);
+  for (int y = 0; y < h; y++)
+    for (int x = 0; x < w; x++) {
+      int fg = x >= 9 && x < 30 && y >= 5 && y < 17 && !(x == 29 && y == 16);
+      assert_int_equal(*hc_image_px(&p.label, x, y), fg ? HC_FG : HC_BG);
+    }
   hc_planes_release(&p);
   hc_image_release(&plate);
   hc_image_release(&frame);

@@ -563,7 +563,9 @@ static void test_spread_reaches_lanes(void **state) {
   }
   for (int pass = 0; pass < 3; pass++) {
     memset(spread.data, pass == 1 ? 255 : 0, spread.stride * H);
-    assert_int_equal(hc_pipeline_set_spread(pl, &spread), HC_OK);
+    /* the third pass clears it the other way: no plane at all */
+    assert_int_equal(hc_pipeline_set_spread(pl, pass == 2 ? NULL : &spread),
+                     HC_OK);
     assert_int_equal(hc_pipeline_run_many(pl, frames, many, NMOVE, NULL),
                      HC_OK);
     for (int k = 0; k < NMOVE; k++) {

@@ -241,6 +241,9 @@ hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
   pl->lanes_stale = 1;
   if (spread)
     return hc_planes_set_spread(p, spread);
+  /* an earlier upload may still read the host plane */
+  if (p->cl)
+    HC_TRY(hc_cl_finish(p->cl));
   memset(p->spread.data, 0, p->spread.stride * (size_t)p->height);
   return hc_planes_set_spread(p, &p->spread);
 }

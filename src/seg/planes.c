@@ -332,7 +332,7 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
   HC_TRY(check_shape(p, mask, what));
   if (mask->channels != 1)
     return hc_fail(HC_E_FORMAT, "%s must have 1 channel", what);
-  for (int y = 0; y < mask->height; y++)
+  for (int y = 0; y < mask->height && mask->data != host->data; y++)
     memcpy(hc_image_row(host, y), hc_image_row(mask, y), (size_t)mask->width);
   return p->cl && dev ? upload(p, dev, host) : HC_OK;
 }
