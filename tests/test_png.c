@@ -268,6 +268,135 @@ static void test_special_and_truncated_files(void **state) {
   assert_int_equal(tu_rm_rf(dir), 0);
 }
 
+/* Little-endian 16- and 32-bit values at p. */
+static void le16(uint8_t *p, unsigned v) {
+  p[0] = (uint8_t)v;
+  p[1] = (uint8_t)(v >> 8);
+}
+static void le32(uint8_t *p, uint32_t v) {
+  for (int i = 0; i < 4; i++)
+    p[i] = (uint8_t)(v >> (8 * i));
+}
+
+/* An uncompressed W x H TIFF of signed 16-bit grey samples (SampleFormat
+ * 2): OpenCV reads it as CV_16S, a depth its colour conversion refuses
+ * by throwing cv::Exception. Header, one IFD of 10 entries, the strip. */
+static void write_tiff_s16(const char *path, int w, int h) {
+  enum { IFD = 8, N = 10, DATA = IFD + 2 + N * 12 + 4 };
+  uint8_t b[DATA + 2 * 8 * 8] = {0};
+  assert_true(w * h <= 64);
+  memcpy(b, "II", 2);
+  le16(b + 2, 42);
+  le32(b + 4, IFD);
+  le16(b + IFD, N);
+  const unsigned e[N][3] = {
+      {256, 3, (unsigned)w},           /* ImageWidth */
+      {257, 3, (unsigned)h},           /* ImageLength */
+      {258, 3, 16},                    /* BitsPerSample */
+      {259, 3, 1},                     /* Compression: none */
+      {262, 3, 1},                     /* Photometric: black is zero */
+      {273, 4, DATA},                  /* StripOffsets */
+      {277, 3, 1},                     /* SamplesPerPixel */
+      {278, 3, (unsigned)h},           /* RowsPerStrip */
+      {279, 4, (unsigned)(2 * w * h)}, /* StripByteCounts */
+      {339, 3, 2},                     /* SampleFormat: signed */
+  };
+  for (int i = 0; i < N; i++) {
+    uint8_t *d = b + IFD + 2 + 12 * i;
+    le16(d, e[i][0]);
+    le16(d + 2, e[i][1]);
+    le32(d + 4, 1);
+    if (e[i][1] == 3)
+      le16(d + 8, e[i][2]);
+    else
+      le32(d + 8, e[i][2]);
+  }
+  for (int i = 0; i < w * h; i++)
+    le16(b + DATA + 2 * i, 1000);
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, DATA + 2 * (size_t)(w * h), f),
+                   DATA + 2 * (size_t)(w * h));
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A w x h RGB PNG of one colour, stored under path (any extension). */
+static void write_frame(const char *dir, const char *name, int w, int h, int r,
+                        int g, int b) {
+  char png[300], path[300];
+  hc_image im;
+  assert_int_equal(hc_image_new(&im, w, h, 3), HC_OK);
+  tu_rect(&im, 0, 0, w, h, r, g, b);
+  snprintf(png, sizeof png, "%s/tmp.png", dir);
+  snprintf(path, sizeof path, "%s/%s", dir, name);
+  assert_int_equal(hc_imwrite(png, &im), HC_OK);
+  assert_int_equal(rename(png, path), 0);
+  hc_image_release(&im);
+}
+
+/* Videos, read through OpenCV's image-sequence backend (main puts it
+ * first: NAME1.avi, NAME2.avi, ... are the frames, any image format), so
+ * that a frame can be one OpenCV fails on. A file that opens as no video
+ * fails, named; frames come as RGBA in order, then the end. A frame whose
+ * conversion throws cv::Exception (a signed 16-bit TIFF) aborted the
+ * program; it fails as that frame, named, and the next frame reads. */
+static void test_video_frames_and_errors(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_test_video_XXXXXX", path[300];
+  assert_non_null(mkdtemp(dir));
+  hc_video *v = (hc_video *)1;
+  snprintf(path, sizeof path, "%s/nosuch.avi", dir);
+  assert_int_equal(hc_video_open(&v, path), HC_E_FORMAT);
+  assert_null(v);
+  assert_non_null(strstr(hc_last_error(), path));
+  assert_non_null(strstr(hc_last_error(), "cannot open as video"));
+
+  write_frame(dir, "clip1.avi", 6, 4, 200, 10, 30);
+  write_frame(dir, "clip2.avi", 6, 4, 20, 180, 40);
+  snprintf(path, sizeof path, "%s/clip1.avi", dir);
+  if (hc_video_open(&v, path) != HC_OK) {
+    tu_rm_rf(dir);
+    skip(); /* an OpenCV without the image-sequence backend */
+  }
+  const int want[2][3] = {{200, 10, 30}, {20, 180, 40}};
+  hc_image m;
+  int eof = 1;
+  for (int k = 0; k < 2; k++) {
+    assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
+    assert_false(eof);
+    assert_int_equal(m.width, 6);
+    assert_int_equal(m.height, 4);
+    assert_int_equal(m.channels, 4);
+    const uint8_t *p = hc_image_px(&m, 5, 3);
+    for (int c = 0; c < 3; c++)
+      assert_int_equal(p[c], want[k][c]);
+    assert_int_equal(p[3], 255);
+    hc_image_release(&m);
+  }
+  assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
+  assert_true(eof);
+  hc_video_close(v);
+
+  snprintf(path, sizeof path, "%s/bad1.avi", dir);
+  write_tiff_s16(path, 4, 3);
+  write_frame(dir, "bad2.avi", 4, 3, 7, 8, 9);
+  assert_int_equal(hc_video_open(&v, path), HC_OK);
+  assert_int_equal(hc_video_read(v, &m, &eof), HC_E_FORMAT);
+  assert_null(m.data);
+  assert_false(eof);
+  assert_non_null(strstr(hc_last_error(), path));
+  assert_non_null(strstr(hc_last_error(), "frame 1"));
+  assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
+  assert_false(eof);
+  assert_int_equal(m.width, 4);
+  assert_int_equal(hc_image_px(&m, 0, 0)[2], 9);
+  hc_image_release(&m);
+  assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
+  assert_true(eof);
+  hc_video_close(v);
+  assert_int_equal(tu_rm_rf(dir), 0);
+}
+
 int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_hand_worked_grey),
@@ -276,6 +405,13 @@ int main(void) {
       cmocka_unit_test(test_mask_reading),
       cmocka_unit_test(test_oversized_image_named),
       cmocka_unit_test(test_special_and_truncated_files),
+      cmocka_unit_test(test_video_frames_and_errors),
   };
+  /* Before OpenCV's video registry first reads them: the image-sequence
+   * backend first, for test_video_frames_and_errors, and no gphoto2
+   * (a file that opens as nothing reaches it, and its USB scan leaks in
+   * libusb, which LeakSanitizer reports). */
+  setenv("OPENCV_VIDEOIO_PRIORITY_LIST", "CV_IMAGES", 1);
+  setenv("OPENCV_VIDEOIO_PRIORITY_GPHOTO2", "0", 1);
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

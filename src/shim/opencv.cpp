@@ -299,27 +299,53 @@ extern "C" hc_status hc_video_open(hc_video **out, const char *path) {
   hc_video *v = new (std::nothrow) hc_video;
   if (!v)
     return hc_fail(HC_E_NOMEM, "video");
-  v->path = path;
-  if (!v->cap.open(path)) {
+  /* A backend that throws (cv::Exception, std::bad_alloc) must not end
+   * the program: the file fails, named, as one that does not open. */
+  try {
+    v->path = path;
+    if (!v->cap.open(path)) {
+      delete v;
+      return hc_fail(HC_E_FORMAT, "%s: cannot open as video", path);
+    }
+    /* AVI and MP4/MOV carry the count in their index; others (MKV, WebM)
+     * only an estimate from the duration, which may exceed the frames. */
+    if (has_frame_index(path))
+      v->announced = (long)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
+  } catch (const std::exception &e) {
     delete v;
-    return hc_fail(HC_E_FORMAT, "%s: cannot open as video", path);
+    return hc_fail(HC_E_FORMAT, "%s: cannot open as video: %s", path, e.what());
+  } catch (...) {
+    delete v;
+    return hc_fail(HC_E_FORMAT, "%s: cannot open as video: unknown exception", path);
   }
-  /* AVI and MP4/MOV carry the count in their index; others (MKV, WebM)
-   * only an estimate from the duration, which may exceed the frames. */
-  if (has_frame_index(path))
-    v->announced = (long)v->cap.get(cv::CAP_PROP_FRAME_COUNT);
   *out = v;
   return HC_OK;
 }
 
 /* The end of a video that stops short of the frames its header announces,
  * or that gives no frame at all, is reported once (a truncated, damaged or
- * empty file), then it ends. */
+ * empty file), then it ends. An exception while reading (a backend's) is
+ * reported as the file's failure and ends it too, since the backend may not
+ * move on; one while converting a frame that was read fails that frame
+ * only, and the next one reads. */
 extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
   cv::Mat m;
   *eof = 0;
   std::memset(out, 0, sizeof *out);
-  if (v->ended || !v->cap.read(m) || m.empty()) {
+  bool got = false;
+  if (!v->ended) {
+    try {
+      got = v->cap.read(m) && !m.empty();
+    } catch (const std::exception &e) {
+      v->ended = true;
+      return hc_fail(HC_E_FORMAT, "%s: frame %ld: %s", v->path.c_str(), v->read + 1, e.what());
+    } catch (...) {
+      v->ended = true;
+      return hc_fail(HC_E_FORMAT, "%s: frame %ld: unknown exception", v->path.c_str(),
+                     v->read + 1);
+    }
+  }
+  if (!got) {
     bool first = !v->ended;
     v->ended = true;
     if (first && v->announced > 0 && v->read < v->announced)
@@ -334,7 +360,15 @@ extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
     return HC_OK;
   }
   v->read++;
-  return from_mat(m, out, 4);
+  try {
+    return from_mat(m, out, 4);
+  } catch (const std::exception &e) {
+    hc_image_release(out);
+    return hc_fail(HC_E_FORMAT, "%s: frame %ld: %s", v->path.c_str(), v->read, e.what());
+  } catch (...) {
+    hc_image_release(out);
+    return hc_fail(HC_E_FORMAT, "%s: frame %ld: unknown exception", v->path.c_str(), v->read);
+  }
 }
 
 extern "C" void hc_video_close(hc_video *v) { delete v; }

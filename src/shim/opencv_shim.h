@@ -34,11 +34,16 @@ hc_status hc_resize(const hc_image *src, hc_image *dst, int width, int height);
 int hc_is_video_path(const char *path);
 
 typedef struct hc_video hc_video;
+/* An OpenCV exception while opening fails as a file that does not open
+ * (HC_E_FORMAT, the file named). */
 hc_status hc_video_open(hc_video **out, const char *path);
 /* Next frame as RGBA into *out (allocated by the call); *eof set at end.
  * An AVI/MP4/MOV video that ends short of the frame count its index
  * announces, or any video that gives no frame at all, fails once
- * (HC_E_FORMAT, counts named), and the call after that ends it. */
+ * (HC_E_FORMAT, counts named), and the call after that ends it. An
+ * OpenCV exception fails the call (HC_E_FORMAT, file and frame named):
+ * one from the backend's read ends the video after it, one converting a
+ * frame fails that frame and the next call reads on. */
 hc_status hc_video_read(hc_video *v, hc_image *out, int *eof);
 void hc_video_close(hc_video *v);
 
