@@ -676,13 +676,14 @@ static void test_key_files(void **state) {
   unlink(path), unlink(host), unlink(allowed), rmdir(dir);
 }
 
-/* A status message fills the node fields; the report names the counts. */
+/* A status message fills the node fields (skipped: the frames the node
+ * took but could not send); the report names the counts. */
 static void test_status_and_report(void **state) {
   (void)state;
   sink s = {0};
   hc_rx *rx = make_rx(2, &s);
   const char *text = "camera=1 seq=42 frames=43 fps=24.50 sent=40 dropped=3 "
-                     "queue=2 seg_ms=1.000";
+                     "skipped=5 queue=2 seg_ms=1.000";
   hc_packet_header hd;
   uint8_t h[HC_PACKET_HEADER_SIZE];
   hc_packet_header_init(&hd, HC_MSG_STATUS, 1, 42, 0, 0, 0);
@@ -693,6 +694,7 @@ static void test_status_and_report(void **state) {
   assert_true(c->node.have);
   assert_true(c->node.fps > 24.49 && c->node.fps < 24.51);
   assert_int_equal(c->node.dropped, 3);
+  assert_int_equal(c->node.skipped, 5);
   assert_int_equal(c->node.queue, 2);
   assert_int_equal(c->node.seq, 42);
   pkt k;
@@ -720,6 +722,8 @@ static void test_status_and_report(void **state) {
                               "\"dropped\": 1"));
   assert_non_null(strstr(buf, "\"too few cameras at shutdown\": 1"));
   assert_non_null(strstr(buf, "\"fps\": 24.50"));
+  assert_non_null(strstr(buf, "\"sent\": 40, \"dropped\": 3, \"skipped\": 5, "
+                              "\"queue\": 2"));
   free(buf);
   hc_rx_free(rx);
 }

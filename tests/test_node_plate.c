@@ -6,7 +6,9 @@
  * --wrap=gpiod_line_release) and a replay of files standing in for the
  * camera. The trigger starts after the node, as the firmware notes say:
  * the plate frames wait for their edges, so a camera on an external
- * trigger is not read before it has anything to send. */
+ * trigger is not read before it has anything to send. Also the frames a
+ * node takes but cannot send: counted, and warned without a line for each
+ * one. */
 #define _GNU_SOURCE
 #include "testutil.h"
 
@@ -14,6 +16,7 @@
 #include <gpiod.h>
 #include <pthread.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -77,6 +80,49 @@ int __wrap_gpiod_line_event_read(struct gpiod_line *line,
   event->ts.tv_sec = (time_t)(t / 1000000000u);
   event->ts.tv_nsec = (long)(t % 1000000000u);
   return 0;
+}
+
+/* stderr of the calls between capture_start and capture_end, as text. */
+static int saved_stderr = -1;
+static FILE *captured;
+static void capture_start(void) {
+  fflush(stderr);
+  captured = tmpfile();
+  assert_non_null(captured);
+  saved_stderr = dup(2);
+  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
+}
+static char *capture_end(void) {
+  fflush(stderr);
+  assert_int_equal(dup2(saved_stderr, 2), 2);
+  close(saved_stderr);
+  long n = ftell(captured);
+  char *t = calloc(1, (size_t)n + 1);
+  assert_non_null(t);
+  rewind(captured);
+  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
+  fclose(captured);
+  return t;
+}
+
+static int count_of(const char *hay, const char *needle) {
+  int n = 0;
+  for (const char *p = hay; (p = strstr(p, needle)); p++)
+    n++;
+  return n;
+}
+
+/* A w x h green frame (with noise: seed, else flat) at folder/name. */
+static void write_green(const char *folder, const char *name, int w, int h,
+                        int noise) {
+  hc_image im;
+  assert_int_equal(hc_image_new(&im, w, h, 4), HC_OK);
+  uint32_t seed = 7;
+  tu_fill(&im, 40, 200, 60, noise, &seed);
+  char p[400];
+  snprintf(p, sizeof p, "%s/%s", folder, name);
+  assert_int_equal(hc_imwrite(p, &im), HC_OK);
+  hc_image_release(&im);
 }
 
 static void write_frames(int n) {
@@ -173,6 +219,93 @@ static void test_stop_while_waiting(void **state) {
   assert_int_equal(F.edges, 0);
 }
 
+/* The last status message's text among what r has, and the sequences
+ * of the silhouettes (up to 8) in *seqs, their count in *n. */
+static void drain_receiver(hc_receiver *r, char *status, size_t len,
+                           uint64_t *seqs, int *n) {
+  *n = 0;
+  status[0] = '\0';
+  for (int got = 1; got;) {
+    hc_message m;
+    assert_int_equal(hc_receiver_recv(r, 1000, &m, &got), HC_OK);
+    hc_packet_header h;
+    if (!got || hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h,
+                                NULL) != HC_OK)
+      continue;
+    if (h.type == HC_MSG_STATUS)
+      snprintf(status, len, "%.*s", (int)m.len[1], (const char *)m.data[1]);
+    else if ((h.type == HC_MSG_SILHOUETTE ||
+              h.type == HC_MSG_SILHOUETTE_SHADOW) &&
+             *n < 8)
+      seqs[(*n)++] = h.sequence;
+  }
+}
+
+/* A camera that changes its frame size: frames 0 and 1 are 32x24, the 4
+ * after them 40x30. A segmenting node (its plate and pipeline 32x24)
+ * sends 0 and 1 and skips the others. It warned of every skipped frame
+ * and counted none; now the first is warned, the other 3 are summed up in
+ * one line at the end, and the 4 are in the result and the status
+ * message (skipped=4). */
+static void test_size_change_counted(void **state) {
+  (void)state;
+  char top[] = "/tmp/hc_nodeskip_XXXXXX", frames[300], src[320], plate[320];
+  assert_non_null(mkdtemp(top));
+  snprintf(frames, sizeof frames, "%s/frames", top);
+  assert_int_equal(mkdir(frames, 0700), 0);
+  write_green(top, "plate.png", 32, 24, 0);
+  for (int i = 0; i < 6; i++) {
+    char name[32];
+    snprintf(name, sizeof name, "%06d.png", i);
+    write_green(frames, name, i < 2 ? 32 : 40, i < 2 ? 24 : 30, 4);
+  }
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_node_config c;
+  hc_node_config_defaults(&c);
+  snprintf(src, sizeof src, "files:%s", frames);
+  snprintf(plate, sizeof plate, "%s/plate.png", top);
+  c.camera = 0;
+  c.source = src;
+  c.connect = hc_receiver_endpoint(r);
+  c.trigger = "counter";
+  c.plate = plate;
+  c.cpu = 1;
+  c.status_ms = 100000; /* the status message at the end only */
+  c.drain_ms = 1000;
+  volatile sig_atomic_t stop = 0;
+  hc_node_result res;
+  hc_log_set_level(HC_LOG_WARN);
+  capture_start();
+  hc_status s = hc_node_run(&c, &stop, &res);
+  char *log = capture_end();
+  hc_log_set_level(HC_LOG_ERROR);
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 2);
+  assert_int_equal(res.skipped, 4);
+  assert_int_equal(count_of(log, "frame skipped"), 1);
+  assert_int_equal(count_of(log, "frame size changed to 40x30; the node "
+                                 "segments 32x24 frames"),
+                   2);
+  assert_int_equal(count_of(log, "camera 0: 3 more frames skipped: frame "
+                                 "size changed to 40x30"),
+                   1);
+  char status[1024];
+  uint64_t seqs[8];
+  int n;
+  drain_receiver(r, status, sizeof status, seqs, &n);
+  assert_int_equal(n, 2);
+  assert_int_equal(seqs[0], 0);
+  assert_int_equal(seqs[1], 1);
+  assert_non_null(strstr(status, "frames=2 "));
+  assert_non_null(strstr(status, " skipped=4 "));
+  free(log);
+  hc_receiver_free(r);
+  assert_int_equal(tu_rm_rf(top), 0);
+}
+
 static int setup(void **state) {
   (void)state;
   hc_log_set_level(HC_LOG_ERROR);
@@ -193,6 +326,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_plate_waits_for_edges),
       cmocka_unit_test(test_stop_while_waiting),
+      cmocka_unit_test(test_size_change_counted),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -4,8 +4,13 @@
  * the same names.
  *
  * Status messages (HC_MSG_STATUS, text) are space-separated key=value:
- *   camera seq frames fps sent dropped queue seg_ms encode_ms bytes
+ *   camera seq frames fps sent dropped skipped queue seg_ms encode_ms bytes
  *   jpeg requests control_bad and one stage.NAME=ms per segmentation stage.
+ *   skipped counts the frames taken on a trigger edge that were not sent
+ *   (unreadable, failed, or of another size than the first frame: a
+ *   segmenting node keeps its first size); the first of a run of skips
+ *   with one reason is warned, the others are counted and the count is
+ *   logged with each status message.
  *
  * Colour frames: --jpeg every|N sends a JPEG packet of every (Nth) frame;
  * --jpeg request sends one only when the host asks on the control channel
@@ -66,7 +71,8 @@ hc_status hc_node_check(const hc_node_config *c);
 void hc_node_usage(FILE *to);
 
 typedef struct hc_node_result {
-  long frames; /* frames captured and sent to the queue */
+  long frames;                /* frames captured and sent to the queue */
+  unsigned long long skipped; /* captured but not sent: skipped= above */
   unsigned long long sent, dropped;
   long jpegs;                     /* colour packets sent */
   unsigned long long requests;    /* valid colour requests for this camera */

@@ -48,6 +48,14 @@ typedef struct {
   uint8_t *buf;
   size_t cap;
   long frames, jpegs;
+  /* Frames taken on a trigger edge whose silhouette did not go out (not
+   * readable, a new frame size, segmentation or encoding failed). */
+  unsigned long long skipped;
+  /* The reason last warned in a skip warning, and how many failures since
+   * had the same reason (warn_skip). */
+  char skip_why[HC_NOTE_LEN];
+  int have_skip_why;
+  unsigned long long skip_repeats;
   uint64_t last_seq; /* the last frame whose silhouette went out */
   uint64_t t_start, t_status, t_end; /* t_end: capture ended */
   double seg_ms, enc_ms, bytes;
@@ -188,8 +196,10 @@ static hc_status ensure_buffers(node *n) {
   if (m->data && m->width == f->width && m->height == f->height)
     return HC_OK;
   if (n->pl)
-    return hc_fail(HC_E_SIZE, "frame size changed to %dx%d", f->width,
-                   f->height);
+    return hc_fail(HC_E_SIZE,
+                   "frame size changed to %dx%d; the node segments %dx%d "
+                   "frames (restart it for the new size)",
+                   f->width, f->height, m->width, m->height);
   for (int i = 0; i < n->c->inflight; i++) {
     hc_image_release(&n->masks[i]);
     HC_TRY(hc_image_new(&n->masks[i], f->width, f->height, 1));
@@ -269,6 +279,7 @@ static hc_status deliver(node *n, const int *k, int m) {
   hc_note_keep(&seg, segment_frames(n, k, m, st));
   for (int i = 0; i < m; i++) {
     if (st[i] != HC_OK) {
+      n->skipped++;
       if (first.code == HC_OK)
         first = seg;
       continue;
@@ -281,7 +292,8 @@ static hc_status deliver(node *n, const int *k, int m) {
       if (n->c->jpeg_every && n->frames % n->c->jpeg_every == 0)
         e = colour(n, &n->hist[k[i]], n->hist_seq[k[i]], n->hist_ts[k[i]]);
       n->frames++;
-    }
+    } else
+      n->skipped++;
     hc_note_keep(&first, e);
   }
   return hc_note_raise(&first);
@@ -389,6 +401,32 @@ static hc_status linger(node *n, volatile sig_atomic_t *stop) {
   return HC_OK;
 }
 
+/* Logs how many failures since the last skip warning had its reason. */
+static void skip_summary(node *n) {
+  if (!n->skip_repeats)
+    return;
+  hc_warn("camera %d: %llu more frames skipped: %s", n->c->camera,
+          n->skip_repeats, n->skip_why);
+  n->skip_repeats = 0;
+}
+
+/* A frame skipped (or another failure the loop goes on after), with
+ * hc_last_error() its reason: warned, unless the reason is the one warned
+ * last (a camera whose frame size changed fails every frame alike); those
+ * are counted, and the count is logged with the next status message, when
+ * the reason changes and at the end. */
+static void warn_skip(node *n) {
+  const char *why = hc_last_error();
+  if (n->have_skip_why && !strncmp(why, n->skip_why, sizeof n->skip_why - 1)) {
+    n->skip_repeats++;
+    return;
+  }
+  skip_summary(n);
+  snprintf(n->skip_why, sizeof n->skip_why, "%s", why);
+  n->have_skip_why = 1;
+  hc_warn("camera %d: frame skipped: %s", n->c->camera, why);
+}
+
 static hc_status status(node *n, uint64_t now) {
   hc_sender_stats st;
   hc_sender_get_stats(n->tx, &st);
@@ -398,12 +436,13 @@ static hc_status status(node *n, uint64_t now) {
   int len = snprintf(
       text, sizeof text,
       "camera=%d seq=%llu frames=%ld fps=%.2f sent=%llu dropped=%llu "
-      "queue=%d seg_ms=%.3f encode_ms=%.3f bytes=%.0f jpeg=%ld "
-      "requests=%llu control_bad=%llu",
+      "skipped=%llu queue=%d seg_ms=%.3f encode_ms=%.3f bytes=%.0f "
+      "jpeg=%ld requests=%llu control_bad=%llu",
       n->c->camera, (unsigned long long)n->last_seq, n->frames,
       secs > 0 ? f / secs : 0.0, (unsigned long long)st.sent,
-      (unsigned long long)st.dropped, st.depth, f ? n->seg_ms / f : 0.0,
-      f ? n->enc_ms / f : 0.0, f ? n->bytes / f : 0.0, n->jpegs, n->requests,
+      (unsigned long long)st.dropped, n->skipped, st.depth,
+      f ? n->seg_ms / f : 0.0, f ? n->enc_ms / f : 0.0, f ? n->bytes / f : 0.0,
+      n->jpegs, n->requests,
       n->ctl ? (unsigned long long)hc_control_sub_refused_total(n->ctl) : 0);
   const hc_stage_time *t;
   int ns = n->pl ? hc_pipeline_times(n->pl, &t) : 0;
@@ -414,6 +453,7 @@ static hc_status status(node *n, uint64_t now) {
   if (st.dropped)
     hc_warn("camera %d: %llu messages dropped (host away or slow)",
             n->c->camera, (unsigned long long)st.dropped);
+  skip_summary(n);
   n->t_status = now;
   return send_packet(n, HC_MSG_STATUS, n->last_seq,
                      (uint64_t)time(NULL) * 1000000000ull, 0, 0, text,
@@ -440,6 +480,7 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
   if (s != HC_OK || *eof) { /* no frame here: the next capture takes the */
     n->cur = prev;          /* slot again, never a held frame's */
     n->frame = &n->hist[n->cur];
+    n->skipped += s != HC_OK; /* its edge came: a frame lost */
     return s;
   }
   n->hist_seq[n->cur] = seq;
@@ -464,16 +505,16 @@ static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
       hc_error_note why = {0};
       hc_note_keep(&why, s);
       if (deliver_held(n) != HC_OK) /* what was captured still goes out */
-        hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
+        warn_skip(n);
       return hc_note_raise(&why);
     }
     if (s != HC_OK) /* one bad frame (unreadable file, ...) is skipped */
-      hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
+      warn_skip(n);
   }
   /* Frames captured but not yet segmented go out too, also on a stop. */
   hc_status s = deliver_held(n);
   if (s != HC_OK)
-    hc_warn("camera %d: frame skipped: %s", n->c->camera, hc_last_error());
+    warn_skip(n);
   n->t_end = hc_now_ns();
   if (!*stop) /* end of a replay or --max-frames */
     HC_TRY(linger(n, stop));
@@ -525,6 +566,7 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
     s = setup_plate(n);
   if (s == HC_OK)
     s = loop(n, stop, &res->eof);
+  skip_summary(n); /* also when the loop failed */
   if (n->tx) {
     int left = hc_sender_drain(n->tx, *stop ? 200 : c->drain_ms);
     hc_sender_stats st;
@@ -533,6 +575,7 @@ hc_status hc_node_run(const hc_node_config *c, volatile sig_atomic_t *stop,
     res->dropped = st.dropped + (unsigned long long)left;
   }
   res->frames = n->frames;
+  res->skipped = n->skipped;
   res->jpegs = n->jpegs;
   res->requests = n->requests;
   res->control_bad = n->ctl ? hc_control_sub_refused_total(n->ctl) : 0;

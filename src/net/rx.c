@@ -120,6 +120,8 @@ static void parse_status(hc_rx_camera *c, const char *text, size_t len) {
     n->sent = strtoull(f + 5, NULL, 10);
   if ((f = strstr(n->text, "dropped=")))
     n->dropped = strtoull(f + 8, NULL, 10);
+  if ((f = strstr(n->text, "skipped=")))
+    n->skipped = strtoull(f + 8, NULL, 10);
   if ((f = strstr(n->text, "queue="))) {
     long q = strtol(f + 6, NULL, 10); /* saturates: atoi would overflow */
     n->queue = q > INT_MAX ? INT_MAX : q < INT_MIN ? INT_MIN : (int)q;
@@ -313,9 +315,11 @@ static void camera_json(const hc_rx *rx, FILE *to, int i) {
     snprintf(fps, sizeof fps, "%.2f", n->fps);
   fprintf(to,
           ",\n     \"node\": {\"reported\": %d, \"fps\": %s, \"sent\": %llu, "
-          "\"dropped\": %llu, \"queue\": %d, \"seq\": %llu, \"text\": ",
+          "\"dropped\": %llu, \"skipped\": %llu, \"queue\": %d, \"seq\": "
+          "%llu, \"text\": ",
           n->have, fps, (unsigned long long)n->sent,
-          (unsigned long long)n->dropped, n->queue, (unsigned long long)n->seq);
+          (unsigned long long)n->dropped, (unsigned long long)n->skipped,
+          n->queue, (unsigned long long)n->seq);
   hc_json_str(to, n->text);
   fputs("}}", to);
 }

@@ -47,7 +47,7 @@ typedef void (*hc_rx_colour)(void *user, const hc_packet_header *h,
 typedef struct hc_rx_node_status {
   int have;
   double fps;
-  uint64_t sent, dropped, seq;
+  uint64_t sent, dropped, skipped, seq; /* skipped: frames not sent */
   int queue;
   char text[512];
 } hc_rx_node_status;

@@ -104,9 +104,10 @@ int main(int argc, char **argv) {
   signal(SIGPIPE, SIG_IGN);
   hc_node_result r;
   hc_status s = hc_node_run(&c, &stop_flag, &r);
-  hc_info("camera %d: %ld frames, %llu messages sent, %llu dropped, %ld "
-          "colour frames, %llu colour requests, %llu bad control messages%s",
-          c.camera, r.frames, r.sent, r.dropped, r.jpegs, r.requests,
+  hc_info("camera %d: %ld frames, %llu frames skipped, %llu messages sent, "
+          "%llu dropped, %ld colour frames, %llu colour requests, %llu bad "
+          "control messages%s",
+          c.camera, r.frames, r.skipped, r.sent, r.dropped, r.jpegs, r.requests,
           r.control_bad,
           stop_flag ? " (stopped by signal)"
           : r.eof   ? " (end of replay)"
