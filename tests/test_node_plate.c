@@ -7,8 +7,9 @@
  * camera. The trigger starts after the node, as the firmware notes say:
  * the plate frames wait for their edges, so a camera on an external
  * trigger is not read before it has anything to send. Also the frames a
- * node takes but cannot send: counted, and warned without a line for each
- * one. */
+ * node takes but cannot send, and the messages it drops while the host is
+ * away: counted, and warned without a line for each one or each status
+ * message. */
 #define _GNU_SOURCE
 #include "testutil.h"
 
@@ -306,6 +307,97 @@ static void test_size_change_counted(void **state) {
   assert_int_equal(tu_rm_rf(top), 0);
 }
 
+/* The host that binds late: after 150 ms, reads until told to stop. */
+typedef struct {
+  const char *endpoint;
+  volatile int done;
+  int got;
+} late_host;
+
+static void *late_host_run(void *arg) {
+  late_host *h = arg;
+  usleep(150000);
+  hc_receiver *r;
+  hc_receiver_options ro = {h->endpoint, 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  for (int got; !h->done;) {
+    hc_message m;
+    assert_int_equal(hc_receiver_recv(r, 20, &m, &got), HC_OK);
+    h->got += got;
+  }
+  hc_receiver_free(r);
+  return NULL;
+}
+
+/* A node paced at 100 frames a second, with a status message after about
+ * every frame, whose host binds 150 ms late: its one-message queue drops
+ * while the host is away, then nothing more. The drop warning came with
+ * every status message once a drop had happened, its count the same from
+ * one to the next; now only when the count grew: the counts warned of
+ * rise strictly, and the last is what the node dropped. */
+static void test_drops_warned_when_grown(void **state) {
+  (void)state;
+  char top[] = "/tmp/hc_nodedrop_XXXXXX", frames[300], src[320], ep[320];
+  assert_non_null(mkdtemp(top));
+  snprintf(frames, sizeof frames, "%s/frames", top);
+  assert_int_equal(mkdir(frames, 0700), 0);
+  for (int i = 0; i < 4; i++) {
+    hc_image m;
+    assert_int_equal(hc_image_new(&m, 32, 24, 1), HC_OK);
+    memset(m.data, 0, m.stride * 24);
+    tu_rect(&m, 4 + i, 4, 20, 20, 255, 0, 0);
+    char p[400];
+    snprintf(p, sizeof p, "%s/%06d.png", frames, i);
+    assert_int_equal(hc_imwrite(p, &m), HC_OK);
+    hc_image_release(&m);
+  }
+  snprintf(src, sizeof src, "files:%s", frames);
+  snprintf(ep, sizeof ep, "ipc://%s/host", top);
+  hc_node_config c;
+  hc_node_config_defaults(&c);
+  c.camera = 0;
+  c.source = src;
+  c.connect = ep;
+  c.passthrough = 1;
+  c.loop = 1;
+  c.fps = 100;
+  c.max_frames = 80;
+  c.status_ms = 10;
+  c.queue = 1;
+  c.drain_ms = 1000;
+  late_host h = {ep, 0, 0};
+  pthread_t t;
+  assert_int_equal(pthread_create(&t, NULL, late_host_run, &h), 0);
+  volatile sig_atomic_t stop = 0;
+  hc_node_result res;
+  hc_log_set_level(HC_LOG_WARN);
+  capture_start();
+  hc_status s = hc_node_run(&c, &stop, &res);
+  char *log = capture_end();
+  hc_log_set_level(HC_LOG_ERROR);
+  usleep(100000); /* what the node flushed at the end arrives */
+  h.done = 1;
+  pthread_join(t, NULL);
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 80);
+  assert_true(res.dropped > 0);
+  assert_true(h.got > 0);
+  unsigned long long prev = 0, count;
+  int warnings = 0;
+  for (const char *p = log; (p = strstr(p, "camera 0: ")); p++)
+    if (sscanf(p, "camera 0: %llu messages dropped", &count) == 1) {
+      if (count <= prev)
+        fail_msg("warned of %llu drops after %llu", count, prev);
+      prev = count;
+      warnings++;
+    }
+  assert_true(warnings >= 1);
+  assert_true(prev <= res.dropped); /* the drain at the end may add */
+  free(log);
+  assert_int_equal(tu_rm_rf(top), 0);
+}
+
 static int setup(void **state) {
   (void)state;
   hc_log_set_level(HC_LOG_ERROR);
@@ -327,6 +419,7 @@ int main(void) {
       cmocka_unit_test(test_plate_waits_for_edges),
       cmocka_unit_test(test_stop_while_waiting),
       cmocka_unit_test(test_size_change_counted),
+      cmocka_unit_test(test_drops_warned_when_grown),
   };
   return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -56,6 +56,8 @@ typedef struct {
   char skip_why[HC_NOTE_LEN];
   int have_skip_why;
   unsigned long long skip_repeats;
+  /* The sender's drop count last warned of. */
+  uint64_t drops_warned;
   uint64_t last_seq; /* the last frame whose silhouette went out */
   uint64_t t_start, t_status, t_end; /* t_end: capture ended */
   double seg_ms, enc_ms, bytes;
@@ -450,9 +452,12 @@ static hc_status status(node *n, uint64_t now) {
     if (t[i].calls)
       len += snprintf(text + len, sizeof text - (size_t)len, " stage.%s=%.3f",
                       t[i].stage, t[i].ms / t[i].calls);
-  if (st.dropped)
-    hc_warn("camera %d: %llu messages dropped (host away or slow)",
-            n->c->camera, (unsigned long long)st.dropped);
+  if (st.dropped > n->drops_warned) /* a count that stays is said once */
+    hc_warn("camera %d: %llu messages dropped, %llu since the last warning "
+            "(host away or slow)",
+            n->c->camera, (unsigned long long)st.dropped,
+            (unsigned long long)(st.dropped - n->drops_warned));
+  n->drops_warned = st.dropped;
   skip_summary(n);
   n->t_status = now;
   return send_packet(n, HC_MSG_STATUS, n->last_seq,
