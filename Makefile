@@ -67,7 +67,7 @@ $(BUILD)/bin/hullcast-fuse: $(patsubst %.c,$(BUILD)/obj/%.o,$(wildcard src/fuse/
 
 # Hardware tests replace the library calls with fakes by link-time wrapping.
 WRAP_test_v4l2 = -Wl,--wrap=v4l2_open,--wrap=v4l2_ioctl,--wrap=v4l2_mmap,--wrap=v4l2_munmap,--wrap=v4l2_close,--wrap=poll
-WRAP_test_trigger_gpiod = -Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,--wrap=gpiod_line_request_output,--wrap=gpiod_line_set_value,--wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,--wrap=gpiod_line_release,--wrap=clock_nanosleep
+WRAP_test_trigger_gpiod = -Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,--wrap=gpiod_line_request_output,--wrap=gpiod_line_set_value,--wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,--wrap=gpiod_line_release,--wrap=clock_nanosleep,--wrap=clock_gettime,--wrap=nanosleep
 WRAP_test_cl_runtime = -Wl,--wrap=clGetPlatformIDs,--wrap=clGetPlatformInfo,--wrap=clGetDeviceIDs,--wrap=clGetDeviceInfo,--wrap=clBuildProgram,--wrap=clGetProgramBuildInfo
 WRAP_test_node_plate = -Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,--wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,--wrap=gpiod_line_request_rising_edge_events,--wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,--wrap=gpiod_line_release
 WRAP_test_libcamera = -Wl,--wrap=hc_lc_open,--wrap=hc_lc_start,--wrap=hc_lc_requeue,--wrap=hc_lc_close

@@ -1,11 +1,13 @@
 /* libgpiod trigger input and the trigger generator against a fake GPIO
- * chip: libgpiod and clock_nanosleep are wrapped at link time
+ * chip, and the clock trigger against a fake system clock: libgpiod,
+ * clock_nanosleep, clock_gettime and nanosleep are wrapped at link time
  * (-Wl,--wrap=gpiod_chip_open_lookup,--wrap=gpiod_chip_close,
  * --wrap=gpiod_chip_num_lines,--wrap=gpiod_chip_get_line,
  * --wrap=gpiod_line_request_rising_edge_events,
  * --wrap=gpiod_line_request_output,--wrap=gpiod_line_set_value,
  * --wrap=gpiod_line_event_wait,--wrap=gpiod_line_event_read,
- * --wrap=gpiod_line_release,--wrap=clock_nanosleep). */
+ * --wrap=gpiod_line_release,--wrap=clock_nanosleep,--wrap=clock_gettime,
+ * --wrap=nanosleep). */
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -17,8 +19,10 @@
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "../src/capture/hwutil.h"
 #include "../src/capture/trigger.h"
@@ -46,6 +50,12 @@ static struct fake {
   uint64_t sleeps[64];
   int nsleeps, intr_at; /* clock_nanosleep call (1-based) that gets EINTR */
   volatile sig_atomic_t *stop;
+  /* The fake system clock (when fake_real): CLOCK_REALTIME reads real_ns;
+   * sleeps move it on and add to slept_ns (the time that really passes);
+   * the clock sleep numbered step_at (1-based) sees it step by step_ns. */
+  int fake_real, clock_sleeps, step_at;
+  uint64_t real_ns, slept_ns;
+  int64_t step_ns;
 } F;
 static int chip_token, line_token;
 
@@ -161,9 +171,57 @@ int __wrap_gpiod_line_event_read(struct gpiod_line *line,
   return 0;
 }
 
+int __real_clock_gettime(clockid_t clock, struct timespec *ts);
+int __wrap_clock_gettime(clockid_t clock, struct timespec *ts) {
+  if (!F.fake_real || clock != CLOCK_REALTIME)
+    return __real_clock_gettime(clock, ts);
+  ts->tv_sec = (time_t)(F.real_ns / 1000000000u);
+  ts->tv_nsec = (long)(F.real_ns % 1000000000u);
+  return 0;
+}
+
+static uint64_t ts_ns(const struct timespec *t) {
+  return (uint64_t)t->tv_sec * 1000000000u + (uint64_t)t->tv_nsec;
+}
+
+int __real_nanosleep(const struct timespec *req, struct timespec *rem);
+int __wrap_nanosleep(const struct timespec *req, struct timespec *rem) {
+  if (!F.fake_real)
+    return __real_nanosleep(req, rem);
+  F.real_ns += ts_ns(req);
+  F.slept_ns += ts_ns(req);
+  return 0;
+}
+
+/* A clock sleep with the fake clock: a duration on the monotonic clock
+ * passes as it is (a step meanwhile moves the system clock only); a sleep
+ * to a CLOCK_REALTIME time lasts until the clock, stepped, gets there. */
+static int fake_clock_sleep(clockid_t clock, int flags,
+                            const struct timespec *req) {
+  int step = ++F.clock_sleeps == F.step_at;
+  if (clock == CLOCK_MONOTONIC && flags == 0) {
+    F.real_ns += ts_ns(req);
+    F.slept_ns += ts_ns(req);
+    if (step)
+      F.real_ns += (uint64_t)F.step_ns;
+    return 0;
+  }
+  assert_int_equal(clock, CLOCK_REALTIME);
+  assert_int_equal(flags, TIMER_ABSTIME);
+  if (step)
+    F.real_ns += (uint64_t)F.step_ns;
+  if (ts_ns(req) > F.real_ns) {
+    F.slept_ns += ts_ns(req) - F.real_ns;
+    F.real_ns = ts_ns(req);
+  }
+  return 0;
+}
+
 int __wrap_clock_nanosleep(clockid_t clock, int flags,
                            const struct timespec *req, struct timespec *rem) {
   (void)rem;
+  if (F.fake_real)
+    return fake_clock_sleep(clock, flags, req);
   assert_int_equal(clock, CLOCK_MONOTONIC);
   assert_int_equal(flags, TIMER_ABSTIME);
   uint64_t t = (uint64_t)req->tv_sec * 1000000000u + (uint64_t)req->tv_nsec;
@@ -494,6 +552,152 @@ static void test_pulse_open_errors(void **state) {
   assert_int_equal(F.chip_open, 0);
 }
 
+/* ---- clock trigger ---- */
+
+/* stderr of the calls between capture_start and capture_end, as text. */
+static int saved_stderr = -1;
+static FILE *captured;
+static void capture_start(void) {
+  fflush(stderr);
+  captured = tmpfile();
+  assert_non_null(captured);
+  saved_stderr = dup(2);
+  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
+  hc_log_set_level(HC_LOG_WARN);
+}
+static char *capture_end(void) {
+  hc_log_set_level(HC_LOG_ERROR);
+  fflush(stderr);
+  assert_int_equal(dup2(saved_stderr, 2), 2);
+  close(saved_stderr);
+  long n = ftell(captured);
+  char *t = calloc(1, (size_t)n + 1);
+  assert_non_null(t);
+  rewind(captured);
+  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
+  fclose(captured);
+  return t;
+}
+
+static int count_of(const char *hay, const char *needle) {
+  int n = 0;
+  for (const char *p = hay; (p = strstr(p, needle)); p++)
+    n++;
+  return n;
+}
+
+/* clock:10 (period 100 ms) on the fake clock, which reads 1000.03 s. */
+static hc_trigger *clock_open(void) {
+  F.fake_real = 1;
+  F.real_ns = 1000030 * MS;
+  hc_trigger *t = NULL;
+  assert_int_equal(hc_trigger_open(&t, "clock:10"), HC_OK);
+  return t;
+}
+
+/* One wait of up to 1 s that must tick: its sequence; *ts its stamp,
+ * *slept the time it took. */
+static uint64_t tick(hc_trigger *t, uint64_t *ts, uint64_t *slept) {
+  uint64_t seq = 0, before = F.slept_ns;
+  int to = 1;
+  assert_int_equal(hc_trigger_wait(t, 1000, &seq, ts, &to), HC_OK);
+  if (to)
+    fail_msg("no tick in 1 s (clock at %.3f s)", (double)F.real_ns / 1e9);
+  *slept = F.slept_ns - before;
+  return seq;
+}
+
+/* Ticks at the multiples of the period, numbered time / period: from
+ * 1000.03 s the first is 1000.1 s (70 ms later), sequence 10001, then
+ * 10002 at 1000.2 s. A step back of 50 ms (less than a period) makes the
+ * next tick wait for the clock: 10003 at 1000.3 s, 150 ms later, no
+ * sequence twice and nothing warned. */
+static void test_clock_ticks(void **state) {
+  (void)state;
+  hc_trigger *t = clock_open();
+  uint64_t ts, slept;
+  capture_start();
+  assert_int_equal(tick(t, &ts, &slept), 10001);
+  assert_int_equal(ts, 1000100 * MS);
+  assert_int_equal(slept, 70 * MS);
+  assert_int_equal(tick(t, &ts, &slept), 10002);
+  assert_int_equal(ts, 1000200 * MS);
+  assert_int_equal(slept, 100 * MS);
+  F.real_ns -= 50 * MS;
+  assert_int_equal(tick(t, &ts, &slept), 10003);
+  assert_int_equal(ts, 1000300 * MS);
+  assert_int_equal(slept, 150 * MS);
+  char *log = capture_end();
+  assert_int_equal(count_of(log, "stepped back"), 0);
+  free(log);
+  hc_trigger_close(t);
+}
+
+/* The system clock steps back 10 s after tick 10002 (1000.2 s -> 990.2
+ * s). The trigger waited for the clock to reach 1000.3 s: 10 s of
+ * timeouts, no frame. Now it warns once and ticks by the clock: 9903 at
+ * 990.3 s after 100 ms, then 9904 and 9905 a period apart (no burst).
+ * A step forward of 10 s (to 1000.5 s) skips to 10006, 100 ms on, then
+ * 10007: no burst either way, and no warning for it. */
+static void test_clock_step_back_between_ticks(void **state) {
+  (void)state;
+  hc_trigger *t = clock_open();
+  uint64_t ts, slept;
+  assert_int_equal(tick(t, &ts, &slept), 10001);
+  assert_int_equal(tick(t, &ts, &slept), 10002);
+  F.real_ns -= 10000 * MS;
+  capture_start();
+  uint64_t seq = tick(t, &ts, &slept);
+  char *log = capture_end();
+  assert_int_equal(seq, 9903);
+  assert_int_equal(ts, 990300 * MS);
+  assert_int_equal(slept, 100 * MS);
+  assert_int_equal(count_of(log, "stepped back"), 1);
+  assert_non_null(strstr(log, "stepped back 10.000 s"));
+  assert_non_null(strstr(log, "from 9903 (the last was 10002)"));
+  free(log);
+  capture_start();
+  for (uint64_t k = 9904; k <= 9905; k++) {
+    assert_int_equal(tick(t, &ts, &slept), k);
+    assert_int_equal(ts, k * 100 * MS);
+    assert_int_equal(slept, 100 * MS);
+  }
+  F.real_ns += 10000 * MS; /* 990.5 s -> 1000.5 s */
+  assert_int_equal(tick(t, &ts, &slept), 10006);
+  assert_int_equal(slept, 100 * MS);
+  assert_int_equal(tick(t, &ts, &slept), 10007);
+  assert_int_equal(slept, 100 * MS);
+  log = capture_end();
+  assert_int_equal(count_of(log, "stepped back"), 0);
+  free(log);
+  hc_trigger_close(t);
+}
+
+/* The clock steps back 10 s while the trigger sleeps to tick 10002: a
+ * sleep to an absolute CLOCK_REALTIME time lasted 10 s longer. Now 10002
+ * comes after the 100 ms it was due in (stamped 1000.2 s, the time it was
+ * scheduled for), and the next wait finds the step (clock at 990.2 s):
+ * warned, 9903 at 990.3 s. */
+static void test_clock_step_back_while_sleeping(void **state) {
+  (void)state;
+  hc_trigger *t = clock_open();
+  uint64_t ts, slept;
+  assert_int_equal(tick(t, &ts, &slept), 10001);
+  F.step_at = F.clock_sleeps + 1;
+  F.step_ns = -10000 * (int64_t)MS;
+  assert_int_equal(tick(t, &ts, &slept), 10002);
+  assert_int_equal(ts, 1000200 * MS);
+  assert_int_equal(slept, 100 * MS);
+  capture_start();
+  assert_int_equal(tick(t, &ts, &slept), 9903);
+  char *log = capture_end();
+  assert_int_equal(ts, 990300 * MS);
+  assert_int_equal(slept, 100 * MS);
+  assert_int_equal(count_of(log, "stepped back"), 1);
+  free(log);
+  hc_trigger_close(t);
+}
+
 int main(void) {
   hc_log_set_level(HC_LOG_ERROR);
   const struct CMUnitTest tests[] = {
@@ -509,6 +713,9 @@ int main(void) {
       cmocka_unit_test_setup(test_pulse_stop, setup),
       cmocka_unit_test_setup(test_pulse_late, setup),
       cmocka_unit_test_setup(test_pulse_open_errors, setup),
+      cmocka_unit_test_setup(test_clock_ticks, setup),
+      cmocka_unit_test_setup(test_clock_step_back_between_ticks, setup),
+      cmocka_unit_test_setup(test_clock_step_back_while_sleeping, setup),
   };
   return cmocka_run_group_tests(tests, NULL, NULL);
 }

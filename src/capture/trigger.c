@@ -4,7 +4,13 @@
  * clock trigger is this file's addition to trigger.h's specs: nodes that
  * replay on one host tick together and number frames alike, so a node that
  * restarts continues the common numbering and rejoins its frames, as a
- * hardware trigger line would give. */
+ * hardware trigger line would give. A sequence never repeats while the
+ * clock runs on; when the system clock steps back by more than a period
+ * (a time correction), the trigger warns and numbers by the clock again
+ * from then on (its next sequences are lower, as a restarted node's are),
+ * rather than waiting, without frames, for the clock to reach its last
+ * tick. A step forward skips the ticks in between, as a stall does;
+ * neither gives a burst of frames. */
 #define _GNU_SOURCE
 #include "trigger.h"
 
@@ -12,6 +18,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+
+#include "../core/log.h"
 
 typedef struct {
   uint64_t next, period_ns; /* period 0: plain counter */
@@ -34,13 +42,30 @@ static hc_status counter_wait(hc_trigger *t, int timeout_ms, uint64_t *seq,
   return HC_OK;
 }
 
-/* Sleeps to the next tick (or the timeout, or a signal: *timed_out). */
+/* Sleeps to the next tick (or the timeout, or a signal: *timed_out). The
+ * sleep is a duration on the monotonic clock: a sleep to an absolute
+ * CLOCK_REALTIME time lasts as long again as the clock steps back while
+ * it sleeps. */
 static hc_status clock_wait(hc_trigger *t, int timeout_ms, uint64_t *seq,
                             uint64_t *ts_ns, int *timed_out) {
   soft *c = t->impl;
   uint64_t now = realtime_ns(), k = now / c->period_ns + 1;
-  if (c->started && k < c->next)
-    k = c->next;
+  if (c->started && k < c->next) {
+    /* The last tick, next - 1, went out once the clock had reached it:
+     * the clock is behind it now. Within a period the next tick waits
+     * for the clock (no sequence twice); more is a step back. */
+    uint64_t last = (c->next - 1) * c->period_ns;
+    if (last - now <= c->period_ns)
+      k = c->next;
+    else {
+      c->started = 0; /* re-armed: the ticks from now on are the clock's */
+      hc_warn("clock trigger (%.6g fps): the system clock stepped back "
+              "%.3f s; frames are numbered by the clock again, from %llu "
+              "(the last was %llu)",
+              1e9 / (double)c->period_ns, (double)(last - now) / 1e9,
+              (unsigned long long)k, (unsigned long long)(c->next - 1));
+    }
+  }
   uint64_t due = k * c->period_ns;
   *timed_out = 0;
   if (timeout_ms >= 0 && due - now > (uint64_t)timeout_ms * 1000000ull) {
@@ -50,9 +75,9 @@ static hc_status clock_wait(hc_trigger *t, int timeout_ms, uint64_t *seq,
     *timed_out = 1;
     return HC_OK;
   }
-  struct timespec at = {(time_t)(due / 1000000000ull),
-                        (long)(due % 1000000000ull)};
-  if (clock_nanosleep(CLOCK_REALTIME, TIMER_ABSTIME, &at, NULL) == EINTR) {
+  struct timespec left = {(time_t)((due - now) / 1000000000ull),
+                          (long)((due - now) % 1000000000ull)};
+  if (clock_nanosleep(CLOCK_MONOTONIC, 0, &left, NULL) == EINTR) {
     *timed_out = 1;
     return HC_OK;
   }
