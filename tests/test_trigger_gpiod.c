@@ -611,7 +611,7 @@ static uint64_t tick(hc_trigger *t, uint64_t *ts, uint64_t *slept) {
  * 1000.03 s the first is 1000.1 s (70 ms later), sequence 10001, then
  * 10002 at 1000.2 s. A step back of 50 ms (less than a period) makes the
  * next tick wait for the clock: 10003 at 1000.3 s, 150 ms later, no
- * sequence twice and nothing warned. */
+ * sequence twice and nothing warned; so does one of 0.8 s (8 periods). */
 static void test_clock_ticks(void **state) {
   (void)state;
   hc_trigger *t = clock_open();
@@ -627,6 +627,12 @@ static void test_clock_ticks(void **state) {
   assert_int_equal(tick(t, &ts, &slept), 10003);
   assert_int_equal(ts, 1000300 * MS);
   assert_int_equal(slept, 150 * MS);
+  /* 0.8 s back (8 periods, within the 16 of the host's pending window):
+   * still a wait, so that no sequence the host holds comes again */
+  F.real_ns -= 800 * MS;
+  assert_int_equal(tick(t, &ts, &slept), 10004);
+  assert_int_equal(ts, 1000400 * MS);
+  assert_int_equal(slept, 900 * MS);
   char *log = capture_end();
   assert_int_equal(count_of(log, "stepped back"), 0);
   free(log);

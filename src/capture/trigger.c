@@ -5,7 +5,7 @@
  * replay on one host tick together and number frames alike, so a node that
  * restarts continues the common numbering and rejoins its frames, as a
  * hardware trigger line would give. A sequence never repeats while the
- * clock runs on; when the system clock steps back by more than a period
+ * clock runs on; when the system clock steps back by more than 16 periods
  * (a time correction), the trigger warns and numbers by the clock again
  * from then on (its next sequences are lower, as a restarted node's are),
  * rather than waiting, without frames, for the clock to reach its last
@@ -20,6 +20,11 @@
 #include <time.h>
 
 #include "../core/log.h"
+
+/* Periods a clock step back may last before the trigger re-arms: the
+ * host's pending window (src/net/sync.h, 16 frames), past which lower
+ * sequences read as a restart rather than as repeats. */
+#define HC_TRIGGER_STEP_BACK 16
 
 typedef struct {
   uint64_t next, period_ns; /* period 0: plain counter */
@@ -52,10 +57,12 @@ static hc_status clock_wait(hc_trigger *t, int timeout_ms, uint64_t *seq,
   uint64_t now = realtime_ns(), k = now / c->period_ns + 1;
   if (c->started && k < c->next) {
     /* The last tick, next - 1, went out once the clock had reached it:
-     * the clock is behind it now. Within a period the next tick waits
-     * for the clock (no sequence twice); more is a step back. */
+     * the clock is behind it now. Up to HC_TRIGGER_STEP_BACK periods the
+     * next tick waits for the clock (no sequence twice: the host would
+     * count repeats as late or duplicate); more is a step back, re-armed,
+     * whose lower numbers the host takes as a restarted node's. */
     uint64_t last = (c->next - 1) * c->period_ns;
-    if (last - now <= c->period_ns)
+    if (last - now <= HC_TRIGGER_STEP_BACK * c->period_ns)
       k = c->next;
     else {
       c->started = 0; /* re-armed: the ticks from now on are the clock's */
