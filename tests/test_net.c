@@ -329,35 +329,8 @@ static void test_rig_size(void **state) {
   hc_rx_free(rx);
 }
 
-/* stderr of the calls between capture_start and capture_end, as text. */
-static int saved_stderr = -1;
-static FILE *captured;
-static void capture_start(void) {
-  fflush(stderr);
-  captured = tmpfile();
-  assert_non_null(captured);
-  saved_stderr = dup(2);
-  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
-}
-static char *capture_end(void) {
-  fflush(stderr);
-  assert_int_equal(dup2(saved_stderr, 2), 2);
-  close(saved_stderr);
-  long n = ftell(captured);
-  char *t = calloc(1, (size_t)n + 1);
-  assert_non_null(t);
-  rewind(captured);
-  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
-  fclose(captured);
-  return t;
-}
-
-static int count_of(const char *hay, const char *needle) {
-  int n = 0;
-  for (const char *p = hay; (p = strstr(p, needle)); p++)
-    n++;
-  return n;
-}
+/* stderr captured by tu_capture_start/tu_capture_end. */
+static tu_capture cap;
 
 /* Two nodes sending as one camera, or a node numbered past --cameras,
  * were only counted (the report comes at the end of the session), while
@@ -368,7 +341,7 @@ static void test_wrong_camera_warned(void **state) {
   sink s = {0};
   hc_rx *rx = make_rx(2, &s);
   pkt k;
-  capture_start();
+  tu_capture_start(&cap);
   for (uint64_t q = 1; q <= 3; q++) {
     make_sil(&k, 0, q, 16, 8, 1);
     feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
@@ -379,10 +352,10 @@ static void test_wrong_camera_warned(void **state) {
       make_sil(&k, c, 1, 16, 8, 1);
       feed(rx, 2, k.h, sizeof k.h, k.p, k.len);
     }
-  char *log = capture_end();
-  assert_int_equal(count_of(log, "arrived twice"), 1);
+  char *log = tu_capture_end(&cap);
+  assert_int_equal(tu_count_of(log, "arrived twice"), 1);
   assert_non_null(strstr(log, "camera 0: frame 1 arrived twice"));
-  assert_int_equal(count_of(log, "--cameras 2 takes ids 0..1"), 2);
+  assert_int_equal(tu_count_of(log, "--cameras 2 takes ids 0..1"), 2);
   assert_non_null(strstr(log, "camera 5 sends"));
   assert_non_null(strstr(log, "camera 7 sends"));
   assert_int_equal(hc_sync_camera(hc_rx_sync(rx), 0)->duplicate, 3);

@@ -83,35 +83,8 @@ int __wrap_gpiod_line_event_read(struct gpiod_line *line,
   return 0;
 }
 
-/* stderr of the calls between capture_start and capture_end, as text. */
-static int saved_stderr = -1;
-static FILE *captured;
-static void capture_start(void) {
-  fflush(stderr);
-  captured = tmpfile();
-  assert_non_null(captured);
-  saved_stderr = dup(2);
-  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
-}
-static char *capture_end(void) {
-  fflush(stderr);
-  assert_int_equal(dup2(saved_stderr, 2), 2);
-  close(saved_stderr);
-  long n = ftell(captured);
-  char *t = calloc(1, (size_t)n + 1);
-  assert_non_null(t);
-  rewind(captured);
-  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
-  fclose(captured);
-  return t;
-}
-
-static int count_of(const char *hay, const char *needle) {
-  int n = 0;
-  for (const char *p = hay; (p = strstr(p, needle)); p++)
-    n++;
-  return n;
-}
+/* stderr captured by tu_capture_start/tu_capture_end. */
+static tu_capture cap;
 
 /* A w x h green frame (with noise: seed, else flat) at folder/name. */
 static void write_green(const char *folder, const char *name, int w, int h,
@@ -278,20 +251,20 @@ static void test_size_change_counted(void **state) {
   volatile sig_atomic_t stop = 0;
   hc_node_result res;
   hc_log_set_level(HC_LOG_WARN);
-  capture_start();
+  tu_capture_start(&cap);
   hc_status s = hc_node_run(&c, &stop, &res);
-  char *log = capture_end();
+  char *log = tu_capture_end(&cap);
   hc_log_set_level(HC_LOG_ERROR);
   if (s != HC_OK)
     fail_msg("node: %s", hc_last_error());
   assert_int_equal(res.frames, 2);
   assert_int_equal(res.skipped, 4);
-  assert_int_equal(count_of(log, "frame skipped"), 1);
-  assert_int_equal(count_of(log, "frame size changed to 40x30; the node "
-                                 "segments 32x24 frames"),
+  assert_int_equal(tu_count_of(log, "frame skipped"), 1);
+  assert_int_equal(tu_count_of(log, "frame size changed to 40x30; the node "
+                                    "segments 32x24 frames"),
                    2);
-  assert_int_equal(count_of(log, "camera 0: 3 more frames skipped: frame "
-                                 "size changed to 40x30"),
+  assert_int_equal(tu_count_of(log, "camera 0: 3 more frames skipped: frame "
+                                    "size changed to 40x30"),
                    1);
   char status[1024];
   uint64_t seqs[8];
@@ -371,9 +344,9 @@ static void test_drops_warned_when_grown(void **state) {
   volatile sig_atomic_t stop = 0;
   hc_node_result res;
   hc_log_set_level(HC_LOG_WARN);
-  capture_start();
+  tu_capture_start(&cap);
   hc_status s = hc_node_run(&c, &stop, &res);
-  char *log = capture_end();
+  char *log = tu_capture_end(&cap);
   hc_log_set_level(HC_LOG_ERROR);
   usleep(100000); /* what the node flushed at the end arrives */
   h.done = 1;

@@ -28,6 +28,7 @@
 #include "../src/capture/trigger.h"
 #include "../src/capture/trigger_out.h"
 #include "../src/core/log.h"
+#include "testutil.h"
 
 #define MS 1000000ull
 
@@ -555,35 +556,17 @@ static void test_pulse_open_errors(void **state) {
 /* ---- clock trigger ---- */
 
 /* stderr of the calls between capture_start and capture_end, as text. */
-static int saved_stderr = -1;
-static FILE *captured;
+static tu_capture cap;
 static void capture_start(void) {
-  fflush(stderr);
-  captured = tmpfile();
-  assert_non_null(captured);
-  saved_stderr = dup(2);
-  assert_true(saved_stderr >= 0 && dup2(fileno(captured), 2) == 2);
+  tu_capture_start(&cap);
   hc_log_set_level(HC_LOG_WARN);
 }
 static char *capture_end(void) {
   hc_log_set_level(HC_LOG_ERROR);
-  fflush(stderr);
-  assert_int_equal(dup2(saved_stderr, 2), 2);
-  close(saved_stderr);
-  long n = ftell(captured);
-  char *t = calloc(1, (size_t)n + 1);
-  assert_non_null(t);
-  rewind(captured);
-  assert_int_equal(fread(t, 1, (size_t)n, captured), (size_t)n);
-  fclose(captured);
-  return t;
+  return tu_capture_end(&cap);
 }
-
 static int count_of(const char *hay, const char *needle) {
-  int n = 0;
-  for (const char *p = hay; (p = strstr(p, needle)); p++)
-    n++;
-  return n;
+  return tu_count_of(hay, needle);
 }
 
 /* clock:10 (period 100 ms) on the fake clock, which reads 1000.03 s. */

@@ -157,6 +157,42 @@ static inline int tu_file_has(const char *dir, const char *name,
   return has;
 }
 
+/* stderr of the calls between tu_capture_start and tu_capture_end, as
+ * text (malloc'd: the caller frees it). */
+typedef struct {
+  int saved;
+  FILE *f;
+} tu_capture;
+
+static inline void tu_capture_start(tu_capture *c) {
+  fflush(stderr);
+  c->f = tmpfile();
+  assert_non_null(c->f);
+  c->saved = dup(2);
+  assert_true(c->saved >= 0 && dup2(fileno(c->f), 2) == 2);
+}
+
+static inline char *tu_capture_end(tu_capture *c) {
+  fflush(stderr);
+  assert_int_equal(dup2(c->saved, 2), 2);
+  close(c->saved);
+  long n = ftell(c->f);
+  char *t = calloc(1, (size_t)n + 1);
+  assert_non_null(t);
+  rewind(c->f);
+  assert_int_equal(fread(t, 1, (size_t)n, c->f), (size_t)n);
+  fclose(c->f);
+  return t;
+}
+
+/* How often needle occurs in hay (overlapping occurrences count). */
+static inline int tu_count_of(const char *hay, const char *needle) {
+  int n = 0;
+  for (const char *p = hay; (p = strstr(p, needle)); p++)
+    n++;
+  return n;
+}
+
 /* rm -rf dir (a test's temporary tree); 0 when removed. */
 static inline int tu_rm_rf(const char *dir) {
   char cmd[4200];

@@ -642,8 +642,8 @@ sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
   const __m256i ones8 = _mm256_set1_epi8(1), ones16 = _mm256_set1_epi16(1);
   const __m256 scale = _mm256_set1_ps(1.0f / 147.80054f);
   for (int k = 0; k < 48; k += 8) {
-    __m256i x = _mm256_add_epi32(_mm256_set1_epi32((int)(n0 + (uint32_t)k)),
-                                 step);
+    __m256i x =
+        _mm256_add_epi32(_mm256_set1_epi32((int)(n0 + (uint32_t)k)), step);
     x = _mm256_mullo_epi32(x, _mm256_set1_epi32((int)0x9e3779b9u));
     x = _mm256_xor_si256(x, _mm256_set1_epi32((int)key));
     x = _mm256_xor_si256(x, _mm256_srli_epi32(x, 16));
@@ -653,8 +653,7 @@ sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
     x = _mm256_xor_si256(x, _mm256_srli_epi32(x, 16));
     __m256i b = _mm256_madd_epi16(_mm256_maddubs_epi16(x, ones8), ones16);
     __m256 t = _mm256_mul_ps(
-        _mm256_cvtepi32_ps(_mm256_sub_epi32(b, _mm256_set1_epi32(510))),
-        scale);
+        _mm256_cvtepi32_ps(_mm256_sub_epi32(b, _mm256_set1_epi32(510))), scale);
     __m256 v = _mm256_add_ps(_mm256_loadu_ps(dn + k),
                              _mm256_mul_ps(_mm256_loadu_ps(sig + k), t));
     v = _mm256_add_ps(v, _mm256_set1_ps(0.5f));
