@@ -630,10 +630,13 @@ static void sensor_run16_any(const uint8_t *lut, const float *dn,
 
 #ifdef HC_HAVE_AVX2
 /* The same loop for AVX2 cores: 8 values per step and a native 32-bit
- * multiply (SSE2 emulates it); no FMA, so the same bytes. */
+ * multiply (SSE2 emulates it); no FMA, so the same bytes. With sig NULL
+ * the spread is worked out from dn as sensor_sigma does (noise x
+ * sqrt(0.5 pos0(dn) + 6.25), the same operations): the cached runs then
+ * read half the bytes. */
 __attribute__((target("avx2"))) static void
 sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
-                  uint32_t key, size_t i, uint8_t *px) {
+                  float noise, uint32_t key, size_t i, uint8_t *px) {
   _Alignas(32) int q[48];
   uint32_t n0 = (uint32_t)(3 * i);
   /* sensor_count 8 values a step, written out: the Irwin-Hall byte sum
@@ -654,8 +657,17 @@ sensor_run16_avx2(const uint32_t *lut32, const float *dn, const float *sig,
     __m256i b = _mm256_madd_epi16(_mm256_maddubs_epi16(x, ones8), ones16);
     __m256 t = _mm256_mul_ps(
         _mm256_cvtepi32_ps(_mm256_sub_epi32(b, _mm256_set1_epi32(510))), scale);
-    __m256 v = _mm256_add_ps(_mm256_loadu_ps(dn + k),
-                             _mm256_mul_ps(_mm256_loadu_ps(sig + k), t));
+    __m256 d = _mm256_loadu_ps(dn + k), sg;
+    if (sig)
+      sg = _mm256_loadu_ps(sig + k);
+    else
+      sg = _mm256_mul_ps(
+          _mm256_set1_ps(noise),
+          _mm256_sqrt_ps(_mm256_add_ps(
+              _mm256_mul_ps(_mm256_set1_ps(0.5f),
+                            _mm256_max_ps(d, _mm256_setzero_ps())),
+              _mm256_set1_ps(6.25f))));
+    __m256 v = _mm256_add_ps(d, _mm256_mul_ps(sg, t));
     v = _mm256_add_ps(v, _mm256_set1_ps(0.5f));
     v = _mm256_max_ps(v, _mm256_setzero_ps());
     v = _mm256_min_ps(v, _mm256_set1_ps(4095.0f));
@@ -685,7 +697,7 @@ static void sensor_run16(const hc_renderer *r, const float *dn,
   }
 #ifdef HC_HAVE_AVX2
   if (r->avx2) {
-    sensor_run16_avx2(r->lut32, dn, sig, key, i, px);
+    sensor_run16_avx2(r->lut32, dn, sig, 0, key, i, px);
     return;
   }
 #endif
@@ -694,6 +706,20 @@ static void sensor_run16(const hc_renderer *r, const float *dn,
 
 static uint32_t noise_key32(uint64_t key) {
   return (uint32_t)(key ^ (key >> 32));
+}
+
+/* sensor_run16 of the cached counts from pixel i0; with AVX2 the spread
+ * comes from the counts (r->dn holds the cached colour for this sensor,
+ * r->sig its sensor_sigma) instead of from memory. */
+static void sensor_run16_cached(const hc_renderer *r, const hc_sensor *s,
+                                size_t i0, uint32_t key, uint8_t *px) {
+#ifdef HC_HAVE_AVX2
+  if (r->avx2 && !r->scalar) {
+    sensor_run16_avx2(r->lut32, r->dn + 3 * i0, NULL, s->noise, key, i0, px);
+    return;
+  }
+#endif
+  sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, key, i0, px);
 }
 
 /* Counts and noise spread of colour c at pixel i (after vignetting). */
@@ -1545,8 +1571,7 @@ static void frame_row(void *arg, int y) {
     int label = j->gt && (same ? shade : chunk_shadowed(j, ch, j->gt_scene));
     int quick = !any && !shade && nl == 16 && !ch->sky;
     if (quick) { /* the whole run untouched: its counts, 16 at a time */
-      sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, j->key, i0,
-                   hc_image_px(j->rgb, x0, y));
+      sensor_run16_cached(r, j->sen, i0, j->key, hc_image_px(j->rgb, x0, y));
       if (j->gt)
         quick_labels(j, i0, hc_image_px(j->gt, x0, y), label);
       continue;
