@@ -280,6 +280,70 @@ static void test_size_change_counted(void **state) {
   assert_int_equal(tu_rm_rf(top), 0);
 }
 
+/* The same camera paced at 50 frames a second, with a status message due
+ * at every frame: while every frame was skipped the node sent no status
+ * message at all (the skip returned before it), so the host saw skipped=0
+ * until the end; now the messages go on and their count grows. */
+static void test_status_while_skipping(void **state) {
+  (void)state;
+  char top[] = "/tmp/hc_nodeskipst_XXXXXX", frames[300], src[320], plate[320];
+  assert_non_null(mkdtemp(top));
+  snprintf(frames, sizeof frames, "%s/frames", top);
+  assert_int_equal(mkdir(frames, 0700), 0);
+  write_green(top, "plate.png", 32, 24, 0);
+  for (int i = 0; i < 8; i++) {
+    char name[32];
+    snprintf(name, sizeof name, "%06d.png", i);
+    write_green(frames, name, i < 2 ? 32 : 40, i < 2 ? 24 : 30, 4);
+  }
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  hc_node_config c;
+  hc_node_config_defaults(&c);
+  snprintf(src, sizeof src, "files:%s", frames);
+  snprintf(plate, sizeof plate, "%s/plate.png", top);
+  c.camera = 0;
+  c.source = src;
+  c.connect = hc_receiver_endpoint(r);
+  c.trigger = "counter";
+  c.plate = plate;
+  c.cpu = 1;
+  c.fps = 50;
+  c.status_ms = 10;
+  c.drain_ms = 1000;
+  volatile sig_atomic_t stop = 0;
+  hc_node_result res;
+  tu_capture_start(&cap);
+  hc_status s = hc_node_run(&c, &stop, &res);
+  free(tu_capture_end(&cap));
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 2);
+  assert_int_equal(res.skipped, 6);
+  int during = 0, statuses = 0;
+  for (int got = 1; got;) {
+    hc_message m;
+    assert_int_equal(hc_receiver_recv(r, 1000, &m, &got), HC_OK);
+    hc_packet_header h;
+    if (!got || hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h,
+                                NULL) != HC_OK ||
+        h.type != HC_MSG_STATUS)
+      continue;
+    char text[1024];
+    snprintf(text, sizeof text, "%.*s", (int)m.len[1], (const char *)m.data[1]);
+    const char *f = strstr(text, " skipped=");
+    assert_non_null(f);
+    long k = strtol(f + 9, NULL, 10);
+    statuses++;
+    during += k > 0 && k < 6;
+  }
+  if (!during)
+    fail_msg("%d status messages, none while frames were skipped", statuses);
+  hc_receiver_free(r);
+  assert_int_equal(tu_rm_rf(top), 0);
+}
+
 /* The host that binds late: after 150 ms, reads until told to stop. */
 typedef struct {
   const char *endpoint;
@@ -392,6 +456,7 @@ int main(void) {
       cmocka_unit_test(test_plate_waits_for_edges),
       cmocka_unit_test(test_stop_while_waiting),
       cmocka_unit_test(test_size_change_counted),
+      cmocka_unit_test(test_status_while_skipping),
       cmocka_unit_test(test_drops_warned_when_grown),
   };
   return cmocka_run_group_tests(tests, setup, teardown);

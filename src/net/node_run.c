@@ -465,6 +465,21 @@ static hc_status status(node *n, uint64_t now) {
                      (size_t)len);
 }
 
+/* The status message when it is due, also after a frame that failed (s):
+ * a node that skips every frame (a camera whose size changed) still
+ * reports, skipped= growing. s stays the failure returned. */
+static hc_status status_due(node *n, hc_status s) {
+  hc_error_note why = {0};
+  hc_note_keep(&why, s);
+  uint64_t now = hc_now_ns();
+  if (now - n->t_status >= (uint64_t)n->c->status_ms * 1000000ull) {
+    hc_status e = status(n, now);
+    if (s == HC_OK)
+      return e;
+  }
+  return hc_note_raise(&why);
+}
+
 static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
   uint64_t seq, ts;
   int timed_out = 0;
@@ -485,20 +500,22 @@ static hc_status one_frame(node *n, volatile sig_atomic_t *stop, int *eof) {
   if (s != HC_OK || *eof) { /* no frame here: the next capture takes the */
     n->cur = prev;          /* slot again, never a held frame's */
     n->frame = &n->hist[n->cur];
-    n->skipped += s != HC_OK; /* its edge came: a frame lost */
-    return s;
+    if (s == HC_OK)
+      return s;
+    n->skipped++; /* its edge came: a frame lost */
+    return status_due(n, s);
   }
   n->hist_seq[n->cur] = seq;
   n->hist_ts[n->cur] = ts;
   n->held_slot[n->held++] = n->cur;
-  if (n->held == n->c->inflight)
-    HC_TRY(deliver_held(n));
+  if (n->held == n->c->inflight) {
+    hc_status d = deliver_held(n);
+    if (d != HC_OK)
+      return status_due(n, d);
+  }
   if (n->ctl)
     HC_TRY(serve(n));
-  uint64_t now = hc_now_ns();
-  if (now - n->t_status >= (uint64_t)n->c->status_ms * 1000000ull)
-    HC_TRY(status(n, now));
-  return HC_OK;
+  return status_due(n, HC_OK);
 }
 
 static hc_status loop(node *n, volatile sig_atomic_t *stop, int *eof) {
