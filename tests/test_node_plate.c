@@ -326,8 +326,9 @@ static void test_status_while_skipping(void **state) {
     hc_message m;
     assert_int_equal(hc_receiver_recv(r, 1000, &m, &got), HC_OK);
     hc_packet_header h;
-    if (!got || hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h,
-                                NULL) != HC_OK ||
+    if (!got ||
+        hc_packet_parse(m.data[0], m.len[0], m.data[1], m.len[1], &h, NULL) !=
+            HC_OK ||
         h.type != HC_MSG_STATUS)
       continue;
     char text[1024];

@@ -394,6 +394,21 @@ static void test_video_frames_and_errors(void **state) {
   assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
   assert_true(eof);
   hc_video_close(v);
+
+  /* 16-bit frames (PGM, maxval 65535) come as hc_imread reads them,
+   * scaled by 1/257: 51400 is 200, the last column's 255 is 1; they were
+   * copied as 8-bit bytes (garbled). */
+  snprintf(path, sizeof path, "%s/deep1.avi", dir);
+  write_pgm(path, 5, 2, 65535, 51400);
+  assert_int_equal(hc_video_open(&v, path), HC_OK);
+  assert_int_equal(hc_video_read(v, &m, &eof), HC_OK);
+  assert_false(eof);
+  assert_int_equal(m.width, 5);
+  for (int x = 0; x < 5; x++)
+    for (int c = 0; c < 3; c++)
+      assert_int_equal(hc_image_px(&m, x, 1)[c], x == 4 ? 1 : 200);
+  hc_image_release(&m);
+  hc_video_close(v);
   assert_int_equal(tu_rm_rf(dir), 0);
 }
 

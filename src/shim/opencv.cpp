@@ -361,6 +361,16 @@ extern "C" hc_status hc_video_read(hc_video *v, hc_image *out, int *eof) {
   }
   v->read++;
   try {
+    /* 16-bit frames (an image sequence of 16-bit files) as hc_imread
+     * reads them: scaled to 8 bits; other depths are refused, named */
+    if (m.depth() == CV_16U) {
+      cv::Mat m8;
+      m.convertTo(m8, CV_8U, 1.0 / 257.0);
+      m = m8;
+    } else if (m.depth() != CV_8U) {
+      return hc_fail(HC_E_FORMAT, "%s: frame %ld: %s samples (want 8 or 16 bits)",
+                     v->path.c_str(), v->read, depth_name(m.depth()));
+    }
     return from_mat(m, out, 4);
   } catch (const std::exception &e) {
     hc_image_release(out);
