@@ -215,6 +215,38 @@ static void drain_receiver(hc_receiver *r, char *status, size_t len,
   }
 }
 
+/* A camera whose size changes: in a new folder `top` (a mkdtemp
+ * template), a 32x24 plate and n frames, the first 2 of 32x24 and the
+ * rest 40x30; and a segmenting node for it (camera 0, counter trigger,
+ * C path) sending to r. src and plate hold the paths c points at. */
+typedef struct {
+  char src[320], plate[320];
+} size_change_take;
+
+static void size_change_setup(char *top, int n, hc_receiver *r,
+                              size_change_take *t, hc_node_config *c) {
+  char frames[300];
+  assert_non_null(mkdtemp(top));
+  snprintf(frames, sizeof frames, "%s/frames", top);
+  assert_int_equal(mkdir(frames, 0700), 0);
+  write_green(top, "plate.png", 32, 24, 0);
+  for (int i = 0; i < n; i++) {
+    char name[32];
+    snprintf(name, sizeof name, "%06d.png", i);
+    write_green(frames, name, i < 2 ? 32 : 40, i < 2 ? 24 : 30, 4);
+  }
+  snprintf(t->src, sizeof t->src, "files:%s", frames);
+  snprintf(t->plate, sizeof t->plate, "%s/plate.png", top);
+  hc_node_config_defaults(c);
+  c->camera = 0;
+  c->source = t->src;
+  c->connect = hc_receiver_endpoint(r);
+  c->trigger = "counter";
+  c->plate = t->plate;
+  c->cpu = 1;
+  c->drain_ms = 1000;
+}
+
 /* A camera that changes its frame size: frames 0 and 1 are 32x24, the 4
  * after them 40x30. A segmenting node (its plate and pipeline 32x24)
  * sends 0 and 1 and skips the others. It warned of every skipped frame
@@ -223,31 +255,14 @@ static void drain_receiver(hc_receiver *r, char *status, size_t len,
  * message (skipped=4). */
 static void test_size_change_counted(void **state) {
   (void)state;
-  char top[] = "/tmp/hc_nodeskip_XXXXXX", frames[300], src[320], plate[320];
-  assert_non_null(mkdtemp(top));
-  snprintf(frames, sizeof frames, "%s/frames", top);
-  assert_int_equal(mkdir(frames, 0700), 0);
-  write_green(top, "plate.png", 32, 24, 0);
-  for (int i = 0; i < 6; i++) {
-    char name[32];
-    snprintf(name, sizeof name, "%06d.png", i);
-    write_green(frames, name, i < 2 ? 32 : 40, i < 2 ? 24 : 30, 4);
-  }
+  char top[] = "/tmp/hc_nodeskip_XXXXXX";
   hc_receiver *r;
   hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
   assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  size_change_take t;
   hc_node_config c;
-  hc_node_config_defaults(&c);
-  snprintf(src, sizeof src, "files:%s", frames);
-  snprintf(plate, sizeof plate, "%s/plate.png", top);
-  c.camera = 0;
-  c.source = src;
-  c.connect = hc_receiver_endpoint(r);
-  c.trigger = "counter";
-  c.plate = plate;
-  c.cpu = 1;
+  size_change_setup(top, 6, r, &t, &c);
   c.status_ms = 100000; /* the status message at the end only */
-  c.drain_ms = 1000;
   volatile sig_atomic_t stop = 0;
   hc_node_result res;
   hc_log_set_level(HC_LOG_WARN);
@@ -286,32 +301,15 @@ static void test_size_change_counted(void **state) {
  * until the end; now the messages go on and their count grows. */
 static void test_status_while_skipping(void **state) {
   (void)state;
-  char top[] = "/tmp/hc_nodeskipst_XXXXXX", frames[300], src[320], plate[320];
-  assert_non_null(mkdtemp(top));
-  snprintf(frames, sizeof frames, "%s/frames", top);
-  assert_int_equal(mkdir(frames, 0700), 0);
-  write_green(top, "plate.png", 32, 24, 0);
-  for (int i = 0; i < 8; i++) {
-    char name[32];
-    snprintf(name, sizeof name, "%06d.png", i);
-    write_green(frames, name, i < 2 ? 32 : 40, i < 2 ? 24 : 30, 4);
-  }
+  char top[] = "/tmp/hc_nodeskipst_XXXXXX";
   hc_receiver *r;
   hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
   assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  size_change_take t;
   hc_node_config c;
-  hc_node_config_defaults(&c);
-  snprintf(src, sizeof src, "files:%s", frames);
-  snprintf(plate, sizeof plate, "%s/plate.png", top);
-  c.camera = 0;
-  c.source = src;
-  c.connect = hc_receiver_endpoint(r);
-  c.trigger = "counter";
-  c.plate = plate;
-  c.cpu = 1;
+  size_change_setup(top, 8, r, &t, &c);
   c.fps = 50;
   c.status_ms = 10;
-  c.drain_ms = 1000;
   volatile sig_atomic_t stop = 0;
   hc_node_result res;
   tu_capture_start(&cap);
