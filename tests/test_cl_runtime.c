@@ -10,7 +10,6 @@
 
 #include <glob.h>
 #include <string.h>
-#include <unistd.h>
 
 #include "../src/core/status.h"
 
@@ -262,31 +261,24 @@ static void test_nothing_there(void **state) {
  * points there. */
 static void test_build_log(void **state) {
   (void)state;
-  char path[] = "/tmp/hc_cllog_XXXXXX";
-  int fd = mkstemp(path);
-  assert_true(fd >= 0);
-  fflush(stderr);
-  int saved = dup(2);
-  dup2(fd, 2);
+  tu_capture cap;
+  tu_capture_start(&cap);
   fail_build = 1;
   hc_cl *cl = NULL;
   hc_status s = hc_cl_new(&cl, NULL);
   fail_build = 0;
-  fflush(stderr);
-  dup2(saved, 2);
-  close(saved);
-  static char text[LOG_LEN * 2];
-  ssize_t n = pread(fd, text, sizeof text - 1, 0);
-  close(fd);
-  unlink(path);
-  if (s == HC_E_NODEV)
+  char *text = tu_capture_end(&cap);
+  size_t n = strlen(text);
+  if (s == HC_E_NODEV) {
+    free(text);
     skip(); /* no OpenCL platform here */
+  }
   assert_int_equal(s, HC_E_BUILD);
   assert_null(cl);
   assert_true(n > LOG_LEN);
-  text[n] = '\0';
   assert_non_null(strstr(text, "START-OF-LOG"));
   assert_non_null(strstr(text, "END-OF-LOG"));
+  free(text);
   assert_true(strlen(hc_last_error()) < 200);
   assert_non_null(strstr(hc_last_error(), "above"));
 }

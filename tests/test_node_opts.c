@@ -5,7 +5,6 @@
 #define _GNU_SOURCE
 #include "testutil.h"
 
-#include <fcntl.h>
 #include <math.h>
 #include <pthread.h>
 #include <string.h>
@@ -241,7 +240,7 @@ static void test_replay_stop(void **state) {
  * with the other cameras'), with a warning that names the gap. */
 static void test_synth_gap(void **state) {
   (void)state;
-  char take[300], cam[320], p[340], log[320];
+  char take[300], cam[320], p[340];
   snprintf(take, sizeof take, "%s/take", dir);
   snprintf(cam, sizeof cam, "%s/cam00", take);
   assert_int_equal(mkdir(take, 0700), 0);
@@ -257,22 +256,17 @@ static void test_synth_gap(void **state) {
   snprintf(p, sizeof p, "%s/plate.png", cam);
   assert_int_equal(hc_imwrite(p, &m), HC_OK);
   hc_image_release(&m);
-  snprintf(log, sizeof log, "%s/stderr.txt", dir);
-  fflush(stderr);
-  int saved = dup(2), fd = open(log, O_WRONLY | O_CREAT | O_TRUNC, 0600);
-  assert_true(saved >= 0 && fd >= 0);
-  dup2(fd, 2);
-  close(fd);
   hc_source_options o = {0, 0, 0, 0, 0, 0, NULL};
   hc_source *s;
   snprintf(p, sizeof p, "synth:%s", take);
+  tu_capture cap;
+  tu_capture_start(&cap);
   hc_status st = hc_source_open(&s, p, &o);
-  fflush(stderr);
-  dup2(saved, 2);
-  close(saved);
+  char *err = tu_capture_end(&cap);
   assert_int_equal(st, HC_OK);
-  assert_true(tu_file_has(dir, "stderr.txt", "000002.png missing"));
-  assert_true(tu_file_has(dir, "stderr.txt", "before 1 later frames"));
+  assert_non_null(strstr(err, "000002.png missing"));
+  assert_non_null(strstr(err, "before 1 later frames"));
+  free(err);
   hc_image img = {0};
   uint64_t ts;
   int eof = 0, n = 0;
@@ -282,7 +276,6 @@ static void test_synth_gap(void **state) {
   hc_image_release(&img);
   hc_source_close(s);
   tu_rm_rf(take);
-  unlink(log);
 }
 
 static int setup(void **state) {
