@@ -20,9 +20,9 @@ struct hc_pulse_out {
 };
 
 hc_status hc_pulse_check(const hc_pulse_config *c) {
-  if (!(c->rate_hz >= HC_PULSE_MIN_RATE && c->rate_hz <= HC_PULSE_MAX_RATE))
+  if (!hc_frame_rate_ok(c->rate_hz))
     return hc_fail(HC_E_INVAL, "trigger rate %g Hz outside [%g, %g]",
-                   c->rate_hz, HC_PULSE_MIN_RATE, HC_PULSE_MAX_RATE);
+                   c->rate_hz, HC_FRAME_RATE_MIN, HC_FRAME_RATE_MAX);
   if (!(c->duty > 0 && c->duty < 1))
     return hc_fail(HC_E_INVAL, "duty %g outside (0, 1)", c->duty);
   double period = 1e9 / c->rate_hz;

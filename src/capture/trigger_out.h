@@ -7,7 +7,7 @@
 #include <stdint.h>
 
 #include "../core/status.h"
-#include "trigger.h" /* HC_FRAME_RATE_MIN/MAX */
+#include "trigger.h" /* hc_frame_rate_ok */
 
 typedef struct hc_pulse_config {
   double rate_hz; /* pulses per second */
@@ -15,13 +15,10 @@ typedef struct hc_pulse_config {
   uint64_t count; /* pulses to send; 0: until stopped */
 } hc_pulse_config;
 
-/* The node's frame rates (trigger.h). */
-#define HC_PULSE_MIN_RATE HC_FRAME_RATE_MIN
-#define HC_PULSE_MAX_RATE HC_FRAME_RATE_MAX
 /* Longest gpio chip name (gpiochip0, a path or a label). */
 #define HC_PULSE_CHIP_MAX 64
 
-/* Rejects rates outside [HC_PULSE_MIN_RATE, HC_PULSE_MAX_RATE], duties
+/* Rejects rates the node cannot pace at (hc_frame_rate_ok), duties
  * outside (0, 1) and pulses (high or low) shorter than 10 us, which a
  * sleeping loop cannot time. */
 hc_status hc_pulse_check(const hc_pulse_config *c);
