@@ -31,21 +31,24 @@ static void test_bad_options(void **state) {
     skip();
   assert_int_equal(rc, 2);
   assert_true(err_has("unknown level 'bogus'"));
+  /* The usage printed after a bad option names every option: the checks
+   * look for the reason itself. */
   assert_int_equal(trig("--chip '' --line 1"), 2);
-  assert_true(err_has("--chip"));
+  assert_true(err_has("--chip: empty or over 64 characters"));
   char args[256], name[80];
   memset(name, 'c', 65);
   name[65] = '\0';
   snprintf(args, sizeof args, "--chip %s --line 1", name);
   assert_int_equal(trig(args), 2);
-  assert_true(err_has("--chip"));
+  assert_true(err_has("--chip: empty or over 64 characters"));
   static const char *const rates[] = {"1e-12", "0.005", "0", "20000", "nan"};
   for (size_t i = 0; i < sizeof rates / sizeof rates[0]; i++) {
     snprintf(args, sizeof args, "--chip gpiochip0 --line 1 --rate %s",
              rates[i]);
     if (trig(args) != 2)
       fail_msg("--rate %s not refused", rates[i]);
-    assert_true(err_has("rate"));
+    if (!err_has("trigger rate") || !err_has("Hz outside [0.01, 10000]"))
+      fail_msg("--rate %s: the message does not say why", rates[i]);
   }
 }
 
