@@ -565,9 +565,6 @@ static char *capture_end(void) {
   hc_log_set_level(HC_LOG_ERROR);
   return tu_capture_end(&cap);
 }
-static int count_of(const char *hay, const char *needle) {
-  return tu_count_of(hay, needle);
-}
 
 /* clock:10 (period 100 ms) on the fake clock, which reads 1000.03 s. */
 static hc_trigger *clock_open(void) {
@@ -617,7 +614,7 @@ static void test_clock_ticks(void **state) {
   assert_int_equal(ts, 1000400 * MS);
   assert_int_equal(slept, 900 * MS);
   char *log = capture_end();
-  assert_int_equal(count_of(log, "stepped back"), 0);
+  assert_int_equal(tu_count_of(log, "stepped back"), 0);
   free(log);
   hc_trigger_close(t);
 }
@@ -641,7 +638,7 @@ static void test_clock_step_back_between_ticks(void **state) {
   assert_int_equal(seq, 9903);
   assert_int_equal(ts, 990300 * MS);
   assert_int_equal(slept, 100 * MS);
-  assert_int_equal(count_of(log, "stepped back"), 1);
+  assert_int_equal(tu_count_of(log, "stepped back"), 1);
   assert_non_null(strstr(log, "stepped back 10.000 s"));
   assert_non_null(strstr(log, "from 9903 (the last was 10002)"));
   free(log);
@@ -657,7 +654,7 @@ static void test_clock_step_back_between_ticks(void **state) {
   assert_int_equal(tick(t, &ts, &slept), 10007);
   assert_int_equal(slept, 100 * MS);
   log = capture_end();
-  assert_int_equal(count_of(log, "stepped back"), 0);
+  assert_int_equal(tu_count_of(log, "stepped back"), 0);
   free(log);
   hc_trigger_close(t);
 }
@@ -682,7 +679,7 @@ static void test_clock_step_back_while_sleeping(void **state) {
   char *log = capture_end();
   assert_int_equal(ts, 990300 * MS);
   assert_int_equal(slept, 100 * MS);
-  assert_int_equal(count_of(log, "stepped back"), 1);
+  assert_int_equal(tu_count_of(log, "stepped back"), 1);
   free(log);
   hc_trigger_close(t);
 }
