@@ -167,13 +167,15 @@ static hc_status parse_spec(const char *spec, trig_spec *t) {
   if (!spec)
     return hc_fail(HC_E_INVAL, "no trigger");
   if (!strcmp(spec, "counter"))
-    return HC_OK;
-  t->kind = SPEC_CLOCK;
-  if (!strncmp(spec, "clock:", 6))
+    return HC_OK; /* SPEC_COUNTER: the memset's 0 */
+  if (!strncmp(spec, "clock:", 6)) {
+    t->kind = SPEC_CLOCK;
     return parse_clock(spec + 6, t);
-  t->kind = SPEC_GPIOD;
-  if (!strncmp(spec, "gpiod:", 6))
+  }
+  if (!strncmp(spec, "gpiod:", 6)) {
+    t->kind = SPEC_GPIOD;
     return parse_gpiod(spec + 6, t);
+  }
   return hc_fail(HC_E_INVAL,
                  "unknown trigger '%s' (counter, clock:FPS, gpiod:CHIP:LINE)",
                  spec);
