@@ -97,6 +97,11 @@ void hc_view_to_pixel(const hc_view *v, double x, double y, double *u,
   *pv = v->K[4] * yd + v->K[5];
 }
 
+/* v's fold radius: the one hc_view_from_rig stored, else found now. */
+static double view_fold(const hc_view *v) {
+  return v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(v->dist);
+}
+
 /* The distortion's Jacobian determinant at (x, y) (radial and
  * tangential), and its entries a b / b d for Newton. */
 static double jacobian(const double *k, double x, double y, double *a,
@@ -116,7 +121,7 @@ static double jacobian(const double *k, double x, double y, double *a,
  * degrees off it, at the centre); beyond a second fold the quadratic
  * tangential terms put it far outside the image. */
 static int in_field(const hc_view *v, double x, double y) {
-  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(v->dist);
+  double fold = view_fold(v);
   double a, b, d;
   return x * x + y * y < fold && jacobian(v->dist, x, y, &a, &b, &d) > 0 &&
          a > 0 && d > 0;
@@ -167,7 +172,7 @@ hc_status hc_view_undistort(const hc_view *v, double u, double pv, double *x,
   /* Beyond the fold nothing maps there (hc_view_project): a point of the
    * outline out there (the image's corners under strong barrel
    * distortion) moves in to just inside the fold's image radius. */
-  double fold = v->fold_r2 > 0 ? v->fold_r2 : hc_view_fold_r2(k);
+  double fold = view_fold(v);
   if (isfinite(fold)) {
     double rf = sqrt(fold), s = fold;
     double rdmax = 0.999 * rf * (1 + s * (k[0] + s * (k[1] + s * k[4])));
