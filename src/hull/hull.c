@@ -372,14 +372,16 @@ static void by_overlaps(int n, const int *deg, int *ord) {
  * from those that overlap most (each one that would empty the region
  * stays out; several strays can hide each other from a one-at-a-time
  * test). A camera left out whose view still meets the region sees it
- * and disagrees: it is counted again, and the region is empty. */
+ * and disagrees: it is counted again, and the region is empty. *res: the
+ * region of the cameras counted in the end. */
 static hc_status drop_strays(const hc_view *v, int n, const half_space *all,
                              const int *p0, half_space *h, region_work *w,
-                             signed char *left) {
+                             signed char *left, const poly **res) {
   int *deg = calloc((size_t)n, sizeof *deg), *ord = malloc(n * sizeof *ord);
   hc_status s = deg && ord ? overlaps(n, all, p0, h, w, deg)
                            : hc_fail(HC_E_NOMEM, "common view");
   const poly *r = NULL;
+  int back = 0;
   if (s == HC_OK)
     by_overlaps(n, deg, ord);
   for (int c = 0; c < n && s == HC_OK; c++)
@@ -399,8 +401,13 @@ static hc_status drop_strays(const hc_view *v, int n, const half_space *all,
     int meets = 0;
     if (left[c] && r->nf > 0)
       s = view_meets(&v[c], r, w, &meets);
+    back |= left[c] && meets;
     left[c] = (signed char)(left[c] && !meets);
   }
+  if (s == HC_OK && back) /* view_meets leaves x and y, so r, alone */
+    s = clip_all(&w->cube, h, gather(all, p0, n, left, -1, h), w->eps, &w->x,
+                 &w->y, &w->cap, &r);
+  *res = r;
   free(deg), free(ord);
   return s;
 }
@@ -425,11 +432,8 @@ static hc_status common_region(const hc_view *v, int n, const int *px,
   if (!poly_cube(&w->cube, w->big))
     return hc_fail(HC_E_NOMEM, "common view");
   HC_TRY(clip_all(&w->cube, all, p0[n], w->eps, &w->x, &w->y, &w->cap, &r));
-  if (r->nf == 0) {
-    HC_TRY(drop_strays(v, n, all, p0, h, w, left));
-    int m = gather(all, p0, n, left, -1, h);
-    HC_TRY(clip_all(&w->cube, h, m, w->eps, &w->x, &w->y, &w->cap, &r));
-  }
+  if (r->nf == 0)
+    HC_TRY(drop_strays(v, n, all, p0, h, w, left, &r));
   if (r->nf == 0)
     return hc_fail(HC_E_EMPTY, "the cameras' silhouette frusta do not meet");
   for (int c = 0; c < n; c++) {
