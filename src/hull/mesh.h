@@ -41,10 +41,12 @@ static inline hc_status hc_mesh_add_face(hc_mesh *m, int a, int b, int c) {
 void hc_mesh_release(hc_mesh *m);
 
 /* Binary little-endian PLY: float x y z [uchar red green blue], faces as
- * uchar count + int indices (the layout of src/synth/truth.h). */
-/* Both write PATH.PID.tmp beside PATH and rename it over PATH when
- * complete; on failure (HC_E_IO "write failed") the temporary is removed
- * and whatever was at PATH stays as it was. */
+ * uchar count + int indices (the layout of src/synth/truth.h). Both
+ * writers write a fresh PATH.PID.N.tmp beside PATH and rename it over
+ * PATH when complete; on failure (HC_E_IO "write failed") the temporary
+ * is removed and whatever was at PATH stays as it was. A PATH that
+ * exists but is not a regular file (a link, a FIFO, a device) is written
+ * through. */
 hc_status hc_mesh_save_ply(const hc_mesh *m, const char *path);
 hc_status hc_mesh_save_obj(const hc_mesh *m, const char *path);
 /* Reads PLY 1.0, ascii or binary_little_endian: a vertex element with
