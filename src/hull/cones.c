@@ -375,6 +375,11 @@ static int inside_segs(const hc_cone *c, int e0, int e1, const double p[2]) {
   return odd;
 }
 
+int hc_cone_outline_carves(const hc_cone *c, double x, double y) {
+  const double p[2] = {x, y};
+  return inside_segs(c, 0, c->nseg, p);
+}
+
 /* Do segments a-b and e (x0 y0 x1 y1) meet? Touching counts. */
 static int segs_meet(const double a[2], const double b[2], const double *e) {
   double d1 = (b[0] - a[0]) * (e[1] - a[1]) - (b[1] - a[1]) * (e[0] - a[0]);

@@ -68,6 +68,10 @@ hc_status hc_cone_build_from(hc_cone *c, const hc_view *v, const int *rect,
  * hc_view_vote may not (within tol_px of the silhouette's outline): the
  * state of a camera whose cone a ray never crosses. */
 int hc_cone_keeps(const hc_cone *c, const hc_view *v, const double X[3]);
+/* 1 when the even-odd rule on all of c's 2D edges (its loops, the image
+ * border's too; unbanded, not clipped to the front) carves the normalised
+ * image point (x, y): hc_cone_keeps's test for a point given in the image. */
+int hc_cone_outline_carves(const hc_cone *c, double x, double y);
 /* 1 when the whole box lo..hi lies in front of camera v and projects
  * inside its image-border loop (border0 < border1): then that loop cannot
  * decide anything inside the box. */

@@ -124,15 +124,7 @@ static int im_axis_carved(const hc_view *v, const hc_cone *cone, int axis) {
   double dz = v->R[6 + axis];
   if (dz == 0)
     return 0; /* parallel to the image plane: never in front */
-  double x = v->R[axis] / dz, y = v->R[3 + axis] / dz;
-  int odd = 0;
-  for (int k = 0; k < cone->nseg; k++) {
-    const double *e = cone->seg + 4 * (size_t)k;
-    if ((e[1] > y) != (e[3] > y) &&
-        e[0] + (y - e[1]) / (e[3] - e[1]) * (e[2] - e[0]) > x)
-      odd ^= 1;
-  }
-  return odd;
+  return hc_cone_outline_carves(cone, v->R[axis] / dz, v->R[3 + axis] / dz);
 }
 
 static hc_status im_setup(im_cam *c, const hc_view *v, const hc_cone *cone,
