@@ -151,10 +151,10 @@ static void test_stdout_lost(void **state) {
   (void)state;
   /* check() redirects after ARGS: these redirections act first. */
   int rc = check("--mesh tri.ply --json > /dev/full 2> lost.txt; "
-                 "echo $? > rc.txt; true");
+                 "echo rc=$? > rc.txt; true");
   if (rc < 0)
     skip();
-  assert_true(file_has("rc.txt", "1"));
+  assert_true(file_has("rc.txt", "rc=1\n")); /* not 11, 124 or 139 */
   assert_true(file_has("lost.txt", "stdout: write failed"));
 }
 
