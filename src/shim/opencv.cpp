@@ -90,29 +90,23 @@ bool jpeg_ends_early(const std::vector<unsigned char> &b) {
   }
 }
 
-/* HC_E_FORMAT naming path when it holds a JPEG that stops short. */
-hc_status check_complete(const char *path) {
+/* The bytes of path into *b; HC_E_IO naming it when it cannot be read. */
+hc_status read_bytes(const char *path, std::vector<unsigned char> *b) {
   FILE *f = std::fopen(path, "rb");
   if (!f)
     return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
-  std::vector<unsigned char> b(2);
-  bool jpeg = std::fread(b.data(), 1, 2, f) == 2 && b[0] == 0xFF && b[1] == 0xD8;
-  unsigned char chunk[65536]; /* only a JPEG is read on */
-  for (size_t k; jpeg && (k = std::fread(chunk, 1, sizeof chunk, f)) > 0;)
-    b.insert(b.end(), chunk, chunk + k);
+  unsigned char chunk[65536];
+  for (size_t k; (k = std::fread(chunk, 1, sizeof chunk, f)) > 0;)
+    b->insert(b->end(), chunk, chunk + k);
   bool err = std::ferror(f);
   std::fclose(f);
-  if (err)
-    return hc_fail(HC_E_IO, "%s: read error", path);
-  if (jpeg && jpeg_ends_early(b))
-    return hc_fail(HC_E_FORMAT, "%s: the JPEG data ends before its end marker (truncated)",
-                   path);
-  return HC_OK;
+  return err ? hc_fail(HC_E_IO, "%s: read error", path) : HC_OK;
 }
 
 /* The file as stored; HC_E_IO or HC_E_FORMAT naming it when unreadable.
  * Only regular files: a FIFO would block the read until a writer came,
- * and a directory is no image. */
+ * and a directory is no image. The file is read once: a JPEG's bytes are
+ * checked for their end marker, then the same bytes decoded. */
 hc_status read_unchanged(const char *path, cv::Mat *m) {
   struct stat st;
   if (stat(path, &st) == 0 && !S_ISREG(st.st_mode))
@@ -120,18 +114,19 @@ hc_status read_unchanged(const char *path, cv::Mat *m) {
                    S_ISDIR(st.st_mode)    ? "a directory"
                    : S_ISFIFO(st.st_mode) ? "a FIFO"
                                           : "a special file");
-  *m = cv::imread(path, cv::IMREAD_UNCHANGED);
-  if (!m->empty()) {
-    hc_status s = check_complete(path);
-    if (s != HC_OK)
-      m->release();
-    return s;
+  std::vector<unsigned char> b;
+  HC_TRY(read_bytes(path, &b));
+  bool jpeg = b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8;
+  if (!b.empty())
+    *m = cv::imdecode(b, cv::IMREAD_UNCHANGED);
+  if (m->empty())
+    return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
+  if (jpeg && jpeg_ends_early(b)) {
+    m->release();
+    return hc_fail(HC_E_FORMAT, "%s: the JPEG data ends before its end marker (truncated)",
+                   path);
   }
-  FILE *f = std::fopen(path, "rb");
-  if (!f)
-    return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
-  std::fclose(f);
-  return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
+  return HC_OK;
 }
 
 /* from_mat's failure (the image size) with the file named. */
