@@ -277,29 +277,17 @@ hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
 
 /* ---- runs: the fixed code ---- */
 
-/* Fixed literal/length code of symbol s (RFC 1951 3.2.6), bit-reversed
- * for the LSB-first writer, and its length. */
-static void fixed_code(int s, uint32_t *code, int *len) {
-  uint32_t c;
-  int k;
-  if (s < 144)
-    c = 0x30u + (uint32_t)s, k = 8;
-  else if (s < 256)
-    c = 0x190u + (uint32_t)(s - 144), k = 9;
-  else if (s < 280)
-    c = (uint32_t)(s - 256), k = 7;
-  else
-    c = 0xc0u + (uint32_t)(s - 280), k = 8;
-  uint32_t r = 0;
-  for (int i = 0; i < k; i++)
-    r |= (c >> i & 1u) << (k - 1 - i);
-  *code = r;
-  *len = k;
+/* Deflate's fixed literal/length code (RFC 1951 3.2.6): the canonical
+ * code of these lengths, bit-reversed as canonical_codes makes them. */
+static void fixed_codes(uint16_t code[288], uint8_t clen[288]) {
+  for (int s = 0; s < 288; s++)
+    clen[s] = s < 144 ? 8 : s < 256 ? 9 : s < 280 ? 7 : 8;
+  canonical_codes(clen, 288, code);
 }
 
 /* A match of length 3..258 at distance 1: length symbol, its extra bits,
  * then distance code 0 (five zero bits, no extra bits). */
-static void put_run(bitw *w, const uint32_t *code, const uint8_t *clen, int n) {
+static void put_run(bitw *w, const uint16_t *code, const uint8_t *clen, int n) {
   static const uint16_t base[29] = {3,  4,  5,  6,   7,   8,   9,   10,  11, 13,
                                     15, 17, 19, 23,  27,  31,  35,  43,  51, 59,
                                     67, 83, 99, 115, 131, 163, 195, 227, 258};
@@ -346,13 +334,9 @@ hc_status hc_rle_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
   if (cap < hc_rle_zlib_bound(n))
     return hc_fail(HC_E_SIZE, "run-length deflate: %zu bytes of room for %zu",
                    cap, n);
-  uint32_t code[286];
-  uint8_t clen[286];
-  for (int s = 0; s < 286; s++) {
-    int k;
-    fixed_code(s, &code[s], &k);
-    clen[s] = (uint8_t)k;
-  }
+  uint16_t code[288];
+  uint8_t clen[288];
+  fixed_codes(code, clen);
   dst[0] = 0x78;
   dst[1] = 0x01;
   bitw w = {dst + 2, 0, 0};
