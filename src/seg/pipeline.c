@@ -239,13 +239,7 @@ hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
 hc_status hc_pipeline_set_spread(hc_pipeline *pl, const hc_image *spread) {
   hc_planes *p = &pl->planes;
   pl->lanes_stale = 1;
-  if (spread)
-    return hc_planes_set_spread(p, spread);
-  /* an earlier upload may still read the host plane */
-  if (p->cl)
-    HC_TRY(hc_cl_finish(p->cl));
-  memset(p->spread.data, 0, p->spread.stride * (size_t)p->height);
-  return hc_planes_set_spread(p, &p->spread);
+  return spread ? hc_planes_set_spread(p, spread) : hc_planes_clear_spread(p);
 }
 
 hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {

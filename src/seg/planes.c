@@ -332,7 +332,7 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
   HC_TRY(check_shape(p, mask, what));
   if (mask->channels != 1)
     return hc_fail(HC_E_FORMAT, "%s must have 1 channel", what);
-  for (int y = 0; y < mask->height && mask->data != host->data; y++)
+  for (int y = 0; y < mask->height; y++)
     memcpy(hc_image_row(host, y), hc_image_row(mask, y), (size_t)mask->width);
   return p->cl && dev ? upload(p, dev, host) : HC_OK;
 }
@@ -340,6 +340,16 @@ static hc_status set_mask(hc_planes *p, hc_image *host, cl_mem dev,
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask) {
   HC_TRY(hc_planes_check_owner(p, "ground mask"));
   return set_mask(p, &p->ground, p->ground_d, mask, "ground mask");
+}
+
+hc_status hc_planes_clear_spread(hc_planes *p) {
+  HC_TRY(hc_planes_check_owner(p, "spread plane"));
+  if (p->cl) /* an earlier upload may still read the host plane */
+    HC_TRY(hc_cl_finish(p->cl));
+  memset(p->spread.data, 0, p->spread.stride * (size_t)p->height);
+  p->spread_any = 0;
+  return p->cl ? hc_cl_fill(p->cl, p->spread_d, 0, hc_planes_bytes(p, 1))
+               : HC_OK;
 }
 
 static int any_nonzero(const hc_image *im) {

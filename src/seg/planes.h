@@ -94,6 +94,8 @@ hc_status hc_planes_set_frame_host(hc_planes *p, const hc_image *img);
 hc_status hc_planes_set_ground(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask);
 hc_status hc_planes_set_spread(hc_planes *p, const hc_image *spread);
+/* No spread: both planes zero, and bgsub stops reading it. */
+hc_status hc_planes_clear_spread(hc_planes *p);
 
 /* Device -> host copies of the 1-channel planes (a shared label is only
  * synchronised, no bytes move). */
