@@ -155,6 +155,48 @@ static void test_slow_host_pushes_back(void **state) {
   hc_receiver_free(r);
 }
 
+/* A peer that sends a frame one byte over HC_MESSAGE_MAX_FRAME is cut
+ * off before the host allocates it: nothing arrives, and a node sending
+ * a good packet afterwards still gets through. The node's own sender
+ * refuses such a frame and keeps its queue. */
+static void test_oversized_frame(void **state) {
+  (void)state;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  hc_receiver *r;
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  void *raw = zmq_socket(hc_zmq_context(), ZMQ_PUSH);
+  assert_non_null(raw);
+  assert_int_equal(zmq_connect(raw, hc_receiver_endpoint(r)), 0);
+  size_t n = HC_MESSAGE_MAX_FRAME + 1;
+  uint8_t *huge = calloc(n, 1);
+  assert_non_null(huge);
+  assert_int_equal(zmq_send(raw, huge, n, 0), (int)n);
+  hc_message m;
+  int got = 1;
+  assert_int_equal(hc_receiver_recv(r, 500, &m, &got), HC_OK);
+  assert_int_equal(got, 0);
+  hc_sender_options so = {.endpoint = hc_receiver_endpoint(r)};
+  hc_sender *tx;
+  assert_int_equal(hc_sender_new(&tx, &so), HC_OK);
+  pkt k;
+  make_sil(&k, 0, 1, 16, 8, 1);
+  assert_int_equal(hc_sender_push(tx, k.h, sizeof k.h, huge, n), HC_E_INVAL);
+  assert_int_equal(hc_sender_push(tx, k.h, sizeof k.h, k.p, k.len), HC_OK);
+  assert_int_equal(hc_sender_drain(tx, 2000), 0);
+  assert_int_equal(hc_receiver_recv(r, 2000, &m, &got), HC_OK);
+  assert_int_equal(got, 1);
+  assert_int_equal(m.parts, 2);
+  assert_int_equal(m.len[1], k.len);
+  hc_sender_stats st;
+  hc_sender_get_stats(tx, &st);
+  assert_int_equal(st.queued, 1);
+  assert_int_equal(st.dropped, 0);
+  free(huge);
+  zmq_close(raw);
+  hc_sender_free(tx);
+  hc_receiver_free(r);
+}
+
 /* 1 once a TCP connect to the port of endpoint "tcp://127.0.0.1:P" is
  * refused (nobody listens), within 2 s. */
 static int wait_port_closed(const char *ep) {
@@ -1037,6 +1079,7 @@ int main(void) {
       cmocka_unit_test(test_send_receive),
       cmocka_unit_test(test_drop_oldest),
       cmocka_unit_test(test_slow_host_pushes_back),
+      cmocka_unit_test(test_oversized_frame),
       cmocka_unit_test(test_bad_messages),
       cmocka_unit_test(test_default_pending),
       cmocka_unit_test(test_rig_size),

@@ -13,6 +13,10 @@
 #include "take.h"
 #include "transport.h"
 
+/* Whatever the socket lets in can be recorded. */
+_Static_assert(HC_MESSAGE_MAX_FRAME == HC_TAKE_MAX_PAYLOAD,
+               "the take's payload bound is the socket's frame bound");
+
 typedef struct {
   const hc_fuse_config *c;
   hc_rx *rx;

@@ -295,6 +295,10 @@ static int send_one(hc_sender *s) {
 
 hc_status hc_sender_push(hc_sender *s, const void *hdr, size_t hdr_len,
                          const void *payload, size_t payload_len) {
+  if (hdr_len > HC_MESSAGE_MAX_FRAME || payload_len > HC_MESSAGE_MAX_FRAME)
+    return hc_fail(
+        HC_E_INVAL, "message frame of %zu bytes over the host's limit of %zu",
+        hdr_len > payload_len ? hdr_len : payload_len, HC_MESSAGE_MAX_FRAME);
   if (s->depth == s->cap) { /* full: the oldest goes */
     s->head = (s->head + 1) % s->cap;
     s->depth--;
@@ -586,6 +590,9 @@ static hc_status receiver_socket(hc_receiver *r, const hc_receiver_options *o) {
   HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_RCVHWM,
                            o->rcvhwm ? o->rcvhwm : HC_RECEIVER_HWM, "RCVHWM"));
   HC_TRY(hc_zmq_setopt_int(r->sock, ZMQ_LINGER, 0, "LINGER"));
+  int64_t max = (int64_t)HC_MESSAGE_MAX_FRAME;
+  if (zmq_setsockopt(r->sock, ZMQ_MAXMSGSIZE, &max, sizeof max) != 0)
+    return hc_zmq_fail("MAXMSGSIZE");
   if (o->server_keys)
     HC_TRY(hc_curve_server(r->sock, o->server_keys, o->allowed_keys, &r->zap));
   return hc_zmq_bind(r->sock, o->endpoint, r->endpoint, sizeof r->endpoint);

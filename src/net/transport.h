@@ -90,8 +90,16 @@ typedef struct hc_sender hc_sender;
 hc_status hc_sender_new(hc_sender **out, const hc_sender_options *opt);
 void hc_sender_free(hc_sender *s);
 
+/* The largest message frame a host takes, the bound on a take's payload
+ * (take.h): ZeroMQ disconnects a peer that sends a bigger frame before it
+ * allocates it, so a broken or hostile peer cannot make the host allocate
+ * gigabytes. */
+#define HC_MESSAGE_MAX_FRAME ((size_t)64 << 20)
+
 /* Queues one message (copies both frames); a full queue drops its oldest
- * message first. Then sends what the socket takes without waiting. */
+ * message first. Then sends what the socket takes without waiting. A frame
+ * over HC_MESSAGE_MAX_FRAME is refused (HC_E_INVAL) and the queue is left
+ * as it was: the host would drop the connection instead. */
 hc_status hc_sender_push(hc_sender *s, const void *hdr, size_t hdr_len,
                          const void *payload, size_t payload_len);
 /* Sends queued messages, waiting up to timeout_ms for the socket to take
