@@ -583,14 +583,18 @@ static void append_mask(hc_take *t, int c, uint64_t seq, uint64_t t_ns) {
  * The replay skips and counts the damaged record and goes on (it used to
  * stop there and log every record as replayed), and starts a fresh
  * synchroniser at the second session (whose packets were all late):
- * 20 frames, 19 complete, none late. Without a marker before the first
- * session (a take recorded as version 1, then appended to), the same. */
+ * 20 frames, 19 complete, none late. The second session's masks do not
+ * overwrite the first's: --dump-masks names them 000000_r1.png and on.
+ * Without a marker before the first session (a take recorded as version
+ * 1, then appended to), the same. */
 static void replay_two_sessions(int mark_first) {
   if (!have_binaries())
     skip();
-  char take[700], rep[700], exe[1100];
+  char take[700], rep[700], exe[1100], masks[700], m[800];
   snprintf(take, sizeof take, "%s/two%d.take", dir, mark_first);
   snprintf(rep, sizeof rep, "%s/two%d.json", dir, mark_first);
+  snprintf(masks, sizeof masks, "%s/two%d-masks", dir, mark_first);
+  assert_int_equal(mkdir(masks, 0777), 0);
   snprintf(exe, sizeof exe, "%s/hullcast-fuse", bin);
   off_t bad = 0;
   for (int run = 0; run < 2; run++) {
@@ -614,15 +618,31 @@ static void replay_two_sessions(int mark_first) {
   assert_true(fd >= 0);
   assert_int_equal(pwrite(fd, "\xde\xad\xbe\xef", 4, bad + 60), 4);
   close(fd);
-  char *argv[] = {exe,     "--replay",
-                  take,    "--cameras",
-                  "3",     "--min-cameras",
-                  "1",     "--sync-timeout",
-                  "100",   "--report",
-                  rep,     "--log-level",
-                  "error", "--as-fast-as-possible",
+  char *argv[] = {exe,
+                  "--replay",
+                  take,
+                  "--cameras",
+                  "3",
+                  "--min-cameras",
+                  "1",
+                  "--sync-timeout",
+                  "100",
+                  "--report",
+                  rep,
+                  "--log-level",
+                  "error",
+                  "--as-fast-as-possible",
+                  "--dump-masks",
+                  masks,
                   NULL};
   assert_int_equal(wait_exit(spawn(argv), 10000), 0);
+  const char *kept[] = {"000000", "000009", "000000_r1", "000009_r1"};
+  for (int k = 0; k < 4; k++) {
+    snprintf(m, sizeof m, "%s/cam00/%s.png", masks, kept[k]);
+    assert_int_equal(access(m, F_OK), 0);
+  }
+  snprintf(m, sizeof m, "%s/cam00/000000_r2.png", masks);
+  assert_int_not_equal(access(m, F_OK), 0);
   char *r = slurp(rep);
   assert_int_equal(num(r, "seen"), 20);
   assert_int_equal(num(r, "complete"), 19);

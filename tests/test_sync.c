@@ -15,6 +15,7 @@ typedef struct {
   uint8_t have[256][8];
   uint8_t pixel[256][8]; /* first pixel of each camera's mask */
   uint64_t decided[256];
+  uint64_t numbering[256];
 } rec;
 
 static void on_frame(void *user, const hc_sync_frame *f) {
@@ -24,6 +25,7 @@ static void on_frame(void *user, const hc_sync_frame *f) {
   r->seq[i] = f->seq;
   r->present[i] = f->present;
   r->decided[i] = f->decided_ns;
+  r->numbering[i] = f->numbering;
   f->complete ? r->complete++ : r->partial++;
   for (int c = 0; c < f->ncameras && c < 8; c++) {
     r->have[i][c] = f->have[c];
@@ -380,6 +382,10 @@ static void test_rig_moves(void **state) {
   assert_int_equal(st.far_ahead, 4);
   assert_int_equal(st.complete, 18);
   assert_int_equal(r.seq[17], 509);
+  /* Frames before the move under numbering 0, those after under 1. */
+  assert_int_equal(r.numbering[9], 0);
+  assert_int_equal(r.numbering[10], 1);
+  assert_int_equal(r.numbering[17], 1);
   check_sum(s);
   hc_sync_free(s);
 }
@@ -596,8 +602,39 @@ static void test_reset(void **state) {
   assert_int_equal(st.dropped[HC_SYNC_DROP_SHUTDOWN], 2);
   assert_int_equal(st.late, 0);
   assert_int_equal(hc_sync_pending(s), 0);
+  /* Each session hands off frames 0..9 under a numbering of its own. */
+  assert_int_equal(r.calls, 20);
+  assert_int_equal(r.seq[10], 0);
+  assert_int_equal(r.numbering[9], 0);
+  assert_int_equal(r.numbering[10], 1);
   check_sum(s);
   hc_sync_free(s);
+}
+
+/* Output names: no suffix until a numbering change follows written
+ * files, then _r1, _r2; a change before anything was written (the first
+ * frame already under numbering 3) needs none. */
+static void test_naming(void **state) {
+  (void)state;
+  hc_sync_naming n = {0};
+  hc_sync_frame f = {.seq = 5};
+  char b[16];
+  f.numbering = 3;
+  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
+  assert_string_equal(b, "");
+  f.seq = 6;
+  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
+  assert_string_equal(b, "");
+  f.seq = 0;
+  f.numbering = 4;
+  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 1);
+  assert_string_equal(b, "_r1");
+  f.seq = 1;
+  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
+  assert_string_equal(b, "_r1");
+  f.numbering = 5;
+  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 1);
+  assert_string_equal(b, "_r2");
 }
 
 /* Random stream: 4 cameras, 300 frames, each packet lost with p = 1/5,
@@ -695,6 +732,7 @@ int main(void) {
       cmocka_unit_test(test_restart_early),
       cmocka_unit_test(test_late_start),
       cmocka_unit_test(test_reset),
+      cmocka_unit_test(test_naming),
       cmocka_unit_test(test_random_counts),
       cmocka_unit_test(test_bad_config),
   };

@@ -72,16 +72,16 @@ static void log_frame(hc_fuse_recon *r, const hc_sync_frame *f,
   char box[32] = "null"; /* 0 exactly: an empty frame, box not timed */
   if (st->box_ms > 0)
     snprintf(box, sizeof box, "%.2f", st->box_ms);
-  int bad =
-      fprintf(r->log,
-              "{\"frame\":%llu,\"cameras\":%d,\"complete\":%s,\"box_ms\":%s,"
-              "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
-              "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
-              "\"latency_ms\":%s}\n",
-              (unsigned long long)f->seq, res->cameras,
-              f->complete ? "true" : "false", box, st->cones_ms, st->build_ms,
-              st->cast_ms, res->mesh_ms, res->total_ms, res->mesh.nf,
-              latency) < 0;
+  int bad = fprintf(r->log,
+                    "{\"frame\":%llu,\"run\":%u,\"cameras\":%d,\"complete\":%s,"
+                    "\"box_ms\":%s,"
+                    "\"cones_ms\":%.2f,\"build_ms\":%.2f,\"cast_ms\":%.2f,"
+                    "\"mesh_ms\":%.2f,\"total_ms\":%.2f,\"triangles\":%d,"
+                    "\"latency_ms\":%s}\n",
+                    (unsigned long long)f->seq, r->names.run, res->cameras,
+                    f->complete ? "true" : "false", box, st->cones_ms,
+                    st->build_ms, st->cast_ms, res->mesh_ms, res->total_ms,
+                    res->mesh.nf, latency) < 0;
   bad |= fflush(r->log) != 0;
   if (!bad)
     return;
@@ -129,10 +129,14 @@ void hc_fuse_recon_handoff(void *user, const hc_sync_frame *f) {
   hc_status s =
       hc_hull_frame(r->hull, r->cams, r->masks, r->ncams, &r->opts, &res);
   int made = s == HC_OK;
-  char path[4096];
+  char path[4096], run[16];
   if (made) {
-    snprintf(path, sizeof path, "%s/frame_%06llu.%s", r->out,
-             (unsigned long long)f->seq, r->obj ? "obj" : "ply");
+    if (hc_sync_naming_suffix(&r->names, f, run, sizeof run))
+      hc_warn("frame %llu: the rig's numbering started again: meshes are "
+              "named frame_%%06llu%s from here, the earlier ones are kept",
+              (unsigned long long)f->seq, run);
+    snprintf(path, sizeof path, "%s/frame_%06llu%s.%s", r->out,
+             (unsigned long long)f->seq, run, r->obj ? "obj" : "ply");
     s = r->obj ? hc_mesh_save_obj(&res.mesh, path)
                : hc_mesh_save_ply(&res.mesh, path);
   }

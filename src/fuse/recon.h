@@ -25,12 +25,13 @@ typedef struct hc_fuse_recon {
   hc_hull_opts opts;
   const char *out;
   int obj;
-  FILE *log;           /* JSON lines, one per frame */
-  uint64_t log_lost;   /* lines that could not be written to log */
-  hc_image *masks;     /* [ncams], borrowed per call */
-  int *sizes;          /* [2 * ncameras]: rig image size by packet camera */
-  const char *preview; /* render the last mesh here at close (or NULL) */
-  char last[4096];     /* path of the last mesh written */
+  hc_sync_naming names; /* frame_%06llu_rK after a restarted numbering */
+  FILE *log;            /* JSON lines, one per frame */
+  uint64_t log_lost;    /* lines that could not be written to log */
+  hc_image *masks;      /* [ncams], borrowed per call */
+  int *sizes;           /* [2 * ncameras]: rig image size by packet camera */
+  const char *preview;  /* render the last mesh here at close (or NULL) */
+  char last[4096];      /* path of the last mesh written */
   hc_fuse_handoff_counts counts; /* meshes, failed, latency_skipped_clock */
   uint64_t latency_n;            /* meshes with a latency */
   double latency_ms_sum, total_ms_sum;

@@ -26,6 +26,7 @@ typedef struct {
   uint64_t handed_off, jpeg_requests;
   uint64_t replayed, damaged, sessions; /* --replay */
   uint64_t in_session; /* packets replayed since the last session marker */
+  hc_sync_naming dump_names; /* --dump-masks after a restarted numbering */
 } fuse;
 
 static uint64_t real_ns(void) {
@@ -35,14 +36,19 @@ static uint64_t real_ns(void) {
 }
 
 static void dump(fuse *f, const hc_sync_frame *fr) {
-  char path[4400];
+  char path[4400], run[16];
+  if (hc_sync_naming_suffix(&f->dump_names, fr, run, sizeof run))
+    hc_warn("frame %llu: the rig's numbering started again: --dump-masks "
+            "names its masks %%06llu%s.png from here, the earlier ones are "
+            "kept",
+            (unsigned long long)fr->seq, run);
   for (int c = 0; c < fr->ncameras; c++) {
     if (!fr->have[c])
       continue;
     snprintf(path, sizeof path, "%s/cam%02d", f->c->dump_masks, c);
     mkdir(path, 0777);
-    snprintf(path, sizeof path, "%s/cam%02d/%06llu.png", f->c->dump_masks, c,
-             (unsigned long long)fr->seq);
+    snprintf(path, sizeof path, "%s/cam%02d/%06llu%s.png", f->c->dump_masks, c,
+             (unsigned long long)fr->seq, run);
     if (hc_imwrite(path, &fr->masks[c]) != HC_OK && !f->dump_errors++)
       hc_error("--dump-masks: %s", hc_last_error());
   }

@@ -1,6 +1,7 @@
 #include "sync.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -51,6 +52,7 @@ struct hc_sync {
   uint64_t max_open_seq, last_open_ns;
   int have_open;
   double period_ns;
+  uint64_t numbering; /* hc_sync_frame.numbering: clears of `decided` */
 };
 
 static const char *const drop_names[HC_SYNC_DROP_COUNT] = {
@@ -189,8 +191,9 @@ static void decide(hc_sync *s, pending *p, uint64_t now, hc_sync_drop why) {
       s->cams[c].dropped += p->have[c];
     return;
   }
-  hc_sync_frame f = {p->seq,   n,     p->present, p->present == n, p->have,
-                     p->masks, p->ts, p->arrive,  p->cam_seq,      now};
+  hc_sync_frame f = {p->seq,     n,        p->present,  p->present == n,
+                     p->have,    p->masks, p->ts,       p->arrive,
+                     p->cam_seq, now,      s->numbering};
   if (f.complete)
     s->st.complete++;
   else
@@ -410,6 +413,7 @@ static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
   s->head = r;
   s->have_open = 0;
   s->st.rebases++;
+  s->numbering++;
 }
 
 /* Rig frame for camera c's packet captured at ts: the pending frame whose
@@ -545,6 +549,26 @@ void hc_sync_reset(hc_sync *s, uint64_t now_ns) {
   s->started = s->have_open = 0;
   s->low = s->head = s->max_open_seq = s->last_open_ns = 0;
   s->period_ns = 0;
+  s->numbering++;
+}
+
+int hc_sync_naming_suffix(hc_sync_naming *n, const hc_sync_frame *f, char *buf,
+                          size_t len) {
+  int fresh = 0;
+  if (f->numbering != n->numbering) {
+    n->numbering = f->numbering;
+    if (n->wrote) { /* only a numbering with files before it needs one */
+      n->run++;
+      n->wrote = 0;
+      fresh = 1;
+    }
+  }
+  n->wrote = 1;
+  if (n->run)
+    snprintf(buf, len, "_r%u", n->run);
+  else if (len)
+    buf[0] = 0;
+  return fresh;
 }
 
 int hc_sync_pending(const hc_sync *s) {

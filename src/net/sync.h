@@ -81,7 +81,25 @@ typedef struct hc_sync_frame {
   const uint64_t *arrive_ns; /* arrival times (caller's clock) */
   const uint64_t *cam_seq;   /* each camera's own sequence (seq - offset) */
   uint64_t decided_ns;       /* caller's time of the hand-off */
+  /* Starts at 0 and grows when the record of decided frames is cleared
+   * (the whole rig moved, a new session): under a new numbering a
+   * sequence handed off before may come again. */
+  uint64_t numbering;
 } hc_sync_frame;
+
+/* Output names that a restarted numbering does not overwrite: frames of a
+ * numbering later than the one the files so far were written under get
+ * the suffix "_rK" (K = 1, 2, ...) after their sequence. */
+typedef struct hc_sync_naming {
+  uint64_t numbering;
+  unsigned run;
+  int wrote; /* a name was handed out under this run */
+} hc_sync_naming;
+
+/* The suffix for f's files ("" or "_rK") into buf; returns 1 when f
+ * starts a new run (the caller says so once), else 0. */
+int hc_sync_naming_suffix(hc_sync_naming *n, const hc_sync_frame *f, char *buf,
+                          size_t len);
 
 /* The reconstruction hook. */
 typedef void (*hc_sync_handoff)(void *user, const hc_sync_frame *f);
