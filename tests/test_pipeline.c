@@ -205,6 +205,56 @@ static void test_rejects_bad_input(void **state) {
   hc_pipeline_release(pl);
 }
 
+/* The scene's frame turned grey (R = G = B = its green) against the
+ * colour plate is refused, naming why, on both paths and in frames in
+ * flight; a grey plate takes grey frames: the actor (grey 60 on grey
+ * ~150) is found. */
+static void grey_frames(hc_cl *cl) {
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.green.mode = HC_GREEN_NONE;
+  cfg.shadow.model = HC_SHADOW_NONE;
+  hc_image plate, frame, mask;
+  make_scene(&plate, &frame);
+  for (int y = 0; y < H; y++)
+    for (int x = 0; x < W; x++) {
+      uint8_t *f = hc_image_px(&frame, x, y), *b = hc_image_px(&plate, x, y);
+      f[0] = f[2] = f[1];
+      b[0] = b[2] = b[1];
+    }
+  hc_image colour;
+  make_scene(&colour, &mask);
+  hc_image_release(&mask);
+  assert_int_equal(hc_image_new(&mask, W, H, 1), HC_OK);
+  hc_pipeline *pl;
+  assert_int_equal(hc_pipeline_new(&pl, cl, W, H, &cfg), HC_OK);
+  assert_int_equal(hc_pipeline_set_plate(pl, &colour), HC_OK);
+  assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "grey"));
+  assert_int_equal(hc_pipeline_set_lanes(pl, 2), HC_OK);
+  hc_image frames[2] = {frame, frame}, masks[2] = {mask, mask};
+  hc_status st[2];
+  assert_int_equal(hc_pipeline_run_many(pl, frames, masks, 2, st), HC_E_FORMAT);
+  assert_int_equal(st[1], HC_E_FORMAT);
+  assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+  assert_int_equal(hc_pipeline_run(pl, &frame, &mask), HC_OK);
+  for (int y = 22; y < 68; y++)
+    for (int x = 52; x < 68; x++)
+      assert_int_equal(*hc_image_px(&mask, x, y), HC_FG);
+  assert_int_equal(*hc_image_px(&mask, 10, 10), HC_BG);
+  hc_pipeline_release(pl);
+  hc_image_release(&colour);
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&mask);
+}
+
+static void test_grey_frames(void **state) {
+  (void)state;
+  grey_frames(tu_cl());
+  grey_frames(NULL);
+}
+
 /* The frame as the device sees it: a page-aligned RGBA frame with rows of
  * exactly the device pitch is read in place (host-unified PoCL), one at an
  * odd address or with padded rows is copied; all three give the actor's
@@ -820,6 +870,7 @@ int main(void) {
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_green_removed_capture),
       cmocka_unit_test(test_rejects_bad_input),
+      cmocka_unit_test(test_grey_frames),
       cmocka_unit_test(test_frame_in_place_or_copied),
       cmocka_unit_test(test_c_path_needs_host_frame),
       cmocka_unit_test(test_fallback_to_c),

@@ -41,6 +41,18 @@ int hc_image_same_shape(const hc_image *a, const hc_image *b) {
          a->channels == b->channels;
 }
 
+int hc_image_is_grey(const hc_image *im) {
+  if (im->channels < 3)
+    return 1;
+  for (int y = 0; y < im->height; y++) {
+    const uint8_t *p = hc_image_row(im, y);
+    for (int x = 0; x < im->width; x++, p += im->channels)
+      if (p[0] != p[1] || p[1] != p[2])
+        return 0;
+  }
+  return 1;
+}
+
 hc_status hc_image_copy(hc_image *dst, const hc_image *src) {
   HC_TRY(hc_image_new(dst, src->width, src->height, src->channels));
   size_t row = (size_t)src->width * (size_t)src->channels;

@@ -28,6 +28,10 @@ void hc_image_release(hc_image *im);
 hc_status hc_image_copy(hc_image *dst, const hc_image *src);
 /* True when both images have the same width, height and channels. */
 int hc_image_same_shape(const hc_image *a, const hc_image *b);
+/* True when a colour image holds no colour: R = G = B at every pixel
+ * (grey decoded into RGB/RGBA); 1-channel images too. A camera frame's
+ * noise stops the scan within its first pixels. */
+int hc_image_is_grey(const hc_image *im);
 /* Bounding rectangle r = x0 x1 y0 y1 (inclusive) of the pixels equal to
  * value in a 1-channel image; 0 when there is none. memchr / memrchr
  * find each row's first and last at memory speed. */

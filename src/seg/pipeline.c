@@ -40,6 +40,7 @@ struct hc_pipeline {
   hc_planes planes;
   int use_cl;
   int has_plate;
+  int plate_colour; /* a given plate with colour: grey frames are refused */
   int profile;
   int debug;
   hc_image green_removed; /* debug: 255 where the green filter removed */
@@ -232,6 +233,7 @@ hc_status hc_pipeline_set_plate(hc_pipeline *pl, const hc_image *plate) {
   plate_changing(pl);
   HC_TRY(hc_planes_set_plate(&pl->planes, plate));
   HC_TRY(compute_ground(pl));
+  pl->plate_colour = !hc_image_is_grey(plate);
   pl->has_plate = 1;
   return HC_OK;
 }
@@ -267,6 +269,7 @@ hc_status hc_pipeline_estimate_plate(hc_pipeline *pl, const hc_image *frame) {
   }
   add_time(pl, SLOT_CLEANPLATE, t0);
   HC_TRY(compute_ground(pl));
+  pl->plate_colour = 0; /* the frame's own colours */
   pl->has_plate = 1;
   return HC_OK;
 }
@@ -349,6 +352,15 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
       mask->channels != 1)
     return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel", p->width,
                    p->height);
+  /* Every pixel of a grey frame differs from a colour plate, so no pixel
+   * stands out of the difference distribution: the actor would vanish.
+   * (A frame of the wrong shape is refused for that below.) */
+  if (pl->plate_colour && frame->width == p->width &&
+      frame->height == p->height && frame->channels >= 3 &&
+      hc_image_is_grey(frame))
+    return hc_fail(HC_E_FORMAT,
+                   "the frame is grey (R = G = B everywhere) but the plate "
+                   "is in colour: give both in colour, or both grey");
   uint64_t t0 = hc_now_ns();
   /* The device reads the caller's frame in place where it can (the frame is
    * only ours during this call: unbound before returning). */
@@ -467,6 +479,7 @@ static void lanes_ready(hc_pipeline *pl) {
     hc_pipeline *l = pl->lane[i];
     hc_planes_borrow(&l->planes);
     l->has_plate = pl->has_plate;
+    l->plate_colour = pl->plate_colour;
     l->use_cl = l->use_cl && device; /* device planes may be stale */
   }
 }
