@@ -118,6 +118,10 @@ static void test_index_behind(void **state) {
   write_n(0, 5);
   assert_int_equal(truncate(ipath, 16 + 3 * 24 + 10), 0);
   hc_take_info info;
+  /* A reader takes entries 0..2 from the index, 3..4 from its scan. */
+  check_n(5, HC_TAKE_READ, &info);
+  assert_int_equal(info.reindexed, 2);
+  assert_int_equal(size_of(ipath), 16 + 3 * 24 + 10);
   check_n(5, HC_TAKE_APPEND, &info);
   assert_int_equal(info.reindexed, 2);
   assert_int_equal(size_of(ipath), 16 + 5 * 24);
@@ -310,7 +314,8 @@ static size_t heap_in_use(void) {
 
 /* A recording host appends for days: 50000 records (a 24-byte index entry
  * each in memory would be 1.2 MB) leave the heap where it was, and the
- * take reads back whole. (Under a sanitizer mallinfo2 sees nothing.) */
+ * take reads back whole; a reader opening it (a replay of the day) holds
+ * no index in memory either. (Under a sanitizer mallinfo2 sees nothing.) */
 static void test_append_memory_flat(void **state) {
   (void)state;
   clean();
@@ -330,10 +335,16 @@ static void test_append_memory_flat(void **state) {
   if (after > before + 64 * 1024)
     fail_msg("heap grew by %zu bytes over 50000 appends", after - before);
   hc_take_info info;
+  before = heap_in_use();
   assert_int_equal(hc_take_open(&t, path, HC_TAKE_READ, &info), HC_OK);
+  after = heap_in_use();
   assert_int_equal(info.records, 50001);
   assert_int_equal(info.index_bad + info.reindexed + info.cut_bytes, 0);
+  assert_int_equal(hc_take_read(t, 50000, &r), HC_OK);
+  assert_int_equal(r.recv_ns, 50001);
   hc_take_close(t);
+  if (after > before + 64 * 1024)
+    fail_msg("opening to read took %zu bytes of heap", after - before);
 }
 
 int main(void) {

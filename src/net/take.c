@@ -25,13 +25,16 @@ typedef struct {
   uint32_t len;
 } entry;
 
-/* The index lives in memory only for reading (a replay reads records in
- * any order); an appending host needs only the count and the end, so its
- * memory does not grow with the take, and reads entries from FILE.idx. */
+/* Entries that FILE.idx holds and that passed their checks at open are
+ * read from it again when needed, so neither a replay of a day's take nor
+ * an appending host holds its index in memory. Only a reader keeps the
+ * entries the open's scan found past them (records a crash left without
+ * an entry, damaged regions): it cannot write them. */
 struct hc_take {
   int fd, ifd;
   hc_take_mode mode;
-  entry *e;             /* [n], read mode only */
+  entry *e;             /* [n - idx_n], read mode only: the scan's */
+  uint64_t idx_n;       /* entries 0 .. idx_n - 1 come from FILE.idx */
   uint64_t n, cap, end; /* end: offset after the last record */
   uint64_t last_off;    /* offset of the last record (while opening) */
   uint32_t version;     /* of the data file */
@@ -85,15 +88,16 @@ static hc_status grow_buf(hc_take *t, size_t need) {
   return HC_OK;
 }
 
+/* A record's entry: counted, and kept only by a reader past FILE.idx's. */
 static hc_status push(hc_take *t, uint64_t off, uint64_t recv_ns,
                       uint32_t len) {
   t->last_off = off;
-  if (t->mode == HC_TAKE_APPEND) {
+  if (t->mode == HC_TAKE_APPEND || t->n < t->idx_n) {
     t->n++;
     t->end = off + len;
     return HC_OK;
   }
-  if (t->n == t->cap) {
+  if (t->n - t->idx_n == t->cap) {
     uint64_t cap = t->cap ? t->cap * 2 : 1024;
     entry *e = realloc(t->e, cap * sizeof *e);
     if (!e)
@@ -101,7 +105,7 @@ static hc_status push(hc_take *t, uint64_t off, uint64_t recv_ns,
     t->e = e;
     t->cap = cap;
   }
-  t->e[t->n++] = (entry){off, recv_ns, len};
+  t->e[t->n++ - t->idx_n] = (entry){off, recv_ns, len};
   t->end = off + len;
   return HC_OK;
 }
@@ -142,6 +146,7 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
   }
   uint64_t count = ((uint64_t)st.st_size - FILE_HDR) / IDX_ENTRY;
   uint64_t expect = FILE_HDR;
+  t->idx_n = UINT64_MAX; /* counted only: they stay in FILE.idx */
   for (uint64_t i = 0; i < count; i++) {
     uint8_t b[IDX_ENTRY];
     if (read_all(t->ifd, b, IDX_ENTRY, (off_t)(FILE_HDR + i * IDX_ENTRY)) != 1)
@@ -164,6 +169,7 @@ static hc_status load_index(hc_take *t, uint64_t size, hc_take_info *info) {
     t->end = t->last_off;
     info->index_bad++;
   }
+  t->idx_n = t->n;
   return HC_OK;
 }
 
@@ -177,10 +183,10 @@ static hc_status write_entry(hc_take *t, uint64_t i, entry e) {
                    "take index");
 }
 
-/* Entry i < n: from memory, or (append mode) from FILE.idx, checked. */
+/* Entry i < n: from FILE.idx, checked again, or a reader's scanned one. */
 static hc_status get_entry(hc_take *t, uint64_t i, entry *e) {
-  if (t->mode == HC_TAKE_READ) {
-    *e = t->e[i];
+  if (t->mode == HC_TAKE_READ && i >= t->idx_n) {
+    *e = t->e[i - t->idx_n];
     return HC_OK;
   }
   uint8_t b[IDX_ENTRY];

@@ -23,11 +23,13 @@
  * looks for the next intact record (its magic and CRC, within the longest
  * record's reach) and indexes the damaged bytes as one record that fails
  * hc_take_read; when none follows, the rest is the torn tail, cut (in
- * append mode) from both files. Reading keeps the index in memory;
- * appending keeps only the count and the end, so a recording host's memory
- * stays flat: the entries the scan finds (damaged regions included) are
- * written to FILE.idx at once, and hc_take_read there reads its entry
- * from FILE.idx. Session markers are records: they are counted. */
+ * append mode) from both files. Neither mode keeps the index in memory,
+ * so neither a recording host's memory nor a replay's grows with the take:
+ * hc_take_read reads its entry from FILE.idx (checked again). Appending
+ * writes the entries the scan finds (damaged regions included) to FILE.idx
+ * at once; reading keeps those alone in memory (none for a take whose
+ * index is whole; all of them for a take without FILE.idx). Session
+ * markers are records: they are counted. */
 #ifndef HC_NET_TAKE_H
 #define HC_NET_TAKE_H
 
