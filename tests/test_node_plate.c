@@ -295,6 +295,49 @@ static void test_size_change_counted(void **state) {
   assert_int_equal(tu_rm_rf(top), 0);
 }
 
+/* Frames in flight fail together: two colour frames, then four grey
+ * ones (refused against the colour plate), segmented two at a time. The
+ * warning names the frames a failure skipped (2), and the summary counts
+ * frames, not failures (it said "frame skipped", then "1 more"). */
+static void test_inflight_skips_counted(void **state) {
+  (void)state;
+  char top[] = "/tmp/hc_nodeskip_XXXXXX";
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
+  size_change_take t;
+  hc_node_config c;
+  size_change_setup(top, 2, r, &t, &c);
+  for (int i = 2; i < 6; i++) {
+    hc_image g;
+    assert_int_equal(hc_image_new(&g, 32, 24, 1), HC_OK);
+    memset(g.data, 90, g.stride * 24);
+    char p[400];
+    snprintf(p, sizeof p, "%s/frames/%06d.png", top, i);
+    assert_int_equal(hc_imwrite(p, &g), HC_OK);
+    hc_image_release(&g);
+  }
+  c.inflight = 2;
+  c.status_ms = 100000;
+  volatile sig_atomic_t stop = 0;
+  hc_node_result res;
+  hc_log_set_level(HC_LOG_WARN);
+  tu_capture_start(&cap);
+  hc_status s = hc_node_run(&c, &stop, &res);
+  char *log = tu_capture_end(&cap);
+  hc_log_set_level(HC_LOG_ERROR);
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  assert_int_equal(res.frames, 2);
+  assert_int_equal(res.skipped, 4);
+  assert_int_equal(tu_count_of(log, "camera 0: 2 frames skipped: "), 1);
+  assert_int_equal(tu_count_of(log, "camera 0: 2 more frames skipped: "), 1);
+  assert_int_equal(tu_count_of(log, "the frame is grey"), 2);
+  free(log);
+  hc_receiver_free(r);
+  assert_int_equal(tu_rm_rf(top), 0);
+}
+
 /* The same camera paced at 50 frames a second, with a status message due
  * at every frame: while every frame was skipped the node sent no status
  * message at all (the skip returned before it), so the host saw skipped=0
@@ -455,6 +498,7 @@ int main(void) {
       cmocka_unit_test(test_plate_waits_for_edges),
       cmocka_unit_test(test_stop_while_waiting),
       cmocka_unit_test(test_size_change_counted),
+      cmocka_unit_test(test_inflight_skips_counted),
       cmocka_unit_test(test_status_while_skipping),
       cmocka_unit_test(test_drops_warned_when_grown),
   };

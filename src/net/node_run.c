@@ -51,11 +51,12 @@ typedef struct {
   /* Frames taken on a trigger edge whose silhouette did not go out (not
    * readable, a new frame size, segmentation or encoding failed). */
   unsigned long long skipped;
-  /* The reason last warned in a skip warning, and how many failures since
-   * had the same reason (warn_skip). */
+  /* The reason last warned in a skip warning, and the frames skipped and
+   * the failures that skipped none (a colour or status send) since with
+   * the same reason; `skipped` when warn_skip last ran (warn_skip). */
   char skip_why[HC_NOTE_LEN];
   int have_skip_why;
-  unsigned long long skip_repeats;
+  unsigned long long skip_repeats, fail_repeats, skipped_warned;
   /* The sender's drop count last warned of. */
   uint64_t drops_warned;
   uint64_t last_seq; /* the last frame whose silhouette went out */
@@ -403,30 +404,40 @@ static hc_status linger(node *n, volatile sig_atomic_t *stop) {
   return HC_OK;
 }
 
-/* Logs how many failures since the last skip warning had its reason. */
+/* Logs what failed since the last skip warning with its reason. */
 static void skip_summary(node *n) {
-  if (!n->skip_repeats)
-    return;
-  hc_warn("camera %d: %llu more frames skipped: %s", n->c->camera,
-          n->skip_repeats, n->skip_why);
-  n->skip_repeats = 0;
+  if (n->skip_repeats)
+    hc_warn("camera %d: %llu more frames skipped: %s", n->c->camera,
+            n->skip_repeats, n->skip_why);
+  else if (n->fail_repeats)
+    hc_warn("camera %d: the same failure %llu more times: %s", n->c->camera,
+            n->fail_repeats, n->skip_why);
+  n->skip_repeats = n->fail_repeats = 0;
 }
 
-/* A frame skipped (or another failure the loop goes on after), with
- * hc_last_error() its reason: warned, unless the reason is the one warned
- * last (a camera whose frame size changed fails every frame alike); those
- * are counted, and the count is logged with the next status message, when
+/* A failure the loop goes on after, with hc_last_error() its reason: the
+ * frames it skipped (several with frames in flight; none for a colour or
+ * status send) are warned, unless the reason is the one warned last (a
+ * camera whose frame size changed fails every frame alike); those are
+ * counted, and the count is logged with the next status message, when
  * the reason changes and at the end. */
 static void warn_skip(node *n) {
   const char *why = hc_last_error();
+  unsigned long long k = n->skipped - n->skipped_warned;
+  n->skipped_warned = n->skipped;
   if (n->have_skip_why && !strncmp(why, n->skip_why, sizeof n->skip_why - 1)) {
-    n->skip_repeats++;
+    n->skip_repeats += k;
+    n->fail_repeats += !k;
     return;
   }
   skip_summary(n);
   snprintf(n->skip_why, sizeof n->skip_why, "%s", why);
   n->have_skip_why = 1;
-  hc_warn("camera %d: frame skipped: %s", n->c->camera, why);
+  if (k > 1)
+    hc_warn("camera %d: %llu frames skipped: %s", n->c->camera, k, why);
+  else
+    hc_warn("camera %d: %s: %s", n->c->camera, k ? "frame skipped" : "failed",
+            why);
 }
 
 static hc_status status(node *n, uint64_t now) {
