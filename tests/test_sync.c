@@ -430,6 +430,44 @@ static void test_rig_moves_away_from_first(void **state) {
   hc_sync_free(s);
 }
 
+/* Cameras 0 and 1 restart (their counters go from 1019 back to 0) while
+ * camera 2, on the same trigger, counts on: at camera 0's third packet of
+ * the new run (sequence 2) the rig moves to their numbering, and camera 2
+ * is re-based by capture time at its third packet past the move (its
+ * 1024 onto frame 4). Before, it stayed far ahead and missing from every
+ * frame after the restart. 1000..1019 and 4..59 complete; 2 and 3
+ * partial (camera 2's 1022, 1023 far ahead); 1020 and 1021 (camera 2
+ * alone) superseded; the restarted cameras' 0 and 1 stale. */
+static void test_peers_restart(void **state) {
+  (void)state;
+  rec r = {0};
+  hc_sync *s = make(3, 2, 100, 0, &r);
+  for (uint64_t f = 0; f < 80; f++) {
+    uint64_t t = 33 * f, ts = 5000000 * MS + t * MS;
+    uint64_t q = f < 20 ? 1000 + f : f - 20;
+    hc_sync_poll(s, t * MS);
+    commit_mask(s, 0, q, ts, (t + 1) * MS);
+    commit_mask(s, 1, q, ts, (t + 2) * MS);
+    commit_mask(s, 2, 1000 + f, ts, (t + 3) * MS);
+  }
+  hc_sync_flush(s, 100000 * MS);
+  hc_sync_stats st;
+  hc_sync_get_stats(s, &st);
+  assert_int_equal(st.rebases, 1);
+  assert_int_equal(st.complete, 76);
+  assert_int_equal(st.partial, 2);
+  assert_int_equal(st.dropped[HC_SYNC_DROP_SUPERSEDED], 2);
+  const hc_sync_camera_stats *c2 = hc_sync_camera(s, 2);
+  assert_int_equal(c2->restarts, 1);
+  assert_int_equal(c2->offset, -1020);
+  assert_int_equal(c2->far_ahead, 2);
+  assert_int_equal(hc_sync_camera(s, 0)->stale, 2);
+  assert_int_equal(r.seq[r.calls - 1], 59);
+  assert_int_equal(r.pixel[r.calls - 1][2], (uint8_t)1079);
+  check_sum(s);
+  hc_sync_free(s);
+}
+
 /* Camera 2's link stalls for 100 frames (3.3 s, beyond the 64-frame far
  * bound) and then delivers its backlog in one burst, in order, before it
  * goes on: the burst is late or stale, the rig stays where it is, and
@@ -731,6 +769,7 @@ int main(void) {
       cmocka_unit_test(test_restart_after_few_frames),
       cmocka_unit_test(test_restart_early),
       cmocka_unit_test(test_late_start),
+      cmocka_unit_test(test_peers_restart),
       cmocka_unit_test(test_reset),
       cmocka_unit_test(test_naming),
       cmocka_unit_test(test_random_counts),

@@ -32,6 +32,8 @@ typedef struct {
   int have_max, have_in;
   int run;           /* consecutive out-of-line packets */
   int run_back;      /* the run began with a jump back below max_seq */
+  int left_behind;   /* it followed the frames the rig left when its peers
+                        restarted: same trigger, so it is re-based */
   uint64_t run_last; /* camera sequence of the run's last packet */
 } track;
 
@@ -366,7 +368,7 @@ static far_action far_decision(const hc_sync *s, int c, uint64_t seq) {
   }
   if (agree > stay)
     return MOVE_RIG;
-  if (k->run_back || (!k->have_max && r < s->head))
+  if (k->run_back || (!k->have_max && (r < s->head || k->left_behind)))
     return MOVE_CAMERA;
   return KEEP;
 }
@@ -386,6 +388,7 @@ static void note_out(hc_sync *s, int c, uint64_t seq) {
 static void note_in(hc_sync *s, int c, uint64_t seq, uint64_t now) {
   track *k = &s->tracks[c];
   k->run = 0;
+  k->left_behind = 0;
   k->have_in = 1;
   k->last_in_ns = now;
   if (!k->have_max || seq > k->max_seq)
@@ -401,9 +404,15 @@ static void note_in(hc_sync *s, int c, uint64_t seq, uint64_t now) {
  * (stalled, or on another trigger) keep theirs. */
 static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
   uint64_t r = rig_seq(s, c, seq);
+  /* Movers that jumped back below their own sequences restarted their
+   * counters: a camera that was in line with them and goes on counting
+   * shares their trigger, whether it now lies behind or ahead. */
+  int restart = s->tracks[c].run_back;
   for (int o = 0; o < s->cfg.ncameras; o++) { /* against the old head */
-    if (o == c || agrees(s, o, r) || following(s, o))
+    int follows = o != c && !agrees(s, o, r) && following(s, o);
+    if (o == c || agrees(s, o, r) || follows)
       s->tracks[o].have_max = 0;
+    s->tracks[o].left_behind = follows && restart;
     s->tracks[o].run = 0;
   }
   for (pending *o; (o = oldest(s));)
@@ -452,6 +461,7 @@ static void move_camera(hc_sync *s, int c, uint64_t seq, uint64_t ts,
   track *k = &s->tracks[c];
   k->offset = place(s, c, ts, now) - seq;
   k->have_max = 0;
+  k->left_behind = 0;
   s->cams[c].offset = (int64_t)k->offset;
   s->cams[c].restarts++;
   s->st.restarts++;

@@ -23,7 +23,9 @@
  *    packet within the far bound of the newest frame: a camera's burst
  *    after a stall cannot outvote the others), the whole rig moves there
  *    (pending frames superseded, offsets kept; the cameras that followed
- *    the old frames then count as started late);
+ *    the old frames then count as started late, and when the movers had
+ *    jumped back below their own sequences (restarted counters) as
+ *    re-based whether they lie behind or ahead);
  *  - else, when the run jumped back below the camera's own sequences (a
  *    restarted node: counter and gpiod triggers count from 0 again) or is
  *    the camera's first packets and lies behind (a node started late), the
