@@ -247,6 +247,20 @@ static void size_change_setup(char *top, int n, hc_receiver *r,
   c->drain_ms = 1000;
 }
 
+/* Runs the node to its end with its warnings captured; the log (free
+ * it). The run must succeed. */
+static char *run_warned(const hc_node_config *c, hc_node_result *res) {
+  volatile sig_atomic_t stop = 0;
+  hc_log_set_level(HC_LOG_WARN);
+  tu_capture_start(&cap);
+  hc_status s = hc_node_run(c, &stop, res);
+  char *log = tu_capture_end(&cap);
+  hc_log_set_level(HC_LOG_ERROR);
+  if (s != HC_OK)
+    fail_msg("node: %s", hc_last_error());
+  return log;
+}
+
 /* A camera that changes its frame size: frames 0 and 1 are 32x24, the 4
  * after them 40x30. A segmenting node (its plate and pipeline 32x24)
  * sends 0 and 1 and skips the others. It warned of every skipped frame
@@ -263,15 +277,8 @@ static void test_size_change_counted(void **state) {
   hc_node_config c;
   size_change_setup(top, 6, r, &t, &c);
   c.status_ms = 100000; /* the status message at the end only */
-  volatile sig_atomic_t stop = 0;
   hc_node_result res;
-  hc_log_set_level(HC_LOG_WARN);
-  tu_capture_start(&cap);
-  hc_status s = hc_node_run(&c, &stop, &res);
-  char *log = tu_capture_end(&cap);
-  hc_log_set_level(HC_LOG_ERROR);
-  if (s != HC_OK)
-    fail_msg("node: %s", hc_last_error());
+  char *log = run_warned(&c, &res);
   assert_int_equal(res.frames, 2);
   assert_int_equal(res.skipped, 4);
   assert_int_equal(tu_count_of(log, "frame skipped"), 1);
@@ -319,15 +326,8 @@ static void test_inflight_skips_counted(void **state) {
   }
   c.inflight = 2;
   c.status_ms = 100000;
-  volatile sig_atomic_t stop = 0;
   hc_node_result res;
-  hc_log_set_level(HC_LOG_WARN);
-  tu_capture_start(&cap);
-  hc_status s = hc_node_run(&c, &stop, &res);
-  char *log = tu_capture_end(&cap);
-  hc_log_set_level(HC_LOG_ERROR);
-  if (s != HC_OK)
-    fail_msg("node: %s", hc_last_error());
+  char *log = run_warned(&c, &res);
   assert_int_equal(res.frames, 2);
   assert_int_equal(res.skipped, 4);
   assert_int_equal(tu_count_of(log, "camera 0: 2 frames skipped: "), 1);
