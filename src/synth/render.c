@@ -41,7 +41,8 @@ struct hc_renderer {
   hc_aabb sbox[HC_MAX_STATIC];
   hc_lighting base_light;
   float disk[HC_SHADOW_SAMPLES][2];
-  double disk_r; /* largest radius of the pattern (0.75) */
+  float dord[2][HC_SHADOW_SAMPLES]; /* disk's x and y in sample_order */
+  double disk_r;                    /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
   int avx2;   /* the sensor runs may use AVX2 */
   int scalar; /* tests: the scalar code wherever lanes stand in for it */
@@ -268,6 +269,23 @@ typedef struct occ_list {
 static const int sample_order[HC_SHADOW_SAMPLES] = {
     4, 13, 2, 11, 0, 1, 3, 5, 6, 7, 8, 9, 10, 12, 14, 15};
 
+/* sample_dir of samples q..q+3 of the adaptive order, in lanes: the
+ * same operations per lane (the disk lies in dord in that order). */
+static void sample_dirs4(const hc_renderer *r, const hc_light *L,
+                         const light_aux *a, const float o[3], int q, float ca,
+                         float sa, float d[3][4]) {
+  v4f x, y, dv[3], zero = {0, 0, 0, 0};
+  memcpy(&x, r->dord[0] + q, sizeof x);
+  memcpy(&y, r->dord[1] + q, sizeof y);
+  v4f u = ca * x - sa * y, v = sa * x + ca * y;
+  for (int i = 0; i < 3; i++)
+    dv[i] =
+        L->directional
+            ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
+            : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : zero)) - o[i];
+  memcpy(d, dv, sizeof dv);
+}
+
 /* vis_count against the solids of ol alone, 4 samples at a time (k1 - k0
  * a multiple of 4): a sample is blocked when any solid blocks it. */
 static int vis_direct(const hc_renderer *r, const hc_light *L,
@@ -276,7 +294,9 @@ static int vis_direct(const hc_renderer *r, const hc_light *L,
   int seen = 0;
   for (int q = k0; q < k1; q += 4) {
     float d[3][4];
-    for (int i = 0; i < 4; i++) {
+    if (!r->scalar)
+      sample_dirs4(r, L, a, o, q, ca, sa, d);
+    for (int i = 0; i < 4 && r->scalar; i++) {
       float di[3];
       sample_dir(r, L, a, o, sample_order[q + i], ca, sa, di);
       for (int c = 0; c < 3; c++)
@@ -1080,6 +1100,9 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   r->threads = threads < 1 ? 1 : threads;
   r->base_light = *light;
   disk_pattern(r->disk);
+  for (int q = 0; q < HC_SHADOW_SAMPLES; q++)
+    for (int c = 0; c < 2; c++)
+      r->dord[c][q] = r->disk[sample_order[q]][c];
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
     r->disk_r = fmax(r->disk_r, hypot(r->disk[k][0], r->disk[k][1]));
   make_lut(r->lut);
@@ -1372,7 +1395,8 @@ static void reach_hit4(const frame_job *j, size_t i0, int *cand) {
 }
 
 /* Primary rays of one run: which may reach a moving solid, then the
- * packets. Returns 0 when none can. */
+ * packets. Returns 0 when none can; hit is then left as it was (most
+ * such runs never read it: no_hits fills it for those that do). */
 static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
                        int nl, lane_hit hit[][16]) {
   const hc_renderer *r = j->r;
@@ -1380,22 +1404,26 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   for (int sc = 0; sc < j->ns && !near; sc++)
     for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
       near = chunk_sees(ch, &j->bview[sc][b]);
-  int k4 = near && !r->scalar ? nl / 4 * 4 : 0; /* 4 lanes, then the tail */
+  if (!near)
+    return 0;
+  int k4 = !r->scalar ? nl / 4 * 4 : 0; /* 4 lanes, then the tail */
   for (int k = 0; k < k4; k += 4)
     reach_hit4(j, i0 + (size_t)k, cand + k);
-  for (int k = k4; k < nl && near; k++)
+  for (int k = k4; k < nl; k++)
     cand[k] = hc_aabb_hit(&j->reach, r->org, r->dir + 3 * (i0 + k), 0,
                           r->bgt[i0 + k]);
   for (int k = 0; k < nl; k++)
     any |= cand[k];
-  for (int sc = 0; sc < j->ns; sc++) {
-    if (any)
-      trace_primary(j, sc, i0, nl, cand, hit[sc]);
-    else
-      for (int k = 0; k < nl; k++)
-        hit[sc][k].prim = -1;
-  }
+  for (int sc = 0; sc < j->ns && any; sc++)
+    trace_primary(j, sc, i0, nl, cand, hit[sc]);
   return any;
+}
+
+/* The hits of a run no primary ray of which can meet a moving solid. */
+static void no_hits(const frame_job *j, int nl, lane_hit hit[][16]) {
+  for (int sc = 0; sc < j->ns; sc++)
+    for (int k = 0; k < nl; k++)
+      hit[sc][k].prim = -1;
 }
 
 /* Per light, the solids of scene s that can block the light ray of an
@@ -1576,6 +1604,8 @@ static void frame_row(void *arg, int y) {
         quick_labels(j, i0, hc_image_px(j->gt, x0, y), label);
       continue;
     }
+    if (!any)
+      no_hits(j, nl, hit);
     run_lanes(j, hit, any, shade, label, i0, nl, x0, y);
   }
 }
