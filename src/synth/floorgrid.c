@@ -17,10 +17,6 @@ typedef struct hc_pbound {
   double c[3], m[3][3]; /* ellipsoid: centre, rows ax[i] / half[i] */
   double minhalf;
   double rect[4]; /* conservative footprint on the floor */
-  /* a point's beam (hc_floor_grid_class): beam_span's answer and span,
-   * the same for every floor point (they depend on z and u[2] only) */
-  int pt_span;
-  double pt_s0, pt_s1;
 } pbound;
 
 static double dot3(const double a[3], const double b[3]) {
@@ -197,7 +193,7 @@ static void beam_at(beam *bm, const hc_beam_light *L, double x, double y) {
 }
 
 /* The beam under light L from (x, y) on the floor z0, of half-width hc
- * there: a point's (hc_floor_grid_class) or a grid cell's. */
+ * there (a grid cell's). */
 static void point_beam(beam *bm, const hc_beam_light *L, double z0, double hc,
                        double x, double y) {
   beam b = {{0, 0, z0},
@@ -334,9 +330,6 @@ hc_status hc_floor_grid_build(hc_floor_grid *g, const hc_beam_light *L,
   if (!g->pb && !(g->pb = malloc(64 * sizeof *g->pb)))
     return hc_fail(HC_E_NOMEM, "render: no memory for a floor grid");
   pbound *q = g->pb;
-  g->n = n;
-  g->light = *L;
-  g->z0 = z0;
   double zhi = -INFINITY, u[4] = {INFINITY, INFINITY, -INFINITY, -INFINITY};
   for (int i = 0; i < n; i++) {
     pbound_init(&q[i], &p[i]);
@@ -357,12 +350,8 @@ hc_status hc_floor_grid_build(hc_floor_grid *g, const hc_beam_light *L,
   if (!(u[2] - u[0] < 1e4 && u[3] - u[1] < 1e4))
     return HC_OK; /* grazing light: footprints too long to grid */
   HC_TRY(grid_alloc(g, u));
-  beam pt;
-  point_beam(&pt, L, z0, 1e-9, 0, 0);
-  for (int i = 0; i < n; i++) {
+  for (int i = 0; i < n; i++)
     grid_mark(g, L, i, &q[i], z0);
-    q[i].pt_span = beam_span(&q[i], &pt, &q[i].pt_s0, &q[i].pt_s1);
-  }
   return HC_OK;
 }
 
@@ -375,24 +364,9 @@ int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
   if (!(fx >= 0 && fy >= 0 && fx < g->nx && fy < g->ny))
     return HC_VIS_CLEAR;
   size_t c = (size_t)fy * (size_t)g->nx + (size_t)fx;
-  int v = g->cls[c];
-  if (v != HC_VIS_MIXED)
-    return v;
-  beam bm;
-  point_beam(&bm, &g->light, g->z0, 1e-9, x, y);
-  v = HC_VIS_CLEAR;
-  for (uint64_t m = g->who[c]; m; m &= m - 1) {
-    int b = __builtin_ctzll(m);
-    const pbound *q = &g->pb[b];
-    int w = q->pt_span >= 0 ? q->pt_span
-                            : beam_class_in(q, &bm, q->pt_s0, q->pt_s1);
-    if (w == HC_VIS_BLOCKED)
-      return w;
-    if (w == HC_VIS_MIXED)
-      *who |= 1ull << b;
-    v = w > v ? w : v;
-  }
-  return v;
+  if (g->cls[c] == HC_VIS_MIXED)
+    *who = g->who[c];
+  return g->cls[c];
 }
 
 int hc_floor_grid_clear(const hc_floor_grid *g, double x0, double y0, double x1,

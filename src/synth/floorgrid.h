@@ -35,16 +35,13 @@ typedef struct hc_beam_light {
 } hc_beam_light;
 
 typedef struct hc_floor_grid {
-  int nx, ny;     /* 0: no grid (light not above the solids) */
-  double x0, y0;  /* corner of cell (0, 0) */
-  double cs, inv; /* cell edge and its inverse */
-  uint8_t *cls;   /* nx * ny classes, x fastest */
-  uint64_t *who;  /* per MIXED cell: the solids that made it so */
-  size_t cap;     /* allocated cells, reused from frame to frame */
-  hc_beam_light light;
-  double z0;
-  int n;
-  struct hc_pbound *pb; /* the n solids as the beam tests see them */
+  int nx, ny;           /* 0: no grid (light not above the solids) */
+  double x0, y0;        /* corner of cell (0, 0) */
+  double cs, inv;       /* cell edge and its inverse */
+  uint8_t *cls;         /* nx * ny classes, x fastest */
+  uint64_t *who;        /* per MIXED cell: the solids that made it so */
+  size_t cap;           /* allocated cells, reused from frame to frame */
+  struct hc_pbound *pb; /* the build's solids as the beam tests see them */
 } hc_floor_grid;
 
 /* Classifies the floor z = z0 under light L for the n <= 64 solids p (all
@@ -54,11 +51,13 @@ hc_status hc_floor_grid_build(hc_floor_grid *g, const hc_beam_light *L,
                               const hc_prim *p, int n, double z0);
 void hc_floor_grid_free(hc_floor_grid *g);
 
-/* Class of the floor point (x, y): in a MIXED cell the point's own beam
- * (no cell spread) is tested against the solids that made the cell MIXED.
- * For MIXED, *who gets the solids (bits = indices into the build's p)
- * whose beam test stayed MIXED: no other solid can block a ray of the
- * beam. -1 when g has no grid; points outside the grid are CLEAR. */
+/* Class of the floor point (x, y): its cell's. For MIXED, *who gets the
+ * solids (bits = indices into the build's p) that made the cell MIXED: no
+ * other solid can block a ray of the beam. The point's own beam is not
+ * tested: about three quarters of such tests stayed MIXED, and the rays
+ * decide the rest as the proofs would (a CLEAR beam's rays all see the
+ * light, a BLOCKED one's none), at less cost than the tests. -1 when g
+ * has no grid; points outside the grid are CLEAR. */
 int hc_floor_grid_class(const hc_floor_grid *g, float x, float y,
                         uint64_t *who);
 /* 1 when every cell meeting the box [x0, x1] x [y0, y1] is CLEAR (g must
