@@ -68,6 +68,30 @@ static void test_prims_by_hand(void **state) {
   assert_near(hi[2], 1, 1e-6);
 }
 
+/* hc_occ_hit4 (primary-ray packets from one origin) against
+ * hc_prim_intersect lane by lane: the same hits, and the same distances
+ * and normals bit for bit (hc_prim_normal), each lane with its own range. */
+static void check_hit4(const hc_occ_origin *q, const float d4[3][4],
+                       float tmax) {
+  float lo[4], hi[4], t4[4], t[4], n[4][3];
+  int want = 0;
+  for (int r = 0; r < 4; r++) {
+    float dr[3] = {d4[0][r], d4[1][r], d4[2][r]};
+    lo[r] = r == 3 ? 0.3f : 0;
+    hi[r] = tmax * (1 + 0.5f * (float)r);
+    want |= hc_prim_intersect(q->p, q->o, dr, lo[r], hi[r], &t[r], n[r]) << r;
+  }
+  assert_int_equal(hc_occ_hit4(q, d4, lo, hi, t4), want);
+  for (int r = 0; r < 4; r++) {
+    float dr[3] = {d4[0][r], d4[1][r], d4[2][r]}, nr[3];
+    if (!(want >> r & 1))
+      continue;
+    hc_prim_normal(q->p, q->o, dr, t4[r], nr);
+    assert_memory_equal(&t4[r], &t[r], sizeof(float));
+    assert_memory_equal(nr, n[r], sizeof nr);
+  }
+}
+
 /* Shadow rays ask hc_prim_occludes: by hand (the cases above), then the
  * same answer as hc_prim_intersect on random rays through random solids
  * (rays from inside and past tmax included). */
@@ -123,6 +147,7 @@ static void test_prim_occludes(void **state) {
       bits |= hc_prim_occludes(&p, o, dr, 0, tmax) << r;
     }
     assert_int_equal(hc_occ_test4(&q, (const float(*)[4])d4, 0, tmax), bits);
+    check_hit4(&q, d4, tmax);
   }
   print_message("occludes: %d of 20000 random rays blocked\n", hits);
   assert_true(hits > 2000 && hits < 18000); /* both answers exercised */

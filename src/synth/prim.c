@@ -47,6 +47,25 @@ static float sphere_entry(const float o[3], const float d[3], const float c[3],
   return (-b - sqrtf(h)) / a;
 }
 
+/* Unit outward normal of the capsule at distance t on the ray o + t d. */
+static void capsule_normal(const hc_prim *p, const float o[3], const float d[3],
+                           float t, float n[3]) {
+  float ba[3] = {p->b[0] - p->a[0], p->b[1] - p->a[1], p->b[2] - p->a[2]};
+  float baba = dot3f(ba, ba);
+  float x[3] = {o[0] + t * d[0], o[1] + t * d[1], o[2] + t * d[2]};
+  float xa[3] = {x[0] - p->a[0], x[1] - p->a[1], x[2] - p->a[2]};
+  float s = baba > 0 ? dot3f(xa, ba) / baba : 0;
+  s = s < 0 ? 0 : (s > 1 ? 1 : s);
+  float len = 0;
+  for (int i = 0; i < 3; i++) {
+    n[i] = xa[i] - s * ba[i];
+    len += n[i] * n[i];
+  }
+  len = sqrtf(len);
+  for (int i = 0; i < 3; i++)
+    n[i] = len > 0 ? n[i] / len : (i == 2);
+}
+
 /* A capsule is convex, so for a ray from outside its entry is the nearest
  * of the entries of its pieces: the lateral cylinder (within the segment's
  * slab) and the two end spheres. */
@@ -74,20 +93,8 @@ static int capsule_hit(const hc_prim *p, const float o[3], const float d[3],
   if (!(best > tmin && best < tmax))
     return 0;
   *t = best;
-  if (!n)
-    return 1; /* occlusion only */
-  float x[3] = {o[0] + best * d[0], o[1] + best * d[1], o[2] + best * d[2]};
-  float xa[3] = {x[0] - p->a[0], x[1] - p->a[1], x[2] - p->a[2]};
-  float s = baba > 0 ? dot3f(xa, ba) / baba : 0;
-  s = s < 0 ? 0 : (s > 1 ? 1 : s);
-  float len = 0;
-  for (int i = 0; i < 3; i++) {
-    n[i] = xa[i] - s * ba[i];
-    len += n[i] * n[i];
-  }
-  len = sqrtf(len);
-  for (int i = 0; i < 3; i++)
-    n[i] = len > 0 ? n[i] / len : (i == 2);
+  if (n) /* else occlusion only */
+    capsule_normal(p, o, d, best, n);
   return 1;
 }
 
@@ -113,6 +120,15 @@ static void local_normal(const hc_prim *p, const float ln[3], float n[3]) {
     n[j] /= len;
 }
 
+/* Unit outward normal at distance t on the local ray lo + t ld. */
+static void ellipsoid_normal(const hc_prim *p, const float lo[3],
+                             const float ld[3], float t, float n[3]) {
+  float ln[3];
+  for (int i = 0; i < 3; i++) /* gradient of sum (x_i / r_i)^2 */
+    ln[i] = (lo[i] + t * ld[i]) / p->half[i];
+  local_normal(p, ln, n);
+}
+
 static int ellipsoid_hit(const hc_prim *p, const float o[3], const float d[3],
                          float tmin, float tmax, float *t, float n[3]) {
   float lo[3], ld[3];
@@ -125,12 +141,8 @@ static int ellipsoid_hit(const hc_prim *p, const float o[3], const float d[3],
   if (!(te > tmin && te < tmax))
     return 0;
   *t = te;
-  if (!n)
-    return 1;
-  float ln[3];
-  for (int i = 0; i < 3; i++) /* gradient of sum (x_i / r_i)^2 */
-    ln[i] = (lo[i] + te * ld[i]) / p->half[i];
-  local_normal(p, ln, n);
+  if (n)
+    ellipsoid_normal(p, lo, ld, te, n);
   return 1;
 }
 
@@ -188,6 +200,22 @@ int hc_prim_occludes(const hc_prim *p, const float o[3], const float d[3],
   }
 }
 
+void hc_prim_normal(const hc_prim *p, const float o[3], const float d[3],
+                    float t, float n[3]) {
+  float lo[3], ld[3], tt;
+  switch (p->type) {
+  case HC_PRIM_CAPSULE:
+    capsule_normal(p, o, d, t, n);
+    return;
+  case HC_PRIM_ELLIPSOID:
+    to_local(p, o, d, 1, lo, ld);
+    ellipsoid_normal(p, lo, ld, t, n);
+    return;
+  default: /* the entry face depends on the ray alone */
+    box_hit(p, o, d, -INFINITY, INFINITY, &tt, n);
+  }
+}
+
 void hc_occ_origin_init(hc_occ_origin *q, const hc_prim *p, const float o[3]) {
   q->p = p; /* sets what p's kind of test reads */
   for (int i = 0; i < 3; i++) {
@@ -232,8 +260,10 @@ static v4f sphere_entry4(const float oc[3], float cc, v4f x, v4f y, v4f z,
   return V4_SEL(h < 0, inf, (-b - sqrt4(h)) / a);
 }
 
-static v4i capsule_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z, float tmin,
-                        float tmax) {
+/* capsule_hit's best per lane (INFINITY or NaN where it misses). Forced
+ * inline in both lane tests: as a call each waits on its own roots. */
+static inline __attribute__((always_inline)) v4f
+capsule_best4(const hc_occ_origin *q, v4f x, v4f y, v4f z) {
   v4f dd = x * x + y * y + z * z, bard = dot4(q->ba, x, y, z);
   v4f best = {INFINITY, INFINITY, INFINITY, INFINITY};
   v4f qa = q->baba * dd - bard * bard;
@@ -245,12 +275,12 @@ static v4i capsule_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z, float tmin,
   v4f ta = sphere_entry4(q->oa, q->ca, x, y, z, dd),
       tb = sphere_entry4(q->ob, q->cb, x, y, z, dd);
   best = V4_SEL(ta < best, ta, best);
-  best = V4_SEL(tb < best, tb, best);
-  return (best > tmin) & (best < tmax);
+  return V4_SEL(tb < best, tb, best);
 }
 
-static v4i ellipsoid_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z,
-                          float tmin, float tmax) {
+/* ellipsoid_hit's te per lane (NaN where h < 0: no comparison holds). */
+static inline __attribute__((always_inline)) v4f
+ellipsoid_te4(const hc_occ_origin *q, v4f x, v4f y, v4f z) {
   const hc_prim *p = q->p;
   v4f l0 = dot4(p->ax[0], x, y, z) * q->inv[0];
   v4f l1 = dot4(p->ax[1], x, y, z) * q->inv[1];
@@ -258,8 +288,7 @@ static v4i ellipsoid_occ4(const hc_occ_origin *q, v4f x, v4f y, v4f z,
   v4f a = l0 * l0 + l1 * l1 + l2 * l2;
   v4f b = q->lo[0] * l0 + q->lo[1] * l1 + q->lo[2] * l2;
   v4f h = b * b - a * q->c;
-  v4f te = (-b - sqrt4(h)) / a;
-  return ~(h < 0) & (te > tmin) & (te < tmax);
+  return (-b - sqrt4(h)) / a;
 }
 
 int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
@@ -268,11 +297,11 @@ int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
   memcpy(&x, d[0], sizeof x);
   memcpy(&y, d[1], sizeof y);
   memcpy(&z, d[2], sizeof z);
-  v4i m;
+  v4f t;
   if (q->p->type == HC_PRIM_CAPSULE) {
-    m = capsule_occ4(q, x, y, z, tmin, tmax);
+    t = capsule_best4(q, x, y, z);
   } else if (q->p->type == HC_PRIM_ELLIPSOID) {
-    m = ellipsoid_occ4(q, x, y, z, tmin, tmax);
+    t = ellipsoid_te4(q, x, y, z);
   } else {
     int bits = 0;
     for (int i = 0; i < 4; i++) {
@@ -281,6 +310,30 @@ int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
     }
     return bits;
   }
+  v4i m = (t > tmin) & (t < tmax);
+  return (m[0] & 1) | (m[1] & 2) | (m[2] & 4) | (m[3] & 8);
+}
+
+int hc_occ_hit4(const hc_occ_origin *q, const float d[3][4],
+                const float tmin[4], const float tmax[4], float t[4]) {
+  v4f x, y, z, lo, hi, tv;
+  memcpy(&x, d[0], sizeof x);
+  memcpy(&y, d[1], sizeof y);
+  memcpy(&z, d[2], sizeof z);
+  if (q->p->type == HC_PRIM_BOX) {
+    int bits = 0;
+    for (int i = 0; i < 4; i++) {
+      float di[3] = {d[0][i], d[1][i], d[2][i]};
+      bits |= box_hit(q->p, q->o, di, tmin[i], tmax[i], &t[i], NULL) << i;
+    }
+    return bits;
+  }
+  memcpy(&lo, tmin, sizeof lo);
+  memcpy(&hi, tmax, sizeof hi);
+  tv = q->p->type == HC_PRIM_CAPSULE ? capsule_best4(q, x, y, z)
+                                     : ellipsoid_te4(q, x, y, z);
+  memcpy(t, &tv, sizeof tv);
+  v4i m = (tv > lo) & (tv < hi);
   return (m[0] & 1) | (m[1] & 2) | (m[2] & 4) | (m[3] & 8);
 }
 

@@ -49,6 +49,14 @@ void hc_occ_origin_init(hc_occ_origin *q, const hc_prim *p, const float o[3]);
 /* 4 directions (d[axis][ray]) at once: bit i for ray i. */
 int hc_occ_test4(const hc_occ_origin *q, const float d[3][4], float tmin,
                  float tmax);
+/* hc_prim_intersect's hits of 4 directions from q's origin, each ray
+ * with its own range (tmin[i], tmax[i]): bit i for ray i, its distance in
+ * t[i] (undefined where it misses). */
+int hc_occ_hit4(const hc_occ_origin *q, const float d[3][4],
+                const float tmin[4], const float tmax[4], float t[4]);
+/* hc_prim_intersect's normal for the ray o + t d that enters p at t. */
+void hc_prim_normal(const hc_prim *p, const float o[3], const float d[3],
+                    float t, float n[3]);
 /* 1 when x lies inside or on the solid (double precision). */
 int hc_prim_inside(const hc_prim *p, const double x[3]);
 /* Axis-aligned bounds. */

@@ -43,28 +43,91 @@ static void ray_lane(const float *ray, unsigned N, unsigned i, float o[3],
   }
 }
 
-static void intersect_cb(const struct RTCIntersectFunctionNArguments *args) {
-  const hc_prim *p = (const hc_prim *)args->geometryUserPtr + args->primID;
+/* Lane i of the packet hits p at t with normal n. */
+static void hit_lane(const struct RTCIntersectFunctionNArguments *args,
+                     unsigned i, float t, const float n[3]) {
   unsigned N = args->N;
   float *ray = (float *)args->rayhit, *hit = ray + 12 * N;
   /* Embree's RTCRayHitN is an SoA block of 32-bit lanes; the id fields
    * (primID, geomID, instID) are unsigned lanes of the same block. */
   // cppcheck-suppress invalidPointerCast
   unsigned *hitu = (unsigned *)hit;
+  ray[8 * N + i] = t;
+  for (int k = 0; k < 3; k++)
+    hit[k * N + i] = n[k];
+  hit[3 * N + i] = hit[4 * N + i] = 0;
+  hitu[5 * N + i] = args->primID;
+  hitu[6 * N + i] = args->geomID;
+  hitu[7 * N + i] = args->context->instID[0];
+}
+
+/* The first valid lane in *i0, and 1 when every valid lane starts at its
+ * origin, bit for bit (a camera's primary rays). */
+static int one_origin(const struct RTCIntersectFunctionNArguments *args,
+                      unsigned *i0) {
+  const float *ray = (const float *)args->rayhit;
+  unsigned N = args->N, first = N;
+  for (unsigned i = 0; i < N; i++) {
+    if (!args->valid[i])
+      continue;
+    if (first == N)
+      first = i;
+    for (unsigned k = 0; k < 3; k++)
+      if (memcmp(&ray[k * N + i], &ray[k * N + first], sizeof(float)))
+        return 0;
+  }
+  *i0 = first;
+  return first < N;
+}
+
+/* Lanes k..k+3 from q's origin, 4 at a time (hc_occ_hit4 gives
+ * hc_prim_intersect's distances); an invalid lane takes lane i0's ray and
+ * its answer is dropped. */
+static void intersect4(const struct RTCIntersectFunctionNArguments *args,
+                       const hc_occ_origin *q, unsigned k, unsigned i0) {
+  const float *ray = (const float *)args->rayhit;
+  unsigned N = args->N;
+  float d[3][4], tmin[4], tmax[4], t[4];
+  int live = 0;
+  for (unsigned j = 0; j < 4; j++) {
+    unsigned i = args->valid[k + j] ? k + j : i0;
+    live |= (args->valid[k + j] != 0) << j;
+    for (int c = 0; c < 3; c++)
+      d[c][j] = ray[(4 + c) * N + i];
+    tmin[j] = ray[3 * N + i];
+    tmax[j] = ray[8 * N + i];
+  }
+  if (!live)
+    return;
+  for (int bits = hc_occ_hit4(q, (const float(*)[4])d, tmin, tmax, t) & live;
+       bits; bits &= bits - 1) {
+    unsigned j = (unsigned)__builtin_ctz((unsigned)bits);
+    float dj[3] = {d[0][j], d[1][j], d[2][j]}, n[3];
+    hc_prim_normal(q->p, q->o, dj, t[j], n);
+    hit_lane(args, k + j, t[j], n);
+  }
+}
+
+static void intersect_cb(const struct RTCIntersectFunctionNArguments *args) {
+  const hc_prim *p = (const hc_prim *)args->geometryUserPtr + args->primID;
+  unsigned N = args->N, i0;
+  float *ray = (float *)args->rayhit;
+  if (N % 4 == 0 && p->type != HC_PRIM_BOX && one_origin(args, &i0)) {
+    float o[3], d[3];
+    hc_occ_origin q;
+    ray_lane(ray, N, i0, o, d);
+    hc_occ_origin_init(&q, p, o);
+    for (unsigned k = 0; k < N; k += 4)
+      intersect4(args, &q, k, i0);
+    return;
+  }
   for (unsigned i = 0; i < N; i++) {
     if (!args->valid[i])
       continue;
     float o[3], d[3], t, n[3];
     ray_lane(ray, N, i, o, d);
-    if (!hc_prim_intersect(p, o, d, ray[3 * N + i], ray[8 * N + i], &t, n))
-      continue;
-    ray[8 * N + i] = t;
-    for (int k = 0; k < 3; k++)
-      hit[k * N + i] = n[k];
-    hit[3 * N + i] = hit[4 * N + i] = 0;
-    hitu[5 * N + i] = args->primID;
-    hitu[6 * N + i] = args->geomID;
-    hitu[7 * N + i] = args->context->instID[0];
+    if (hc_prim_intersect(p, o, d, ray[3 * N + i], ray[8 * N + i], &t, n))
+      hit_lane(args, i, t, n);
   }
 }
 
