@@ -260,7 +260,8 @@ static void sample_dir(const hc_renderer *r, const hc_light *L,
 /* The solids that alone can block a sample ray (floorgrid.h), with
  * their terms for one origin. */
 typedef struct occ_list {
-  int n;
+  int n, ready; /* q[0..ready) set up: a solid's terms when first tested */
+  const hc_prim *p[64];
   hc_occ_origin q[64];
 } occ_list;
 
@@ -289,7 +290,7 @@ static void sample_dirs4(const hc_renderer *r, const hc_light *L,
 /* vis_count against the solids of ol alone, 4 samples at a time (k1 - k0
  * a multiple of 4): a sample is blocked when any solid blocks it. */
 static int vis_direct(const hc_renderer *r, const hc_light *L,
-                      const light_aux *a, const float o[3], const occ_list *ol,
+                      const light_aux *a, const float o[3], occ_list *ol,
                       float ca, float sa, int k0, int k1, float tfar) {
   int seen = 0;
   for (int q = k0; q < k1; q += 4) {
@@ -303,8 +304,11 @@ static int vis_direct(const hc_renderer *r, const hc_light *L,
         d[c][i] = di[c];
     }
     int hit = 0;
-    for (int b = 0; b < ol->n && hit != 15; b++)
+    for (int b = 0; b < ol->n && hit != 15; b++) {
+      if (b == ol->ready) /* most points stop at the first solid */
+        hc_occ_origin_init(&ol->q[ol->ready++], ol->p[b], o);
       hit |= hc_occ_test4(&ol->q[b], d, 0, tfar);
+    }
     seen += 4 - ((hit & 1) + ((hit >> 1) & 1) + ((hit >> 2) & 1) + (hit >> 3));
   }
   return seen;
@@ -316,8 +320,8 @@ static int vis_direct(const hc_renderer *r, const hc_light *L,
  * Embree's callbacks run, without the traversal. */
 static int vis_count(const hc_renderer *r, const hc_light *L,
                      const light_aux *a, const float o[3],
-                     const hc_rt_scene *sc, const occ_list *ol, float ca,
-                     float sa, int k0, int k1) {
+                     const hc_rt_scene *sc, occ_list *ol, float ca, float sa,
+                     int k0, int k1) {
   _Alignas(64) struct RTCRay16 ray;
   _Alignas(64) int valid[16] = {0};
   float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
@@ -361,9 +365,9 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
                       uint64_t ph) {
   float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
   occ_list ol;
-  ol.n = 0;
+  ol.n = ol.ready = 0;
   for (uint64_t m = sc ? 0 : who; m; m &= m - 1)
-    hc_occ_origin_init(&ol.q[ol.n++], &prims[__builtin_ctzll(m)], o);
+    ol.p[ol.n++] = &prims[__builtin_ctzll(m)];
   int seen = vis_count(r, L, a, o, sc, &ol, ca, sa, 0, 4);
   if (seen == 0 || seen == 4)
     return (float)seen / 4;
@@ -375,21 +379,19 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
  * every x, NaN included, up to the sign of a zero. */
 static inline float pos0(float x) { return x > 0 ? x : 0; }
 
-/* Irradiance from light L at p with normal n (without visibility). */
-static void light_irr(const hc_light *L, const float p[3], const float n[3],
-                      float out[3]) {
-  float k;
-  if (L->directional) {
-    k = pos0(n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
-  } else {
-    float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
-    float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
-    float cr = pos0((n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
-    float ce = pos0(w[2] / d); /* the lamp faces down */
-    k = cr * ce / d2;
-  }
-  for (int i = 0; i < 3; i++)
-    out[i] = L->rgb[i] * k;
+/* Irradiance from light L at p with normal n (without visibility):
+ * L->rgb times this factor. The callers multiply, so the three values
+ * stay in registers (read back from memory right after their stores,
+ * they waited on them). */
+static inline float light_k(const hc_light *L, const float p[3],
+                            const float n[3]) {
+  if (L->directional)
+    return pos0(n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
+  float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
+  float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
+  float cr = pos0((n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
+  float ce = pos0(w[2] / d); /* the lamp faces down */
+  return cr * ce / d2;
 }
 
 typedef struct shade_ctx {
@@ -431,8 +433,8 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
     irr[k] = c->lt->ambient[k] * amb;
   for (int l = 0; l < c->lt->n; l++) {
     const hc_light *L = &c->lt->l[l];
-    float e[3], vis = 1;
-    light_irr(L, p, n, e);
+    float kl = light_k(L, p, n), vis = 1;
+    float e[3] = {L->rgb[0] * kl, L->rgb[1] * kl, L->rgb[2] * kl};
     if (e[0] + e[1] + e[2] <= 0)
       continue;
     int floor = r->surf[i] == HC_SURF_FLOOR, cls = h ? h->cls[l] : 0;
@@ -478,7 +480,7 @@ static void run_points(const hc_renderer *r, size_t i0, int nl, v4f p[3],
     p[q] = r->org[q] + t * d[q];
 }
 
-/* light_irr's factor k (irradiance = rgb k) per lane. */
+/* light_k per lane. */
 static void light_k4(const hc_light *L, const v4f p[3], const v4f n[3],
                      v4f *k) {
   if (L->directional) {
@@ -564,8 +566,8 @@ static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
   }
   for (int l = 0; l < lt->n; l++) {
     const hc_light *L = &lt->l[l];
-    float e[3], w[3];
-    light_irr(L, p, n, e);
+    float kl = light_k(L, p, n), w[3];
+    float e[3] = {L->rgb[0] * kl, L->rgb[1] * kl, L->rgb[2] * kl};
     if (e[0] + e[1] + e[2] <= 0)
       continue;
     for (int k = 0; k < 3; k++)
