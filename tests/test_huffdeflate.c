@@ -60,6 +60,87 @@ static void test_length_limit(void **state) {
   }
 }
 
+/* The construction as it was built with an insertion sort of the used
+ * symbols by count, then symbol (the order the tie-breaking, and so the
+ * coded bytes, depend on), with the same halving loop. */
+static int ref_build(const uint64_t *w0, int n, uint8_t *len) {
+  int leaf[288], m = 0, parent[2 * 288] = {0}, depth[2 * 288], longest = 0;
+  uint64_t w[2 * 288];
+  for (int s = 0; s < n; s++) {
+    len[s] = 0;
+    if (w0[s])
+      leaf[m++] = s;
+  }
+  for (int i = 1; i < m; i++)
+    for (int j = i; j > 0 && w0[leaf[j - 1]] > w0[leaf[j]]; j--) {
+      int t = leaf[j];
+      leaf[j] = leaf[j - 1];
+      leaf[j - 1] = t;
+    }
+  if (m <= 1) {
+    if (m == 1)
+      len[leaf[0]] = 1;
+    return m;
+  }
+  for (int k = 0; k < m; k++)
+    w[k] = w0[leaf[k]];
+  for (int k = m, i = 0, j = m; k < 2 * m - 1; k++) {
+    int pick[2];
+    for (int q = 0; q < 2; q++)
+      pick[q] = i < m && (j >= k || w[i] <= w[j]) ? i++ : j++;
+    w[k] = w[pick[0]] + w[pick[1]];
+    parent[pick[0]] = parent[pick[1]] = k;
+  }
+  depth[2 * m - 2] = 0;
+  for (int k = 2 * m - 3; k >= 0; k--)
+    depth[k] = depth[parent[k]] + 1;
+  for (int k = 0; k < m; k++) {
+    len[leaf[k]] = (uint8_t)depth[k];
+    longest = depth[k] > longest ? depth[k] : longest;
+  }
+  return longest;
+}
+
+static void ref_code_lengths(const uint32_t *freq, int n, int max,
+                             uint8_t *len) {
+  uint64_t w[288];
+  int changed = 1;
+  for (int s = 0; s < n; s++)
+    w[s] = freq[s];
+  while (ref_build(w, n, len) > max && changed) {
+    changed = 0;
+    for (int s = 0; s < n; s++) {
+      uint64_t h = (w[s] + 1) / 2;
+      changed |= h != w[s];
+      w[s] = h;
+    }
+  }
+}
+
+/* The code lengths as the insertion-sort construction gave them, on
+ * random counts with many ties, unused symbols and skewed (noise-like)
+ * tables that need the length limit. */
+static void test_lengths_as_before(void **state) {
+  (void)state;
+  uint32_t x = 12345, f[288];
+  uint8_t got[288], want[288];
+  const int ns[3] = {19, 257, 288};
+  for (int it = 0; it < 600; it++) {
+    int n = ns[it % 3], max = it % 5 == 0 ? 7 : 15, kind = it / 3 % 4;
+    for (int s = 0; s < n; s++) {
+      x = x * 1664525u + 1013904223u;
+      uint32_t r = x >> 8;
+      f[s] = kind == 0   ? r % 4                        /* ties and zeros */
+             : kind == 1 ? r % 100000                   /* mostly distinct */
+             : kind == 2 ? (r % 3 ? 1u << (r % 18) : 0) /* powers: ties */
+                         : 200000u >> (s % 64 < 18 ? s % 64 : 18);
+    }
+    hc_huff_code_lengths(f, n, max, got);
+    ref_code_lengths(f, n, max, want);
+    assert_memory_equal(got, want, (size_t)n);
+  }
+}
+
 /* Compresses with the literals-only coder, or with rle the runs-only one,
  * into exactly the bound (64 guard bytes behind it must stay as they
  * were) and inflates with libdeflate; returns the size. */
@@ -283,6 +364,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_lengths_by_hand),
       cmocka_unit_test(test_length_limit),
+      cmocka_unit_test(test_lengths_as_before),
       cmocka_unit_test(test_round_trips),
       cmocka_unit_test(test_rle_round_trips),
       cmocka_unit_test(test_rle_size_by_hand),
