@@ -45,6 +45,13 @@ $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(CFLAGS) -c $< -o $@
 
+# The renderer's per-pixel code stores points and colours as three floats
+# and reads them back at once; GCC's pairing of such accesses (SLP) reads
+# two stored floats as one, which waits for both stores to retire. Its
+# vector code is written out by hand (lanes.h), so nothing is lost: the
+# per-camera cache loop takes 7-10 % fewer samples without it.
+$(BUILD)/obj/src/synth/render.o: CFLAGS += -fno-tree-slp-vectorize
+
 $(BUILD)/obj/%.o: %.cpp
 	@mkdir -p $(dir $@)
 	$(CXX) $(CXXFLAGS) -c $< -o $@
