@@ -1543,23 +1543,25 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
   unsigned lit = 0; /* lanes whose colour col holds, to count */
   for (int s = 0; s < S && any; s++)
     actor_occ(j, hit[s], i0, nl, s, aw[s]);
+  /* the cached counts for every lane, in whole blocks (lane by lane, the
+   * 12-byte copies held up the noise's wider reads); the lanes with a
+   * colour of their own replace theirs. No cache: every lane has one. */
+  if (r->base) {
+    memcpy(dn, r->dn + 3 * i0, 3 * (size_t)nl * sizeof(float));
+    memcpy(sig, r->sig + 3 * i0, 3 * (size_t)nl * sizeof(float));
+  }
   for (int k = 0; k < nl; k++) {
     size_t i = i0 + (size_t)k;
     int bg = 1, have = 0;
     vis_hint h0;
+    float acc[3];
     for (int s = 0; s < S && any; s++)
       bg &= hit[s][k].prim < 0;
-    if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
-      /* untouched by the actors: the cached colour's counts */
-      memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
-      memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
-    } else {
-      float acc[3];
-      if (lane_colour(j, hit, aw, k, i, acc, &h0, &have)) {
-        /* the cached colour: its cached counts (the same values) */
-        memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
-        memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
-      } else if (nl == 16 && !r->scalar) { /* counted below, 16 a step */
+    /* untouched by the actors, or the cached colour itself (the same
+     * values): the cached counts */
+    int cached = bg && !shade && r->surf[i] != HC_SURF_SKY;
+    if (!cached && !lane_colour(j, hit, aw, k, i, acc, &h0, &have)) {
+      if (nl == 16 && !r->scalar) { /* counted below, 16 a step */
         memcpy(col + 3 * k, acc, sizeof acc);
         lit |= 1u << k;
       } else {
