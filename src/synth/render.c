@@ -730,18 +730,30 @@ static uint32_t noise_key32(uint64_t key) {
   return (uint32_t)(key ^ (key >> 32));
 }
 
-/* sensor_run16 of the cached counts from pixel i0; with AVX2 the spread
- * comes from the counts (r->dn holds the cached colour for this sensor,
- * r->sig its sensor_sigma) instead of from memory. */
-static void sensor_run16_cached(const hc_renderer *r, const hc_sensor *s,
-                                size_t i0, uint32_t key, uint8_t *px) {
+/* 1 when sensor_run16_counts works the spread out from the counts. */
+static int spread_from_counts(const hc_renderer *r) {
 #ifdef HC_HAVE_AVX2
-  if (r->avx2 && !r->scalar) {
-    sensor_run16_avx2(r->lut32, r->dn + 3 * i0, NULL, s->noise, key, i0, px);
+  return r->avx2 && !r->scalar;
+#else
+  (void)r;
+  return 0;
+#endif
+}
+
+/* sensor_run16 of 16 pixels' counts dn whose spreads are their
+ * sensor_sigma (the cached ones, and every lane counts16 or
+ * sensor_counts fills): with AVX2 the spread comes from the counts (the
+ * same operations) instead of from sig, which is then not read. */
+static void sensor_run16_counts(const hc_renderer *r, const hc_sensor *s,
+                                const float *dn, const float *sig, uint32_t key,
+                                size_t i0, uint8_t *px) {
+#ifdef HC_HAVE_AVX2
+  if (spread_from_counts(r)) {
+    sensor_run16_avx2(r->lut32, dn, NULL, s->noise, key, i0, px);
     return;
   }
 #endif
-  sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, key, i0, px);
+  sensor_run16(r, dn, sig, key, i0, px);
 }
 
 /* Counts and noise spread of colour c at pixel i (after vignetting). */
@@ -1518,16 +1530,18 @@ static void quick_labels(const frame_job *j, size_t i0, uint8_t *g, int label) {
     g[k] = (uint8_t)bg_label(j, i0 + (size_t)k, NULL);
 }
 
-/* sensor_counts16 of the lanes in lit of a full run from pixel i0. */
+/* sensor_counts16 of the lanes in lit of a full run from pixel i0 (sig
+ * NULL: the counts alone). */
 static void counts16(const hc_renderer *r, const hc_sensor *s, size_t i0,
                      const float col[48], unsigned lit, float dn[48],
-                     float sig[48]) {
+                     float *sig) {
   float d[48], e[48];
   sensor_counts16(r, s, i0, col, d, e);
   for (; lit; lit &= lit - 1) {
     int k = __builtin_ctz(lit);
     memcpy(dn + 3 * k, d + 3 * k, 3 * sizeof(float));
-    memcpy(sig + 3 * k, e + 3 * k, 3 * sizeof(float));
+    if (sig)
+      memcpy(sig + 3 * k, e + 3 * k, 3 * sizeof(float));
   }
 }
 
@@ -1545,11 +1559,13 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
     actor_occ(j, hit[s], i0, nl, s, aw[s]);
   /* the cached counts for every lane, in whole blocks (lane by lane, the
    * 12-byte copies held up the noise's wider reads); the lanes with a
-   * colour of their own replace theirs. No cache: every lane has one. */
-  if (r->base) {
+   * colour of their own replace theirs. No cache: every lane has one.
+   * The spreads only where the noise reads them. */
+  int own_sig = nl < 16 || !spread_from_counts(r);
+  if (r->base)
     memcpy(dn, r->dn + 3 * i0, 3 * (size_t)nl * sizeof(float));
+  if (r->base && own_sig)
     memcpy(sig, r->sig + 3 * i0, 3 * (size_t)nl * sizeof(float));
-  }
   for (int k = 0; k < nl; k++) {
     size_t i = i0 + (size_t)k;
     int bg = 1, have = 0;
@@ -1578,10 +1594,10 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
                                : HC_BG));
   }
   if (lit)
-    counts16(r, j->sen, i0, col, lit, dn, sig);
+    counts16(r, j->sen, i0, col, lit, dn, own_sig ? sig : NULL);
   uint8_t *px = hc_image_px(j->rgb, x0, y);
   if (nl == 16)
-    sensor_run16(r, dn, sig, j->key, i0, px);
+    sensor_run16_counts(r, j->sen, dn, sig, j->key, i0, px);
   for (int k = 0; k < nl && nl < 16; k++)
     sensor_out(r, dn + 3 * k, sig + 3 * k, j->key, i0 + (size_t)k, px + 3 * k);
 }
@@ -1603,7 +1619,8 @@ static void frame_row(void *arg, int y) {
     int label = j->gt && (same ? shade : chunk_shadowed(j, ch, j->gt_scene));
     int quick = !any && !shade && nl == 16 && !ch->sky;
     if (quick) { /* the whole run untouched: its counts, 16 at a time */
-      sensor_run16_cached(r, j->sen, i0, j->key, hc_image_px(j->rgb, x0, y));
+      sensor_run16_counts(r, j->sen, r->dn + 3 * i0, r->sig + 3 * i0, j->key,
+                          i0, hc_image_px(j->rgb, x0, y));
       if (j->gt)
         quick_labels(j, i0, hc_image_px(j->gt, x0, y), label);
       continue;
