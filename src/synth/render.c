@@ -41,7 +41,8 @@ struct hc_renderer {
   hc_aabb sbox[HC_MAX_STATIC];
   hc_lighting base_light;
   float disk[HC_SHADOW_SAMPLES][2];
-  double disk_r; /* largest radius of the pattern (0.75) */
+  float dord[2][HC_SHADOW_SAMPLES]; /* disk's x and y in sample_order */
+  double disk_r;                    /* largest radius of the pattern (0.75) */
   uint8_t lut[4096];
   int avx2;   /* the sensor runs may use AVX2 */
   int scalar; /* tests: the scalar code wherever lanes stand in for it */
@@ -259,7 +260,8 @@ static void sample_dir(const hc_renderer *r, const hc_light *L,
 /* The solids that alone can block a sample ray (floorgrid.h), with
  * their terms for one origin. */
 typedef struct occ_list {
-  int n;
+  int n, ready; /* q[0..ready) set up: a solid's terms when first tested */
+  const hc_prim *p[64];
   hc_occ_origin q[64];
 } occ_list;
 
@@ -268,23 +270,45 @@ typedef struct occ_list {
 static const int sample_order[HC_SHADOW_SAMPLES] = {
     4, 13, 2, 11, 0, 1, 3, 5, 6, 7, 8, 9, 10, 12, 14, 15};
 
+/* sample_dir of samples q..q+3 of the adaptive order, in lanes: the
+ * same operations per lane (the disk lies in dord in that order). */
+static void sample_dirs4(const hc_renderer *r, const hc_light *L,
+                         const light_aux *a, const float o[3], int q, float ca,
+                         float sa, float d[3][4]) {
+  v4f x, y, dv[3], zero = {0, 0, 0, 0};
+  memcpy(&x, r->dord[0] + q, sizeof x);
+  memcpy(&y, r->dord[1] + q, sizeof y);
+  v4f u = ca * x - sa * y, v = sa * x + ca * y;
+  for (int i = 0; i < 3; i++)
+    dv[i] =
+        L->directional
+            ? L->pos[i] + a->tanr * (u * a->e1[i] + v * a->e2[i])
+            : L->pos[i] + L->radius * (i == 0 ? u : (i == 1 ? v : zero)) - o[i];
+  memcpy(d, dv, sizeof dv);
+}
+
 /* vis_count against the solids of ol alone, 4 samples at a time (k1 - k0
  * a multiple of 4): a sample is blocked when any solid blocks it. */
 static int vis_direct(const hc_renderer *r, const hc_light *L,
-                      const light_aux *a, const float o[3], const occ_list *ol,
+                      const light_aux *a, const float o[3], occ_list *ol,
                       float ca, float sa, int k0, int k1, float tfar) {
   int seen = 0;
   for (int q = k0; q < k1; q += 4) {
     float d[3][4];
-    for (int i = 0; i < 4; i++) {
+    if (!r->scalar)
+      sample_dirs4(r, L, a, o, q, ca, sa, d);
+    for (int i = 0; i < 4 && r->scalar; i++) {
       float di[3];
       sample_dir(r, L, a, o, sample_order[q + i], ca, sa, di);
       for (int c = 0; c < 3; c++)
         d[c][i] = di[c];
     }
     int hit = 0;
-    for (int b = 0; b < ol->n && hit != 15; b++)
+    for (int b = 0; b < ol->n && hit != 15; b++) {
+      if (b == ol->ready) /* most points stop at the first solid */
+        hc_occ_origin_init(&ol->q[ol->ready++], ol->p[b], o);
       hit |= hc_occ_test4(&ol->q[b], d, 0, tfar);
+    }
     seen += 4 - ((hit & 1) + ((hit >> 1) & 1) + ((hit >> 2) & 1) + (hit >> 3));
   }
   return seen;
@@ -296,8 +320,8 @@ static int vis_direct(const hc_renderer *r, const hc_light *L,
  * Embree's callbacks run, without the traversal. */
 static int vis_count(const hc_renderer *r, const hc_light *L,
                      const light_aux *a, const float o[3],
-                     const hc_rt_scene *sc, const occ_list *ol, float ca,
-                     float sa, int k0, int k1) {
+                     const hc_rt_scene *sc, occ_list *ol, float ca, float sa,
+                     int k0, int k1) {
   _Alignas(64) struct RTCRay16 ray;
   _Alignas(64) int valid[16] = {0};
   float tfar = L->directional ? INFINITY : 1.0f - 1e-4f;
@@ -341,9 +365,9 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
                       uint64_t ph) {
   float ang = 6.2831853f * hc_unit(ph), ca = cosf(ang), sa = sinf(ang);
   occ_list ol;
-  ol.n = 0;
+  ol.n = ol.ready = 0;
   for (uint64_t m = sc ? 0 : who; m; m &= m - 1)
-    hc_occ_origin_init(&ol.q[ol.n++], &prims[__builtin_ctzll(m)], o);
+    ol.p[ol.n++] = &prims[__builtin_ctzll(m)];
   int seen = vis_count(r, L, a, o, sc, &ol, ca, sa, 0, 4);
   if (seen == 0 || seen == 4)
     return (float)seen / 4;
@@ -355,21 +379,19 @@ static float soft_vis(const hc_renderer *r, const hc_light *L,
  * every x, NaN included, up to the sign of a zero. */
 static inline float pos0(float x) { return x > 0 ? x : 0; }
 
-/* Irradiance from light L at p with normal n (without visibility). */
-static void light_irr(const hc_light *L, const float p[3], const float n[3],
-                      float out[3]) {
-  float k;
-  if (L->directional) {
-    k = pos0(n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
-  } else {
-    float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
-    float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
-    float cr = pos0((n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
-    float ce = pos0(w[2] / d); /* the lamp faces down */
-    k = cr * ce / d2;
-  }
-  for (int i = 0; i < 3; i++)
-    out[i] = L->rgb[i] * k;
+/* Irradiance from light L at p with normal n (without visibility):
+ * L->rgb times this factor. The callers multiply, so the three values
+ * stay in registers (read back from memory right after their stores,
+ * they waited on them). */
+static inline float light_k(const hc_light *L, const float p[3],
+                            const float n[3]) {
+  if (L->directional)
+    return pos0(n[0] * L->pos[0] + n[1] * L->pos[1] + n[2] * L->pos[2]);
+  float w[3] = {L->pos[0] - p[0], L->pos[1] - p[1], L->pos[2] - p[2]};
+  float d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2], d = sqrtf(d2);
+  float cr = pos0((n[0] * w[0] + n[1] * w[1] + n[2] * w[2]) / d);
+  float ce = pos0(w[2] / d); /* the lamp faces down */
+  return cr * ce / d2;
 }
 
 typedef struct shade_ctx {
@@ -411,8 +433,8 @@ static void bg_shade(const hc_renderer *r, const shade_ctx *c, size_t i,
     irr[k] = c->lt->ambient[k] * amb;
   for (int l = 0; l < c->lt->n; l++) {
     const hc_light *L = &c->lt->l[l];
-    float e[3], vis = 1;
-    light_irr(L, p, n, e);
+    float kl = light_k(L, p, n), vis = 1;
+    float e[3] = {L->rgb[0] * kl, L->rgb[1] * kl, L->rgb[2] * kl};
     if (e[0] + e[1] + e[2] <= 0)
       continue;
     int floor = r->surf[i] == HC_SURF_FLOOR, cls = h ? h->cls[l] : 0;
@@ -458,7 +480,7 @@ static void run_points(const hc_renderer *r, size_t i0, int nl, v4f p[3],
     p[q] = r->org[q] + t * d[q];
 }
 
-/* light_irr's factor k (irradiance = rgb k) per lane. */
+/* light_k per lane. */
 static void light_k4(const hc_light *L, const v4f p[3], const v4f n[3],
                      v4f *k) {
   if (L->directional) {
@@ -544,8 +566,8 @@ static void actor_shade(const hc_lighting *lt, const hc_rt_scene *sc,
   }
   for (int l = 0; l < lt->n; l++) {
     const hc_light *L = &lt->l[l];
-    float e[3], w[3];
-    light_irr(L, p, n, e);
+    float kl = light_k(L, p, n), w[3];
+    float e[3] = {L->rgb[0] * kl, L->rgb[1] * kl, L->rgb[2] * kl};
     if (e[0] + e[1] + e[2] <= 0)
       continue;
     for (int k = 0; k < 3; k++)
@@ -708,18 +730,30 @@ static uint32_t noise_key32(uint64_t key) {
   return (uint32_t)(key ^ (key >> 32));
 }
 
-/* sensor_run16 of the cached counts from pixel i0; with AVX2 the spread
- * comes from the counts (r->dn holds the cached colour for this sensor,
- * r->sig its sensor_sigma) instead of from memory. */
-static void sensor_run16_cached(const hc_renderer *r, const hc_sensor *s,
-                                size_t i0, uint32_t key, uint8_t *px) {
+/* 1 when sensor_run16_counts works the spread out from the counts. */
+static int spread_from_counts(const hc_renderer *r) {
 #ifdef HC_HAVE_AVX2
-  if (r->avx2 && !r->scalar) {
-    sensor_run16_avx2(r->lut32, r->dn + 3 * i0, NULL, s->noise, key, i0, px);
+  return r->avx2 && !r->scalar;
+#else
+  (void)r;
+  return 0;
+#endif
+}
+
+/* sensor_run16 of 16 pixels' counts dn whose spreads are their
+ * sensor_sigma (the cached ones, and every lane counts16 or
+ * sensor_counts fills): with AVX2 the spread comes from the counts (the
+ * same operations) instead of from sig, which is then not read. */
+static void sensor_run16_counts(const hc_renderer *r, const hc_sensor *s,
+                                const float *dn, const float *sig, uint32_t key,
+                                size_t i0, uint8_t *px) {
+#ifdef HC_HAVE_AVX2
+  if (spread_from_counts(r)) {
+    sensor_run16_avx2(r->lut32, dn, NULL, s->noise, key, i0, px);
     return;
   }
 #endif
-  sensor_run16(r, r->dn + 3 * i0, r->sig + 3 * i0, key, i0, px);
+  sensor_run16(r, dn, sig, key, i0, px);
 }
 
 /* Counts and noise spread of colour c at pixel i (after vignetting). */
@@ -1080,6 +1114,9 @@ hc_status hc_renderer_new(hc_renderer **out, hc_rt *rt, const hc_world *w,
   r->threads = threads < 1 ? 1 : threads;
   r->base_light = *light;
   disk_pattern(r->disk);
+  for (int q = 0; q < HC_SHADOW_SAMPLES; q++)
+    for (int c = 0; c < 2; c++)
+      r->dord[c][q] = r->disk[sample_order[q]][c];
   for (int k = 0; k < HC_SHADOW_SAMPLES; k++)
     r->disk_r = fmax(r->disk_r, hypot(r->disk[k][0], r->disk[k][1]));
   make_lut(r->lut);
@@ -1372,7 +1409,8 @@ static void reach_hit4(const frame_job *j, size_t i0, int *cand) {
 }
 
 /* Primary rays of one run: which may reach a moving solid, then the
- * packets. Returns 0 when none can. */
+ * packets. Returns 0 when none can; hit is then left as it was (most
+ * such runs never read it: no_hits fills it for those that do). */
 static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
                        int nl, lane_hit hit[][16]) {
   const hc_renderer *r = j->r;
@@ -1380,22 +1418,26 @@ static int run_primary(const frame_job *j, const chunk_info *ch, size_t i0,
   for (int sc = 0; sc < j->ns && !near; sc++)
     for (int b = 0; b < j->occ_dyn[sc].nb && !near; b++)
       near = chunk_sees(ch, &j->bview[sc][b]);
-  int k4 = near && !r->scalar ? nl / 4 * 4 : 0; /* 4 lanes, then the tail */
+  if (!near)
+    return 0;
+  int k4 = !r->scalar ? nl / 4 * 4 : 0; /* 4 lanes, then the tail */
   for (int k = 0; k < k4; k += 4)
     reach_hit4(j, i0 + (size_t)k, cand + k);
-  for (int k = k4; k < nl && near; k++)
+  for (int k = k4; k < nl; k++)
     cand[k] = hc_aabb_hit(&j->reach, r->org, r->dir + 3 * (i0 + k), 0,
                           r->bgt[i0 + k]);
   for (int k = 0; k < nl; k++)
     any |= cand[k];
-  for (int sc = 0; sc < j->ns; sc++) {
-    if (any)
-      trace_primary(j, sc, i0, nl, cand, hit[sc]);
-    else
-      for (int k = 0; k < nl; k++)
-        hit[sc][k].prim = -1;
-  }
+  for (int sc = 0; sc < j->ns && any; sc++)
+    trace_primary(j, sc, i0, nl, cand, hit[sc]);
   return any;
+}
+
+/* The hits of a run no primary ray of which can meet a moving solid. */
+static void no_hits(const frame_job *j, int nl, lane_hit hit[][16]) {
+  for (int sc = 0; sc < j->ns; sc++)
+    for (int k = 0; k < nl; k++)
+      hit[sc][k].prim = -1;
 }
 
 /* Per light, the solids of scene s that can block the light ray of an
@@ -1488,16 +1530,18 @@ static void quick_labels(const frame_job *j, size_t i0, uint8_t *g, int label) {
     g[k] = (uint8_t)bg_label(j, i0 + (size_t)k, NULL);
 }
 
-/* sensor_counts16 of the lanes in lit of a full run from pixel i0. */
+/* sensor_counts16 of the lanes in lit of a full run from pixel i0 (sig
+ * NULL: the counts alone). */
 static void counts16(const hc_renderer *r, const hc_sensor *s, size_t i0,
                      const float col[48], unsigned lit, float dn[48],
-                     float sig[48]) {
+                     float *sig) {
   float d[48], e[48];
   sensor_counts16(r, s, i0, col, d, e);
   for (; lit; lit &= lit - 1) {
     int k = __builtin_ctz(lit);
     memcpy(dn + 3 * k, d + 3 * k, 3 * sizeof(float));
-    memcpy(sig + 3 * k, e + 3 * k, 3 * sizeof(float));
+    if (sig)
+      memcpy(sig + 3 * k, e + 3 * k, 3 * sizeof(float));
   }
 }
 
@@ -1513,23 +1557,27 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
   unsigned lit = 0; /* lanes whose colour col holds, to count */
   for (int s = 0; s < S && any; s++)
     actor_occ(j, hit[s], i0, nl, s, aw[s]);
+  /* the cached counts for every lane, in whole blocks (lane by lane, the
+   * 12-byte copies held up the noise's wider reads); the lanes with a
+   * colour of their own replace theirs. No cache: every lane has one.
+   * The spreads only where the noise reads them. */
+  int own_sig = nl < 16 || !spread_from_counts(r);
+  if (r->base)
+    memcpy(dn, r->dn + 3 * i0, 3 * (size_t)nl * sizeof(float));
+  if (r->base && own_sig)
+    memcpy(sig, r->sig + 3 * i0, 3 * (size_t)nl * sizeof(float));
   for (int k = 0; k < nl; k++) {
     size_t i = i0 + (size_t)k;
     int bg = 1, have = 0;
     vis_hint h0;
+    float acc[3];
     for (int s = 0; s < S && any; s++)
       bg &= hit[s][k].prim < 0;
-    if (bg && !shade && r->surf[i] != HC_SURF_SKY) {
-      /* untouched by the actors: the cached colour's counts */
-      memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
-      memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
-    } else {
-      float acc[3];
-      if (lane_colour(j, hit, aw, k, i, acc, &h0, &have)) {
-        /* the cached colour: its cached counts (the same values) */
-        memcpy(dn + 3 * k, r->dn + 3 * i, 3 * sizeof(float));
-        memcpy(sig + 3 * k, r->sig + 3 * i, 3 * sizeof(float));
-      } else if (nl == 16 && !r->scalar) { /* counted below, 16 a step */
+    /* untouched by the actors, or the cached colour itself (the same
+     * values): the cached counts */
+    int cached = bg && !shade && r->surf[i] != HC_SURF_SKY;
+    if (!cached && !lane_colour(j, hit, aw, k, i, acc, &h0, &have)) {
+      if (nl == 16 && !r->scalar) { /* counted below, 16 a step */
         memcpy(col + 3 * k, acc, sizeof acc);
         lit |= 1u << k;
       } else {
@@ -1546,10 +1594,10 @@ static void run_lanes(const frame_job *j, const lane_hit hit[][16], int any,
                                : HC_BG));
   }
   if (lit)
-    counts16(r, j->sen, i0, col, lit, dn, sig);
+    counts16(r, j->sen, i0, col, lit, dn, own_sig ? sig : NULL);
   uint8_t *px = hc_image_px(j->rgb, x0, y);
   if (nl == 16)
-    sensor_run16(r, dn, sig, j->key, i0, px);
+    sensor_run16_counts(r, j->sen, dn, sig, j->key, i0, px);
   for (int k = 0; k < nl && nl < 16; k++)
     sensor_out(r, dn + 3 * k, sig + 3 * k, j->key, i0 + (size_t)k, px + 3 * k);
 }
@@ -1571,11 +1619,14 @@ static void frame_row(void *arg, int y) {
     int label = j->gt && (same ? shade : chunk_shadowed(j, ch, j->gt_scene));
     int quick = !any && !shade && nl == 16 && !ch->sky;
     if (quick) { /* the whole run untouched: its counts, 16 at a time */
-      sensor_run16_cached(r, j->sen, i0, j->key, hc_image_px(j->rgb, x0, y));
+      sensor_run16_counts(r, j->sen, r->dn + 3 * i0, r->sig + 3 * i0, j->key,
+                          i0, hc_image_px(j->rgb, x0, y));
       if (j->gt)
         quick_labels(j, i0, hc_image_px(j->gt, x0, y), label);
       continue;
     }
+    if (!any)
+      no_hits(j, nl, hit);
     run_lanes(j, hit, any, shade, label, i0, nl, x0, y);
   }
 }
