@@ -36,6 +36,10 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
  * foreground pixel's 5x5 window covers, each row once, in a ring of the
  * last five. */
 
+/* The helpers that take the factor rings: PoCL kept them as calls, the
+ * rings passed through memory, a tenth of green_agf's time. */
+#define GREEN_INLINE __attribute__((always_inline)) inline
+
 #ifdef __ENDIAN_LITTLE__
 #define GREEN_LE 1
 #else
@@ -56,9 +60,9 @@ __kernel void green_bgf(__global const uchar *frame, __global uchar *label,
  * little-endian device: one load of N RGBA words split by shifts, much
  * cheaper here than byte swizzles. */
 #define GREEN_LOAD(N)                                                          \
-  inline void green_load##N(__global const uchar *rgba, size_t row, int xs,    \
-                            int width, float##N *r, float##N *g,               \
-                            float##N *b) {                                     \
+  GREEN_INLINE void green_load##N(__global const uchar *rgba, size_t row,      \
+                                  int xs, int width, float##N *r,              \
+                                  float##N *g, float##N *b) {                  \
     if (GREEN_LE && xs >= 0 && xs + N - 1 < width) {                           \
       uint##N v =                                                              \
           vload##N(0, (__global const uint *)(rgba + (row + xs) * 4));         \
@@ -103,9 +107,9 @@ typedef struct {
 } green_f24;
 
 /* Both factors of those 24 pixels of image row y (already clamped). */
-inline void green_factors24(__global const uchar *rgba, int x0, int y,
-                            int width, int pitch, green_f24 *p1,
-                            green_f24 *p2) {
+GREEN_INLINE void green_factors24(__global const uchar *rgba, int x0, int y,
+                                  int width, int pitch, green_f24 *p1,
+                                  green_f24 *p2) {
   size_t row = (size_t)y * pitch;
   float16 r, g, b;
   float8 r8, g8, b8;
@@ -129,7 +133,8 @@ inline float8 green_hsum5(float16 cs) {
  * from one factor's ring: column sums top to bottom, then green_hsum5, as
  * agf_mean5 in the reference (a column sum is per lane, so hi may take
  * its columns from both parts). */
-inline void green_mean5x16(const green_f24 *w, int i, float8 *lo, float8 *hi) {
+GREEN_INLINE void green_mean5x16(const green_f24 *w, int i, float8 *lo,
+                                 float8 *hi) {
   int a = GREEN_SLOT(i, 0), b = GREEN_SLOT(i, 1), c = GREEN_SLOT(i, 2),
       d = GREEN_SLOT(i, 3), e = GREEN_SLOT(i, 4);
   float16 cs = w[a].a + w[b].a + w[c].a + w[d].a + w[e].a;
@@ -143,10 +148,10 @@ inline void green_mean5x16(const green_f24 *w, int i, float8 *lo, float8 *hi) {
  * or with `cached` from the plate cache's two planes (plane 1 at means,
  * plane 2 at means + plane, indexed like the label; hi only where the
  * work-item has 16 pixels, two). */
-inline void green_plate_means(const green_f24 *b1, const green_f24 *b2,
-                              __global const float *means, size_t plane,
-                              size_t px, int two, int cached, int i,
-                              float8 b[4]) {
+GREEN_INLINE void green_plate_means(const green_f24 *b1, const green_f24 *b2,
+                                    __global const float *means, size_t plane,
+                                    size_t px, int two, int cached, int i,
+                                    float8 b[4]) {
   if (!cached) {
     green_mean5x16(b1, i, &b[0], &b[1]);
     green_mean5x16(b2, i, &b[2], &b[3]);
@@ -160,9 +165,9 @@ inline void green_plate_means(const green_f24 *b1, const green_f24 *b2,
 
 /* Eqs. 3-4 on one row of 16 pixels (lo, hi as green_mean5x16) from the
  * rings of the frame's factors (f1, f2) and the plate's means b. */
-inline void green_agf_row(const green_f24 *f1, const green_f24 *f2,
-                          const float8 b[4], int i, float alpha1, float alpha2,
-                          float t, int8 *lo, int8 *hi) {
+GREEN_INLINE void green_agf_row(const green_f24 *f1, const green_f24 *f2,
+                                const float8 b[4], int i, float alpha1,
+                                float alpha2, float t, int8 *lo, int8 *hi) {
   float8 f1l, f1h, f2l, f2h;
   green_mean5x16(f1, i, &f1l, &f1h);
   green_mean5x16(f2, i, &f2l, &f2h);
