@@ -13,14 +13,23 @@ typedef struct {
   int radius, dilate;
 } morph_op;
 
-static int morph_ops(const hc_morph_params *m, morph_op ops[4]) {
+/* With `merge`, the opening's dilation and the closing's become one
+ * dilation by the sum of the radii: a square of radius a dilated by one of
+ * radius b is the square of radius a + b, and with pixels outside the
+ * image ignored the two steps still reach exactly the pixels of the image
+ * within a + b (the step between two pixels of a rectangle stays in it).
+ * The C reference keeps the four steps, so its test checks the merge. */
+static int morph_ops(const hc_morph_params *m, morph_op ops[4], int merge) {
   int n = 0;
   if (m->open_radius > 0) {
     ops[n++] = (morph_op){m->open_radius, 0};
     ops[n++] = (morph_op){m->open_radius, 1};
   }
   if (m->close_radius > 0) {
-    ops[n++] = (morph_op){m->close_radius, 1};
+    if (merge && n > 0)
+      ops[n - 1].radius += m->close_radius;
+    else
+      ops[n++] = (morph_op){m->close_radius, 1};
     ops[n++] = (morph_op){m->close_radius, 0};
   }
   return n;
@@ -59,7 +68,7 @@ static void pass_ref(const uint8_t *src, uint8_t *dst, int w, int h, int r,
 hc_status hc_morph_ref(hc_planes *p, const hc_morph_params *m) {
   HC_TRY(check_morph(p, m));
   morph_op ops[4];
-  int nops = morph_ops(m, ops), w = p->width, h = p->height;
+  int nops = morph_ops(m, ops, 0), w = p->width, h = p->height;
   if (nops == 0)
     return HC_OK;
   size_t n = (size_t)w * (size_t)h;
@@ -132,8 +141,9 @@ static hc_status morph_pack(hc_planes *p) {
   return hc_cl_run2d(p->cl, k, (size_t)stride, (size_t)p->height, "morph");
 }
 
-/* The horizontal step shifts bits in from the neighbouring words only. */
-_Static_assert(HC_MORPH_MAX_RADIUS < 64, "radius must stay below 64 bits");
+/* The horizontal step shifts bits in from the neighbouring words only;
+ * a merged dilation has up to twice the largest radius. */
+_Static_assert(2 * HC_MORPH_MAX_RADIUS < 64, "radius must stay below 64 bits");
 
 /* Packs the label once into plane 0, runs every operation on bits in
  * planes 1 and 2 (plane 0 stays the label as it was) and unpacks in the
@@ -142,7 +152,7 @@ _Static_assert(HC_MORPH_MAX_RADIUS < 64, "radius must stay below 64 bits");
 hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
   HC_TRY(check_morph(p, m));
   morph_op ops[4];
-  int nops = morph_ops(m, ops);
+  int nops = morph_ops(m, ops, 1);
   if (nops == 0)
     return HC_OK;
   size_t pw = (size_t)morph_stride(p) * (size_t)p->height;
