@@ -97,13 +97,16 @@ __kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
 /* Foreground: above the frame's robust threshold tb and above the pixel's
  * own spread learned with the plate. Sampled rows take their bins from
  * bgsub_bins, the others compare without the division (hc_bgsub_above);
- * padding lanes stay 0. */
+ * padding lanes stay 0. The block's flag (planes.h, flags_d) says whether
+ * it has a foreground lane, so that green and shadow skip empty blocks
+ * with one load. */
 __kernel void bgsub_label(__global const uchar *frame,
                           __global const uchar *plate,
                           __global const ushort *bins,
                           __global const uchar *spread, __global uchar *label,
-                          int width, int pitch, int step, int tb, float wb,
-                          float dw, int use_spread) {
+                          __global uchar *flags, int width, int height,
+                          int pitch, int step, int tb, float wb, float dw,
+                          int use_spread) {
   int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
   /* An all-zero spread (planes.spread_any 0) is not read. */
@@ -122,6 +125,9 @@ __kernel void bgsub_label(__global const uchar *frame,
     fg = (t < HC_BGSUB_BINS - 1) &
          (num * 512.0f >= convert_float8(t + 1) * den);
   }
-  fg &= hc_lanes_inside(x0, width);
-  *(__global uchar8 *)(label + px) = as_uchar8(convert_char8(fg));
+  uchar8 lab = as_uchar8(convert_char8(fg & hc_lanes_inside(x0, width)));
+  *(__global uchar8 *)(label + px) = lab;
+  /* A block's rows are contiguous (x0 / 8 * height + y): a tile's flags
+   * are one load for the stages that read them. */
+  flags[(size_t)get_global_id(0) * height + y] = as_ulong(lab) != 0;
 }

@@ -201,13 +201,37 @@ inline uint green_fg8(__global const uchar *label, __global const uchar *pass,
   return use_pass ? fg & pass[px / 8] : fg;
 }
 
+/* Bit r set when row y0 + r of the 16 pixels at x0 (8 where `two` is 0)
+ * may hold foreground by the block flags (planes.h: bgsub_label's, one
+ * byte per block of 8 pixels, a block's rows contiguous); every row
+ * without them. Two loads for the 16 rows instead of 32 label words. */
+inline uint green_flag_rows(__global const uchar *flags, int use_flags,
+                            int x0, int y0, int two, int height) {
+  if (!use_flags)
+    return 0xffffu;
+  __global const uchar *f = flags + (size_t)(x0 / HC_PPW) * height + y0;
+  __global const uchar *g = two ? f + height : f;
+#ifdef __ENDIAN_LITTLE__
+  if (y0 + HC_GREEN_ROWS <= height)
+    return (uint)hc_fg_bits16(
+        as_uchar16((vload16(0, f) | vload16(0, g)) != (uchar16)(0)));
+#endif
+  uint rows = 0;
+  for (int r = 0; r < HC_GREEN_ROWS && y0 + r < height; r++)
+    rows |= (uint)((f[r] | g[r]) != 0) << r;
+  return rows;
+}
+
 /* Bit r set when row y0 + r of the 16 pixels at x0 (8 where the row ends
- * first, `two` = 0) has a pixel for green_fg8. */
+ * first, `two` = 0) has a pixel for green_fg8; only rows in `rows` (from
+ * green_flag_rows) can. */
 inline uint green_fg_rows(__global const uchar *label,
                           __global const uchar *pass, int use_pass, int x0,
-                          int y0, int two, int height, int pitch) {
+                          int y0, int two, int height, int pitch, uint rows) {
   uint act = 0;
   for (int r = 0; r < HC_GREEN_ROWS && y0 + r < height; r++) {
+    if (!(rows >> r & 1))
+      continue;
     size_t px = (size_t)(y0 + r) * pitch + x0;
     uint fg = green_fg8(label, pass, use_pass, px);
     if (two)
@@ -222,12 +246,17 @@ inline uint green_fg_rows(__global const uchar *label,
 __kernel void green_agf(__global const uchar *frame,
                         __global const uchar *plate, __global const uchar *pass,
                         __global const float *means, __global uchar *label,
-                        int width, int height, int pitch, float alpha1,
-                        float alpha2, float t, int use_pass) {
+                        __global const uchar *flags, int width, int height,
+                        int pitch, float alpha1, float alpha2, float t,
+                        int use_pass, int use_flags) {
   int x0 = get_global_id(0) * HC_GREEN_COLS;
   int y0 = get_global_id(1) * HC_GREEN_ROWS;
   int two = x0 + 8 < pitch;
-  uint act = green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch);
+  uint rows = green_flag_rows(flags, use_flags, x0, y0, two, height);
+  if (!rows)
+    return;
+  uint act =
+      green_fg_rows(label, pass, use_pass, x0, y0, two, height, pitch, rows);
   /* Most pixels are background after subtraction, or cannot be green
    * screen by their plate alone: skip their windows. */
   if (!act)

@@ -196,12 +196,26 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
   if (!any(ok))                                                                \
     return;
 
+/* The block flags (planes.h: bgsub_label's, one byte per block of 8
+ * pixels, a block's rows contiguous) and whether they hold for this
+ * label; every kernel takes them after SHADOW_DECIDE_ARGS. */
+#define SHADOW_FLAG_ARGS __global const uchar *flags, int use_flags
+
 /* The kernel of one model: its block function on each candidate block of
- * the span it owns. */
+ * the span it owns, blocks without a flag skipped before their label. */
 #define SHADOW_DECIDE_KERNEL(name, block)                                      \
-  __kernel void name(SHADOW_DECIDE_ARGS) {                                     \
+  __kernel void name(SHADOW_DECIDE_ARGS, SHADOW_FLAG_ARGS) {                   \
     int y = get_global_id(1);                                                  \
     int xs = (int)get_global_id(0) * HC_SHADOW_BLOCKS * HC_PPW;                \
+    uint fl = 0xffu;                                                           \
+    if (use_flags) {                                                           \
+      __global const uchar *f = flags + (size_t)(xs / HC_PPW) * height + y;    \
+      fl = 0;                                                                  \
+      for (int i = 0; i < HC_SHADOW_BLOCKS && xs + i * HC_PPW < pitch; i++)    \
+        fl |= (uint)(f[(size_t)i * height] != 0) << i;                         \
+      if (!fl)                                                                 \
+        return;                                                                \
+    }                                                                          \
     size_t ps = (size_t)y * pitch + xs;                                        \
     ulong8 m =                                                                 \
         shadow_span_candidates(label, ground, ps, xs, pitch, inside_ground);   \
@@ -213,7 +227,7 @@ inline ulong8 shadow_span_candidates(__global const uchar *label,
       int x0 = xs + i * HC_PPW;                                                \
       if (x0 >= pitch)                                                         \
         return;                                                                \
-      if (c[i])                                                                \
+      if (c[i] && (fl >> i & 1))                                               \
         block(frame, plate, label, ground, width, height, pitch,               \
               inside_ground, dark, t, x0, y);                                  \
     }                                                                          \
@@ -306,33 +320,58 @@ inline hc_rgb8 shadow_ring_means(const float16 *h0, const float16 *h1, int i) {
   return m;
 }
 
+/* Bit r set when row y0 + r of the 8 pixels at x0 may hold foreground by
+ * the block flags; every row without them. One load for the tile. */
+inline uint shadow_flag_rows(SHADOW_FLAG_ARGS, int x0, int y0, int height) {
+  if (!use_flags)
+    return 0xffu;
+  __global const uchar *f = flags + (size_t)(x0 / HC_PPW) * height + y0;
+#ifdef __ENDIAN_LITTLE__
+  if (y0 + HC_SHADOW_ROWS <= height) /* byte r (0 or 1) to bit r */
+    return (uint)(as_ulong(vload8(0, f)) * 0x0102040810204080UL >> 56);
+#endif
+  uint rows = 0;
+  for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
+    rows |= (uint)(f[r] != 0) << r;
+  return rows;
+}
+
 /* Nonzero unless the tile surely has no foreground pixel in the ground
- * region: shadow_maybe255 on its label rows (and ground rows), one ulong
- * each, so that the many empty tiles cost a few loads. */
+ * region: shadow_maybe255 on its label rows in `rows` (and ground rows),
+ * one ulong each, so that the many empty tiles cost a few loads. */
 inline ulong shadow_tile_maybe(__global const uchar *label,
                                __global const uchar *ground, int x0, int y0,
-                               int height, int pitch, int inside_ground) {
+                               int height, int pitch, int inside_ground,
+                               uint rows) {
   ulong m = 0, g = 0;
   for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
-    m |= shadow_maybe255_word(
-        *(__global const ulong *)(label + (size_t)(y0 + r) * pitch + x0));
+    if (rows >> r & 1)
+      m |= shadow_maybe255_word(
+          *(__global const ulong *)(label + (size_t)(y0 + r) * pitch + x0));
   if (!m || !inside_ground)
     return m;
   for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
-    g |= shadow_maybe255_word(
-        *(__global const ulong *)(ground + (size_t)(y0 + r) * pitch + x0));
+    if (rows >> r & 1)
+      g |= shadow_maybe255_word(
+          *(__global const ulong *)(ground + (size_t)(y0 + r) * pitch + x0));
   return g;
 }
 
-inline void shadow_window_tile(SHADOW_DECIDE_ARGS, int c123) {
+inline void shadow_window_tile(SHADOW_DECIDE_ARGS, SHADOW_FLAG_ARGS,
+                               int c123) {
   int x0 = (int)get_global_id(0) * HC_PPW;
   int y0 = (int)get_global_id(1) * HC_SHADOW_ROWS;
-  if (!shadow_tile_maybe(label, ground, x0, y0, height, pitch, inside_ground))
+  uint rows = shadow_flag_rows(flags, use_flags, x0, y0, height);
+  if (!rows || !shadow_tile_maybe(label, ground, x0, y0, height, pitch,
+                                  inside_ground, rows))
     return;
   uint ok[HC_SHADOW_ROWS], act = 0;
   for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++) {
-    ok[r] = shadow_tile_row_ok(frame, plate, label, ground, width, height,
-                               pitch, inside_ground, dark, t, x0, y0 + r, c123);
+    ok[r] = rows >> r & 1
+                ? shadow_tile_row_ok(frame, plate, label, ground, width,
+                                     height, pitch, inside_ground, dark, t, x0,
+                                     y0 + r, c123)
+                : 0u;
     act |= (uint)(ok[r] != 0) << r;
   }
   if (!act)
@@ -356,15 +395,15 @@ inline void shadow_window_tile(SHADOW_DECIDE_ARGS, int c123) {
 }
 
 /* Eq. 7 on 5x5 mean factors, which must lie in [ratio_lo, ratio_hi). */
-__kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS) {
+__kernel void shadow_rgb_decide(SHADOW_DECIDE_ARGS, SHADOW_FLAG_ARGS) {
   shadow_window_tile(frame, plate, label, ground, width, height, pitch,
-                     inside_ground, dark, t, 0);
+                     inside_ground, dark, t, flags, use_flags, 0);
 }
 
 /* Eq. 10 on 5x5 mean differences, eq. 9 on the pixel itself. */
-__kernel void shadow_c123_decide(SHADOW_DECIDE_ARGS) {
+__kernel void shadow_c123_decide(SHADOW_DECIDE_ARGS, SHADOW_FLAG_ARGS) {
   shadow_window_tile(frame, plate, label, ground, width, height, pitch,
-                     inside_ground, dark, t, 1);
+                     inside_ground, dark, t, flags, use_flags, 1);
 }
 
 /* ---- edge band (src/seg/shadow.c, band_line) ----

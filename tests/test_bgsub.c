@@ -343,6 +343,20 @@ static void test_step8_sampling(void **state) {
 /* Both paths on one generated size: a noisy gradient plate, a frame with
  * noise of its own and random blobs, a random per-pixel spread on a third
  * of the pixels; stale scratch. */
+/* The block flags bgsub_cl wrote (over stale scratch bytes) are exactly
+ * those of its label, padding blocks included (never set). */
+static void expect_flags(hc_planes *p) {
+  size_t n = hc_planes_flag_bytes(p);
+  uint8_t *got = malloc(n), *want = malloc(n);
+  assert_true(got && want);
+  assert_true(p->flags_valid);
+  assert_int_equal(hc_cl_read(p->cl, p->flags_d, 0, n, got), HC_OK);
+  tu_label_flags(p, want, 0);
+  assert_memory_equal(got, want, n);
+  free(got);
+  free(want);
+}
+
 static void run_random_case(int w, int h, uint32_t seed) {
   hc_image plate, frame, spread;
   assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
@@ -381,6 +395,8 @@ static void run_random_case(int w, int h, uint32_t seed) {
     assert_int_equal(hc_planes_set_spread(both[i], &spread), HC_OK);
   }
   dirty_scratch(&pc);
+  assert_int_equal(
+      hc_cl_fill(pc.cl, pc.flags_d, 0xee, hc_planes_flag_bytes(&pc)), HC_OK);
   hc_bgsub_params prm = defaults;
   prm.min_threshold = 0.0f; /* threshold from the data */
   float tr = -1, tc = -2;
@@ -389,6 +405,7 @@ static void run_random_case(int w, int h, uint32_t seed) {
   assert_int_equal(hc_planes_fetch_label(&pc), HC_OK);
   assert_float_equal(tr, tc, 1e-6f);
   assert_int_equal(tu_mask_diff(&pr.label, &pc.label), 0);
+  expect_flags(&pc);
   hc_planes_release(&pr);
   hc_planes_release(&pc);
   hc_image_release(&plate);

@@ -125,6 +125,14 @@ static void run_green(hc_cl *cl, const hc_image *frame, const hc_image *plate,
     assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
     assert_true(p.plate_cache && p.plate_cache->green_valid);
     assert_int_equal(tu_mask_diff(&first, &p.label), 0);
+    /* With block flags as bgsub_cl leaves them, exact or a superset. */
+    for (int extra = 0; extra < 2; extra++) {
+      assert_int_equal(hc_planes_set_label(&p, label), HC_OK);
+      tu_push_flags(&p, extra);
+      assert_int_equal(hc_green_cl(&p, g), HC_OK);
+      assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+      assert_int_equal(tu_mask_diff(&first, &p.label), 0);
+    }
     hc_image_release(&first);
   } else if (cl) {
     assert_int_equal(hc_green_cl(&p, g), HC_OK);

@@ -749,11 +749,12 @@ static void test_lane_planes_borrow(void **state) {
   assert_int_equal(hc_planes_new_lane(&lane, &owner, sib), HC_OK);
   assert_ptr_equal(lane.plate_d, owner.plate_d);
   assert_ptr_equal(lane.ground.data, owner.ground.data);
-  /* scratch (the floor, at this size) and aux, plus the label unless it
-   * is a view of host memory */
+  /* scratch (the floor, at this size), aux and the block flags, plus the
+   * label unless it is a view of host memory */
   size_t label = lane.label_shared ? 0 : hc_planes_bytes(&lane, 1);
   assert_int_equal(hc_cl_bytes_allocated(sib),
-                   HC_PLANES_SCRATCH_MIN + HC_PLANES_AUX_BYTES + label);
+                   HC_PLANES_SCRATCH_MIN + HC_PLANES_AUX_BYTES +
+                       hc_planes_flag_bytes(&lane) + label);
   assert_int_equal(hc_cl_bytes_allocated(tu_cl()), owner_bytes);
   hc_image plate;
   assert_int_equal(hc_image_new(&plate, W, H, 4), HC_OK);

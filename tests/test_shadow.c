@@ -59,6 +59,18 @@ static void run_path(hc_cl *cl, const scene *sc, const hc_shadow_params *prm,
   if (cl) {
     assert_int_equal(hc_shadow_cl(&p, prm), HC_OK);
     assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+    /* The same with block flags as bgsub_cl leaves them, exact or a
+     * superset. */
+    hc_image first;
+    assert_int_equal(hc_image_copy(&first, &p.label), HC_OK);
+    for (int extra = 0; extra < 2; extra++) {
+      assert_int_equal(hc_planes_set_label(&p, &sc->label), HC_OK);
+      tu_push_flags(&p, extra);
+      assert_int_equal(hc_shadow_cl(&p, prm), HC_OK);
+      assert_int_equal(hc_planes_fetch_label(&p), HC_OK);
+      assert_int_equal(tu_mask_diff(&first, &p.label), 0);
+    }
+    hc_image_release(&first);
   } else {
     assert_int_equal(hc_shadow_ref(&p, prm), HC_OK);
   }

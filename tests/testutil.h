@@ -19,6 +19,7 @@
 
 #include "../src/cl/runtime.h"
 #include "../src/core/image.h"
+#include "../src/seg/planes.h"
 
 /* xorshift32: fixed seeds give the same images on every machine. */
 static inline uint32_t tu_rand(uint32_t *s) {
@@ -217,6 +218,36 @@ static inline int tu_cl_teardown(void **state) {
   hc_cl_release(tu_cl_shared);
   tu_cl_shared = NULL;
   return 0;
+}
+
+/* The block flags of p's host label (planes.h: one byte per block of
+ * HC_PPW pixels of a row, at x / HC_PPW * height + y, 1 when the block
+ * holds a 255) into flags, hc_planes_flag_bytes(p) bytes. With `extra` the
+ * block right of each flagged one is flagged too: a superset, which the
+ * stages that read the flags must take as well as the exact ones. */
+static inline void tu_label_flags(const hc_planes *p, uint8_t *flags,
+                                  int extra) {
+  memset(flags, 0, hc_planes_flag_bytes(p));
+  int blocks = p->pitch / HC_PPW;
+  for (int y = 0; y < p->height; y++)
+    for (int x = 0; x < p->width; x++)
+      if (*hc_image_px(&p->label, x, y) == 255) {
+        int b = x / HC_PPW;
+        flags[(size_t)b * p->height + y] = 1;
+        if (extra && b + 1 < blocks)
+          flags[(size_t)(b + 1) * p->height + y] = 1;
+      }
+}
+
+/* Those flags on the device, marked valid, as hc_bgsub_cl leaves them. */
+static inline void tu_push_flags(hc_planes *p, int extra) {
+  size_t n = hc_planes_flag_bytes(p);
+  uint8_t *flags = malloc(n);
+  assert_non_null(flags);
+  tu_label_flags(p, flags, extra);
+  assert_int_equal(hc_cl_write(p->cl, p->flags_d, 0, n, flags), HC_OK);
+  p->flags_valid = 1;
+  free(flags);
 }
 
 #endif

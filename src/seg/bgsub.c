@@ -78,6 +78,7 @@ hc_status hc_bgsub_ref(hc_planes *p, const hc_bgsub_params *prm,
       hist[hc_bgsub_bin(d)]++;
     }
   int tb = hc_bgsub_threshold_bin(hist, prm);
+  p->flags_valid = 0; /* the device's block flags are not this label's */
   for (int y = 0; y < p->height; y++) {
     uint8_t *out = hc_image_row(&p->label, y);
     for (int x = 0; x < p->width; x++) {
@@ -140,14 +141,17 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
   HC_TRY(bgsub_cl_hist(p, prm, rows, step, hist));
   int tb = hc_bgsub_threshold_bin(hist, prm);
   float wb = prm->brightness_weight, dw = prm->dark_weight;
+  p->flags_valid = 0;
   HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
                     sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem), &p->spread_d,
-                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
+                    sizeof(cl_mem), &p->label_d, sizeof(cl_mem), &p->flags_d,
+                    sizeof(int), &p->width, sizeof(int), &p->height,
                     sizeof(int), &p->pitch, sizeof(int), &step, sizeof(int),
                     &tb, sizeof(float), &wb, sizeof(float), &dw, sizeof(int),
                     &p->spread_any, (size_t)0));
   HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
                      "bgsub"));
+  p->flags_valid = 1;
   if (threshold)
     *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;
   return HC_OK;

@@ -108,6 +108,7 @@ hc_status hc_edge_cl(hc_planes *p, const hc_edge_params *e) {
   hc_cl *cl = p->cl;
   if (!cl)
     return hc_fail(HC_E_INVAL, "edge refinement on OpenCL needs device planes");
+  p->flags_valid = 0; /* it may add foreground the flags do not show */
   size_t bytes = hc_planes_bytes(p, 1), gx = (size_t)(p->pitch / HC_PPW);
   if (p->height > 65535 || gx > 65535) /* the list's 16-bit fields */
     return hc_fail(HC_E_INVAL,

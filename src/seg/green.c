@@ -248,12 +248,13 @@ static hc_status agf_cl(hc_planes *p, const hc_green_params *g) {
   HC_TRY(agf_plate_pass(p, g, &pass, &means, &use_pass));
   size_t gx = ((size_t)p->pitch + HC_GREEN_COLS - 1) / HC_GREEN_COLS;
   size_t gy = ((size_t)p->height + HC_GREEN_ROWS - 1) / HC_GREEN_ROWS;
-  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &pass, sizeof(cl_mem), &means,
-                    sizeof(cl_mem), &p->label_d, sizeof(int), &p->width,
-                    sizeof(int), &p->height, sizeof(int), &p->pitch,
-                    sizeof(float), &g->alpha1, sizeof(float), &g->alpha2,
-                    sizeof(float), &g->t, sizeof(int), &use_pass, (size_t)0));
+  HC_TRY(hc_cl_args(
+      k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+      sizeof(cl_mem), &pass, sizeof(cl_mem), &means, sizeof(cl_mem),
+      &p->label_d, sizeof(cl_mem), &p->flags_d, sizeof(int), &p->width,
+      sizeof(int), &p->height, sizeof(int), &p->pitch, sizeof(float),
+      &g->alpha1, sizeof(float), &g->alpha2, sizeof(float), &g->t, sizeof(int),
+      &use_pass, sizeof(int), &p->flags_valid, (size_t)0));
   return hc_cl_run2d(p->cl, k, gx, gy, "green");
 }
 

@@ -155,6 +155,7 @@ hc_status hc_morph_cl(hc_planes *p, const hc_morph_params *m) {
   int nops = morph_ops(m, ops, 1);
   if (nops == 0)
     return HC_OK;
+  p->flags_valid = 0; /* dilation adds foreground the flags do not show */
   size_t pw = (size_t)morph_stride(p) * (size_t)p->height;
   if (3 * pw * sizeof(cl_ulong) > p->scratch_bytes || pw > INT32_MAX / 3)
     return hc_fail(HC_E_INVAL, "morphology bit planes for %dx%d exceed scratch",

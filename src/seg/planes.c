@@ -59,6 +59,8 @@ static hc_status frame_planes(hc_planes *p, int scratch_bpp) {
     s = hc_cl_buffer(cl, p->scratch_bytes, &p->scratch_d);
   if (s == HC_OK)
     s = hc_cl_buffer(cl, HC_PLANES_AUX_BYTES, &p->aux_d);
+  if (s == HC_OK)
+    s = hc_cl_buffer(cl, hc_planes_flag_bytes(p), &p->flags_d);
   if (s == HC_OK && !hc_cl_host_unified(cl))
     s = own_frame_plane(p);
   if (s == HC_OK)
@@ -175,6 +177,7 @@ void hc_planes_release(hc_planes *p) {
     hc_cl_buffer_release(p->cl, &p->spread_d, plane_bytes(p, 1));
     hc_cl_buffer_release(p->cl, &p->scratch_d, p->scratch_bytes);
     hc_cl_buffer_release(p->cl, &p->aux_d, HC_PLANES_AUX_BYTES);
+    hc_cl_buffer_release(p->cl, &p->flags_d, hc_planes_flag_bytes(p));
   }
   hc_image_release(&p->frame);
   hc_image_release(&p->plate);
@@ -391,6 +394,7 @@ static hc_status sync_shared_label(hc_planes *p, int to_host) {
 }
 
 hc_status hc_planes_set_label(hc_planes *p, const hc_image *mask) {
+  p->flags_valid = 0;
   if (!p->label_shared)
     return set_mask(p, &p->label, p->label_d, mask, "label mask");
   HC_TRY(hc_cl_finish(p->cl)); /* no kernel may still use the plane */
@@ -415,6 +419,7 @@ hc_status hc_planes_fetch_plate(hc_planes *p) {
 }
 
 hc_status hc_planes_push_label(hc_planes *p) {
+  p->flags_valid = 0;
   if (p->cl && p->label_shared)
     return sync_shared_label(p, 0);
   return p->cl ? upload(p, p->label_d, &p->label) : HC_OK;

@@ -30,6 +30,15 @@ typedef struct hc_planes {
                      * HC_PLANES_SCRATCH_MIN), free for any stage */
   size_t scratch_bytes;
   cl_mem aux_d; /* HC_PLANES_AUX_BYTES for small results (histograms) */
+  /* Block flags: one byte per block of HC_PPW pixels of a row, at
+   * x / HC_PPW * height + y (a block's rows are contiguous, so a kernel
+   * that owns rows y0 .. y0 + n of a block loads their flags at once): 1
+   * where the block may hold a foreground label, else 0. bgsub_cl writes
+   * them with the label and sets flags_valid; green and shadow, which only
+   * turn foreground into something else, read them to skip empty blocks.
+   * Whatever else writes the label clears flags_valid. */
+  cl_mem flags_d;
+  int flags_valid;
   /* While a caller's frame is bound (hc_planes_bind_frame), frame_d is
    * frame_view, a device view of its pixels, and frame_own keeps the
    * plane's own buffer. On a host-unified device that buffer is only
@@ -108,6 +117,11 @@ hc_status hc_planes_push_label(hc_planes *p);
 /* Bytes of the host planes allocated now (the host frame plane only once
  * a C path needed it). */
 size_t hc_planes_host_bytes(const hc_planes *p);
+
+/* Bytes of the block flags. */
+static inline size_t hc_planes_flag_bytes(const hc_planes *p) {
+  return (size_t)(p->pitch / HC_PPW) * (size_t)p->height;
+}
 
 /* Device bytes of one padded plane with `bpp` bytes per pixel. */
 static inline size_t hc_planes_bytes(const hc_planes *p, int bpp) {

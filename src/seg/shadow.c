@@ -373,11 +373,12 @@ static hc_status cl_decide(hc_planes *p, const hc_shadow_params *s,
   cl_kernel k = hc_cl_kernel(p->cl, name);
   if (!k)
     return HC_E_CL;
-  HC_TRY(hc_cl_args(k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
-                    sizeof(cl_mem), &p->label_d, sizeof(cl_mem), &p->ground_d,
-                    sizeof(int), &p->width, sizeof(int), &p->height,
-                    sizeof(int), &p->pitch, sizeof(int), &s->inside_ground,
-                    sizeof(float), &s->dark, sizeof(cl_float8), t, (size_t)0));
+  HC_TRY(hc_cl_args(
+      k, sizeof(cl_mem), &p->frame_d, sizeof(cl_mem), &p->plate_d,
+      sizeof(cl_mem), &p->label_d, sizeof(cl_mem), &p->ground_d, sizeof(int),
+      &p->width, sizeof(int), &p->height, sizeof(int), &p->pitch, sizeof(int),
+      &s->inside_ground, sizeof(float), &s->dark, sizeof(cl_float8), t,
+      sizeof(cl_mem), &p->flags_d, sizeof(int), &p->flags_valid, (size_t)0));
   size_t blocks = (size_t)p->pitch / HC_PPW, h = (size_t)p->height;
   if (s->model == HC_SHADOW_RGB || s->model == HC_SHADOW_C1C2C3)
     return hc_cl_run2d(p->cl, k, blocks,
