@@ -6,27 +6,31 @@
  * that runs of equal bins do not wait on each other's increments. */
 #define BGSUB_SUBS 4
 
-/* Spherical difference of 8 pixels: sin(angle) * conf + wb * brightness
+/* Spherical difference of N pixels: sin(angle) * conf + wb * brightness
  * term, as numerator and denominator (hc_bgsub_parts: the same operations
  * in the same order). */
-inline float8 bgsub_parts8(hc_rgb8 f, hc_rgb8 b, float wb, float dw,
-                           float8 *den) {
-  float8 ff = f.r * f.r + f.g * f.g + f.b * f.b;
-  float8 pp = b.r * b.r + b.g * b.g + b.b * b.b;
-  float8 cx = f.g * b.b - f.b * b.g, cy = f.b * b.r - f.r * b.b;
-  float8 cz = f.r * b.g - f.g * b.r;
-  float8 cr = sqrt(cx * cx + cy * cy + cz * cz);
-  float8 nf = sqrt(ff), nb = sqrt(pp);
-  float8 q = nf * nb;
-  q = select((float8)(1.0f), q, q > 0.0f);
-  float8 m = fmin(nf, nb);
-  float8 cn = dw > 0.0f ? m : (float8)(1.0f);
-  float8 cd = dw > 0.0f ? m + dw : (float8)(1.0f);
-  float8 nb16 = nb + 16.0f;
-  float8 num = cr * cn * nb16 + wb * fabs(nf - nb) * q * cd;
-  *den = q * cd * nb16;
-  return num;
-}
+#define BGSUB_PARTS(N)                                                         \
+  inline float##N bgsub_parts##N(hc_rgb##N f, hc_rgb##N b, float wb,          \
+                                 float dw, float##N *den) {                    \
+    float##N ff = f.r * f.r + f.g * f.g + f.b * f.b;                           \
+    float##N pp = b.r * b.r + b.g * b.g + b.b * b.b;                           \
+    float##N cx = f.g * b.b - f.b * b.g, cy = f.b * b.r - f.r * b.b;           \
+    float##N cz = f.r * b.g - f.g * b.r;                                       \
+    float##N cr = sqrt(cx * cx + cy * cy + cz * cz);                           \
+    float##N nf = sqrt(ff), nb = sqrt(pp);                                    \
+    float##N q = nf * nb;                                                      \
+    q = select((float##N)(1.0f), q, q > 0.0f);                                 \
+    float##N m = fmin(nf, nb);                                                 \
+    float##N cn = dw > 0.0f ? m : (float##N)(1.0f);                            \
+    float##N cd = dw > 0.0f ? m + dw : (float##N)(1.0f);                       \
+    float##N nb16 = nb + 16.0f;                                                \
+    float##N num = cr * cn * nb16 + wb * fabs(nf - nb) * q * cd;               \
+    *den = q * cd * nb16;                                                      \
+    return num;                                                                \
+  }
+
+BGSUB_PARTS(8)
+BGSUB_PARTS(16)
 
 /* The difference itself (hc_bgsub_diff). */
 inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
@@ -97,9 +101,64 @@ __kernel void bgsub_hist(__global const ushort *bins, __global uint *hist,
 /* Foreground: above the frame's robust threshold tb and above the pixel's
  * own spread learned with the plate. Sampled rows take their bins from
  * bgsub_bins, the others compare without the division (hc_bgsub_above);
- * padding lanes stay 0. The block's flag (planes.h, flags_d) says whether
- * it has a foreground lane, so that green and shadow skip empty blocks
- * with one load. */
+ * padding lanes stay 0. Each block of 8 also gets its flag (planes.h,
+ * flags_d): whether it has a foreground lane, so that green and shadow
+ * skip empty blocks with one load.
+ *
+ * A work-item owns 16 pixels (the last one of a row whose pitch is an odd
+ * multiple of 8 owns 8): float16 maths, one AVX-512 register a value on
+ * PoCL's CPU device, took a fifth less time here than float8. Loads and
+ * stores of the byte planes stay aligned 8-byte blocks. */
+inline int8 bgsub_fg8(__global const uchar *frame, __global const uchar *plate,
+                      __global const ushort *brow, __global const uchar *spread,
+                      size_t px, int x0, int sampled, int tb, float wb,
+                      float dw, int use_spread) {
+  /* An all-zero spread (planes.spread_any 0) is not read. */
+  int8 own = use_spread
+                 ? convert_int8(*(__global const uchar8 *)(spread + px))
+                 : (int8)(0);
+  int8 t = max(own, (int8)(tb));
+  if (sampled)
+    return convert_int8(*(__global const ushort8 *)(brow + x0)) > t;
+  float8 den, num = bgsub_parts8(hc_load_rgb8(frame, px),
+                                 hc_load_rgb8(plate, px), wb, dw, &den);
+  return (t < HC_BGSUB_BINS - 1) &
+         (num * 512.0f >= convert_float8(t + 1) * den);
+}
+
+inline int16 bgsub_fg16(__global const uchar *frame,
+                        __global const uchar *plate,
+                        __global const ushort *brow,
+                        __global const uchar *spread, size_t px, int x0,
+                        int sampled, int tb, float wb, float dw,
+                        int use_spread) {
+  int16 own = (int16)(0);
+  if (use_spread)
+    own = convert_int16(
+        (uchar16)(*(__global const uchar8 *)(spread + px),
+                  *(__global const uchar8 *)(spread + px + 8)));
+  int16 t = max(own, (int16)(tb));
+  if (sampled)
+    return convert_int16((ushort16)(*(__global const ushort8 *)(brow + x0),
+                                    *(__global const ushort8 *)(brow + x0 +
+                                                                8))) > t;
+  float16 den, num = bgsub_parts16(hc_load_rgb16(frame, px),
+                                   hc_load_rgb16(plate, px), wb, dw, &den);
+  return (t < HC_BGSUB_BINS - 1) &
+         (num * 512.0f >= convert_float16(t + 1) * den);
+}
+
+/* Label bytes and flag of the block of 8 at px (x0 ..); a block's flags
+ * are contiguous by row (x0 / 8 * height + y), so that the stages that read
+ * them load a tile's at once. */
+inline void bgsub_store8(__global uchar *label, __global uchar *flags,
+                         size_t px, int x0, int y, int width, int height,
+                         int8 fg) {
+  uchar8 lab = as_uchar8(convert_char8(fg & hc_lanes_inside(x0, width)));
+  *(__global uchar8 *)(label + px) = lab;
+  flags[(size_t)(x0 / HC_PPW) * height + y] = as_ulong(lab) != 0;
+}
+
 __kernel void bgsub_label(__global const uchar *frame,
                           __global const uchar *plate,
                           __global const ushort *bins,
@@ -107,27 +166,26 @@ __kernel void bgsub_label(__global const uchar *frame,
                           __global uchar *flags, int width, int height,
                           int pitch, int step, int tb, float wb, float dw,
                           int use_spread) {
-  int x0 = get_global_id(0) * HC_PPW, y = get_global_id(1);
+  int x0 = get_global_id(0) * HC_BGSUB_COLS, y = get_global_id(1);
   size_t px = (size_t)y * pitch + x0;
-  /* An all-zero spread (planes.spread_any 0) is not read. */
-  int8 own = use_spread
-                 ? convert_int8(*(__global const uchar8 *)(spread + px))
-                 : (int8)(0);
-  int8 t = max(own, (int8)(tb));
-  int8 fg;
-  if (y % step == 0) {
-    int8 bin = convert_int8(
-        *(__global const ushort8 *)(bins + (size_t)(y / step) * pitch + x0));
-    fg = bin > t;
-  } else {
-    float8 den, num = bgsub_parts8(hc_load_rgb8(frame, px),
-                                   hc_load_rgb8(plate, px), wb, dw, &den);
-    fg = (t < HC_BGSUB_BINS - 1) &
-         (num * 512.0f >= convert_float8(t + 1) * den);
+  __global const ushort *brow = bins + (size_t)(y / step) * pitch;
+  int sampled = y % step == 0;
+  if (x0 + HC_BGSUB_COLS > pitch) {
+    bgsub_store8(label, flags, px, x0, y, width, height,
+                 bgsub_fg8(frame, plate, brow, spread, px, x0, sampled, tb, wb,
+                           dw, use_spread));
+    return;
   }
-  uchar8 lab = as_uchar8(convert_char8(fg & hc_lanes_inside(x0, width)));
-  *(__global uchar8 *)(label + px) = lab;
-  /* A block's rows are contiguous (x0 / 8 * height + y): a tile's flags
-   * are one load for the stages that read them. */
-  flags[(size_t)get_global_id(0) * height + y] = as_ulong(lab) != 0;
+  int16 fg = bgsub_fg16(frame, plate, brow, spread, px, x0, sampled, tb, wb,
+                        dw, use_spread);
+  /* As bgsub_store8 on both blocks, but masked and packed as one vector:
+   * two bgsub_store8 calls cost a tenth more of the kernel. */
+  int16 x = (int16)(x0) + (int16)(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13,
+                                  14, 15);
+  ulong2 lab = as_ulong2(convert_char16(fg & (x < (int16)(width))));
+  *(__global ulong *)(label + px) = lab.s0;
+  *(__global ulong *)(label + px + 8) = lab.s1;
+  size_t f = (size_t)(x0 / HC_PPW) * height + y;
+  flags[f] = lab.s0 != 0;
+  flags[f + height] = lab.s1 != 0;
 }

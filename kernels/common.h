@@ -31,6 +31,27 @@ inline hc_rgb8 hc_load_rgb8(__global const uchar *rgba, size_t px) {
   return c;
 }
 
+/* The same for 16 pixels. */
+typedef struct {
+  float16 r, g, b;
+} hc_rgb16;
+
+inline hc_rgb16 hc_load_rgb16(__global const uchar *rgba, size_t px) {
+  hc_rgb16 c;
+#ifdef __ENDIAN_LITTLE__
+  uint16 v = vload16(0, (__global const uint *)(rgba + px * 4));
+  c.r = convert_float16(v & 0xffu);
+  c.g = convert_float16(v >> 8 & 0xffu);
+  c.b = convert_float16(v >> 16 & 0xffu);
+#else
+  hc_rgb8 lo = hc_load_rgb8(rgba, px), hi = hc_load_rgb8(rgba, px + 8);
+  c.r = (float16)(lo.r, hi.r);
+  c.g = (float16)(lo.g, hi.g);
+  c.b = (float16)(lo.b, hi.b);
+#endif
+  return c;
+}
+
 /* One RGBA pixel at (x, y), coordinates clamped to the image. */
 inline float3 hc_load_rgb1(__global const uchar *rgba, int x, int y, int pitch,
                            int width, int height) {

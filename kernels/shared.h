@@ -15,6 +15,8 @@
 /* bgsub: difference bins (bin = floor(d * 512), d in [0, 2)); the robust
  * statistics use every step-th row, step from hc_bgsub_row_step. */
 #define HC_BGSUB_BINS 1024
+/* bgsub_label: pixels per work-item (two blocks of HC_PPW). */
+#define HC_BGSUB_COLS 16
 
 /* green_agf and green_plate_pass: a work-item owns HC_GREEN_COLS pixels of
  * HC_GREEN_ROWS rows. */

@@ -149,8 +149,8 @@ hc_status hc_bgsub_cl(hc_planes *p, const hc_bgsub_params *prm,
                     sizeof(int), &p->pitch, sizeof(int), &step, sizeof(int),
                     &tb, sizeof(float), &wb, sizeof(float), &dw, sizeof(int),
                     &p->spread_any, (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, k, (size_t)p->pitch / HC_PPW, (size_t)p->height,
-                     "bgsub"));
+  size_t gx = ((size_t)p->pitch + HC_BGSUB_COLS - 1) / HC_BGSUB_COLS;
+  HC_TRY(hc_cl_run2d(cl, k, gx, (size_t)p->height, "bgsub"));
   p->flags_valid = 1;
   if (threshold)
     *threshold = (float)(tb + 1) / HC_BGSUB_BIN_SCALE;
