@@ -32,20 +32,16 @@
 BGSUB_PARTS(8)
 BGSUB_PARTS(16)
 
-/* The difference itself (hc_bgsub_diff). */
-inline float8 bgsub_diff8(hc_rgb8 f, hc_rgb8 b, float wb, float dw) {
-  float8 den, num = bgsub_parts8(f, b, wb, dw, &den);
-  return num / den;
-}
+/* The difference itself (hc_bgsub_diff), and its bin (hc_bgsub_bin). */
+#define BGSUB_BIN_OF(N)                                                        \
+  inline int##N bgsub_bins##N(hc_rgb##N f, hc_rgb##N b, float wb, float dw) { \
+    float##N den, num = bgsub_parts##N(f, b, wb, dw, &den);                    \
+    return clamp(convert_int##N##_rtz(num / den * 512.0f), 0,                  \
+                 HC_BGSUB_BINS - 1);                                           \
+  }
 
-/* Bins (hc_bgsub_bin) of the 8 pixels at px. */
-inline int8 bgsub_bins8(__global const uchar *frame,
-                        __global const uchar *plate, size_t px, float wb,
-                        float dw) {
-  float8 d =
-      bgsub_diff8(hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw);
-  return clamp(convert_int8_rtz(d * 512.0f), 0, HC_BGSUB_BINS - 1);
-}
+BGSUB_BIN_OF(8)
+BGSUB_BIN_OF(16)
 
 /* Counts the inside lanes of one 8-pixel block (x0.., image width). */
 inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
@@ -68,10 +64,19 @@ inline void bgsub_count8(__local uint *lh, int8 bin, int x0, int width) {
 __kernel void bgsub_bins(__global const uchar *frame,
                          __global const uchar *plate, __global ushort *bins,
                          int pitch, int step, float wb, float dw) {
-  int x0 = get_global_id(0) * HC_PPW, i = get_global_id(1);
+  /* HC_BGSUB_COLS pixels (8 at the end of an odd row), as bgsub_label. */
+  int x0 = get_global_id(0) * HC_BGSUB_COLS, i = get_global_id(1);
   size_t px = (size_t)i * step * pitch + x0;
-  int8 bin = bgsub_bins8(frame, plate, px, wb, dw);
-  *(__global ushort8 *)(bins + (size_t)i * pitch + x0) = convert_ushort8(bin);
+  __global ushort *out = bins + (size_t)i * pitch + x0;
+  if (x0 + HC_BGSUB_COLS > pitch) {
+    *(__global ushort8 *)out = convert_ushort8(bgsub_bins8(
+        hc_load_rgb8(frame, px), hc_load_rgb8(plate, px), wb, dw));
+    return;
+  }
+  ushort16 bin = convert_ushort16(bgsub_bins16(
+      hc_load_rgb16(frame, px), hc_load_rgb16(plate, px), wb, dw));
+  *(__global ushort8 *)out = bin.lo;
+  *(__global ushort8 *)(out + 8) = bin.hi;
 }
 
 /* Histogram of the sampled rows' bins: n groups of one work-item each take

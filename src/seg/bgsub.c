@@ -116,7 +116,8 @@ static hc_status bgsub_cl_hist(hc_planes *p, const hc_bgsub_params *prm,
                     &p->plate_d, sizeof(cl_mem), &p->scratch_d, sizeof(int),
                     &p->pitch, sizeof(int), &step, sizeof(float), &wb,
                     sizeof(float), &dw, (size_t)0));
-  HC_TRY(hc_cl_run2d(cl, kb, (size_t)p->pitch / HC_PPW, rows, "bgsub"));
+  size_t gx = ((size_t)p->pitch + HC_BGSUB_COLS - 1) / HC_BGSUB_COLS;
+  HC_TRY(hc_cl_run2d(cl, kb, gx, rows, "bgsub"));
   HC_TRY(hc_cl_fill(cl, p->aux_d, 0, HC_BGSUB_BINS * sizeof(uint32_t)));
   HC_TRY(hc_cl_args(kh, sizeof(cl_mem), &p->scratch_d, sizeof(cl_mem),
                     &p->aux_d, sizeof(int), &p->width, sizeof(int), &nrows,
