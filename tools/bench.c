@@ -20,6 +20,7 @@
 #include "../src/seg/plate.h"
 #include "../src/shim/opencv_shim.h"
 #include "../src/core/heap.h"
+#include "../src/core/parallel.h"
 
 /* seg: rounds of hullcast and MOG2 back to back (--rounds). */
 #define HC_BENCH_MAX_ROUNDS 20
@@ -52,6 +53,59 @@ static double copy_bandwidth(void) {
   }
   free(a);
   free(b);
+  return best;
+}
+
+/* Copy bandwidth of `threads` threads at once, each copying its own
+ * 64 MiB / threads five times (the same 128 MiB in all as copy_bandwidth's for
+ * two threads, so the peak RSS stays the pipeline's): the floor for a pipeline
+ * that keeps every core busy. */
+typedef struct {
+  char *a, *b;
+  size_t n;
+} copy_job;
+
+static void *copy_five(void *arg) {
+  copy_job *j = arg;
+  for (int i = 0; i < 5; i++)
+    memcpy(j->b, j->a, j->n);
+  return NULL;
+}
+
+static int cmp_double(const void *x, const void *y);
+
+static double copy_bandwidth_threads(int threads) {
+  enum { MAXT = 8 };
+  copy_job j[MAXT] = {{0}};
+  threads = threads < 1 ? 1 : threads > MAXT ? MAXT : threads;
+  size_t n = (64u << 20) / (size_t)threads;
+  double best = 0;
+  int ok = 1;
+  for (int t = 0; t < threads; t++) {
+    j[t] = (copy_job){malloc(n), malloc(n), n};
+    ok &= j[t].a && j[t].b;
+    if (j[t].a && j[t].b) {
+      memset(j[t].a, 1, n);
+      memset(j[t].b, 2, n);
+    }
+  }
+  /* The median of 5 sets: one set can land on a moment when the other
+   * thread is descheduled and the copy runs from a warm cache. */
+  double bw[5];
+  for (int k = 0; ok && k < 5; k++) {
+    uint64_t t0 = hc_now_ns();
+    hc_parallel(copy_five, j, sizeof j[0], threads);
+    double sec = (double)(hc_now_ns() - t0) / 1e9;
+    bw[k] = 2.0 * 5.0 * (double)n * threads / sec;
+  }
+  if (ok) {
+    qsort(bw, 5, sizeof bw[0], cmp_double);
+    best = bw[2];
+  }
+  for (int t = 0; t < threads; t++) {
+    free(j[t].a);
+    free(j[t].b);
+  }
   return best;
 }
 
@@ -262,9 +316,10 @@ typedef struct {
   double ms_mog2;
 } seg_bench;
 
-/* One round's times (ms per frame) and the copy bandwidth (bytes/s). */
+/* One round's times (ms per frame) and the copy bandwidth (bytes/s) of
+ * one thread and of two at once. */
 typedef struct {
-  double one, mog2, two, bw;
+  double one, mog2, two, bw, bw2;
 } seg_round;
 
 /* One round: the pipeline one frame at a time, MOG2, then two frames in
@@ -277,6 +332,7 @@ static hc_status seg_round_run(seg_bench *b, hc_pipeline *pl, hc_image *pair,
   r->mog2 = time_mog2(b->frames, b->n, &b->mask);
   HC_TRY(time_lanes(pl, b->frames, b->n, pair, &r->two));
   r->bw = copy_bandwidth();
+  r->bw2 = copy_bandwidth_threads(2);
   return HC_OK;
 }
 
@@ -305,7 +361,19 @@ static const char *spread_text(double *v, int n, const char *unit, char *buf,
 /* The rounds' times, their ratios against MOG2 (MOG2's time over ours)
  * and their multiples of the floor at each round's bandwidth. */
 static void print_rounds(const seg_round *r, int n, double floor_bytes) {
-  enum { ONE, MOG2, TWO, RATIO1, RATIO2, FLOOR, FLOOR1, FLOOR2, NSERIES };
+  enum {
+    ONE,
+    MOG2,
+    TWO,
+    RATIO1,
+    RATIO2,
+    FLOOR,
+    FLOOR1,
+    FLOOR2,
+    BOTH,
+    BOTH2,
+    NSERIES
+  };
   double v[NSERIES][HC_BENCH_MAX_ROUNDS] = {{0}};
   char b[NSERIES][64];
   for (int i = 0; i < n; i++) {
@@ -318,10 +386,12 @@ static void print_rounds(const seg_round *r, int n, double floor_bytes) {
     v[FLOOR][i] = floor_ms;
     v[FLOOR1][i] = r[i].one / floor_ms;
     v[FLOOR2][i] = r[i].two / floor_ms;
+    v[BOTH][i] = floor_bytes / r[i].bw2 * 1e3;
+    v[BOTH2][i] = r[i].two / v[BOTH][i];
   }
   for (int k = 0; k < NSERIES; k++)
-    spread_text(v[k], n, k >= RATIO1 && k != FLOOR ? "x" : " ms", b[k],
-                sizeof b[k]);
+    spread_text(v[k], n, k >= RATIO1 && k != FLOOR && k != BOTH ? "x" : " ms",
+                b[k], sizeof b[k]);
   printf("  %d rounds, each: one frame at a time, MOG2, two in flight; "
          "median (least-most)\n",
          n);
@@ -334,6 +404,9 @@ static void print_rounds(const seg_round *r, int n, double floor_bytes) {
   printf("  memory floor: %.1f MB/frame = %s at each round's copy "
          "bandwidth; hullcast is %s the floor, %s with two in flight\n",
          floor_bytes / 1e6, b[FLOOR], b[FLOOR1], b[FLOOR2]);
+  printf("  memory floor at two threads' copy bandwidth (both cores, as two "
+         "in flight use them): %s; two in flight is %s that floor\n",
+         b[BOTH], b[BOTH2]);
 }
 
 /* The studio pipeline against MOG2 in interleaved rounds, its stages, its
