@@ -67,8 +67,10 @@ typedef struct {
 
 static void *copy_five(void *arg) {
   copy_job *j = arg;
-  for (int i = 0; i < 5; i++)
+  for (int i = 0; i < 5; i++) {
     memcpy(j->b, j->a, j->n);
+    j->a[i] = j->b[j->n - 1 - (size_t)i]; /* keep the copies observable */
+  }
   return NULL;
 }
 

@@ -409,9 +409,10 @@ static void skip_summary(node *n) {
   if (n->skip_repeats)
     hc_warn("camera %d: %llu more frames skipped: %s", n->c->camera,
             n->skip_repeats, n->skip_why);
-  else if (n->fail_repeats)
-    hc_warn("camera %d: the same failure %llu more times: %s", n->c->camera,
-            n->fail_repeats, n->skip_why);
+  if (n->fail_repeats)
+    hc_warn("camera %d: the same failure %llu more times%s: %s", n->c->camera,
+            n->fail_repeats, n->skip_repeats ? " without a frame skipped" : "",
+            n->skip_why);
   n->skip_repeats = n->fail_repeats = 0;
 }
 

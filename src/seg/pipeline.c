@@ -353,14 +353,17 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
     return hc_fail(HC_E_SIZE, "output mask must be %dx%d, 1 channel", p->width,
                    p->height);
   /* Every pixel of a grey frame differs from a colour plate, so no pixel
-   * stands out of the difference distribution: the actor would vanish.
+   * stands out of the difference distribution: the actor would vanish
+   * (and without bgsub the green filters find no screen: all foreground).
+   * A black or saturated frame has no colour either: as useless here.
    * (A frame of the wrong shape is refused for that below.) */
   if (pl->plate_colour && frame->width == p->width &&
       frame->height == p->height && frame->channels >= 3 &&
       hc_image_is_grey(frame))
     return hc_fail(HC_E_FORMAT,
-                   "the frame is grey (R = G = B everywhere) but the plate "
-                   "is in colour: give both in colour, or both grey");
+                   "the frame is grey (R = G = B everywhere: a grey image, "
+                   "or a black or saturated frame) but the plate is in "
+                   "colour: give both in colour, or both grey");
   uint64_t t0 = hc_now_ns();
   /* The device reads the caller's frame in place where it can (the frame is
    * only ours during this call: unbound before returning). */
