@@ -127,6 +127,39 @@ static void test_round_trip(void **state) {
         round_trip(c, level); /* runs, Huffman only, 0, 1, 6, 11 */
 }
 
+/* A grey photograph-like image (noise of 16 levels, fixed seed) through
+ * the runs-only level: runs would make it about 1.1x its 3072 pixels, so
+ * it is coded again at the fast level, well below them (16 levels need
+ * at most 4 bits a pixel), and reads back whole. */
+static void test_grey_photo_not_runs(void **state) {
+  (void)state;
+  hc_image im;
+  assert_int_equal(hc_image_new(&im, 64, 48, 1), HC_OK);
+  uint32_t seed = 11;
+  for (int y = 0; y < 48; y++)
+    for (int x = 0; x < 64; x++)
+      hc_image_row(&im, y)[x] = (uint8_t)(100 + (tu_rand(&seed) & 15));
+  uint8_t *b;
+  size_t len;
+  assert_int_equal(hc_png_encode(&im, HC_PNG_RLE, &b, &len), HC_OK);
+  if (len > 64 * 48 * 3 / 4)
+    fail_msg("%zu bytes for 3072 grey pixels", len);
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_png_grey_%d.png", (int)getpid());
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, len, f), len);
+  fclose(f);
+  hc_image back;
+  assert_int_equal(hc_imread(path, &back, 1), HC_OK);
+  for (int y = 0; y < 48; y++)
+    assert_memory_equal(hc_image_row(&back, y), hc_image_row(&im, y), 64);
+  hc_image_release(&back);
+  remove(path);
+  free(b);
+  hc_image_release(&im);
+}
+
 static void test_bad_arguments(void **state) {
   (void)state;
   hc_image im, two = {4, 4, 2, 8, NULL};
@@ -416,6 +449,7 @@ int main(void) {
   const struct CMUnitTest tests[] = {
       cmocka_unit_test(test_hand_worked_grey),
       cmocka_unit_test(test_round_trip),
+      cmocka_unit_test(test_grey_photo_not_runs),
       cmocka_unit_test(test_bad_arguments),
       cmocka_unit_test(test_mask_reading),
       cmocka_unit_test(test_oversized_image_named),

@@ -25,7 +25,9 @@
 /* Not a deflate level either: the Up filter, then runs of repeated bytes
  * as deflate matches at distance 1 with the fixed code (hc_rle_zlib). For
  * masks: on a 1080p one about 0.3 ms against level 1's 6 ms, files a few
- * times larger (tens of KB); on photographs about 1.1x the raw size. */
+ * times larger (tens of KB). Rows the runs shrink less than 8 times (a
+ * grey photograph: runs alone made about 1.1x its raw size) are coded
+ * again at HC_PNG_LEVEL_FAST. */
 #define HC_PNG_RLE (-2)
 
 /* Encodes im (1 channel: grey; 3: RGB; 4: RGBA written as RGB, alpha
