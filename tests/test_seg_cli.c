@@ -153,6 +153,33 @@ static void test_plate_frames_skip_bad(void **state) {
   assert_int_equal(mask_at("o3/f0.png", 36, 24), 0);
 }
 
+/* With --estimate-plate every frame is its own plate, so frames of
+ * another size are segmented too (a pipeline for each new size): both
+ * masks are written at their own size with the block found. Before,
+ * the first frame's size won and the other failed. */
+static void test_estimate_plate_sizes(void **state) {
+  (void)state;
+  char path[1200];
+  snprintf(path, sizeof path, "%s/e", dir);
+  assert_int_equal(mkdir(path, 0700), 0);
+  write_frame("e/one.png", 10, W, H);
+  write_frame("e/two.png", 10, W / 2, H);
+  int rc = seg("--estimate-plate --json --out o9 e");
+  if (rc < 0)
+    skip();
+  assert_int_equal(rc, 0);
+  assert_true(file_has("stdout.txt", "\"frames\":2,\"failed\":0"));
+  assert_int_equal(mask_at("o9/one.png", 16, 24), 255);
+  assert_int_equal(mask_at("o9/one.png", 40, 24), 0);
+  assert_int_equal(mask_at("o9/two.png", 16, 24), 255);
+  assert_int_equal(mask_at("o9/two.png", 28, 24), 0);
+  hc_image m;
+  snprintf(path, sizeof path, "%s/o9/two.png", dir);
+  assert_int_equal(hc_imread(path, &m, 1), HC_OK);
+  assert_int_equal(m.width, W / 2);
+  hc_image_release(&m);
+}
+
 /* A bad value stops the run with status 2 before any frame, also for a
  * parameter only another shadow model reads. */
 static void test_bad_parameter_stops(void **state) {
@@ -346,6 +373,7 @@ int main(void) {
       cmocka_unit_test(test_same_name_never_overwrites),
       cmocka_unit_test(test_out_folder_refused),
       cmocka_unit_test(test_plate_frames_skip_bad),
+      cmocka_unit_test(test_estimate_plate_sizes),
       cmocka_unit_test(test_bad_parameter_stops),
       cmocka_unit_test(test_opencl_choice),
       cmocka_unit_test(test_fifo_and_truncated_jpeg_skipped),
