@@ -102,14 +102,14 @@ inline float16 shadow_input16(float16 f, float16 b, int c123) {
   return vload_half16(0, h);
 }
 
-/* Pixels x0 - 2 .. x0 + 9 of one RGBA row as floats, 4 pixels per vector,
+/* Pixels x0 - 2 .. x0 + 9 of one RGBA row as bytes, 4 pixels per vector,
  * x clamped to the image (never into the padding). */
 inline void shadow_row12(__global const uchar *rgba, size_t row, int x0,
-                         int width, float16 v[3]) {
+                         int width, uchar16 v[3]) {
   if (x0 >= 2 && x0 + 9 < width) {
     __global const uchar *s = rgba + (row + x0 - 2) * 4;
     for (int i = 0; i < 3; i++)
-      v[i] = convert_float16(vload16(i, s));
+      v[i] = vload16(i, s);
     return;
   }
   uchar c[48];
@@ -117,7 +117,7 @@ inline void shadow_row12(__global const uchar *rgba, size_t row, int x0,
     vstore4(vload4(0, rgba + (row + clamp(x0 - 2 + i, 0, width - 1)) * 4), i,
             c);
   for (int i = 0; i < 3; i++)
-    v[i] = convert_float16(vload16(i, c));
+    v[i] = vload16(i, c);
 }
 
 /* For each pixel j of 4 (interleaved), inputs j .. j + 4 of a (pixels
@@ -129,18 +129,14 @@ inline float16 shadow_hsum5(float16 a, float16 b) {
   return a + s1 + s2 + s3 + b;
 }
 
-/* Horizontal 5-sums of the window inputs of one window row (image row y,
- * already clamped) for the 8 pixels x0 .. x0+7: x0 .. x0+3 in *h0, the
- * rest in *h1, 4 interleaved pixels each. */
-inline void shadow_hrow(__global const uchar *frame,
-                        __global const uchar *plate, int x0, int y, int width,
-                        int pitch, int c123, float16 *h0, float16 *h1) {
-  size_t row = (size_t)y * pitch;
-  float16 f[3], b[3], q[3];
-  shadow_row12(frame, row, x0, width, f);
-  shadow_row12(plate, row, x0, width, b);
+/* Horizontal 5-sums of the window inputs of one window row (frame bytes f,
+ * plate bytes b, shadow_row12's) for the 8 pixels x0 .. x0+7: x0 .. x0+3
+ * in *h0, the rest in *h1, 4 interleaved pixels each. */
+inline void shadow_hrow(const uchar16 *f, const uchar16 *b, int c123,
+                        float16 *h0, float16 *h1) {
+  float16 q[3];
   for (int i = 0; i < 3; i++)
-    q[i] = shadow_input16(f[i], b[i], c123);
+    q[i] = shadow_input16(convert_float16(f[i]), convert_float16(b[i]), c123);
   *h0 = shadow_hsum5(q[0], q[1]);
   *h1 = shadow_hsum5(q[1], q[2]);
 }
@@ -379,11 +375,20 @@ inline void shadow_window_tile(SHADOW_DECIDE_ARGS, SHADOW_FLAG_ARGS,
   /* Window row i is image row y0 - 2 + i (clamped); output row r reads
    * window rows r .. r + 4. */
   uint need = act | act << 1 | act << 2 | act << 3 | act << 4;
+  /* All window rows' bytes first, then the arithmetic: the loads (most of
+   * them misses on the cars' tiles) then overlap instead of each waiting
+   * behind the row before it. */
+  uchar16 fr[HC_SHADOW_ROWS + 4][3], pr[HC_SHADOW_ROWS + 4][3];
+  for (int i = 0; i < HC_SHADOW_ROWS + 4; i++)
+    if (need >> i & 1) {
+      size_t row = (size_t)clamp(y0 - 2 + i, 0, height - 1) * pitch;
+      shadow_row12(frame, row, x0, width, fr[i]);
+      shadow_row12(plate, row, x0, width, pr[i]);
+    }
   float16 h0[5], h1[5];
   for (int i = 0; i < HC_SHADOW_ROWS + 4; i++) {
     if (need >> i & 1)
-      shadow_hrow(frame, plate, x0, clamp(y0 - 2 + i, 0, height - 1), width,
-                  pitch, c123, &h0[i % 5], &h1[i % 5]);
+      shadow_hrow(fr[i], pr[i], c123, &h0[i % 5], &h1[i % 5]);
     int r = i - 4;
     if (r < 0 || !(act >> r & 1))
       continue;
