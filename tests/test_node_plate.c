@@ -217,14 +217,18 @@ static void drain_receiver(hc_receiver *r, char *status, size_t len,
 
 /* A camera whose size changes: in a new folder `top` (a mkdtemp
  * template), a 32x24 plate and n frames, the first 2 of 32x24 and the
- * rest 40x30; and a segmenting node for it (camera 0, counter trigger,
- * C path) sending to r. src and plate hold the paths c points at. */
+ * rest 40x30; a host receiver on a free loopback port (returned: free
+ * it); and a segmenting node for it (camera 0, counter trigger, C path)
+ * sending there. src and plate hold the paths c points at. */
 typedef struct {
   char src[320], plate[320];
 } size_change_take;
 
-static void size_change_setup(char *top, int n, hc_receiver *r,
-                              size_change_take *t, hc_node_config *c) {
+static hc_receiver *size_change_setup(char *top, int n, size_change_take *t,
+                                      hc_node_config *c) {
+  hc_receiver *r;
+  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
+  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   char frames[300];
   assert_non_null(mkdtemp(top));
   snprintf(frames, sizeof frames, "%s/frames", top);
@@ -245,6 +249,7 @@ static void size_change_setup(char *top, int n, hc_receiver *r,
   c->plate = t->plate;
   c->cpu = 1;
   c->drain_ms = 1000;
+  return r;
 }
 
 /* Runs the node to its end with its warnings captured; the log (free
@@ -270,12 +275,9 @@ static char *run_warned(const hc_node_config *c, hc_node_result *res) {
 static void test_size_change_counted(void **state) {
   (void)state;
   char top[] = "/tmp/hc_nodeskip_XXXXXX";
-  hc_receiver *r;
-  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
-  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   size_change_take t;
   hc_node_config c;
-  size_change_setup(top, 6, r, &t, &c);
+  hc_receiver *r = size_change_setup(top, 6, &t, &c);
   c.status_ms = 100000; /* the status message at the end only */
   hc_node_result res;
   char *log = run_warned(&c, &res);
@@ -309,12 +311,9 @@ static void test_size_change_counted(void **state) {
 static void test_inflight_skips_counted(void **state) {
   (void)state;
   char top[] = "/tmp/hc_nodeskip_XXXXXX";
-  hc_receiver *r;
-  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
-  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   size_change_take t;
   hc_node_config c;
-  size_change_setup(top, 2, r, &t, &c);
+  hc_receiver *r = size_change_setup(top, 2, &t, &c);
   for (int i = 2; i < 6; i++) {
     hc_image g;
     assert_int_equal(hc_image_new(&g, 32, 24, 1), HC_OK);
@@ -345,12 +344,9 @@ static void test_inflight_skips_counted(void **state) {
 static void test_status_while_skipping(void **state) {
   (void)state;
   char top[] = "/tmp/hc_nodeskipst_XXXXXX";
-  hc_receiver *r;
-  hc_receiver_options ro = {"tcp://127.0.0.1:0", 0, NULL, NULL};
-  assert_int_equal(hc_receiver_new(&r, &ro), HC_OK);
   size_change_take t;
   hc_node_config c;
-  size_change_setup(top, 8, r, &t, &c);
+  hc_receiver *r = size_change_setup(top, 8, &t, &c);
   c.fps = 50;
   c.status_ms = 10;
   volatile sig_atomic_t stop = 0;
