@@ -27,6 +27,20 @@
 #define HC_PACKET_HEADER_SIZE 48
 /* Camera ids are 0 .. HC_PACKET_MAX_CAMERAS - 1 (a studio has 13). */
 #define HC_PACKET_MAX_CAMERAS 256
+
+/* One flag per camera id, for things said once per camera. */
+typedef uint8_t hc_camera_flags[HC_PACKET_MAX_CAMERAS / 8];
+
+/* Sets camera's flag; 1 when it was not set before (say it now), 0 when
+ * it was or the id is out of range. */
+static inline int hc_camera_flag_first(hc_camera_flags f, unsigned camera) {
+  if (camera >= HC_PACKET_MAX_CAMERAS)
+    return 0;
+  uint8_t bit = (uint8_t)(1u << (camera & 7));
+  int first = !(f[camera >> 3] & bit);
+  f[camera >> 3] |= bit;
+  return first;
+}
 /* Payload caps per type; silhouettes are further bounded by their size. */
 #define HC_PACKET_MAX_SILHOUETTE (16u << 20)
 #define HC_PACKET_MAX_JPEG (32u << 20)

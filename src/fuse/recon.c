@@ -105,13 +105,10 @@ uint64_t hc_fuse_recon_capture_ns(hc_fuse_recon *r, const hc_sync_frame *f) {
       continue;
     }
     r->counts.latency_skipped_clock++;
-    uint8_t bit = (uint8_t)(1u << (c & 7));
-    if (c < HC_PACKET_MAX_CAMERAS && !(r->clock_warned[c >> 3] & bit)) {
-      r->clock_warned[c >> 3] |= bit;
+    if (hc_camera_flag_first(r->clock_warned, (unsigned)c))
       hc_warn("camera %d: capture time %.3f s off its arrival: its clock is "
               "wrong; left out of the latency figures",
               c, ((double)ts - (double)at) / 1e9);
-    }
   }
   return newest;
 }

@@ -35,7 +35,7 @@ typedef struct hc_fuse_recon {
   hc_fuse_handoff_counts counts; /* meshes, failed, latency_skipped_clock */
   uint64_t latency_n;            /* meshes with a latency */
   double latency_ms_sum, total_ms_sum;
-  uint8_t clock_warned[HC_PACKET_MAX_CAMERAS / 8];
+  hc_camera_flags clock_warned;
   int replay; /* arrival times are the recording's: no latency */
 } hc_fuse_recon;
 

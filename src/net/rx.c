@@ -18,7 +18,7 @@ struct hc_rx {
   hc_rx_camera *cams;
   int *sizes; /* [2 * ncameras] or NULL */
   uint64_t unattributed[HC_RX_REJ_COUNT];
-  uint8_t id_warned[HC_PACKET_MAX_CAMERAS / 8]; /* ids not below --cameras */
+  hc_camera_flags id_warned; /* ids not below --cameras */
   hc_rx_colour colour;
   void *colour_user;
 };
@@ -219,12 +219,9 @@ void hc_rx_handle(hc_rx *rx, const hc_message *m, uint64_t now_ns, int *valid) {
     return reject(rx, c, why);
   }
   if (h.camera >= rx->opt.sync.ncameras) {
-    uint8_t bit = (uint8_t)(1u << (h.camera & 7));
-    if (!(rx->id_warned[h.camera >> 3] & bit)) { /* once per id */
-      rx->id_warned[h.camera >> 3] |= bit;
+    if (hc_camera_flag_first(rx->id_warned, h.camera)) /* once per id */
       hc_warn("camera %u sends, but --cameras %d takes ids 0..%d: rejected",
               h.camera, rx->opt.sync.ncameras, rx->opt.sync.ncameras - 1);
-    }
     return reject(rx, NULL, HC_RX_REJ_CAMERA);
   }
   if (valid)
