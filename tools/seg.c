@@ -510,8 +510,24 @@ static void json_failed(const char *name, const char *path) {
   printf("}\n");
 }
 
+/* With --estimate-plate each frame is its own plate: a frame of another
+ * size only needs a pipeline of its own size. */
+static void drop_other_size(seg_run *r, const char *name,
+                            const hc_image *frame) {
+  if (!r->pl || !r->a->estimate)
+    return;
+  const hc_planes *pp = hc_pipeline_planes(r->pl);
+  if (frame->width == pp->width && frame->height == pp->height)
+    return;
+  hc_info("%s: %dx%d frames from here (a pipeline for the new size)", name,
+          frame->width, frame->height);
+  hc_pipeline_release(r->pl);
+  r->pl = NULL;
+}
+
 static hc_status segment_one(seg_run *r, const char *name,
                              const hc_image *frame) {
+  drop_other_size(r, name, frame);
   hc_status made = ensure_pipeline(r, frame);
   if (made != HC_OK) {
     r->fatal = made == HC_E_INVAL ? 2 : 1;
@@ -519,20 +535,6 @@ static hc_status segment_one(seg_run *r, const char *name,
   }
   HC_TRY(name_free(r, name));
   const hc_planes *pp = hc_pipeline_planes(r->pl);
-  if (r->a->estimate &&
-      (frame->width != pp->width || frame->height != pp->height)) {
-    /* Each frame is its own plate: a new size only needs new planes. */
-    hc_info("%s: %dx%d frames from here (a pipeline for the new size)", name,
-            frame->width, frame->height);
-    hc_pipeline_release(r->pl);
-    r->pl = NULL;
-    made = ensure_pipeline(r, frame);
-    if (made != HC_OK) {
-      r->fatal = made == HC_E_INVAL ? 2 : 1;
-      return made;
-    }
-    pp = hc_pipeline_planes(r->pl);
-  }
   if (frame->width != pp->width || frame->height != pp->height)
     return hc_fail(HC_E_SIZE, "frame is %dx%d, the %s is %dx%d", frame->width,
                    frame->height, r->plate.data ? "plate" : "first frame",

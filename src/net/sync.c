@@ -409,8 +409,9 @@ static void move_rig(hc_sync *s, int c, uint64_t seq, uint64_t now) {
    * shares their trigger, whether it now lies behind or ahead. */
   int restart = s->tracks[c].run_back;
   for (int o = 0; o < s->cfg.ncameras; o++) { /* against the old head */
-    int follows = o != c && !agrees(s, o, r) && following(s, o);
-    if (o == c || agrees(s, o, r) || follows)
+    int agree = agrees(s, o, r);
+    int follows = o != c && !agree && following(s, o);
+    if (o == c || agree || follows)
       s->tracks[o].have_max = 0;
     s->tracks[o].left_behind = follows && restart;
     s->tracks[o].run = 0;
