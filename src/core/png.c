@@ -105,37 +105,39 @@ static hc_status deflater_new(png_deflater *d, int level) {
   return HC_OK;
 }
 
-static size_t deflater_bound(const png_deflater *d, size_t n) {
-  if (d->z)
-    return libdeflate_zlib_compress_bound(d->z, n);
-  return d->level == HC_PNG_RLE ? hc_rle_zlib_bound(n) : hc_huff_zlib_bound(n);
-}
-
-static hc_status deflater_run(const png_deflater *d, const uint8_t *src,
-                              size_t n, uint8_t *dst, size_t cap, size_t *len) {
-  if (!d->z)
-    return d->level == HC_PNG_RLE ? hc_rle_zlib(src, n, dst, cap, len)
-                                  : hc_huff_zlib(src, n, dst, cap, len);
-  *len = libdeflate_zlib_compress(d->z, src, n, dst, cap);
-  return *len ? HC_OK : hc_fail(HC_E_FORMAT, "png: deflate failed");
-}
-
 /* Runs that shrink the rows less than this many times: not a mask. */
 #define RLE_FALLBACK_RATIO 8
 
-/* Runs-only coding that did not pay (a grey photograph, about 1.1x its
- * raw size) is redone at the fast level into the same room, which holds
- * either: a mask's cost stays the runs' alone. */
-static hc_status rle_or_fast(const uint8_t *f, size_t raw, uint8_t *dst,
-                             size_t cap, size_t *n) {
-  HC_TRY(hc_rle_zlib(f, raw, dst, cap, n));
-  if (*n * RLE_FALLBACK_RATIO <= raw)
-    return HC_OK;
-  png_deflater z;
-  HC_TRY(deflater_new(&z, HC_PNG_LEVEL_FAST));
-  hc_status s = deflater_run(&z, f, raw, dst, cap, n);
-  libdeflate_free_compressor(z.z);
-  return s;
+/* The runs-only level's room holds the fast level's output too. */
+static size_t deflater_bound(const png_deflater *d, size_t n) {
+  if (d->z)
+    return libdeflate_zlib_compress_bound(d->z, n);
+  if (d->level != HC_PNG_RLE)
+    return hc_huff_zlib_bound(n);
+  size_t rle = hc_rle_zlib_bound(n),
+         fast = libdeflate_zlib_compress_bound(NULL, n);
+  return fast > rle ? fast : rle;
+}
+
+/* With the runs-only level, coding that did not pay (a grey photograph,
+ * about 1.1x its raw size) is redone at the fast level into the same
+ * room, which holds either: a mask's cost stays the runs' alone. */
+static hc_status deflater_run(const png_deflater *d, const uint8_t *src,
+                              size_t n, uint8_t *dst, size_t cap, size_t *len) {
+  if (d->level == HC_PNG_HUFFMAN)
+    return hc_huff_zlib(src, n, dst, cap, len);
+  if (d->level == HC_PNG_RLE) {
+    HC_TRY(hc_rle_zlib(src, n, dst, cap, len));
+    if (*len * RLE_FALLBACK_RATIO <= n)
+      return HC_OK;
+    png_deflater fast;
+    HC_TRY(deflater_new(&fast, HC_PNG_LEVEL_FAST));
+    hc_status s = deflater_run(&fast, src, n, dst, cap, len);
+    libdeflate_free_compressor(fast.z);
+    return s;
+  }
+  *len = libdeflate_zlib_compress(d->z, src, n, dst, cap);
+  return *len ? HC_OK : hc_fail(HC_E_FORMAT, "png: deflate failed");
 }
 
 /* Filters and compresses into the IDAT chunk's data at *buf + off. */
@@ -148,18 +150,13 @@ static hc_status deflate_rows(const hc_image *im, int level, size_t off,
   HC_TRY(deflater_new(&z, level));
   uint8_t *f = malloc(raw), *tmp[2] = {malloc(row), malloc(row)};
   size_t cap = deflater_bound(&z, raw);
-  if (level == HC_PNG_RLE) { /* room for the fallback too */
-    size_t fast = libdeflate_zlib_compress_bound(NULL, raw);
-    cap = fast > cap ? fast : cap;
-  }
   *buf = f && tmp[0] && tmp[1] ? malloc(off + cap + 24) : NULL;
   hc_status s = HC_OK;
   if (!*buf) {
     s = hc_fail(HC_E_NOMEM, "png: no memory for %dx%d", im->width, im->height);
   } else {
     filter_rows(im, row, level != 0, f, tmp);
-    s = level == HC_PNG_RLE ? rle_or_fast(f, raw, *buf + off, cap, n)
-                            : deflater_run(&z, f, raw, *buf + off, cap, n);
+    s = deflater_run(&z, f, raw, *buf + off, cap, n);
   }
   free(f);
   free(tmp[0]);
