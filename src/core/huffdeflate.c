@@ -125,6 +125,24 @@ static void flush(bitw *w) {
   w->n = 0;
 }
 
+/* The zlib header at dst: a bit writer just past it. */
+static bitw zlib_open(uint8_t *dst) {
+  dst[0] = 0x78; /* deflate, 32 KiB window */
+  dst[1] = 0x01; /* (0x78 * 256 + 0x01) % 31 == 0 */
+  return (bitw){dst + 2, 0, 0};
+}
+
+/* The last bits, then the Adler-32 of src's n bytes: the stream's length
+ * from dst. */
+static size_t zlib_close(bitw *w, const uint8_t *src, size_t n,
+                         const uint8_t *dst) {
+  flush(w);
+  uint32_t a = libdeflate_adler32(1, src, n);
+  for (int i = 0; i < 4; i++)
+    w->p[i] = (uint8_t)(a >> (24 - 8 * i));
+  return (size_t)(w->p + 4 - dst);
+}
+
 /* Byte counts of src, in four sub-histograms (runs of equal bytes would
  * otherwise wait on one counter). */
 static void count_bytes(const uint8_t *src, size_t n, uint32_t freq[NLIT]) {
@@ -273,20 +291,14 @@ hc_status hc_huff_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
   if (cap < hc_huff_zlib_bound(n))
     return hc_fail(HC_E_SIZE, "huffman deflate: %zu bytes of room for %zu", cap,
                    n);
-  dst[0] = 0x78; /* deflate, 32 KiB window */
-  dst[1] = 0x01; /* (0x78 * 256 + 0x01) % 31 == 0 */
-  bitw w = {dst + 2, 0, 0};
+  bitw w = zlib_open(dst);
   size_t nb = nblocks(n);
   for (size_t b = 0; b < nb; b++) {
     size_t at = b * HC_HUFF_BLOCK,
            k = n - at < HC_HUFF_BLOCK ? n - at : HC_HUFF_BLOCK;
     put_block(&w, k ? src + at : src, k, b == nb - 1); /* src may be NULL */
   }
-  flush(&w);
-  uint32_t a = libdeflate_adler32(1, src, n);
-  for (int i = 0; i < 4; i++)
-    w.p[i] = (uint8_t)(a >> (24 - 8 * i));
-  *len = (size_t)(w.p + 4 - dst);
+  *len = zlib_close(&w, src, n, dst);
   return HC_OK;
 }
 
@@ -352,9 +364,7 @@ hc_status hc_rle_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
   uint16_t code[288];
   uint8_t clen[288];
   fixed_codes(code, clen);
-  dst[0] = 0x78;
-  dst[1] = 0x01;
-  bitw w = {dst + 2, 0, 0};
+  bitw w = zlib_open(dst);
   put(&w, 1, 1); /* the final block */
   put(&w, 1, 2); /* fixed Huffman codes */
   for (size_t i = 0; i < n;) {
@@ -370,10 +380,6 @@ hc_status hc_rle_zlib(const uint8_t *src, size_t n, uint8_t *dst, size_t cap,
       put(&w, code[src[i]], clen[src[i]]);
   }
   put(&w, code[256], clen[256]);
-  flush(&w);
-  uint32_t a = libdeflate_adler32(1, src, n);
-  for (int i = 0; i < 4; i++)
-    w.p[i] = (uint8_t)(a >> (24 - 8 * i));
-  *len = (size_t)(w.p + 4 - dst);
+  *len = zlib_close(&w, src, n, dst);
   return HC_OK;
 }
