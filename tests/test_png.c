@@ -127,6 +127,38 @@ static void test_round_trip(void **state) {
         round_trip(c, level); /* runs, Huffman only, 0, 1, 6, 11 */
 }
 
+/* A mask through the runs-only level (round_trip's noise falls back to
+ * level 1, so only this reads runs back through a PNG reader): 32 rows
+ * of 64 filtered bytes holding one 32 x 24 rectangle take well under an
+ * eighth of their 2048 bytes, and OpenCV's reader gives every pixel
+ * back. */
+static void test_mask_runs_read_back(void **state) {
+  (void)state;
+  hc_image im;
+  assert_int_equal(hc_image_new(&im, 63, 32, 1), HC_OK);
+  memset(im.data, 0, im.stride * 32);
+  tu_rect(&im, 10, 4, 42, 28, 255, 255, 255);
+  uint8_t *b;
+  size_t len;
+  assert_int_equal(hc_png_encode(&im, HC_PNG_RLE, &b, &len), HC_OK);
+  if (len * 8 > 64 * 32)
+    fail_msg("%zu bytes for a 63x32 mask", len);
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_png_mask_%d.png", (int)getpid());
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, len, f), len);
+  fclose(f);
+  hc_image back;
+  assert_int_equal(hc_imread(path, &back, 1), HC_OK);
+  for (int y = 0; y < 32; y++)
+    assert_memory_equal(hc_image_row(&back, y), hc_image_row(&im, y), 63);
+  hc_image_release(&back);
+  remove(path);
+  free(b);
+  hc_image_release(&im);
+}
+
 /* A grey photograph-like image (noise of 16 levels, fixed seed) through
  * the runs-only level: runs would make it about 1.1x its 3072 pixels, so
  * it is coded again at the fast level, well below them (16 levels need
@@ -450,6 +482,7 @@ int main(void) {
       cmocka_unit_test(test_hand_worked_grey),
       cmocka_unit_test(test_round_trip),
       cmocka_unit_test(test_grey_photo_not_runs),
+      cmocka_unit_test(test_mask_runs_read_back),
       cmocka_unit_test(test_bad_arguments),
       cmocka_unit_test(test_mask_reading),
       cmocka_unit_test(test_oversized_image_named),
