@@ -340,10 +340,7 @@ static void test_step8_sampling(void **state) {
   run_step8_case(tu_cl());
 }
 
-/* Both paths on one generated size: a noisy gradient plate, a frame with
- * noise of its own and random blobs, a random per-pixel spread on a third
- * of the pixels; stale scratch. */
-/* The block flags bgsub_cl wrote (over stale scratch bytes) are exactly
+/* The block flags bgsub_cl wrote (over stale bytes) are exactly
  * those of its label, padding blocks included (never set). */
 static void expect_flags(hc_planes *p) {
   size_t n = hc_planes_flag_bytes(p);
@@ -357,6 +354,9 @@ static void expect_flags(hc_planes *p) {
   free(want);
 }
 
+/* Both paths on one generated size: a noisy gradient plate, a frame with
+ * noise of its own and random blobs, a random per-pixel spread on a third
+ * of the pixels; stale scratch and block flags. */
 static void run_random_case(int w, int h, uint32_t seed) {
   hc_image plate, frame, spread;
   assert_int_equal(hc_image_new(&plate, w, h, 4), HC_OK);
