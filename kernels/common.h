@@ -67,6 +67,13 @@ inline int8 hc_lanes_inside(int x0, int width) {
   return x < (int8)(width);
 }
 
+/* 8 bytes of 0 or 1 (byte j of a little-endian word) to 8 bits, bit j =
+ * byte j: the multiplication sums the bytes into the top byte without
+ * carries. */
+inline uint hc_bits8_of_bytes01(ulong v) {
+  return (uint)(v * 0x0102040810204080UL >> 56);
+}
+
 /* 16 label bytes to 16 bits, bit i = (v.si == 255, foreground): each
  * 0x00/0xFF byte keeps one distinct bit, and the multiplication sums the 8
  * bytes of a ulong into its top byte without carries. Needs little-endian

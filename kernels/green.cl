@@ -183,7 +183,7 @@ inline uint green_fg_bits(__global const uchar *label, size_t px) {
 #ifdef __ENDIAN_LITTLE__
   ulong v = *(__global const ulong *)(label + px);
   ulong top = v >> 7 & 0x0101010101010101UL; /* byte j: top bit of label j */
-  return (uint)(top * 0x0102040810204080UL >> 56); /* bit j: byte j */
+  return hc_bits8_of_bytes01(top);
 #else
   uchar8 top = green_label8(label, px) >> (uchar8)(7);
   top *= (uchar8)(1, 2, 4, 8, 16, 32, 64, 128);

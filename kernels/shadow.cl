@@ -324,7 +324,7 @@ inline uint shadow_flag_rows(SHADOW_FLAG_ARGS, int x0, int y0, int height) {
   __global const uchar *f = flags + (size_t)(x0 / HC_PPW) * height + y0;
 #ifdef __ENDIAN_LITTLE__
   if (y0 + HC_SHADOW_ROWS <= height) /* byte r (0 or 1) to bit r */
-    return (uint)(as_ulong(vload8(0, f)) * 0x0102040810204080UL >> 56);
+    return hc_bits8_of_bytes01(as_ulong(vload8(0, f)));
 #endif
   uint rows = 0;
   for (int r = 0; r < HC_SHADOW_ROWS && y0 + r < height; r++)
