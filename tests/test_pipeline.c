@@ -251,6 +251,22 @@ static void grey_frames(hc_cl *cl) {
 
 static void test_grey_frames(void **state) {
   (void)state;
+  /* hc_image_is_grey by hand: a grey RGBA image (alpha free), the same
+   * with only its last pixel's blue off by one, and a 1-channel one. */
+  hc_image g, m;
+  assert_int_equal(hc_image_new(&g, 5, 3, 4), HC_OK);
+  for (int i = 0; i < 15; i++) {
+    uint8_t *px = hc_image_px(&g, i % 5, i / 5);
+    memset(px, 17 * i, 3);
+    px[3] = (uint8_t)i;
+  }
+  assert_true(hc_image_is_grey(&g));
+  hc_image_px(&g, 4, 2)[2]++;
+  assert_false(hc_image_is_grey(&g));
+  assert_int_equal(hc_image_new(&m, 5, 3, 1), HC_OK);
+  assert_true(hc_image_is_grey(&m));
+  hc_image_release(&g);
+  hc_image_release(&m);
   grey_frames(tu_cl());
   grey_frames(NULL);
 }
