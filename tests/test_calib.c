@@ -141,6 +141,13 @@ static void test_nerf(void **state) {
   p = write_file("t_bad.json", "{\"frames\": []}");
   assert_int_equal(hc_calib_read(HC_CALIB_NERF, p, &c, &n, &names),
                    HC_E_FORMAT);
+  /* A frame that is a list, not an object: OpenCV throws once the frame
+   * buffers exist (the sanitizer build's leak check sees them freed). */
+  p = write_file("t_list.json", "{\"camera_angle_x\": 1, \"frames\": "
+                                "[[1, 2, 3]]}");
+  assert_int_equal(hc_calib_read(HC_CALIB_NERF, p, &c, &n, &names),
+                   HC_E_FORMAT);
+  assert_int_equal(n, 0);
 }
 
 static void test_pmatrix(void **state) {

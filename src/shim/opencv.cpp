@@ -518,6 +518,10 @@ extern "C" hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
   if (!probe)
     return hc_fail(HC_E_IO, "%s: cannot open: %s", path, std::strerror(errno));
   std::fclose(probe);
+  /* Out here so that the handler frees them: FileNode reads of a frame
+   * may throw after they are allocated. */
+  char *p = nullptr;
+  double *m = nullptr;
   try {
     cv::FileStorage fs(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_JSON);
     if (!fs.isOpened())
@@ -531,8 +535,8 @@ extern "C" hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
     if (fr.empty() || !fr.isSeq() || fr.size() == 0)
       return hc_fail(HC_E_FORMAT, "%s: field 'frames' missing or empty", path);
     int count = (int)fr.size();
-    char *p = static_cast<char *>(std::calloc((size_t)count, 256));
-    double *m = static_cast<double *>(std::calloc((size_t)count * 16, sizeof(double)));
+    p = static_cast<char *>(std::calloc((size_t)count, 256));
+    m = static_cast<double *>(std::calloc((size_t)count * 16, sizeof(double)));
     if (!p || !m) {
       std::free(p);
       std::free(m);
@@ -565,6 +569,8 @@ extern "C" hc_status hc_nerf_read_raw(const char *path, double *angle_x, int *n,
     *mats = m;
     return HC_OK;
   } catch (const std::exception &e) {
+    std::free(p);
+    std::free(m);
     return hc_fail(HC_E_FORMAT, "%s: %s", path, e.what());
   }
 }
