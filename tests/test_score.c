@@ -391,6 +391,15 @@ static void test_pattern_rejected(void **state) {
   char buf[32];
   assert_int_equal(hc_pattern_format("%s", 1, buf, sizeof buf), HC_E_INVAL);
   assert_int_equal(hc_pattern_check("%%%d%%"), HC_OK);
+  /* printf writes no digit for 0 at precision 0: frame 0 of "in%.d.png"
+   * would be "in.png", which matches no frame back. */
+  const char *zero[] = {"in%.d.png", "in%0.0d.png", "in%5.00d"};
+  for (size_t i = 0; i < sizeof zero / sizeof zero[0]; i++) {
+    assert_int_equal(hc_pattern_check(zero[i]), HC_E_INVAL);
+    assert_non_null(strstr(hc_last_error(), "precision 0"));
+  }
+  assert_int_equal(hc_pattern_format("in%.1d.png", 0, buf, sizeof buf), HC_OK);
+  assert_string_equal(buf, "in0.png");
 }
 
 static void test_pattern_match(void **state) {

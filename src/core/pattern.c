@@ -27,9 +27,15 @@ static hc_status parse_conversion(const char *pat, size_t i, size_t *end) {
   if (skip_digits(pat, &j, 2) < 0)
     return hc_fail(HC_E_INVAL, "pattern '%s': width too large", pat);
   if (pat[j] == '.') {
-    j++;
+    size_t p0 = ++j;
     if (skip_digits(pat, &j, 2) < 0)
       return hc_fail(HC_E_INVAL, "pattern '%s': precision too large", pat);
+    /* A precision of 0 ("%.d", "%.0d") writes no digit for frame 0: its
+     * name could not be told apart, nor matched back. */
+    if (strtol(pat + p0, NULL, 10) == 0)
+      return hc_fail(HC_E_INVAL,
+                     "pattern '%s': precision 0 writes nothing for frame 0",
+                     pat);
   }
   if (pat[j] != 'd')
     return hc_fail(HC_E_INVAL,
