@@ -420,6 +420,11 @@ static void test_pattern_match(void **state) {
   assert_int_equal(n, 0);
   assert_true(hc_pattern_match("%d", "-12", &n));
   assert_int_equal(n, -12);
+  /* The widest pattern allowed (99) matches back too. */
+  char wide[128];
+  assert_int_equal(hc_pattern_format("f%099d", 470, wide, sizeof wide), HC_OK);
+  assert_true(hc_pattern_match("f%099d", wide, &n));
+  assert_int_equal(n, 470);
   assert_false(hc_pattern_match("%d%d", "12", &n));
 }
 

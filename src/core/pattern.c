@@ -113,7 +113,7 @@ static void unescape(const char *pat, size_t from, size_t to, char *out) {
 /* The number between prefix and suffix: optional padding and sign, then
  * digits; trailing spaces (from a '-' flag) allowed. */
 static int parse_middle(const char *s, size_t len, int *n) {
-  char buf[64];
+  char buf[128]; /* a width of up to 99 (parse_conversion) */
   if (len == 0 || len >= sizeof buf)
     return 0;
   memcpy(buf, s, len);
