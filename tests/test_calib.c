@@ -272,6 +272,16 @@ static void test_rig_read(void **state) {
                             "      image_height: 4\n");
   assert_int_equal(hc_rig_load(bad, &r, &n), HC_E_FORMAT);
   assert_non_null(strstr(hc_last_error(), "'K' missing"));
+  /* A corrupt size is refused before OpenCV allocates it (2e9 columns of
+   * doubles: the sanitizer build's allocator aborted on it). */
+  bad = write_file("k.yml", "%YAML:1.0\n---\ncameras:\n   -\n      id: 2\n"
+                            "      model: pinhole\n      image_width: 4\n"
+                            "      image_height: 4\n      K: !!opencv-matrix\n"
+                            "         rows: 3\n         cols: 2000000000\n"
+                            "         dt: d\n         data: [ 1, 0, 2, 0, 1, 2,"
+                            " 0, 0, 1 ]\n");
+  assert_int_equal(hc_rig_load(bad, &r, &n), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "'K' must be a 3x3 matrix"));
 }
 
 static int setup(void **state) {
@@ -284,7 +294,8 @@ static int teardown(void **state) {
                          "m_par.txt",       "m_bad.txt",  "m_strict.txt",
                          "transforms.json", "t_int.json", "t_bad.json",
                          "P.txt",           "P_bad.txt",  "P_sing.txt",
-                         "rig.yml",         "m.yml",      "f.yml"};
+                         "rig.yml",         "m.yml",      "f.yml",
+                         "t_list.json",     "k.yml"};
   for (size_t i = 0; i < sizeof names / sizeof *names; i++) {
     snprintf(path, sizeof path, "%s/%s", dir, names[i]);
     unlink(path);

@@ -417,9 +417,15 @@ void rig_mat(const cv::FileNode &cam, int id, const char *name, int rows, int co
   cv::FileNode f = cam[name];
   if (f.empty())
     throw rig_error{"camera " + std::to_string(id) + ": field '" + name + "' missing"};
+  /* The size fields first: OpenCV allocates rows x cols before it reads
+   * the data, so a corrupt "cols" asked it for gigabytes. */
+  cv::FileNode fr = f["rows"], fc = f["cols"];
+  bool sized = f.isMap() && fr.isInt() && fc.isInt() &&
+               (((int)fr == rows && (int)fc == cols) || ((int)fr == cols && (int)fc == rows));
   cv::Mat m;
   try {
-    f >> m;
+    if (sized)
+      f >> m;
   } catch (const cv::Exception &) {
     m.release();
   }
