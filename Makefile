@@ -24,7 +24,7 @@ TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wildcard src/fuse/*.c),$(BUILD)/bin/hullcast-fuse)
 BINS     := $(TOOLS) $(DAEMONS)
 
-.PHONY: all deps test check-asan bench eval format lint clean tests fuzz install demo
+.PHONY: all deps test check-asan bench eval format lint clean tests fuzz fuzz-packet fuzz-files install demo
 # Objects of the tools and tests are intermediate files to make: keep them,
 # or every later make recompiles and relinks each tool and test once.
 .SECONDARY:
@@ -116,14 +116,33 @@ bench: all
 eval: all
 	scripts/eval_real.sh $(if $(DATA),$(DATA),../shared/data)
 
-# libFuzzer target for the packet parser and silhouette decoder (clang).
+# libFuzzer targets (clang): fuzz-packet for the packet parser and the
+# silhouette decoder, fuzz-files for the readers of user-supplied files
+# (calibration, PLY, config, key and take files). `make fuzz` runs both.
 FUZZ_SECONDS ?= 180
-fuzz:
+FUZZ_CFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+  -std=gnu11 -Wall -Wextra -Werror
+FUZZ_FILES_SRC = src/geom/calib.c src/geom/rig.c src/geom/rig_read.c src/geom/camera.c src/hull/mesh.c \
+  src/hull/mesh_read.c src/net/conf.c src/net/take.c src/net/transport.c src/core/status.c \
+  src/core/log.c src/core/image.c src/core/png.c src/core/huffdeflate.c src/core/runs.c \
+  src/codec/crc32c.c src/core/pattern.c src/eval/score.c
+fuzz: fuzz-packet fuzz-files
+
+fuzz-packet:
 	@mkdir -p build-fuzz/corpus
-	clang -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-	  -std=gnu11 -Wall -Wextra -Werror tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
+	clang $(FUZZ_CFLAGS) tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
 	  src/codec/silhouette.c src/core/runs.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
 	build-fuzz/fuzz_packet -max_total_time=$(FUZZ_SECONDS) -max_len=4096 build-fuzz/corpus
+
+fuzz-files:
+	@mkdir -p build-fuzz/files-corpus
+	clang++ -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr \
+	  -fno-sanitize-recover=undefined -std=c++17 -Wall -Wextra -Werror -I/usr/include/opencv4 \
+	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
+	clang $(FUZZ_CFLAGS) tests/fuzz_files.c $(FUZZ_FILES_SRC) build-fuzz/opencv.o \
+	  $(OPENCV_LIBS) -lzmq -ldeflate -lm -lpthread -lstdc++ -o build-fuzz/fuzz_files
+	build-fuzz/fuzz_files -max_total_time=$(FUZZ_SECONDS) -max_len=8192 \
+	  build-fuzz/files-corpus tests/fuzz-seed/files
 
 # Binaries, systemd units and example configs; DESTDIR and PREFIX as usual.
 install: all
