@@ -333,6 +333,67 @@ static void test_special_and_truncated_files(void **state) {
   assert_int_equal(tu_rm_rf(dir), 0);
 }
 
+/* The first n bytes of path, rewritten with the size fields at wi and
+ * hi (big-endian, k bytes each) set to w x h. */
+static void patch_size(const char *path, size_t wi, size_t hi, int k, long w,
+                       long h, uint8_t *b, size_t n) {
+  FILE *f = fopen(path, "r+b");
+  assert_non_null(f);
+  assert_int_equal(fread(b, 1, n, f), n);
+  for (int j = 0; j < k; j++) {
+    b[wi + (size_t)j] = (uint8_t)(w >> (8 * (k - 1 - j)));
+    b[hi + (size_t)j] = (uint8_t)(h >> (8 * (k - 1 - j)));
+  }
+  assert_int_equal(fseek(f, 0, SEEK_SET), 0);
+  assert_int_equal(fwrite(b, 1, n, f), n);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* A header that declares more than HC_IMAGE_MAX_SIDE a side is refused,
+ * named with its size, before anything is decoded: OpenCV allocated the
+ * declared size first (here 1.2 GB) and only then found the data short. */
+static void test_declared_size_too_large(void **state) {
+  (void)state;
+  char dir[] = "/tmp/hc_test_big_XXXXXX", path[256];
+  assert_non_null(mkdtemp(dir));
+  hc_image im, m;
+  uint32_t seed = 9;
+  assert_int_equal(hc_image_new(&im, 48, 32, 3), HC_OK);
+  tu_fill(&im, 90, 140, 60, 40, &seed);
+  uint8_t b[64];
+  snprintf(path, sizeof path, "%s/big.png", dir);
+  assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  /* IHDR: width at 16, height at 20, its CRC (type and data) at 29 */
+  patch_size(path, 16, 20, 4, 20000, 20000, b, 33);
+  uint32_t crc = (uint32_t)libdeflate_crc32(0, b + 12, 17);
+  for (int j = 0; j < 4; j++)
+    b[29 + j] = (uint8_t)(crc >> (24 - 8 * j));
+  FILE *f = fopen(path, "r+b");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, 33, f), 33);
+  assert_int_equal(fclose(f), 0);
+  assert_int_equal(hc_imread(path, &m, 4), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "20000 x 20000 pixels"));
+  assert_int_equal(hc_imread_mask(path, &m), HC_E_FORMAT);
+  snprintf(path, sizeof path, "%s/big.jpg", dir);
+  assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  FILE *j = fopen(path, "rb");
+  assert_non_null(j);
+  uint8_t head[4096];
+  size_t n = fread(head, 1, sizeof head, j);
+  fclose(j);
+  size_t sof = 2; /* our writer's SOF0, past the JFIF and table segments */
+  while (sof + 9 < n && !(head[sof] == 0xFF && head[sof + 1] == 0xC0))
+    sof += 2 + ((size_t)head[sof + 2] << 8 | head[sof + 3]);
+  assert_true(sof + 9 < n);
+  patch_size(path, sof + 7, sof + 5, 2, 30000, 17000, head, n);
+  assert_int_equal(hc_imread(path, &m, 3), HC_E_FORMAT);
+  assert_non_null(strstr(hc_last_error(), "30000 x 17000 pixels"));
+  assert_non_null(strstr(hc_last_error(), "more than 16384 a side"));
+  hc_image_release(&im);
+  assert_int_equal(tu_rm_rf(dir), 0);
+}
+
 /* Little-endian 16- and 32-bit values at p. */
 static void le16(uint8_t *p, unsigned v) {
   p[0] = (uint8_t)v;
@@ -487,6 +548,7 @@ int main(void) {
       cmocka_unit_test(test_mask_reading),
       cmocka_unit_test(test_oversized_image_named),
       cmocka_unit_test(test_special_and_truncated_files),
+      cmocka_unit_test(test_declared_size_too_large),
       cmocka_unit_test(test_video_frames_and_errors),
   };
   /* Before OpenCV's video registry first reads them: the image-sequence

@@ -90,6 +90,48 @@ bool jpeg_ends_early(const std::vector<unsigned char> &b) {
   }
 }
 
+/* Width and height a PNG (its IHDR) or baseline/progressive JPEG (its
+ * SOF segment, found as jpeg_ends_early walks) declares; false when b is
+ * neither or the header is cut. OpenCV allocates what the header says
+ * (up to a gigapixel) before it finds the data missing. */
+bool declared_size(const std::vector<unsigned char> &b, long *w, long *h) {
+  static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  size_t n = b.size();
+  auto be = [&b](size_t i, int k) {
+    long v = 0;
+    for (int j = 0; j < k; j++)
+      v = v << 8 | b[i + (size_t)j];
+    return v;
+  };
+  if (n >= 24 && std::memcmp(b.data(), png, 8) == 0 && std::memcmp(&b[12], "IHDR", 4) == 0) {
+    *w = be(16, 4);
+    *h = be(20, 4);
+    return true;
+  }
+  if (n < 2 || b[0] != 0xFF || b[1] != 0xD8)
+    return false;
+  for (size_t i = 2; i + 4 <= n;) {
+    if (b[i] != 0xFF) /* the segments before the first SOS are contiguous */
+      return false;
+    unsigned m = b[i + 1];
+    if (m == 0xFF) { /* a fill byte */
+      i++;
+      continue;
+    }
+    size_t len = (size_t)be(i + 2, 2);
+    bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
+    if (sof && i + 9 <= n) {
+      *h = be(i + 5, 2);
+      *w = be(i + 7, 2);
+      return true;
+    }
+    if (m == 0xDA || m == 0xD9)
+      return false;
+    i += 2 + len;
+  }
+  return false;
+}
+
 /* The bytes of path into *b; HC_E_IO naming it when it cannot be read. */
 hc_status read_bytes(const char *path, std::vector<unsigned char> *b) {
   FILE *f = std::fopen(path, "rb");
@@ -117,6 +159,10 @@ hc_status read_unchanged(const char *path, cv::Mat *m) {
   std::vector<unsigned char> b;
   HC_TRY(read_bytes(path, &b));
   bool jpeg = b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8;
+  long w = 0, h = 0;
+  if (declared_size(b, &w, &h) && (w > HC_IMAGE_MAX_SIDE || h > HC_IMAGE_MAX_SIDE))
+    return hc_fail(HC_E_FORMAT, "%s: %ld x %ld pixels, more than %d a side", path, w, h,
+                   HC_IMAGE_MAX_SIDE);
   if (!b.empty())
     *m = cv::imdecode(b, cv::IMREAD_UNCHANGED);
   if (m->empty())
