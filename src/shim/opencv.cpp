@@ -118,6 +118,10 @@ bool declared_size(const std::vector<unsigned char> &b, long *w, long *h) {
       i++;
       continue;
     }
+    if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) { /* no length */
+      i += 2;
+      continue;
+    }
     size_t len = (size_t)be(i + 2, 2);
     bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
     if (sof && i + 9 <= n) {
