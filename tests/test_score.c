@@ -425,6 +425,17 @@ static void test_pattern_match(void **state) {
   assert_int_equal(hc_pattern_format("f%099d", 470, wide, sizeof wide), HC_OK);
   assert_true(hc_pattern_match("f%099d", wide, &n));
   assert_int_equal(n, 470);
+  /* The longest pattern with the longest conversion (sign and 99 digits):
+   * its 349-character names match back too (the check's own expansion
+   * had room for 319). */
+  char lng[HC_PATTERN_MAX], name[HC_PATTERN_NAME_MAX];
+  memset(lng, 'a', 249);
+  strcpy(lng + 249, "%+.99d");
+  assert_int_equal(strlen(lng), HC_PATTERN_MAX - 1);
+  assert_int_equal(hc_pattern_format(lng, -470, name, sizeof name), HC_OK);
+  assert_int_equal(strlen(name), 349);
+  assert_true(hc_pattern_match(lng, name, &n));
+  assert_int_equal(n, -470);
   assert_false(hc_pattern_match("%d%d", "12", &n));
 }
 

@@ -146,7 +146,7 @@ int hc_pattern_match(const char *pattern, const char *name, int *n) {
   if (!parse_middle(name + lp, ln - lp - ls, &v))
     return 0;
   /* Exact only: "in7.png" is no expansion of "in%06d.png". */
-  char again[HC_PATTERN_MAX + 64];
+  char again[HC_PATTERN_NAME_MAX];
   if (hc_pattern_format(pattern, v, again, sizeof again) != HC_OK ||
       strcmp(again, name) != 0)
     return 0;

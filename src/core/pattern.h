@@ -11,6 +11,10 @@
 #include "status.h"
 
 #define HC_PATTERN_MAX 256
+/* Room for any expansion: a pattern of fewer than HC_PATTERN_MAX
+ * characters whose conversion (2 characters at least) writes at most 100
+ * (a width or precision of 99, and a sign), and the NUL. */
+#define HC_PATTERN_NAME_MAX (HC_PATTERN_MAX + 128)
 
 hc_status hc_pattern_check(const char *pattern);
 /* Where the one conversion lies: pattern[*start, *end), e.g. [2, 6) for

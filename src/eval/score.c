@@ -374,7 +374,7 @@ hc_status hc_pair_by_pattern(const char *pred_dir, const char *pred_pattern,
   if (!(out->v = calloc(nframes ? nframes : 1, sizeof *out->v)))
     return hc_fail(HC_E_NOMEM, "out of memory for %zu frames", nframes);
   hc_status s = HC_OK;
-  char pn[HC_EVAL_PATTERN_MAX + 64], gn[HC_EVAL_PATTERN_MAX + 64];
+  char pn[HC_PATTERN_NAME_MAX], gn[HC_PATTERN_NAME_MAX];
   for (size_t i = 0; i < nframes && s == HC_OK; i++) {
     long long g = (long long)frames[i] + offset;
     if (g < INT_MIN || g > INT_MAX)
@@ -528,7 +528,7 @@ static void keep_existing(const char *dir, const char *pattern, int *f,
                           size_t *n) {
   size_t k = 0;
   for (size_t i = 0; i < *n; i++) {
-    char name[HC_EVAL_PATTERN_MAX + 64];
+    char name[HC_PATTERN_NAME_MAX];
     char *path = NULL;
     if (hc_pattern_format(pattern, f[i], name, sizeof name) == HC_OK)
       path = join_path(dir, name);
@@ -578,7 +578,7 @@ static size_t drop_out_of_range(const char *pattern, int *f, size_t *n) {
       f[k++] = f[i];
       continue;
     }
-    char name[HC_EVAL_PATTERN_MAX + 64];
+    char name[HC_PATTERN_NAME_MAX];
     if (hc_pattern_format(pattern, f[i], name, sizeof name) != HC_OK)
       snprintf(name, sizeof name, "frame %d", f[i]);
     hc_warn("%s: frame number %d outside 0..%d: skipped", name, f[i],
