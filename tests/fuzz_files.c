@@ -1,10 +1,11 @@
 /* libFuzzer target for the readers of files a user hands over: the
  * calibration converters, the PLY reader, config files, CURVE key files
  * and the take files a node or host records. The first input byte picks
- * the reader (byte % 10: 0-3 the calibration formats, 4 PLY, 5 config,
- * 6 keys, 7 take, 8 rig YAML, 9 the command lines' text parsers); the
- * rest becomes the file (or the text). Every reader must refuse what it
- * cannot use with an error, never crash, read out of bounds or leak, and:
+ * the reader (byte % 11: 0-3 the calibration formats, 4 PLY, 5 config,
+ * 6 keys, 7 take, 8 rig YAML, 9 the command lines' text parsers, 10
+ * PNG/JPEG images); the rest becomes the file (or the text). Every reader must
+ * refuse what it cannot use with an error, never crash, read out of bounds or
+ * leak, and:
  *   - calib and PLY results that load are finite where the reader says so
  *     (sizes and counts in range, indices inside the vertex list);
  *   - a take that opens in append mode takes one more record, and reads
@@ -20,6 +21,7 @@
 #include "../src/geom/calib.h"
 #include "../src/geom/rig_read.h"
 #include "../src/core/pattern.h"
+#include "../src/shim/opencv_shim.h"
 #include "../src/eval/score.h"
 #include "../src/hull/mesh.h"
 #include "../src/net/conf.h"
@@ -65,6 +67,22 @@ static void fz_rig(void) {
       fz_check(hc_rig_validate(&cams[i]) == HC_OK, "rig: loaded a bad camera");
   }
   free(cams);
+}
+
+/* Images through OpenCV's decoders and our checks around them (the
+ * header size, a JPEG's end marker, grey masks). */
+static void fz_image(void) {
+  hc_image im;
+  if (hc_imread(fz_path, &im, 4) == HC_OK) {
+    fz_check(im.width > 0 && im.height > 0 && im.width <= HC_IMAGE_MAX_SIDE &&
+                 im.height <= HC_IMAGE_MAX_SIDE && im.channels == 4,
+             "image: bad size or channels");
+    hc_image_release(&im);
+  }
+  if (hc_imread_mask(fz_path, &im) == HC_OK) {
+    fz_check(im.channels == 1, "mask: not one channel");
+    hc_image_release(&im);
+  }
 }
 
 static void fz_ply(void) {
@@ -183,9 +201,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   if (size < 1)
     return 0;
-  int mode = data[0] % 10;
+  int mode = data[0] % 11;
   unlink(fz_idx);
-  if (mode < 7 || mode == 8) /* the take mode writes its two files */
+  if (mode != 7 && mode != 9) /* the take writes its two files */
     fz_write(fz_path, data + 1, size - 1);
   switch (mode) {
   case 0:
@@ -208,6 +226,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     break;
   case 9:
     fz_strings(data + 1, size - 1);
+    break;
+  case 10:
+    fz_image();
     break;
   default:
     fz_take(data + 1, size - 1);
