@@ -119,6 +119,9 @@ eval: all
 # libFuzzer targets (clang): fuzz-packet for the packet parser and the
 # silhouette decoder, fuzz-files for the readers of user-supplied files
 # (calibration, PLY, config, key and take files). `make fuzz` runs both.
+# A few bytes of JPEG header may legitimately declare an image up to
+# HC_IMAGE_MAX_SIDE a side, a gigabyte or more to decode: fuzz-files gets
+# 4 GB of RSS instead of libFuzzer's 2.
 FUZZ_SECONDS ?= 180
 FUZZ_CFLAGS = -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
   -std=gnu11 -Wall -Wextra -Werror
@@ -141,7 +144,7 @@ fuzz-files:
 	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
 	clang $(FUZZ_CFLAGS) tests/fuzz_files.c $(FUZZ_FILES_SRC) build-fuzz/opencv.o \
 	  $(OPENCV_LIBS) -lzmq -ldeflate -lm -lpthread -lstdc++ -o build-fuzz/fuzz_files
-	build-fuzz/fuzz_files -max_total_time=$(FUZZ_SECONDS) -max_len=8192 \
+	build-fuzz/fuzz_files -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -rss_limit_mb=4096 \
 	  build-fuzz/files-corpus tests/fuzz-seed/files
 
 # Binaries, systemd units and example configs; DESTDIR and PREFIX as usual.
