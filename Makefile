@@ -24,7 +24,7 @@ TESTS    := $(patsubst tests/%.c,$(BUILD)/tests/%,$(wildcard tests/test_*.c))
 DAEMONS  := $(if $(wildcard src/node/*.c),$(BUILD)/bin/hullcast-node) $(if $(wildcard src/fuse/*.c),$(BUILD)/bin/hullcast-fuse)
 BINS     := $(TOOLS) $(DAEMONS)
 
-.PHONY: all deps test check-asan bench eval format lint clean tests fuzz fuzz-packet fuzz-files install demo
+.PHONY: all deps test check-asan bench eval format lint clean tests fuzz fuzz-packet fuzz-files fuzz-seg install demo
 # Objects of the tools and tests are intermediate files to make: keep them,
 # or every later make recompiles and relinks each tool and test once.
 .SECONDARY:
@@ -118,7 +118,9 @@ eval: all
 
 # libFuzzer targets (clang): fuzz-packet for the packet parser and the
 # silhouette decoder, fuzz-files for the readers of user-supplied files
-# (calibration, PLY, config, key and take files). `make fuzz` runs both.
+# (calibration, PLY, config, key and take files), fuzz-seg for the studio
+# pipeline under any accepted options (FUZZ_SEG_CL=1: against OpenCL too,
+# mask for mask). `make fuzz` runs all three.
 # A few bytes of JPEG header may legitimately declare an image up to
 # HC_IMAGE_MAX_SIDE a side, a gigabyte or more to decode: fuzz-files gets
 # 4 GB of RSS instead of libFuzzer's 2.
@@ -129,7 +131,7 @@ FUZZ_FILES_SRC = src/geom/calib.c src/geom/rig.c src/geom/rig_read.c src/geom/ca
   src/hull/mesh_read.c src/net/conf.c src/net/take.c src/net/transport.c src/core/status.c \
   src/core/log.c src/core/image.c src/core/png.c src/core/huffdeflate.c src/core/runs.c \
   src/codec/crc32c.c src/core/pattern.c src/eval/score.c
-fuzz: fuzz-packet fuzz-files
+fuzz: fuzz-packet fuzz-files fuzz-seg
 
 fuzz-packet:
 	@mkdir -p build-fuzz/corpus
@@ -146,6 +148,17 @@ fuzz-files:
 	  $(OPENCV_LIBS) -lzmq -ldeflate -lm -lpthread -lstdc++ -o build-fuzz/fuzz_files
 	build-fuzz/fuzz_files -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -rss_limit_mb=4096 \
 	  build-fuzz/files-corpus tests/fuzz-seed/files
+
+fuzz-seg: $(GEN_C)
+	@mkdir -p build-fuzz/seg-corpus
+	clang++ -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr \
+	  -fno-sanitize-recover=undefined -std=c++17 -Wall -Wextra -Werror -I/usr/include/opencv4 \
+	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
+	clang $(FUZZ_CFLAGS) tests/fuzz_seg.c $(wildcard src/seg/*.c src/cl/*.c src/core/*.c) $(GEN_C) \
+	  build-fuzz/opencv.o $(OPENCV_LIBS) -lOpenCL -lzstd -ldeflate -lm -lpthread -lstdc++ \
+	  -o build-fuzz/fuzz_seg
+	ASAN_OPTIONS=detect_leaks=$(if $(FUZZ_SEG_CL),0,1) build-fuzz/fuzz_seg -max_total_time=$(FUZZ_SECONDS) \
+	  -max_len=8192 -timeout=30 build-fuzz/seg-corpus tests/fuzz-seed/seg
 
 # Binaries, systemd units and example configs; DESTDIR and PREFIX as usual.
 install: all
