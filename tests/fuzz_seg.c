@@ -10,8 +10,10 @@
  *                (at most 15 bytes; flags take none);
  *   the rest     frame and plate bytes, repeated to fill both (RGB).
  * With FUZZ_SEG_CL=1 in the environment every case also runs on the
- * OpenCL device (PoCL's CPU device by default), and the two masks must be
- * equal byte for byte, as the tools' --cpu path promises.
+ * OpenCL device (PoCL's CPU device by default), one frame at a time and
+ * (given plates) two in flight with the frame mirrored as the second, and
+ * each mask must equal the C reference's byte for byte, as the tools'
+ * --cpu path promises.
  * Build and run: `make fuzz-seg` (clang; not part of the cmocka tests). */
 #include <stdint.h>
 #include <stdio.h>
@@ -22,9 +24,21 @@
 #include "../src/seg/options.h"
 #include "../src/seg/pipeline.h"
 
+/* The input being run: written out by a failed check, since an abort
+ * from under PoCL's threads may end the process before libFuzzer saves
+ * it. */
+static const uint8_t *fz_input;
+static size_t fz_input_size;
+
 static void fz_check(int ok, const char *what) {
   if (!ok) {
     fprintf(stderr, "fuzz_seg: %s\n", what);
+    FILE *f = fopen("fuzz-seg-failed.bin", "wb");
+    if (f) {
+      fwrite(fz_input, 1, fz_input_size, f);
+      fclose(f);
+      fprintf(stderr, "fuzz_seg: input written to fuzz-seg-failed.bin\n");
+    }
     abort();
   }
 }
@@ -56,20 +70,31 @@ static void fz_fill(hc_image *im, const uint8_t *d, size_t n, size_t *at) {
     }
 }
 
-/* Segments frame (against plate, or the plate estimated from it) on cl
- * (NULL: the C reference) into mask; 0 when some step refused. */
+/* Segments frames[0] (against plate, or the plate estimated from it) on
+ * cl (NULL: the C reference) into masks[0]; with lanes 2, frames[0] and
+ * frames[1] at once into masks[0..1]. 0 when some step refused. */
 static int fz_segment(hc_cl *cl, const hc_seg_config *cfg, int estimate,
-                      const hc_image *frame, const hc_image *plate,
-                      hc_image *mask) {
+                      int lanes, const hc_image *frames, const hc_image *plate,
+                      hc_image *masks) {
   hc_pipeline *pl = NULL;
-  if (hc_pipeline_new(&pl, cl, frame->width, frame->height, cfg) != HC_OK)
+  if (hc_pipeline_new(&pl, cl, frames->width, frames->height, cfg) != HC_OK)
     return 0;
-  hc_status s = estimate ? hc_pipeline_estimate_plate(pl, frame)
+  hc_status s = estimate ? hc_pipeline_estimate_plate(pl, frames)
                          : hc_pipeline_set_plate(pl, plate);
+  if (s == HC_OK && lanes > 1)
+    s = hc_pipeline_set_lanes(pl, lanes);
   if (s == HC_OK)
-    s = hc_pipeline_run(pl, frame, mask);
+    s = lanes > 1 ? hc_pipeline_run_many(pl, frames, masks, 2, NULL)
+                  : hc_pipeline_run(pl, frames, masks);
   hc_pipeline_release(pl);
   return s == HC_OK;
+}
+
+static void fz_same(const hc_image *a, const hc_image *b, const char *what) {
+  for (int y = 0; y < a->height; y++)
+    fz_check(memcmp(hc_image_px(a, 0, y), hc_image_px(b, 0, y),
+                    (size_t)a->width) == 0,
+             what);
 }
 
 static hc_cl *fz_cl(void) {
@@ -80,40 +105,69 @@ static hc_cl *fz_cl(void) {
   return cl;
 }
 
-static void fz_run(const hc_seg_config *cfg, int w, int h, int estimate,
-                   const uint8_t *px, size_t npx) {
-  hc_image frame, plate, mask, mask_cl;
-  fz_check(hc_image_new(&frame, w, h, 3) == HC_OK &&
-               hc_image_new(&plate, w, h, 3) == HC_OK &&
-               hc_image_new(&mask, w, h, 1) == HC_OK &&
-               hc_image_new(&mask_cl, w, h, 1) == HC_OK,
-           "no memory for the images");
-  size_t at = 0;
-  fz_fill(&frame, px, npx, &at);
-  fz_fill(&plate, px, npx, &at);
-  int ok = fz_segment(NULL, cfg, estimate, &frame, &plate, &mask);
-  for (int y = 0; y < h && ok; y++)
-    for (int x = 0; x < w; x++) {
-      uint8_t v = *hc_image_px(&mask, x, y);
+/* The C reference's mask of frames[k], checked for its values. */
+static int fz_reference(const hc_seg_config *cfg, int estimate,
+                        const hc_image *frame, const hc_image *plate,
+                        hc_image *mask) {
+  if (!fz_segment(NULL, cfg, estimate, 1, frame, plate, mask))
+    return 0;
+  for (int y = 0; y < mask->height; y++)
+    for (int x = 0; x < mask->width; x++) {
+      uint8_t v = *hc_image_px(mask, x, y);
       fz_check(v == 0 || v == 255 || (v == 50 && cfg->shadow_label),
                "a mask value other than 0, 255 (and 50)");
     }
+  return 1;
+}
+
+/* frames[1] is frames[0] mirrored left to right: a second frame for the
+ * lanes that differs from the first. */
+static void fz_mirror(const hc_image *src, hc_image *dst) {
+  for (int y = 0; y < src->height; y++)
+    for (int x = 0; x < src->width; x++)
+      memcpy(hc_image_px(dst, src->width - 1 - x, y), hc_image_px(src, x, y),
+             3);
+}
+
+static void fz_run(const hc_seg_config *cfg, int w, int h, int estimate,
+                   const uint8_t *px, size_t npx) {
+  hc_image frames[2], plate, ref[2], got[2];
+  int ok = 1;
+  for (int k = 0; k < 2; k++)
+    ok &= hc_image_new(&frames[k], w, h, 3) == HC_OK &&
+          hc_image_new(&ref[k], w, h, 1) == HC_OK &&
+          hc_image_new(&got[k], w, h, 1) == HC_OK;
+  fz_check(ok && hc_image_new(&plate, w, h, 3) == HC_OK,
+           "no memory for the images");
+  size_t at = 0;
+  fz_fill(&frames[0], px, npx, &at);
+  fz_fill(&plate, px, npx, &at);
+  fz_mirror(&frames[0], &frames[1]);
+  ok = fz_reference(cfg, estimate, &frames[0], &plate, &ref[0]);
   hc_cl *cl = fz_cl();
   if (cl) {
-    int ok_cl = fz_segment(cl, cfg, estimate, &frame, &plate, &mask_cl);
-    fz_check(ok_cl == ok, "OpenCL and C differ in what they refuse");
-    for (int y = 0; y < h && ok; y++)
-      fz_check(memcmp(hc_image_px(&mask, 0, y), hc_image_px(&mask_cl, 0, y),
-                      (size_t)w) == 0,
-               "OpenCL and C masks differ");
+    /* one frame, then two in flight (the plate estimated from frame 0) */
+    fz_check(fz_segment(cl, cfg, estimate, 1, frames, &plate, got) == ok,
+             "OpenCL and C differ in what they refuse");
+    if (ok)
+      fz_same(&ref[0], &got[0], "OpenCL and C masks differ");
+    if (ok && !estimate && fz_reference(cfg, 0, &frames[1], &plate, &ref[1]) &&
+        fz_segment(cl, cfg, 0, 2, frames, &plate, got)) {
+      fz_same(&ref[0], &got[0], "two in flight: frame 0 differs from C");
+      fz_same(&ref[1], &got[1], "two in flight: frame 1 differs from C");
+    }
   }
-  hc_image_release(&frame);
+  for (int k = 0; k < 2; k++) {
+    hc_image_release(&frames[k]);
+    hc_image_release(&ref[k]);
+    hc_image_release(&got[k]);
+  }
   hc_image_release(&plate);
-  hc_image_release(&mask);
-  hc_image_release(&mask_cl);
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  fz_input = data;
+  fz_input_size = size;
   if (size < 3)
     return 0;
   int w = 1 + data[0] % 40, h = 1 + data[1] % 40;
