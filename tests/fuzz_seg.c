@@ -10,8 +10,9 @@
  *                (at most 15 bytes; flags take none);
  *   the rest     frame and plate bytes, repeated to fill both (RGB).
  * With FUZZ_SEG_CL=1 in the environment every case also runs on the
- * OpenCL device (PoCL's CPU device by default), one frame at a time and
- * (given plates) two in flight with the frame mirrored as the second, and
+ * OpenCL device (PoCL's CPU device by default): one frame, and (given
+ * plates) the frame and its mirror image two in flight and one after the
+ * other on one pipeline (the plate's cached values serve the second);
  * each mask must equal the C reference's byte for byte, as the tools'
  * --cpu path promises.
  * Build and run: `make fuzz-seg` (clang; not part of the cmocka tests). */
@@ -72,7 +73,8 @@ static void fz_fill(hc_image *im, const uint8_t *d, size_t n, size_t *at) {
 
 /* Segments frames[0] (against plate, or the plate estimated from it) on
  * cl (NULL: the C reference) into masks[0]; with lanes 2, frames[0] and
- * frames[1] at once into masks[0..1]. 0 when some step refused. */
+ * frames[1] at once into masks[0..1], with lanes 0 one after the other.
+ * 0 when some step refused. */
 static int fz_segment(hc_cl *cl, const hc_seg_config *cfg, int estimate,
                       int lanes, const hc_image *frames, const hc_image *plate,
                       hc_image *masks) {
@@ -86,6 +88,10 @@ static int fz_segment(hc_cl *cl, const hc_seg_config *cfg, int estimate,
   if (s == HC_OK)
     s = lanes > 1 ? hc_pipeline_run_many(pl, frames, masks, 2, NULL)
                   : hc_pipeline_run(pl, frames, masks);
+  /* lanes 0: the second frame after the first on the same pipeline (the
+   * plate's cached values are built on a plate's second frame) */
+  if (s == HC_OK && lanes == 0)
+    s = hc_pipeline_run(pl, frames + 1, masks + 1);
   hc_pipeline_release(pl);
   return s == HC_OK;
 }
@@ -155,6 +161,10 @@ static void fz_run(const hc_seg_config *cfg, int w, int h, int estimate,
         fz_segment(cl, cfg, 0, 2, frames, &plate, got)) {
       fz_same(&ref[0], &got[0], "two in flight: frame 0 differs from C");
       fz_same(&ref[1], &got[1], "two in flight: frame 1 differs from C");
+      fz_check(fz_segment(cl, cfg, 0, 0, frames, &plate, got),
+               "a second frame refused");
+      fz_same(&ref[0], &got[0], "one after the other: frame 0 differs");
+      fz_same(&ref[1], &got[1], "one after the other: frame 1 differs");
     }
   }
   for (int k = 0; k < 2; k++) {
