@@ -134,6 +134,45 @@ static void test_shadow_off_and_label_off(void **state) {
   hc_image_release(&m);
 }
 
+/* Without bgsub a frame starts as all foreground, written by the host
+ * into the label that PoCL shares with the device. The new plane's zero
+ * fill, still queued, used to land on it when the first device stage
+ * (green) mapped the label, if nothing had synchronised the queue before
+ * (the ground region's read does): an empty mask on OpenCL, a full one in
+ * C. A purple frame on a green plate has no green screen and no shadow,
+ * and the clean-up keeps a full mask full: all 255 on both paths. */
+static void test_no_bgsub_starts_full(void **state) {
+  (void)state;
+  hc_seg_config cfg;
+  hc_seg_config_defaults(&cfg);
+  cfg.bgsub.enabled = 0;
+  cfg.ground.enabled = 0;
+  /* 48 px wide: the device pitch equals the host stride, so the label is
+   * shared (the scene's width is not a multiple of 8) */
+  hc_image plate, frame, m;
+  uint32_t seed = 3;
+  assert_int_equal(hc_image_new(&plate, 48, 32, 3), HC_OK);
+  assert_int_equal(hc_image_new(&frame, 48, 32, 3), HC_OK);
+  assert_int_equal(hc_image_new(&m, 48, 32, 1), HC_OK);
+  tu_fill(&plate, 40, 150, 50, 6, &seed);
+  tu_fill(&frame, 90, 60, 120, 6, &seed);
+  hc_cl *paths[2] = {NULL, tu_cl()};
+  for (int k = 0; k < 2; k++) {
+    hc_pipeline *pl;
+    assert_int_equal(hc_pipeline_new(&pl, paths[k], 48, 32, &cfg), HC_OK);
+    assert_int_equal(hc_pipeline_set_plate(pl, &plate), HC_OK);
+    memset(m.data, 7, m.stride * 32);
+    assert_int_equal(hc_pipeline_run(pl, &frame, &m), HC_OK);
+    for (int y = 0; y < 32; y++)
+      for (int x = 0; x < 48; x++)
+        assert_int_equal(*hc_image_px(&m, x, y), HC_FG);
+    hc_pipeline_release(pl);
+  }
+  hc_image_release(&plate);
+  hc_image_release(&frame);
+  hc_image_release(&m);
+}
+
 /* darktable/OpenCV practice: every configuration, both paths, same mask. */
 static void test_cl_matches_ref(void **state) {
   (void)state;
@@ -884,6 +923,7 @@ int main(void) {
       cmocka_unit_test(test_defaults_give_actor),
       cmocka_unit_test(test_shadow_models_label_shadow),
       cmocka_unit_test(test_shadow_off_and_label_off),
+      cmocka_unit_test(test_no_bgsub_starts_full),
       cmocka_unit_test(test_cl_matches_ref),
       cmocka_unit_test(test_green_removed_capture),
       cmocka_unit_test(test_rejects_bad_input),

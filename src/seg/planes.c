@@ -418,6 +418,14 @@ hc_status hc_planes_fetch_plate(hc_planes *p) {
   return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
 }
 
+hc_status hc_planes_fill_label(hc_planes *p, uint8_t v) {
+  if (p->cl && p->label_shared)
+    HC_TRY(hc_cl_finish(p->cl));
+  memset(p->label.data, v, p->label.stride * (size_t)p->height);
+  p->flags_valid = 0;
+  return HC_OK;
+}
+
 hc_status hc_planes_push_label(hc_planes *p) {
   p->flags_valid = 0;
   if (p->cl && p->label_shared)
