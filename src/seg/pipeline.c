@@ -370,18 +370,16 @@ hc_status hc_pipeline_run(hc_pipeline *pl, const hc_image *frame,
   HC_TRY(pl->use_cl ? hc_planes_bind_frame(p, frame)
                     : hc_planes_set_frame_host(p, frame));
   add_time(pl, SLOT_UPLOAD, t0);
-  hc_status s = HC_OK;
   if (!pl->cfg.bgsub.enabled) /* stages below refine a full mask */
-    s = hc_planes_fill_label(p, HC_FG);
-  if (s == HC_OK)
-    s = run_stages(pl);
+    hc_planes_fill_label(p, HC_FG);
+  hc_status s = run_stages(pl);
   if (p->cl)
     s = unbind_keeping(p, s);
   if (s != HC_OK && s != HC_E_INVAL && pl->use_cl) {
     fall_back(pl, "stage");
     HC_TRY(hc_planes_set_frame_host(p, frame));
     if (!pl->cfg.bgsub.enabled)
-      HC_TRY(hc_planes_fill_label(p, HC_FG));
+      hc_planes_fill_label(p, HC_FG);
     s = run_stages(pl);
   }
   if (s != HC_OK)

@@ -63,7 +63,10 @@ static hc_status frame_planes(hc_planes *p, int scratch_bpp) {
     s = hc_cl_buffer(cl, hc_planes_flag_bytes(p), &p->flags_d);
   if (s == HC_OK && !hc_cl_host_unified(cl))
     s = own_frame_plane(p);
-  if (s == HC_OK)
+  /* A shared label is the host plane, zeroed by hc_image_new: no fill is
+   * queued on it, since a pending device write would land on whatever
+   * the host writes there first (a frame without bgsub starts full). */
+  if (s == HC_OK && !p->label_shared)
     s = hc_cl_fill(cl, p->label_d, 0, plane_bytes(p, 1));
   return s;
 }
@@ -418,12 +421,9 @@ hc_status hc_planes_fetch_plate(hc_planes *p) {
   return p->cl ? download(p, p->plate_d, &p->plate) : HC_OK;
 }
 
-hc_status hc_planes_fill_label(hc_planes *p, uint8_t v) {
-  if (p->cl && p->label_shared)
-    HC_TRY(hc_cl_finish(p->cl));
+void hc_planes_fill_label(hc_planes *p, uint8_t v) {
   memset(p->label.data, v, p->label.stride * (size_t)p->height);
   p->flags_valid = 0;
-  return HC_OK;
 }
 
 hc_status hc_planes_push_label(hc_planes *p) {

@@ -113,11 +113,11 @@ hc_status hc_planes_fetch_ground(hc_planes *p);
 hc_status hc_planes_fetch_plate(hc_planes *p);
 /* Host -> device copies, for mixing CPU-only stages into a device pipeline. */
 hc_status hc_planes_push_label(hc_planes *p);
-/* Every host label pixel set to v (the start of a frame without bgsub).
- * A shared label is the device's plane too: what the queue still holds
- * for it (a new plane's zero fill) finishes first, or it would land on
- * the host's bytes afterwards. */
-hc_status hc_planes_fill_label(hc_planes *p, uint8_t v);
+/* Every host label pixel set to v (the start of a frame without bgsub);
+ * the block flags no longer describe it. A shared label has no device
+ * command pending between frames (none is queued at its creation), so
+ * the host may write it here. */
+void hc_planes_fill_label(hc_planes *p, uint8_t v);
 
 /* Bytes of the host planes allocated now (the host frame plane only once
  * a C path needed it). */
