@@ -56,12 +56,20 @@ bool ends_with(const std::string &s, const char *suf) {
   return true;
 }
 
-/* True when the JPEG in b ends before its EOI marker (ITU T.81 B.1.1):
- * libjpeg only warns of that ("Premature end of JPEG file") and fills the
- * missing rows with grey, an image that would pass for a frame. Walks the
- * marker segments by their lengths and the entropy-coded data after each
- * SOS to the next marker (FF 00 is a stuffed byte, FF D0-D7 a restart). */
-bool jpeg_ends_early(const std::vector<unsigned char> &b) {
+/* What one walk over a JPEG's marker segments finds: whether it ends
+ * before its EOI marker (ITU T.81 B.1.1; libjpeg only warns of that,
+ * "Premature end of JPEG file", and fills the missing rows with grey, an
+ * image that would pass for a frame), and the size its first SOF segment
+ * declares (0 x 0 when none). Segments go by their lengths, the
+ * entropy-coded data after each SOS to the next marker (FF 00 is a
+ * stuffed byte, FF D0-D7 a restart). */
+struct jpeg_scan {
+  bool cut;
+  long w, h;
+};
+
+jpeg_scan scan_jpeg(const std::vector<unsigned char> &b) {
+  jpeg_scan r{true, 0, 0};
   size_t n = b.size(), i = 2;
   for (;;) {
     while (i < n && b[i] != 0xFF) /* bytes before a marker: skipped */
@@ -69,71 +77,42 @@ bool jpeg_ends_early(const std::vector<unsigned char> &b) {
     while (i < n && b[i] == 0xFF) /* fill bytes */
       i++;
     if (i >= n)
-      return true;
+      return r;
     unsigned m = b[i++];
-    if (m == 0xD9) /* EOI */
-      return false;
+    if (m == 0xD9) { /* EOI */
+      r.cut = false;
+      return r;
+    }
     if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) /* no length */
       continue;
     if (i + 2 > n)
-      return true;
+      return r;
+    bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
+    if (sof && r.w == 0 && r.h == 0 && i + 7 <= n) { /* length, P, Y, X */
+      r.h = (long)b[i + 3] << 8 | b[i + 4];
+      r.w = (long)b[i + 5] << 8 | b[i + 6];
+    }
     i += (size_t)b[i] << 8 | b[i + 1];
     if (i > n)
-      return true;
+      return r;
     if (m != 0xDA)
       continue;
     while (i + 1 < n && !(b[i] == 0xFF && b[i + 1] != 0 && b[i + 1] != 0xFF &&
                           (b[i + 1] < 0xD0 || b[i + 1] > 0xD7)))
       i++;
     if (i + 1 >= n)
-      return true;
+      return r;
   }
 }
 
-/* Width and height a PNG (its IHDR) or baseline/progressive JPEG (its
- * SOF segment, found as jpeg_ends_early walks) declares; false when b is
- * neither or the header is cut. OpenCV allocates what the header says
- * (up to a gigapixel) before it finds the data missing. */
-bool declared_size(const std::vector<unsigned char> &b, long *w, long *h) {
-  static const unsigned char png[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  size_t n = b.size();
-  auto be = [&b](size_t i, int k) {
-    long v = 0;
-    for (int j = 0; j < k; j++)
-      v = v << 8 | b[i + (size_t)j];
-    return v;
-  };
-  if (n >= 24 && std::memcmp(b.data(), png, 8) == 0 && std::memcmp(&b[12], "IHDR", 4) == 0) {
-    *w = be(16, 4);
-    *h = be(20, 4);
-    return true;
-  }
-  if (n < 2 || b[0] != 0xFF || b[1] != 0xD8)
+/* The size a PNG's IHDR declares; false when b is no PNG or is cut. */
+bool png_size(const std::vector<unsigned char> &b, long *w, long *h) {
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  if (b.size() < 24 || std::memcmp(b.data(), sig, 8) != 0 || std::memcmp(&b[12], "IHDR", 4) != 0)
     return false;
-  for (size_t i = 2; i + 4 <= n;) {
-    if (b[i] != 0xFF) /* the segments before the first SOS are contiguous */
-      return false;
-    unsigned m = b[i + 1];
-    if (m == 0xFF) { /* a fill byte */
-      i++;
-      continue;
-    }
-    if (m == 0x01 || (m >= 0xD0 && m <= 0xD7)) { /* no length */
-      i += 2;
-      continue;
-    }
-    size_t len = (size_t)be(i + 2, 2);
-    bool sof = m >= 0xC0 && m <= 0xCF && m != 0xC4 && m != 0xC8 && m != 0xCC;
-    if (sof && i + 9 <= n) {
-      *h = be(i + 5, 2);
-      *w = be(i + 7, 2);
-      return true;
-    }
-    if (m == 0xDA || m == 0xD9)
-      return false;
-    i += 2 + len;
-  }
-  return false;
+  *w = (long)b[16] << 24 | (long)b[17] << 16 | (long)b[18] << 8 | b[19];
+  *h = (long)b[20] << 24 | (long)b[21] << 16 | (long)b[22] << 8 | b[23];
+  return true;
 }
 
 /* The bytes of path into *b; HC_E_IO naming it when it cannot be read. */
@@ -162,16 +141,22 @@ hc_status read_unchanged(const char *path, cv::Mat *m) {
                                           : "a special file");
   std::vector<unsigned char> b;
   HC_TRY(read_bytes(path, &b));
+  /* OpenCV allocates the size a header declares (up to a gigapixel)
+   * before it finds the data missing: too large a size is refused first. */
   bool jpeg = b.size() >= 2 && b[0] == 0xFF && b[1] == 0xD8;
-  long w = 0, h = 0;
-  if (declared_size(b, &w, &h) && (w > HC_IMAGE_MAX_SIDE || h > HC_IMAGE_MAX_SIDE))
-    return hc_fail(HC_E_FORMAT, "%s: %ld x %ld pixels, more than %d a side", path, w, h,
+  jpeg_scan js{false, 0, 0};
+  if (jpeg)
+    js = scan_jpeg(b);
+  else
+    png_size(b, &js.w, &js.h);
+  if (js.w > HC_IMAGE_MAX_SIDE || js.h > HC_IMAGE_MAX_SIDE)
+    return hc_fail(HC_E_FORMAT, "%s: %ld x %ld pixels, more than %d a side", path, js.w, js.h,
                    HC_IMAGE_MAX_SIDE);
   if (!b.empty())
     *m = cv::imdecode(b, cv::IMREAD_UNCHANGED);
   if (m->empty())
     return hc_fail(HC_E_FORMAT, "%s: not a readable image (unknown format or truncated)", path);
-  if (jpeg && jpeg_ends_early(b)) {
+  if (js.cut) {
     m->release();
     return hc_fail(HC_E_FORMAT, "%s: the JPEG data ends before its end marker (truncated)",
                    path);
