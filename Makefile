@@ -133,27 +133,28 @@ FUZZ_FILES_SRC = src/geom/calib.c src/geom/rig.c src/geom/rig_read.c src/geom/ca
   src/codec/crc32c.c src/core/pattern.c src/eval/score.c
 fuzz: fuzz-packet fuzz-files fuzz-seg
 
+# The OpenCV shim for the fuzz targets: instrumented, built once.
+build-fuzz/opencv.o: src/shim/opencv.cpp src/shim/opencv_shim.h $(wildcard src/core/*.h)
+	@mkdir -p build-fuzz
+	clang++ -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr \
+	  -fno-sanitize-recover=undefined -std=c++17 -Wall -Wextra -Werror -I/usr/include/opencv4 \
+	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
+
 fuzz-packet:
 	@mkdir -p build-fuzz/corpus
 	clang $(FUZZ_CFLAGS) tests/fuzz_packet.c src/codec/crc32c.c src/codec/packet.c \
 	  src/codec/silhouette.c src/core/runs.c src/core/status.c src/core/image.c -lzstd -lpthread -o build-fuzz/fuzz_packet
 	build-fuzz/fuzz_packet -max_total_time=$(FUZZ_SECONDS) -max_len=4096 build-fuzz/corpus
 
-fuzz-files:
+fuzz-files: build-fuzz/opencv.o
 	@mkdir -p build-fuzz/files-corpus
-	clang++ -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr \
-	  -fno-sanitize-recover=undefined -std=c++17 -Wall -Wextra -Werror -I/usr/include/opencv4 \
-	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
 	clang $(FUZZ_CFLAGS) tests/fuzz_files.c $(FUZZ_FILES_SRC) build-fuzz/opencv.o \
 	  $(OPENCV_LIBS) -lzmq -ldeflate -lm -lpthread -lstdc++ -o build-fuzz/fuzz_files
 	build-fuzz/fuzz_files -max_total_time=$(FUZZ_SECONDS) -max_len=8192 -rss_limit_mb=4096 \
 	  build-fuzz/files-corpus tests/fuzz-seed/files
 
-fuzz-seg: $(GEN_C)
+fuzz-seg: $(GEN_C) build-fuzz/opencv.o
 	@mkdir -p build-fuzz/seg-corpus
-	clang++ -g -O1 -fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=vptr \
-	  -fno-sanitize-recover=undefined -std=c++17 -Wall -Wextra -Werror -I/usr/include/opencv4 \
-	  -c src/shim/opencv.cpp -o build-fuzz/opencv.o
 	clang $(FUZZ_CFLAGS) tests/fuzz_seg.c $(wildcard src/seg/*.c src/cl/*.c src/core/*.c) $(GEN_C) \
 	  build-fuzz/opencv.o $(OPENCV_LIBS) -lOpenCL -lzstd -ldeflate -lm -lpthread -lstdc++ \
 	  -o build-fuzz/fuzz_seg
