@@ -127,6 +127,39 @@ static void test_round_trip(void **state) {
         round_trip(c, level); /* runs, Huffman only, 0, 1, 6, 11 */
 }
 
+/* The n bytes b as the whole file path. */
+static void write_file(const char *path, const uint8_t *b, size_t n) {
+  FILE *f = fopen(path, "wb");
+  assert_non_null(f);
+  assert_int_equal(fwrite(b, 1, n, f), n);
+  assert_int_equal(fclose(f), 0);
+}
+
+/* The whole (small) file path into b; its length. */
+static size_t read_file(const char *path, uint8_t *b, size_t cap) {
+  FILE *f = fopen(path, "rb");
+  assert_non_null(f);
+  size_t n = fread(b, 1, cap, f);
+  assert_true(n < cap && feof(f));
+  assert_int_equal(fclose(f), 0);
+  return n;
+}
+
+/* The encoded grey image b (n bytes) written out reads back as im. */
+static void expect_reads_back(const uint8_t *b, size_t n, const hc_image *im,
+                              const char *tag) {
+  char path[256];
+  snprintf(path, sizeof path, "/tmp/hc_test_png_%s_%d.png", tag, (int)getpid());
+  write_file(path, b, n);
+  hc_image back;
+  assert_int_equal(hc_imread(path, &back, 1), HC_OK);
+  for (int y = 0; y < im->height; y++)
+    assert_memory_equal(hc_image_row(&back, y), hc_image_row(im, y),
+                        (size_t)im->width);
+  hc_image_release(&back);
+  remove(path);
+}
+
 /* A mask through the runs-only level (round_trip's noise falls back to
  * level 1, so only this reads runs back through a PNG reader): 32 rows
  * of 64 filtered bytes holding one 32 x 24 rectangle take well under an
@@ -143,18 +176,7 @@ static void test_mask_runs_read_back(void **state) {
   assert_int_equal(hc_png_encode(&im, HC_PNG_RLE, &b, &len), HC_OK);
   if (len * 8 > 64 * 32)
     fail_msg("%zu bytes for a 63x32 mask", len);
-  char path[256];
-  snprintf(path, sizeof path, "/tmp/hc_test_png_mask_%d.png", (int)getpid());
-  FILE *f = fopen(path, "wb");
-  assert_non_null(f);
-  assert_int_equal(fwrite(b, 1, len, f), len);
-  fclose(f);
-  hc_image back;
-  assert_int_equal(hc_imread(path, &back, 1), HC_OK);
-  for (int y = 0; y < 32; y++)
-    assert_memory_equal(hc_image_row(&back, y), hc_image_row(&im, y), 63);
-  hc_image_release(&back);
-  remove(path);
+  expect_reads_back(b, len, &im, "mask");
   free(b);
   hc_image_release(&im);
 }
@@ -176,18 +198,7 @@ static void test_grey_photo_not_runs(void **state) {
   assert_int_equal(hc_png_encode(&im, HC_PNG_RLE, &b, &len), HC_OK);
   if (len > 64 * 48 * 3 / 4)
     fail_msg("%zu bytes for 3072 grey pixels", len);
-  char path[256];
-  snprintf(path, sizeof path, "/tmp/hc_test_png_grey_%d.png", (int)getpid());
-  FILE *f = fopen(path, "wb");
-  assert_non_null(f);
-  assert_int_equal(fwrite(b, 1, len, f), len);
-  fclose(f);
-  hc_image back;
-  assert_int_equal(hc_imread(path, &back, 1), HC_OK);
-  for (int y = 0; y < 48; y++)
-    assert_memory_equal(hc_image_row(&back, y), hc_image_row(&im, y), 64);
-  hc_image_release(&back);
-  remove(path);
+  expect_reads_back(b, len, &im, "grey");
   free(b);
   hc_image_release(&im);
 }
@@ -333,20 +344,10 @@ static void test_special_and_truncated_files(void **state) {
   assert_int_equal(tu_rm_rf(dir), 0);
 }
 
-/* The first n bytes of path, rewritten with the size fields at wi and
- * hi (big-endian, k bytes each) set to w x h. */
-static void patch_size(const char *path, size_t wi, size_t hi, int k, long w,
-                       long h, uint8_t *b, size_t n) {
-  FILE *f = fopen(path, "r+b");
-  assert_non_null(f);
-  assert_int_equal(fread(b, 1, n, f), n);
-  for (int j = 0; j < k; j++) {
-    b[wi + (size_t)j] = (uint8_t)(w >> (8 * (k - 1 - j)));
-    b[hi + (size_t)j] = (uint8_t)(h >> (8 * (k - 1 - j)));
-  }
-  assert_int_equal(fseek(f, 0, SEEK_SET), 0);
-  assert_int_equal(fwrite(b, 1, n, f), n);
-  assert_int_equal(fclose(f), 0);
+/* v as k big-endian bytes at p. */
+static void put_be(uint8_t *p, int k, uint32_t v) {
+  for (int j = 0; j < k; j++)
+    p[j] = (uint8_t)(v >> (8 * (k - 1 - j)));
 }
 
 /* A header that declares more than HC_IMAGE_MAX_SIDE a side is refused,
@@ -360,33 +361,28 @@ static void test_declared_size_too_large(void **state) {
   uint32_t seed = 9;
   assert_int_equal(hc_image_new(&im, 48, 32, 3), HC_OK);
   tu_fill(&im, 90, 140, 60, 40, &seed);
-  uint8_t b[64];
+  uint8_t b[16384];
   snprintf(path, sizeof path, "%s/big.png", dir);
   assert_int_equal(hc_imwrite(path, &im), HC_OK);
+  size_t n = read_file(path, b, sizeof b);
   /* IHDR: width at 16, height at 20, its CRC (type and data) at 29 */
-  patch_size(path, 16, 20, 4, 20000, 20000, b, 33);
-  uint32_t crc = (uint32_t)libdeflate_crc32(0, b + 12, 17);
-  for (int j = 0; j < 4; j++)
-    b[29 + j] = (uint8_t)(crc >> (24 - 8 * j));
-  FILE *f = fopen(path, "r+b");
-  assert_non_null(f);
-  assert_int_equal(fwrite(b, 1, 33, f), 33);
-  assert_int_equal(fclose(f), 0);
+  put_be(b + 16, 4, 20000);
+  put_be(b + 20, 4, 20000);
+  put_be(b + 29, 4, (uint32_t)libdeflate_crc32(0, b + 12, 17));
+  write_file(path, b, n);
   assert_int_equal(hc_imread(path, &m, 4), HC_E_FORMAT);
   assert_non_null(strstr(hc_last_error(), "20000 x 20000 pixels"));
   assert_int_equal(hc_imread_mask(path, &m), HC_E_FORMAT);
   snprintf(path, sizeof path, "%s/big.jpg", dir);
   assert_int_equal(hc_imwrite(path, &im), HC_OK);
-  FILE *j = fopen(path, "rb");
-  assert_non_null(j);
-  uint8_t head[4096];
-  size_t n = fread(head, 1, sizeof head, j);
-  fclose(j);
+  n = read_file(path, b, sizeof b);
   size_t sof = 2; /* our writer's SOF0, past the JFIF and table segments */
-  while (sof + 9 < n && !(head[sof] == 0xFF && head[sof + 1] == 0xC0))
-    sof += 2 + ((size_t)head[sof + 2] << 8 | head[sof + 3]);
+  while (sof + 9 < n && !(b[sof] == 0xFF && b[sof + 1] == 0xC0))
+    sof += 2 + ((size_t)b[sof + 2] << 8 | b[sof + 3]);
   assert_true(sof + 9 < n);
-  patch_size(path, sof + 7, sof + 5, 2, 30000, 17000, head, n);
+  put_be(b + sof + 5, 2, 17000); /* height, then width */
+  put_be(b + sof + 7, 2, 30000);
+  write_file(path, b, n);
   assert_int_equal(hc_imread(path, &m, 3), HC_E_FORMAT);
   assert_non_null(strstr(hc_last_error(), "30000 x 17000 pixels"));
   assert_non_null(strstr(hc_last_error(), "more than 16384 a side"));
