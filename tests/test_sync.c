@@ -654,25 +654,23 @@ static void test_reset(void **state) {
  * frame already under numbering 3) needs none. */
 static void test_naming(void **state) {
   (void)state;
+  static const struct {
+    uint64_t seq;
+    int numbering, changed;
+    const char *suffix;
+  } step[] = {{5, 3, 0, ""},
+              {6, 3, 0, ""},
+              {0, 4, 1, "_r1"},
+              {1, 4, 0, "_r1"},
+              {1, 5, 1, "_r2"}};
   hc_sync_naming n = {0};
-  hc_sync_frame f = {.seq = 5};
-  char b[16];
-  f.numbering = 3;
-  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
-  assert_string_equal(b, "");
-  f.seq = 6;
-  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
-  assert_string_equal(b, "");
-  f.seq = 0;
-  f.numbering = 4;
-  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 1);
-  assert_string_equal(b, "_r1");
-  f.seq = 1;
-  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 0);
-  assert_string_equal(b, "_r1");
-  f.numbering = 5;
-  assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b), 1);
-  assert_string_equal(b, "_r2");
+  for (size_t i = 0; i < sizeof step / sizeof step[0]; i++) {
+    hc_sync_frame f = {.seq = step[i].seq, .numbering = step[i].numbering};
+    char b[16];
+    assert_int_equal(hc_sync_naming_suffix(&n, &f, b, sizeof b),
+                     step[i].changed);
+    assert_string_equal(b, step[i].suffix);
+  }
 }
 
 /* Random stream: 4 cameras, 300 frames, each packet lost with p = 1/5,
